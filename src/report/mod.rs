@@ -1,0 +1,1 @@
+//! Number formats, text blocks and machine-readable results.
