@@ -1,4 +1,17 @@
 //! The numeric calibration engine: the mathematics of section 9 of the MASCOT report and
-//! beyond. No I/O, no syntax; inputs are plain sample columns and matrices.
+//! beyond. No I/O, no syntax; inputs are plain sample columns and matrices, outputs are
+//! results or an [`EngineError`] that says why there is none.
 
+pub mod decompose;
+mod error;
 pub mod frame;
+pub mod linear;
+pub mod offset;
+pub mod samples;
+
+pub use decompose::{Decomposition, Misalignment, compose, decompose};
+pub use error::EngineError;
+pub use frame::{AxisMapping, CoilAxis, MappingError, SensorAxis, SignedAxis};
+pub use linear::{LinearCalibration, LinearOptions, calibrate_linear};
+pub use offset::{OffsetCalibration, OffsetOptions, OffsetPair, calibrate_offset};
+pub use samples::Samples;

@@ -1,1 +1,3 @@
 //! Number formats, text blocks and machine-readable results.
+
+pub mod format;

@@ -1,0 +1,117 @@
+//! One problem found in a campaign: where it is, what it is and what to do about it.
+
+use crate::syntax::Span;
+use std::fmt;
+
+/// How bad a diagnostic is. Only errors make `fluxcamp check` fail.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Severity {
+    /// Something worth knowing that is not wrong (a measurement never analysed).
+    Note,
+    /// Probably a mistake, but the campaign still means something (a setting that changes
+    /// nothing).
+    Warning,
+    /// The campaign cannot be run as written.
+    Error,
+}
+
+impl Severity {
+    /// Lower-case name, as in JSON output.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Severity::Note => "note",
+            Severity::Warning => "warning",
+            Severity::Error => "error",
+        }
+    }
+}
+
+/// A labelled span of source text.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Label {
+    /// The text under the span; may be empty.
+    pub text: String,
+    /// The span.
+    pub span: Span,
+}
+
+/// A diagnostic with a stable code such as `camp::position::axis_reused`.
+///
+/// The first label is the primary one: its span is the position of the diagnostic and decides
+/// the order in which diagnostics are reported.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Diagnostic {
+    /// Stable code, a path below `camp::`. Published codes never change meaning.
+    pub code: &'static str,
+    /// How bad it is.
+    pub severity: Severity,
+    /// One sentence, written for the person who wrote the file.
+    pub message: String,
+    /// Labelled spans, primary first.
+    pub labels: Vec<Label>,
+    /// What to do about it.
+    pub help: Option<String>,
+}
+
+impl Diagnostic {
+    /// An error with a primary label.
+    pub fn error(code: &'static str, message: impl Into<String>) -> Self {
+        Diagnostic {
+            code,
+            severity: Severity::Error,
+            message: message.into(),
+            labels: Vec::new(),
+            help: None,
+        }
+    }
+
+    /// A warning.
+    pub fn warning(code: &'static str, message: impl Into<String>) -> Self {
+        Diagnostic {
+            severity: Severity::Warning,
+            ..Diagnostic::error(code, message)
+        }
+    }
+
+    /// A note.
+    pub fn note(code: &'static str, message: impl Into<String>) -> Self {
+        Diagnostic {
+            severity: Severity::Note,
+            ..Diagnostic::error(code, message)
+        }
+    }
+
+    /// Adds a label (the first one added is primary).
+    pub fn label(mut self, span: Span, text: impl Into<String>) -> Self {
+        self.labels.push(Label {
+            text: text.into(),
+            span,
+        });
+        self
+    }
+
+    /// Sets the help line.
+    pub fn help(mut self, help: impl Into<String>) -> Self {
+        self.help = Some(help.into());
+        self
+    }
+
+    /// Sets the help line if there is one.
+    pub fn maybe_help(mut self, help: Option<String>) -> Self {
+        if help.is_some() {
+            self.help = help;
+        }
+        self
+    }
+
+    /// The primary span (the first label's), or an empty span at the start of the file.
+    pub fn primary_span(&self) -> Span {
+        self.labels.first().map(|l| l.span).unwrap_or_default()
+    }
+}
+
+impl fmt::Display for Diagnostic {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}[{}]: {}", self.severity.as_str(), self.code, self.message)
+    }
+}

@@ -1,0 +1,211 @@
+//! Sample columns of one measurement, as the engine sees them: no file format, no names.
+
+use nalgebra::Vector3;
+use std::ops::Range;
+
+use super::EngineError;
+
+/// The samples of one measurement (one CCR file), column by column.
+///
+/// Vectors are `[x, y, z]`: the applied field in coil coordinates, the raw output in sensor
+/// coordinates. Every column has one entry per sample.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Samples {
+    /// Recorder time stamps since the start of the file [s], strictly increasing.
+    pub t_s: Vec<f64>,
+    /// Applied reference field `B^FLD` in coil coordinates [nT].
+    pub field_nt: Vec<Vector3<f64>>,
+    /// Raw magnetometer output `B^r` [enT].
+    pub raw_ent: Vec<Vector3<f64>>,
+    /// Sensor temperature channel (T59) [°C].
+    pub t_sensor_c: Vec<f64>,
+    /// Coil-system temperature channel (T29) [°C].
+    pub t_coil_c: Vec<f64>,
+    /// Mounting position of each sample, where the file records it.
+    pub position: Option<Vec<i64>>,
+    /// Frequency of the applied AC field [Hz], 0 for DC samples, where the file records it.
+    pub freq_hz: Option<Vec<f64>>,
+}
+
+impl Samples {
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.t_s.len()
+    }
+
+    /// Whether there are no samples.
+    pub fn is_empty(&self) -> bool {
+        self.t_s.is_empty()
+    }
+
+    /// Checks that the columns agree in length and hold only finite numbers, and that time
+    /// increases strictly.
+    pub fn validate(&self) -> Result<(), EngineError> {
+        let n = self.t_s.len();
+        let lengths = [
+            ("field", self.field_nt.len()),
+            ("raw", self.raw_ent.len()),
+            ("t_sensor", self.t_sensor_c.len()),
+            ("t_coil", self.t_coil_c.len()),
+            ("position", self.position.as_ref().map_or(n, Vec::len)),
+            ("freq_hz", self.freq_hz.as_ref().map_or(n, Vec::len)),
+        ];
+        if let Some((name, len)) = lengths.iter().find(|(_, len)| *len != n) {
+            return Err(EngineError::ColumnLengths(format!(
+                "t has {n} samples, {name} has {len}"
+            )));
+        }
+        let finite = |name: &str, ok: bool| {
+            if ok {
+                Ok(())
+            } else {
+                Err(EngineError::NonFinite(format!("column {name}")))
+            }
+        };
+        finite("t", self.t_s.iter().all(|v| v.is_finite()))?;
+        finite(
+            "fld",
+            self.field_nt
+                .iter()
+                .all(|v| v.iter().all(|c| c.is_finite())),
+        )?;
+        finite(
+            "raw",
+            self.raw_ent.iter().all(|v| v.iter().all(|c| c.is_finite())),
+        )?;
+        finite("t_sensor", self.t_sensor_c.iter().all(|v| v.is_finite()))?;
+        finite("t_coil", self.t_coil_c.iter().all(|v| v.is_finite()))?;
+        if let Some(f) = &self.freq_hz {
+            finite("freq_hz", f.iter().all(|v| v.is_finite()))?;
+        }
+        if let Some(i) = self.t_s.windows(2).position(|w| w[1] <= w[0]) {
+            return Err(EngineError::InvalidArgument(format!(
+                "time does not increase at sample {}: t = {} s follows t = {} s",
+                i + 1,
+                self.t_s[i + 1],
+                self.t_s[i]
+            )));
+        }
+        Ok(())
+    }
+
+    /// Median spacing of the time stamps [s]: the recorder's nominal sample period.
+    pub fn median_dt_s(&self) -> Option<f64> {
+        let mut dt: Vec<f64> = self.t_s.windows(2).map(|w| w[1] - w[0]).collect();
+        if dt.is_empty() {
+            return None;
+        }
+        let mid = dt.len() / 2;
+        let (_, m, _) = dt.select_nth_unstable_by(mid, f64::total_cmp);
+        Some(*m)
+    }
+
+    /// Mean of the sensor temperature over the whole file [°C].
+    pub fn mean_sensor_temperature_c(&self) -> f64 {
+        mean(&self.t_sensor_c)
+    }
+}
+
+/// Arithmetic mean (0 for an empty slice).
+pub(crate) fn mean(values: &[f64]) -> f64 {
+    if values.is_empty() {
+        0.0
+    } else {
+        values.iter().sum::<f64>() / values.len() as f64
+    }
+}
+
+/// Splits samples into maximal runs in which `same(first, current)` holds, returning index
+/// ranges in order. Used for blocks of constant field and for runs of constant position.
+pub(crate) fn runs<T>(values: &[T], same: impl Fn(&T, &T) -> bool) -> Vec<Range<usize>> {
+    let mut out = Vec::new();
+    let mut start = 0;
+    for i in 1..values.len() {
+        if !same(&values[start], &values[i]) {
+            out.push(start..i);
+            start = i;
+        }
+    }
+    if !values.is_empty() {
+        out.push(start..values.len());
+    }
+    out
+}
+
+/// The part of `range` whose time stamps lie at least `settle_s` after its first sample.
+pub(crate) fn settled(t_s: &[f64], range: Range<usize>, settle_s: f64) -> Range<usize> {
+    let t0 = t_s[range.start];
+    let skip = t_s[range.clone()].partition_point(|t| *t < t0 + settle_s);
+    range.start + skip..range.end
+}
+
+/// Per-axis running mean and variance (Welford), for block statistics.
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct Moments {
+    n: usize,
+    mean: Vector3<f64>,
+    m2: Vector3<f64>,
+}
+
+impl Moments {
+    pub(crate) fn push(&mut self, v: &Vector3<f64>) {
+        self.n += 1;
+        let delta = v - self.mean;
+        self.mean += delta / self.n as f64;
+        self.m2 += delta.component_mul(&(v - self.mean));
+    }
+
+    pub(crate) fn of(values: &[Vector3<f64>]) -> Self {
+        let mut m = Moments::default();
+        values.iter().for_each(|v| m.push(v));
+        m
+    }
+
+    pub(crate) fn count(&self) -> usize {
+        self.n
+    }
+
+    pub(crate) fn mean(&self) -> Vector3<f64> {
+        self.mean
+    }
+
+    /// Sample standard deviation (n − 1 in the denominator); 0 for fewer than two samples.
+    pub(crate) fn std(&self) -> Vector3<f64> {
+        if self.n < 2 {
+            Vector3::zeros()
+        } else {
+            (self.m2 / (self.n - 1) as f64).map(f64::sqrt)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn runs_split_on_change() {
+        let v = [1, 1, 2, 2, 2, 1];
+        assert_eq!(runs(&v, |a, b| a == b), vec![0..2, 2..5, 5..6]);
+        assert!(runs::<i32>(&[], |a, b| a == b).is_empty());
+    }
+
+    #[test]
+    fn settled_drops_the_first_seconds() {
+        let t: Vec<f64> = (0..50).map(|i| i as f64 * 0.1).collect();
+        assert_eq!(settled(&t, 10..50, 2.0), 30..50);
+        assert_eq!(settled(&t, 10..20, 2.0), 20..20);
+    }
+
+    #[test]
+    fn moments_match_two_pass() {
+        let v: Vec<Vector3<f64>> = (0..10)
+            .map(|i| Vector3::new(i as f64, (i * i) as f64, 1.0))
+            .collect();
+        let m = Moments::of(&v);
+        assert!((m.mean().x - 4.5).abs() < 1e-12);
+        let var: f64 = (0..10).map(|i| (i as f64 - 4.5).powi(2)).sum::<f64>() / 9.0;
+        assert!((m.std().x - var.sqrt()).abs() < 1e-12);
+        assert_eq!(m.std().z, 0.0);
+    }
+}

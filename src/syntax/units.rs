@@ -1,0 +1,152 @@
+//! Units of measure and their physical dimensions.
+
+use std::fmt;
+
+/// The physical dimension of a quantity; a value of the wrong dimension is an error.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Dimension {
+    /// Magnetic flux density (nT, engineering nT).
+    Field,
+    /// Conversion factor, field per ADC count.
+    Conversion,
+    /// Temperature (°C, engineering °C).
+    Temperature,
+    /// Duration.
+    Time,
+    /// Frequency.
+    Frequency,
+    /// Plane angle.
+    Angle,
+    /// Electric potential.
+    Voltage,
+    /// Electric current.
+    Current,
+}
+
+impl Dimension {
+    /// How the dimension is called in messages, with example units.
+    pub fn describe(self) -> &'static str {
+        match self {
+            Dimension::Field => "a magnetic field (nT or enT)",
+            Dimension::Conversion => "a conversion factor (nT/count)",
+            Dimension::Temperature => "a temperature (°C, degC or e°C)",
+            Dimension::Time => "a duration (s, min or h)",
+            Dimension::Frequency => "a frequency (Hz)",
+            Dimension::Angle => "an angle (deg, °, arcmin or arcsec)",
+            Dimension::Voltage => "a voltage (V)",
+            Dimension::Current => "a current (A)",
+        }
+    }
+}
+
+/// A unit the language knows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Unit {
+    /// nT
+    NanoTesla,
+    /// enT, engineering nanotesla (before the sensitivity is applied)
+    EngNanoTesla,
+    /// nT/count
+    NanoTeslaPerCount,
+    /// °C or degC
+    Celsius,
+    /// e°C, engineering degrees (uncalibrated thermistor)
+    EngCelsius,
+    /// s
+    Second,
+    /// min
+    Minute,
+    /// h
+    Hour,
+    /// Hz
+    Hertz,
+    /// deg or °
+    Degree,
+    /// arcmin
+    Arcminute,
+    /// arcsec
+    Arcsecond,
+    /// V
+    Volt,
+    /// A
+    Ampere,
+}
+
+impl Unit {
+    /// The unit for the symbol the grammar accepted, if it is one.
+    pub fn from_symbol(s: &str) -> Option<Unit> {
+        Some(match s {
+            "nT" => Unit::NanoTesla,
+            "enT" => Unit::EngNanoTesla,
+            "nT/count" => Unit::NanoTeslaPerCount,
+            "°C" | "degC" => Unit::Celsius,
+            "e°C" => Unit::EngCelsius,
+            "s" => Unit::Second,
+            "min" => Unit::Minute,
+            "h" => Unit::Hour,
+            "Hz" => Unit::Hertz,
+            "deg" | "°" => Unit::Degree,
+            "arcmin" => Unit::Arcminute,
+            "arcsec" => Unit::Arcsecond,
+            "V" => Unit::Volt,
+            "A" => Unit::Ampere,
+            _ => return None,
+        })
+    }
+
+    /// The dimension of the unit.
+    pub fn dimension(self) -> Dimension {
+        match self {
+            Unit::NanoTesla | Unit::EngNanoTesla => Dimension::Field,
+            Unit::NanoTeslaPerCount => Dimension::Conversion,
+            Unit::Celsius | Unit::EngCelsius => Dimension::Temperature,
+            Unit::Second | Unit::Minute | Unit::Hour => Dimension::Time,
+            Unit::Hertz => Dimension::Frequency,
+            Unit::Degree | Unit::Arcminute | Unit::Arcsecond => Dimension::Angle,
+            Unit::Volt => Dimension::Voltage,
+            Unit::Ampere => Dimension::Current,
+        }
+    }
+
+    /// Factor to the base unit of the dimension (nT, °C, s, Hz, degree, V, A).
+    pub fn to_base(self) -> f64 {
+        match self {
+            Unit::Minute => 60.0,
+            Unit::Hour => 3600.0,
+            Unit::Arcminute => 1.0 / 60.0,
+            Unit::Arcsecond => 1.0 / 3600.0,
+            _ => 1.0,
+        }
+    }
+}
+
+impl fmt::Display for Unit {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Unit::NanoTesla => "nT",
+            Unit::EngNanoTesla => "enT",
+            Unit::NanoTeslaPerCount => "nT/count",
+            Unit::Celsius => "°C",
+            Unit::EngCelsius => "e°C",
+            Unit::Second => "s",
+            Unit::Minute => "min",
+            Unit::Hour => "h",
+            Unit::Hertz => "Hz",
+            Unit::Degree => "deg",
+            Unit::Arcminute => "arcmin",
+            Unit::Arcsecond => "arcsec",
+            Unit::Volt => "V",
+            Unit::Ampere => "A",
+        })
+    }
+}
+
+/// A checked quantity: a value in the base unit of its dimension, and the unit it was written
+/// in (kept for messages and for engineering units).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Quantity {
+    /// The value in the base unit (nT, °C, s, Hz, degree, V, A).
+    pub value: f64,
+    /// The unit as written.
+    pub unit: Unit,
+}
