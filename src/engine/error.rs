@@ -35,6 +35,19 @@ pub enum EngineError {
         /// Condition number of the scaled design matrix.
         condition: f64,
     },
+    /// The applied field never varied along some direction of coil space that is not a
+    /// single axis.
+    #[error(
+        "the applied field never varied along ({:+.3}, {:+.3}, {:+.3}) in coil coordinates: \
+         Φ is undetermined (condition number {condition:.3e})",
+        direction[0], direction[1], direction[2]
+    )]
+    DirectionNotExcited {
+        /// Unit vector of the unexcited direction, coil coordinates.
+        direction: [f64; 3],
+        /// Ratio of the largest to the smallest rms field excursion.
+        condition: f64,
+    },
     /// The least-squares design is too ill-conditioned to trust.
     #[error(
         "the fit is ill-conditioned (condition number {condition:.3e}): the applied fields do not \

@@ -1,7 +1,8 @@
 //! Linear-axis calibration of one measurement: the fit of `Φ` and of the offset-plus-residual
 //! trend `B^or(t)` such that `B^c ≈ Φ (B^r − B^or(t))` (sections 2.2.1 and 9 of the report).
 
-use nalgebra::{DMatrix, Matrix3, Vector3};
+use nalgebra::{DMatrix, Matrix3, SymmetricEigen, Vector3};
+use std::ops::Range;
 
 use super::EngineError;
 use super::decompose::{Decomposition, decompose};
@@ -11,10 +12,17 @@ use super::samples::{Moments, Samples, mean, runs, settled};
 /// Highest supported order of the offset trend polynomial.
 pub const MAX_TREND_ORDER: usize = 3;
 
-/// A scaled design whose condition number exceeds this is not trusted. A LIN program of the
-/// report gives about 2 to 20; leaving one coil axis unexcited gives 10⁵ and more (the sensor
-/// axis then only sees cross-talk and noise).
+/// A column-scaled design whose condition number exceeds this is not trusted. A LIN program
+/// of the report gives about 2 to 20; two sensor outputs that carry the same signal give 10⁶
+/// and more.
 pub const MAX_CONDITION_NUMBER: f64 = 1e4;
+
+/// The applied field must vary in every direction of coil space: the ratio of the largest to
+/// the smallest rms excursion of `B^FLD` about its mean (the condition number of the centred
+/// field design) may not exceed this. The LIN program gives 1; a program that leaves one axis
+/// at zero gives infinity. A sensor axis that only sees cross-talk would otherwise be fitted
+/// to noise.
+pub const MAX_EXCITATION_CONDITION: f64 = 1e3;
 
 /// Settings of a linear calibration.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -114,7 +122,7 @@ impl LinearCalibration {
 }
 
 /// Blocks of constant applied field, as index ranges into the samples.
-pub fn field_blocks(samples: &Samples, tolerance_nt: f64) -> Vec<std::ops::Range<usize>> {
+pub fn field_blocks(samples: &Samples, tolerance_nt: f64) -> Vec<Range<usize>> {
     runs(&samples.field_nt, |a, b| (a - b).amax() <= tolerance_nt)
 }
 
@@ -179,6 +187,8 @@ pub fn calibrate_linear(
         });
     }
 
+    check_excitation(samples, &used)?;
+
     let t_first = samples.t_s[used[0].start];
     let t_last = samples.t_s[used[used.len() - 1].end - 1];
     let time_centre_s = 0.5 * (t_first + t_last);
@@ -227,7 +237,9 @@ pub fn calibrate_linear(
 
     let condition_number = scaled_condition_number(&r11);
     if !(condition_number.is_finite() && condition_number <= MAX_CONDITION_NUMBER) {
-        return Err(excitation_error(samples, &used, condition_number));
+        return Err(EngineError::IllConditioned {
+            condition: condition_number,
+        });
     }
     let solution = r11
         .solve_upper_triangular(&r12)
@@ -349,32 +361,59 @@ fn scaled_condition_number(r: &DMatrix<f64>) -> f64 {
     if min > 0.0 { max / min } else { f64::INFINITY }
 }
 
-/// Names the coil axis that carried no field, if that is why the design is singular.
-fn excitation_error(
-    samples: &Samples,
-    used: &[std::ops::Range<usize>],
-    condition: f64,
-) -> EngineError {
-    let mut moments = Moments::default();
+/// Checks that the applied field varied in every direction of coil space, naming the coil
+/// axis (or direction) that was never excited.
+fn check_excitation(samples: &Samples, used: &[Range<usize>]) -> Result<(), EngineError> {
+    let mut n = 0.0;
+    let mut mean = Vector3::zeros();
     for block in used {
-        samples.field_nt[block.clone()]
-            .iter()
-            .for_each(|v| moments.push(v));
+        for f in &samples.field_nt[block.clone()] {
+            n += 1.0;
+            mean += f;
+        }
     }
-    let spread = moments.std();
-    let (weakest, weakest_spread) = spread
+    mean /= n;
+    let mut scatter = Matrix3::zeros();
+    for block in used {
+        for f in &samples.field_nt[block.clone()] {
+            let d = f - mean;
+            scatter += d * d.transpose();
+        }
+    }
+    let eigen = SymmetricEigen::new(scatter / n);
+    let (weakest, weakest_variance) = eigen
+        .eigenvalues
         .iter()
         .enumerate()
         .min_by(|a, b| a.1.total_cmp(b.1))
-        .map(|(i, s)| (CoilAxis::ALL[i], *s))
-        .unwrap_or((CoilAxis::X, 0.0));
-    if weakest_spread <= 1e-3 * spread.max() {
-        EngineError::AxisNotExcited {
-            axis: weakest,
-            condition,
-        }
+        .map(|(i, v)| (i, v.max(0.0)))
+        .unwrap_or((0, 0.0));
+    let strongest_variance = eigen.eigenvalues.max().max(0.0);
+    let condition = if weakest_variance > 0.0 {
+        (strongest_variance / weakest_variance).sqrt()
     } else {
-        EngineError::IllConditioned { condition }
+        f64::INFINITY
+    };
+    if condition <= MAX_EXCITATION_CONDITION {
+        return Ok(());
+    }
+    let direction = eigen.eigenvectors.column(weakest).into_owned();
+    let (axis_index, component) = direction
+        .iter()
+        .enumerate()
+        .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
+        .map(|(i, c)| (i, c.abs()))
+        .unwrap_or((0, 0.0));
+    if component > 0.99 {
+        Err(EngineError::AxisNotExcited {
+            axis: CoilAxis::ALL[axis_index],
+            condition,
+        })
+    } else {
+        Err(EngineError::DirectionNotExcited {
+            direction: [direction.x, direction.y, direction.z],
+            condition,
+        })
     }
 }
 
@@ -395,7 +434,7 @@ fn stats3(values: &[Vector3<f64>]) -> Stats3 {
 /// next block's first sample (the last one: to its last sample plus one sample period).
 fn field_duration_s(
     samples: &Samples,
-    blocks: &[std::ops::Range<usize>],
+    blocks: &[Range<usize>],
     tolerance_nt: f64,
     dt: f64,
 ) -> Option<f64> {

@@ -1,0 +1,88 @@
+//! Synthetic measurements with known truth, made in the tests themselves.
+#![allow(dead_code)]
+
+use fluxcamp::engine::Samples;
+use nalgebra::{Matrix3, Rotation3, Vector3};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+
+/// Sample period of the recorder [s].
+pub const DT_S: f64 = 0.1;
+/// White noise of the raw output [enT rms].
+pub const NOISE_ENT: f64 = 0.05;
+/// Time constant of the step transient [s]: after the 2 s settle time a 22 000 nT step has
+/// decayed to 22 000 · e⁻²⁰ ≈ 5·10⁻⁵ nT.
+pub const TRANSIENT_TAU_S: f64 = 0.1;
+
+/// The field program LIN11000XYZ: on each coil axis steps of ±1000 … ±11000 nT in 2000 nT
+/// increments, each held for `dwell_s`, with zero field between steps.
+pub fn lin_program(dwell_s: f64) -> Vec<(f64, Vector3<f64>)> {
+    let mut steps = vec![(dwell_s, Vector3::zeros())];
+    for axis in 0..3 {
+        for level in (1000..=11000).step_by(2000) {
+            for sign in [1.0, -1.0] {
+                let mut field = Vector3::zeros();
+                field[axis] = sign * level as f64;
+                steps.push((dwell_s, field));
+                steps.push((dwell_s, Vector3::zeros()));
+            }
+        }
+    }
+    steps
+}
+
+/// A sensor with MASCOT-like parameters: σ ≈ 0.9985, ξ ≈ 89.7°, a rotation of ≈ 1.7°.
+pub fn mascot_like_phi() -> Matrix3<f64> {
+    let rotation = *Rotation3::from_euler_angles(0.0052, 0.0290, -0.0083).matrix();
+    let omega = Matrix3::new(
+        1.0, 0.0, 0.0, -0.005522, 1.000015, 0.0, -0.005107, 0.002085, 1.000015,
+    );
+    let sigma = Matrix3::from_diagonal(&Vector3::new(0.998496, 0.999127, 0.999074));
+    rotation * omega * sigma
+}
+
+/// Offset plus residual field over a file, quadratic in time [enT].
+pub fn quadratic_b_or(t_s: f64, duration_s: f64) -> Vector3<f64> {
+    let tau = 2.0 * t_s / duration_s - 1.0;
+    Vector3::new(21.089, 11.377, -4.858)
+        + Vector3::new(0.40, -0.25, 0.30) * tau
+        + Vector3::new(-0.30, 0.20, 0.15) * tau * tau
+}
+
+/// Simulates a field program on a sensor with transfer matrix `phi` (`B^c = Φ B^m`) in a
+/// position with nominal rotation `r_nom`: `B^r = Φ⁻¹ R_nom B^FLD + B^or(t) + noise`, with a
+/// first-order transient after every step.
+pub fn simulate(
+    program: &[(f64, Vector3<f64>)],
+    phi: &Matrix3<f64>,
+    r_nom: &Matrix3<f64>,
+    b_or: impl Fn(f64) -> Vector3<f64>,
+    seed: u64,
+) -> Samples {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let noise = Normal::new(0.0, NOISE_ENT).unwrap();
+    let phi_inv = phi.try_inverse().unwrap();
+    let mut s = Samples::default();
+    let mut previous = Vector3::zeros();
+    let mut index = 0usize;
+    for (dwell_s, field) in program {
+        let n = (dwell_s / DT_S).round() as usize;
+        let step_start = index as f64 * DT_S;
+        for _ in 0..n {
+            let t = index as f64 * DT_S;
+            let settle = (-(t - step_start) / TRANSIENT_TAU_S).exp();
+            let seen = field - (field - previous) * settle;
+            let clean = phi_inv * (r_nom * seen) + b_or(t);
+            let raw = clean + Vector3::from_fn(|_, _| noise.sample(&mut rng));
+            s.t_s.push(t);
+            s.field_nt.push(*field);
+            s.raw_ent.push(raw);
+            s.t_sensor_c.push(16.6 + 0.001 * t / 60.0);
+            s.t_coil_c.push(18.0);
+            index += 1;
+        }
+        previous = *field;
+    }
+    s
+}
