@@ -5,7 +5,9 @@
 //! [`engine`] is the mathematics of the calibration and knows nothing of the campaign
 //! language, files or the command line; everything else is a client of it.
 
+pub mod check;
 pub mod cli;
 pub mod data;
 pub mod engine;
 pub mod report;
+pub mod syntax;

@@ -1,1 +1,3 @@
 //! The command line, a thin client of the library.
+
+pub mod check;

@@ -1,0 +1,82 @@
+//! Semantic checks of a campaign and their diagnostics.
+//!
+//! [`check`] runs the whole front end on one file: UTF-8 decoding, parsing, lowering and the
+//! semantic [`rules`]. It never panics on any input; it returns the lowered campaign (when the
+//! file parsed) and every diagnostic in source order.
+
+mod diagnostic;
+pub mod names;
+pub mod render;
+pub mod rules;
+
+pub use diagnostic::{Diagnostic, Label, Severity};
+
+use crate::syntax::{Campaign, Span};
+
+/// The result of checking one file.
+#[derive(Debug, Clone)]
+pub struct Checked {
+    /// The campaign, if the file parsed (it may still have errors).
+    pub campaign: Option<Campaign>,
+    /// Every diagnostic, in source order.
+    pub diagnostics: Vec<Diagnostic>,
+}
+
+impl Checked {
+    /// Whether any diagnostic is an error.
+    pub fn has_errors(&self) -> bool {
+        self.diagnostics
+            .iter()
+            .any(|d| d.severity == Severity::Error)
+    }
+
+    /// Number of diagnostics of `severity`.
+    pub fn count(&self, severity: Severity) -> usize {
+        self.diagnostics
+            .iter()
+            .filter(|d| d.severity == severity)
+            .count()
+    }
+}
+
+/// Checks one campaign file given as raw bytes.
+pub fn check(bytes: &[u8]) -> Checked {
+    let text = match std::str::from_utf8(bytes) {
+        Ok(t) => t,
+        Err(e) => {
+            let at = e.valid_up_to();
+            let len = e.error_len().unwrap_or(bytes.len() - at).max(1);
+            let end = (at + len).min(bytes.len());
+            return Checked {
+                campaign: None,
+                diagnostics: vec![
+                    Diagnostic::error("camp::syntax::not_utf8", "this file is not valid UTF-8")
+                        .label(Span::new(at, end), "invalid byte here")
+                        .help("save the file as UTF-8"),
+                ],
+            };
+        }
+    };
+    check_str(text)
+}
+
+/// Checks one campaign file.
+pub fn check_str(text: &str) -> Checked {
+    let statements = match crate::syntax::parse::parse(text) {
+        Ok(s) => s,
+        Err(d) => {
+            return Checked {
+                campaign: None,
+                diagnostics: vec![*d],
+            };
+        }
+    };
+    let mut diagnostics = Vec::new();
+    let campaign = crate::syntax::lower::lower(&statements, &mut diagnostics);
+    rules::check_campaign(&campaign, &mut diagnostics);
+    diagnostics.sort_by_key(|d| d.primary_span().start);
+    Checked {
+        campaign: Some(campaign),
+        diagnostics,
+    }
+}

@@ -1,0 +1,100 @@
+//! `fluxcamp check FILE...`: check campaign files and report every problem.
+//!
+//! Exit status: 0 when no file has an error (warnings and notes allowed), 1 when any file has
+//! an error, 2 on a usage or I/O error (a file that cannot be read).
+
+use crate::check::render::{self, Style};
+use crate::check::{Severity, check};
+use std::io::{IsTerminal, Write};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Output format of `fluxcamp check`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Format {
+    /// miette's graphical report on stderr, with a summary line.
+    Human,
+    /// One JSON object per diagnostic and line on stdout, for editors and CI.
+    Json,
+}
+
+/// Arguments of `fluxcamp check`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct CheckArgs {
+    /// Campaign files (`.camp`) to check.
+    #[arg(required = true, value_name = "FILE")]
+    pub files: Vec<PathBuf>,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = Format::Human)]
+    pub format: Format,
+    /// Width of human output in columns.
+    #[arg(long, default_value_t = 100)]
+    pub width: usize,
+}
+
+/// Runs `fluxcamp check` and returns its exit status.
+pub fn run(args: &CheckArgs) -> ExitCode {
+    let stdout = std::io::stdout();
+    let stderr = std::io::stderr();
+    let colour = args.format == Format::Human
+        && stderr.is_terminal()
+        && std::env::var_os("NO_COLOR").is_none_or(|v| v.is_empty());
+    let style = Style {
+        width: args.width.max(40),
+        colour,
+    };
+    let mut out = stdout.lock();
+    let mut err = stderr.lock();
+    let mut status = 0u8;
+    for path in &args.files {
+        let name = path.display().to_string();
+        let bytes = match std::fs::read(path) {
+            Ok(b) => b,
+            Err(e) => {
+                let _ = writeln!(err, "error: cannot read {name}: {e}");
+                status = 2;
+                continue;
+            }
+        };
+        let checked = check(&bytes);
+        let text = String::from_utf8_lossy(&bytes).into_owned();
+        match args.format {
+            Format::Json => {
+                for d in &checked.diagnostics {
+                    let _ = writeln!(out, "{}", render::json(d, &name, &text));
+                }
+            }
+            Format::Human => {
+                let source = miette::NamedSource::new(name.clone(), text);
+                for d in &checked.diagnostics {
+                    let _ = write!(err, "{}", render::human(d, &source, style));
+                }
+                let (e, w, n) = (
+                    checked.count(Severity::Error),
+                    checked.count(Severity::Warning),
+                    checked.count(Severity::Note),
+                );
+                let verdict = if e == 0 { "ok" } else { "failed" };
+                let _ = writeln!(
+                    err,
+                    "{name}: {verdict}: {}, {}, {}",
+                    plural(e, "error"),
+                    plural(w, "warning"),
+                    plural(n, "note")
+                );
+            }
+        }
+        if checked.has_errors() && status == 0 {
+            status = 1;
+        }
+    }
+    ExitCode::from(status)
+}
+
+fn plural(n: usize, what: &str) -> String {
+    if n == 1 {
+        format!("1 {what}")
+    } else {
+        format!("{n} {what}s")
+    }
+}

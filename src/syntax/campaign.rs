@@ -1,0 +1,549 @@
+//! The typed syntax tree of a campaign: every construct of the language, each with the span
+//! it was written at. Produced by [`super::lower`]; read by the checks and the planner.
+//!
+//! The tree records what was written, not what it implies: a position keeps its three axis
+//! equations, and `R_nom` is derived from them by [`crate::engine::frame::AxisMapping`] when
+//! needed, never stored.
+
+use super::span::{Span, Spanned};
+use super::tree::{Date, TimeOfDay};
+use super::units::Quantity;
+use crate::engine::frame::{CoilAxis, SensorAxis, SignedAxis};
+
+/// A whole `.camp` file.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Campaign {
+    /// The `campaign` block: document and campaign metadata.
+    pub header: Option<Header>,
+    /// The `instrument` block.
+    pub instrument: Option<Instrument>,
+    /// `position` declarations, in source order.
+    pub positions: Vec<Position>,
+    /// `program` declarations (the facility's .MAG files), in source order.
+    pub programs: Vec<Program>,
+    /// `defaults linear { ... }`: settings every linear step inherits.
+    pub linear_defaults: Option<LinearSettings>,
+    /// `day` blocks, in source order.
+    pub days: Vec<Day>,
+    /// Analysis steps (`linear`, `offset`, `frequency`, `thermal`), in source order.
+    pub steps: Vec<Step>,
+}
+
+/// `document "ID" issue 1 revision 1 date 2014-01-16`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Document {
+    /// Document identifier.
+    pub id: Spanned<String>,
+    /// Issue number.
+    pub issue: Option<Spanned<i64>>,
+    /// Revision number.
+    pub revision: Option<Spanned<i64>>,
+    /// Date of the document.
+    pub date: Option<Spanned<Date>>,
+}
+
+/// `person "Name" role "what they did"`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Person {
+    /// Name.
+    pub name: Spanned<String>,
+    /// Role during the campaign.
+    pub role: Option<Spanned<String>>,
+}
+
+/// `supply +5 V +0.0678 A`: one power-supply reading.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Supply {
+    /// Voltage.
+    pub voltage: Spanned<Quantity>,
+    /// Current drawn.
+    pub current: Option<Spanned<Quantity>>,
+}
+
+/// A value of a free setting: the metadata the language records but does not interpret.
+#[derive(Debug, Clone, PartialEq)]
+pub enum FreeValue {
+    /// Free text.
+    Text(String),
+    /// A word (`manual`, `on`).
+    Word(String),
+    /// A quantity.
+    Quantity(Quantity),
+}
+
+/// `meta KEY "value"` or one setting of a `tempctrl` block.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Setting {
+    /// The key.
+    pub key: Spanned<String>,
+    /// The value.
+    pub value: Spanned<FreeValue>,
+}
+
+/// `tempctrl heating { ... }`: parameters of the facility's temperature controller.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TempCtrl {
+    /// `heating` or `cooling`.
+    pub mode: Spanned<String>,
+    /// The parameters, verbatim.
+    pub settings: Vec<Setting>,
+}
+
+/// Where the measurements come from.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Source {
+    /// `source data 'dir'`: a directory holding the facility's files.
+    pub data: Option<Spanned<String>>,
+    /// `source twin 'file.twin.toml'`: a twin truth file to simulate the files with.
+    pub twin: Option<Spanned<String>>,
+}
+
+/// The `campaign "title" { ... }` block.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Header {
+    /// Title of the campaign.
+    pub title: Spanned<String>,
+    /// The report the campaign transcribes.
+    pub document: Option<Document>,
+    /// Authors.
+    pub authors: Vec<Spanned<String>>,
+    /// Institute, with its address as free text.
+    pub institute: Vec<Spanned<String>>,
+    /// Facility name.
+    pub facility: Option<Spanned<String>>,
+    /// The facility's own calibration report.
+    pub facility_report: Option<Spanned<String>>,
+    /// Sensor identification (`M1`).
+    pub sensor: Option<Spanned<String>>,
+    /// Electronics identification (`FM`).
+    pub electronics: Option<Spanned<String>>,
+    /// First and last day of the campaign.
+    pub period: Option<(Spanned<Date>, Spanned<Date>)>,
+    /// Key personnel.
+    pub personnel: Vec<Person>,
+    /// Power-supply readings.
+    pub supplies: Vec<Supply>,
+    /// Free metadata (EGSE addresses, terminal software).
+    pub meta: Vec<Setting>,
+    /// Temperature-controller parameters.
+    pub tempctrl: Vec<TempCtrl>,
+    /// Free notes (the general setup).
+    pub notes: Vec<Spanned<String>>,
+    /// Data source.
+    pub source: Source,
+    /// The whole block.
+    pub span: Span,
+}
+
+/// Role of a temperature channel.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ChannelRole {
+    /// On the sensor (T59).
+    Sensor,
+    /// On the coil system (T29).
+    Coil,
+    /// Any other thermistor (electronics, housekeeping).
+    Housekeeping,
+}
+
+/// `channel T59 sensor`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Channel {
+    /// The channel name used in readings and thermal fits.
+    pub name: Spanned<String>,
+    /// What it measures.
+    pub role: Spanned<ChannelRole>,
+}
+
+/// Phase settings of the three axes, `phase x 104 y 107 z 109`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Phases {
+    /// Values for X, Y, Z (any may be left out in a change).
+    pub values: [Option<Spanned<i64>>; 3],
+    /// The whole setting.
+    pub span: Span,
+}
+
+/// The `instrument { ... }` block.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Instrument {
+    /// Default DUT phase settings.
+    pub phase: Option<Phases>,
+    /// Nominal sample rate.
+    pub sample_rate: Option<Spanned<Quantity>>,
+    /// Nominal conversion factor.
+    pub conversion: Option<Spanned<Quantity>>,
+    /// Temperature channels.
+    pub channels: Vec<Channel>,
+    /// The whole block.
+    pub span: Span,
+}
+
+/// `X_m = -Z_c`: one line of a position's axis mapping.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Equation {
+    /// The sensor axis on the left.
+    pub sensor: Spanned<SensorAxis>,
+    /// The signed coil axis on the right.
+    pub coil: Spanned<SignedAxis>,
+    /// The whole equation.
+    pub span: Span,
+}
+
+/// `position 1 "Standard Alignment" { X_m = X_c, ...; elevation 0 deg azimuth 180 deg }`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Position {
+    /// Name (the report numbers them).
+    pub name: Spanned<String>,
+    /// Description.
+    pub title: Option<Spanned<String>>,
+    /// The axis equations as written.
+    pub equations: Vec<Equation>,
+    /// Elevation of the thermal box.
+    pub elevation: Option<Spanned<Quantity>>,
+    /// Azimuth of the thermal box.
+    pub azimuth: Option<Spanned<Quantity>>,
+    /// Free notes.
+    pub notes: Vec<Spanned<String>>,
+    /// The whole declaration.
+    pub span: Span,
+}
+
+/// What a field program does.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ProgramKind {
+    /// Field steps on the axes (LIN11000XYZ).
+    Linearity,
+    /// Zero field while the sensor visits positions (OFFSET_200).
+    Offset,
+    /// Zero field (NULL).
+    ZeroField,
+    /// Sine fields at a list of frequencies (FREQ10000).
+    Frequency,
+}
+
+impl ProgramKind {
+    /// The keyword of the kind.
+    pub fn keyword(self) -> &'static str {
+        match self {
+            ProgramKind::Linearity => "linearity",
+            ProgramKind::Offset => "offset",
+            ProgramKind::ZeroField => "zero_field",
+            ProgramKind::Frequency => "frequency",
+        }
+    }
+}
+
+/// `levels ±1000 nT to ±11000 nT step 2000 nT`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Levels {
+    /// Smallest magnitude.
+    pub from: Spanned<Quantity>,
+    /// Largest magnitude.
+    pub to: Spanned<Quantity>,
+    /// Increment.
+    pub step: Spanned<Quantity>,
+    /// Written with `±`: each level is applied with both signs.
+    pub both_signs: bool,
+    /// The whole setting.
+    pub span: Span,
+}
+
+/// `program NAME.MAG kind { ... }`: one of the facility's field programs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Program {
+    /// The configuration file name (`LIN11000XYZ.MAG`); data rows refer to it with or without
+    /// the `.MAG`.
+    pub name: Spanned<String>,
+    /// What the program does.
+    pub kind: Spanned<ProgramKind>,
+    /// Axes stepped (linearity).
+    pub axes: Vec<Spanned<CoilAxis>>,
+    /// Field levels (linearity).
+    pub levels: Option<Levels>,
+    /// Dwell per step, position or frequency.
+    pub dwell: Option<Spanned<Quantity>>,
+    /// Zero field between steps (linearity).
+    pub zero_between: Option<Span>,
+    /// Positions visited (offset).
+    pub visits: Vec<Spanned<String>>,
+    /// Field axis (frequency).
+    pub axis: Option<Spanned<CoilAxis>>,
+    /// Peak-to-peak amplitude (frequency).
+    pub peak_to_peak: Option<Spanned<Quantity>>,
+    /// Frequencies applied, in order (frequency).
+    pub frequencies: Vec<Spanned<Quantity>>,
+    /// Free notes.
+    pub notes: Vec<Spanned<String>>,
+    /// The whole declaration.
+    pub span: Span,
+}
+
+/// A change of phase settings during a day.
+#[derive(Debug, Clone, PartialEq)]
+pub enum PhaseChange {
+    /// `phase x 104 y 107 z 109`.
+    Set(Phases),
+    /// `phase default`: back to the instrument's settings.
+    Default(Span),
+}
+
+/// `T59 16.6 °C`: one thermistor reading.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Reading {
+    /// The channel.
+    pub channel: Spanned<String>,
+    /// The temperature read.
+    pub value: Spanned<Quantity>,
+}
+
+/// What happened at one moment of a day.
+#[derive(Debug, Clone, PartialEq)]
+pub enum EventKind {
+    /// `note "..."`.
+    Note(Spanned<String>),
+    /// `thermistors T59 16.6 °C, ...`.
+    Readings(Vec<Reading>),
+    /// `target -10 °C`: a temperature set-point.
+    Target(Spanned<Quantity>),
+    /// `phase ...`.
+    Phase(PhaseChange),
+    /// `position 4`: the sensor is rotated to a position.
+    Position(Spanned<String>),
+}
+
+/// One event of a day, optionally timed with `at 07:42`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Event {
+    /// When, if the report says.
+    pub time: Option<Spanned<TimeOfDay>>,
+    /// What.
+    pub kind: EventKind,
+    /// The statement.
+    pub span: Span,
+}
+
+/// One row of a day's data table: `'14-01-10\17-37-32.CCR' LIN11000XYZ.MAG "remark"`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Row {
+    /// The facility's file name, verbatim.
+    pub file: Spanned<String>,
+    /// The configuration (program) file it was recorded with.
+    pub program: Spanned<String>,
+    /// The report's remark.
+    pub remark: Option<Spanned<String>>,
+    /// The position the sensor was in, when it differs from the day's.
+    pub position: Option<Spanned<String>>,
+    /// `assumed "why"`: the row is not in the report and is supplied by the campaign.
+    pub assumed: Option<Spanned<String>>,
+    /// The whole row.
+    pub span: Span,
+}
+
+/// `day 2014-01-10 { ... }`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Day {
+    /// The date.
+    pub date: Spanned<Date>,
+    /// Events in source order.
+    pub events: Vec<Event>,
+    /// The data table, in source order (possibly from several `data` blocks).
+    pub rows: Vec<Row>,
+    /// The whole block.
+    pub span: Span,
+}
+
+/// Earth-field compensation of one coil axis during a linear measurement.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Earthfield {
+    /// Dynamically compensated.
+    Dynamic,
+    /// Compensated with a fixed field.
+    Fixed,
+    /// Not compensated.
+    Off,
+}
+
+/// The settings of a linear analysis, shared by `linear` steps and `defaults linear`.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct LinearSettings {
+    /// The measurement file.
+    pub file: Option<Spanned<String>>,
+    /// The position the sensor was in.
+    pub position: Option<Spanned<String>>,
+    /// Order of the offset trend polynomial fitted and subtracted.
+    pub trend_order: Option<Spanned<i64>>,
+    /// Time discarded at the start of each step.
+    pub settle: Option<Spanned<Quantity>>,
+    /// Nominal field source.
+    pub field_source: Option<Spanned<String>>,
+    /// Automatic coil correction.
+    pub coil_correction: Option<Spanned<bool>>,
+    /// Earth-field compensation per coil axis X, Y, Z.
+    pub earthfield: [Option<Spanned<Earthfield>>; 3],
+    /// The block.
+    pub span: Span,
+}
+
+impl LinearSettings {
+    /// These settings with every unset one taken from `defaults`.
+    pub fn merged(&self, defaults: Option<&LinearSettings>) -> LinearSettings {
+        let Some(d) = defaults else {
+            return self.clone();
+        };
+        let mut earthfield = self.earthfield.clone();
+        for (mine, theirs) in earthfield.iter_mut().zip(d.earthfield.iter()) {
+            if mine.is_none() {
+                mine.clone_from(theirs);
+            }
+        }
+        LinearSettings {
+            file: self.file.clone().or_else(|| d.file.clone()),
+            position: self.position.clone().or_else(|| d.position.clone()),
+            trend_order: self.trend_order.clone().or_else(|| d.trend_order.clone()),
+            settle: self.settle.clone().or_else(|| d.settle.clone()),
+            field_source: self.field_source.clone().or_else(|| d.field_source.clone()),
+            coil_correction: self
+                .coil_correction
+                .clone()
+                .or_else(|| d.coil_correction.clone()),
+            earthfield,
+            span: self.span,
+        }
+    }
+}
+
+/// `x 1/2`: the normal and turned positions for one sensor axis of an offset analysis.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PairDecl {
+    /// The sensor axis.
+    pub axis: Spanned<SensorAxis>,
+    /// The normal (0°) position.
+    pub normal: Spanned<String>,
+    /// The turned (180°) position.
+    pub turned: Spanned<String>,
+    /// The whole pair.
+    pub span: Span,
+}
+
+/// Settings of an offset analysis.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct OffsetSettings {
+    /// The measurement file.
+    pub file: Option<Spanned<String>>,
+    /// Normal/turned pairs per axis.
+    pub pairs: Vec<PairDecl>,
+}
+
+/// How the −3 dB corner frequency is found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CornerMethod {
+    /// Interpolate where the normalised amplitude crosses −3 dB.
+    Crossing,
+    /// Fit a low-pass model to the whole response.
+    Fit,
+}
+
+/// Settings of a frequency analysis.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct FrequencySettings {
+    /// The measurement file.
+    pub file: Option<Spanned<String>>,
+    /// Elevation of the thermal box.
+    pub elevation: Option<Spanned<Quantity>>,
+    /// Azimuth of the thermal box.
+    pub azimuth: Option<Spanned<Quantity>>,
+    /// Coil axis the field is applied on.
+    pub field: Option<Spanned<CoilAxis>>,
+    /// Whether the attenuator is in.
+    pub attenuator: Option<Spanned<bool>>,
+    /// Corner-frequency method.
+    pub corner: Option<Spanned<CornerMethod>>,
+}
+
+/// What a thermal fit models against temperature.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ThermalKind {
+    /// Sensitivity, misalignment and offset+residual from linear steps.
+    Linear,
+    /// Sensor offset from offset steps.
+    Offset,
+    /// Corner frequency from frequency steps.
+    Frequency,
+}
+
+impl ThermalKind {
+    /// The keyword.
+    pub fn keyword(self) -> &'static str {
+        match self {
+            ThermalKind::Linear => "linear",
+            ThermalKind::Offset => "offset",
+            ThermalKind::Frequency => "frequency",
+        }
+    }
+}
+
+/// Settings of a thermal fit.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ThermalSettings {
+    /// What is fitted.
+    pub kind: Spanned<ThermalKind>,
+    /// The steps whose results are fitted.
+    pub inputs: Vec<Spanned<String>>,
+    /// The whole `inputs` setting.
+    pub inputs_span: Option<Span>,
+    /// Polynomial order.
+    pub order: Option<Spanned<i64>>,
+    /// Sensor temperature channel.
+    pub sensor_channel: Option<Spanned<String>>,
+    /// Coil-system temperature channel.
+    pub coil_channel: Option<Spanned<String>>,
+}
+
+/// The kinds of analysis step.
+#[derive(Debug, Clone, PartialEq)]
+pub enum StepKind {
+    /// `linear NAME "section" { ... }`.
+    Linear(LinearSettings),
+    /// `offset NAME "section" { ... }`.
+    Offset(OffsetSettings),
+    /// `frequency NAME "section" { ... }`.
+    Frequency(FrequencySettings),
+    /// `thermal KIND NAME "section" { ... }`.
+    Thermal(ThermalSettings),
+}
+
+impl StepKind {
+    /// The keyword of the step.
+    pub fn keyword(&self) -> &'static str {
+        match self {
+            StepKind::Linear(_) => "linear",
+            StepKind::Offset(_) => "offset",
+            StepKind::Frequency(_) => "frequency",
+            StepKind::Thermal(_) => "thermal",
+        }
+    }
+
+    /// The measurement file the step analyses (thermal steps have none).
+    pub fn file(&self) -> Option<&Spanned<String>> {
+        match self {
+            StepKind::Linear(s) => s.file.as_ref(),
+            StepKind::Offset(s) => s.file.as_ref(),
+            StepKind::Frequency(s) => s.file.as_ref(),
+            StepKind::Thermal(_) => None,
+        }
+    }
+}
+
+/// A named analysis step; results and reports refer to it by name.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Step {
+    /// The name.
+    pub name: Spanned<String>,
+    /// The report section it reproduces (`"2.2.1 Calibration on 3 Linear Axes"`).
+    pub section: Option<Spanned<String>>,
+    /// What it does.
+    pub kind: StepKind,
+    /// The whole declaration.
+    pub span: Span,
+}

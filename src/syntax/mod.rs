@@ -1,0 +1,17 @@
+//! The campaign language: grammar, untyped tree, typed tree.
+//!
+//! `text → parse (pest) → tree → lower → Campaign`. Parsing stops at the first syntax error
+//! (pest has no recovery); lowering and the checks in [`crate::check`] report every problem of
+//! a file at once. Every node of both trees carries the byte [`Span`] it was read from.
+
+pub mod campaign;
+pub mod lower;
+pub mod parse;
+pub mod span;
+pub mod tree;
+pub mod units;
+
+pub use campaign::*;
+pub use span::{Span, Spanned};
+pub use tree::{Date, TimeOfDay};
+pub use units::{Dimension, Quantity, Unit};

@@ -1,0 +1,319 @@
+//! The pest parser and its conversion to the untyped [`tree`](super::tree).
+//!
+//! pest has no error recovery, so parsing stops at the first syntax error. The error is turned
+//! into a [`Diagnostic`] that says in words what was expected (never a rule name) and carries a
+//! byte span into the whole file.
+
+use super::span::Span;
+use super::tree::{Atom, AtomKind, Block, Date, Number, Statement, TimeOfDay};
+use super::units::Unit;
+use crate::check::Diagnostic;
+use pest::Parser;
+use pest::iterators::Pair;
+
+/// Blocks may nest this deep; the grammar has one rule per level.
+pub const MAX_NESTING: usize = 3;
+
+#[derive(pest_derive::Parser)]
+#[grammar = "../grammar/campaign.pest"]
+struct CampaignParser;
+
+/// Parses a whole file into its top-level statements, or the first syntax error.
+pub fn parse(src: &str) -> Result<Vec<Statement>, Box<Diagnostic>> {
+    if let Some(d) = nesting_error(src) {
+        return Err(Box::new(d));
+    }
+    let mut pairs =
+        CampaignParser::parse(Rule::file, src).map_err(|e| Box::new(syntax_error(src, &e)))?;
+    let file = match pairs.next() {
+        Some(p) => p,
+        None => return Ok(Vec::new()),
+    };
+    Ok(file
+        .into_inner()
+        .filter(|p| p.as_rule() != Rule::EOI)
+        .map(statement)
+        .collect())
+}
+
+fn span_of(p: &Pair<'_, Rule>) -> Span {
+    let s = p.as_span();
+    Span::new(s.start(), s.end())
+}
+
+fn statement(p: Pair<'_, Rule>) -> Statement {
+    let span = span_of(&p);
+    let mut atoms = Vec::new();
+    let mut block = None;
+    for inner in p.into_inner() {
+        match inner.as_rule() {
+            Rule::block1 | Rule::block2 | Rule::block3 => {
+                let bspan = span_of(&inner);
+                block = Some(Block {
+                    statements: inner.into_inner().map(statement).collect(),
+                    span: bspan,
+                });
+            }
+            _ => atoms.push(atom(inner)),
+        }
+    }
+    Statement { atoms, block, span }
+}
+
+fn number(p: &Pair<'_, Rule>) -> Number {
+    let text = p.as_str().trim();
+    let (plus_minus, digits) = match text.strip_prefix('±') {
+        Some(rest) => (true, rest),
+        None => (false, text),
+    };
+    let integral = !digits.contains(['.', 'e', 'E']);
+    Number {
+        value: digits.parse().unwrap_or(f64::NAN),
+        plus_minus,
+        integral,
+    }
+}
+
+fn digits<T: std::str::FromStr + Default>(s: &str) -> T {
+    s.parse().unwrap_or_default()
+}
+
+fn atom(p: Pair<'_, Rule>) -> Atom {
+    let span = span_of(&p);
+    let kind = match p.as_rule() {
+        Rule::word => AtomKind::Word(p.as_str().to_owned()),
+        Rule::string => {
+            let body = p.as_str();
+            let body = &body[1..body.len() - 1];
+            AtomKind::Text(body.replace("\\\"", "\"").replace("\\\\", "\\"))
+        }
+        Rule::path => {
+            let body = p.as_str();
+            AtomKind::Path(body[1..body.len() - 1].to_owned())
+        }
+        Rule::number => AtomKind::Number(number(&p)),
+        Rule::quantity => {
+            let mut inner = p.into_inner();
+            let (n, u) = match (inner.next(), inner.next()) {
+                (Some(n), Some(u)) => (n, u),
+                _ => {
+                    return Atom {
+                        kind: AtomKind::List(Vec::new()),
+                        span,
+                    };
+                }
+            };
+            let unit_span = span_of(&u);
+            let unit = Unit::from_symbol(u.as_str()).unwrap_or(Unit::NanoTesla);
+            AtomKind::Quantity(number(&n), unit, unit_span)
+        }
+        Rule::date => {
+            let s = p.as_str();
+            AtomKind::Date(Date {
+                year: digits(&s[0..4]),
+                month: digits(&s[5..7]),
+                day: digits(&s[8..10]),
+            })
+        }
+        Rule::time => {
+            let mut parts = p.as_str().split(':');
+            let mut next = || parts.next().map(digits::<u8>).unwrap_or(0);
+            AtomKind::Time(TimeOfDay {
+                hour: next(),
+                minute: next(),
+                second: next(),
+            })
+        }
+        Rule::equation => {
+            let mut inner = p.into_inner();
+            let lhs = inner.next();
+            let rhs = inner.next();
+            match (lhs, rhs) {
+                (Some(l), Some(r)) => {
+                    let rspan = span_of(&r);
+                    let text = r.as_str();
+                    let (negative, name) = match text.chars().next() {
+                        Some('-') => (true, &text[1..]),
+                        Some('+') => (false, &text[1..]),
+                        Some('±') => (false, &text['±'.len_utf8()..]),
+                        _ => (false, text),
+                    };
+                    AtomKind::Equation {
+                        lhs: (l.as_str().to_owned(), span_of(&l)),
+                        negative,
+                        rhs: (name.to_owned(), rspan),
+                    }
+                }
+                _ => AtomKind::List(Vec::new()),
+            }
+        }
+        Rule::pair => {
+            let mut inner = p.into_inner();
+            match (inner.next(), inner.next()) {
+                (Some(a), Some(b)) => AtomKind::Pair(
+                    (a.as_str().to_owned(), span_of(&a)),
+                    (b.as_str().to_owned(), span_of(&b)),
+                ),
+                _ => AtomKind::List(Vec::new()),
+            }
+        }
+        Rule::list => AtomKind::List(p.into_inner().map(atom).collect()),
+        _ => AtomKind::List(Vec::new()),
+    };
+    Atom { kind, span }
+}
+
+/// Scans braces outside strings, file names and comments, and reports the first block that
+/// nests deeper than [`MAX_NESTING`], an unmatched `}` or an unclosed `{`, with the span of the
+/// brace at fault. Doing this before pest runs gives better messages than pest's and bounds the
+/// work pest can be made to do.
+fn nesting_error(src: &str) -> Option<Diagnostic> {
+    let bytes = src.as_bytes();
+    let mut open: Vec<usize> = Vec::new();
+    let mut i = 0;
+    while i < bytes.len() {
+        match bytes[i] {
+            b'#' => {
+                while i < bytes.len() && bytes[i] != b'\n' && bytes[i] != b'\r' {
+                    i += 1;
+                }
+                continue;
+            }
+            q @ (b'"' | b'\'') => {
+                i += 1;
+                while i < bytes.len() && bytes[i] != q && bytes[i] != b'\n' && bytes[i] != b'\r' {
+                    if q == b'"' && bytes[i] == b'\\' {
+                        i += 1;
+                    }
+                    i += 1;
+                }
+            }
+            b'{' => {
+                open.push(i);
+                if open.len() > MAX_NESTING {
+                    return Some(
+                        Diagnostic::error(
+                            "camp::syntax::too_deep",
+                            format!("blocks nest at most {MAX_NESTING} levels deep"),
+                        )
+                        .label(Span::new(i, i + 1), "this block is one level too deep")
+                        .help("no construct of the language needs deeper blocks; close the enclosing block first"),
+                    );
+                }
+            }
+            b'}' if open.pop().is_none() => {
+                return Some(
+                    Diagnostic::error("camp::syntax::unmatched_brace", "this `}` closes no block")
+                        .label(Span::new(i, i + 1), "no `{` before it is still open")
+                        .help("remove it, or add the `{` it was meant to close"),
+                );
+            }
+            _ => {}
+        }
+        i += 1;
+    }
+    open.last().map(|&at| {
+        Diagnostic::error("camp::syntax::unclosed_block", "this block is never closed")
+            .label(Span::new(at, at + 1), "this `{` has no matching `}`")
+            .label(Span::point(src.len()), "the file ends here")
+            .help("add a `}` where the block ends")
+    })
+}
+
+fn describe(rule: Rule) -> Option<&'static str> {
+    Some(match rule {
+        Rule::statement1 | Rule::statement2 | Rule::statement3 | Rule::statement4 => "a statement",
+        Rule::block1 | Rule::block2 | Rule::block3 => "a `{` block",
+        Rule::equation | Rule::pair | Rule::quantity | Rule::number | Rule::list | Rule::word => {
+            "a value"
+        }
+        Rule::date => "a date",
+        Rule::time => "a time",
+        Rule::string | Rule::string_body => "free text in double quotes",
+        Rule::path | Rule::path_body => "a file name in single quotes",
+        Rule::signed_word => "an axis such as `-Z_c`",
+        Rule::pair_side => "a position",
+        Rule::unit => "a unit",
+        Rule::sign => "a sign",
+        Rule::EOI => "the end of the file",
+        _ => return None,
+    })
+}
+
+fn found_at(src: &str, at: usize) -> String {
+    match src.get(at..).and_then(|s| s.chars().next()) {
+        None => "the end of the file".to_owned(),
+        Some('\n' | '\r') => "the end of the line".to_owned(),
+        Some(c) => format!("`{c}`"),
+    }
+}
+
+fn char_span(src: &str, at: usize) -> Span {
+    let len = src
+        .get(at..)
+        .and_then(|s| s.chars().next())
+        .map_or(0, char::len_utf8);
+    Span::new(at, at + len)
+}
+
+fn syntax_error(src: &str, e: &pest::error::Error<Rule>) -> Diagnostic {
+    use pest::error::{ErrorVariant, InputLocation};
+    let at = match e.location {
+        InputLocation::Pos(p) => p,
+        InputLocation::Span((s, _)) => s,
+    }
+    .min(src.len());
+    let span = char_span(src, at);
+    let found = found_at(src, at);
+    // An opening quote with no closing quote on its line is the most common cause.
+    let line_start = src[..at].rfind(['\n', '\r']).map_or(0, |i| i + 1);
+    let line_end = src[at..].find(['\n', '\r']).map_or(src.len(), |i| at + i);
+    for quote in ['"', '\''] {
+        let line = &src[line_start..line_end];
+        if line.matches(quote).count() % 2 == 1 && !line.trim_start().starts_with('#') {
+            if let Some(q) = line.rfind(quote) {
+                let q = line_start + q;
+                let what = if quote == '"' {
+                    "free text"
+                } else {
+                    "file name"
+                };
+                return Diagnostic::error(
+                    "camp::syntax::unterminated",
+                    format!("this {what} is never closed"),
+                )
+                .label(
+                    Span::new(q, q + 1),
+                    format!("this `{quote}` has no closing `{quote}` on its line"),
+                )
+                .help(format!(
+                    "add a `{quote}` where the {what} ends; a {what} cannot span lines"
+                ));
+            }
+        }
+    }
+    let mut expected: Vec<&str> = match &e.variant {
+        ErrorVariant::ParsingError { positives, .. } => {
+            positives.iter().filter_map(|r| describe(*r)).collect()
+        }
+        ErrorVariant::CustomError { .. } => Vec::new(),
+    };
+    expected.sort_unstable();
+    expected.dedup();
+    let expected = match expected.as_slice() {
+        [] => "something else".to_owned(),
+        [one] => (*one).to_owned(),
+        [rest @ .., last] => format!("{} or {}", rest.join(", "), last),
+    };
+    let help = if found.starts_with('`') {
+        "a line is a keyword followed by values, e.g. `dwell 25 s`; a block opens with `{` at the end of a line"
+    } else {
+        "statements end at a line break or `;`"
+    };
+    Diagnostic::error(
+        "camp::syntax::unexpected",
+        format!("expected {expected}, found {found}"),
+    )
+    .label(span, format!("expected {expected} here"))
+    .help(help)
+}

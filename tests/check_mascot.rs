@@ -1,0 +1,54 @@
+//! The MASCOT 2014 transcription checks clean: no errors, and exactly the warnings that
+//! document where the report contradicts itself.
+
+use fluxcamp::check::render::{self, Style};
+use fluxcamp::check::{Severity, check};
+
+const PATH: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/campaigns/mascot_2014.camp");
+
+#[test]
+fn mascot_2014_has_no_errors_and_its_warnings_mark_the_report_inconsistencies() {
+    let bytes = std::fs::read(PATH).expect("campaign file");
+    let checked = check(&bytes);
+    let text = String::from_utf8(bytes).expect("utf-8");
+    let source = miette::NamedSource::new("campaigns/mascot_2014.camp", text);
+    let rendered: String = checked
+        .diagnostics
+        .iter()
+        .map(|d| render::human(d, &source, Style::default()))
+        .collect();
+    assert!(!checked.has_errors(), "{rendered}");
+    let mut warnings: Vec<&str> = checked
+        .diagnostics
+        .iter()
+        .filter(|d| d.severity == Severity::Warning)
+        .map(|d| d.code)
+        .collect();
+    warnings.sort_unstable();
+    assert_eq!(
+        warnings,
+        [
+            "camp::data::assumed_row",
+            "camp::phase::unchanged",
+            "camp::phase::unchanged"
+        ],
+        "{rendered}"
+    );
+}
+
+#[test]
+fn mascot_2014_transcribes_every_table_row_and_analysis() {
+    let checked = check(&std::fs::read(PATH).expect("campaign file"));
+    let c = checked.campaign.expect("parses");
+    let rows: usize = c.days.iter().map(|d| d.rows.len()).sum();
+    // 15 + 2 + 2 + 35 + 43 + 8 rows in the report's tables, plus the assumed 15:43:38 file.
+    assert_eq!(rows, 105 + 1);
+    assert_eq!(c.days.len(), 6);
+    assert_eq!(c.positions.len(), 4);
+    assert_eq!(c.programs.len(), 4);
+    let count = |k: &str| c.steps.iter().filter(|s| s.kind.keyword() == k).count();
+    assert_eq!(count("linear"), 19);
+    assert_eq!(count("offset"), 9);
+    assert_eq!(count("frequency"), 5);
+    assert_eq!(count("thermal"), 3);
+}
