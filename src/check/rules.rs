@@ -257,6 +257,9 @@ impl<'c, 'd> Context<'c, 'd> {
                 .map(|a| format!("`{a}`"))
                 .collect();
             if !missing.is_empty() {
+                if !ok || self.reported_within(p.span) {
+                    continue;
+                }
                 self.diags.push(
                     Diagnostic::error("camp::position::incomplete", format!("position `{}` does not map {}", p.name.value, missing.join(" and ")))
                         .label(p.name.span, "incomplete axis mapping")
@@ -312,9 +315,7 @@ impl<'c, 'd> Context<'c, 'd> {
                                 p.name.value
                             ),
                         )
-                        .label(x.1, "")
-                        .label(y.1, "")
-                        .label(z.1, "these three give determinant -1")
+                        .label(x.1.to(y.1).to(z.1), "this mapping has determinant -1")
                         .help(
                             "a mounting is a rotation (determinant +1): flip the sign of one axis",
                         ),
@@ -322,6 +323,16 @@ impl<'c, 'd> Context<'c, 'd> {
                 }
             }
         }
+    }
+
+    /// Whether an error was already reported inside `span`: checks for missing settings stay
+    /// quiet then, because the setting was most likely written and rejected.
+    fn reported_within(&self, span: Span) -> bool {
+        self.diags.iter().any(|d| {
+            d.severity == super::Severity::Error
+                && d.primary_span().start >= span.start
+                && d.primary_span().end <= span.end
+        })
     }
 
     fn position_known(&mut self, name: &Spanned<String>) -> bool {
@@ -340,6 +351,7 @@ impl<'c, 'd> Context<'c, 'd> {
 
     fn programs(&mut self) {
         for p in &self.c.programs {
+            let quiet = self.reported_within(p.span);
             let missing = |what: &str| {
                 Diagnostic::error(
                     "camp::program::incomplete",
@@ -353,17 +365,17 @@ impl<'c, 'd> Context<'c, 'd> {
             };
             match p.kind.value {
                 ProgramKind::Linearity => {
-                    if p.levels.is_none() {
+                    if !quiet && p.levels.is_none() {
                         self.diags.push(missing("levels").help("give the field levels, like `levels ±1000 nT to ±11000 nT step 2000 nT`"));
                     }
-                    if p.dwell.is_none() {
+                    if !quiet && p.dwell.is_none() {
                         self.diags.push(
                             missing("dwell").help("give the dwell per step, like `dwell 25 s`"),
                         );
                     }
                 }
                 ProgramKind::Offset => {
-                    if p.visits.is_empty() {
+                    if !quiet && p.visits.is_empty() {
                         self.diags.push(
                             missing("visit")
                                 .help("list the positions visited, like `visit 1, 2, 3, 4`"),
@@ -374,13 +386,13 @@ impl<'c, 'd> Context<'c, 'd> {
                     }
                 }
                 ProgramKind::Frequency => {
-                    if p.frequencies.is_empty() {
+                    if !quiet && p.frequencies.is_empty() {
                         self.diags
                             .push(missing("frequencies").help(
                                 "list the frequencies, like `frequencies [1000 Hz, 794 Hz]`",
                             ));
                     }
-                    if p.axis.is_none() {
+                    if !quiet && p.axis.is_none() {
                         self.diags.push(
                             missing("axis").help(
                                 "give the coil axis the field is applied on, like `axis Y_c`",
@@ -573,10 +585,16 @@ impl<'c, 'd> Context<'c, 'd> {
                 StepKind::Frequency(_) => Some(ProgramKind::Frequency),
                 StepKind::Thermal(_) => None,
             };
+            let quiet = self.reported_within(s.span);
             let mut recorded_position: Option<&Spanned<String>> = None;
             let mut program: Option<&crate::syntax::Program> = None;
+            let listed = s
+                .kind
+                .file()
+                .is_some_and(|f| self.rows.contains_key(f.value.as_str()));
             if let Some(kind) = expected {
                 match s.kind.file() {
+                    None if quiet => {}
                     None => self.diags.push(
                         Diagnostic::error(
                             "camp::step::missing_file",
@@ -642,7 +660,9 @@ impl<'c, 'd> Context<'c, 'd> {
                                 }
                             }
                         }
-                        (None, None) if l.position.is_none() => self.diags.push(
+                        (None, None) if l.position.is_none() && listed && !quiet => self
+                            .diags
+                            .push(
                             Diagnostic::error(
                                 "camp::step::no_position",
                                 format!("the linear step `{}` has no position", s.name.value),
@@ -657,7 +677,7 @@ impl<'c, 'd> Context<'c, 'd> {
                         ),
                         _ => {}
                     }
-                    if l.trend_order.is_none() {
+                    if l.trend_order.is_none() && !quiet {
                         self.diags.push(
                             Diagnostic::error(
                                 "camp::step::incomplete",
@@ -671,7 +691,7 @@ impl<'c, 'd> Context<'c, 'd> {
                         );
                     }
                 }
-                StepKind::Offset(o) => self.offset_step(s, o, program),
+                StepKind::Offset(o) => self.offset_step(s, o, program, quiet),
                 StepKind::Frequency(f) => {
                     if let (Some(axis), Some(p)) = (&f.field, program) {
                         if let Some(pa) = &p.axis {
@@ -686,7 +706,7 @@ impl<'c, 'd> Context<'c, 'd> {
                         }
                     }
                 }
-                StepKind::Thermal(t) => self.thermal_step(s, t),
+                StepKind::Thermal(t) => self.thermal_step(s, t, quiet),
             }
         }
     }
@@ -696,9 +716,10 @@ impl<'c, 'd> Context<'c, 'd> {
         s: &crate::syntax::Step,
         o: &crate::syntax::OffsetSettings,
         program: Option<&crate::syntax::Program>,
+        quiet: bool,
     ) {
         for axis in SensorAxis::ALL {
-            if !o.pairs.iter().any(|p| p.axis.value == axis) {
+            if !quiet && !o.pairs.iter().any(|p| p.axis.value == axis) {
                 self.diags.push(
                     Diagnostic::error(
                         "camp::offset::missing_pair",
@@ -767,7 +788,12 @@ impl<'c, 'd> Context<'c, 'd> {
         }
     }
 
-    fn thermal_step(&mut self, s: &crate::syntax::Step, t: &crate::syntax::ThermalSettings) {
+    fn thermal_step(
+        &mut self,
+        s: &crate::syntax::Step,
+        t: &crate::syntax::ThermalSettings,
+        quiet: bool,
+    ) {
         let want = match t.kind.value {
             ThermalKind::Linear => "linear",
             ThermalKind::Offset => "offset",
@@ -814,6 +840,7 @@ impl<'c, 'd> Context<'c, 'd> {
             }
         }
         match &t.order {
+            None if quiet => {}
             None => self.diags.push(
                 Diagnostic::error(
                     "camp::thermal::no_order",
@@ -859,7 +886,7 @@ impl<'c, 'd> Context<'c, 'd> {
             }
             Some(_) => {}
         }
-        if t.inputs.is_empty() {
+        if t.inputs.is_empty() && !quiet {
             self.diags.push(
                 Diagnostic::error(
                     "camp::thermal::no_inputs",
@@ -925,10 +952,7 @@ impl<'c, 'd> Context<'c, 'd> {
                         if n == 1 { "is" } else { "are" }
                     ),
                 )
-                .label(
-                    day.date.span,
-                    format!("{n} of this day's files are never analysed"),
-                )
+                .label(day.date.span, "recorded on this day")
                 .help(format!("not analysed: {}", files.join(", "))),
             );
         }

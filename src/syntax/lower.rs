@@ -246,7 +246,7 @@ impl<'a, 'd> Cursor<'a, 'd> {
     /// Reports atoms left over and a block nobody took.
     fn finish(&mut self) {
         if let Some(b) = self.block {
-            if !self.block_taken {
+            if !self.block_taken && !self.abandoned {
                 self.diags.push(
                     Diagnostic::error(
                         "camp::syntax::unexpected_block",
@@ -418,6 +418,7 @@ impl<'a, 'd> Cursor<'a, 'd> {
             .label(a.span, format!("expected {}", one_of(choices)))
             .help(help),
         );
+        self.abandon();
         None
     }
 
@@ -439,6 +440,7 @@ impl<'a, 'd> Cursor<'a, 'd> {
                         .label(span, "no such day")
                         .help("write the date as YYYY-MM-DD"),
                     );
+                    self.abandon();
                     return None;
                 }
                 Some(Spanned::new(*d, span))
@@ -463,6 +465,7 @@ impl<'a, 'd> Cursor<'a, 'd> {
                         .label(span, "no such time")
                         .help("write the time as HH:MM or HH:MM:SS on a 24-hour clock"),
                     );
+                    self.abandon();
                     return None;
                 }
                 Some(Spanned::new(*t, span))
@@ -475,6 +478,26 @@ impl<'a, 'd> Cursor<'a, 'd> {
     }
 
     fn expect_quantity(&mut self, key: &str, dim: Dimension) -> Option<Spanned<Quantity>> {
+        if let (
+            Some(Atom {
+                kind: AtomKind::Number(_),
+                span,
+            }),
+            Some(next),
+        ) = (self.peek(), self.atoms.get(self.pos + 1))
+        {
+            if let Some(meant) = word_of(next).and_then(unit_hint) {
+                let w = word_of(next).unwrap_or_default();
+                self.diags.push(
+                    Diagnostic::error("camp::unit::unknown", format!("`{w}` is not a unit"))
+                        .label(next.span, format!("did you mean `{meant}`?"))
+                        .label(*span, format!("`{key}` needs {}", dim.describe()))
+                        .help(format!("write it like `{key} {}`", example_of(dim))),
+                );
+                self.pos += 2;
+                return None;
+            }
+        }
         let q = quantity_of(self.peek(), key, dim, self.diags, Span::point(self.end));
         match q {
             QuantityResult::Ok(q) => {
@@ -594,14 +617,18 @@ fn quantity_of(
                     Diagnostic::error(
                         "camp::unit::wrong_dimension",
                         format!(
-                            "`{key}` needs {}, but `{unit}` is a unit of {}",
+                            "`{key}` needs {}, but `{unit}` measures {}",
                             dim.describe(),
-                            unit.dimension().describe()
+                            unit.dimension().name()
                         ),
                     )
                     .label(
                         *uspan,
-                        format!("`{unit}` is not a unit of {}", dim.describe()),
+                        format!(
+                            "a unit of {}, not of {}",
+                            unit.dimension().name(),
+                            dim.name()
+                        ),
                     )
                     .help(format!("write it like `{key} {}`", example_of(dim))),
                 );

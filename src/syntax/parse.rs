@@ -224,18 +224,23 @@ fn describe(rule: Rule) -> Option<&'static str> {
     Some(match rule {
         Rule::statement1 | Rule::statement2 | Rule::statement3 | Rule::statement4 => "a statement",
         Rule::block1 | Rule::block2 | Rule::block3 => "a `{` block",
-        Rule::equation | Rule::pair | Rule::quantity | Rule::number | Rule::list | Rule::word => {
-            "a value"
-        }
-        Rule::date => "a date",
-        Rule::time => "a time",
-        Rule::string | Rule::string_body => "free text in double quotes",
-        Rule::path | Rule::path_body => "a file name in single quotes",
+        Rule::equation
+        | Rule::pair
+        | Rule::pair_side
+        | Rule::quantity
+        | Rule::number
+        | Rule::list
+        | Rule::word
+        | Rule::date
+        | Rule::time
+        | Rule::string
+        | Rule::path
+        | Rule::sign => "a value",
+        Rule::string_body => "free text",
+        Rule::path_body => "a file name",
         Rule::signed_word => "an axis such as `-Z_c`",
-        Rule::pair_side => "a position",
         Rule::unit => "a unit",
-        Rule::sign => "a sign",
-        Rule::EOI => "the end of the file",
+        Rule::EOI => "the end of the line",
         _ => return None,
     })
 }
@@ -314,6 +319,6 @@ fn syntax_error(src: &str, e: &pest::error::Error<Rule>) -> Diagnostic {
         "camp::syntax::unexpected",
         format!("expected {expected}, found {found}"),
     )
-    .label(span, format!("expected {expected} here"))
+    .label(span, format!("unexpected {found}"))
     .help(help)
 }

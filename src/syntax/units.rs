@@ -24,6 +24,20 @@ pub enum Dimension {
 }
 
 impl Dimension {
+    /// The bare name of the dimension ("frequency").
+    pub fn name(self) -> &'static str {
+        match self {
+            Dimension::Field => "magnetic field",
+            Dimension::Conversion => "conversion factor",
+            Dimension::Temperature => "temperature",
+            Dimension::Time => "duration",
+            Dimension::Frequency => "frequency",
+            Dimension::Angle => "angle",
+            Dimension::Voltage => "voltage",
+            Dimension::Current => "current",
+        }
+    }
+
     /// How the dimension is called in messages, with example units.
     pub fn describe(self) -> &'static str {
         match self {

@@ -1,0 +1,66 @@
+//! One small campaign per diagnostic in `tests/ui/`, each with its source and its rendered
+//! diagnostics in one insta snapshot. Adding a case is adding a `.camp` file.
+//!
+//! Rendering is fixed: 80 columns, no colour, no links, so snapshots are the same on every
+//! machine. CI runs with `CI=true`, which makes a changed or pending snapshot fail.
+
+use fluxcamp::check::render::{self, Style};
+use fluxcamp::check::{Severity, check};
+
+fn render_case(name: &str, bytes: &[u8]) -> String {
+    let checked = check(bytes);
+    let text = String::from_utf8_lossy(bytes).into_owned();
+    let source = miette::NamedSource::new(name, text.clone());
+    let mut out = String::new();
+    out.push_str("--- source\n");
+    out.push_str(&text);
+    if !text.ends_with('\n') {
+        out.push('\n');
+    }
+    out.push_str("--- diagnostics\n");
+    for d in &checked.diagnostics {
+        out.push_str(&render::human(d, &source, Style::default()));
+    }
+    out.push_str(&format!(
+        "--- {} errors, {} warnings, {} notes\n",
+        checked.count(Severity::Error),
+        checked.count(Severity::Warning),
+        checked.count(Severity::Note)
+    ));
+    out
+}
+
+#[test]
+fn ui() {
+    insta::glob!("ui/*.camp", |path| {
+        let bytes = std::fs::read(path).expect("read case");
+        let name = path
+            .file_name()
+            .and_then(|n| n.to_str())
+            .unwrap_or("case.camp");
+        let rendered = render_case(name, &bytes);
+        insta::with_settings!({ prepend_module_to_snapshot => false, omit_expression => true }, {
+            insta::assert_snapshot!(rendered);
+        });
+    });
+}
+
+/// Every case is there for a diagnostic: each one reports at least one.
+#[test]
+fn every_case_reports_something() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/ui");
+    let mut cases = 0;
+    for entry in std::fs::read_dir(dir).expect("tests/ui") {
+        let path = entry.expect("entry").path();
+        if path.extension().is_some_and(|e| e == "camp") {
+            cases += 1;
+            let checked = check(&std::fs::read(&path).expect("read"));
+            assert!(
+                !checked.diagnostics.is_empty(),
+                "{} reports nothing",
+                path.display()
+            );
+        }
+    }
+    assert!(cases >= 25, "only {cases} ui cases");
+}
