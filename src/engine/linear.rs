@@ -105,14 +105,11 @@ pub struct LinearCalibration {
 impl LinearCalibration {
     /// `B^or` at recorder time `t_s` [enT].
     pub fn b_or_at(&self, t_s: f64) -> Vector3<f64> {
-        let tau = (t_s - self.time_centre_s) / self.time_half_span_s;
-        let mut power = 1.0;
-        let mut sum = Vector3::zeros();
-        for b in &self.b_or_scaled_coefficients {
-            sum += b * power;
-            power *= tau;
-        }
-        sum
+        let time = TimeScale {
+            centre_s: self.time_centre_s,
+            half_span_s: self.time_half_span_s,
+        };
+        polynomial(&self.b_or_scaled_coefficients, time.scaled(t_s))
     }
 
     /// Standard deviation of every element of `Φ`, from [`Self::phi_row_covariance`].
@@ -161,7 +158,6 @@ pub fn calibrate_linear(
         });
     }
 
-    let dt = samples.median_dt_s().unwrap_or(0.0);
     let blocks = field_blocks(samples, options.step_tolerance_nt);
     let used: Vec<_> = blocks
         .iter()
@@ -171,7 +167,7 @@ pub fn calibrate_linear(
     if used.is_empty() {
         let longest_s = blocks
             .iter()
-            .map(|b| samples.t_s[b.end - 1] - samples.t_s[b.start] + dt)
+            .map(|b| block_duration_s(samples, b))
             .fold(0.0, f64::max);
         return Err(EngineError::NoSettledBlock {
             settle_s: options.settle_s,
@@ -200,38 +196,11 @@ pub fn calibrate_linear(
             needed: n_params + 1,
         });
     }
-    let raw_scale = used
-        .iter()
-        .flat_map(|b| samples.raw_ent[b.clone()].iter())
-        .map(|v| v.amax())
-        .fold(0.0, f64::max)
-        .max(1.0);
-
-    // Augmented design [B^r / scale, τ⁰ … τⁿ | B^c], column-major, one row per used sample.
-    let n_cols = n_params + 3;
-    let mut design = DMatrix::<f64>::zeros(n_used, n_cols);
-    {
-        let data = design.as_mut_slice();
-        let mut row = 0;
-        for block in &used {
-            for i in block.clone() {
-                let raw = samples.raw_ent[i] / raw_scale;
-                let bc = r_nom * samples.field_nt[i];
-                let tau = (samples.t_s[i] - time_centre_s) / time_half_span_s;
-                for axis in 0..3 {
-                    data[axis * n_used + row] = raw[axis];
-                    data[(n_params + axis) * n_used + row] = bc[axis];
-                }
-                let mut power = 1.0;
-                for k in 0..n_poly {
-                    data[(3 + k) * n_used + row] = power;
-                    power *= tau;
-                }
-                row += 1;
-            }
-        }
-    }
-    let r = design.qr().unpack_r();
+    let time = TimeScale {
+        centre_s: time_centre_s,
+        half_span_s: time_half_span_s,
+    };
+    let (r, block_std) = block_qr(samples, r_nom, &used, &time, n_poly);
     let r11 = r.view((0, 0), (n_params, n_params)).into_owned();
     let r12 = r.view((0, n_params), (n_params, 3)).into_owned();
 
@@ -241,14 +210,15 @@ pub fn calibrate_linear(
             condition: condition_number,
         });
     }
+    let ill_conditioned = EngineError::IllConditioned {
+        condition: condition_number,
+    };
     let solution = r11
         .solve_upper_triangular(&r12)
-        .ok_or(EngineError::IllConditioned {
-            condition: condition_number,
-        })?;
+        .ok_or_else(|| ill_conditioned.clone())?;
 
     // Row i of Φ: the coefficients of the raw columns for output axis i.
-    let phi = Matrix3::from_fn(|row, col| solution[(col, row)] / raw_scale);
+    let phi = Matrix3::from_fn(|row, col| solution[(col, row)]);
     // B^c = Φ B^r + Σ d_k τ^k  ⇒  B^or(τ) = −Φ⁻¹ Σ d_k τ^k.
     let phi_inv = phi
         .try_inverse()
@@ -265,17 +235,9 @@ pub fn calibrate_linear(
     let mut residual = Moments::default();
     let mut res_max = Vector3::repeat(f64::NEG_INFINITY);
     let mut res_min = Vector3::repeat(f64::INFINITY);
-    let mut block_std = Vec::with_capacity(used.len());
     for block in &used {
-        block_std.push(Moments::of(&samples.raw_ent[block.clone()]).std());
         for i in block.clone() {
-            let tau = (samples.t_s[i] - time_centre_s) / time_half_span_s;
-            let mut power = 1.0;
-            let mut trend = Vector3::zeros();
-            for d in &trend_d {
-                trend += d * power;
-                power *= tau;
-            }
+            let trend = polynomial(&trend_d, time.scaled(samples.t_s[i]));
             let e = r_nom * samples.field_nt[i] - phi * samples.raw_ent[i] - trend;
             residual.push(&e);
             res_max = res_max.sup(&e);
@@ -289,38 +251,38 @@ pub fn calibrate_linear(
     };
     let raw_std_ent = stats3(&block_std);
 
-    // Parameter covariance: s_i² (R11ᵀ R11)⁻¹, restricted to the raw columns and unscaled.
+    // Parameter covariance: s_i² (R11ᵀ R11)⁻¹, restricted to the raw columns.
     let dof = (n_used - n_params) as f64;
-    let r11_inv = r11
-        .clone()
-        .try_inverse()
-        .ok_or(EngineError::IllConditioned {
-            condition: condition_number,
-        })?;
+    let r11_inv = r11.clone().try_inverse().ok_or(ill_conditioned)?;
     let normal_inv = &r11_inv * r11_inv.transpose();
     let rss = Vector3::from_fn(|axis, _| {
-        let tail = r.view((n_params, n_params + axis), (r.nrows() - n_params, 1));
-        tail.norm_squared()
+        r.view((n_params, n_params + axis), (r.nrows() - n_params, 1))
+            .norm_squared()
     });
     let phi_row_covariance = [0, 1, 2].map(|axis| {
         let variance = rss[axis] / dof;
-        Matrix3::from_fn(|a, b| variance * normal_inv[(a, b)] / (raw_scale * raw_scale))
+        Matrix3::from_fn(|a, b| variance * normal_inv[(a, b)])
     });
 
     let b_or_mean_ent = {
-        let mut power_means = vec![0.0; n_poly];
-        for &t in &samples.t_s {
-            let tau = (t - time_centre_s) / time_half_span_s;
-            let mut power = 1.0;
-            for m in power_means.iter_mut() {
-                *m += power;
-                power *= tau;
-            }
-        }
+        // Mean of τ^k over every sample of the file, k = 0 … 3 (all four are cheap).
+        let power_sums = samples
+            .t_s
+            .iter()
+            .fold([0.0; MAX_TREND_ORDER + 1], |acc, &t| {
+                let tau = time.scaled(t);
+                let tau2 = tau * tau;
+                [
+                    acc[0] + 1.0,
+                    acc[1] + tau,
+                    acc[2] + tau2,
+                    acc[3] + tau2 * tau,
+                ]
+            });
         let n = samples.len() as f64;
         b_or_scaled_coefficients
             .iter()
-            .zip(&power_means)
+            .zip(&power_sums)
             .map(|(b, m)| b * (m / n))
             .sum()
     };
@@ -336,7 +298,7 @@ pub fn calibrate_linear(
         model_error_nt,
         phi_row_covariance,
         mean_sensor_temperature_c: mean(&samples.t_sensor_c),
-        field_duration_s: field_duration_s(samples, &blocks, options.step_tolerance_nt, dt),
+        field_duration_s: field_duration_s(samples, &blocks, options.step_tolerance_nt),
         samples_used: n_used,
         blocks_used: used.len(),
         condition_number,
@@ -430,25 +392,26 @@ fn stats3(values: &[Vector3<f64>]) -> Stats3 {
     }
 }
 
-/// Median duration of the non-zero field blocks, each lasting from its first sample to the
-/// next block's first sample (the last one: to its last sample plus one sample period).
-fn field_duration_s(
-    samples: &Samples,
-    blocks: &[Range<usize>],
-    tolerance_nt: f64,
-    dt: f64,
-) -> Option<f64> {
+/// Duration of a block: from its first sample to the next block's first sample (the last
+/// block: to its last sample plus one of its own sample periods).
+fn block_duration_s(samples: &Samples, block: &Range<usize>) -> f64 {
+    let t = &samples.t_s;
+    let end = match t.get(block.end) {
+        Some(next) => *next,
+        None if block.len() > 1 => {
+            t[block.end - 1] + (t[block.end - 1] - t[block.start]) / (block.len() - 1) as f64
+        }
+        None => t[block.end - 1],
+    };
+    end - t[block.start]
+}
+
+/// Median duration of the blocks with a non-zero field.
+fn field_duration_s(samples: &Samples, blocks: &[Range<usize>], tolerance_nt: f64) -> Option<f64> {
     let mut durations: Vec<f64> = blocks
         .iter()
         .filter(|b| samples.field_nt[b.start].amax() > tolerance_nt)
-        .map(|b| {
-            let end = samples
-                .t_s
-                .get(b.end)
-                .copied()
-                .unwrap_or(samples.t_s[b.end - 1] + dt);
-            end - samples.t_s[b.start]
-        })
+        .map(|b| block_duration_s(samples, b))
         .collect();
     if durations.is_empty() {
         return None;
@@ -456,4 +419,271 @@ fn field_duration_s(
     let mid = durations.len() / 2;
     let (_, m, _) = durations.select_nth_unstable_by(mid, f64::total_cmp);
     Some(*m)
+}
+
+/// Maps recorder time onto `τ ∈ [−1, 1]` over the fitted span, so the trend's powers stay of
+/// order one.
+#[derive(Debug, Clone, Copy)]
+struct TimeScale {
+    centre_s: f64,
+    half_span_s: f64,
+}
+
+impl TimeScale {
+    fn scaled(&self, t_s: f64) -> f64 {
+        (t_s - self.centre_s) / self.half_span_s
+    }
+}
+
+/// `Σ_k c_k τ^k`.
+fn polynomial(coefficients: &[Vector3<f64>], tau: f64) -> Vector3<f64> {
+    let mut power = 1.0;
+    let mut sum = Vector3::zeros();
+    for c in coefficients {
+        sum += c * power;
+        power *= tau;
+    }
+    sum
+}
+
+/// One block's share of the least-squares problem: a square matrix `Z` with `ZᵀZ = AᵀA` for
+/// the block's rows `A` of the augmented design, and the scatter of its raw data.
+struct BlockFactor {
+    z: DMatrix<f64>,
+    raw_std_ent: Vector3<f64>,
+}
+
+/// Sums over one block in local, centred coordinates: raw output relative to the block's
+/// first sample `r = B^r − B^r₀`, and time `s = τ − τ_b` relative to the block's centre.
+struct LocalSums {
+    n: usize,
+    /// Σ r rᵀ.
+    rr: Matrix3<f64>,
+    /// Σ r s^j, one column per power j.
+    rs: [Vector3<f64>; MAX_TREND_ORDER + 1],
+    /// Σ s^p for p = 0 … 2·MAX_TREND_ORDER.
+    s_powers: [f64; 2 * MAX_TREND_ORDER + 1],
+}
+
+/// The triangular factor `R` of the QR decomposition of the augmented design
+/// `[B^r, τ⁰ … τⁿ | B^c]` over the used samples (one row per sample), computed block by block
+/// as a tall-skinny QR: every block contributes a small factor `Z_b = Q_bᵀ A_b`, the factors
+/// are stacked and decomposed by Householder QR, which gives the `R` of the whole design up to
+/// row signs. The raw scatter of every block comes out of the same pass.
+///
+/// Each block's factor is found in local coordinates, raw output relative to its first sample
+/// and time relative to its centre, where the columns are nearly orthogonal (condition number
+/// near 1 after scaling, against 10⁴ and more in global coordinates): there the Cholesky
+/// factor of the scaled Gram matrix is as accurate as a Householder factor at a fraction of
+/// the cost (CholeskyQR), and the exact change of basis back to `[B^r, τ⁰ … τⁿ]` is a small
+/// matrix product. Within a block of constant field the `B^c` columns are multiples of the `τ⁰`
+/// column, so their part of `Z_b` follows from it and their residual is zero. A block whose
+/// field varies, or whose local Gram matrix is not positive definite, is decomposed by
+/// Householder QR directly.
+fn block_qr(
+    samples: &Samples,
+    r_nom: &Matrix3<f64>,
+    used: &[Range<usize>],
+    time: &TimeScale,
+    n_poly: usize,
+) -> (DMatrix<f64>, Vec<Vector3<f64>>) {
+    let n_params = 3 + n_poly;
+    let n_cols = n_params + 3;
+    let mut stacked_rows: Vec<f64> = Vec::with_capacity(used.len() * n_cols * n_cols);
+    let mut n_stacked = 0;
+    let mut raw_std = Vec::with_capacity(used.len());
+    for block in used {
+        let first_field = samples.field_nt[block.start];
+        let constant = samples.field_nt[block.clone()]
+            .iter()
+            .all(|f| *f == first_field);
+        let factor = if constant {
+            local_factor(samples, block, time, n_poly, &(r_nom * first_field))
+        } else {
+            None
+        }
+        .unwrap_or_else(|| householder_factor(samples, r_nom, block, time, n_poly));
+        for row in factor.z.row_iter() {
+            stacked_rows.extend(row.iter());
+        }
+        n_stacked += factor.z.nrows();
+        raw_std.push(factor.raw_std_ent);
+    }
+    let stacked = DMatrix::from_row_slice(n_stacked, n_cols, &stacked_rows);
+    let r = stacked.qr().unpack_r();
+    let r = if r.nrows() == n_cols {
+        r
+    } else {
+        // Fewer stacked rows than columns: pad with zero rows so the residual block exists.
+        let mut padded = DMatrix::zeros(n_cols, n_cols);
+        padded.view_mut((0, 0), (r.nrows(), n_cols)).copy_from(&r);
+        padded
+    };
+    (r, raw_std)
+}
+
+fn local_sums(
+    samples: &Samples,
+    block: &Range<usize>,
+    tau_centre: f64,
+    time: &TimeScale,
+    n_poly: usize,
+) -> LocalSums {
+    // Dispatch on the trend order so the inner loops have constant bounds and unroll.
+    match n_poly {
+        1 => local_sums_for::<1>(samples, block, tau_centre, time),
+        2 => local_sums_for::<2>(samples, block, tau_centre, time),
+        3 => local_sums_for::<3>(samples, block, tau_centre, time),
+        _ => local_sums_for::<4>(samples, block, tau_centre, time),
+    }
+}
+
+fn local_sums_for<const N_POLY: usize>(
+    samples: &Samples,
+    block: &Range<usize>,
+    tau_centre: f64,
+    time: &TimeScale,
+) -> LocalSums {
+    let raw0 = samples.raw_ent[block.start];
+    // Σ r rᵀ as its six distinct elements xx, xy, xz, yy, yz, zz.
+    let mut rr = [0.0; 6];
+    let mut rs = [Vector3::zeros(); MAX_TREND_ORDER + 1];
+    let mut s_powers = [0.0; 2 * MAX_TREND_ORDER + 1];
+    let raw = &samples.raw_ent[block.clone()];
+    let t = &samples.t_s[block.clone()];
+    for (v, &t) in raw.iter().zip(t) {
+        let r = v - raw0;
+        let s = time.scaled(t) - tau_centre;
+        rr[0] += r.x * r.x;
+        rr[1] += r.x * r.y;
+        rr[2] += r.x * r.z;
+        rr[3] += r.y * r.y;
+        rr[4] += r.y * r.z;
+        rr[5] += r.z * r.z;
+        let mut power = 1.0;
+        for (p, sum) in s_powers.iter_mut().enumerate().take(2 * N_POLY - 1) {
+            *sum += power;
+            if p < N_POLY {
+                rs[p] += r * power;
+            }
+            power *= s;
+        }
+    }
+    LocalSums {
+        n: block.len(),
+        rr: Matrix3::new(
+            rr[0], rr[1], rr[2], rr[1], rr[3], rr[4], rr[2], rr[4], rr[5],
+        ),
+        rs,
+        s_powers,
+    }
+}
+
+/// A block's factor from the Cholesky factor of its local Gram matrix; `None` where that
+/// matrix is not numerically positive definite.
+fn local_factor(
+    samples: &Samples,
+    block: &Range<usize>,
+    time: &TimeScale,
+    n_poly: usize,
+    bc: &Vector3<f64>,
+) -> Option<BlockFactor> {
+    let n_params = 3 + n_poly;
+    let n_cols = n_params + 3;
+    let tau_centre =
+        0.5 * (time.scaled(samples.t_s[block.start]) + time.scaled(samples.t_s[block.end - 1]));
+    let sums = local_sums(samples, block, tau_centre, time, n_poly);
+
+    let n = sums.n as f64;
+    let raw_mean = sums.rs[0] / n;
+    let raw_std_ent = if sums.n > 1 {
+        Vector3::from_fn(|a, _| {
+            ((sums.rr[(a, a)] - n * raw_mean[a] * raw_mean[a]) / (n - 1.0))
+                .max(0.0)
+                .sqrt()
+        })
+    } else {
+        Vector3::zeros()
+    };
+
+    // Gram matrix of the local columns [r, s⁰ … sⁿ].
+    let gram = DMatrix::from_fn(n_params, n_params, |a, b| match (a < 3, b < 3) {
+        (true, true) => sums.rr[(a, b)],
+        (true, false) => sums.rs[b - 3][a],
+        (false, true) => sums.rs[a - 3][b],
+        (false, false) => sums.s_powers[(a - 3) + (b - 3)],
+    });
+    let scale: Vec<f64> = (0..n_params).map(|a| gram[(a, a)].sqrt()).collect();
+    if scale.iter().any(|d| !(d.is_finite() && *d > 0.0)) {
+        return None;
+    }
+    let scaled = DMatrix::from_fn(n_params, n_params, |a, b| {
+        gram[(a, b)] / (scale[a] * scale[b])
+    });
+    let cholesky = scaled.cholesky()?;
+    let mut r_local = cholesky.l().transpose();
+    for (b, d) in scale.iter().enumerate() {
+        r_local.column_mut(b).scale_mut(*d);
+    }
+    let diagonal_ok = (0..n_params).all(|a| r_local[(a, a)].abs() > 1e-9 * scale[a]);
+    if !diagonal_ok {
+        return None;
+    }
+
+    // Back to global columns: B^r = r + B^r₀·s⁰ and τ^k = Σ_j C(k, j) τ_b^(k−j) s^j.
+    let raw0 = samples.raw_ent[block.start];
+    let mut basis = DMatrix::<f64>::identity(n_params, n_params);
+    for a in 0..3 {
+        basis[(3, a)] = raw0[a];
+    }
+    for k in 0..n_poly {
+        for j in 0..=k {
+            basis[(3 + j, 3 + k)] = binomial(k, j) * tau_centre.powi((k - j) as i32);
+        }
+    }
+    let z_params = &r_local * basis;
+    let mut z = DMatrix::zeros(n_params, n_cols);
+    z.view_mut((0, 0), (n_params, n_params))
+        .copy_from(&z_params);
+    for axis in 0..3 {
+        for row in 0..n_params {
+            z[(row, n_params + axis)] = r_local[(row, 3)] * bc[axis];
+        }
+    }
+    Some(BlockFactor { z, raw_std_ent })
+}
+
+/// A block's factor by Householder QR of its rows of the augmented design.
+fn householder_factor(
+    samples: &Samples,
+    r_nom: &Matrix3<f64>,
+    block: &Range<usize>,
+    time: &TimeScale,
+    n_poly: usize,
+) -> BlockFactor {
+    let n_params = 3 + n_poly;
+    let n_cols = n_params + 3;
+    let mut a = DMatrix::<f64>::zeros(block.len(), n_cols);
+    for (row, i) in block.clone().enumerate() {
+        let raw = samples.raw_ent[i];
+        let bc = r_nom * samples.field_nt[i];
+        let tau = time.scaled(samples.t_s[i]);
+        let mut power = 1.0;
+        for k in 0..n_poly {
+            a[(row, 3 + k)] = power;
+            power *= tau;
+        }
+        for axis in 0..3 {
+            a[(row, axis)] = raw[axis];
+            a[(row, n_params + axis)] = bc[axis];
+        }
+    }
+    BlockFactor {
+        z: a.qr().unpack_r(),
+        raw_std_ent: Moments::of(&samples.raw_ent[block.clone()]).std(),
+    }
+}
+
+fn binomial(n: usize, k: usize) -> f64 {
+    (0..k).fold(1.0, |acc, i| acc * (n - i) as f64 / (i + 1) as f64)
 }

@@ -62,23 +62,22 @@ impl Samples {
                 Err(EngineError::NonFinite(format!("column {name}")))
             }
         };
-        finite("t", self.t_s.iter().all(|v| v.is_finite()))?;
-        finite(
-            "fld",
-            self.field_nt
-                .iter()
-                .all(|v| v.iter().all(|c| c.is_finite())),
-        )?;
-        finite(
-            "raw",
-            self.raw_ent.iter().all(|v| v.iter().all(|c| c.is_finite())),
-        )?;
-        finite("t_sensor", self.t_sensor_c.iter().all(|v| v.is_finite()))?;
-        finite("t_coil", self.t_coil_c.iter().all(|v| v.is_finite()))?;
+        finite("t", all_finite(&self.t_s))?;
+        finite("fld", all_finite_3(&self.field_nt))?;
+        finite("raw", all_finite_3(&self.raw_ent))?;
+        finite("t_sensor", all_finite(&self.t_sensor_c))?;
+        finite("t_coil", all_finite(&self.t_coil_c))?;
         if let Some(f) = &self.freq_hz {
-            finite("freq_hz", f.iter().all(|v| v.is_finite()))?;
+            finite("freq_hz", all_finite(f))?;
         }
-        if let Some(i) = self.t_s.windows(2).position(|w| w[1] <= w[0]) {
+        // Count first, branch-free; look for the place only when there is one.
+        let not_increasing = self
+            .t_s
+            .windows(2)
+            .fold(0usize, |n, w| n + usize::from(w[1] <= w[0]));
+        if not_increasing > 0
+            && let Some(i) = self.t_s.windows(2).position(|w| w[1] <= w[0])
+        {
             return Err(EngineError::InvalidArgument(format!(
                 "time does not increase at sample {}: t = {} s follows t = {} s",
                 i + 1,
@@ -104,6 +103,21 @@ impl Samples {
     pub fn mean_sensor_temperature_c(&self) -> f64 {
         mean(&self.t_sensor_c)
     }
+}
+
+/// Whether every value is finite: `x · 0` is 0 for a finite `x` and NaN otherwise, so one
+/// branch-free sum (which vectorises) tells.
+fn all_finite(values: &[f64]) -> bool {
+    values.iter().map(|v| v * 0.0).sum::<f64>() == 0.0
+}
+
+/// [`all_finite`] for vectors.
+fn all_finite_3(values: &[Vector3<f64>]) -> bool {
+    values
+        .iter()
+        .map(|v| v.x * 0.0 + v.y * 0.0 + v.z * 0.0)
+        .sum::<f64>()
+        == 0.0
 }
 
 /// Arithmetic mean (0 for an empty slice).
@@ -139,20 +153,27 @@ pub(crate) fn settled(t_s: &[f64], range: Range<usize>, settle_s: f64) -> Range<
     range.start + skip..range.end
 }
 
-/// Per-axis running mean and variance (Welford), for block statistics.
+/// Per-axis running mean and variance from sums shifted by the first value, which keeps them
+/// accurate for data far from zero (a block at 11 000 nT with 0.05 nT of noise) without a
+/// division per sample.
 #[derive(Debug, Clone, Copy, Default)]
 pub(crate) struct Moments {
     n: usize,
-    mean: Vector3<f64>,
-    m2: Vector3<f64>,
+    shift: Vector3<f64>,
+    sum: Vector3<f64>,
+    sum_squares: Vector3<f64>,
 }
 
 impl Moments {
+    #[inline]
     pub(crate) fn push(&mut self, v: &Vector3<f64>) {
+        if self.n == 0 {
+            self.shift = *v;
+        }
         self.n += 1;
-        let delta = v - self.mean;
-        self.mean += delta / self.n as f64;
-        self.m2 += delta.component_mul(&(v - self.mean));
+        let d = v - self.shift;
+        self.sum += d;
+        self.sum_squares += d.component_mul(&d);
     }
 
     pub(crate) fn of(values: &[Vector3<f64>]) -> Self {
@@ -166,16 +187,24 @@ impl Moments {
     }
 
     pub(crate) fn mean(&self) -> Vector3<f64> {
-        self.mean
+        if self.n == 0 {
+            Vector3::zeros()
+        } else {
+            self.shift + self.sum / self.n as f64
+        }
     }
 
     /// Sample standard deviation (n − 1 in the denominator); 0 for fewer than two samples.
     pub(crate) fn std(&self) -> Vector3<f64> {
         if self.n < 2 {
-            Vector3::zeros()
-        } else {
-            (self.m2 / (self.n - 1) as f64).map(f64::sqrt)
+            return Vector3::zeros();
         }
+        let n = self.n as f64;
+        Vector3::from_fn(|a, _| {
+            ((self.sum_squares[a] - self.sum[a] * self.sum[a] / n) / (n - 1.0))
+                .max(0.0)
+                .sqrt()
+        })
     }
 }
 
