@@ -54,8 +54,15 @@ impl miette::Diagnostic for WithSource<'_> {
         let len = self.source.inner().len();
         Some(Box::new(self.diagnostic.labels.iter().enumerate().map(
             move |(i, l)| {
-                let start = l.span.start.min(len);
-                let end = l.span.end.clamp(start, len);
+                let text_of = self.source.inner();
+                let mut start = l.span.start.min(len);
+                while !text_of.is_char_boundary(start) {
+                    start -= 1;
+                }
+                let mut end = l.span.end.clamp(start, len);
+                while !text_of.is_char_boundary(end) {
+                    end += 1;
+                }
                 let text = (!l.text.is_empty()).then(|| l.text.clone());
                 let span = miette::SourceSpan::new(start.into(), end - start);
                 if i == 0 {

@@ -941,7 +941,13 @@ impl<'c, 'd> Context<'c, 'd> {
                 continue;
             }
             let n = idle.len();
-            let files: Vec<&str> = idle.iter().map(|r| r.file.value.as_str()).collect();
+            let files: Vec<String> = idle
+                .iter()
+                .map(|r| match file_stamp(&r.file.value) {
+                    Some((_, t)) => format!("{:02}:{:02}:{:02}", t / 3600, t / 60 % 60, t % 60),
+                    None => format!("'{}'", r.file.value),
+                })
+                .collect();
             self.diags.push(
                 Diagnostic::note(
                     "camp::data::never_analysed",
@@ -953,7 +959,10 @@ impl<'c, 'd> Context<'c, 'd> {
                     ),
                 )
                 .label(day.date.span, "recorded on this day")
-                .help(format!("not analysed: {}", files.join(", "))),
+                .help(format!(
+                    "the files of {}; analyse them with a step, or ignore this note",
+                    files.join(", ")
+                )),
             );
         }
     }

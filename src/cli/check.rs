@@ -32,19 +32,24 @@ pub struct CheckArgs {
     pub width: usize,
 }
 
-/// Runs `fluxcamp check` and returns its exit status.
+/// Runs `fluxcamp check` on the process's stdout and stderr and returns its exit status.
 pub fn run(args: &CheckArgs) -> ExitCode {
-    let stdout = std::io::stdout();
     let stderr = std::io::stderr();
     let colour = args.format == Format::Human
         && stderr.is_terminal()
         && std::env::var_os("NO_COLOR").is_none_or(|v| v.is_empty());
+    let stdout = std::io::stdout();
+    let status = run_to(args, colour, &mut stdout.lock(), &mut stderr.lock());
+    ExitCode::from(status)
+}
+
+/// Runs `fluxcamp check`, writing JSON lines to `out` and human output to `err`; returns the
+/// exit status (0 ok, 1 errors found, 2 a file could not be read).
+pub fn run_to(args: &CheckArgs, colour: bool, out: &mut dyn Write, err: &mut dyn Write) -> u8 {
     let style = Style {
         width: args.width.max(40),
         colour,
     };
-    let mut out = stdout.lock();
-    let mut err = stderr.lock();
     let mut status = 0u8;
     for path in &args.files {
         let name = path.display().to_string();
@@ -88,7 +93,7 @@ pub fn run(args: &CheckArgs) -> ExitCode {
             status = 1;
         }
     }
-    ExitCode::from(status)
+    status
 }
 
 fn plural(n: usize, what: &str) -> String {

@@ -1,0 +1,94 @@
+//! `fluxcamp check` as a user runs it: exit codes, human and JSON output.
+
+use fluxcamp::cli::check::{CheckArgs, Format, run_to};
+use std::path::PathBuf;
+
+fn root(rel: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(rel)
+}
+
+fn run(files: &[PathBuf], format: Format) -> (u8, String, String) {
+    let args = CheckArgs {
+        files: files.to_vec(),
+        format,
+        width: 80,
+    };
+    let (mut out, mut err) = (Vec::new(), Vec::new());
+    let status = run_to(&args, false, &mut out, &mut err);
+    (
+        status,
+        String::from_utf8(out).expect("utf-8"),
+        String::from_utf8(err).expect("utf-8"),
+    )
+}
+
+#[test]
+fn the_mascot_campaign_passes_with_its_warnings() {
+    let (status, out, err) = run(&[root("campaigns/mascot_2014.camp")], Format::Human);
+    assert_eq!(status, 0, "{err}");
+    assert!(out.is_empty());
+    assert!(err.contains("camp::phase::unchanged"), "{err}");
+    assert!(
+        err.ends_with("ok: 0 errors, 3 warnings, 4 notes\n"),
+        "{err}"
+    );
+}
+
+#[test]
+fn an_error_in_any_file_exits_1() {
+    let files = [
+        root("campaigns/mascot_2014.camp"),
+        root("tests/ui/position_axis_reused.camp"),
+    ];
+    let (status, _, err) = run(&files, Format::Human);
+    assert_eq!(status, 1);
+    assert!(
+        err.contains("position_axis_reused.camp: failed: 1 error, 0 warnings, 0 notes"),
+        "{err}"
+    );
+}
+
+#[test]
+fn an_unreadable_file_exits_2() {
+    let (status, _, err) = run(&[root("campaigns/does_not_exist.camp")], Format::Human);
+    assert_eq!(status, 2);
+    assert!(err.starts_with("error: cannot read"), "{err}");
+}
+
+#[test]
+fn json_gives_one_object_per_diagnostic_with_position_and_labels() {
+    let file = root("tests/ui/step_wrong_program.camp");
+    let (status, out, err) = run(std::slice::from_ref(&file), Format::Json);
+    assert_eq!(status, 1);
+    assert!(err.is_empty(), "{err}");
+    let lines: Vec<serde_json::Value> = out
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("json line"))
+        .collect();
+    assert_eq!(lines.len(), 1);
+    let d = &lines[0];
+    assert_eq!(d["code"], "camp::step::wrong_program");
+    assert_eq!(d["severity"], "error");
+    assert_eq!(d["file"], file.display().to_string());
+    assert_eq!(d["line"], 12);
+    assert_eq!(d["column"], 10);
+    assert_eq!(d["length"], "'14-01-10\\16-35-17.CCR'".len());
+    let text = std::fs::read_to_string(&file).expect("read");
+    let offset = d["offset"].as_u64().expect("offset") as usize;
+    assert!(text[offset..].starts_with("'14-01-10\\16-35-17.CCR'"));
+    assert_eq!(d["labels"].as_array().map(Vec::len), Some(2));
+    assert_eq!(d["labels"][1]["line"], 8);
+    assert!(d["help"].as_str().is_some_and(|h| h.contains("linearity")));
+}
+
+#[test]
+fn a_file_that_is_not_utf8_gets_a_diagnostic_not_a_crash() {
+    let dir = std::env::temp_dir().join(format!("fluxcamp-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let file = dir.join("latin1.camp");
+    std::fs::write(&file, b"campaign \"Universit\xe4t\" { source twin 't' }\n").expect("write");
+    let (status, _, err) = run(std::slice::from_ref(&file), Format::Human);
+    let _ = std::fs::remove_dir_all(&dir);
+    assert_eq!(status, 1);
+    assert!(err.contains("camp::syntax::not_utf8"), "{err}");
+}
