@@ -1,1 +1,5 @@
-fn main() {}
+//! The `fluxcamp` command.
+
+fn main() -> std::process::ExitCode {
+    fluxcamp::cli::main()
+}

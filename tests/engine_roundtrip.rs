@@ -273,3 +273,66 @@ fn without_the_settle_time_step_transients_bias_the_sensitivity() {
     let fit = calibrate_linear(&samples, &r_nom, &unsettled).unwrap();
     assert!((fit.decomposition.sigma - truth.sigma).amax() > 1e-4);
 }
+
+/// Φ by one Householder QR of the whole augmented design, the plain textbook solution the
+/// block-wise factorisation must agree with.
+fn phi_by_direct_qr(samples: &Samples, options: &LinearOptions) -> Matrix3<f64> {
+    let blocks = fluxcamp::engine::linear::field_blocks(samples, options.step_tolerance_nt);
+    let mut rows: Vec<usize> = Vec::new();
+    for b in blocks {
+        let t0 = samples.t_s[b.start];
+        rows.extend(b.filter(|&i| samples.t_s[i] >= t0 + options.settle_s));
+    }
+    let (t_first, t_last) = (samples.t_s[rows[0]], samples.t_s[*rows.last().unwrap()]);
+    let n_poly = options.trend_order + 1;
+    let n_params = 3 + n_poly;
+    let mut a = nalgebra::DMatrix::<f64>::zeros(rows.len(), n_params + 3);
+    for (row, &i) in rows.iter().enumerate() {
+        let tau = (samples.t_s[i] - 0.5 * (t_first + t_last)) / (0.5 * (t_last - t_first));
+        for axis in 0..3 {
+            a[(row, axis)] = samples.raw_ent[i][axis];
+            a[(row, n_params + axis)] = samples.field_nt[i][axis];
+        }
+        for k in 0..n_poly {
+            a[(row, 3 + k)] = tau.powi(k as i32);
+        }
+    }
+    let r = a.qr().unpack_r();
+    let x = r
+        .view((0, 0), (n_params, n_params))
+        .into_owned()
+        .solve_upper_triangular(&r.view((0, n_params), (n_params, 3)).into_owned())
+        .unwrap();
+    Matrix3::from_fn(|row, col| x[(col, row)])
+}
+
+#[test]
+fn block_wise_factorisation_agrees_with_one_direct_qr() {
+    let phi = mascot_like_phi();
+    let program = lin_program(24.0);
+    let mut samples = simulate(
+        &program,
+        &phi,
+        &Matrix3::identity(),
+        |t| quadratic_b_or(t, 1752.0),
+        21,
+    );
+    for trend_order in 0..=3 {
+        let options = LinearOptions {
+            trend_order,
+            ..LinearOptions::default()
+        };
+        let fit = calibrate_linear(&samples, &Matrix3::identity(), &options).unwrap();
+        let direct = phi_by_direct_qr(&samples, &options);
+        let diff = (fit.decomposition.phi - direct).amax();
+        assert!(diff < 1e-12, "order {trend_order}: {diff:e}");
+    }
+    // A field that wanders within the step tolerance takes the general path of every block.
+    for (i, f) in samples.field_nt.iter_mut().enumerate() {
+        *f += Vector3::repeat(0.1 * ((i % 7) as f64 / 7.0 - 0.5));
+    }
+    let options = LinearOptions::default();
+    let fit = calibrate_linear(&samples, &Matrix3::identity(), &options).unwrap();
+    let diff = (fit.decomposition.phi - phi_by_direct_qr(&samples, &options)).amax();
+    assert!(diff < 1e-12, "wandering field: {diff:e}");
+}

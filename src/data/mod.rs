@@ -1,1 +1,7 @@
 //! Measurement files and data sources.
+
+pub mod measurement;
+
+pub use measurement::{
+    Measurement, ReadError, read_measurement, read_measurement_file, write_measurement,
+};

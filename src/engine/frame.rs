@@ -232,9 +232,102 @@ impl fmt::Display for AxisMapping {
     }
 }
 
+/// Why a written axis mapping could not be read.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error(
+    "cannot read the axis mapping `{text}`: {reason}; write it as the report does, e.g. `X_m=-Z_c, Y_m=Y_c, Z_m=X_c`"
+)]
+pub struct MappingSyntaxError {
+    /// The text as given.
+    pub text: String,
+    /// What is wrong with it.
+    pub reason: String,
+}
+
+impl std::str::FromStr for AxisMapping {
+    type Err = MappingSyntaxError;
+
+    /// Reads the report's notation `X_m=-Z_c, Y_m=Y_c, Z_m=X_c` (commas or semicolons between
+    /// the three equations, spaces anywhere, sensor axes in any order, each exactly once).
+    /// Only the notation is checked here; [`AxisMapping::r_nom`] checks that it is a rotation.
+    fn from_str(text: &str) -> Result<Self, Self::Err> {
+        let fail = |reason: String| MappingSyntaxError {
+            text: text.to_string(),
+            reason,
+        };
+        let mut axes: [Option<SignedAxis>; 3] = [None; 3];
+        let equations: Vec<&str> = text
+            .split([',', ';'])
+            .map(str::trim)
+            .filter(|e| !e.is_empty())
+            .collect();
+        if equations.len() != 3 {
+            return Err(fail(format!(
+                "found {} equations, expected one for each of X_m, Y_m, Z_m",
+                equations.len()
+            )));
+        }
+        for equation in equations {
+            let (lhs, rhs) = equation
+                .split_once('=')
+                .ok_or_else(|| fail(format!("`{equation}` has no `=`")))?;
+            let sensor = match lhs.trim() {
+                "X_m" | "x_m" => SensorAxis::X,
+                "Y_m" | "y_m" => SensorAxis::Y,
+                "Z_m" | "z_m" => SensorAxis::Z,
+                other => {
+                    return Err(fail(format!(
+                        "`{other}` is not a sensor axis (X_m, Y_m, Z_m)"
+                    )));
+                }
+            };
+            let rhs = rhs.trim();
+            let (negative, name) = match rhs.strip_prefix('-') {
+                Some(rest) => (true, rest.trim()),
+                None => (false, rhs.strip_prefix('+').unwrap_or(rhs).trim()),
+            };
+            let axis = match name {
+                "X_c" | "x_c" => CoilAxis::X,
+                "Y_c" | "y_c" => CoilAxis::Y,
+                "Z_c" | "z_c" => CoilAxis::Z,
+                other => {
+                    return Err(fail(format!(
+                        "`{other}` is not a coil axis (X_c, Y_c, Z_c)"
+                    )));
+                }
+            };
+            let slot = &mut axes[sensor.index()];
+            if slot.is_some() {
+                return Err(fail(format!("{sensor} is given twice")));
+            }
+            *slot = Some(SignedAxis { negative, axis });
+        }
+        match axes {
+            [Some(x), Some(y), Some(z)] => Ok(AxisMapping::new(x, y, z)),
+            _ => Err(fail("every sensor axis needs one equation".into())),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn report_notation_parses() {
+        let m: AxisMapping = "X_m = -Z_c, Y_m = Y_c, Z_m = X_c".parse().unwrap();
+        assert_eq!(m.to_string(), "X_m=-Z_c, Y_m=Y_c, Z_m=X_c");
+        let m: AxisMapping = "Z_m=Z_c;X_m=X_c;Y_m=Y_c".parse().unwrap();
+        assert_eq!(m, AxisMapping::IDENTITY);
+        for bad in [
+            "X_m=X_c,Y_m=Y_c",
+            "X_m=X_c,X_m=Y_c,Z_m=Z_c",
+            "X_m=W_c,Y_m=Y_c,Z_m=Z_c",
+            "X_m X_c,Y_m=Y_c,Z_m=Z_c",
+        ] {
+            assert!(bad.parse::<AxisMapping>().is_err(), "{bad}");
+        }
+    }
 
     #[test]
     fn position_4_of_the_report_gives_its_printed_r_nom() {

@@ -1,3 +1,5 @@
 //! Number formats, text blocks and machine-readable results.
 
 pub mod format;
+pub mod results;
+pub mod text;

@@ -1,0 +1,234 @@
+//! `fluxcamp analyse linear|offset FILE`: numbers from one measurement file without writing a
+//! campaign.
+//!
+//! Exit status: 0 with a result, 1 when the data give no result (the engine says why), 2 on a
+//! usage error or a file that cannot be read or breaks the measurement-file format.
+
+use std::collections::BTreeMap;
+use std::io::Write;
+use std::path::PathBuf;
+
+use crate::data::read_measurement_file;
+use crate::engine::{
+    AxisMapping, LinearOptions, OffsetOptions, OffsetPair, SensorAxis, calibrate_linear,
+    calibrate_offset,
+};
+use crate::report::results::{LinearResult, OffsetResult};
+use crate::report::text::{linear_block, offset_block};
+
+/// Output format of `fluxcamp analyse`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum OutputFormat {
+    /// The block the report prints, for people.
+    Text,
+    /// One object shaped like an entry of the results schema, for programs.
+    Json,
+}
+
+/// Which analysis to run on one file.
+#[derive(Debug, Clone, clap::Subcommand)]
+pub enum AnalyseCommand {
+    /// Calibration on 3 linear axes: Φ, its decomposition and the offset trend (report 2.2.1).
+    Linear(LinearArgs),
+    /// Sensor offsets and coil residual field from normal/turned positions (report 2.2.2).
+    Offset(OffsetArgs),
+}
+
+/// Arguments of `fluxcamp analyse linear`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct LinearArgs {
+    /// Measurement file (CSV, docs/measurement-format.md).
+    #[arg(value_name = "FILE")]
+    pub file: PathBuf,
+    /// Axis mapping of the mounting position, as the report writes it.
+    #[arg(long, default_value = "X_m=X_c,Y_m=Y_c,Z_m=Z_c", value_parser = parse_mapping)]
+    pub mapping: AxisMapping,
+    /// Order of the polynomial offset trend, 0 to 3.
+    #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u8).range(0..=3))]
+    pub trend: u8,
+    /// Seconds dropped at the start of every field step.
+    #[arg(long, default_value_t = 2.0, value_parser = parse_seconds)]
+    pub settle: f64,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = OutputFormat::Text)]
+    pub format: OutputFormat,
+}
+
+/// Arguments of `fluxcamp analyse offset`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct OffsetArgs {
+    /// Measurement file with a `position` column.
+    #[arg(value_name = "FILE")]
+    pub file: PathBuf,
+    /// Normal/turned positions of one sensor axis, e.g. `x=1/2`; one for each of x, y, z.
+    #[arg(long = "pair", value_name = "AXIS=NORMAL/TURNED", required = true, value_parser = parse_pair)]
+    pub pairs: Vec<(SensorAxis, OffsetPair)>,
+    /// Axis mapping of a position, e.g. `4=X_m=-Z_c,Y_m=Y_c,Z_m=X_c`; where both positions of
+    /// a pair are given, the axis must flip between them.
+    #[arg(long = "position", value_name = "ID=MAPPING", value_parser = parse_position)]
+    pub positions: Vec<(i64, AxisMapping)>,
+    /// Seconds dropped after every change of position.
+    #[arg(long, default_value_t = OffsetOptions::default().settle_s, value_parser = parse_seconds)]
+    pub settle: f64,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = OutputFormat::Text)]
+    pub format: OutputFormat,
+}
+
+fn parse_mapping(text: &str) -> Result<AxisMapping, String> {
+    let mapping: AxisMapping = text.parse().map_err(|e| format!("{e}"))?;
+    mapping.r_nom().map_err(|e| e.to_string())?;
+    Ok(mapping)
+}
+
+fn parse_seconds(text: &str) -> Result<f64, String> {
+    match text.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
+        _ => Err(format!("`{text}` is not a non-negative number of seconds")),
+    }
+}
+
+fn parse_pair(text: &str) -> Result<(SensorAxis, OffsetPair), String> {
+    let usage = || format!("`{text}` is not a pair; write AXIS=NORMAL/TURNED, e.g. x=1/2");
+    let (axis, positions) = text.split_once('=').ok_or_else(usage)?;
+    let axis = match axis.trim() {
+        "x" | "X" | "X_m" => SensorAxis::X,
+        "y" | "Y" | "Y_m" => SensorAxis::Y,
+        "z" | "Z" | "Z_m" => SensorAxis::Z,
+        _ => return Err(usage()),
+    };
+    let (normal, turned) = positions.split_once('/').ok_or_else(usage)?;
+    let normal = normal.trim().parse().map_err(|_| usage())?;
+    let turned = turned.trim().parse().map_err(|_| usage())?;
+    Ok((axis, OffsetPair { normal, turned }))
+}
+
+fn parse_position(text: &str) -> Result<(i64, AxisMapping), String> {
+    let (id, mapping) = text
+        .split_once('=')
+        .ok_or_else(|| format!("`{text}` is not ID=MAPPING, e.g. 2=X_m=-X_c,Y_m=-Y_c,Z_m=Z_c"))?;
+    let id = id
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{id}` is not a position number"))?;
+    Ok((id, parse_mapping(mapping)?))
+}
+
+/// Runs one `fluxcamp analyse` command, writing its result to `out` and problems to `err`;
+/// returns the exit status.
+pub fn run_to(command: &AnalyseCommand, out: &mut dyn Write, err: &mut dyn Write) -> u8 {
+    match command {
+        AnalyseCommand::Linear(args) => run_linear(args, out, err),
+        AnalyseCommand::Offset(args) => run_offset(args, out, err),
+    }
+}
+
+fn file_label(path: &std::path::Path) -> String {
+    path.display().to_string()
+}
+
+fn run_linear(args: &LinearArgs, out: &mut dyn Write, err: &mut dyn Write) -> u8 {
+    let measurement = match read_measurement_file(&args.file) {
+        Ok(m) => m,
+        Err(e) => {
+            let _ = writeln!(err, "error: {e}");
+            return 2;
+        }
+    };
+    // The mapping was checked when the argument was parsed.
+    let Ok(r_nom) = args.mapping.r_nom() else {
+        return 2;
+    };
+    let options = LinearOptions {
+        trend_order: usize::from(args.trend),
+        settle_s: args.settle,
+        ..LinearOptions::default()
+    };
+    let fit = match calibrate_linear(&measurement.samples, &r_nom, &options) {
+        Ok(fit) => fit,
+        Err(e) => {
+            let _ = writeln!(err, "error: {}: {e}", file_label(&args.file));
+            return 1;
+        }
+    };
+    let label = file_label(&args.file);
+    let written = match args.format {
+        OutputFormat::Text => writeln!(out, "Linear calibration of {label} ({})", args.mapping)
+            .and_then(|_| writeln!(out))
+            .and_then(|_| write!(out, "{}", linear_block(&fit))),
+        OutputFormat::Json => {
+            let entry = LinearResult::new(&label, &label, None, &fit);
+            write_json(out, &entry)
+        }
+    };
+    written_status(written, err)
+}
+
+fn run_offset(args: &OffsetArgs, out: &mut dyn Write, err: &mut dyn Write) -> u8 {
+    let mut pairs: [Option<OffsetPair>; 3] = [None; 3];
+    for (axis, pair) in &args.pairs {
+        if pairs[axis.index()].replace(*pair).is_some() {
+            let _ = writeln!(
+                err,
+                "error: --pair for axis {} is given twice",
+                axis.letter()
+            );
+            return 2;
+        }
+    }
+    let [Some(x), Some(y), Some(z)] = pairs else {
+        let missing: Vec<String> = SensorAxis::ALL
+            .iter()
+            .filter(|a| pairs[a.index()].is_none())
+            .map(|a| a.letter().to_string())
+            .collect();
+        let _ = writeln!(
+            err,
+            "error: no --pair for axis {}: give one normal/turned pair per axis, e.g. --pair x=1/2 --pair y=1/2 --pair z=3/4",
+            missing.join(", ")
+        );
+        return 2;
+    };
+    let mappings: BTreeMap<i64, AxisMapping> = args.positions.iter().copied().collect();
+    let measurement = match read_measurement_file(&args.file) {
+        Ok(m) => m,
+        Err(e) => {
+            let _ = writeln!(err, "error: {e}");
+            return 2;
+        }
+    };
+    let options = OffsetOptions {
+        settle_s: args.settle,
+    };
+    let fit = match calibrate_offset(&measurement.samples, &[x, y, z], &mappings, &options) {
+        Ok(fit) => fit,
+        Err(e) => {
+            let _ = writeln!(err, "error: {}: {e}", file_label(&args.file));
+            return 1;
+        }
+    };
+    let label = file_label(&args.file);
+    let written = match args.format {
+        OutputFormat::Text => writeln!(out, "Offset calculation of {label}")
+            .and_then(|_| writeln!(out))
+            .and_then(|_| write!(out, "{}", offset_block(&fit))),
+        OutputFormat::Json => write_json(out, &OffsetResult::new(&label, &label, &fit)),
+    };
+    written_status(written, err)
+}
+
+fn write_json(out: &mut dyn Write, value: &impl serde::Serialize) -> std::io::Result<()> {
+    serde_json::to_writer_pretty(&mut *out, value).map_err(std::io::Error::other)?;
+    writeln!(out)
+}
+
+fn written_status(written: std::io::Result<()>, err: &mut dyn Write) -> u8 {
+    match written {
+        Ok(()) => 0,
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => 0,
+        Err(e) => {
+            let _ = writeln!(err, "error: cannot write the result: {e}");
+            2
+        }
+    }
+}

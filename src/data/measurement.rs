@@ -1,0 +1,476 @@
+//! Measurement files, version 1 (`docs/measurement-format.md`): one CSV file per recorded
+//! measurement, columns matched by name, leading `#` comment lines with optional
+//! `# key: value` metadata.
+
+use nalgebra::Vector3;
+use std::fmt;
+use std::fs::File;
+use std::io::{BufRead, BufReader, Read, Write};
+use std::path::Path;
+
+use crate::engine::Samples;
+
+/// Columns every measurement file has.
+pub const REQUIRED_COLUMNS: [&str; 9] = [
+    "t", "fld_x", "fld_y", "fld_z", "raw_x", "raw_y", "raw_z", "t_sensor", "t_coil",
+];
+
+/// Columns a file may have; analyses that need them say so.
+pub const OPTIONAL_COLUMNS: [&str; 2] = ["position", "freq_hz"];
+
+/// One measurement file as read: its metadata and its samples.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Measurement {
+    /// `# key: value` comment lines, in file order.
+    pub metadata: Vec<(String, String)>,
+    /// The samples.
+    pub samples: Samples,
+    /// Names of the columns the reader did not use, kept so tools can show them.
+    pub ignored_columns: Vec<String>,
+}
+
+/// Where in a file a problem is: 1-based line and column (field number and name).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct FileLocation {
+    /// File name as given to the reader.
+    pub file: String,
+    /// 1-based line number, counting comment lines.
+    pub line: u64,
+    /// 1-based field number and the column's name, where one field is at fault.
+    pub column: Option<(usize, String)>,
+}
+
+impl fmt::Display for FileLocation {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}:{}", self.file, self.line)?;
+        if let Some((number, name)) = &self.column {
+            write!(f, ":{number} (column `{name}`)")?;
+        }
+        Ok(())
+    }
+}
+
+/// A measurement file that breaks the format's rules, or could not be read.
+#[derive(Debug, thiserror::Error)]
+pub enum ReadError {
+    /// The file could not be opened or read.
+    #[error("{file}: {source}")]
+    Io {
+        /// File name as given.
+        file: String,
+        /// The operating system's reason.
+        source: std::io::Error,
+    },
+    /// A rule of the format is broken at a known place.
+    #[error("{location}: {message}")]
+    Format {
+        /// Where.
+        location: FileLocation,
+        /// What is wrong and what to do.
+        message: String,
+    },
+}
+
+impl ReadError {
+    fn at(
+        file: &str,
+        line: u64,
+        column: Option<(usize, &str)>,
+        message: impl Into<String>,
+    ) -> Self {
+        ReadError::Format {
+            location: FileLocation {
+                file: file.to_string(),
+                line,
+                column: column.map(|(n, name)| (n, name.to_string())),
+            },
+            message: message.into(),
+        }
+    }
+
+    /// The place in the file, for format errors.
+    pub fn location(&self) -> Option<&FileLocation> {
+        match self {
+            ReadError::Format { location, .. } => Some(location),
+            ReadError::Io { .. } => None,
+        }
+    }
+}
+
+/// Reads the measurement file at `path`.
+pub fn read_measurement_file(path: &Path) -> Result<Measurement, ReadError> {
+    let name = path.display().to_string();
+    let file = File::open(path).map_err(|source| ReadError::Io {
+        file: name.clone(),
+        source,
+    })?;
+    read_measurement(file, &name)
+}
+
+/// Reads one measurement from `input`, a stream in the measurement-file format; `name` is
+/// used in error messages.
+pub fn read_measurement(input: impl Read, name: &str) -> Result<Measurement, ReadError> {
+    let io = |source| ReadError::Io {
+        file: name.to_string(),
+        source,
+    };
+    let mut reader = BufReader::new(input);
+    let mut metadata = Vec::new();
+    let mut comment_lines = 0u64;
+    // Leading comment lines, read line by line without touching the header.
+    loop {
+        let starts_with_hash = reader.fill_buf().map_err(io)?.first() == Some(&b'#');
+        if !starts_with_hash {
+            break;
+        }
+        let mut line = String::new();
+        reader.read_line(&mut line).map_err(io)?;
+        comment_lines += 1;
+        let text = line.trim_start_matches('#').trim();
+        if let Some((key, value)) = text.split_once(':') {
+            let key = key.trim();
+            if !key.is_empty() && !key.contains(char::is_whitespace) {
+                metadata.push((key.to_string(), value.trim().to_string()));
+            }
+        }
+    }
+
+    let mut csv = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .trim(csv::Trim::All)
+        .from_reader(reader);
+    let header_line = comment_lines + 1;
+    let headers = csv
+        .headers()
+        .map_err(|e| csv_error(name, comment_lines, e))?
+        .clone();
+    if headers.is_empty() || headers.iter().all(str::is_empty) {
+        return Err(ReadError::at(
+            name,
+            header_line,
+            None,
+            "the file has no header row: the first line after the comments must name the columns",
+        ));
+    }
+    let find = |column: &str| -> Result<Option<usize>, ReadError> {
+        let mut found = headers.iter().enumerate().filter(|(_, h)| *h == column);
+        let first = found.next().map(|(i, _)| i);
+        if let Some((second, _)) = found.next() {
+            return Err(ReadError::at(
+                name,
+                header_line,
+                Some((second + 1, column)),
+                format!(
+                    "column `{column}` appears twice (fields {} and {}): keep one",
+                    first.unwrap_or(0) + 1,
+                    second + 1
+                ),
+            ));
+        }
+        Ok(first)
+    };
+    let mut required = [0usize; 9];
+    for (slot, column) in required.iter_mut().zip(REQUIRED_COLUMNS) {
+        *slot = find(column)?.ok_or_else(|| {
+            ReadError::at(
+                name,
+                header_line,
+                None,
+                format!(
+                    "required column `{column}` is missing; a measurement file has the columns {}",
+                    REQUIRED_COLUMNS.join(", ")
+                ),
+            )
+        })?;
+    }
+    let position_index = find("position")?;
+    let freq_index = find("freq_hz")?;
+    let ignored_columns = headers
+        .iter()
+        .filter(|h| !REQUIRED_COLUMNS.contains(h) && !OPTIONAL_COLUMNS.contains(h))
+        .map(str::to_string)
+        .collect();
+
+    let mut samples = Samples {
+        position: position_index.map(|_| Vec::new()),
+        freq_hz: freq_index.map(|_| Vec::new()),
+        ..Samples::default()
+    };
+    let mut record = csv::StringRecord::new();
+    let mut previous_t = f64::NEG_INFINITY;
+    loop {
+        match csv.read_record(&mut record) {
+            Ok(true) => {}
+            Ok(false) => break,
+            Err(e) => return Err(csv_error(name, comment_lines, e)),
+        }
+        let line = comment_lines + record.position().map_or(0, |p| p.line());
+        let number = |index: usize| -> Result<f64, ReadError> {
+            let text = record.get(index).unwrap_or("");
+            let column = Some((index + 1, &headers[index]));
+            let value: f64 = text.parse().map_err(|_| {
+                let shown = if text.is_empty() {
+                    "an empty field".to_string()
+                } else {
+                    format!("`{text}`")
+                };
+                ReadError::at(name, line, column, format!("{shown} is not a number"))
+            })?;
+            if value.is_finite() {
+                Ok(value)
+            } else {
+                Err(ReadError::at(
+                    name,
+                    line,
+                    column,
+                    format!("`{text}` is not a finite number"),
+                ))
+            }
+        };
+        let [t, fx, fy, fz, rx, ry, rz, ts, tc] = required.map(|index| number(index));
+        let t = t?;
+        if t <= previous_t {
+            return Err(ReadError::at(
+                name,
+                line,
+                Some((required[0] + 1, "t")),
+                format!("time {t} s does not increase (the previous sample is at {previous_t} s)"),
+            ));
+        }
+        previous_t = t;
+        samples.t_s.push(t);
+        samples.field_nt.push(Vector3::new(fx?, fy?, fz?));
+        samples.raw_ent.push(Vector3::new(rx?, ry?, rz?));
+        samples.t_sensor_c.push(ts?);
+        samples.t_coil_c.push(tc?);
+        if let (Some(index), Some(column)) = (position_index, samples.position.as_mut()) {
+            let text = record.get(index).unwrap_or("");
+            let id: i64 = text.parse().map_err(|_| {
+                ReadError::at(
+                    name,
+                    line,
+                    Some((index + 1, "position")),
+                    format!("`{text}` is not a whole position number"),
+                )
+            })?;
+            column.push(id);
+        }
+        if let (Some(index), Some(column)) = (freq_index, samples.freq_hz.as_mut()) {
+            column.push(number(index)?);
+        }
+    }
+    if samples.is_empty() {
+        return Err(ReadError::at(
+            name,
+            header_line,
+            None,
+            "the file has a header but no samples",
+        ));
+    }
+    Ok(Measurement {
+        metadata,
+        samples,
+        ignored_columns,
+    })
+}
+
+fn csv_error(name: &str, comment_lines: u64, error: csv::Error) -> ReadError {
+    let line = error
+        .position()
+        .map_or(comment_lines + 1, |p| comment_lines + p.line());
+    match error.kind() {
+        csv::ErrorKind::UnequalLengths {
+            expected_len, len, ..
+        } => ReadError::at(
+            name,
+            line,
+            None,
+            format!(
+                "this line has {len} fields but the header names {expected_len} columns{}",
+                if len < expected_len {
+                    ": is the file truncated?"
+                } else {
+                    ""
+                }
+            ),
+        ),
+        csv::ErrorKind::Utf8 { .. } => {
+            ReadError::at(name, line, None, "the line is not valid UTF-8")
+        }
+        csv::ErrorKind::Io(e) => ReadError::Io {
+            file: name.to_string(),
+            source: std::io::Error::new(e.kind(), e.to_string()),
+        },
+        _ => ReadError::at(name, line, None, error.to_string()),
+    }
+}
+
+/// Writes `measurement` in the measurement-file format. Numbers are written in their shortest
+/// form that reads back to the same bits, so a write and a read give identical samples.
+pub fn write_measurement(
+    measurement: &Measurement,
+    output: impl Write,
+) -> Result<(), std::io::Error> {
+    let mut output = output;
+    for (key, value) in &measurement.metadata {
+        writeln!(output, "# {key}: {value}")?;
+    }
+    let samples = &measurement.samples;
+    let mut header: Vec<&str> = REQUIRED_COLUMNS.to_vec();
+    if samples.position.is_some() {
+        header.push("position");
+    }
+    if samples.freq_hz.is_some() {
+        header.push("freq_hz");
+    }
+    let mut csv = csv::Writer::from_writer(output);
+    csv.write_record(&header)?;
+    let mut row: Vec<String> = Vec::with_capacity(header.len());
+    for i in 0..samples.len() {
+        row.clear();
+        row.push(samples.t_s[i].to_string());
+        row.extend(samples.field_nt[i].iter().map(f64::to_string));
+        row.extend(samples.raw_ent[i].iter().map(f64::to_string));
+        row.push(samples.t_sensor_c[i].to_string());
+        row.push(samples.t_coil_c[i].to_string());
+        if let Some(p) = &samples.position {
+            row.push(p[i].to_string());
+        }
+        if let Some(f) = &samples.freq_hz {
+            row.push(f[i].to_string());
+        }
+        csv.write_record(&row)?;
+    }
+    csv.flush()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const EXAMPLE: &str = "# recorder: MRode CDRS\n# program: LIN11000XYZ.MAG\n\
+t,fld_x,fld_y,fld_z,raw_x,raw_y,raw_z,t_sensor,t_coil,position,freq_hz\n\
+0.0,0.0,0.0,0.0,21.112,11.402,-4.871,16.61,18.02,1,0\n\
+0.1,0.0,0.0,0.0,21.058,11.371,-4.833,16.61,18.02,1,0\n";
+
+    fn read(text: &str) -> Result<Measurement, ReadError> {
+        read_measurement(text.as_bytes(), "test.csv")
+    }
+
+    fn location(text: &str) -> (u64, Option<usize>, String) {
+        let err = read(text).unwrap_err();
+        let loc = err.location().expect("a format error").clone();
+        (loc.line, loc.column.map(|c| c.0), err.to_string())
+    }
+
+    #[test]
+    fn the_example_of_the_format_reads() {
+        let m = read(EXAMPLE).unwrap();
+        assert_eq!(
+            m.metadata[0],
+            ("recorder".to_string(), "MRode CDRS".to_string())
+        );
+        assert_eq!(m.samples.len(), 2);
+        assert_eq!(m.samples.raw_ent[1], Vector3::new(21.058, 11.371, -4.833));
+        assert_eq!(m.samples.position, Some(vec![1, 1]));
+    }
+
+    #[test]
+    fn columns_match_by_name_in_any_order_and_unknown_ones_are_kept() {
+        let text =
+            "raw_z,t,extra,fld_x,fld_y,fld_z,raw_x,raw_y,t_sensor,t_coil\n1,0,9,2,3,4,5,6,7,8\n";
+        let m = read(text).unwrap();
+        assert_eq!(m.samples.raw_ent[0], Vector3::new(5.0, 6.0, 1.0));
+        assert_eq!(m.ignored_columns, vec!["extra".to_string()]);
+        assert!(m.samples.position.is_none());
+    }
+
+    #[test]
+    fn write_then_read_gives_identical_samples() {
+        let mut m = read(EXAMPLE).unwrap();
+        m.samples.raw_ent[0].x = 0.1 + 0.2; // not exactly representable in decimal
+        m.samples.t_s[1] = 1.0 / 3.0;
+        let mut bytes = Vec::new();
+        write_measurement(&m, &mut bytes).unwrap();
+        let back = read_measurement(bytes.as_slice(), "x").unwrap();
+        assert_eq!(back, m);
+    }
+
+    #[test]
+    fn a_missing_column_is_named() {
+        let (line, _, msg) =
+            location("# c\nt,fld_x,fld_y,raw_x,raw_y,raw_z,t_sensor,t_coil\n0,0,0,0,0,0,0,0\n");
+        assert_eq!(line, 2);
+        assert!(msg.contains("required column `fld_z` is missing"), "{msg}");
+    }
+
+    #[test]
+    fn a_duplicated_column_is_an_error() {
+        let (line, column, msg) =
+            location("t,fld_x,fld_y,fld_z,raw_x,raw_y,raw_z,t_sensor,t_coil,raw_x\n");
+        assert_eq!((line, column), (1, Some(10)));
+        assert!(msg.contains("appears twice"), "{msg}");
+    }
+
+    #[test]
+    fn a_field_that_is_not_a_number_is_located() {
+        let text = "t,fld_x,fld_y,fld_z,raw_x,raw_y,raw_z,t_sensor,t_coil\n0,0,0,0,0,0,0,0,0\n0.1,0,0,0,1.0,abc,0,0,0\n";
+        let (line, column, msg) = location(text);
+        assert_eq!((line, column), (3, Some(6)));
+        assert!(
+            msg.contains("test.csv:3:6 (column `raw_y`): `abc` is not a number"),
+            "{msg}"
+        );
+    }
+
+    #[test]
+    fn nan_inf_and_empty_fields_are_errors() {
+        for (field, what) in [
+            ("NaN", "not a finite"),
+            ("inf", "not a finite"),
+            ("", "empty field"),
+        ] {
+            let text = format!(
+                "t,fld_x,fld_y,fld_z,raw_x,raw_y,raw_z,t_sensor,t_coil\n0,0,0,0,0,0,0,{field},0\n"
+            );
+            let (line, column, msg) = location(&text);
+            assert_eq!((line, column), (2, Some(8)), "{field}");
+            assert!(msg.contains(what), "{msg}");
+        }
+    }
+
+    #[test]
+    fn time_must_increase() {
+        let text = "t,fld_x,fld_y,fld_z,raw_x,raw_y,raw_z,t_sensor,t_coil\n0,0,0,0,0,0,0,0,0\n0,0,0,0,0,0,0,0,0\n";
+        let (line, column, msg) = location(text);
+        assert_eq!((line, column), (3, Some(1)));
+        assert!(msg.contains("does not increase"), "{msg}");
+    }
+
+    #[test]
+    fn a_position_must_be_a_whole_number() {
+        let text = "t,fld_x,fld_y,fld_z,raw_x,raw_y,raw_z,t_sensor,t_coil,position\n0,0,0,0,0,0,0,0,0,1.5\n";
+        let (line, column, _) = location(text);
+        assert_eq!((line, column), (2, Some(10)));
+    }
+
+    #[test]
+    fn an_empty_file_is_an_error() {
+        let (line, _, msg) = location("");
+        assert_eq!(line, 1);
+        assert!(msg.contains("no header"), "{msg}");
+        let (line, _, msg) =
+            location("# only a comment\nt,fld_x,fld_y,fld_z,raw_x,raw_y,raw_z,t_sensor,t_coil\n");
+        assert_eq!(line, 2);
+        assert!(msg.contains("no samples"), "{msg}");
+    }
+
+    #[test]
+    fn a_truncated_last_line_is_an_error() {
+        let text =
+            "t,fld_x,fld_y,fld_z,raw_x,raw_y,raw_z,t_sensor,t_coil\n0,0,0,0,0,0,0,0,0\n0.1,0,0,0,1";
+        let (line, _, msg) = location(text);
+        assert_eq!(line, 3);
+        assert!(msg.contains("truncated"), "{msg}");
+    }
+}
