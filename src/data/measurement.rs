@@ -227,7 +227,7 @@ pub fn read_measurement(input: impl Read, name: &str) -> Result<Measurement, Rea
                 ))
             }
         };
-        let [t, fx, fy, fz, rx, ry, rz, ts, tc] = required.map(|index| number(index));
+        let [t, fx, fy, fz, rx, ry, rz, ts, tc] = required.map(&number);
         let t = t?;
         if t <= previous_t {
             return Err(ReadError::at(

@@ -159,10 +159,11 @@ pub fn calibrate_linear(
     }
 
     let blocks = field_blocks(samples, options.step_tolerance_nt);
-    let used: Vec<_> = blocks
+    let used: Vec<UsedBlock> = blocks
         .iter()
         .map(|b| settled(&samples.t_s, b.clone(), options.settle_s))
         .filter(|b| !b.is_empty())
+        .map(|range| UsedBlock::new(samples, range))
         .collect();
     if used.is_empty() {
         let longest_s = blocks
@@ -174,7 +175,7 @@ pub fn calibrate_linear(
             longest_s,
         });
     }
-    let n_used: usize = used.iter().map(|b| b.len()).sum();
+    let n_used: usize = used.iter().map(|b| b.range.len()).sum();
     if n_used < n_params + 1 {
         return Err(EngineError::TooFewSamples {
             analysis: "linear calibration after dropping the settle time",
@@ -185,8 +186,8 @@ pub fn calibrate_linear(
 
     check_excitation(samples, &used)?;
 
-    let t_first = samples.t_s[used[0].start];
-    let t_last = samples.t_s[used[used.len() - 1].end - 1];
+    let t_first = samples.t_s[used[0].range.start];
+    let t_last = samples.t_s[used[used.len() - 1].range.end - 1];
     let time_centre_s = 0.5 * (t_first + t_last);
     let time_half_span_s = 0.5 * (t_last - t_first);
     if time_half_span_s <= 0.0 {
@@ -236,9 +237,11 @@ pub fn calibrate_linear(
     let mut res_max = Vector3::repeat(f64::NEG_INFINITY);
     let mut res_min = Vector3::repeat(f64::INFINITY);
     for block in &used {
-        for i in block.clone() {
+        let constant_bc = block.constant_field.map(|f| r_nom * f);
+        for i in block.range.clone() {
             let trend = polynomial(&trend_d, time.scaled(samples.t_s[i]));
-            let e = r_nom * samples.field_nt[i] - phi * samples.raw_ent[i] - trend;
+            let bc = constant_bc.unwrap_or_else(|| r_nom * samples.field_nt[i]);
+            let e = bc - phi * samples.raw_ent[i] - trend;
             residual.push(&e);
             res_max = res_max.sup(&e);
             res_min = res_min.inf(&e);
@@ -325,24 +328,35 @@ fn scaled_condition_number(r: &DMatrix<f64>) -> f64 {
 
 /// Checks that the applied field varied in every direction of coil space, naming the coil
 /// axis (or direction) that was never excited.
-fn check_excitation(samples: &Samples, used: &[Range<usize>]) -> Result<(), EngineError> {
+fn check_excitation(samples: &Samples, used: &[UsedBlock]) -> Result<(), EngineError> {
+    // Scatter of the field about the first used sample (shifted sums), a constant block at
+    // once.
+    let shift = samples.field_nt[used[0].range.start];
     let mut n = 0.0;
-    let mut mean = Vector3::zeros();
+    let mut sum = Vector3::zeros();
+    let mut sum_outer = Matrix3::zeros();
     for block in used {
-        for f in &samples.field_nt[block.clone()] {
-            n += 1.0;
-            mean += f;
+        match block.constant_field {
+            Some(f) => {
+                let count = block.range.len() as f64;
+                let d = f - shift;
+                n += count;
+                sum += d * count;
+                sum_outer += d * d.transpose() * count;
+            }
+            None => {
+                for f in &samples.field_nt[block.range.clone()] {
+                    let d = f - shift;
+                    n += 1.0;
+                    sum += d;
+                    sum_outer += d * d.transpose();
+                }
+            }
         }
     }
-    mean /= n;
-    let mut scatter = Matrix3::zeros();
-    for block in used {
-        for f in &samples.field_nt[block.clone()] {
-            let d = f - mean;
-            scatter += d * d.transpose();
-        }
-    }
-    let eigen = SymmetricEigen::new(scatter / n);
+    let mean = sum / n;
+    let scatter = sum_outer / n - mean * mean.transpose();
+    let eigen = SymmetricEigen::new(scatter);
     let (weakest, weakest_variance) = eigen
         .eigenvalues
         .iter()
@@ -446,6 +460,27 @@ fn polynomial(coefficients: &[Vector3<f64>], tau: f64) -> Vector3<f64> {
     sum
 }
 
+/// The settled part of a block of constant field.
+struct UsedBlock {
+    range: Range<usize>,
+    /// The field, where every sample carries exactly the same value (the usual case: the
+    /// facility records the set value of each step).
+    constant_field: Option<Vector3<f64>>,
+}
+
+impl UsedBlock {
+    fn new(samples: &Samples, range: Range<usize>) -> Self {
+        let first = samples.field_nt[range.start];
+        let exact = samples.field_nt[range.clone()]
+            .iter()
+            .fold(true, |ok, f| ok & (*f == first));
+        UsedBlock {
+            range,
+            constant_field: exact.then_some(first),
+        }
+    }
+}
+
 /// One block's share of the least-squares problem: a square matrix `Z` with `ZᵀZ = AᵀA` for
 /// the block's rows `A` of the augmented design, and the scatter of its raw data.
 struct BlockFactor {
@@ -483,7 +518,7 @@ struct LocalSums {
 fn block_qr(
     samples: &Samples,
     r_nom: &Matrix3<f64>,
-    used: &[Range<usize>],
+    used: &[UsedBlock],
     time: &TimeScale,
     n_poly: usize,
 ) -> (DMatrix<f64>, Vec<Vector3<f64>>) {
@@ -493,16 +528,10 @@ fn block_qr(
     let mut n_stacked = 0;
     let mut raw_std = Vec::with_capacity(used.len());
     for block in used {
-        let first_field = samples.field_nt[block.start];
-        let constant = samples.field_nt[block.clone()]
-            .iter()
-            .all(|f| *f == first_field);
-        let factor = if constant {
-            local_factor(samples, block, time, n_poly, &(r_nom * first_field))
-        } else {
-            None
-        }
-        .unwrap_or_else(|| householder_factor(samples, r_nom, block, time, n_poly));
+        let factor = block
+            .constant_field
+            .and_then(|f| local_factor(samples, &block.range, time, n_poly, &(r_nom * f)))
+            .unwrap_or_else(|| householder_factor(samples, r_nom, &block.range, time, n_poly));
         for row in factor.z.row_iter() {
             stacked_rows.extend(row.iter());
         }

@@ -105,19 +105,16 @@ impl Samples {
     }
 }
 
-/// Whether every value is finite: `x · 0` is 0 for a finite `x` and NaN otherwise, so one
-/// branch-free sum (which vectorises) tells.
+/// Whether every value is finite, without short-circuiting so the loop vectorises.
 fn all_finite(values: &[f64]) -> bool {
-    values.iter().map(|v| v * 0.0).sum::<f64>() == 0.0
+    values.iter().fold(true, |ok, v| ok & v.is_finite())
 }
 
 /// [`all_finite`] for vectors.
 fn all_finite_3(values: &[Vector3<f64>]) -> bool {
-    values
-        .iter()
-        .map(|v| v.x * 0.0 + v.y * 0.0 + v.z * 0.0)
-        .sum::<f64>()
-        == 0.0
+    values.iter().fold(true, |ok, v| {
+        ok & v.x.is_finite() & v.y.is_finite() & v.z.is_finite()
+    })
 }
 
 /// Arithmetic mean (0 for an empty slice).
