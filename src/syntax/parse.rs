@@ -54,10 +54,50 @@ fn statement(p: Pair<'_, Rule>) -> Statement {
                     span: bspan,
                 });
             }
-            _ => atoms.push(atom(inner)),
+            _ => push_atom(&mut atoms, inner),
         }
     }
     Statement { atoms, block, span }
+}
+
+/// Appends the atom of `p`; a `= -Z_c` or `/b` tail is joined to the word before it.
+fn push_atom(atoms: &mut Vec<Atom>, p: Pair<'_, Rule>) {
+    match p.as_rule() {
+        Rule::eq_rhs | Rule::word_pair => {
+            let tail_span = span_of(&p);
+            let rule = p.as_rule();
+            let Some(inner) = p.into_inner().next() else {
+                return;
+            };
+            let Some(Atom {
+                kind: AtomKind::Word(lhs),
+                span: lspan,
+            }) = atoms.pop()
+            else {
+                return;
+            };
+            let span = lspan.to(tail_span);
+            let rspan = span_of(&inner);
+            let text = inner.as_str();
+            let kind = if rule == Rule::eq_rhs {
+                let (negative, name) = match text.chars().next() {
+                    Some('-') => (true, &text[1..]),
+                    Some('+') => (false, &text[1..]),
+                    Some('±') => (false, &text['±'.len_utf8()..]),
+                    _ => (false, text),
+                };
+                AtomKind::Equation {
+                    lhs: (lhs, lspan),
+                    negative,
+                    rhs: (name.to_owned(), rspan),
+                }
+            } else {
+                AtomKind::Pair((lhs, lspan), (text.to_owned(), rspan))
+            };
+            atoms.push(Atom { kind, span });
+        }
+        _ => atoms.push(atom(p)),
+    }
 }
 
 fn number(p: &Pair<'_, Rule>) -> Number {
@@ -91,21 +131,26 @@ fn atom(p: Pair<'_, Rule>) -> Atom {
             let body = p.as_str();
             AtomKind::Path(body[1..body.len() - 1].to_owned())
         }
-        Rule::number => AtomKind::Number(number(&p)),
         Rule::quantity => {
             let mut inner = p.into_inner();
-            let (n, u) = match (inner.next(), inner.next()) {
-                (Some(n), Some(u)) => (n, u),
-                _ => {
-                    return Atom {
-                        kind: AtomKind::List(Vec::new()),
-                        span,
-                    };
-                }
+            let Some(n) = inner.next() else {
+                return Atom {
+                    kind: AtomKind::List(Vec::new()),
+                    span,
+                };
             };
-            let unit_span = span_of(&u);
-            let unit = Unit::from_symbol(u.as_str()).unwrap_or(Unit::NanoTesla);
-            AtomKind::Quantity(number(&n), unit, unit_span)
+            let value = number(&n);
+            match inner.next() {
+                None => AtomKind::Number(value),
+                Some(u) if u.as_rule() == Rule::unit => {
+                    let unit = Unit::from_symbol(u.as_str()).unwrap_or(Unit::NanoTesla);
+                    AtomKind::Quantity(value, unit, span_of(&u))
+                }
+                Some(side) => AtomKind::Pair(
+                    (n.as_str().to_owned(), span_of(&n)),
+                    (side.as_str().to_owned(), span_of(&side)),
+                ),
+            }
         }
         Rule::date => {
             let s = p.as_str();
@@ -124,40 +169,13 @@ fn atom(p: Pair<'_, Rule>) -> Atom {
                 second: next(),
             })
         }
-        Rule::equation => {
-            let mut inner = p.into_inner();
-            let lhs = inner.next();
-            let rhs = inner.next();
-            match (lhs, rhs) {
-                (Some(l), Some(r)) => {
-                    let rspan = span_of(&r);
-                    let text = r.as_str();
-                    let (negative, name) = match text.chars().next() {
-                        Some('-') => (true, &text[1..]),
-                        Some('+') => (false, &text[1..]),
-                        Some('±') => (false, &text['±'.len_utf8()..]),
-                        _ => (false, text),
-                    };
-                    AtomKind::Equation {
-                        lhs: (l.as_str().to_owned(), span_of(&l)),
-                        negative,
-                        rhs: (name.to_owned(), rspan),
-                    }
-                }
-                _ => AtomKind::List(Vec::new()),
+        Rule::list => {
+            let mut items = Vec::new();
+            for inner in p.into_inner() {
+                push_atom(&mut items, inner);
             }
+            AtomKind::List(items)
         }
-        Rule::pair => {
-            let mut inner = p.into_inner();
-            match (inner.next(), inner.next()) {
-                (Some(a), Some(b)) => AtomKind::Pair(
-                    (a.as_str().to_owned(), span_of(&a)),
-                    (b.as_str().to_owned(), span_of(&b)),
-                ),
-                _ => AtomKind::List(Vec::new()),
-            }
-        }
-        Rule::list => AtomKind::List(p.into_inner().map(atom).collect()),
         _ => AtomKind::List(Vec::new()),
     };
     Atom { kind, span }
@@ -224,11 +242,8 @@ fn describe(rule: Rule) -> Option<&'static str> {
     Some(match rule {
         Rule::statement1 | Rule::statement2 | Rule::statement3 | Rule::statement4 => "a statement",
         Rule::block1 | Rule::block2 | Rule::block3 => "a `{` block",
-        Rule::equation
-        | Rule::pair
-        | Rule::pair_side
-        | Rule::quantity
-        | Rule::number
+        Rule::quantity
+        | Rule::num
         | Rule::list
         | Rule::word
         | Rule::date
@@ -236,8 +251,6 @@ fn describe(rule: Rule) -> Option<&'static str> {
         | Rule::string
         | Rule::path
         | Rule::sign => "a value",
-        Rule::string_body => "free text",
-        Rule::path_body => "a file name",
         Rule::signed_word => "an axis such as `-Z_c`",
         Rule::unit => "a unit",
         Rule::EOI => "the end of the line",
