@@ -92,3 +92,47 @@ fn a_file_that_is_not_utf8_gets_a_diagnostic_not_a_crash() {
     assert_eq!(status, 1);
     assert!(err.contains("camp::syntax::not_utf8"), "{err}");
 }
+
+/// The real binary, as a user runs it.
+mod process {
+    use super::root;
+    use std::process::Command;
+
+    fn fluxcamp(args: &[&str]) -> (Option<i32>, String, String) {
+        let out = Command::new(env!("CARGO_BIN_EXE_fluxcamp"))
+            .args(args)
+            .env("NO_COLOR", "1")
+            .output()
+            .expect("run fluxcamp");
+        (
+            out.status.code(),
+            String::from_utf8_lossy(&out.stdout).into_owned(),
+            String::from_utf8_lossy(&out.stderr).into_owned(),
+        )
+    }
+
+    #[test]
+    fn check_mascot_exits_0() {
+        let camp = root("campaigns/mascot_2014.camp");
+        let (code, _, err) = fluxcamp(&["check", camp.to_str().expect("path")]);
+        assert_eq!(code, Some(0), "{err}");
+        assert!(err.contains("ok: 0 errors, 3 warnings, 4 notes"), "{err}");
+    }
+
+    #[test]
+    fn check_with_errors_exits_1_and_json_goes_to_stdout() {
+        let camp = root("tests/ui/offset_no_flip.camp");
+        let (code, out, _) = fluxcamp(&["check", "--format", "json", camp.to_str().expect("path")]);
+        assert_eq!(code, Some(1));
+        let first: serde_json::Value =
+            serde_json::from_str(out.lines().next().expect("a line")).expect("json");
+        assert_eq!(first["code"], "camp::offset::no_flip");
+    }
+
+    #[test]
+    fn usage_errors_and_missing_files_exit_2() {
+        assert_eq!(fluxcamp(&["check"]).0, Some(2));
+        assert_eq!(fluxcamp(&["check", "--format", "xml", "x.camp"]).0, Some(2));
+        assert_eq!(fluxcamp(&["check", "no/such/file.camp"]).0, Some(2));
+    }
+}

@@ -1,11 +1,20 @@
-//! Every example in `docs/language.md` is valid syntax: no syntax, unit or value errors.
+//! Every example in `docs/language.md` and `README.md` is valid syntax: no syntax, unit or
+//! value errors.
 //! (Examples are fragments, so names they use may be declared elsewhere.)
 
 use fluxcamp::check::{Severity, check};
 
 #[test]
 fn every_language_example_parses_and_lowers() {
-    let doc = include_str!("../docs/language.md");
+    assert!(examples_are_valid(include_str!("../docs/language.md")) >= 8);
+}
+
+#[test]
+fn the_readme_example_parses_and_lowers() {
+    assert!(examples_are_valid(include_str!("../README.md")) >= 1);
+}
+
+fn examples_are_valid(doc: &str) -> usize {
     let mut examples = 0;
     let mut rest = doc;
     while let Some(start) = rest.find("```camp\n") {
@@ -28,5 +37,5 @@ fn every_language_example_parses_and_lowers() {
         assert!(bad.is_empty(), "example {examples}:\n{example}\n{bad:#?}");
         rest = &body[end + 3..];
     }
-    assert!(examples >= 8, "only {examples} examples");
+    examples
 }
