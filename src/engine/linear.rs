@@ -1,16 +1,19 @@
 //! Linear-axis calibration of one measurement: the fit of `Φ` and of the offset-plus-residual
 //! trend `B^or(t)` such that `B^c ≈ Φ (B^r − B^or(t))` (sections 2.2.1 and 9 of the report).
 
-use nalgebra::{DMatrix, Matrix3, SymmetricEigen, Vector3};
+use nalgebra::{DMatrix, Matrix3, SMatrix, SVector, SymmetricEigen, Vector3};
 use std::ops::Range;
 
 use super::EngineError;
 use super::decompose::{Decomposition, decompose};
 use super::frame::CoilAxis;
-use super::samples::{Moments, Samples, mean, runs, settled};
+use super::samples::{Moments, Samples, mean, settled};
 
 /// Highest supported order of the offset trend polynomial.
 pub const MAX_TREND_ORDER: usize = 3;
+
+/// Parameters of the largest design: three raw columns and the trend's coefficients.
+const MAX_PARAMS: usize = 3 + MAX_TREND_ORDER + 1;
 
 /// A column-scaled design whose condition number exceeds this is not trusted. A LIN program
 /// of the report gives about 2 to 20; two sensor outputs that carry the same signal give 10⁶
@@ -120,7 +123,46 @@ impl LinearCalibration {
 
 /// Blocks of constant applied field, as index ranges into the samples.
 pub fn field_blocks(samples: &Samples, tolerance_nt: f64) -> Vec<Range<usize>> {
-    runs(&samples.field_nt, |a, b| (a - b).amax() <= tolerance_nt)
+    scan_blocks(samples, tolerance_nt)
+        .into_iter()
+        .map(|b| b.range)
+        .collect()
+}
+
+/// A block of constant field and whether every sample in it carries exactly the first
+/// sample's field (the usual case: the facility records the set value of each step).
+struct FieldBlock {
+    range: Range<usize>,
+    exact: bool,
+}
+
+fn scan_blocks(samples: &Samples, tolerance_nt: f64) -> Vec<FieldBlock> {
+    let field = &samples.field_nt;
+    let mut blocks = Vec::new();
+    let mut start = 0;
+    let mut exact = true;
+    for i in 1..field.len() {
+        if field[i] == field[start] {
+            continue;
+        }
+        if (field[i] - field[start]).amax() <= tolerance_nt {
+            exact = false;
+            continue;
+        }
+        blocks.push(FieldBlock {
+            range: start..i,
+            exact,
+        });
+        start = i;
+        exact = true;
+    }
+    if !field.is_empty() {
+        blocks.push(FieldBlock {
+            range: start..field.len(),
+            exact,
+        });
+    }
+    blocks
 }
 
 /// Fits `Φ` and `B^or(t)` to one measurement taken in a position with nominal rotation
@@ -158,13 +200,16 @@ pub fn calibrate_linear(
         });
     }
 
-    let blocks = field_blocks(samples, options.step_tolerance_nt);
-    let used: Vec<UsedBlock> = blocks
+    let scanned = scan_blocks(samples, options.step_tolerance_nt);
+    let used: Vec<UsedBlock> = scanned
         .iter()
-        .map(|b| settled(&samples.t_s, b.clone(), options.settle_s))
-        .filter(|b| !b.is_empty())
-        .map(|range| UsedBlock::new(samples, range))
+        .map(|b| UsedBlock {
+            range: settled(&samples.t_s, b.range.clone(), options.settle_s),
+            constant_field: b.exact.then(|| samples.field_nt[b.range.start]),
+        })
+        .filter(|b| !b.range.is_empty())
         .collect();
+    let blocks: Vec<Range<usize>> = scanned.into_iter().map(|b| b.range).collect();
     if used.is_empty() {
         let longest_s = blocks
             .iter()
@@ -232,26 +277,12 @@ pub fn calibrate_linear(
 
     let decomposition = decompose(&phi, r_nom)?;
 
-    // Residuals B^c − Φ (B^r − B^or(t)) and raw block scatter over the used samples.
-    let mut residual = Moments::default();
-    let mut res_max = Vector3::repeat(f64::NEG_INFINITY);
-    let mut res_min = Vector3::repeat(f64::INFINITY);
-    for block in &used {
-        let constant_bc = block.constant_field.map(|f| r_nom * f);
-        for i in block.range.clone() {
-            let trend = polynomial(&trend_d, time.scaled(samples.t_s[i]));
-            let bc = constant_bc.unwrap_or_else(|| r_nom * samples.field_nt[i]);
-            let e = bc - phi * samples.raw_ent[i] - trend;
-            residual.push(&e);
-            res_max = res_max.sup(&e);
-            res_min = res_min.inf(&e);
-        }
-    }
-    let model_error_nt = ModelError {
-        std: residual.std(),
-        max: res_max,
-        min: res_min,
-    };
+    // Residuals B^c − Φ (B^r − B^or(t)) over the used samples. Their mean is zero (the
+    // design holds the constant column), so their standard deviation follows from the
+    // residual sums of squares in R; the pass finds the extremes.
+    let model_error_nt = model_error(
+        samples, r_nom, &phi, &trend_d, &used, &time, &r, n_params, n_used,
+    );
     let raw_std_ent = stats3(&block_std);
 
     // Parameter covariance: s_i² (R11ᵀ R11)⁻¹, restricted to the raw columns.
@@ -406,6 +437,76 @@ fn stats3(values: &[Vector3<f64>]) -> Stats3 {
     }
 }
 
+/// Residual extremes from one pass over the used samples, and the residual standard
+/// deviation `√(RSS / (n − 1))` from the QR factor.
+#[allow(clippy::too_many_arguments)]
+fn model_error(
+    samples: &Samples,
+    r_nom: &Matrix3<f64>,
+    phi: &Matrix3<f64>,
+    trend_d: &[Vector3<f64>],
+    used: &[UsedBlock],
+    time: &TimeScale,
+    r: &DMatrix<f64>,
+    n_params: usize,
+    n_used: usize,
+) -> ModelError {
+    // Trend coefficients padded to the highest order, so the loop has constant bounds.
+    let mut trend = [[0.0; 3]; MAX_TREND_ORDER + 1];
+    for (k, d) in trend_d.iter().enumerate() {
+        trend[k] = [d.x, d.y, d.z];
+    }
+    let phi_rows = [0, 1, 2].map(|a| [phi[(a, 0)], phi[(a, 1)], phi[(a, 2)]]);
+    let inverse_half_span = 1.0 / time.half_span_s;
+    let mut max = [f64::NEG_INFINITY; 3];
+    let mut min = [f64::INFINITY; 3];
+    let mut extremes = |bc: Vector3<f64>, t_s: f64, raw: &Vector3<f64>| {
+        let tau = (t_s - time.centre_s) * inverse_half_span;
+        for a in 0..3 {
+            let c = &trend;
+            let d = c[0][a] + tau * (c[1][a] + tau * (c[2][a] + tau * c[3][a]));
+            let p = phi_rows[a];
+            let e = bc[a] - (p[0] * raw.x + p[1] * raw.y + p[2] * raw.z) - d;
+            if e > max[a] {
+                max[a] = e;
+            }
+            if e < min[a] {
+                min[a] = e;
+            }
+        }
+    };
+    for block in used {
+        let range = block.range.clone();
+        let times = &samples.t_s[range.clone()];
+        let raws = &samples.raw_ent[range.clone()];
+        match block.constant_field {
+            Some(field) => {
+                let bc = r_nom * field;
+                for (t, raw) in times.iter().zip(raws) {
+                    extremes(bc, *t, raw);
+                }
+            }
+            None => {
+                let fields = &samples.field_nt[range];
+                for ((t, raw), field) in times.iter().zip(raws).zip(fields) {
+                    extremes(r_nom * field, *t, raw);
+                }
+            }
+        }
+    }
+    let std = Vector3::from_fn(|a, _| {
+        let rss = r
+            .view((n_params, n_params + a), (r.nrows() - n_params, 1))
+            .norm_squared();
+        (rss / (n_used as f64 - 1.0).max(1.0)).sqrt()
+    });
+    ModelError {
+        std,
+        max: max.into(),
+        min: min.into(),
+    }
+}
+
 /// Duration of a block: from its first sample to the next block's first sample (the last
 /// block: to its last sample plus one of its own sample periods).
 fn block_duration_s(samples: &Samples, block: &Range<usize>) -> f64 {
@@ -463,22 +564,8 @@ fn polynomial(coefficients: &[Vector3<f64>], tau: f64) -> Vector3<f64> {
 /// The settled part of a block of constant field.
 struct UsedBlock {
     range: Range<usize>,
-    /// The field, where every sample carries exactly the same value (the usual case: the
-    /// facility records the set value of each step).
+    /// The field, where every sample of the block carries exactly the same value.
     constant_field: Option<Vector3<f64>>,
-}
-
-impl UsedBlock {
-    fn new(samples: &Samples, range: Range<usize>) -> Self {
-        let first = samples.field_nt[range.start];
-        let exact = samples.field_nt[range.clone()]
-            .iter()
-            .fold(true, |ok, f| ok & (*f == first));
-        UsedBlock {
-            range,
-            constant_field: exact.then_some(first),
-        }
-    }
 }
 
 /// One block's share of the least-squares problem: a square matrix `Z` with `ZᵀZ = AᵀA` for
@@ -635,22 +722,29 @@ fn local_factor(
         Vector3::zeros()
     };
 
-    // Gram matrix of the local columns [r, s⁰ … sⁿ].
-    let gram = DMatrix::from_fn(n_params, n_params, |a, b| match (a < 3, b < 3) {
-        (true, true) => sums.rr[(a, b)],
-        (true, false) => sums.rs[b - 3][a],
-        (false, true) => sums.rs[a - 3][b],
-        (false, false) => sums.s_powers[(a - 3) + (b - 3)],
+    // Gram matrix of the local columns [r, s⁰ … sⁿ], padded to the largest design with unit
+    // columns orthogonal to everything, so all the small matrices have a fixed size; the
+    // padding only adds zero rows to the used columns of the factor.
+    let used_column = |a: usize| a < n_params;
+    let gram = SMatrix::<f64, MAX_PARAMS, MAX_PARAMS>::from_fn(|a, b| {
+        if !(used_column(a) && used_column(b)) {
+            return if a == b { 1.0 } else { 0.0 };
+        }
+        match (a < 3, b < 3) {
+            (true, true) => sums.rr[(a, b)],
+            (true, false) => sums.rs[b - 3][a],
+            (false, true) => sums.rs[a - 3][b],
+            (false, false) => sums.s_powers[(a - 3) + (b - 3)],
+        }
     });
-    let scale: Vec<f64> = (0..n_params).map(|a| gram[(a, a)].sqrt()).collect();
+    let scale = SVector::<f64, MAX_PARAMS>::from_fn(|a, _| gram[(a, a)].sqrt());
     if scale.iter().any(|d| !(d.is_finite() && *d > 0.0)) {
         return None;
     }
-    let scaled = DMatrix::from_fn(n_params, n_params, |a, b| {
+    let scaled = SMatrix::<f64, MAX_PARAMS, MAX_PARAMS>::from_fn(|a, b| {
         gram[(a, b)] / (scale[a] * scale[b])
     });
-    let cholesky = scaled.cholesky()?;
-    let mut r_local = cholesky.l().transpose();
+    let mut r_local = scaled.cholesky()?.l().transpose();
     for (b, d) in scale.iter().enumerate() {
         r_local.column_mut(b).scale_mut(*d);
     }
@@ -661,7 +755,7 @@ fn local_factor(
 
     // Back to global columns: B^r = r + B^r₀·s⁰ and τ^k = Σ_j C(k, j) τ_b^(k−j) s^j.
     let raw0 = samples.raw_ent[block.start];
-    let mut basis = DMatrix::<f64>::identity(n_params, n_params);
+    let mut basis = SMatrix::<f64, MAX_PARAMS, MAX_PARAMS>::identity();
     for a in 0..3 {
         basis[(3, a)] = raw0[a];
     }
@@ -670,15 +764,14 @@ fn local_factor(
             basis[(3 + j, 3 + k)] = binomial(k, j) * tau_centre.powi((k - j) as i32);
         }
     }
-    let z_params = &r_local * basis;
-    let mut z = DMatrix::zeros(n_params, n_cols);
-    z.view_mut((0, 0), (n_params, n_params))
-        .copy_from(&z_params);
-    for axis in 0..3 {
-        for row in 0..n_params {
-            z[(row, n_params + axis)] = r_local[(row, 3)] * bc[axis];
+    let z_params = r_local * basis;
+    let z = DMatrix::from_fn(n_params, n_cols, |row, col| {
+        if col < n_params {
+            z_params[(row, col)]
+        } else {
+            r_local[(row, 3)] * bc[col - n_params]
         }
-    }
+    });
     Some(BlockFactor { z, raw_std_ent })
 }
 

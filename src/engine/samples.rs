@@ -105,16 +105,24 @@ impl Samples {
     }
 }
 
-/// Whether every value is finite, without short-circuiting so the loop vectorises.
+/// Whether every value is finite. `x · 0` is 0 for a finite `x` and NaN otherwise, and NaN
+/// sticks in a sum; four independent sums let the compiler vectorise the loop (a single
+/// float sum or a short-circuiting `all` would not).
 fn all_finite(values: &[f64]) -> bool {
-    values.iter().fold(true, |ok, v| ok & v.is_finite())
+    let chunks = values.chunks_exact(4);
+    let tail_ok = chunks.remainder().iter().all(|v| v.is_finite());
+    let mut lanes = [0.0f64; 4];
+    for chunk in chunks {
+        for (lane, v) in lanes.iter_mut().zip(chunk) {
+            *lane += v * 0.0;
+        }
+    }
+    tail_ok && lanes.iter().all(|lane| *lane == 0.0)
 }
 
-/// [`all_finite`] for vectors.
+/// [`all_finite`] for vectors, over their components.
 fn all_finite_3(values: &[Vector3<f64>]) -> bool {
-    values.iter().fold(true, |ok, v| {
-        ok & v.x.is_finite() & v.y.is_finite() & v.z.is_finite()
-    })
+    all_finite(bytemuck::cast_slice(values))
 }
 
 /// Arithmetic mean (0 for an empty slice).
