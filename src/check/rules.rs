@@ -107,6 +107,23 @@ pub fn file_stamp(name: &str) -> Option<((u16, u8, u8), u32)> {
     ))
 }
 
+/// The date and time a facility parameter file is named after
+/// (`PARAMETER_LIN__14-01-10_17-37-32.CPF`, `OFF_PARAMETER__14-01-10-16-25-52.OPF`): the first
+/// `YY-MM-DD?HH-MM-SS` in the name, in the form [`file_stamp`] returns.
+pub fn parameter_stamp(name: &str) -> Option<((u16, u8, u8), u32)> {
+    let b = name.as_bytes();
+    (0..b.len().saturating_sub(16)).find_map(|i| {
+        let window = name.get(i..i + 17)?;
+        let w = window.as_bytes();
+        if !matches!(w[8], b'_' | b'-') {
+            return None;
+        }
+        let mut normal = window.to_owned().into_bytes();
+        normal[8] = b'\\';
+        file_stamp(std::str::from_utf8(&normal).ok()?)
+    })
+}
+
 impl<'c, 'd> Context<'c, 'd> {
     fn new(c: &'c Campaign, diags: &'d mut Vec<Diagnostic>) -> Self {
         let mut rows = HashMap::new();
@@ -642,6 +659,21 @@ impl<'c, 'd> Context<'c, 'd> {
                             }
                         }
                     },
+                }
+            }
+            if let (Some(pf), Some(f)) = (&s.parameter_file, s.kind.file()) {
+                if let (Some(a), Some(b)) = (parameter_stamp(&pf.value), file_stamp(&f.value)) {
+                    if a != b {
+                        self.diags.push(
+                            Diagnostic::warning(
+                                "camp::step::parameter_file_mismatch",
+                                "the parameter file is named after another measurement",
+                            )
+                            .label(pf.span, "named after a different date and time")
+                            .label(f.span, "the measurement analysed")
+                            .help("the facility names a parameter file after the measurement it comes from; check both names"),
+                        );
+                    }
                 }
             }
             match &s.kind {

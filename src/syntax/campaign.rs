@@ -542,6 +542,9 @@ pub struct Step {
     pub name: Spanned<String>,
     /// The report section it reproduces (`"2.2.1 Calibration on 3 Linear Axes"`).
     pub section: Option<Spanned<String>>,
+    /// The facility's parameter file whose numbers the step reproduces
+    /// (`'PARAMETER_LIN__14-01-10_17-37-32.CPF'`), for reports that cite it.
+    pub parameter_file: Option<Spanned<String>>,
     /// What it does.
     pub kind: StepKind,
     /// The whole declaration.

@@ -1698,6 +1698,8 @@ fn lower_step(cur: &mut Cursor<'_, '_>, keyword: &str, span: Span) -> Option<Ste
     let name = cur.expect_name(keyword, "a step name")?;
     let section = cur.optional_text();
     let block = cur.expect_block(keyword)?;
+    let (parameter_file, rest) = split_parameter_file(block, cur.diags);
+    let block = &rest;
     let kind = match keyword {
         "linear" => StepKind::Linear(lower_linear_settings(block, cur.diags, true)),
         "offset" => {
@@ -1885,7 +1887,44 @@ fn lower_step(cur: &mut Cursor<'_, '_>, keyword: &str, span: Span) -> Option<Ste
     Some(Step {
         name,
         section,
+        parameter_file,
         kind,
         span,
     })
+}
+
+/// Takes the `parameter_file 'NAME'` setting, which every kind of step accepts, out of a
+/// step's block; returns it and the block without it.
+fn split_parameter_file(
+    block: &Block,
+    diags: &mut Vec<Diagnostic>,
+) -> (Option<Spanned<String>>, Block) {
+    let mut found: Option<Spanned<String>> = None;
+    let mut rest = Block {
+        statements: Vec::with_capacity(block.statements.len()),
+        span: block.span,
+    };
+    for st in &block.statements {
+        if st.atoms.first().and_then(word_of) != Some("parameter_file") {
+            rest.statements.push(st.clone());
+            continue;
+        }
+        let mut c = Cursor::new(st, diags);
+        let kspan = c.expect_key().map_or(st.span, |(_, s)| s);
+        let v = c.expect_path("parameter_file");
+        set_once(&mut found, v, "parameter_file", kspan, c.diags);
+        let consumed = c.pos.min(st.atoms.len());
+        let abandoned = c.abandoned;
+        c.finish();
+        if !abandoned && consumed < st.atoms.len() {
+            let atoms = st.atoms[consumed..].to_vec();
+            let start = atoms.first().map_or(st.span.start, |a| a.span.start);
+            rest.statements.push(Statement {
+                atoms,
+                block: None,
+                span: Span::new(start, st.span.end),
+            });
+        }
+    }
+    (found, rest)
 }
