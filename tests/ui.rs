@@ -64,3 +64,28 @@ fn every_case_reports_something() {
     }
     assert!(cases >= 25, "only {cases} ui cases");
 }
+
+/// Every diagnostic code the front end can emit appears in at least one snapshot.
+#[test]
+fn every_diagnostic_code_has_a_case() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut emitted = std::collections::BTreeSet::new();
+    for dir in ["src/syntax", "src/check"] {
+        for entry in std::fs::read_dir(root.join(dir)).expect("source dir") {
+            let text = std::fs::read_to_string(entry.expect("entry").path()).expect("source");
+            for (i, _) in text.match_indices("\"camp::") {
+                let code: String = text[i + 1..].chars().take_while(|c| *c != '"').collect();
+                emitted.insert(code);
+            }
+        }
+    }
+    let mut shown = String::new();
+    for entry in std::fs::read_dir(root.join("tests/snapshots")).expect("snapshots") {
+        shown.push_str(&std::fs::read_to_string(entry.expect("entry").path()).expect("snapshot"));
+    }
+    let missing: Vec<&String> = emitted
+        .iter()
+        .filter(|c| !shown.contains(c.as_str()))
+        .collect();
+    assert!(missing.is_empty(), "codes without a ui case: {missing:?}");
+}
