@@ -108,10 +108,7 @@ pub struct LinearCalibration {
 impl LinearCalibration {
     /// `B^or` at recorder time `t_s` [enT].
     pub fn b_or_at(&self, t_s: f64) -> Vector3<f64> {
-        let time = TimeScale {
-            centre_s: self.time_centre_s,
-            half_span_s: self.time_half_span_s,
-        };
+        let time = TimeScale::new(self.time_centre_s, self.time_half_span_s);
         polynomial(&self.b_or_scaled_coefficients, time.scaled(t_s))
     }
 
@@ -242,10 +239,7 @@ pub fn calibrate_linear(
             needed: n_params + 1,
         });
     }
-    let time = TimeScale {
-        centre_s: time_centre_s,
-        half_span_s: time_half_span_s,
-    };
+    let time = TimeScale::new(time_centre_s, time_half_span_s);
     let (r, block_std) = block_qr(samples, r_nom, &used, &time, n_poly);
     let r11 = r.view((0, 0), (n_params, n_params)).into_owned();
     let r12 = r.view((0, n_params), (n_params, 3)).into_owned();
@@ -457,7 +451,7 @@ fn model_error(
         trend[k] = [d.x, d.y, d.z];
     }
     let phi_rows = [0, 1, 2].map(|a| [phi[(a, 0)], phi[(a, 1)], phi[(a, 2)]]);
-    let inverse_half_span = 1.0 / time.half_span_s;
+    let inverse_half_span = time.inverse_half_span;
     let mut max = [f64::NEG_INFINITY; 3];
     let mut min = [f64::INFINITY; 3];
     let mut extremes = |bc: Vector3<f64>, t_s: f64, raw: &Vector3<f64>| {
@@ -541,12 +535,19 @@ fn field_duration_s(samples: &Samples, blocks: &[Range<usize>], tolerance_nt: f6
 #[derive(Debug, Clone, Copy)]
 struct TimeScale {
     centre_s: f64,
-    half_span_s: f64,
+    inverse_half_span: f64,
 }
 
 impl TimeScale {
+    fn new(centre_s: f64, half_span_s: f64) -> Self {
+        TimeScale {
+            centre_s,
+            inverse_half_span: 1.0 / half_span_s,
+        }
+    }
+
     fn scaled(&self, t_s: f64) -> f64 {
-        (t_s - self.centre_s) / self.half_span_s
+        (t_s - self.centre_s) * self.inverse_half_span
     }
 }
 
