@@ -29,6 +29,9 @@ fn mascot_2014_has_no_errors_and_its_warnings_mark_the_report_inconsistencies() 
         warnings,
         [
             "camp::data::assumed_row",
+            "camp::data::no_data",
+            "camp::data::no_data",
+            "camp::data::no_data",
             "camp::phase::unchanged",
             "camp::phase::unchanged"
         ],

@@ -532,6 +532,28 @@ impl<'c, 'd> Context<'c, 'd> {
                 EventKind::Note(_) | EventKind::Target(_) => {}
             }
         }
+        let empty: Vec<&Row> = day.rows.iter().filter(|r| r.no_data.is_some()).collect();
+        if let Some(first) = empty.first() {
+            let n = empty.len();
+            let mut d = Diagnostic::warning(
+                "camp::data::no_data",
+                format!(
+                    "{n} file{} of {} {} listed without magnetometer data",
+                    if n == 1 { "" } else { "s" },
+                    day.date.value,
+                    if n == 1 { "is" } else { "are" }
+                ),
+            );
+            for r in &empty {
+                d = d.label(r.file.span, "");
+            }
+            if let Some(reason) = &first.no_data {
+                d = d.label(reason.span, "reason given");
+            }
+            self.diags.push(d.help(
+                "the campaign marks them `no_data`: they can be neither analysed nor simulated",
+            ));
+        }
         let mut last: Option<(&Row, u32)> = None;
         for r in &day.rows {
             if self.program_of(r).is_none() {
@@ -642,6 +664,17 @@ impl<'c, 'd> Context<'c, 'd> {
                             );
                         }
                         Some((row, pos)) => {
+                            if let Some(reason) = &row.no_data {
+                                self.diags.push(
+                                    Diagnostic::error(
+                                        "camp::step::no_data",
+                                        format!("'{}' holds no magnetometer data to analyse", f.value),
+                                    )
+                                    .label(f.span, "analysed here")
+                                    .label(reason.span, "marked `no_data` here")
+                                    .help("analyse another measurement, or remove `no_data` from the row if the data exist"),
+                                );
+                            }
                             recorded_position = pos;
                             program = self.program_of(row);
                             if let Some(p) = program {
@@ -963,7 +996,7 @@ impl<'c, 'd> Context<'c, 'd> {
             let idle: Vec<&Row> = day
                 .rows
                 .iter()
-                .filter(|r| !used.contains(r.file.value.as_str()))
+                .filter(|r| !used.contains(r.file.value.as_str()) && r.no_data.is_none())
                 .filter(|r| {
                     self.program_of(r)
                         .is_some_and(|p| p.kind.value != ProgramKind::ZeroField)

@@ -336,6 +336,9 @@ pub struct Row {
     pub position: Option<Spanned<String>>,
     /// `assumed "why"`: the row is not in the report and is supplied by the campaign.
     pub assumed: Option<Spanned<String>>,
+    /// `no_data "why"`: the report lists the file but says it holds no magnetometer data
+    /// (the EGSE was down); it can be neither analysed nor simulated.
+    pub no_data: Option<Spanned<String>>,
     /// The whole row.
     pub span: Span,
 }

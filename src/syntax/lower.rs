@@ -1523,6 +1523,7 @@ fn lower_rows(block: &Block, diags: &mut Vec<Diagnostic>, rows: &mut Vec<Row>) {
             remark: None,
             position: None,
             assumed: None,
+            no_data: None,
             span: st.span,
         };
         row.remark = c.optional_text();
@@ -1539,8 +1540,17 @@ fn lower_rows(block: &Block, diags: &mut Vec<Diagnostic>, rows: &mut Vec<Row>) {
                     let v = c.expect_text(key);
                     set_once(&mut row.assumed, v, key, kspan, c.diags)
                 }
+                "no_data" => {
+                    let v = c.expect_text(key);
+                    set_once(&mut row.no_data, v, key, kspan, c.diags)
+                }
                 other => {
-                    c.unknown_key(other, kspan, &["position", "assumed"], "in a data row");
+                    c.unknown_key(
+                        other,
+                        kspan,
+                        &["position", "assumed", "no_data"],
+                        "in a data row",
+                    );
                     break;
                 }
             }
