@@ -1,0 +1,141 @@
+//! Where measurements come from. Analyses read through [`DataSource`] and never learn whether
+//! the samples came from files under a data root or from the digital twin.
+
+use std::path::{Component, Path, PathBuf};
+
+use super::measurement::{ReadError, read_measurement_file};
+use crate::engine::Samples;
+
+/// Why a measurement could not be delivered.
+#[derive(Debug, thiserror::Error)]
+pub enum SourceError {
+    /// The campaign's file name cannot be mapped onto a path inside the data root.
+    #[error(
+        "file name `{name}` would leave the data root ({reason}); name files relative to the root, \
+         as the report does (`14-01-10\\17-37-32.CCR`)"
+    )]
+    OutsideRoot {
+        /// The name as written in the campaign.
+        name: String,
+        /// What makes it leave the root.
+        reason: &'static str,
+    },
+    /// The file exists but breaks the measurement format, or cannot be read.
+    #[error(transparent)]
+    Read(#[from] ReadError),
+    /// The source has no such measurement.
+    #[error("{0}")]
+    Unavailable(String),
+}
+
+/// A source of measurements, by the file name the campaign uses.
+pub trait DataSource: Sync {
+    /// A short description for reports and logs ("data root data/mascot_2014").
+    fn describe(&self) -> String;
+
+    /// The samples of the measurement the campaign calls `name` (`14-01-10\17-37-32.CCR`).
+    fn load(&self, name: &str) -> Result<Samples, SourceError>;
+}
+
+/// Measurement files under one directory, named as the measurement format prescribes:
+/// `<root>/<name with every '\' replaced by '/'>.csv`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct DataRoot {
+    root: PathBuf,
+}
+
+impl DataRoot {
+    /// A data root at `root`.
+    pub fn new(root: impl Into<PathBuf>) -> Self {
+        DataRoot { root: root.into() }
+    }
+
+    /// The directory.
+    pub fn root(&self) -> &Path {
+        &self.root
+    }
+
+    /// The path of the file the campaign calls `name`, checked to stay inside the root
+    /// before anything is opened.
+    pub fn resolve(&self, name: &str) -> Result<PathBuf, SourceError> {
+        let outside = |reason| SourceError::OutsideRoot {
+            name: name.to_string(),
+            reason,
+        };
+        if name.trim().is_empty() {
+            return Err(outside("it is empty"));
+        }
+        let relative = name.replace('\\', "/");
+        let bytes = relative.as_bytes();
+        if bytes.len() >= 2 && bytes[1] == b':' && bytes[0].is_ascii_alphabetic() {
+            return Err(outside("it starts with a drive letter"));
+        }
+        if relative.starts_with('/') {
+            return Err(outside("it is an absolute path"));
+        }
+        let mut path = self.root.clone();
+        for component in Path::new(&relative).components() {
+            match component {
+                Component::Normal(part) => path.push(part),
+                Component::CurDir => {}
+                Component::ParentDir => return Err(outside("it contains `..`")),
+                Component::RootDir | Component::Prefix(_) => {
+                    return Err(outside("it is an absolute path"));
+                }
+            }
+        }
+        let mut file_name = path.file_name().map(|f| f.to_os_string()).unwrap_or_default();
+        file_name.push(".csv");
+        path.set_file_name(file_name);
+        Ok(path)
+    }
+}
+
+impl DataSource for DataRoot {
+    fn describe(&self) -> String {
+        format!("data root {}", self.root.display())
+    }
+
+    fn load(&self, name: &str) -> Result<Samples, SourceError> {
+        let path = self.resolve(name)?;
+        Ok(read_measurement_file(&path)?.samples)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn report_names_map_onto_the_contract_path() {
+        let root = DataRoot::new("data");
+        assert_eq!(
+            root.resolve("14-01-10\\17-37-32.CCR").unwrap(),
+            PathBuf::from("data/14-01-10/17-37-32.CCR.csv")
+        );
+    }
+
+    #[test]
+    fn names_that_leave_the_root_are_refused_before_any_access() {
+        let root = DataRoot::new("data");
+        for (name, reason) in [
+            ("..\\secret.CCR", "`..`"),
+            ("14-01-10\\..\\..\\x.CCR", "`..`"),
+            ("\\etc\\passwd", "absolute"),
+            ("/etc/passwd", "absolute"),
+            ("C:\\data\\x.CCR", "drive letter"),
+            ("  ", "empty"),
+        ] {
+            let err = root.resolve(name).unwrap_err().to_string();
+            assert!(err.contains(reason), "{name}: {err}");
+        }
+    }
+
+    #[test]
+    fn a_missing_file_is_a_read_error_naming_the_path() {
+        let dir = std::env::temp_dir().join("fluxcamp-no-such-root");
+        let err = DataRoot::new(&dir).load("14-01-10\\17-37-32.CCR").unwrap_err();
+        assert!(matches!(err, SourceError::Read(ReadError::Io { .. })), "{err}");
+        assert!(err.to_string().contains("17-37-32.CCR.csv"), "{err}");
+    }
+}
