@@ -14,9 +14,14 @@ use pest::iterators::Pair;
 /// Blocks may nest this deep; the grammar has one rule per level.
 pub const MAX_NESTING: usize = 3;
 
-#[derive(pest_derive::Parser)]
-#[grammar = "../grammar/campaign.pest"]
-struct CampaignParser;
+/// The generated parser, kept private: its rule names are an implementation detail that no
+/// message shows.
+mod generated {
+    #[derive(pest_derive::Parser)]
+    #[grammar = "../grammar/campaign.pest"]
+    pub struct CampaignParser;
+}
+use generated::{CampaignParser, Rule};
 
 /// Parses a whole file into its top-level statements, or the first syntax error.
 pub fn parse(src: &str) -> Result<Vec<Statement>, Box<Diagnostic>> {
