@@ -5,7 +5,7 @@
 //! unknown key or a value of the wrong kind is reported and the rest of that line skipped, and
 //! lowering carries on with the next line, so one run reports every problem of the file.
 //!
-//! Naming: `expect_*` methods of [`Cursor`] consume a value or report that it is missing;
+//! Naming: `expect_*` methods of `Cursor` consume a value or report that it is missing;
 //! `lower_*` functions turn one kind of block into its typed node.
 
 use super::campaign::*;
