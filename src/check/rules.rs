@@ -617,6 +617,8 @@ impl<'c, 'd> Context<'c, 'd> {
     fn steps(&mut self) {
         let c = self.c;
         let defaults = c.linear_defaults.as_ref();
+        // A settle time inherited from `defaults linear` is reported once, not once per step.
+        let mut default_settle_reported = false;
         for s in &c.steps {
             let expected = match &s.kind {
                 StepKind::Linear(_) => Some(ProgramKind::Linearity),
@@ -741,6 +743,28 @@ impl<'c, 'd> Context<'c, 'd> {
                             ),
                         ),
                         _ => {}
+                    }
+                    if let (Some(settle), Some(dwell)) =
+                        (&l.settle, program.and_then(|p| p.dwell.as_ref()))
+                    {
+                        let from_defaults = own.settle.is_none();
+                        if settle.value.value >= dwell.value.value
+                            && !(from_defaults && default_settle_reported)
+                        {
+                            default_settle_reported |= from_defaults;
+                            self.diags.push(
+                                Diagnostic::error(
+                                    "camp::step::settle_too_long",
+                                    format!(
+                                        "settling for {} s leaves nothing of a {} s dwell",
+                                        settle.value.value, dwell.value.value
+                                    ),
+                                )
+                                .label(settle.span, "time discarded at the start of each step")
+                                .label(dwell.span, "the program's dwell per step")
+                                .help("the settle time must be shorter than the dwell; the report settles for 1 or 2 s of 25 s"),
+                            );
+                        }
                     }
                     if l.trend_order.is_none() && !quiet {
                         self.diags.push(
