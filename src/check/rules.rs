@@ -31,6 +31,8 @@ struct Context<'c, 'd> {
     mappings: HashMap<&'c str, AxisMapping>,
     /// Every data row by file name (first occurrence), with the position it was recorded in.
     rows: HashMap<&'c str, (&'c Row, Option<&'c Spanned<String>>)>,
+    /// Every step by name (first declaration).
+    steps: HashMap<&'c str, &'c crate::syntax::Step>,
 }
 
 fn unknown(what: &str, name: &Spanned<String>, known: Vec<&str>) -> Diagnostic {
@@ -139,11 +141,16 @@ impl<'c, 'd> Context<'c, 'd> {
                     .or_insert((r, r.position.as_ref().or(position)));
             }
         }
+        let mut steps = HashMap::new();
+        for s in &c.steps {
+            steps.entry(s.name.value.as_str()).or_insert(s);
+        }
         Context {
             c,
             diags,
             mappings: HashMap::new(),
             rows,
+            steps,
         }
     }
 
@@ -652,10 +659,17 @@ impl<'c, 'd> Context<'c, 'd> {
                     ),
                     Some(f) => match self.rows.get(f.value.as_str()).copied() {
                         None => {
-                            let known: Vec<&str> = self.rows.keys().copied().collect();
-                            let mut known_sorted = known.clone();
-                            known_sorted.sort_unstable();
-                            let hint = suggest(&f.value, known_sorted.iter().copied());
+                            // A misspelt facility name keeps its day (`14-01-10\`): look among
+                            // that day's files only, so a large campaign stays fast.
+                            let day = f.value.get(..9).unwrap_or(&f.value);
+                            let mut known: Vec<&str> = self
+                                .rows
+                                .keys()
+                                .copied()
+                                .filter(|k| k.starts_with(day))
+                                .collect();
+                            known.sort_unstable();
+                            let hint = suggest(&f.value, known.iter().copied());
                             self.diags.push(
                                 Diagnostic::error("camp::step::file_not_listed", format!("'{}' is in no day's data table", f.value))
                                     .label(f.span, "not listed in any `data` block")
@@ -901,7 +915,7 @@ impl<'c, 'd> Context<'c, 'd> {
                 );
                 continue;
             }
-            match self.c.steps.iter().find(|x| x.name.value == input.value) {
+            match self.steps.get(input.value.as_str()).copied() {
                 None => {
                     let known = self
                         .c
