@@ -20,6 +20,7 @@ fn render_case(name: &str, bytes: &[u8]) -> String {
     out.push_str("--- diagnostics\n");
     for d in &checked.diagnostics {
         out.push_str(&render::human(d, &source, Style::default()));
+        out.push('\n');
     }
     out.push_str(&format!(
         "--- {} errors, {} warnings, {} notes\n",

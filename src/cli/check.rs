@@ -72,7 +72,7 @@ pub fn run_to(args: &CheckArgs, colour: bool, out: &mut dyn Write, err: &mut dyn
             Format::Human => {
                 let source = miette::NamedSource::new(name.clone(), text);
                 for d in &checked.diagnostics {
-                    let _ = write!(err, "{}", render::human(d, &source, style));
+                    let _ = writeln!(err, "{}", render::human(d, &source, style));
                 }
                 let (e, w, n) = (
                     checked.count(Severity::Error),
