@@ -7,3 +7,4 @@ pub use measurement::{
     Measurement, ReadError, read_measurement, read_measurement_file, write_measurement,
 };
 pub use source::{DataRoot, DataSource, SourceError};
+pub mod twin;

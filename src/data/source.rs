@@ -84,7 +84,10 @@ impl DataRoot {
                 }
             }
         }
-        let mut file_name = path.file_name().map(|f| f.to_os_string()).unwrap_or_default();
+        let mut file_name = path
+            .file_name()
+            .map(|f| f.to_os_string())
+            .unwrap_or_default();
         file_name.push(".csv");
         path.set_file_name(file_name);
         Ok(path)
@@ -134,8 +137,13 @@ mod tests {
     #[test]
     fn a_missing_file_is_a_read_error_naming_the_path() {
         let dir = std::env::temp_dir().join("fluxcamp-no-such-root");
-        let err = DataRoot::new(&dir).load("14-01-10\\17-37-32.CCR").unwrap_err();
-        assert!(matches!(err, SourceError::Read(ReadError::Io { .. })), "{err}");
+        let err = DataRoot::new(&dir)
+            .load("14-01-10\\17-37-32.CCR")
+            .unwrap_err();
+        assert!(
+            matches!(err, SourceError::Read(ReadError::Io { .. })),
+            "{err}"
+        );
         assert!(err.to_string().contains("17-37-32.CCR.csv"), "{err}");
     }
 }

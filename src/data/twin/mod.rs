@@ -1,0 +1,648 @@
+//! The digital twin of an instrument in the coil facility: it turns a field program and the
+//! truth of the instrument ([`TwinTruth`]) into the samples a recorder would have written, so a
+//! campaign runs end to end without the facility and can be rehearsed before anyone goes there.
+//!
+//! Every effect is switchable ([`Effects`]) and described in `docs/twin.md`. The same truth,
+//! setup and seed give the same samples, bit for bit, on every machine and thread count: the
+//! random stream of a measurement is seeded from the campaign seed and the file name alone.
+
+pub mod truth;
+
+use nalgebra::{Matrix3, Vector3};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+use std::collections::BTreeMap;
+use std::f64::consts::PI;
+
+use crate::engine::{CoilAxis, EngineError, Samples};
+pub use truth::{Effects, MeasurementTruth, TruthError, TwinTruth};
+
+/// A field program (a facility `.MAG` file) as the twin plays it.
+#[derive(Debug, Clone, PartialEq)]
+pub enum FieldProgram {
+    /// Steps of ± every level on each axis in turn, each held for `dwell_s`, optionally with
+    /// zero field between steps; the program starts and ends at zero field.
+    Linearity {
+        /// Axes stepped, in order.
+        axes: Vec<CoilAxis>,
+        /// Step magnitudes [nT], applied with both signs.
+        levels_nt: Vec<f64>,
+        /// Duration of each step [s].
+        dwell_s: f64,
+        /// Whether a zero-field step follows every step.
+        zero_between: bool,
+    },
+    /// Zero field in each listed position in turn (the box is turned between them).
+    Offset {
+        /// Position ids in the order visited.
+        visits: Vec<i64>,
+        /// Time in each position [s].
+        dwell_s: f64,
+    },
+    /// Zero field throughout.
+    ZeroField {
+        /// Length of the recording [s].
+        duration_s: f64,
+    },
+    /// A sinusoid on one axis at each frequency in turn.
+    Frequency {
+        /// The axis carrying the field.
+        axis: CoilAxis,
+        /// Peak amplitude [nT].
+        amplitude_nt: f64,
+        /// Frequencies in the order applied [Hz].
+        frequencies_hz: Vec<f64>,
+        /// Time at each frequency [s].
+        dwell_s: f64,
+    },
+}
+
+/// One stretch of a program: a constant DC field or one sinusoid, in one position.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Segment {
+    /// Length [s].
+    pub duration_s: f64,
+    /// DC field, coil coordinates [nT].
+    pub field_nt: Vector3<f64>,
+    /// An AC field: axis, peak amplitude [nT] and frequency [Hz].
+    pub ac: Option<(CoilAxis, f64, f64)>,
+    /// Position id, where the program moves the box.
+    pub position: Option<i64>,
+}
+
+impl FieldProgram {
+    /// The program as a sequence of segments.
+    pub fn segments(&self) -> Vec<Segment> {
+        let dc = |duration_s: f64, field_nt: Vector3<f64>| Segment {
+            duration_s,
+            field_nt,
+            ac: None,
+            position: None,
+        };
+        match self {
+            FieldProgram::Linearity {
+                axes,
+                levels_nt,
+                dwell_s,
+                zero_between,
+            } => {
+                let mut out = vec![dc(*dwell_s, Vector3::zeros())];
+                for axis in axes {
+                    for level in levels_nt {
+                        for sign in [1.0, -1.0] {
+                            let mut field = Vector3::zeros();
+                            field[axis.index()] = sign * level;
+                            out.push(dc(*dwell_s, field));
+                            if *zero_between {
+                                out.push(dc(*dwell_s, Vector3::zeros()));
+                            }
+                        }
+                    }
+                }
+                if !zero_between {
+                    out.push(dc(*dwell_s, Vector3::zeros()));
+                }
+                out
+            }
+            FieldProgram::Offset { visits, dwell_s } => visits
+                .iter()
+                .map(|p| Segment {
+                    position: Some(*p),
+                    ..dc(*dwell_s, Vector3::zeros())
+                })
+                .collect(),
+            FieldProgram::ZeroField { duration_s } => vec![dc(*duration_s, Vector3::zeros())],
+            FieldProgram::Frequency {
+                axis,
+                amplitude_nt,
+                frequencies_hz,
+                dwell_s,
+            } => frequencies_hz
+                .iter()
+                .map(|f| Segment {
+                    ac: Some((*axis, *amplitude_nt, *f)),
+                    ..dc(*dwell_s, Vector3::zeros())
+                })
+                .collect(),
+        }
+    }
+}
+
+/// How the sensor sits in the coil system during a measurement.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Orientation {
+    /// The mounting position's name, for the twin's per-position mounting truth.
+    pub position: Option<String>,
+    /// Rotation from coil coordinates to the ideal sensor frame (`R_nom` for a mounting
+    /// position; a general rotation for a setup given by elevation and azimuth).
+    pub coil_to_sensor: Matrix3<f64>,
+}
+
+/// Everything the twin needs to know about one measurement besides its truth.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MeasurementSetup {
+    /// The file, as the campaign writes it (also the seed of its random stream).
+    pub file: String,
+    /// The program played.
+    pub program: FieldProgram,
+    /// The orientation for programs that do not move the box.
+    pub orientation: Orientation,
+    /// Orientations by position id, for programs that visit positions.
+    pub positions: BTreeMap<i64, Orientation>,
+    /// Start of the recording, seconds since the campaign's first day began (for the drift).
+    pub start_s: f64,
+    /// Sensor temperature at the start and at the end of the recording [°C].
+    pub sensor_temperature_c: (f64, f64),
+}
+
+/// Why the twin cannot simulate a measurement.
+#[derive(Debug, thiserror::Error)]
+pub enum TwinError {
+    /// The program visits a position the setup does not describe.
+    #[error("program of {file} visits position {position}, which the setup does not describe")]
+    UnknownPosition {
+        /// The measurement.
+        file: String,
+        /// The position.
+        position: i64,
+    },
+    /// The program has no duration.
+    #[error("program of {0} is empty: nothing to record")]
+    EmptyProgram(String),
+    /// The truth cannot be composed into a transfer matrix.
+    #[error("{file}: {source}")]
+    Engine {
+        /// The measurement.
+        file: String,
+        /// Why.
+        source: EngineError,
+    },
+}
+
+/// A stable 64-bit hash (FNV-1a) of the file name, so each measurement's random stream depends
+/// on the seed and its name only, never on the order in which files are simulated.
+fn stream_seed(seed: u64, file: &str) -> u64 {
+    let mut hash: u64 = 0xcbf2_9ce4_8422_2325 ^ seed;
+    for byte in file.bytes() {
+        hash ^= u64::from(byte);
+        hash = hash.wrapping_mul(0x0100_0000_01b3);
+    }
+    hash
+}
+
+/// `sin(πx)/(πx)`.
+fn sinc(x: f64) -> f64 {
+    if x.abs() < 1e-12 {
+        1.0
+    } else {
+        (PI * x).sin() / (PI * x)
+    }
+}
+
+/// The sensor's nonlinearity: a response quadratic in the normalised field `u = B / 11 000 nT`
+/// each axis sees, less the part a linear calibration absorbs. For every segment of the
+/// program, `h_i = u_i² − (its least-squares projection onto [u_x, u_y, u_z, 1, τ, τ²])`, with
+/// `τ` the scaled time of the report's order-2 offset trend and every segment weighted by its
+/// duration. So the nonlinearity adds model residuals of a known size and biases neither `Φ`
+/// nor `B^or` (see `docs/twin.md`).
+#[derive(Debug, Clone)]
+struct Nonlinearity {
+    /// `h` per segment and axis.
+    per_segment: Vec<[f64; 3]>,
+    /// rms of `h` over the program, per axis and unit amplitude.
+    rms: [f64; 3],
+}
+
+const NONLINEARITY_FULL_SCALE_NT: f64 = 11_000.0;
+
+impl Nonlinearity {
+    fn for_program(segments: &[Segment], coil_to_sensor: &Matrix3<f64>) -> Self {
+        let n = segments.len();
+        let total_s: f64 = segments.iter().map(|s| s.duration_s).sum();
+        let none = Nonlinearity {
+            per_segment: vec![[0.0; 3]; n],
+            rms: [0.0; 3],
+        };
+        if n < 7 || total_s <= 0.0 {
+            return none;
+        }
+        let mut design = nalgebra::DMatrix::<f64>::zeros(n, 6);
+        let mut squares = nalgebra::DMatrix::<f64>::zeros(n, 3);
+        let mut start = 0.0;
+        for (row, s) in segments.iter().enumerate() {
+            let w = (s.duration_s / total_s).sqrt();
+            let u = coil_to_sensor * s.field_nt / NONLINEARITY_FULL_SCALE_NT;
+            let tau = 2.0 * (start + 0.5 * s.duration_s) / total_s - 1.0;
+            let columns = [u.x, u.y, u.z, 1.0, tau, tau * tau];
+            for (c, v) in columns.iter().enumerate() {
+                design[(row, c)] = w * v;
+            }
+            for a in 0..3 {
+                squares[(row, a)] = w * u[a] * u[a];
+            }
+            start += s.duration_s;
+        }
+        // Least squares by SVD: the design may be rank-deficient (a program that never
+        // excites an axis), and then the projection is still well defined.
+        let svd = design.clone().svd(true, true);
+        let Ok(coefficients) = svd.solve(&squares, 1e-12) else {
+            return none;
+        };
+        let residual = &squares - &design * coefficients;
+        let mut per_segment = vec![[0.0; 3]; n];
+        let mut rms = [0.0; 3];
+        for (row, s) in segments.iter().enumerate() {
+            let w = (s.duration_s / total_s).sqrt();
+            for a in 0..3 {
+                per_segment[row][a] = if w > 0.0 { residual[(row, a)] / w } else { 0.0 };
+                rms[a] += residual[(row, a)] * residual[(row, a)];
+            }
+        }
+        Nonlinearity {
+            per_segment,
+            rms: rms.map(f64::sqrt),
+        }
+    }
+}
+
+/// Normalised amplitude response per axis from a measured table, interpolated linearly in log
+/// frequency and clamped at the ends.
+#[derive(Debug, Clone)]
+struct MeasuredResponse {
+    frequencies_hz: Vec<f64>,
+    gain: Vec<[f64; 3]>,
+    plateau: [f64; 3],
+}
+
+impl MeasuredResponse {
+    fn new(rows: &[[f64; 4]]) -> Option<Self> {
+        let mut rows: Vec<[f64; 4]> = rows.iter().copied().filter(|r| r[0] > 0.0).collect();
+        if rows.is_empty() {
+            return None;
+        }
+        rows.sort_by(|a, b| a[0].total_cmp(&b[0]));
+        // The plateau: mean of the lowest-frequency rows (up to three).
+        let low = &rows[..rows.len().min(3)];
+        let plateau = [1, 2, 3].map(|a| low.iter().map(|r| r[a]).sum::<f64>() / low.len() as f64);
+        if plateau.iter().any(|p| !(p.is_finite() && *p > 0.0)) {
+            return None;
+        }
+        Some(MeasuredResponse {
+            frequencies_hz: rows.iter().map(|r| r[0]).collect(),
+            gain: rows
+                .iter()
+                .map(|r| [r[1] / plateau[0], r[2] / plateau[1], r[3] / plateau[2]])
+                .collect(),
+            plateau,
+        })
+    }
+
+    fn gain(&self, f_hz: f64) -> [f64; 3] {
+        let f = &self.frequencies_hz;
+        let i = f.partition_point(|x| *x < f_hz);
+        if i == 0 {
+            return self.gain[0];
+        }
+        if i >= f.len() {
+            return self.gain[f.len() - 1];
+        }
+        let w = (f_hz.ln() - f[i - 1].ln()) / (f[i].ln() - f[i - 1].ln());
+        [0, 1, 2].map(|a| self.gain[i - 1][a] * (1.0 - w) + self.gain[i][a] * w)
+    }
+}
+
+/// Simulates one measurement: the samples the recorder writes while `setup.program` plays
+/// on the instrument described by `truth`.
+pub fn simulate(
+    truth: &TwinTruth,
+    setup: &MeasurementSetup,
+    seed: u64,
+) -> Result<Samples, TwinError> {
+    let engine_error = |source| TwinError::Engine {
+        file: setup.file.clone(),
+        source,
+    };
+    let effects = &truth.effects;
+    let overrides = truth.measurement(&setup.file);
+    let segments = setup.program.segments();
+    let duration_s: f64 = segments.iter().map(|s| s.duration_s).sum();
+    if !(duration_s.is_finite() && duration_s > 0.0) {
+        return Err(TwinError::EmptyProgram(setup.file.clone()));
+    }
+    let (t_start_c, t_end_c) = setup.sensor_temperature_c;
+    let mean_temperature_c = overrides
+        .and_then(|o| o.mean_sensor_temperature_c)
+        .unwrap_or(0.5 * (t_start_c + t_end_c));
+    // Keep the requested mean when an override moves it.
+    let temperature_shift = mean_temperature_c - 0.5 * (t_start_c + t_end_c);
+
+    // Orientation and transfer matrix of every position the program uses.
+    let mut inverse_phi: BTreeMap<Option<i64>, (Matrix3<f64>, Matrix3<f64>)> = BTreeMap::new();
+    let mut orientation_of =
+        |position: Option<i64>| -> Result<(Matrix3<f64>, Matrix3<f64>), TwinError> {
+            if let Some(found) = inverse_phi.get(&position) {
+                return Ok(*found);
+            }
+            let orientation = match position {
+                None => &setup.orientation,
+                Some(id) => setup.positions.get(&id).ok_or(TwinError::UnknownPosition {
+                    file: setup.file.clone(),
+                    position: id,
+                })?,
+            };
+            let phi = match overrides.and_then(|o| o.phi) {
+                Some(rows) if position.is_none() => Matrix3::from_fn(|r, c| rows[r][c]),
+                _ => truth
+                    .phi_at(mean_temperature_c, orientation.position.as_deref())
+                    .map_err(engine_error)?,
+            };
+            let inverse = phi.try_inverse().ok_or_else(|| {
+                engine_error(EngineError::SingularTransfer("the twin's Φ".into()))
+            })?;
+            let entry = (inverse, orientation.coil_to_sensor);
+            inverse_phi.insert(position, entry);
+            Ok(entry)
+        };
+
+    let true_rate = overrides
+        .and_then(|o| o.sample_rate_hz)
+        .unwrap_or_else(|| truth.true_rate_at(mean_temperature_c));
+    let nominal_rate = truth.clock.nominal_rate_hz;
+    let sampling_rate = if effects.true_clock {
+        true_rate
+    } else {
+        nominal_rate
+    };
+    let n_samples = (duration_s * sampling_rate).floor() as usize;
+
+    // Nonlinearity amplitudes: from the truth, or scaled to the printed model residual.
+    let nonlinearity = Nonlinearity::for_program(&segments, &setup.orientation.coil_to_sensor);
+    let nonlinearity_amplitude: [f64; 3] = [0, 1, 2].map(|a| {
+        if !effects.nonlinearity {
+            return 0.0;
+        }
+        match overrides.and_then(|o| o.model_error_std_nt) {
+            Some(std) if nonlinearity.rms[a] > 0.0 => {
+                let excess = (std[a] * std[a] - effects.noise_ent * effects.noise_ent).max(0.0);
+                excess.sqrt() / nonlinearity.rms[a]
+            }
+            _ => truth.sensor.nonlinearity_nt[a],
+        }
+    });
+    let response = overrides
+        .and_then(|o| o.response.as_deref())
+        .and_then(MeasuredResponse::new);
+
+    // Residual field: static plus a slow drift of two sinusoids with seeded phases.
+    let mut rng = ChaCha8Rng::seed_from_u64(stream_seed(seed, &setup.file));
+    let mut phase_rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed_d41f_7000_0001);
+    let drift_phases: [[f64; 2]; 3] = {
+        let uniform = rand_distr::Uniform::new(0.0, 2.0 * PI).expect("a valid range");
+        [0, 1, 2].map(|_| [0, 1].map(|_| uniform.sample(&mut phase_rng)))
+    };
+    let drift_at = |absolute_s: f64| -> Vector3<f64> {
+        if !effects.drift || truth.coil.drift_nt == 0.0 {
+            return Vector3::zeros();
+        }
+        let base_period_s = truth.coil.drift_period_min * 60.0;
+        let weights = [0.7, 0.3];
+        let periods = [1.0, 0.5];
+        Vector3::from_fn(|axis, _| {
+            (0..2)
+                .map(|j| {
+                    weights[j]
+                        * (2.0 * PI * absolute_s / (base_period_s * periods[j])
+                            + drift_phases[axis][j])
+                            .sin()
+                })
+                .sum::<f64>()
+                * truth.coil.drift_nt
+        })
+    };
+    let residual_coil = Vector3::from(truth.coil.residual_nt);
+    let noise = Normal::new(0.0, effects.noise_ent.max(0.0)).expect("a valid deviation");
+
+    // Offset-plus-residual overrides.
+    let b_or_override = overrides.and_then(|o| o.b_or_ent).map(Vector3::from);
+    let offset_override = overrides.and_then(|o| o.offset_ent).map(Vector3::from);
+    let residual_override = overrides.and_then(|o| o.residual_ent).map(Vector3::from);
+    // The mean drift over the file, removed where an override fixes the mean B^or.
+    let mean_drift = {
+        let n = 200;
+        (0..n)
+            .map(|k| drift_at(setup.start_s + duration_s * (k as f64 + 0.5) / n as f64))
+            .sum::<Vector3<f64>>()
+            / n as f64
+    };
+
+    let has_positions = segments.iter().any(|s| s.position.is_some());
+    let has_ac = segments.iter().any(|s| s.ac.is_some());
+    let mut samples = Samples {
+        t_s: Vec::with_capacity(n_samples),
+        field_nt: Vec::with_capacity(n_samples),
+        raw_ent: Vec::with_capacity(n_samples),
+        t_sensor_c: Vec::with_capacity(n_samples),
+        t_coil_c: Vec::with_capacity(n_samples),
+        position: has_positions.then(|| Vec::with_capacity(n_samples)),
+        freq_hz: has_ac.then(|| Vec::with_capacity(n_samples)),
+    };
+
+    let true_period = 1.0 / true_rate;
+    let mut segment_index = 0;
+    let mut segment_start = 0.0;
+    let mut previous_field = Vector3::zeros();
+    let mut previous_position: Option<i64> = None;
+    let mut turned_at: Option<f64> = None;
+    for k in 0..n_samples {
+        let time = k as f64 / sampling_rate;
+        while segment_index + 1 < segments.len()
+            && time >= segment_start + segments[segment_index].duration_s
+        {
+            previous_field = segments[segment_index].field_nt;
+            segment_start += segments[segment_index].duration_s;
+            segment_index += 1;
+        }
+        let segment = &segments[segment_index];
+        if segment.position != previous_position {
+            if previous_position.is_some() {
+                turned_at = Some(segment_start);
+            }
+            previous_position = segment.position;
+        }
+        let (phi_inverse, coil_to_sensor) = orientation_of(segment.position)?;
+        let since_step = time - segment_start;
+        let fraction = time / duration_s;
+        let t_sensor = t_start_c + (t_end_c - t_start_c) * fraction + temperature_shift;
+
+        // The field the sensor sees (coil coordinates) and the recorded reference.
+        let settling = if effects.transients && truth.coil.step_settling_s > 0.0 {
+            (-since_step / truth.coil.step_settling_s).exp()
+        } else {
+            0.0
+        };
+        let dc_seen = segment.field_nt - (segment.field_nt - previous_field) * settling;
+        let mut recorded = segment.field_nt;
+        let mut sensor_field = phi_inverse * (coil_to_sensor * dc_seen);
+        if let Some((axis, amplitude, f_hz)) = segment.ac {
+            let phase = 2.0 * PI * f_hz * time;
+            recorded[axis.index()] += amplitude * phase.sin();
+            let mut direction = Vector3::zeros();
+            direction[axis.index()] = amplitude;
+            let mut seen = phi_inverse * (coil_to_sensor * direction);
+            let delayed = if effects.frequency_response {
+                (phase - PI * f_hz * true_period).sin()
+            } else {
+                phase.sin()
+            };
+            match &response {
+                Some(r) => {
+                    let gain = r.gain(f_hz);
+                    for a in 0..3 {
+                        seen[a] = seen[a].signum() * r.plateau[a] * gain[a];
+                    }
+                }
+                None if effects.frequency_response => seen *= sinc(f_hz * true_period),
+                None => {}
+            }
+            sensor_field += seen * delayed;
+        }
+
+        // Offset plus residual field, as the raw output sees it.
+        let absolute_s = setup.start_s + time;
+        let b_or = match (offset_override, residual_override, segment.position) {
+            (Some(offset), Some(residual), Some(id)) => {
+                // Each pair sees exactly the printed residual (ideal axes, no drift: whatever
+                // drifted during the run is in its printed values), see docs/twin.md.
+                offset + pair_residual(&residual, id, &setup.positions)
+            }
+            _ => match b_or_override {
+                Some(b_or) => {
+                    b_or + phi_inverse * (coil_to_sensor * (drift_at(absolute_s) - mean_drift))
+                }
+                None => {
+                    truth.offset_at(t_sensor)
+                        + phi_inverse * (coil_to_sensor * (residual_coil + drift_at(absolute_s)))
+                }
+            },
+        };
+        let mut raw = sensor_field + b_or;
+        for (a, amplitude) in nonlinearity_amplitude.iter().enumerate() {
+            raw[a] += amplitude * nonlinearity.per_segment[segment_index][a];
+        }
+        if let Some(t0) = turned_at
+            && effects.transients
+        {
+            raw += Vector3::repeat(truth.coil.turn_disturbance_ent)
+                * (-(time - t0) / truth.coil.turn_disturbance_s).exp();
+        }
+        if effects.noise_ent > 0.0 {
+            raw += Vector3::from_fn(|_, _| noise.sample(&mut rng));
+        }
+
+        samples.t_s.push(k as f64 / nominal_rate);
+        samples.field_nt.push(recorded);
+        samples.raw_ent.push(raw);
+        samples.t_sensor_c.push(t_sensor);
+        samples.t_coil_c.push(truth.coil.temperature_c);
+        if let Some(p) = samples.position.as_mut() {
+            p.push(segment.position.unwrap_or(0));
+        }
+        if let Some(f) = samples.freq_hz.as_mut() {
+            f.push(segment.ac.map_or(0.0, |(_, _, f)| f));
+        }
+    }
+    Ok(samples)
+}
+
+/// The residual field seen in position `id` when an offset measurement's printed residual is
+/// imposed: in the position's sensor frame, the component of every axis whose normal position
+/// this is gets `+residual`, whose turned position this is gets `−residual`, found by the
+/// sign with which the axis sees its coil axis relative to the first position that sees it.
+fn pair_residual(
+    residual: &Vector3<f64>,
+    id: i64,
+    positions: &BTreeMap<i64, Orientation>,
+) -> Vector3<f64> {
+    let Some(here) = positions.get(&id) else {
+        return Vector3::zeros();
+    };
+    Vector3::from_fn(|axis, _| {
+        // The coil axis this sensor axis sees here, and the first position (by id) seeing it.
+        let row = here.coil_to_sensor.row(axis);
+        let (coil_axis, sign_here) = row
+            .iter()
+            .enumerate()
+            .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
+            .map(|(c, v)| (c, v.signum()))
+            .unwrap_or((axis, 1.0));
+        let first = positions
+            .values()
+            .find(|o| o.coil_to_sensor[(axis, coil_axis)].abs() > 0.5);
+        let sign_first = first.map_or(1.0, |o| o.coil_to_sensor[(axis, coil_axis)].signum());
+        residual[axis] * sign_here * sign_first
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_nonlinearity_is_orthogonal_to_the_linear_design_over_the_lin_program() {
+        let program = FieldProgram::Linearity {
+            axes: vec![CoilAxis::X, CoilAxis::Y, CoilAxis::Z],
+            levels_nt: (0..6).map(|j| 1000.0 + 2000.0 * j as f64).collect(),
+            dwell_s: 25.0,
+            zero_between: true,
+        };
+        let segments = program.segments();
+        let h = Nonlinearity::for_program(&segments, &Matrix3::identity());
+        let total: f64 = segments.iter().map(|s| s.duration_s).sum();
+        let mut start = 0.0;
+        let mut dots = [[0.0; 6]; 3];
+        for (s, hs) in segments.iter().zip(&h.per_segment) {
+            let tau = 2.0 * (start + 0.5 * s.duration_s) / total - 1.0;
+            let columns = [
+                s.field_nt.x,
+                s.field_nt.y,
+                s.field_nt.z,
+                1.0,
+                tau,
+                tau * tau,
+            ];
+            for a in 0..3 {
+                for (c, v) in columns.iter().enumerate() {
+                    dots[a][c] += s.duration_s * hs[a] * v;
+                }
+            }
+            start += s.duration_s;
+        }
+        assert!(dots.iter().flatten().all(|d| d.abs() < 1e-6), "{dots:?}");
+        // What is left of u² is still a sizeable residual: about 0.2 per unit amplitude.
+        assert!(h.rms.iter().all(|r| *r > 0.1 && *r < 0.3), "{:?}", h.rms);
+    }
+
+    #[test]
+    fn the_lin_program_has_73_steps_of_which_36_carry_field() {
+        let program = FieldProgram::Linearity {
+            axes: vec![CoilAxis::X, CoilAxis::Y, CoilAxis::Z],
+            levels_nt: vec![1000.0, 3000.0, 5000.0, 7000.0, 9000.0, 11000.0],
+            dwell_s: 24.0,
+            zero_between: true,
+        };
+        let segments = program.segments();
+        assert_eq!(segments.len(), 73);
+        assert_eq!(
+            segments.iter().filter(|s| s.field_nt.amax() > 0.0).count(),
+            36
+        );
+    }
+
+    #[test]
+    fn stream_seeds_depend_on_seed_and_name_only() {
+        assert_eq!(stream_seed(1, "a"), stream_seed(1, "a"));
+        assert_ne!(stream_seed(1, "a"), stream_seed(2, "a"));
+        assert_ne!(stream_seed(1, "a"), stream_seed(1, "b"));
+    }
+}

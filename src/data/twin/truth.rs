@@ -1,0 +1,345 @@
+//! The digital twin's truth: what the instrument and the facility really are, read from a TOML
+//! file (`campaigns/mascot_m1_fm.twin.toml`). Every number the twin uses to make samples is in
+//! that file; nothing is hidden in code.
+
+use nalgebra::{Matrix3, Vector3};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+use crate::engine::decompose::Misalignment;
+use crate::engine::{EngineError, compose};
+
+/// A polynomial per component, ascending coefficients in the sensor temperature [°C], as the
+/// report prints its thermal tables.
+pub type Poly3 = [Vec<f64>; 3];
+
+/// Evaluates `c0 + c1 T + c2 T² …`.
+pub fn polynomial(coefficients: &[f64], t_c: f64) -> f64 {
+    coefficients.iter().rev().fold(0.0, |acc, c| acc * t_c + c)
+}
+
+fn poly3(p: &Poly3, t_c: f64) -> Vector3<f64> {
+    Vector3::new(
+        polynomial(&p[0], t_c),
+        polynomial(&p[1], t_c),
+        polynomial(&p[2], t_c),
+    )
+}
+
+/// The whole truth of one instrument in one facility.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TwinTruth {
+    /// What the twin models, for reports.
+    pub name: String,
+    /// The sensor's temperature-dependent parameters.
+    pub sensor: SensorTruth,
+    /// How the sensor sits in each mounting position.
+    pub mounting: MountingTruth,
+    /// The coil system.
+    pub coil: CoilTruth,
+    /// The instrument's sample clock.
+    pub clock: ClockTruth,
+    /// The thermal box.
+    pub thermal: ThermalTruth,
+    /// Which effects are simulated.
+    #[serde(default)]
+    pub effects: Effects,
+    /// Truth of single measurements, by file name as the campaign writes it, overriding the
+    /// polynomials.
+    #[serde(default, rename = "measurement")]
+    pub measurements: Vec<MeasurementTruth>,
+}
+
+/// Sensitivity, misalignment and offset of the sensor as polynomials in its temperature.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensorTruth {
+    /// `σ_i(T)`.
+    pub sigma: Poly3,
+    /// `ξ_xy(T), ξ_xz(T), ξ_yz(T)` [deg].
+    pub misalignment_deg: Poly3,
+    /// `B_off,i(T)` [enT].
+    pub offset_ent: Poly3,
+    /// Amplitude of the cubic nonlinearity at 11 000 nT per axis [nT]; see `docs/twin.md`.
+    pub nonlinearity_nt: [f64; 3],
+}
+
+/// The rotation of the sensor against its nominal orientation, per mounting position.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MountingTruth {
+    /// Rotation `ρ` in the standard position (row-major), re-orthonormalised when read.
+    pub rotation: [[f64; 3]; 3],
+    /// Rotations `R_nom ρ` for positions where the sensor sits differently, by position id.
+    #[serde(default)]
+    pub positions: BTreeMap<String, PositionMounting>,
+}
+
+/// How the sensor sits in one position.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PositionMounting {
+    /// The rotation of the sensor axes against the ideal sensor frame of this position,
+    /// `R_nom ρ` in the report's terms.
+    pub rotation: [[f64; 3]; 3],
+}
+
+/// The coil system: residual field and its drift.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CoilTruth {
+    /// Residual field at the centre of the coil system, coil coordinates [nT].
+    pub residual_nt: [f64; 3],
+    /// Peak amplitude of the slow residual-field drift (earth-field compensation) [nT].
+    pub drift_nt: f64,
+    /// Period of the slowest drift component [min].
+    pub drift_period_min: f64,
+    /// Coil-system temperature (T29) [°C].
+    pub temperature_c: f64,
+    /// Time constant of a field step's settling [s].
+    pub step_settling_s: f64,
+    /// Amplitude of the disturbance after the box has been turned [enT] and its decay [s].
+    pub turn_disturbance_ent: f64,
+    /// Decay time of that disturbance [s].
+    pub turn_disturbance_s: f64,
+}
+
+/// The instrument's true sample rate and the recorder's nominal clock.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ClockTruth {
+    /// The recorder's nominal rate, by which it stamps samples [Hz].
+    pub nominal_rate_hz: f64,
+    /// The instrument's true rate as a polynomial in sensor temperature [Hz, °C].
+    pub true_rate_hz: Vec<f64>,
+}
+
+/// The thermal box: a first-order approach of the sensor to the set-point.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ThermalTruth {
+    /// Time constant of the sensor's approach to a set-point [min].
+    pub time_constant_min: f64,
+    /// Temperature with heating and cooling off (the hall) [°C].
+    pub ambient_c: f64,
+}
+
+/// Switches for every effect the twin can simulate. All on by default.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Effects {
+    /// White noise of the raw output [enT rms]; 0 switches it off.
+    pub noise_ent: f64,
+    /// The slow drift of the residual field.
+    pub drift: bool,
+    /// The sensor's cubic nonlinearity.
+    pub nonlinearity: bool,
+    /// The settling transient after a field step, and the disturbance after a turn.
+    pub transients: bool,
+    /// The instrument's frequency response (boxcar over one sample period).
+    pub frequency_response: bool,
+    /// Sampling at the true rate while the recorder stamps the nominal clock.
+    pub true_clock: bool,
+}
+
+impl Default for Effects {
+    fn default() -> Self {
+        Effects {
+            noise_ent: 0.05,
+            drift: true,
+            nonlinearity: true,
+            transients: true,
+            frequency_response: true,
+            true_clock: true,
+        }
+    }
+}
+
+impl Effects {
+    /// Every effect off: the ideal instrument, for tests of the engine's exactness.
+    pub fn none() -> Self {
+        Effects {
+            noise_ent: 0.0,
+            drift: false,
+            nonlinearity: false,
+            transients: false,
+            frequency_response: false,
+            true_clock: false,
+        }
+    }
+}
+
+/// The truth of one measurement where the report prints it, overriding the polynomials.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MeasurementTruth {
+    /// The file, as the campaign writes it.
+    pub file: String,
+    /// The transfer matrix `Φ` (with `R_nom` of the measurement's position).
+    pub phi: Option<[[f64; 3]; 3]>,
+    /// Mean offset plus residual field `B^or` [enT].
+    pub b_or_ent: Option<[f64; 3]>,
+    /// Standard deviation of the model residual the nonlinearity should produce [nT].
+    pub model_error_std_nt: Option<[f64; 3]>,
+    /// Mean sensor temperature [°C].
+    pub mean_sensor_temperature_c: Option<f64>,
+    /// Sensor offset [enT].
+    pub offset_ent: Option<[f64; 3]>,
+    /// Coil residual field in the sensor coordinates of the normal positions [enT].
+    pub residual_ent: Option<[f64; 3]>,
+    /// The instrument's true sample rate [Hz].
+    pub sample_rate_hz: Option<f64>,
+    /// Measured amplitude response per axis: rows `[f Hz, x, y, z]`, normalised by the twin
+    /// to its low-frequency plateau.
+    pub response: Option<Vec<[f64; 4]>>,
+}
+
+/// Why a twin file cannot be used.
+#[derive(Debug, thiserror::Error)]
+pub enum TruthError {
+    /// Not valid TOML or not the twin's shape.
+    #[error("{0}")]
+    Toml(#[from] toml::de::Error),
+    /// A value that cannot describe an instrument.
+    #[error("twin truth: {0}")]
+    Invalid(String),
+    /// A geometry that cannot be composed.
+    #[error("twin truth: {0}")]
+    Engine(#[from] EngineError),
+}
+
+impl TwinTruth {
+    /// Reads and checks a twin truth from TOML text.
+    pub fn from_toml(text: &str) -> Result<Self, TruthError> {
+        let truth: TwinTruth = toml::from_str(text)?;
+        truth.validate()?;
+        Ok(truth)
+    }
+
+    fn validate(&self) -> Result<(), TruthError> {
+        let invalid = |m: String| Err(TruthError::Invalid(m));
+        if !(self.clock.nominal_rate_hz.is_finite() && self.clock.nominal_rate_hz > 0.0) {
+            return invalid("clock.nominal_rate_hz must be positive".into());
+        }
+        if self.clock.true_rate_hz.is_empty() {
+            return invalid("clock.true_rate_hz needs at least one coefficient".into());
+        }
+        if !(self.thermal.time_constant_min.is_finite() && self.thermal.time_constant_min > 0.0) {
+            return invalid("thermal.time_constant_min must be positive".into());
+        }
+        if self.effects.noise_ent < 0.0 || !self.effects.noise_ent.is_finite() {
+            return invalid("effects.noise_ent must be a non-negative number".into());
+        }
+        for p in self
+            .sensor
+            .sigma
+            .iter()
+            .chain(&self.sensor.misalignment_deg)
+            .chain(&self.sensor.offset_ent)
+        {
+            if p.is_empty() {
+                return invalid("every sensor polynomial needs at least one coefficient".into());
+            }
+        }
+        let mut seen = std::collections::BTreeSet::new();
+        for m in &self.measurements {
+            if !seen.insert(m.file.as_str()) {
+                return invalid(format!("measurement `{}` is given twice", m.file));
+            }
+        }
+        // The default geometry must compose at a typical temperature.
+        self.phi_at(20.0, None)?;
+        Ok(())
+    }
+
+    /// Per-measurement truth for `file`, if the twin has one.
+    pub fn measurement(&self, file: &str) -> Option<&MeasurementTruth> {
+        self.measurements.iter().find(|m| m.file == file)
+    }
+
+    /// The sensor's rotation against the ideal sensor frame of `position` (`R_nom ρ`).
+    pub fn mounting_rotation(&self, position: Option<&str>) -> Matrix3<f64> {
+        let rows = position
+            .and_then(|p| self.mounting.positions.get(p))
+            .map_or(self.mounting.rotation, |m| m.rotation);
+        orthonormalise(&Matrix3::from_fn(|r, c| rows[r][c]))
+    }
+
+    /// `σ(T)`.
+    pub fn sigma_at(&self, t_c: f64) -> Vector3<f64> {
+        poly3(&self.sensor.sigma, t_c)
+    }
+
+    /// `ξ(T)`.
+    pub fn misalignment_at(&self, t_c: f64) -> Misalignment {
+        let m = poly3(&self.sensor.misalignment_deg, t_c);
+        Misalignment {
+            xy_deg: m.x,
+            xz_deg: m.y,
+            yz_deg: m.z,
+        }
+    }
+
+    /// `B_off(T)` [enT].
+    pub fn offset_at(&self, t_c: f64) -> Vector3<f64> {
+        poly3(&self.sensor.offset_ent, t_c)
+    }
+
+    /// The true sample rate at sensor temperature `t_c` [Hz].
+    pub fn true_rate_at(&self, t_c: f64) -> f64 {
+        polynomial(&self.clock.true_rate_hz, t_c)
+    }
+
+    /// The transfer matrix `Φ` (field in the ideal sensor frame ← raw output) at `t_c` in
+    /// `position`, from the polynomials: `Φ = (R_nom ρ) ω σ`.
+    pub fn phi_at(&self, t_c: f64, position: Option<&str>) -> Result<Matrix3<f64>, EngineError> {
+        compose(
+            &Matrix3::identity(),
+            &self.mounting_rotation(position),
+            &self.misalignment_at(t_c),
+            &self.sigma_at(t_c),
+        )
+    }
+}
+
+/// The nearest rotation to `m` (polar decomposition by SVD), so a printed, rounded rotation
+/// matrix becomes an exact one.
+pub fn orthonormalise(m: &Matrix3<f64>) -> Matrix3<f64> {
+    let svd = m.svd(true, true);
+    match (svd.u, svd.v_t) {
+        (Some(u), Some(v_t)) => {
+            let r = u * v_t;
+            if r.determinant() < 0.0 {
+                let mut u = u;
+                u.column_mut(2).neg_mut();
+                u * v_t
+            } else {
+                r
+            }
+        }
+        _ => Matrix3::identity(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn polynomials_ascend_in_temperature() {
+        assert_eq!(polynomial(&[1.0, 2.0, 3.0], 2.0), 1.0 + 4.0 + 12.0);
+        assert_eq!(polynomial(&[5.0], 100.0), 5.0);
+    }
+
+    #[test]
+    fn a_printed_rotation_becomes_an_exact_one() {
+        let printed = Matrix3::new(
+            0.999545, 0.008266, 0.029000, -0.008118, 0.999953, -0.005231, -0.029042, 0.004994,
+            0.999566,
+        );
+        let r = orthonormalise(&printed);
+        assert!((r.transpose() * r - Matrix3::identity()).amax() < 1e-14);
+        assert!((r - printed).amax() < 2e-6);
+    }
+}

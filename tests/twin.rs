@@ -1,0 +1,341 @@
+//! The digital twin against the engine: simulated LIN and OFFSET measurements give back the
+//! twin's truth, and the runs the report prints in full give back their printed results.
+
+use fluxcamp::data::twin::{
+    Effects, FieldProgram, MeasurementSetup, Orientation, TwinTruth, simulate,
+};
+use fluxcamp::engine::{
+    AxisMapping, CoilAxis, LinearOptions, OffsetOptions, OffsetPair, calibrate_linear,
+    calibrate_offset, decompose,
+};
+use nalgebra::{Matrix3, Vector3};
+use std::collections::BTreeMap;
+
+fn mascot_truth() -> TwinTruth {
+    TwinTruth::from_toml(include_str!("../campaigns/mascot_m1_fm.twin.toml"))
+        .expect("the MASCOT twin reads")
+}
+
+fn lin_program() -> FieldProgram {
+    FieldProgram::Linearity {
+        axes: vec![CoilAxis::X, CoilAxis::Y, CoilAxis::Z],
+        levels_nt: (0..6).map(|j| 1000.0 + 2000.0 * j as f64).collect(),
+        dwell_s: 25.0,
+        zero_between: true,
+    }
+}
+
+fn mapping(text: &str) -> AxisMapping {
+    text.parse().unwrap()
+}
+
+fn positions() -> BTreeMap<i64, Orientation> {
+    [
+        (1, "X_m=X_c,Y_m=Y_c,Z_m=Z_c"),
+        (2, "X_m=-X_c,Y_m=-Y_c,Z_m=Z_c"),
+        (3, "X_m=-Z_c,Y_m=-Y_c,Z_m=-X_c"),
+        (4, "X_m=-Z_c,Y_m=Y_c,Z_m=X_c"),
+    ]
+    .into_iter()
+    .map(|(id, m)| {
+        (
+            id,
+            Orientation {
+                position: Some(id.to_string()),
+                coil_to_sensor: mapping(m).r_nom().unwrap(),
+            },
+        )
+    })
+    .collect()
+}
+
+fn lin_setup(file: &str, position: i64, temperature_c: f64) -> MeasurementSetup {
+    MeasurementSetup {
+        file: file.to_string(),
+        program: lin_program(),
+        orientation: positions()[&position].clone(),
+        positions: BTreeMap::new(),
+        start_s: 3600.0,
+        sensor_temperature_c: (temperature_c, temperature_c),
+    }
+}
+
+fn offset_setup(file: &str, temperature_c: f64) -> MeasurementSetup {
+    MeasurementSetup {
+        file: file.to_string(),
+        program: FieldProgram::Offset {
+            visits: vec![1, 2, 3, 4],
+            dwell_s: 200.0,
+        },
+        orientation: positions()[&1].clone(),
+        positions: positions(),
+        start_s: 1000.0,
+        sensor_temperature_c: (temperature_c, temperature_c),
+    }
+}
+
+const PAIRS: [OffsetPair; 3] = [
+    OffsetPair {
+        normal: 1,
+        turned: 2,
+    },
+    OffsetPair {
+        normal: 1,
+        turned: 2,
+    },
+    OffsetPair {
+        normal: 3,
+        turned: 4,
+    },
+];
+
+fn arcsec(deg: f64) -> f64 {
+    deg.abs() * 3600.0
+}
+
+/// Fits a simulated LIN run and compares with the twin's truth at that temperature.
+fn linear_errors(truth: &TwinTruth, position: i64, seed: u64) -> (f64, f64, f64) {
+    let t_c = 20.0;
+    let setup = lin_setup("14-01-20\\12-00-00.CCR", position, t_c);
+    let samples = simulate(truth, &setup, seed).unwrap();
+    let r_nom = setup.orientation.coil_to_sensor;
+    let fit = calibrate_linear(&samples, &r_nom, &LinearOptions::default()).unwrap();
+    let expected = decompose(
+        &truth.phi_at(t_c, Some(&position.to_string())).unwrap(),
+        &r_nom,
+    )
+    .unwrap();
+    let d = &fit.decomposition;
+    let sigma = (d.sigma - expected.sigma).amax();
+    let mis = (0..3)
+        .map(|i| arcsec(d.misalignment.as_array()[i] - expected.misalignment.as_array()[i]))
+        .fold(0.0, f64::max);
+    let rot = (0..3)
+        .map(|i| arcsec(d.rotation_angles_deg[i] - expected.rotation_angles_deg[i]))
+        .fold(0.0, f64::max);
+    (sigma, mis, rot.max(mis))
+}
+
+#[test]
+fn the_mascot_twin_reads_and_holds_the_report_runs() {
+    let truth = mascot_truth();
+    assert_eq!(truth.measurements.len(), 8);
+    assert!(
+        truth
+            .measurement("14-01-10\\17-37-32.CCR")
+            .unwrap()
+            .phi
+            .is_some()
+    );
+    assert!((truth.true_rate_at(43.2) - 9.999182).abs() < 1e-6);
+}
+
+#[test]
+fn without_nonlinearity_the_engine_recovers_the_twin_exactly() {
+    // Noise, drift, transients and the true clock on; only the nonlinearity off. The drift is
+    // uncorrelated with the field steps, the transients end inside the settle time, and the
+    // true clock only shifts block edges by a sample: the noise bounds of the engine's round
+    // trip (tests/engine_roundtrip.rs) still hold.
+    let mut truth = mascot_truth();
+    truth.effects.nonlinearity = false;
+    for position in [1, 4] {
+        let (sigma, _, angles) = linear_errors(&truth, position, 7);
+        assert!(sigma <= 2e-6, "position {position}: sigma off by {sigma:e}");
+        assert!(
+            angles <= 1.0,
+            "position {position}: angles off by {angles}\""
+        );
+    }
+}
+
+#[test]
+fn with_every_effect_on_the_engine_recovers_the_twin_as_closely() {
+    // The nonlinearity adds model residuals of up to 0.67 nT rms (z), but it is built
+    // orthogonal to the linear design over the program (docs/twin.md), so it moves Φ by
+    // < 10⁻⁷ (measured noise-free: 5·10⁻⁸); the part of the drift a quadratic trend cannot
+    // follow moves it by ≈ 3·10⁻⁷. What is left is the white noise's ≈ 1.5·10⁻⁷ per element:
+    // the bounds of the ideal round trip (σ within 2·10⁻⁶, angles within 1″) hold with every
+    // effect on, for every seed tried.
+    let truth = mascot_truth();
+    for seed in 1..=5 {
+        for position in [1, 4] {
+            let (sigma, _, angles) = linear_errors(&truth, position, seed);
+            assert!(
+                sigma <= 2e-6,
+                "seed {seed} position {position}: sigma off by {sigma:e}"
+            );
+            assert!(
+                angles <= 1.0,
+                "seed {seed} position {position}: angles off by {angles}\""
+            );
+        }
+    }
+}
+
+#[test]
+fn the_printed_run_of_section_2_2_1_is_reproduced() {
+    let truth = mascot_truth();
+    let file = "14-01-10\\17-37-32.CCR";
+    let setup = lin_setup(file, 1, 16.6);
+    let samples = simulate(&truth, &setup, 2014).unwrap();
+    let fit = calibrate_linear(&samples, &Matrix3::identity(), &LinearOptions::default()).unwrap();
+    let printed = truth.measurement(file).unwrap();
+    let phi = printed.phi.unwrap();
+    let printed_phi = Matrix3::from_fn(|r, c| phi[r][c]);
+    let expected = decompose(&printed_phi, &Matrix3::identity()).unwrap();
+    assert!((fit.decomposition.sigma - expected.sigma).amax() < 2e-5);
+    let b_or = Vector3::from(printed.b_or_ent.unwrap());
+    assert!(
+        (fit.b_or_mean_ent - b_or).amax() < 0.2,
+        "{}",
+        fit.b_or_mean_ent
+    );
+    let std = Vector3::from(printed.model_error_std_nt.unwrap());
+    for a in 0..3 {
+        let got = fit.model_error_nt.std[a];
+        assert!(
+            (got - std[a]).abs() < 0.1 * std[a] + 0.02,
+            "axis {a}: {got} vs {}",
+            std[a]
+        );
+    }
+    assert!((fit.mean_sensor_temperature_c - 16.6).abs() < 0.05);
+}
+
+#[test]
+fn offsets_of_section_2_2_2_are_reproduced() {
+    let truth = mascot_truth();
+    let file = "14-01-10\\16-25-52.CCR";
+    let samples = simulate(&truth, &offset_setup(file, 16.6), 2014).unwrap();
+    let mappings: BTreeMap<i64, AxisMapping> = [
+        (1, "X_m=X_c,Y_m=Y_c,Z_m=Z_c"),
+        (2, "X_m=-X_c,Y_m=-Y_c,Z_m=Z_c"),
+        (3, "X_m=-Z_c,Y_m=-Y_c,Z_m=-X_c"),
+        (4, "X_m=-Z_c,Y_m=Y_c,Z_m=X_c"),
+    ]
+    .into_iter()
+    .map(|(id, m)| (id, mapping(m)))
+    .collect();
+    let fit = calibrate_offset(&samples, &PAIRS, &mappings, &OffsetOptions::default()).unwrap();
+    let printed = truth.measurement(file).unwrap();
+    let offset = Vector3::from(printed.offset_ent.unwrap());
+    let residual = Vector3::from(printed.residual_ent.unwrap());
+    // The drift of the residual field during the 800 s of the run (≤ 1.5 nT, slow) moves the
+    // pair means by a few hundredths at most; each mean's noise is 0.05/√1900 ≈ 0.001.
+    assert!(
+        (fit.offset_ent - offset).amax() < 0.05,
+        "{} vs {}",
+        fit.offset_ent,
+        offset
+    );
+    assert!(
+        (fit.residual_ent - residual).amax() < 0.05,
+        "{} vs {}",
+        fit.residual_ent,
+        residual
+    );
+}
+
+#[test]
+fn the_same_seed_gives_the_same_samples_and_another_seed_others() {
+    let truth = mascot_truth();
+    let setup = lin_setup("14-01-13\\08-12-34.CCR", 1, -12.0);
+    let a = simulate(&truth, &setup, 1).unwrap();
+    let b = simulate(&truth, &setup, 1).unwrap();
+    let c = simulate(&truth, &setup, 2).unwrap();
+    assert_eq!(a, b);
+    assert_ne!(a.raw_ent, c.raw_ent);
+    assert_eq!(a.field_nt, c.field_nt);
+}
+
+#[test]
+fn effects_off_give_the_ideal_instrument() {
+    let mut truth = mascot_truth();
+    truth.effects = Effects::none();
+    let setup = lin_setup("14-01-13\\08-12-34.CCR", 1, 20.0);
+    let samples = simulate(&truth, &setup, 1).unwrap();
+    let fit = calibrate_linear(
+        &samples,
+        &Matrix3::identity(),
+        &LinearOptions {
+            settle_s: 0.0,
+            ..LinearOptions::default()
+        },
+    )
+    .unwrap();
+    let expected = truth.phi_at(20.0, Some("1")).unwrap();
+    assert!((fit.decomposition.phi - expected).amax() < 1e-12);
+    assert!(fit.model_error_nt.std.amax() < 1e-9);
+}
+
+/// What the normal/turned method measures on the twin: the offset at the run's temperature
+/// plus half the residual field the two positions do not cancel (the sensor's axes are not
+/// exactly along the coil axes, docs/mathematics.md).
+fn expected_offset(truth: &TwinTruth, t_c: f64) -> Vector3<f64> {
+    let orientation = positions();
+    let seen = |id: i64| {
+        let o = &orientation[&id];
+        truth
+            .phi_at(t_c, o.position.as_deref())
+            .unwrap()
+            .try_inverse()
+            .unwrap()
+            * o.coil_to_sensor
+            * Vector3::from(truth.coil.residual_nt)
+    };
+    let xy = 0.5 * (seen(1) + seen(2));
+    let z = 0.5 * (seen(3) + seen(4));
+    truth.offset_at(t_c) + Vector3::new(xy.x, xy.y, z.z)
+}
+
+#[test]
+fn offsets_from_the_polynomials_are_recovered_without_drift() {
+    // Every effect but the drift: each position mean carries 0.05/√1900 ≈ 0.001 enT of noise,
+    // and the turn disturbance has decayed to 5·e^(−10/1.5) ≈ 0.006 enT when the 10 s settle
+    // time ends: 0.02 enT is three times their sum.
+    let mut truth = mascot_truth();
+    truth.effects.drift = false;
+    let t_c = -40.0;
+    let samples = simulate(&truth, &offset_setup("14-01-13\\10-25-04.CCR", t_c), 5).unwrap();
+    let fit = calibrate_offset(
+        &samples,
+        &PAIRS,
+        &BTreeMap::new(),
+        &OffsetOptions::default(),
+    )
+    .unwrap();
+    let expected = expected_offset(&truth, t_c);
+    assert!(
+        (fit.offset_ent - expected).amax() < 0.02,
+        "{} vs {}",
+        fit.offset_ent,
+        expected
+    );
+    // The leak itself is real and larger than the bound: the pair does not measure B_off alone.
+    assert!((expected - truth.offset_at(t_c)).amax() > 0.02);
+}
+
+#[test]
+fn with_drift_an_offset_pair_is_off_by_at_most_half_the_drift_between_its_visits() {
+    // The residual field drifts by at most 2π·3 nT·(0.7/240 min + 0.3/120 min) ≈ 1.7·10⁻³ nT/s;
+    // the two positions of a pair are 200 s apart, so a pair's offset moves by at most
+    // ½ · 0.34 nT, plus the 0.02 enT of the drift-free case.
+    let truth = mascot_truth();
+    let t_c = -40.0;
+    let bound =
+        0.5 * 2.0 * std::f64::consts::PI * truth.coil.drift_nt * (0.7 / 240.0 + 0.3 / 120.0) / 60.0
+            * 200.0
+            + 0.02;
+    for seed in 1..=5 {
+        let samples = simulate(&truth, &offset_setup("14-01-13\\10-25-04.CCR", t_c), seed).unwrap();
+        let fit = calibrate_offset(
+            &samples,
+            &PAIRS,
+            &BTreeMap::new(),
+            &OffsetOptions::default(),
+        )
+        .unwrap();
+        let error = (fit.offset_ent - expected_offset(&truth, t_c)).amax();
+        assert!(error < bound, "seed {seed}: {error} ≥ {bound}");
+    }
+}
