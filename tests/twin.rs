@@ -339,3 +339,15 @@ fn with_drift_an_offset_pair_is_off_by_at_most_half_the_drift_between_its_visits
         assert!(error < bound, "seed {seed}: {error} ≥ {bound}");
     }
 }
+
+#[test]
+fn the_twin_is_a_data_source_like_any_other() {
+    use fluxcamp::data::{DataSource, TwinSource};
+    let setup = lin_setup("14-01-13\\08-12-34.CCR", 1, -12.0);
+    let source = TwinSource::new(mascot_truth(), 3, [setup.clone()]);
+    let samples = source.load("14-01-13\\08-12-34.CCR").unwrap();
+    assert_eq!(samples, simulate(&mascot_truth(), &setup, 3).unwrap());
+    let err = source.load("14-01-13\\99-99-99.CCR").unwrap_err();
+    assert!(err.to_string().contains("in no data table"), "{err}");
+    assert!(source.describe().contains("seed 3"));
+}

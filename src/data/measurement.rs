@@ -137,7 +137,7 @@ pub fn read_measurement(input: impl Read, name: &str) -> Result<Measurement, Rea
 
     let mut csv = csv::ReaderBuilder::new()
         .has_headers(true)
-        .trim(csv::Trim::All)
+        .trim(csv::Trim::Headers)
         .from_reader(reader);
     let header_line = comment_lines + 1;
     let headers = csv
@@ -196,39 +196,51 @@ pub fn read_measurement(input: impl Read, name: &str) -> Result<Measurement, Rea
         freq_hz: freq_index.map(|_| Vec::new()),
         ..Samples::default()
     };
-    let mut record = csv::StringRecord::new();
+    // Byte records: the fields are numbers, so UTF-8 is checked per field read, and never for
+    // the ignored columns.
+    let mut record = csv::ByteRecord::new();
     let mut previous_t = f64::NEG_INFINITY;
     loop {
-        match csv.read_record(&mut record) {
+        match csv.read_byte_record(&mut record) {
             Ok(true) => {}
             Ok(false) => break,
             Err(e) => return Err(csv_error(name, comment_lines, e)),
         }
         let line = comment_lines + record.position().map_or(0, |p| p.line());
-        let number = |index: usize| -> Result<f64, ReadError> {
-            let text = record.get(index).unwrap_or("");
-            let column = Some((index + 1, &headers[index]));
-            let value: f64 = text.parse().map_err(|_| {
-                let shown = if text.is_empty() {
-                    "an empty field".to_string()
-                } else {
-                    format!("`{text}`")
-                };
-                ReadError::at(name, line, column, format!("{shown} is not a number"))
-            })?;
-            if value.is_finite() {
-                Ok(value)
-            } else {
-                Err(ReadError::at(
+        let field = |index: usize| -> Result<&str, ReadError> {
+            std::str::from_utf8(record.get(index).unwrap_or(b"").trim_ascii()).map_err(|_| {
+                ReadError::at(
                     name,
                     line,
-                    column,
-                    format!("`{text}` is not a finite number"),
-                ))
+                    Some((index + 1, &headers[index])),
+                    "the field is not valid UTF-8",
+                )
+            })
+        };
+        // Numbers are parsed straight from the bytes (fast-float2: the same correctly rounded
+        // algorithm as the standard library, without the UTF-8 pass and with the whole field
+        // required to be the number).
+        let number = |index: usize| -> Result<f64, ReadError> {
+            let bytes = record.get(index).unwrap_or(b"").trim_ascii();
+            match fast_float2::parse::<f64, _>(bytes) {
+                Ok(value) if value.is_finite() => Ok(value),
+                parsed => {
+                    let text = String::from_utf8_lossy(bytes);
+                    let column = Some((index + 1, &headers[index]));
+                    let message = match parsed {
+                        Ok(_) => format!("`{text}` is not a finite number"),
+                        Err(_) if text.is_empty() => "an empty field is not a number".to_string(),
+                        Err(_) => format!("`{text}` is not a number"),
+                    };
+                    Err(ReadError::at(name, line, column, message))
+                }
             }
         };
-        let [t, fx, fy, fz, rx, ry, rz, ts, tc] = required.map(&number);
-        let t = t?;
+        let mut values = [0.0; 9];
+        for (value, index) in values.iter_mut().zip(required) {
+            *value = number(index)?;
+        }
+        let [t, fx, fy, fz, rx, ry, rz, ts, tc] = values;
         if t <= previous_t {
             return Err(ReadError::at(
                 name,
@@ -239,12 +251,12 @@ pub fn read_measurement(input: impl Read, name: &str) -> Result<Measurement, Rea
         }
         previous_t = t;
         samples.t_s.push(t);
-        samples.field_nt.push(Vector3::new(fx?, fy?, fz?));
-        samples.raw_ent.push(Vector3::new(rx?, ry?, rz?));
-        samples.t_sensor_c.push(ts?);
-        samples.t_coil_c.push(tc?);
+        samples.field_nt.push(Vector3::new(fx, fy, fz));
+        samples.raw_ent.push(Vector3::new(rx, ry, rz));
+        samples.t_sensor_c.push(ts);
+        samples.t_coil_c.push(tc);
         if let (Some(index), Some(column)) = (position_index, samples.position.as_mut()) {
-            let text = record.get(index).unwrap_or("");
+            let text = field(index)?;
             let id: i64 = text.parse().map_err(|_| {
                 ReadError::at(
                     name,
@@ -421,6 +433,10 @@ t,fld_x,fld_y,fld_z,raw_x,raw_y,raw_z,t_sensor,t_coil,position,freq_hz\n\
             msg.contains("test.csv:3:6 (column `raw_y`): `abc` is not a number"),
             "{msg}"
         );
+        // A number followed by anything else is not a number either.
+        let (_, column, msg) = location(&text.replace("abc", "1.5x"));
+        assert_eq!(column, Some(6));
+        assert!(msg.contains("`1.5x` is not a number"), "{msg}");
     }
 
     #[test]
