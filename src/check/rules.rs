@@ -430,12 +430,7 @@ impl<'c, 'd> Context<'c, 'd> {
     }
 
     fn program_of(&self, row: &Row) -> Option<&'c crate::syntax::Program> {
-        let name = row.program.value.as_str();
-        self.c.programs.iter().find(|p| {
-            p.name.value == name
-                || p.name.value.strip_suffix(".MAG") == Some(name)
-                || name.strip_suffix(".MAG") == Some(p.name.value.as_str())
-        })
+        self.c.program(&row.program.value)
     }
 
     fn channel_known(&mut self, name: &Spanned<String>) -> Option<ChannelRole> {
@@ -536,7 +531,7 @@ impl<'c, 'd> Context<'c, 'd> {
                     }
                     *phase = default_phase;
                 }
-                EventKind::Note(_) | EventKind::Target(_) => {}
+                EventKind::Note(_) | EventKind::Target(_) | EventKind::TargetOff(_) => {}
             }
         }
         let empty: Vec<&Row> = day.rows.iter().filter(|r| r.no_data.is_some()).collect();

@@ -6,6 +6,7 @@
 
 pub mod analyse;
 pub mod check;
+pub mod simulate;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -24,6 +25,8 @@ pub struct Cli {
 pub enum Command {
     /// Check campaign files and report every problem, as a compiler would.
     Check(check::CheckArgs),
+    /// Write the campaign's measurement files as the digital twin records them.
+    Simulate(simulate::SimulateArgs),
     /// Analyse one measurement file directly, without a campaign.
     Analyse {
         /// The analysis.
@@ -47,6 +50,9 @@ pub fn main() -> ExitCode {
     };
     match &cli.command {
         Command::Check(args) => check::run(args),
+        Command::Simulate(args) => {
+            ExitCode::from(simulate::run_to(args, &mut std::io::stderr().lock()))
+        }
         Command::Analyse { analysis } => {
             let stdout = std::io::stdout();
             let stderr = std::io::stderr();

@@ -30,6 +30,32 @@ pub struct Campaign {
 }
 
 /// `document "ID" issue 1 revision 1 date 2014-01-16`.
+impl Campaign {
+    /// The program a data row names, written with or without its `.MAG`.
+    pub fn program(&self, name: &str) -> Option<&Program> {
+        self.programs.iter().find(|p| {
+            p.name.value == name
+                || p.name.value.strip_suffix(".MAG") == Some(name)
+                || name.strip_suffix(".MAG") == Some(p.name.value.as_str())
+        })
+    }
+
+    /// The position declared as `name`.
+    pub fn position(&self, name: &str) -> Option<&Position> {
+        self.positions.iter().find(|p| p.name.value == name)
+    }
+
+    /// The name of the sensor temperature channel (`channel T59 sensor`).
+    pub fn sensor_channel(&self) -> Option<&str> {
+        self.instrument.as_ref().and_then(|i| {
+            i.channels
+                .iter()
+                .find(|c| c.role.value == ChannelRole::Sensor)
+                .map(|c| c.name.value.as_str())
+        })
+    }
+}
+
 #[derive(Debug, Clone, PartialEq)]
 pub struct Document {
     /// Document identifier.
@@ -306,6 +332,9 @@ pub enum EventKind {
     Readings(Vec<Reading>),
     /// `target -10 °C`: a temperature set-point.
     Target(Spanned<Quantity>),
+    /// `target off`: heating and cooling switched off; the box drifts back to the hall's
+    /// temperature.
+    TargetOff(Span),
     /// `phase ...`.
     Phase(PhaseChange),
     /// `position 4`: the sensor is rotated to a position.

@@ -1468,9 +1468,15 @@ fn lower_day(cur: &mut Cursor<'_, '_>, span: Span) -> Option<Day> {
                     }
                     Some(EventKind::Readings(readings))
                 }
-                "target" => c
-                    .expect_quantity(key, Dimension::Temperature)
-                    .map(EventKind::Target),
+                "target" => {
+                    if c.peek().and_then(word_of) == Some("off") {
+                        let s = c.bump().map_or(kspan, |a| kspan.to(a.span));
+                        Some(EventKind::TargetOff(s))
+                    } else {
+                        c.expect_quantity(key, Dimension::Temperature)
+                            .map(EventKind::Target)
+                    }
+                }
                 "phase" => {
                     if c.peek().and_then(word_of) == Some("default") {
                         let s = c.bump().map_or(kspan, |a| kspan.to(a.span));

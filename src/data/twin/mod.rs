@@ -6,6 +6,7 @@
 //! setup and seed give the same samples, bit for bit, on every machine and thread count: the
 //! random stream of a measurement is seeded from the campaign seed and the file name alone.
 
+pub mod campaign;
 pub mod truth;
 
 use nalgebra::{Matrix3, Vector3};

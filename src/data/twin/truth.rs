@@ -115,13 +115,16 @@ pub struct ClockTruth {
     pub true_rate_hz: Vec<f64>,
 }
 
-/// The thermal box: a first-order approach of the sensor to the set-point.
+/// The thermal box: a first-order approach of the sensor to the set-point while the
+/// temperature control runs, and a much slower drift back to the hall when it is off.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ThermalTruth {
     /// Time constant of the sensor's approach to a set-point [min].
     pub time_constant_min: f64,
-    /// Temperature with heating and cooling off (the hall) [°C].
+    /// Time constant of the insulated box's drift to the hall with the control off [h].
+    pub passive_time_constant_h: f64,
+    /// Temperature of the hall, where the box rests with heating and cooling off [°C].
     pub ambient_c: f64,
 }
 
@@ -225,8 +228,16 @@ impl TwinTruth {
         if self.clock.true_rate_hz.is_empty() {
             return invalid("clock.true_rate_hz needs at least one coefficient".into());
         }
-        if !(self.thermal.time_constant_min.is_finite() && self.thermal.time_constant_min > 0.0) {
-            return invalid("thermal.time_constant_min must be positive".into());
+        for (name, value) in [
+            ("thermal.time_constant_min", self.thermal.time_constant_min),
+            (
+                "thermal.passive_time_constant_h",
+                self.thermal.passive_time_constant_h,
+            ),
+        ] {
+            if !(value.is_finite() && value > 0.0) {
+                return invalid(format!("{name} must be positive"));
+            }
         }
         if self.effects.noise_ent < 0.0 || !self.effects.noise_ent.is_finite() {
             return invalid("effects.noise_ent must be a non-negative number".into());

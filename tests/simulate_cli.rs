@@ -1,0 +1,133 @@
+//! `fluxcamp simulate` on the MASCOT campaign: deterministic bytes for any thread count,
+//! files that read back to exactly the samples the twin made, and exit codes scripts rely on.
+
+use fluxcamp::check::check;
+use fluxcamp::data::twin::campaign::campaign_setups;
+use fluxcamp::data::twin::{TwinTruth, simulate};
+use fluxcamp::data::{DataRoot, DataSource};
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::process::Command;
+
+fn simulate_into(out: &Path, threads: &str, seed: &str) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_fluxcamp"))
+        .args([
+            "simulate",
+            "campaigns/mascot_2014.camp",
+            "--only-analysed",
+            "--seed",
+            seed,
+            "--out",
+        ])
+        .arg(out)
+        .env("RAYON_NUM_THREADS", threads)
+        .output()
+        .expect("the binary runs")
+}
+
+fn read_tree(root: &Path) -> BTreeMap<String, Vec<u8>> {
+    let mut files = BTreeMap::new();
+    let mut stack = vec![root.to_path_buf()];
+    while let Some(dir) = stack.pop() {
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                stack.push(path);
+            } else {
+                let name = path.strip_prefix(root).unwrap().display().to_string();
+                files.insert(name, std::fs::read(&path).unwrap());
+            }
+        }
+    }
+    files
+}
+
+#[test]
+fn the_same_seed_gives_the_same_bytes_on_any_thread_count() {
+    let dir = tempfile::tempdir().unwrap();
+    let one = dir.path().join("one");
+    let two = dir.path().join("two");
+    let out = simulate_into(&one, "1", "7");
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(simulate_into(&two, "2", "7").status.code(), Some(0));
+    let (a, b) = (read_tree(&one), read_tree(&two));
+    // Every file an analysis of the campaign reads, and nothing half-written.
+    assert_eq!(a.len(), 33);
+    assert!(a.keys().all(|k| k.ends_with(".CCR.csv")), "{:?}", a.keys());
+    assert!(a == b, "the bytes differ between 1 and 2 threads");
+    let other = dir.path().join("other");
+    assert_eq!(simulate_into(&other, "2", "8").status.code(), Some(0));
+    assert_ne!(read_tree(&other), a);
+}
+
+#[test]
+fn written_files_read_back_to_the_samples_the_twin_made() {
+    let dir = tempfile::tempdir().unwrap();
+    assert_eq!(simulate_into(dir.path(), "2", "11").status.code(), Some(0));
+    let campaign = check(&std::fs::read("campaigns/mascot_2014.camp").unwrap())
+        .campaign
+        .unwrap();
+    let truth = TwinTruth::from_toml(include_str!("../campaigns/mascot_m1_fm.twin.toml")).unwrap();
+    let setups = campaign_setups(&campaign, &truth).setups;
+    let root = DataRoot::new(dir.path());
+    for file in [
+        "14-01-10\\17-37-32.CCR",
+        "14-01-10\\16-25-52.CCR",
+        "14-01-14\\10-32-56.CCR",
+    ] {
+        let setup = setups.iter().find(|s| s.file == file).unwrap();
+        assert_eq!(
+            root.load(file).unwrap(),
+            simulate(&truth, setup, 11).unwrap(),
+            "{file}"
+        );
+    }
+}
+
+#[test]
+fn a_campaign_that_does_not_check_is_not_simulated() {
+    let dir = tempfile::tempdir().unwrap();
+    let camp = dir.path().join("bad.camp");
+    std::fs::write(
+        &camp,
+        "position 1 \"x\" { X_m = X_c, Y_m = X_c, Z_m = Z_c }\n",
+    )
+    .unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_fluxcamp"))
+        .args(["simulate"])
+        .arg(&camp)
+        .arg("--out")
+        .arg(dir.path().join("out"))
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(!dir.path().join("out").exists());
+}
+
+#[test]
+fn a_missing_twin_is_an_io_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_fluxcamp"))
+        .args([
+            "simulate",
+            "campaigns/mascot_2014.camp",
+            "--twin",
+            "/nonexistent.twin.toml",
+            "--out",
+        ])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("/nonexistent.twin.toml"));
+}
