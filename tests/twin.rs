@@ -351,3 +351,46 @@ fn the_twin_is_a_data_source_like_any_other() {
     assert!(err.to_string().contains("in no data table"), "{err}");
     assert!(source.describe().contains("seed 3"));
 }
+
+#[test]
+fn the_boxcar_response_matches_the_printed_amplitude_tables_below_8_hz() {
+    // Each table normalised to the mean of its three lowest frequencies, against sinc(f/f_s)
+    // at the printed sampling frequency: within 2 % for every row below 8 Hz (the largest
+    // deviation is at 7.9 Hz: 1.4 / 1.7 / 0.8 % in 7.3.1, 1.3 / 2.0 / 0.5 % in 6.4.1), except
+    // the 5.01 Hz row of 6.4.1, which lies 34 / 11 / 35 % below its neighbours in the report's
+    // own table (7.3.1 has it where sinc puts it) and which the twin therefore does not follow.
+    use fluxcamp::data::twin::boxcar_gain;
+    let reference: toml::Value =
+        toml::from_str(include_str!("fixtures/mascot_2014_reported.toml")).unwrap();
+    for table in reference["frequency"].as_array().unwrap() {
+        let section = table["section"].as_str().unwrap();
+        let fs = table["fs_mean_hz"].as_float().unwrap();
+        let mut rows: Vec<[f64; 4]> = table["amplitudes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|r| {
+                let r = r.as_array().unwrap();
+                [0, 1, 2, 3].map(|i| r[i].as_float().unwrap())
+            })
+            .collect();
+        rows.sort_by(|a, b| a[0].total_cmp(&b[0]));
+        let plateau = [1, 2, 3].map(|a| rows[..3].iter().map(|r| r[a]).sum::<f64>() / 3.0);
+        for row in rows.iter().filter(|r| r[0] < 8.0) {
+            let gain = boxcar_gain(row[0], fs);
+            for a in 0..3 {
+                let deviation = (row[a + 1] / plateau[a] - gain) / gain;
+                if section == "6.4.1" && row[0] == 5.01 {
+                    assert!(deviation < -0.1, "the outlier row moved: {deviation}");
+                } else {
+                    assert!(
+                        deviation.abs() < 0.02,
+                        "{section} {} Hz axis {a}: {:.2} %",
+                        row[0],
+                        100.0 * deviation
+                    );
+                }
+            }
+        }
+    }
+}

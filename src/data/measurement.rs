@@ -3,6 +3,7 @@
 //! `# key: value` metadata.
 
 use nalgebra::Vector3;
+use std::collections::BTreeSet;
 use std::fmt;
 use std::fs::File;
 use std::io::{BufRead, BufReader, Read, Write};
@@ -107,9 +108,26 @@ pub fn read_measurement_file(path: &Path) -> Result<Measurement, ReadError> {
     read_measurement(file, &name)
 }
 
+/// What a reader checks beyond the format itself.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct ReadOptions<'a> {
+    /// The positions the campaign declares; a `position` outside them is an error. `None`
+    /// accepts any whole number.
+    pub declared_positions: Option<&'a BTreeSet<i64>>,
+}
+
 /// Reads one measurement from `input`, a stream in the measurement-file format; `name` is
 /// used in error messages.
 pub fn read_measurement(input: impl Read, name: &str) -> Result<Measurement, ReadError> {
+    read_measurement_with(input, name, &ReadOptions::default())
+}
+
+/// [`read_measurement`] with the campaign's knowledge of what the file may contain.
+pub fn read_measurement_with(
+    input: impl Read,
+    name: &str,
+    options: &ReadOptions,
+) -> Result<Measurement, ReadError> {
     let io = |source| ReadError::Io {
         file: name.to_string(),
         source,
@@ -142,7 +160,7 @@ pub fn read_measurement(input: impl Read, name: &str) -> Result<Measurement, Rea
     let header_line = comment_lines + 1;
     let headers = csv
         .headers()
-        .map_err(|e| csv_error(name, comment_lines, e))?
+        .map_err(|e| csv_error(name, comment_lines, None, e))?
         .clone();
     if headers.is_empty() || headers.iter().all(str::is_empty) {
         return Err(ReadError::at(
@@ -204,7 +222,7 @@ pub fn read_measurement(input: impl Read, name: &str) -> Result<Measurement, Rea
         match csv.read_byte_record(&mut record) {
             Ok(true) => {}
             Ok(false) => break,
-            Err(e) => return Err(csv_error(name, comment_lines, e)),
+            Err(e) => return Err(csv_error(name, comment_lines, Some(&headers), e)),
         }
         let line = comment_lines + record.position().map_or(0, |p| p.line());
         let field = |index: usize| -> Result<&str, ReadError> {
@@ -265,6 +283,20 @@ pub fn read_measurement(input: impl Read, name: &str) -> Result<Measurement, Rea
                     format!("`{text}` is not a whole position number"),
                 )
             })?;
+            if let Some(declared) = options.declared_positions
+                && !declared.contains(&id)
+            {
+                let known: Vec<String> = declared.iter().map(i64::to_string).collect();
+                return Err(ReadError::at(
+                    name,
+                    line,
+                    Some((index + 1, "position")),
+                    format!(
+                        "position {id} is not declared in the campaign (it declares {})",
+                        known.join(", ")
+                    ),
+                ));
+            }
             column.push(id);
         }
         if let (Some(index), Some(column)) = (freq_index, samples.freq_hz.as_mut()) {
@@ -286,7 +318,12 @@ pub fn read_measurement(input: impl Read, name: &str) -> Result<Measurement, Rea
     })
 }
 
-fn csv_error(name: &str, comment_lines: u64, error: csv::Error) -> ReadError {
+fn csv_error(
+    name: &str,
+    comment_lines: u64,
+    headers: Option<&csv::StringRecord>,
+    error: csv::Error,
+) -> ReadError {
     let line = error
         .position()
         .map_or(comment_lines + 1, |p| comment_lines + p.line());
@@ -296,7 +333,14 @@ fn csv_error(name: &str, comment_lines: u64, error: csv::Error) -> ReadError {
         } => ReadError::at(
             name,
             line,
-            None,
+            // A short line: the first field missing.
+            if len < expected_len {
+                headers
+                    .and_then(|h| h.get(*len as usize))
+                    .map(|column| (*len as usize + 1, column))
+            } else {
+                None
+            },
             format!(
                 "this line has {len} fields but the header names {expected_len} columns{}",
                 if len < expected_len {
@@ -471,6 +515,25 @@ t,fld_x,fld_y,fld_z,raw_x,raw_y,raw_z,t_sensor,t_coil,position,freq_hz\n\
     }
 
     #[test]
+    fn an_undeclared_position_is_located() {
+        let text = "t,fld_x,fld_y,fld_z,raw_x,raw_y,raw_z,t_sensor,t_coil,position\n0,0,0,0,0,0,0,0,0,1\n0.1,0,0,0,0,0,0,0,0,7\n";
+        let declared = BTreeSet::from([1, 2, 3, 4]);
+        let options = ReadOptions {
+            declared_positions: Some(&declared),
+        };
+        let err = read_measurement_with(text.as_bytes(), "test.csv", &options).unwrap_err();
+        let loc = err.location().unwrap();
+        assert_eq!((loc.line, loc.column.as_ref().map(|c| c.0)), (3, Some(10)));
+        assert!(
+            err.to_string()
+                .contains("position 7 is not declared in the campaign (it declares 1, 2, 3, 4)"),
+            "{err}"
+        );
+        // Without the campaign's list any whole number is accepted.
+        assert!(read_measurement(text.as_bytes(), "test.csv").is_ok());
+    }
+
+    #[test]
     fn an_empty_file_is_an_error() {
         let (line, _, msg) = location("");
         assert_eq!(line, 1);
@@ -485,8 +548,9 @@ t,fld_x,fld_y,fld_z,raw_x,raw_y,raw_z,t_sensor,t_coil,position,freq_hz\n\
     fn a_truncated_last_line_is_an_error() {
         let text =
             "t,fld_x,fld_y,fld_z,raw_x,raw_y,raw_z,t_sensor,t_coil\n0,0,0,0,0,0,0,0,0\n0.1,0,0,0,1";
-        let (line, _, msg) = location(text);
-        assert_eq!(line, 3);
+        let (line, column, msg) = location(text);
+        // The line stops after `raw_x`: the first missing field is `raw_y`, the sixth.
+        assert_eq!((line, column), (3, Some(6)));
         assert!(msg.contains("truncated"), "{msg}");
     }
 }

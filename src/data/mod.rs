@@ -5,7 +5,8 @@ pub mod source;
 pub mod twin;
 
 pub use measurement::{
-    Measurement, ReadError, read_measurement, read_measurement_file, write_measurement,
+    Measurement, ReadError, ReadOptions, read_measurement, read_measurement_file,
+    read_measurement_with, write_measurement,
 };
 pub use source::{DataRoot, DataSource, SourceError};
 pub use twin::TwinSource;

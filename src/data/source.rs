@@ -3,7 +3,9 @@
 
 use std::path::{Component, Path, PathBuf};
 
-use super::measurement::{ReadError, read_measurement_file};
+use std::collections::BTreeSet;
+
+use super::measurement::{ReadError, ReadOptions, read_measurement_with};
 use crate::engine::Samples;
 
 /// Why a measurement could not be delivered.
@@ -42,12 +44,23 @@ pub trait DataSource: Sync {
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct DataRoot {
     root: PathBuf,
+    declared_positions: Option<BTreeSet<i64>>,
 }
 
 impl DataRoot {
     /// A data root at `root`.
     pub fn new(root: impl Into<PathBuf>) -> Self {
-        DataRoot { root: root.into() }
+        DataRoot {
+            root: root.into(),
+            declared_positions: None,
+        }
+    }
+
+    /// The same root, refusing files whose `position` column names a position the campaign
+    /// does not declare.
+    pub fn with_declared_positions(mut self, positions: BTreeSet<i64>) -> Self {
+        self.declared_positions = Some(positions);
+        self
     }
 
     /// The directory.
@@ -101,7 +114,15 @@ impl DataSource for DataRoot {
 
     fn load(&self, name: &str) -> Result<Samples, SourceError> {
         let path = self.resolve(name)?;
-        Ok(read_measurement_file(&path)?.samples)
+        let file_name = path.display().to_string();
+        let file = std::fs::File::open(&path).map_err(|source| ReadError::Io {
+            file: file_name.clone(),
+            source,
+        })?;
+        let options = ReadOptions {
+            declared_positions: self.declared_positions.as_ref(),
+        };
+        Ok(read_measurement_with(file, &file_name, &options)?.samples)
     }
 }
 

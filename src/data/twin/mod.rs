@@ -192,8 +192,10 @@ fn stream_seed(seed: u64, file: &str) -> u64 {
     hash
 }
 
-/// `sin(πx)/(πx)`.
-fn sinc(x: f64) -> f64 {
+/// Amplitude gain of the instrument's boxcar average over one sample period at frequency
+/// `f_hz`: `sinc(f / f_s) = sin(π f/f_s) / (π f/f_s)`.
+pub fn boxcar_gain(f_hz: f64, sample_rate_hz: f64) -> f64 {
+    let x = f_hz / sample_rate_hz;
     if x.abs() < 1e-12 {
         1.0
     } else {
@@ -503,7 +505,7 @@ pub fn simulate(
                         seen[a] = seen[a].signum() * r.plateau[a] * gain[a];
                     }
                 }
-                None if effects.frequency_response => seen *= sinc(f_hz * true_period),
+                None if effects.frequency_response => seen *= boxcar_gain(f_hz, true_rate),
                 None => {}
             }
             sensor_field += seen * delayed;
