@@ -147,20 +147,7 @@ fn offset_samples(positions: &[i64]) -> Samples {
     s
 }
 
-const PAIRS: [OffsetPair; 3] = [
-    OffsetPair {
-        normal: 1,
-        turned: 2,
-    },
-    OffsetPair {
-        normal: 1,
-        turned: 2,
-    },
-    OffsetPair {
-        normal: 3,
-        turned: 4,
-    },
-];
+const PAIRS: [OffsetPair; 3] = REPORT_PAIRS;
 
 #[test]
 fn an_offset_pair_that_does_not_flip_names_both_positions() {

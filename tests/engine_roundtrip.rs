@@ -19,31 +19,19 @@ use nalgebra::{Matrix3, Vector3};
 use std::collections::BTreeMap;
 
 fn position_1() -> AxisMapping {
-    AxisMapping::IDENTITY
+    report_position(1)
 }
 
 fn position_2() -> AxisMapping {
-    AxisMapping::new(
-        SignedAxis::minus(CoilAxis::X),
-        SignedAxis::minus(CoilAxis::Y),
-        SignedAxis::plus(CoilAxis::Z),
-    )
+    report_position(2)
 }
 
 fn position_3() -> AxisMapping {
-    AxisMapping::new(
-        SignedAxis::minus(CoilAxis::Z),
-        SignedAxis::minus(CoilAxis::Y),
-        SignedAxis::minus(CoilAxis::X),
-    )
+    report_position(3)
 }
 
 fn position_4() -> AxisMapping {
-    AxisMapping::new(
-        SignedAxis::minus(CoilAxis::Z),
-        SignedAxis::plus(CoilAxis::Y),
-        SignedAxis::plus(CoilAxis::X),
-    )
+    report_position(4)
 }
 
 fn arcsec(deg: f64) -> f64 {
@@ -164,20 +152,7 @@ fn simulate_offset(phi: &Matrix3<f64>, b_off: Vector3<f64>, b_res_coil: Vector3<
 }
 
 fn report_pairs() -> [OffsetPair; 3] {
-    [
-        OffsetPair {
-            normal: 1,
-            turned: 2,
-        },
-        OffsetPair {
-            normal: 1,
-            turned: 2,
-        },
-        OffsetPair {
-            normal: 3,
-            turned: 4,
-        },
-    ]
+    REPORT_PAIRS
 }
 
 fn report_mappings() -> BTreeMap<i64, AxisMapping> {

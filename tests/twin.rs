@@ -1,6 +1,9 @@
 //! The digital twin against the engine: simulated LIN and OFFSET measurements give back the
 //! twin's truth, and the runs the report prints in full give back their printed results.
 
+mod common;
+
+use common::{REPORT_PAIRS, report_position};
 use fluxcamp::data::twin::{
     Effects, FieldProgram, MeasurementSetup, Orientation, TwinTruth, simulate,
 };
@@ -25,28 +28,16 @@ fn lin_program() -> FieldProgram {
     }
 }
 
-fn mapping(text: &str) -> AxisMapping {
-    text.parse().unwrap()
-}
-
 fn positions() -> BTreeMap<i64, Orientation> {
-    [
-        (1, "X_m=X_c,Y_m=Y_c,Z_m=Z_c"),
-        (2, "X_m=-X_c,Y_m=-Y_c,Z_m=Z_c"),
-        (3, "X_m=-Z_c,Y_m=-Y_c,Z_m=-X_c"),
-        (4, "X_m=-Z_c,Y_m=Y_c,Z_m=X_c"),
-    ]
-    .into_iter()
-    .map(|(id, m)| {
-        (
-            id,
-            Orientation {
+    (1..=4)
+        .map(|id| {
+            let orientation = Orientation {
                 position: Some(id.to_string()),
-                coil_to_sensor: mapping(m).r_nom().unwrap(),
-            },
-        )
-    })
-    .collect()
+                coil_to_sensor: report_position(id).r_nom().unwrap(),
+            };
+            (id, orientation)
+        })
+        .collect()
 }
 
 fn lin_setup(file: &str, position: i64, temperature_c: f64) -> MeasurementSetup {
@@ -74,20 +65,7 @@ fn offset_setup(file: &str, temperature_c: f64) -> MeasurementSetup {
     }
 }
 
-const PAIRS: [OffsetPair; 3] = [
-    OffsetPair {
-        normal: 1,
-        turned: 2,
-    },
-    OffsetPair {
-        normal: 1,
-        turned: 2,
-    },
-    OffsetPair {
-        normal: 3,
-        turned: 4,
-    },
-];
+const PAIRS: [OffsetPair; 3] = REPORT_PAIRS;
 
 fn arcsec(deg: f64) -> f64 {
     deg.abs() * 3600.0
@@ -207,15 +185,8 @@ fn offsets_of_section_2_2_2_are_reproduced() {
     let truth = mascot_truth();
     let file = "14-01-10\\16-25-52.CCR";
     let samples = simulate(&truth, &offset_setup(file, 16.6), 2014).unwrap();
-    let mappings: BTreeMap<i64, AxisMapping> = [
-        (1, "X_m=X_c,Y_m=Y_c,Z_m=Z_c"),
-        (2, "X_m=-X_c,Y_m=-Y_c,Z_m=Z_c"),
-        (3, "X_m=-Z_c,Y_m=-Y_c,Z_m=-X_c"),
-        (4, "X_m=-Z_c,Y_m=Y_c,Z_m=X_c"),
-    ]
-    .into_iter()
-    .map(|(id, m)| (id, mapping(m)))
-    .collect();
+    let mappings: BTreeMap<i64, AxisMapping> =
+        (1..=4).map(|id| (id, report_position(id))).collect();
     let fit = calibrate_offset(&samples, &PAIRS, &mappings, &OffsetOptions::default()).unwrap();
     let printed = truth.measurement(file).unwrap();
     let offset = Vector3::from(printed.offset_ent.unwrap());

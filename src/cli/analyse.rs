@@ -10,8 +10,8 @@ use std::path::PathBuf;
 
 use crate::data::read_measurement_file;
 use crate::engine::{
-    AxisMapping, LinearOptions, OffsetOptions, OffsetPair, SensorAxis, calibrate_linear,
-    calibrate_offset,
+    AxisMapping, EngineError, LinearOptions, OffsetOptions, OffsetPair, Samples, SensorAxis,
+    calibrate_linear, calibrate_offset,
 };
 use crate::report::results::{LinearResult, OffsetResult};
 use crate::report::text::{linear_block, offset_block};
@@ -127,14 +127,24 @@ fn file_label(path: &std::path::Path) -> String {
     path.display().to_string()
 }
 
+/// Reads the measurement at `path` and runs `analysis` on it; a failure is reported to `err`
+/// and given as the exit status: 2 for a file that cannot be read, 1 for data without a result.
+fn analyse_file<T>(
+    path: &std::path::Path,
+    err: &mut dyn Write,
+    analysis: impl FnOnce(&Samples) -> Result<T, EngineError>,
+) -> Result<T, u8> {
+    let measurement = read_measurement_file(path).map_err(|e| {
+        let _ = writeln!(err, "error: {e}");
+        2
+    })?;
+    analysis(&measurement.samples).map_err(|e| {
+        let _ = writeln!(err, "error: {}: {e}", file_label(path));
+        1
+    })
+}
+
 fn run_linear(args: &LinearArgs, out: &mut dyn Write, err: &mut dyn Write) -> u8 {
-    let measurement = match read_measurement_file(&args.file) {
-        Ok(m) => m,
-        Err(e) => {
-            let _ = writeln!(err, "error: {e}");
-            return 2;
-        }
-    };
     // The mapping was checked when the argument was parsed.
     let Ok(r_nom) = args.mapping.r_nom() else {
         return 2;
@@ -144,12 +154,9 @@ fn run_linear(args: &LinearArgs, out: &mut dyn Write, err: &mut dyn Write) -> u8
         settle_s: args.settle,
         ..LinearOptions::default()
     };
-    let fit = match calibrate_linear(&measurement.samples, &r_nom, &options) {
+    let fit = match analyse_file(&args.file, err, |s| calibrate_linear(s, &r_nom, &options)) {
         Ok(fit) => fit,
-        Err(e) => {
-            let _ = writeln!(err, "error: {}: {e}", file_label(&args.file));
-            return 1;
-        }
+        Err(status) => return status,
     };
     let label = file_label(&args.file);
     let written = match args.format {
@@ -190,22 +197,14 @@ fn run_offset(args: &OffsetArgs, out: &mut dyn Write, err: &mut dyn Write) -> u8
         return 2;
     };
     let mappings: BTreeMap<i64, AxisMapping> = args.positions.iter().copied().collect();
-    let measurement = match read_measurement_file(&args.file) {
-        Ok(m) => m,
-        Err(e) => {
-            let _ = writeln!(err, "error: {e}");
-            return 2;
-        }
-    };
     let options = OffsetOptions {
         settle_s: args.settle,
     };
-    let fit = match calibrate_offset(&measurement.samples, &[x, y, z], &mappings, &options) {
+    let fit = match analyse_file(&args.file, err, |s| {
+        calibrate_offset(s, &[x, y, z], &mappings, &options)
+    }) {
         Ok(fit) => fit,
-        Err(e) => {
-            let _ = writeln!(err, "error: {}: {e}", file_label(&args.file));
-            return 1;
-        }
+        Err(status) => return status,
     };
     let label = file_label(&args.file);
     let written = match args.format {

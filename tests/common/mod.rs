@@ -1,7 +1,7 @@
 //! Synthetic measurements with known truth, made in the tests themselves.
 #![allow(dead_code)]
 
-use fluxcamp::engine::Samples;
+use fluxcamp::engine::{AxisMapping, OffsetPair, Samples};
 use nalgebra::{Matrix3, Rotation3, Vector3};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -85,4 +85,33 @@ pub fn simulate(
         previous = *field;
     }
     s
+}
+
+/// The normal/turned pairs of the report's offset calculations (2.2.2, 7.4.2): x 1/2, y 1/2,
+/// z 3/4.
+pub const REPORT_PAIRS: [OffsetPair; 3] = [
+    OffsetPair {
+        normal: 1,
+        turned: 2,
+    },
+    OffsetPair {
+        normal: 1,
+        turned: 2,
+    },
+    OffsetPair {
+        normal: 3,
+        turned: 4,
+    },
+];
+
+/// The axis mappings of the report's positions 1 to 4 (section 1).
+pub fn report_position(id: i64) -> AxisMapping {
+    let text = match id {
+        1 => "X_m=X_c,Y_m=Y_c,Z_m=Z_c",
+        2 => "X_m=-X_c,Y_m=-Y_c,Z_m=Z_c",
+        3 => "X_m=-Z_c,Y_m=-Y_c,Z_m=-X_c",
+        4 => "X_m=-Z_c,Y_m=Y_c,Z_m=X_c",
+        _ => panic!("the report declares positions 1 to 4"),
+    };
+    text.parse().expect("the report's notation")
 }
