@@ -285,3 +285,61 @@ fn data_without_a_result_exit_1_with_the_reason() {
         stderr(&out)
     );
 }
+
+#[test]
+fn frequency_json_follows_the_contract() {
+    use fluxcamp::data::twin::campaign::box_rotation;
+    use fluxcamp::data::twin::{FieldProgram, MeasurementSetup, Orientation, TwinTruth, simulate};
+    let truth = TwinTruth::from_toml(include_str!("../campaigns/mascot_m1_fm.twin.toml")).unwrap();
+    let setup = MeasurementSetup {
+        file: "14-01-20\\10-00-00.CCR".into(),
+        program: FieldProgram::Frequency {
+            axis: fluxcamp::engine::CoilAxis::Y,
+            amplitude_nt: 5000.0,
+            frequencies_hz: vec![6.31, 3.98, 2.51, 1.0, 0.5, 0.2, 0.1],
+            dwell_s: 60.0,
+        },
+        orientation: Orientation {
+            position: None,
+            coil_to_sensor: box_rotation(45.0, 126.0),
+        },
+        positions: std::collections::BTreeMap::new(),
+        start_s: 0.0,
+        sensor_temperature_c: (20.0, 20.0),
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let file = write_file(dir.path(), "freq.csv", simulate(&truth, &setup, 3).unwrap());
+    let out = fluxcamp(&[
+        "analyse",
+        "frequency",
+        file.to_str().unwrap(),
+        "--format",
+        "json",
+        "--method",
+        "fit",
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let value: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let schema: serde_json::Value =
+        serde_json::from_str(include_str!("../docs/results.schema.json")).unwrap();
+    let mut entry = schema["$defs"]["frequency"].clone();
+    entry["$defs"] = schema["$defs"].clone();
+    assert_valid(&entry, &value);
+    assert_eq!(value["amplitudes"].as_array().unwrap().len(), 7);
+    let fs = value["fs_mean_hz"].as_f64().unwrap();
+    assert!((fs - truth.true_rate_at(20.0)).abs() < 2e-5, "{fs}");
+    // A file without the applied frequency gives no frequency result.
+    let lin = simulate(
+        &truth,
+        &MeasurementSetup {
+            program: FieldProgram::ZeroField { duration_s: 60.0 },
+            ..setup
+        },
+        1,
+    )
+    .unwrap();
+    let file = write_file(dir.path(), "dc.csv", lin);
+    let out = fluxcamp(&["analyse", "frequency", file.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(stderr(&out).contains("freq_hz"), "{}", stderr(&out));
+}

@@ -9,12 +9,13 @@ use std::io::Write;
 use std::path::PathBuf;
 
 use crate::data::read_measurement_file;
+use crate::engine::frequency::{CornerMethod, FrequencyOptions, analyse_frequency};
 use crate::engine::{
     AxisMapping, EngineError, LinearOptions, OffsetOptions, OffsetPair, Samples, SensorAxis,
     calibrate_linear, calibrate_offset,
 };
-use crate::report::results::{LinearResult, OffsetResult};
-use crate::report::text::{linear_block, offset_block};
+use crate::report::results::{FrequencyResult, LinearResult, OffsetResult};
+use crate::report::text::{frequency_block, linear_block, offset_block};
 
 /// Output format of `fluxcamp analyse`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -32,6 +33,41 @@ pub enum AnalyseCommand {
     Linear(LinearArgs),
     /// Sensor offsets and coil residual field from normal/turned positions (report 2.2.2).
     Offset(OffsetArgs),
+    /// Sampling frequency, amplitude response and corner frequency (report 6.4.1).
+    Frequency(FrequencyArgs),
+}
+
+/// How `fluxcamp analyse frequency` finds the corner frequency.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum CornerArg {
+    /// The −3 dB crossing of the normalised amplitude (PCHIP in log frequency).
+    Crossing,
+    /// The corner of the boxcar response fitted by least squares.
+    Fit,
+}
+
+/// Arguments of `fluxcamp analyse frequency`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct FrequencyArgs {
+    /// Measurement file with a `freq_hz` column.
+    #[arg(value_name = "FILE")]
+    pub file: PathBuf,
+    /// The recorder's nominal sample rate [Hz]; default 1 / median Δt.
+    #[arg(long, value_parser = parse_positive_hz)]
+    pub nominal_rate: Option<f64>,
+    /// How the corner frequency is found.
+    #[arg(long, value_enum, default_value_t = CornerArg::Crossing)]
+    pub method: CornerArg,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = OutputFormat::Text)]
+    pub format: OutputFormat,
+}
+
+fn parse_positive_hz(text: &str) -> Result<f64, String> {
+    match text.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        _ => Err(format!("`{text}` is not a positive frequency in Hz")),
+    }
 }
 
 /// Arguments of `fluxcamp analyse linear`.
@@ -120,6 +156,7 @@ pub fn run_to(command: &AnalyseCommand, out: &mut dyn Write, err: &mut dyn Write
     match command {
         AnalyseCommand::Linear(args) => run_linear(args, out, err),
         AnalyseCommand::Offset(args) => run_offset(args, out, err),
+        AnalyseCommand::Frequency(args) => run_frequency(args, out, err),
     }
 }
 
@@ -212,6 +249,29 @@ fn run_offset(args: &OffsetArgs, out: &mut dyn Write, err: &mut dyn Write) -> u8
             .and_then(|_| writeln!(out))
             .and_then(|_| write!(out, "{}", offset_block(&fit))),
         OutputFormat::Json => write_json(out, &OffsetResult::new(&label, &label, &fit)),
+    };
+    written_status(written, err)
+}
+
+fn run_frequency(args: &FrequencyArgs, out: &mut dyn Write, err: &mut dyn Write) -> u8 {
+    let options = FrequencyOptions {
+        nominal_rate_hz: args.nominal_rate,
+        corner: match args.method {
+            CornerArg::Crossing => CornerMethod::Crossing,
+            CornerArg::Fit => CornerMethod::Fit,
+        },
+        ..FrequencyOptions::default()
+    };
+    let analysis = match analyse_file(&args.file, err, |s| analyse_frequency(s, &options)) {
+        Ok(a) => a,
+        Err(status) => return status,
+    };
+    let label = file_label(&args.file);
+    let written = match args.format {
+        OutputFormat::Text => writeln!(out, "Frequency analysis of {label}")
+            .and_then(|_| writeln!(out))
+            .and_then(|_| write!(out, "{}", frequency_block(&analysis))),
+        OutputFormat::Json => write_json(out, &FrequencyResult::new(&label, &label, &analysis)),
     };
     written_status(written, err)
 }

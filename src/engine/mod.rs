@@ -5,6 +5,7 @@
 pub mod decompose;
 mod error;
 pub mod frame;
+pub mod frequency;
 pub mod linear;
 pub mod offset;
 pub mod samples;

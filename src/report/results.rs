@@ -237,3 +237,75 @@ impl OffsetResult {
         }
     }
 }
+
+/// One row of the amplitude table.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct AmplitudeResult {
+    /// Applied frequency [Hz].
+    pub freq_hz: f64,
+    /// Measured amplitude per axis [enT].
+    pub ent: [f64; 3],
+    /// Beyond the contract: why a segment's frequency was not used, per axis (`null` when used).
+    pub excluded: [Option<String>; 3],
+}
+
+/// A `frequency` entry of `results.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FrequencyResult {
+    /// The analysis step's name.
+    pub id: String,
+    /// Measurement file as written in the campaign.
+    pub file: String,
+    /// Mean sensor temperature over the file [°C].
+    pub mean_sensor_temperature_c: f64,
+    /// Sampling frequency per axis [Hz].
+    pub fs_hz: [f64; 3],
+    /// Its standard deviation over the usable segments [Hz].
+    pub fs_std_hz: [f64; 3],
+    /// Mean over the axes [Hz].
+    pub fs_mean_hz: f64,
+    /// Standard deviation of the axis means [Hz].
+    pub fs_mean_std_hz: f64,
+    /// Corner frequency per axis [Hz].
+    pub f3db_hz: [f64; 3],
+    /// The amplitude table, in file order.
+    pub amplitudes: Vec<AmplitudeResult>,
+    /// Beyond the contract: how the corner was found (`crossing` or `fit`).
+    pub corner_method: String,
+    /// Beyond the contract: the nominal rate the aliases were placed with [Hz].
+    pub nominal_rate_hz: f64,
+}
+
+impl FrequencyResult {
+    /// The entry for a frequency analysis of `file` by the step `id`.
+    pub fn new(
+        id: &str,
+        file: &str,
+        analysis: &crate::engine::frequency::FrequencyAnalysis,
+    ) -> Self {
+        FrequencyResult {
+            id: id.to_string(),
+            file: file.to_string(),
+            mean_sensor_temperature_c: analysis.mean_sensor_temperature_c,
+            fs_hz: analysis.fs_hz,
+            fs_std_hz: analysis.fs_std_hz,
+            fs_mean_hz: analysis.fs_mean_hz,
+            fs_mean_std_hz: analysis.fs_mean_std_hz,
+            f3db_hz: analysis.f3db_hz,
+            amplitudes: analysis
+                .segments
+                .iter()
+                .map(|s| AmplitudeResult {
+                    freq_hz: s.freq_hz,
+                    ent: [0, 1, 2].map(|a| s.axes[a].amplitude_ent),
+                    excluded: [0, 1, 2].map(|a| s.axes[a].excluded.as_ref().map(|e| e.to_string())),
+                })
+                .collect(),
+            corner_method: match analysis.corner {
+                crate::engine::frequency::CornerMethod::Crossing => "crossing".into(),
+                crate::engine::frequency::CornerMethod::Fit => "fit".into(),
+            },
+            nominal_rate_hz: analysis.nominal_rate_hz,
+        }
+    }
+}

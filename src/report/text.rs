@@ -191,3 +191,71 @@ pub fn offset_block(fit: &OffsetCalibration) -> String {
     );
     out
 }
+
+/// The block of a frequency analysis: sampling frequency, corner frequency and the table of
+/// applied frequencies and measured amplitudes, as in section 6.4.1.
+pub fn frequency_block(analysis: &crate::engine::frequency::FrequencyAnalysis) -> String {
+    let mut out = String::new();
+    let _ = writeln!(out, "Calibration Parameter:");
+    let _ = writeln!(out, "  Sampling Frequency:");
+    let _ = writeln!(
+        out,
+        "    {:<26}{:>12}{:>26}",
+        "Component", "f_s [Hz]", "Standard deviation [Hz]"
+    );
+    for (i, name) in ["X", "Y", "Z"].iter().enumerate() {
+        let _ = writeln!(
+            out,
+            "    {:<26}{:>12}{:>26}",
+            name,
+            fixed(analysis.fs_hz[i], 6),
+            fixed(analysis.fs_std_hz[i], 6)
+        );
+    }
+    let _ = writeln!(
+        out,
+        "    {:<26}{:>12}{:>26}",
+        "Mean Sampling Frequency",
+        fixed(analysis.fs_mean_hz, 6),
+        fixed(analysis.fs_mean_std_hz, 6)
+    );
+    let method = match analysis.corner {
+        crate::engine::frequency::CornerMethod::Crossing => "-3 dB crossing, PCHIP in log f",
+        crate::engine::frequency::CornerMethod::Fit => "boxcar response fitted",
+    };
+    let _ = writeln!(out, "  3 dB Corner Frequency ({method}):");
+    let _ = writeln!(out, "    {:<10}{:>12}", "Component", "f_3dB [Hz]");
+    for (i, name) in ["X", "Y", "Z"].iter().enumerate() {
+        let _ = writeln!(out, "    {:<10}{:>12}", name, fixed(analysis.f3db_hz[i], 2));
+    }
+    let _ = writeln!(out, "  Applied Frequencies and Measured Amplitudes:");
+    let _ = writeln!(
+        out,
+        "    {:>22}{:>10}{:>10}{:>10}  not used for f_s",
+        "Applied Frequency [Hz]", "Bx [enT]", "By [enT]", "Bz [enT]"
+    );
+    for s in &analysis.segments {
+        let reasons: Vec<String> = s
+            .axes
+            .iter()
+            .filter_map(|a| a.excluded.as_ref().map(|e| e.to_string()))
+            .collect();
+        let mut reasons = reasons;
+        reasons.dedup();
+        let _ = writeln!(
+            out,
+            "    {:>22}{:>10}{:>10}{:>10}  {}",
+            fixed(s.freq_hz, 3),
+            fixed(s.axes[0].amplitude_ent, 2),
+            fixed(s.axes[1].amplitude_ent, 2),
+            fixed(s.axes[2].amplitude_ent, 2),
+            reasons.join("; ")
+        );
+    }
+    let _ = writeln!(
+        out,
+        "  Mean Sensor Temperature: {}°C",
+        fixed(analysis.mean_sensor_temperature_c, 1)
+    );
+    out
+}

@@ -1,0 +1,179 @@
+//! Frequency analysis against known truth: synthetic FREQ runs from the twin (boxcar response,
+//! true rate 9.999182 Hz on a 10 Hz recorder clock, 41 frequencies from 1000 to 0.1 Hz, 0.05 enT
+//! noise), and the report's own amplitude tables.
+
+use fluxcamp::data::twin::campaign::box_rotation;
+use fluxcamp::data::twin::{
+    Effects, FieldProgram, MeasurementSetup, Orientation, TwinTruth, boxcar_gain, simulate,
+};
+use fluxcamp::engine::CoilAxis;
+use fluxcamp::engine::frequency::{CornerMethod, FrequencyOptions, analyse_frequency, crossing};
+use std::collections::BTreeMap;
+
+const TRUE_RATE_HZ: f64 = 9.999182;
+/// `x` where `|sinc x| = 1/√2`.
+const SINC_HALF_POWER: f64 = 0.442_946_470_689_452_3;
+
+const FREQUENCIES_HZ: [f64; 41] = [
+    1000.0, 794.0, 631.0, 501.0, 398.0, 316.0, 251.0, 199.0, 158.0, 126.0, 100.0, 79.4, 63.1, 50.1,
+    39.8, 31.6, 25.1, 19.9, 15.8, 12.6, 10.0, 7.9, 6.31, 5.01, 3.98, 3.16, 2.51, 1.99, 1.58, 1.26,
+    1.0, 0.79, 0.631, 0.501, 0.398, 0.316, 0.251, 0.199, 0.158, 0.126, 0.1,
+];
+
+fn truth() -> TwinTruth {
+    let mut truth =
+        TwinTruth::from_toml(include_str!("../campaigns/mascot_m1_fm.twin.toml")).unwrap();
+    truth.clock.true_rate_hz = vec![TRUE_RATE_HZ];
+    truth.effects = Effects {
+        noise_ent: 0.05,
+        frequency_response: true,
+        true_clock: true,
+        ..Effects::none()
+    };
+    truth
+}
+
+fn setup() -> MeasurementSetup {
+    MeasurementSetup {
+        file: "14-01-20\\10-00-00.CCR".into(),
+        program: FieldProgram::Frequency {
+            axis: CoilAxis::Y,
+            amplitude_nt: 5000.0,
+            frequencies_hz: FREQUENCIES_HZ.to_vec(),
+            dwell_s: 60.0,
+        },
+        orientation: Orientation {
+            position: None,
+            coil_to_sensor: box_rotation(45.0, 126.0),
+        },
+        positions: BTreeMap::new(),
+        start_s: 0.0,
+        sensor_temperature_c: (20.0, 20.0),
+    }
+}
+
+#[test]
+fn the_true_rate_amplitudes_and_corner_come_back() {
+    let truth = truth();
+    let setup = setup();
+    let samples = simulate(&truth, &setup, 41).unwrap();
+    let analysis = analyse_frequency(&samples, &FrequencyOptions::default()).unwrap();
+    // f_s: every usable segment pins it to ~10⁻⁶ Hz or better; the bound is 2·10⁻⁵ Hz.
+    for axis in 0..3 {
+        let error = (analysis.fs_hz[axis] - TRUE_RATE_HZ).abs();
+        assert!(error < 2e-5, "axis {axis}: f_s off by {error:e} Hz");
+    }
+    // Amplitudes below 8 Hz against the twin's own: |Φ⁻¹ R e_Y|·5000 nT·sinc(f/f_s).
+    let phi_inverse = truth.phi_at(20.0, None).unwrap().try_inverse().unwrap();
+    let seen = phi_inverse * setup.orientation.coil_to_sensor * nalgebra::Vector3::y() * 5000.0;
+    for segment in analysis.segments.iter().filter(|s| s.freq_hz < 8.0) {
+        for axis in 0..3 {
+            let expected = seen[axis].abs() * boxcar_gain(segment.freq_hz, TRUE_RATE_HZ);
+            let got = segment.axes[axis].amplitude_ent;
+            let relative = (got - expected).abs() / expected;
+            assert!(
+                relative < 0.005,
+                "{} Hz axis {axis}: {got} vs {expected}",
+                segment.freq_hz
+            );
+        }
+    }
+    // The corner: the boxcar's −3 dB point is 0.442 946 f_s = 4.4290 Hz.
+    let corner = SINC_HALF_POWER * TRUE_RATE_HZ;
+    for axis in 0..3 {
+        let error = (analysis.f3db_hz[axis] - corner).abs();
+        assert!(
+            error < 0.08,
+            "axis {axis}: crossing at {} Hz",
+            analysis.f3db_hz[axis]
+        );
+    }
+    let fitted = analyse_frequency(
+        &samples,
+        &FrequencyOptions {
+            corner: CornerMethod::Fit,
+            ..FrequencyOptions::default()
+        },
+    )
+    .unwrap();
+    for axis in 0..3 {
+        let error = (fitted.f3db_hz[axis] - corner).abs();
+        assert!(
+            error < 0.01,
+            "axis {axis}: fitted corner at {} Hz",
+            fitted.f3db_hz[axis]
+        );
+    }
+    // Excluded segments say why: 10 Hz is a multiple of f_s, 5.01 Hz sits next to Nyquist.
+    let reason = |f: f64| {
+        analysis
+            .segments
+            .iter()
+            .find(|s| s.freq_hz == f)
+            .unwrap()
+            .axes[0]
+            .excluded
+            .as_ref()
+            .map(|e| e.to_string())
+            .unwrap_or_default()
+    };
+    assert!(
+        reason(10.0).contains("multiple of the sampling frequency"),
+        "{}",
+        reason(10.0)
+    );
+    assert!(reason(5.01).contains("Nyquist"), "{}", reason(5.01));
+}
+
+fn report_table(section: &str) -> Vec<[f64; 4]> {
+    let reference: toml::Value =
+        toml::from_str(include_str!("fixtures/mascot_2014_reported.toml")).unwrap();
+    let table = reference["frequency"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|t| t["section"].as_str() == Some(section))
+        .unwrap();
+    table["amplitudes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| {
+            let r = r.as_array().unwrap();
+            [0, 1, 2, 3].map(|i| r[i].as_float().unwrap())
+        })
+        .collect()
+}
+
+/// The −3 dB crossing the report's own amplitude table implies, with the analysis' rules:
+/// normalised to the mean of the three lowest frequencies, below the sampling frequency, the
+/// segment next to Nyquist (5.01 Hz) and the multiple of f_s (10 Hz) excluded.
+fn table_crossing(section: &str, axis: usize) -> f64 {
+    let rows = report_table(section);
+    let mut sorted = rows.clone();
+    sorted.sort_by(|a, b| a[0].total_cmp(&b[0]));
+    let plateau = sorted[..3].iter().map(|r| r[axis + 1]).sum::<f64>() / 3.0;
+    let points: Vec<(f64, f64)> = rows
+        .iter()
+        .filter(|r| r[0] < 10.0 && r[0] != 5.01)
+        .map(|r| (r[0], r[axis + 1] / plateau))
+        .collect();
+    crossing(&points).unwrap()
+}
+
+#[test]
+fn the_report_tables_imply_crossings_near_4_4_hz_not_the_printed_corners() {
+    // The crossing of PCHIP through the printed amplitudes between 3.98 Hz and 6.31 Hz, pinned
+    // to its fourth decimal. The report prints 5.10 / 4.86 / 5.02 Hz (6.4.1) and
+    // 5.59 / 5.58 / 5.59 Hz (7.3.1); docs/frequency-response.md shows that no method tried gets
+    // those from these tables.
+    for (section, expected) in [
+        ("6.4.1", [4.4330, 4.4095, 4.4214]),
+        ("7.3.1", [4.4347, 4.4118, 4.4271]),
+    ] {
+        for (axis, expected) in expected.iter().enumerate() {
+            let f = table_crossing(section, axis);
+            assert!((f - expected).abs() < 5e-4, "{section} axis {axis}: {f:.4}");
+        }
+    }
+}
