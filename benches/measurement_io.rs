@@ -2,7 +2,9 @@
 //!
 //! `cargo bench --bench measurement_io` prints the reader's throughput in bytes per second
 //! (criterion's `thrpt`, MiB/s or GiB/s) for one 30-minute LIN file of 18 000 rows written by
-//! the twin, and the time the twin takes to simulate that file. Target for reading: ≥ 200 MB/s.
+//! the twin, the time the twin takes to simulate that file, and the time of the whole
+//! `simulate --only-analysed` of the MASCOT campaign. Targets: reading ≥ 200 MB/s, the
+//! campaign ≤ 2 s.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use fluxcamp::data::twin::{FieldProgram, MeasurementSetup, Orientation, TwinTruth, simulate};
@@ -62,6 +64,26 @@ fn bench(c: &mut Criterion) {
     group.throughput(Throughput::Elements(rows as u64));
     group.bench_function("simulate_lin_file", |b| {
         b.iter(|| simulate(black_box(&truth), &setup, 1).unwrap())
+    });
+    group.finish();
+
+    // The whole `fluxcamp simulate campaigns/mascot_2014.camp --only-analysed`: check the
+    // campaign, set up, simulate and write the 33 files (target ≤ 2 s).
+    let out = tempfile::tempdir().unwrap();
+    let args = fluxcamp::cli::simulate::SimulateArgs {
+        campaign: "campaigns/mascot_2014.camp".into(),
+        twin: None,
+        out: out.path().to_path_buf(),
+        seed: 2014,
+        only_analysed: true,
+    };
+    let mut group = c.benchmark_group("simulate_command");
+    group.sample_size(10);
+    group.bench_function("mascot_2014_only_analysed", |b| {
+        b.iter(|| {
+            let mut log = Vec::new();
+            assert_eq!(fluxcamp::cli::simulate::run_to(&args, &mut log), 0);
+        })
     });
     group.finish();
 }
