@@ -107,4 +107,43 @@ pub enum EngineError {
         /// Its mapping, as text.
         turned_mapping: String,
     },
+    /// A thermal fit has fewer usable inputs than its polynomial has coefficients.
+    #[error(
+        "a thermal polynomial of order {order} needs at least {needed} inputs, only {got} \
+         succeeded{}: add steps at other temperatures or lower the order",
+        dropped_text(.dropped)
+    )]
+    TooFewThermalInputs {
+        /// Usable inputs.
+        got: usize,
+        /// Inputs needed: order + 1.
+        needed: usize,
+        /// The polynomial order asked for.
+        order: usize,
+        /// The inputs left out, each as `id (reason)`.
+        dropped: Vec<String>,
+    },
+    /// The temperatures of a thermal fit do not determine its polynomial.
+    #[error(
+        "the thermal fit of order {order} is singular: the inputs have {distinct} distinct \
+         temperatures (condition number {condition:.3e}), and a polynomial of order {order} needs \
+         {} well separated ones: measure at more temperatures or lower the order",
+        order + 1
+    )]
+    SingularThermalDesign {
+        /// Distinct temperatures among the inputs.
+        distinct: usize,
+        /// The polynomial order asked for.
+        order: usize,
+        /// Condition number of the scaled design (infinite where it is exactly singular).
+        condition: f64,
+    },
+}
+
+fn dropped_text(dropped: &[String]) -> String {
+    if dropped.is_empty() {
+        String::new()
+    } else {
+        format!(" ({} dropped: {})", dropped.len(), dropped.join(", "))
+    }
 }

@@ -9,6 +9,7 @@ pub mod frequency;
 pub mod linear;
 pub mod offset;
 pub mod samples;
+pub mod thermal;
 
 pub use decompose::{Decomposition, Misalignment, compose, decompose};
 pub use error::EngineError;
@@ -16,3 +17,8 @@ pub use frame::{AxisMapping, CoilAxis, MappingError, SensorAxis, SignedAxis};
 pub use linear::{LinearCalibration, LinearOptions, calibrate_linear};
 pub use offset::{OffsetCalibration, OffsetOptions, OffsetPair, calibrate_offset};
 pub use samples::Samples;
+pub use thermal::{
+    DroppedInput, FrequencyStepSummary, LinearUncertainty, PolynomialFit, ThermalFrequency,
+    ThermalLinear, ThermalOffset, fit_polynomial, propagate_linear_uncertainty, thermal_frequency,
+    thermal_linear, thermal_offset,
+};
