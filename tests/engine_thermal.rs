@@ -391,6 +391,7 @@ fn thermal_offset_and_frequency_cover_the_truth_as_their_uncertainty_says() {
                     mean_sensor_temperature_c: t,
                     f3db_hz: [0, 1, 2].map(|i| poly(&f3db[i], t) + draw(F3DB_NOISE_HZ)),
                     sample_rate_hz: 10.0 + draw(0.0017),
+                    sample_rate_std_hz: None,
                 };
                 (format!("FREQ{t}"), Ok(summary))
             })
@@ -637,6 +638,7 @@ fn frequency_sample_rate_statistics() {
         mean_sensor_temperature_c: t,
         f3db_hz: [5.4, 5.3, 5.4],
         sample_rate_hz: rate,
+        sample_rate_std_hz: Some(rate - 9.99),
     };
     let inputs = vec![
         ("F1".to_string(), Ok(summary(-80.0, 9.998))),
@@ -647,6 +649,8 @@ fn frequency_sample_rate_statistics() {
     let fit: ThermalFrequency = thermal_frequency(&inputs, 1).unwrap();
     assert!((fit.sample_rate_mean_hz - 10.0).abs() < 1e-12);
     assert!((fit.sample_rate_std_hz.unwrap() - 0.002).abs() < 1e-12);
+    // The steps' own scatter: 0.008, 0.010 and 0.012 Hz.
+    assert!((fit.sample_rate_mean_step_std_hz.unwrap() - 0.010).abs() < 1e-12);
     assert_eq!(fit.dropped.len(), 1);
     assert_eq!(fit.dropped[0].id, "F3");
     // Constant corner frequencies: slope zero, no scatter.
@@ -719,10 +723,11 @@ fn monte_carlo_matches_propagation(r_nom: Matrix3<f64>, scale: f64) {
     for k in 0..9 {
         let mean = sum[k] / nf;
         let std = ((sum_sq[k] - nf * mean * mean) / (nf - 1.0)).sqrt();
-        // The sample std of 4000 draws scatters by 1/√(2·4000) ≈ 1.1 %: 10 % is 9 of those.
+        // The sample std of 4000 draws scatters by 1/√(2·4000) ≈ 1.1 %: 5 % is 4.5 of those.
         let ratio = std / expected[k];
+        eprintln!("output {k}: Monte Carlo / propagated = {ratio:.4}");
         assert!(
-            (0.9..1.1).contains(&ratio),
+            (0.95..1.05).contains(&ratio),
             "output {k}: Monte Carlo {std:e}, propagated {:e}",
             expected[k]
         );

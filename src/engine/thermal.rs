@@ -23,6 +23,7 @@ use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
 use super::EngineError;
 use super::decompose::decompose;
+use super::frequency::FrequencyAnalysis;
 use super::linear::LinearCalibration;
 use super::offset::OffsetCalibration;
 
@@ -608,6 +609,22 @@ pub struct FrequencyStepSummary {
     pub f3db_hz: [f64; 3],
     /// Sample rate of the instrument found in the step [Hz].
     pub sample_rate_hz: f64,
+    /// Scatter of the sample rate within the step [Hz], where the analysis gives one: the
+    /// report's "mean standard deviation of samplerate" reads as the mean of these.
+    pub sample_rate_std_hz: Option<f64>,
+}
+
+impl From<&FrequencyAnalysis> for FrequencyStepSummary {
+    /// The rate is the mean over the three axes (`fs_mean_hz`), its scatter the mean of the
+    /// per-axis standard deviations of the per-segment rates (`fs_std_hz`).
+    fn from(analysis: &FrequencyAnalysis) -> Self {
+        FrequencyStepSummary {
+            mean_sensor_temperature_c: analysis.mean_sensor_temperature_c,
+            f3db_hz: analysis.f3db_hz,
+            sample_rate_hz: analysis.fs_mean_hz,
+            sample_rate_std_hz: Some(analysis.fs_std_hz.iter().sum::<f64>() / 3.0),
+        }
+    }
 }
 
 /// One frequency step of a thermal frequency calibration.
@@ -633,6 +650,9 @@ pub struct ThermalFrequency {
     /// Sample standard deviation (N − 1) of the sample rate over the used steps [Hz]; `None`
     /// with a single step.
     pub sample_rate_std_hz: Option<f64>,
+    /// Mean over the used steps of each step's own scatter of the sample rate [Hz]; `None`
+    /// where no step gives one.
+    pub sample_rate_mean_step_std_hz: Option<f64>,
     /// Every used step, in input order.
     pub steps: Vec<ThermalFrequencyStep>,
     /// Inputs left out because they failed.
@@ -652,6 +672,7 @@ pub fn thermal_frequency(
         |s| {
             let mut v = s.f3db_hz.to_vec();
             v.push(s.sample_rate_hz);
+            v.extend(s.sample_rate_std_hz);
             v
         },
     )?;
@@ -667,6 +688,12 @@ pub fn thermal_frequency(
             / (n - 1.0))
             .sqrt()
     });
+    let step_stds: Vec<f64> = used
+        .iter()
+        .filter_map(|(_, s)| s.sample_rate_std_hz)
+        .collect();
+    let sample_rate_mean_step_std_hz =
+        (!step_stds.is_empty()).then(|| step_stds.iter().sum::<f64>() / step_stds.len() as f64);
     let steps = used
         .iter()
         .enumerate()
@@ -681,6 +708,7 @@ pub fn thermal_frequency(
         f3db_hz,
         sample_rate_mean_hz,
         sample_rate_std_hz,
+        sample_rate_mean_step_std_hz,
         steps,
         dropped,
     })
