@@ -616,13 +616,15 @@ pub struct FrequencyStepSummary {
 
 impl From<&FrequencyAnalysis> for FrequencyStepSummary {
     /// The rate is the mean over the three axes (`fs_mean_hz`), its scatter the mean of the
-    /// per-axis standard deviations of the per-segment rates (`fs_std_hz`).
+    /// per-axis standard deviations of the per-segment rates (`fs_std_hz`), left out where it
+    /// is not a number (it is secondary: the step's corner frequencies still count).
     fn from(analysis: &FrequencyAnalysis) -> Self {
         FrequencyStepSummary {
             mean_sensor_temperature_c: analysis.mean_sensor_temperature_c,
             f3db_hz: analysis.f3db_hz,
             sample_rate_hz: analysis.fs_mean_hz,
-            sample_rate_std_hz: Some(analysis.fs_std_hz.iter().sum::<f64>() / 3.0),
+            sample_rate_std_hz: Some(analysis.fs_std_hz.iter().sum::<f64>() / 3.0)
+                .filter(|s| s.is_finite()),
         }
     }
 }
@@ -737,6 +739,32 @@ mod tests {
         assert!(fit.residual_std.is_none());
         assert!(fit.residual_rms < 1e-14);
         assert!((fit.value_at(60.0) - 0.5).abs() < 1e-14);
+    }
+
+    #[test]
+    fn a_frequency_analysis_is_a_thermal_input() {
+        let analysis = FrequencyAnalysis {
+            nominal_rate_hz: 10.0,
+            segments: Vec::new(),
+            fs_hz: [9.9990, 9.9992, 9.9994],
+            fs_std_hz: [0.001, 0.002, 0.003],
+            fs_mean_hz: 9.9992,
+            fs_mean_std_hz: 0.0002,
+            f3db_hz: [5.48, 5.37, 5.45],
+            corner: crate::engine::frequency::CornerMethod::Crossing,
+            plateau_ent: [1000.0; 3],
+            mean_sensor_temperature_c: -18.1,
+        };
+        let summary = FrequencyStepSummary::from(&analysis);
+        assert_eq!(summary.mean_sensor_temperature_c, -18.1);
+        assert_eq!(summary.f3db_hz, analysis.f3db_hz);
+        assert_eq!(summary.sample_rate_hz, 9.9992);
+        assert!((summary.sample_rate_std_hz.unwrap() - 0.002).abs() < 1e-15);
+        let nan = FrequencyAnalysis {
+            fs_std_hz: [f64::NAN; 3],
+            ..analysis
+        };
+        assert_eq!(FrequencyStepSummary::from(&nan).sample_rate_std_hz, None);
     }
 
     #[test]
