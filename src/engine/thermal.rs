@@ -85,6 +85,15 @@ impl PolynomialFit {
             .rev()
             .fold(0.0, |acc, c| acc * tau + c)
     }
+
+    /// 1σ of the polynomial's value at `temperature_c` [°C], `√(xᵀ C x)` with
+    /// `x = (1, T, …, Tⁿ)` and `C` the coefficients' covariance; `None` without degrees of
+    /// freedom.
+    pub fn value_std_at(&self, temperature_c: f64) -> Option<f64> {
+        let covariance = self.covariance.as_ref()?;
+        let x = DVector::from_fn(self.order + 1, |k, _| temperature_c.powi(k as i32));
+        Some((x.transpose() * covariance * &x)[(0, 0)].max(0.0).sqrt())
+    }
 }
 
 /// Fits a polynomial of order `order` to `values` over `temperatures_c` [°C] by unweighted
@@ -765,6 +774,24 @@ mod tests {
             ..analysis
         };
         assert_eq!(FrequencyStepSummary::from(&nan).sample_rate_std_hz, None);
+    }
+
+    #[test]
+    fn a_straight_line_is_known_best_at_its_centre() {
+        let t = [-80.0, -40.0, 0.0, 40.0, 80.0];
+        let v = [1.0, 2.2, 2.9, 4.1, 5.0];
+        let fit = fit_polynomial(&t, &v, 1).unwrap();
+        let s = fit.residual_std.unwrap();
+        // At the mean temperature the line is the mean of the values: s/√N.
+        let centre = fit.value_std_at(0.0).unwrap();
+        assert!(
+            (centre - s / 5f64.sqrt()).abs() < 1e-14 * s,
+            "{centre} vs {}",
+            s / 5f64.sqrt()
+        );
+        // At the ends: s √(1/N + T²/Σ T²) = s √(1/5 + 6400/16000).
+        let end = fit.value_std_at(80.0).unwrap();
+        assert!((end - s * (0.2f64 + 0.4).sqrt()).abs() < 1e-13 * s);
     }
 
     #[test]
