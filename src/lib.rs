@@ -14,5 +14,6 @@ pub mod check;
 pub mod cli;
 pub mod data;
 pub mod engine;
+pub mod plan;
 pub mod report;
 pub mod syntax;

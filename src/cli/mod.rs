@@ -6,6 +6,8 @@
 
 pub mod analyse;
 pub mod check;
+pub mod plan;
+pub mod run;
 pub mod simulate;
 
 use clap::{Parser, Subcommand};
@@ -25,6 +27,10 @@ pub struct Cli {
 pub enum Command {
     /// Check campaign files and report every problem, as a compiler would.
     Check(check::CheckArgs),
+    /// Show the steps a run computes, with every input resolved; nothing is read.
+    Plan(plan::PlanArgs),
+    /// Compute a campaign on its data and write results.json and the parameter files.
+    Run(run::RunArgs),
     /// Write the campaign's measurement files as the digital twin records them.
     Simulate(simulate::SimulateArgs),
     /// Analyse one measurement file directly, without a campaign.
@@ -50,6 +56,12 @@ pub fn main() -> ExitCode {
     };
     match &cli.command {
         Command::Check(args) => check::run(args),
+        Command::Plan(args) => ExitCode::from(plan::run_to(
+            args,
+            &mut std::io::stdout().lock(),
+            &mut std::io::stderr().lock(),
+        )),
+        Command::Run(args) => ExitCode::from(run::run_to(args, &mut std::io::stderr().lock())),
         Command::Simulate(args) => {
             ExitCode::from(simulate::run_to(args, &mut std::io::stderr().lock()))
         }

@@ -37,6 +37,12 @@ pub trait DataSource: Sync {
 
     /// The samples of the measurement the campaign calls `name` (`14-01-10\17-37-32.CCR`).
     fn load(&self, name: &str) -> Result<Samples, SourceError>;
+
+    /// [`Self::load`], with the sha256 (hex) of the file read where there is one, so results
+    /// can say exactly which data they came from.
+    fn load_with_fingerprint(&self, name: &str) -> Result<(Samples, Option<String>), SourceError> {
+        self.load(name).map(|s| (s, None))
+    }
 }
 
 /// Measurement files under one directory, named as the measurement format prescribes:
@@ -113,16 +119,26 @@ impl DataSource for DataRoot {
     }
 
     fn load(&self, name: &str) -> Result<Samples, SourceError> {
+        self.load_with_fingerprint(name).map(|(samples, _)| samples)
+    }
+
+    fn load_with_fingerprint(&self, name: &str) -> Result<(Samples, Option<String>), SourceError> {
+        use sha2::{Digest, Sha256};
         let path = self.resolve(name)?;
         let file_name = path.display().to_string();
-        let file = std::fs::File::open(&path).map_err(|source| ReadError::Io {
+        let bytes = std::fs::read(&path).map_err(|source| ReadError::Io {
             file: file_name.clone(),
             source,
         })?;
         let options = ReadOptions {
             declared_positions: self.declared_positions.as_ref(),
         };
-        Ok(read_measurement_with(file, &file_name, &options)?.samples)
+        let samples = read_measurement_with(bytes.as_slice(), &file_name, &options)?.samples;
+        let digest: String = Sha256::digest(&bytes)
+            .iter()
+            .map(|b| format!("{b:02x}"))
+            .collect();
+        Ok((samples, Some(digest)))
     }
 }
 

@@ -4,6 +4,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 
 use crate::engine::linear::{LinearCalibration, Stats3};
 use crate::engine::offset::OffsetCalibration;
@@ -308,4 +309,189 @@ impl FrequencyResult {
             nominal_rate_hz: analysis.nominal_rate_hz,
         }
     }
+}
+
+/// A `thermal` entry of `results.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ThermalResult {
+    /// The step's name.
+    pub id: String,
+    /// `linear`, `offset` or `frequency`.
+    pub kind: String,
+    /// Ids of the steps whose results were fitted (the ones that succeeded).
+    pub inputs: Vec<String>,
+    /// Polynomial order.
+    pub order: usize,
+    /// Kind linear: `σ_i(T)`, ascending coefficients in °C.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sigma: Option<Vec<Vec<f64>>>,
+    /// Kind linear: `ξ_xy, ξ_xz, ξ_yz (T)` [deg].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub misalignment_deg: Option<Vec<Vec<f64>>>,
+    /// Kind linear: `B^or_i(T)` [enT].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub b_or_ent: Option<Vec<Vec<f64>>>,
+    /// Kind linear: `ρ` of the first input.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub initial_rho: Option<Mat3>,
+    /// Kind offset: `B_off,i(T)` [enT].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub b_off_ent: Option<Vec<Vec<f64>>>,
+    /// Kind frequency: `f_3dB,i(T)` [Hz].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub f3db_hz: Option<Vec<Vec<f64>>>,
+    /// Kind frequency: mean sample rate [Hz].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sample_rate_mean_hz: Option<f64>,
+    /// Kind frequency: its standard deviation over the steps [Hz].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sample_rate_std_hz: Option<f64>,
+    /// Beyond the contract: 1σ of every coefficient, in the order of the polynomials above
+    /// (empty without degrees of freedom).
+    pub coefficient_std: BTreeMap<String, Vec<Vec<f64>>>,
+    /// Beyond the contract: inputs left out, as `id: reason`.
+    pub dropped: Vec<String>,
+}
+
+fn polys(fits: &[crate::engine::thermal::PolynomialFit; 3]) -> Vec<Vec<f64>> {
+    fits.iter().map(|f| f.coefficients.clone()).collect()
+}
+
+fn poly_std(fits: &[crate::engine::thermal::PolynomialFit; 3]) -> Vec<Vec<f64>> {
+    fits.iter()
+        .map(|f| f.coefficient_std.clone().unwrap_or_default())
+        .collect()
+}
+
+impl ThermalResult {
+    fn base(id: &str, kind: &str, inputs: Vec<String>, order: usize) -> Self {
+        ThermalResult {
+            id: id.to_string(),
+            kind: kind.to_string(),
+            inputs,
+            order,
+            sigma: None,
+            misalignment_deg: None,
+            b_or_ent: None,
+            initial_rho: None,
+            b_off_ent: None,
+            f3db_hz: None,
+            sample_rate_mean_hz: None,
+            sample_rate_std_hz: None,
+            coefficient_std: BTreeMap::new(),
+            dropped: Vec::new(),
+        }
+    }
+
+    /// The entry of a thermal calibration of the linear axes.
+    pub fn linear(id: &str, fit: &crate::engine::thermal::ThermalLinear) -> Self {
+        let mut r = Self::base(
+            id,
+            "linear",
+            fit.steps.iter().map(|s| s.id.clone()).collect(),
+            fit.order,
+        );
+        r.sigma = Some(polys(&fit.sigma));
+        r.misalignment_deg = Some(polys(&fit.misalignment_deg));
+        r.b_or_ent = Some(polys(&fit.b_or_ent));
+        r.initial_rho = Some(mat3(&fit.initial_rho));
+        r.coefficient_std
+            .insert("sigma".into(), poly_std(&fit.sigma));
+        r.coefficient_std
+            .insert("misalignment_deg".into(), poly_std(&fit.misalignment_deg));
+        r.coefficient_std
+            .insert("b_or_ent".into(), poly_std(&fit.b_or_ent));
+        r.dropped = fit
+            .dropped
+            .iter()
+            .map(|d| format!("{}: {}", d.id, d.reason))
+            .collect();
+        r
+    }
+
+    /// The entry of a thermal calibration of the offsets.
+    pub fn offset(id: &str, fit: &crate::engine::thermal::ThermalOffset) -> Self {
+        let mut r = Self::base(
+            id,
+            "offset",
+            fit.steps.iter().map(|s| s.id.clone()).collect(),
+            fit.order,
+        );
+        r.b_off_ent = Some(polys(&fit.offset_ent));
+        r.coefficient_std
+            .insert("b_off_ent".into(), poly_std(&fit.offset_ent));
+        r.dropped = fit
+            .dropped
+            .iter()
+            .map(|d| format!("{}: {}", d.id, d.reason))
+            .collect();
+        r
+    }
+
+    /// The entry of a thermal calibration of the corner frequencies.
+    pub fn frequency(id: &str, fit: &crate::engine::thermal::ThermalFrequency) -> Self {
+        let mut r = Self::base(
+            id,
+            "frequency",
+            fit.steps.iter().map(|s| s.id.clone()).collect(),
+            fit.order,
+        );
+        r.f3db_hz = Some(polys(&fit.f3db_hz));
+        r.sample_rate_mean_hz = Some(fit.sample_rate_mean_hz);
+        r.sample_rate_std_hz = fit.sample_rate_std_hz;
+        r.coefficient_std
+            .insert("f3db_hz".into(), poly_std(&fit.f3db_hz));
+        r.dropped = fit
+            .dropped
+            .iter()
+            .map(|d| format!("{}: {}", d.id, d.reason))
+            .collect();
+        r
+    }
+}
+
+/// A step that could not be computed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Failure {
+    /// The step.
+    pub step: String,
+    /// The file it reads, if any.
+    pub file: Option<String>,
+    /// Why it failed.
+    pub error: String,
+}
+
+/// The campaign a run computed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CampaignInfo {
+    /// The campaign's title.
+    pub name: String,
+    /// The report it reproduces.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub document: Option<String>,
+    /// sha256 of the campaign file.
+    pub source_sha256: String,
+    /// Beyond the contract: where the data came from.
+    pub data_source: String,
+    /// Beyond the contract: sha256 of every data file read, by file name.
+    pub data_sha256: BTreeMap<String, String>,
+}
+
+/// The whole `results.json` of a run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Results {
+    /// `fluxcamp-results/1`.
+    pub format: String,
+    /// The campaign.
+    pub campaign: CampaignInfo,
+    /// Linear calibrations.
+    pub linear: Vec<LinearResult>,
+    /// Offset calculations.
+    pub offset: Vec<OffsetResult>,
+    /// Frequency analyses.
+    pub frequency: Vec<FrequencyResult>,
+    /// Thermal fits.
+    pub thermal: Vec<ThermalResult>,
+    /// Steps that could not be computed.
+    pub failures: Vec<Failure>,
 }

@@ -1,0 +1,130 @@
+//! `fluxcamp plan CAMPAIGN`: the steps a run would compute, with every input resolved and the
+//! dependencies explicit. Nothing is read or computed.
+//!
+//! Exit status: 0 printed, 1 the campaign does not check, 2 a usage or I/O error.
+
+use std::io::Write;
+use std::path::PathBuf;
+
+use crate::check::check;
+use crate::plan::lower;
+
+/// Output format of `fluxcamp plan`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum PlanFormat {
+    /// A readable tree.
+    Text,
+    /// One JSON object with the list of steps.
+    Json,
+}
+
+/// Arguments of `fluxcamp plan`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct PlanArgs {
+    /// The campaign (`.camp`).
+    #[arg(value_name = "CAMPAIGN")]
+    pub campaign: PathBuf,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = PlanFormat::Text)]
+    pub format: PlanFormat,
+}
+
+/// Runs `fluxcamp plan`, printing to `out` and problems to `err`; returns the exit status.
+pub fn run_to(args: &PlanArgs, out: &mut dyn Write, err: &mut dyn Write) -> u8 {
+    let name = args.campaign.display().to_string();
+    let bytes = match std::fs::read(&args.campaign) {
+        Ok(b) => b,
+        Err(e) => {
+            let _ = writeln!(err, "error: cannot read {name}: {e}");
+            return 2;
+        }
+    };
+    let checked = check(&bytes);
+    let Some(campaign) = checked.campaign.as_ref().filter(|_| !checked.has_errors()) else {
+        let _ = writeln!(
+            err,
+            "error: {name} does not check; run `fluxcamp check {name}`"
+        );
+        return 1;
+    };
+    let plan = match lower(campaign) {
+        Ok(p) => p,
+        Err(problems) => {
+            for p in problems {
+                let _ = writeln!(err, "error: {p}");
+            }
+            return 1;
+        }
+    };
+    let source = match (&plan.data, &plan.twin) {
+        (Some(d), _) => format!("data root {d}"),
+        (None, Some(t)) => format!("twin {t}"),
+        (None, None) => "no data source".to_string(),
+    };
+    let written = match args.format {
+        PlanFormat::Json => {
+            let value = serde_json::json!({
+                "campaign": plan.name,
+                "document": plan.document,
+                "source": source,
+                "steps": plan.steps.iter().map(|s| s.view()).collect::<Vec<_>>(),
+            });
+            serde_json::to_writer_pretty(&mut *out, &value)
+                .map_err(std::io::Error::other)
+                .and_then(|_| writeln!(out))
+        }
+        PlanFormat::Text => (|| {
+            writeln!(
+                out,
+                "campaign \"{}\"{}, {source}: {} steps",
+                plan.name,
+                plan.document
+                    .as_deref()
+                    .map(|d| format!(" ({d})"))
+                    .unwrap_or_default(),
+                plan.steps.len()
+            )?;
+            for (i, step) in plan.steps.iter().enumerate() {
+                let last = i + 1 == plan.steps.len();
+                let (branch, stem) = if last {
+                    ("└─", "   ")
+                } else {
+                    ("├─", "│  ")
+                };
+                let view = step.view();
+                writeln!(
+                    out,
+                    "{branch} {} {}{}{}",
+                    view.kind,
+                    step.id,
+                    step.section
+                        .as_deref()
+                        .map(|s| format!("  [{s}]"))
+                        .unwrap_or_default(),
+                    step.parameter_file
+                        .as_deref()
+                        .map(|p| format!("  → {p}"))
+                        .unwrap_or_default()
+                )?;
+                let mut details: Vec<String> = Vec::new();
+                if let Some(file) = step.file() {
+                    details.push(format!("file '{file}'"));
+                }
+                details.extend(view.settings.iter().map(|(k, v)| format!("{k} {v}")));
+                writeln!(out, "{stem}  {}", details.join(", "))?;
+                if !step.depends_on().is_empty() {
+                    writeln!(out, "{stem}  ← {}", step.depends_on().join(", "))?;
+                }
+            }
+            Ok(())
+        })(),
+    };
+    match written {
+        Ok(()) => 0,
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => 0,
+        Err(e) => {
+            let _ = writeln!(err, "error: {e}");
+            2
+        }
+    }
+}

@@ -1,0 +1,465 @@
+//! `fluxcamp run CAMPAIGN`: check, plan and compute a campaign on its data (files under a data
+//! root or the digital twin), and write `results.json` and one parameter file per step.
+//!
+//! Exit status: 0 every step computed, 3 some failed (the others are written, and the
+//! failures listed), 1 the campaign does not check, 2 a usage or I/O error.
+
+use rayon::prelude::*;
+use sha2::{Digest, Sha256};
+use std::collections::{BTreeMap, BTreeSet};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use crate::check::{Severity, check, render};
+use crate::data::twin::campaign::campaign_setups;
+use crate::data::twin::{TwinSource, TwinTruth};
+use crate::data::{DataRoot, DataSource};
+use crate::engine::frequency::{FrequencyAnalysis, analyse_frequency};
+use crate::engine::thermal::{
+    FrequencyStepSummary, thermal_frequency, thermal_linear, thermal_offset,
+};
+use crate::engine::{LinearCalibration, OffsetCalibration, calibrate_linear, calibrate_offset};
+use crate::plan::{Plan, PlannedKind, lower};
+use crate::report::results::{
+    CampaignInfo, Failure, FrequencyResult, LinearResult, OffsetResult, Results, ThermalResult,
+};
+use crate::syntax::ThermalKind;
+
+/// Arguments of `fluxcamp run`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct RunArgs {
+    /// The campaign (`.camp`).
+    #[arg(value_name = "CAMPAIGN")]
+    pub campaign: PathBuf,
+    /// Read measurement files under this data root instead of the campaign's source.
+    #[arg(long, value_name = "DIR", conflicts_with = "twin")]
+    pub data: Option<PathBuf>,
+    /// Simulate with this twin truth instead of the campaign's source.
+    #[arg(long, value_name = "TWIN")]
+    pub twin: Option<PathBuf>,
+    /// Seed of the twin.
+    #[arg(long, default_value_t = 2014)]
+    pub seed: u64,
+    /// Output directory; default `out/<campaign file stem>/`.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Worker threads (results are identical for every number).
+    #[arg(long)]
+    pub jobs: Option<usize>,
+}
+
+/// The result of one measurement step.
+enum Outcome {
+    Linear(Box<LinearCalibration>, String),
+    Offset(Box<OffsetCalibration>),
+    Frequency(Box<FrequencyAnalysis>),
+}
+
+fn sha256_hex(bytes: &[u8]) -> String {
+    Sha256::digest(bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
+}
+
+/// Writes `bytes` to `path` atomically: a temporary file beside it, then a rename.
+fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir)?;
+    }
+    let temporary = path.with_extension("partial");
+    let result = (|| {
+        let mut file = std::fs::File::create(&temporary)?;
+        file.write_all(bytes)?;
+        file.sync_all()?;
+        std::fs::rename(&temporary, path)
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&temporary);
+    }
+    result
+}
+
+/// A JSON value as TOML: nulls are dropped from tables and written as "" in arrays.
+fn json_to_toml(value: &serde_json::Value) -> Option<toml::Value> {
+    use serde_json::Value as J;
+    Some(match value {
+        J::Null => return None,
+        J::Bool(b) => toml::Value::Boolean(*b),
+        J::Number(n) => match n.as_i64() {
+            Some(i) => toml::Value::Integer(i),
+            None => toml::Value::Float(n.as_f64().unwrap_or(0.0)),
+        },
+        J::String(s) => toml::Value::String(s.clone()),
+        J::Array(items) => toml::Value::Array(
+            items
+                .iter()
+                .map(|v| json_to_toml(v).unwrap_or_else(|| toml::Value::String(String::new())))
+                .collect(),
+        ),
+        J::Object(map) => toml::Value::Table(
+            map.iter()
+                .filter_map(|(k, v)| Some((k.clone(), json_to_toml(v)?)))
+                .collect(),
+        ),
+    })
+}
+
+/// Runs `fluxcamp run`, reporting to `err`; returns the exit status.
+pub fn run_to(args: &RunArgs, err: &mut dyn Write) -> u8 {
+    let name = args.campaign.display().to_string();
+    let bytes = match std::fs::read(&args.campaign) {
+        Ok(b) => b,
+        Err(e) => {
+            let _ = writeln!(err, "error: cannot read {name}: {e}");
+            return 2;
+        }
+    };
+    let checked = check(&bytes);
+    let Some(campaign) = checked.campaign.as_ref().filter(|_| !checked.has_errors()) else {
+        let source =
+            miette::NamedSource::new(name.clone(), String::from_utf8_lossy(&bytes).into_owned());
+        let style = render::Style {
+            width: 100,
+            colour: false,
+        };
+        for d in checked
+            .diagnostics
+            .iter()
+            .filter(|d| d.severity == Severity::Error)
+        {
+            let _ = writeln!(err, "{}", render::human(d, &source, style));
+        }
+        let _ = writeln!(err, "error: {name} does not check; nothing computed");
+        return 1;
+    };
+    let plan = match lower(campaign) {
+        Ok(p) => p,
+        Err(problems) => {
+            for p in problems {
+                let _ = writeln!(err, "error: {p}");
+            }
+            return 1;
+        }
+    };
+    let base = args.campaign.parent().unwrap_or(Path::new("."));
+    let declared: BTreeSet<i64> = campaign
+        .positions
+        .iter()
+        .filter_map(|p| p.name.value.parse().ok())
+        .collect();
+    let source: Box<dyn DataSource> = match (&args.data, &args.twin, &plan.data, &plan.twin) {
+        (Some(dir), _, _, _) => Box::new(DataRoot::new(dir).with_declared_positions(declared)),
+        (None, twin, data, named_twin)
+            if twin.is_some() || (data.is_none() && named_twin.is_some()) =>
+        {
+            let path = twin
+                .clone()
+                .unwrap_or_else(|| base.join(named_twin.as_deref().unwrap_or_default()));
+            let truth = match std::fs::read_to_string(&path)
+                .map_err(|e| e.to_string())
+                .and_then(|t| TwinTruth::from_toml(&t).map_err(|e| e.to_string()))
+            {
+                Ok(t) => t,
+                Err(e) => {
+                    let _ = writeln!(err, "error: twin {}: {e}", path.display());
+                    return 2;
+                }
+            };
+            let setups = campaign_setups(campaign, &truth).setups;
+            Box::new(TwinSource::new(truth, args.seed, setups))
+        }
+        (None, _, Some(data), _) => {
+            Box::new(DataRoot::new(base.join(data)).with_declared_positions(declared))
+        }
+        _ => {
+            let _ = writeln!(
+                err,
+                "error: {name} names no data source; give --data DIR or --twin TWIN"
+            );
+            return 2;
+        }
+    };
+    let out_dir = args.out.clone().unwrap_or_else(|| {
+        let stem = args
+            .campaign
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "campaign".into());
+        PathBuf::from("out").join(stem)
+    });
+
+    let results = match args.jobs {
+        Some(jobs) => match rayon::ThreadPoolBuilder::new()
+            .num_threads(jobs.max(1))
+            .build()
+        {
+            Ok(pool) => pool.install(|| compute(&plan, source.as_ref(), &bytes)),
+            Err(e) => {
+                let _ = writeln!(err, "error: cannot start {jobs} workers: {e}");
+                return 2;
+            }
+        },
+        None => compute(&plan, source.as_ref(), &bytes),
+    };
+
+    // Outputs: results.json and one parameter file per step, each written atomically.
+    let json = match serde_json::to_string_pretty(&results) {
+        Ok(j) => j + "\n",
+        Err(e) => {
+            let _ = writeln!(err, "error: cannot serialise the results: {e}");
+            return 2;
+        }
+    };
+    if let Err(e) = write_atomically(&out_dir.join("results.json"), json.as_bytes()) {
+        let _ = writeln!(err, "error: cannot write {}: {e}", out_dir.display());
+        return 2;
+    }
+    let mut parameter_files = 0;
+    let entries: Vec<(String, serde_json::Value)> = results
+        .linear
+        .iter()
+        .map(|r| (r.id.clone(), serde_json::to_value(r)))
+        .chain(
+            results
+                .offset
+                .iter()
+                .map(|r| (r.id.clone(), serde_json::to_value(r))),
+        )
+        .chain(
+            results
+                .frequency
+                .iter()
+                .map(|r| (r.id.clone(), serde_json::to_value(r))),
+        )
+        .chain(
+            results
+                .thermal
+                .iter()
+                .map(|r| (r.id.clone(), serde_json::to_value(r))),
+        )
+        .filter_map(|(id, v)| Some((id, v.ok()?)))
+        .collect();
+    for (id, value) in entries {
+        let step = plan.steps.iter().find(|s| s.id == id);
+        let file_name = step
+            .and_then(|s| s.parameter_file.as_deref())
+            .map(|p| Path::new(p).with_extension("toml"))
+            .unwrap_or_else(|| PathBuf::from(format!("{id}.toml")));
+        let Some(table) = json_to_toml(&value) else {
+            continue;
+        };
+        let text = format!(
+            "# fluxcamp calibration parameters of step `{id}`{}\n# Vectors are [x, y, z] in sensor coordinates; matrices row-major; polynomials ascending in T [°C].\n{}",
+            step.and_then(|s| s.section.as_deref())
+                .map(|s| format!(" (report section {s})"))
+                .unwrap_or_default(),
+            toml::to_string(&table).unwrap_or_default()
+        );
+        match write_atomically(
+            &out_dir.join("parameters").join(&file_name),
+            text.as_bytes(),
+        ) {
+            Ok(()) => parameter_files += 1,
+            Err(e) => {
+                let _ = writeln!(
+                    err,
+                    "error: cannot write parameter file {}: {e}",
+                    file_name.display()
+                );
+                return 2;
+            }
+        }
+    }
+    for f in &results.failures {
+        let _ = writeln!(
+            err,
+            "failed {}{}: {}",
+            f.step,
+            f.file
+                .as_deref()
+                .map(|x| format!(" ({x})"))
+                .unwrap_or_default(),
+            f.error
+        );
+    }
+    let computed = results.linear.len()
+        + results.offset.len()
+        + results.frequency.len()
+        + results.thermal.len();
+    let _ = writeln!(
+        err,
+        "computed {computed} of {} steps from {}; wrote {} and {parameter_files} parameter files",
+        plan.steps.len(),
+        results.campaign.data_source,
+        out_dir.join("results.json").display()
+    );
+    if results.failures.is_empty() { 0 } else { 3 }
+}
+
+/// Computes every step of `plan`: the measurement steps in parallel (each result depends on
+/// its own file only, so the order of work does not change a bit), then the thermal fits.
+fn compute(plan: &Plan, source: &dyn DataSource, campaign_bytes: &[u8]) -> Results {
+    let measured: Vec<(usize, Result<Outcome, String>, Option<String>)> = plan
+        .steps
+        .par_iter()
+        .enumerate()
+        .filter(|(_, s)| s.file().is_some())
+        .map(|(i, step)| {
+            let file = step.file().unwrap_or_default();
+            let outcome = source
+                .load_with_fingerprint(file)
+                .map_err(|e| e.to_string())
+                .and_then(|(samples, digest)| {
+                    let result = match &step.kind {
+                        PlannedKind::Linear {
+                            position,
+                            r_nom,
+                            options,
+                            ..
+                        } => calibrate_linear(&samples, r_nom, options)
+                            .map(|r| Outcome::Linear(Box::new(r), position.clone())),
+                        PlannedKind::Offset {
+                            pairs,
+                            mappings,
+                            options,
+                            ..
+                        } => calibrate_offset(&samples, pairs, mappings, options)
+                            .map(|r| Outcome::Offset(Box::new(r))),
+                        PlannedKind::Frequency { options, .. } => {
+                            analyse_frequency(&samples, options)
+                                .map(|r| Outcome::Frequency(Box::new(r)))
+                        }
+                        PlannedKind::Thermal { .. } => unreachable_thermal(),
+                    };
+                    result.map_err(|e| e.to_string()).map(|o| (o, digest))
+                });
+            match outcome {
+                Ok((o, digest)) => (i, Ok(o), digest),
+                Err(e) => (i, Err(e), None),
+            }
+        })
+        .collect();
+
+    let mut results = Results {
+        format: "fluxcamp-results/1".into(),
+        campaign: CampaignInfo {
+            name: plan.name.clone(),
+            document: plan.document.clone(),
+            source_sha256: sha256_hex(campaign_bytes),
+            data_source: source.describe(),
+            data_sha256: BTreeMap::new(),
+        },
+        linear: vec![],
+        offset: vec![],
+        frequency: vec![],
+        thermal: vec![],
+        failures: vec![],
+    };
+    let mut by_id: BTreeMap<&str, &Result<Outcome, String>> = BTreeMap::new();
+    for (i, outcome, digest) in &measured {
+        let step = &plan.steps[*i];
+        let file = step.file().unwrap_or_default();
+        if let Some(d) = digest {
+            results
+                .campaign
+                .data_sha256
+                .insert(file.to_string(), d.clone());
+        }
+        by_id.insert(step.id.as_str(), outcome);
+        match outcome {
+            Ok(Outcome::Linear(fit, position)) => results.linear.push(LinearResult::new(
+                &step.id,
+                file,
+                Some(
+                    position
+                        .parse::<i64>()
+                        .map_or_else(|_| serde_json::json!(position), |p| serde_json::json!(p)),
+                ),
+                fit,
+            )),
+            Ok(Outcome::Offset(fit)) => results.offset.push(OffsetResult::new(&step.id, file, fit)),
+            Ok(Outcome::Frequency(fit)) => results
+                .frequency
+                .push(FrequencyResult::new(&step.id, file, fit)),
+            Err(e) => results.failures.push(Failure {
+                step: step.id.clone(),
+                file: Some(file.to_string()),
+                error: e.clone(),
+            }),
+        }
+    }
+    for step in &plan.steps {
+        let PlannedKind::Thermal {
+            kind,
+            inputs,
+            order,
+        } = &step.kind
+        else {
+            continue;
+        };
+        let missing = |id: &String| format!("step {id} has no result");
+        let fitted = match kind {
+            ThermalKind::Linear => {
+                let ins: Vec<(String, Result<&LinearCalibration, String>)> = inputs
+                    .iter()
+                    .map(|id| {
+                        let r = match by_id.get(id.as_str()) {
+                            Some(Ok(Outcome::Linear(fit, _))) => Ok(fit.as_ref()),
+                            Some(Err(e)) => Err(e.clone()),
+                            _ => Err(missing(id)),
+                        };
+                        (id.clone(), r)
+                    })
+                    .collect();
+                thermal_linear(&ins, *order).map(|t| ThermalResult::linear(&step.id, &t))
+            }
+            ThermalKind::Offset => {
+                let ins: Vec<(String, Result<&OffsetCalibration, String>)> = inputs
+                    .iter()
+                    .map(|id| {
+                        let r = match by_id.get(id.as_str()) {
+                            Some(Ok(Outcome::Offset(fit))) => Ok(fit.as_ref()),
+                            Some(Err(e)) => Err(e.clone()),
+                            _ => Err(missing(id)),
+                        };
+                        (id.clone(), r)
+                    })
+                    .collect();
+                thermal_offset(&ins, *order).map(|t| ThermalResult::offset(&step.id, &t))
+            }
+            ThermalKind::Frequency => {
+                let ins: Vec<(String, Result<FrequencyStepSummary, String>)> = inputs
+                    .iter()
+                    .map(|id| {
+                        let r = match by_id.get(id.as_str()) {
+                            Some(Ok(Outcome::Frequency(fit))) => {
+                                Ok(FrequencyStepSummary::from(fit.as_ref()))
+                            }
+                            Some(Err(e)) => Err(e.clone()),
+                            _ => Err(missing(id)),
+                        };
+                        (id.clone(), r)
+                    })
+                    .collect();
+                thermal_frequency(&ins, *order).map(|t| ThermalResult::frequency(&step.id, &t))
+            }
+        };
+        match fitted {
+            Ok(r) => results.thermal.push(r),
+            Err(e) => results.failures.push(Failure {
+                step: step.id.clone(),
+                file: None,
+                error: e.to_string(),
+            }),
+        }
+    }
+    results
+}
+
+/// Thermal steps read no file; the caller filters them out before this point.
+fn unreachable_thermal() -> Result<Outcome, crate::engine::EngineError> {
+    Err(crate::engine::EngineError::InvalidArgument(
+        "a thermal step reads no file".into(),
+    ))
+}

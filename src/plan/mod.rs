@@ -1,0 +1,346 @@
+//! A checked campaign lowered into a plan: a list of steps with every input resolved (the
+//! file, `R_nom` from the position, the pairs, settle time, trend order, corner method, the
+//! inputs of thermal fits) and their dependencies explicit. Nothing is read or computed.
+
+use nalgebra::Matrix3;
+use serde::Serialize;
+use std::collections::BTreeMap;
+
+use crate::engine::frequency::{CornerMethod, FrequencyOptions};
+use crate::engine::{AxisMapping, LinearOptions, OffsetOptions, OffsetPair};
+use crate::syntax::{self, Campaign, EventKind, Position, StepKind, ThermalKind};
+
+/// What one step computes, with its inputs resolved.
+#[derive(Debug, Clone, PartialEq)]
+pub enum PlannedKind {
+    /// A linear calibration of one file.
+    Linear {
+        /// The file, as the campaign writes it.
+        file: String,
+        /// The position the sensor was in.
+        position: String,
+        /// `R_nom` of that position.
+        r_nom: Matrix3<f64>,
+        /// Trend order, settle time, step tolerance.
+        options: LinearOptions,
+    },
+    /// An offset calculation of one file.
+    Offset {
+        /// The file.
+        file: String,
+        /// Normal/turned positions of x, y, z.
+        pairs: [OffsetPair; 3],
+        /// Axis mappings of every numbered position.
+        mappings: BTreeMap<i64, AxisMapping>,
+        /// Settle time.
+        options: OffsetOptions,
+    },
+    /// A frequency analysis of one file.
+    Frequency {
+        /// The file.
+        file: String,
+        /// Nominal rate and corner method.
+        options: FrequencyOptions,
+    },
+    /// A thermal fit over other steps' results.
+    Thermal {
+        /// What is fitted.
+        kind: ThermalKind,
+        /// Ids of the input steps, in order.
+        inputs: Vec<String>,
+        /// Polynomial order.
+        order: usize,
+    },
+}
+
+/// One step of the plan.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlannedStep {
+    /// The step's name in the campaign; results and reports use it.
+    pub id: String,
+    /// The report section it reproduces.
+    pub section: Option<String>,
+    /// The facility parameter file whose numbers it reproduces.
+    pub parameter_file: Option<String>,
+    /// What it computes.
+    pub kind: PlannedKind,
+}
+
+impl PlannedStep {
+    /// The measurement file the step reads, if any.
+    pub fn file(&self) -> Option<&str> {
+        match &self.kind {
+            PlannedKind::Linear { file, .. }
+            | PlannedKind::Offset { file, .. }
+            | PlannedKind::Frequency { file, .. } => Some(file),
+            PlannedKind::Thermal { .. } => None,
+        }
+    }
+
+    /// The steps whose results this one needs.
+    pub fn depends_on(&self) -> &[String] {
+        match &self.kind {
+            PlannedKind::Thermal { inputs, .. } => inputs,
+            _ => &[],
+        }
+    }
+}
+
+/// The whole plan of a campaign.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plan {
+    /// The campaign's title.
+    pub name: String,
+    /// The report it reproduces, if named.
+    pub document: Option<String>,
+    /// The twin truth the campaign names (relative to the campaign file).
+    pub twin: Option<String>,
+    /// The data root the campaign names (relative to the campaign file).
+    pub data: Option<String>,
+    /// Steps in campaign order: every measurement step before the thermal fits that use it.
+    pub steps: Vec<PlannedStep>,
+}
+
+fn mapping_of(position: &Position) -> Option<AxisMapping> {
+    let mut axes = [None; 3];
+    for e in &position.equations {
+        axes[e.sensor.value.index()] = Some(e.coil.value);
+    }
+    match axes {
+        [Some(x), Some(y), Some(z)] => Some(AxisMapping::new(x, y, z)),
+        _ => None,
+    }
+}
+
+/// The position each data-table row was recorded in: the row's own, else the day's latest
+/// `position`, carried over from earlier days.
+fn row_positions(campaign: &Campaign) -> BTreeMap<&str, String> {
+    let mut out = BTreeMap::new();
+    let mut current: Option<String> = None;
+    for day in &campaign.days {
+        for event in &day.events {
+            if let EventKind::Position(p) = &event.kind {
+                current = Some(p.value.clone());
+            }
+        }
+        for row in &day.rows {
+            if let Some(p) = row
+                .position
+                .as_ref()
+                .map(|p| p.value.clone())
+                .or_else(|| current.clone())
+            {
+                out.insert(row.file.value.as_str(), p);
+            }
+        }
+    }
+    out
+}
+
+/// Lowers a campaign that checks without errors into its plan; the messages say what could
+/// not be resolved (which `fluxcamp check` reports as errors first).
+pub fn lower(campaign: &Campaign) -> Result<Plan, Vec<String>> {
+    let mut problems = Vec::new();
+    let header = campaign.header.as_ref();
+    let positions = row_positions(campaign);
+    let mappings: BTreeMap<i64, AxisMapping> = campaign
+        .positions
+        .iter()
+        .filter_map(|p| Some((p.name.value.parse::<i64>().ok()?, mapping_of(p)?)))
+        .collect();
+    let defaults = campaign.linear_defaults.as_ref();
+    let mut steps = Vec::new();
+    for step in &campaign.steps {
+        let id = step.name.value.clone();
+        let kind = match &step.kind {
+            StepKind::Linear(own) => {
+                let s = own.merged(defaults);
+                let Some(file) = s.file.as_ref().map(|f| f.value.clone()) else {
+                    problems.push(format!("step {id}: no file"));
+                    continue;
+                };
+                let position = s
+                    .position
+                    .as_ref()
+                    .map(|p| p.value.clone())
+                    .or_else(|| positions.get(file.as_str()).cloned());
+                let Some(r_nom) = position
+                    .as_deref()
+                    .and_then(|p| campaign.position(p))
+                    .and_then(mapping_of)
+                    .and_then(|m| m.r_nom().ok())
+                else {
+                    problems.push(format!(
+                        "step {id}: the position of {file} is unknown or not a rotation"
+                    ));
+                    continue;
+                };
+                let mut options = LinearOptions::default();
+                if let Some(order) = &s.trend_order {
+                    options.trend_order = order.value.max(0) as usize;
+                }
+                if let Some(settle) = &s.settle {
+                    options.settle_s = settle.value.value;
+                }
+                PlannedKind::Linear {
+                    file,
+                    position: position.unwrap_or_default(),
+                    r_nom,
+                    options,
+                }
+            }
+            StepKind::Offset(s) => {
+                let Some(file) = s.file.as_ref().map(|f| f.value.clone()) else {
+                    problems.push(format!("step {id}: no file"));
+                    continue;
+                };
+                let mut pairs: [Option<OffsetPair>; 3] = [None; 3];
+                for p in &s.pairs {
+                    if let (Ok(normal), Ok(turned)) =
+                        (p.normal.value.parse(), p.turned.value.parse())
+                    {
+                        pairs[p.axis.value.index()] = Some(OffsetPair { normal, turned });
+                    }
+                }
+                let [Some(x), Some(y), Some(z)] = pairs else {
+                    problems.push(format!(
+                        "step {id}: needs a numbered normal/turned pair for x, y and z"
+                    ));
+                    continue;
+                };
+                PlannedKind::Offset {
+                    file,
+                    pairs: [x, y, z],
+                    mappings: mappings.clone(),
+                    options: OffsetOptions::default(),
+                }
+            }
+            StepKind::Frequency(s) => {
+                let Some(file) = s.file.as_ref().map(|f| f.value.clone()) else {
+                    problems.push(format!("step {id}: no file"));
+                    continue;
+                };
+                let corner = match s.corner.as_ref().map(|c| c.value) {
+                    Some(syntax::CornerMethod::Fit) => CornerMethod::Fit,
+                    _ => CornerMethod::Crossing,
+                };
+                let nominal_rate_hz = campaign
+                    .instrument
+                    .as_ref()
+                    .and_then(|i| i.sample_rate.as_ref())
+                    .map(|q| q.value.value);
+                PlannedKind::Frequency {
+                    file,
+                    options: FrequencyOptions {
+                        nominal_rate_hz,
+                        corner,
+                        ..FrequencyOptions::default()
+                    },
+                }
+            }
+            StepKind::Thermal(t) => PlannedKind::Thermal {
+                kind: t.kind.value,
+                inputs: t.inputs.iter().map(|i| i.value.clone()).collect(),
+                order: t.order.as_ref().map_or(1, |o| o.value.max(0) as usize),
+            },
+        };
+        steps.push(PlannedStep {
+            id,
+            section: step.section.as_ref().map(|s| s.value.clone()),
+            parameter_file: step.parameter_file.as_ref().map(|s| s.value.clone()),
+            kind,
+        });
+    }
+    // Thermal fits after every step they use.
+    steps.sort_by_key(|s| matches!(s.kind, PlannedKind::Thermal { .. }));
+    if !problems.is_empty() {
+        return Err(problems);
+    }
+    Ok(Plan {
+        name: header.map(|h| h.title.value.clone()).unwrap_or_default(),
+        document: header
+            .and_then(|h| h.document.as_ref())
+            .map(|d| d.id.value.clone()),
+        twin: header
+            .and_then(|h| h.source.twin.as_ref())
+            .map(|t| t.value.clone()),
+        data: header
+            .and_then(|h| h.source.data.as_ref())
+            .map(|t| t.value.clone()),
+        steps,
+    })
+}
+
+/// A step as `fluxcamp plan --format json` prints it.
+#[derive(Debug, Serialize)]
+pub struct StepView<'a> {
+    /// Step id.
+    pub id: &'a str,
+    /// `linear`, `offset`, `frequency` or `thermal`.
+    pub kind: &'static str,
+    /// Report section.
+    pub section: Option<&'a str>,
+    /// Facility parameter file.
+    pub parameter_file: Option<&'a str>,
+    /// Measurement file read.
+    pub file: Option<&'a str>,
+    /// Resolved settings, as text.
+    pub settings: BTreeMap<&'static str, String>,
+    /// Steps it depends on.
+    pub depends_on: &'a [String],
+}
+
+impl PlannedStep {
+    /// The step for display.
+    pub fn view(&self) -> StepView<'_> {
+        let mut settings = BTreeMap::new();
+        let kind = match &self.kind {
+            PlannedKind::Linear {
+                position,
+                r_nom,
+                options,
+                ..
+            } => {
+                settings.insert("position", position.clone());
+                settings.insert(
+                    "r_nom",
+                    format!("{:?}", [0, 1, 2].map(|r| [0, 1, 2].map(|c| r_nom[(r, c)]))),
+                );
+                settings.insert("trend_order", options.trend_order.to_string());
+                settings.insert("settle_s", options.settle_s.to_string());
+                "linear"
+            }
+            PlannedKind::Offset { pairs, options, .. } => {
+                let p: Vec<String> = ["x", "y", "z"]
+                    .iter()
+                    .zip(pairs)
+                    .map(|(a, p)| format!("{a} {}/{}", p.normal, p.turned))
+                    .collect();
+                settings.insert("pairs", p.join(", "));
+                settings.insert("settle_s", options.settle_s.to_string());
+                "offset"
+            }
+            PlannedKind::Frequency { options, .. } => {
+                settings.insert("corner", format!("{:?}", options.corner).to_lowercase());
+                if let Some(r) = options.nominal_rate_hz {
+                    settings.insert("nominal_rate_hz", r.to_string());
+                }
+                "frequency"
+            }
+            PlannedKind::Thermal { kind, order, .. } => {
+                settings.insert("fit", kind.keyword().to_string());
+                settings.insert("order", order.to_string());
+                "thermal"
+            }
+        };
+        StepView {
+            id: &self.id,
+            kind,
+            section: self.section.as_deref(),
+            parameter_file: self.parameter_file.as_deref(),
+            file: self.file(),
+            settings,
+            depends_on: self.depends_on(),
+        }
+    }
+}

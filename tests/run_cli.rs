@@ -1,0 +1,227 @@
+//! `fluxcamp run` on the MASCOT campaign: results that follow the contract, the same bytes for
+//! every number of workers, parameter files that read back, and a corrupt file that fails only
+//! its own step.
+
+use fluxcamp::report::results::LinearResult;
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn fluxcamp(args: &[&str], out: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_fluxcamp"))
+        .args(args)
+        .arg("--out")
+        .arg(out)
+        .output()
+        .expect("the binary runs")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn results(out: &Path) -> serde_json::Value {
+    serde_json::from_slice(&std::fs::read(out.join("results.json")).unwrap()).unwrap()
+}
+
+#[test]
+fn the_mascot_campaign_runs_on_its_twin_and_follows_the_contract() {
+    let dir = tempfile::tempdir().unwrap();
+    let one = dir.path().join("one");
+    let two = dir.path().join("two");
+    let out = fluxcamp(&["run", "campaigns/mascot_2014.camp", "--jobs", "1"], &one);
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    assert_eq!(
+        fluxcamp(&["run", "campaigns/mascot_2014.camp", "--jobs", "2"], &two)
+            .status
+            .code(),
+        Some(0)
+    );
+    let bytes = std::fs::read(one.join("results.json")).unwrap();
+    assert_eq!(
+        bytes,
+        std::fs::read(two.join("results.json")).unwrap(),
+        "results differ between 1 and 2 workers"
+    );
+
+    let value = results(&one);
+    let schema: serde_json::Value =
+        serde_json::from_str(include_str!("../docs/results.schema.json")).unwrap();
+    let validator = jsonschema::validator_for(&schema).unwrap();
+    let errors: Vec<String> = validator
+        .iter_errors(&value)
+        .map(|e| e.to_string())
+        .collect();
+    assert!(errors.is_empty(), "{errors:#?}");
+    assert_eq!(value["linear"].as_array().unwrap().len(), 19);
+    assert_eq!(value["offset"].as_array().unwrap().len(), 9);
+    assert_eq!(value["frequency"].as_array().unwrap().len(), 5);
+    assert_eq!(value["thermal"].as_array().unwrap().len(), 3);
+    assert!(value["failures"].as_array().unwrap().is_empty());
+    let campaign_sha = value["campaign"]["source_sha256"].as_str().unwrap();
+    assert_eq!(campaign_sha.len(), 64);
+
+    // The parameter files are the calibration other software loads: they read back.
+    let text =
+        std::fs::read_to_string(one.join("parameters/PARAMETER_LIN__14-01-14_14-42-36.toml"))
+            .unwrap();
+    let parameters: LinearResult = toml::from_str(&text).unwrap();
+    assert_eq!(parameters.id, "dc_hot_turned_0114");
+    assert_eq!(
+        parameters.r_nom,
+        [[0.0, 0.0, -1.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0]]
+    );
+    // No temporary file is left behind.
+    let leftovers = std::fs::read_dir(one.join("parameters"))
+        .unwrap()
+        .filter(|e| {
+            e.as_ref()
+                .unwrap()
+                .path()
+                .extension()
+                .is_some_and(|x| x == "partial")
+        });
+    assert_eq!(leftovers.count(), 0);
+}
+
+#[test]
+fn the_linear_runs_the_report_prints_in_full_are_reproduced() {
+    // 2.2.1, 6.7.1, 7.2.1, 7.4.1 from simulated raw data: σ within 2·10⁻⁵, misalignment and
+    // rotation angles within 5″, B^or within 0.2 nT of the printed values.
+    let dir = tempfile::tempdir().unwrap();
+    assert_eq!(
+        fluxcamp(&["run", "campaigns/mascot_2014.camp"], dir.path())
+            .status
+            .code(),
+        Some(0)
+    );
+    let value = results(dir.path());
+    let reported: toml::Value =
+        toml::from_str(include_str!("fixtures/mascot_2014_reported.toml")).unwrap();
+    for printed in reported["linear"].as_array().unwrap() {
+        let file = printed["file"].as_str().unwrap();
+        let entry = value["linear"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|l| l["file"] == file)
+            .unwrap();
+        let f = |v: &serde_json::Value| v.as_f64().unwrap();
+        for axis in 0..3 {
+            let sigma = printed["sigma"][axis].as_float().unwrap();
+            assert!(
+                (f(&entry["sigma"][axis]) - sigma).abs() < 2e-5,
+                "{file} sigma {axis}"
+            );
+            let b_or = printed["b_or_mean_nt"][axis].as_float().unwrap();
+            assert!(
+                (f(&entry["b_or_mean_nt"][axis]) - b_or).abs() < 0.2,
+                "{file} B^or {axis}"
+            );
+            let angle = fluxcamp::report::format::parse_dms(
+                printed["rotation_angles"][axis].as_str().unwrap(),
+            )
+            .unwrap();
+            assert!(
+                (f(&entry["rotation_angles_deg"][axis]) - angle).abs() * 3600.0 < 5.0,
+                "{file} angle {axis}"
+            );
+        }
+        for (k, key) in ["xy", "xz", "yz"].iter().enumerate() {
+            let angle =
+                fluxcamp::report::format::parse_dms(printed["misalignment"][key].as_str().unwrap())
+                    .unwrap();
+            let got = f(&entry["misalignment_deg"][key]);
+            assert!((got - angle).abs() * 3600.0 < 5.0, "{file} xi {k}");
+        }
+    }
+}
+
+#[test]
+fn a_corrupt_file_fails_its_step_and_no_other() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("data");
+    let sim = Command::new(env!("CARGO_BIN_EXE_fluxcamp"))
+        .args([
+            "simulate",
+            "campaigns/mascot_2014.camp",
+            "--only-analysed",
+            "--out",
+        ])
+        .arg(&data)
+        .output()
+        .unwrap();
+    assert_eq!(sim.status.code(), Some(0));
+    let victim = data.join("14-01-13/08-12-34.CCR.csv");
+    let text = std::fs::read_to_string(&victim).unwrap();
+    std::fs::write(&victim, text.replacen(",0,", ",zero,", 1)).unwrap();
+    let out = dir.path().join("out");
+    let run = Command::new(env!("CARGO_BIN_EXE_fluxcamp"))
+        .args(["run", "campaigns/mascot_2014.camp", "--data"])
+        .arg(&data)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(run.status.code(), Some(3), "{}", stderr(&run));
+    let value = results(&out);
+    let failures = value["failures"].as_array().unwrap();
+    assert_eq!(failures.len(), 1, "{failures:#?}");
+    assert_eq!(failures[0]["file"], "14-01-13\\08-12-34.CCR");
+    assert!(
+        failures[0]["error"]
+            .as_str()
+            .unwrap()
+            .contains("is not a number")
+    );
+    assert_eq!(value["linear"].as_array().unwrap().len(), 18);
+    // The thermal fit of the linear axes uses the 18 that succeeded and says which it dropped.
+    let thermal = value["thermal"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|t| t["kind"] == "linear")
+        .unwrap();
+    assert_eq!(thermal["inputs"].as_array().unwrap().len(), 18);
+    assert_eq!(thermal["dropped"].as_array().unwrap().len(), 1);
+    // Every data file read is fingerprinted with the sha256 of its bytes.
+    let digests = value["campaign"]["data_sha256"].as_object().unwrap();
+    assert_eq!(digests.len(), 32);
+    use sha2::Digest;
+    let file = std::fs::read(data.join("14-01-10/17-37-32.CCR.csv")).unwrap();
+    let expected: String = sha2::Sha256::digest(&file)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect();
+    assert_eq!(digests["14-01-10\\17-37-32.CCR"], expected.as_str());
+}
+
+#[test]
+fn plan_resolves_every_step_without_reading_anything() {
+    let out = Command::new(env!("CARGO_BIN_EXE_fluxcamp"))
+        .args(["plan", "campaigns/mascot_2014.camp", "--format", "json"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let value: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let steps = value["steps"].as_array().unwrap();
+    assert_eq!(steps.len(), 36);
+    let turned = steps
+        .iter()
+        .find(|s| s["id"] == "dc_hot_turned_0114")
+        .unwrap();
+    assert_eq!(turned["settings"]["position"], "4");
+    let thermal = steps.iter().find(|s| s["id"] == "th_lin").unwrap();
+    assert_eq!(thermal["depends_on"].as_array().unwrap().len(), 19);
+    // Thermal fits come after every step they use.
+    let first_thermal = steps.iter().position(|s| s["kind"] == "thermal").unwrap();
+    assert!(
+        steps[first_thermal..]
+            .iter()
+            .all(|s| s["kind"] == "thermal")
+    );
+    let text = Command::new(env!("CARGO_BIN_EXE_fluxcamp"))
+        .args(["plan", "campaigns/mascot_2014.camp"])
+        .output()
+        .unwrap();
+    assert!(String::from_utf8_lossy(&text.stdout).contains("└─ thermal th_ac"));
+}
