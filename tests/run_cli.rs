@@ -225,3 +225,89 @@ fn plan_resolves_every_step_without_reading_anything() {
         .unwrap();
     assert!(String::from_utf8_lossy(&text.stdout).contains("└─ thermal th_ac"));
 }
+
+#[test]
+fn the_offset_and_frequency_runs_the_report_prints_in_full_are_reproduced() {
+    // 2.2.2 and 7.4.2: offsets and residual field within 0.05 enT. 6.4.1 and 7.3.1: amplitudes
+    // below 8 Hz within 1 % and f_s within 2·10⁻⁴ Hz of the printed values.
+    let dir = tempfile::tempdir().unwrap();
+    assert_eq!(
+        fluxcamp(&["run", "campaigns/mascot_2014.camp"], dir.path())
+            .status
+            .code(),
+        Some(0)
+    );
+    let value = results(dir.path());
+    let reported: toml::Value =
+        toml::from_str(include_str!("fixtures/mascot_2014_reported.toml")).unwrap();
+    let f = |v: &serde_json::Value| v.as_f64().unwrap();
+    for printed in reported["offset"].as_array().unwrap() {
+        let file = printed["file"].as_str().unwrap();
+        let entry = value["offset"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|l| l["file"] == file)
+            .unwrap();
+        for axis in 0..3 {
+            for (key, got) in [
+                ("offset_ent", "offset_ent"),
+                ("residual_ent", "residual_ent"),
+            ] {
+                let want = printed[key][axis].as_float().unwrap();
+                assert!(
+                    (f(&entry[got][axis]) - want).abs() < 0.05,
+                    "{file} {key} {axis}"
+                );
+            }
+        }
+    }
+    for printed in reported["frequency"].as_array().unwrap() {
+        let file = printed["file"].as_str().unwrap();
+        let entry = value["frequency"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|l| l["file"] == file)
+            .unwrap();
+        let fs = printed["fs_mean_hz"].as_float().unwrap();
+        for axis in 0..3 {
+            assert!(
+                (f(&entry["fs_hz"][axis]) - fs).abs() < 2e-4,
+                "{file} f_s {axis}"
+            );
+        }
+        for row in printed["amplitudes"].as_array().unwrap() {
+            let row = row.as_array().unwrap();
+            let freq = row[0].as_float().unwrap();
+            if freq >= 8.0 {
+                continue;
+            }
+            let got = entry["amplitudes"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .find(|a| f(&a["freq_hz"]) == freq)
+                .unwrap();
+            for axis in 0..3 {
+                let want = row[axis + 1].as_float().unwrap();
+                let relative = (f(&got["ent"][axis]) - want).abs() / want;
+                assert!(
+                    relative < 0.01,
+                    "{file} {freq} Hz axis {axis}: {} vs {want}",
+                    got["ent"][axis]
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn the_minimal_example_runs_as_it_is() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = fluxcamp(&["run", "examples/minimal.camp"], dir.path());
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let value = results(dir.path());
+    assert_eq!(value["linear"].as_array().unwrap().len(), 1);
+    assert!(dir.path().join("parameters/lin.toml").exists());
+}

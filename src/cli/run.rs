@@ -9,6 +9,7 @@ use sha2::{Digest, Sha256};
 use std::collections::{BTreeMap, BTreeSet};
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::time::Instant;
 
 use crate::check::{Severity, check, render};
 use crate::data::twin::campaign::campaign_setups;
@@ -46,6 +47,32 @@ pub struct RunArgs {
     /// Worker threads (results are identical for every number).
     #[arg(long)]
     pub jobs: Option<usize>,
+    /// Print the time spent in each phase (parse and check, plan, data, analysis, write).
+    #[arg(long)]
+    pub timings: bool,
+}
+
+/// Time spent per phase of a run [s]; data and analysis are summed over the steps, which run
+/// in parallel, and the wall time of the parallel part is given beside them.
+#[derive(Debug, Default, Clone, Copy)]
+struct Timings {
+    check_s: f64,
+    plan_s: f64,
+    data_s: f64,
+    analysis_s: f64,
+    measurement_wall_s: f64,
+    thermal_s: f64,
+    write_s: f64,
+}
+
+/// One measurement step computed: its outcome, the fingerprint of its file, and the time
+/// spent reading and analysing it [s].
+struct Measured {
+    index: usize,
+    outcome: Result<Outcome, String>,
+    digest: Option<String>,
+    data_s: f64,
+    analysis_s: f64,
 }
 
 /// The result of one measurement step.
@@ -107,6 +134,8 @@ fn json_to_toml(value: &serde_json::Value) -> Option<toml::Value> {
 
 /// Runs `fluxcamp run`, reporting to `err`; returns the exit status.
 pub fn run_to(args: &RunArgs, err: &mut dyn Write) -> u8 {
+    let started = Instant::now();
+    let mut timings = Timings::default();
     let name = args.campaign.display().to_string();
     let bytes = match std::fs::read(&args.campaign) {
         Ok(b) => b,
@@ -116,6 +145,7 @@ pub fn run_to(args: &RunArgs, err: &mut dyn Write) -> u8 {
         }
     };
     let checked = check(&bytes);
+    timings.check_s = started.elapsed().as_secs_f64();
     let Some(campaign) = checked.campaign.as_ref().filter(|_| !checked.has_errors()) else {
         let source =
             miette::NamedSource::new(name.clone(), String::from_utf8_lossy(&bytes).into_owned());
@@ -133,6 +163,7 @@ pub fn run_to(args: &RunArgs, err: &mut dyn Write) -> u8 {
         let _ = writeln!(err, "error: {name} does not check; nothing computed");
         return 1;
     };
+    let phase = Instant::now();
     let plan = match lower(campaign) {
         Ok(p) => p,
         Err(problems) => {
@@ -142,6 +173,7 @@ pub fn run_to(args: &RunArgs, err: &mut dyn Write) -> u8 {
             return 1;
         }
     };
+    timings.plan_s = phase.elapsed().as_secs_f64();
     let base = args.campaign.parent().unwrap_or(Path::new("."));
     let declared: BTreeSet<i64> = campaign
         .positions
@@ -194,14 +226,15 @@ pub fn run_to(args: &RunArgs, err: &mut dyn Write) -> u8 {
             .num_threads(jobs.max(1))
             .build()
         {
-            Ok(pool) => pool.install(|| compute(&plan, source.as_ref(), &bytes)),
+            Ok(pool) => pool.install(|| compute(&plan, source.as_ref(), &bytes, &mut timings)),
             Err(e) => {
                 let _ = writeln!(err, "error: cannot start {jobs} workers: {e}");
                 return 2;
             }
         },
-        None => compute(&plan, source.as_ref(), &bytes),
+        None => compute(&plan, source.as_ref(), &bytes, &mut timings),
     };
+    let phase = Instant::now();
 
     // Outputs: results.json and one parameter file per step, each written atomically.
     let json = match serde_json::to_string_pretty(&results) {
@@ -271,6 +304,24 @@ pub fn run_to(args: &RunArgs, err: &mut dyn Write) -> u8 {
             }
         }
     }
+    timings.write_s = phase.elapsed().as_secs_f64();
+    if args.timings {
+        let ms = |s: f64| format!("{:.1} ms", s * 1e3);
+        let workers = args.jobs.unwrap_or_else(rayon::current_num_threads);
+        let _ = writeln!(
+            err,
+            "timings: parse and check {}, plan {}, data {} and analysis {} (summed over steps; \
+             {} wall on {workers} workers), thermal fits {}, write {}, total {}",
+            ms(timings.check_s),
+            ms(timings.plan_s),
+            ms(timings.data_s),
+            ms(timings.analysis_s),
+            ms(timings.measurement_wall_s),
+            ms(timings.thermal_s),
+            ms(timings.write_s),
+            ms(started.elapsed().as_secs_f64())
+        );
+    }
     for f in &results.failures {
         let _ = writeln!(
             err,
@@ -299,16 +350,25 @@ pub fn run_to(args: &RunArgs, err: &mut dyn Write) -> u8 {
 
 /// Computes every step of `plan`: the measurement steps in parallel (each result depends on
 /// its own file only, so the order of work does not change a bit), then the thermal fits.
-fn compute(plan: &Plan, source: &dyn DataSource, campaign_bytes: &[u8]) -> Results {
-    let measured: Vec<(usize, Result<Outcome, String>, Option<String>)> = plan
+fn compute(
+    plan: &Plan,
+    source: &dyn DataSource,
+    campaign_bytes: &[u8],
+    timings: &mut Timings,
+) -> Results {
+    let wall = Instant::now();
+    let measured: Vec<Measured> = plan
         .steps
         .par_iter()
         .enumerate()
         .filter(|(_, s)| s.file().is_some())
         .map(|(i, step)| {
             let file = step.file().unwrap_or_default();
-            let outcome = source
-                .load_with_fingerprint(file)
+            let load_started = Instant::now();
+            let loaded = source.load_with_fingerprint(file);
+            let data_s = load_started.elapsed().as_secs_f64();
+            let analysis_started = Instant::now();
+            let outcome = loaded
                 .map_err(|e| e.to_string())
                 .and_then(|(samples, digest)| {
                     let result = match &step.kind {
@@ -334,12 +394,24 @@ fn compute(plan: &Plan, source: &dyn DataSource, campaign_bytes: &[u8]) -> Resul
                     };
                     result.map_err(|e| e.to_string()).map(|o| (o, digest))
                 });
-            match outcome {
-                Ok((o, digest)) => (i, Ok(o), digest),
-                Err(e) => (i, Err(e), None),
+            let analysis_s = analysis_started.elapsed().as_secs_f64();
+            let (outcome, digest) = match outcome {
+                Ok((o, digest)) => (Ok(o), digest),
+                Err(e) => (Err(e), None),
+            };
+            Measured {
+                index: i,
+                outcome,
+                digest,
+                data_s,
+                analysis_s,
             }
         })
         .collect();
+    timings.measurement_wall_s = wall.elapsed().as_secs_f64();
+    timings.data_s = measured.iter().map(|m| m.data_s).sum();
+    timings.analysis_s = measured.iter().map(|m| m.analysis_s).sum();
+    let thermal_started = Instant::now();
 
     let mut results = Results {
         format: "fluxcamp-results/1".into(),
@@ -357,8 +429,14 @@ fn compute(plan: &Plan, source: &dyn DataSource, campaign_bytes: &[u8]) -> Resul
         failures: vec![],
     };
     let mut by_id: BTreeMap<&str, &Result<Outcome, String>> = BTreeMap::new();
-    for (i, outcome, digest) in &measured {
-        let step = &plan.steps[*i];
+    for Measured {
+        index,
+        outcome,
+        digest,
+        ..
+    } in &measured
+    {
+        let step = &plan.steps[*index];
         let file = step.file().unwrap_or_default();
         if let Some(d) = digest {
             results
@@ -454,6 +532,7 @@ fn compute(plan: &Plan, source: &dyn DataSource, campaign_bytes: &[u8]) -> Resul
             }),
         }
     }
+    timings.thermal_s = thermal_started.elapsed().as_secs_f64();
     results
 }
 
