@@ -248,6 +248,15 @@ pub fn run_to(args: &RunArgs, err: &mut dyn Write) -> u8 {
         let _ = writeln!(err, "error: cannot write {}: {e}", out_dir.display());
         return 2;
     }
+    let report = crate::report::markdown::render_markdown(campaign, &plan, &results);
+    if let Err(e) = write_atomically(&out_dir.join("report.md"), report.as_bytes()) {
+        let _ = writeln!(
+            err,
+            "error: cannot write {}: {e}",
+            out_dir.join("report.md").display()
+        );
+        return 2;
+    }
     let mut parameter_files = 0;
     let entries: Vec<(String, serde_json::Value)> = results
         .linear
@@ -340,7 +349,7 @@ pub fn run_to(args: &RunArgs, err: &mut dyn Write) -> u8 {
         + results.thermal.len();
     let _ = writeln!(
         err,
-        "computed {computed} of {} steps from {}; wrote {} and {parameter_files} parameter files",
+        "computed {computed} of {} steps from {}; wrote {}, report.md and {parameter_files} parameter files",
         plan.steps.len(),
         results.campaign.data_source,
         out_dir.join("results.json").display()

@@ -1,5 +1,6 @@
 //! Number formats, text blocks and machine-readable results.
 
 pub mod format;
+pub mod markdown;
 pub mod results;
 pub mod text;

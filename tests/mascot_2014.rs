@@ -1,0 +1,30 @@
+//! The twin run of `campaigns/mascot_2014.camp` with a fixed seed, as snapshots: a change in
+//! any number the report or the results print shows up as a snapshot diff to review.
+
+use std::process::Command;
+
+#[test]
+fn the_mascot_report_and_results_are_stable() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_fluxcamp"))
+        .args([
+            "run",
+            "campaigns/mascot_2014.camp",
+            "--seed",
+            "2014",
+            "--out",
+        ])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let report = std::fs::read_to_string(dir.path().join("report.md")).unwrap();
+    let results = std::fs::read_to_string(dir.path().join("results.json")).unwrap();
+    insta::assert_snapshot!("mascot_2014_report_md", report);
+    insta::assert_snapshot!("mascot_2014_results_json", results);
+}
