@@ -11,7 +11,68 @@ pub mod run;
 pub mod simulate;
 
 use clap::{Parser, Subcommand};
+use std::io::Write;
+use std::path::Path;
 use std::process::ExitCode;
+
+use crate::check::{Severity, check, render};
+use crate::syntax::Campaign;
+
+/// A campaign file read and checked without errors, with its bytes (for fingerprints).
+pub struct LoadedCampaign {
+    /// The file's bytes.
+    pub bytes: Vec<u8>,
+    /// The campaign.
+    pub campaign: Campaign,
+}
+
+/// Reads and checks the campaign at `path` for a command that needs a campaign without
+/// errors: an unreadable file is exit status 2, a campaign with errors 1 (its errors are
+/// rendered to `err`, with `consequence` saying what was not done).
+pub fn load_checked_campaign(
+    path: &Path,
+    consequence: &str,
+    err: &mut dyn Write,
+) -> Result<LoadedCampaign, u8> {
+    let name = path.display().to_string();
+    let bytes = std::fs::read(path).map_err(|e| {
+        let _ = writeln!(err, "error: cannot read {name}: {e}");
+        2
+    })?;
+    let checked = check(&bytes);
+    match checked.campaign {
+        Some(campaign)
+            if !checked
+                .diagnostics
+                .iter()
+                .any(|d| d.severity == Severity::Error) =>
+        {
+            Ok(LoadedCampaign { bytes, campaign })
+        }
+        _ => {
+            let source = miette::NamedSource::new(
+                name.clone(),
+                String::from_utf8_lossy(&bytes).into_owned(),
+            );
+            let style = render::Style {
+                width: 100,
+                colour: false,
+            };
+            for d in checked
+                .diagnostics
+                .iter()
+                .filter(|d| d.severity == Severity::Error)
+            {
+                let _ = writeln!(err, "{}", render::human(d, &source, style));
+            }
+            let _ = writeln!(
+                err,
+                "error: {name} does not check; {consequence} (see `fluxcamp check {name}`)"
+            );
+            Err(1)
+        }
+    }
+}
 
 /// fluxcamp: campaigns for the ground calibration of fluxgate magnetometers.
 #[derive(Debug, Parser)]

@@ -6,7 +6,6 @@
 use std::io::Write;
 use std::path::PathBuf;
 
-use crate::check::check;
 use crate::plan::lower;
 
 /// Output format of `fluxcamp plan`.
@@ -31,22 +30,11 @@ pub struct PlanArgs {
 
 /// Runs `fluxcamp plan`, printing to `out` and problems to `err`; returns the exit status.
 pub fn run_to(args: &PlanArgs, out: &mut dyn Write, err: &mut dyn Write) -> u8 {
-    let name = args.campaign.display().to_string();
-    let bytes = match std::fs::read(&args.campaign) {
-        Ok(b) => b,
-        Err(e) => {
-            let _ = writeln!(err, "error: cannot read {name}: {e}");
-            return 2;
-        }
+    let loaded = match super::load_checked_campaign(&args.campaign, "no plan", err) {
+        Ok(l) => l,
+        Err(status) => return status,
     };
-    let checked = check(&bytes);
-    let Some(campaign) = checked.campaign.as_ref().filter(|_| !checked.has_errors()) else {
-        let _ = writeln!(
-            err,
-            "error: {name} does not check; run `fluxcamp check {name}`"
-        );
-        return 1;
-    };
+    let campaign = &loaded.campaign;
     let plan = match lower(campaign) {
         Ok(p) => p,
         Err(problems) => {

@@ -11,7 +11,6 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use crate::check::{Severity, check, render};
 use crate::data::twin::campaign::campaign_setups;
 use crate::data::twin::{TwinSource, TwinTruth};
 use crate::data::{DataRoot, DataSource};
@@ -137,32 +136,12 @@ pub fn run_to(args: &RunArgs, err: &mut dyn Write) -> u8 {
     let started = Instant::now();
     let mut timings = Timings::default();
     let name = args.campaign.display().to_string();
-    let bytes = match std::fs::read(&args.campaign) {
-        Ok(b) => b,
-        Err(e) => {
-            let _ = writeln!(err, "error: cannot read {name}: {e}");
-            return 2;
-        }
+    let loaded = match super::load_checked_campaign(&args.campaign, "nothing computed", err) {
+        Ok(l) => l,
+        Err(status) => return status,
     };
-    let checked = check(&bytes);
     timings.check_s = started.elapsed().as_secs_f64();
-    let Some(campaign) = checked.campaign.as_ref().filter(|_| !checked.has_errors()) else {
-        let source =
-            miette::NamedSource::new(name.clone(), String::from_utf8_lossy(&bytes).into_owned());
-        let style = render::Style {
-            width: 100,
-            colour: false,
-        };
-        for d in checked
-            .diagnostics
-            .iter()
-            .filter(|d| d.severity == Severity::Error)
-        {
-            let _ = writeln!(err, "{}", render::human(d, &source, style));
-        }
-        let _ = writeln!(err, "error: {name} does not check; nothing computed");
-        return 1;
-    };
+    let (bytes, campaign) = (&loaded.bytes, &loaded.campaign);
     let phase = Instant::now();
     let plan = match lower(campaign) {
         Ok(p) => p,
@@ -226,13 +205,13 @@ pub fn run_to(args: &RunArgs, err: &mut dyn Write) -> u8 {
             .num_threads(jobs.max(1))
             .build()
         {
-            Ok(pool) => pool.install(|| compute(&plan, source.as_ref(), &bytes, &mut timings)),
+            Ok(pool) => pool.install(|| compute(&plan, source.as_ref(), bytes, &mut timings)),
             Err(e) => {
                 let _ = writeln!(err, "error: cannot start {jobs} workers: {e}");
                 return 2;
             }
         },
-        None => compute(&plan, source.as_ref(), &bytes, &mut timings),
+        None => compute(&plan, source.as_ref(), bytes, &mut timings),
     };
     let phase = Instant::now();
 

@@ -12,7 +12,6 @@ use std::collections::BTreeSet;
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 
-use crate::check::{Severity, check, render};
 use crate::data::twin::campaign::campaign_setups;
 use crate::data::twin::{MeasurementSetup, TwinTruth, simulate};
 use crate::data::{DataRoot, Measurement, write_measurement};
@@ -40,39 +39,11 @@ pub struct SimulateArgs {
 /// Runs `fluxcamp simulate`, reporting to `err`; returns the exit status.
 pub fn run_to(args: &SimulateArgs, err: &mut dyn Write) -> u8 {
     let name = args.campaign.display().to_string();
-    let bytes = match std::fs::read(&args.campaign) {
-        Ok(b) => b,
-        Err(e) => {
-            let _ = writeln!(err, "error: cannot read {name}: {e}");
-            return 2;
-        }
+    let loaded = match super::load_checked_campaign(&args.campaign, "nothing simulated", err) {
+        Ok(l) => l,
+        Err(status) => return status,
     };
-    let checked = check(&bytes);
-    let campaign = match (&checked.campaign, checked.has_errors()) {
-        (Some(c), false) => c,
-        _ => {
-            let source = miette::NamedSource::new(
-                name.clone(),
-                String::from_utf8_lossy(&bytes).into_owned(),
-            );
-            let style = render::Style {
-                width: 100,
-                colour: false,
-            };
-            for d in checked
-                .diagnostics
-                .iter()
-                .filter(|d| d.severity == Severity::Error)
-            {
-                let _ = writeln!(err, "{}", render::human(d, &source, style));
-            }
-            let _ = writeln!(
-                err,
-                "error: {name} does not check; nothing simulated (see `fluxcamp check {name}`)"
-            );
-            return 1;
-        }
-    };
+    let campaign = &loaded.campaign;
     let twin_path = match (
         &args.twin,
         campaign

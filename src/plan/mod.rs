@@ -101,17 +101,6 @@ pub struct Plan {
     pub steps: Vec<PlannedStep>,
 }
 
-fn mapping_of(position: &Position) -> Option<AxisMapping> {
-    let mut axes = [None; 3];
-    for e in &position.equations {
-        axes[e.sensor.value.index()] = Some(e.coil.value);
-    }
-    match axes {
-        [Some(x), Some(y), Some(z)] => Some(AxisMapping::new(x, y, z)),
-        _ => None,
-    }
-}
-
 /// The position each data-table row was recorded in: the row's own, else the day's latest
 /// `position`, carried over from earlier days.
 fn row_positions(campaign: &Campaign) -> BTreeMap<&str, String> {
@@ -146,7 +135,7 @@ pub fn lower(campaign: &Campaign) -> Result<Plan, Vec<String>> {
     let mappings: BTreeMap<i64, AxisMapping> = campaign
         .positions
         .iter()
-        .filter_map(|p| Some((p.name.value.parse::<i64>().ok()?, mapping_of(p)?)))
+        .filter_map(|p| Some((p.name.value.parse::<i64>().ok()?, p.mapping()?)))
         .collect();
     let defaults = campaign.linear_defaults.as_ref();
     let mut steps = Vec::new();
@@ -167,7 +156,7 @@ pub fn lower(campaign: &Campaign) -> Result<Plan, Vec<String>> {
                 let Some(r_nom) = position
                     .as_deref()
                     .and_then(|p| campaign.position(p))
-                    .and_then(mapping_of)
+                    .and_then(Position::mapping)
                     .and_then(|m| m.r_nom().ok())
                 else {
                     problems.push(format!(

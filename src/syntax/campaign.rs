@@ -30,6 +30,21 @@ pub struct Campaign {
 }
 
 /// `document "ID" issue 1 revision 1 date 2014-01-16`.
+impl Position {
+    /// The axis mapping the three equations describe, if each sensor axis has one; whether it
+    /// is a rotation is for [`AxisMapping::r_nom`] to say.
+    pub fn mapping(&self) -> Option<crate::engine::frame::AxisMapping> {
+        let mut axes = [None; 3];
+        for e in &self.equations {
+            axes[e.sensor.value.index()] = Some(e.coil.value);
+        }
+        match axes {
+            [Some(x), Some(y), Some(z)] => Some(crate::engine::frame::AxisMapping::new(x, y, z)),
+            _ => None,
+        }
+    }
+}
+
 impl Campaign {
     /// The program a data row names, written with or without its `.MAG`.
     pub fn program(&self, name: &str) -> Option<&Program> {

@@ -11,8 +11,8 @@ use nalgebra::Matrix3;
 use std::collections::BTreeMap;
 
 use super::{FieldProgram, MeasurementSetup, Orientation, TwinTruth};
-use crate::engine::{AxisMapping, CoilAxis};
-use crate::syntax::{Campaign, Date, EventKind, Position, ProgramKind, StepKind};
+use crate::engine::CoilAxis;
+use crate::syntax::{Campaign, Date, EventKind, ProgramKind, StepKind};
 
 /// A row the twin cannot simulate, and why.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -75,20 +75,9 @@ pub fn box_rotation(elevation_deg: f64, azimuth_deg: f64) -> Matrix3<f64> {
     tilt * turn
 }
 
-fn mapping_of(position: &Position) -> Option<AxisMapping> {
-    let mut axes = [None; 3];
-    for e in &position.equations {
-        axes[e.sensor.value.index()] = Some(e.coil.value);
-    }
-    match axes {
-        [Some(x), Some(y), Some(z)] => Some(AxisMapping::new(x, y, z)),
-        _ => None,
-    }
-}
-
 fn orientation(campaign: &Campaign, name: &str) -> Option<Orientation> {
     let position = campaign.position(name)?;
-    let r_nom = mapping_of(position)?.r_nom().ok()?;
+    let r_nom = position.mapping()?.r_nom().ok()?;
     Some(Orientation {
         position: Some(name.to_string()),
         coil_to_sensor: r_nom,
@@ -384,7 +373,11 @@ mod tests {
             (90.0, 0.0, "X_m=-Z_c,Y_m=-Y_c,Z_m=-X_c"),
             (90.0, 180.0, "X_m=-Z_c,Y_m=Y_c,Z_m=X_c"),
         ] {
-            let expected = mapping.parse::<AxisMapping>().unwrap().r_nom().unwrap();
+            let expected = mapping
+                .parse::<crate::engine::AxisMapping>()
+                .unwrap()
+                .r_nom()
+                .unwrap();
             let r = box_rotation(elevation, azimuth);
             assert!((r - expected).amax() < 1e-12, "{elevation} {azimuth}: {r}");
         }
