@@ -26,5 +26,11 @@ fn the_mascot_report_and_results_are_stable() {
     let report = std::fs::read_to_string(dir.path().join("report.md")).unwrap();
     let results = std::fs::read_to_string(dir.path().join("results.json")).unwrap();
     insta::assert_snapshot!("mascot_2014_report_md", report);
+    // The HTML page is the same report, self-contained.
+    let page = std::fs::read_to_string(dir.path().join("report.html")).unwrap();
+    assert!(page.starts_with("<!DOCTYPE html>"));
+    assert!(page.contains("<h3>2.2.1 Calibration on 3 Linear Axes"));
+    assert!(page.matches("<table>").count() > 50);
+    assert!(!page.contains("src=\"http") && !page.contains("href=\"http"));
     insta::assert_snapshot!("mascot_2014_results_json", results);
 }

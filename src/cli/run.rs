@@ -236,6 +236,15 @@ pub fn run_to(args: &RunArgs, err: &mut dyn Write) -> u8 {
         );
         return 2;
     }
+    let page = crate::report::html::render_html(&plan.name, &report);
+    if let Err(e) = write_atomically(&out_dir.join("report.html"), page.as_bytes()) {
+        let _ = writeln!(
+            err,
+            "error: cannot write {}: {e}",
+            out_dir.join("report.html").display()
+        );
+        return 2;
+    }
     let mut parameter_files = 0;
     let entries: Vec<(String, serde_json::Value)> = results
         .linear
@@ -328,7 +337,7 @@ pub fn run_to(args: &RunArgs, err: &mut dyn Write) -> u8 {
         + results.thermal.len();
     let _ = writeln!(
         err,
-        "computed {computed} of {} steps from {}; wrote {}, report.md and {parameter_files} parameter files",
+        "computed {computed} of {} steps from {}; wrote {}, report.md, report.html and {parameter_files} parameter files",
         plan.steps.len(),
         results.campaign.data_source,
         out_dir.join("results.json").display()

@@ -1,6 +1,7 @@
 //! Number formats, text blocks and machine-readable results.
 
 pub mod format;
+pub mod html;
 pub mod markdown;
 pub mod results;
 pub mod text;
