@@ -36,19 +36,12 @@ fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
-/// The `linear` definition of the results contract, with the contract's `$defs` beside it.
-fn linear_entry_schema() -> serde_json::Value {
+/// The definition of one kind of entry (`linear`, `offset`, `frequency`) of the results
+/// contract, with the contract's `$defs` beside it.
+fn entry_schema(kind: &str) -> serde_json::Value {
     let schema: serde_json::Value =
         serde_json::from_str(include_str!("../docs/results.schema.json")).unwrap();
-    let mut entry = schema["$defs"]["linear"].clone();
-    entry["$defs"] = schema["$defs"].clone();
-    entry
-}
-
-fn offset_entry_schema() -> serde_json::Value {
-    let schema: serde_json::Value =
-        serde_json::from_str(include_str!("../docs/results.schema.json")).unwrap();
-    let mut entry = schema["$defs"]["offset"].clone();
+    let mut entry = schema["$defs"][kind].clone();
     entry["$defs"] = schema["$defs"].clone();
     entry
 }
@@ -112,11 +105,11 @@ fn linear_json_follows_the_contract_and_recovers_the_truth() {
     ]);
     assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
     let value: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    assert_valid(&linear_entry_schema(), &value);
+    assert_valid(&entry_schema("linear"), &value);
     // The contract really is checked: without a required field the entry is rejected.
     let mut incomplete = value.clone();
     incomplete.as_object_mut().unwrap().remove("sigma");
-    let validator = jsonschema::validator_for(&linear_entry_schema()).unwrap();
+    let validator = jsonschema::validator_for(&entry_schema("linear")).unwrap();
     assert!(!validator.is_valid(&incomplete));
     let truth = decompose(&phi, &r_nom).unwrap();
     for axis in 0..3 {
@@ -163,7 +156,7 @@ fn offset_json_follows_the_contract() {
     ]);
     assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
     let value: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    assert_valid(&offset_entry_schema(), &value);
+    assert_valid(&entry_schema("offset"), &value);
     assert_eq!(value["offset_ent"], serde_json::json!([19.0, 19.0, 7.5]));
     assert_eq!(value["residual_ent"], serde_json::json!([2.0, 2.0, 1.5]));
 }
@@ -320,11 +313,7 @@ fn frequency_json_follows_the_contract() {
     ]);
     assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
     let value: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    let schema: serde_json::Value =
-        serde_json::from_str(include_str!("../docs/results.schema.json")).unwrap();
-    let mut entry = schema["$defs"]["frequency"].clone();
-    entry["$defs"] = schema["$defs"].clone();
-    assert_valid(&entry, &value);
+    assert_valid(&entry_schema("frequency"), &value);
     assert_eq!(value["amplitudes"].as_array().unwrap().len(), 7);
     let fs = value["fs_mean_hz"].as_f64().unwrap();
     assert!((fs - truth.true_rate_at(20.0)).abs() < 2e-5, "{fs}");

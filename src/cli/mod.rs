@@ -18,6 +18,17 @@ use std::process::ExitCode;
 use crate::check::{Severity, check, render};
 use crate::syntax::Campaign;
 
+/// The plan of a checked campaign; what cannot be resolved is reported to `err` and is exit
+/// status 1.
+pub fn plan_or_report(campaign: &Campaign, err: &mut dyn Write) -> Result<crate::plan::Plan, u8> {
+    crate::plan::lower(campaign).map_err(|problems| {
+        for p in problems {
+            let _ = writeln!(err, "error: {p}");
+        }
+        1
+    })
+}
+
 /// A campaign file read and checked without errors, with its bytes (for fingerprints).
 pub struct LoadedCampaign {
     /// The file's bytes.

@@ -6,8 +6,6 @@
 use std::io::Write;
 use std::path::PathBuf;
 
-use crate::plan::lower;
-
 /// Output format of `fluxcamp plan`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum PlanFormat {
@@ -35,14 +33,9 @@ pub fn run_to(args: &PlanArgs, out: &mut dyn Write, err: &mut dyn Write) -> u8 {
         Err(status) => return status,
     };
     let campaign = &loaded.campaign;
-    let plan = match lower(campaign) {
+    let plan = match super::plan_or_report(campaign, err) {
         Ok(p) => p,
-        Err(problems) => {
-            for p in problems {
-                let _ = writeln!(err, "error: {p}");
-            }
-            return 1;
-        }
+        Err(status) => return status,
     };
     let source = match (&plan.data, &plan.twin) {
         (Some(d), _) => format!("data root {d}"),

@@ -19,7 +19,7 @@ use crate::engine::thermal::{
     FrequencyStepSummary, thermal_frequency, thermal_linear, thermal_offset,
 };
 use crate::engine::{LinearCalibration, OffsetCalibration, calibrate_linear, calibrate_offset};
-use crate::plan::{Plan, PlannedKind, lower};
+use crate::plan::{Plan, PlannedKind};
 use crate::report::results::{
     CampaignInfo, Failure, FrequencyResult, LinearResult, OffsetResult, Results, ThermalResult,
 };
@@ -143,14 +143,9 @@ pub fn run_to(args: &RunArgs, err: &mut dyn Write) -> u8 {
     timings.check_s = started.elapsed().as_secs_f64();
     let (bytes, campaign) = (&loaded.bytes, &loaded.campaign);
     let phase = Instant::now();
-    let plan = match lower(campaign) {
+    let plan = match super::plan_or_report(campaign, err) {
         Ok(p) => p,
-        Err(problems) => {
-            for p in problems {
-                let _ = writeln!(err, "error: {p}");
-            }
-            return 1;
-        }
+        Err(status) => return status,
     };
     timings.plan_s = phase.elapsed().as_secs_f64();
     let base = args.campaign.parent().unwrap_or(Path::new("."));

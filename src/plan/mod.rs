@@ -8,7 +8,7 @@ use std::collections::BTreeMap;
 
 use crate::engine::frequency::{CornerMethod, FrequencyOptions};
 use crate::engine::{AxisMapping, LinearOptions, OffsetOptions, OffsetPair};
-use crate::syntax::{self, Campaign, EventKind, Position, StepKind, ThermalKind};
+use crate::syntax::{self, Campaign, Position, StepKind, ThermalKind};
 
 /// What one step computes, with its inputs resolved.
 #[derive(Debug, Clone, PartialEq)]
@@ -101,37 +101,12 @@ pub struct Plan {
     pub steps: Vec<PlannedStep>,
 }
 
-/// The position each data-table row was recorded in: the row's own, else the day's latest
-/// `position`, carried over from earlier days.
-fn row_positions(campaign: &Campaign) -> BTreeMap<&str, String> {
-    let mut out = BTreeMap::new();
-    let mut current: Option<String> = None;
-    for day in &campaign.days {
-        for event in &day.events {
-            if let EventKind::Position(p) = &event.kind {
-                current = Some(p.value.clone());
-            }
-        }
-        for row in &day.rows {
-            if let Some(p) = row
-                .position
-                .as_ref()
-                .map(|p| p.value.clone())
-                .or_else(|| current.clone())
-            {
-                out.insert(row.file.value.as_str(), p);
-            }
-        }
-    }
-    out
-}
-
 /// Lowers a campaign that checks without errors into its plan; the messages say what could
 /// not be resolved (which `fluxcamp check` reports as errors first).
 pub fn lower(campaign: &Campaign) -> Result<Plan, Vec<String>> {
     let mut problems = Vec::new();
     let header = campaign.header.as_ref();
-    let positions = row_positions(campaign);
+    let positions = campaign.row_positions();
     let mappings: BTreeMap<i64, AxisMapping> = campaign
         .positions
         .iter()

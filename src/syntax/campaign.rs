@@ -60,6 +60,26 @@ impl Campaign {
         self.positions.iter().find(|p| p.name.value == name)
     }
 
+    /// The position each data-table row was recorded in, by file name: the row's own, else
+    /// the day's latest `position`, carried over from earlier days.
+    pub fn row_positions(&self) -> std::collections::BTreeMap<&str, String> {
+        let mut out = std::collections::BTreeMap::new();
+        let mut current: Option<&str> = None;
+        for day in &self.days {
+            for event in &day.events {
+                if let EventKind::Position(p) = &event.kind {
+                    current = Some(&p.value);
+                }
+            }
+            for row in &day.rows {
+                if let Some(p) = row.position.as_ref().map(|p| p.value.as_str()).or(current) {
+                    out.insert(row.file.value.as_str(), p.to_string());
+                }
+            }
+        }
+        out
+    }
+
     /// The name of the sensor temperature channel (`channel T59 sensor`).
     pub fn sensor_channel(&self) -> Option<&str> {
         self.instrument.as_ref().and_then(|i| {

@@ -207,22 +207,16 @@ pub fn campaign_setups(campaign: &Campaign, truth: &TwinTruth) -> CampaignSetups
     }
 
     // Every row in time order, with its start and the next row's start.
+    let row_positions = campaign.row_positions();
     let mut rows = Vec::new();
-    let mut current_position: Option<String> = None;
     for day in &campaign.days {
-        for event in &day.events {
-            if let EventKind::Position(p) = &event.kind {
-                current_position = Some(p.value.clone());
-            }
-        }
         for row in &day.rows {
             let start = file_time_s(&row.file.value).map(|t| day_start(&day.date.value) + t);
-            let position = row
-                .position
-                .as_ref()
-                .map(|p| p.value.clone())
-                .or_else(|| current_position.clone());
-            rows.push((row, start, position));
+            rows.push((
+                row,
+                start,
+                row_positions.get(row.file.value.as_str()).cloned(),
+            ));
         }
     }
     let positions: BTreeMap<i64, Orientation> = campaign
