@@ -311,3 +311,37 @@ fn block_wise_factorisation_agrees_with_one_direct_qr() {
     let diff = (fit.decomposition.phi - phi_by_direct_qr(&samples, &options)).amax();
     assert!(diff < 1e-12, "wandering field: {diff:e}");
 }
+
+/// The residuals the figures plot are the ones the fit's model quality summarises: the same
+/// samples, the same extremes, and a standard deviation equal to the one from the QR's
+/// residual sums (n − 1 denominators on both sides, so only rounding differs).
+#[test]
+fn residuals_agree_with_the_model_quality() {
+    let r_nom = position_1().r_nom().unwrap();
+    let program = lin_program(24.0);
+    let duration_s: f64 = program.iter().map(|(d, _)| d).sum();
+    let samples = simulate(
+        &program,
+        &mascot_like_phi(),
+        &r_nom,
+        |t| quadratic_b_or(t, duration_s),
+        3,
+    );
+    let options = LinearOptions::default();
+    let fit = calibrate_linear(&samples, &r_nom, &options).unwrap();
+    let residuals = fit.residuals_nt(&samples, &options);
+    assert_eq!(residuals.len(), fit.samples_used);
+    for axis in 0..3 {
+        let values: Vec<f64> = residuals.iter().map(|(_, e)| e[axis]).collect();
+        let n = values.len() as f64;
+        let mean = values.iter().sum::<f64>() / n;
+        let std = (values.iter().map(|e| (e - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+        let max = values.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+        let min = values.iter().cloned().fold(f64::INFINITY, f64::min);
+        // The design holds a constant column, so the residuals' mean is zero to rounding.
+        assert!(mean.abs() < 1e-9, "axis {axis}: mean residual {mean:e}");
+        assert!((std / fit.model_error_nt.std[axis] - 1.0).abs() < 1e-6);
+        assert!((max - fit.model_error_nt.max[axis]).abs() < 1e-9);
+        assert!((min - fit.model_error_nt.min[axis]).abs() < 1e-9);
+    }
+}

@@ -116,6 +116,28 @@ impl LinearCalibration {
     pub fn phi_std(&self) -> Matrix3<f64> {
         Matrix3::from_fn(|r, c| self.phi_row_covariance[r][(c, c)].max(0.0).sqrt())
     }
+
+    /// The model's residuals `R_nom B^c − Φ (B^r − B^or(t))` [nT] at every sample the fit
+    /// used (settled samples of the field blocks), as (sample index, residual): what the
+    /// report plots as model quality over time and against each field axis. `samples` and
+    /// `options` must be those the calibration was fitted with.
+    pub fn residuals_nt(
+        &self,
+        samples: &Samples,
+        options: &LinearOptions,
+    ) -> Vec<(usize, Vector3<f64>)> {
+        let phi = &self.decomposition.phi;
+        let r_nom = &self.decomposition.r_nom;
+        scan_blocks(samples, options.step_tolerance_nt)
+            .into_iter()
+            .flat_map(|b| settled(&samples.t_s, b.range, options.settle_s))
+            .map(|i| {
+                let t = samples.t_s[i];
+                let model = phi * (samples.raw_ent[i] - self.b_or_at(t));
+                (i, r_nom * samples.field_nt[i] - model)
+            })
+            .collect()
+    }
 }
 
 /// Blocks of constant applied field, as index ranges into the samples.

@@ -80,6 +80,53 @@ impl Campaign {
         out
     }
 
+    /// When each data-table row started [s since midnight of the first day], from the time of
+    /// day its file name carries; rows whose name carries none are absent.
+    pub fn row_start_s(&self) -> std::collections::BTreeMap<&str, f64> {
+        let Some(first) = self.days.first() else {
+            return Default::default();
+        };
+        let epoch = first.date.value.days_since_1970();
+        self.days
+            .iter()
+            .flat_map(|day| {
+                let day_start_s = (day.date.value.days_since_1970() - epoch) as f64 * 86_400.0;
+                day.rows.iter().filter_map(move |row| {
+                    Some((
+                        row.file.value.as_str(),
+                        day_start_s + file_time_of_day_s(&row.file.value)?,
+                    ))
+                })
+            })
+            .collect()
+    }
+
+    /// The timed temperature set-points in time order [s since midnight of the first day]:
+    /// `Some(target °C)`, or `None` where the control was switched off.
+    pub fn set_points(&self) -> Vec<(f64, Option<f64>)> {
+        let Some(first) = self.days.first() else {
+            return Vec::new();
+        };
+        let epoch = first.date.value.days_since_1970();
+        let mut out: Vec<(f64, Option<f64>)> = self
+            .days
+            .iter()
+            .flat_map(|day| {
+                let day_start_s = (day.date.value.days_since_1970() - epoch) as f64 * 86_400.0;
+                day.events.iter().filter_map(move |event| {
+                    let at_s = day_start_s + f64::from(event.time.as_ref()?.value.seconds());
+                    match &event.kind {
+                        EventKind::Target(q) => Some((at_s, Some(q.value.value))),
+                        EventKind::TargetOff(_) => Some((at_s, None)),
+                        _ => None,
+                    }
+                })
+            })
+            .collect();
+        out.sort_by(|a, b| a.0.total_cmp(&b.0));
+        out
+    }
+
     /// The name of the sensor temperature channel (`channel T59 sensor`).
     pub fn sensor_channel(&self) -> Option<&str> {
         self.instrument.as_ref().and_then(|i| {
@@ -89,6 +136,15 @@ impl Campaign {
                 .map(|c| c.name.value.as_str())
         })
     }
+}
+
+/// Seconds since midnight from a facility file name `YY-MM-DD\HH-MM-SS.CCR`.
+pub fn file_time_of_day_s(file: &str) -> Option<f64> {
+    let name = file.rsplit(['\\', '/']).next()?;
+    let stem = name.split('.').next()?;
+    let mut parts = stem.split('-').map(|p| p.parse::<u32>().ok());
+    let (h, m, s) = (parts.next()??, parts.next()??, parts.next()??);
+    (h < 24 && m < 60 && s < 60).then(|| f64::from(h * 3600 + m * 60 + s))
 }
 
 #[derive(Debug, Clone, PartialEq)]

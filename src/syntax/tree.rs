@@ -61,6 +61,22 @@ impl Date {
         };
         (1..=days).contains(&self.day)
     }
+
+    /// Days since 1970-01-01 (proleptic Gregorian): differences of dates in whole days.
+    pub fn days_since_1970(&self) -> i64 {
+        let (y, m, d) = (
+            i64::from(self.year),
+            i64::from(self.month),
+            i64::from(self.day),
+        );
+        let y = if m <= 2 { y - 1 } else { y };
+        let era = y.div_euclid(400);
+        let yoe = y - era * 400;
+        let mp = (m + 9) % 12;
+        let doy = (153 * mp + 2) / 5 + d - 1;
+        let doe = yoe * 365 + yoe / 4 - yoe / 100 + doy;
+        era * 146_097 + doe - 719_468
+    }
 }
 
 impl std::fmt::Display for Date {

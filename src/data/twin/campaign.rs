@@ -12,7 +12,7 @@ use std::collections::BTreeMap;
 
 use super::{FieldProgram, MeasurementSetup, Orientation, TwinTruth};
 use crate::engine::CoilAxis;
-use crate::syntax::{Campaign, Date, EventKind, ProgramKind, StepKind};
+use crate::syntax::{Campaign, Date, EventKind, ProgramKind, StepKind, file_time_of_day_s};
 
 /// A row the twin cannot simulate, and why.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -37,31 +37,6 @@ pub struct CampaignSetups {
 /// Longest zero-field recording the twin writes [s]: the facility ran them all night, but
 /// nothing analyses them and half an hour shows what they hold.
 pub const MAX_ZERO_FIELD_S: f64 = 1800.0;
-
-/// Days since 1970-01-01 of a calendar date (proleptic Gregorian).
-fn days_from_civil(date: &Date) -> i64 {
-    let (y, m, d) = (
-        i64::from(date.year),
-        i64::from(date.month),
-        i64::from(date.day),
-    );
-    let y = if m <= 2 { y - 1 } else { y };
-    let era = y.div_euclid(400);
-    let yoe = y - era * 400;
-    let mp = (m + 9) % 12;
-    let doy = (153 * mp + 2) / 5 + d - 1;
-    let doe = yoe * 365 + yoe / 4 - yoe / 100 + doy;
-    era * 146_097 + doe - 719_468
-}
-
-/// Seconds since midnight from a facility file name `YY-MM-DD\HH-MM-SS.CCR`.
-fn file_time_s(file: &str) -> Option<f64> {
-    let name = file.rsplit(['\\', '/']).next()?;
-    let stem = name.split('.').next()?;
-    let mut parts = stem.split('-').map(|p| p.parse::<u32>().ok());
-    let (h, m, s) = (parts.next()??, parts.next()??, parts.next()??);
-    (h < 24 && m < 60 && s < 60).then(|| f64::from(h * 3600 + m * 60 + s))
-}
 
 /// Rotation from coil to sensor coordinates for a box at `elevation_deg` and `azimuth_deg`, in
 /// the convention of the report's positions: azimuth 180° and elevation 0° is the standard
@@ -140,8 +115,8 @@ pub fn campaign_setups(campaign: &Campaign, truth: &TwinTruth) -> CampaignSetups
     let Some(first_day) = campaign.days.first() else {
         return out;
     };
-    let epoch = days_from_civil(&first_day.date.value);
-    let day_start = |date: &Date| (days_from_civil(date) - epoch) as f64 * 86_400.0;
+    let epoch = first_day.date.value.days_since_1970();
+    let day_start = |date: &Date| (date.days_since_1970() - epoch) as f64 * 86_400.0;
     let sensor_channel = campaign.sensor_channel().unwrap_or("T59").to_string();
 
     // The thermal timeline over the whole campaign.
@@ -211,7 +186,7 @@ pub fn campaign_setups(campaign: &Campaign, truth: &TwinTruth) -> CampaignSetups
     let mut rows = Vec::new();
     for day in &campaign.days {
         for row in &day.rows {
-            let start = file_time_s(&row.file.value).map(|t| day_start(&day.date.value) + t);
+            let start = file_time_of_day_s(&row.file.value).map(|t| day_start(&day.date.value) + t);
             rows.push((
                 row,
                 start,
@@ -379,21 +354,21 @@ mod tests {
 
     #[test]
     fn file_names_carry_the_time_of_day() {
-        assert_eq!(file_time_s("14-01-10\\17-37-32.CCR"), Some(63452.0));
-        assert_eq!(file_time_s("14-01-10\\25-00-00.CCR"), None);
-        assert_eq!(file_time_s("nothing"), None);
+        assert_eq!(file_time_of_day_s("14-01-10\\17-37-32.CCR"), Some(63452.0));
+        assert_eq!(file_time_of_day_s("14-01-10\\25-00-00.CCR"), None);
+        assert_eq!(file_time_of_day_s("nothing"), None);
     }
 
     #[test]
     fn civil_days_count_from_1970() {
         let d = |year, month, day| Date { year, month, day };
-        assert_eq!(days_from_civil(&d(1970, 1, 1)), 0);
+        assert_eq!(d(1970, 1, 1).days_since_1970(), 0);
         assert_eq!(
-            days_from_civil(&d(2014, 1, 11)) - days_from_civil(&d(2014, 1, 10)),
+            d(2014, 1, 11).days_since_1970() - d(2014, 1, 10).days_since_1970(),
             1
         );
         assert_eq!(
-            days_from_civil(&d(2014, 3, 1)) - days_from_civil(&d(2014, 2, 28)),
+            d(2014, 3, 1).days_since_1970() - d(2014, 2, 28).days_since_1970(),
             1
         );
     }
