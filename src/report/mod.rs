@@ -1,5 +1,7 @@
 //! Number formats, text blocks and machine-readable results.
 
+pub mod figure;
+pub mod figures;
 pub mod format;
 pub mod html;
 pub mod markdown;

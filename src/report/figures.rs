@@ -1,0 +1,756 @@
+//! The report's figures, built from a step's samples and fit (while the samples are in
+//! memory) or from the results of the steps a thermal fit used: applied fields, measured data,
+//! model residuals over time and against each field axis, coil and sensor temperatures, the
+//! frequency response, each thermal fit with its data, and the complete temperature profile.
+//!
+//! Names are `<step id>-<what>`; captions follow the report's ("Applied Fields").
+
+use std::collections::BTreeMap;
+
+use super::figure::{
+    Axis, ENVELOPE_BUCKETS, Figure, Legend, Panel, SCATTER_CELLS, Series, Style, envelope,
+    thin_scatter,
+};
+use super::results::{Results, ThermalResult};
+use crate::engine::frequency::FrequencyAnalysis;
+use crate::engine::{LinearCalibration, LinearOptions, Samples};
+use crate::syntax::{Campaign, EventKind};
+
+const AXES: [&str; 3] = ["x", "y", "z"];
+const SECONDS_PER_HOUR: f64 = 3600.0;
+
+fn time_axis() -> Axis {
+    Axis::linear("time since the file's start [s]")
+}
+
+/// One series per component, each the envelope of `value(i)[axis]` over the samples' time.
+fn components_over_time(
+    samples: &Samples,
+    prefix: &str,
+    value: impl Fn(usize) -> [f64; 3],
+) -> Vec<Series> {
+    (0..3)
+        .map(|axis| {
+            let points: Vec<(f64, f64)> = (0..samples.len())
+                .map(|i| (samples.t_s[i], value(i)[axis]))
+                .collect();
+            Series::new(
+                format!("{prefix}{}", AXES[axis].to_uppercase()),
+                Style::Line,
+                axis,
+                envelope(&points, ENVELOPE_BUCKETS),
+            )
+        })
+        .collect()
+}
+
+fn one_panel(name: String, caption: &str, x: Axis, y: Axis, series: Vec<Series>) -> Figure {
+    Figure {
+        name,
+        caption: caption.into(),
+        panels: vec![Panel::new(x, y, series)],
+    }
+}
+
+/// Coil and sensor temperature of one file, as the report shows them for every analysis.
+fn temperature_figures(step: &str, samples: &Samples) -> [Figure; 2] {
+    let trace = |values: &[f64], label: &str, colour| {
+        let points: Vec<(f64, f64)> = samples
+            .t_s
+            .iter()
+            .copied()
+            .zip(values.iter().copied())
+            .collect();
+        vec![Series::new(
+            label,
+            Style::Line,
+            colour,
+            envelope(&points, ENVELOPE_BUCKETS),
+        )]
+    };
+    [
+        one_panel(
+            format!("{step}-coil-temperature"),
+            "Coil System Temperature",
+            time_axis(),
+            Axis::linear("coil temperature T29 [°C]"),
+            trace(&samples.t_coil_c, "T29", 4),
+        ),
+        one_panel(
+            format!("{step}-sensor-temperature"),
+            "Sensor Temperature",
+            time_axis(),
+            Axis::linear("sensor temperature T59 [°C]"),
+            trace(&samples.t_sensor_c, "T59", 0),
+        ),
+    ]
+}
+
+/// The figures of a linear calibration: applied fields, measured data, model quality over
+/// time, residuals against each field axis, coil and sensor temperature.
+pub fn linear_figures(
+    step: &str,
+    samples: &Samples,
+    fit: &LinearCalibration,
+    options: &LinearOptions,
+) -> Vec<Figure> {
+    let residuals = fit.residuals_nt(samples, options);
+    let residual_series: Vec<Series> = (0..3)
+        .map(|axis| {
+            let points: Vec<(f64, f64)> = residuals
+                .iter()
+                .map(|(i, e)| (samples.t_s[*i], e[axis]))
+                .collect();
+            Series::new(
+                format!("ΔB{}", AXES[axis].to_uppercase()),
+                Style::Points,
+                axis,
+                envelope(&points, ENVELOPE_BUCKETS),
+            )
+        })
+        .collect();
+    let mut figures = vec![
+        one_panel(
+            format!("{step}-applied-fields"),
+            "Applied Fields",
+            time_axis(),
+            Axis::linear("coil field B^c [nT]"),
+            components_over_time(samples, "FLD ", |i| samples.field_nt[i].into()),
+        ),
+        one_panel(
+            format!("{step}-measured-data"),
+            "Measured Data",
+            time_axis(),
+            Axis::linear("raw output B^r [enT]"),
+            components_over_time(samples, "B", |i| samples.raw_ent[i].into()),
+        ),
+        one_panel(
+            format!("{step}-model-quality"),
+            "Model Quality - Differences of applied field and modelled measurement data",
+            time_axis(),
+            Axis::linear("R_nom B^c − Φ (B^r − B^or) [nT]"),
+            residual_series,
+        ),
+    ];
+    for (field_axis, name) in AXES.iter().enumerate() {
+        let series = (0..3)
+            .map(|axis| {
+                let points: Vec<(f64, f64)> = residuals
+                    .iter()
+                    .map(|(i, e)| (samples.field_nt[*i][field_axis], e[axis]))
+                    .collect();
+                Series::new(
+                    format!("ΔB{}", AXES[axis].to_uppercase()),
+                    Style::Points,
+                    axis,
+                    thin_scatter(&points, SCATTER_CELLS),
+                )
+            })
+            .collect();
+        figures.push(one_panel(
+            format!("{step}-residuals-vs-fld-{name}"),
+            &format!("RESIDUALS vs FLD {}", name.to_uppercase()),
+            Axis::linear(format!("coil field FLD {} [nT]", name.to_uppercase())),
+            Axis::linear("residual [nT]"),
+            series,
+        ));
+    }
+    figures.extend(temperature_figures(step, samples));
+    figures
+}
+
+/// The figures of an offset calculation: raw data and the position over time.
+pub fn offset_figures(step: &str, samples: &Samples) -> Vec<Figure> {
+    let mut panels = vec![Panel::new(
+        time_axis(),
+        Axis::linear("raw output B^r [enT]"),
+        components_over_time(samples, "B", |i| samples.raw_ent[i].into()),
+    )];
+    if let Some(positions) = &samples.position {
+        let mut changes: Vec<(f64, f64)> = Vec::new();
+        for (k, p) in positions.iter().enumerate() {
+            if k == 0 || positions[k - 1] != *p {
+                changes.push((samples.t_s[k], *p as f64));
+            }
+        }
+        if let Some(last) = samples.t_s.last() {
+            changes.push((*last, *positions.last().unwrap_or(&0) as f64));
+        }
+        panels.push(Panel::new(
+            time_axis(),
+            Axis::linear("position [id]"),
+            vec![Series::new("position", Style::Steps, 3, changes)],
+        ));
+    }
+    let mut figures = vec![Figure {
+        name: format!("{step}-measured-data"),
+        caption: "Measured Data".into(),
+        panels,
+    }];
+    figures.extend(temperature_figures(step, samples));
+    figures
+}
+
+/// The figures of a frequency analysis: applied frequencies, the used packets of data, the
+/// calculated response on log axes, coil and sensor temperature.
+pub fn frequency_figures(step: &str, samples: &Samples, fit: &FrequencyAnalysis) -> Vec<Figure> {
+    let mut figures = Vec::new();
+    if let Some(freq) = &samples.freq_hz {
+        let points: Vec<(f64, f64)> = samples
+            .t_s
+            .iter()
+            .copied()
+            .zip(freq.iter().copied())
+            .collect();
+        figures.push(one_panel(
+            format!("{step}-applied-frequencies"),
+            "Applied Frequencies for AC Analysis",
+            time_axis(),
+            Axis::log("applied frequency [Hz]"),
+            vec![Series::new(
+                "f",
+                Style::Line,
+                3,
+                envelope(&points, ENVELOPE_BUCKETS),
+            )],
+        ));
+    }
+    let used: Vec<usize> = fit.segments.iter().flat_map(|s| s.range.clone()).collect();
+    let per_segment = (ENVELOPE_BUCKETS / fit.segments.len().max(1)).max(4);
+    // One line per segment and axis, so that nothing joins the packets across the gaps.
+    let packets: Vec<Series> = (0..3)
+        .flat_map(|axis| {
+            fit.segments.iter().enumerate().map(move |(k, s)| {
+                let points: Vec<(f64, f64)> = s
+                    .range
+                    .clone()
+                    .map(|i| (samples.t_s[i], samples.raw_ent[i][axis]))
+                    .collect();
+                let label = if k == 0 {
+                    format!("B{}", AXES[axis].to_uppercase())
+                } else {
+                    String::new()
+                };
+                Series::new(label, Style::Line, axis, envelope(&points, per_segment))
+            })
+        })
+        .collect();
+    figures.push(one_panel(
+        format!("{step}-used-packets"),
+        "Used packets of Measured data for the Frequency analysis",
+        time_axis(),
+        Axis::linear(format!(
+            "raw output B^r [enT] ({} samples used)",
+            used.len()
+        )),
+        packets,
+    ));
+    let mut response: Vec<Series> = Vec::new();
+    let mut excluded: Vec<(f64, f64)> = Vec::new();
+    for (axis, name) in AXES.iter().enumerate() {
+        let plateau = fit.plateau_ent[axis];
+        let mut points = Vec::new();
+        for s in &fit.segments {
+            let gain = s.axes[axis].amplitude_ent / plateau;
+            if s.axes[axis].excluded.is_some() {
+                excluded.push((s.freq_hz, gain));
+            } else {
+                points.push((s.freq_hz, gain));
+            }
+        }
+        response.push(Series::new(
+            format!(
+                "B{} (f_3dB {:.2} Hz)",
+                name.to_uppercase(),
+                fit.f3db_hz[axis]
+            ),
+            Style::Line,
+            axis,
+            points,
+        ));
+    }
+    let (lo, hi) = fit
+        .segments
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), s| {
+            (lo.min(s.freq_hz), hi.max(s.freq_hz))
+        });
+    response.push(Series::new(
+        "−3 dB",
+        Style::Line,
+        3,
+        vec![
+            (lo, std::f64::consts::FRAC_1_SQRT_2),
+            (hi, std::f64::consts::FRAC_1_SQRT_2),
+        ],
+    ));
+    response.push(Series::new(
+        "not used (see table)",
+        Style::Circles,
+        3,
+        excluded,
+    ));
+    figures.push(Figure {
+        name: format!("{step}-frequency-response"),
+        caption: "Calculated Frequency Response".into(),
+        panels: vec![
+            Panel::new(
+                Axis::log("applied frequency [Hz]"),
+                Axis::log("amplitude / low-frequency amplitude [1]"),
+                response,
+            )
+            .legend_at(Legend::LowerLeft),
+        ],
+    });
+    figures.extend(temperature_figures(step, samples));
+    figures
+}
+
+/// The temperatures of one file on the campaign's clock, for the temperature profiles.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TemperatureTrace {
+    /// The file's start [s since midnight of the campaign's first day].
+    pub start_s: f64,
+    /// Sensor temperature over campaign time [(h, °C)], thinned to its envelope.
+    pub sensor_c: Vec<(f64, f64)>,
+    /// Mean sensor temperature [°C].
+    pub sensor_mean_c: f64,
+    /// Mean coil temperature [°C].
+    pub coil_mean_c: f64,
+}
+
+impl TemperatureTrace {
+    /// The trace of `samples`, recorded from `start_s` on.
+    pub fn new(start_s: f64, samples: &Samples) -> Self {
+        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
+        let points: Vec<(f64, f64)> = samples
+            .t_s
+            .iter()
+            .zip(&samples.t_sensor_c)
+            .map(|(t, c)| ((start_s + t) / SECONDS_PER_HOUR, *c))
+            .collect();
+        TemperatureTrace {
+            start_s,
+            sensor_c: envelope(&points, ENVELOPE_BUCKETS / 8),
+            sensor_mean_c: mean(&samples.t_sensor_c),
+            coil_mean_c: mean(&samples.t_coil_c),
+        }
+    }
+}
+
+/// The label of the campaign clock's axis.
+fn campaign_time_axis(campaign: &Campaign) -> Axis {
+    Axis::linear(match campaign.days.first() {
+        Some(day) => format!("time since {} 00:00 [h]", day.date.value),
+        None => "time [h]".to_string(),
+    })
+}
+
+/// A polynomial in T [°C], ascending coefficients, drawn over `range`.
+fn polynomial_curve(coefficients: &[f64], (lo, hi): (f64, f64)) -> Vec<(f64, f64)> {
+    const POINTS: usize = 64;
+    (0..=POINTS)
+        .map(|k| {
+            let t = lo + (hi - lo) * k as f64 / POINTS as f64;
+            let value = coefficients.iter().rev().fold(0.0, |acc, c| acc * t + c);
+            (t, value)
+        })
+        .collect()
+}
+
+/// Three stacked panels, one per component: the steps' values against temperature and, if
+/// given, the fitted polynomial.
+fn fit_panels(
+    names: [&str; 3],
+    unit: &str,
+    data: &[(f64, [f64; 3])],
+    polynomials: Option<&Vec<Vec<f64>>>,
+) -> Vec<Panel> {
+    let range = data
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), (t, _)| {
+            (lo.min(*t), hi.max(*t))
+        });
+    (0..3)
+        .map(|axis| {
+            let mut series = vec![Series::new(
+                "steps",
+                Style::Points,
+                axis,
+                data.iter().map(|(t, v)| (*t, v[axis])).collect(),
+            )];
+            if let Some(p) = polynomials.and_then(|p| p.get(axis))
+                && range.0 <= range.1
+            {
+                series.push(Series::new(
+                    format!("fit, order {}", p.len().saturating_sub(1)),
+                    Style::Line,
+                    3,
+                    polynomial_curve(p, range),
+                ));
+            }
+            Panel::new(
+                Axis::linear("sensor temperature T59 [°C]"),
+                Axis::linear(format!("{} [{unit}]", names[axis])),
+                series,
+            )
+        })
+        .collect()
+}
+
+/// The sensor temperature of the steps a thermal fit used, over the campaign's time.
+fn thermal_profile(
+    id: &str,
+    campaign: &Campaign,
+    inputs: &[String],
+    traces: &BTreeMap<String, TemperatureTrace>,
+) -> Figure {
+    let mut series: Vec<Series> = Vec::new();
+    let mut means = Vec::new();
+    for (k, input) in inputs.iter().enumerate() {
+        if let Some(trace) = traces.get(input) {
+            series.push(Series::new(
+                if k == 0 { "T59" } else { "" },
+                Style::Thick,
+                0,
+                trace.sensor_c.clone(),
+            ));
+            means.push((trace.start_s / SECONDS_PER_HOUR, trace.sensor_mean_c));
+        }
+    }
+    series.push(Series::new("mean of each step", Style::Points, 3, means));
+    one_panel(
+        format!("{id}-temperature-profile"),
+        "Temperature Profile",
+        campaign_time_axis(campaign),
+        Axis::linear("sensor temperature T59 [°C]"),
+        series,
+    )
+}
+
+/// The figures of a thermal fit: the temperature profile of its inputs, each fitted quantity
+/// with its data, and what the report adds per kind (model residuals and rotation for linear
+/// axes, coil temperature and residual field for offsets, coil temperature and sample rate
+/// for the AC transfer function).
+pub fn thermal_figures(
+    campaign: &Campaign,
+    thermal: &ThermalResult,
+    results: &Results,
+    traces: &BTreeMap<String, TemperatureTrace>,
+) -> Vec<Figure> {
+    let id = thermal.id.as_str();
+    let mut figures = vec![thermal_profile(id, campaign, &thermal.inputs, traces)];
+    let figure = |what: &str, caption: &str, panels: Vec<Panel>| Figure {
+        name: format!("{id}-{what}"),
+        caption: caption.into(),
+        panels,
+    };
+    let coil_temperature = |caption: &str| {
+        let points: Vec<(f64, f64)> = thermal
+            .inputs
+            .iter()
+            .filter_map(|i| traces.get(i))
+            .map(|t| (t.start_s / SECONDS_PER_HOUR, t.coil_mean_c))
+            .collect();
+        one_panel(
+            format!("{id}-coil-temperature"),
+            caption,
+            campaign_time_axis(campaign),
+            Axis::linear("mean coil temperature T29 [°C]"),
+            vec![
+                Series::new("T29", Style::Line, 4, points.clone()),
+                Series::new("", Style::Points, 4, points),
+            ],
+        )
+    };
+    match thermal.kind.as_str() {
+        "linear" => {
+            let steps: Vec<_> = thermal
+                .inputs
+                .iter()
+                .filter_map(|i| results.linear.iter().find(|r| &r.id == i))
+                .collect();
+            let at =
+                |f: &dyn Fn(&super::results::LinearResult) -> [f64; 3]| -> Vec<(f64, [f64; 3])> {
+                    steps
+                        .iter()
+                        .map(|r| (r.mean_sensor_temperature_c, f(r)))
+                        .collect()
+                };
+            figures.push(figure(
+                "sensitivities",
+                "Temperature dependence of Sensitivities",
+                fit_panels(
+                    ["σ_x", "σ_y", "σ_z"],
+                    "1",
+                    &at(&|r| r.sigma),
+                    thermal.sigma.as_ref(),
+                ),
+            ));
+            figures.push(figure(
+                "misalignment",
+                "Temperature dependence of Misalignment Angles",
+                fit_panels(
+                    ["ξ_xy", "ξ_xz", "ξ_yz"],
+                    "deg",
+                    &at(&|r| {
+                        [
+                            r.misalignment_deg.xy,
+                            r.misalignment_deg.xz,
+                            r.misalignment_deg.yz,
+                        ]
+                    }),
+                    thermal.misalignment_deg.as_ref(),
+                ),
+            ));
+            figures.push(figure(
+                "b-or",
+                "Temperature dependence of Offset and Residual Field",
+                fit_panels(
+                    ["B^or_x", "B^or_y", "B^or_z"],
+                    "enT",
+                    &at(&|r| r.b_or_mean_nt),
+                    thermal.b_or_ent.as_ref(),
+                ),
+            ));
+            let errors: Vec<Panel> = (0..3)
+                .map(|axis| {
+                    Panel::new(
+                        Axis::linear("sensor temperature T59 [°C]"),
+                        Axis::linear(format!("model error {} [nT]", AXES[axis].to_uppercase())),
+                        vec![
+                            Series::new(
+                                "maximum",
+                                Style::Points,
+                                axis,
+                                steps
+                                    .iter()
+                                    .map(|r| {
+                                        (r.mean_sensor_temperature_c, r.model_error_nt.max[axis])
+                                    })
+                                    .collect(),
+                            ),
+                            Series::new(
+                                "minimum",
+                                Style::Circles,
+                                axis,
+                                steps
+                                    .iter()
+                                    .map(|r| {
+                                        (r.mean_sensor_temperature_c, r.model_error_nt.min[axis])
+                                    })
+                                    .collect(),
+                            ),
+                        ],
+                    )
+                })
+                .collect();
+            figures.push(figure(
+                "model-residuals",
+                "Residuals of Thermal Model",
+                errors,
+            ));
+            figures.push(figure(
+                "rotation",
+                "Sensor Rotation during Test",
+                fit_panels(
+                    ["rotation @ X λ_x", "rotation @ Y μ_y", "rotation @ Z ν_z"],
+                    "deg",
+                    &at(&|r| r.rotation_angles_deg),
+                    None,
+                ),
+            ));
+        }
+        "offset" => {
+            let steps: Vec<_> = thermal
+                .inputs
+                .iter()
+                .filter_map(|i| results.offset.iter().find(|r| &r.id == i))
+                .collect();
+            let data: Vec<(f64, [f64; 3])> = steps
+                .iter()
+                .map(|r| (r.mean_sensor_temperature_c, r.offset_ent))
+                .collect();
+            figures.push(figure(
+                "b-off",
+                "Temperature dependence of Sensor Offsets",
+                fit_panels(
+                    ["B_off,x", "B_off,y", "B_off,z"],
+                    "enT",
+                    &data,
+                    thermal.b_off_ent.as_ref(),
+                ),
+            ));
+            figures.push(coil_temperature(
+                "Coil System Temperature during Thermal Measurements",
+            ));
+            let residual: Vec<Series> = (0..3)
+                .map(|axis| {
+                    let points: Vec<(f64, f64)> = steps
+                        .iter()
+                        .filter_map(|r| {
+                            Some((
+                                traces.get(&r.id)?.start_s / SECONDS_PER_HOUR,
+                                r.residual_ent[axis],
+                            ))
+                        })
+                        .collect();
+                    Series::new(format!("B_res,{}", AXES[axis]), Style::Line, axis, points)
+                })
+                .collect();
+            figures.push(one_panel(
+                format!("{id}-residual-field"),
+                "Coil System Residual Fields during Thermal Measurements",
+                campaign_time_axis(campaign),
+                Axis::linear("residual field, sensor axes [enT]"),
+                residual,
+            ));
+        }
+        "frequency" => {
+            let steps: Vec<_> = thermal
+                .inputs
+                .iter()
+                .filter_map(|i| results.frequency.iter().find(|r| &r.id == i))
+                .collect();
+            figures.push(coil_temperature(
+                "Coil System Temperature during Thermal AC Measurements",
+            ));
+            let data: Vec<(f64, [f64; 3])> = steps
+                .iter()
+                .map(|r| (r.mean_sensor_temperature_c, r.f3db_hz))
+                .collect();
+            figures.push(figure(
+                "f3db",
+                "Temperature dependence of 3dB Corner Frequency",
+                fit_panels(
+                    ["f_3dB,x", "f_3dB,y", "f_3dB,z"],
+                    "Hz",
+                    &data,
+                    thermal.f3db_hz.as_ref(),
+                ),
+            ));
+            let rates: Vec<Series> = (0..3)
+                .map(|axis| {
+                    Series::new(
+                        format!("f_s from B{}", AXES[axis].to_uppercase()),
+                        Style::Points,
+                        axis,
+                        steps
+                            .iter()
+                            .map(|r| (r.mean_sensor_temperature_c, r.fs_hz[axis]))
+                            .collect(),
+                    )
+                })
+                .chain(thermal.sample_rate_mean_hz.map(|mean| {
+                    let range =
+                        steps
+                            .iter()
+                            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), r| {
+                                (
+                                    lo.min(r.mean_sensor_temperature_c),
+                                    hi.max(r.mean_sensor_temperature_c),
+                                )
+                            });
+                    Series::new(
+                        format!("mean {mean:.6} Hz"),
+                        Style::Line,
+                        3,
+                        vec![(range.0, mean), (range.1, mean)],
+                    )
+                }))
+                .collect();
+            figures.push(one_panel(
+                format!("{id}-sample-rate"),
+                "Instrument Sampling Frequency versus Sensor Temperature",
+                Axis::linear("sensor temperature T59 [°C]"),
+                Axis::linear("sampling frequency f_s [Hz]"),
+                rates,
+            ));
+        }
+        _ => {}
+    }
+    figures
+}
+
+/// The complete thermal cycle: the nominal set-points (green), the sensor temperature of every
+/// file read (red) and the thermistor readings the campaign logs.
+pub fn complete_temperature_profile(
+    campaign: &Campaign,
+    traces: &BTreeMap<String, TemperatureTrace>,
+) -> Figure {
+    let mut series = Vec::new();
+    let end_h = traces
+        .values()
+        .filter_map(|t| t.sensor_c.last().map(|p| p.0))
+        .fold(0.0, f64::max);
+    // The nominal temperature: held from one set-point to the next, absent while the control
+    // is off.
+    let mut piece: Vec<(f64, f64)> = Vec::new();
+    let mut pieces = Vec::new();
+    for (at_s, target) in campaign.set_points() {
+        let at_h = at_s / SECONDS_PER_HOUR;
+        if let Some(&(_, held)) = piece.last() {
+            piece.push((at_h, held));
+        }
+        match target {
+            Some(c) => piece.push((at_h, c)),
+            None => pieces.push(std::mem::take(&mut piece)),
+        }
+    }
+    if let Some(&(at_h, held)) = piece.last() {
+        piece.push((end_h.max(at_h), held));
+    }
+    pieces.push(piece);
+    for (k, p) in pieces.into_iter().filter(|p| !p.is_empty()).enumerate() {
+        series.push(Series::new(
+            if k == 0 { "nominal" } else { "" },
+            Style::Line,
+            1,
+            p,
+        ));
+    }
+    let mut traces: Vec<&TemperatureTrace> = traces.values().collect();
+    traces.sort_by(|a, b| a.start_s.total_cmp(&b.start_s));
+    for (k, t) in traces.iter().enumerate() {
+        series.push(Series::new(
+            if k == 0 { "measured (files read)" } else { "" },
+            Style::Thick,
+            0,
+            t.sensor_c.clone(),
+        ));
+    }
+    let channel = campaign.sensor_channel().unwrap_or("T59");
+    let epoch = campaign
+        .days
+        .first()
+        .map(|d| d.date.value.days_since_1970());
+    let mut readings = Vec::new();
+    for day in &campaign.days {
+        let day_h = epoch.map_or(0.0, |e| {
+            (day.date.value.days_since_1970() - e) as f64 * 24.0
+        });
+        for event in &day.events {
+            if let (EventKind::Readings(r), Some(time)) = (&event.kind, &event.time) {
+                for reading in r.iter().filter(|r| r.channel.value == channel) {
+                    readings.push((
+                        day_h + f64::from(time.value.seconds()) / SECONDS_PER_HOUR,
+                        reading.value.value.value,
+                    ));
+                }
+            }
+        }
+    }
+    series.push(Series::new(
+        format!("thermistor {channel} (logged)"),
+        Style::Circles,
+        3,
+        readings,
+    ));
+    one_panel(
+        "complete-temperature-profile".into(),
+        "Complete thermal cycle",
+        campaign_time_axis(campaign),
+        Axis::linear("sensor temperature [°C]"),
+        series,
+    )
+}
