@@ -29,8 +29,14 @@ fn the_mascot_report_and_results_are_stable() {
     // The HTML page is the same report, self-contained.
     let page = std::fs::read_to_string(dir.path().join("report.html")).unwrap();
     assert!(page.starts_with("<!DOCTYPE html>"));
-    assert!(page.contains("<h3>2.2.1 Calibration on 3 Linear Axes"));
-    assert!(page.matches("<table>").count() > 50);
+    assert!(page.contains("<h4>2.2.1 Calibration on 3 Linear Axes"));
+    // Every Markdown table (one header rule each) is an HTML table.
+    let tables = report
+        .lines()
+        .filter(|l| l.starts_with('|') && l.chars().all(|c| "|-: ".contains(c)))
+        .count();
+    assert!(tables >= 30, "{tables} tables");
+    assert_eq!(page.matches("<table>").count(), tables);
     assert!(!page.contains("src=\"http") && !page.contains("href=\"http"));
     insta::assert_snapshot!("mascot_2014_results_json", results);
 }

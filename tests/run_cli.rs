@@ -36,11 +36,29 @@ fn the_mascot_campaign_runs_on_its_twin_and_follows_the_contract() {
             .code(),
         Some(0)
     );
-    let bytes = std::fs::read(one.join("results.json")).unwrap();
+    for file in ["results.json", "report.md", "report.html"] {
+        assert_eq!(
+            std::fs::read(one.join(file)).unwrap(),
+            std::fs::read(two.join(file)).unwrap(),
+            "{file} differs between 1 and 2 workers"
+        );
+    }
+    let figures = |dir: &Path| -> Vec<(String, Vec<u8>)> {
+        let mut files: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir.join("figures"))
+            .unwrap()
+            .map(|e| {
+                let path = e.unwrap().path();
+                let name = path.file_name().unwrap().to_string_lossy().into_owned();
+                (name, std::fs::read(&path).unwrap())
+            })
+            .collect();
+        files.sort();
+        files
+    };
     assert_eq!(
-        bytes,
-        std::fs::read(two.join("results.json")).unwrap(),
-        "results differ between 1 and 2 workers"
+        figures(&one),
+        figures(&two),
+        "figures differ between 1 and 2 workers"
     );
 
     let value = results(&one);
@@ -71,16 +89,103 @@ fn the_mascot_campaign_runs_on_its_twin_and_follows_the_contract() {
         [[0.0, 0.0, -1.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0]]
     );
     // No temporary file is left behind.
-    let leftovers = std::fs::read_dir(one.join("parameters"))
-        .unwrap()
-        .filter(|e| {
+    for sub in ["parameters", "figures", "."] {
+        let leftovers = std::fs::read_dir(one.join(sub)).unwrap().filter(|e| {
             e.as_ref()
                 .unwrap()
                 .path()
                 .extension()
                 .is_some_and(|x| x == "partial")
         });
-    assert_eq!(leftovers.count(), 0);
+        assert_eq!(leftovers.count(), 0, "a .partial file in {sub}");
+    }
+}
+
+/// The report's figures: every one the Markdown links exists, is numbered in order, carries
+/// its caption and axis labels with units, and is drawn inline in the HTML page; each analysis
+/// the report prints in full has the figures the report shows for it; a figure left over from
+/// an earlier run into the same folder is removed.
+#[test]
+fn the_report_links_and_embeds_every_figure() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    std::fs::create_dir_all(out.join("figures")).unwrap();
+    std::fs::write(out.join("figures/left-over.svg"), "<svg/>").unwrap();
+    let run = fluxcamp(&["run", "campaigns/mascot_2014.camp"], &out);
+    assert_eq!(run.status.code(), Some(0), "{}", stderr(&run));
+    assert!(!out.join("figures/left-over.svg").exists());
+
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    let links: Vec<(usize, String, String)> = report
+        .lines()
+        .filter_map(|l| {
+            let rest = l.strip_prefix("![Figure ")?;
+            let (number, rest) = rest.split_once(": ")?;
+            let (caption, rest) = rest.split_once("](")?;
+            Some((
+                number.parse().unwrap(),
+                caption.to_string(),
+                rest.strip_suffix(')')?.to_string(),
+            ))
+        })
+        .collect();
+    let files = std::fs::read_dir(out.join("figures")).unwrap().count();
+    assert_eq!(links.len(), files, "every figure drawn is linked once");
+    // 4 linear analyses × 8, 4 frequency × 5, 2 offset × 3, thermal 6 + 4 + 4, the profile.
+    assert_eq!(files, 4 * 8 + 4 * 5 + 2 * 3 + 6 + 4 + 4 + 1);
+    for (k, (number, caption, target)) in links.iter().enumerate() {
+        assert_eq!(*number, k + 1, "figures are numbered in order");
+        let svg = std::fs::read_to_string(out.join(target)).unwrap();
+        assert!(svg.starts_with("<svg"), "{target}");
+        assert!(svg.contains(caption.as_str()), "{target} lacks its caption");
+        assert!(
+            svg.matches(" [").count() >= 2,
+            "{target}: both axes carry a unit"
+        );
+        assert!(!svg.contains("NaN") && !svg.contains("inf"), "{target}");
+    }
+    for what in [
+        "applied-fields",
+        "measured-data",
+        "model-quality",
+        "residuals-vs-fld-x",
+        "residuals-vs-fld-y",
+        "residuals-vs-fld-z",
+        "coil-temperature",
+        "sensor-temperature",
+    ] {
+        assert!(
+            out.join(format!("figures/dc_env_0110-{what}.svg")).exists(),
+            "{what}"
+        );
+    }
+    for what in ["applied-frequencies", "used-packets", "frequency-response"] {
+        assert!(
+            out.join(format!("figures/ac_0114_40-{what}.svg")).exists(),
+            "{what}"
+        );
+    }
+    assert!(
+        out.join("figures/complete-temperature-profile.svg")
+            .exists()
+    );
+    // The frequency response is drawn on logarithmic axes: decades as ticks.
+    let response =
+        std::fs::read_to_string(out.join("figures/ac_0114_40-frequency-response.svg")).unwrap();
+    let texts: Vec<&str> = response
+        .split("</text>")
+        .filter_map(|t| Some(t.rsplit_once('>')?.1.trim()))
+        .collect();
+    for tick in ["0.1", "1", "10", "100"] {
+        assert!(texts.contains(&tick), "tick {tick} in {texts:?}");
+    }
+
+    let page = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert_eq!(page.matches("<figure>\n<svg").count(), files);
+    assert!(
+        !page.contains("<img"),
+        "no figure is left as a link to a file"
+    );
 }
 
 #[test]

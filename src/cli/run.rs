@@ -19,10 +19,16 @@ use crate::engine::thermal::{
     FrequencyStepSummary, thermal_frequency, thermal_linear, thermal_offset,
 };
 use crate::engine::{LinearCalibration, OffsetCalibration, calibrate_linear, calibrate_offset};
-use crate::plan::{Plan, PlannedKind};
+use crate::plan::{Plan, PlannedKind, PlannedStep};
+use crate::report::figure::{Figure, render_svg};
+use crate::report::figures::{
+    TemperatureTrace, complete_temperature_profile, frequency_figures, linear_figures,
+    offset_figures, thermal_figures,
+};
 use crate::report::results::{
     CampaignInfo, Failure, FrequencyResult, LinearResult, OffsetResult, Results, ThermalResult,
 };
+use crate::syntax::Campaign;
 use crate::syntax::ThermalKind;
 
 /// Arguments of `fluxcamp run`.
@@ -61,6 +67,8 @@ struct Timings {
     analysis_s: f64,
     measurement_wall_s: f64,
     thermal_s: f64,
+    figures_s: f64,
+    render_s: f64,
     write_s: f64,
 }
 
@@ -70,8 +78,12 @@ struct Measured {
     index: usize,
     outcome: Result<Outcome, String>,
     digest: Option<String>,
+    /// The step's figures (steps with a section of their own) and its temperature trace.
+    figures: Vec<Figure>,
+    trace: Option<TemperatureTrace>,
     data_s: f64,
     analysis_s: f64,
+    figures_s: f64,
 }
 
 /// The result of one measurement step.
@@ -195,22 +207,26 @@ pub fn run_to(args: &RunArgs, err: &mut dyn Write) -> u8 {
         PathBuf::from("out").join(stem)
     });
 
-    let results = match args.jobs {
+    let computed = match args.jobs {
         Some(jobs) => match rayon::ThreadPoolBuilder::new()
             .num_threads(jobs.max(1))
             .build()
         {
-            Ok(pool) => pool.install(|| compute(&plan, source.as_ref(), bytes, &mut timings)),
+            Ok(pool) => {
+                pool.install(|| compute(campaign, &plan, source.as_ref(), bytes, &mut timings))
+            }
             Err(e) => {
                 let _ = writeln!(err, "error: cannot start {jobs} workers: {e}");
                 return 2;
             }
         },
-        None => compute(&plan, source.as_ref(), bytes, &mut timings),
+        None => compute(campaign, &plan, source.as_ref(), bytes, &mut timings),
     };
+    let Computed { results, figures } = computed;
     let phase = Instant::now();
 
-    // Outputs: results.json and one parameter file per step, each written atomically.
+    // Outputs, each written atomically: results.json, the figures, report.md, report.html and
+    // one parameter file per step.
     let json = match serde_json::to_string_pretty(&results) {
         Ok(j) => j + "\n",
         Err(e) => {
@@ -218,26 +234,55 @@ pub fn run_to(args: &RunArgs, err: &mut dyn Write) -> u8 {
             return 2;
         }
     };
-    if let Err(e) = write_atomically(&out_dir.join("results.json"), json.as_bytes()) {
-        let _ = writeln!(err, "error: cannot write {}: {e}", out_dir.display());
+    let write =
+        |path: PathBuf, bytes: &[u8], err: &mut dyn Write| match write_atomically(&path, bytes) {
+            Ok(()) => true,
+            Err(e) => {
+                let _ = writeln!(err, "error: cannot write {}: {e}", path.display());
+                false
+            }
+        };
+    if !write(out_dir.join("results.json"), json.as_bytes(), err) {
         return 2;
     }
-    let report = crate::report::markdown::render_markdown(campaign, &plan, &results);
-    if let Err(e) = write_atomically(&out_dir.join("report.md"), report.as_bytes()) {
-        let _ = writeln!(
-            err,
-            "error: cannot write {}: {e}",
-            out_dir.join("report.md").display()
-        );
+    let figures_dir = out_dir.join("figures");
+    let mut drawn: Vec<(&Figure, &str)> = Vec::new();
+    for (figure, svg) in &figures {
+        match svg {
+            Ok(svg) => {
+                if !write(
+                    figures_dir.join(format!("{}.svg", figure.name)),
+                    svg.as_bytes(),
+                    err,
+                ) {
+                    return 2;
+                }
+                drawn.push((figure, svg));
+            }
+            Err(e) => {
+                let _ = writeln!(
+                    err,
+                    "warning: figure {} could not be drawn: {e}",
+                    figure.name
+                );
+            }
+        }
+    }
+    remove_stale_figures(&figures_dir, &drawn, err);
+    let index: Vec<(&str, &str)> = drawn
+        .iter()
+        .map(|(f, _)| (f.name.as_str(), f.caption.as_str()))
+        .collect();
+    let report = crate::report::markdown::render_markdown(campaign, &plan, &results, &index);
+    if !write(out_dir.join("report.md"), report.as_bytes(), err) {
         return 2;
     }
-    let page = crate::report::html::render_html(&plan.name, &report);
-    if let Err(e) = write_atomically(&out_dir.join("report.html"), page.as_bytes()) {
-        let _ = writeln!(
-            err,
-            "error: cannot write {}: {e}",
-            out_dir.join("report.html").display()
-        );
+    let svgs: BTreeMap<String, &str> = drawn
+        .iter()
+        .map(|(f, svg)| (format!("figures/{}.svg", f.name), *svg))
+        .collect();
+    let page = crate::report::html::render_html(&plan.name, &report, &svgs);
+    if !write(out_dir.join("report.html"), page.as_bytes(), err) {
         return 2;
     }
     let mut parameter_files = 0;
@@ -281,20 +326,14 @@ pub fn run_to(args: &RunArgs, err: &mut dyn Write) -> u8 {
                 .unwrap_or_default(),
             toml::to_string(&table).unwrap_or_default()
         );
-        match write_atomically(
-            &out_dir.join("parameters").join(&file_name),
+        if !write(
+            out_dir.join("parameters").join(&file_name),
             text.as_bytes(),
+            err,
         ) {
-            Ok(()) => parameter_files += 1,
-            Err(e) => {
-                let _ = writeln!(
-                    err,
-                    "error: cannot write parameter file {}: {e}",
-                    file_name.display()
-                );
-                return 2;
-            }
+            return 2;
         }
+        parameter_files += 1;
     }
     timings.write_s = phase.elapsed().as_secs_f64();
     if args.timings {
@@ -302,14 +341,23 @@ pub fn run_to(args: &RunArgs, err: &mut dyn Write) -> u8 {
         let workers = args.jobs.unwrap_or_else(rayon::current_num_threads);
         let _ = writeln!(
             err,
-            "timings: parse and check {}, plan {}, data {} and analysis {} (summed over steps; \
-             {} wall on {workers} workers), thermal fits {}, write {}, total {}",
+            "timings: parse and check {}, plan {}, {} {} and analysis {} (summed over steps; \
+             {} wall on {workers} workers), thermal fits {}, figures: data {} and render {} \
+             ({} figures), write {}, total {}",
             ms(timings.check_s),
             ms(timings.plan_s),
+            if source.simulates() {
+                "simulate"
+            } else {
+                "read"
+            },
             ms(timings.data_s),
             ms(timings.analysis_s),
             ms(timings.measurement_wall_s),
             ms(timings.thermal_s),
+            ms(timings.figures_s),
+            ms(timings.render_s),
+            drawn.len(),
             ms(timings.write_s),
             ms(started.elapsed().as_secs_f64())
         );
@@ -332,77 +380,120 @@ pub fn run_to(args: &RunArgs, err: &mut dyn Write) -> u8 {
         + results.thermal.len();
     let _ = writeln!(
         err,
-        "computed {computed} of {} steps from {}; wrote {}, report.md, report.html and {parameter_files} parameter files",
+        "computed {computed} of {} steps from {}; wrote {}, report.md, report.html, {} figures and {parameter_files} parameter files",
         plan.steps.len(),
         results.campaign.data_source,
-        out_dir.join("results.json").display()
+        out_dir.join("results.json").display(),
+        drawn.len()
     );
     if results.failures.is_empty() { 0 } else { 3 }
+}
+
+/// Reads and analyses the file of one measurement step, and draws its figures while its
+/// samples are in memory.
+fn measure(
+    index: usize,
+    step: &PlannedStep,
+    source: &dyn DataSource,
+    row_start: &BTreeMap<&str, f64>,
+) -> Measured {
+    let file = step.file().unwrap_or_default();
+    let load_started = Instant::now();
+    let loaded = source.load_with_fingerprint(file);
+    let data_s = load_started.elapsed().as_secs_f64();
+    let (samples, digest) = match loaded {
+        Ok(l) => l,
+        Err(e) => {
+            return Measured {
+                index,
+                outcome: Err(e.to_string()),
+                digest: None,
+                figures: Vec::new(),
+                trace: None,
+                data_s,
+                analysis_s: 0.0,
+                figures_s: 0.0,
+            };
+        }
+    };
+    let analysis_started = Instant::now();
+    let outcome = match &step.kind {
+        PlannedKind::Linear {
+            position,
+            r_nom,
+            options,
+            ..
+        } => calibrate_linear(&samples, r_nom, options)
+            .map(|r| Outcome::Linear(Box::new(r), position.clone())),
+        PlannedKind::Offset {
+            pairs,
+            mappings,
+            options,
+            ..
+        } => calibrate_offset(&samples, pairs, mappings, options)
+            .map(|r| Outcome::Offset(Box::new(r))),
+        PlannedKind::Frequency { options, .. } => {
+            analyse_frequency(&samples, options).map(|r| Outcome::Frequency(Box::new(r)))
+        }
+        PlannedKind::Thermal { .. } => unreachable_thermal(),
+    }
+    .map_err(|e| e.to_string());
+    let analysis_s = analysis_started.elapsed().as_secs_f64();
+    let figures_started = Instant::now();
+    let trace = row_start
+        .get(file)
+        .map(|start_s| TemperatureTrace::new(*start_s, &samples));
+    let figures = match (&outcome, &step.kind) {
+        _ if !step.has_own_section() => Vec::new(),
+        (Ok(Outcome::Linear(fit, _)), PlannedKind::Linear { options, .. }) => {
+            linear_figures(&step.id, &samples, fit, options)
+        }
+        (Ok(Outcome::Offset(_)), _) => offset_figures(&step.id, &samples),
+        (Ok(Outcome::Frequency(fit)), _) => frequency_figures(&step.id, &samples, fit),
+        _ => Vec::new(),
+    };
+    Measured {
+        index,
+        outcome,
+        digest,
+        figures,
+        trace,
+        data_s,
+        analysis_s,
+        figures_s: figures_started.elapsed().as_secs_f64(),
+    }
+}
+
+/// What a run computed: the results, and the report's figures drawn as SVG (or why one could
+/// not be drawn).
+struct Computed {
+    results: Results,
+    figures: Vec<(Figure, Result<String, String>)>,
 }
 
 /// Computes every step of `plan`: the measurement steps in parallel (each result depends on
 /// its own file only, so the order of work does not change a bit), then the thermal fits.
 fn compute(
+    campaign: &Campaign,
     plan: &Plan,
     source: &dyn DataSource,
     campaign_bytes: &[u8],
     timings: &mut Timings,
-) -> Results {
+) -> Computed {
+    let row_start = campaign.row_start_s();
+    let row_start = &row_start;
     let wall = Instant::now();
     let measured: Vec<Measured> = plan
         .steps
         .par_iter()
         .enumerate()
         .filter(|(_, s)| s.file().is_some())
-        .map(|(i, step)| {
-            let file = step.file().unwrap_or_default();
-            let load_started = Instant::now();
-            let loaded = source.load_with_fingerprint(file);
-            let data_s = load_started.elapsed().as_secs_f64();
-            let analysis_started = Instant::now();
-            let outcome = loaded
-                .map_err(|e| e.to_string())
-                .and_then(|(samples, digest)| {
-                    let result = match &step.kind {
-                        PlannedKind::Linear {
-                            position,
-                            r_nom,
-                            options,
-                            ..
-                        } => calibrate_linear(&samples, r_nom, options)
-                            .map(|r| Outcome::Linear(Box::new(r), position.clone())),
-                        PlannedKind::Offset {
-                            pairs,
-                            mappings,
-                            options,
-                            ..
-                        } => calibrate_offset(&samples, pairs, mappings, options)
-                            .map(|r| Outcome::Offset(Box::new(r))),
-                        PlannedKind::Frequency { options, .. } => {
-                            analyse_frequency(&samples, options)
-                                .map(|r| Outcome::Frequency(Box::new(r)))
-                        }
-                        PlannedKind::Thermal { .. } => unreachable_thermal(),
-                    };
-                    result.map_err(|e| e.to_string()).map(|o| (o, digest))
-                });
-            let analysis_s = analysis_started.elapsed().as_secs_f64();
-            let (outcome, digest) = match outcome {
-                Ok((o, digest)) => (Ok(o), digest),
-                Err(e) => (Err(e), None),
-            };
-            Measured {
-                index: i,
-                outcome,
-                digest,
-                data_s,
-                analysis_s,
-            }
-        })
+        .map(|(i, step)| measure(i, step, source, row_start))
         .collect();
     timings.measurement_wall_s = wall.elapsed().as_secs_f64();
     timings.data_s = measured.iter().map(|m| m.data_s).sum();
     timings.analysis_s = measured.iter().map(|m| m.analysis_s).sum();
+    timings.figures_s = measured.iter().map(|m| m.figures_s).sum();
     let thermal_started = Instant::now();
 
     let mut results = Results {
@@ -421,10 +512,14 @@ fn compute(
         failures: vec![],
     };
     let mut by_id: BTreeMap<&str, &Result<Outcome, String>> = BTreeMap::new();
+    let mut figures: Vec<Figure> = Vec::new();
+    let mut traces: BTreeMap<String, TemperatureTrace> = BTreeMap::new();
     for Measured {
         index,
         outcome,
         digest,
+        figures: step_figures,
+        trace,
         ..
     } in &measured
     {
@@ -437,6 +532,10 @@ fn compute(
                 .insert(file.to_string(), d.clone());
         }
         by_id.insert(step.id.as_str(), outcome);
+        figures.extend(step_figures.iter().cloned());
+        if let Some(t) = trace {
+            traces.insert(step.id.clone(), t.clone());
+        }
         match outcome {
             Ok(Outcome::Linear(fit, position)) => results.linear.push(LinearResult::new(
                 &step.id,
@@ -525,7 +624,44 @@ fn compute(
         }
     }
     timings.thermal_s = thermal_started.elapsed().as_secs_f64();
-    results
+    let figures_started = Instant::now();
+    for thermal in &results.thermal {
+        figures.extend(thermal_figures(campaign, thermal, &results, &traces));
+    }
+    if !traces.is_empty() {
+        figures.push(complete_temperature_profile(campaign, &traces));
+    }
+    timings.figures_s += figures_started.elapsed().as_secs_f64();
+    let render_started = Instant::now();
+    let figures = figures
+        .into_par_iter()
+        .map(|figure| {
+            let svg = render_svg(&figure);
+            (figure, svg)
+        })
+        .collect();
+    timings.render_s = render_started.elapsed().as_secs_f64();
+    Computed { results, figures }
+}
+
+/// Removes the SVG files under `dir` that this run did not draw, so that the figures folder
+/// shows this run and nothing older.
+fn remove_stale_figures(dir: &Path, drawn: &[(&Figure, &str)], err: &mut dyn Write) {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    let current: BTreeSet<String> = drawn
+        .iter()
+        .map(|(f, _)| format!("{}.svg", f.name))
+        .collect();
+    for entry in entries.flatten() {
+        let name = entry.file_name().to_string_lossy().into_owned();
+        if name.ends_with(".svg") && !current.contains(&name) {
+            if let Err(e) = std::fs::remove_file(entry.path()) {
+                let _ = writeln!(err, "warning: cannot remove the old figure {name}: {e}");
+            }
+        }
+    }
 }
 
 /// Thermal steps read no file; the caller filters them out before this point.

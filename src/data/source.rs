@@ -35,6 +35,12 @@ pub trait DataSource: Sync {
     /// A short description for reports and logs ("data root data/mascot_2014").
     fn describe(&self) -> String;
 
+    /// Whether the samples are simulated rather than read from files (timings call the data
+    /// phase "simulate" or "read" accordingly).
+    fn simulates(&self) -> bool {
+        false
+    }
+
     /// The samples of the measurement the campaign calls `name` (`14-01-10\17-37-32.CCR`).
     fn load(&self, name: &str) -> Result<Samples, SourceError>;
 

@@ -1,29 +1,83 @@
 //! The reproduced report as one self-contained HTML page: the Markdown report rendered with
-//! pulldown-cmark (tables and all) inside a page that carries its own style sheet, so it opens
-//! anywhere without network or files beside it.
+//! pulldown-cmark (tables and all) inside a page that carries its own style sheet, with every
+//! figure the Markdown links drawn inline as SVG, so it opens anywhere without network or
+//! files beside it.
 
-use pulldown_cmark::{Options, Parser, html};
+use std::collections::BTreeMap;
+
+use pulldown_cmark::{CowStr, Event, Options, Parser, Tag, TagEnd, html};
 
 const STYLE: &str = "body{font-family:Georgia,'DejaVu Serif',serif;max-width:60rem;margin:2rem auto;padding:0 1rem;color:#1b1b1b;line-height:1.45}\
 h1,h2,h3{font-family:'Helvetica Neue',Arial,sans-serif;color:#123}h2{border-bottom:1px solid #ccd;padding-bottom:.2rem;margin-top:2.5rem}\
 table{border-collapse:collapse;margin:.8rem 0;font-variant-numeric:tabular-nums}td,th{border:1px solid #ccd;padding:.2rem .6rem}th{background:#eef}\
-pre{background:#f6f6fa;padding:.5rem .8rem;border-radius:4px;overflow-x:auto}code{font-family:'DejaVu Sans Mono',monospace;font-size:.92em}";
+pre{background:#f6f6fa;padding:.5rem .8rem;border-radius:4px;overflow-x:auto}code{font-family:'DejaVu Sans Mono',monospace;font-size:.92em}\
+figure{margin:1.5rem 0;text-align:center}figure svg{max-width:100%;height:auto;border:1px solid #eee}figcaption{font-style:italic;margin-top:.3rem}";
 
-/// The HTML page of a Markdown report titled `title`.
-pub fn render_html(title: &str, markdown: &str) -> String {
-    let mut options = Options::empty();
-    options.insert(Options::ENABLE_TABLES);
-    let mut body = String::new();
-    html::push_html(&mut body, Parser::new_ext(markdown, options));
-    let mut escaped_title = String::new();
-    for c in title.chars() {
+fn escape(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for c in text.chars() {
         match c {
-            '<' => escaped_title.push_str("&lt;"),
-            '>' => escaped_title.push_str("&gt;"),
-            '&' => escaped_title.push_str("&amp;"),
-            _ => escaped_title.push(c),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '&' => out.push_str("&amp;"),
+            '"' => out.push_str("&quot;"),
+            _ => out.push(c),
         }
     }
+    out
+}
+
+/// Replaces every image whose target is a key of `svgs` by a `<figure>` holding the SVG and
+/// its alt text as the caption; a paragraph that holds nothing but such an image is dropped
+/// around it (a figure may not sit inside a paragraph).
+fn inline_figures<'a>(events: Vec<Event<'a>>, svgs: &BTreeMap<String, &str>) -> Vec<Event<'a>> {
+    let mut out: Vec<Event<'a>> = Vec::with_capacity(events.len());
+    let mut k = 0;
+    while k < events.len() {
+        let figure_at = |i: usize| match events.get(i) {
+            Some(Event::Start(Tag::Image { dest_url, .. })) => svgs.get(dest_url.as_ref()).copied(),
+            _ => None,
+        };
+        let alone = matches!(events.get(k), Some(Event::Start(Tag::Paragraph)))
+            && figure_at(k + 1).is_some();
+        let start = if alone { k + 1 } else { k };
+        let Some(svg) = figure_at(start) else {
+            out.push(events[k].clone());
+            k += 1;
+            continue;
+        };
+        let mut caption = String::new();
+        let mut end = start + 1;
+        while end < events.len() && !matches!(events[end], Event::End(TagEnd::Image)) {
+            if let Event::Text(t) | Event::Code(t) = &events[end] {
+                caption.push_str(t);
+            }
+            end += 1;
+        }
+        out.push(Event::Html(CowStr::from(format!(
+            "<figure>\n{svg}\n<figcaption>{}</figcaption>\n</figure>\n",
+            escape(&caption)
+        ))));
+        k = end + 1;
+        if alone && matches!(events.get(k), Some(Event::End(TagEnd::Paragraph))) {
+            k += 1;
+        } else if alone {
+            // The paragraph goes on after the figure: reopen it there.
+            out.push(Event::Start(Tag::Paragraph));
+        }
+    }
+    out
+}
+
+/// The HTML page of a Markdown report titled `title`, with the figures `svgs` (by the path
+/// the Markdown links, `figures/<name>.svg`) drawn inline.
+pub fn render_html(title: &str, markdown: &str, svgs: &BTreeMap<String, &str>) -> String {
+    let mut options = Options::empty();
+    options.insert(Options::ENABLE_TABLES);
+    let events: Vec<Event> = Parser::new_ext(markdown, options).collect();
+    let mut body = String::new();
+    html::push_html(&mut body, inline_figures(events, svgs).into_iter());
+    let escaped_title = escape(title);
     format!(
         "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>{escaped_title}</title>\n<style>{STYLE}</style>\n</head>\n<body>\n{body}</body>\n</html>\n"
     )
@@ -38,6 +92,7 @@ mod tests {
         let page = render_html(
             "a < b",
             "# T\n\n| a | b |\n| --- | --- |\n| 1 | 2 |\n\n```text\n+1.0\n```\n",
+            &BTreeMap::new(),
         );
         assert!(page.contains("<title>a &lt; b</title>"));
         assert!(page.contains("<table>") && page.contains("<td>1</td>"));
@@ -46,5 +101,25 @@ mod tests {
             !page.contains("http"),
             "self-contained: no external resources"
         );
+    }
+
+    #[test]
+    fn linked_figures_are_drawn_inline_with_their_caption_and_others_stay_links() {
+        let svgs = BTreeMap::from([("figures/a.svg".to_string(), "<svg id=\"a\"></svg>")]);
+        let page = render_html(
+            "t",
+            "Text.\n\n![Figure 1: Applied & measured fields](figures/a.svg)\n\nMore ![b](figures/b.svg) text.\n",
+            &svgs,
+        );
+        assert!(page.contains("<figure>\n<svg id=\"a\"></svg>\n<figcaption>Figure 1: Applied &amp; measured fields</figcaption>\n</figure>"));
+        assert!(
+            !page.contains("<p><figure>"),
+            "no figure inside a paragraph"
+        );
+        assert!(
+            page.contains("<img src=\"figures/b.svg\""),
+            "an unknown figure stays a link"
+        );
+        assert!(page.contains("<p>Text.</p>") && page.contains("text.</p>"));
     }
 }

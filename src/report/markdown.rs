@@ -1,14 +1,16 @@
-//! The reproduced calibration report as Markdown: title block, contents, introduction and
-//! general setup, every day with its data table, every analysis in the report's order with its
-//! numbers printed as the report prints them, the thermal analyses, and the notes where the
-//! run differs from the printed report. Figures and the HTML rendering are not part of it yet.
+//! The reproduced calibration report as Markdown, in the structure of the facility's report:
+//! title block, contents, introduction and general setup, every day with its data table and
+//! the analyses of that day (numbers printed as the report prints them, uncertainties the
+//! report lacks beside them), the thermal analyses, the complete temperature profile, the
+//! mathematical description and the nomenclature. Figures are linked as `figures/<name>.svg`;
+//! [`super::html`] draws them inline.
 
 use std::fmt::Write;
 
 use super::format::{dms, fixed, scientific, signed_fixed};
 use super::results::{FrequencyResult, LinearResult, Mat3, OffsetResult, Results, ThermalResult};
 use crate::plan::Plan;
-use crate::syntax::{Campaign, EventKind};
+use crate::syntax::{Campaign, ChannelRole, EventKind};
 
 fn matrix(out: &mut String, title: &str, m: &Mat3) {
     let _ = writeln!(out, "{title}\n\n```text");
@@ -57,7 +59,7 @@ fn section_key(section: Option<&str>) -> Vec<u32> {
 }
 
 fn linear_section(out: &mut String, title: &str, parameter: Option<&str>, r: &LinearResult) {
-    let _ = writeln!(out, "### {title}\n");
+    let _ = writeln!(out, "{title}\n");
     used_file(out, &r.file, parameter);
     let _ = writeln!(out, "**Facility Parameter**\n");
     matrix(
@@ -148,7 +150,7 @@ fn linear_section(out: &mut String, title: &str, parameter: Option<&str>, r: &Li
 }
 
 fn offset_section(out: &mut String, title: &str, parameter: Option<&str>, r: &OffsetResult) {
-    let _ = writeln!(out, "### {title}\n");
+    let _ = writeln!(out, "{title}\n");
     let _ = writeln!(
         out,
         "`B_off = (B_normal + B_turned)/2`, `B_res = (B_normal − B_turned)/2`\n"
@@ -179,7 +181,7 @@ fn offset_section(out: &mut String, title: &str, parameter: Option<&str>, r: &Of
 }
 
 fn frequency_section(out: &mut String, title: &str, parameter: Option<&str>, r: &FrequencyResult) {
-    let _ = writeln!(out, "### {title}\n");
+    let _ = writeln!(out, "{title}\n");
     used_file(out, &r.file, parameter);
     let _ = writeln!(
         out,
@@ -254,42 +256,75 @@ fn polynomial_table(
     let _ = writeln!(out);
 }
 
-fn thermal_section(out: &mut String, title: &str, parameter: Option<&str>, r: &ThermalResult) {
-    let _ = writeln!(out, "### {title}\n");
+fn thermal_section(
+    out: &mut String,
+    title: &str,
+    parameter: Option<&str>,
+    r: &ThermalResult,
+    context: &Context,
+    figures: &mut FigureList,
+) {
+    let _ = writeln!(out, "{title}\n");
+    inputs_table(out, r, context);
     if let Some(p) = parameter {
         let _ = writeln!(out, "Thermal parameter file: `{p}`\n");
     }
-    let _ = writeln!(
-        out,
-        "Inputs ({}): {}\n",
-        r.inputs.len(),
-        r.inputs.join(", ")
-    );
     if !r.dropped.is_empty() {
         let _ = writeln!(out, "Left out: {}\n", r.dropped.join("; "));
     }
     let _ = writeln!(
         out,
-        "Polynomials `p(T) = Σ_k p_k T^k` of order {}, T in °C:\n",
+        "Sensor temperature channel: {} · Coil system temperature channel: {}\n",
+        context.sensor_channel, context.coil_channel
+    );
+    figures.place(out, &r.id, "temperature-profile");
+    if r.kind == "frequency" {
+        figures.place(out, &r.id, "coil-temperature");
+    }
+    let _ = writeln!(
+        out,
+        "**Calibration Parameter** — polynomials in the sensor temperature T [°C] of order {}:\n",
         r.order
     );
     if let Some(p) = &r.sigma {
+        let _ = writeln!(out, "Sensitivity `σ_i(T) = Σ_k σ_k,i T^k` [1, °C]:\n");
         polynomial_table(out, "σ", ["σ_x", "σ_y", "σ_z"], p, 5);
+        figures.place(out, &r.id, "sensitivities");
     }
     if let Some(p) = &r.misalignment_deg {
+        let _ = writeln!(
+            out,
+            "Misalignment angles `ξ_ij(T) = Σ_k ξ_k,ij T^k` [deg, °C]:\n"
+        );
         polynomial_table(out, "ξ", ["ξ_xy", "ξ_xz", "ξ_yz"], p, 4);
+        figures.place(out, &r.id, "misalignment");
     }
     if let Some(p) = &r.b_or_ent {
+        let _ = writeln!(
+            out,
+            "Offset and residual field `B^or(T) = B^off + B^res = Σ_k B^or_k T^k` [enT, °C]:\n"
+        );
         polynomial_table(out, "B^or", ["B^or_x", "B^or_y", "B^or_z"], p, 3);
+        figures.place(out, &r.id, "b-or");
     }
     if let Some(rho) = &r.initial_rho {
         matrix(out, "Calculated initial sensor rotation `R` =", rho);
     }
     if let Some(p) = &r.b_off_ent {
+        let _ = writeln!(
+            out,
+            "Sensor offset `B_off,i(T) = Σ_k B_off,k,i T^k` [enT, °C]:\n"
+        );
         polynomial_table(out, "B_off", ["B_off,x", "B_off,y", "B_off,z"], p, 5);
+        figures.place(out, &r.id, "b-off");
     }
     if let Some(p) = &r.f3db_hz {
+        let _ = writeln!(
+            out,
+            "−3 dB corner frequency `f_3dB,i(T) = Σ_k f_3dB,k,i T^k` [Hz, °C]:\n"
+        );
         polynomial_table(out, "f_3dB", ["f_3dB,x", "f_3dB,y", "f_3dB,z"], p, 5);
+        figures.place(out, &r.id, "f3db");
     }
     if let Some(rate) = r.sample_rate_mean_hz {
         let _ = writeln!(
@@ -317,58 +352,256 @@ fn thermal_section(out: &mut String, title: &str, parameter: Option<&str>, r: &T
             rows.join(" · ")
         );
     }
+    figures.place_rest(out, &r.id);
 }
 
-/// Renders the reproduced report.
-pub fn render_markdown(campaign: &Campaign, plan: &Plan, results: &Results) -> String {
-    let mut out = String::new();
-    let header = campaign.header.as_ref();
-    let _ = writeln!(out, "# {}\n", plan.name);
-    if let Some(d) = header.and_then(|h| h.document.as_ref()) {
+/// What the sections need to know besides their own result: the other steps' results (for
+/// the tables of a thermal fit's inputs), the plan, and the campaign's channel names.
+struct Context<'a> {
+    plan: &'a Plan,
+    results: &'a Results,
+    sensor_channel: String,
+    coil_channel: String,
+}
+
+/// The figures of the report, placed where the sections name them and numbered in the order
+/// they appear.
+struct FigureList<'a> {
+    /// (name, caption) of every figure drawn.
+    drawn: &'a [(&'a str, &'a str)],
+    placed: std::collections::BTreeSet<&'a str>,
+}
+
+impl<'a> FigureList<'a> {
+    fn new(drawn: &'a [(&'a str, &'a str)]) -> Self {
+        FigureList {
+            drawn,
+            placed: Default::default(),
+        }
+    }
+
+    fn emit(&mut self, out: &mut String, name: &'a str, caption: &str) {
+        self.placed.insert(name);
         let _ = writeln!(
             out,
-            "**{}** · Issue {} · Revision {}{}\n",
-            d.id.value,
-            d.issue
-                .as_ref()
-                .map_or("–".to_string(), |v| v.value.to_string()),
-            d.revision
-                .as_ref()
-                .map_or("–".to_string(), |v| v.value.to_string()),
-            d.date
-                .as_ref()
-                .map(|v| format!(" · {}", v.value))
-                .unwrap_or_default()
+            "![Figure {}: {caption}](figures/{name}.svg)\n",
+            self.placed.len()
         );
     }
-    if let Some(h) = header {
-        for a in &h.authors {
-            let _ = writeln!(out, "{}  ", a.value);
-        }
-        for i in &h.institute {
-            let _ = writeln!(out, "{}  ", i.value);
-        }
-    }
-    let _ = writeln!(
-        out,
-        "\n_Reproduced by fluxcamp from {} (campaign sha256 `{}`)._\n",
-        results.campaign.data_source, results.campaign.source_sha256
-    );
 
-    // Contents.
-    let _ = writeln!(out, "## Contents\n\n1. Introduction");
-    for (k, day) in campaign.days.iter().enumerate() {
-        let _ = writeln!(out, "{}. Measurements on {}", k + 2, day.date.value);
+    /// Places the figure `<owner>-<what>`, if it was drawn and not yet placed.
+    fn place(&mut self, out: &mut String, owner: &str, what: &str) {
+        let wanted = format!("{owner}-{what}");
+        if let Some(&(name, caption)) = self
+            .drawn
+            .iter()
+            .find(|(n, _)| *n == wanted && !self.placed.contains(n))
+        {
+            self.emit(out, name, caption);
+        }
     }
+
+    /// Places every figure of `owner` not placed yet, in the order they were drawn.
+    fn place_rest(&mut self, out: &mut String, owner: &str) {
+        let prefix = format!("{owner}-");
+        for &(name, caption) in self.drawn {
+            if name.starts_with(&prefix) && !self.placed.contains(name) {
+                self.emit(out, name, caption);
+            }
+        }
+    }
+}
+
+/// The table of a thermal fit's inputs, as the report's "Used Temperature Measurements",
+/// with each input's temperature and the values the fit used.
+fn inputs_table(out: &mut String, r: &ThermalResult, context: &Context) {
+    let _ = writeln!(out, "Used temperature measurements:\n");
+    let (columns, unit): ([&str; 3], &str) = match r.kind.as_str() {
+        "linear" => (["σ_x", "σ_y", "σ_z"], "1"),
+        "offset" => (["B_off,x", "B_off,y", "B_off,z"], "enT"),
+        _ => (["f_3dB,x", "f_3dB,y", "f_3dB,z"], "Hz"),
+    };
     let _ = writeln!(
         out,
-        "{}. Analyses\n{}. Thermal analyses\n",
-        campaign.days.len() + 2,
-        campaign.days.len() + 3
+        "| Calibration parameter file | Step | T [°C] | {} [{unit}] | {} [{unit}] | {} [{unit}] |\n| --- | --- | ---: | ---: | ---: | ---: |",
+        columns[0], columns[1], columns[2]
     );
+    for id in &r.inputs {
+        let parameter = context
+            .plan
+            .steps
+            .iter()
+            .find(|s| &s.id == id)
+            .and_then(|s| s.parameter_file.as_deref())
+            .unwrap_or("–");
+        let found: Option<(f64, [f64; 3], usize)> = match r.kind.as_str() {
+            "linear" => context
+                .results
+                .linear
+                .iter()
+                .find(|x| &x.id == id)
+                .map(|x| (x.mean_sensor_temperature_c, x.sigma, 6)),
+            "offset" => context
+                .results
+                .offset
+                .iter()
+                .find(|x| &x.id == id)
+                .map(|x| (x.mean_sensor_temperature_c, x.offset_ent, 2)),
+            _ => context
+                .results
+                .frequency
+                .iter()
+                .find(|x| &x.id == id)
+                .map(|x| (x.mean_sensor_temperature_c, x.f3db_hz, 3)),
+        };
+        if let Some((t, v, decimals)) = found {
+            let _ = writeln!(
+                out,
+                "| `{parameter}` | `{id}` | {} | {} | {} | {} |",
+                fixed(t, 1),
+                fixed(v[0], decimals),
+                fixed(v[1], decimals),
+                fixed(v[2], decimals)
+            );
+        }
+    }
+    let _ = writeln!(out);
+}
+
+/// A section number and its title from a step's section (`"2.2.1 Calibration on …"`).
+fn split_section(section: &str) -> (&str, &str) {
+    let section = section.trim();
+    section
+        .split_once(char::is_whitespace)
+        .map_or((section, ""), |(n, t)| (n, t.trim()))
+}
+
+/// A Markdown heading for a section number: `2` → `##`, `2.2` → `###`, deeper → `####`.
+fn heading(number: &str, title: &str) -> String {
+    let depth = number.split('.').filter(|p| !p.is_empty()).count().max(1);
+    format!("{} {number} {title}", "#".repeat((depth + 1).min(4)))
+}
+
+/// Section 9 of the report in brief, with the estimators spelled out in docs/mathematics.md.
+const MATHEMATICS: &str = "The coil system applies the field `B^FLD` in coil coordinates. \
+The sensor, mounted in a position with nominal rotation `R_nom` (from the position's axis \
+mapping), sees `B^c = R_nom B^FLD`, and its raw output `B^r` [enT] follows the linear model\n\n\
+```text\nB^c = Φ (B^r − B^or(t)),    Φ = R_nom ρ ω σ,    B^or = B^off + B^res\n```\n\n\
+with `σ` the diagonal sensitivity, `ω = (Qᵀ)⁻¹` the orthogonalisation built from the angles \
+`ξ_xy, ξ_xz, ξ_yz` between the sensor's axes, and `ρ` the remaining rotation (angles \
+`λ, μ, ν` about x, y, z). One least-squares fit over the settled samples of every field \
+block gives `Φ` and a polynomial `B^or(t)` in time; `Φ` is decomposed as \
+`Ψ = (Φᵀ)⁻¹`, `σ_i = 1/|Ψ_i|`, `Φ̂ = Φ σ⁻¹`, `Φ̃ = ω σ`, `ρ = R_nom⁻¹ Φ̂ ω⁻¹`.\n\n\
+Offsets follow from positions turned by 180° about an axis: \
+`B^off = (B^r_0° + B^r_180°)/2` and `B^res = (B^r_0° − B^r_180°)/2` for the two axes the turn \
+reverses. The frequency response is the amplitude of a sinusoid fitted to each applied \
+frequency, with the instrument's true sampling frequency `f_s` fitted with it; `f_3dB` is \
+where the response falls to `1/√2` of its low-frequency value. Every thermal model is a \
+polynomial in the sensor temperature, `p(T) = Σ_k p_k T^k`, fitted to the steps' results.\n\n\
+Beyond the printed report, fluxcamp states the uncertainty of `Φ` from the fit residuals and \
+of every polynomial coefficient from the steps' scatter. The estimators, and where fluxcamp \
+departs from the printed formulas (the report's `Q₁₃`, its \"standard deviation\" of an \
+offset, its corner frequencies), are given in `docs/mathematics.md` and \
+`docs/frequency-response.md`.\n";
+
+/// Section 10 of the report, for the symbols this report uses.
+const NOMENCLATURE: &[(&str, &str)] = &[
+    (
+        "`B^FLD`",
+        "Field applied by the coil system, coil coordinates [nT]",
+    ),
+    (
+        "`B^c`",
+        "Calibration field in nominal sensor coordinates, `R_nom B^FLD` [nT]",
+    ),
+    ("`B^r`", "Magnetic field raw data [enT]"),
+    ("`B^off`", "Offset of the magnetometer [enT]"),
+    ("`B^res`", "Residual field of the coil system [enT]"),
+    (
+        "`B^or`",
+        "`B^off + B^res`, offset plus residual field at the centre of the coil system [enT]",
+    ),
+    (
+        "`B^r_0°`, `B^r_180°`",
+        "Raw data measured in the normal and the turned position [enT]",
+    ),
+    (
+        "enT",
+        "Engineering nanotesla: ADC counts × the nominal 1.0 nT/count",
+    ),
+    ("`Φ`", "`R_nom ρ ω σ`, calibration transfer matrix"),
+    ("`Φ̃`", "`ω σ`, transfer matrix without rotation"),
+    ("`Φ̂`", "`Φ σ⁻¹`, reduced transfer matrix"),
+    ("`Ψ`", "`(Φᵀ)⁻¹`, auxiliary transfer matrix"),
+    ("`Q`", "Base vector orthogonalisation matrix"),
+    ("`ω`", "`(Qᵀ)⁻¹`, field components orthogonalisation matrix"),
+    (
+        "`R_nom`",
+        "Nominal rotation matrix of sensor vs. coil system, from the position's axis mapping",
+    ),
+    ("`ρ`", "Actual rotation matrix"),
+    ("`σ`", "Sensitivity matrix (diagonal)"),
+    ("`ξ_ij`", "Angle between sensor axes i and j"),
+    (
+        "`λ, μ, ν`",
+        "Rotation angles about x, y, z with respect to the coil system",
+    ),
+    (
+        "`σ_k,i`, `ξ_k,ij`, `B_k`",
+        "Coefficient of order k of a polynomial in temperature",
+    ),
+    ("`f_s`", "The instrument's true sampling frequency [Hz]"),
+    (
+        "`f_3dB`",
+        "Frequency where the response falls to 1/√2 of its low-frequency value [Hz]",
+    ),
+    (
+        "T59, T29",
+        "Sensor and coil system temperature channels [°C]",
+    ),
+    ("CCR", "One recorded measurement (the facility's data file)"),
+    (".MAG", "The field program that produced a measurement"),
+    ("CoC, DUT", "Centre of the coil system; device under test"),
+];
+
+/// Renders the reproduced report with the seed's structure: title block, contents,
+/// introduction, one chapter per day (its events, its data table and the analyses the report
+/// gives that day), the combined thermal analyses with the complete temperature profile, the
+/// mathematical description and the nomenclature. `figures` lists (name, caption) of every
+/// figure drawn; each is linked as `figures/<name>.svg` where its section shows it.
+pub fn render_markdown(
+    campaign: &Campaign,
+    plan: &Plan,
+    results: &Results,
+    figures: &[(&str, &str)],
+) -> String {
+    let channel = |role: ChannelRole, default: &str| {
+        campaign
+            .instrument
+            .as_ref()
+            .and_then(|i| i.channels.iter().find(|c| c.role.value == role))
+            .map_or(default.to_string(), |c| c.name.value.clone())
+    };
+    let context = Context {
+        plan,
+        results,
+        sensor_channel: channel(ChannelRole::Sensor, "T59"),
+        coil_channel: channel(ChannelRole::Coil, "T29"),
+    };
+    let mut figures = FigureList::new(figures);
+    let mut body = String::new();
+    let mut contents: Vec<(usize, String)> = Vec::new();
+    let chapter =
+        |out: &mut String, contents: &mut Vec<(usize, String)>, number: &str, title: &str| {
+            let depth = number.split('.').count();
+            contents.push((depth, format!("{number} {title}")));
+            let _ = writeln!(out, "{}\n", heading(number, title));
+        };
+    let out = &mut body;
+    let header = campaign.header.as_ref();
 
     // Introduction and general setup.
-    let _ = writeln!(out, "## 1 Introduction\n");
+    chapter(out, &mut contents, "1", "Introduction");
     if let Some(h) = header {
         if let Some(f) = &h.facility {
             let _ = writeln!(
@@ -400,11 +633,13 @@ pub fn render_markdown(campaign: &Campaign, plan: &Plan, results: &Results) -> S
             }
             let _ = writeln!(out);
         }
-        let _ = writeln!(out, "General setup:\n");
-        for n in &h.notes {
-            let _ = writeln!(out, "- {}", n.value);
+        if !h.notes.is_empty() {
+            let _ = writeln!(out, "General setup:\n");
+            for n in &h.notes {
+                let _ = writeln!(out, "- {}", n.value);
+            }
+            let _ = writeln!(out);
         }
-        let _ = writeln!(out);
     }
     let _ = writeln!(
         out,
@@ -436,9 +671,45 @@ pub fn render_markdown(campaign: &Campaign, plan: &Plan, results: &Results) -> S
     }
     let _ = writeln!(out);
 
+    // The analyses the report gives a section of its own, by chapter.
+    let mut own: Vec<_> = plan
+        .steps
+        .iter()
+        .filter(|s| s.file().is_some() && s.has_own_section())
+        .collect();
+    own.sort_by_key(|s| section_key(s.section.as_deref()));
+    let measurement_section = |out: &mut String,
+                               contents: &mut Vec<(usize, String)>,
+                               figures: &mut FigureList,
+                               step: &crate::plan::PlannedStep| {
+        let (number, title) = split_section(step.section.as_deref().unwrap_or_default());
+        contents.push((number.split('.').count(), format!("{number} {title}")));
+        let title = format!("{} (`{}`)", heading(number, title), step.id);
+        let parameter = step.parameter_file.as_deref();
+        if let Some(r) = results.linear.iter().find(|r| r.id == step.id) {
+            linear_section(out, &title, parameter, r);
+        } else if let Some(r) = results.offset.iter().find(|r| r.id == step.id) {
+            offset_section(out, &title, parameter, r);
+        } else if let Some(r) = results.frequency.iter().find(|r| r.id == step.id) {
+            frequency_section(out, &title, parameter, r);
+        } else {
+            let _ = writeln!(
+                out,
+                "{title}\n\nNot computed: see \"Steps that could not be computed\".\n"
+            );
+        }
+        figures.place_rest(out, &step.id);
+    };
+
     // Days.
     for (k, day) in campaign.days.iter().enumerate() {
-        let _ = writeln!(out, "## {} Measurements on {}\n", k + 2, day.date.value);
+        let number = (k + 2).to_string();
+        chapter(
+            out,
+            &mut contents,
+            &number,
+            &format!("Measurements on {}", day.date.value),
+        );
         for e in &day.events {
             let at = e
                 .time
@@ -463,9 +734,11 @@ pub fn render_markdown(campaign: &Campaign, plan: &Plan, results: &Results) -> S
                 let _ = writeln!(out, "- {at}{line}");
             }
         }
+        let _ = writeln!(out);
+        chapter(out, &mut contents, &format!("{number}.1"), "Data");
         let _ = writeln!(
             out,
-            "\n| CCD File | Configuration File | Remark |\n| --- | --- | --- |"
+            "| CCD File | Configuration File | Remark |\n| --- | --- | --- |"
         );
         for row in &day.rows {
             let remark = row
@@ -490,37 +763,84 @@ pub fn render_markdown(campaign: &Campaign, plan: &Plan, results: &Results) -> S
             );
         }
         let _ = writeln!(out);
+        for step in own
+            .iter()
+            .filter(|s| section_key(s.section.as_deref()).first() == Some(&((k + 2) as u32)))
+        {
+            measurement_section(out, &mut contents, &mut figures, step);
+        }
     }
 
-    // Analyses in the report's order.
-    let _ = writeln!(out, "## {} Analyses\n", campaign.days.len() + 2);
-    let mut steps: Vec<_> = plan.steps.iter().filter(|s| s.file().is_some()).collect();
-    steps.sort_by_key(|s| section_key(s.section.as_deref()));
-    for step in steps {
-        let title = step.section.clone().unwrap_or_else(|| step.id.clone());
-        let title = format!("{title} (`{}`)", step.id);
-        let parameter = step.parameter_file.as_deref();
-        if let Some(r) = results.linear.iter().find(|r| r.id == step.id) {
-            linear_section(&mut out, &title, parameter, r);
-        } else if let Some(r) = results.offset.iter().find(|r| r.id == step.id) {
-            offset_section(&mut out, &title, parameter, r);
-        } else if let Some(r) = results.frequency.iter().find(|r| r.id == step.id) {
-            frequency_section(&mut out, &title, parameter, r);
+    // Combined measurements: the thermal analyses and the complete temperature profile.
+    let combined = campaign.days.len() + 2;
+    let day_chapters = 2..combined as u32;
+    let elsewhere: Vec<_> = own
+        .iter()
+        .filter(|s| {
+            !section_key(s.section.as_deref())
+                .first()
+                .is_some_and(|c| day_chapters.contains(c))
+        })
+        .collect();
+    let period = match (campaign.days.first(), campaign.days.last()) {
+        (Some(a), Some(b)) if a.date.value != b.date.value => {
+            format!(" from {} – {}", a.date.value, b.date.value)
+        }
+        (Some(a), _) => format!(" of {}", a.date.value),
+        _ => String::new(),
+    };
+    chapter(
+        out,
+        &mut contents,
+        &combined.to_string(),
+        &format!("Combined Measurements{period}"),
+    );
+    for step in elsewhere {
+        measurement_section(out, &mut contents, &mut figures, step);
+    }
+    let thermal: Vec<_> = plan.steps.iter().filter(|s| s.file().is_none()).collect();
+    if !thermal.is_empty() {
+        chapter(
+            out,
+            &mut contents,
+            &format!("{combined}.1"),
+            "Thermal-Analysis",
+        );
+    }
+    for step in thermal {
+        let (number, title) = split_section(step.section.as_deref().unwrap_or(&step.id));
+        contents.push((number.split('.').count(), format!("{number} {title}")));
+        let title = format!("{} (`{}`)", heading(number, title), step.id);
+        match results.thermal.iter().find(|r| r.id == step.id) {
+            Some(r) => thermal_section(
+                out,
+                &title,
+                step.parameter_file.as_deref(),
+                r,
+                &context,
+                &mut figures,
+            ),
+            None => {
+                let _ = writeln!(
+                    out,
+                    "{title}\n\nNot computed: see \"Steps that could not be computed\".\n"
+                );
+            }
         }
     }
-    let _ = writeln!(out, "## {} Thermal analyses\n", campaign.days.len() + 3);
-    for step in plan.steps.iter().filter(|s| s.file().is_none()) {
-        if let Some(r) = results.thermal.iter().find(|r| r.id == step.id) {
-            let title = format!(
-                "{} (`{}`)",
-                step.section.clone().unwrap_or_else(|| step.id.clone()),
-                step.id
-            );
-            thermal_section(&mut out, &title, step.parameter_file.as_deref(), r);
-        }
-    }
+    chapter(
+        out,
+        &mut contents,
+        &format!("{combined}.2"),
+        "Complete Temperature Profile",
+    );
+    let _ = writeln!(
+        out,
+        "The complete thermal cycle of the sensor with all cooling and heating phases: the nominal set-points in green, the sensor temperature measured in every file this run read in red, and the thermistor readings the campaign logs as circles. Between the files the recorder's temperature is not part of the data.\n"
+    );
+    figures.place(out, "complete", "temperature-profile");
     if !results.failures.is_empty() {
-        let _ = writeln!(out, "## Steps that could not be computed\n");
+        let _ = writeln!(out, "**Steps that could not be computed**\n");
         for f in &results.failures {
             let _ = writeln!(
                 out,
@@ -535,9 +855,70 @@ pub fn render_markdown(campaign: &Campaign, plan: &Plan, results: &Results) -> S
         }
         let _ = writeln!(out);
     }
-    let _ = writeln!(
+    chapter(
         out,
-        "## Mathematical description and nomenclature\n\nThe calibration follows section 9 of the report: `B^c = R_nom B^FLD = Φ (B^r − B^or)`, `Φ = R_nom ρ ω σ`; see docs/mathematics.md for every estimator and where fluxcamp departs from the printed formulas. enT: engineering nT (ADC counts × 1.0 nT/count); `B^or = B^off + B^res`: sensor offset plus coil residual field."
+        &mut contents,
+        &(combined + 1).to_string(),
+        "Mathematical Description of the Calibration",
     );
-    out
+    let _ = writeln!(out, "{MATHEMATICS}");
+    chapter(
+        out,
+        &mut contents,
+        &(combined + 2).to_string(),
+        "Nomenclature",
+    );
+    let _ = writeln!(out, "| Item | Meaning |\n| --- | --- |");
+    for (item, meaning) in NOMENCLATURE {
+        let _ = writeln!(out, "| {item} | {meaning} |");
+    }
+    let _ = writeln!(out);
+
+    // Title block, contents, then the body.
+    let mut doc = String::new();
+    let _ = writeln!(doc, "# {}\n", plan.name);
+    if let Some(d) = header.and_then(|h| h.document.as_ref()) {
+        let _ = writeln!(
+            doc,
+            "**{}** · Issue {} · Revision {}{}\n",
+            d.id.value,
+            d.issue
+                .as_ref()
+                .map_or("–".to_string(), |v| v.value.to_string()),
+            d.revision
+                .as_ref()
+                .map_or("–".to_string(), |v| v.value.to_string()),
+            d.date
+                .as_ref()
+                .map(|v| format!(" · {}", v.value))
+                .unwrap_or_default()
+        );
+    }
+    if let Some(h) = header {
+        for a in &h.authors {
+            let _ = writeln!(doc, "{}  ", a.value);
+        }
+        for i in &h.institute {
+            let _ = writeln!(doc, "{}  ", i.value);
+        }
+    }
+    let _ = writeln!(
+        doc,
+        "\n_Reproduced by fluxcamp from {} (campaign sha256 `{}`)._\n",
+        results.campaign.data_source, results.campaign.source_sha256
+    );
+    if !results.failures.is_empty() {
+        let _ = writeln!(
+            doc,
+            "**{} step(s) could not be computed**; they are listed at the end of section {combined}.2, and every result that needs them says so.\n",
+            results.failures.len()
+        );
+    }
+    let _ = writeln!(doc, "## Contents\n");
+    for (depth, line) in &contents {
+        let _ = writeln!(doc, "{}- {line}", "  ".repeat(depth.saturating_sub(1)));
+    }
+    let _ = writeln!(doc);
+    doc.push_str(&body);
+    doc
 }

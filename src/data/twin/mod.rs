@@ -684,6 +684,10 @@ impl crate::data::DataSource for TwinSource {
         format!("digital twin \"{}\", seed {}", self.truth.name, self.seed)
     }
 
+    fn simulates(&self) -> bool {
+        true
+    }
+
     fn load(&self, name: &str) -> Result<Samples, crate::data::SourceError> {
         let setup = self.setups.get(name).ok_or_else(|| {
             crate::data::SourceError::Unavailable(format!(
