@@ -18,6 +18,23 @@ use std::process::ExitCode;
 use crate::check::{Severity, check, render};
 use crate::syntax::Campaign;
 
+/// A progress bar over `len` items on stderr when it is a terminal, hidden otherwise (so logs
+/// and scripts see only the messages).
+pub fn progress_bar(len: usize) -> indicatif::ProgressBar {
+    use std::io::IsTerminal;
+    if !std::io::stderr().is_terminal() {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::with_draw_target(
+        Some(len as u64),
+        indicatif::ProgressDrawTarget::stderr(),
+    );
+    if let Ok(style) = indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} {msg}") {
+        bar.set_style(style);
+    }
+    bar
+}
+
 /// The plan of a checked campaign; what cannot be resolved is reported to `err` and is exit
 /// status 1.
 pub fn plan_or_report(campaign: &Campaign, err: &mut dyn Write) -> Result<crate::plan::Plan, u8> {
@@ -133,10 +150,10 @@ pub fn main() -> ExitCode {
             &mut std::io::stdout().lock(),
             &mut std::io::stderr().lock(),
         )),
-        Command::Run(args) => ExitCode::from(run::run_to(args, &mut std::io::stderr().lock())),
-        Command::Simulate(args) => {
-            ExitCode::from(simulate::run_to(args, &mut std::io::stderr().lock()))
-        }
+        // Not locked: the progress bar draws on stderr from the workers while messages are
+        // written, and a lock held here for the whole command would block it forever.
+        Command::Run(args) => ExitCode::from(run::run_to(args, &mut std::io::stderr())),
+        Command::Simulate(args) => ExitCode::from(simulate::run_to(args, &mut std::io::stderr())),
         Command::Analyse { analysis } => {
             let stdout = std::io::stdout();
             let stderr = std::io::stderr();

@@ -483,13 +483,19 @@ fn compute(
     let row_start = campaign.row_start_s();
     let row_start = &row_start;
     let wall = Instant::now();
+    let progress = super::progress_bar(plan.steps.iter().filter(|s| s.file().is_some()).count());
     let measured: Vec<Measured> = plan
         .steps
         .par_iter()
         .enumerate()
         .filter(|(_, s)| s.file().is_some())
-        .map(|(i, step)| measure(i, step, source, row_start))
+        .map(|(i, step)| {
+            let measured = measure(i, step, source, row_start);
+            progress.inc(1);
+            measured
+        })
         .collect();
+    progress.finish_and_clear();
     timings.measurement_wall_s = wall.elapsed().as_secs_f64();
     timings.data_s = measured.iter().map(|m| m.data_s).sum();
     timings.analysis_s = measured.iter().map(|m| m.analysis_s).sum();

@@ -6,10 +6,9 @@
 //! (unreadable campaign or twin, output not writable), 3 some files could not be simulated
 //! (the others are written).
 
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 use std::collections::BTreeSet;
-use std::io::{IsTerminal, Write};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use crate::data::twin::campaign::campaign_setups;
@@ -98,18 +97,7 @@ pub fn run_to(args: &SimulateArgs, err: &mut dyn Write) -> u8 {
     }
 
     let root = DataRoot::new(&args.out);
-    let progress = if std::io::stderr().is_terminal() {
-        let bar = ProgressBar::with_draw_target(
-            Some(planned.setups.len() as u64),
-            ProgressDrawTarget::stderr(),
-        );
-        if let Ok(style) = ProgressStyle::with_template("{bar:40} {pos}/{len} {msg}") {
-            bar.set_style(style);
-        }
-        bar
-    } else {
-        ProgressBar::hidden()
-    };
+    let progress = super::progress_bar(planned.setups.len());
     // One file in memory per worker; each file's random stream depends on the seed and its
     // name only, so the bytes do not depend on the number of threads.
     let results: Vec<Result<PathBuf, String>> = planned
