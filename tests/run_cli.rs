@@ -279,6 +279,15 @@ fn a_corrupt_file_fails_its_step_and_no_other() {
             .contains("is not a number")
     );
     assert_eq!(value["linear"].as_array().unwrap().len(), 18);
+    // The report says so at its top and names the file; the rest of it is there.
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(report.contains("**1 step(s) could not be computed**"));
+    assert!(report.contains("(`14-01-13\\08-12-34.CCR`): "));
+    assert!(report.contains("## 10 Nomenclature"));
+    assert!(
+        out.join("figures/complete-temperature-profile.svg")
+            .exists()
+    );
     // The thermal fit of the linear axes uses the 18 that succeeded and says which it dropped.
     let thermal = value["thermal"]
         .as_array()

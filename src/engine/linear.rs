@@ -117,10 +117,10 @@ impl LinearCalibration {
         Matrix3::from_fn(|r, c| self.phi_row_covariance[r][(c, c)].max(0.0).sqrt())
     }
 
-    /// The model's residuals `R_nom B^c − Φ (B^r − B^or(t))` [nT] at every sample the fit
-    /// used (settled samples of the field blocks), as (sample index, residual): what the
-    /// report plots as model quality over time and against each field axis. `samples` and
-    /// `options` must be those the calibration was fitted with.
+    /// The model's residuals `B^c − Φ (B^r − B^or(t))` [nT], `B^c = R_nom B^FLD`, at every
+    /// sample the fit used (settled samples of the field blocks), as (sample index, residual):
+    /// what the report plots as model quality over time and against each field axis.
+    /// `samples` and `options` must be those the calibration was fitted with.
     pub fn residuals_nt(
         &self,
         samples: &Samples,

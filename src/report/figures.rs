@@ -114,7 +114,7 @@ pub fn linear_figures(
             format!("{step}-applied-fields"),
             "Applied Fields",
             time_axis(),
-            Axis::linear("coil field B^c [nT]"),
+            Axis::linear("applied field B^FLD, coil axes [nT]"),
             components_over_time(samples, "FLD ", |i| samples.field_nt[i].into()),
         ),
         one_panel(
@@ -128,7 +128,7 @@ pub fn linear_figures(
             format!("{step}-model-quality"),
             "Model Quality - Differences of applied field and modelled measurement data",
             time_axis(),
-            Axis::linear("R_nom B^c − Φ (B^r − B^or) [nT]"),
+            Axis::linear("B^c − Φ (B^r − B^or) [nT]"),
             residual_series,
         ),
     ];
