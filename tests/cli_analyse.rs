@@ -72,7 +72,7 @@ fn linear_text_prints_the_report_block() {
     for expected in [
         "Transfermatrix Phi = R_nom rho omega sigma =",
         "+0.998496  +0.000000  +0.000000",
-        "Fields applied for 24.0 s",
+        "Fields applied for 22.0 s (dwell 24.0 s less the settle time)",
         "A polynomial offset trend of order 2",
         "xi_xy = +89°41'1\"",
     ] {

@@ -73,7 +73,12 @@ fn check_linear_round_trip(mapping: AxisMapping, seed: u64) {
     // 73 blocks of 24 s, each with 2 s dropped.
     assert_eq!(fit.blocks_used, 73);
     assert_eq!(fit.samples_used, 73 * 220);
-    assert_eq!(fit.field_duration_s, Some(24.0));
+    assert_eq!(fit.field_dwell_s, Some(24.0));
+    assert_eq!(
+        fit.field_duration_s,
+        Some(22.0),
+        "the dwell less the 2 s settled"
+    );
     assert!((fit.raw_std_ent.mean.amax() - NOISE_ENT).abs() < 0.005);
     // The reported uncertainty of Φ matches the noise estimate of the module docs.
     let phi_std = fit.phi_std();

@@ -109,6 +109,7 @@ fn linear_step(
         phi_row_covariance: [row; 3],
         mean_sensor_temperature_c: temperature_c,
         field_duration_s: Some(24.0),
+        field_dwell_s: Some(25.0),
         samples_used: 15_800,
         blocks_used: 73,
         condition_number: 10.0,

@@ -211,6 +211,13 @@ fn the_linear_runs_the_report_prints_in_full_are_reproduced() {
             .find(|l| l["file"] == file)
             .unwrap();
         let f = |v: &serde_json::Value| v.as_f64().unwrap();
+        // Printed to 0.1 s, the sample period.
+        let duration = printed["field_duration_s"].as_float().unwrap();
+        assert!(
+            (f(&entry["field_duration_s"]) - duration).abs() < 0.05,
+            "{file} field duration {} s, printed {duration} s",
+            entry["field_duration_s"]
+        );
         for axis in 0..3 {
             let sigma = printed["sigma"][axis].as_float().unwrap();
             assert!(

@@ -95,8 +95,13 @@ pub struct LinearCalibration {
     pub phi_row_covariance: [Matrix3<f64>; 3],
     /// Mean sensor temperature over the file [°C].
     pub mean_sensor_temperature_c: f64,
-    /// Median duration of the blocks with a non-zero field [s]; `None` without any.
+    /// How long each field is applied to the fit [s]: the dwell less the settle time, which
+    /// is what the report prints as "Fields applied for 24.0 s" (a 25 s dwell with 1 s
+    /// settled); `None` without a block of non-zero field.
     pub field_duration_s: Option<f64>,
+    /// Median duration of the blocks with a non-zero field [s]: the program's dwell as
+    /// recorded; `None` without any.
+    pub field_dwell_s: Option<f64>,
     /// Samples that entered the fit.
     pub samples_used: usize,
     /// Blocks of constant field that entered the fit.
@@ -292,6 +297,7 @@ pub fn calibrate_linear(
         trend_d.iter().map(|d| -(phi_inv * d)).collect();
 
     let decomposition = decompose(&phi, r_nom)?;
+    let dwell_s = field_dwell_s(samples, &blocks, options.step_tolerance_nt);
 
     // Residuals B^c − Φ (B^r − B^or(t)) over the used samples. Their mean is zero (the
     // design holds the constant column), so their standard deviation follows from the
@@ -348,7 +354,8 @@ pub fn calibrate_linear(
         model_error_nt,
         phi_row_covariance,
         mean_sensor_temperature_c: mean(&samples.t_sensor_c),
-        field_duration_s: field_duration_s(samples, &blocks, options.step_tolerance_nt),
+        field_duration_s: dwell_s.map(|d| (d - options.settle_s).max(0.0)),
+        field_dwell_s: dwell_s,
         samples_used: n_used,
         blocks_used: used.len(),
         condition_number,
@@ -538,7 +545,7 @@ fn block_duration_s(samples: &Samples, block: &Range<usize>) -> f64 {
 }
 
 /// Median duration of the blocks with a non-zero field.
-fn field_duration_s(samples: &Samples, blocks: &[Range<usize>], tolerance_nt: f64) -> Option<f64> {
+fn field_dwell_s(samples: &Samples, blocks: &[Range<usize>], tolerance_nt: f64) -> Option<f64> {
     let mut durations: Vec<f64> = blocks
         .iter()
         .filter(|b| samples.field_nt[b.start].amax() > tolerance_nt)

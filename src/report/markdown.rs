@@ -79,8 +79,9 @@ fn linear_section(out: &mut String, title: &str, parameter: Option<&str>, r: &Li
     );
     let _ = writeln!(
         out,
-        "Fields applied for {} s · Mean sensor temperature: {}°C\n",
+        "Fields applied for {} s (dwell {} s less the settle time) · Mean sensor temperature: {}°C\n",
         fixed(r.field_duration_s, 1),
+        fixed(r.field_dwell_s, 1),
         fixed(r.mean_sensor_temperature_c, 1)
     );
     let _ = writeln!(

@@ -97,8 +97,12 @@ pub struct LinearResult {
     pub b_or_mean_nt: [f64; 3],
     /// Order of the offset trend.
     pub offset_trend_order: usize,
-    /// Duration of each field step [s].
+    /// How long each field step was applied to the fit [s]: the dwell less the settle time,
+    /// as the report prints it ("Fields applied for 24.0 s").
     pub field_duration_s: f64,
+    /// The dwell of each field step as recorded [s].
+    #[serde(default)]
+    pub field_dwell_s: f64,
     /// Standard deviation of the used raw data blocks [enT].
     pub raw_std_ent: Stats3Result,
     /// Model residuals [nT].
@@ -144,6 +148,7 @@ impl LinearResult {
             b_or_mean_nt: vec3(&fit.b_or_mean_ent),
             offset_trend_order: fit.trend_order,
             field_duration_s: fit.field_duration_s.unwrap_or(0.0),
+            field_dwell_s: fit.field_dwell_s.unwrap_or(0.0),
             raw_std_ent: (&fit.raw_std_ent).into(),
             model_error_nt: ModelErrorResult {
                 std: vec3(&fit.model_error_nt.std),

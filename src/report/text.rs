@@ -52,8 +52,13 @@ pub fn linear_block(fit: &LinearCalibration) -> String {
         "  Determinant of Rotation Matrix: {}",
         fixed(d.rho_det, 6)
     );
-    if let Some(duration) = fit.field_duration_s {
-        let _ = writeln!(out, "  Fields applied for {} s", fixed(duration, 1));
+    if let (Some(duration), Some(dwell)) = (fit.field_duration_s, fit.field_dwell_s) {
+        let _ = writeln!(
+            out,
+            "  Fields applied for {} s (dwell {} s less the settle time)",
+            fixed(duration, 1),
+            fixed(dwell, 1)
+        );
     }
     let _ = writeln!(
         out,
