@@ -21,6 +21,7 @@ pub fn check_campaign(c: &Campaign, diags: &mut Vec<Diagnostic>) {
     cx.programs();
     cx.days();
     cx.steps();
+    cx.sections();
     cx.never_analysed();
 }
 
@@ -448,6 +449,71 @@ impl<'c, 'd> Context<'c, 'd> {
         None
     }
 
+    /// Report sections written on days: a heading that starts with a section number, in the
+    /// day's chapter (the report numbers its days from chapter 2), and no number given twice
+    /// among them and the steps' titled sections.
+    fn sections(&mut self) {
+        let mut seen: HashMap<&'c str, Span> = HashMap::new();
+        let titled_steps = self.c.steps.iter().filter_map(|s| {
+            let section = s.section.as_ref()?;
+            let (number, title) = crate::syntax::section_number(&section.value)?;
+            (!title.is_empty()).then_some((number, section.span))
+        });
+        for (number, span) in titled_steps {
+            seen.entry(number).or_insert(span);
+        }
+        for (index, day) in self.c.days.iter().enumerate() {
+            let chapter = index + 2;
+            for e in &day.events {
+                let EventKind::Section(section) = &e.kind else {
+                    continue;
+                };
+                let heading = &section.heading;
+                let Some((number, _)) = crate::syntax::section_number(&heading.value)
+                    .filter(|(_, title)| !title.is_empty())
+                else {
+                    self.diags.push(
+                        Diagnostic::error(
+                            "camp::section::malformed",
+                            "a section heading needs its number and its title",
+                        )
+                        .label(heading.span, "no `N.M Title` here")
+                        .help("write it as the report does: section \"5.2 DC-Analysis at Moderate Low Temperature\" \"text\""),
+                    );
+                    continue;
+                };
+                if number
+                    .split('.')
+                    .next()
+                    .and_then(|c| c.parse::<usize>().ok())
+                    != Some(chapter)
+                {
+                    self.diags.push(
+                        Diagnostic::warning(
+                            "camp::section::wrong_chapter",
+                            format!("section {number} is written on {}, whose chapter is {chapter}", day.date.value),
+                        )
+                        .label(heading.span, format!("not in chapter {chapter}"))
+                        .help("the report gives each day a chapter, from 2 on: move the section to its day or renumber it"),
+                    );
+                }
+                if let Some(first) = seen.get(number) {
+                    self.diags.push(
+                        Diagnostic::warning(
+                            "camp::section::duplicate",
+                            format!("section {number} is given twice"),
+                        )
+                        .label(heading.span, "given again here")
+                        .label(*first, "first given here")
+                        .help("give each section one number; a step that is only an input of another section names the bare number (`\"8.1.1\"`)"),
+                    );
+                } else {
+                    seen.insert(number, heading.span);
+                }
+            }
+        }
+    }
+
     fn days(&mut self) {
         let default_phase: [Option<i64>; 3] = self
             .c
@@ -531,7 +597,10 @@ impl<'c, 'd> Context<'c, 'd> {
                     }
                     *phase = default_phase;
                 }
-                EventKind::Note(_) | EventKind::Target(_) | EventKind::TargetOff(_) => {}
+                EventKind::Note(_)
+                | EventKind::Target(_)
+                | EventKind::TargetOff(_)
+                | EventKind::Section(_) => {}
             }
         }
         let empty: Vec<&Row> = day.rows.iter().filter(|r| r.no_data.is_some()).collect();

@@ -9,8 +9,8 @@ use std::fmt::Write;
 
 use super::format::{dms, fixed, scientific, signed_fixed};
 use super::results::{FrequencyResult, LinearResult, Mat3, OffsetResult, Results, ThermalResult};
-use crate::plan::Plan;
-use crate::syntax::{Campaign, ChannelRole, EventKind};
+use crate::plan::{Plan, PlannedStep};
+use crate::syntax::{Campaign, ChannelRole, EventKind, ReportSection};
 
 fn matrix(out: &mut String, title: &str, m: &Mat3) {
     let _ = writeln!(out, "{title}\n\n```text");
@@ -682,7 +682,7 @@ pub fn render_markdown(
     let measurement_section = |out: &mut String,
                                contents: &mut Vec<(usize, String)>,
                                figures: &mut FigureList,
-                               step: &crate::plan::PlannedStep| {
+                               step: &PlannedStep| {
         let (number, title) = split_section(step.section.as_deref().unwrap_or_default());
         contents.push((number.split('.').count(), format!("{number} {title}")));
         let title = format!("{} (`{}`)", heading(number, title), step.id);
@@ -730,6 +730,8 @@ pub fn render_markdown(
                 EventKind::TargetOff(_) => Some("Heating and cooling switched off".to_string()),
                 EventKind::Position(p) => Some(format!("Sensor in position {}", p.value)),
                 EventKind::Phase(_) => Some("Phase settings changed".to_string()),
+                // Drawn as sections of their own, below the data table.
+                EventKind::Section(_) => None,
             };
             if let Some(line) = line {
                 let _ = writeln!(out, "- {at}{line}");
@@ -764,11 +766,34 @@ pub fn render_markdown(
             );
         }
         let _ = writeln!(out);
-        for step in own
+        // The day's own sections and its analyses, in the order of their numbers.
+        let chapter_number = (k + 2) as u32;
+        let mut items: Vec<(Vec<u32>, Option<&ReportSection>, Option<&PlannedStep>)> = own
             .iter()
-            .filter(|s| section_key(s.section.as_deref()).first() == Some(&((k + 2) as u32)))
-        {
-            measurement_section(out, &mut contents, &mut figures, step);
+            .filter(|s| section_key(s.section.as_deref()).first() == Some(&chapter_number))
+            .map(|s| (section_key(s.section.as_deref()), None, Some(*s)))
+            .collect();
+        for e in &day.events {
+            if let EventKind::Section(section) = &e.kind {
+                items.push((
+                    section_key(Some(&section.heading.value)),
+                    Some(section),
+                    None,
+                ));
+            }
+        }
+        items.sort_by(|a, b| a.0.cmp(&b.0));
+        for (_, section, step) in items {
+            if let Some(section) = section {
+                let (number, title) = split_section(&section.heading.value);
+                chapter(out, &mut contents, number, title);
+                for paragraph in &section.paragraphs {
+                    let _ = writeln!(out, "{}\n", paragraph.value);
+                }
+            }
+            if let Some(step) = step {
+                measurement_section(out, &mut contents, &mut figures, step);
+            }
         }
     }
 

@@ -430,6 +430,34 @@ pub enum EventKind {
     Phase(PhaseChange),
     /// `position 4`: the sensor is rotated to a position.
     Position(Spanned<String>),
+    /// `section "5.2 DC-Analysis at Moderate Low Temperature" "Linearity and …"`: a section
+    /// of the report that belongs to this day, with its text.
+    Section(ReportSection),
+}
+
+/// A section of the report written on a day: its heading (number and title, as a step's
+/// section is written) and its paragraphs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReportSection {
+    /// `"5.2 DC-Analysis at Moderate Low Temperature"`.
+    pub heading: Spanned<String>,
+    /// The section's text, one paragraph per string.
+    pub paragraphs: Vec<Spanned<String>>,
+}
+
+/// The number and the title of a section heading (`"2.2.1 Calibration on 3 Linear Axes"` →
+/// `("2.2.1", "Calibration on 3 Linear Axes")`), if it starts with a section number: digits
+/// separated by single dots.
+pub fn section_number(heading: &str) -> Option<(&str, &str)> {
+    let heading = heading.trim();
+    let (number, title) = heading
+        .split_once(char::is_whitespace)
+        .unwrap_or((heading, ""));
+    let well_formed = !number.is_empty()
+        && number
+            .split('.')
+            .all(|part| !part.is_empty() && part.chars().all(|c| c.is_ascii_digit()));
+    well_formed.then_some((number, title.trim()))
 }
 
 /// One event of a day, optionally timed with `at 07:42`.

@@ -1423,6 +1423,7 @@ fn lower_day(cur: &mut Cursor<'_, '_>, span: Span) -> Option<Day> {
     const KEYS: &[&str] = &[
         "at",
         "note",
+        "section",
         "thermistors",
         "target",
         "phase",
@@ -1443,6 +1444,16 @@ fn lower_day(cur: &mut Cursor<'_, '_>, span: Span) -> Option<Day> {
                     continue;
                 }
                 "note" => c.expect_text(key).map(EventKind::Note),
+                "section" => c.expect_text(key).map(|heading| {
+                    let mut paragraphs = Vec::new();
+                    while let Some(text) = c.optional_text() {
+                        paragraphs.push(text);
+                    }
+                    EventKind::Section(ReportSection {
+                        heading,
+                        paragraphs,
+                    })
+                }),
                 "thermistors" => {
                     let mut readings = Vec::new();
                     while let Some(a) = c.peek() {
