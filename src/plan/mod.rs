@@ -8,7 +8,19 @@ use std::collections::BTreeMap;
 
 use crate::engine::frequency::{CornerMethod, FrequencyOptions};
 use crate::engine::{AxisMapping, LinearOptions, OffsetOptions, OffsetPair};
-use crate::syntax::{self, Campaign, Position, StepKind, ThermalKind};
+use crate::syntax::{self, Campaign, Earthfield, Position, StepKind, ThermalKind};
+
+/// The facility's settings during a linear measurement, for the report's "Facility
+/// Parameter": they do not enter the fit.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct FacilitySettings {
+    /// Nominal field source (`SOLARTRON`).
+    pub field_source: Option<String>,
+    /// Automatic coil correction on or off.
+    pub coil_correction: Option<bool>,
+    /// Earth-field compensation of coil axes X, Y, Z.
+    pub earthfield: [Option<Earthfield>; 3],
+}
 
 /// What one step computes, with its inputs resolved.
 #[derive(Debug, Clone, PartialEq)]
@@ -23,6 +35,8 @@ pub enum PlannedKind {
         r_nom: Matrix3<f64>,
         /// Trend order, settle time, step tolerance.
         options: LinearOptions,
+        /// What the facility did during the measurement, as the report states it.
+        facility: FacilitySettings,
     },
     /// An offset calculation of one file.
     Offset {
@@ -161,6 +175,11 @@ pub fn lower(campaign: &Campaign) -> Result<Plan, Vec<String>> {
                     position: position.unwrap_or_default(),
                     r_nom,
                     options,
+                    facility: FacilitySettings {
+                        field_source: s.field_source.as_ref().map(|f| f.value.clone()),
+                        coil_correction: s.coil_correction.as_ref().map(|c| c.value),
+                        earthfield: s.earthfield.clone().map(|e| e.map(|e| e.value)),
+                    },
                 }
             }
             StepKind::Offset(s) => {
@@ -273,9 +292,26 @@ impl PlannedStep {
                 position,
                 r_nom,
                 options,
+                facility,
                 ..
             } => {
                 settings.insert("position", position.clone());
+                if let Some(source) = &facility.field_source {
+                    settings.insert("field_source", source.clone());
+                }
+                if let Some(on) = facility.coil_correction {
+                    settings.insert("coil_correction", if on { "on" } else { "off" }.into());
+                }
+                if facility.earthfield.iter().any(Option::is_some) {
+                    let axes: Vec<String> = ["x", "y", "z"]
+                        .iter()
+                        .zip(&facility.earthfield)
+                        .filter_map(|(a, e)| {
+                            Some(format!("{a} {}", e.as_ref()?.word().to_lowercase()))
+                        })
+                        .collect();
+                    settings.insert("earthfield", axes.join(", "));
+                }
                 settings.insert(
                     "r_nom",
                     format!("{:?}", [0, 1, 2].map(|r| [0, 1, 2].map(|c| r_nom[(r, c)]))),

@@ -9,7 +9,7 @@ use std::fmt::Write;
 
 use super::format::{dms, fixed, scientific, signed_fixed};
 use super::results::{FrequencyResult, LinearResult, Mat3, OffsetResult, Results, ThermalResult};
-use crate::plan::{Plan, PlannedStep};
+use crate::plan::{FacilitySettings, Plan, PlannedKind, PlannedStep};
 use crate::syntax::{Campaign, ChannelRole, EventKind, ReportSection};
 
 fn matrix(out: &mut String, title: &str, m: &Mat3) {
@@ -21,12 +21,26 @@ fn matrix(out: &mut String, title: &str, m: &Mat3) {
     let _ = writeln!(out, "```\n");
 }
 
-fn used_file(out: &mut String, file: &str, parameter: Option<&str>) {
-    let _ = write!(out, "Used file: `{file}`");
-    if let Some(p) = parameter {
-        let _ = write!(out, " · Parameter file: `{p}`");
+/// What a measurement section states about its step besides the results: its parameter
+/// file, the data-table row of its file, and the facility's settings.
+#[derive(Default)]
+struct UsedFile<'a> {
+    parameter: Option<&'a str>,
+    program: Option<&'a str>,
+    remark: Option<&'a str>,
+    facility: Option<&'a FacilitySettings>,
+}
+
+fn used_file(out: &mut String, file: &str, used: &UsedFile) {
+    let _ = writeln!(
+        out,
+        "Used files:\n\n| CCD File | Configuration File | Remark |\n| --- | --- | --- |\n| `{file}` | {} | {} |\n",
+        used.program.unwrap_or("–"),
+        used.remark.unwrap_or("")
+    );
+    if let Some(p) = used.parameter {
+        let _ = writeln!(out, "Parameter file: `{p}`\n");
     }
-    let _ = writeln!(out, "\n");
 }
 
 fn diagonal(v: &[f64; 3]) -> Mat3 {
@@ -58,9 +72,9 @@ fn section_key(section: Option<&str>) -> Vec<u32> {
         .unwrap_or_else(|| vec![u32::MAX])
 }
 
-fn linear_section(out: &mut String, title: &str, parameter: Option<&str>, r: &LinearResult) {
+fn linear_section(out: &mut String, title: &str, used: &UsedFile, r: &LinearResult) {
     let _ = writeln!(out, "{title}\n");
-    used_file(out, &r.file, parameter);
+    used_file(out, &r.file, used);
     let _ = writeln!(out, "**Facility Parameter**\n");
     matrix(
         out,
@@ -84,6 +98,26 @@ fn linear_section(out: &mut String, title: &str, parameter: Option<&str>, r: &Li
         fixed(r.field_dwell_s, 1),
         fixed(r.mean_sensor_temperature_c, 1)
     );
+    if let Some(f) = used.facility {
+        if let Some(source) = &f.field_source {
+            let _ = writeln!(out, "Nominal field source: {source}\n");
+        }
+        if let Some(on) = f.coil_correction {
+            let _ = writeln!(
+                out,
+                "Automatic coil correction: {}\n",
+                if on { "used" } else { "not used" }
+            );
+        }
+        if f.earthfield.iter().any(Option::is_some) {
+            let axes: Vec<String> = ["X", "Y", "Z"]
+                .iter()
+                .zip(&f.earthfield)
+                .map(|(a, e)| format!("{a} = {}", e.map_or("–", |e| e.word())))
+                .collect();
+            let _ = writeln!(out, "Earthfield compensation: {}\n", axes.join(", "));
+        }
+    }
     let _ = writeln!(
         out,
         "**Offset Treatment**: a polynomial offset trend of order {} has been fitted and subtracted from the raw data before creating the sensor model. Mean coil system residual + sensor offset: `B^or` = ({}, {}, {}) nT\n",
@@ -150,13 +184,13 @@ fn linear_section(out: &mut String, title: &str, parameter: Option<&str>, r: &Li
     );
 }
 
-fn offset_section(out: &mut String, title: &str, parameter: Option<&str>, r: &OffsetResult) {
+fn offset_section(out: &mut String, title: &str, used: &UsedFile, r: &OffsetResult) {
     let _ = writeln!(out, "{title}\n");
     let _ = writeln!(
         out,
         "`B_off = (B_normal + B_turned)/2`, `B_res = (B_normal − B_turned)/2`\n"
     );
-    used_file(out, &r.file, parameter);
+    used_file(out, &r.file, used);
     let _ = writeln!(
         out,
         "\n| Component | Offset [enT] | Standard deviation [enT] | Standard error [enT] |\n| --- | ---: | ---: | ---: |"
@@ -181,9 +215,9 @@ fn offset_section(out: &mut String, title: &str, parameter: Option<&str>, r: &Of
     );
 }
 
-fn frequency_section(out: &mut String, title: &str, parameter: Option<&str>, r: &FrequencyResult) {
+fn frequency_section(out: &mut String, title: &str, used: &UsedFile, r: &FrequencyResult) {
     let _ = writeln!(out, "{title}\n");
-    used_file(out, &r.file, parameter);
+    used_file(out, &r.file, used);
     let _ = writeln!(
         out,
         "\n| Component | f_s [Hz] | Standard deviation [Hz] |\n| --- | ---: | ---: |"
@@ -686,13 +720,30 @@ pub fn render_markdown(
         let (number, title) = split_section(step.section.as_deref().unwrap_or_default());
         contents.push((number.split('.').count(), format!("{number} {title}")));
         let title = format!("{} (`{}`)", heading(number, title), step.id);
-        let parameter = step.parameter_file.as_deref();
+        let row = step.file().and_then(|f| {
+            campaign
+                .days
+                .iter()
+                .flat_map(|d| &d.rows)
+                .find(|r| r.file.value == f)
+        });
+        let used = UsedFile {
+            parameter: step.parameter_file.as_deref(),
+            program: row.map(|r| r.program.value.as_str()),
+            remark: row
+                .and_then(|r| r.remark.as_ref())
+                .map(|r| r.value.as_str()),
+            facility: match &step.kind {
+                PlannedKind::Linear { facility, .. } => Some(facility),
+                _ => None,
+            },
+        };
         if let Some(r) = results.linear.iter().find(|r| r.id == step.id) {
-            linear_section(out, &title, parameter, r);
+            linear_section(out, &title, &used, r);
         } else if let Some(r) = results.offset.iter().find(|r| r.id == step.id) {
-            offset_section(out, &title, parameter, r);
+            offset_section(out, &title, &used, r);
         } else if let Some(r) = results.frequency.iter().find(|r| r.id == step.id) {
-            frequency_section(out, &title, parameter, r);
+            frequency_section(out, &title, &used, r);
         } else {
             let _ = writeln!(
                 out,

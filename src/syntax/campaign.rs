@@ -515,6 +515,17 @@ pub enum Earthfield {
     Off,
 }
 
+impl Earthfield {
+    /// The report's word for it (`DYNAMIC`, `FIXED`, `OFF`).
+    pub fn word(&self) -> &'static str {
+        match self {
+            Earthfield::Dynamic => "DYNAMIC",
+            Earthfield::Fixed => "FIXED",
+            Earthfield::Off => "OFF",
+        }
+    }
+}
+
 /// The settings of a linear analysis, shared by `linear` steps and `defaults linear`.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct LinearSettings {
