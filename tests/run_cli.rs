@@ -432,3 +432,49 @@ fn the_minimal_example_runs_as_it_is() {
     assert_eq!(value["linear"].as_array().unwrap().len(), 1);
     assert!(dir.path().join("parameters/lin.toml").exists());
 }
+
+/// The thermal fit of the linear axes states its initial rotation as the report does: `R`
+/// within 1e-5 per element (the twin's mounting rotation is the report's, printed to 1e-6;
+/// the fitted ρ of one run scatters by about 1e-6, the 1σ of its Φ) and the angles within
+/// 5 arcsec.
+#[test]
+fn the_initial_rotation_of_the_thermal_fit_is_the_printed_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let run = fluxcamp(&["run", "campaigns/mascot_2014.camp"], &out);
+    assert_eq!(run.status.code(), Some(0), "{}", stderr(&run));
+    let value = results(&out);
+    let thermal = value["thermal"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|t| t["kind"] == "linear")
+        .unwrap();
+    let reported: toml::Value =
+        toml::from_str(include_str!("fixtures/mascot_2014_reported.toml")).unwrap();
+    let printed = &reported["thermal"]["linear"];
+    for r in 0..3 {
+        for c in 0..3 {
+            let want = printed["initial_rho"][r][c].as_float().unwrap();
+            let got = thermal["initial_rho"][r][c].as_f64().unwrap();
+            assert!(
+                (got - want).abs() < 1e-5,
+                "R[{r}][{c}] = {got}, printed {want}"
+            );
+        }
+    }
+    for axis in 0..3 {
+        let want = fluxcamp::report::format::parse_dms(
+            printed["initial_rotation_angles"][axis].as_str().unwrap(),
+        )
+        .unwrap();
+        let got = thermal["initial_rotation_angles_deg"][axis]
+            .as_f64()
+            .unwrap();
+        assert!(
+            (got - want).abs() * 3600.0 < 5.0,
+            "angle {axis}: {got}° vs {want}°"
+        );
+    }
+    assert_eq!(thermal["initial_step"], "tl_0110_1707");
+}

@@ -269,12 +269,15 @@ fn frequency_section(out: &mut String, title: &str, used: &UsedFile, r: &Frequen
     let _ = writeln!(out);
 }
 
+/// A table of polynomials, one row per component, each followed by the 1σ of its
+/// coefficients where the fit gives them (the report prints none).
 fn polynomial_table(
     out: &mut String,
     symbol: &str,
     names: [&str; 3],
     polys: &[Vec<f64>],
     decimals: usize,
+    std: Option<&Vec<Vec<f64>>>,
 ) {
     let order = polys.iter().map(|p| p.len()).max().unwrap_or(0);
     let header: Vec<String> = (0..order).map(|k| format!("{symbol}_{k},i")).collect();
@@ -284,9 +287,16 @@ fn polynomial_table(
         header.join(" | "),
         " ---: |".repeat(order)
     );
-    for (name, p) in names.iter().zip(polys) {
+    for (k, (name, p)) in names.iter().zip(polys).enumerate() {
         let cells: Vec<String> = p.iter().map(|c| scientific(*c, decimals)).collect();
         let _ = writeln!(out, "| {name} | {} |", cells.join(" | "));
+        if let Some(s) = std.and_then(|s| s.get(k)) {
+            let cells: Vec<String> = s
+                .iter()
+                .map(|c| format!("±{}", scientific(*c, 2)))
+                .collect();
+            let _ = writeln!(out, "| 1σ | {} |", cells.join(" | "));
+        }
     }
     let _ = writeln!(out);
 }
@@ -307,6 +317,50 @@ fn thermal_section(
     if !r.dropped.is_empty() {
         let _ = writeln!(out, "Left out: {}\n", r.dropped.join("; "));
     }
+    if let (Some(rho), Some(first)) = (&r.initial_rho, &r.initial_step) {
+        let _ = writeln!(out, "**Facility Parameter**\n");
+        if let Some(l) = context.results.linear.iter().find(|l| &l.id == first) {
+            matrix(
+                out,
+                "Nominal sensor setup `B_DUT = R_nom B_c`, `R_nom` =",
+                &l.r_nom,
+            );
+        }
+        matrix(
+            out,
+            &format!("Calculated initial sensor rotation `R` (`ρ` of `{first}`) ="),
+            rho,
+        );
+        if let Some(a) = r.initial_rotation_angles_deg {
+            let _ = writeln!(
+                out,
+                "Initial rotation angles: λ_x = {}, μ_y = {}, ν_z = {} · Determinant of the rotation matrix: {}\n",
+                dms(a[0]),
+                dms(a[1]),
+                dms(a[2]),
+                r.initial_rho_det.map_or("–".into(), |d| fixed(d, 4))
+            );
+        }
+        let facility = context
+            .plan
+            .steps
+            .iter()
+            .find(|s| &s.id == first)
+            .and_then(|s| match &s.kind {
+                PlannedKind::Linear { facility, .. } => Some(facility),
+                _ => None,
+            });
+        if let Some(source) = facility.and_then(|f| f.field_source.as_ref()) {
+            let _ = writeln!(out, "Nominal field source: {source}\n");
+        }
+        if let Some(on) = facility.and_then(|f| f.coil_correction) {
+            let _ = writeln!(
+                out,
+                "Automatic coil correction: {}\n",
+                if on { "used" } else { "not used" }
+            );
+        }
+    }
     let _ = writeln!(
         out,
         "Sensor temperature channel: {} · Coil system temperature channel: {}\n",
@@ -318,12 +372,19 @@ fn thermal_section(
     }
     let _ = writeln!(
         out,
-        "**Calibration Parameter** — polynomials in the sensor temperature T [°C] of order {}:\n",
+        "**Calibration Parameter** — polynomials in the sensor temperature T [°C] of order {}; the 1σ rows, from the steps' scatter about the fit, are not in the printed report:\n",
         r.order
     );
     if let Some(p) = &r.sigma {
         let _ = writeln!(out, "Sensitivity `σ_i(T) = Σ_k σ_k,i T^k` [1, °C]:\n");
-        polynomial_table(out, "σ", ["σ_x", "σ_y", "σ_z"], p, 5);
+        polynomial_table(
+            out,
+            "σ",
+            ["σ_x", "σ_y", "σ_z"],
+            p,
+            5,
+            r.coefficient_std.get("sigma"),
+        );
         figures.place(out, &r.id, "sensitivities");
     }
     if let Some(p) = &r.misalignment_deg {
@@ -331,7 +392,14 @@ fn thermal_section(
             out,
             "Misalignment angles `ξ_ij(T) = Σ_k ξ_k,ij T^k` [deg, °C]:\n"
         );
-        polynomial_table(out, "ξ", ["ξ_xy", "ξ_xz", "ξ_yz"], p, 4);
+        polynomial_table(
+            out,
+            "ξ",
+            ["ξ_xy", "ξ_xz", "ξ_yz"],
+            p,
+            4,
+            r.coefficient_std.get("misalignment_deg"),
+        );
         figures.place(out, &r.id, "misalignment");
     }
     if let Some(p) = &r.b_or_ent {
@@ -339,18 +407,29 @@ fn thermal_section(
             out,
             "Offset and residual field `B^or(T) = B^off + B^res = Σ_k B^or_k T^k` [enT, °C]:\n"
         );
-        polynomial_table(out, "B^or", ["B^or_x", "B^or_y", "B^or_z"], p, 3);
+        polynomial_table(
+            out,
+            "B^or",
+            ["B^or_x", "B^or_y", "B^or_z"],
+            p,
+            3,
+            r.coefficient_std.get("b_or_ent"),
+        );
         figures.place(out, &r.id, "b-or");
-    }
-    if let Some(rho) = &r.initial_rho {
-        matrix(out, "Calculated initial sensor rotation `R` =", rho);
     }
     if let Some(p) = &r.b_off_ent {
         let _ = writeln!(
             out,
             "Sensor offset `B_off,i(T) = Σ_k B_off,k,i T^k` [enT, °C]:\n"
         );
-        polynomial_table(out, "B_off", ["B_off,x", "B_off,y", "B_off,z"], p, 5);
+        polynomial_table(
+            out,
+            "B_off",
+            ["B_off,x", "B_off,y", "B_off,z"],
+            p,
+            5,
+            r.coefficient_std.get("b_off_ent"),
+        );
         figures.place(out, &r.id, "b-off");
     }
     if let Some(p) = &r.f3db_hz {
@@ -358,7 +437,14 @@ fn thermal_section(
             out,
             "−3 dB corner frequency `f_3dB,i(T) = Σ_k f_3dB,k,i T^k` [Hz, °C]:\n"
         );
-        polynomial_table(out, "f_3dB", ["f_3dB,x", "f_3dB,y", "f_3dB,z"], p, 5);
+        polynomial_table(
+            out,
+            "f_3dB",
+            ["f_3dB,x", "f_3dB,y", "f_3dB,z"],
+            p,
+            5,
+            r.coefficient_std.get("f3db_hz"),
+        );
         figures.place(out, &r.id, "f3db");
     }
     if let Some(rate) = r.sample_rate_mean_hz {
@@ -371,7 +457,18 @@ fn thermal_section(
                 .unwrap_or_default()
         );
     }
-    for (quantity, stds) in &r.coefficient_std {
+    let tabulated = [
+        "sigma",
+        "misalignment_deg",
+        "b_or_ent",
+        "b_off_ent",
+        "f3db_hz",
+    ];
+    for (quantity, stds) in r
+        .coefficient_std
+        .iter()
+        .filter(|(q, _)| !tabulated.contains(&q.as_str()))
+    {
         let rows: Vec<String> = stds
             .iter()
             .map(|s| {

@@ -339,6 +339,15 @@ pub struct ThermalResult {
     /// Kind linear: `ρ` of the first input.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub initial_rho: Option<Mat3>,
+    /// Kind linear: the first input, whose rotation is the initial one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub initial_step: Option<String>,
+    /// Kind linear: the initial rotation angles `λ, μ, ν` [deg].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub initial_rotation_angles_deg: Option<[f64; 3]>,
+    /// Kind linear: `det ρ` of the first input.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub initial_rho_det: Option<f64>,
     /// Kind offset: `B_off,i(T)` [enT].
     #[serde(skip_serializing_if = "Option::is_none")]
     pub b_off_ent: Option<Vec<Vec<f64>>>,
@@ -379,6 +388,9 @@ impl ThermalResult {
             misalignment_deg: None,
             b_or_ent: None,
             initial_rho: None,
+            initial_step: None,
+            initial_rotation_angles_deg: None,
+            initial_rho_det: None,
             b_off_ent: None,
             f3db_hz: None,
             sample_rate_mean_hz: None,
@@ -400,6 +412,9 @@ impl ThermalResult {
         r.misalignment_deg = Some(polys(&fit.misalignment_deg));
         r.b_or_ent = Some(polys(&fit.b_or_ent));
         r.initial_rho = Some(mat3(&fit.initial_rho));
+        r.initial_step = Some(fit.initial_step.clone());
+        r.initial_rotation_angles_deg = Some(fit.initial_rotation_angles_deg.into());
+        r.initial_rho_det = Some(fit.initial_rho_det);
         r.coefficient_std
             .insert("sigma".into(), poly_std(&fit.sigma));
         r.coefficient_std
