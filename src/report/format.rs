@@ -101,9 +101,27 @@ pub fn matrix_rows(m: &Matrix3<f64>) -> [String; 3] {
     })
 }
 
+/// `value` with `decimals` decimals as the report prints it, unless that would print a
+/// non-zero value as zero: then in scientific notation, so a tiny uncertainty stays visible.
+pub fn precise(value: f64, decimals: usize) -> String {
+    let limit = 0.5 * 10f64.powi(-(decimals as i32));
+    if value != 0.0 && value.abs() < limit {
+        scientific(value, 2)
+    } else {
+        fixed(value, decimals)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_tiny_value_is_not_printed_as_zero() {
+        assert_eq!(precise(0.000280, 6), "0.000280");
+        assert_eq!(precise(0.0, 6), "0.000000");
+        assert_eq!(precise(1.3e-8, 6), "1.30E-8");
+    }
 
     #[test]
     fn matrix_elements_print_like_the_report() {

@@ -7,7 +7,8 @@
 
 use std::fmt::Write;
 
-use super::format::{dms, fixed, scientific, signed_fixed};
+use super::figure::tick_label as tick;
+use super::format::{dms, fixed, precise, scientific, signed_fixed};
 use super::results::{FrequencyResult, LinearResult, Mat3, OffsetResult, Results, ThermalResult};
 use crate::plan::{FacilitySettings, Plan, PlannedKind, PlannedStep};
 use crate::syntax::{Campaign, ChannelRole, EventKind, ReportSection};
@@ -235,26 +236,34 @@ fn offset_section(out: &mut String, title: &str, used: &UsedFile, r: &OffsetResu
 
 fn frequency_section(out: &mut String, title: &str, used: &UsedFile, r: &FrequencyResult) {
     let _ = writeln!(out, "{title}\n");
+    let _ = writeln!(
+        out,
+        "The AC measurement gives the instrument's actual sampling frequency f_s and its frequency response (amplitude against frequency). One frequency is applied at a time, on one coil axis, so no beats occur; the sensor's three axes see it at once.\n"
+    );
     used_file(out, &r.file, used);
     let _ = writeln!(
         out,
-        "\n| Component | f_s [Hz] | Standard deviation [Hz] |\n| --- | ---: | ---: |"
+        "**Calibration Parameter**\n\nSampling frequency (nominal {} Hz):\n\n| Component | f_s [Hz] | Standard deviation [Hz] |\n| --- | ---: | ---: |",
+        tick(r.nominal_rate_hz)
     );
     for (i, c) in ["X", "Y", "Z"].iter().enumerate() {
         let _ = writeln!(
             out,
             "| {c} | {} | {} |",
             fixed(r.fs_hz[i], 4),
-            fixed(r.fs_std_hz[i], 6)
+            precise(r.fs_std_hz[i], 6)
         );
     }
     let _ = writeln!(
         out,
         "| Mean Sampling Frequency | {} | {} |\n",
         fixed(r.fs_mean_hz, 4),
-        fixed(r.fs_mean_std_hz, 6)
+        precise(r.fs_mean_std_hz, 6)
     );
-    let _ = writeln!(out, "| Component | f_3dB [Hz] |\n| --- | ---: |");
+    let _ = writeln!(
+        out,
+        "3 dB corner frequency:\n\n| Component | f_3dB [Hz] |\n| --- | ---: |"
+    );
     for (i, c) in ["X", "Y", "Z"].iter().enumerate() {
         let _ = writeln!(out, "| {c} | {} |", fixed(r.f3db_hz[i], 2));
     }
@@ -269,7 +278,7 @@ fn frequency_section(out: &mut String, title: &str, used: &UsedFile, r: &Frequen
     );
     let _ = writeln!(
         out,
-        "| Applied Frequency [Hz] | Bx [enT] | By [enT] | Bz [enT] | not used for f_s |\n| ---: | ---: | ---: | ---: | --- |"
+        "Applied frequencies and measured amplitudes:\n\n| Applied Frequency [Hz] | Bx [enT] | By [enT] | Bz [enT] | not used for f_s |\n| ---: | ---: | ---: | ---: | --- |"
     );
     for a in &r.amplitudes {
         let mut reasons: Vec<&str> = a.excluded.iter().flatten().map(String::as_str).collect();

@@ -5,7 +5,7 @@ use std::fmt::Write;
 use crate::engine::linear::LinearCalibration;
 use crate::engine::offset::OffsetCalibration;
 
-use super::format::{dms, fixed, matrix_rows, scientific, vector};
+use super::format::{dms, fixed, matrix_rows, precise, scientific, vector};
 
 fn matrix(out: &mut String, title: &str, m: &nalgebra::Matrix3<f64>) {
     let _ = writeln!(out, "{title}");
@@ -214,7 +214,7 @@ pub fn frequency_block(analysis: &crate::engine::frequency::FrequencyAnalysis) -
             "    {:<26}{:>12}{:>26}",
             name,
             fixed(analysis.fs_hz[i], 6),
-            fixed(analysis.fs_std_hz[i], 6)
+            precise(analysis.fs_std_hz[i], 6)
         );
     }
     let _ = writeln!(
@@ -222,7 +222,7 @@ pub fn frequency_block(analysis: &crate::engine::frequency::FrequencyAnalysis) -
         "    {:<26}{:>12}{:>26}",
         "Mean Sampling Frequency",
         fixed(analysis.fs_mean_hz, 6),
-        fixed(analysis.fs_mean_std_hz, 6)
+        precise(analysis.fs_mean_std_hz, 6)
     );
     let method = match analysis.corner {
         crate::engine::frequency::CornerMethod::Crossing => "-3 dB crossing, PCHIP in log f",
