@@ -29,7 +29,8 @@ fn the_mascot_report_and_results_are_stable() {
     // The HTML page is the same report, self-contained.
     let page = std::fs::read_to_string(dir.path().join("report.html")).unwrap();
     assert!(page.starts_with("<!DOCTYPE html>"));
-    assert!(page.contains("<h4>2.2.1 Calibration on 3 Linear Axes"));
+    assert!(page.contains("<h4 id=\"s-2.2.1\">2.2.1 Calibration on 3 Linear Axes"));
+    assert!(page.contains("<a href=\"#s-2.2.1\">2.2.1 Calibration on 3 Linear Axes</a>"));
     // Every Markdown table (one header rule each) is an HTML table.
     let tables = report
         .lines()

@@ -11,7 +11,65 @@ const STYLE: &str = "body{font-family:Georgia,'DejaVu Serif',serif;max-width:60r
 h1,h2,h3{font-family:'Helvetica Neue',Arial,sans-serif;color:#123}h2{border-bottom:1px solid #ccd;padding-bottom:.2rem;margin-top:2.5rem}\
 table{border-collapse:collapse;margin:.8rem 0;font-variant-numeric:tabular-nums}td,th{border:1px solid #ccd;padding:.2rem .6rem}th{background:#eef}\
 pre{background:#f6f6fa;padding:.5rem .8rem;border-radius:4px;overflow-x:auto}code{font-family:'DejaVu Sans Mono',monospace;font-size:.92em}\
-figure{margin:1.5rem 0;text-align:center}figure svg{max-width:100%;height:auto;border:1px solid #eee}figcaption{font-style:italic;margin-top:.3rem}";
+figure{margin:1.5rem 0;text-align:center;break-inside:avoid}figure svg{max-width:100%;height:auto;border:1px solid #eee}figcaption{font-style:italic;margin-top:.3rem}\
+a{color:#124;text-decoration:none}a:hover{text-decoration:underline}\
+@media print{body{max-width:none;margin:0}h2{break-before:page}table,pre{break-inside:avoid}}";
+
+/// The anchor of a section number: `2.2.1` → `s-2.2.1`.
+fn anchor(number: &str) -> String {
+    format!("s-{number}")
+}
+
+/// The section number a heading or a contents line starts with, if any.
+fn leading_number(text: &str) -> Option<&str> {
+    let first = text.split_whitespace().next()?;
+    first
+        .split('.')
+        .all(|p| !p.is_empty() && p.chars().all(|c| c.is_ascii_digit()))
+        .then_some(first)
+}
+
+/// Gives every numbered heading the anchor of its number and makes every numbered line of
+/// the contents a link to it, so that a long report can be read by its contents.
+fn link_sections<'a>(events: Vec<Event<'a>>) -> Vec<Event<'a>> {
+    let mut out: Vec<Event<'a>> = Vec::with_capacity(events.len());
+    let mut in_contents = false;
+    let mut k = 0;
+    while k < events.len() {
+        match &events[k] {
+            Event::Start(Tag::Heading { level, .. }) => {
+                let text = match events.get(k + 1) {
+                    Some(Event::Text(t)) => t.to_string(),
+                    _ => String::new(),
+                };
+                in_contents = text == "Contents";
+                let id = leading_number(&text).map(|n| CowStr::from(anchor(n)));
+                out.push(Event::Start(Tag::Heading {
+                    level: *level,
+                    id,
+                    classes: Vec::new(),
+                    attrs: Vec::new(),
+                }));
+            }
+            Event::Text(t) if in_contents => match leading_number(t) {
+                Some(number) => {
+                    out.push(Event::Start(Tag::Link {
+                        link_type: pulldown_cmark::LinkType::Inline,
+                        dest_url: CowStr::from(format!("#{}", anchor(number))),
+                        title: CowStr::from(""),
+                        id: CowStr::from(""),
+                    }));
+                    out.push(events[k].clone());
+                    out.push(Event::End(TagEnd::Link));
+                }
+                None => out.push(events[k].clone()),
+            },
+            other => out.push(other.clone()),
+        }
+        k += 1;
+    }
+    out
+}
 
 fn escape(text: &str) -> String {
     let mut out = String::with_capacity(text.len());
@@ -76,7 +134,10 @@ pub fn render_html(title: &str, markdown: &str, svgs: &BTreeMap<String, &str>) -
     options.insert(Options::ENABLE_TABLES);
     let events: Vec<Event> = Parser::new_ext(markdown, options).collect();
     let mut body = String::new();
-    html::push_html(&mut body, inline_figures(events, svgs).into_iter());
+    html::push_html(
+        &mut body,
+        link_sections(inline_figures(events, svgs)).into_iter(),
+    );
     let escaped_title = escape(title);
     format!(
         "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>{escaped_title}</title>\n<style>{STYLE}</style>\n</head>\n<body>\n{body}</body>\n</html>\n"
@@ -121,5 +182,23 @@ mod tests {
             "an unknown figure stays a link"
         );
         assert!(page.contains("<p>Text.</p>") && page.contains("text.</p>"));
+    }
+
+    #[test]
+    fn numbered_headings_get_anchors_and_the_contents_link_to_them() {
+        let page = render_html(
+            "t",
+            "# Title\n\n## Contents\n\n- 1 Introduction\n  - 2.2.1 Calibration\n\n## 1 Introduction\n\n#### 2.2.1 Calibration (`x`)\n\n- 3 not a link outside the contents\n",
+            &BTreeMap::new(),
+        );
+        assert!(
+            page.contains("<h2 id=\"s-1\">1 Introduction</h2>"),
+            "{page}"
+        );
+        assert!(page.contains("<h4 id=\"s-2.2.1\">2.2.1 Calibration"));
+        assert!(page.contains("<a href=\"#s-1\">1 Introduction</a>"));
+        assert!(page.contains("<a href=\"#s-2.2.1\">2.2.1 Calibration</a>"));
+        assert!(page.contains("<li>3 not a link outside the contents</li>"));
+        assert!(page.contains("<h1>Title</h1>"));
     }
 }
