@@ -57,7 +57,7 @@ pub struct RunArgs {
     pub timings: bool,
 }
 
-/// Time spent per phase of a run [s]; data and analysis are summed over the steps, which run
+/// Time spent per phase of a run \[s\]; data and analysis are summed over the steps, which run
 /// in parallel, and the wall time of the parallel part is given beside them.
 #[derive(Debug, Default, Clone, Copy)]
 struct Timings {
@@ -73,7 +73,7 @@ struct Timings {
 }
 
 /// One measurement step computed: its outcome, the fingerprint of its file, and the time
-/// spent reading and analysing it [s].
+/// spent reading and analysing it \[s\].
 struct Measured {
     index: usize,
     outcome: Result<Outcome, String>,

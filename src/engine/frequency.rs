@@ -30,7 +30,7 @@ pub enum CornerMethod {
 /// Settings of a frequency analysis.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FrequencyOptions {
-    /// The recorder's nominal sample rate [Hz]; `None` takes 1 / median Δt.
+    /// The recorder's nominal sample rate \[Hz\]; `None` takes 1 / median Δt.
     pub nominal_rate_hz: Option<f64>,
     /// Seconds dropped at the start of every segment (switching transients).
     pub settle_s: f64,
@@ -107,13 +107,13 @@ impl std::fmt::Display for Exclusion {
 /// The fit of one segment on one axis.
 #[derive(Debug, Clone, PartialEq)]
 pub struct AxisFit {
-    /// Amplitude of the sinusoid [enT].
+    /// Amplitude of the sinusoid \[enT\].
     pub amplitude_ent: f64,
     /// Cycles per sample of the applied field, unaliased (`f / f_s`), where fitted.
     pub cycles_per_sample: Option<f64>,
-    /// Sampling frequency from this fit [Hz], where usable.
+    /// Sampling frequency from this fit \[Hz\], where usable.
     pub sample_rate_hz: Option<f64>,
-    /// 1σ of that sampling frequency [Hz].
+    /// 1σ of that sampling frequency \[Hz\].
     pub sample_rate_std_hz: Option<f64>,
     /// Why the frequency of this fit is not used, if it is not.
     pub excluded: Option<Exclusion>,
@@ -122,7 +122,7 @@ pub struct AxisFit {
 /// One segment of constant applied frequency.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Segment {
-    /// Applied frequency [Hz].
+    /// Applied frequency \[Hz\].
     pub freq_hz: f64,
     /// Samples of the segment (before the settle time is dropped).
     pub range: Range<usize>,
@@ -133,23 +133,23 @@ pub struct Segment {
 /// The result of a frequency analysis.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FrequencyAnalysis {
-    /// Nominal rate used [Hz].
+    /// Nominal rate used \[Hz\].
     pub nominal_rate_hz: f64,
     /// Segments in file order.
     pub segments: Vec<Segment>,
-    /// Mean sampling frequency per axis over usable segments [Hz].
+    /// Mean sampling frequency per axis over usable segments \[Hz\].
     pub fs_hz: [f64; 3],
-    /// Standard deviation of the per-segment sampling frequencies per axis [Hz].
+    /// Standard deviation of the per-segment sampling frequencies per axis \[Hz\].
     pub fs_std_hz: [f64; 3],
-    /// Mean over the three axes [Hz].
+    /// Mean over the three axes \[Hz\].
     pub fs_mean_hz: f64,
-    /// Standard deviation of the three axis means [Hz].
+    /// Standard deviation of the three axis means \[Hz\].
     pub fs_mean_std_hz: f64,
-    /// Corner frequency per axis [Hz].
+    /// Corner frequency per axis \[Hz\].
     pub f3db_hz: [f64; 3],
     /// The method that found it.
     pub corner: CornerMethod,
-    /// Low-frequency plateau per axis [enT], the normalisation of the response.
+    /// Low-frequency plateau per axis \[enT\], the normalisation of the response.
     pub plateau_ent: [f64; 3],
     /// Mean sensor temperature over the file [°C].
     pub mean_sensor_temperature_c: f64,
@@ -500,7 +500,7 @@ fn pchip_slopes(x: &[f64], y: &[f64]) -> Vec<f64> {
 }
 
 /// The frequency where the normalised response first falls to `1/√2` (−3 dB), on a PCHIP
-/// interpolant in log frequency. `points` are (f [Hz], normalised amplitude), any order.
+/// interpolant in log frequency. `points` are (f \[Hz\], normalised amplitude), any order.
 pub fn crossing(points: &[(f64, f64)]) -> Option<f64> {
     let mut p: Vec<(f64, f64)> = points
         .iter()

@@ -35,7 +35,7 @@ pub struct LinearOptions {
     /// Seconds dropped at the start of every block of constant field (step transients).
     pub settle_s: f64,
     /// Two samples belong to the same block while every field component differs from the
-    /// block's first sample by at most this [nT].
+    /// block's first sample by at most this \[nT\].
     pub step_tolerance_nt: f64,
 }
 
@@ -60,7 +60,7 @@ pub struct Stats3 {
     pub max: Vector3<f64>,
 }
 
-/// Residual `B^c − Φ B^m` of the fitted model per axis [nT].
+/// Residual `B^c − Φ B^m` of the fitted model per axis \[nT\].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ModelError {
     /// Standard deviation per axis.
@@ -78,28 +78,28 @@ pub struct LinearCalibration {
     pub decomposition: Decomposition,
     /// Order of the fitted offset trend.
     pub trend_order: usize,
-    /// Coefficients `b_k` of `B^or` in scaled time `τ = (t − t_centre) / half_span` [enT].
+    /// Coefficients `b_k` of `B^or` in scaled time `τ = (t − t_centre) / half_span` \[enT\].
     pub b_or_scaled_coefficients: Vec<Vector3<f64>>,
-    /// Centre of the fitted time span [s].
+    /// Centre of the fitted time span \[s\].
     pub time_centre_s: f64,
-    /// Half the fitted time span [s].
+    /// Half the fitted time span \[s\].
     pub time_half_span_s: f64,
-    /// Mean of `B^or(t)` over all samples of the file [enT].
+    /// Mean of `B^or(t)` over all samples of the file \[enT\].
     pub b_or_mean_ent: Vector3<f64>,
-    /// Standard deviation of the raw data in every used block [enT], as min / mean / max.
+    /// Standard deviation of the raw data in every used block \[enT\], as min / mean / max.
     pub raw_std_ent: Stats3,
-    /// Residuals of the model over the used samples [nT].
+    /// Residuals of the model over the used samples \[nT\].
     pub model_error_nt: ModelError,
     /// Covariance of each row of `Φ` (one 3×3 matrix per coil-frame output axis), from the
     /// residual variance and the least-squares normal matrix. The report prints none.
     pub phi_row_covariance: [Matrix3<f64>; 3],
     /// Mean sensor temperature over the file [°C].
     pub mean_sensor_temperature_c: f64,
-    /// How long each field is applied to the fit [s]: the dwell less the settle time, which
+    /// How long each field is applied to the fit \[s\]: the dwell less the settle time, which
     /// is what the report prints as "Fields applied for 24.0 s" (a 25 s dwell with 1 s
     /// settled); `None` without a block of non-zero field.
     pub field_duration_s: Option<f64>,
-    /// Median duration of the blocks with a non-zero field [s]: the program's dwell as
+    /// Median duration of the blocks with a non-zero field \[s\]: the program's dwell as
     /// recorded; `None` without any.
     pub field_dwell_s: Option<f64>,
     /// Samples that entered the fit.
@@ -111,7 +111,7 @@ pub struct LinearCalibration {
 }
 
 impl LinearCalibration {
-    /// `B^or` at recorder time `t_s` [enT].
+    /// `B^or` at recorder time `t_s` \[enT\].
     pub fn b_or_at(&self, t_s: f64) -> Vector3<f64> {
         let time = TimeScale::new(self.time_centre_s, self.time_half_span_s);
         polynomial(&self.b_or_scaled_coefficients, time.scaled(t_s))
@@ -122,7 +122,7 @@ impl LinearCalibration {
         Matrix3::from_fn(|r, c| self.phi_row_covariance[r][(c, c)].max(0.0).sqrt())
     }
 
-    /// The model's residuals `B^c − Φ (B^r − B^or(t))` [nT], `B^c = R_nom B^FLD`, at every
+    /// The model's residuals `B^c − Φ (B^r − B^or(t))` \[nT\], `B^c = R_nom B^FLD`, at every
     /// sample the fit used (settled samples of the field blocks), as (sample index, residual):
     /// what the report plots as model quality over time and against each field axis.
     /// `samples` and `options` must be those the calibration was fitted with.

@@ -41,9 +41,9 @@ impl Default for OffsetOptions {
 pub struct PositionMean {
     /// Position id.
     pub position: i64,
-    /// Mean raw output [enT].
+    /// Mean raw output \[enT\].
     pub mean_ent: Vector3<f64>,
-    /// Sample standard deviation of the raw output [enT].
+    /// Sample standard deviation of the raw output \[enT\].
     pub std_ent: Vector3<f64>,
     /// Number of settled samples.
     pub samples: usize,
@@ -52,17 +52,17 @@ pub struct PositionMean {
 /// Offsets and residual field of one offset measurement.
 #[derive(Debug, Clone, PartialEq)]
 pub struct OffsetCalibration {
-    /// Sensor offset `B_off` per axis [enT].
+    /// Sensor offset `B_off` per axis \[enT\].
     pub offset_ent: Vector3<f64>,
     /// Scatter of a single-sample offset estimate: `½ √(s_normal² + s_turned²)`, with `s` the
-    /// sample standard deviation of the axis in each position [enT]. This is the report's
+    /// sample standard deviation of the axis in each position \[enT\]. This is the report's
     /// "standard deviation"; it describes the data, not the accuracy of the mean.
     pub offset_std_ent: Vector3<f64>,
-    /// Standard error of `B_off`: `½ √(s_normal²/n_normal + s_turned²/n_turned)` [enT],
+    /// Standard error of `B_off`: `½ √(s_normal²/n_normal + s_turned²/n_turned)` \[enT\],
     /// valid for uncorrelated noise.
     pub offset_sem_ent: Vector3<f64>,
     /// Residual field of the coil system `B_res`, in the sensor coordinates of the normal
-    /// positions [enT].
+    /// positions \[enT\].
     pub residual_ent: Vector3<f64>,
     /// The pairs used, for x, y, z.
     pub pairs: [OffsetPair; 3],

@@ -11,11 +11,11 @@ use super::EngineError;
 /// coordinates. Every column has one entry per sample.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Samples {
-    /// Recorder time stamps since the start of the file [s], strictly increasing.
+    /// Recorder time stamps since the start of the file \[s\], strictly increasing.
     pub t_s: Vec<f64>,
-    /// Applied reference field `B^FLD` in coil coordinates [nT].
+    /// Applied reference field `B^FLD` in coil coordinates \[nT\].
     pub field_nt: Vec<Vector3<f64>>,
-    /// Raw magnetometer output `B^r` [enT].
+    /// Raw magnetometer output `B^r` \[enT\].
     pub raw_ent: Vec<Vector3<f64>>,
     /// Sensor temperature channel (T59) [°C].
     pub t_sensor_c: Vec<f64>,
@@ -23,7 +23,7 @@ pub struct Samples {
     pub t_coil_c: Vec<f64>,
     /// Mounting position of each sample, where the file records it.
     pub position: Option<Vec<i64>>,
-    /// Frequency of the applied AC field [Hz], 0 for DC samples, where the file records it.
+    /// Frequency of the applied AC field \[Hz\], 0 for DC samples, where the file records it.
     pub freq_hz: Option<Vec<f64>>,
 }
 
@@ -88,7 +88,7 @@ impl Samples {
         Ok(())
     }
 
-    /// Median spacing of the time stamps [s]: the recorder's nominal sample period.
+    /// Median spacing of the time stamps \[s\]: the recorder's nominal sample period.
     pub fn median_dt_s(&self) -> Option<f64> {
         let mut dt: Vec<f64> = self.t_s.windows(2).map(|w| w[1] - w[0]).collect();
         if dt.is_empty() {

@@ -1,7 +1,7 @@
 //! Thermal calibration over many steps (section 8.1 of the report): polynomials in the sensor
 //! temperature of the parameters that single linear, offset and frequency steps produce.
 //!
-//! - linear (8.1.1): `σ_i(T)`, `ξ_ij(T)` [deg] and `B^or_i(T)` over the linear steps' mean
+//! - linear (8.1.1): `σ_i(T)`, `ξ_ij(T)` \[deg\] and `B^or_i(T)` over the linear steps' mean
 //!   sensor temperatures, with the first step's `ρ` and rotation angles as the "initial sensor
 //!   rotation";
 //! - offset (8.1.2): `B_off,i(T)`;
@@ -358,9 +358,9 @@ fn residuals3(fits: &[PolynomialFit; 3], index: usize) -> Vector3<f64> {
 pub struct LinearUncertainty {
     /// 1σ of the sensitivities `σ_x, σ_y, σ_z`.
     pub sigma: Vector3<f64>,
-    /// 1σ of the misalignment angles `ξ_xy, ξ_xz, ξ_yz` [deg].
+    /// 1σ of the misalignment angles `ξ_xy, ξ_xz, ξ_yz` \[deg\].
     pub misalignment_deg: Vector3<f64>,
-    /// 1σ of the rotation angles `λ, μ, ν` [deg].
+    /// 1σ of the rotation angles `λ, μ, ν` \[deg\].
     pub rotation_angles_deg: Vector3<f64>,
 }
 
@@ -442,21 +442,21 @@ pub struct ThermalLinearStep {
     pub temperature_c: f64,
     /// Sensitivities of the step.
     pub sigma: Vector3<f64>,
-    /// Misalignment angles `ξ_xy, ξ_xz, ξ_yz` of the step [deg].
+    /// Misalignment angles `ξ_xy, ξ_xz, ξ_yz` of the step \[deg\].
     pub misalignment_deg: Vector3<f64>,
-    /// Mean `B^or` of the step [enT].
+    /// Mean `B^or` of the step \[enT\].
     pub b_or_ent: Vector3<f64>,
-    /// Rotation angles `λ, μ, ν` of the step [deg] ("sensor rotation during test").
+    /// Rotation angles `λ, μ, ν` of the step \[deg\] ("sensor rotation during test").
     pub rotation_angles_deg: Vector3<f64>,
     /// Residual `σ − σ(T)` of the thermal model.
     pub sigma_residual: Vector3<f64>,
-    /// Residual `ξ − ξ(T)` of the thermal model [deg].
+    /// Residual `ξ − ξ(T)` of the thermal model \[deg\].
     pub misalignment_residual_deg: Vector3<f64>,
-    /// Residual `B^or − B^or(T)` of the thermal model [enT].
+    /// Residual `B^or − B^or(T)` of the thermal model \[enT\].
     pub b_or_residual_ent: Vector3<f64>,
-    /// Smallest residual of the step's own field model [nT].
+    /// Smallest residual of the step's own field model \[nT\].
     pub model_error_min_nt: Vector3<f64>,
-    /// Largest residual of the step's own field model [nT].
+    /// Largest residual of the step's own field model \[nT\].
     pub model_error_max_nt: Vector3<f64>,
     /// Uncertainty of the step's `σ`, `ξ` and rotation angles from the covariance of its `Φ`;
     /// an error where the propagation failed (the fit does not depend on it).
@@ -470,15 +470,15 @@ pub struct ThermalLinear {
     pub order: usize,
     /// `σ_x(T), σ_y(T), σ_z(T)`.
     pub sigma: [PolynomialFit; 3],
-    /// `ξ_xy(T), ξ_xz(T), ξ_yz(T)` [deg].
+    /// `ξ_xy(T), ξ_xz(T), ξ_yz(T)` \[deg\].
     pub misalignment_deg: [PolynomialFit; 3],
-    /// `B^or_x(T), B^or_y(T), B^or_z(T)` [enT], from each step's mean `B^or`.
+    /// `B^or_x(T), B^or_y(T), B^or_z(T)` \[enT\], from each step's mean `B^or`.
     pub b_or_ent: [PolynomialFit; 3],
     /// Id of the first used step, whose rotation is the initial one.
     pub initial_step: String,
     /// "Calculated initial sensor rotation": `ρ` of the first used step.
     pub initial_rho: Matrix3<f64>,
-    /// Initial rotation angles `λ, μ, ν` [deg], of the first used step.
+    /// Initial rotation angles `λ, μ, ν` \[deg\], of the first used step.
     pub initial_rotation_angles_deg: Vector3<f64>,
     /// `det ρ` of the first used step.
     pub initial_rho_det: f64,
@@ -554,13 +554,13 @@ pub struct ThermalOffsetStep {
     pub id: String,
     /// Mean sensor temperature of the step [°C].
     pub temperature_c: f64,
-    /// Offsets of the step [enT].
+    /// Offsets of the step \[enT\].
     pub offset_ent: Vector3<f64>,
-    /// Standard error of the step's offsets [enT].
+    /// Standard error of the step's offsets \[enT\].
     pub offset_sem_ent: Vector3<f64>,
-    /// Residual field of the coil system in the step [enT] (the report's figure 57).
+    /// Residual field of the coil system in the step \[enT\] (the report's figure 57).
     pub residual_field_ent: Vector3<f64>,
-    /// Residual `B_off − B_off(T)` of the thermal model [enT].
+    /// Residual `B_off − B_off(T)` of the thermal model \[enT\].
     pub offset_residual_ent: Vector3<f64>,
 }
 
@@ -569,7 +569,7 @@ pub struct ThermalOffsetStep {
 pub struct ThermalOffset {
     /// Order of every polynomial.
     pub order: usize,
-    /// `B_off,x(T), B_off,y(T), B_off,z(T)` [enT].
+    /// `B_off,x(T), B_off,y(T), B_off,z(T)` \[enT\].
     pub offset_ent: [PolynomialFit; 3],
     /// Every used step, in input order.
     pub steps: Vec<ThermalOffsetStep>,
@@ -614,11 +614,11 @@ pub fn thermal_offset(
 pub struct FrequencyStepSummary {
     /// Mean sensor temperature of the step [°C].
     pub mean_sensor_temperature_c: f64,
-    /// −3 dB corner frequency of each axis [Hz].
+    /// −3 dB corner frequency of each axis \[Hz\].
     pub f3db_hz: [f64; 3],
-    /// Sample rate of the instrument found in the step [Hz].
+    /// Sample rate of the instrument found in the step \[Hz\].
     pub sample_rate_hz: f64,
-    /// Scatter of the sample rate within the step [Hz], where the analysis gives one: the
+    /// Scatter of the sample rate within the step \[Hz\], where the analysis gives one: the
     /// report's "mean standard deviation of samplerate" reads as the mean of these.
     pub sample_rate_std_hz: Option<f64>,
 }
@@ -645,7 +645,7 @@ pub struct ThermalFrequencyStep {
     pub id: String,
     /// The step's values.
     pub summary: FrequencyStepSummary,
-    /// Residual `f_3dB − f_3dB(T)` of the thermal model [Hz].
+    /// Residual `f_3dB − f_3dB(T)` of the thermal model \[Hz\].
     pub f3db_residual_hz: Vector3<f64>,
 }
 
@@ -654,14 +654,14 @@ pub struct ThermalFrequencyStep {
 pub struct ThermalFrequency {
     /// Order of every polynomial.
     pub order: usize,
-    /// `f_3dB,x(T), f_3dB,y(T), f_3dB,z(T)` [Hz].
+    /// `f_3dB,x(T), f_3dB,y(T), f_3dB,z(T)` \[Hz\].
     pub f3db_hz: [PolynomialFit; 3],
-    /// Mean sample rate over the used steps [Hz].
+    /// Mean sample rate over the used steps \[Hz\].
     pub sample_rate_mean_hz: f64,
-    /// Sample standard deviation (N − 1) of the sample rate over the used steps [Hz]; `None`
+    /// Sample standard deviation (N − 1) of the sample rate over the used steps \[Hz\]; `None`
     /// with a single step.
     pub sample_rate_std_hz: Option<f64>,
-    /// Mean over the used steps of each step's own scatter of the sample rate [Hz]; `None`
+    /// Mean over the used steps of each step's own scatter of the sample rate \[Hz\]; `None`
     /// where no step gives one.
     pub sample_rate_mean_step_std_hz: Option<f64>,
     /// Every used step, in input order.

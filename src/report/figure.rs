@@ -9,9 +9,9 @@ use plotters::coord::Shift;
 use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
 use plotters::prelude::*;
 
-/// Width of every figure [px].
+/// Width of every figure \[px\].
 pub const WIDTH_PX: u32 = 860;
-/// Height of one panel [px]; a figure is as tall as its panels.
+/// Height of one panel \[px\]; a figure is as tall as its panels.
 pub const PANEL_HEIGHT_PX: u32 = 300;
 /// Buckets of an envelope over the plot's width: two points each, about one per pixel.
 pub const ENVELOPE_BUCKETS: usize = 700;
@@ -66,7 +66,7 @@ impl Series {
 /// One axis: its label (with the unit) and whether it is logarithmic.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Axis {
-    /// Label with the unit in brackets, e.g. `time [s]`.
+    /// Label with the unit in brackets, e.g. `time \[s\]`.
     pub label: String,
     /// Logarithmic scale (only positive values are drawn).
     pub log: bool,

@@ -41,7 +41,7 @@ impl From<&Stats3> for Stats3Result {
     }
 }
 
-/// The three misalignment angles [deg].
+/// The three misalignment angles \[deg\].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct MisalignmentResult {
     /// `ξ_xy`.
@@ -52,7 +52,7 @@ pub struct MisalignmentResult {
     pub yz: f64,
 }
 
-/// Residuals of the model per axis [nT].
+/// Residuals of the model per axis \[nT\].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ModelErrorResult {
     /// Standard deviation.
@@ -89,23 +89,23 @@ pub struct LinearResult {
     pub rho: Mat3,
     /// `det ρ`.
     pub rho_det: f64,
-    /// `λ_x, μ_y, ν_z` [deg].
+    /// `λ_x, μ_y, ν_z` \[deg\].
     pub rotation_angles_deg: [f64; 3],
-    /// `ξ_xy, ξ_xz, ξ_yz` [deg].
+    /// `ξ_xy, ξ_xz, ξ_yz` \[deg\].
     pub misalignment_deg: MisalignmentResult,
     /// Mean `B^or` over the file.
     pub b_or_mean_nt: [f64; 3],
     /// Order of the offset trend.
     pub offset_trend_order: usize,
-    /// How long each field step was applied to the fit [s]: the dwell less the settle time,
+    /// How long each field step was applied to the fit \[s\]: the dwell less the settle time,
     /// as the report prints it ("Fields applied for 24.0 s").
     pub field_duration_s: f64,
-    /// The dwell of each field step as recorded [s].
+    /// The dwell of each field step as recorded \[s\].
     #[serde(default)]
     pub field_dwell_s: f64,
-    /// Standard deviation of the used raw data blocks [enT].
+    /// Standard deviation of the used raw data blocks \[enT\].
     pub raw_std_ent: Stats3Result,
-    /// Model residuals [nT].
+    /// Model residuals \[nT\].
     pub model_error_nt: ModelErrorResult,
     /// Samples that entered the fit.
     pub samples_used: usize,
@@ -179,9 +179,9 @@ pub struct PairResult {
 pub struct PositionResult {
     /// Position id.
     pub position: i64,
-    /// Mean raw output [enT].
+    /// Mean raw output \[enT\].
     pub mean_ent: [f64; 3],
-    /// Sample standard deviation [enT].
+    /// Sample standard deviation \[enT\].
     pub std_ent: [f64; 3],
     /// Settled samples.
     pub samples: usize,
@@ -196,13 +196,13 @@ pub struct OffsetResult {
     pub file: String,
     /// Mean sensor temperature over the file [°C].
     pub mean_sensor_temperature_c: f64,
-    /// Sensor offsets [enT].
+    /// Sensor offsets \[enT\].
     pub offset_ent: [f64; 3],
-    /// Scatter of a single-sample offset estimate [enT] (the report's standard deviation).
+    /// Scatter of a single-sample offset estimate \[enT\] (the report's standard deviation).
     pub offset_std_ent: [f64; 3],
-    /// Coil residual field in DUT coordinates [enT].
+    /// Coil residual field in DUT coordinates \[enT\].
     pub residual_ent: [f64; 3],
-    /// Beyond the contract: standard error of the offsets [enT].
+    /// Beyond the contract: standard error of the offsets \[enT\].
     pub offset_sem_ent: [f64; 3],
     /// Beyond the contract: the pairs used.
     pub pairs: Vec<PairResult>,
@@ -247,9 +247,9 @@ impl OffsetResult {
 /// One row of the amplitude table.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct AmplitudeResult {
-    /// Applied frequency [Hz].
+    /// Applied frequency \[Hz\].
     pub freq_hz: f64,
-    /// Measured amplitude per axis [enT].
+    /// Measured amplitude per axis \[enT\].
     pub ent: [f64; 3],
     /// Beyond the contract: why a segment's frequency was not used, per axis (`null` when used).
     pub excluded: [Option<String>; 3],
@@ -264,21 +264,21 @@ pub struct FrequencyResult {
     pub file: String,
     /// Mean sensor temperature over the file [°C].
     pub mean_sensor_temperature_c: f64,
-    /// Sampling frequency per axis [Hz].
+    /// Sampling frequency per axis \[Hz\].
     pub fs_hz: [f64; 3],
-    /// Its standard deviation over the usable segments [Hz].
+    /// Its standard deviation over the usable segments \[Hz\].
     pub fs_std_hz: [f64; 3],
-    /// Mean over the axes [Hz].
+    /// Mean over the axes \[Hz\].
     pub fs_mean_hz: f64,
-    /// Standard deviation of the axis means [Hz].
+    /// Standard deviation of the axis means \[Hz\].
     pub fs_mean_std_hz: f64,
-    /// Corner frequency per axis [Hz].
+    /// Corner frequency per axis \[Hz\].
     pub f3db_hz: [f64; 3],
     /// The amplitude table, in file order.
     pub amplitudes: Vec<AmplitudeResult>,
     /// Beyond the contract: how the corner was found (`crossing` or `fit`).
     pub corner_method: String,
-    /// Beyond the contract: the nominal rate the aliases were placed with [Hz].
+    /// Beyond the contract: the nominal rate the aliases were placed with \[Hz\].
     pub nominal_rate_hz: f64,
 }
 
@@ -330,10 +330,10 @@ pub struct ThermalResult {
     /// Kind linear: `σ_i(T)`, ascending coefficients in °C.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub sigma: Option<Vec<Vec<f64>>>,
-    /// Kind linear: `ξ_xy, ξ_xz, ξ_yz (T)` [deg].
+    /// Kind linear: `ξ_xy, ξ_xz, ξ_yz (T)` \[deg\].
     #[serde(skip_serializing_if = "Option::is_none")]
     pub misalignment_deg: Option<Vec<Vec<f64>>>,
-    /// Kind linear: `B^or_i(T)` [enT].
+    /// Kind linear: `B^or_i(T)` \[enT\].
     #[serde(skip_serializing_if = "Option::is_none")]
     pub b_or_ent: Option<Vec<Vec<f64>>>,
     /// Kind linear: `ρ` of the first input.
@@ -342,22 +342,22 @@ pub struct ThermalResult {
     /// Kind linear: the first input, whose rotation is the initial one.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub initial_step: Option<String>,
-    /// Kind linear: the initial rotation angles `λ, μ, ν` [deg].
+    /// Kind linear: the initial rotation angles `λ, μ, ν` \[deg\].
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub initial_rotation_angles_deg: Option<[f64; 3]>,
     /// Kind linear: `det ρ` of the first input.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub initial_rho_det: Option<f64>,
-    /// Kind offset: `B_off,i(T)` [enT].
+    /// Kind offset: `B_off,i(T)` \[enT\].
     #[serde(skip_serializing_if = "Option::is_none")]
     pub b_off_ent: Option<Vec<Vec<f64>>>,
-    /// Kind frequency: `f_3dB,i(T)` [Hz].
+    /// Kind frequency: `f_3dB,i(T)` \[Hz\].
     #[serde(skip_serializing_if = "Option::is_none")]
     pub f3db_hz: Option<Vec<Vec<f64>>>,
-    /// Kind frequency: mean sample rate [Hz].
+    /// Kind frequency: mean sample rate \[Hz\].
     #[serde(skip_serializing_if = "Option::is_none")]
     pub sample_rate_mean_hz: Option<f64>,
-    /// Kind frequency: its standard deviation over the steps [Hz].
+    /// Kind frequency: its standard deviation over the steps \[Hz\].
     #[serde(skip_serializing_if = "Option::is_none")]
     pub sample_rate_std_hz: Option<f64>,
     /// Beyond the contract: 1σ of every coefficient, in the order of the polynomials above

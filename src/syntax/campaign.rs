@@ -32,7 +32,7 @@ pub struct Campaign {
 /// `document "ID" issue 1 revision 1 date 2014-01-16`.
 impl Position {
     /// The axis mapping the three equations describe, if each sensor axis has one; whether it
-    /// is a rotation is for [`AxisMapping::r_nom`] to say.
+    /// is a rotation is for [`AxisMapping::r_nom`](crate::engine::frame::AxisMapping::r_nom) to say.
     pub fn mapping(&self) -> Option<crate::engine::frame::AxisMapping> {
         let mut axes = [None; 3];
         for e in &self.equations {

@@ -34,7 +34,7 @@ pub struct CampaignSetups {
     pub warnings: Vec<String>,
 }
 
-/// Longest zero-field recording the twin writes [s]: the facility ran them all night, but
+/// Longest zero-field recording the twin writes \[s\]: the facility ran them all night, but
 /// nothing analyses them and half an hour shows what they hold.
 pub const MAX_ZERO_FIELD_S: f64 = 1800.0;
 
@@ -72,7 +72,7 @@ enum ThermalEvent {
 
 /// The first-order thermal box: set-points, control off and readings on one time axis.
 struct ThermalTimeline {
-    /// Events sorted by time [s].
+    /// Events sorted by time \[s\].
     events: Vec<(f64, ThermalEvent)>,
     ambient_c: f64,
     active_time_constant_s: f64,

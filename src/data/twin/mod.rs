@@ -27,9 +27,9 @@ pub enum FieldProgram {
     Linearity {
         /// Axes stepped, in order.
         axes: Vec<CoilAxis>,
-        /// Step magnitudes [nT], applied with both signs.
+        /// Step magnitudes \[nT\], applied with both signs.
         levels_nt: Vec<f64>,
-        /// Duration of each step [s].
+        /// Duration of each step \[s\].
         dwell_s: f64,
         /// Whether a zero-field step follows every step.
         zero_between: bool,
@@ -38,23 +38,23 @@ pub enum FieldProgram {
     Offset {
         /// Position ids in the order visited.
         visits: Vec<i64>,
-        /// Time in each position [s].
+        /// Time in each position \[s\].
         dwell_s: f64,
     },
     /// Zero field throughout.
     ZeroField {
-        /// Length of the recording [s].
+        /// Length of the recording \[s\].
         duration_s: f64,
     },
     /// A sinusoid on one axis at each frequency in turn.
     Frequency {
         /// The axis carrying the field.
         axis: CoilAxis,
-        /// Peak amplitude [nT].
+        /// Peak amplitude \[nT\].
         amplitude_nt: f64,
-        /// Frequencies in the order applied [Hz].
+        /// Frequencies in the order applied \[Hz\].
         frequencies_hz: Vec<f64>,
-        /// Time at each frequency [s].
+        /// Time at each frequency \[s\].
         dwell_s: f64,
     },
 }
@@ -62,11 +62,11 @@ pub enum FieldProgram {
 /// One stretch of a program: a constant DC field or one sinusoid, in one position.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Segment {
-    /// Length [s].
+    /// Length \[s\].
     pub duration_s: f64,
-    /// DC field, coil coordinates [nT].
+    /// DC field, coil coordinates \[nT\].
     pub field_nt: Vector3<f64>,
-    /// An AC field: axis, peak amplitude [nT] and frequency [Hz].
+    /// An AC field: axis, peak amplitude \[nT\] and frequency \[Hz\].
     pub ac: Option<(CoilAxis, f64, f64)>,
     /// Position id, where the program moves the box.
     pub position: Option<i64>,

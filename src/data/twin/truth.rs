@@ -57,11 +57,11 @@ pub struct TwinTruth {
 pub struct SensorTruth {
     /// `σ_i(T)`.
     pub sigma: Poly3,
-    /// `ξ_xy(T), ξ_xz(T), ξ_yz(T)` [deg].
+    /// `ξ_xy(T), ξ_xz(T), ξ_yz(T)` \[deg\].
     pub misalignment_deg: Poly3,
-    /// `B_off,i(T)` [enT].
+    /// `B_off,i(T)` \[enT\].
     pub offset_ent: Poly3,
-    /// Amplitude of the cubic nonlinearity at 11 000 nT per axis [nT]; see `docs/twin.md`.
+    /// Amplitude of the cubic nonlinearity at 11 000 nT per axis \[nT\]; see `docs/twin.md`.
     pub nonlinearity_nt: [f64; 3],
 }
 
@@ -89,19 +89,19 @@ pub struct PositionMounting {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CoilTruth {
-    /// Residual field at the centre of the coil system, coil coordinates [nT].
+    /// Residual field at the centre of the coil system, coil coordinates \[nT\].
     pub residual_nt: [f64; 3],
-    /// Peak amplitude of the slow residual-field drift (earth-field compensation) [nT].
+    /// Peak amplitude of the slow residual-field drift (earth-field compensation) \[nT\].
     pub drift_nt: f64,
-    /// Period of the slowest drift component [min].
+    /// Period of the slowest drift component \[min\].
     pub drift_period_min: f64,
     /// Coil-system temperature (T29) [°C].
     pub temperature_c: f64,
-    /// Time constant of a field step's settling [s].
+    /// Time constant of a field step's settling \[s\].
     pub step_settling_s: f64,
-    /// Amplitude of the disturbance after the box has been turned [enT] and its decay [s].
+    /// Amplitude of the disturbance after the box has been turned \[enT\] and its decay \[s\].
     pub turn_disturbance_ent: f64,
-    /// Decay time of that disturbance [s].
+    /// Decay time of that disturbance \[s\].
     pub turn_disturbance_s: f64,
 }
 
@@ -109,7 +109,7 @@ pub struct CoilTruth {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ClockTruth {
-    /// The recorder's nominal rate, by which it stamps samples [Hz].
+    /// The recorder's nominal rate, by which it stamps samples \[Hz\].
     pub nominal_rate_hz: f64,
     /// The instrument's true rate as a polynomial in sensor temperature [Hz, °C].
     pub true_rate_hz: Vec<f64>,
@@ -120,9 +120,9 @@ pub struct ClockTruth {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ThermalTruth {
-    /// Time constant of the sensor's approach to a set-point [min].
+    /// Time constant of the sensor's approach to a set-point \[min\].
     pub time_constant_min: f64,
-    /// Time constant of the insulated box's drift to the hall with the control off [h].
+    /// Time constant of the insulated box's drift to the hall with the control off \[h\].
     pub passive_time_constant_h: f64,
     /// Temperature of the hall, where the box rests with heating and cooling off [°C].
     pub ambient_c: f64,
@@ -181,17 +181,17 @@ pub struct MeasurementTruth {
     pub file: String,
     /// The transfer matrix `Φ` (with `R_nom` of the measurement's position).
     pub phi: Option<[[f64; 3]; 3]>,
-    /// Mean offset plus residual field `B^or` [enT].
+    /// Mean offset plus residual field `B^or` \[enT\].
     pub b_or_ent: Option<[f64; 3]>,
-    /// Standard deviation of the model residual the nonlinearity should produce [nT].
+    /// Standard deviation of the model residual the nonlinearity should produce \[nT\].
     pub model_error_std_nt: Option<[f64; 3]>,
     /// Mean sensor temperature [°C].
     pub mean_sensor_temperature_c: Option<f64>,
-    /// Sensor offset [enT].
+    /// Sensor offset \[enT\].
     pub offset_ent: Option<[f64; 3]>,
-    /// Coil residual field in the sensor coordinates of the normal positions [enT].
+    /// Coil residual field in the sensor coordinates of the normal positions \[enT\].
     pub residual_ent: Option<[f64; 3]>,
-    /// The instrument's true sample rate [Hz].
+    /// The instrument's true sample rate \[Hz\].
     pub sample_rate_hz: Option<f64>,
     /// Measured amplitude response per axis: rows `[f Hz, x, y, z]`, normalised by the twin
     /// to its low-frequency plateau.
@@ -292,12 +292,12 @@ impl TwinTruth {
         }
     }
 
-    /// `B_off(T)` [enT].
+    /// `B_off(T)` \[enT\].
     pub fn offset_at(&self, t_c: f64) -> Vector3<f64> {
         poly3(&self.sensor.offset_ent, t_c)
     }
 
-    /// The true sample rate at sensor temperature `t_c` [Hz].
+    /// The true sample rate at sensor temperature `t_c` \[Hz\].
     pub fn true_rate_at(&self, t_c: f64) -> f64 {
         polynomial(&self.clock.true_rate_hz, t_c)
     }
