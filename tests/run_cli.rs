@@ -233,9 +233,14 @@ fn the_linear_runs_the_report_prints_in_full_are_reproduced() {
                 printed["rotation_angles"][axis].as_str().unwrap(),
             )
             .unwrap();
+            let error_arcsec = (f(&entry["rotation_angles_deg"][axis]) - angle).abs() * 3600.0;
+            assert!(error_arcsec < 5.0, "{file} angle {axis}");
+            // The twin's truth is the printed run, so the error is the print's rounding
+            // (≤ 0.5″) plus the fit's noise: the propagated 1σ must cover it.
+            let std_arcsec = f(&entry["rotation_angles_std_deg"][axis]) * 3600.0;
             assert!(
-                (f(&entry["rotation_angles_deg"][axis]) - angle).abs() * 3600.0 < 5.0,
-                "{file} angle {axis}"
+                error_arcsec <= 0.5 + 4.0 * std_arcsec,
+                "{file} angle {axis}: off by {error_arcsec:.2}″, 1σ {std_arcsec:.2}″"
             );
         }
         for (k, key) in ["xy", "xz", "yz"].iter().enumerate() {
@@ -243,7 +248,13 @@ fn the_linear_runs_the_report_prints_in_full_are_reproduced() {
                 fluxcamp::report::format::parse_dms(printed["misalignment"][key].as_str().unwrap())
                     .unwrap();
             let got = f(&entry["misalignment_deg"][key]);
-            assert!((got - angle).abs() * 3600.0 < 5.0, "{file} xi {k}");
+            let error_arcsec = (got - angle).abs() * 3600.0;
+            assert!(error_arcsec < 5.0, "{file} xi {k}");
+            let std_arcsec = f(&entry["misalignment_std_deg"][k]) * 3600.0;
+            assert!(
+                error_arcsec <= 0.5 + 4.0 * std_arcsec,
+                "{file} xi {k}: off by {error_arcsec:.2}″, 1σ {std_arcsec:.2}″"
+            );
         }
     }
 }

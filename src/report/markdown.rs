@@ -44,6 +44,12 @@ fn used_file(out: &mut String, file: &str, used: &UsedFile) {
     }
 }
 
+/// ` (±0.12″)`: the 1σ of angle `k` of `std` \[deg\] in arcseconds, or nothing.
+fn arcsec_std(std: Option<[f64; 3]>, k: usize) -> String {
+    std.map(|s| format!(" (±{}″)", precise(s[k] * 3600.0, 2)))
+        .unwrap_or_default()
+}
+
 fn diagonal(v: &[f64; 3]) -> Mat3 {
     [[v[0], 0.0, 0.0], [0.0, v[1], 0.0], [0.0, 0.0, v[2]]]
 }
@@ -86,10 +92,13 @@ fn linear_section(out: &mut String, title: &str, used: &UsedFile, r: &LinearResu
     let a = r.rotation_angles_deg;
     let _ = writeln!(
         out,
-        "Rotation angles: λ_x = {}, μ_y = {}, ν_z = {} · Determinant of the rotation matrix: {}\n",
+        "Rotation angles: λ_x = {}{}, μ_y = {}{}, ν_z = {}{} · Determinant of the rotation matrix: {}\n",
         dms(a[0]),
+        arcsec_std(r.rotation_angles_std_deg, 0),
         dms(a[1]),
+        arcsec_std(r.rotation_angles_std_deg, 1),
         dms(a[2]),
+        arcsec_std(r.rotation_angles_std_deg, 2),
         fixed(r.rho_det, 6)
     );
     let _ = writeln!(
@@ -145,6 +154,15 @@ fn linear_section(out: &mut String, title: &str, used: &UsedFile, r: &LinearResu
     matrix(out, "Transfer matrix `Φ = R_nom ρ ω σ` =", &r.phi);
     matrix(out, "Reduced transfer matrix `Φ̃ = ω σ` =", &r.phi_reduced);
     matrix(out, "Sensitivity `σ` =", &diagonal(&r.sigma));
+    if let Some(std) = r.sigma_std {
+        let _ = writeln!(
+            out,
+            "1σ of `σ_x, σ_y, σ_z` (propagated from the covariance of `Φ`; not in the printed report): {}, {}, {}\n",
+            scientific(std[0], 2),
+            scientific(std[1], 2),
+            scientific(std[2], 2)
+        );
+    }
     matrix(out, "Misalignment `ω` =", &r.omega);
     let std: Vec<String> = r
         .phi_std
@@ -164,11 +182,20 @@ fn linear_section(out: &mut String, title: &str, used: &UsedFile, r: &LinearResu
     let m = &r.misalignment_deg;
     let _ = writeln!(
         out,
-        "Sensor misalignment angles: ξ_xy = {}, ξ_xz = {}, ξ_yz = {}\n",
+        "Sensor misalignment angles: ξ_xy = {}{}, ξ_xz = {}{}, ξ_yz = {}{}\n",
         dms(m.xy),
+        arcsec_std(r.misalignment_std_deg, 0),
         dms(m.xz),
-        dms(m.yz)
+        arcsec_std(r.misalignment_std_deg, 1),
+        dms(m.yz),
+        arcsec_std(r.misalignment_std_deg, 2)
     );
+    if r.misalignment_std_deg.is_some() || r.rotation_angles_std_deg.is_some() {
+        let _ = writeln!(
+            out,
+            "(± the 1σ of an angle, propagated from the covariance of `Φ`; not in the printed report.)\n"
+        );
+    }
     let _ = writeln!(
         out,
         "**Model Quality** — standard deviation, maximum and minimum error of the calculated model:\n"

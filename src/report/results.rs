@@ -116,6 +116,15 @@ pub struct LinearResult {
     pub blocks_used: usize,
     /// Beyond the contract: condition number of the column-scaled design.
     pub condition_number: f64,
+    /// Beyond the contract: 1σ of `σ_x, σ_y, σ_z`, propagated from the covariance of `Φ`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sigma_std: Option<[f64; 3]>,
+    /// Beyond the contract: 1σ of `ξ_xy, ξ_xz, ξ_yz` \[deg\].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub misalignment_std_deg: Option<[f64; 3]>,
+    /// Beyond the contract: 1σ of the rotation angles `λ, μ, ν` \[deg\].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rotation_angles_std_deg: Option<[f64; 3]>,
 }
 
 impl LinearResult {
@@ -127,6 +136,7 @@ impl LinearResult {
         fit: &LinearCalibration,
     ) -> Self {
         let d = &fit.decomposition;
+        let uncertainty = crate::engine::propagate_linear_uncertainty(fit).ok();
         LinearResult {
             id: id.to_string(),
             file: file.to_string(),
@@ -157,6 +167,9 @@ impl LinearResult {
             },
             samples_used: fit.samples_used,
             phi_std: mat3(&fit.phi_std()),
+            sigma_std: uncertainty.map(|u| vec3(&u.sigma)),
+            misalignment_std_deg: uncertainty.map(|u| vec3(&u.misalignment_deg)),
+            rotation_angles_std_deg: uncertainty.map(|u| vec3(&u.rotation_angles_deg)),
             blocks_used: fit.blocks_used,
             condition_number: fit.condition_number,
         }
