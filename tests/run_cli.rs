@@ -442,6 +442,13 @@ fn the_minimal_example_runs_as_it_is() {
     let value = results(dir.path());
     assert_eq!(value["linear"].as_array().unwrap().len(), 1);
     assert!(dir.path().join("parameters/lin.toml").exists());
+    // Its unnumbered analysis is numbered into the chapter of the day that recorded it, after
+    // the data table; without a thermal analysis the profile is the first combined section.
+    let report = std::fs::read_to_string(dir.path().join("report.md")).unwrap();
+    assert!(report.contains("\n### 2.1 Data\n"));
+    assert!(report.contains("\n### 2.2 Calibration on 3 Linear Axes (`lin`)\n"));
+    assert!(report.contains("\n### 3.1 Complete Temperature Profile\n"));
+    assert!(dir.path().join("figures/lin-model-quality.svg").exists());
 }
 
 /// The thermal fit of the linear axes states its initial rotation as the report does: `R`

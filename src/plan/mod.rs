@@ -92,13 +92,16 @@ impl PlannedStep {
     }
 
     /// Whether the report gives the step a section of its own (its section names a title, as
-    /// in `"2.2.1 Calibration on 3 Linear Axes"`), rather than listing it as an input of
-    /// another section (`"8.1.1"`): such steps get the full write-up and their figures.
+    /// in `"2.2.1 Calibration on 3 Linear Axes"` or an unnumbered `"Calibration"`), rather
+    /// than listing it as an input of another section (`"8.1.1"`): such steps get the full
+    /// write-up and their figures.
     pub fn has_own_section(&self) -> bool {
         self.section
             .as_deref()
-            .and_then(|s| s.trim().split_once(char::is_whitespace))
-            .is_some_and(|(_, title)| !title.trim().is_empty())
+            .is_some_and(|s| match syntax::section_number(s) {
+                Some((_, title)) => !title.is_empty(),
+                None => !s.trim().is_empty(),
+            })
     }
 
     /// The steps whose results this one needs.

@@ -5,6 +5,7 @@
 //! mathematical description and the nomenclature. Figures are linked as `figures/<name>.svg`;
 //! [`super::html`] draws them inline.
 
+use std::collections::BTreeMap;
 use std::fmt::Write;
 
 use super::figure::tick_label as tick;
@@ -654,6 +655,68 @@ fn inputs_table(out: &mut String, r: &ThermalResult, context: &Context) {
     let _ = writeln!(out);
 }
 
+/// The number and title of every step with a section of its own. A numbered section keeps
+/// its number; an unnumbered title (`"Calibration"`) is numbered next in the chapter of the
+/// day whose data table lists the step's file, after the data table (N.1), that day's
+/// sections and the numbered steps of that chapter.
+fn section_numbers<'a>(
+    campaign: &Campaign,
+    steps: &[&'a PlannedStep],
+) -> BTreeMap<&'a str, (String, String)> {
+    let mut taken: BTreeMap<u32, u32> = BTreeMap::new();
+    let mut take = |number: &str| {
+        let key = section_key(Some(number));
+        if let (Some(&c), Some(&m)) = (key.first(), key.get(1)) {
+            let last = taken.entry(c).or_insert(1);
+            *last = (*last).max(m);
+        }
+    };
+    for day in &campaign.days {
+        for e in &day.events {
+            if let EventKind::Section(s) = &e.kind {
+                take(split_section(&s.heading.value).0);
+            }
+        }
+    }
+    let mut out = BTreeMap::new();
+    for step in steps {
+        let section = step.section.as_deref().unwrap_or_default();
+        if let Some((number, title)) = crate::syntax::section_number(section) {
+            take(number);
+            out.insert(step.id.as_str(), (number.to_string(), title.to_string()));
+        }
+    }
+    let combined = campaign.days.len() as u32 + 2;
+    let unnumbered: Vec<&&PlannedStep> = steps
+        .iter()
+        .filter(|s| !out.contains_key(s.id.as_str()))
+        .collect();
+    for step in unnumbered {
+        let chapter = step
+            .file()
+            .and_then(|f| {
+                campaign
+                    .days
+                    .iter()
+                    .position(|d| d.rows.iter().any(|r| r.file.value == f))
+            })
+            .map_or(combined, |k| k as u32 + 2);
+        // The combined chapter's first two sections are the thermal analysis and the profile.
+        let last = taken
+            .entry(chapter)
+            .or_insert(if chapter == combined { 2 } else { 1 });
+        *last += 1;
+        let title = step
+            .section
+            .as_deref()
+            .unwrap_or_default()
+            .trim()
+            .to_string();
+        out.insert(step.id.as_str(), (format!("{chapter}.{last}"), title));
+    }
+    out
+}
+
 /// A section number and its title from a step's section (`"2.2.1 Calibration on …"`).
 fn split_section(section: &str) -> (&str, &str) {
     let section = section.trim();
@@ -863,12 +926,20 @@ pub fn render_markdown(
         .iter()
         .filter(|s| s.file().is_some() && s.has_own_section())
         .collect();
-    own.sort_by_key(|s| section_key(s.section.as_deref()));
+    let numbers = section_numbers(campaign, &own);
+    let number_of = |s: &PlannedStep| -> Vec<u32> {
+        numbers
+            .get(s.id.as_str())
+            .map_or_else(|| vec![u32::MAX], |(n, _)| section_key(Some(n)))
+    };
+    own.sort_by_key(|s| number_of(s));
     let measurement_section = |out: &mut String,
                                contents: &mut Vec<(usize, String)>,
                                figures: &mut FigureList,
                                step: &PlannedStep| {
-        let (number, title) = split_section(step.section.as_deref().unwrap_or_default());
+        let (number, title) = numbers
+            .get(step.id.as_str())
+            .map_or(("", ""), |(n, t)| (n.as_str(), t.as_str()));
         contents.push((number.split('.').count(), format!("{number} {title}")));
         let title = format!("{} (`{}`)", heading(number, title), step.id);
         let row = step.file().and_then(|f| {
@@ -972,8 +1043,8 @@ pub fn render_markdown(
         let chapter_number = (k + 2) as u32;
         let mut items: Vec<(Vec<u32>, Option<&ReportSection>, Option<&PlannedStep>)> = own
             .iter()
-            .filter(|s| section_key(s.section.as_deref()).first() == Some(&chapter_number))
-            .map(|s| (section_key(s.section.as_deref()), None, Some(*s)))
+            .filter(|s| number_of(s).first() == Some(&chapter_number))
+            .map(|s| (number_of(s), None, Some(*s)))
             .collect();
         for e in &day.events {
             if let EventKind::Section(section) = &e.kind {
@@ -1005,7 +1076,7 @@ pub fn render_markdown(
     let elsewhere: Vec<_> = own
         .iter()
         .filter(|s| {
-            !section_key(s.section.as_deref())
+            !number_of(s)
                 .first()
                 .is_some_and(|c| day_chapters.contains(c))
         })
@@ -1027,6 +1098,8 @@ pub fn render_markdown(
         measurement_section(out, &mut contents, &mut figures, step);
     }
     let thermal: Vec<_> = plan.steps.iter().filter(|s| s.file().is_none()).collect();
+    // The profile follows the thermal analysis, or stands first without one.
+    let profile_number = format!("{combined}.{}", if thermal.is_empty() { 1 } else { 2 });
     if !thermal.is_empty() {
         chapter(
             out,
@@ -1059,7 +1132,7 @@ pub fn render_markdown(
     chapter(
         out,
         &mut contents,
-        &format!("{combined}.2"),
+        &profile_number,
         "Complete Temperature Profile",
     );
     let _ = writeln!(
@@ -1138,7 +1211,7 @@ pub fn render_markdown(
     if !results.failures.is_empty() {
         let _ = writeln!(
             doc,
-            "**{} step(s) could not be computed**; they are listed at the end of section {combined}.2, and every result that needs them says so.\n",
+            "**{} step(s) could not be computed**; they are listed at the end of section {profile_number}, and every result that needs them says so.\n",
             results.failures.len()
         );
     }
