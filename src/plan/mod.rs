@@ -76,6 +76,8 @@ pub struct PlannedStep {
     pub section: Option<String>,
     /// The facility parameter file whose numbers it reproduces.
     pub parameter_file: Option<String>,
+    /// The words of its report section, one paragraph each.
+    pub text: Vec<String>,
     /// What it computes.
     pub kind: PlannedKind,
 }
@@ -244,6 +246,7 @@ pub fn lower(campaign: &Campaign) -> Result<Plan, Vec<String>> {
             id,
             section: step.section.as_ref().map(|s| s.value.clone()),
             parameter_file: step.parameter_file.as_ref().map(|s| s.value.clone()),
+            text: step.text.iter().map(|t| t.value.clone()).collect(),
             kind,
         });
     }

@@ -941,7 +941,11 @@ pub fn render_markdown(
             .get(step.id.as_str())
             .map_or(("", ""), |(n, t)| (n.as_str(), t.as_str()));
         contents.push((number.split('.').count(), format!("{number} {title}")));
-        let title = format!("{} (`{}`)", heading(number, title), step.id);
+        let mut title = format!("{} (`{}`)", heading(number, title), step.id);
+        for paragraph in &step.text {
+            title.push_str("\n\n");
+            title.push_str(paragraph);
+        }
         let row = step.file().and_then(|f| {
             campaign
                 .days
@@ -1111,7 +1115,11 @@ pub fn render_markdown(
     for step in thermal {
         let (number, title) = split_section(step.section.as_deref().unwrap_or(&step.id));
         contents.push((number.split('.').count(), format!("{number} {title}")));
-        let title = format!("{} (`{}`)", heading(number, title), step.id);
+        let mut title = format!("{} (`{}`)", heading(number, title), step.id);
+        for paragraph in &step.text {
+            title.push_str("\n\n");
+            title.push_str(paragraph);
+        }
         match results.thermal.iter().find(|r| r.id == step.id) {
             Some(r) => thermal_section(
                 out,

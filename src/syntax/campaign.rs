@@ -707,6 +707,9 @@ pub struct Step {
     /// The facility's parameter file whose numbers the step reproduces
     /// (`'PARAMETER_LIN__14-01-10_17-37-32.CPF'`), for reports that cite it.
     pub parameter_file: Option<Spanned<String>>,
+    /// `text "paragraph" ...`: what the report says in the step's section besides its
+    /// numbers, one paragraph per string.
+    pub text: Vec<Spanned<String>>,
     /// What it does.
     pub kind: StepKind,
     /// The whole declaration.

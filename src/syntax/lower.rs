@@ -1726,6 +1726,7 @@ fn lower_step(cur: &mut Cursor<'_, '_>, keyword: &str, span: Span) -> Option<Ste
     let section = cur.optional_text();
     let block = cur.expect_block(keyword)?;
     let (parameter_file, rest) = split_parameter_file(block, cur.diags);
+    let (text, rest) = split_text(&rest, cur.diags);
     let block = &rest;
     let kind = match keyword {
         "linear" => StepKind::Linear(lower_linear_settings(block, cur.diags, true)),
@@ -1915,9 +1916,49 @@ fn lower_step(cur: &mut Cursor<'_, '_>, keyword: &str, span: Span) -> Option<Ste
         name,
         section,
         parameter_file,
+        text,
         kind,
         span,
     })
+}
+
+/// Takes the `text "paragraph" ...` statements out of a step's block: every step may carry
+/// the words of its report section, whatever its kind.
+fn split_text(block: &Block, diags: &mut Vec<Diagnostic>) -> (Vec<Spanned<String>>, Block) {
+    let mut paragraphs = Vec::new();
+    let mut rest = Block {
+        statements: Vec::with_capacity(block.statements.len()),
+        span: block.span,
+    };
+    for st in &block.statements {
+        if st.atoms.first().and_then(word_of) != Some("text") {
+            rest.statements.push(st.clone());
+            continue;
+        }
+        let mut c = Cursor::new(st, diags);
+        let _ = c.expect_key();
+        if let Some(first) = c.expect_text("text") {
+            paragraphs.push(first);
+            while let Some(more) = c.optional_text() {
+                paragraphs.push(more);
+            }
+        }
+        let consumed = c.pos.min(st.atoms.len());
+        let abandoned = c.abandoned;
+        c.finish();
+        // Whatever follows the paragraphs goes back to the step's own settings, which report
+        // it if it is not one.
+        if !abandoned && consumed < st.atoms.len() {
+            let atoms = st.atoms[consumed..].to_vec();
+            let start = atoms.first().map_or(st.span.start, |a| a.span.start);
+            rest.statements.push(Statement {
+                atoms,
+                block: None,
+                span: Span::new(start, st.span.end),
+            });
+        }
+    }
+    (paragraphs, rest)
 }
 
 /// Takes the `parameter_file 'NAME'` setting, which every kind of step accepts, out of a
