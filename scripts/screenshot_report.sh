@@ -11,7 +11,8 @@
 #   - when OUT/figures/ exists: the DOM holds at least one <svg, and as many as there are
 #     figures written by this run.
 # Environment: CHROMIUM (browser command, default chromium), SCREENSHOT_HEIGHT (window height
-# in CSS pixels, default 8000), CARGO_TARGET_DIR (as for cargo). See docs/report-rendering.md.
+# in CSS pixels, default 8000), SCREENSHOT_TIMEOUT_S (limit of each Chromium launch, default
+# 120), CARGO_TARGET_DIR (as for cargo). See docs/report-rendering.md.
 set -euo pipefail
 
 fail() {
@@ -24,6 +25,7 @@ cd "$(dirname "${BASH_SOURCE[0]}")/.."
 OUT="${1:-out/screenshot}"
 CHROMIUM="${CHROMIUM:-chromium}"
 HEIGHT="${SCREENSHOT_HEIGHT:-8000}"
+TIMEOUT_S="${SCREENSHOT_TIMEOUT_S:-120}"
 MIN_PNG_BYTES=50000
 MIN_PDF_BYTES=10000
 
@@ -57,7 +59,7 @@ URL="file://$OUT/report.html"
 chromium_run() {
     local profile
     profile="$(mktemp -d "$SCRATCH/profile.XXXXXX")"
-    timeout 120 "$CHROMIUM" --headless --no-sandbox --disable-gpu \
+    timeout "$TIMEOUT_S" "$CHROMIUM" --headless --no-sandbox --disable-gpu \
         --disable-background-networking --hide-scrollbars --no-first-run \
         --user-data-dir="$profile" "$@" 2>>"$OUT/chromium.log"
 }
