@@ -496,3 +496,36 @@ fn the_initial_rotation_of_the_thermal_fit_is_the_printed_one() {
     }
     assert_eq!(thermal["initial_step"], "tl_0110_1707");
 }
+
+/// Outputs never go into the folders a run reads: the campaign's folder and the data root
+/// are refused (exit 2, nothing written), named in the message.
+#[test]
+fn outputs_never_go_into_the_campaign_or_data_folders() {
+    let inside_campaigns = Path::new("campaigns/out-refused");
+    let run = fluxcamp(&["run", "campaigns/mascot_2014.camp"], inside_campaigns);
+    assert_eq!(run.status.code(), Some(2), "{}", stderr(&run));
+    assert!(
+        stderr(&run).contains("inside the campaign's folder"),
+        "{}",
+        stderr(&run)
+    );
+    assert!(!inside_campaigns.exists());
+
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("data");
+    std::fs::create_dir_all(&data).unwrap();
+    let data_arg = data.to_str().unwrap();
+    // Spelled through `..`, it is still the data root.
+    let out = data.join("x/../results");
+    let run = fluxcamp(
+        &["run", "campaigns/mascot_2014.camp", "--data", data_arg],
+        &out,
+    );
+    assert_eq!(run.status.code(), Some(2), "{}", stderr(&run));
+    assert!(
+        stderr(&run).contains("inside the data root"),
+        "{}",
+        stderr(&run)
+    );
+    assert!(!data.join("results").exists());
+}

@@ -206,6 +206,31 @@ pub fn run_to(args: &RunArgs, err: &mut dyn Write) -> u8 {
             .unwrap_or_else(|| "campaign".into());
         PathBuf::from("out").join(stem)
     });
+    // Outputs never go into the folders the run reads: the data root, and the campaign's
+    // folder unless that is the working directory itself.
+    let data_root = match (&args.data, &args.twin, &plan.data) {
+        (Some(dir), _, _) => Some(dir.clone()),
+        (None, None, Some(dir)) => Some(base.join(dir)),
+        _ => None,
+    };
+    let campaign_dir = (!base.as_os_str().is_empty()).then(|| base.to_path_buf());
+    for (what, dir) in [
+        ("data root", data_root),
+        ("campaign's folder", campaign_dir),
+    ] {
+        let Some(dir) = dir else { continue };
+        if is_within(&out_dir, &dir)
+            && !(what == "campaign's folder" && is_within(Path::new("."), &dir))
+        {
+            let _ = writeln!(
+                err,
+                "error: the output folder {} is inside the {what} {}; give --out a folder outside it",
+                out_dir.display(),
+                dir.display()
+            );
+            return 2;
+        }
+    }
 
     let computed = match args.jobs {
         Some(jobs) => match rayon::ThreadPoolBuilder::new()
@@ -648,6 +673,35 @@ fn compute(
         .collect();
     timings.render_s = render_started.elapsed().as_secs_f64();
     Computed { results, figures }
+}
+
+/// `path` with every existing leading part resolved (symbolic links, `.` and `..`), so that two
+/// spellings of one folder compare equal even before the last parts exist.
+fn resolved(path: &Path) -> PathBuf {
+    let absolute = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
+    let mut existing = absolute.as_path();
+    let mut rest = Vec::new();
+    loop {
+        if let Ok(real) = existing.canonicalize() {
+            let mut out = real;
+            for part in rest.iter().rev() {
+                out.push(part);
+            }
+            return out;
+        }
+        match (existing.parent(), existing.file_name()) {
+            (Some(parent), Some(name)) => {
+                rest.push(name.to_os_string());
+                existing = parent;
+            }
+            _ => return absolute,
+        }
+    }
+}
+
+/// Whether `path` is `dir` or lies inside it.
+fn is_within(path: &Path, dir: &Path) -> bool {
+    resolved(path).starts_with(resolved(dir))
 }
 
 /// Removes the SVG files under `dir` that this run did not draw, so that the figures folder
