@@ -430,77 +430,75 @@ fn thermal_section(
         "**Calibration Parameter** — polynomials in the sensor temperature T [°C] of order {}; the 1σ rows, from the steps' scatter about the fit, are not in the printed report:\n",
         r.order
     );
-    if let Some(p) = &r.sigma {
-        let _ = writeln!(out, "Sensitivity `σ_i(T) = Σ_k σ_k,i T^k` [1, °C]:\n");
-        polynomial_table(
-            out,
+    // (polynomials, what they are, symbol, component names, decimals, key of their 1σ, figure)
+    type Fitted<'r> = (
+        Option<&'r Vec<Vec<f64>>>,
+        &'static str,
+        &'static str,
+        [&'static str; 3],
+        usize,
+        &'static str,
+        &'static str,
+    );
+    let fitted: [Fitted; 5] = [
+        (
+            r.sigma.as_ref(),
+            "Sensitivity `σ_i(T) = Σ_k σ_k,i T^k` [1, °C]",
             "σ",
             ["σ_x", "σ_y", "σ_z"],
-            p,
             5,
-            r.coefficient_std.get("sigma"),
-        );
-        figures.place(out, &r.id, "sensitivities");
-    }
-    if let Some(p) = &r.misalignment_deg {
-        let _ = writeln!(
-            out,
-            "Misalignment angles `ξ_ij(T) = Σ_k ξ_k,ij T^k` [deg, °C]:\n"
-        );
-        polynomial_table(
-            out,
+            "sigma",
+            "sensitivities",
+        ),
+        (
+            r.misalignment_deg.as_ref(),
+            "Misalignment angles `ξ_ij(T) = Σ_k ξ_k,ij T^k` [deg, °C]",
             "ξ",
             ["ξ_xy", "ξ_xz", "ξ_yz"],
-            p,
             4,
-            r.coefficient_std.get("misalignment_deg"),
-        );
-        figures.place(out, &r.id, "misalignment");
-    }
-    if let Some(p) = &r.b_or_ent {
-        let _ = writeln!(
-            out,
-            "Offset and residual field `B^or(T) = B^off + B^res = Σ_k B^or_k T^k` [enT, °C]:\n"
-        );
-        polynomial_table(
-            out,
+            "misalignment_deg",
+            "misalignment",
+        ),
+        (
+            r.b_or_ent.as_ref(),
+            "Offset and residual field `B^or(T) = B^off + B^res = Σ_k B^or_k T^k` [enT, °C]",
             "B^or",
             ["B^or_x", "B^or_y", "B^or_z"],
-            p,
             3,
-            r.coefficient_std.get("b_or_ent"),
-        );
-        figures.place(out, &r.id, "b-or");
-    }
-    if let Some(p) = &r.b_off_ent {
-        let _ = writeln!(
-            out,
-            "Sensor offset `B_off,i(T) = Σ_k B_off,k,i T^k` [enT, °C]:\n"
-        );
-        polynomial_table(
-            out,
+            "b_or_ent",
+            "b-or",
+        ),
+        (
+            r.b_off_ent.as_ref(),
+            "Sensor offset `B_off,i(T) = Σ_k B_off,k,i T^k` [enT, °C]",
             "B_off",
             ["B_off,x", "B_off,y", "B_off,z"],
-            p,
             5,
-            r.coefficient_std.get("b_off_ent"),
-        );
-        figures.place(out, &r.id, "b-off");
-    }
-    if let Some(p) = &r.f3db_hz {
-        let _ = writeln!(
-            out,
-            "−3 dB corner frequency `f_3dB,i(T) = Σ_k f_3dB,k,i T^k` [Hz, °C]:\n"
-        );
-        polynomial_table(
-            out,
+            "b_off_ent",
+            "b-off",
+        ),
+        (
+            r.f3db_hz.as_ref(),
+            "−3 dB corner frequency `f_3dB,i(T) = Σ_k f_3dB,k,i T^k` [Hz, °C]",
             "f_3dB",
             ["f_3dB,x", "f_3dB,y", "f_3dB,z"],
-            p,
             5,
-            r.coefficient_std.get("f3db_hz"),
+            "f3db_hz",
+            "f3db",
+        ),
+    ];
+    for (polynomials, what, symbol, names, decimals, std_key, figure) in fitted {
+        let Some(p) = polynomials else { continue };
+        let _ = writeln!(out, "{what}:\n");
+        polynomial_table(
+            out,
+            symbol,
+            names,
+            p,
+            decimals,
+            r.coefficient_std.get(std_key),
         );
-        figures.place(out, &r.id, "f3db");
+        figures.place(out, &r.id, figure);
     }
     if let Some(rate) = r.sample_rate_mean_hz {
         let _ = writeln!(

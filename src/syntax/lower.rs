@@ -1922,32 +1922,30 @@ fn lower_step(cur: &mut Cursor<'_, '_>, keyword: &str, span: Span) -> Option<Ste
     })
 }
 
-/// Takes the `text "paragraph" ...` statements out of a step's block: every step may carry
-/// the words of its report section, whatever its kind.
-fn split_text(block: &Block, diags: &mut Vec<Diagnostic>) -> (Vec<Spanned<String>>, Block) {
-    let mut paragraphs = Vec::new();
+/// Takes the statements that start with `key` out of a step's block and reads each with
+/// `read`; whatever follows what `read` consumed goes back to the block, whose own settings
+/// report it if it is not one of them. Returns the block without those statements.
+fn split_statements(
+    block: &Block,
+    diags: &mut Vec<Diagnostic>,
+    key: &str,
+    mut read: impl FnMut(&mut Cursor<'_, '_>, Span),
+) -> Block {
     let mut rest = Block {
         statements: Vec::with_capacity(block.statements.len()),
         span: block.span,
     };
     for st in &block.statements {
-        if st.atoms.first().and_then(word_of) != Some("text") {
+        if st.atoms.first().and_then(word_of) != Some(key) {
             rest.statements.push(st.clone());
             continue;
         }
         let mut c = Cursor::new(st, diags);
-        let _ = c.expect_key();
-        if let Some(first) = c.expect_text("text") {
-            paragraphs.push(first);
-            while let Some(more) = c.optional_text() {
-                paragraphs.push(more);
-            }
-        }
+        let kspan = c.expect_key().map_or(st.span, |(_, s)| s);
+        read(&mut c, kspan);
         let consumed = c.pos.min(st.atoms.len());
         let abandoned = c.abandoned;
         c.finish();
-        // Whatever follows the paragraphs goes back to the step's own settings, which report
-        // it if it is not one.
         if !abandoned && consumed < st.atoms.len() {
             let atoms = st.atoms[consumed..].to_vec();
             let start = atoms.first().map_or(st.span.start, |a| a.span.start);
@@ -1958,6 +1956,21 @@ fn split_text(block: &Block, diags: &mut Vec<Diagnostic>) -> (Vec<Spanned<String
             });
         }
     }
+    rest
+}
+
+/// Takes the `text "paragraph" ...` statements out of a step's block: every step may carry
+/// the words of its report section, whatever its kind.
+fn split_text(block: &Block, diags: &mut Vec<Diagnostic>) -> (Vec<Spanned<String>>, Block) {
+    let mut paragraphs = Vec::new();
+    let rest = split_statements(block, diags, "text", |c, _| {
+        if let Some(first) = c.expect_text("text") {
+            paragraphs.push(first);
+            while let Some(more) = c.optional_text() {
+                paragraphs.push(more);
+            }
+        }
+    });
     (paragraphs, rest)
 }
 
@@ -1968,31 +1981,9 @@ fn split_parameter_file(
     diags: &mut Vec<Diagnostic>,
 ) -> (Option<Spanned<String>>, Block) {
     let mut found: Option<Spanned<String>> = None;
-    let mut rest = Block {
-        statements: Vec::with_capacity(block.statements.len()),
-        span: block.span,
-    };
-    for st in &block.statements {
-        if st.atoms.first().and_then(word_of) != Some("parameter_file") {
-            rest.statements.push(st.clone());
-            continue;
-        }
-        let mut c = Cursor::new(st, diags);
-        let kspan = c.expect_key().map_or(st.span, |(_, s)| s);
+    let rest = split_statements(block, diags, "parameter_file", |c, kspan| {
         let v = c.expect_path("parameter_file");
         set_once(&mut found, v, "parameter_file", kspan, c.diags);
-        let consumed = c.pos.min(st.atoms.len());
-        let abandoned = c.abandoned;
-        c.finish();
-        if !abandoned && consumed < st.atoms.len() {
-            let atoms = st.atoms[consumed..].to_vec();
-            let start = atoms.first().map_or(st.span.start, |a| a.span.start);
-            rest.statements.push(Statement {
-                atoms,
-                block: None,
-                span: Span::new(start, st.span.end),
-            });
-        }
-    }
+    });
     (found, rest)
 }
