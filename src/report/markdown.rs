@@ -33,6 +33,20 @@ struct UsedFile<'a> {
     facility: Option<&'a FacilitySettings>,
 }
 
+/// The facility's nominal field source and automatic coil correction, where stated.
+fn source_and_correction(out: &mut String, f: &FacilitySettings) {
+    if let Some(source) = &f.field_source {
+        let _ = writeln!(out, "Nominal field source: {source}\n");
+    }
+    if let Some(on) = f.coil_correction {
+        let _ = writeln!(
+            out,
+            "Automatic coil correction: {}\n",
+            if on { "used" } else { "not used" }
+        );
+    }
+}
+
 fn used_file(out: &mut String, file: &str, used: &UsedFile) {
     let _ = writeln!(
         out,
@@ -110,16 +124,7 @@ fn linear_section(out: &mut String, title: &str, used: &UsedFile, r: &LinearResu
         fixed(r.mean_sensor_temperature_c, 1)
     );
     if let Some(f) = used.facility {
-        if let Some(source) = &f.field_source {
-            let _ = writeln!(out, "Nominal field source: {source}\n");
-        }
-        if let Some(on) = f.coil_correction {
-            let _ = writeln!(
-                out,
-                "Automatic coil correction: {}\n",
-                if on { "used" } else { "not used" }
-            );
-        }
+        source_and_correction(out, f);
         if f.earthfield.iter().any(Option::is_some) {
             let axes: Vec<String> = ["X", "Y", "Z"]
                 .iter()
@@ -405,15 +410,8 @@ fn thermal_section(
                 PlannedKind::Linear { facility, .. } => Some(facility),
                 _ => None,
             });
-        if let Some(source) = facility.and_then(|f| f.field_source.as_ref()) {
-            let _ = writeln!(out, "Nominal field source: {source}\n");
-        }
-        if let Some(on) = facility.and_then(|f| f.coil_correction) {
-            let _ = writeln!(
-                out,
-                "Automatic coil correction: {}\n",
-                if on { "used" } else { "not used" }
-            );
+        if let Some(f) = facility {
+            source_and_correction(out, f);
         }
     }
     let _ = writeln!(
