@@ -497,10 +497,11 @@ fn the_initial_rotation_of_the_thermal_fit_is_the_printed_one() {
     assert_eq!(thermal["initial_step"], "tl_0110_1707");
 }
 
-/// Outputs never go into the folders a run reads: the campaign's folder and the data root
-/// are refused (exit 2, nothing written), named in the message.
+/// The folders a run reads are checked before anything is written: outputs into the
+/// campaign's folder or the data root are refused, and so is a data root that is not a folder
+/// (exit 2, nothing written, the folder named in the message).
 #[test]
-fn outputs_never_go_into_the_campaign_or_data_folders() {
+fn the_folders_a_run_reads_are_checked_before_anything_is_written() {
     let inside_campaigns = Path::new("campaigns/out-refused");
     let run = fluxcamp(&["run", "campaigns/mascot_2014.camp"], inside_campaigns);
     assert_eq!(run.status.code(), Some(2), "{}", stderr(&run));

@@ -213,6 +213,14 @@ pub fn run_to(args: &RunArgs, err: &mut dyn Write) -> u8 {
         (None, None, Some(dir)) => Some(base.join(dir)),
         _ => None,
     };
+    if let Some(dir) = data_root.as_ref().filter(|d| !d.is_dir()) {
+        let _ = writeln!(
+            err,
+            "error: the data root {} is not a folder; give --data the folder that holds the measurement files",
+            dir.display()
+        );
+        return 2;
+    }
     let campaign_dir = (!base.as_os_str().is_empty()).then(|| base.to_path_buf());
     for (what, dir) in [
         ("data root", data_root),
