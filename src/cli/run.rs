@@ -517,7 +517,7 @@ fn compute(
     let row_start = &row_start;
     let wall = Instant::now();
     let progress = super::progress_bar(plan.steps.iter().filter(|s| s.file().is_some()).count());
-    let measured: Vec<Measured> = plan
+    let mut measured: Vec<Measured> = plan
         .steps
         .par_iter()
         .enumerate()
@@ -550,15 +550,20 @@ fn compute(
         thermal: vec![],
         failures: vec![],
     };
-    let mut by_id: BTreeMap<&str, &Result<Outcome, String>> = BTreeMap::new();
+    // The figures and traces move out of the steps; the outcomes stay for the thermal fits.
     let mut figures: Vec<Figure> = Vec::new();
     let mut traces: BTreeMap<String, TemperatureTrace> = BTreeMap::new();
+    for m in &mut measured {
+        figures.append(&mut m.figures);
+        if let Some(t) = m.trace.take() {
+            traces.insert(plan.steps[m.index].id.clone(), t);
+        }
+    }
+    let mut by_id: BTreeMap<&str, &Result<Outcome, String>> = BTreeMap::new();
     for Measured {
         index,
         outcome,
         digest,
-        figures: step_figures,
-        trace,
         ..
     } in &measured
     {
@@ -571,10 +576,6 @@ fn compute(
                 .insert(file.to_string(), d.clone());
         }
         by_id.insert(step.id.as_str(), outcome);
-        figures.extend(step_figures.iter().cloned());
-        if let Some(t) = trace {
-            traces.insert(step.id.clone(), t.clone());
-        }
         match outcome {
             Ok(Outcome::Linear(fit, position)) => results.linear.push(LinearResult::new(
                 &step.id,
