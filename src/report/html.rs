@@ -22,11 +22,7 @@ fn anchor(number: &str) -> String {
 
 /// The section number a heading or a contents line starts with, if any.
 fn leading_number(text: &str) -> Option<&str> {
-    let first = text.split_whitespace().next()?;
-    first
-        .split('.')
-        .all(|p| !p.is_empty() && p.chars().all(|c| c.is_ascii_digit()))
-        .then_some(first)
+    crate::syntax::section_number(text).map(|(number, _)| number)
 }
 
 /// Gives every numbered heading the anchor of its number and makes every numbered line of

@@ -652,19 +652,22 @@ fn inputs_table(out: &mut String, r: &ThermalResult, context: &Context) {
 }
 
 /// The number and title of every step with a section of its own. A numbered section keeps
-/// its number; an unnumbered title (`"Calibration"`) is numbered next in the chapter of the
-/// day whose data table lists the step's file, after the data table (N.1), that day's
-/// sections and the numbered steps of that chapter.
+/// its number. An unnumbered measurement step (`"Calibration"`) is numbered next in the
+/// chapter of the day whose data table lists its file, after the data table (N.1), that day's
+/// sections and the numbered steps of that chapter; an unnumbered thermal step next under the
+/// combined chapter's thermal analysis (N.1.k), titled by its section or, without one, its id.
 fn section_numbers<'a>(
     campaign: &Campaign,
     steps: &[&'a PlannedStep],
+    thermal: &[&'a PlannedStep],
 ) -> BTreeMap<&'a str, (String, String)> {
-    let mut taken: BTreeMap<u32, u32> = BTreeMap::new();
+    // The last number used under each parent section (`[2]` → 2.3 taken, `[8, 1]` → 8.1.3).
+    let mut taken: BTreeMap<Vec<u32>, u32> = BTreeMap::new();
     let mut take = |number: &str| {
-        let key = section_key(Some(number));
-        if let (Some(&c), Some(&m)) = (key.first(), key.get(1)) {
-            let last = taken.entry(c).or_insert(1);
-            *last = (*last).max(m);
+        let mut key = section_key(Some(number));
+        if let Some(last) = key.pop().filter(|_| !key.is_empty()) {
+            let used = taken.entry(key).or_insert(0);
+            *used = (*used).max(last);
         }
     };
     for day in &campaign.days {
@@ -675,50 +678,65 @@ fn section_numbers<'a>(
         }
     }
     let mut out = BTreeMap::new();
-    for step in steps {
-        let section = step.section.as_deref().unwrap_or_default();
-        if let Some((number, title)) = crate::syntax::section_number(section) {
+    for step in steps.iter().chain(thermal) {
+        if let Some((number, title)) = step
+            .section
+            .as_deref()
+            .and_then(crate::syntax::section_number)
+            .filter(|(_, title)| !title.is_empty())
+        {
             take(number);
             out.insert(step.id.as_str(), (number.to_string(), title.to_string()));
         }
     }
     let combined = campaign.days.len() as u32 + 2;
-    let unnumbered: Vec<&&PlannedStep> = steps
+    for (step, is_thermal) in steps
         .iter()
-        .filter(|s| !out.contains_key(s.id.as_str()))
-        .collect();
-    for step in unnumbered {
-        let chapter = step
-            .file()
-            .and_then(|f| {
-                campaign
-                    .days
-                    .iter()
-                    .position(|d| d.rows.iter().any(|r| r.file.value == f))
-            })
-            .map_or(combined, |k| k as u32 + 2);
-        // The combined chapter's first two sections are the thermal analysis and the profile.
-        let last = taken
-            .entry(chapter)
-            .or_insert(if chapter == combined { 2 } else { 1 });
-        *last += 1;
-        let title = step
-            .section
-            .as_deref()
-            .unwrap_or_default()
-            .trim()
-            .to_string();
-        out.insert(step.id.as_str(), (format!("{chapter}.{last}"), title));
+        .map(|s| (s, false))
+        .chain(thermal.iter().map(|s| (s, true)))
+        .filter(|(s, _)| !out.contains_key(s.id.as_str()))
+        .collect::<Vec<_>>()
+    {
+        let parent = if is_thermal {
+            vec![combined, 1]
+        } else {
+            vec![
+                step.file()
+                    .and_then(|f| {
+                        campaign
+                            .days
+                            .iter()
+                            .position(|d| d.rows.iter().any(|r| r.file.value == f))
+                    })
+                    .map_or(combined, |k| k as u32 + 2),
+            ]
+        };
+        // A day's first section is its data table; the combined chapter's first two are the
+        // thermal analysis and the profile.
+        let first_free = match parent.as_slice() {
+            [_, _] => 0,
+            [c] if *c == combined => 2,
+            _ => 1,
+        };
+        let prefix: Vec<String> = parent.iter().map(u32::to_string).collect();
+        let last = taken.entry(parent).or_insert(first_free);
+        *last = (*last).max(first_free) + 1;
+        let title = match step.section.as_deref().map(str::trim) {
+            Some(t) if !t.is_empty() && crate::syntax::section_number(t).is_none() => t.to_string(),
+            _ => step.id.clone(),
+        };
+        out.insert(
+            step.id.as_str(),
+            (format!("{}.{last}", prefix.join(".")), title),
+        );
     }
     out
 }
 
-/// A section number and its title from a step's section (`"2.2.1 Calibration on …"`).
+/// A section number and its title from a heading the checker has accepted
+/// (`"2.2.1 Calibration on …"`).
 fn split_section(section: &str) -> (&str, &str) {
-    let section = section.trim();
-    section
-        .split_once(char::is_whitespace)
-        .map_or((section, ""), |(n, t)| (n, t.trim()))
+    crate::syntax::section_number(section).unwrap_or((section.trim(), ""))
 }
 
 /// A Markdown heading for a section number: `2` → `##`, `2.2` → `###`, deeper → `####`.
@@ -922,7 +940,8 @@ pub fn render_markdown(
         .iter()
         .filter(|s| s.file().is_some() && s.has_own_section())
         .collect();
-    let numbers = section_numbers(campaign, &own);
+    let thermal: Vec<&PlannedStep> = plan.steps.iter().filter(|s| s.file().is_none()).collect();
+    let numbers = section_numbers(campaign, &own, &thermal);
     let number_of = |s: &PlannedStep| -> Vec<u32> {
         numbers
             .get(s.id.as_str())
@@ -1097,7 +1116,6 @@ pub fn render_markdown(
     for step in elsewhere {
         measurement_section(out, &mut contents, &mut figures, step);
     }
-    let thermal: Vec<_> = plan.steps.iter().filter(|s| s.file().is_none()).collect();
     // The profile follows the thermal analysis, or stands first without one.
     let profile_number = format!("{combined}.{}", if thermal.is_empty() { 1 } else { 2 });
     if !thermal.is_empty() {
@@ -1109,7 +1127,9 @@ pub fn render_markdown(
         );
     }
     for step in thermal {
-        let (number, title) = split_section(step.section.as_deref().unwrap_or(&step.id));
+        let (number, title) = numbers
+            .get(step.id.as_str())
+            .map_or(("", ""), |(n, t)| (n.as_str(), t.as_str()));
         contents.push((number.split('.').count(), format!("{number} {title}")));
         let mut title = format!("{} (`{}`)", heading(number, title), step.id);
         for paragraph in &step.text {
@@ -1226,4 +1246,37 @@ pub fn render_markdown(
     let _ = writeln!(doc);
     doc.push_str(&body);
     doc
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn unnumbered_steps_are_numbered_after_what_their_chapter_already_holds() {
+        let text = std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/examples/minimal.camp"
+        ))
+        .unwrap()
+        .replace("../campaigns/", "campaigns/")
+            + "\nlinear lin2 \"Second Look\" { file '14-01-10\\17-37-32.CCR'; position 1 }\n"
+            + "thermal linear th \"Temperature Fit\" { inputs [lin, lin2]; order 1; sensor T59; coil T29 }\n";
+        let checked = crate::check::check(text.as_bytes());
+        let campaign = checked.campaign.expect("parses");
+        let plan = crate::plan::lower(&campaign).expect("plans");
+        let own: Vec<&PlannedStep> = plan
+            .steps
+            .iter()
+            .filter(|s| s.file().is_some() && s.has_own_section())
+            .collect();
+        let thermal: Vec<&PlannedStep> = plan.steps.iter().filter(|s| s.file().is_none()).collect();
+        let numbers = section_numbers(&campaign, &own, &thermal);
+        let number = |id: &str| numbers[id].0.as_str();
+        // Day 2014-01-10 is chapter 2, whose 2.1 is the data table; the combined chapter is 3.
+        assert_eq!(number("lin"), "2.2");
+        assert_eq!(number("lin2"), "2.3");
+        assert_eq!(number("th"), "3.1.1");
+        assert_eq!(numbers["th"].1, "Temperature Fit");
+    }
 }
