@@ -754,3 +754,22 @@ pub fn complete_temperature_profile(
         series,
     )
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_fit_curve_is_its_polynomial_over_the_data_range() {
+        // 2 + 3 T − 0.5 T², ascending coefficients as the thermal fits give them.
+        let curve = polynomial_curve(&[2.0, 3.0, -0.5], (-10.0, 30.0));
+        assert_eq!(curve.first().map(|p| p.0), Some(-10.0));
+        assert_eq!(curve.last().map(|p| p.0), Some(30.0));
+        for (t, value) in curve {
+            assert!(
+                (value - (2.0 + 3.0 * t - 0.5 * t * t)).abs() < 1e-9,
+                "at {t} °C"
+            );
+        }
+    }
+}
