@@ -19,6 +19,23 @@ fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
+/// The outputs of one run of the MASCOT campaign on its twin with default arguments, made
+/// once and shared by the tests that only read them (in cargo's scratch folder for tests).
+fn mascot_run() -> &'static Path {
+    static RUN: std::sync::OnceLock<std::path::PathBuf> = std::sync::OnceLock::new();
+    RUN.get_or_init(|| {
+        let out = Path::new(env!("CARGO_TARGET_TMPDIR")).join("run_cli-mascot_2014");
+        let run = fluxcamp(&["run", "campaigns/mascot_2014.camp"], &out);
+        assert_eq!(run.status.code(), Some(0), "{}", stderr(&run));
+        out
+    })
+}
+
+/// The reported values of the seed, as tests/fixtures holds them.
+fn reported() -> toml::Value {
+    toml::from_str(include_str!("fixtures/mascot_2014_reported.toml")).unwrap()
+}
+
 fn results(out: &Path) -> serde_json::Value {
     serde_json::from_slice(&std::fs::read(out.join("results.json")).unwrap()).unwrap()
 }
@@ -192,16 +209,8 @@ fn the_report_links_and_embeds_every_figure() {
 fn the_linear_runs_the_report_prints_in_full_are_reproduced() {
     // 2.2.1, 6.7.1, 7.2.1, 7.4.1 from simulated raw data: σ within 2·10⁻⁵, misalignment and
     // rotation angles within 5″, B^or within 0.2 nT of the printed values.
-    let dir = tempfile::tempdir().unwrap();
-    assert_eq!(
-        fluxcamp(&["run", "campaigns/mascot_2014.camp"], dir.path())
-            .status
-            .code(),
-        Some(0)
-    );
-    let value = results(dir.path());
-    let reported: toml::Value =
-        toml::from_str(include_str!("fixtures/mascot_2014_reported.toml")).unwrap();
+    let value = results(mascot_run());
+    let reported = reported();
     for printed in reported["linear"].as_array().unwrap() {
         let file = printed["file"].as_str().unwrap();
         let entry = value["linear"]
@@ -362,16 +371,8 @@ fn plan_resolves_every_step_without_reading_anything() {
 fn the_offset_and_frequency_runs_the_report_prints_in_full_are_reproduced() {
     // 2.2.2 and 7.4.2: offsets and residual field within 0.05 enT. 6.4.1 and 7.3.1: amplitudes
     // below 8 Hz within 1 % and f_s within 2·10⁻⁴ Hz of the printed values.
-    let dir = tempfile::tempdir().unwrap();
-    assert_eq!(
-        fluxcamp(&["run", "campaigns/mascot_2014.camp"], dir.path())
-            .status
-            .code(),
-        Some(0)
-    );
-    let value = results(dir.path());
-    let reported: toml::Value =
-        toml::from_str(include_str!("fixtures/mascot_2014_reported.toml")).unwrap();
+    let value = results(mascot_run());
+    let reported = reported();
     let f = |v: &serde_json::Value| v.as_f64().unwrap();
     for printed in reported["offset"].as_array().unwrap() {
         let file = printed["file"].as_str().unwrap();
@@ -457,19 +458,14 @@ fn the_minimal_example_runs_as_it_is() {
 /// 5 arcsec.
 #[test]
 fn the_initial_rotation_of_the_thermal_fit_is_the_printed_one() {
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("out");
-    let run = fluxcamp(&["run", "campaigns/mascot_2014.camp"], &out);
-    assert_eq!(run.status.code(), Some(0), "{}", stderr(&run));
-    let value = results(&out);
+    let value = results(mascot_run());
     let thermal = value["thermal"]
         .as_array()
         .unwrap()
         .iter()
         .find(|t| t["kind"] == "linear")
         .unwrap();
-    let reported: toml::Value =
-        toml::from_str(include_str!("fixtures/mascot_2014_reported.toml")).unwrap();
+    let reported = reported();
     let printed = &reported["thermal"]["linear"];
     for r in 0..3 {
         for c in 0..3 {
