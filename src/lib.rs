@@ -13,6 +13,7 @@ extern crate alloc;
 pub mod check;
 pub mod cli;
 pub mod data;
+pub mod diagnostic;
 pub mod engine;
 pub mod plan;
 pub mod report;

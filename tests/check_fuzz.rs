@@ -5,8 +5,8 @@
 //! 10 000 cases under `cargo test --release` (what CI runs), 1 000 in a debug build;
 //! `PROPTEST_CASES` overrides both.
 
-use fluxcamp::check::render::{self, Style};
 use fluxcamp::check::{Severity, check};
+use fluxcamp::diagnostic::render::{self, Style};
 use proptest::prelude::*;
 use proptest::sample::Index;
 

@@ -1,8 +1,8 @@
 //! The MASCOT 2014 transcription checks clean: no errors, and exactly the warnings that
 //! document where the report contradicts itself.
 
-use fluxcamp::check::render::{self, Style};
 use fluxcamp::check::{Severity, check};
+use fluxcamp::diagnostic::render::{self, Style};
 
 const PATH: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/campaigns/mascot_2014.camp");
 

@@ -4,8 +4,8 @@
 //! Rendering is fixed: 80 columns, no colour, no links, so snapshots are the same on every
 //! machine. CI runs with `CI=true`, which makes a changed or pending snapshot fail.
 
-use fluxcamp::check::render::{self, Style};
 use fluxcamp::check::{Severity, check};
+use fluxcamp::diagnostic::render::{self, Style};
 
 fn render_case(name: &str, bytes: &[u8]) -> String {
     let checked = check(bytes);

@@ -4,12 +4,9 @@
 //! semantic [`rules`]. It never panics on any input; it returns the lowered campaign (when the
 //! file parsed) and every diagnostic in source order.
 
-mod diagnostic;
-pub mod names;
-pub mod render;
 pub mod rules;
 
-pub use diagnostic::{Diagnostic, Label, Severity};
+pub use crate::diagnostic::{Diagnostic, Label, Severity};
 
 use crate::syntax::{Campaign, Span};
 

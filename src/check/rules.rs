@@ -3,8 +3,8 @@
 //! Each check appends diagnostics; none stops the others, so a file's problems are all
 //! reported in one run. The caller sorts them into source order.
 
-use super::Diagnostic;
-use super::names::suggest;
+use crate::diagnostic::Diagnostic;
+use crate::diagnostic::suggest::suggest;
 use crate::engine::frame::{AxisMapping, MappingError, SensorAxis};
 use crate::syntax::{
     Campaign, ChannelRole, Day, EventKind, PhaseChange, ProgramKind, Row, Span, Spanned, StepKind,

@@ -3,8 +3,9 @@
 //! Exit status: 0 when no file has an error (warnings and notes allowed), 1 when any file has
 //! an error, 2 on a usage or I/O error (a file that cannot be read).
 
-use crate::check::render::{self, Style};
-use crate::check::{Severity, check};
+use crate::check::check;
+use crate::diagnostic::Severity;
+use crate::diagnostic::render::{self, Style};
 use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
 use std::process::ExitCode;

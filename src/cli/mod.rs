@@ -15,7 +15,8 @@ use std::io::Write;
 use std::path::Path;
 use std::process::ExitCode;
 
-use crate::check::{Severity, check, render};
+use crate::check::check;
+use crate::diagnostic::{Severity, render};
 use crate::syntax::Campaign;
 
 /// A progress bar over `len` items on stderr when it is a terminal, hidden otherwise (so logs

@@ -12,8 +12,8 @@ use super::campaign::*;
 use super::span::{Span, Spanned};
 use super::tree::{Atom, AtomKind, Block, Date, Statement, TimeOfDay};
 use super::units::{Dimension, Quantity, Unit};
-use crate::check::Diagnostic;
-use crate::check::names::suggest;
+use crate::diagnostic::Diagnostic;
+use crate::diagnostic::suggest::suggest;
 use crate::engine::frame::{CoilAxis, SensorAxis, SignedAxis};
 
 /// Lowers the top-level statements of a file; problems are appended to `diags`.

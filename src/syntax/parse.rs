@@ -7,7 +7,7 @@
 use super::span::Span;
 use super::tree::{Atom, AtomKind, Block, Date, Number, Statement, TimeOfDay};
 use super::units::Unit;
-use crate::check::Diagnostic;
+use crate::diagnostic::Diagnostic;
 use pest::Parser;
 use pest::iterators::Pair;
 

@@ -1,6 +1,13 @@
-//! One problem found in a campaign: where it is, what it is and what to do about it.
+//! Diagnostics: one problem found in a campaign, where it is, what it is and what to do about
+//! it; how it is rendered; and the "did you mean" suggestions. This module sits on the ground
+//! floor with the engine: the syntax and the checks both produce diagnostics, and neither
+//! imports the other for them.
 
-use crate::syntax::Span;
+pub mod render;
+mod span;
+pub mod suggest;
+
+pub use span::Span;
 use std::fmt;
 
 /// How bad a diagnostic is. Only errors make `fluxcamp check` fail.
