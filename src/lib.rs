@@ -15,6 +15,7 @@ pub mod cli;
 pub mod data;
 pub mod diagnostic;
 pub mod engine;
+pub mod interpret;
 pub mod plan;
 pub mod report;
 pub mod syntax;

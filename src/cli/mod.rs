@@ -36,6 +36,21 @@ pub fn progress_bar(len: usize) -> indicatif::ProgressBar {
     bar
 }
 
+/// A progress bar fed by the interpreter's workers.
+pub struct Bar(pub indicatif::ProgressBar);
+
+impl crate::interpret::Progress for Bar {
+    fn started(&self, steps: usize) {
+        self.0.set_length(steps as u64);
+    }
+    fn step_done(&self, _id: &str) {
+        self.0.inc(1);
+    }
+    fn finished(&self) {
+        self.0.finish_and_clear();
+    }
+}
+
 /// The plan of a checked campaign; what cannot be resolved is reported to `err` and is exit
 /// status 1.
 pub fn plan_or_report(campaign: &Campaign, err: &mut dyn Write) -> Result<crate::plan::Plan, u8> {

@@ -6,14 +6,12 @@
 //! (unreadable campaign or twin, output not writable), 3 some files could not be simulated
 //! (the others are written).
 
-use rayon::prelude::*;
-use std::collections::BTreeSet;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use crate::data::twin::campaign::campaign_setups;
-use crate::data::twin::{MeasurementSetup, TwinTruth, simulate};
-use crate::data::{DataRoot, Measurement, write_measurement};
+use crate::data::DataRoot;
+use crate::interpret::read_twin;
+use crate::interpret::simulate::{setups_to_simulate, simulate_files};
 
 /// Arguments of `fluxcamp simulate`.
 #[derive(Debug, Clone, clap::Args)]
@@ -64,52 +62,24 @@ pub fn run_to(args: &SimulateArgs, err: &mut dyn Write) -> u8 {
             return 2;
         }
     };
-    let truth = match std::fs::read_to_string(&twin_path)
-        .map_err(|e| e.to_string())
-        .and_then(|text| TwinTruth::from_toml(&text).map_err(|e| e.to_string()))
-    {
+    let truth = match read_twin(&twin_path) {
         Ok(t) => t,
         Err(e) => {
-            let _ = writeln!(err, "error: twin {}: {e}", twin_path.display());
+            let _ = writeln!(err, "error: {e}");
             return 2;
         }
     };
 
-    let mut planned = campaign_setups(campaign, &truth);
+    let planned = setups_to_simulate(campaign, &truth, args.only_analysed);
     for w in &planned.warnings {
         let _ = writeln!(err, "warning: {w}");
-    }
-    if args.only_analysed {
-        let analysed: BTreeSet<&str> = campaign
-            .steps
-            .iter()
-            .filter_map(|s| s.kind.file().map(|f| f.value.as_str()))
-            .collect();
-        planned
-            .setups
-            .retain(|s| analysed.contains(s.file.as_str()));
-        planned
-            .skipped
-            .retain(|s| analysed.contains(s.file.as_str()));
     }
     for s in &planned.skipped {
         let _ = writeln!(err, "skipped {}: {}", s.file, s.reason);
     }
-
     let root = DataRoot::new(&args.out);
-    let progress = super::progress_bar(planned.setups.len());
-    // One file in memory per worker; each file's random stream depends on the seed and its
-    // name only, so the bytes do not depend on the number of threads.
-    let results: Vec<Result<PathBuf, String>> = planned
-        .setups
-        .par_iter()
-        .map(|setup| {
-            let result = write_one(&truth, setup, args.seed, &root);
-            progress.inc(1);
-            result.map_err(|e| format!("{}: {e}", setup.file))
-        })
-        .collect();
-    progress.finish_and_clear();
+    let bar = super::Bar(super::progress_bar(0));
+    let results = simulate_files(&truth, &planned.setups, args.seed, &root, &bar);
 
     let mut failed = 0;
     for r in &results {
@@ -133,43 +103,4 @@ pub fn run_to(args: &SimulateArgs, err: &mut dyn Write) -> u8 {
         }
     );
     if failed > 0 { 3 } else { 0 }
-}
-
-/// Simulates one measurement and writes it atomically: to a temporary file beside the target,
-/// then renamed, so a reader never sees half a file.
-fn write_one(
-    truth: &TwinTruth,
-    setup: &MeasurementSetup,
-    seed: u64,
-    root: &DataRoot,
-) -> Result<PathBuf, String> {
-    let path = root.resolve(&setup.file).map_err(|e| e.to_string())?;
-    let samples = simulate(truth, setup, seed).map_err(|e| e.to_string())?;
-    let measurement = Measurement {
-        metadata: vec![
-            ("recorder".into(), "fluxcamp digital twin".into()),
-            ("twin".into(), truth.name.clone()),
-            ("seed".into(), seed.to_string()),
-            ("file".into(), setup.file.clone()),
-        ],
-        samples,
-        ignored_columns: vec![],
-    };
-    let dir = path.parent().unwrap_or(Path::new("."));
-    std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
-    let temporary = path.with_extension("csv.partial");
-    let write = || -> std::io::Result<()> {
-        let file = std::fs::File::create(&temporary)?;
-        let mut buffered = std::io::BufWriter::new(file);
-        write_measurement(&measurement, &mut buffered)?;
-        buffered.flush()?;
-        buffered.get_ref().sync_all()?;
-        drop(buffered);
-        std::fs::rename(&temporary, &path)
-    };
-    write().map_err(|e| {
-        let _ = std::fs::remove_file(&temporary);
-        format!("cannot write {}: {e}", path.display())
-    })?;
-    Ok(path)
 }

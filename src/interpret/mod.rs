@@ -1,0 +1,430 @@
+//! The interpreter: a checked campaign and its plan, executed against a [`DataSource`], give a
+//! [`Run`]: the results, the figures drawn, and the report as Markdown and HTML. Nothing here
+//! parses arguments or prints; the command line (and any other client, such as a test or a
+//! service) chooses the source, shows progress through [`Progress`] and writes the outputs
+//! with [`write`].
+//!
+//! Measurement steps run in parallel, each on its own file, and a failed step becomes a
+//! `failures` entry without touching the others; the thermal fits then use the inputs that
+//! succeeded. The results do not depend on the number of workers.
+
+pub mod simulate;
+pub mod source;
+pub mod write;
+
+use rayon::prelude::*;
+use std::collections::BTreeMap;
+use std::time::Instant;
+
+use crate::data::DataSource;
+use crate::engine::frequency::{FrequencyAnalysis, analyse_frequency};
+use crate::engine::thermal::{
+    FrequencyStepSummary, thermal_frequency, thermal_linear, thermal_offset,
+};
+use crate::engine::{LinearCalibration, OffsetCalibration, calibrate_linear, calibrate_offset};
+use crate::plan::{Plan, PlannedKind, PlannedStep};
+use crate::report::figure::{Figure, render_svg};
+use crate::report::figures::{
+    TemperatureTrace, complete_temperature_profile, frequency_figures, linear_figures,
+    offset_figures, thermal_figures,
+};
+use crate::report::results::{
+    CampaignInfo, Failure, FrequencyResult, LinearResult, OffsetResult, Results, ThermalResult,
+};
+use crate::syntax::{Campaign, ThermalKind};
+
+pub use source::{SourceChoice, SourceProblem, open_source, read_twin};
+
+/// Time spent per phase of a run \[s\]; data and analysis are summed over the steps, which run
+/// in parallel, and the wall time of the parallel part is given beside them.
+#[derive(Debug, Default, Clone, Copy, PartialEq)]
+pub struct Timings {
+    /// Reading and checking the campaign (filled by the caller, which does it).
+    pub check_s: f64,
+    /// Lowering it to a plan (filled by the caller).
+    pub plan_s: f64,
+    /// Reading or simulating the measurements, summed over steps.
+    pub data_s: f64,
+    /// Analysing them, summed over steps.
+    pub analysis_s: f64,
+    /// Wall time of the parallel measurement steps.
+    pub measurement_wall_s: f64,
+    /// The thermal fits.
+    pub thermal_s: f64,
+    /// Filling the figures' data.
+    pub figures_s: f64,
+    /// Drawing the figures as SVG.
+    pub render_s: f64,
+    /// Rendering the report (Markdown and HTML).
+    pub report_s: f64,
+    /// Writing the outputs (filled by [`write::write_outputs`]'s caller).
+    pub write_s: f64,
+}
+
+/// What a run reports while it works, for a progress bar or a log. Called from the workers,
+/// so it must be `Sync`.
+pub trait Progress: Sync {
+    /// The measurement steps are about to run; `steps` of them.
+    fn started(&self, _steps: usize) {}
+    /// One measurement step has been computed (or has failed).
+    fn step_done(&self, _id: &str) {}
+    /// Every measurement step is done.
+    fn finished(&self) {}
+}
+
+/// A [`Progress`] that reports nothing.
+#[derive(Debug, Default, Clone, Copy)]
+pub struct Silent;
+
+impl Progress for Silent {}
+
+/// A figure of the report and its SVG, or why it could not be drawn.
+#[derive(Debug, Clone)]
+pub struct DrawnFigure {
+    /// What the figure shows.
+    pub figure: Figure,
+    /// The SVG text, or why drawing failed.
+    pub svg: Result<String, String>,
+}
+
+/// Everything one execution of a plan produced, in memory: nothing has been written.
+#[derive(Debug, Clone)]
+pub struct Run {
+    /// The results, shaped like `results.json`.
+    pub results: Results,
+    /// The report's figures, in the order the report places them.
+    pub figures: Vec<DrawnFigure>,
+    /// The report as Markdown, figures referenced as `figures/<name>.svg`.
+    pub report_md: String,
+    /// The same report as one self-contained HTML page.
+    pub report_html: String,
+    /// Where the time went.
+    pub timings: Timings,
+    /// Whether the data were simulated rather than read.
+    pub simulated: bool,
+}
+
+impl Run {
+    /// The figures that could be drawn, with their SVG.
+    pub fn drawn(&self) -> impl Iterator<Item = (&Figure, &str)> {
+        self.figures
+            .iter()
+            .filter_map(|f| f.svg.as_deref().ok().map(|svg| (&f.figure, svg)))
+    }
+
+    /// Number of steps computed without failure.
+    pub fn computed(&self) -> usize {
+        let r = &self.results;
+        r.linear.len() + r.offset.len() + r.frequency.len() + r.thermal.len()
+    }
+}
+
+/// One measurement step computed: its outcome, the fingerprint of its file, and the time
+/// spent reading and analysing it \[s\].
+struct Measured {
+    index: usize,
+    outcome: Result<Outcome, String>,
+    digest: Option<String>,
+    /// The step's figures (steps with a section of their own) and its temperature trace.
+    figures: Vec<Figure>,
+    trace: Option<TemperatureTrace>,
+    data_s: f64,
+    analysis_s: f64,
+    figures_s: f64,
+}
+
+/// The result of one measurement step.
+enum Outcome {
+    Linear(Box<LinearCalibration>, String),
+    Offset(Box<OffsetCalibration>),
+    Frequency(Box<FrequencyAnalysis>),
+}
+
+/// Executes `plan` (lowered from `campaign`, whose file held `campaign_bytes`) against
+/// `source`: every measurement step, the thermal fits, the figures and the report.
+pub fn execute(
+    campaign: &Campaign,
+    campaign_bytes: &[u8],
+    plan: &Plan,
+    source: &dyn DataSource,
+    progress: &dyn Progress,
+) -> Run {
+    let mut timings = Timings::default();
+    let row_start = campaign.row_start_s();
+    let row_start = &row_start;
+    let wall = Instant::now();
+    progress.started(plan.steps.iter().filter(|s| s.file().is_some()).count());
+    let mut measured: Vec<Measured> = plan
+        .steps
+        .par_iter()
+        .enumerate()
+        .filter(|(_, s)| s.file().is_some())
+        .map(|(i, step)| {
+            let measured = measure(i, step, source, row_start);
+            progress.step_done(&step.id);
+            measured
+        })
+        .collect();
+    progress.finished();
+    timings.measurement_wall_s = wall.elapsed().as_secs_f64();
+    timings.data_s = measured.iter().map(|m| m.data_s).sum();
+    timings.analysis_s = measured.iter().map(|m| m.analysis_s).sum();
+    timings.figures_s = measured.iter().map(|m| m.figures_s).sum();
+    let thermal_started = Instant::now();
+
+    let mut results = Results {
+        format: "fluxcamp-results/1".into(),
+        campaign: CampaignInfo {
+            name: plan.name.clone(),
+            document: plan.document.clone(),
+            source_sha256: write::sha256_hex(campaign_bytes),
+            data_source: source.describe(),
+            data_sha256: BTreeMap::new(),
+        },
+        linear: vec![],
+        offset: vec![],
+        frequency: vec![],
+        thermal: vec![],
+        failures: vec![],
+    };
+    // The figures and traces move out of the steps; the outcomes stay for the thermal fits.
+    let mut figures: Vec<Figure> = Vec::new();
+    let mut traces: BTreeMap<String, TemperatureTrace> = BTreeMap::new();
+    for m in &mut measured {
+        figures.append(&mut m.figures);
+        if let Some(t) = m.trace.take() {
+            traces.insert(plan.steps[m.index].id.clone(), t);
+        }
+    }
+    let mut by_id: BTreeMap<&str, &Result<Outcome, String>> = BTreeMap::new();
+    for Measured {
+        index,
+        outcome,
+        digest,
+        ..
+    } in &measured
+    {
+        let step = &plan.steps[*index];
+        let file = step.file().unwrap_or_default();
+        if let Some(d) = digest {
+            results
+                .campaign
+                .data_sha256
+                .insert(file.to_string(), d.clone());
+        }
+        by_id.insert(step.id.as_str(), outcome);
+        match outcome {
+            Ok(Outcome::Linear(fit, position)) => results.linear.push(LinearResult::new(
+                &step.id,
+                file,
+                Some(
+                    position
+                        .parse::<i64>()
+                        .map_or_else(|_| serde_json::json!(position), |p| serde_json::json!(p)),
+                ),
+                fit,
+            )),
+            Ok(Outcome::Offset(fit)) => results.offset.push(OffsetResult::new(&step.id, file, fit)),
+            Ok(Outcome::Frequency(fit)) => results
+                .frequency
+                .push(FrequencyResult::new(&step.id, file, fit)),
+            Err(e) => results.failures.push(Failure {
+                step: step.id.clone(),
+                file: Some(file.to_string()),
+                error: e.clone(),
+            }),
+        }
+    }
+    for step in &plan.steps {
+        let PlannedKind::Thermal {
+            kind,
+            inputs,
+            order,
+        } = &step.kind
+        else {
+            continue;
+        };
+        match fit_thermal(&step.id, *kind, inputs, *order, &by_id) {
+            Ok(r) => results.thermal.push(r),
+            Err(e) => results.failures.push(Failure {
+                step: step.id.clone(),
+                file: None,
+                error: e,
+            }),
+        }
+    }
+    timings.thermal_s = thermal_started.elapsed().as_secs_f64();
+    let figures_started = Instant::now();
+    for thermal in &results.thermal {
+        figures.extend(thermal_figures(campaign, thermal, &results, &traces));
+    }
+    if !traces.is_empty() {
+        figures.push(complete_temperature_profile(campaign, &traces));
+    }
+    timings.figures_s += figures_started.elapsed().as_secs_f64();
+    let render_started = Instant::now();
+    let figures: Vec<DrawnFigure> = figures
+        .into_par_iter()
+        .map(|figure| {
+            let svg = render_svg(&figure);
+            DrawnFigure { figure, svg }
+        })
+        .collect();
+    timings.render_s = render_started.elapsed().as_secs_f64();
+
+    let report_started = Instant::now();
+    let index: Vec<(&str, &str)> = figures
+        .iter()
+        .filter(|f| f.svg.is_ok())
+        .map(|f| (f.figure.name.as_str(), f.figure.caption.as_str()))
+        .collect();
+    let report_md = crate::report::markdown::render_markdown(campaign, plan, &results, &index);
+    let svgs: BTreeMap<String, &str> = figures
+        .iter()
+        .filter_map(|f| {
+            let svg = f.svg.as_deref().ok()?;
+            Some((format!("figures/{}.svg", f.figure.name), svg))
+        })
+        .collect();
+    let report_html = crate::report::html::render_html(&plan.name, &report_md, &svgs);
+    timings.report_s = report_started.elapsed().as_secs_f64();
+    Run {
+        results,
+        figures,
+        report_md,
+        report_html,
+        timings,
+        simulated: source.simulates(),
+    }
+}
+
+/// One thermal fit over the outcomes of its inputs; an input that failed or has no result is
+/// handed to the fit as a failure, which names it among the dropped inputs.
+fn fit_thermal(
+    id: &str,
+    kind: ThermalKind,
+    inputs: &[String],
+    order: usize,
+    by_id: &BTreeMap<&str, &Result<Outcome, String>>,
+) -> Result<ThermalResult, String> {
+    let missing = |input: &String| format!("step {input} has no result");
+    /// Each input's outcome of one kind, or why it has none.
+    fn gather<'a, T>(
+        inputs: &[String],
+        by_id: &BTreeMap<&str, &'a Result<Outcome, String>>,
+        missing: impl Fn(&String) -> String,
+        pick: impl Fn(&'a Outcome) -> Option<T>,
+    ) -> Vec<(String, Result<T, String>)> {
+        inputs
+            .iter()
+            .map(|input| {
+                let r = match by_id.get(input.as_str()) {
+                    Some(Ok(outcome)) => pick(outcome).ok_or_else(|| missing(input)),
+                    Some(Err(e)) => Err(e.clone()),
+                    None => Err(missing(input)),
+                };
+                (input.clone(), r)
+            })
+            .collect()
+    }
+    let fitted = match kind {
+        ThermalKind::Linear => {
+            let ins = gather(inputs, by_id, missing, |o| match o {
+                Outcome::Linear(fit, _) => Some(fit.as_ref()),
+                _ => None,
+            });
+            thermal_linear(&ins, order).map(|t| ThermalResult::linear(id, &t))
+        }
+        ThermalKind::Offset => {
+            let ins = gather(inputs, by_id, missing, |o| match o {
+                Outcome::Offset(fit) => Some(fit.as_ref()),
+                _ => None,
+            });
+            thermal_offset(&ins, order).map(|t| ThermalResult::offset(id, &t))
+        }
+        ThermalKind::Frequency => {
+            let ins = gather(inputs, by_id, missing, |o| match o {
+                Outcome::Frequency(fit) => Some(FrequencyStepSummary::from(fit.as_ref())),
+                _ => None,
+            });
+            thermal_frequency(&ins, order).map(|t| ThermalResult::frequency(id, &t))
+        }
+    };
+    fitted.map_err(|e| e.to_string())
+}
+
+/// Reads and analyses the file of one measurement step, and draws its figures while its
+/// samples are in memory.
+fn measure(
+    index: usize,
+    step: &PlannedStep,
+    source: &dyn DataSource,
+    row_start: &BTreeMap<&str, f64>,
+) -> Measured {
+    let file = step.file().unwrap_or_default();
+    let load_started = Instant::now();
+    let loaded = source.load_with_fingerprint(file);
+    let data_s = load_started.elapsed().as_secs_f64();
+    let (samples, digest) = match loaded {
+        Ok(l) => l,
+        Err(e) => {
+            return Measured {
+                index,
+                outcome: Err(e.to_string()),
+                digest: None,
+                figures: Vec::new(),
+                trace: None,
+                data_s,
+                analysis_s: 0.0,
+                figures_s: 0.0,
+            };
+        }
+    };
+    let analysis_started = Instant::now();
+    let outcome = match &step.kind {
+        PlannedKind::Linear {
+            position,
+            r_nom,
+            options,
+            ..
+        } => calibrate_linear(&samples, r_nom, options)
+            .map(|r| Outcome::Linear(Box::new(r), position.clone()))
+            .map_err(|e| e.to_string()),
+        PlannedKind::Offset {
+            pairs,
+            mappings,
+            options,
+            ..
+        } => calibrate_offset(&samples, pairs, mappings, options)
+            .map(|r| Outcome::Offset(Box::new(r)))
+            .map_err(|e| e.to_string()),
+        PlannedKind::Frequency { options, .. } => analyse_frequency(&samples, options)
+            .map(|r| Outcome::Frequency(Box::new(r)))
+            .map_err(|e| e.to_string()),
+        PlannedKind::Thermal { .. } => Err("a thermal step reads no file".to_string()),
+    };
+    let analysis_s = analysis_started.elapsed().as_secs_f64();
+    let figures_started = Instant::now();
+    let trace = row_start
+        .get(file)
+        .map(|start_s| TemperatureTrace::new(*start_s, &samples));
+    let figures = match (&outcome, &step.kind) {
+        _ if !step.has_own_section() => Vec::new(),
+        (Ok(Outcome::Linear(fit, _)), PlannedKind::Linear { options, .. }) => {
+            linear_figures(&step.id, &samples, fit, options)
+        }
+        (Ok(Outcome::Offset(_)), _) => offset_figures(&step.id, &samples),
+        (Ok(Outcome::Frequency(fit)), _) => frequency_figures(&step.id, &samples, fit),
+        _ => Vec::new(),
+    };
+    Measured {
+        index,
+        outcome,
+        digest,
+        figures,
+        trace,
+        data_s,
+        analysis_s,
+        figures_s: figures_started.elapsed().as_secs_f64(),
+    }
+}

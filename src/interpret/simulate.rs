@@ -1,0 +1,99 @@
+//! Writing a campaign's measurement files as the digital twin records them, so a campaign can
+//! be rehearsed, or run later from files, without the facility.
+
+use rayon::prelude::*;
+use std::collections::BTreeSet;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use super::Progress;
+use crate::data::twin::campaign::{CampaignSetups, campaign_setups};
+use crate::data::twin::{MeasurementSetup, TwinTruth, simulate};
+use crate::data::{DataRoot, Measurement, write_measurement};
+use crate::syntax::Campaign;
+
+/// The setups of `campaign`'s data-table rows as `truth` plays them; with `only_analysed`,
+/// only the rows an analysis step reads.
+pub fn setups_to_simulate(
+    campaign: &Campaign,
+    truth: &TwinTruth,
+    only_analysed: bool,
+) -> CampaignSetups {
+    let mut planned = campaign_setups(campaign, truth);
+    if only_analysed {
+        let analysed: BTreeSet<&str> = campaign
+            .steps
+            .iter()
+            .filter_map(|s| s.kind.file().map(|f| f.value.as_str()))
+            .collect();
+        planned
+            .setups
+            .retain(|s| analysed.contains(s.file.as_str()));
+        planned
+            .skipped
+            .retain(|s| analysed.contains(s.file.as_str()));
+    }
+    planned
+}
+
+/// Simulates every setup and writes it under `root`, in parallel with one file in memory per
+/// worker: the path written, or why not, per setup in order. Each file's random stream depends
+/// on the seed and its name only, so the bytes do not depend on the number of threads.
+pub fn simulate_files(
+    truth: &TwinTruth,
+    setups: &[MeasurementSetup],
+    seed: u64,
+    root: &DataRoot,
+    progress: &dyn Progress,
+) -> Vec<Result<PathBuf, String>> {
+    progress.started(setups.len());
+    let results = setups
+        .par_iter()
+        .map(|setup| {
+            let result = write_one(truth, setup, seed, root);
+            progress.step_done(&setup.file);
+            result.map_err(|e| format!("{}: {e}", setup.file))
+        })
+        .collect();
+    progress.finished();
+    results
+}
+
+/// Simulates one measurement and writes it atomically: to a temporary file beside the target,
+/// then renamed, so a reader never sees half a file.
+fn write_one(
+    truth: &TwinTruth,
+    setup: &MeasurementSetup,
+    seed: u64,
+    root: &DataRoot,
+) -> Result<PathBuf, String> {
+    let path = root.resolve(&setup.file).map_err(|e| e.to_string())?;
+    let samples = simulate(truth, setup, seed).map_err(|e| e.to_string())?;
+    let measurement = Measurement {
+        metadata: vec![
+            ("recorder".into(), "fluxcamp digital twin".into()),
+            ("twin".into(), truth.name.clone()),
+            ("seed".into(), seed.to_string()),
+            ("file".into(), setup.file.clone()),
+        ],
+        samples,
+        ignored_columns: vec![],
+    };
+    let dir = path.parent().unwrap_or(Path::new("."));
+    std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    let temporary = path.with_extension("csv.partial");
+    let write = || -> std::io::Result<()> {
+        let file = std::fs::File::create(&temporary)?;
+        let mut buffered = std::io::BufWriter::new(file);
+        write_measurement(&measurement, &mut buffered)?;
+        buffered.flush()?;
+        buffered.get_ref().sync_all()?;
+        drop(buffered);
+        std::fs::rename(&temporary, &path)
+    };
+    write().map_err(|e| {
+        let _ = std::fs::remove_file(&temporary);
+        format!("cannot write {}: {e}", path.display())
+    })?;
+    Ok(path)
+}

@@ -1,0 +1,100 @@
+//! Which data a run reads: the campaign's own source (a data root or a twin truth, relative to
+//! the campaign file) or one given instead, opened as a [`DataSource`].
+
+use std::collections::BTreeSet;
+use std::path::{Path, PathBuf};
+
+use crate::data::twin::campaign::campaign_setups;
+use crate::data::twin::{TwinSource, TwinTruth};
+use crate::data::{DataRoot, DataSource};
+use crate::plan::Plan;
+use crate::syntax::Campaign;
+
+/// What the caller asks for instead of the campaign's own source, if anything.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct SourceChoice {
+    /// Read measurement files under this data root.
+    pub data: Option<PathBuf>,
+    /// Simulate with this twin truth.
+    pub twin: Option<PathBuf>,
+    /// Seed of the twin's random streams.
+    pub seed: u64,
+}
+
+/// Why no data source could be opened.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum SourceProblem {
+    /// Neither the campaign nor the caller names a source.
+    #[error("the campaign names no data source; give a data root or a twin truth")]
+    NoSource,
+    /// The twin truth cannot be read or is not a twin.
+    #[error("twin {path}: {reason}")]
+    Twin {
+        /// The resolved path.
+        path: PathBuf,
+        /// Why.
+        reason: String,
+    },
+    /// The data root is not a folder.
+    #[error("the data root {0} is not a folder; give the folder that holds the measurement files")]
+    DataRootNotAFolder(PathBuf),
+}
+
+/// A data source opened for a run, and the folder it reads, if it reads one.
+pub struct OpenedSource {
+    /// The source.
+    pub source: Box<dyn DataSource>,
+    /// The data root read, so outputs can be kept out of it.
+    pub data_root: Option<PathBuf>,
+}
+
+/// Opens the data source of `plan` (lowered from `campaign`, whose file is in `base`), or the
+/// one `choice` asks for instead: a data root given wins, then a twin given, then the
+/// campaign's data root, then the campaign's twin.
+pub fn open_source(
+    campaign: &Campaign,
+    plan: &Plan,
+    base: &Path,
+    choice: &SourceChoice,
+) -> Result<OpenedSource, SourceProblem> {
+    let declared: BTreeSet<i64> = campaign
+        .positions
+        .iter()
+        .filter_map(|p| p.name.value.parse().ok())
+        .collect();
+    let data_root = |dir: PathBuf| -> Result<OpenedSource, SourceProblem> {
+        if !dir.is_dir() {
+            return Err(SourceProblem::DataRootNotAFolder(dir));
+        }
+        Ok(OpenedSource {
+            source: Box::new(DataRoot::new(&dir).with_declared_positions(declared.clone())),
+            data_root: Some(dir),
+        })
+    };
+    if let Some(dir) = &choice.data {
+        return data_root(dir.clone());
+    }
+    let twin = match (&choice.twin, &plan.data, &plan.twin) {
+        (Some(path), _, _) => path.clone(),
+        (None, Some(dir), _) => return data_root(base.join(dir)),
+        (None, None, Some(named)) => base.join(named),
+        (None, None, None) => return Err(SourceProblem::NoSource),
+    };
+    let truth = read_twin(&twin)?;
+    let setups = campaign_setups(campaign, &truth).setups;
+    Ok(OpenedSource {
+        source: Box::new(TwinSource::new(truth, choice.seed, setups)),
+        data_root: None,
+    })
+}
+
+/// Reads and checks the twin truth at `path`.
+pub fn read_twin(path: &Path) -> Result<TwinTruth, SourceProblem> {
+    std::fs::read_to_string(path)
+        .map_err(|e| e.to_string())
+        .and_then(|t| TwinTruth::from_toml(&t).map_err(|e| e.to_string()))
+        .map_err(|reason| SourceProblem::Twin {
+            path: path.to_path_buf(),
+            reason,
+        })
+}
