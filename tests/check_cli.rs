@@ -129,6 +129,43 @@ mod process {
         assert_eq!(first["code"], "camp::offset::no_flip");
     }
 
+    /// The minimal example names its twin relative to itself: copied elsewhere, `check` and
+    /// `run` both say so on the `source` line, before anything is computed.
+    #[test]
+    fn a_campaign_whose_twin_is_not_there_does_not_check() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let copy = dir.path().join("minimal.camp");
+        std::fs::copy(root("examples/minimal.camp"), &copy).expect("copy");
+        let copy = copy.to_str().expect("path");
+        let (code, _, err) = fluxcamp(&["check", copy]);
+        assert_eq!(code, Some(1), "{err}");
+        assert!(err.contains("camp::source::missing"), "{err}");
+        assert!(
+            err.contains("the twin truth '../campaigns/mascot_m1_fm.twin.toml' does not exist"),
+            "{err}"
+        );
+        assert!(
+            err.contains("minimal.camp:7:17"),
+            "on the source line: {err}"
+        );
+        assert!(err.contains("resolves to"), "{err}");
+        let out = dir.path().join("out");
+        let (code, _, err) = fluxcamp(&["run", copy, "--out", out.to_str().expect("path")]);
+        assert_eq!(code, Some(1), "{err}");
+        assert!(err.contains("camp::source::missing"), "{err}");
+        assert!(!out.exists(), "nothing is written");
+
+        let (code, out, _) = fluxcamp(&["check", "--format", "json", copy]);
+        assert_eq!(code, Some(1));
+        let first: serde_json::Value =
+            serde_json::from_str(out.lines().next().expect("a line")).expect("json");
+        assert_eq!(first["code"], "camp::source::missing");
+        assert_eq!(
+            (first["line"].as_u64(), first["column"].as_u64()),
+            (Some(7), Some(17))
+        );
+    }
+
     #[test]
     fn usage_errors_and_missing_files_exit_2() {
         assert_eq!(fluxcamp(&["check"]).0, Some(2));

@@ -4,11 +4,13 @@
 //! Rendering is fixed: 80 columns, no colour, no links, so snapshots are the same on every
 //! machine. CI runs with `CI=true`, which makes a changed or pending snapshot fail.
 
-use fluxcamp::check::{Severity, check};
+use fluxcamp::check::{Severity, SourceContext, check_with_sources};
 use fluxcamp::diagnostic::render::{self, Style};
 
+/// The diagnostics of one case, its sources resolved in `tests/ui/` (named relative to the
+/// crate, so that the paths the snapshots show are the same on every machine).
 fn render_case(name: &str, bytes: &[u8]) -> String {
-    let checked = check(bytes);
+    let checked = check_with_sources(bytes, &SourceContext::all(std::path::Path::new("tests/ui")));
     let text = String::from_utf8_lossy(bytes).into_owned();
     let source = miette::NamedSource::new(name, text.clone());
     let mut out = String::new();
@@ -55,7 +57,10 @@ fn every_case_reports_something() {
         let path = entry.expect("entry").path();
         if path.extension().is_some_and(|e| e == "camp") {
             cases += 1;
-            let checked = check(&std::fs::read(&path).expect("read"));
+            let checked = check_with_sources(
+                &std::fs::read(&path).expect("read"),
+                &SourceContext::all(std::path::Path::new("tests/ui")),
+            );
             assert!(
                 !checked.diagnostics.is_empty(),
                 "{} reports nothing",

@@ -4,7 +4,11 @@
 //! semantic [`rules`]. It never panics on any input; it returns the lowered campaign (when the
 //! file parsed) and every diagnostic in source order.
 
+pub mod limits;
 pub mod rules;
+pub mod sources;
+
+pub use sources::SourceContext;
 
 pub use crate::diagnostic::{Diagnostic, Label, Severity};
 
@@ -57,6 +61,18 @@ pub fn check(bytes: &[u8]) -> Checked {
     check_str(text)
 }
 
+/// Checks one campaign file given as raw bytes, and the sources it names, resolved in
+/// `context` (a data root that is not there, a twin truth that cannot be read or contradicts
+/// the campaign).
+pub fn check_with_sources(bytes: &[u8], context: &SourceContext) -> Checked {
+    let mut checked = check(bytes);
+    if let Some(campaign) = &checked.campaign {
+        sources::check_sources(campaign, context, &mut checked.diagnostics);
+        checked.diagnostics.sort_by_key(|d| d.primary_span().start);
+    }
+    checked
+}
+
 /// Checks one campaign file.
 pub fn check_str(text: &str) -> Checked {
     let statements = match crate::syntax::parse::parse(text) {
@@ -71,6 +87,7 @@ pub fn check_str(text: &str) -> Checked {
     let mut diagnostics = Vec::new();
     let campaign = crate::syntax::lower::lower(&statements, &mut diagnostics);
     rules::check_campaign(&campaign, &mut diagnostics);
+    limits::check_limits(&campaign, &mut diagnostics);
     diagnostics.sort_by_key(|d| d.primary_span().start);
     Checked {
         campaign: Some(campaign),

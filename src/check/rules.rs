@@ -6,6 +6,7 @@
 use crate::diagnostic::Diagnostic;
 use crate::diagnostic::suggest::suggest;
 use crate::engine::frame::{AxisMapping, MappingError, SensorAxis};
+use crate::engine::limits::{MAX_THERMAL_ORDER, thermal_min_inputs};
 use crate::syntax::{
     Campaign, ChannelRole, Day, EventKind, PhaseChange, ProgramKind, Row, Span, Spanned, StepKind,
     ThermalKind,
@@ -1016,15 +1017,17 @@ impl<'c, 'd> Context<'c, 'd> {
                 .label(s.name.span, "`order` missing")
                 .help("add `order 1` for a linear temperature dependence"),
             ),
-            Some(o) if o.value < 0 || o.value > 5 => self.diags.push(
+            Some(o) if o.value < 0 || o.value > MAX_THERMAL_ORDER as i64 => self.diags.push(
                 Diagnostic::error(
                     "camp::value::out_of_range",
-                    "a thermal fit has order 0 to 5",
+                    format!("a thermal fit has order 0 to {MAX_THERMAL_ORDER}"),
                 )
                 .label(o.span, "out of range")
-                .help("the report's tables have room for coefficients of order 0 to 5"),
+                .help(format!(
+                    "the report's tables have room for coefficients of order 0 to {MAX_THERMAL_ORDER}"
+                )),
             ),
-            Some(o) if o.value as usize >= seen.len() && !seen.is_empty() => {
+            Some(o) if thermal_min_inputs(o.value as usize) > seen.len() && !seen.is_empty() => {
                 let mut d = Diagnostic::error(
                     "camp::thermal::order_too_high",
                     format!(

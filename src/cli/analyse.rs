@@ -8,7 +8,7 @@ use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::PathBuf;
 
-use crate::data::read_measurement_file;
+use crate::data::{ReadOptions, read_measurement_file_with};
 use crate::engine::frequency::{CornerMethod, FrequencyOptions, analyse_frequency};
 use crate::engine::{
     AxisMapping, EngineError, LinearOptions, OffsetOptions, OffsetPair, Samples, SensorAxis,
@@ -58,9 +58,22 @@ pub struct FrequencyArgs {
     /// How the corner frequency is found.
     #[arg(long, value_enum, default_value_t = CornerArg::Crossing)]
     pub method: CornerArg,
+    /// Engineering nT per ADC count of the raw columns (the campaign's `conversion`).
+    #[arg(long, value_name = "NT_PER_COUNT", default_value_t = 1.0, value_parser = parse_conversion)]
+    pub conversion: f64,
     /// Output format.
     #[arg(long, value_enum, default_value_t = OutputFormat::Text)]
     pub format: OutputFormat,
+}
+
+fn parse_conversion(text: &str) -> Result<f64, String> {
+    let number = text.trim().trim_end_matches("nT/count").trim();
+    match number.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        _ => Err(format!(
+            "`{text}` is not a positive conversion in nT per count, like 0.25"
+        )),
+    }
 }
 
 fn parse_positive_hz(text: &str) -> Result<f64, String> {
@@ -85,6 +98,9 @@ pub struct LinearArgs {
     /// Seconds dropped at the start of every field step.
     #[arg(long, default_value_t = 2.0, value_parser = parse_seconds)]
     pub settle: f64,
+    /// Engineering nT per ADC count of the raw columns (the campaign's `conversion`).
+    #[arg(long, value_name = "NT_PER_COUNT", default_value_t = 1.0, value_parser = parse_conversion)]
+    pub conversion: f64,
     /// Output format.
     #[arg(long, value_enum, default_value_t = OutputFormat::Text)]
     pub format: OutputFormat,
@@ -106,6 +122,9 @@ pub struct OffsetArgs {
     /// Seconds dropped after every change of position.
     #[arg(long, default_value_t = OffsetOptions::default().settle_s, value_parser = parse_seconds)]
     pub settle: f64,
+    /// Engineering nT per ADC count of the raw columns (the campaign's `conversion`).
+    #[arg(long, value_name = "NT_PER_COUNT", default_value_t = 1.0, value_parser = parse_conversion)]
+    pub conversion: f64,
     /// Output format.
     #[arg(long, value_enum, default_value_t = OutputFormat::Text)]
     pub format: OutputFormat,
@@ -164,14 +183,20 @@ fn file_label(path: &std::path::Path) -> String {
     path.display().to_string()
 }
 
-/// Reads the measurement at `path` and runs `analysis` on it; a failure is reported to `err`
+/// Reads the measurement at `path` (raw counts of `conversion_nt_per_count` enT) and runs
+/// `analysis` on it; a failure is reported to `err`
 /// and given as the exit status: 2 for a file that cannot be read, 1 for data without a result.
 fn analyse_file<T>(
     path: &std::path::Path,
+    conversion_nt_per_count: f64,
     err: &mut dyn Write,
     analysis: impl FnOnce(&Samples) -> Result<T, EngineError>,
 ) -> Result<T, u8> {
-    let measurement = read_measurement_file(path).map_err(|e| {
+    let options = ReadOptions {
+        conversion_nt_per_count,
+        ..ReadOptions::default()
+    };
+    let measurement = read_measurement_file_with(path, &options).map_err(|e| {
         let _ = writeln!(err, "error: {e}");
         2
     })?;
@@ -191,7 +216,9 @@ fn run_linear(args: &LinearArgs, out: &mut dyn Write, err: &mut dyn Write) -> u8
         settle_s: args.settle,
         ..LinearOptions::default()
     };
-    let fit = match analyse_file(&args.file, err, |s| calibrate_linear(s, &r_nom, &options)) {
+    let fit = match analyse_file(&args.file, args.conversion, err, |s| {
+        calibrate_linear(s, &r_nom, &options)
+    }) {
         Ok(fit) => fit,
         Err(status) => return status,
     };
@@ -237,7 +264,7 @@ fn run_offset(args: &OffsetArgs, out: &mut dyn Write, err: &mut dyn Write) -> u8
     let options = OffsetOptions {
         settle_s: args.settle,
     };
-    let fit = match analyse_file(&args.file, err, |s| {
+    let fit = match analyse_file(&args.file, args.conversion, err, |s| {
         calibrate_offset(s, &[x, y, z], &mappings, &options)
     }) {
         Ok(fit) => fit,
@@ -262,7 +289,9 @@ fn run_frequency(args: &FrequencyArgs, out: &mut dyn Write, err: &mut dyn Write)
         },
         ..FrequencyOptions::default()
     };
-    let analysis = match analyse_file(&args.file, err, |s| analyse_frequency(s, &options)) {
+    let analysis = match analyse_file(&args.file, args.conversion, err, |s| {
+        analyse_frequency(s, &options)
+    }) {
         Ok(a) => a,
         Err(status) => return status,
     };

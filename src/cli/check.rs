@@ -3,7 +3,7 @@
 //! Exit status: 0 when no file has an error (warnings and notes allowed), 1 when any file has
 //! an error, 2 on a usage or I/O error (a file that cannot be read).
 
-use crate::check::check;
+use crate::check::{SourceContext, check_with_sources};
 use crate::diagnostic::Severity;
 use crate::diagnostic::render::{self, Style};
 use std::io::{IsTerminal, Write};
@@ -62,7 +62,8 @@ pub fn run_to(args: &CheckArgs, colour: bool, out: &mut dyn Write, err: &mut dyn
                 continue;
             }
         };
-        let checked = check(&bytes);
+        let base = path.parent().unwrap_or(std::path::Path::new("."));
+        let checked = check_with_sources(&bytes, &SourceContext::all(base));
         let text = String::from_utf8_lossy(&bytes).into_owned();
         match args.format {
             Format::Json => {

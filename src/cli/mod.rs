@@ -15,7 +15,7 @@ use std::io::Write;
 use std::path::Path;
 use std::process::ExitCode;
 
-use crate::check::check;
+use crate::check::{SourceContext, check_with_sources};
 use crate::diagnostic::{Severity, render};
 use crate::syntax::Campaign;
 
@@ -70,11 +70,21 @@ pub struct LoadedCampaign {
     pub campaign: Campaign,
 }
 
+/// Which of a campaign's own sources a command uses, and so must exist and agree with it.
+#[derive(Debug, Clone, Copy)]
+pub struct UsesSources {
+    /// The campaign's data root (`source data`).
+    pub data: bool,
+    /// The campaign's twin truth (`source twin`).
+    pub twin: bool,
+}
+
 /// Reads and checks the campaign at `path` for a command that needs a campaign without
-/// errors: an unreadable file is exit status 2, a campaign with errors 1 (its errors are
-/// rendered to `err`, with `consequence` saying what was not done).
+/// errors, with the sources it `uses`: an unreadable file is exit status 2, a campaign with
+/// errors 1 (its errors are rendered to `err`, with `consequence` saying what was not done).
 pub fn load_checked_campaign(
     path: &Path,
+    uses: UsesSources,
     consequence: &str,
     err: &mut dyn Write,
 ) -> Result<LoadedCampaign, u8> {
@@ -83,7 +93,12 @@ pub fn load_checked_campaign(
         let _ = writeln!(err, "error: cannot read {name}: {e}");
         2
     })?;
-    let checked = check(&bytes);
+    let context = SourceContext {
+        base_dir: path.parent().unwrap_or(Path::new(".")),
+        data: uses.data,
+        twin: uses.twin,
+    };
+    let checked = check_with_sources(&bytes, &context);
     match checked.campaign {
         Some(campaign)
             if !checked

@@ -28,7 +28,12 @@ pub struct PlanArgs {
 
 /// Runs `fluxcamp plan`, printing to `out` and problems to `err`; returns the exit status.
 pub fn run_to(args: &PlanArgs, out: &mut dyn Write, err: &mut dyn Write) -> u8 {
-    let loaded = match super::load_checked_campaign(&args.campaign, "no plan", err) {
+    // A plan reads nothing, so its sources need not exist yet.
+    let uses = super::UsesSources {
+        data: false,
+        twin: false,
+    };
+    let loaded = match super::load_checked_campaign(&args.campaign, uses, "no plan", err) {
         Ok(l) => l,
         Err(status) => return status,
     };

@@ -2,7 +2,8 @@
 //! root or the digital twin), and write `results.json` and one parameter file per step.
 //!
 //! Exit status: 0 every step computed, 3 some failed (the others are written, and the
-//! failures listed), 1 the campaign does not check, 2 a usage or I/O error.
+//! failures listed), 1 the campaign does not check (or the twin given contradicts its
+//! instrument), 2 a usage or I/O error.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -41,7 +42,13 @@ pub struct RunArgs {
 pub fn run_to(args: &RunArgs, err: &mut dyn Write) -> u8 {
     let started = Instant::now();
     let name = args.campaign.display().to_string();
-    let loaded = match super::load_checked_campaign(&args.campaign, "nothing computed", err) {
+    // The campaign's own sources must be there unless others are given instead; a twin given
+    // is still held to the campaign's instrument when the source is opened.
+    let uses = super::UsesSources {
+        data: args.data.is_none() && args.twin.is_none(),
+        twin: args.data.is_none() && args.twin.is_none(),
+    };
+    let loaded = match super::load_checked_campaign(&args.campaign, uses, "nothing computed", err) {
         Ok(l) => l,
         Err(status) => return status,
     };
@@ -75,6 +82,10 @@ pub fn run_to(args: &RunArgs, err: &mut dyn Write) -> u8 {
                 dir.display()
             );
             return 2;
+        }
+        Err(e @ SourceProblem::TwinContradicts { .. }) => {
+            let _ = writeln!(err, "error: {e}");
+            return 1;
         }
         Err(e) => {
             let _ = writeln!(err, "error: {e}");

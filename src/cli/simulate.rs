@@ -2,7 +2,8 @@
 //! tables list, made by the digital twin, so a campaign can be rehearsed or run without the
 //! facility.
 //!
-//! Exit status: 0 every file written, 1 the campaign does not check, 2 a usage or I/O error
+//! Exit status: 0 every file written, 1 the campaign does not check (or the twin given
+//! contradicts its instrument), 2 a usage or I/O error
 //! (unreadable campaign or twin, output not writable), 3 some files could not be simulated
 //! (the others are written).
 
@@ -10,8 +11,9 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use crate::data::DataRoot;
-use crate::interpret::read_twin;
 use crate::interpret::simulate::{setups_to_simulate, simulate_files};
+use crate::interpret::{read_twin, twin_contradiction};
+use crate::plan::InstrumentPlan;
 
 /// Arguments of `fluxcamp simulate`.
 #[derive(Debug, Clone, clap::Args)]
@@ -36,7 +38,12 @@ pub struct SimulateArgs {
 /// Runs `fluxcamp simulate`, reporting to `err`; returns the exit status.
 pub fn run_to(args: &SimulateArgs, err: &mut dyn Write) -> u8 {
     let name = args.campaign.display().to_string();
-    let loaded = match super::load_checked_campaign(&args.campaign, "nothing simulated", err) {
+    let uses = super::UsesSources {
+        data: false,
+        twin: args.twin.is_none(),
+    };
+    let loaded = match super::load_checked_campaign(&args.campaign, uses, "nothing simulated", err)
+    {
         Ok(l) => l,
         Err(status) => return status,
     };
@@ -70,6 +77,10 @@ pub fn run_to(args: &SimulateArgs, err: &mut dyn Write) -> u8 {
         }
     };
 
+    if let Some(reason) = twin_contradiction(&truth, &InstrumentPlan::of(campaign)) {
+        let _ = writeln!(err, "error: twin {}: {reason}", twin_path.display());
+        return 1;
+    }
     let planned = setups_to_simulate(campaign, &truth, args.only_analysed);
     for w in &planned.warnings {
         let _ = writeln!(err, "warning: {w}");

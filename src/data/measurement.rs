@@ -100,20 +100,39 @@ impl ReadError {
 
 /// Reads the measurement file at `path`.
 pub fn read_measurement_file(path: &Path) -> Result<Measurement, ReadError> {
+    read_measurement_file_with(path, &ReadOptions::default())
+}
+
+/// Reads the measurement file at `path` with `options`.
+pub fn read_measurement_file_with(
+    path: &Path,
+    options: &ReadOptions,
+) -> Result<Measurement, ReadError> {
     let name = path.display().to_string();
     let file = File::open(path).map_err(|source| ReadError::Io {
         file: name.clone(),
         source,
     })?;
-    read_measurement(file, &name)
+    read_measurement_with(file, &name, options)
 }
 
-/// What a reader checks beyond the format itself.
-#[derive(Debug, Clone, Copy, Default)]
+/// What a reader knows beyond the format itself.
+#[derive(Debug, Clone, Copy)]
 pub struct ReadOptions<'a> {
     /// The positions the campaign declares; a `position` outside them is an error. `None`
     /// accepts any whole number.
     pub declared_positions: Option<&'a BTreeSet<i64>>,
+    /// Engineering nT per ADC count: the raw columns are counts, the samples engineering nT.
+    pub conversion_nt_per_count: f64,
+}
+
+impl Default for ReadOptions<'_> {
+    fn default() -> Self {
+        ReadOptions {
+            declared_positions: None,
+            conversion_nt_per_count: 1.0,
+        }
+    }
 }
 
 /// Reads one measurement from `input`, a stream in the measurement-file format; `name` is
@@ -270,7 +289,9 @@ pub fn read_measurement_with(
         previous_t = t;
         samples.t_s.push(t);
         samples.field_nt.push(Vector3::new(fx, fy, fz));
-        samples.raw_ent.push(Vector3::new(rx, ry, rz));
+        samples
+            .raw_ent
+            .push(Vector3::new(rx, ry, rz) * options.conversion_nt_per_count);
         samples.t_sensor_c.push(ts);
         samples.t_coil_c.push(tc);
         if let (Some(index), Some(column)) = (position_index, samples.position.as_mut()) {
@@ -367,6 +388,16 @@ pub fn write_measurement(
     measurement: &Measurement,
     output: impl Write,
 ) -> Result<(), std::io::Error> {
+    write_measurement_with(measurement, 1.0, output)
+}
+
+/// [`write_measurement`] for a recorder whose counts are `conversion_nt_per_count`
+/// engineering nT each: the raw columns hold `B^r / conversion`.
+pub fn write_measurement_with(
+    measurement: &Measurement,
+    conversion_nt_per_count: f64,
+    output: impl Write,
+) -> Result<(), std::io::Error> {
     let mut output = output;
     for (key, value) in &measurement.metadata {
         writeln!(output, "# {key}: {value}")?;
@@ -386,7 +417,11 @@ pub fn write_measurement(
         row.clear();
         row.push(samples.t_s[i].to_string());
         row.extend(samples.field_nt[i].iter().map(f64::to_string));
-        row.extend(samples.raw_ent[i].iter().map(f64::to_string));
+        row.extend(
+            samples.raw_ent[i]
+                .iter()
+                .map(|v| (v / conversion_nt_per_count).to_string()),
+        );
         row.push(samples.t_sensor_c[i].to_string());
         row.push(samples.t_coil_c[i].to_string());
         if let Some(p) = &samples.position {
@@ -520,6 +555,7 @@ t,fld_x,fld_y,fld_z,raw_x,raw_y,raw_z,t_sensor,t_coil,position,freq_hz\n\
         let declared = BTreeSet::from([1, 2, 3, 4]);
         let options = ReadOptions {
             declared_positions: Some(&declared),
+            ..ReadOptions::default()
         };
         let err = read_measurement_with(text.as_bytes(), "test.csv", &options).unwrap_err();
         let loc = err.location().unwrap();

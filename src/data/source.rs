@@ -53,10 +53,11 @@ pub trait DataSource: Sync {
 
 /// Measurement files under one directory, named as the measurement format prescribes:
 /// `<root>/<name with every '\' replaced by '/'>.csv`.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct DataRoot {
     root: PathBuf,
     declared_positions: Option<BTreeSet<i64>>,
+    conversion_nt_per_count: f64,
 }
 
 impl DataRoot {
@@ -65,7 +66,15 @@ impl DataRoot {
         DataRoot {
             root: root.into(),
             declared_positions: None,
+            conversion_nt_per_count: 1.0,
         }
+    }
+
+    /// The same root, its raw columns read as counts of `conversion_nt_per_count`
+    /// engineering nT (the campaign's declared conversion).
+    pub fn with_conversion(mut self, conversion_nt_per_count: f64) -> Self {
+        self.conversion_nt_per_count = conversion_nt_per_count;
+        self
     }
 
     /// The same root, refusing files whose `position` column names a position the campaign
@@ -138,6 +147,7 @@ impl DataSource for DataRoot {
         })?;
         let options = ReadOptions {
             declared_positions: self.declared_positions.as_ref(),
+            conversion_nt_per_count: self.conversion_nt_per_count,
         };
         let samples = read_measurement_with(bytes.as_slice(), &file_name, &options)?.samples;
         let digest: String = Sha256::digest(&bytes)

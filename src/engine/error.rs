@@ -107,6 +107,23 @@ pub enum EngineError {
         /// Its mapping, as text.
         turned_mapping: String,
     },
+    /// The data are not at the rate the campaign declares.
+    #[error(
+        "the data are at {recorded_hz} Hz ({how}), but the campaign declares a sample rate of \
+         {declared_hz} Hz: more than {} % apart; correct `sample_rate` in the instrument \
+         block, or check that these are this instrument's files",
+        max_deviation * 100.0
+    )]
+    SampleRateMismatch {
+        /// The declared rate \[Hz\].
+        declared_hz: f64,
+        /// The rate of the data \[Hz\], rounded for the message.
+        recorded_hz: f64,
+        /// How the data's rate was found.
+        how: &'static str,
+        /// The largest relative difference accepted.
+        max_deviation: f64,
+    },
     /// A thermal fit has fewer usable inputs than its polynomial has coefficients.
     #[error(
         "a thermal polynomial of order {order} needs at least {needed} inputs, only {got} \

@@ -44,21 +44,15 @@ impl Default for FrequencyOptions {
     fn default() -> Self {
         FrequencyOptions {
             nominal_rate_hz: None,
-            settle_s: 2.0,
+            settle_s: FREQUENCY_SETTLE_S,
             corner: CornerMethod::Crossing,
             max_rate_deviation: 2e-3,
         }
     }
 }
 
-/// Fewest samples a segment needs.
-pub const MIN_SEGMENT_SAMPLES: usize = 20;
-/// Fewest cycles of the (aliased) sinusoid a segment needs for its frequency to be fitted.
-pub const MIN_CYCLES: f64 = 2.0;
-/// Fewest beat cycles between the alias and Nyquist (at Nyquist sine and phase are confounded).
-pub const MIN_NYQUIST_BEATS: f64 = 2.0;
-/// Smallest ratio of fitted amplitude to residual scatter for the frequency to be trusted.
-pub const MIN_AMPLITUDE_SNR: f64 = 20.0;
+use super::limits::{FREQUENCY_SETTLE_S, SegmentLimit, segment_limit};
+pub use super::limits::{MIN_AMPLITUDE_SNR, MIN_CYCLES, MIN_NYQUIST_BEATS, MIN_SEGMENT_SAMPLES};
 
 /// Why a segment was not used for the sampling frequency or the corner.
 #[derive(Debug, Clone, PartialEq)]
@@ -252,11 +246,6 @@ fn grid_search(values: &[f64], centre: f64, half_width: f64) -> f64 {
     best.0
 }
 
-/// Distance of `μ` to the nearest integer: the alias in cycles per sample, 0 … 0.5.
-fn alias(mu: f64) -> f64 {
-    (mu - mu.round()).abs()
-}
-
 /// Analyses the AC segments of one measurement.
 pub fn analyse_frequency(
     samples: &Samples,
@@ -420,22 +409,23 @@ fn fit_axis(values: &[f64], f_hz: f64, rate_hz: f64, relative_uncertainty: f64) 
         sample_rate_std_hz: None,
         excluded: Some(reason),
     };
-    if n < MIN_SEGMENT_SAMPLES {
-        return AxisFit {
-            amplitude_ent: if n >= 4 { amplitude_at(predicted) } else { 0.0 },
-            cycles_per_sample: None,
-            sample_rate_hz: None,
-            sample_rate_std_hz: None,
-            excluded: Some(Exclusion::TooFewSamples(n)),
-        };
-    }
-    let cycles = alias(predicted) * n as f64;
-    if cycles < MIN_CYCLES {
-        return excluded(Exclusion::NearMultipleOfRate { cycles }, predicted);
-    }
-    let beats = (0.5 - alias(predicted)) * n as f64;
-    if beats < MIN_NYQUIST_BEATS {
-        return excluded(Exclusion::NearNyquist { beats }, predicted);
+    match segment_limit(f_hz, rate_hz, n) {
+        Some(SegmentLimit::TooFewSamples(n)) => {
+            return AxisFit {
+                amplitude_ent: if n >= 4 { amplitude_at(predicted) } else { 0.0 },
+                cycles_per_sample: None,
+                sample_rate_hz: None,
+                sample_rate_std_hz: None,
+                excluded: Some(Exclusion::TooFewSamples(n)),
+            };
+        }
+        Some(SegmentLimit::NearMultipleOfRate { cycles }) => {
+            return excluded(Exclusion::NearMultipleOfRate { cycles }, predicted);
+        }
+        Some(SegmentLimit::NearNyquist { beats }) => {
+            return excluded(Exclusion::NearNyquist { beats }, predicted);
+        }
+        None => {}
     }
     let half_width = (predicted * relative_uncertainty * 3.0).max(0.5 / n as f64);
     let start = grid_search(values, predicted, half_width);

@@ -9,8 +9,8 @@ use super::decompose::{Decomposition, decompose};
 use super::frame::CoilAxis;
 use super::samples::{Moments, Samples, mean, settled};
 
-/// Highest supported order of the offset trend polynomial.
-pub const MAX_TREND_ORDER: usize = 3;
+pub use super::limits::MAX_TREND_ORDER;
+use super::limits::linear_min_samples;
 
 /// Parameters of the largest design: three raw columns and the trend's coefficients.
 const MAX_PARAMS: usize = 3 + MAX_TREND_ORDER + 1;
@@ -216,11 +216,12 @@ pub fn calibrate_linear(
     samples.validate()?;
     let n_poly = options.trend_order + 1;
     let n_params = 3 + n_poly;
-    if samples.len() < n_params + 1 {
+    let needed = linear_min_samples(options.trend_order);
+    if samples.len() < needed {
         return Err(EngineError::TooFewSamples {
             analysis: "linear calibration",
             got: samples.len(),
-            needed: n_params + 1,
+            needed,
         });
     }
 
@@ -245,11 +246,11 @@ pub fn calibrate_linear(
         });
     }
     let n_used: usize = used.iter().map(|b| b.range.len()).sum();
-    if n_used < n_params + 1 {
+    if n_used < needed {
         return Err(EngineError::TooFewSamples {
             analysis: "linear calibration after dropping the settle time",
             got: n_used,
-            needed: n_params + 1,
+            needed,
         });
     }
 
@@ -263,7 +264,7 @@ pub fn calibrate_linear(
         return Err(EngineError::TooFewSamples {
             analysis: "offset trend (the used samples span no time)",
             got: n_used,
-            needed: n_params + 1,
+            needed,
         });
     }
     let time = TimeScale::new(time_centre_s, time_half_span_s);

@@ -6,6 +6,7 @@ pub mod decompose;
 mod error;
 pub mod frame;
 pub mod frequency;
+pub mod limits;
 pub mod linear;
 pub mod offset;
 pub mod samples;

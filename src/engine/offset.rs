@@ -32,7 +32,9 @@ pub struct OffsetOptions {
 
 impl Default for OffsetOptions {
     fn default() -> Self {
-        OffsetOptions { settle_s: 10.0 }
+        OffsetOptions {
+            settle_s: super::limits::OFFSET_SETTLE_S,
+        }
     }
 }
 

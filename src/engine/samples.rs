@@ -99,10 +99,45 @@ impl Samples {
         Some(*m)
     }
 
+    /// Checks that the recorder's time stamps are at `declared_hz`, within
+    /// [`MAX_RATE_DEVIATION`](super::limits::MAX_RATE_DEVIATION).
+    pub fn check_rate(&self, declared_hz: f64) -> Result<(), EngineError> {
+        let Some(recorded_hz) = self.median_dt_s().filter(|dt| *dt > 0.0).map(|dt| 1.0 / dt) else {
+            return Ok(());
+        };
+        check_rate(
+            declared_hz,
+            recorded_hz,
+            "from the median step of the time stamps",
+        )
+    }
+
     /// Mean of the sensor temperature over the whole file [°C].
     pub fn mean_sensor_temperature_c(&self) -> f64 {
         mean(&self.t_sensor_c)
     }
+}
+
+/// Checks a rate found in the data, `recorded_hz` (found as `how` says), against the declared
+/// one: more than [`MAX_RATE_DEVIATION`](super::limits::MAX_RATE_DEVIATION) apart is an error
+/// that names both.
+pub fn check_rate(
+    declared_hz: f64,
+    recorded_hz: f64,
+    how: &'static str,
+) -> Result<(), EngineError> {
+    let max_deviation = super::limits::MAX_RATE_DEVIATION;
+    if (recorded_hz - declared_hz).abs() <= max_deviation * declared_hz.abs() {
+        return Ok(());
+    }
+    // Six significant digits: enough to tell 9.9992 Hz from 10 Hz, never a float's tail.
+    let rounded = format!("{recorded_hz:.5e}").parse().unwrap_or(recorded_hz);
+    Err(EngineError::SampleRateMismatch {
+        declared_hz,
+        recorded_hz: rounded,
+        how,
+        max_deviation,
+    })
 }
 
 /// Whether every value is finite. `x · 0` is 0 for a finite `x` and NaN otherwise, and NaN

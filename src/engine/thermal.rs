@@ -27,8 +27,8 @@ use super::frequency::FrequencyAnalysis;
 use super::linear::LinearCalibration;
 use super::offset::OffsetCalibration;
 
-/// Highest polynomial order of a thermal fit: the report's tables have columns up to `T⁵`.
-pub const MAX_THERMAL_ORDER: usize = 5;
+pub use super::limits::MAX_THERMAL_ORDER;
+use super::limits::thermal_min_inputs;
 
 /// A design whose singular values span more than this ratio (in scaled temperature, where a
 /// well spread set of temperatures gives 1 to 10 even at order 5) is treated as singular: the
@@ -171,7 +171,7 @@ impl ThermalDesign {
         dropped: &[DroppedInput],
     ) -> Result<ThermalDesign, EngineError> {
         let n = temperatures_c.len();
-        let p = order + 1;
+        let p = thermal_min_inputs(order);
         if n < p {
             return Err(EngineError::TooFewThermalInputs {
                 got: n,

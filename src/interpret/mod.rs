@@ -18,11 +18,12 @@ use std::time::Instant;
 
 use crate::data::DataSource;
 use crate::engine::frequency::{FrequencyAnalysis, analyse_frequency};
+use crate::engine::samples::check_rate;
 use crate::engine::thermal::{
     FrequencyStepSummary, thermal_frequency, thermal_linear, thermal_offset,
 };
 use crate::engine::{LinearCalibration, OffsetCalibration, calibrate_linear, calibrate_offset};
-use crate::plan::{Plan, PlannedKind, PlannedStep};
+use crate::plan::{InstrumentPlan, Plan, PlannedKind, PlannedStep};
 use crate::report::figure::{Figure, render_svg};
 use crate::report::figures::{
     TemperatureTrace, complete_temperature_profile, frequency_figures, linear_figures,
@@ -33,7 +34,7 @@ use crate::report::results::{
 };
 use crate::syntax::{Campaign, ThermalKind};
 
-pub use source::{SourceChoice, SourceProblem, open_source, read_twin};
+pub use source::{SourceChoice, SourceProblem, open_source, read_twin, twin_contradiction};
 
 /// Time spent per phase of a run \[s\]; data and analysis are summed over the steps, which run
 /// in parallel, and the wall time of the parallel part is given beside them.
@@ -160,7 +161,7 @@ pub fn execute(
         .enumerate()
         .filter(|(_, s)| s.file().is_some())
         .map(|(i, step)| {
-            let measured = measure(i, step, source, row_start);
+            let measured = measure(i, step, &plan.instrument, source, row_start);
             progress.step_done(&step.id);
             measured
         })
@@ -358,6 +359,7 @@ fn fit_thermal(
 fn measure(
     index: usize,
     step: &PlannedStep,
+    instrument: &InstrumentPlan,
     source: &dyn DataSource,
     row_start: &BTreeMap<&str, f64>,
 ) -> Measured {
@@ -381,7 +383,13 @@ fn measure(
         }
     };
     let analysis_started = Instant::now();
-    let outcome = match &step.kind {
+    // Data at another rate than declared are another instrument's, or the wrong files: every
+    // duration the analysis derives from the declaration would be wrong.
+    let rate_checked = match instrument.sample_rate_hz {
+        Some(declared) => samples.check_rate(declared).map_err(|e| e.to_string()),
+        None => Ok(()),
+    };
+    let outcome = rate_checked.and_then(|()| match &step.kind {
         PlannedKind::Linear {
             position,
             r_nom,
@@ -399,10 +407,15 @@ fn measure(
             .map(|r| Outcome::Offset(Box::new(r)))
             .map_err(|e| e.to_string()),
         PlannedKind::Frequency { options, .. } => analyse_frequency(&samples, options)
-            .map(|r| Outcome::Frequency(Box::new(r)))
+            .and_then(|r| {
+                if let Some(declared) = instrument.sample_rate_hz {
+                    check_rate(declared, r.fs_mean_hz, "the fitted sampling frequency f_s")?;
+                }
+                Ok(Outcome::Frequency(Box::new(r)))
+            })
             .map_err(|e| e.to_string()),
         PlannedKind::Thermal { .. } => Err("a thermal step reads no file".to_string()),
-    };
+    });
     let analysis_s = analysis_started.elapsed().as_secs_f64();
     let figures_started = Instant::now();
     let trace = row_start

@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use super::Progress;
 use crate::data::twin::campaign::{CampaignSetups, campaign_setups};
 use crate::data::twin::{MeasurementSetup, TwinTruth, simulate};
-use crate::data::{DataRoot, Measurement, write_measurement};
+use crate::data::{DataRoot, Measurement, write_measurement_with};
 use crate::syntax::Campaign;
 
 /// The setups of `campaign`'s data-table rows as `truth` plays them; with `only_analysed`,
@@ -85,7 +85,7 @@ fn write_one(
     let write = || -> std::io::Result<()> {
         let file = std::fs::File::create(&temporary)?;
         let mut buffered = std::io::BufWriter::new(file);
-        write_measurement(&measurement, &mut buffered)?;
+        write_measurement_with(&measurement, truth.conversion_nt_per_count(), &mut buffered)?;
         buffered.flush()?;
         buffered.get_ref().sync_all()?;
         drop(buffered);

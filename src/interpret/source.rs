@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use crate::data::twin::campaign::campaign_setups;
 use crate::data::twin::{TwinSource, TwinTruth};
 use crate::data::{DataRoot, DataSource};
-use crate::plan::Plan;
+use crate::plan::{InstrumentPlan, Plan};
 use crate::syntax::Campaign;
 
 /// What the caller asks for instead of the campaign's own source, if anything.
@@ -33,6 +33,14 @@ pub enum SourceProblem {
         /// The resolved path.
         path: PathBuf,
         /// Why.
+        reason: String,
+    },
+    /// The twin records at another rate or conversion than the campaign declares.
+    #[error("twin {path}: {reason}")]
+    TwinContradicts {
+        /// The resolved path.
+        path: PathBuf,
+        /// What disagrees.
         reason: String,
     },
     /// The data root is not a folder.
@@ -66,8 +74,11 @@ pub fn open_source(
         if !dir.is_dir() {
             return Err(SourceProblem::DataRootNotAFolder(dir));
         }
+        let root = DataRoot::new(&dir)
+            .with_declared_positions(declared.clone())
+            .with_conversion(plan.instrument.conversion_nt_per_count);
         Ok(OpenedSource {
-            source: Box::new(DataRoot::new(&dir).with_declared_positions(declared.clone())),
+            source: Box::new(root),
             data_root: Some(dir),
         })
     };
@@ -81,6 +92,9 @@ pub fn open_source(
         (None, None, None) => return Err(SourceProblem::NoSource),
     };
     let truth = read_twin(&twin)?;
+    if let Some(reason) = twin_contradiction(&truth, &plan.instrument) {
+        return Err(SourceProblem::TwinContradicts { path: twin, reason });
+    }
     let setups = campaign_setups(campaign, &truth).setups;
     Ok(OpenedSource {
         source: Box::new(TwinSource::new(truth, choice.seed, setups)),
@@ -97,4 +111,19 @@ pub fn read_twin(path: &Path) -> Result<TwinTruth, SourceProblem> {
             path: path.to_path_buf(),
             reason,
         })
+}
+
+/// What a twin truth says that the campaign's instrument contradicts, if anything.
+pub fn twin_contradiction(truth: &TwinTruth, instrument: &InstrumentPlan) -> Option<String> {
+    let declared_conversion = instrument
+        .conversion_declared
+        .then_some(instrument.conversion_nt_per_count);
+    let found = truth.disagreements(instrument.sample_rate_hz, declared_conversion);
+    (!found.is_empty()).then(|| {
+        found
+            .iter()
+            .map(ToString::to_string)
+            .collect::<Vec<_>>()
+            .join("; ")
+    })
 }

@@ -22,6 +22,49 @@ pub struct FacilitySettings {
     pub earthfield: [Option<Earthfield>; 3],
 }
 
+/// The instrument as the campaign declares it: how its files are read (rate, conversion) and
+/// what its temperature channels are called.
+#[derive(Debug, Clone, PartialEq)]
+pub struct InstrumentPlan {
+    /// The declared nominal sample rate \[Hz\]; every step's data are held to it.
+    pub sample_rate_hz: Option<f64>,
+    /// Engineering nT per ADC count of the raw columns (1.0 when not declared).
+    pub conversion_nt_per_count: f64,
+    /// Whether the campaign declares the conversion (the report then says so).
+    pub conversion_declared: bool,
+    /// The sensor temperature channel's name (the `t_sensor` column).
+    pub sensor_channel: Option<String>,
+    /// The coil-system temperature channel's name (the `t_coil` column).
+    pub coil_channel: Option<String>,
+}
+
+impl InstrumentPlan {
+    /// The instrument of `campaign`.
+    pub fn of(campaign: &Campaign) -> Self {
+        let instrument = campaign.instrument.as_ref();
+        let channel = |role: syntax::ChannelRole| {
+            instrument.and_then(|i| {
+                i.channels
+                    .iter()
+                    .find(|c| c.role.value == role)
+                    .map(|c| c.name.value.clone())
+            })
+        };
+        let conversion = instrument
+            .and_then(|i| i.conversion.as_ref())
+            .map(|q| q.value.value);
+        InstrumentPlan {
+            sample_rate_hz: instrument
+                .and_then(|i| i.sample_rate.as_ref())
+                .map(|q| q.value.value),
+            conversion_nt_per_count: conversion.unwrap_or(1.0),
+            conversion_declared: conversion.is_some(),
+            sensor_channel: channel(syntax::ChannelRole::Sensor),
+            coil_channel: channel(syntax::ChannelRole::Coil),
+        }
+    }
+}
+
 /// What one step computes, with its inputs resolved.
 #[derive(Debug, Clone, PartialEq)]
 pub enum PlannedKind {
@@ -126,6 +169,8 @@ pub struct Plan {
     pub twin: Option<String>,
     /// The data root the campaign names (relative to the campaign file).
     pub data: Option<String>,
+    /// The instrument: rate, conversion and channel names.
+    pub instrument: InstrumentPlan,
     /// Steps in campaign order: every measurement step before the thermal fits that use it.
     pub steps: Vec<PlannedStep>,
 }
@@ -266,6 +311,7 @@ pub fn lower(campaign: &Campaign) -> Result<Plan, Vec<String>> {
         data: header
             .and_then(|h| h.source.data.as_ref())
             .map(|t| t.value.clone()),
+        instrument: InstrumentPlan::of(campaign),
         steps,
     })
 }

@@ -15,6 +15,7 @@ use super::units::{Dimension, Quantity, Unit};
 use crate::diagnostic::Diagnostic;
 use crate::diagnostic::suggest::suggest;
 use crate::engine::frame::{CoilAxis, SensorAxis, SignedAxis};
+use crate::engine::limits::MAX_TREND_ORDER;
 
 /// Lowers the top-level statements of a file; problems are appended to `diags`.
 pub fn lower(statements: &[Statement], diags: &mut Vec<Diagnostic>) -> Campaign {
@@ -1621,11 +1622,11 @@ fn lower_linear_settings(
                 }
                 let v = c.expect_integer(key, "offset_trend order 2");
                 if let Some(o) = &v {
-                    if !(0..=5).contains(&o.value) {
+                    if !(0..=MAX_TREND_ORDER as i64).contains(&o.value) {
                         c.diags.push(
                             Diagnostic::error(
                                 "camp::value::out_of_range",
-                                "an offset trend has order 0 to 5",
+                                format!("an offset trend has order 0 to {MAX_TREND_ORDER}"),
                             )
                             .label(o.span, "out of range")
                             .help("the report fits a trend of order 2"),

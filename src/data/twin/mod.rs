@@ -371,7 +371,7 @@ pub fn simulate(
     let true_rate = overrides
         .and_then(|o| o.sample_rate_hz)
         .unwrap_or_else(|| truth.true_rate_at(mean_temperature_c));
-    let nominal_rate = truth.clock.nominal_rate_hz;
+    let nominal_rate = truth.recorder.nominal_rate_hz;
     let sampling_rate = if effects.true_clock {
         true_rate
     } else {

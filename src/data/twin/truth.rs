@@ -38,6 +38,8 @@ pub struct TwinTruth {
     pub mounting: MountingTruth,
     /// The coil system.
     pub coil: CoilTruth,
+    /// How the recorder stamps and scales what the instrument delivers.
+    pub recorder: RecorderTruth,
     /// The instrument's sample clock.
     pub clock: ClockTruth,
     /// The thermal box.
@@ -105,12 +107,22 @@ pub struct CoilTruth {
     pub turn_disturbance_s: f64,
 }
 
-/// The instrument's true sample rate and the recorder's nominal clock.
+/// The recorder: the nominal clock by which it stamps samples and the conversion of its raw
+/// output. A campaign run on this twin must declare the same (`check` refuses one that does
+/// not), so the files it writes read back as they were made.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RecorderTruth {
+    /// The recorder's nominal rate, by which it stamps samples \[Hz\].
+    pub nominal_rate_hz: f64,
+    /// Engineering nT per ADC count: the files hold `raw = B^r / conversion` counts.
+    pub conversion_nt_per_count: f64,
+}
+
+/// The instrument's true sample rate.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ClockTruth {
-    /// The recorder's nominal rate, by which it stamps samples \[Hz\].
-    pub nominal_rate_hz: f64,
     /// The instrument's true rate as a polynomial in sensor temperature [Hz, °C].
     pub true_rate_hz: Vec<f64>,
 }
@@ -198,6 +210,40 @@ pub struct MeasurementTruth {
     pub response: Option<Vec<[f64; 4]>>,
 }
 
+/// What a campaign declares of its recorder that a twin truth must agree with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RecorderSetting {
+    /// `sample_rate` \[Hz\].
+    SampleRate,
+    /// `conversion` \[nT/count\].
+    Conversion,
+}
+
+/// A recorder setting on which a campaign and a twin truth disagree.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Disagreement {
+    /// Which setting.
+    pub setting: RecorderSetting,
+    /// What the campaign declares.
+    pub declared: f64,
+    /// What the twin records at.
+    pub recorded: f64,
+}
+
+impl std::fmt::Display for Disagreement {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let (what, unit) = match self.setting {
+            RecorderSetting::SampleRate => ("sample rate", "Hz"),
+            RecorderSetting::Conversion => ("conversion", "nT/count"),
+        };
+        write!(
+            f,
+            "the twin records at a {what} of {} {unit}, but the campaign declares {} {unit}",
+            self.recorded, self.declared
+        )
+    }
+}
+
 /// Why a twin file cannot be used.
 #[derive(Debug, thiserror::Error)]
 pub enum TruthError {
@@ -222,8 +268,12 @@ impl TwinTruth {
 
     fn validate(&self) -> Result<(), TruthError> {
         let invalid = |m: String| Err(TruthError::Invalid(m));
-        if !(self.clock.nominal_rate_hz.is_finite() && self.clock.nominal_rate_hz > 0.0) {
-            return invalid("clock.nominal_rate_hz must be positive".into());
+        if !(self.recorder.nominal_rate_hz.is_finite() && self.recorder.nominal_rate_hz > 0.0) {
+            return invalid("recorder.nominal_rate_hz must be positive".into());
+        }
+        let conversion = self.recorder.conversion_nt_per_count;
+        if !(conversion.is_finite() && conversion > 0.0) {
+            return invalid("recorder.conversion_nt_per_count must be positive".into());
         }
         if self.clock.true_rate_hz.is_empty() {
             return invalid("clock.true_rate_hz needs at least one coefficient".into());
@@ -262,6 +312,50 @@ impl TwinTruth {
         // The default geometry must compose at a typical temperature.
         self.phi_at(20.0, None)?;
         Ok(())
+    }
+
+    /// The recorder's nominal sample rate \[Hz\].
+    pub fn recorder_rate_hz(&self) -> f64 {
+        self.recorder.nominal_rate_hz
+    }
+
+    /// Engineering nT per count of the files the twin writes.
+    pub fn conversion_nt_per_count(&self) -> f64 {
+        self.recorder.conversion_nt_per_count
+    }
+
+    /// Where the twin's recorder disagrees with a campaign that declares `sample_rate_hz` and
+    /// `conversion_nt_per_count` (each where declared): a twin that records at another rate
+    /// or conversion would give the numbers of another instrument.
+    pub fn disagreements(
+        &self,
+        sample_rate_hz: Option<f64>,
+        conversion_nt_per_count: Option<f64>,
+    ) -> Vec<Disagreement> {
+        [
+            (
+                RecorderSetting::SampleRate,
+                sample_rate_hz,
+                self.recorder.nominal_rate_hz,
+            ),
+            (
+                RecorderSetting::Conversion,
+                conversion_nt_per_count,
+                self.recorder.conversion_nt_per_count,
+            ),
+        ]
+        .into_iter()
+        .filter_map(|(setting, declared, recorded)| {
+            let declared = declared?;
+            ((declared - recorded).abs() > 1e-9 * declared.abs().max(recorded.abs())).then_some(
+                Disagreement {
+                    setting,
+                    declared,
+                    recorded,
+                },
+            )
+        })
+        .collect()
     }
 
     /// Per-measurement truth for `file`, if the twin has one.

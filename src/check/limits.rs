@@ -1,0 +1,189 @@
+//! The engine's limits ([`crate::engine::limits`]) applied to the campaign's declarations: a
+//! step that the engine would refuse at run time, whatever the data, is an error here, on the
+//! declaration that makes it so.
+//!
+//! The trend order and the thermal order are range-checked where they are read (lowering and
+//! the thermal rules); this module checks what needs a step and its program together.
+
+use crate::diagnostic::Diagnostic;
+use crate::engine::CoilAxis;
+use crate::engine::limits::{
+    FREQUENCY_SETTLE_S, MIN_CYCLES, MIN_SEGMENT_SAMPLES, OFFSET_SETTLE_S, linear_min_samples,
+    segment_limit,
+};
+use crate::syntax::{Campaign, Program, ProgramKind, StepKind};
+
+/// Number of field blocks a linearity program plays: a zero block first, then every level on
+/// every axis (with both signs where written with `±`), each followed by a zero block when the
+/// program zeroes between steps, and a closing zero block when it does not.
+pub fn linearity_blocks(program: &Program) -> Option<usize> {
+    let levels = program.levels.as_ref()?;
+    let (from, to, step) = (
+        levels.from.value.value,
+        levels.to.value.value,
+        levels.step.value.value,
+    );
+    if !(step > 0.0 && to >= from) {
+        return None;
+    }
+    let count = ((to - from) / step + 1e-9).floor() as usize + 1;
+    let axes = if program.axes.is_empty() {
+        3
+    } else {
+        program.axes.len()
+    };
+    let signs = if levels.both_signs { 2 } else { 1 };
+    let steps = axes * count * signs;
+    Some(if program.zero_between.is_some() {
+        1 + 2 * steps
+    } else {
+        2 + steps
+    })
+}
+
+/// A number of seconds rounded to a microsecond, for messages and for counting samples
+/// without a float's tail (1 s − 0.9 s is 0.1 s, not 0.09999999999999998 s).
+fn round6(seconds: f64) -> f64 {
+    (seconds * 1e6).round() / 1e6
+}
+
+/// Whole samples in `seconds` at `rate_hz`.
+fn whole_samples(seconds: f64, rate_hz: f64) -> usize {
+    (round6(seconds) * rate_hz + 1e-9).floor().max(0.0) as usize
+}
+
+/// Checks every measurement step against the engine's limits.
+pub fn check_limits(c: &Campaign, diags: &mut Vec<Diagnostic>) {
+    let rate_hz = c
+        .instrument
+        .as_ref()
+        .and_then(|i| i.sample_rate.as_ref())
+        .map(|q| q.value.value)
+        .filter(|r| r.is_finite() && *r > 0.0);
+    let defaults = c.linear_defaults.as_ref();
+    let program_of_file = |file: &str| {
+        c.days
+            .iter()
+            .flat_map(|d| &d.rows)
+            .find(|r| r.file.value == file)
+            .and_then(|r| c.program(&r.program.value))
+    };
+    for step in &c.steps {
+        let Some(file) = step.kind.file() else {
+            continue;
+        };
+        let Some(program) = program_of_file(&file.value) else {
+            continue;
+        };
+        match (&step.kind, program.kind.value) {
+            (StepKind::Linear(own), ProgramKind::Linearity) => {
+                let missing: Vec<CoilAxis> = CoilAxis::ALL
+                    .into_iter()
+                    .filter(|a| {
+                        !program.axes.is_empty() && !program.axes.iter().any(|p| p.value == *a)
+                    })
+                    .collect();
+                if !missing.is_empty() {
+                    let names: Vec<String> = missing.iter().map(|a| a.to_string()).collect();
+                    let mut d = Diagnostic::error(
+                        "camp::step::axis_not_excited",
+                        format!(
+                            "`{}` cannot determine Φ: {} never carries a field in {}",
+                            step.name.value,
+                            names.join(" and "),
+                            program.name.value
+                        ),
+                    )
+                    .label(file.span, "recorded with that program");
+                    if let (Some(first), Some(last)) = (program.axes.first(), program.axes.last()) {
+                        d = d.label(first.span.to(last.span), "the axes it steps");
+                    }
+                    diags.push(d.help(
+                        "a linear calibration needs field steps on all three coil axes, like `axes X_c Y_c Z_c`",
+                    ));
+                }
+                let settings = own.merged(defaults);
+                if let (Some(rate), Some(blocks), Some(dwell), Some(order)) = (
+                    rate_hz,
+                    linearity_blocks(program),
+                    program.dwell.as_ref(),
+                    settings.trend_order.as_ref(),
+                ) {
+                    let settle_s = settings.settle.as_ref().map_or(0.0, |s| s.value.value);
+                    let settled_s = round6(dwell.value.value - settle_s);
+                    let needed = linear_min_samples(order.value.max(0) as usize);
+                    let available = blocks * whole_samples(settled_s, rate);
+                    if settled_s > 0.0 && available < needed {
+                        diags.push(
+                            Diagnostic::error(
+                                "camp::step::too_few_samples",
+                                format!(
+                                    "`{}` would fit {available} samples, but an offset trend of order {} needs at least {needed}",
+                                    step.name.value, order.value
+                                ),
+                            )
+                            .label(file.span, format!("{blocks} blocks of {settled_s} s at {rate} Hz"))
+                            .label(dwell.span, "the program's dwell")
+                            .help("dwell longer, settle for less, or lower the trend order"),
+                        );
+                    }
+                }
+            }
+            (StepKind::Offset(_), ProgramKind::Offset) => {
+                if let Some(dwell) = &program.dwell
+                    && dwell.value.value <= OFFSET_SETTLE_S
+                {
+                    diags.push(
+                        Diagnostic::error(
+                            "camp::step::settle_too_long",
+                            format!(
+                                "an offset calculation drops the first {OFFSET_SETTLE_S} s in every position, which leaves nothing of {}'s {} s",
+                                program.name.value, dwell.value.value
+                            ),
+                        )
+                        .label(dwell.span, "the program's dwell per position")
+                        .label(file.span, "analysed here")
+                        .help(format!(
+                            "the box is turned by hand and the sensor needs {OFFSET_SETTLE_S} s to come to rest; dwell longer than that in each position"
+                        )),
+                    );
+                }
+            }
+            (StepKind::Frequency(_), ProgramKind::Frequency) => {
+                let (Some(rate), Some(dwell)) = (rate_hz, program.dwell.as_ref()) else {
+                    continue;
+                };
+                if program.frequencies.is_empty() {
+                    continue;
+                }
+                let samples = whole_samples(dwell.value.value - FREQUENCY_SETTLE_S, rate);
+                let usable = program
+                    .frequencies
+                    .iter()
+                    .filter(|f| segment_limit(f.value.value, rate, samples).is_none())
+                    .count();
+                if usable == 0 {
+                    let first = &program.frequencies[0];
+                    let last = &program.frequencies[program.frequencies.len() - 1];
+                    diags.push(
+                        Diagnostic::error(
+                            "camp::frequency::no_usable_segment",
+                            format!(
+                                "no frequency of {} can give the sampling frequency at {rate} Hz",
+                                program.name.value
+                            ),
+                        )
+                        .label(first.span.to(last.span), "each is too short, near a multiple of the rate, or at Nyquist")
+                        .label(dwell.span, format!("{samples} samples per frequency after the {FREQUENCY_SETTLE_S} s settle"))
+                        .label(file.span, "analysed here")
+                        .help(format!(
+                            "a segment needs at least {MIN_SEGMENT_SAMPLES} samples and {MIN_CYCLES} cycles of its alias, away from multiples of {rate} Hz and from Nyquist ({} Hz)",
+                            rate / 2.0
+                        )),
+                    );
+                }
+            }
+            _ => {}
+        }
+    }
+}

@@ -1,0 +1,138 @@
+//! The sources a campaign names, resolved against the campaign file's folder: a data root
+//! that is not there, a twin truth that cannot be read or that contradicts the campaign's
+//! instrument, is an error on the `source` line, with the path it resolved to.
+
+use std::path::Path;
+
+use crate::data::twin::TwinTruth;
+use crate::data::twin::truth::RecorderSetting;
+use crate::diagnostic::Diagnostic;
+use crate::syntax::{Campaign, Spanned};
+
+/// Where the campaign file is, and which of its sources a run will use.
+#[derive(Debug, Clone, Copy)]
+pub struct SourceContext<'a> {
+    /// The folder of the campaign file; its sources are relative to it.
+    pub base_dir: &'a Path,
+    /// Check `source data` (not when the run is given another data root).
+    pub data: bool,
+    /// Check `source twin` (not when the run is given another twin or a data root).
+    pub twin: bool,
+}
+
+impl<'a> SourceContext<'a> {
+    /// Checks every source the campaign names, relative to `base_dir`.
+    pub fn all(base_dir: &'a Path) -> Self {
+        SourceContext {
+            base_dir,
+            data: true,
+            twin: true,
+        }
+    }
+}
+
+/// The resolved path as the user can find it: the campaign's folder, as the user named the
+/// campaign file, joined with the source.
+fn shown(path: &Path) -> String {
+    path.display().to_string()
+}
+
+/// Checks the sources of `c` in `context`.
+pub fn check_sources(c: &Campaign, context: &SourceContext, diags: &mut Vec<Diagnostic>) {
+    let Some(header) = &c.header else {
+        return;
+    };
+    if context.data
+        && let Some(data) = &header.source.data
+    {
+        let path = context.base_dir.join(&data.value);
+        if !path.exists() {
+            diags.push(missing("data root", data, &path).help(
+                "create the folder and put the measurement files in it, or correct the path \
+                 (it is relative to the campaign file)",
+            ));
+        } else if !path.is_dir() {
+            diags.push(
+                Diagnostic::error(
+                    "camp::source::not_a_folder",
+                    format!("the data root '{}' is not a folder", data.value),
+                )
+                .label(data.span, format!("resolves to {}", shown(&path)))
+                .help("name the folder that holds the measurement files"),
+            );
+        }
+    }
+    if context.twin
+        && let Some(twin) = &header.source.twin
+    {
+        let path = context.base_dir.join(&twin.value);
+        match std::fs::read_to_string(&path) {
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                diags.push(missing("twin truth", twin, &path).help(
+                    "correct the path (it is relative to the campaign file), or copy the twin \
+                     truth there",
+                ))
+            }
+            Err(e) => diags.push(
+                Diagnostic::error(
+                    "camp::source::unreadable",
+                    format!("the twin truth '{}' cannot be read: {e}", twin.value),
+                )
+                .label(twin.span, format!("resolves to {}", shown(&path)))
+                .help("name a twin truth file that can be read"),
+            ),
+            Ok(text) => match TwinTruth::from_toml(&text) {
+                Err(e) => diags.push(
+                    Diagnostic::error(
+                        "camp::source::invalid_twin",
+                        format!("the twin truth '{}' is not a valid twin: {e}", twin.value),
+                    )
+                    .label(twin.span, format!("resolves to {}", shown(&path)))
+                    .help("docs/twin.md lists every field of a twin truth"),
+                ),
+                Ok(truth) => contradictions(c, &truth, twin, &path, diags),
+            },
+        }
+    }
+}
+
+fn missing(what: &str, source: &Spanned<String>, path: &Path) -> Diagnostic {
+    Diagnostic::error(
+        "camp::source::missing",
+        format!("the {what} '{}' does not exist", source.value),
+    )
+    .label(source.span, format!("resolves to {}", shown(path)))
+}
+
+/// A twin that records at another rate or conversion than the campaign declares would write
+/// files the campaign then misreads.
+fn contradictions(
+    c: &Campaign,
+    truth: &TwinTruth,
+    twin: &Spanned<String>,
+    path: &Path,
+    diags: &mut Vec<Diagnostic>,
+) {
+    let Some(instrument) = &c.instrument else {
+        return;
+    };
+    let found = truth.disagreements(
+        instrument.sample_rate.as_ref().map(|q| q.value.value),
+        instrument.conversion.as_ref().map(|q| q.value.value),
+    );
+    for disagreement in found {
+        let (what, declared) = match disagreement.setting {
+            RecorderSetting::SampleRate => ("sample rate", &instrument.sample_rate),
+            RecorderSetting::Conversion => ("conversion", &instrument.conversion),
+        };
+        let Some(declared) = declared else { continue };
+        diags.push(
+            Diagnostic::error("camp::source::twin_contradicts", disagreement.to_string())
+                .label(declared.span, format!("the campaign's {what}"))
+                .label(twin.span, format!("resolves to {}", shown(path)))
+                .help(format!(
+                    "use a twin truth of this instrument, or correct the declared {what}"
+                )),
+        );
+    }
+}
