@@ -3,10 +3,10 @@
 //! ≤ 50 ms for a 45-minute file.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use fluxcamp::data::twin::campaign::box_rotation;
 use fluxcamp::data::twin::{FieldProgram, MeasurementSetup, Orientation, TwinTruth, simulate};
 use fluxcamp::engine::CoilAxis;
 use fluxcamp::engine::frequency::{FrequencyOptions, analyse_frequency};
+use fluxcamp::plan::setups::box_rotation;
 use std::collections::BTreeMap;
 use std::hint::black_box;
 
@@ -34,6 +34,7 @@ fn bench(c: &mut Criterion) {
         positions: BTreeMap::new(),
         start_s: 0.0,
         sensor_temperature_c: (40.0, 40.0),
+        coil_temperature_c: None,
     };
     let samples = simulate(&truth, &setup, 1).unwrap();
     let options = FrequencyOptions::default();

@@ -20,6 +20,7 @@ fn lin_setup() -> MeasurementSetup {
         program: FieldProgram::Linearity {
             axes: vec![CoilAxis::X, CoilAxis::Y, CoilAxis::Z],
             levels_nt: (0..6).map(|j| 1000.0 + 2000.0 * j as f64).collect(),
+            both_signs: true,
             dwell_s: 24.66,
             zero_between: true,
         },
@@ -30,6 +31,7 @@ fn lin_setup() -> MeasurementSetup {
         positions: BTreeMap::new(),
         start_s: 0.0,
         sensor_temperature_c: (16.6, 16.6),
+        coil_temperature_c: None,
     }
 }
 

@@ -281,8 +281,8 @@ fn data_without_a_result_exit_1_with_the_reason() {
 
 #[test]
 fn frequency_json_follows_the_contract() {
-    use fluxcamp::data::twin::campaign::box_rotation;
     use fluxcamp::data::twin::{FieldProgram, MeasurementSetup, Orientation, TwinTruth, simulate};
+    use fluxcamp::plan::setups::box_rotation;
     let truth = TwinTruth::from_toml(include_str!("../campaigns/mascot_m1_fm.twin.toml")).unwrap();
     let setup = MeasurementSetup {
         file: "14-01-20\\10-00-00.CCR".into(),
@@ -299,6 +299,7 @@ fn frequency_json_follows_the_contract() {
         positions: std::collections::BTreeMap::new(),
         start_s: 0.0,
         sensor_temperature_c: (20.0, 20.0),
+        coil_temperature_c: None,
     };
     let dir = tempfile::tempdir().unwrap();
     let file = write_file(dir.path(), "freq.csv", simulate(&truth, &setup, 3).unwrap());

@@ -2,12 +2,12 @@
 //! true rate 9.999182 Hz on a 10 Hz recorder clock, 41 frequencies from 1000 to 0.1 Hz, 0.05 enT
 //! noise), and the report's own amplitude tables.
 
-use fluxcamp::data::twin::campaign::box_rotation;
 use fluxcamp::data::twin::{
     Effects, FieldProgram, MeasurementSetup, Orientation, TwinTruth, boxcar_gain, simulate,
 };
 use fluxcamp::engine::CoilAxis;
 use fluxcamp::engine::frequency::{CornerMethod, FrequencyOptions, analyse_frequency, crossing};
+use fluxcamp::plan::setups::box_rotation;
 use std::collections::BTreeMap;
 
 const TRUE_RATE_HZ: f64 = 9.999182;
@@ -49,6 +49,7 @@ fn setup() -> MeasurementSetup {
         positions: BTreeMap::new(),
         start_s: 0.0,
         sensor_temperature_c: (20.0, 20.0),
+        coil_temperature_c: None,
     }
 }
 

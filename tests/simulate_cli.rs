@@ -2,9 +2,9 @@
 //! files that read back to exactly the samples the twin made, and exit codes scripts rely on.
 
 use fluxcamp::check::check;
-use fluxcamp::data::twin::campaign::campaign_setups;
 use fluxcamp::data::twin::{TwinTruth, simulate};
 use fluxcamp::data::{DataRoot, DataSource};
+use fluxcamp::interpret::simulate::setups_to_simulate;
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::process::Command;
@@ -73,7 +73,8 @@ fn written_files_read_back_to_the_samples_the_twin_made() {
         .campaign
         .unwrap();
     let truth = TwinTruth::from_toml(include_str!("../campaigns/mascot_m1_fm.twin.toml")).unwrap();
-    let setups = campaign_setups(&campaign, &truth).setups;
+    let plan = fluxcamp::plan::lower(&campaign).unwrap();
+    let setups = setups_to_simulate(&plan, &truth, false).setups;
     let root = DataRoot::new(dir.path());
     for file in [
         "14-01-10\\17-37-32.CCR",

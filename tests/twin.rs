@@ -23,6 +23,7 @@ fn lin_program() -> FieldProgram {
     FieldProgram::Linearity {
         axes: vec![CoilAxis::X, CoilAxis::Y, CoilAxis::Z],
         levels_nt: (0..6).map(|j| 1000.0 + 2000.0 * j as f64).collect(),
+        both_signs: true,
         dwell_s: 25.0,
         zero_between: true,
     }
@@ -48,6 +49,7 @@ fn lin_setup(file: &str, position: i64, temperature_c: f64) -> MeasurementSetup 
         positions: BTreeMap::new(),
         start_s: 3600.0,
         sensor_temperature_c: (temperature_c, temperature_c),
+        coil_temperature_c: None,
     }
 }
 
@@ -62,6 +64,7 @@ fn offset_setup(file: &str, temperature_c: f64) -> MeasurementSetup {
         positions: positions(),
         start_s: 1000.0,
         sensor_temperature_c: (temperature_c, temperature_c),
+        coil_temperature_c: None,
     }
 }
 

@@ -2,15 +2,16 @@
 //! temperatures of the thermal model land near the temperatures the report names.
 
 use fluxcamp::check::check;
-use fluxcamp::data::twin::campaign::campaign_setups;
 use fluxcamp::data::twin::{FieldProgram, TwinTruth, simulate};
+use fluxcamp::interpret::simulate::{ToSimulate, setups_to_simulate};
 
-fn setups() -> fluxcamp::data::twin::campaign::CampaignSetups {
+fn setups() -> ToSimulate {
     let campaign = check(&std::fs::read("campaigns/mascot_2014.camp").unwrap())
         .campaign
         .unwrap();
+    let plan = fluxcamp::plan::lower(&campaign).unwrap();
     let truth = TwinTruth::from_toml(include_str!("../campaigns/mascot_m1_fm.twin.toml")).unwrap();
-    campaign_setups(&campaign, &truth)
+    setups_to_simulate(&plan, &truth, false)
 }
 
 #[test]

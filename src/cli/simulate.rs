@@ -13,7 +13,6 @@ use std::path::{Path, PathBuf};
 use crate::data::DataRoot;
 use crate::interpret::simulate::{setups_to_simulate, simulate_files};
 use crate::interpret::{read_twin, twin_contradiction};
-use crate::plan::InstrumentPlan;
 
 /// Arguments of `fluxcamp simulate`.
 #[derive(Debug, Clone, clap::Args)]
@@ -77,11 +76,15 @@ pub fn run_to(args: &SimulateArgs, err: &mut dyn Write) -> u8 {
         }
     };
 
-    if let Some(reason) = twin_contradiction(&truth, &InstrumentPlan::of(campaign)) {
+    if let Some(reason) = twin_contradiction(&truth, &crate::plan::InstrumentPlan::of(campaign)) {
         let _ = writeln!(err, "error: twin {}: {reason}", twin_path.display());
         return 1;
     }
-    let planned = setups_to_simulate(campaign, &truth, args.only_analysed);
+    let plan = match super::plan_or_report(campaign, err) {
+        Ok(p) => p,
+        Err(status) => return status,
+    };
+    let planned = setups_to_simulate(&plan, &truth, args.only_analysed);
     for w in &planned.warnings {
         let _ = writeln!(err, "warning: {w}");
     }

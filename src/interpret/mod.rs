@@ -151,8 +151,7 @@ pub fn execute(
     progress: &dyn Progress,
 ) -> Run {
     let mut timings = Timings::default();
-    let row_start = campaign.row_start_s();
-    let row_start = &row_start;
+    let row_start = &plan.recordings.row_start_s;
     let wall = Instant::now();
     progress.started(plan.steps.iter().filter(|s| s.file().is_some()).count());
     let mut measured: Vec<Measured> = plan
@@ -361,7 +360,7 @@ fn measure(
     step: &PlannedStep,
     instrument: &InstrumentPlan,
     source: &dyn DataSource,
-    row_start: &BTreeMap<&str, f64>,
+    row_start: &BTreeMap<String, f64>,
 ) -> Measured {
     let file = step.file().unwrap_or_default();
     let load_started = Instant::now();

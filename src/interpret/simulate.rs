@@ -7,33 +7,45 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use super::Progress;
-use crate::data::twin::campaign::{CampaignSetups, campaign_setups};
-use crate::data::twin::{MeasurementSetup, TwinTruth, simulate};
+use crate::data::twin::{self, MeasurementSetup, TwinTruth, simulate};
 use crate::data::{DataRoot, Measurement, write_measurement_with};
-use crate::syntax::Campaign;
+use crate::plan::Plan;
+use crate::plan::setups::Skipped;
 
-/// The setups of `campaign`'s data-table rows as `truth` plays them; with `only_analysed`,
-/// only the rows an analysis step reads.
-pub fn setups_to_simulate(
-    campaign: &Campaign,
-    truth: &TwinTruth,
-    only_analysed: bool,
-) -> CampaignSetups {
-    let mut planned = campaign_setups(campaign, truth);
-    if only_analysed {
-        let analysed: BTreeSet<&str> = campaign
-            .steps
-            .iter()
-            .filter_map(|s| s.kind.file().map(|f| f.value.as_str()))
-            .collect();
-        planned
-            .setups
-            .retain(|s| analysed.contains(s.file.as_str()));
-        planned
+/// What a simulation writes: one setup per file, the rows it cannot record, and what its
+/// thermal model had to ignore.
+#[derive(Debug, Clone, Default)]
+pub struct ToSimulate {
+    /// One setup per file to write, in table order.
+    pub setups: Vec<MeasurementSetup>,
+    /// Rows that cannot be recorded, and why.
+    pub skipped: Vec<Skipped>,
+    /// Events the thermal model ignores (set-points without a time).
+    pub warnings: Vec<String>,
+}
+
+/// The setups of `plan`'s recordings as `truth` plays them; with `only_analysed`, only the
+/// rows an analysis step reads.
+pub fn setups_to_simulate(plan: &Plan, truth: &TwinTruth, only_analysed: bool) -> ToSimulate {
+    let planned = &plan.recordings;
+    let analysed: BTreeSet<&str> = plan.steps.iter().filter_map(|s| s.file()).collect();
+    let keep = |file: &str| !only_analysed || analysed.contains(file);
+    let recordings: Vec<_> = planned
+        .recordings
+        .iter()
+        .filter(|r| keep(&r.file))
+        .cloned()
+        .collect();
+    ToSimulate {
+        setups: twin::setups(truth, &recordings, &planned.thermal_events),
+        skipped: planned
             .skipped
-            .retain(|s| analysed.contains(s.file.as_str()));
+            .iter()
+            .filter(|s| keep(&s.file))
+            .cloned()
+            .collect(),
+        warnings: planned.warnings.clone(),
     }
-    planned
 }
 
 /// Simulates every setup and writes it under `root`, in parallel with one file in memory per

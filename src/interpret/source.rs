@@ -4,8 +4,7 @@
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
-use crate::data::twin::campaign::campaign_setups;
-use crate::data::twin::{TwinSource, TwinTruth};
+use crate::data::twin::{self, TwinSource, TwinTruth};
 use crate::data::{DataRoot, DataSource};
 use crate::plan::{InstrumentPlan, Plan};
 use crate::syntax::Campaign;
@@ -95,7 +94,11 @@ pub fn open_source(
     if let Some(reason) = twin_contradiction(&truth, &plan.instrument) {
         return Err(SourceProblem::TwinContradicts { path: twin, reason });
     }
-    let setups = campaign_setups(campaign, &truth).setups;
+    let setups = twin::setups(
+        &truth,
+        &plan.recordings.recordings,
+        &plan.recordings.thermal_events,
+    );
     Ok(OpenedSource {
         source: Box::new(TwinSource::new(truth, choice.seed, setups)),
         data_root: None,

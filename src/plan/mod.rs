@@ -2,6 +2,8 @@
 //! file, `R_nom` from the position, the pairs, settle time, trend order, corner method, the
 //! inputs of thermal fits) and their dependencies explicit. Nothing is read or computed.
 
+pub mod setups;
+
 use nalgebra::Matrix3;
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -171,6 +173,8 @@ pub struct Plan {
     pub data: Option<String>,
     /// The instrument: rate, conversion and channel names.
     pub instrument: InstrumentPlan,
+    /// What every data-table row recorded, and the campaign's thermal events.
+    pub recordings: setups::Recordings,
     /// Steps in campaign order: every measurement step before the thermal fits that use it.
     pub steps: Vec<PlannedStep>,
 }
@@ -312,6 +316,7 @@ pub fn lower(campaign: &Campaign) -> Result<Plan, Vec<String>> {
             .and_then(|h| h.source.data.as_ref())
             .map(|t| t.value.clone()),
         instrument: InstrumentPlan::of(campaign),
+        recordings: setups::recordings(campaign),
         steps,
     })
 }

@@ -6,7 +6,7 @@
 //! setup and seed give the same samples, bit for bit, on every machine and thread count: the
 //! random stream of a measurement is seeded from the campaign seed and the file name alone.
 
-pub mod campaign;
+pub mod thermal;
 pub mod truth;
 
 use nalgebra::{Matrix3, Vector3};
@@ -17,18 +17,22 @@ use std::collections::BTreeMap;
 use std::f64::consts::PI;
 
 use crate::engine::{CoilAxis, EngineError, Samples};
+pub use thermal::{ThermalEvent, ThermalTimeline, setups};
 pub use truth::{Effects, MeasurementTruth, TruthError, TwinTruth};
 
 /// A field program (a facility `.MAG` file) as the twin plays it.
 #[derive(Debug, Clone, PartialEq)]
 pub enum FieldProgram {
-    /// Steps of ± every level on each axis in turn, each held for `dwell_s`, optionally with
-    /// zero field between steps; the program starts and ends at zero field.
+    /// Steps of every level (with both signs where the program says `±`) on each axis in turn,
+    /// each held for `dwell_s`, optionally with zero field between steps; the program starts
+    /// and ends at zero field.
     Linearity {
         /// Axes stepped, in order.
         axes: Vec<CoilAxis>,
-        /// Step magnitudes \[nT\], applied with both signs.
+        /// Step magnitudes \[nT\].
         levels_nt: Vec<f64>,
+        /// Whether each level is applied with both signs, `+` first.
+        both_signs: bool,
         /// Duration of each step \[s\].
         dwell_s: f64,
         /// Whether a zero-field step follows every step.
@@ -85,13 +89,15 @@ impl FieldProgram {
             FieldProgram::Linearity {
                 axes,
                 levels_nt,
+                both_signs,
                 dwell_s,
                 zero_between,
             } => {
                 let mut out = vec![dc(*dwell_s, Vector3::zeros())];
+                let signs: &[f64] = if *both_signs { &[1.0, -1.0] } else { &[1.0] };
                 for axis in axes {
                     for level in levels_nt {
-                        for sign in [1.0, -1.0] {
+                        for sign in signs {
                             let mut field = Vector3::zeros();
                             field[axis.index()] = sign * level;
                             out.push(dc(*dwell_s, field));
@@ -140,6 +146,24 @@ pub struct Orientation {
     pub coil_to_sensor: Matrix3<f64>,
 }
 
+/// One recording as the campaign plans it: which program played where and when. The twin
+/// turns it into a [`MeasurementSetup`] by adding the temperatures of its model
+/// ([`thermal::setups`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Recording {
+    /// The file, as the campaign writes it.
+    pub file: String,
+    /// The program played; a zero-field run lasts until the next recording (unbounded for the
+    /// last one) and the twin cuts it to its truth's longest zero-field recording.
+    pub program: FieldProgram,
+    /// The orientation for programs that do not move the box.
+    pub orientation: Orientation,
+    /// Orientations by position id, for programs that visit positions.
+    pub positions: BTreeMap<i64, Orientation>,
+    /// Start of the recording, seconds since the campaign's first day began.
+    pub start_s: f64,
+}
+
 /// Everything the twin needs to know about one measurement besides its truth.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MeasurementSetup {
@@ -155,6 +179,9 @@ pub struct MeasurementSetup {
     pub start_s: f64,
     /// Sensor temperature at the start and at the end of the recording [°C].
     pub sensor_temperature_c: (f64, f64),
+    /// Coil-system temperature at the start and at the end [°C]; `None` takes the truth's
+    /// `coil.temperature_c` throughout.
+    pub coil_temperature_c: Option<(f64, f64)>,
 }
 
 /// Why the twin cannot simulate a measurement.
@@ -217,10 +244,12 @@ struct Nonlinearity {
     rms: [f64; 3],
 }
 
-const NONLINEARITY_FULL_SCALE_NT: f64 = 11_000.0;
-
 impl Nonlinearity {
-    fn for_program(segments: &[Segment], coil_to_sensor: &Matrix3<f64>) -> Self {
+    fn for_program(
+        segments: &[Segment],
+        coil_to_sensor: &Matrix3<f64>,
+        full_scale_nt: f64,
+    ) -> Self {
         let n = segments.len();
         let total_s: f64 = segments.iter().map(|s| s.duration_s).sum();
         let none = Nonlinearity {
@@ -235,7 +264,7 @@ impl Nonlinearity {
         let mut start = 0.0;
         for (row, s) in segments.iter().enumerate() {
             let w = (s.duration_s / total_s).sqrt();
-            let u = coil_to_sensor * s.field_nt / NONLINEARITY_FULL_SCALE_NT;
+            let u = coil_to_sensor * s.field_nt / full_scale_nt;
             let tau = 2.0 * (start + 0.5 * s.duration_s) / total_s - 1.0;
             let columns = [u.x, u.y, u.z, 1.0, tau, tau * tau];
             for (c, v) in columns.iter().enumerate() {
@@ -334,6 +363,9 @@ pub fn simulate(
         return Err(TwinError::EmptyProgram(setup.file.clone()));
     }
     let (t_start_c, t_end_c) = setup.sensor_temperature_c;
+    let (coil_start_c, coil_end_c) = setup
+        .coil_temperature_c
+        .unwrap_or((truth.coil.temperature_c, truth.coil.temperature_c));
     let mean_temperature_c = overrides
         .and_then(|o| o.mean_sensor_temperature_c)
         .unwrap_or(0.5 * (t_start_c + t_end_c));
@@ -380,7 +412,11 @@ pub fn simulate(
     let n_samples = (duration_s * sampling_rate).floor() as usize;
 
     // Nonlinearity amplitudes: from the truth, or scaled to the printed model residual.
-    let nonlinearity = Nonlinearity::for_program(&segments, &setup.orientation.coil_to_sensor);
+    let nonlinearity = Nonlinearity::for_program(
+        &segments,
+        &setup.orientation.coil_to_sensor,
+        truth.sensor.nonlinearity_full_scale_nt,
+    );
     let nonlinearity_amplitude: [f64; 3] = [0, 1, 2].map(|a| {
         if !effects.nonlinearity {
             return 0.0;
@@ -400,24 +436,31 @@ pub fn simulate(
     // Residual field: static plus a slow drift of two sinusoids with seeded phases.
     let mut rng = ChaCha8Rng::seed_from_u64(stream_seed(seed, &setup.file));
     let mut phase_rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed_d41f_7000_0001);
-    let drift_phases: [[f64; 2]; 3] = {
+    let drift_components = &truth.coil.drift_components;
+    let drift_phases: Vec<[f64; 3]> = {
         let uniform = rand_distr::Uniform::new(0.0, 2.0 * PI).expect("a valid range");
-        [0, 1, 2].map(|_| [0, 1].map(|_| uniform.sample(&mut phase_rng)))
+        // Drawn axis by axis, component by component, as the first twins did.
+        let drawn: Vec<Vec<f64>> = (0..3)
+            .map(|_| {
+                (0..drift_components.len())
+                    .map(|_| uniform.sample(&mut phase_rng))
+                    .collect()
+            })
+            .collect();
+        (0..drift_components.len())
+            .map(|j| [drawn[0][j], drawn[1][j], drawn[2][j]])
+            .collect()
     };
     let drift_at = |absolute_s: f64| -> Vector3<f64> {
         if !effects.drift || truth.coil.drift_nt == 0.0 {
             return Vector3::zeros();
         }
-        let base_period_s = truth.coil.drift_period_min * 60.0;
-        let weights = [0.7, 0.3];
-        let periods = [1.0, 0.5];
         Vector3::from_fn(|axis, _| {
-            (0..2)
-                .map(|j| {
-                    weights[j]
-                        * (2.0 * PI * absolute_s / (base_period_s * periods[j])
-                            + drift_phases[axis][j])
-                            .sin()
+            drift_components
+                .iter()
+                .zip(&drift_phases)
+                .map(|(c, phases)| {
+                    c.weight * (2.0 * PI * absolute_s / (c.period_min * 60.0) + phases[axis]).sin()
                 })
                 .sum::<f64>()
                 * truth.coil.drift_nt
@@ -477,6 +520,7 @@ pub fn simulate(
         let since_step = time - segment_start;
         let fraction = time / duration_s;
         let t_sensor = t_start_c + (t_end_c - t_start_c) * fraction + temperature_shift;
+        let t_coil = coil_start_c + (coil_end_c - coil_start_c) * fraction;
 
         // The field the sensor sees (coil coordinates) and the recorded reference.
         let settling = if effects.transients && truth.coil.step_settling_s > 0.0 {
@@ -547,7 +591,7 @@ pub fn simulate(
         samples.field_nt.push(recorded);
         samples.raw_ent.push(raw);
         samples.t_sensor_c.push(t_sensor);
-        samples.t_coil_c.push(truth.coil.temperature_c);
+        samples.t_coil_c.push(t_coil);
         if let Some(p) = samples.position.as_mut() {
             p.push(segment.position.unwrap_or(0));
         }
@@ -596,11 +640,12 @@ mod tests {
         let program = FieldProgram::Linearity {
             axes: vec![CoilAxis::X, CoilAxis::Y, CoilAxis::Z],
             levels_nt: (0..6).map(|j| 1000.0 + 2000.0 * j as f64).collect(),
+            both_signs: true,
             dwell_s: 25.0,
             zero_between: true,
         };
         let segments = program.segments();
-        let h = Nonlinearity::for_program(&segments, &Matrix3::identity());
+        let h = Nonlinearity::for_program(&segments, &Matrix3::identity(), 11_000.0);
         let total: f64 = segments.iter().map(|s| s.duration_s).sum();
         let mut start = 0.0;
         let mut dots = [[0.0; 6]; 3];
@@ -631,6 +676,7 @@ mod tests {
         let program = FieldProgram::Linearity {
             axes: vec![CoilAxis::X, CoilAxis::Y, CoilAxis::Z],
             levels_nt: vec![1000.0, 3000.0, 5000.0, 7000.0, 9000.0, 11000.0],
+            both_signs: true,
             dwell_s: 24.0,
             zero_between: true,
         };

@@ -44,8 +44,7 @@ pub struct TwinTruth {
     pub clock: ClockTruth,
     /// The thermal box.
     pub thermal: ThermalTruth,
-    /// Which effects are simulated.
-    #[serde(default)]
+    /// Which effects are simulated, and the noise.
     pub effects: Effects,
     /// Truth of single measurements, by file name as the campaign writes it, overriding the
     /// polynomials.
@@ -63,8 +62,11 @@ pub struct SensorTruth {
     pub misalignment_deg: Poly3,
     /// `B_off,i(T)` \[enT\].
     pub offset_ent: Poly3,
-    /// Amplitude of the cubic nonlinearity at 11 000 nT per axis \[nT\]; see `docs/twin.md`.
+    /// Amplitude of the even nonlinearity per axis at the full-scale field \[nT\]; see
+    /// `docs/twin.md`.
     pub nonlinearity_nt: [f64; 3],
+    /// The field at which the nonlinearity has its amplitude: `u = B / full scale` \[nT\].
+    pub nonlinearity_full_scale_nt: f64,
 }
 
 /// The rotation of the sensor against its nominal orientation, per mounting position.
@@ -95,9 +97,9 @@ pub struct CoilTruth {
     pub residual_nt: [f64; 3],
     /// Peak amplitude of the slow residual-field drift (earth-field compensation) \[nT\].
     pub drift_nt: f64,
-    /// Period of the slowest drift component \[min\].
-    pub drift_period_min: f64,
-    /// Coil-system temperature (T29) [°C].
+    /// The drift's sinusoids: each with its period and its share of `drift_nt`, phases seeded.
+    pub drift_components: Vec<DriftComponent>,
+    /// Coil-system temperature where the campaign has no reading of its channel [°C].
     pub temperature_c: f64,
     /// Time constant of a field step's settling \[s\].
     pub step_settling_s: f64,
@@ -105,6 +107,16 @@ pub struct CoilTruth {
     pub turn_disturbance_ent: f64,
     /// Decay time of that disturbance \[s\].
     pub turn_disturbance_s: f64,
+}
+
+/// One sinusoid of the residual-field drift.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DriftComponent {
+    /// Period \[min\].
+    pub period_min: f64,
+    /// Share of the drift's peak amplitude.
+    pub weight: f64,
 }
 
 /// The recorder: the nominal clock by which it stamps samples and the conversion of its raw
@@ -117,6 +129,9 @@ pub struct RecorderTruth {
     pub nominal_rate_hz: f64,
     /// Engineering nT per ADC count: the files hold `raw = B^r / conversion` counts.
     pub conversion_nt_per_count: f64,
+    /// Longest zero-field recording the twin writes \[s\]: a facility runs them for hours
+    /// with nothing to analyse in them.
+    pub max_zero_field_s: f64,
 }
 
 /// The instrument's true sample rate.
@@ -140,9 +155,10 @@ pub struct ThermalTruth {
     pub ambient_c: f64,
 }
 
-/// Switches for every effect the twin can simulate. All on by default.
+/// Switches for every effect the twin can simulate, and the noise level. A truth file states
+/// every one; [`Effects::default`] (all on, the MASCOT noise) is for code that builds a truth.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
+#[serde(deny_unknown_fields)]
 pub struct Effects {
     /// White noise of the raw output [enT rms]; 0 switches it off.
     pub noise_ent: f64,
@@ -284,9 +300,22 @@ impl TwinTruth {
                 "thermal.passive_time_constant_h",
                 self.thermal.passive_time_constant_h,
             ),
+            (
+                "sensor.nonlinearity_full_scale_nt",
+                self.sensor.nonlinearity_full_scale_nt,
+            ),
+            ("recorder.max_zero_field_s", self.recorder.max_zero_field_s),
         ] {
             if !(value.is_finite() && value > 0.0) {
                 return invalid(format!("{name} must be positive"));
+            }
+        }
+        for c in &self.coil.drift_components {
+            if !(c.period_min.is_finite() && c.period_min > 0.0 && c.weight.is_finite()) {
+                return invalid(
+                    "every coil.drift_components entry needs a positive period_min and a weight"
+                        .into(),
+                );
             }
         }
         if self.effects.noise_ent < 0.0 || !self.effects.noise_ent.is_finite() {

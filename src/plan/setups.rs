@@ -1,20 +1,18 @@
-//! From a campaign to the setups the twin plays: for every data-table row, its field program,
-//! where the sensor sat, when it was recorded and how warm the sensor was.
+//! What each data-table row recorded, as part of the plan: its field program from the row's
+//! `.MAG` declaration, where the sensor sat, when the recording started, and the thermal events
+//! of the campaign (set-points, the control switched off, thermistor readings) on the same time
+//! axis. The twin consumes these; it never reads the campaign.
 //!
-//! The sensor temperature follows the day's set-points through a first-order model of the
-//! thermal box (`[thermal]` of the twin): the sensor approaches the latest set-point with the
-//! box's time constant, starting from the hall temperature, and every thermistor reading of the
-//! sensor channel resets it to the reading. Set-points without a time cannot be placed and are
-//! reported, not guessed.
+//! Set-points and readings without a time cannot be placed and are reported, not guessed.
 
 use nalgebra::Matrix3;
 use std::collections::BTreeMap;
 
-use super::{FieldProgram, MeasurementSetup, Orientation, TwinTruth};
+use crate::data::twin::{FieldProgram, Orientation, Recording, ThermalEvent};
 use crate::engine::CoilAxis;
 use crate::syntax::{Campaign, Date, EventKind, ProgramKind, StepKind, file_time_of_day_s};
 
-/// A row the twin cannot simulate, and why.
+/// A row that cannot be recorded, and why.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Skipped {
     /// The file.
@@ -23,20 +21,21 @@ pub struct Skipped {
     pub reason: String,
 }
 
-/// The setups of a campaign's measurements, and what could not be set up.
-#[derive(Debug, Clone, Default)]
-pub struct CampaignSetups {
-    /// One setup per simulable row, in table order.
-    pub setups: Vec<MeasurementSetup>,
+/// The recordings of a campaign, what could not be set up, and the thermal events.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Recordings {
+    /// One recording per row with data and a complete description, in table order.
+    pub recordings: Vec<Recording>,
     /// Rows without data or with an incomplete description.
     pub skipped: Vec<Skipped>,
-    /// Things the twin had to ignore (set-points without a time).
+    /// Things that had to be ignored (set-points without a time).
     pub warnings: Vec<String>,
+    /// Set-points, control off and thermistor readings, seconds since the first day began.
+    pub thermal_events: Vec<(f64, ThermalEvent)>,
+    /// Start of every row whose file name carries a time of day, seconds since the first day
+    /// began, by file (rows skipped above included).
+    pub row_start_s: BTreeMap<String, f64>,
 }
-
-/// Longest zero-field recording the twin writes \[s\]: the facility ran them all night, but
-/// nothing analyses them and half an hour shows what they hold.
-pub const MAX_ZERO_FIELD_S: f64 = 1800.0;
 
 /// Rotation from coil to sensor coordinates for a box at `elevation_deg` and `azimuth_deg`, in
 /// the convention of the report's positions: azimuth 180° and elevation 0° is the standard
@@ -59,78 +58,33 @@ fn orientation(campaign: &Campaign, name: &str) -> Option<Orientation> {
     })
 }
 
-/// What happens to the thermal box at a moment of the campaign.
-#[derive(Debug, Clone, Copy, PartialEq)]
-enum ThermalEvent {
-    /// The control drives the sensor to this temperature [°C].
-    SetPoint(f64),
-    /// The control is off: the box drifts to the hall.
-    Off,
-    /// A thermistor reading of the sensor [°C]: where the sensor really is.
-    Reading(f64),
-}
-
-/// The first-order thermal box: set-points, control off and readings on one time axis.
-struct ThermalTimeline {
-    /// Events sorted by time \[s\].
-    events: Vec<(f64, ThermalEvent)>,
-    ambient_c: f64,
-    active_time_constant_s: f64,
-    passive_time_constant_s: f64,
-}
-
-impl ThermalTimeline {
-    /// Sensor temperature at `t_s`.
-    fn at(&self, t_s: f64) -> f64 {
-        let mut temperature = self.ambient_c;
-        // (target, time constant) in force; the campaign starts with the control off.
-        let mut drive = (self.ambient_c, self.passive_time_constant_s);
-        let mut now = f64::NEG_INFINITY;
-        for &(time, event) in &self.events {
-            if time > t_s {
-                break;
-            }
-            temperature = relax(temperature, drive, time - now);
-            now = time;
-            match event {
-                ThermalEvent::SetPoint(c) => drive = (c, self.active_time_constant_s),
-                ThermalEvent::Off => drive = (self.ambient_c, self.passive_time_constant_s),
-                ThermalEvent::Reading(c) => temperature = c,
-            }
-        }
-        relax(temperature, drive, t_s - now)
-    }
-}
-
-fn relax(from: f64, (to, time_constant_s): (f64, f64), dt: f64) -> f64 {
-    if !dt.is_finite() {
-        return from;
-    }
-    to + (from - to) * (-dt.max(0.0) / time_constant_s).exp()
-}
-
-/// The setups of every measurement of `campaign`, as the twin `truth` plays them.
-pub fn campaign_setups(campaign: &Campaign, truth: &TwinTruth) -> CampaignSetups {
-    let mut out = CampaignSetups::default();
-    let Some(first_day) = campaign.days.first() else {
-        return out;
-    };
-    let epoch = first_day.date.value.days_since_1970();
+/// The thermal events of `campaign`: set-points, `target off`, and the readings of its sensor
+/// and coil channels, each at its time since `epoch`'s midnight.
+fn thermal_events(campaign: &Campaign, epoch: i64, out: &mut Recordings) {
     let day_start = |date: &Date| (date.days_since_1970() - epoch) as f64 * 86_400.0;
-    let sensor_channel = campaign.sensor_channel().unwrap_or("T59").to_string();
-
-    // The thermal timeline over the whole campaign.
-    let mut events = Vec::new();
+    let channel = |role| {
+        campaign.instrument.as_ref().and_then(|i| {
+            i.channels
+                .iter()
+                .find(|c| c.role.value == role)
+                .map(|c| c.name.value.as_str())
+        })
+    };
+    let sensor_channel = channel(crate::syntax::ChannelRole::Sensor);
+    let coil_channel = channel(crate::syntax::ChannelRole::Coil);
     for day in &campaign.days {
         let start = day_start(&day.date.value);
         for event in &day.events {
-            match (&event.kind, &event.time) {
-                (EventKind::Target(q), Some(time)) => events.push((
-                    start + f64::from(time.value.seconds()),
-                    ThermalEvent::SetPoint(q.value.value),
-                )),
-                (EventKind::TargetOff(_), Some(time)) => {
-                    events.push((start + f64::from(time.value.seconds()), ThermalEvent::Off));
+            let at = event
+                .time
+                .as_ref()
+                .map(|t| start + f64::from(t.value.seconds()));
+            match (&event.kind, at) {
+                (EventKind::Target(q), Some(at)) => out
+                    .thermal_events
+                    .push((at, ThermalEvent::SetPoint(q.value.value))),
+                (EventKind::TargetOff(_), Some(at)) => {
+                    out.thermal_events.push((at, ThermalEvent::Off));
                 }
                 (EventKind::TargetOff(_), None) => out.warnings.push(format!(
                     "{}: `target off` has no time; the twin's thermal model ignores it",
@@ -141,28 +95,34 @@ pub fn campaign_setups(campaign: &Campaign, truth: &TwinTruth) -> CampaignSetups
                      (write `at HH:MM target …`)",
                     day.date.value, q.value.value
                 )),
-                (EventKind::Readings(readings), Some(time)) => {
-                    for r in readings
-                        .iter()
-                        .filter(|r| r.channel.value == sensor_channel)
-                    {
-                        events.push((
-                            start + f64::from(time.value.seconds()),
-                            ThermalEvent::Reading(r.value.value.value),
-                        ));
+                (EventKind::Readings(readings), Some(at)) => {
+                    for r in readings {
+                        let name = Some(r.channel.value.as_str());
+                        let c = r.value.value.value;
+                        if name == sensor_channel {
+                            out.thermal_events
+                                .push((at, ThermalEvent::SensorReading(c)));
+                        } else if name == coil_channel {
+                            out.thermal_events.push((at, ThermalEvent::CoilReading(c)));
+                        }
                     }
                 }
                 _ => {}
             }
         }
     }
-    events.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let thermal = ThermalTimeline {
-        events,
-        ambient_c: truth.thermal.ambient_c,
-        active_time_constant_s: truth.thermal.time_constant_min * 60.0,
-        passive_time_constant_s: truth.thermal.passive_time_constant_h * 3600.0,
+    out.thermal_events.sort_by(|a, b| a.0.total_cmp(&b.0));
+}
+
+/// The recordings of every data-table row of `campaign`.
+pub fn recordings(campaign: &Campaign) -> Recordings {
+    let mut out = Recordings::default();
+    let Some(first_day) = campaign.days.first() else {
+        return out;
     };
+    let epoch = first_day.date.value.days_since_1970();
+    let day_start = |date: &Date| (date.days_since_1970() - epoch) as f64 * 86_400.0;
+    thermal_events(campaign, epoch, &mut out);
 
     // Frequency setups by file, from the steps that analyse them.
     let mut frequency_setups: BTreeMap<&str, Orientation> = BTreeMap::new();
@@ -187,6 +147,9 @@ pub fn campaign_setups(campaign: &Campaign, truth: &TwinTruth) -> CampaignSetups
     for day in &campaign.days {
         for row in &day.rows {
             let start = file_time_of_day_s(&row.file.value).map(|t| day_start(&day.date.value) + t);
+            if let Some(start_s) = start {
+                out.row_start_s.insert(row.file.value.clone(), start_s);
+            }
             rows.push((
                 row,
                 start,
@@ -258,6 +221,7 @@ pub fn campaign_setups(campaign: &Campaign, truth: &TwinTruth) -> CampaignSetups
                 FieldProgram::Linearity {
                     axes,
                     levels_nt: (0..count).map(|k| from + step * k as f64).collect(),
+                    both_signs: levels.both_signs,
                     dwell_s,
                     zero_between: program.zero_between.is_some(),
                 }
@@ -282,10 +246,9 @@ pub fn campaign_setups(campaign: &Campaign, truth: &TwinTruth) -> CampaignSetups
                 };
                 FieldProgram::Offset { visits, dwell_s }
             }
+            // Until the next file; the last of the campaign has no end the plan can know.
             ProgramKind::ZeroField => FieldProgram::ZeroField {
-                duration_s: next_start.map_or(MAX_ZERO_FIELD_S, |next| {
-                    (next - start_s).clamp(1.0, MAX_ZERO_FIELD_S)
-                }),
+                duration_s: next_start.map_or(f64::INFINITY, |next| (next - start_s).max(1.0)),
             },
             ProgramKind::Frequency => {
                 let (Some(axis), Some(pp), Some(dwell_s)) =
@@ -305,7 +268,6 @@ pub fn campaign_setups(campaign: &Campaign, truth: &TwinTruth) -> CampaignSetups
                 }
             }
         };
-        let duration_s: f64 = field_program.segments().iter().map(|s| s.duration_s).sum();
         let orientation = match frequency_setups.get(file.as_str()) {
             Some(o) => o.clone(),
             None => {
@@ -318,13 +280,12 @@ pub fn campaign_setups(campaign: &Campaign, truth: &TwinTruth) -> CampaignSetups
                 }
             }
         };
-        out.setups.push(MeasurementSetup {
+        out.recordings.push(Recording {
             file,
             program: field_program,
             orientation,
             positions: positions.clone(),
             start_s,
-            sensor_temperature_c: (thermal.at(start_s), thermal.at(start_s + duration_s)),
         });
     }
     out
@@ -371,27 +332,5 @@ mod tests {
             d(2014, 3, 1).days_since_1970() - d(2014, 2, 28).days_since_1970(),
             1
         );
-    }
-
-    #[test]
-    fn the_box_relaxes_to_its_set_point_and_readings_reset_it() {
-        let timeline = ThermalTimeline {
-            events: vec![
-                (0.0, ThermalEvent::Reading(16.0)),
-                (100.0, ThermalEvent::SetPoint(-10.0)),
-                (10_000.0, ThermalEvent::Reading(0.0)),
-                (20_000.0, ThermalEvent::Off),
-            ],
-            ambient_c: 16.0,
-            active_time_constant_s: 2400.0,
-            passive_time_constant_s: 36_000.0,
-        };
-        assert_eq!(timeline.at(50.0), 16.0);
-        let t = timeline.at(100.0 + 2400.0);
-        assert!((t - (-10.0 + 26.0 * (-1.0f64).exp())).abs() < 1e-9, "{t}");
-        assert_eq!(timeline.at(10_000.0), 0.0);
-        let before_off = timeline.at(20_000.0);
-        let later = timeline.at(20_000.0 + 36_000.0);
-        assert!((later - (16.0 + (before_off - 16.0) * (-1.0f64).exp())).abs() < 1e-9);
     }
 }
