@@ -368,3 +368,83 @@ fn the_boxcar_response_matches_the_printed_amplitude_tables_below_8_hz() {
         }
     }
 }
+
+/// Every field of a twin truth, as a dotted path (`coil.drift_components`), from its TOML.
+fn field_paths(value: &toml::Value, prefix: &str, out: &mut std::collections::BTreeSet<String>) {
+    match value {
+        toml::Value::Table(table) => {
+            for (key, v) in table {
+                // Positions are keyed by their id: `mounting.positions.<id>`.
+                let key = if prefix == "mounting.positions" {
+                    "<id>"
+                } else {
+                    key
+                };
+                let path = if prefix.is_empty() {
+                    key.to_string()
+                } else {
+                    format!("{prefix}.{key}")
+                };
+                field_paths(v, &path, out);
+            }
+        }
+        toml::Value::Array(items)
+            if items.iter().all(toml::Value::is_table) && !items.is_empty() =>
+        {
+            if prefix == "coil.drift_components" {
+                out.insert(prefix.to_string());
+            } else {
+                for item in items {
+                    field_paths(item, prefix, out);
+                }
+            }
+        }
+        _ => {
+            out.insert(prefix.to_string());
+        }
+    }
+}
+
+/// docs/twin.md documents every field of the truth, and nothing that is not one: a number the
+/// twin uses without a row in that table is a hidden number.
+#[test]
+fn the_field_table_of_the_docs_is_the_truth_s_fields() {
+    let mut fields = std::collections::BTreeSet::new();
+    // Serialised, a truth shows every field it has, the optional ones of a measurement too.
+    let mut truth: TwinTruth =
+        TwinTruth::from_toml(include_str!("../campaigns/mascot_m1_fm.twin.toml")).unwrap();
+    truth.measurements = vec![fluxcamp::data::twin::MeasurementTruth {
+        file: "x".into(),
+        phi: Some([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]),
+        b_or_ent: Some([0.0; 3]),
+        model_error_std_nt: Some([0.0; 3]),
+        mean_sensor_temperature_c: Some(0.0),
+        offset_ent: Some([0.0; 3]),
+        residual_ent: Some([0.0; 3]),
+        sample_rate_hz: Some(10.0),
+        response: Some(vec![[1.0, 1.0, 1.0, 1.0]]),
+    }];
+    let serialised = toml::Value::try_from(&truth).unwrap();
+    field_paths(&serialised, "", &mut fields);
+    let docs = std::fs::read_to_string("docs/twin.md").unwrap();
+    let documented: std::collections::BTreeSet<String> = docs
+        .lines()
+        .filter_map(|l| l.strip_prefix("| `"))
+        .filter_map(|l| l.split_once('`').map(|(field, _)| field.to_string()))
+        .filter(|f| !f.contains(' '))
+        .collect();
+    let hidden: Vec<&String> = fields.difference(&documented).collect();
+    assert!(
+        hidden.is_empty(),
+        "fields without a row in docs/twin.md: {hidden:?}"
+    );
+    let stale: Vec<&String> = documented
+        .iter()
+        .filter(|d| d.contains('.') || *d == "name")
+        .filter(|d| !fields.contains(*d))
+        .collect();
+    assert!(
+        stale.is_empty(),
+        "rows of docs/twin.md that are no field: {stale:?}"
+    );
+}
