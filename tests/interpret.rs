@@ -18,8 +18,8 @@ fn a_campaign_runs_end_to_end_through_the_library() {
         seed: 2014,
         ..SourceChoice::default()
     };
-    let opened = open_source(&campaign, &plan, path.parent().unwrap(), &choice).unwrap();
-    let run = execute(&campaign, &bytes, &plan, opened.source.as_ref(), &Silent);
+    let opened = open_source(&plan, path.parent().unwrap(), &choice).unwrap();
+    let run = execute(&plan, &bytes, opened.source.as_ref(), &Silent);
 
     assert!(
         run.results.failures.is_empty(),

@@ -66,7 +66,7 @@ pub fn run_to(args: &RunArgs, err: &mut dyn Write) -> u8 {
         twin: args.twin.clone(),
         seed: args.seed,
     };
-    let opened = match open_source(campaign, &plan, base, &choice) {
+    let opened = match open_source(&plan, base, &choice) {
         Ok(o) => o,
         Err(SourceProblem::NoSource) => {
             let _ = writeln!(
@@ -114,13 +114,13 @@ pub fn run_to(args: &RunArgs, err: &mut dyn Write) -> u8 {
             .num_threads(jobs.max(1))
             .build()
         {
-            Ok(pool) => pool.install(|| execute(campaign, bytes, &plan, source, &bar)),
+            Ok(pool) => pool.install(|| execute(&plan, bytes, source, &bar)),
             Err(e) => {
                 let _ = writeln!(err, "error: cannot start {jobs} workers: {e}");
                 return 2;
             }
         },
-        None => execute(campaign, bytes, &plan, source, &bar),
+        None => execute(&plan, bytes, source, &bar),
     };
     run.timings.check_s = check_s;
     run.timings.plan_s = plan_s;

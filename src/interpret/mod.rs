@@ -1,4 +1,4 @@
-//! The interpreter: a checked campaign and its plan, executed against a [`DataSource`], give a
+//! The interpreter: the plan of a checked campaign, executed against a [`DataSource`], gives a
 //! [`Run`]: the results, the figures drawn, and the report as Markdown and HTML. Nothing here
 //! parses arguments or prints; the command line (and any other client, such as a test or a
 //! service) chooses the source, shows progress through [`Progress`] and writes the outputs
@@ -32,7 +32,7 @@ use crate::report::figures::{
 use crate::report::results::{
     CampaignInfo, Failure, FrequencyResult, LinearResult, OffsetResult, Results, ThermalResult,
 };
-use crate::syntax::{Campaign, ThermalKind};
+use crate::syntax::ThermalKind;
 
 pub use source::{SourceChoice, SourceProblem, open_source, read_twin, twin_contradiction};
 
@@ -141,12 +141,11 @@ enum Outcome {
     Frequency(Box<FrequencyAnalysis>),
 }
 
-/// Executes `plan` (lowered from `campaign`, whose file held `campaign_bytes`) against
+/// Executes `plan` (lowered from the campaign whose file held `campaign_bytes`) against
 /// `source`: every measurement step, the thermal fits, the figures and the report.
 pub fn execute(
-    campaign: &Campaign,
-    campaign_bytes: &[u8],
     plan: &Plan,
+    campaign_bytes: &[u8],
     source: &dyn DataSource,
     progress: &dyn Progress,
 ) -> Run {
@@ -256,10 +255,10 @@ pub fn execute(
     timings.thermal_s = thermal_started.elapsed().as_secs_f64();
     let figures_started = Instant::now();
     for thermal in &results.thermal {
-        figures.extend(thermal_figures(campaign, thermal, &results, &traces));
+        figures.extend(thermal_figures(plan, thermal, &results, &traces));
     }
     if !traces.is_empty() {
-        figures.push(complete_temperature_profile(campaign, &traces));
+        figures.push(complete_temperature_profile(plan, &traces));
     }
     timings.figures_s += figures_started.elapsed().as_secs_f64();
     let render_started = Instant::now();
@@ -278,7 +277,7 @@ pub fn execute(
         .filter(|f| f.svg.is_ok())
         .map(|f| (f.figure.name.as_str(), f.figure.caption.as_str()))
         .collect();
-    let report_md = crate::report::markdown::render_markdown(campaign, plan, &results, &index);
+    let report_md = crate::report::markdown::render_markdown(plan, &results, &index);
     let svgs: BTreeMap<String, &str> = figures
         .iter()
         .filter_map(|f| {

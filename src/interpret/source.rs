@@ -7,7 +7,6 @@ use std::path::{Path, PathBuf};
 use crate::data::twin::{self, TwinSource, TwinTruth};
 use crate::data::{DataRoot, DataSource};
 use crate::plan::{InstrumentPlan, Plan};
-use crate::syntax::Campaign;
 
 /// What the caller asks for instead of the campaign's own source, if anything.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -55,19 +54,19 @@ pub struct OpenedSource {
     pub data_root: Option<PathBuf>,
 }
 
-/// Opens the data source of `plan` (lowered from `campaign`, whose file is in `base`), or the
+/// Opens the data source of `plan` (lowered from a campaign whose file is in `base`), or the
 /// one `choice` asks for instead: a data root given wins, then a twin given, then the
 /// campaign's data root, then the campaign's twin.
 pub fn open_source(
-    campaign: &Campaign,
     plan: &Plan,
     base: &Path,
     choice: &SourceChoice,
 ) -> Result<OpenedSource, SourceProblem> {
-    let declared: BTreeSet<i64> = campaign
+    let declared: BTreeSet<i64> = plan
+        .report
         .positions
         .iter()
-        .filter_map(|p| p.name.value.parse().ok())
+        .filter_map(|p| p.name.parse().ok())
         .collect();
     let data_root = |dir: PathBuf| -> Result<OpenedSource, SourceProblem> {
         if !dir.is_dir() {

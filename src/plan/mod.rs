@@ -2,6 +2,7 @@
 //! file, `R_nom` from the position, the pairs, settle time, trend order, corner method, the
 //! inputs of thermal fits) and their dependencies explicit. Nothing is read or computed.
 
+pub mod document;
 pub mod setups;
 
 use nalgebra::Matrix3;
@@ -67,6 +68,32 @@ impl InstrumentPlan {
     }
 }
 
+/// How a frequency measurement applied its field, for the report's words: the coil axis and
+/// the rotation from coil to sensor coordinates (the box's elevation and azimuth, or the
+/// position's `R_nom`), where the campaign gives them.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct FrequencySetup {
+    /// The coil axis carrying the field.
+    pub field_axis: Option<crate::engine::CoilAxis>,
+    /// Coil → sensor rotation during the measurement.
+    pub coil_to_sensor: Option<Matrix3<f64>>,
+    /// The box's elevation and azimuth \[deg\], where given.
+    pub elevation_azimuth_deg: Option<(f64, f64)>,
+}
+
+impl FrequencySetup {
+    /// The sensor axes that see the field (`|R_ij| > 0.1`: within 84° of it), in order.
+    pub fn axes_seeing_field(&self) -> Option<Vec<crate::engine::SensorAxis>> {
+        let (axis, r) = (self.field_axis?, self.coil_to_sensor?);
+        Some(
+            crate::engine::SensorAxis::ALL
+                .into_iter()
+                .filter(|s| r[(s.index(), axis.index())].abs() > 0.1)
+                .collect(),
+        )
+    }
+}
+
 /// What one step computes, with its inputs resolved.
 #[derive(Debug, Clone, PartialEq)]
 pub enum PlannedKind {
@@ -100,6 +127,8 @@ pub enum PlannedKind {
         file: String,
         /// Nominal rate and corner method.
         options: FrequencyOptions,
+        /// How the field was applied, where the campaign says.
+        setup: FrequencySetup,
     },
     /// A thermal fit over other steps' results.
     Thermal {
@@ -175,6 +204,8 @@ pub struct Plan {
     pub instrument: InstrumentPlan,
     /// What every data-table row recorded, and the campaign's thermal events.
     pub recordings: setups::Recordings,
+    /// What the report says besides the results.
+    pub report: document::Document,
     /// Steps in campaign order: every measurement step before the thermal fits that use it.
     pub steps: Vec<PlannedStep>,
 }
@@ -276,12 +307,36 @@ pub fn lower(campaign: &Campaign) -> Result<Plan, Vec<String>> {
                     .as_ref()
                     .and_then(|i| i.sample_rate.as_ref())
                     .map(|q| q.value.value);
+                let program_axis = campaign
+                    .days
+                    .iter()
+                    .flat_map(|d| &d.rows)
+                    .find(|r| r.file.value == file)
+                    .and_then(|r| campaign.program(&r.program.value))
+                    .and_then(|p| p.axis.as_ref().map(|a| a.value));
+                let elevation_azimuth_deg = match (&s.elevation, &s.azimuth) {
+                    (Some(e), Some(a)) => Some((e.value.value, a.value.value)),
+                    _ => None,
+                };
+                let coil_to_sensor = match elevation_azimuth_deg {
+                    Some((e, a)) => Some(setups::box_rotation(e, a)),
+                    None => positions
+                        .get(file.as_str())
+                        .and_then(|p| campaign.position(p))
+                        .and_then(Position::mapping)
+                        .and_then(|m| m.r_nom().ok()),
+                };
                 PlannedKind::Frequency {
                     file,
                     options: FrequencyOptions {
                         nominal_rate_hz,
                         corner,
                         ..FrequencyOptions::default()
+                    },
+                    setup: FrequencySetup {
+                        field_axis: s.field.as_ref().map(|f| f.value).or(program_axis),
+                        coil_to_sensor,
+                        elevation_azimuth_deg,
                     },
                 }
             }
@@ -317,6 +372,7 @@ pub fn lower(campaign: &Campaign) -> Result<Plan, Vec<String>> {
             .map(|t| t.value.clone()),
         instrument: InstrumentPlan::of(campaign),
         recordings: setups::recordings(campaign),
+        report: document::Document::of(campaign),
         steps,
     })
 }

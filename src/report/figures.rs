@@ -12,9 +12,10 @@ use super::figure::{
     thin_scatter,
 };
 use super::results::{Results, ThermalResult};
+use crate::data::twin::ThermalEvent;
 use crate::engine::frequency::FrequencyAnalysis;
 use crate::engine::{LinearCalibration, LinearOptions, Samples};
-use crate::syntax::{Campaign, EventKind};
+use crate::plan::Plan;
 
 const AXES: [&str; 3] = ["x", "y", "z"];
 const SECONDS_PER_HOUR: f64 = 3600.0;
@@ -339,9 +340,9 @@ impl TemperatureTrace {
 }
 
 /// The label of the campaign clock's axis.
-fn campaign_time_axis(campaign: &Campaign) -> Axis {
-    Axis::linear(match campaign.days.first() {
-        Some(day) => format!("time since {} 00:00 [h]", day.date.value),
+fn campaign_time_axis(plan: &Plan) -> Axis {
+    Axis::linear(match plan.report.days.first() {
+        Some(day) => format!("time since {} 00:00 [h]", day.date),
         None => "time [h]".to_string(),
     })
 }
@@ -401,7 +402,7 @@ fn fit_panels(
 /// The sensor temperature of the steps a thermal fit used, over the campaign's time.
 fn thermal_profile(
     id: &str,
-    campaign: &Campaign,
+    plan: &Plan,
     inputs: &[String],
     traces: &BTreeMap<String, TemperatureTrace>,
 ) -> Figure {
@@ -422,7 +423,7 @@ fn thermal_profile(
     one_panel(
         format!("{id}-temperature-profile"),
         "Temperature Profile",
-        campaign_time_axis(campaign),
+        campaign_time_axis(plan),
         Axis::linear("sensor temperature T59 [°C]"),
         series,
     )
@@ -433,13 +434,13 @@ fn thermal_profile(
 /// axes, coil temperature and residual field for offsets, coil temperature and sample rate
 /// for the AC transfer function).
 pub fn thermal_figures(
-    campaign: &Campaign,
+    plan: &Plan,
     thermal: &ThermalResult,
     results: &Results,
     traces: &BTreeMap<String, TemperatureTrace>,
 ) -> Vec<Figure> {
     let id = thermal.id.as_str();
-    let mut figures = vec![thermal_profile(id, campaign, &thermal.inputs, traces)];
+    let mut figures = vec![thermal_profile(id, plan, &thermal.inputs, traces)];
     let figure = |what: &str, caption: &str, panels: Vec<Panel>| Figure {
         name: format!("{id}-{what}"),
         caption: caption.into(),
@@ -455,7 +456,7 @@ pub fn thermal_figures(
         one_panel(
             format!("{id}-coil-temperature"),
             caption,
-            campaign_time_axis(campaign),
+            campaign_time_axis(plan),
             Axis::linear("mean coil temperature T29 [°C]"),
             vec![
                 Series::new("T29", Style::Line, 4, points.clone()),
@@ -601,7 +602,7 @@ pub fn thermal_figures(
             figures.push(one_panel(
                 format!("{id}-residual-field"),
                 "Coil System Residual Fields during Thermal Measurements",
-                campaign_time_axis(campaign),
+                campaign_time_axis(plan),
                 Axis::linear("residual field, sensor axes [enT]"),
                 residual,
             ));
@@ -675,7 +676,7 @@ pub fn thermal_figures(
 /// The complete thermal cycle: the nominal set-points (green), the sensor temperature of every
 /// file read (red) and the thermistor readings the campaign logs.
 pub fn complete_temperature_profile(
-    campaign: &Campaign,
+    plan: &Plan,
     traces: &BTreeMap<String, TemperatureTrace>,
 ) -> Figure {
     let mut series = Vec::new();
@@ -687,7 +688,16 @@ pub fn complete_temperature_profile(
     // is off.
     let mut piece: Vec<(f64, f64)> = Vec::new();
     let mut pieces = Vec::new();
-    for (at_s, target) in campaign.set_points() {
+    let set_points = plan
+        .recordings
+        .thermal_events
+        .iter()
+        .filter_map(|&(at_s, e)| match e {
+            ThermalEvent::SetPoint(c) => Some((at_s, Some(c))),
+            ThermalEvent::Off => Some((at_s, None)),
+            _ => None,
+        });
+    for (at_s, target) in set_points {
         let at_h = at_s / SECONDS_PER_HOUR;
         if let Some(&(_, held)) = piece.last() {
             piece.push((at_h, held));
@@ -719,37 +729,27 @@ pub fn complete_temperature_profile(
             t.sensor_c.clone(),
         ));
     }
-    let channel = campaign.sensor_channel().unwrap_or("T59");
-    let epoch = campaign
-        .days
-        .first()
-        .map(|d| d.date.value.days_since_1970());
-    let mut readings = Vec::new();
-    for day in &campaign.days {
-        let day_h = epoch.map_or(0.0, |e| {
-            (day.date.value.days_since_1970() - e) as f64 * 24.0
-        });
-        for event in &day.events {
-            if let (EventKind::Readings(r), Some(time)) = (&event.kind, &event.time) {
-                for reading in r.iter().filter(|r| r.channel.value == channel) {
-                    readings.push((
-                        day_h + f64::from(time.value.seconds()) / SECONDS_PER_HOUR,
-                        reading.value.value.value,
-                    ));
-                }
-            }
-        }
+    let readings: Vec<(f64, f64)> = plan
+        .recordings
+        .thermal_events
+        .iter()
+        .filter_map(|&(at_s, e)| match e {
+            ThermalEvent::SensorReading(c) => Some((at_s / SECONDS_PER_HOUR, c)),
+            _ => None,
+        })
+        .collect();
+    if let Some(channel) = &plan.instrument.sensor_channel {
+        series.push(Series::new(
+            format!("thermistor {channel} (logged)"),
+            Style::Circles,
+            3,
+            readings,
+        ));
     }
-    series.push(Series::new(
-        format!("thermistor {channel} (logged)"),
-        Style::Circles,
-        3,
-        readings,
-    ));
     one_panel(
         "complete-temperature-profile".into(),
         "Complete thermal cycle",
-        campaign_time_axis(campaign),
+        campaign_time_axis(plan),
         Axis::linear("sensor temperature [°C]"),
         series,
     )

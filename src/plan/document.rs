@@ -1,0 +1,266 @@
+//! What the report says besides the results, lowered from the campaign: the document's
+//! identity, the introduction, the mounting positions and every day with its events, its own
+//! sections and its data table. The report renders this model and the results; it never reads
+//! the campaign.
+//!
+//! The report's automatic headings (each day's "N.1 Data", the thermal analysis, the profile,
+//! the mathematics, the nomenclature) are numbered here, by [`automatic_headings`], so that
+//! `check` can warn of a campaign section that takes one of their numbers, and the report
+//! can leave the automatic heading unnumbered rather than print a number twice.
+
+use crate::syntax::{Campaign, EventKind, section_number};
+
+/// The document the campaign reproduces, as its title block gives it.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct DocumentId {
+    /// Its identifier (`MASCOT-MAG-TR-0008`).
+    pub id: String,
+    /// Issue.
+    pub issue: Option<i64>,
+    /// Revision.
+    pub revision: Option<i64>,
+    /// Date of issue, as written.
+    pub date: Option<String>,
+}
+
+/// A mounting position as the introduction lists it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PositionDoc {
+    /// Its name (the report numbers them).
+    pub name: String,
+    /// Its description.
+    pub title: Option<String>,
+    /// The axis mapping as written: `X_m = -Z_c, Y_m = Y_c, Z_m = X_c`.
+    pub mapping: String,
+    /// Elevation and azimuth of the box \[deg\], where given.
+    pub elevation_azimuth_deg: Option<(f64, f64)>,
+}
+
+/// What happened at one moment of a day, as the report's narrative lists it.
+#[derive(Debug, Clone, PartialEq)]
+pub enum DayEvent {
+    /// Free text.
+    Note(String),
+    /// Thermistor readings: channel and temperature [°C].
+    Readings(Vec<(String, f64)>),
+    /// A temperature set-point [°C].
+    Target(f64),
+    /// Heating and cooling switched off.
+    TargetOff,
+    /// The sensor rotated to a position.
+    Position(String),
+    /// A change of phase settings.
+    Phase,
+}
+
+/// A section of the report the campaign writes on a day.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SectionDoc {
+    /// Its number (`5.2`).
+    pub number: String,
+    /// Its title.
+    pub title: String,
+    /// Its paragraphs.
+    pub paragraphs: Vec<String>,
+}
+
+/// One row of a day's data table.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RowDoc {
+    /// The facility's file name.
+    pub file: String,
+    /// The program it was recorded with.
+    pub program: String,
+    /// The report's remark.
+    pub remark: Option<String>,
+    /// Why the file holds no data, where it holds none.
+    pub no_data: Option<String>,
+    /// Why the row is supplied although the report does not list it.
+    pub assumed: Option<String>,
+}
+
+/// One day of the campaign.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DayDoc {
+    /// The date, as written (`2014-01-10`).
+    pub date: String,
+    /// Its events in order, with their time of day where given (`07:42`).
+    pub events: Vec<(Option<String>, DayEvent)>,
+    /// Its own report sections, in the order written.
+    pub sections: Vec<SectionDoc>,
+    /// Its data table.
+    pub rows: Vec<RowDoc>,
+}
+
+/// Everything the report says that is not a result.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Document {
+    /// The document reproduced.
+    pub id: Option<DocumentId>,
+    /// Authors.
+    pub authors: Vec<String>,
+    /// Institute lines.
+    pub institute: Vec<String>,
+    /// Facility, and the report of its own calibration.
+    pub facility: Option<(String, Option<String>)>,
+    /// Sensor and electronics identification.
+    pub parts: Option<(String, String)>,
+    /// Key personnel and their roles.
+    pub personnel: Vec<(String, Option<String>)>,
+    /// Notes of the general setup.
+    pub notes: Vec<String>,
+    /// The mounting positions.
+    pub positions: Vec<PositionDoc>,
+    /// The days, in order.
+    pub days: Vec<DayDoc>,
+}
+
+impl Document {
+    /// The document of `campaign`.
+    pub fn of(campaign: &Campaign) -> Self {
+        let header = campaign.header.as_ref();
+        let text = |s: &crate::syntax::Spanned<String>| s.value.clone();
+        Document {
+            id: header
+                .and_then(|h| h.document.as_ref())
+                .map(|d| DocumentId {
+                    id: d.id.value.clone(),
+                    issue: d.issue.as_ref().map(|v| v.value),
+                    revision: d.revision.as_ref().map(|v| v.value),
+                    date: d.date.as_ref().map(|v| v.value.to_string()),
+                }),
+            authors: header.map_or_else(Vec::new, |h| h.authors.iter().map(text).collect()),
+            institute: header.map_or_else(Vec::new, |h| h.institute.iter().map(text).collect()),
+            facility: header.and_then(|h| {
+                Some((
+                    h.facility.as_ref()?.value.clone(),
+                    h.facility_report.as_ref().map(text),
+                ))
+            }),
+            parts: header.and_then(|h| {
+                Some((
+                    h.sensor.as_ref()?.value.clone(),
+                    h.electronics.as_ref()?.value.clone(),
+                ))
+            }),
+            personnel: header.map_or_else(Vec::new, |h| {
+                h.personnel
+                    .iter()
+                    .map(|p| (p.name.value.clone(), p.role.as_ref().map(text)))
+                    .collect()
+            }),
+            notes: header.map_or_else(Vec::new, |h| h.notes.iter().map(text).collect()),
+            positions: campaign
+                .positions
+                .iter()
+                .map(|p| PositionDoc {
+                    name: p.name.value.clone(),
+                    title: p.title.as_ref().map(text),
+                    mapping: p
+                        .equations
+                        .iter()
+                        .map(|e| format!("{} = {}", e.sensor.value, e.coil.value))
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                    elevation_azimuth_deg: match (&p.elevation, &p.azimuth) {
+                        (Some(e), Some(a)) => Some((e.value.value, a.value.value)),
+                        _ => None,
+                    },
+                })
+                .collect(),
+            days: campaign.days.iter().map(day).collect(),
+        }
+    }
+
+    /// The number of the combined chapter, after the introduction and one chapter per day.
+    pub fn combined_chapter(&self) -> u32 {
+        self.days.len() as u32 + 2
+    }
+}
+
+fn day(d: &crate::syntax::Day) -> DayDoc {
+    let mut events = Vec::new();
+    let mut sections = Vec::new();
+    for e in &d.events {
+        let time = e.time.as_ref().map(|t| t.value.to_string());
+        let event = match &e.kind {
+            EventKind::Note(n) => DayEvent::Note(n.value.clone()),
+            EventKind::Readings(r) => DayEvent::Readings(
+                r.iter()
+                    .map(|x| (x.channel.value.clone(), x.value.value.value))
+                    .collect(),
+            ),
+            EventKind::Target(q) => DayEvent::Target(q.value.value),
+            EventKind::TargetOff(_) => DayEvent::TargetOff,
+            EventKind::Position(p) => DayEvent::Position(p.value.clone()),
+            EventKind::Phase(_) => DayEvent::Phase,
+            EventKind::Section(s) => {
+                let (number, title) =
+                    section_number(&s.heading.value).unwrap_or((s.heading.value.trim(), ""));
+                sections.push(SectionDoc {
+                    number: number.to_string(),
+                    title: title.to_string(),
+                    paragraphs: s.paragraphs.iter().map(|p| p.value.clone()).collect(),
+                });
+                continue;
+            }
+        };
+        events.push((time, event));
+    }
+    DayDoc {
+        date: d.date.value.to_string(),
+        events,
+        sections,
+        rows: d
+            .rows
+            .iter()
+            .map(|r| RowDoc {
+                file: r.file.value.clone(),
+                program: r.program.value.clone(),
+                remark: r.remark.as_ref().map(|x| x.value.clone()),
+                no_data: r.no_data.as_ref().map(|x| x.value.clone()),
+                assumed: r.assumed.as_ref().map(|x| x.value.clone()),
+            })
+            .collect(),
+    }
+}
+
+/// The headings the report numbers itself, as (number, title), for a campaign of `days` days
+/// with or without thermal fits: each day's data table, then in the combined chapter the
+/// thermal analysis and the complete temperature profile, and the two closing chapters.
+pub fn automatic_headings(days: usize, thermal: bool) -> Vec<(String, &'static str)> {
+    let combined = days + 2;
+    let mut out: Vec<(String, &'static str)> = (0..days)
+        .map(|k| (format!("{}.1", k + 2), "Data"))
+        .collect();
+    if thermal {
+        out.push((format!("{combined}.1"), "Thermal-Analysis"));
+    }
+    out.push((
+        format!("{combined}.{}", if thermal { 2 } else { 1 }),
+        "Complete Temperature Profile",
+    ));
+    out.push((
+        (combined + 1).to_string(),
+        "Mathematical Description of the Calibration",
+    ));
+    out.push(((combined + 2).to_string(), "Nomenclature"));
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn automatic_headings_follow_the_days_and_the_thermal_fits() {
+        let numbers = |days, thermal| -> Vec<String> {
+            automatic_headings(days, thermal)
+                .into_iter()
+                .map(|(n, _)| n)
+                .collect()
+        };
+        assert_eq!(numbers(2, true), ["2.1", "3.1", "4.1", "4.2", "5", "6"]);
+        assert_eq!(numbers(1, false), ["2.1", "3.1", "4", "5"]);
+    }
+}

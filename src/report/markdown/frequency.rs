@@ -1,0 +1,109 @@
+//! The section of a frequency analysis: "Frequency Measurements".
+
+use std::fmt::Write;
+
+use super::super::figure::tick_label as tick;
+use super::super::format::{fixed, precise};
+use super::super::results::FrequencyResult;
+use super::common::{UsedFile, used_file};
+use crate::plan::FrequencySetup;
+
+/// How the field was applied and which sensor axes saw it, in words.
+fn field_sentence(setup: Option<&FrequencySetup>) -> String {
+    let Some(setup) = setup else {
+        return "One frequency is applied at a time, so no beats occur.".to_string();
+    };
+    let on = setup
+        .field_axis
+        .map_or("one coil axis".to_string(), |a| format!("{a} only"));
+    let orientation = setup
+        .elevation_azimuth_deg
+        .map(|(e, a)| format!(" (elevation {e}°, azimuth {a}°)"))
+        .unwrap_or_default();
+    let seen = match setup.axes_seeing_field().as_deref() {
+        None => String::new(),
+        Some([]) => format!("; in this orientation{orientation} no sensor axis sees it"),
+        Some([_, _, _]) => {
+            format!("; in this orientation{orientation} all three sensor axes see it at once")
+        }
+        Some(axes) => {
+            let names: Vec<String> = axes.iter().map(|a| a.to_string()).collect();
+            format!(
+                "; in this orientation{orientation} only {} {} it, the other{} only its cross-talk",
+                names.join(" and "),
+                if axes.len() == 1 { "sees" } else { "see" },
+                if axes.len() == 1 { "s" } else { "" }
+            )
+        }
+    };
+    format!("One frequency is applied at a time, on {on}, so no beats occur{seen}.")
+}
+
+pub(super) fn frequency_section(
+    out: &mut String,
+    title: &str,
+    used: &UsedFile,
+    r: &FrequencyResult,
+    setup: Option<&FrequencySetup>,
+) {
+    let _ = writeln!(out, "{title}\n");
+    let _ = writeln!(
+        out,
+        "The AC measurement gives the instrument's actual sampling frequency f_s and its frequency response (amplitude against frequency). {}\n",
+        field_sentence(setup)
+    );
+    used_file(out, &r.file, used);
+    let _ = writeln!(
+        out,
+        "**Calibration Parameter**\n\nSampling frequency (nominal {} Hz):\n\n| Component | f_s [Hz] | Standard deviation [Hz] |\n| --- | ---: | ---: |",
+        tick(r.nominal_rate_hz)
+    );
+    for (i, c) in ["X", "Y", "Z"].iter().enumerate() {
+        let _ = writeln!(
+            out,
+            "| {c} | {} | {} |",
+            fixed(r.fs_hz[i], 4),
+            precise(r.fs_std_hz[i], 6)
+        );
+    }
+    let _ = writeln!(
+        out,
+        "| Mean Sampling Frequency | {} | {} |\n",
+        fixed(r.fs_mean_hz, 4),
+        precise(r.fs_mean_std_hz, 6)
+    );
+    let _ = writeln!(
+        out,
+        "3 dB corner frequency:\n\n| Component | f_3dB [Hz] |\n| --- | ---: |"
+    );
+    for (i, c) in ["X", "Y", "Z"].iter().enumerate() {
+        let _ = writeln!(out, "| {c} | {} |", fixed(r.f3db_hz[i], 2));
+    }
+    let _ = writeln!(
+        out,
+        "\nNote: the corner is the {} of the measured response. The corners the report prints do not follow from its own amplitude tables (see docs/frequency-response.md).\n",
+        if r.corner_method == "fit" {
+            "fitted boxcar corner"
+        } else {
+            "−3 dB crossing"
+        }
+    );
+    let _ = writeln!(
+        out,
+        "Applied frequencies and measured amplitudes:\n\n| Applied Frequency [Hz] | Bx [enT] | By [enT] | Bz [enT] | not used for f_s |\n| ---: | ---: | ---: | ---: | --- |"
+    );
+    for a in &r.amplitudes {
+        let mut reasons: Vec<&str> = a.excluded.iter().flatten().map(String::as_str).collect();
+        reasons.dedup();
+        let _ = writeln!(
+            out,
+            "| {} | {} | {} | {} | {} |",
+            fixed(a.freq_hz, 3),
+            fixed(a.ent[0], 2),
+            fixed(a.ent[1], 2),
+            fixed(a.ent[2], 2),
+            reasons.join("; ")
+        );
+    }
+    let _ = writeln!(out);
+}
