@@ -111,3 +111,30 @@ fn printed_matrices_multiply_back_to_the_printed_phi() {
         assert_matrix(&lin.section, "R_nom ρ ω σ", &product, &matrix(&lin.phi));
     }
 }
+
+/// The rotation relative to the nominal mounting is `R_nom ρ` of the printed matrices: for the
+/// turned position of 6.7.1 a small rotation (the literal ρ holds the 90° of the mounting), for
+/// the standard position ρ itself.
+#[test]
+fn the_mounting_error_is_r_nom_rho_and_small() {
+    for l in reported().linear {
+        let d = decompose(&matrix(&l.phi), &matrix(&l.r_nom)).unwrap();
+        let expected = matrix(&l.r_nom) * matrix(&l.rho);
+        assert_matrix(&l.section, "R_nom ρ", &d.mounting, &expected);
+        assert!(
+            d.mounting_angles_deg.iter().all(|a| *a < 2.0),
+            "{}: the mounting error is under 2°: {:?}",
+            l.section,
+            d.mounting_angles_deg
+        );
+        if matrix(&l.r_nom) == Matrix3::identity() {
+            assert_eq!(
+                d.mounting_angles_deg, d.rotation_angles_deg,
+                "{}",
+                l.section
+            );
+        } else {
+            assert!(d.rotation_angles_deg.x > 89.0, "{}", l.section);
+        }
+    }
+}

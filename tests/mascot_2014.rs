@@ -1,6 +1,8 @@
 //! The twin run of `campaigns/mascot_2014.camp` with a fixed seed, as snapshots: a change in
 //! any number the report or the results print shows up as a snapshot diff to review.
 
+mod common;
+
 use std::process::Command;
 
 #[test]
@@ -24,6 +26,7 @@ fn the_mascot_report_and_results_are_stable() {
         String::from_utf8_lossy(&out.stderr)
     );
     let report = std::fs::read_to_string(dir.path().join("report.md")).unwrap();
+    common::assert_tables_are_whole(&report);
     let results = std::fs::read_to_string(dir.path().join("results.json")).unwrap();
     insta::assert_snapshot!("mascot_2014_report_md", report);
     // The HTML page is the same report, self-contained.

@@ -7,6 +7,7 @@ use crate::diagnostic::Diagnostic;
 use crate::diagnostic::suggest::suggest;
 use crate::engine::frame::{AxisMapping, MappingError, SensorAxis};
 use crate::engine::limits::{MAX_THERMAL_ORDER, thermal_min_inputs};
+use crate::plan::document::automatic_headings;
 use crate::syntax::{
     Campaign, ChannelRole, Day, EventKind, PhaseChange, ProgramKind, Row, Span, Spanned, StepKind,
     ThermalKind,
@@ -460,8 +461,38 @@ impl<'c, 'd> Context<'c, 'd> {
             let (number, title) = crate::syntax::section_number(&section.value)?;
             (!title.is_empty()).then_some((number, section.span))
         });
-        for (number, span) in titled_steps {
+        let titled_steps: Vec<(&str, Span)> = titled_steps.collect();
+        for &(number, span) in &titled_steps {
             seen.entry(number).or_insert(span);
+        }
+        // The report numbers some headings itself; a campaign section with one of their
+        // numbers would print it twice.
+        let thermal = self
+            .c
+            .steps
+            .iter()
+            .any(|s| matches!(s.kind, StepKind::Thermal(_)));
+        let automatic = automatic_headings(self.c.days.len(), thermal);
+        let day_sections = self.c.days.iter().flat_map(|d| &d.events).filter_map(|e| {
+            let EventKind::Section(section) = &e.kind else {
+                return None;
+            };
+            let (number, title) = crate::syntax::section_number(&section.heading.value)?;
+            (!title.is_empty()).then_some((number, section.heading.span))
+        });
+        for (number, span) in titled_steps.iter().copied().chain(day_sections) {
+            if let Some((_, title)) = automatic.iter().find(|(n, _)| n == number) {
+                self.diags.push(
+                    Diagnostic::warning(
+                        "camp::section::reserved",
+                        format!("section {number} is the number of the report's own \"{title}\""),
+                    )
+                    .label(span, format!("the report numbers \"{title}\" {number}"))
+                    .help(format!(
+                        "give this section another number; otherwise the report prints \"{title}\" without one"
+                    )),
+                );
+            }
         }
         for (index, day) in self.c.days.iter().enumerate() {
             let chapter = index + 2;

@@ -37,6 +37,14 @@ pub struct Decomposition {
     pub misalignment: Misalignment,
     /// Rotation angles `λ, μ, ν = arccos ρ₁₁, ρ₂₂, ρ₃₃`, in degrees.
     pub rotation_angles_deg: Vector3<f64>,
+    /// The rotation relative to the nominal mounting, `R_nom ρ`: how the sensor's axes sit
+    /// against where the position's axis mapping puts them. The literal `ρ` of the report
+    /// contains the nominal rotation itself (6.7.1 prints λ_x ≈ 89°); this is the mounting
+    /// error alone, and equals `ρ` where `R_nom = I`.
+    pub mounting: Matrix3<f64>,
+    /// Angles between each nominal sensor axis and the actual one, `arccos` of the diagonal
+    /// of [`Self::mounting`], in degrees.
+    pub mounting_angles_deg: Vector3<f64>,
 }
 
 /// Angles between the affine sensor base vectors, in degrees.
@@ -148,6 +156,12 @@ pub fn decompose(phi: &Matrix3<f64>, r_nom: &Matrix3<f64>) -> Result<Decompositi
         acos_deg(rho[(1, 1)]),
         acos_deg(rho[(2, 2)]),
     );
+    let mounting = r_nom * rho;
+    let mounting_angles_deg = Vector3::new(
+        acos_deg(mounting[(0, 0)]),
+        acos_deg(mounting[(1, 1)]),
+        acos_deg(mounting[(2, 2)]),
+    );
     Ok(Decomposition {
         phi: *phi,
         r_nom: *r_nom,
@@ -160,6 +174,8 @@ pub fn decompose(phi: &Matrix3<f64>, r_nom: &Matrix3<f64>) -> Result<Decompositi
         phi_reduced,
         misalignment,
         rotation_angles_deg,
+        mounting,
+        mounting_angles_deg,
     })
 }
 

@@ -125,6 +125,14 @@ pub struct LinearResult {
     /// Beyond the contract: 1σ of the rotation angles `λ, μ, ν` \[deg\].
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rotation_angles_std_deg: Option<[f64; 3]>,
+    /// Beyond the contract: the rotation relative to the nominal mounting, `R_nom ρ` (the
+    /// mounting error; equal to `rho` where `r_nom` is the identity).
+    #[serde(default)]
+    pub mounting_rotation: Mat3,
+    /// Beyond the contract: the angles between each nominal sensor axis and the actual one,
+    /// from `mounting_rotation` as `rotation_angles_deg` is from `rho` \[deg\].
+    #[serde(default)]
+    pub mounting_rotation_angles_deg: [f64; 3],
 }
 
 impl LinearResult {
@@ -170,6 +178,8 @@ impl LinearResult {
             sigma_std: uncertainty.map(|u| vec3(&u.sigma)),
             misalignment_std_deg: uncertainty.map(|u| vec3(&u.misalignment_deg)),
             rotation_angles_std_deg: uncertainty.map(|u| vec3(&u.rotation_angles_deg)),
+            mounting_rotation: mat3(&d.mounting),
+            mounting_rotation_angles_deg: vec3(&d.mounting_angles_deg),
             blocks_used: fit.blocks_used,
             condition_number: fit.condition_number,
         }

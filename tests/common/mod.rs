@@ -115,3 +115,38 @@ pub fn report_position(id: i64) -> AxisMapping {
     };
     text.parse().expect("the report's notation")
 }
+
+/// Every Markdown table of `report` is whole: each row has as many cells as its header, and no
+/// row is a label followed by nothing but empty cells (a table row without its numbers).
+pub fn assert_tables_are_whole(report: &str) {
+    let cells = |line: &str| -> Vec<String> {
+        line.trim()
+            .trim_start_matches('|')
+            .trim_end_matches('|')
+            .split('|')
+            .map(|c| c.trim().to_string())
+            .collect()
+    };
+    let mut header: Option<usize> = None;
+    for (n, line) in report.lines().enumerate() {
+        if !line.starts_with('|') {
+            header = None;
+            continue;
+        }
+        let row = cells(line);
+        match header {
+            None => header = Some(row.len()),
+            Some(width) => {
+                assert_eq!(row.len(), width, "line {}: {line}", n + 1);
+                let is_rule = row.iter().all(|c| c.chars().all(|ch| "-: ".contains(ch)));
+                if !is_rule {
+                    assert!(
+                        row.iter().skip(1).any(|c| !c.is_empty()),
+                        "line {}: a row without values: {line}",
+                        n + 1
+                    );
+                }
+            }
+        }
+    }
+}

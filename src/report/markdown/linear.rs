@@ -30,6 +30,24 @@ pub(super) fn linear_section(out: &mut String, title: &str, used: &UsedFile, r: 
         arcsec_std(r.rotation_angles_std_deg, 2),
         fixed(r.rho_det, 6)
     );
+    // Beside the literal ρ, which holds a rotated mounting's 90° or 180° turn, the mounting
+    // error alone; where R_nom is the identity the two are the same and one is printed.
+    let identity = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    if r.r_nom != identity {
+        matrix(
+            out,
+            "Rotation relative to the nominal mounting (the mounting error, not in the printed report) `R_nom ρ` =",
+            &r.mounting_rotation,
+        );
+        let m = r.mounting_rotation_angles_deg;
+        let _ = writeln!(
+            out,
+            "Angles between the nominal and the actual sensor axes: X_m {}, Y_m {}, Z_m {}\n",
+            dms(m[0]),
+            dms(m[1]),
+            dms(m[2])
+        );
+    }
     let _ = writeln!(
         out,
         "Fields applied for {} s (dwell {} s less the settle time) · Mean sensor temperature: {}°C\n",

@@ -29,7 +29,8 @@ pub(super) fn polynomial_table(
     for (k, (name, p)) in names.iter().zip(polys).enumerate() {
         let cells: Vec<String> = p.iter().map(|c| scientific(*c, decimals)).collect();
         let _ = writeln!(out, "| {name} | {} |", cells.join(" | "));
-        if let Some(s) = std.and_then(|s| s.get(k)) {
+        // A fit through exactly as many inputs as coefficients has no 1σ: no row then.
+        if let Some(s) = std.and_then(|s| s.get(k)).filter(|s| s.len() == p.len()) {
             let cells: Vec<String> = s
                 .iter()
                 .map(|c| format!("±{}", scientific(*c, 2)))
@@ -102,10 +103,18 @@ pub(super) fn thermal_section(
     if r.kind == "frequency" {
         figures.place(out, &r.id, "coil-temperature");
     }
+    // Without degrees of freedom (as many inputs as coefficients) the scatter about the fit
+    // is zero by construction, and says nothing of the coefficients' uncertainty.
+    let has_std = r.coefficient_std.values().flatten().any(|s| !s.is_empty());
     let _ = writeln!(
         out,
-        "**Calibration Parameter** — polynomials in the sensor temperature T [°C] of order {}; the 1σ rows, from the steps' scatter about the fit, are not in the printed report:\n",
-        r.order
+        "**Calibration Parameter** — polynomials in the sensor temperature T [°C] of order {}; {}:\n",
+        r.order,
+        if has_std {
+            "the 1σ rows, from the steps' scatter about the fit, are not in the printed report"
+        } else {
+            "no 1σ: the fit has as many coefficients as inputs, so no scatter about it is left to estimate one from"
+        }
     );
     // (polynomials, what they are, symbol, component names, decimals, key of their 1σ, figure)
     type Fitted<'r> = (
@@ -198,6 +207,7 @@ pub(super) fn thermal_section(
         .coefficient_std
         .iter()
         .filter(|(q, _)| !tabulated.contains(&q.as_str()))
+        .filter(|(_, stds)| stds.iter().all(|s| !s.is_empty()))
     {
         let rows: Vec<String> = stds
             .iter()
