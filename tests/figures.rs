@@ -7,7 +7,7 @@ mod common;
 use common::*;
 use fluxcamp::engine::*;
 use fluxcamp::report::figure::{Style, render_svg};
-use fluxcamp::report::figures::linear_figures;
+use fluxcamp::report::figures::{ChannelNames, linear_figures};
 
 #[test]
 fn linear_figures_keep_the_extremes_of_what_they_draw() {
@@ -23,7 +23,11 @@ fn linear_figures_keep_the_extremes_of_what_they_draw() {
     );
     let options = LinearOptions::default();
     let fit = calibrate_linear(&samples, &r_nom, &options).unwrap();
-    let figures = linear_figures("lin", &samples, &fit, &options);
+    let channels = ChannelNames {
+        sensor: "TS".into(),
+        coil: "TC".into(),
+    };
+    let figures = linear_figures("lin", &samples, &fit, &options, &channels);
     assert_eq!(figures.len(), 8);
     let find = |name: &str| figures.iter().find(|f| f.name == name).unwrap();
     let extremes = |points: &[(f64, f64)]| {

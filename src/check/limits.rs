@@ -129,7 +129,29 @@ pub fn check_limits(c: &Campaign, diags: &mut Vec<Diagnostic>) {
                     }
                 }
             }
-            (StepKind::Offset(_), ProgramKind::Offset) => {
+            (StepKind::Offset(settings), ProgramKind::Offset) => {
+                // The `position` column of a measurement file is a number: an offset analysis
+                // can find only positions named by one.
+                let unnumbered = settings
+                    .pairs
+                    .iter()
+                    .flat_map(|p| [&p.normal, &p.turned])
+                    .chain(&program.visits)
+                    .find(|name| name.value.parse::<i64>().is_err());
+                if let Some(name) = unnumbered {
+                    diags.push(
+                        Diagnostic::error(
+                            "camp::offset::unnumbered_position",
+                            format!(
+                                "position `{}` has no number, but a measurement file records the position of every sample by its number",
+                                name.value
+                            ),
+                        )
+                        .label(name.span, "named, not numbered")
+                        .label(file.span, "analysed here")
+                        .help("number the positions an offset program visits, as the report does: `position 2 \"Turned\" { … }`"),
+                    );
+                }
                 if let Some(dwell) = &program.dwell
                     && dwell.value.value <= OFFSET_SETTLE_S
                 {

@@ -26,8 +26,8 @@ use crate::engine::{LinearCalibration, OffsetCalibration, calibrate_linear, cali
 use crate::plan::{InstrumentPlan, Plan, PlannedKind, PlannedStep};
 use crate::report::figure::{Figure, render_svg};
 use crate::report::figures::{
-    TemperatureTrace, complete_temperature_profile, frequency_figures, linear_figures,
-    offset_figures, thermal_figures,
+    ChannelNames, TemperatureTrace, complete_temperature_profile, frequency_figures,
+    linear_figures, offset_figures, thermal_figures,
 };
 use crate::report::results::{
     CampaignInfo, Failure, FrequencyResult, LinearResult, OffsetResult, Results, ThermalResult,
@@ -151,6 +151,7 @@ pub fn execute(
 ) -> Run {
     let mut timings = Timings::default();
     let row_start = &plan.recordings.row_start_s;
+    let channels = &ChannelNames::of(plan);
     let wall = Instant::now();
     progress.started(plan.steps.iter().filter(|s| s.file().is_some()).count());
     let mut measured: Vec<Measured> = plan
@@ -159,7 +160,7 @@ pub fn execute(
         .enumerate()
         .filter(|(_, s)| s.file().is_some())
         .map(|(i, step)| {
-            let measured = measure(i, step, &plan.instrument, source, row_start);
+            let measured = measure(i, step, &plan.instrument, channels, source, row_start);
             progress.step_done(&step.id);
             measured
         })
@@ -358,6 +359,7 @@ fn measure(
     index: usize,
     step: &PlannedStep,
     instrument: &InstrumentPlan,
+    channels: &ChannelNames,
     source: &dyn DataSource,
     row_start: &BTreeMap<String, f64>,
 ) -> Measured {
@@ -422,10 +424,10 @@ fn measure(
     let figures = match (&outcome, &step.kind) {
         _ if !step.has_own_section() => Vec::new(),
         (Ok(Outcome::Linear(fit, _)), PlannedKind::Linear { options, .. }) => {
-            linear_figures(&step.id, &samples, fit, options)
+            linear_figures(&step.id, &samples, fit, options, channels)
         }
-        (Ok(Outcome::Offset(_)), _) => offset_figures(&step.id, &samples),
-        (Ok(Outcome::Frequency(fit)), _) => frequency_figures(&step.id, &samples, fit),
+        (Ok(Outcome::Offset(_)), _) => offset_figures(&step.id, &samples, channels),
+        (Ok(Outcome::Frequency(fit)), _) => frequency_figures(&step.id, &samples, fit, channels),
         _ => Vec::new(),
     };
     Measured {

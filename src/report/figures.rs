@@ -53,8 +53,35 @@ fn one_panel(name: String, caption: &str, x: Axis, y: Axis, series: Vec<Series>)
     }
 }
 
+/// The campaign's names of the temperature channels, for axis labels and legends.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ChannelNames {
+    /// The sensor channel (`T59`), or "sensor" where the campaign declares none.
+    pub sensor: String,
+    /// The coil-system channel (`T29`), or "coil" where the campaign declares none.
+    pub coil: String,
+}
+
+impl ChannelNames {
+    /// The channel names `plan`'s instrument declares.
+    pub fn of(plan: &Plan) -> Self {
+        ChannelNames {
+            sensor: plan
+                .instrument
+                .sensor_channel
+                .clone()
+                .unwrap_or_else(|| "sensor".into()),
+            coil: plan
+                .instrument
+                .coil_channel
+                .clone()
+                .unwrap_or_else(|| "coil".into()),
+        }
+    }
+}
+
 /// Coil and sensor temperature of one file, as the report shows them for every analysis.
-fn temperature_figures(step: &str, samples: &Samples) -> [Figure; 2] {
+fn temperature_figures(step: &str, samples: &Samples, channels: &ChannelNames) -> [Figure; 2] {
     let trace = |values: &[f64], label: &str, colour| {
         let points: Vec<(f64, f64)> = samples
             .t_s
@@ -74,15 +101,15 @@ fn temperature_figures(step: &str, samples: &Samples) -> [Figure; 2] {
             format!("{step}-coil-temperature"),
             "Coil System Temperature",
             time_axis(),
-            Axis::linear("coil temperature T29 [°C]"),
-            trace(&samples.t_coil_c, "T29", 4),
+            Axis::linear(format!("coil temperature {} [°C]", channels.coil)),
+            trace(&samples.t_coil_c, &channels.coil, 4),
         ),
         one_panel(
             format!("{step}-sensor-temperature"),
             "Sensor Temperature",
             time_axis(),
-            Axis::linear("sensor temperature T59 [°C]"),
-            trace(&samples.t_sensor_c, "T59", 0),
+            Axis::linear(format!("sensor temperature {} [°C]", channels.sensor)),
+            trace(&samples.t_sensor_c, &channels.sensor, 0),
         ),
     ]
 }
@@ -94,6 +121,7 @@ pub fn linear_figures(
     samples: &Samples,
     fit: &LinearCalibration,
     options: &LinearOptions,
+    channels: &ChannelNames,
 ) -> Vec<Figure> {
     let residuals = fit.residuals_nt(samples, options);
     let residual_series: Vec<Series> = (0..3)
@@ -156,12 +184,12 @@ pub fn linear_figures(
             series,
         ));
     }
-    figures.extend(temperature_figures(step, samples));
+    figures.extend(temperature_figures(step, samples, channels));
     figures
 }
 
 /// The figures of an offset calculation: raw data and the position over time.
-pub fn offset_figures(step: &str, samples: &Samples) -> Vec<Figure> {
+pub fn offset_figures(step: &str, samples: &Samples, channels: &ChannelNames) -> Vec<Figure> {
     let mut panels = vec![Panel::new(
         time_axis(),
         Axis::linear("raw output B^r [enT]"),
@@ -188,13 +216,18 @@ pub fn offset_figures(step: &str, samples: &Samples) -> Vec<Figure> {
         caption: "Measured Data".into(),
         panels,
     }];
-    figures.extend(temperature_figures(step, samples));
+    figures.extend(temperature_figures(step, samples, channels));
     figures
 }
 
 /// The figures of a frequency analysis: applied frequencies, the used packets of data, the
 /// calculated response on log axes, coil and sensor temperature.
-pub fn frequency_figures(step: &str, samples: &Samples, fit: &FrequencyAnalysis) -> Vec<Figure> {
+pub fn frequency_figures(
+    step: &str,
+    samples: &Samples,
+    fit: &FrequencyAnalysis,
+    channels: &ChannelNames,
+) -> Vec<Figure> {
     let mut figures = Vec::new();
     if let Some(freq) = &samples.freq_hz {
         let points: Vec<(f64, f64)> = samples
@@ -303,7 +336,7 @@ pub fn frequency_figures(step: &str, samples: &Samples, fit: &FrequencyAnalysis)
             .legend_at(Legend::LowerLeft),
         ],
     });
-    figures.extend(temperature_figures(step, samples));
+    figures.extend(temperature_figures(step, samples, channels));
     figures
 }
 
@@ -362,6 +395,7 @@ fn polynomial_curve(coefficients: &[f64], (lo, hi): (f64, f64)) -> Vec<(f64, f64
 /// Three stacked panels, one per component: the steps' values against temperature and, if
 /// given, the fitted polynomial.
 fn fit_panels(
+    sensor_channel: &str,
     names: [&str; 3],
     unit: &str,
     data: &[(f64, [f64; 3])],
@@ -391,7 +425,7 @@ fn fit_panels(
                 ));
             }
             Panel::new(
-                Axis::linear("sensor temperature T59 [°C]"),
+                Axis::linear(format!("sensor temperature {sensor_channel} [°C]")),
                 Axis::linear(format!("{} [{unit}]", names[axis])),
                 series,
             )
@@ -406,12 +440,13 @@ fn thermal_profile(
     inputs: &[String],
     traces: &BTreeMap<String, TemperatureTrace>,
 ) -> Figure {
+    let channels = ChannelNames::of(plan);
     let mut series: Vec<Series> = Vec::new();
     let mut means = Vec::new();
     for (k, input) in inputs.iter().enumerate() {
         if let Some(trace) = traces.get(input) {
             series.push(Series::new(
-                if k == 0 { "T59" } else { "" },
+                if k == 0 { channels.sensor.as_str() } else { "" },
                 Style::Thick,
                 0,
                 trace.sensor_c.clone(),
@@ -424,7 +459,7 @@ fn thermal_profile(
         format!("{id}-temperature-profile"),
         "Temperature Profile",
         campaign_time_axis(plan),
-        Axis::linear("sensor temperature T59 [°C]"),
+        Axis::linear(format!("sensor temperature {} [°C]", channels.sensor)),
         series,
     )
 }
@@ -440,6 +475,7 @@ pub fn thermal_figures(
     traces: &BTreeMap<String, TemperatureTrace>,
 ) -> Vec<Figure> {
     let id = thermal.id.as_str();
+    let channels = ChannelNames::of(plan);
     let mut figures = vec![thermal_profile(id, plan, &thermal.inputs, traces)];
     let figure = |what: &str, caption: &str, panels: Vec<Panel>| Figure {
         name: format!("{id}-{what}"),
@@ -457,9 +493,9 @@ pub fn thermal_figures(
             format!("{id}-coil-temperature"),
             caption,
             campaign_time_axis(plan),
-            Axis::linear("mean coil temperature T29 [°C]"),
+            Axis::linear(format!("mean coil temperature {} [°C]", channels.coil)),
             vec![
-                Series::new("T29", Style::Line, 4, points.clone()),
+                Series::new(channels.coil.as_str(), Style::Line, 4, points.clone()),
                 Series::new("", Style::Points, 4, points),
             ],
         )
@@ -482,6 +518,7 @@ pub fn thermal_figures(
                 "sensitivities",
                 "Temperature dependence of Sensitivities",
                 fit_panels(
+                    &channels.sensor,
                     ["σ_x", "σ_y", "σ_z"],
                     "1",
                     &at(&|r| r.sigma),
@@ -492,6 +529,7 @@ pub fn thermal_figures(
                 "misalignment",
                 "Temperature dependence of Misalignment Angles",
                 fit_panels(
+                    &channels.sensor,
                     ["ξ_xy", "ξ_xz", "ξ_yz"],
                     "deg",
                     &at(&|r| {
@@ -508,6 +546,7 @@ pub fn thermal_figures(
                 "b-or",
                 "Temperature dependence of Offset and Residual Field",
                 fit_panels(
+                    &channels.sensor,
                     ["B^or_x", "B^or_y", "B^or_z"],
                     "enT",
                     &at(&|r| r.b_or_mean_nt),
@@ -517,7 +556,7 @@ pub fn thermal_figures(
             let errors: Vec<Panel> = (0..3)
                 .map(|axis| {
                     Panel::new(
-                        Axis::linear("sensor temperature T59 [°C]"),
+                        Axis::linear(format!("sensor temperature {} [°C]", channels.sensor)),
                         Axis::linear(format!("model error {} [nT]", AXES[axis].to_uppercase())),
                         vec![
                             Series::new(
@@ -555,6 +594,7 @@ pub fn thermal_figures(
                 "rotation",
                 "Sensor Rotation during Test",
                 fit_panels(
+                    &channels.sensor,
                     ["rotation @ X λ_x", "rotation @ Y μ_y", "rotation @ Z ν_z"],
                     "deg",
                     &at(&|r| r.rotation_angles_deg),
@@ -576,6 +616,7 @@ pub fn thermal_figures(
                 "b-off",
                 "Temperature dependence of Sensor Offsets",
                 fit_panels(
+                    &channels.sensor,
                     ["B_off,x", "B_off,y", "B_off,z"],
                     "enT",
                     &data,
@@ -624,6 +665,7 @@ pub fn thermal_figures(
                 "f3db",
                 "Temperature dependence of 3dB Corner Frequency",
                 fit_panels(
+                    &channels.sensor,
                     ["f_3dB,x", "f_3dB,y", "f_3dB,z"],
                     "Hz",
                     &data,
@@ -663,7 +705,7 @@ pub fn thermal_figures(
             figures.push(one_panel(
                 format!("{id}-sample-rate"),
                 "Instrument Sampling Frequency versus Sensor Temperature",
-                Axis::linear("sensor temperature T59 [°C]"),
+                Axis::linear(format!("sensor temperature {} [°C]", channels.sensor)),
                 Axis::linear("sampling frequency f_s [Hz]"),
                 rates,
             ));

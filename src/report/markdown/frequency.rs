@@ -81,7 +81,7 @@ pub(super) fn frequency_section(
     }
     let _ = writeln!(
         out,
-        "\nNote: the corner is the {} of the measured response. The corners the report prints do not follow from its own amplitude tables (see docs/frequency-response.md).\n",
+        "\nNote: the corner is the {} of the measured response.\n",
         if r.corner_method == "fit" {
             "fitted boxcar corner"
         } else {

@@ -1,0 +1,283 @@
+//! The second campaign, `campaigns/tern_2026.camp`: another instrument (128 Hz, counts of
+//! 0.25 nT, a nominal mounting turned 90° about Z, channels TS_SENS and TC_COIL), every kind
+//! of analysis and the three thermal fits, run on its own twin (`tern_fgm.twin.toml`). Its
+//! report and results are snapshots, and the run must give back the twin's truth.
+//!
+//! Tolerances, from the twin's noise and effects (0.1 enT white noise, 0.5 nT drift over
+//! 180 min, a 0.5° mounting error, a residual field of 2.5 nT):
+//! - σ of one LIN run: 11 520 settled samples per axis at an rms field of 28 700 nT determine
+//!   it to 0.1 / (28 700 · √11 520) ≈ 3·10⁻⁸; the drift's part a quadratic trend cannot follow
+//!   and the nonlinearity's leakage through the settle time add ≈ 10⁻⁷. Bound 1·10⁻⁶.
+//!   Misalignment angles and the mounting error likewise: 0.01″ from the noise, bound 1″.
+//! - An offset: what the normal/turned method measures is the offset plus the residual field
+//!   the misaligned axes do not cancel, ≤ 2.5 nT · (0.5° + 0.1°) ≈ 0.03 enT, plus half the
+//!   drift between the two visits of a pair, ≤ 0.5 nT · 2π · 2 min / 180 min / 2 ≈ 0.02 enT;
+//!   the noise adds 0.001. Bound 0.05 enT, for each run and for the fitted polynomial at each
+//!   input's temperature.
+//! - f_s of one axis: the scatter of the segments' estimates over √(segments used), three
+//!   times. The corner f_3dB of the boxcar is 0.442 946 f_s: the fitted polynomial has the
+//!   true clock's coefficients times that, the slope within four standard deviations of a
+//!   line through three steps whose corners scatter as their three axes do (≈ 10⁻⁴ Hz, so the
+//!   clock's 0.3 ppm/°C is resolved to about a fifth), and the constant likewise, plus its lift
+//!   by the normalisation to the three lowest frequencies, whose gain is 1 − ε: 2 ε f_3dB.
+
+mod common;
+
+use fluxcamp::data::twin::TwinTruth;
+use fluxcamp::data::twin::truth::polynomial;
+use serde_json::Value;
+use std::path::Path;
+use std::process::Command;
+
+/// The boxcar's −3 dB point in units of the sampling frequency.
+const BOXCAR_CORNER: f64 = 0.442_946_470_689_452_3;
+
+/// The outputs of one run of the campaign on its twin, made once and shared.
+fn tern_run() -> &'static Path {
+    static RUN: std::sync::OnceLock<std::path::PathBuf> = std::sync::OnceLock::new();
+    RUN.get_or_init(|| {
+        let out = Path::new(env!("CARGO_TARGET_TMPDIR")).join("tern_2026");
+        let run = Command::new(env!("CARGO_BIN_EXE_fluxcamp"))
+            .args(["run", "campaigns/tern_2026.camp", "--seed", "2026", "--out"])
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert_eq!(
+            run.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+        out
+    })
+}
+
+fn results() -> Value {
+    serde_json::from_slice(&std::fs::read(tern_run().join("results.json")).unwrap()).unwrap()
+}
+
+fn truth() -> TwinTruth {
+    TwinTruth::from_toml(include_str!("../campaigns/tern_fgm.twin.toml")).unwrap()
+}
+
+fn f64s(v: &Value) -> Vec<f64> {
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
+}
+
+fn step<'a>(results: &'a Value, kind: &str, id: &str) -> &'a Value {
+    results[kind]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|s| s["id"] == id)
+        .unwrap_or_else(|| panic!("no {kind} result {id}"))
+}
+
+#[test]
+fn the_tern_report_and_results_are_stable() {
+    let report = std::fs::read_to_string(tern_run().join("report.md")).unwrap();
+    common::assert_tables_are_whole(&report);
+    // The campaign's own words, not MASCOT's.
+    assert!(report.contains("| TS_SENS, TC_COIL | Sensor and coil system temperature channels"));
+    assert!(report.contains("ADC counts × the nominal 0.25 nT/count"));
+    assert!(!report.contains("T59") && !report.contains("T29"));
+    assert!(report.contains("on X_c only"));
+    let figures = std::fs::read_dir(tern_run().join("figures"))
+        .unwrap()
+        .count();
+    assert!(figures >= 30, "{figures} figures");
+    for entry in std::fs::read_dir(tern_run().join("figures")).unwrap() {
+        let svg = std::fs::read_to_string(entry.unwrap().path()).unwrap();
+        assert!(!svg.contains("T59") && !svg.contains("T29"));
+    }
+    insta::assert_snapshot!("tern_2026_report_md", report);
+    let results = std::fs::read_to_string(tern_run().join("results.json")).unwrap();
+    insta::assert_snapshot!("tern_2026_results_json", results);
+}
+
+#[test]
+fn every_step_runs_at_its_set_point() {
+    let r = results();
+    for (kind, id, set_point_c) in [
+        ("linear", "lin_m20", -20.0),
+        ("linear", "lin_0", 0.0),
+        ("linear", "lin_20", 20.0),
+        ("linear", "lin_40", 40.0),
+        ("offset", "off_m20", -20.0),
+        ("offset", "off_40", 40.0),
+        ("frequency", "ac_m20", -20.0),
+        ("frequency", "ac_40", 40.0),
+    ] {
+        let t = step(&r, kind, id)["mean_sensor_temperature_c"]
+            .as_f64()
+            .unwrap();
+        assert!((t - set_point_c).abs() < 0.5, "{id}: {t} °C");
+    }
+    assert!(r["failures"].as_array().unwrap().is_empty());
+}
+
+#[test]
+fn the_linear_runs_and_their_thermal_fit_give_back_the_twin() {
+    let r = results();
+    let truth = truth();
+    let mounting = truth.mounting_rotation(None);
+    for id in ["lin_m20", "lin_0", "lin_20", "lin_40"] {
+        let s = step(&r, "linear", id);
+        let t = s["mean_sensor_temperature_c"].as_f64().unwrap();
+        let sigma = f64s(&s["sigma"]);
+        let sigma_truth = truth.sigma_at(t);
+        for axis in 0..3 {
+            assert!(
+                (sigma[axis] - sigma_truth[axis]).abs() < 1e-6,
+                "{id} σ_{axis}: {} against {}",
+                sigma[axis],
+                sigma_truth[axis]
+            );
+        }
+        let xi = truth.misalignment_at(t);
+        for (key, want) in [("xy", xi.xy_deg), ("xz", xi.xz_deg), ("yz", xi.yz_deg)] {
+            let got = s["misalignment_deg"][key].as_f64().unwrap();
+            assert!((got - want).abs() * 3600.0 < 1.0, "{id} ξ_{key}: {got}");
+        }
+        // The rotation relative to the nominal mounting is the bracket's error, in every run.
+        let m = &s["mounting_rotation"];
+        for row in 0..3 {
+            for col in 0..3 {
+                let got = m[row][col].as_f64().unwrap();
+                assert!(
+                    (got - mounting[(row, col)]).abs() < 5e-6,
+                    "{id} R_nom ρ [{row}][{col}]"
+                );
+            }
+        }
+    }
+    let th = step(&r, "thermal", "th_lin");
+    for axis in 0..3 {
+        let fitted = f64s(&th["sigma"][axis]);
+        let true_poly = &truth.sensor.sigma[axis];
+        assert!((fitted[0] - true_poly[0]).abs() < 1e-6, "σ_0,{axis}");
+        // Over a 60 °C span, 1·10⁻⁶ at each end bounds the slope to 3·10⁻⁸ per °C.
+        assert!((fitted[1] - true_poly[1]).abs() < 3e-8, "σ_1,{axis}");
+        let fitted = f64s(&th["misalignment_deg"][axis]);
+        let true_poly = &truth.sensor.misalignment_deg[axis];
+        assert!(
+            (fitted[0] - true_poly[0]).abs() * 3600.0 < 1.0,
+            "ξ_0,{axis}"
+        );
+        assert!(
+            (fitted[1] - true_poly[1]).abs() * 3600.0 < 1.0 / 30.0,
+            "ξ_1,{axis}"
+        );
+    }
+}
+
+#[test]
+fn the_offset_runs_and_their_thermal_fit_give_back_the_twin() {
+    let r = results();
+    let truth = truth();
+    let th = step(&r, "thermal", "th_off");
+    let fitted: Vec<Vec<f64>> = (0..3).map(|a| f64s(&th["b_off_ent"][a])).collect();
+    for id in ["off_m20", "off_0", "off_20", "off_40"] {
+        let s = step(&r, "offset", id);
+        let t = s["mean_sensor_temperature_c"].as_f64().unwrap();
+        let offset = f64s(&s["offset_ent"]);
+        let want = truth.offset_at(t);
+        for axis in 0..3 {
+            assert!(
+                (offset[axis] - want[axis]).abs() < 0.05,
+                "{id} B_off,{axis}: {} against {}",
+                offset[axis],
+                want[axis]
+            );
+            let at_t = polynomial(&fitted[axis], t);
+            assert!(
+                (at_t - want[axis]).abs() < 0.05,
+                "th_off at {t} °C, axis {axis}: {at_t} against {}",
+                want[axis]
+            );
+        }
+    }
+    assert_eq!(fitted[0].len(), 3, "an order-2 fit");
+}
+
+#[test]
+fn the_frequency_runs_and_their_thermal_fit_give_back_the_twin() {
+    let r = results();
+    let truth = truth();
+    for id in ["ac_m20", "ac_20", "ac_40"] {
+        let s = step(&r, "frequency", id);
+        let t = s["mean_sensor_temperature_c"].as_f64().unwrap();
+        let want = truth.true_rate_at(t);
+        let fs = f64s(&s["fs_hz"]);
+        let fs_std = f64s(&s["fs_std_hz"]);
+        for axis in 0..3 {
+            let used = s["amplitudes"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .filter(|a| a["excluded"][axis].is_null())
+                .count();
+            let bound = 3.0 * fs_std[axis] / (used as f64).sqrt() + 1e-7;
+            assert!(
+                (fs[axis] - want).abs() < bound,
+                "{id} f_s,{axis}: {} against {want} (bound {bound:e})",
+                fs[axis]
+            );
+        }
+    }
+    // The boxcar's corner over the true clock, lifted by the normalisation to the plateau of
+    // the three lowest frequencies (0.5, 1 and 2 Hz), whose gain is 1 − ε.
+    let sinc = |x: f64| (std::f64::consts::PI * x).sin() / (std::f64::consts::PI * x);
+    let rate = truth.true_rate_at(0.0);
+    let epsilon = 1.0 - [0.5, 1.0, 2.0].map(|f| sinc(f / rate)).iter().sum::<f64>() / 3.0;
+    // The noise of one step's corner, pooled from the scatter of its three axes about their
+    // mean (the three share one truth): 6 degrees of freedom.
+    let steps: Vec<(f64, Vec<f64>)> = ["ac_m20", "ac_20", "ac_40"]
+        .iter()
+        .map(|id| {
+            let s = step(&r, "frequency", id);
+            (
+                s["mean_sensor_temperature_c"].as_f64().unwrap(),
+                f64s(&s["f3db_hz"]),
+            )
+        })
+        .collect();
+    let squares: f64 = steps
+        .iter()
+        .map(|(_, f)| {
+            let mean = f.iter().sum::<f64>() / 3.0;
+            f.iter().map(|x| (x - mean).powi(2)).sum::<f64>()
+        })
+        .sum();
+    let noise_hz = (squares / 6.0).sqrt();
+    let mean_t = steps.iter().map(|(t, _)| t).sum::<f64>() / 3.0;
+    let sxx: f64 = steps.iter().map(|(t, _)| (t - mean_t).powi(2)).sum();
+    let slope_bound = 4.0 * noise_hz / sxx.sqrt();
+    let intercept_noise = 4.0 * noise_hz * (1.0 / 3.0 + mean_t * mean_t / sxx).sqrt();
+    let th = step(&r, "thermal", "th_ac");
+    let true_clock = &truth.clock.true_rate_hz;
+    for axis in 0..3 {
+        let fitted = f64s(&th["f3db_hz"][axis]);
+        let corner = BOXCAR_CORNER * true_clock[0];
+        let bound = 2.0 * epsilon * corner + intercept_noise;
+        assert!(
+            (fitted[0] - corner).abs() < bound,
+            "f_3dB,0,{axis}: {} against {corner} (bound {bound:e}, ε = {epsilon:e})",
+            fitted[0]
+        );
+        let slope = BOXCAR_CORNER * true_clock[1];
+        assert!(
+            (fitted[1] - slope).abs() < slope_bound,
+            "f_3dB,1,{axis}: {} against {slope} (bound {slope_bound:e})",
+            fitted[1]
+        );
+    }
+    assert!(
+        noise_hz < 1e-3,
+        "the corner of one step to a millihertz: {noise_hz}"
+    );
+}
