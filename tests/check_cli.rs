@@ -166,6 +166,22 @@ mod process {
         );
     }
 
+    /// A trend order the engine would refuse is refused by `check`, on its span.
+    #[test]
+    fn an_offset_trend_the_engine_cannot_fit_does_not_check() {
+        let camp = root("tests/ui/limit_trend_order.camp");
+        let (code, out, _) = fluxcamp(&["check", "--format", "json", camp.to_str().expect("path")]);
+        assert_eq!(code, Some(1));
+        let first: serde_json::Value =
+            serde_json::from_str(out.lines().next().expect("a line")).expect("json");
+        assert_eq!(first["code"], "camp::value::out_of_range");
+        assert_eq!(first["message"], "an offset trend has order 0 to 3");
+        assert_eq!(
+            (first["line"].as_u64(), first["column"].as_u64()),
+            (Some(13), Some(24))
+        );
+    }
+
     #[test]
     fn usage_errors_and_missing_files_exit_2() {
         assert_eq!(fluxcamp(&["check"]).0, Some(2));

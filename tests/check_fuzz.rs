@@ -1,6 +1,8 @@
-//! Property test: random byte mutations of `campaigns/mascot_2014.camp` (deletions,
-//! insertions, swaps, truncations). `check` never panics, every span it reports lies inside
-//! the file, an erroneous file has at least one error, and rendering never panics.
+//! Property test: random byte mutations of `campaigns/mascot_2014.camp` and
+//! `campaigns/tern_2026.camp` (deletions, insertions, swaps, truncations). `check` never
+//! panics, every span it reports lies inside the file, an erroneous file has at least one
+//! error, rendering never panics, and a file that checks without errors always has a plan:
+//! what `check` accepts, the planner does not refuse.
 //!
 //! 10 000 cases under `cargo test --release` (what CI runs), 1 000 in a debug build;
 //! `PROPTEST_CASES` overrides both.
@@ -11,6 +13,7 @@ use proptest::prelude::*;
 use proptest::sample::Index;
 
 const MASCOT: &[u8] = include_bytes!("../campaigns/mascot_2014.camp");
+const TERN: &[u8] = include_bytes!("../campaigns/tern_2026.camp");
 
 /// Bytes that matter to the grammar, inserted more often than random ones.
 const SPECIAL: &[u8] = b"{}[]\"'#;,=/\\-+:. \n\r\t0123456789abcXYZ_";
@@ -79,11 +82,17 @@ proptest! {
     #![proptest_config(ProptestConfig { cases: cases(), failure_persistence: None, ..ProptestConfig::default() })]
 
     #[test]
-    fn mutated_mascot_never_panics_and_every_span_is_inside_the_file(
+    fn mutated_campaigns_never_panic_and_every_span_is_inside_the_file(
+        tern in any::<bool>(),
         mutations in prop::collection::vec(mutation(), 1..6)
     ) {
-        let bytes = apply(MASCOT.to_vec(), &mutations);
+        let original = if tern { TERN } else { MASCOT };
+        let bytes = apply(original.to_vec(), &mutations);
         let checked = check(&bytes);
+        if let (false, Some(campaign)) = (checked.has_errors(), &checked.campaign) {
+            let planned = fluxcamp::plan::lower(campaign);
+            prop_assert!(planned.is_ok(), "checks clean but does not plan: {:?}", planned.err());
+        }
         let len = bytes.len();
         for d in &checked.diagnostics {
             prop_assert!(!d.labels.is_empty(), "{} has no label", d.code);

@@ -333,3 +333,43 @@ fn frequency_json_follows_the_contract() {
     assert_eq!(out.status.code(), Some(1));
     assert!(stderr(&out).contains("freq_hz"), "{}", stderr(&out));
 }
+
+/// A file in counts of 0.25 nT gives the sensor's σ under `--conversion 0.25`, and a quarter
+/// of it without: the conversion is what turns counts into engineering nT.
+#[test]
+fn conversion_turns_counts_into_engineering_nanotesla() {
+    let dir = tempfile::tempdir().unwrap();
+    let phi = mascot_like_phi();
+    let program = lin_program(24.0);
+    let duration_s: f64 = program.iter().map(|(d, _)| d).sum();
+    let mut samples = simulate(
+        &program,
+        &phi,
+        &Matrix3::identity(),
+        |t| quadratic_b_or(t, duration_s),
+        7,
+    );
+    for raw in &mut samples.raw_ent {
+        *raw /= 0.25;
+    }
+    let path = write_file(dir.path(), "counts.csv", samples);
+    let file = path.to_str().unwrap();
+    let truth = decompose(&phi, &Matrix3::identity()).unwrap().sigma;
+    let sigma = |extra: &[&str]| -> Vector3<f64> {
+        let mut args = vec!["analyse", "linear", file, "--format", "json"];
+        args.extend_from_slice(extra);
+        let out = fluxcamp(&args);
+        assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+        let v: serde_json::Value = serde_json::from_str(&stdout(&out)).unwrap();
+        Vector3::from_fn(|i, _| v["sigma"][i].as_f64().unwrap())
+    };
+    // 0.05 enT of noise over ≈ 15 800 samples at ≈ 2700 nT rms: σ to 1.5·10⁻⁷; 2·10⁻⁶ is wide.
+    assert!((sigma(&["--conversion", "0.25"]) - truth).amax() < 2e-6);
+    assert!((sigma(&[]) - truth * 0.25).amax() < 1e-6);
+    let out = fluxcamp(&["analyse", "linear", file, "--conversion", "-1"]);
+    assert_eq!(
+        out.status.code(),
+        Some(2),
+        "a negative conversion is a usage error"
+    );
+}

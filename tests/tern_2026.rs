@@ -281,3 +281,40 @@ fn the_frequency_runs_and_their_thermal_fit_give_back_the_twin() {
         "the corner of one step to a millihertz: {noise_hz}"
     );
 }
+
+/// The twin writes its files in counts of the campaign's 0.25 nT; read back under the
+/// campaign's conversion they give the very results of the run on the twin itself.
+#[test]
+fn its_files_in_counts_read_back_to_the_same_results() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("data");
+    let simulated = Command::new(env!("CARGO_BIN_EXE_fluxcamp"))
+        .args(["simulate", "campaigns/tern_2026.camp", "--seed", "2026"])
+        .args(["--only-analysed", "--out"])
+        .arg(&data)
+        .output()
+        .unwrap();
+    assert_eq!(simulated.status.code(), Some(0));
+    let text = std::fs::read_to_string(data.join("26-03-02/09-10-00.CCR.csv")).unwrap();
+    assert!(text.contains("# twin: TERN fluxgate magnetometer"));
+    let out = dir.path().join("out");
+    let run = Command::new(env!("CARGO_BIN_EXE_fluxcamp"))
+        .args(["run", "campaigns/tern_2026.camp", "--data"])
+        .arg(&data)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(
+        run.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let from_files: Value =
+        serde_json::from_slice(&std::fs::read(out.join("results.json")).unwrap()).unwrap();
+    let from_twin = results();
+    for kind in ["linear", "offset", "frequency", "thermal"] {
+        assert_eq!(from_files[kind], from_twin[kind], "{kind}");
+    }
+}

@@ -8,12 +8,9 @@ use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::PathBuf;
 
-use crate::data::{ReadOptions, read_measurement_file_with};
-use crate::engine::frequency::{CornerMethod, FrequencyOptions, analyse_frequency};
-use crate::engine::{
-    AxisMapping, EngineError, LinearOptions, OffsetOptions, OffsetPair, Samples, SensorAxis,
-    calibrate_linear, calibrate_offset,
-};
+use crate::engine::frequency::{CornerMethod, FrequencyOptions};
+use crate::engine::{AxisMapping, LinearOptions, OffsetOptions, OffsetPair, SensorAxis};
+use crate::interpret::analyse::{self, AnalyseError};
 use crate::report::results::{FrequencyResult, LinearResult, OffsetResult};
 use crate::report::text::{frequency_block, linear_block, offset_block};
 
@@ -183,27 +180,14 @@ fn file_label(path: &std::path::Path) -> String {
     path.display().to_string()
 }
 
-/// Reads the measurement at `path` (raw counts of `conversion_nt_per_count` enT) and runs
-/// `analysis` on it; a failure is reported to `err`
-/// and given as the exit status: 2 for a file that cannot be read, 1 for data without a result.
-fn analyse_file<T>(
-    path: &std::path::Path,
-    conversion_nt_per_count: f64,
-    err: &mut dyn Write,
-    analysis: impl FnOnce(&Samples) -> Result<T, EngineError>,
-) -> Result<T, u8> {
-    let options = ReadOptions {
-        conversion_nt_per_count,
-        ..ReadOptions::default()
-    };
-    let measurement = read_measurement_file_with(path, &options).map_err(|e| {
-        let _ = writeln!(err, "error: {e}");
-        2
-    })?;
-    analysis(&measurement.samples).map_err(|e| {
-        let _ = writeln!(err, "error: {}: {e}", file_label(path));
-        1
-    })
+/// A failed analysis reported to `err`, as the exit status: 2 for a file that cannot be read,
+/// 1 for data without a result.
+fn failed(error: AnalyseError, err: &mut dyn Write) -> u8 {
+    let _ = writeln!(err, "error: {error}");
+    match error {
+        AnalyseError::Read(_) => 2,
+        AnalyseError::Engine { .. } => 1,
+    }
 }
 
 fn run_linear(args: &LinearArgs, out: &mut dyn Write, err: &mut dyn Write) -> u8 {
@@ -216,11 +200,9 @@ fn run_linear(args: &LinearArgs, out: &mut dyn Write, err: &mut dyn Write) -> u8
         settle_s: args.settle,
         ..LinearOptions::default()
     };
-    let fit = match analyse_file(&args.file, args.conversion, err, |s| {
-        calibrate_linear(s, &r_nom, &options)
-    }) {
+    let fit = match analyse::linear(&args.file, args.conversion, &r_nom, &options) {
         Ok(fit) => fit,
-        Err(status) => return status,
+        Err(e) => return failed(e, err),
     };
     let label = file_label(&args.file);
     let written = match args.format {
@@ -264,11 +246,9 @@ fn run_offset(args: &OffsetArgs, out: &mut dyn Write, err: &mut dyn Write) -> u8
     let options = OffsetOptions {
         settle_s: args.settle,
     };
-    let fit = match analyse_file(&args.file, args.conversion, err, |s| {
-        calibrate_offset(s, &[x, y, z], &mappings, &options)
-    }) {
+    let fit = match analyse::offset(&args.file, args.conversion, &[x, y, z], &mappings, &options) {
         Ok(fit) => fit,
-        Err(status) => return status,
+        Err(e) => return failed(e, err),
     };
     let label = file_label(&args.file);
     let written = match args.format {
@@ -289,11 +269,9 @@ fn run_frequency(args: &FrequencyArgs, out: &mut dyn Write, err: &mut dyn Write)
         },
         ..FrequencyOptions::default()
     };
-    let analysis = match analyse_file(&args.file, args.conversion, err, |s| {
-        analyse_frequency(s, &options)
-    }) {
+    let analysis = match analyse::frequency(&args.file, args.conversion, &options) {
         Ok(a) => a,
-        Err(status) => return status,
+        Err(e) => return failed(e, err),
     };
     let label = file_label(&args.file);
     let written = match args.format {

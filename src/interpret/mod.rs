@@ -8,6 +8,7 @@
 //! `failures` entry without touching the others; the thermal fits then use the inputs that
 //! succeeded. The results do not depend on the number of workers.
 
+pub mod analyse;
 pub mod simulate;
 pub mod source;
 pub mod write;
