@@ -132,3 +132,26 @@ fn a_missing_twin_is_an_io_error() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("/nonexistent.twin.toml"));
 }
+
+/// A twin of another instrument is refused before anything is written: the MASCOT twin records
+/// at 10 Hz in counts of 1 nT, and the TERN campaign declares 128 Hz and 0.25 nT/count.
+#[test]
+fn a_twin_that_contradicts_the_campaign_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("data");
+    for command in ["simulate", "run"] {
+        let run = Command::new(env!("CARGO_BIN_EXE_fluxcamp"))
+            .args([command, "campaigns/tern_2026.camp"])
+            .args(["--twin", "campaigns/mascot_m1_fm.twin.toml", "--out"])
+            .arg(&out)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&run.stderr);
+        assert_eq!(run.status.code(), Some(1), "{command}: {stderr}");
+        assert!(
+            stderr.contains("sample rate of 10 Hz, but the campaign declares 128 Hz"),
+            "{command}: {stderr}"
+        );
+        assert!(!out.exists(), "{command} wrote nothing");
+    }
+}

@@ -32,22 +32,29 @@ use std::process::Command;
 /// The boxcar's −3 dB point in units of the sampling frequency.
 const BOXCAR_CORNER: f64 = 0.442_946_470_689_452_3;
 
+/// `fluxcamp run campaigns/tern_2026.camp` with `args`, into `out`, which must exit 0.
+fn run_into(args: &[&str], out: &Path) {
+    let run = Command::new(env!("CARGO_BIN_EXE_fluxcamp"))
+        .args(["run", "campaigns/tern_2026.camp"])
+        .args(args)
+        .arg("--out")
+        .arg(out)
+        .output()
+        .unwrap();
+    assert_eq!(
+        run.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+}
+
 /// The outputs of one run of the campaign on its twin, made once and shared.
 fn tern_run() -> &'static Path {
     static RUN: std::sync::OnceLock<std::path::PathBuf> = std::sync::OnceLock::new();
     RUN.get_or_init(|| {
         let out = Path::new(env!("CARGO_TARGET_TMPDIR")).join("tern_2026");
-        let run = Command::new(env!("CARGO_BIN_EXE_fluxcamp"))
-            .args(["run", "campaigns/tern_2026.camp", "--seed", "2026", "--out"])
-            .arg(&out)
-            .output()
-            .unwrap();
-        assert_eq!(
-            run.status.code(),
-            Some(0),
-            "{}",
-            String::from_utf8_lossy(&run.stderr)
-        );
+        run_into(&["--seed", "2026"], &out);
         out
     })
 }
@@ -298,19 +305,7 @@ fn its_files_in_counts_read_back_to_the_same_results() {
     let text = std::fs::read_to_string(data.join("26-03-02/09-10-00.CCR.csv")).unwrap();
     assert!(text.contains("# twin: TERN fluxgate magnetometer"));
     let out = dir.path().join("out");
-    let run = Command::new(env!("CARGO_BIN_EXE_fluxcamp"))
-        .args(["run", "campaigns/tern_2026.camp", "--data"])
-        .arg(&data)
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert_eq!(
-        run.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
+    run_into(&["--data", data.to_str().unwrap()], &out);
     let from_files: Value =
         serde_json::from_slice(&std::fs::read(out.join("results.json")).unwrap()).unwrap();
     let from_twin = results();

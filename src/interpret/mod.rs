@@ -2,7 +2,7 @@
 //! [`Run`]: the results, the figures drawn, and the report as Markdown and HTML. Nothing here
 //! parses arguments or prints; the command line (and any other client, such as a test or a
 //! service) chooses the source, shows progress through [`Progress`] and writes the outputs
-//! with [`write`].
+//! with [`mod@write`].
 //!
 //! Measurement steps run in parallel, each on its own file, and a failed step becomes a
 //! `failures` entry without touching the others; the thermal fits then use the inputs that

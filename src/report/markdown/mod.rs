@@ -13,7 +13,7 @@ mod numbering;
 mod offset;
 mod thermal;
 
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write;
 
 use super::results::Results;
@@ -23,6 +23,25 @@ use closing::MATHEMATICS;
 use common::{Context, FigureList, UsedFile};
 use numbering::{heading, section_key, section_numbers};
 
+/// The heading of a step's section with its id and the words of its `text`, entered in the
+/// contents.
+fn step_heading(
+    numbers: &BTreeMap<&str, (String, String)>,
+    step: &PlannedStep,
+    contents: &mut Vec<(usize, String)>,
+) -> String {
+    let (number, title) = numbers
+        .get(step.id.as_str())
+        .map_or(("", ""), |(n, t)| (n.as_str(), t.as_str()));
+    contents.push((number.split('.').count(), format!("{number} {title}")));
+    let mut heading_text = format!("{} (`{}`)", heading(number, title), step.id);
+    for paragraph in &step.text {
+        heading_text.push_str("\n\n");
+        heading_text.push_str(paragraph);
+    }
+    heading_text
+}
+
 /// Renders the reproduced report with the seed's structure: title block, contents,
 /// introduction, one chapter per day (its events, its data table and the analyses the report
 /// gives that day), the combined thermal analyses with the complete temperature profile, the
@@ -30,19 +49,12 @@ use numbering::{heading, section_key, section_numbers};
 /// figure drawn; each is linked as `figures/<name>.svg` where its section shows it.
 pub fn render_markdown(plan: &Plan, results: &Results, figures: &[(&str, &str)]) -> String {
     let document = &plan.report;
+    let channels = super::figures::ChannelNames::of(plan);
     let context = Context {
         plan,
         results,
-        sensor_channel: plan
-            .instrument
-            .sensor_channel
-            .clone()
-            .unwrap_or_else(|| "(not declared)".into()),
-        coil_channel: plan
-            .instrument
-            .coil_channel
-            .clone()
-            .unwrap_or_else(|| "(not declared)".into()),
+        sensor_channel: channels.sensor,
+        coil_channel: channels.coil,
     };
     let mut figures = FigureList::new(figures);
     let mut body = String::new();
@@ -150,15 +162,7 @@ pub fn render_markdown(plan: &Plan, results: &Results, figures: &[(&str, &str)])
                                contents: &mut Vec<(usize, String)>,
                                figures: &mut FigureList,
                                step: &PlannedStep| {
-        let (number, title) = numbers
-            .get(step.id.as_str())
-            .map_or(("", ""), |(n, t)| (n.as_str(), t.as_str()));
-        contents.push((number.split('.').count(), format!("{number} {title}")));
-        let mut title = format!("{} (`{}`)", heading(number, title), step.id);
-        for paragraph in &step.text {
-            title.push_str("\n\n");
-            title.push_str(paragraph);
-        }
+        let title = step_heading(&numbers, step, contents);
         let row = step.file().and_then(|f| {
             document
                 .days
@@ -297,15 +301,7 @@ pub fn render_markdown(plan: &Plan, results: &Results, figures: &[(&str, &str)])
         );
     }
     for step in thermal {
-        let (number, title) = numbers
-            .get(step.id.as_str())
-            .map_or(("", ""), |(n, t)| (n.as_str(), t.as_str()));
-        contents.push((number.split('.').count(), format!("{number} {title}")));
-        let mut title = format!("{} (`{}`)", heading(number, title), step.id);
-        for paragraph in &step.text {
-            title.push_str("\n\n");
-            title.push_str(paragraph);
-        }
+        let title = step_heading(&numbers, step, &mut contents);
         match results.thermal.iter().find(|r| r.id == step.id) {
             Some(r) => thermal::thermal_section(
                 out,
