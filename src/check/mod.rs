@@ -5,6 +5,7 @@
 //! file parsed) and every diagnostic in source order.
 
 pub mod limits;
+pub mod outputs;
 pub mod rules;
 pub mod sources;
 
@@ -88,6 +89,7 @@ pub fn check_str(text: &str) -> Checked {
     let campaign = crate::syntax::lower::lower(&statements, &mut diagnostics);
     rules::check_campaign(&campaign, &mut diagnostics);
     limits::check_limits(&campaign, &mut diagnostics);
+    outputs::check_outputs(&campaign, &mut diagnostics);
     diagnostics.sort_by_key(|d| d.primary_span().start);
     Checked {
         campaign: Some(campaign),

@@ -107,11 +107,17 @@ impl DataRoot {
         if relative.starts_with('/') {
             return Err(outside("it is an absolute path"));
         }
+        if relative.split('/').any(|part| part.is_empty() || part == ".") {
+            return Err(outside("it has an empty or `.` part"));
+        }
+        if relative.chars().any(char::is_control) {
+            return Err(outside("it holds a control character"));
+        }
         let mut path = self.root.clone();
         for component in Path::new(&relative).components() {
             match component {
                 Component::Normal(part) => path.push(part),
-                Component::CurDir => {}
+                Component::CurDir => return Err(outside("it has an empty or `.` part")),
                 Component::ParentDir => return Err(outside("it contains `..`")),
                 Component::RootDir | Component::Prefix(_) => {
                     return Err(outside("it is an absolute path"));
@@ -181,6 +187,10 @@ mod tests {
             ("/etc/passwd", "absolute"),
             ("C:\\data\\x.CCR", "drive letter"),
             ("  ", "empty"),
+            (".", "`.`"),
+            ("14-01-10\\.", "`.`"),
+            ("14-01-10\\\\x.CCR", "empty"),
+            ("a\u{7}b.CCR", "control"),
         ] {
             let err = root.resolve(name).unwrap_err().to_string();
             assert!(err.contains(reason), "{name}: {err}");

@@ -177,10 +177,14 @@ pub fn write_outputs(run: &Run, plan: &Plan, out_dir: &Path) -> Result<Written, 
     write(out_dir.join("report.html"), run.report_html.as_bytes())?;
     for (id, value) in parameter_entries(run) {
         let step = plan.steps.iter().find(|s| s.id == id);
-        let file_name = step
-            .and_then(|s| s.parameter_file.as_deref())
-            .map(|p| Path::new(p).with_extension("toml"))
-            .unwrap_or_else(|| PathBuf::from(format!("{id}.toml")));
+        let file_name =
+            crate::plan::parameter_output_name(&id, step.and_then(|s| s.parameter_file.as_deref()));
+        if let Some(why) = crate::plan::unsafe_file_name(&file_name) {
+            return Err(WriteError {
+                path: out_dir.join("parameters").join(&file_name),
+                source: std::io::Error::other(format!("not a single file name: {why}")),
+            });
+        }
         let Some(table) = json_to_toml(&value) else {
             continue;
         };

@@ -189,6 +189,43 @@ impl PlannedStep {
     }
 }
 
+/// Why a name cannot be a file name of its own inside an output folder: it is empty, `.` or
+/// `..`, holds a path separator or a drive, or holds a control character. `None` when it can.
+pub fn unsafe_file_name(name: &str) -> Option<&'static str> {
+    if name.trim().is_empty() {
+        return Some("it is empty");
+    }
+    if name == "." || name == ".." {
+        return Some("it names a folder, not a file");
+    }
+    if name.contains(['/', '\\']) {
+        return Some("it holds a path separator");
+    }
+    if name.contains(':') {
+        return Some("it holds a drive or stream separator `:`");
+    }
+    if name.chars().any(char::is_control) {
+        return Some("it holds a control character");
+    }
+    if name != name.trim() {
+        return Some("it starts or ends with white space");
+    }
+    None
+}
+
+/// The name of the parameter file a step writes under `parameters/`: its facility parameter
+/// file with the extension `.toml`, or its id. Two steps must not share one (`check` refuses
+/// it), and it is always a single file name (`check` refuses a `parameter_file` that is not).
+pub fn parameter_output_name(id: &str, parameter_file: Option<&str>) -> String {
+    match parameter_file {
+        Some(p) => std::path::Path::new(p)
+            .with_extension("toml")
+            .to_string_lossy()
+            .into_owned(),
+        None => format!("{id}.toml"),
+    }
+}
+
 /// The whole plan of a campaign.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Plan {
@@ -353,6 +390,18 @@ pub fn lower(campaign: &Campaign) -> Result<Plan, Vec<String>> {
             text: step.text.iter().map(|t| t.value.clone()).collect(),
             kind,
         });
+    }
+    // A name that becomes a path stays a single file name inside the output folder, whatever
+    // reached the planner.
+    for step in &campaign.steps {
+        if let Some(p) = &step.parameter_file
+            && let Some(why) = unsafe_file_name(&p.value)
+        {
+            problems.push(format!(
+                "step {}: parameter file `{}` is not a single file name: {why}",
+                step.name.value, p.value
+            ));
+        }
     }
     // Thermal fits after every step they use.
     steps.sort_by_key(|s| matches!(s.kind, PlannedKind::Thermal { .. }));
