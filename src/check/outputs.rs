@@ -19,10 +19,15 @@ pub fn check_outputs(c: &Campaign, diags: &mut Vec<Diagnostic>) {
             diags.push(
                 Diagnostic::error(
                     "camp::step::parameter_file_path",
-                    format!("the parameter file '{}' is not a single file name: {why}", p.value),
+                    format!(
+                        "the parameter file '{}' is not a single file name: {why}",
+                        p.value
+                    ),
                 )
                 .label(p.span, "written under the output folder's `parameters/`")
-                .help("name the facility's file alone, like 'PARAMETER_LIN__14-01-10_17-37-32.CPF'"),
+                .help(
+                    "name the facility's file alone, like 'PARAMETER_LIN__14-01-10_17-37-32.CPF'",
+                ),
             );
             continue;
         }
@@ -30,7 +35,10 @@ pub fn check_outputs(c: &Campaign, diags: &mut Vec<Diagnostic>) {
             &step.name.value,
             step.parameter_file.as_ref().map(|p| p.value.as_str()),
         );
-        let span = step.parameter_file.as_ref().map_or(step.name.span, |p| p.span);
+        let span = step
+            .parameter_file
+            .as_ref()
+            .map_or(step.name.span, |p| p.span);
         // Names differ on every file system only if they differ ignoring case.
         match written.get(&name.to_lowercase()) {
             Some(first) => diags.push(

@@ -107,7 +107,10 @@ impl DataRoot {
         if relative.starts_with('/') {
             return Err(outside("it is an absolute path"));
         }
-        if relative.split('/').any(|part| part.is_empty() || part == ".") {
+        if relative
+            .split('/')
+            .any(|part| part.is_empty() || part == ".")
+        {
             return Err(outside("it has an empty or `.` part"));
         }
         if relative.chars().any(char::is_control) {

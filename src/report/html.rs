@@ -81,6 +81,60 @@ fn escape(text: &str) -> String {
     out
 }
 
+/// Whether a link target may stay a link: an anchor in the page, a relative path, or an
+/// `https:`/`http:`/`mailto:` address. Every other scheme (`javascript:`, `data:`, `vbscript:`,
+/// `file:` …), in any case and with any white space or control characters mixed in, is not.
+fn safe_link(dest: &str) -> bool {
+    let cleaned: String = dest
+        .chars()
+        .filter(|c| !c.is_whitespace() && !c.is_control())
+        .collect::<String>()
+        .to_ascii_lowercase();
+    match cleaned.find([':', '/', '?', '#']) {
+        Some(i) if cleaned.as_bytes()[i] == b':' => {
+            let scheme = &cleaned[..i];
+            matches!(scheme, "https" | "http" | "mailto")
+        }
+        _ => true,
+    }
+}
+
+/// Makes the events of a Markdown text safe to show: raw HTML (which in the report can only
+/// come from campaign text) becomes text that shows its characters, a link with an unsafe
+/// target becomes its text, and an image that is not one of the run's figures becomes its
+/// alt text. Nothing a campaign writes can then add an element, an attribute or a script.
+fn sanitise<'a>(events: Vec<Event<'a>>, svgs: &BTreeMap<String, &str>) -> Vec<Event<'a>> {
+    let mut out = Vec::with_capacity(events.len());
+    // Whether each open link or image was kept, to drop the matching end.
+    let mut kept: Vec<bool> = Vec::new();
+    for event in events {
+        match event {
+            Event::Html(raw) | Event::InlineHtml(raw) => out.push(Event::Text(raw)),
+            Event::Start(Tag::Link { ref dest_url, .. }) => {
+                let keep = safe_link(dest_url);
+                kept.push(keep);
+                if keep {
+                    out.push(event);
+                }
+            }
+            Event::Start(Tag::Image { ref dest_url, .. }) => {
+                let keep = svgs.contains_key(dest_url.as_ref());
+                kept.push(keep);
+                if keep {
+                    out.push(event);
+                }
+            }
+            Event::End(TagEnd::Link) | Event::End(TagEnd::Image) => {
+                if kept.pop().unwrap_or(false) {
+                    out.push(event);
+                }
+            }
+            other => out.push(other),
+        }
+    }
+    out
+}
+
 /// Replaces every image whose target is a key of `svgs` by a `<figure>` holding the SVG and
 /// its alt text as the caption; a paragraph that holds nothing but such an image is dropped
 /// around it (a figure may not sit inside a paragraph).
@@ -132,7 +186,7 @@ pub fn render_html(title: &str, markdown: &str, svgs: &BTreeMap<String, &str>) -
     let mut body = String::new();
     html::push_html(
         &mut body,
-        link_sections(inline_figures(events, svgs)).into_iter(),
+        link_sections(inline_figures(sanitise(events, svgs), svgs)).into_iter(),
     );
     let escaped_title = escape(title);
     format!(

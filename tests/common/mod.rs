@@ -119,13 +119,21 @@ pub fn report_position(id: i64) -> AxisMapping {
 /// Every Markdown table of `report` is whole: each row has as many cells as its header, and no
 /// row is a label followed by nothing but empty cells (a table row without its numbers).
 pub fn assert_tables_are_whole(report: &str) {
+    // Cells split at every `|` that is not escaped as `\|`.
     let cells = |line: &str| -> Vec<String> {
-        line.trim()
-            .trim_start_matches('|')
-            .trim_end_matches('|')
-            .split('|')
-            .map(|c| c.trim().to_string())
-            .collect()
+        let inner = line.trim();
+        let inner = inner.strip_prefix('|').unwrap_or(inner);
+        let inner = inner.strip_suffix('|').unwrap_or(inner);
+        let mut out = vec![String::new()];
+        let mut escaped = false;
+        for c in inner.chars() {
+            match c {
+                '|' if !escaped => out.push(String::new()),
+                _ => out.last_mut().unwrap().push(c),
+            }
+            escaped = c == '\\' && !escaped;
+        }
+        out.into_iter().map(|c| c.trim().to_string()).collect()
     };
     let mut header: Option<usize> = None;
     for (n, line) in report.lines().enumerate() {

@@ -41,15 +41,32 @@ pub(super) fn source_and_correction(out: &mut String, f: &FacilitySettings) {
     }
 }
 
+/// Campaign text as one cell of a Markdown table: a `|` would end the cell.
+pub(super) fn cell(text: &str) -> String {
+    text.replace('|', "\\|")
+}
+
+/// Campaign text as code, in a table cell or running text: fenced with more backticks than
+/// it holds, and its `|` escaped.
+pub(super) fn code(text: &str) -> String {
+    let text = cell(text);
+    if text.contains('`') {
+        format!("`` {text} ``")
+    } else {
+        format!("`{text}`")
+    }
+}
+
 pub(super) fn used_file(out: &mut String, file: &str, used: &UsedFile) {
     let _ = writeln!(
         out,
-        "Used files:\n\n| CCD File | Configuration File | Remark |\n| --- | --- | --- |\n| `{file}` | {} | {} |\n",
-        used.program.unwrap_or("–"),
-        used.remark.unwrap_or("")
+        "Used files:\n\n| CCD File | Configuration File | Remark |\n| --- | --- | --- |\n| {} | {} | {} |\n",
+        code(file),
+        cell(used.program.unwrap_or("–")),
+        cell(used.remark.unwrap_or(""))
     );
     if let Some(p) = used.parameter {
-        let _ = writeln!(out, "Parameter file: `{p}`\n");
+        let _ = writeln!(out, "Parameter file: {}\n", code(p));
     }
 }
 

@@ -238,7 +238,13 @@ pub fn render_markdown(plan: &Plan, results: &Results, figures: &[(&str, &str)])
                 .or_else(|| row.no_data.as_ref().map(|r| format!("no data: {r}")))
                 .or_else(|| row.assumed.as_ref().map(|r| format!("assumed: {r}")))
                 .unwrap_or_default();
-            let _ = writeln!(out, "| `{}` | {} | {} |", row.file, row.program, remark);
+            let _ = writeln!(
+                out,
+                "| {} | {} | {} |",
+                common::code(&row.file),
+                common::cell(&row.program),
+                common::cell(&remark)
+            );
         }
         let _ = writeln!(out);
         // The day's own sections and its analyses, in the order of their numbers.

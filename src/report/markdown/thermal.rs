@@ -272,7 +272,8 @@ pub(super) fn inputs_table(out: &mut String, r: &ThermalResult, context: &Contex
         if let Some((t, v, decimals)) = found {
             let _ = writeln!(
                 out,
-                "| `{parameter}` | `{id}` | {} | {} | {} | {} |",
+                "| {} | `{id}` | {} | {} | {} | {} |",
+                super::common::code(parameter),
                 fixed(t, 1),
                 fixed(v[0], decimals),
                 fixed(v[1], decimals),
