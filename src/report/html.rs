@@ -85,24 +85,27 @@ fn escape(text: &str) -> String {
 /// `https:`/`http:`/`mailto:` address. Every other scheme (`javascript:`, `data:`, `vbscript:`,
 /// `file:` …), in any case and with any white space or control characters mixed in, is not.
 fn safe_link(dest: &str) -> bool {
+    scheme(dest).is_none_or(|s| matches!(s.as_str(), "https" | "http" | "mailto"))
+}
+
+/// The scheme of a link target (`javascript` of ` JaVa\tScript:x`), read as a browser does:
+/// white space and control characters dropped, case ignored; `None` for a relative target.
+fn scheme(dest: &str) -> Option<String> {
     let cleaned: String = dest
         .chars()
         .filter(|c| !c.is_whitespace() && !c.is_control())
         .collect::<String>()
         .to_ascii_lowercase();
     match cleaned.find([':', '/', '?', '#']) {
-        Some(i) if cleaned.as_bytes()[i] == b':' => {
-            let scheme = &cleaned[..i];
-            matches!(scheme, "https" | "http" | "mailto")
-        }
-        _ => true,
+        Some(i) if cleaned.as_bytes()[i] == b':' => Some(cleaned[..i].to_string()),
+        _ => None,
     }
 }
 
 /// Makes the events of a Markdown text safe to show: raw HTML (which in the report can only
 /// come from campaign text) becomes text that shows its characters, a link with an unsafe
-/// target becomes its text, and an image that is not one of the run's figures becomes its
-/// alt text. Nothing a campaign writes can then add an element, an attribute or a script.
+/// target becomes its text, and an image that is neither one of the run's figures nor a
+/// relative path (the page loads nothing from elsewhere) becomes its alt text. Nothing a campaign writes can then add an element, an attribute or a script.
 fn sanitise<'a>(events: Vec<Event<'a>>, svgs: &BTreeMap<String, &str>) -> Vec<Event<'a>> {
     let mut out = Vec::with_capacity(events.len());
     // Whether each open link or image was kept, to drop the matching end.
@@ -118,7 +121,7 @@ fn sanitise<'a>(events: Vec<Event<'a>>, svgs: &BTreeMap<String, &str>) -> Vec<Ev
                 }
             }
             Event::Start(Tag::Image { ref dest_url, .. }) => {
-                let keep = svgs.contains_key(dest_url.as_ref());
+                let keep = svgs.contains_key(dest_url.as_ref()) || scheme(dest_url).is_none();
                 kept.push(keep);
                 if keep {
                     out.push(event);
