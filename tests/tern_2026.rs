@@ -226,7 +226,7 @@ fn the_frequency_runs_and_their_thermal_fit_give_back_the_twin() {
                 .as_array()
                 .unwrap()
                 .iter()
-                .filter(|a| a["excluded"][axis].is_null())
+                .filter(|a| a["excluded"][["x", "y", "z"][axis]].is_null())
                 .count();
             let bound = 3.0 * fs_std[axis] / (used as f64).sqrt() + 1e-7;
             assert!(

@@ -98,6 +98,33 @@ impl ReadError {
     }
 }
 
+use crate::engine::limits::{MAX_FIELD_NT, MAX_FREQUENCY_HZ, MAX_TEMPERATURE_C, MAX_TIME_S};
+
+/// Why a value of `column` cannot be a measurement, if it cannot: beyond what the recorder and
+/// the instrument can hold, or below absolute zero, or a negative frequency. Raw values are
+/// judged in engineering nT (after the conversion).
+fn impossible(column: &str, value: f64) -> Option<String> {
+    match column {
+        "t" if value.abs() > MAX_TIME_S => Some(format!(
+            "not a time stamp of a recording (|t| ≤ {MAX_TIME_S:e} s)"
+        )),
+        "fld_x" | "fld_y" | "fld_z" if value.abs() > MAX_FIELD_NT => Some(format!(
+            "beyond any field a coil system applies (|B| ≤ {MAX_FIELD_NT:e} nT)"
+        )),
+        "raw_x" | "raw_y" | "raw_z" if value.abs() > MAX_FIELD_NT => Some(format!(
+            "beyond any field a magnetometer records (|raw × conversion| ≤ {MAX_FIELD_NT:e} enT)"
+        )),
+        "t_sensor" | "t_coil" if value < -273.15 => Some("below absolute zero (−273.15 °C)".into()),
+        "t_sensor" | "t_coil" if value > MAX_TEMPERATURE_C => Some(format!(
+            "hotter than any instrument works (≤ {MAX_TEMPERATURE_C} °C)"
+        )),
+        "freq_hz" if !(0.0..=MAX_FREQUENCY_HZ).contains(&value) => Some(format!(
+            "not an applied frequency (0 to {MAX_FREQUENCY_HZ:e} Hz; 0 for DC)"
+        )),
+        _ => None,
+    }
+}
+
 /// Reads the measurement file at `path`.
 pub fn read_measurement_file(path: &Path) -> Result<Measurement, ReadError> {
     read_measurement_file_with(path, &ReadOptions::default())
@@ -152,6 +179,10 @@ pub fn read_measurement_with(
         source,
     };
     let mut reader = BufReader::new(input);
+    // A byte-order mark, as some editors and spreadsheets write, is not part of the first line.
+    if reader.fill_buf().map_err(io)?.starts_with(b"\xEF\xBB\xBF") {
+        reader.consume(3);
+    }
     let mut metadata = Vec::new();
     let mut comment_lines = 0u64;
     // Leading comment lines, read line by line without touching the header.
@@ -274,8 +305,21 @@ pub fn read_measurement_with(
             }
         };
         let mut values = [0.0; 9];
-        for (value, index) in values.iter_mut().zip(required) {
+        for (k, (value, index)) in values.iter_mut().zip(required).enumerate() {
             *value = number(index)?;
+            let scale = if (4..7).contains(&k) {
+                options.conversion_nt_per_count
+            } else {
+                1.0
+            };
+            if let Some(why) = impossible(REQUIRED_COLUMNS[k], *value * scale) {
+                return Err(ReadError::at(
+                    name,
+                    line,
+                    Some((index + 1, REQUIRED_COLUMNS[k])),
+                    format!("{} is {why}", *value),
+                ));
+            }
         }
         let [t, fx, fy, fz, rx, ry, rz, ts, tc] = values;
         if t <= previous_t {
@@ -321,7 +365,16 @@ pub fn read_measurement_with(
             column.push(id);
         }
         if let (Some(index), Some(column)) = (freq_index, samples.freq_hz.as_mut()) {
-            column.push(number(index)?);
+            let f = number(index)?;
+            if let Some(why) = impossible("freq_hz", f) {
+                return Err(ReadError::at(
+                    name,
+                    line,
+                    Some((index + 1, "freq_hz")),
+                    format!("{f} is {why}"),
+                ));
+            }
+            column.push(f);
         }
     }
     if samples.is_empty() {
@@ -464,6 +517,58 @@ t,fld_x,fld_y,fld_z,raw_x,raw_y,raw_z,t_sensor,t_coil,position,freq_hz\n\
         assert_eq!(m.samples.len(), 2);
         assert_eq!(m.samples.raw_ent[1], Vector3::new(21.058, 11.371, -4.833));
         assert_eq!(m.samples.position, Some(vec![1, 1]));
+    }
+
+    #[test]
+    fn impossible_values_are_format_errors_at_their_field() {
+        let header = "t,fld_x,fld_y,fld_z,raw_x,raw_y,raw_z,t_sensor,t_coil,freq_hz\n";
+        let ok = "0,0,0,0,0,0,0,16,18,0\n";
+        for (row, column, words) in [
+            (
+                "0.1,0,0,0,1e308,0,0,16,18,0",
+                5,
+                "beyond any field a magnetometer records",
+            ),
+            ("0.1,0,0,0,0,0,1e300,16,18,0", 7, "beyond any field"),
+            (
+                "0.1,0,1e9,0,0,0,0,16,18,0",
+                3,
+                "beyond any field a coil system applies",
+            ),
+            ("0.1,0,0,0,0,0,0,-1e308,18,0", 8, "below absolute zero"),
+            ("0.1,0,0,0,0,0,0,16,5000,0", 9, "hotter than any instrument"),
+            (
+                "0.1,0,0,0,0,0,0,16,18,-1e15",
+                10,
+                "not an applied frequency",
+            ),
+            (
+                "0.1,0,0,0,0,0,0,16,18,1e305",
+                10,
+                "not an applied frequency",
+            ),
+            ("1e12,0,0,0,0,0,0,16,18,0", 1, "not a time stamp"),
+        ] {
+            let (line, col, msg) = location(&format!("{header}{ok}{row}\n"));
+            assert_eq!((line, col), (3, Some(column)), "{row}: {msg}");
+            assert!(msg.contains(words), "{row}: {msg}");
+        }
+        // The raw limit is in engineering nT: 2·10⁸ counts of 0.25 nT are 5·10⁷ enT.
+        let counts = format!("{header}{ok}0.1,0,0,0,2e8,0,0,16,18,0\n");
+        let options = ReadOptions {
+            conversion_nt_per_count: 0.25,
+            ..ReadOptions::default()
+        };
+        assert!(read_measurement_with(counts.as_bytes(), "x", &options).is_ok());
+        assert!(read(&counts).is_err());
+    }
+
+    #[test]
+    fn a_byte_order_mark_before_the_comments_is_skipped() {
+        let text = format!("\u{feff}{EXAMPLE}");
+        let m = read(&text).unwrap();
+        assert_eq!(m.metadata[0].0, "recorder");
+        assert_eq!(m.samples.len(), 2);
     }
 
     #[test]

@@ -162,7 +162,7 @@ fn fit_fixed(values: &[f64], mu: f64) -> Option<(f64, f64, f64, f64)> {
         a[(k, 2)] = 1.0;
     }
     let y = DVector::from_column_slice(values);
-    let svd = a.clone().svd(true, true);
+    let svd = super::bounded_svd(a.clone())?;
     let x = svd.solve(&y, 1e-12).ok()?;
     let r = y - a * &x;
     Some((x[0], x[1], x[2], r.norm_squared()))
@@ -191,7 +191,7 @@ fn refine(values: &[f64], mu0: f64) -> Option<(f64, f64, f64, f64)> {
     let mut converged = false;
     for _ in 0..30 {
         let (j, residual) = jacobian(mu, a, b, c);
-        let step = j.svd(true, true).solve(&residual, 1e-14).ok()?;
+        let step = super::bounded_svd(j)?.solve(&residual, 1e-14).ok()?;
         a += step[0];
         b += step[1];
         c += step[2];

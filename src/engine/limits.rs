@@ -33,6 +33,20 @@ pub const OFFSET_SETTLE_S: f64 = 10.0;
 /// Seconds a frequency analysis drops at the start of every segment (switching transients).
 pub const FREQUENCY_SETTLE_S: f64 = 2.0;
 
+/// The largest field a coil facility applies, or a magnetometer records, that an analysis
+/// takes \[nT, enT\]: 0.1 T, a hundred times more than any calibration needs and far below
+/// where sums of its squares lose precision.
+pub const MAX_FIELD_NT: f64 = 1e8;
+
+/// The largest time stamp of a recording \[s\]: about 30 years.
+pub const MAX_TIME_S: f64 = 1e9;
+
+/// The hottest temperature an instrument can record [°C]; the coldest is absolute zero.
+pub const MAX_TEMPERATURE_C: f64 = 1000.0;
+
+/// The highest applied frequency \[Hz\].
+pub const MAX_FREQUENCY_HZ: f64 = 1e7;
+
 /// Fewest samples a linear calibration with an offset trend of `trend_order` needs after the
 /// settle time: one more than its parameters (three raw columns and `trend_order + 1` trend
 /// coefficients per output axis).

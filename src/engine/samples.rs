@@ -70,6 +70,48 @@ impl Samples {
         if let Some(f) = &self.freq_hz {
             finite("freq_hz", all_finite(f))?;
         }
+        // Finite but impossible values would overflow the sums of squares of a fit.
+        use super::limits::{MAX_FIELD_NT, MAX_FREQUENCY_HZ, MAX_TEMPERATURE_C, MAX_TIME_S};
+        let within = |name: &str, ok: bool, limit: String| {
+            if ok {
+                Ok(())
+            } else {
+                Err(EngineError::InvalidArgument(format!(
+                    "column {name} holds a value beyond what an instrument records ({limit})"
+                )))
+            }
+        };
+        let max3 = |v: &[Vector3<f64>]| v.iter().map(|x| x.amax()).fold(0.0, f64::max);
+        let in_range = |v: &[f64], lo: f64, hi: f64| v.iter().all(|x| (lo..=hi).contains(x));
+        within(
+            "t",
+            in_range(&self.t_s, -MAX_TIME_S, MAX_TIME_S),
+            format!("|t| ≤ {MAX_TIME_S:e} s"),
+        )?;
+        within(
+            "fld",
+            max3(&self.field_nt) <= MAX_FIELD_NT,
+            format!("|B| ≤ {MAX_FIELD_NT:e} nT"),
+        )?;
+        within(
+            "raw",
+            max3(&self.raw_ent) <= MAX_FIELD_NT,
+            format!("|B^r| ≤ {MAX_FIELD_NT:e} enT"),
+        )?;
+        for (name, column) in [("t_sensor", &self.t_sensor_c), ("t_coil", &self.t_coil_c)] {
+            within(
+                name,
+                in_range(column, -273.15, MAX_TEMPERATURE_C),
+                format!("−273.15 to {MAX_TEMPERATURE_C} °C"),
+            )?;
+        }
+        if let Some(f) = &self.freq_hz {
+            within(
+                "freq_hz",
+                in_range(f, 0.0, MAX_FREQUENCY_HZ),
+                format!("0 to {MAX_FREQUENCY_HZ:e} Hz"),
+            )?;
+        }
         // Count first, branch-free; look for the place only when there is one.
         let not_increasing = self
             .t_s

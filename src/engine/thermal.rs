@@ -199,7 +199,9 @@ impl ThermalDesign {
         let a = DMatrix::from_fn(n, p, |row, k| {
             ((temperatures_c[row] - centre_c) / scale_c).powi(k as i32)
         });
-        let svd = a.clone().svd(true, true);
+        let Some(svd) = super::bounded_svd(a.clone()) else {
+            return Err(singular(f64::INFINITY));
+        };
         let (Some(u), Some(v_t)) = (svd.u.as_ref(), svd.v_t.as_ref()) else {
             return Err(singular(f64::INFINITY));
         };

@@ -30,6 +30,7 @@ use crate::report::figures::{
     ChannelNames, TemperatureTrace, complete_temperature_profile, frequency_figures,
     linear_figures, offset_figures, thermal_figures,
 };
+use crate::report::finite::first_non_finite;
 use crate::report::results::{
     CampaignInfo, Failure, FrequencyResult, LinearResult, OffsetResult, Results, ThermalResult,
 };
@@ -142,6 +143,44 @@ enum Outcome {
     Frequency(Box<FrequencyAnalysis>),
 }
 
+impl Outcome {
+    /// Where the entry this outcome gives in `results.json` holds a number that is not
+    /// finite, if anywhere.
+    fn non_finite(&self, id: &str, file: &str) -> Option<String> {
+        match self {
+            Outcome::Linear(fit, _) => first_non_finite(&LinearResult::new(id, file, None, fit)),
+            Outcome::Offset(fit) => first_non_finite(&OffsetResult::new(id, file, fit)),
+            Outcome::Frequency(fit) => first_non_finite(&FrequencyResult::new(id, file, fit)),
+        }
+    }
+}
+
+impl Measured {
+    /// A step that failed before it had samples.
+    fn failed(index: usize, error: String) -> Self {
+        Measured {
+            index,
+            outcome: Err(error),
+            digest: None,
+            figures: Vec::new(),
+            trace: None,
+            data_s: 0.0,
+            analysis_s: 0.0,
+            figures_s: 0.0,
+        }
+    }
+}
+
+/// The message of a step that panicked: a defect of fluxcamp, not of the data.
+fn internal_error(panic: &(dyn std::any::Any + Send)) -> String {
+    let what = panic
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| panic.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "no message".into());
+    format!("internal error ({what}); this is a defect of fluxcamp, please report it with the data")
+}
+
 /// Executes `plan` (lowered from the campaign whose file held `campaign_bytes`) against
 /// `source`: every measurement step, the thermal fits, the figures and the report.
 pub fn execute(
@@ -161,7 +200,11 @@ pub fn execute(
         .enumerate()
         .filter(|(_, s)| s.file().is_some())
         .map(|(i, step)| {
-            let measured = measure(i, step, &plan.instrument, channels, source, row_start);
+            // A panic is a defect, but it fails its own step only: the others are written.
+            let measured = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                measure(i, step, &plan.instrument, channels, source, row_start)
+            }))
+            .unwrap_or_else(|panic| Measured::failed(i, internal_error(panic.as_ref())));
             progress.step_done(&step.id);
             measured
         })
@@ -245,7 +288,17 @@ pub fn execute(
         else {
             continue;
         };
-        match fit_thermal(&step.id, *kind, inputs, *order, &by_id) {
+        let fitted = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            fit_thermal(&step.id, *kind, inputs, *order, &by_id)
+        }))
+        .unwrap_or_else(|panic| Err(internal_error(panic.as_ref())))
+        .and_then(|r| match first_non_finite(&r) {
+            Some(path) => Err(format!(
+                "the fit gave a number that is not finite ({path}); nothing of this step is written"
+            )),
+            None => Ok(r),
+        });
+        match fitted {
             Ok(r) => results.thermal.push(r),
             Err(e) => results.failures.push(Failure {
                 step: step.id.clone(),
@@ -267,7 +320,9 @@ pub fn execute(
     let figures: Vec<DrawnFigure> = figures
         .into_par_iter()
         .map(|figure| {
-            let svg = render_svg(&figure);
+            let svg =
+                std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| render_svg(&figure)))
+                    .unwrap_or_else(|panic| Err(internal_error(panic.as_ref())));
             DrawnFigure { figure, svg }
         })
         .collect();
@@ -416,6 +471,13 @@ fn measure(
             })
             .map_err(|e| e.to_string()),
         PlannedKind::Thermal { .. } => Err("a thermal step reads no file".to_string()),
+    });
+    // A number that is not finite is never written: the step fails instead, and draws nothing.
+    let outcome = outcome.and_then(|o| match o.non_finite(&step.id, file) {
+        Some(path) => Err(format!(
+            "the analysis gave a number that is not finite ({path}); nothing of this step is written"
+        )),
+        None => Ok(o),
     });
     let analysis_s = analysis_started.elapsed().as_secs_f64();
     let figures_started = Instant::now();

@@ -2,6 +2,7 @@
 
 pub mod figure;
 pub mod figures;
+pub mod finite;
 pub mod format;
 pub mod html;
 pub mod markdown;

@@ -274,8 +274,10 @@ pub struct AmplitudeResult {
     pub freq_hz: f64,
     /// Measured amplitude per axis \[enT\].
     pub ent: [f64; 3],
-    /// Beyond the contract: why a segment's frequency was not used, per axis (`null` when used).
-    pub excluded: [Option<String>; 3],
+    /// Beyond the contract: why a segment's frequency was not used, by axis (`x`, `y`, `z`),
+    /// for the axes that did not use it; absent when every axis used it.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub excluded: BTreeMap<String, String>,
 }
 
 /// A `frequency` entry of `results.json`.
@@ -327,7 +329,13 @@ impl FrequencyResult {
                 .map(|s| AmplitudeResult {
                     freq_hz: s.freq_hz,
                     ent: [0, 1, 2].map(|a| s.axes[a].amplitude_ent),
-                    excluded: [0, 1, 2].map(|a| s.axes[a].excluded.as_ref().map(|e| e.to_string())),
+                    excluded: ["x", "y", "z"]
+                        .iter()
+                        .zip(&s.axes)
+                        .filter_map(|(axis, fit)| {
+                            Some((axis.to_string(), fit.excluded.as_ref()?.to_string()))
+                        })
+                        .collect(),
                 })
                 .collect(),
             corner_method: match analysis.corner {
@@ -499,6 +507,7 @@ pub struct Failure {
     /// The step.
     pub step: String,
     /// The file it reads, if any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub file: Option<String>,
     /// Why it failed.
     pub error: String,

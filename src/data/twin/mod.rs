@@ -277,7 +277,9 @@ impl Nonlinearity {
         }
         // Least squares by SVD: the design may be rank-deficient (a program that never
         // excites an axis), and then the projection is still well defined.
-        let svd = design.clone().svd(true, true);
+        let Some(svd) = crate::engine::bounded_svd(design.clone()) else {
+            return none;
+        };
         let Ok(coefficients) = svd.solve(&squares, 1e-12) else {
             return none;
         };

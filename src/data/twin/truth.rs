@@ -284,6 +284,13 @@ impl TwinTruth {
 
     fn validate(&self) -> Result<(), TruthError> {
         let invalid = |m: String| Err(TruthError::Invalid(m));
+        // TOML has `inf` and `nan`: no number of an instrument is either.
+        if let Some(field) = toml::Value::try_from(self)
+            .ok()
+            .and_then(|v| non_finite_field(&v, ""))
+        {
+            return invalid(format!("{field} is not a finite number"));
+        }
         if !(self.recorder.nominal_rate_hz.is_finite() && self.recorder.nominal_rate_hz > 0.0) {
             return invalid("recorder.nominal_rate_hz must be positive".into());
         }
@@ -437,10 +444,40 @@ impl TwinTruth {
     }
 }
 
+/// The first field of `value` (a dotted path) that holds a non-finite float.
+fn non_finite_field(value: &toml::Value, path: &str) -> Option<String> {
+    match value {
+        toml::Value::Float(f) if !f.is_finite() => Some(path.to_string()),
+        toml::Value::Array(items) => items
+            .iter()
+            .enumerate()
+            .find_map(|(i, v)| non_finite_field(v, &format!("{path}[{i}]"))),
+        toml::Value::Table(t) => t.iter().find_map(|(k, v)| {
+            let path = if path.is_empty() {
+                k.clone()
+            } else {
+                format!("{path}.{k}")
+            };
+            non_finite_field(v, &path)
+        }),
+        _ => None,
+    }
+}
+
 /// The nearest rotation to `m` (polar decomposition by SVD), so a printed, rounded rotation
 /// matrix becomes an exact one.
 pub fn orthonormalise(m: &Matrix3<f64>) -> Matrix3<f64> {
-    let svd = m.svd(true, true);
+    if !m.iter().all(|v| v.is_finite()) {
+        return Matrix3::identity();
+    }
+    let Some(svd) = m.try_svd(
+        true,
+        true,
+        crate::engine::SVD_EPSILON,
+        crate::engine::MAX_SVD_ITERATIONS,
+    ) else {
+        return Matrix3::identity();
+    };
     match (svd.u, svd.v_t) {
         (Some(u), Some(v_t)) => {
             let r = u * v_t;

@@ -93,7 +93,7 @@ pub(super) fn frequency_section(
         "Applied frequencies and measured amplitudes:\n\n| Applied Frequency [Hz] | Bx [enT] | By [enT] | Bz [enT] | not used for f_s |\n| ---: | ---: | ---: | ---: | --- |"
     );
     for a in &r.amplitudes {
-        let mut reasons: Vec<&str> = a.excluded.iter().flatten().map(String::as_str).collect();
+        let mut reasons: Vec<&str> = a.excluded.values().map(String::as_str).collect();
         reasons.dedup();
         let _ = writeln!(
             out,
