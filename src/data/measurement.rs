@@ -317,7 +317,7 @@ pub fn read_measurement_with(
                     name,
                     line,
                     Some((index + 1, REQUIRED_COLUMNS[k])),
-                    format!("{} is {why}", *value),
+                    format!("`{}` is {why}", field(index)?),
                 ));
             }
         }
@@ -371,7 +371,7 @@ pub fn read_measurement_with(
                     name,
                     line,
                     Some((index + 1, "freq_hz")),
-                    format!("{f} is {why}"),
+                    format!("`{}` is {why}", field(index)?),
                 ));
             }
             column.push(f);

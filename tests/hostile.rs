@@ -1,0 +1,261 @@
+//! The reproducers of a hostile audit, each as a test: names from a campaign that would write
+//! outside the output folder, samples that killed, hung or poisoned a run, and what a rerun or
+//! a second command must not overwrite.
+
+use fluxcamp::engine::frequency::{FrequencyOptions, analyse_frequency};
+use fluxcamp::engine::{OffsetOptions, OffsetPair, Samples, calibrate_offset};
+use nalgebra::Vector3;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::time::{Duration, Instant};
+
+fn fluxcamp(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_fluxcamp"))
+        .args(args)
+        .output()
+        .expect("the binary runs")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// Replaces the field of `column` in every `every`-th data row of a measurement file by
+/// `value`, counting rows from `first`.
+fn poison(path: &Path, column: &str, value: &str, first: usize, every: usize) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut out = String::with_capacity(text.len());
+    let mut row = 0usize;
+    let mut index: Option<usize> = None;
+    for line in text.lines() {
+        if line.starts_with('#') || index.is_none() {
+            if !line.starts_with('#') {
+                index = line.split(',').position(|h| h == column);
+                assert!(index.is_some(), "{}: no column {column}", path.display());
+            }
+            out.push_str(line);
+        } else {
+            let column = index.unwrap();
+            let mut fields: Vec<&str> = line.split(',').collect();
+            if row >= first && (row - first) % every == 0 {
+                fields[column] = value;
+            }
+            out.push_str(&fields.join(","));
+            row += 1;
+        }
+        out.push('\n');
+    }
+    std::fs::write(path, out).unwrap();
+}
+
+/// Every output file under `dir`, as (path, text).
+fn outputs(dir: &Path) -> Vec<(PathBuf, String)> {
+    let mut found = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for entry in std::fs::read_dir(&d).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                stack.push(path);
+            } else {
+                let text = std::fs::read_to_string(&path).unwrap();
+                found.push((path, text));
+            }
+        }
+    }
+    found
+}
+
+/// Bad samples in the MASCOT data fail their steps, fast, and nothing non-finite, null or
+/// empty reaches an output file.
+#[test]
+fn bad_samples_fail_their_steps_and_no_output_holds_a_non_finite_value() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("data");
+    let sim = fluxcamp(&[
+        "simulate",
+        "campaigns/mascot_2014.camp",
+        "--only-analysed",
+        "--out",
+        data.to_str().unwrap(),
+    ]);
+    assert_eq!(sim.status.code(), Some(0), "{}", stderr(&sim));
+    let bad = [
+        (
+            "14-01-14/10-32-56.CCR.csv",
+            "raw_x",
+            "1e308",
+            5000,
+            1_000_000,
+        ), // one FREQ row
+        ("14-01-15/09-42-36.CCR.csv", "freq_hz", "1e305", 3000, 1), // a FREQ segment on
+        ("14-01-10/16-25-52.CCR.csv", "raw_z", "1e308", 0, 100),    // every 100th OFFSET row
+        (
+            "14-01-13/08-12-34.CCR.csv",
+            "raw_x",
+            "1e300",
+            700,
+            1_000_000,
+        ), // one LIN sample
+        (
+            "14-01-13/09-23-03.CCR.csv",
+            "t_sensor",
+            "-1e308",
+            10,
+            1_000_000,
+        ),
+        (
+            "14-01-14/13-28-50.CCR.csv",
+            "freq_hz",
+            "-1e15",
+            200,
+            1_000_000,
+        ),
+    ];
+    for (file, column, value, first, every) in bad {
+        poison(&data.join(file), column, value, first, every);
+    }
+    let out = dir.path().join("out");
+    let started = Instant::now();
+    let run = fluxcamp(&[
+        "run",
+        "campaigns/mascot_2014.camp",
+        "--data",
+        data.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(started.elapsed() < Duration::from_secs(30), "no hang");
+    assert_eq!(run.status.code(), Some(3), "{}", stderr(&run));
+    let results: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("results.json")).unwrap()).unwrap();
+    let failed: Vec<&str> = results["failures"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(|f| f["file"].as_str())
+        .collect();
+    for (file, ..) in bad {
+        let name = file.trim_end_matches(".csv").replace('/', "\\");
+        assert!(failed.contains(&name.as_str()), "{name} in {failed:?}");
+    }
+    assert_eq!(failed.len(), bad.len(), "{failed:?}");
+    // The other steps are there: 19 linear steps less the two poisoned.
+    assert_eq!(results["linear"].as_array().unwrap().len(), 17);
+    for (path, text) in outputs(&out) {
+        let lower = text.to_ascii_lowercase();
+        let machine = path.extension().is_some_and(|e| e == "json" || e == "toml");
+        for word in ["nan", "inf", "null", "= \"\"", ", \"\"", "[\"\""] {
+            // The report's prose names programs like NULL.MAG: only the numbers' files are
+            // searched for empty values.
+            if !machine && !matches!(word, "nan" | "inf") {
+                continue;
+            }
+            let found = match word {
+                // Words of the report's prose contain these letters; numbers do not.
+                "nan" | "inf" => lower
+                    .split(|c: char| !c.is_ascii_alphanumeric() && c != '.' && c != '-')
+                    .any(|w| w == word || w == format!("-{word}")),
+                _ => lower.contains(word),
+            };
+            let at = lower.find(word).unwrap_or(0);
+            let context = &text[text.floor_char_boundary(at.saturating_sub(120))
+                ..text.ceil_char_boundary((at + 60).min(text.len()))];
+            assert!(!found, "{} holds `{word}`: …{context}…", path.display());
+        }
+    }
+}
+
+/// The engine itself, given impossible samples by a library caller, says why instead of
+/// panicking or spinning.
+#[test]
+fn the_engine_refuses_impossible_samples_without_panicking_or_hanging() {
+    let n = 2000;
+    let mut samples = Samples {
+        t_s: (0..n).map(|k| k as f64 * 0.1).collect(),
+        field_nt: vec![Vector3::zeros(); n],
+        raw_ent: (0..n)
+            .map(|k| Vector3::repeat((k as f64 * 0.7).sin() * 100.0))
+            .collect(),
+        t_sensor_c: vec![20.0; n],
+        t_coil_c: vec![20.0; n],
+        position: Some((0..n).map(|k| 1 + (k * 4 / n) as i64).collect()),
+        freq_hz: Some(vec![1.0; n]),
+    };
+    samples.raw_ent[500].x = 1e308;
+    let started = Instant::now();
+    let err = analyse_frequency(&samples, &FrequencyOptions::default()).unwrap_err();
+    assert!(
+        err.to_string()
+            .contains("beyond what an instrument records"),
+        "{err}"
+    );
+    samples.raw_ent[500].x = 0.0;
+    samples.freq_hz.as_mut().unwrap()[100] = 1e305;
+    assert!(analyse_frequency(&samples, &FrequencyOptions::default()).is_err());
+    samples.freq_hz.as_mut().unwrap()[100] = 1.0;
+    samples.raw_ent[700].z = 1e308;
+    let pairs = [OffsetPair {
+        normal: 1,
+        turned: 2,
+    }; 3];
+    assert!(
+        calibrate_offset(
+            &samples,
+            &pairs,
+            &BTreeMap::new(),
+            &OffsetOptions::default()
+        )
+        .is_err()
+    );
+    assert!(started.elapsed() < Duration::from_secs(10));
+}
+
+/// A parameter file named with a path, or named twice, does not check, and nothing is written
+/// outside the output folder.
+#[test]
+fn a_parameter_file_cannot_leave_the_output_folder_or_be_written_twice() {
+    let dir = tempfile::tempdir().unwrap();
+    let twin = Path::new(env!("CARGO_MANIFEST_DIR")).join("campaigns/mascot_m1_fm.twin.toml");
+    let minimal = std::fs::read_to_string("examples/minimal.camp")
+        .unwrap()
+        .replace(
+            "'../campaigns/mascot_m1_fm.twin.toml'",
+            &format!("'{}'", twin.display()),
+        );
+    let inside = dir.path().join("campaigns");
+    std::fs::create_dir_all(&inside).unwrap();
+    for (parameter_file, code) in [
+        ("../../escaped.CPF", "camp::step::parameter_file_path"),
+        ("/tmp/escaped.CPF", "camp::step::parameter_file_path"),
+        ("..", "camp::step::parameter_file_path"),
+        ("lin.CPF", "camp::step::duplicate_parameter_file"),
+    ] {
+        let text = minimal.replace(
+            "    position 1\n    offset_trend order 2",
+            &format!(
+                "    position 1\n    parameter_file '{parameter_file}'\n    offset_trend order 2"
+            ),
+        ) + "linear lin2 { file '14-01-10\\17-37-32.CCR'; position 1; offset_trend order 2; parameter_file 'lin.TPF' }\n";
+        let camp = inside.join("c.camp");
+        std::fs::write(&camp, &text).unwrap();
+        let out = dir.path().join("out");
+        for command in ["check", "run"] {
+            let mut args = vec![command, camp.to_str().unwrap()];
+            if command == "run" {
+                args.extend(["--out", out.to_str().unwrap()]);
+            }
+            let o = fluxcamp(&args);
+            assert_eq!(o.status.code(), Some(1), "{parameter_file}: {}", stderr(&o));
+            assert!(
+                stderr(&o).contains(code),
+                "{parameter_file}: {}",
+                stderr(&o)
+            );
+        }
+        assert!(!out.exists());
+        assert!(!dir.path().join("escaped.toml").exists());
+        assert!(!Path::new("/tmp/escaped.toml").exists());
+    }
+}
