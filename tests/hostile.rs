@@ -29,20 +29,21 @@ fn poison(path: &Path, column: &str, value: &str, first: usize, every: usize) {
     let mut row = 0usize;
     let mut index: Option<usize> = None;
     for line in text.lines() {
-        if line.starts_with('#') || index.is_none() {
-            if !line.starts_with('#') {
+        match index {
+            _ if line.starts_with('#') => out.push_str(line),
+            None => {
                 index = line.split(',').position(|h| h == column);
                 assert!(index.is_some(), "{}: no column {column}", path.display());
+                out.push_str(line);
             }
-            out.push_str(line);
-        } else {
-            let column = index.unwrap();
-            let mut fields: Vec<&str> = line.split(',').collect();
-            if row >= first && (row - first) % every == 0 {
-                fields[column] = value;
+            Some(column) => {
+                let mut fields: Vec<&str> = line.split(',').collect();
+                if row >= first && (row - first) % every == 0 {
+                    fields[column] = value;
+                }
+                out.push_str(&fields.join(","));
+                row += 1;
             }
-            out.push_str(&fields.join(","));
-            row += 1;
         }
         out.push('\n');
     }
