@@ -78,6 +78,8 @@ fn bench(c: &mut Criterion) {
         out: out.path().to_path_buf(),
         seed: 2014,
         only_analysed: true,
+        // Every iteration writes the same files again.
+        force: true,
     };
     let mut group = c.benchmark_group("simulate_command");
     group.sample_size(10);

@@ -260,3 +260,123 @@ fn a_parameter_file_cannot_leave_the_output_folder_or_be_written_twice() {
         assert!(!Path::new("/tmp/escaped.toml").exists());
     }
 }
+
+/// An output folder holds one run: a rerun after a data file went missing leaves no parameter
+/// file of the step that now fails, what a killed run left beside the folder is removed, and a
+/// folder of other files is not replaced.
+#[test]
+fn an_output_folder_holds_exactly_one_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("data");
+    let sim = fluxcamp(&[
+        "simulate",
+        "campaigns/tern_2026.camp",
+        "--only-analysed",
+        "--out",
+        data.to_str().unwrap(),
+    ]);
+    assert_eq!(sim.status.code(), Some(0), "{}", stderr(&sim));
+    let out = dir.path().join("out");
+    let run = |expected: i32| {
+        let o = fluxcamp(&[
+            "run",
+            "campaigns/tern_2026.camp",
+            "--data",
+            data.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(o.status.code(), Some(expected), "{}", stderr(&o));
+    };
+    run(0);
+    assert!(out.join("parameters/lin_0.toml").exists());
+    // A killed run's staging folder, and a file of no run at all inside the outputs.
+    let leftover = dir.path().join(".out.staging-999999");
+    std::fs::create_dir_all(&leftover).unwrap();
+    std::fs::write(out.join("parameters/stale.toml"), "x = 1\n").unwrap();
+    std::fs::remove_file(data.join("26-03-02/12-10-00.CCR.csv")).unwrap();
+    run(3);
+    assert!(
+        !out.join("parameters/lin_0.toml").exists(),
+        "the failed step's old file is gone"
+    );
+    assert!(!out.join("parameters/stale.toml").exists());
+    assert!(out.join("parameters/lin_m20.toml").exists());
+    assert!(!leftover.exists(), "the killed run's leftovers are gone");
+    let siblings: Vec<String> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(siblings.len(), 2, "only data and out: {siblings:?}");
+
+    // A folder that is no run's outputs is refused, and left as it was.
+    let foreign = dir.path().join("notes");
+    std::fs::create_dir_all(&foreign).unwrap();
+    std::fs::write(foreign.join("mine.txt"), "keep me").unwrap();
+    let o = fluxcamp(&[
+        "run",
+        "campaigns/tern_2026.camp",
+        "--out",
+        foreign.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("not a fluxcamp run's outputs"),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(
+        std::fs::read_to_string(foreign.join("mine.txt")).unwrap(),
+        "keep me"
+    );
+}
+
+/// `simulate` does not write over recordings: files that exist, or the campaign's own data
+/// root, need `--force`.
+#[test]
+fn simulate_does_not_write_over_recordings_without_force() {
+    let dir = tempfile::tempdir().unwrap();
+    let campaign_dir = dir.path().join("c");
+    std::fs::create_dir_all(campaign_dir.join("data")).unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(root.join("campaigns/tern_2026.camp"))
+        .unwrap()
+        .replace(
+            "source twin 'tern_fgm.twin.toml'",
+            &format!(
+                "source twin '{}'\n    source data 'data'",
+                root.join("campaigns/tern_fgm.twin.toml").display()
+            ),
+        );
+    let camp = campaign_dir.join("tern.camp");
+    std::fs::write(&camp, text).unwrap();
+    let simulate = |out: &Path, force: bool| {
+        let mut args = vec![
+            "simulate",
+            camp.to_str().unwrap(),
+            "--only-analysed",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        if force {
+            args.push("--force");
+        }
+        fluxcamp(&args)
+    };
+    let own = campaign_dir.join("data");
+    let o = simulate(&own, false);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("is the data root"), "{}", stderr(&o));
+    assert!(
+        std::fs::read_dir(&own).unwrap().next().is_none(),
+        "nothing written"
+    );
+    assert_eq!(simulate(&own, true).status.code(), Some(0));
+
+    let elsewhere = dir.path().join("rehearsal");
+    assert_eq!(simulate(&elsewhere, false).status.code(), Some(0));
+    let o = simulate(&elsewhere, false);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("exist already"), "{}", stderr(&o));
+    assert_eq!(simulate(&elsewhere, true).status.code(), Some(0));
+}

@@ -126,7 +126,8 @@ fn the_mascot_campaign_runs_on_its_twin_and_follows_the_contract() {
 fn the_report_links_and_embeds_every_figure() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
-    std::fs::create_dir_all(out.join("figures")).unwrap();
+    let run = fluxcamp(&["run", "examples/minimal.camp"], &out);
+    assert_eq!(run.status.code(), Some(0), "{}", stderr(&run));
     std::fs::write(out.join("figures/left-over.svg"), "<svg/>").unwrap();
     let run = fluxcamp(&["run", "campaigns/mascot_2014.camp"], &out);
     assert_eq!(run.status.code(), Some(0), "{}", stderr(&run));

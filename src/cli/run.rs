@@ -9,7 +9,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use crate::interpret::write::{check_output_folder, write_outputs};
+use crate::interpret::write::{check_output_folder, replaceable, write_outputs};
 use crate::interpret::{SourceChoice, SourceProblem, execute, open_source};
 
 /// Arguments of `fluxcamp run`.
@@ -102,7 +102,9 @@ pub fn run_to(args: &RunArgs, err: &mut dyn Write) -> u8 {
     });
     // Outputs never go into the folders the run reads.
     let campaign_dir = (!base.as_os_str().is_empty()).then_some(base);
-    if let Err(e) = check_output_folder(&out_dir, opened.data_root.as_deref(), campaign_dir) {
+    if let Err(e) = check_output_folder(&out_dir, opened.data_root.as_deref(), campaign_dir)
+        .and_then(|()| replaceable(&out_dir))
+    {
         let _ = writeln!(err, "error: {e}");
         return 2;
     }

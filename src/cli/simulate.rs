@@ -3,7 +3,8 @@
 //! facility.
 //!
 //! Exit status: 0 every file written, 1 the campaign does not check (or the twin given
-//! contradicts its instrument), 2 a usage or I/O error
+//! contradicts its instrument), 2 a usage or I/O error (any file that could not be written, or
+//! recordings that would be written over without `--force`)
 //! (unreadable campaign or twin, output not writable), 3 some files could not be simulated
 //! (the others are written).
 
@@ -11,7 +12,9 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use crate::data::DataRoot;
-use crate::interpret::simulate::{setups_to_simulate, simulate_files};
+use crate::interpret::simulate::{
+    SimulateError, existing_files, setups_to_simulate, simulate_files,
+};
 use crate::interpret::{read_twin, twin_contradiction};
 
 /// Arguments of `fluxcamp simulate`.
@@ -32,6 +35,9 @@ pub struct SimulateArgs {
     /// Only the files an analysis step reads.
     #[arg(long)]
     pub only_analysed: bool,
+    /// Write over existing files, and into the campaign's own data root.
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// Runs `fluxcamp simulate`, reporting to `err`; returns the exit status.
@@ -92,14 +98,48 @@ pub fn run_to(args: &SimulateArgs, err: &mut dyn Write) -> u8 {
         let _ = writeln!(err, "skipped {}: {}", s.file, s.reason);
     }
     let root = DataRoot::new(&args.out);
+    // Recordings are not simulated over: the campaign's own data root, and any file there
+    // already, need --force.
+    if !args.force {
+        let base = args.campaign.parent().unwrap_or(Path::new("."));
+        let data_root = campaign
+            .header
+            .as_ref()
+            .and_then(|h| h.source.data.as_ref())
+            .map(|d| base.join(&d.value));
+        if let Some(data_root) = data_root.filter(|d| {
+            crate::interpret::write::is_within(&args.out, d)
+                || crate::interpret::write::is_within(d, &args.out)
+        }) {
+            let _ = writeln!(
+                err,
+                "error: {} is the data root {name} reads its recordings from ({}); simulate elsewhere, or give --force to write over it",
+                args.out.display(),
+                data_root.display()
+            );
+            return 2;
+        }
+        let existing = existing_files(&planned.setups, &root);
+        if let Some(first) = existing.first() {
+            let _ = writeln!(
+                err,
+                "error: {} of the files to simulate exist already ({} first); nothing was written; give --force to write over them",
+                existing.len(),
+                first.display()
+            );
+            return 2;
+        }
+    }
     let bar = super::Bar(super::progress_bar(0));
     let results = simulate_files(&truth, &planned.setups, args.seed, &root, &bar);
 
     let mut failed = 0;
+    let mut write_failed = false;
     for r in &results {
         if let Err(e) = r {
             let _ = writeln!(err, "error: {e}");
             failed += 1;
+            write_failed |= matches!(e, SimulateError::Write(_));
         }
     }
     let written = results.len() - failed;
@@ -116,5 +156,9 @@ pub fn run_to(args: &SimulateArgs, err: &mut dyn Write) -> u8 {
             format!("; {} row(s) skipped", planned.skipped.len())
         }
     );
-    if failed > 0 { 3 } else { 0 }
+    match (write_failed, failed) {
+        (true, _) => 2,
+        (false, 0) => 0,
+        (false, _) => 3,
+    }
 }

@@ -48,6 +48,27 @@ pub fn setups_to_simulate(plan: &Plan, truth: &TwinTruth, only_analysed: bool) -
     }
 }
 
+/// Why one file was not written.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum SimulateError {
+    /// The twin cannot simulate it.
+    #[error("{0}")]
+    Twin(String),
+    /// It could not be written (a full or read-only disk).
+    #[error("{0}")]
+    Write(String),
+}
+
+/// The files of `setups` under `root` that exist already: recordings a simulation would
+/// replace.
+pub fn existing_files(setups: &[MeasurementSetup], root: &DataRoot) -> Vec<PathBuf> {
+    setups
+        .iter()
+        .filter_map(|s| root.resolve(&s.file).ok())
+        .filter(|p| p.exists())
+        .collect()
+}
+
 /// Simulates every setup and writes it under `root`, in parallel with one file in memory per
 /// worker: the path written, or why not, per setup in order. Each file's random stream depends
 /// on the seed and its name only, so the bytes do not depend on the number of threads.
@@ -57,14 +78,14 @@ pub fn simulate_files(
     seed: u64,
     root: &DataRoot,
     progress: &dyn Progress,
-) -> Vec<Result<PathBuf, String>> {
+) -> Vec<Result<PathBuf, SimulateError>> {
     progress.started(setups.len());
     let results = setups
         .par_iter()
         .map(|setup| {
             let result = write_one(truth, setup, seed, root);
             progress.step_done(&setup.file);
-            result.map_err(|e| format!("{}: {e}", setup.file))
+            result
         })
         .collect();
     progress.finished();
@@ -78,9 +99,10 @@ fn write_one(
     setup: &MeasurementSetup,
     seed: u64,
     root: &DataRoot,
-) -> Result<PathBuf, String> {
-    let path = root.resolve(&setup.file).map_err(|e| e.to_string())?;
-    let samples = simulate(truth, setup, seed).map_err(|e| e.to_string())?;
+) -> Result<PathBuf, SimulateError> {
+    let twin = |e: String| SimulateError::Twin(format!("{}: {e}", setup.file));
+    let path = root.resolve(&setup.file).map_err(|e| twin(e.to_string()))?;
+    let samples = simulate(truth, setup, seed).map_err(|e| twin(e.to_string()))?;
     let measurement = Measurement {
         metadata: vec![
             ("recorder".into(), "fluxcamp digital twin".into()),
@@ -92,7 +114,8 @@ fn write_one(
         ignored_columns: vec![],
     };
     let dir = path.parent().unwrap_or(Path::new("."));
-    std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    std::fs::create_dir_all(dir)
+        .map_err(|e| SimulateError::Write(format!("cannot create {}: {e}", dir.display())))?;
     let temporary = path.with_extension("csv.partial");
     let write = || -> std::io::Result<()> {
         let file = std::fs::File::create(&temporary)?;
@@ -105,7 +128,7 @@ fn write_one(
     };
     write().map_err(|e| {
         let _ = std::fs::remove_file(&temporary);
-        format!("cannot write {}: {e}", path.display())
+        SimulateError::Write(format!("cannot write {}: {e}", path.display()))
     })?;
     Ok(path)
 }

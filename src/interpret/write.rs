@@ -1,9 +1,8 @@
 //! Writing a [`Run`] to its output folder: `results.json`, the figures, `report.md`,
-//! `report.html` and one parameter file per step, each written atomically (a temporary file
-//! beside it, then a rename), and the folder kept apart from the folders the run reads.
+//! `report.html` and one parameter file per step, the folder built whole beside the old one
+//! and put in its place, and kept apart from the folders the run reads.
 
 use sha2::{Digest, Sha256};
-use std::collections::BTreeSet;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -138,22 +137,156 @@ pub struct WriteError {
     pub source: std::io::Error,
 }
 
-/// Writes every output of `run` (of `plan`) under `out_dir`, each atomically, and removes the
-/// figures an older run left that this one did not draw.
+/// The file that marks a folder as a fluxcamp output folder, which a later run may replace.
+pub const OUTPUT_MARKER: &str = ".fluxcamp-output";
+
+/// Whether `dir` may be replaced by a run's outputs: it does not exist, is empty, or holds
+/// the outputs of an earlier run (the marker, or a `results.json` of fluxcamp's format).
+pub fn replaceable(dir: &Path) -> Result<(), String> {
+    let Ok(mut entries) = std::fs::read_dir(dir) else {
+        return if dir.exists() {
+            Err(format!("{} is not a folder", dir.display()))
+        } else {
+            Ok(())
+        };
+    };
+    if entries.next().is_none() || dir.join(OUTPUT_MARKER).is_file() {
+        return Ok(());
+    }
+    let earlier = std::fs::read_to_string(dir.join("results.json"))
+        .is_ok_and(|text| text.contains("\"fluxcamp-results/"));
+    if earlier {
+        return Ok(());
+    }
+    Err(format!(
+        "{} holds files that are not a fluxcamp run's outputs; a run replaces its output folder \
+         as a whole, so give --out a new or empty folder, or one an earlier run wrote",
+        dir.display()
+    ))
+}
+
+/// The folders beside `out_dir` in which a run builds its outputs and parks the old ones:
+/// `.<name>.staging-<pid>` and `.<name>.old-<pid>`.
+fn sibling(out_dir: &Path, what: &str) -> PathBuf {
+    let name = out_dir
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "out".into());
+    out_dir.with_file_name(format!(".{name}.{what}-{}", std::process::id()))
+}
+
+/// Removes what killed runs left beside `out_dir`: their staging and parked folders.
+fn remove_leftovers(out_dir: &Path, warnings: &mut Vec<String>) {
+    let (Some(parent), Some(name)) = (out_dir.parent(), out_dir.file_name()) else {
+        return;
+    };
+    let parent = if parent.as_os_str().is_empty() {
+        Path::new(".")
+    } else {
+        parent
+    };
+    let prefixes = [".staging-", ".old-"].map(|w| format!(".{}{w}", name.to_string_lossy()));
+    let Ok(entries) = std::fs::read_dir(parent) else {
+        return;
+    };
+    for entry in entries.flatten() {
+        let file_name = entry.file_name().to_string_lossy().into_owned();
+        if prefixes.iter().any(|p| file_name.starts_with(p.as_str())) {
+            if let Err(e) = std::fs::remove_dir_all(entry.path()) {
+                warnings.push(format!(
+                    "cannot remove {} left by an earlier run: {e}",
+                    entry.path().display()
+                ));
+            }
+        }
+    }
+}
+
+/// Makes the directory entries of `dir` durable.
+fn sync_dir(dir: &Path) -> std::io::Result<()> {
+    std::fs::File::open(dir)?.sync_all()
+}
+
+/// Writes every output of `run` (of `plan`) as the folder `out_dir`: built whole in a staging
+/// folder beside it, then put in the place of the old one, so that a reader sees the earlier
+/// run's complete outputs or this run's, never a mix and nothing stale. What killed runs left
+/// beside it is removed first. A folder that holds anything but an earlier run's outputs is
+/// not replaced.
 pub fn write_outputs(run: &Run, plan: &Plan, out_dir: &Path) -> Result<Written, WriteError> {
+    let io = |path: &Path| {
+        let path = path.to_path_buf();
+        move |source| WriteError { path, source }
+    };
+    replaceable(out_dir).map_err(|e| WriteError {
+        path: out_dir.to_path_buf(),
+        source: std::io::Error::other(e),
+    })?;
+    let mut warnings = Vec::new();
+    remove_leftovers(out_dir, &mut warnings);
+    if let Some(parent) = out_dir.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(parent).map_err(io(parent))?;
+    }
+    let staging = sibling(out_dir, "staging");
+    let built = build_outputs(run, plan, &staging);
+    let mut written = match built {
+        Ok(w) => w,
+        Err(e) => {
+            let _ = std::fs::remove_dir_all(&staging);
+            return Err(e);
+        }
+    };
+    written.warnings.splice(0..0, warnings);
+    // The old outputs step aside, the new ones take their place, and the old ones go.
+    let parked = sibling(out_dir, "old");
+    let had_old = out_dir.exists();
+    if had_old {
+        std::fs::rename(out_dir, &parked).map_err(io(out_dir))?;
+    }
+    if let Err(source) = std::fs::rename(&staging, out_dir) {
+        if had_old {
+            let _ = std::fs::rename(&parked, out_dir);
+        }
+        let _ = std::fs::remove_dir_all(&staging);
+        return Err(WriteError {
+            path: out_dir.to_path_buf(),
+            source,
+        });
+    }
+    if let Some(parent) = out_dir.parent() {
+        let parent = if parent.as_os_str().is_empty() {
+            Path::new(".")
+        } else {
+            parent
+        };
+        sync_dir(parent).map_err(io(parent))?;
+    }
+    if had_old && let Err(e) = std::fs::remove_dir_all(&parked) {
+        written.warnings.push(format!(
+            "cannot remove the earlier outputs parked at {}: {e}",
+            parked.display()
+        ));
+    }
+    written.results = out_dir.join("results.json");
+    Ok(written)
+}
+
+/// Writes every output of `run` into the new folder `dir`, each file made durable, and the
+/// folder's entries too.
+fn build_outputs(run: &Run, plan: &Plan, dir: &Path) -> Result<Written, WriteError> {
     let write = |path: PathBuf, bytes: &[u8]| {
-        write_atomically(&path, bytes).map_err(|source| WriteError { path, source })
+        write_file(&path, bytes).map_err(|source| WriteError { path, source })
     };
-    let mut written = Written {
-        results: out_dir.join("results.json"),
-        ..Written::default()
-    };
+    std::fs::create_dir_all(dir).map_err(|source| WriteError {
+        path: dir.to_path_buf(),
+        source,
+    })?;
+    let mut written = Written::default();
     let json = serde_json::to_string_pretty(&run.results).map_err(|e| WriteError {
-        path: written.results.clone(),
+        path: dir.join("results.json"),
         source: std::io::Error::other(e),
     })? + "\n";
-    write(written.results.clone(), json.as_bytes())?;
-    let figures_dir = out_dir.join("figures");
+    write(dir.join("results.json"), json.as_bytes())?;
+    let figures_dir = dir.join("figures");
     for f in &run.figures {
         match &f.svg {
             Ok(svg) => {
@@ -168,21 +301,23 @@ pub fn write_outputs(run: &Run, plan: &Plan, out_dir: &Path) -> Result<Written, 
                 .push(format!("figure {} could not be drawn: {e}", f.figure.name)),
         }
     }
-    let current: BTreeSet<String> = run
-        .drawn()
-        .map(|(f, _)| format!("{}.svg", f.name))
-        .collect();
-    remove_stale_figures(&figures_dir, &current, &mut written.warnings);
-    write(out_dir.join("report.md"), run.report_md.as_bytes())?;
-    write(out_dir.join("report.html"), run.report_html.as_bytes())?;
+    write(dir.join("report.md"), run.report_md.as_bytes())?;
+    write(dir.join("report.html"), run.report_html.as_bytes())?;
     for (id, value) in parameter_entries(run) {
         let step = plan.steps.iter().find(|s| s.id == id);
         let file_name =
             crate::plan::parameter_output_name(&id, step.and_then(|s| s.parameter_file.as_deref()));
+        let path = dir.join("parameters").join(&file_name);
         if let Some(why) = crate::plan::unsafe_file_name(&file_name) {
             return Err(WriteError {
-                path: out_dir.join("parameters").join(&file_name),
+                path,
                 source: std::io::Error::other(format!("not a single file name: {why}")),
+            });
+        }
+        if path.exists() {
+            return Err(WriteError {
+                path,
+                source: std::io::Error::other("two steps would write this parameter file"),
             });
         }
         let Some(table) = json_to_toml(&value) else {
@@ -195,10 +330,34 @@ pub fn write_outputs(run: &Run, plan: &Plan, out_dir: &Path) -> Result<Written, 
                 .unwrap_or_default(),
             toml::to_string(&table).unwrap_or_default()
         );
-        write(out_dir.join("parameters").join(&file_name), text.as_bytes())?;
+        write(path, text.as_bytes())?;
         written.parameter_files += 1;
     }
+    write(
+        dir.join(OUTPUT_MARKER),
+        b"The outputs of one fluxcamp run; the next run into this folder replaces it whole.\n",
+    )?;
+    for sub in ["figures", "parameters"] {
+        let sub = dir.join(sub);
+        if sub.is_dir() {
+            sync_dir(&sub).map_err(|source| WriteError { path: sub, source })?;
+        }
+    }
+    sync_dir(dir).map_err(|source| WriteError {
+        path: dir.to_path_buf(),
+        source,
+    })?;
     Ok(written)
+}
+
+/// Writes a new file, durable before it is used.
+fn write_file(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir)?;
+    }
+    let mut file = std::fs::File::create_new(path)?;
+    file.write_all(bytes)?;
+    file.sync_all()
 }
 
 /// Every result of a run as its step id and JSON value, in the order of `results.json`.
@@ -224,20 +383,4 @@ fn parameter_entries(run: &Run) -> Vec<(String, serde_json::Value)> {
                 .map(|x| (x.id.clone(), serde_json::to_value(x))),
         );
     entries.filter_map(|(id, v)| Some((id, v.ok()?))).collect()
-}
-
-/// Removes the SVG files under `dir` that are not `current`, so that the figures folder shows
-/// this run and nothing older.
-fn remove_stale_figures(dir: &Path, current: &BTreeSet<String>, warnings: &mut Vec<String>) {
-    let Ok(entries) = std::fs::read_dir(dir) else {
-        return;
-    };
-    for entry in entries.flatten() {
-        let name = entry.file_name().to_string_lossy().into_owned();
-        if name.ends_with(".svg") && !current.contains(&name) {
-            if let Err(e) = std::fs::remove_file(entry.path()) {
-                warnings.push(format!("cannot remove the old figure {name}: {e}"));
-            }
-        }
-    }
 }
