@@ -5,6 +5,8 @@
 //!   throughput; the parse rate is also printed in MB/s (target ≥ 20 MB/s).
 //! - `process/fluxcamp_check_mascot`: the whole `fluxcamp check campaigns/mascot_2014.camp`
 //!   process, spawned (target ≤ 20 ms). Skipped with a message if the binary has no `check`.
+//! - `render/20000_diagnostics`: a campaign with 20 000 diagnostics rendered for people and as
+//!   JSON; the wall time of each is printed (target < 1 s).
 //!
 //! Run with `cargo bench --bench check`.
 
@@ -127,5 +129,72 @@ fn process(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, mascot, generated, process);
+/// A campaign of one day whose data table lists `rows` files of the next day: one
+/// `camp::data::wrong_day` diagnostic per row.
+fn many_diagnostics(rows: usize) -> String {
+    let mut s = String::from(
+        "campaign \"many\" { source twin 't.twin.toml' }\nprogram NULL.MAG zero_field\nday 2014-01-10 {\n    data {\n",
+    );
+    for k in 0..rows {
+        let (h, m, sec) = (k / 3600 % 24, k / 60 % 60, k % 60);
+        s.push_str(&format!(
+            "        '14-01-11\\{h:02}-{m:02}-{sec:02}.CCR'  NULL.MAG  \"row {k}\"\n"
+        ));
+    }
+    s.push_str("    }\n}\n");
+    s
+}
+
+fn render(c: &mut Criterion) {
+    use fluxcamp::diagnostic::render::{Renderer, Style};
+    let text = many_diagnostics(20_000);
+    let checked = fluxcamp::check::check(text.as_bytes());
+    let n = checked.diagnostics.len();
+    assert!(n >= 20_000, "{n} diagnostics");
+    let time = |f: &dyn Fn() -> usize| {
+        (0..3)
+            .map(|_| {
+                let start = Instant::now();
+                black_box(f());
+                start.elapsed().as_secs_f64()
+            })
+            .fold(f64::INFINITY, f64::min)
+    };
+    let human = time(&|| {
+        let renderer = Renderer::new("many.camp", &text);
+        checked
+            .diagnostics
+            .iter()
+            .map(|d| renderer.human(d, Style::default()).len())
+            .sum()
+    });
+    let json = time(&|| {
+        let renderer = Renderer::new("many.camp", &text);
+        checked
+            .diagnostics
+            .iter()
+            .map(|d| renderer.json(d).to_string().len())
+            .sum()
+    });
+    println!(
+        "render of {n} diagnostics: human {:.0} ms, JSON {:.0} ms (best of 3; target < 1 s each)",
+        human * 1e3,
+        json * 1e3
+    );
+    let mut group = c.benchmark_group("render");
+    group.sample_size(10);
+    group.bench_function("20000_diagnostics_json", |b| {
+        b.iter(|| {
+            let renderer = Renderer::new("many.camp", &text);
+            checked
+                .diagnostics
+                .iter()
+                .map(|d| renderer.json(d).to_string().len())
+                .sum::<usize>()
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, mascot, generated, process, render);
 criterion_main!(benches);

@@ -5,7 +5,7 @@
 
 use crate::check::{SourceContext, check_with_sources};
 use crate::diagnostic::Severity;
-use crate::diagnostic::render::{self, Style};
+use crate::diagnostic::render::{Renderer, Style};
 use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -65,16 +65,16 @@ pub fn run_to(args: &CheckArgs, colour: bool, out: &mut dyn Write, err: &mut dyn
         let base = path.parent().unwrap_or(std::path::Path::new("."));
         let checked = check_with_sources(&bytes, &SourceContext::all(base));
         let text = String::from_utf8_lossy(&bytes).into_owned();
-        match args.format {
-            Format::Json => {
+        let renderer = Renderer::new(&name, &text);
+        let written = match args.format {
+            Format::Json => checked
+                .diagnostics
+                .iter()
+                .try_for_each(|d| writeln!(out, "{}", renderer.json(d)))
+                .and_then(|()| out.flush()),
+            Format::Human => (|| {
                 for d in &checked.diagnostics {
-                    let _ = writeln!(out, "{}", render::json(d, &name, &text));
-                }
-            }
-            Format::Human => {
-                let source = miette::NamedSource::new(name.clone(), text);
-                for d in &checked.diagnostics {
-                    let _ = writeln!(err, "{}", render::human(d, &source, style));
+                    writeln!(err, "{}", renderer.human(d, style))?;
                 }
                 let (e, w, n) = (
                     checked.count(Severity::Error),
@@ -82,20 +82,41 @@ pub fn run_to(args: &CheckArgs, colour: bool, out: &mut dyn Write, err: &mut dyn
                     checked.count(Severity::Note),
                 );
                 let verdict = if e == 0 { "ok" } else { "failed" };
-                let _ = writeln!(
+                writeln!(
                     err,
-                    "{name}: {verdict}: {}, {}, {}",
+                    "{}: {verdict}: {}, {}, {}",
+                    shown_name(&name),
                     plural(e, "error"),
                     plural(w, "warning"),
                     plural(n, "note")
-                );
-            }
+                )
+            })(),
+        };
+        // Output that could not be written (a full disk, a closed pipe) is an I/O error: a
+        // script must not take a silent `check` for a clean one.
+        if let Err(e) = written {
+            let _ = writeln!(err, "error: cannot write the diagnostics of {name}: {e}");
+            return 2;
         }
         if checked.has_errors() && status == 0 {
             status = 1;
         }
     }
     status
+}
+
+/// A path as it may be printed: control characters escaped, so that a file name cannot move
+/// the terminal's cursor or hide what follows it.
+pub fn shown_name(name: &str) -> String {
+    name.chars()
+        .flat_map(|c| {
+            if c.is_control() {
+                c.escape_default().collect::<Vec<_>>()
+            } else {
+                vec![c]
+            }
+        })
+        .collect()
 }
 
 fn plural(n: usize, what: &str) -> String {

@@ -109,10 +109,8 @@ pub fn load_checked_campaign(
             Ok(LoadedCampaign { bytes, campaign })
         }
         _ => {
-            let source = miette::NamedSource::new(
-                name.clone(),
-                String::from_utf8_lossy(&bytes).into_owned(),
-            );
+            let text = String::from_utf8_lossy(&bytes).into_owned();
+            let renderer = render::Renderer::new(&name, &text);
             let style = render::Style {
                 width: 100,
                 colour: false,
@@ -122,7 +120,7 @@ pub fn load_checked_campaign(
                 .iter()
                 .filter(|d| d.severity == Severity::Error)
             {
-                let _ = writeln!(err, "{}", render::human(d, &source, style));
+                let _ = writeln!(err, "{}", renderer.human(d, style));
             }
             let _ = writeln!(
                 err,

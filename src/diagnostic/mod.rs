@@ -3,6 +3,7 @@
 //! floor with the engine: the syntax and the checks both produce diagnostics, and neither
 //! imports the other for them.
 
+pub mod lines;
 pub mod render;
 mod span;
 pub mod suggest;
