@@ -380,3 +380,46 @@ fn simulate_does_not_write_over_recordings_without_force() {
     assert!(stderr(&o).contains("exist already"), "{}", stderr(&o));
     assert_eq!(simulate(&elsewhere, true).status.code(), Some(0));
 }
+
+/// Output that cannot be written is exit 2 for every command, and a control character in a
+/// file name does not reach the terminal raw.
+#[cfg(target_os = "linux")]
+#[test]
+fn write_failures_are_exit_2_and_file_names_are_escaped() {
+    let full = std::fs::OpenOptions::new()
+        .write(true)
+        .open("/dev/full")
+        .unwrap();
+    let check = Command::new(env!("CARGO_BIN_EXE_fluxcamp"))
+        .args([
+            "check",
+            "--format",
+            "json",
+            "tests/ui/step_wrong_program.camp",
+        ])
+        .stdout(full)
+        .output()
+        .unwrap();
+    assert_eq!(check.status.code(), Some(2), "{}", stderr(&check));
+
+    let dir = tempfile::tempdir().unwrap();
+    let blocker = dir.path().join("a-file");
+    std::fs::write(&blocker, "not a folder").unwrap();
+    let simulate = fluxcamp(&[
+        "simulate",
+        "examples/minimal.camp",
+        "--out",
+        blocker.join("data").to_str().unwrap(),
+    ]);
+    assert_eq!(simulate.status.code(), Some(2), "{}", stderr(&simulate));
+
+    let odd = dir.path().join("bell\u{7}\u{1b}[31m.camp");
+    std::fs::write(&odd, "campaign \"x\" { source twin 't' }\n").unwrap();
+    let check = fluxcamp(&["check", odd.to_str().unwrap()]);
+    let text = stderr(&check);
+    assert!(
+        !text.contains('\u{7}') && !text.contains('\u{1b}'),
+        "{text:?}"
+    );
+    assert!(text.contains("bell\\u{7}\\u{1b}[31m.camp"), "{text}");
+}

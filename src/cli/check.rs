@@ -53,7 +53,7 @@ pub fn run_to(args: &CheckArgs, colour: bool, out: &mut dyn Write, err: &mut dyn
     };
     let mut status = 0u8;
     for path in &args.files {
-        let name = path.display().to_string();
+        let name = super::shown_name(&path.display().to_string());
         let bytes = match std::fs::read(path) {
             Ok(b) => b,
             Err(e) => {
@@ -65,7 +65,11 @@ pub fn run_to(args: &CheckArgs, colour: bool, out: &mut dyn Write, err: &mut dyn
         let base = path.parent().unwrap_or(std::path::Path::new("."));
         let checked = check_with_sources(&bytes, &SourceContext::all(base));
         let text = String::from_utf8_lossy(&bytes).into_owned();
-        let renderer = Renderer::new(&name, &text);
+        // JSON escapes what it must itself, and a tool needs the path as it is.
+        let renderer = match args.format {
+            Format::Json => Renderer::new(&path.display().to_string(), &text),
+            Format::Human => Renderer::new(&name, &text),
+        };
         let written = match args.format {
             Format::Json => checked
                 .diagnostics
@@ -85,7 +89,7 @@ pub fn run_to(args: &CheckArgs, colour: bool, out: &mut dyn Write, err: &mut dyn
                 writeln!(
                     err,
                     "{}: {verdict}: {}, {}, {}",
-                    shown_name(&name),
+                    name,
                     plural(e, "error"),
                     plural(w, "warning"),
                     plural(n, "note")
@@ -103,20 +107,6 @@ pub fn run_to(args: &CheckArgs, colour: bool, out: &mut dyn Write, err: &mut dyn
         }
     }
     status
-}
-
-/// A path as it may be printed: control characters escaped, so that a file name cannot move
-/// the terminal's cursor or hide what follows it.
-pub fn shown_name(name: &str) -> String {
-    name.chars()
-        .flat_map(|c| {
-            if c.is_control() {
-                c.escape_default().collect::<Vec<_>>()
-            } else {
-                vec![c]
-            }
-        })
-        .collect()
 }
 
 fn plural(n: usize, what: &str) -> String {

@@ -19,6 +19,20 @@ use crate::check::{SourceContext, check_with_sources};
 use crate::diagnostic::{Severity, render};
 use crate::syntax::Campaign;
 
+/// A path as it may be printed: control characters escaped, so that a file name cannot move
+/// the terminal's cursor or hide what follows it.
+pub fn shown_name(name: &str) -> String {
+    name.chars()
+        .flat_map(|c| {
+            if c.is_control() {
+                c.escape_default().collect::<Vec<_>>()
+            } else {
+                vec![c]
+            }
+        })
+        .collect()
+}
+
 /// A progress bar over `len` items on stderr when it is a terminal, hidden otherwise (so logs
 /// and scripts see only the messages).
 pub fn progress_bar(len: usize) -> indicatif::ProgressBar {
@@ -88,7 +102,7 @@ pub fn load_checked_campaign(
     consequence: &str,
     err: &mut dyn Write,
 ) -> Result<LoadedCampaign, u8> {
-    let name = path.display().to_string();
+    let name = shown_name(&path.display().to_string());
     let bytes = std::fs::read(path).map_err(|e| {
         let _ = writeln!(err, "error: cannot read {name}: {e}");
         2

@@ -41,7 +41,7 @@ pub struct RunArgs {
 /// Runs `fluxcamp run`, reporting to `err`; returns the exit status.
 pub fn run_to(args: &RunArgs, err: &mut dyn Write) -> u8 {
     let started = Instant::now();
-    let name = args.campaign.display().to_string();
+    let name = super::shown_name(&args.campaign.display().to_string());
     // The campaign's own sources must be there unless others are given instead; a twin given
     // is still held to the campaign's instrument when the source is opened.
     let uses = super::UsesSources {

@@ -42,7 +42,7 @@ pub struct SimulateArgs {
 
 /// Runs `fluxcamp simulate`, reporting to `err`; returns the exit status.
 pub fn run_to(args: &SimulateArgs, err: &mut dyn Write) -> u8 {
-    let name = args.campaign.display().to_string();
+    let name = super::shown_name(&args.campaign.display().to_string());
     let uses = super::UsesSources {
         data: false,
         twin: args.twin.is_none(),

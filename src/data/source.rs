@@ -28,6 +28,15 @@ pub enum SourceError {
     /// The source has no such measurement.
     #[error("{0}")]
     Unavailable(String),
+    /// A file or folder below the data root is a symbolic link, which could lead anywhere.
+    #[error(
+        "{path} is a symbolic link; fluxcamp reads only the files and folders inside the data \
+         root, so copy the file there instead of linking it"
+    )]
+    Link {
+        /// The link.
+        path: String,
+    },
 }
 
 /// A source of measurements, by the file name the campaign uses.
@@ -87,6 +96,25 @@ impl DataRoot {
     /// The directory.
     pub fn root(&self) -> &Path {
         &self.root
+    }
+
+    /// Refuses `path` (below the root) if it, or a folder between the root and it, is a
+    /// symbolic link: a link inside the data root could read a file from anywhere. The root
+    /// itself may be one.
+    fn refuse_links(&self, path: &Path) -> Result<(), SourceError> {
+        let Ok(relative) = path.strip_prefix(&self.root) else {
+            return Ok(());
+        };
+        let mut at = self.root.clone();
+        for part in relative.components() {
+            at.push(part);
+            if std::fs::symlink_metadata(&at).is_ok_and(|m| m.file_type().is_symlink()) {
+                return Err(SourceError::Link {
+                    path: at.display().to_string(),
+                });
+            }
+        }
+        Ok(())
     }
 
     /// The path of the file the campaign calls `name`, checked to stay inside the root
@@ -149,6 +177,7 @@ impl DataSource for DataRoot {
     fn load_with_fingerprint(&self, name: &str) -> Result<(Samples, Option<String>), SourceError> {
         use sha2::{Digest, Sha256};
         let path = self.resolve(name)?;
+        self.refuse_links(&path)?;
         let file_name = path.display().to_string();
         let bytes = std::fs::read(&path).map_err(|source| ReadError::Io {
             file: file_name.clone(),
@@ -198,6 +227,33 @@ mod tests {
             let err = root.resolve(name).unwrap_err().to_string();
             assert!(err.contains(reason), "{name}: {err}");
         }
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_link_inside_the_root_is_refused_and_the_root_may_be_one() {
+        let dir = tempfile::tempdir().unwrap();
+        let real = dir.path().join("real");
+        std::fs::create_dir_all(real.join("14-01-10")).unwrap();
+        let outside = dir.path().join("secret.csv");
+        std::fs::write(&outside, "t,fld_x\n").unwrap();
+        std::os::unix::fs::symlink(&outside, real.join("14-01-10/17-37-32.CCR.csv")).unwrap();
+        std::os::unix::fs::symlink(real.join("14-01-10"), real.join("14-01-11")).unwrap();
+        let root = DataRoot::new(&real);
+        for name in ["14-01-10\\17-37-32.CCR", "14-01-11\\17-37-32.CCR"] {
+            let err = root.load(name).unwrap_err();
+            assert!(matches!(err, SourceError::Link { .. }), "{name}: {err}");
+        }
+        let linked_root = dir.path().join("root-link");
+        std::os::unix::fs::symlink(&real, &linked_root).unwrap();
+        let err = DataRoot::new(&linked_root)
+            .load("14-01-10\\17-37-32.CCR")
+            .unwrap_err();
+        assert!(
+            err.to_string()
+                .contains("17-37-32.CCR.csv is a symbolic link"),
+            "{err}"
+        );
     }
 
     #[test]
