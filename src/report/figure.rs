@@ -254,12 +254,22 @@ fn extent(points: &[(f64, f64)], x_log: bool, y_log: bool) -> Option<((f64, f64)
     Some((pad(xs, x_log), pad(ys, y_log)))
 }
 
+/// Most decades a log axis spans, and the largest magnitude a linear axis shows: plotters
+/// walks its tick marks one by one, so a range of 10⁻³²⁴ to 10³⁰⁸ would take it for ever.
+const MAX_DECADES: f64 = 30.0;
+const MAX_LINEAR_MAGNITUDE: f64 = 1e100;
+
 fn pad((lo, hi): (f64, f64), log: bool) -> (f64, f64) {
     if log {
-        let (l, h) = (lo.log10(), hi.log10());
+        let h = hi.log10().clamp(-300.0, 300.0);
+        let l = lo.log10().clamp(h - MAX_DECADES, h);
         let margin = ((h - l) * 0.05).max(0.05);
         return (10f64.powf(l - margin), 10f64.powf(h + margin));
     }
+    let (lo, hi) = (
+        lo.clamp(-MAX_LINEAR_MAGNITUDE, MAX_LINEAR_MAGNITUDE),
+        hi.clamp(-MAX_LINEAR_MAGNITUDE, MAX_LINEAR_MAGNITUDE),
+    );
     let span = hi - lo;
     let margin = if span > 0.0 {
         span * 0.05
@@ -404,6 +414,33 @@ where
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn extreme_ranges_are_drawn_in_bounded_time() {
+        let started = std::time::Instant::now();
+        for points in [
+            vec![(4.9e-324, 1.0), (1e308, 1e308)],
+            vec![(1.0, -1e308), (2.0, 1e308)],
+            vec![(1e-300, 1e-300), (1e300, 1e300)],
+        ] {
+            for (x, y) in [
+                (Axis::log("x"), Axis::log("y")),
+                (Axis::linear("x"), Axis::linear("y")),
+            ] {
+                let figure = Figure {
+                    name: "f".into(),
+                    caption: "f".into(),
+                    panels: vec![Panel::new(
+                        x,
+                        y,
+                        vec![Series::new("s", Style::Points, 0, points.clone())],
+                    )],
+                };
+                let _ = render_svg(&figure);
+            }
+        }
+        assert!(started.elapsed() < std::time::Duration::from_secs(10));
+    }
 
     #[test]
     fn the_envelope_keeps_every_extreme() {
