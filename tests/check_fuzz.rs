@@ -2,13 +2,15 @@
 //! `campaigns/tern_2026.camp` (deletions, insertions, swaps, truncations). `check` never
 //! panics, every span it reports lies inside the file, an erroneous file has at least one
 //! error, rendering never panics, and a file that checks without errors always has a plan:
-//! what `check` accepts, the planner does not refuse.
+//! what `check` accepts, the planner does not refuse. Mutations are of bytes and of whole
+//! tokens (replaced by keywords and values at the edges of the grammar), and every diagnostic
+//! is rendered for people and as JSON, at the same line and column.
 //!
 //! 10 000 cases under `cargo test --release` (what CI runs), 1 000 in a debug build;
 //! `PROPTEST_CASES` overrides both.
 
 use fluxcamp::check::{Severity, check};
-use fluxcamp::diagnostic::render::{self, Style};
+use fluxcamp::diagnostic::render::{Renderer, Style};
 use proptest::prelude::*;
 use proptest::sample::Index;
 
@@ -18,8 +20,75 @@ const TERN: &[u8] = include_bytes!("../campaigns/tern_2026.camp");
 /// Bytes that matter to the grammar, inserted more often than random ones.
 const SPECIAL: &[u8] = b"{}[]\"'#;,=/\\-+:. \n\r\t0123456789abcXYZ_";
 
+/// Words the grammar gives meaning to, and values at the edges of what they may be: a token
+/// of a campaign is replaced by one of these.
+const TOKENS: &[&str] = &[
+    "1e308",
+    "-1e308",
+    "0",
+    "-0",
+    "1e-320",
+    "99999999999999999999",
+    "nan",
+    "inf",
+    "-1",
+    "1.5",
+    "1e308 Hz",
+    "0 Hz",
+    "-1 s",
+    "0 s",
+    "1e9 s",
+    "-300 °C",
+    "1e308 nT",
+    "±0 nT",
+    "order",
+    "position",
+    "file",
+    "'..\\x.CCR'",
+    "'.'",
+    "''",
+    "\"\"",
+    "{",
+    "}",
+    "[",
+    "]",
+    ",",
+    ";",
+    "X_c",
+    "-Z_c",
+    "X_m",
+    "=",
+    "1/2",
+    "9/9",
+    "2014-02-30",
+    "25:61",
+    "linear",
+    "offset",
+    "frequency",
+    "thermal",
+    "day",
+    "data",
+    "program",
+    "campaign",
+    "instrument",
+    "source",
+    "twin",
+    "target",
+    "off",
+    "T59",
+    "T29",
+    "crossing",
+    "fit",
+    "order 9",
+    "\u{0}",
+    "é",
+    "\r",
+];
+
 #[derive(Debug, Clone)]
 enum Mutation {
+    /// A whole token (a run of non-space characters) replaced by one of [`TOKENS`].
+    Token(Index, usize),
     Delete(Index, usize),
     Insert(Index, Vec<u8>),
     Swap(Index, Index),
@@ -32,6 +101,7 @@ fn byte() -> impl Strategy<Value = u8> {
 
 fn mutation() -> impl Strategy<Value = Mutation> {
     prop_oneof![
+        6 => (any::<Index>(), 0..TOKENS.len()).prop_map(|(i, t)| Mutation::Token(i, t)),
         4 => (any::<Index>(), 1usize..8).prop_map(|(i, n)| Mutation::Delete(i, n)),
         4 => (any::<Index>(), prop::collection::vec(byte(), 1..4)).prop_map(|(i, b)| Mutation::Insert(i, b)),
         3 => (any::<Index>(), any::<Index>()).prop_map(|(a, b)| Mutation::Swap(a, b)),
@@ -45,6 +115,24 @@ fn apply(mut bytes: Vec<u8>, mutations: &[Mutation]) -> Vec<u8> {
             break;
         }
         match m {
+            Mutation::Token(i, t) => {
+                // The token boundaries of the current bytes: runs between spaces and newlines.
+                let starts: Vec<usize> = (0..bytes.len())
+                    .filter(|&k| {
+                        !bytes[k].is_ascii_whitespace()
+                            && (k == 0 || bytes[k - 1].is_ascii_whitespace())
+                    })
+                    .collect();
+                if starts.is_empty() {
+                    continue;
+                }
+                let at = starts[i.index(starts.len())];
+                let end = (at..bytes.len())
+                    .find(|&k| bytes[k].is_ascii_whitespace())
+                    .unwrap_or(bytes.len());
+                let token = TOKENS[*t].replace("\\u{0}", "\0").replace("\\r", "\r");
+                bytes.splice(at..end, token.bytes());
+            }
             Mutation::Delete(i, n) => {
                 let at = i.index(bytes.len());
                 let end = (at + n).min(bytes.len());
@@ -104,12 +192,20 @@ proptest! {
         if checked.campaign.is_none() {
             prop_assert!(checked.count(Severity::Error) >= 1, "a file that did not parse has no error");
         }
+        // Every diagnostic, in both formats, at one location.
         let text = String::from_utf8_lossy(&bytes).into_owned();
-        let source = miette::NamedSource::new("mutated.camp", text.clone());
-        for d in checked.diagnostics.iter().take(3) {
-            let out = render::human(d, &source, Style::default());
+        let renderer = Renderer::new("mutated.camp", &text);
+        for d in &checked.diagnostics {
+            let out = renderer.human(d, Style::default());
             prop_assert!(out.contains(d.code));
-            let _ = render::json(d, "mutated.camp", &text);
+            let json = renderer.json(d);
+            let location = format!("[mutated.camp:{}:{}]", json["line"], json["column"]);
+            prop_assert!(
+                checked.diagnostics.iter().filter(|o| o.primary_span() == d.primary_span()).count() > 1
+                    || out.contains(&location)
+                    || d.labels.len() > 1,
+                "human and JSON disagree on where {}: {location} not in {out}", d.code
+            );
         }
     }
 }
@@ -131,4 +227,49 @@ fn a_long_list_does_not_overflow_the_stack() {
     );
     let checked = check(text.as_bytes());
     assert!(!checked.has_errors(), "{:?}", checked.diagnostics.first());
+}
+
+/// The minimal example, its twin named by an absolute path so that a mutated copy still finds
+/// it.
+fn minimal() -> Vec<u8> {
+    let twin =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("campaigns/mascot_m1_fm.twin.toml");
+    include_str!("../examples/minimal.camp")
+        .replace(
+            "'../campaigns/mascot_m1_fm.twin.toml'",
+            &format!("'{}'", twin.display()),
+        )
+        .into_bytes()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: cases() / 30, failure_persistence: None, ..ProptestConfig::default() })]
+
+    /// A mutated minimal campaign that checks clean runs on the twin to the end: no panic, and
+    /// every number written is finite (a step the engine cannot compute is a failure).
+    #[test]
+    fn a_mutated_campaign_that_checks_clean_runs_without_a_non_finite_number(
+        mutations in prop::collection::vec(mutation(), 1..4)
+    ) {
+        let bytes = apply(minimal(), &mutations);
+        let base = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples");
+        let checked = fluxcamp::check::check_with_sources(
+            &bytes,
+            &fluxcamp::check::SourceContext::all(&base),
+        );
+        if let (false, Some(campaign)) = (checked.has_errors(), &checked.campaign) {
+            let plan = fluxcamp::plan::lower(campaign).unwrap();
+            let choice = fluxcamp::interpret::SourceChoice { seed: 1, ..Default::default() };
+            if let Ok(opened) = fluxcamp::interpret::open_source(&plan, &base, &choice) {
+                let run = fluxcamp::interpret::execute(
+                    &plan,
+                    &bytes,
+                    opened.source.as_ref(),
+                    &fluxcamp::interpret::Silent,
+                );
+                prop_assert_eq!(fluxcamp::report::finite::first_non_finite(&run.results), None);
+                prop_assert!(!run.report_html.is_empty());
+            }
+        }
+    }
 }
