@@ -226,7 +226,15 @@ fn a_long_list_does_not_overflow_the_stack() {
         "campaign \"x\" {{ source twin 't' }}\nprogram F.MAG frequency {{ axis Y_c; dwell 1 s; frequencies [{items}] }}\n"
     );
     let checked = check(text.as_bytes());
-    assert!(!checked.has_errors(), "{:?}", checked.diagnostics.first());
+    // It parses and lowers; its only error is that 200 000 frequencies are too many to play.
+    assert!(
+        checked
+            .diagnostics
+            .iter()
+            .all(|d| d.code == "camp::program::too_long"),
+        "{:?}",
+        checked.diagnostics.first()
+    );
 }
 
 /// The minimal example, its twin named by an absolute path so that a mutated copy still finds

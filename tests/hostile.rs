@@ -423,3 +423,23 @@ fn write_failures_are_exit_2_and_file_names_are_escaped() {
     );
     assert!(text.contains("bell\\u{7}\\u{1b}[31m.camp"), "{text}");
 }
+
+/// A program of astronomical length is refused by `check` at once, not simulated for ever.
+#[test]
+fn a_program_of_astronomical_length_does_not_check() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string("examples/minimal.camp")
+        .unwrap()
+        .replace("±11000 nT step 2000 nT", "±1e308 nT step 1 nT");
+    let camp = dir.path().join("huge.camp");
+    std::fs::write(&camp, text).unwrap();
+    let started = Instant::now();
+    let o = fluxcamp(&["check", camp.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("camp::program::too_long"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(started.elapsed() < Duration::from_secs(5));
+}

@@ -23,6 +23,7 @@ fn case(limit: Limit) -> (&'static str, &'static str) {
             "frequency_no_usable_segment.camp",
             "camp::frequency::no_usable_segment",
         ),
+        Limit::ProgramLength => ("program_too_long.camp", "camp::program::too_long"),
         Limit::TwinRate => (
             "source_twin_contradicts.camp",
             "camp::source::twin_contradicts",

@@ -8,8 +8,8 @@
 use crate::diagnostic::Diagnostic;
 use crate::engine::CoilAxis;
 use crate::engine::limits::{
-    FREQUENCY_SETTLE_S, MIN_CYCLES, MIN_SEGMENT_SAMPLES, OFFSET_SETTLE_S, linear_min_samples,
-    segment_limit,
+    FREQUENCY_SETTLE_S, MAX_PROGRAM_DURATION_S, MAX_PROGRAM_STEPS, MIN_CYCLES, MIN_SEGMENT_SAMPLES,
+    OFFSET_SETTLE_S, linear_min_samples, segment_limit,
 };
 use crate::syntax::{Campaign, Program, ProgramKind, StepKind};
 
@@ -26,7 +26,8 @@ pub fn linearity_blocks(program: &Program) -> Option<usize> {
     if !(step > 0.0 && to >= from) {
         return None;
     }
-    let count = ((to - from) / step + 1e-9).floor() as usize + 1;
+    // Saturating: a count beyond any program is refused, never allocated.
+    let count = ((to - from) / step + 1e-9).floor().min(1e12) as usize + 1;
     let axes = if program.axes.is_empty() {
         3
     } else {
@@ -52,8 +53,51 @@ fn whole_samples(seconds: f64, rate_hz: f64) -> usize {
     (round6(seconds) * rate_hz + 1e-9).floor().max(0.0) as usize
 }
 
+/// The field steps a program plays and how long it records \[s\], where it says.
+fn program_length(program: &Program) -> Option<(usize, f64)> {
+    let dwell = program.dwell.as_ref()?.value.value;
+    let steps = match program.kind.value {
+        ProgramKind::Linearity => linearity_blocks(program)?,
+        ProgramKind::Offset => program.visits.len(),
+        ProgramKind::Frequency => program.frequencies.len(),
+        ProgramKind::ZeroField => return None,
+    };
+    Some((steps, steps as f64 * dwell))
+}
+
+/// Checks every program against the longest recording the engine and the twin take.
+fn check_programs(c: &Campaign, diags: &mut Vec<Diagnostic>) {
+    for program in &c.programs {
+        let Some((steps, duration_s)) = program_length(program) else {
+            continue;
+        };
+        if steps > MAX_PROGRAM_STEPS || duration_s > MAX_PROGRAM_DURATION_S {
+            let mut d = Diagnostic::error(
+                "camp::program::too_long",
+                format!(
+                    "{} would play {steps} steps over {:.0} h; a program records at most {MAX_PROGRAM_STEPS} steps and {:.0} h",
+                    program.name.value,
+                    duration_s / 3600.0,
+                    MAX_PROGRAM_DURATION_S / 3600.0
+                ),
+            )
+            .label(program.name.span, "this program");
+            if let Some(levels) = &program.levels {
+                d = d.label(levels.span, "its levels");
+            }
+            if let Some(dwell) = &program.dwell {
+                d = d.label(dwell.span, "its dwell per step");
+            }
+            diags.push(d.help(
+                "check the levels, the step and the dwell: the report's programs last minutes",
+            ));
+        }
+    }
+}
+
 /// Checks every measurement step against the engine's limits.
 pub fn check_limits(c: &Campaign, diags: &mut Vec<Diagnostic>) {
+    check_programs(c, diags);
     let rate_hz = c
         .instrument
         .as_ref()

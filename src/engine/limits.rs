@@ -47,6 +47,18 @@ pub const MAX_TEMPERATURE_C: f64 = 1000.0;
 /// The highest applied frequency \[Hz\].
 pub const MAX_FREQUENCY_HZ: f64 = 1e7;
 
+/// The longest recording one field program may make \[s\]: a day. The facility's programs
+/// last minutes (the report's longest, FREQ10000, 45 minutes); a program beyond this is a
+/// typing mistake, and simulating it would take hours and gigabytes.
+pub const MAX_PROGRAM_DURATION_S: f64 = 86_400.0;
+
+/// The most samples one recording may hold: a day at about 580 Hz. A twin asked for more
+/// refuses, rather than fill the memory.
+pub const MAX_RECORDING_SAMPLES: usize = 50_000_000;
+
+/// The most field steps (levels × axes × signs, visits, frequencies) one program may have.
+pub const MAX_PROGRAM_STEPS: usize = 100_000;
+
 /// Fewest samples a linear calibration with an offset trend of `trend_order` needs after the
 /// settle time: one more than its parameters (three raw columns and `trend_order + 1` trend
 /// coefficients per output axis).
@@ -117,11 +129,13 @@ pub enum Limit {
     FrequencySegments,
     /// [`MAX_RATE_DEVIATION`]: the twin must record at the declared rate.
     TwinRate,
+    /// [`MAX_PROGRAM_DURATION_S`] and [`MAX_PROGRAM_STEPS`].
+    ProgramLength,
 }
 
 impl Limit {
     /// Every limit.
-    pub const ALL: [Limit; 9] = [
+    pub const ALL: [Limit; 10] = [
         Limit::TrendOrder,
         Limit::ThermalOrder,
         Limit::ThermalInputs,
@@ -131,6 +145,7 @@ impl Limit {
         Limit::OffsetSettle,
         Limit::FrequencySegments,
         Limit::TwinRate,
+        Limit::ProgramLength,
     ];
 }
 

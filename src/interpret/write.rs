@@ -202,6 +202,28 @@ fn remove_leftovers(out_dir: &Path, warnings: &mut Vec<String>) {
     }
 }
 
+/// Puts the folder `staging` in the place of `out_dir`, leaving the old outputs at `parked`
+/// (if there were any). Where the system can exchange two folders in one step (Linux's
+/// `RENAME_EXCHANGE`), a reader finds the old outputs or the new ones at every moment; else
+/// the old ones step aside first, and for an instant there is no folder at all.
+fn put_in_place(staging: &Path, out_dir: &Path, parked: &Path) -> std::io::Result<()> {
+    if !out_dir.exists() {
+        return std::fs::rename(staging, out_dir);
+    }
+    #[cfg(target_os = "linux")]
+    {
+        use rustix::fs::{CWD, RenameFlags, renameat_with};
+        if renameat_with(CWD, staging, CWD, out_dir, RenameFlags::EXCHANGE).is_ok() {
+            // `staging` holds the old outputs now.
+            return std::fs::rename(staging, parked);
+        }
+    }
+    std::fs::rename(out_dir, parked)?;
+    std::fs::rename(staging, out_dir).inspect_err(|_| {
+        let _ = std::fs::rename(parked, out_dir);
+    })
+}
+
 /// Makes the directory entries of `dir` durable.
 fn sync_dir(dir: &Path) -> std::io::Result<()> {
     std::fs::File::open(dir)?.sync_all()
@@ -236,16 +258,10 @@ pub fn write_outputs(run: &Run, plan: &Plan, out_dir: &Path) -> Result<Written, 
         }
     };
     written.warnings.splice(0..0, warnings);
-    // The old outputs step aside, the new ones take their place, and the old ones go.
+    // The new outputs take the old ones' place, and the old ones go.
     let parked = sibling(out_dir, "old");
     let had_old = out_dir.exists();
-    if had_old {
-        std::fs::rename(out_dir, &parked).map_err(io(out_dir))?;
-    }
-    if let Err(source) = std::fs::rename(&staging, out_dir) {
-        if had_old {
-            let _ = std::fs::rename(&parked, out_dir);
-        }
+    if let Err(source) = put_in_place(&staging, out_dir, &parked) {
         let _ = std::fs::remove_dir_all(&staging);
         return Err(WriteError {
             path: out_dir.to_path_buf(),

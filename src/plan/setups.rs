@@ -212,7 +212,14 @@ pub fn recordings(campaign: &Campaign) -> Recordings {
                     )));
                     continue;
                 }
-                let count = ((to - from) / step + 1e-9).floor() as usize + 1;
+                let count = ((to - from) / step + 1e-9).floor().min(1e12) as usize + 1;
+                if count > crate::engine::limits::MAX_PROGRAM_STEPS {
+                    out.skipped.push(skip(format!(
+                        "program {} has {count} levels, more than any program plays",
+                        program.name.value
+                    )));
+                    continue;
+                }
                 let axes: Vec<CoilAxis> = if program.axes.is_empty() {
                     CoilAxis::ALL.to_vec()
                 } else {

@@ -198,6 +198,17 @@ pub enum TwinError {
     /// The program has no duration.
     #[error("program of {0} is empty: nothing to record")]
     EmptyProgram(String),
+    /// The program lasts longer than any recording.
+    #[error(
+        "program of {file} lasts {duration_s} s, longer than any recording (at most {} s)",
+        crate::engine::limits::MAX_PROGRAM_DURATION_S
+    )]
+    TooLong {
+        /// The measurement.
+        file: String,
+        /// How long it would last \[s\].
+        duration_s: f64,
+    },
     /// The truth cannot be composed into a transfer matrix.
     #[error("{file}: {source}")]
     Engine {
@@ -364,6 +375,12 @@ pub fn simulate(
     if !(duration_s.is_finite() && duration_s > 0.0) {
         return Err(TwinError::EmptyProgram(setup.file.clone()));
     }
+    if duration_s > crate::engine::limits::MAX_PROGRAM_DURATION_S {
+        return Err(TwinError::TooLong {
+            file: setup.file.clone(),
+            duration_s,
+        });
+    }
     let (t_start_c, t_end_c) = setup.sensor_temperature_c;
     let (coil_start_c, coil_end_c) = setup
         .coil_temperature_c
@@ -412,6 +429,12 @@ pub fn simulate(
         nominal_rate
     };
     let n_samples = (duration_s * sampling_rate).floor() as usize;
+    if n_samples > crate::engine::limits::MAX_RECORDING_SAMPLES {
+        return Err(TwinError::TooLong {
+            file: setup.file.clone(),
+            duration_s,
+        });
+    }
 
     // Nonlinearity amplitudes: from the truth, or scaled to the printed model residual.
     let nonlinearity = Nonlinearity::for_program(

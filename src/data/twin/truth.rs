@@ -291,8 +291,8 @@ impl TwinTruth {
         {
             return invalid(format!("{field} is not a finite number"));
         }
-        if !(self.recorder.nominal_rate_hz.is_finite() && self.recorder.nominal_rate_hz > 0.0) {
-            return invalid("recorder.nominal_rate_hz must be positive".into());
+        if !(self.recorder.nominal_rate_hz > 0.0 && self.recorder.nominal_rate_hz <= 1e6) {
+            return invalid("recorder.nominal_rate_hz must be positive and at most 1 MHz".into());
         }
         let conversion = self.recorder.conversion_nt_per_count;
         if !(conversion.is_finite() && conversion > 0.0) {
