@@ -375,10 +375,14 @@ fn simulate_does_not_write_over_recordings_without_force() {
 
     let elsewhere = dir.path().join("rehearsal");
     assert_eq!(simulate(&elsewhere, false).status.code(), Some(0));
+    // What a killed simulation left half-written is removed by the next.
+    let partial = elsewhere.join("26-03-02/09-10-00.CCR.csv.partial");
+    std::fs::write(&partial, "t,fld").unwrap();
     let o = simulate(&elsewhere, false);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("exist already"), "{}", stderr(&o));
     assert_eq!(simulate(&elsewhere, true).status.code(), Some(0));
+    assert!(!partial.exists());
 }
 
 /// Output that cannot be written is exit 2 for every command, and a control character in a

@@ -79,6 +79,7 @@ pub fn simulate_files(
     root: &DataRoot,
     progress: &dyn Progress,
 ) -> Vec<Result<PathBuf, SimulateError>> {
+    remove_partial_files(setups, root);
     progress.started(setups.len());
     let results = setups
         .par_iter()
@@ -90,6 +91,29 @@ pub fn simulate_files(
         .collect();
     progress.finished();
     results
+}
+
+/// Removes the `.csv.partial` files a killed simulation left in the folders it writes to.
+fn remove_partial_files(setups: &[MeasurementSetup], root: &DataRoot) {
+    let folders: BTreeSet<PathBuf> = setups
+        .iter()
+        .filter_map(|s| root.resolve(&s.file).ok())
+        .filter_map(|p| p.parent().map(Path::to_path_buf))
+        .collect();
+    for folder in folders {
+        let Ok(entries) = std::fs::read_dir(&folder) else {
+            continue;
+        };
+        for entry in entries.flatten() {
+            if entry
+                .file_name()
+                .to_string_lossy()
+                .ends_with(".csv.partial")
+            {
+                let _ = std::fs::remove_file(entry.path());
+            }
+        }
+    }
 }
 
 /// Simulates one measurement and writes it atomically: to a temporary file beside the target,
