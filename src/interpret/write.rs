@@ -353,6 +353,10 @@ fn build_outputs(run: &Run, plan: &Plan, dir: &Path) -> Result<Written, WriteErr
         dir.join(OUTPUT_MARKER),
         b"The outputs of one fluxcamp run; the next run into this folder replaces it whole.\n",
     )?;
+    sync_files(dir).map_err(|source| WriteError {
+        path: dir.to_path_buf(),
+        source,
+    })?;
     for sub in ["figures", "parameters"] {
         let sub = dir.join(sub);
         if sub.is_dir() {
@@ -366,14 +370,37 @@ fn build_outputs(run: &Run, plan: &Plan, dir: &Path) -> Result<Written, WriteErr
     Ok(written)
 }
 
-/// Writes a new file, durable before it is used.
+/// Writes a new file; [`sync_files`] makes it durable with the others.
 fn write_file(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     if let Some(dir) = path.parent() {
         std::fs::create_dir_all(dir)?;
     }
     let mut file = std::fs::File::create_new(path)?;
-    file.write_all(bytes)?;
-    file.sync_all()
+    file.write_all(bytes)
+}
+
+/// Makes every file under `dir` durable before the folder is put in place: one `syncfs` of
+/// its file system on Linux (a hundred `fsync`s in a row cost a fifth of a run), else one
+/// `fsync` per file.
+fn sync_files(dir: &Path) -> std::io::Result<()> {
+    #[cfg(target_os = "linux")]
+    {
+        if rustix::fs::syncfs(std::fs::File::open(dir)?).is_ok() {
+            return Ok(());
+        }
+    }
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(folder) = stack.pop() {
+        for entry in std::fs::read_dir(&folder)? {
+            let path = entry?.path();
+            if path.is_dir() {
+                stack.push(path);
+            } else {
+                std::fs::File::open(&path)?.sync_all()?;
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Every result of a run as its step id and JSON value, in the order of `results.json`.
