@@ -213,6 +213,7 @@ pub fn envelope(points: &[(f64, f64)], buckets: usize) -> Vec<(f64, f64)> {
         }
         start = end;
     }
+    out.shrink_to_fit();
     out
 }
 
@@ -228,12 +229,23 @@ pub fn thin_scatter(points: &[(f64, f64)], cells: usize) -> Vec<(f64, f64)> {
     let Some(((x0, x1), (y0, y1))) = extent(&finite, false, false) else {
         return finite;
     };
-    let cell = |v: f64, lo: f64, hi: f64| (((v - lo) / (hi - lo)) * cells as f64) as usize;
-    let mut seen = std::collections::HashSet::new();
-    finite
-        .into_iter()
-        .filter(|&(x, y)| seen.insert((cell(x, x0, x1), cell(y, y0, y1))))
-        .collect()
+    // One bit a cell: the padded extent keeps every point inside the grid, and a bitmap
+    // costs a fraction of a hash set per point.
+    let cell = |v: f64, lo: f64, hi: f64| {
+        ((((v - lo) / (hi - lo)) * cells as f64) as usize).min(cells.saturating_sub(1))
+    };
+    let mut seen = vec![false; cells * cells];
+    let kept: Vec<(f64, f64)> = finite
+        .iter()
+        .copied()
+        .filter(|&(x, y)| {
+            let k = cell(x, x0, x1) * cells + cell(y, y0, y1);
+            !std::mem::replace(&mut seen[k], true)
+        })
+        .collect();
+    // A new vector of the kept points' size: filtering in place would keep the capacity of
+    // every input point.
+    kept
 }
 
 /// The drawn range of the points (positive ones only on a log axis), padded so nothing sits
