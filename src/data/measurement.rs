@@ -178,7 +178,8 @@ pub fn read_measurement_with(
         file: name.to_string(),
         source,
     };
-    let mut reader = BufReader::new(input);
+    // Large reads: a file is read in a few hundred system calls, not thousands.
+    let mut reader = BufReader::with_capacity(256 * 1024, input);
     // A byte-order mark, as some editors and spreadsheets write, is not part of the first line.
     if reader.fill_buf().map_err(io)?.starts_with(b"\xEF\xBB\xBF") {
         reader.consume(3);

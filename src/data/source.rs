@@ -60,6 +60,21 @@ pub trait DataSource: Sync {
     }
 }
 
+/// A reader that hashes what passes through it.
+struct Hashing<R> {
+    inner: R,
+    hasher: sha2::Sha256,
+}
+
+impl<R: std::io::Read> std::io::Read for Hashing<R> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        use sha2::Digest;
+        let n = self.inner.read(buf)?;
+        self.hasher.update(&buf[..n]);
+        Ok(n)
+    }
+}
+
 /// Measurement files under one directory, named as the measurement format prescribes:
 /// `<root>/<name with every '\' replaced by '/'>.csv`.
 #[derive(Debug, Clone, PartialEq)]
@@ -179,7 +194,7 @@ impl DataSource for DataRoot {
         let path = self.resolve(name)?;
         self.refuse_links(&path)?;
         let file_name = path.display().to_string();
-        let bytes = std::fs::read(&path).map_err(|source| ReadError::Io {
+        let file = std::fs::File::open(&path).map_err(|source| ReadError::Io {
             file: file_name.clone(),
             source,
         })?;
@@ -187,8 +202,20 @@ impl DataSource for DataRoot {
             declared_positions: self.declared_positions.as_ref(),
             conversion_nt_per_count: self.conversion_nt_per_count,
         };
-        let samples = read_measurement_with(bytes.as_slice(), &file_name, &options)?.samples;
-        let digest: String = Sha256::digest(&bytes)
+        // One pass: the bytes are hashed as the reader takes them, never held whole.
+        let mut hashing = Hashing {
+            inner: file,
+            hasher: Sha256::new(),
+        };
+        let samples = read_measurement_with(&mut hashing, &file_name, &options)?.samples;
+        // Whatever the reader left unread (nothing, for a file it accepts) is hashed too.
+        std::io::copy(&mut hashing, &mut std::io::sink()).map_err(|source| ReadError::Io {
+            file: file_name.clone(),
+            source,
+        })?;
+        let digest: String = hashing
+            .hasher
+            .finalize()
             .iter()
             .map(|b| format!("{b:02x}"))
             .collect();
