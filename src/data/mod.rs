@@ -5,8 +5,9 @@ pub mod source;
 pub mod twin;
 
 pub use measurement::{
-    Measurement, ReadError, ReadOptions, read_measurement, read_measurement_file,
-    read_measurement_file_with, read_measurement_with, write_measurement, write_measurement_with,
+    Measurement, MeasurementStream, ReadError, ReadOptions, read_measurement,
+    read_measurement_file, read_measurement_file_with, read_measurement_with, write_measurement,
+    write_measurement_with,
 };
 pub use source::{DataRoot, DataSource, SourceError};
 pub use twin::TwinSource;

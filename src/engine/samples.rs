@@ -38,6 +38,18 @@ impl Samples {
         self.t_s.is_empty()
     }
 
+    /// Removes every sample and keeps the room, and which optional columns there are: a chunk
+    /// of a streamed file is read into the same samples again and again.
+    pub fn clear(&mut self) {
+        self.t_s.clear();
+        self.field_nt.clear();
+        self.raw_ent.clear();
+        self.t_sensor_c.clear();
+        self.t_coil_c.clear();
+        self.position.iter_mut().for_each(Vec::clear);
+        self.freq_hz.iter_mut().for_each(Vec::clear);
+    }
+
     /// Checks that the columns agree in length and hold only finite numbers, and that time
     /// increases strictly.
     pub fn validate(&self) -> Result<(), EngineError> {

@@ -2,11 +2,14 @@
 //! measurement, columns matched by name, leading `#` comment lines with optional
 //! `# key: value` metadata.
 
-use nalgebra::Vector3;
+mod stream;
+
+pub use stream::MeasurementStream;
+
 use std::collections::BTreeSet;
 use std::fmt;
 use std::fs::File;
-use std::io::{BufRead, BufReader, Read, Write};
+use std::io::{Read, Write};
 use std::path::Path;
 
 use crate::engine::Samples;
@@ -100,10 +103,24 @@ impl ReadError {
 
 use crate::engine::limits::{MAX_FIELD_NT, MAX_FREQUENCY_HZ, MAX_TEMPERATURE_C, MAX_TIME_S};
 
+/// The range of every required column, in the order of [`REQUIRED_COLUMNS`]: a value outside
+/// is one [`impossible`] explains.
+pub(crate) const REQUIRED_BOUNDS: [(f64, f64); 9] = [
+    (-MAX_TIME_S, MAX_TIME_S),
+    (-MAX_FIELD_NT, MAX_FIELD_NT),
+    (-MAX_FIELD_NT, MAX_FIELD_NT),
+    (-MAX_FIELD_NT, MAX_FIELD_NT),
+    (-MAX_FIELD_NT, MAX_FIELD_NT),
+    (-MAX_FIELD_NT, MAX_FIELD_NT),
+    (-MAX_FIELD_NT, MAX_FIELD_NT),
+    (-273.15, MAX_TEMPERATURE_C),
+    (-273.15, MAX_TEMPERATURE_C),
+];
+
 /// Why a value of `column` cannot be a measurement, if it cannot: beyond what the recorder and
 /// the instrument can hold, or below absolute zero, or a negative frequency. Raw values are
 /// judged in engineering nT (after the conversion).
-fn impossible(column: &str, value: f64) -> Option<String> {
+pub(crate) fn impossible(column: &str, value: f64) -> Option<String> {
     match column {
         "t" if value.abs() > MAX_TIME_S => Some(format!(
             "not a time stamp of a recording (|t| ≤ {MAX_TIME_S:e} s)"
@@ -174,266 +191,14 @@ pub fn read_measurement_with(
     name: &str,
     options: &ReadOptions,
 ) -> Result<Measurement, ReadError> {
-    let io = |source| ReadError::Io {
-        file: name.to_string(),
-        source,
-    };
-    // Large reads: a file is read in a few hundred system calls, not thousands.
-    let mut reader = BufReader::with_capacity(256 * 1024, input);
-    // A byte-order mark, as some editors and spreadsheets write, is not part of the first line.
-    if reader.fill_buf().map_err(io)?.starts_with(b"\xEF\xBB\xBF") {
-        reader.consume(3);
-    }
-    let mut metadata = Vec::new();
-    let mut comment_lines = 0u64;
-    // Leading comment lines, read line by line without touching the header.
-    loop {
-        let starts_with_hash = reader.fill_buf().map_err(io)?.first() == Some(&b'#');
-        if !starts_with_hash {
-            break;
-        }
-        let mut line = String::new();
-        reader.read_line(&mut line).map_err(io)?;
-        comment_lines += 1;
-        let text = line.trim_start_matches('#').trim();
-        if let Some((key, value)) = text.split_once(':') {
-            let key = key.trim();
-            if !key.is_empty() && !key.contains(char::is_whitespace) {
-                metadata.push((key.to_string(), value.trim().to_string()));
-            }
-        }
-    }
-
-    let mut csv = csv::ReaderBuilder::new()
-        .has_headers(true)
-        .trim(csv::Trim::Headers)
-        .from_reader(reader);
-    let header_line = comment_lines + 1;
-    let headers = csv
-        .headers()
-        .map_err(|e| csv_error(name, comment_lines, None, e))?
-        .clone();
-    if headers.is_empty() || headers.iter().all(str::is_empty) {
-        return Err(ReadError::at(
-            name,
-            header_line,
-            None,
-            "the file has no header row: the first line after the comments must name the columns",
-        ));
-    }
-    let find = |column: &str| -> Result<Option<usize>, ReadError> {
-        let mut found = headers.iter().enumerate().filter(|(_, h)| *h == column);
-        let first = found.next().map(|(i, _)| i);
-        if let Some((second, _)) = found.next() {
-            return Err(ReadError::at(
-                name,
-                header_line,
-                Some((second + 1, column)),
-                format!(
-                    "column `{column}` appears twice (fields {} and {}): keep one",
-                    first.unwrap_or(0) + 1,
-                    second + 1
-                ),
-            ));
-        }
-        Ok(first)
-    };
-    let mut required = [0usize; 9];
-    for (slot, column) in required.iter_mut().zip(REQUIRED_COLUMNS) {
-        *slot = find(column)?.ok_or_else(|| {
-            ReadError::at(
-                name,
-                header_line,
-                None,
-                format!(
-                    "required column `{column}` is missing; a measurement file has the columns {}",
-                    REQUIRED_COLUMNS.join(", ")
-                ),
-            )
-        })?;
-    }
-    let position_index = find("position")?;
-    let freq_index = find("freq_hz")?;
-    let ignored_columns = headers
-        .iter()
-        .filter(|h| !REQUIRED_COLUMNS.contains(h) && !OPTIONAL_COLUMNS.contains(h))
-        .map(str::to_string)
-        .collect();
-
-    let mut samples = Samples {
-        position: position_index.map(|_| Vec::new()),
-        freq_hz: freq_index.map(|_| Vec::new()),
-        ..Samples::default()
-    };
-    // Byte records: the fields are numbers, so UTF-8 is checked per field read, and never for
-    // the ignored columns.
-    let mut record = csv::ByteRecord::new();
-    let mut previous_t = f64::NEG_INFINITY;
-    loop {
-        match csv.read_byte_record(&mut record) {
-            Ok(true) => {}
-            Ok(false) => break,
-            Err(e) => return Err(csv_error(name, comment_lines, Some(&headers), e)),
-        }
-        let line = comment_lines + record.position().map_or(0, |p| p.line());
-        let field = |index: usize| -> Result<&str, ReadError> {
-            std::str::from_utf8(record.get(index).unwrap_or(b"").trim_ascii()).map_err(|_| {
-                ReadError::at(
-                    name,
-                    line,
-                    Some((index + 1, &headers[index])),
-                    "the field is not valid UTF-8",
-                )
-            })
-        };
-        // Numbers are parsed straight from the bytes (fast-float2: the same correctly rounded
-        // algorithm as the standard library, without the UTF-8 pass and with the whole field
-        // required to be the number).
-        let number = |index: usize| -> Result<f64, ReadError> {
-            let bytes = record.get(index).unwrap_or(b"").trim_ascii();
-            match fast_float2::parse::<f64, _>(bytes) {
-                Ok(value) if value.is_finite() => Ok(value),
-                parsed => {
-                    let text = String::from_utf8_lossy(bytes);
-                    let column = Some((index + 1, &headers[index]));
-                    let message = match parsed {
-                        Ok(_) => format!("`{text}` is not a finite number"),
-                        Err(_) if text.is_empty() => "an empty field is not a number".to_string(),
-                        Err(_) => format!("`{text}` is not a number"),
-                    };
-                    Err(ReadError::at(name, line, column, message))
-                }
-            }
-        };
-        let mut values = [0.0; 9];
-        for (k, (value, index)) in values.iter_mut().zip(required).enumerate() {
-            *value = number(index)?;
-            let scale = if (4..7).contains(&k) {
-                options.conversion_nt_per_count
-            } else {
-                1.0
-            };
-            if let Some(why) = impossible(REQUIRED_COLUMNS[k], *value * scale) {
-                return Err(ReadError::at(
-                    name,
-                    line,
-                    Some((index + 1, REQUIRED_COLUMNS[k])),
-                    format!("`{}` is {why}", field(index)?),
-                ));
-            }
-        }
-        let [t, fx, fy, fz, rx, ry, rz, ts, tc] = values;
-        if t <= previous_t {
-            return Err(ReadError::at(
-                name,
-                line,
-                Some((required[0] + 1, "t")),
-                format!("time {t} s does not increase (the previous sample is at {previous_t} s)"),
-            ));
-        }
-        previous_t = t;
-        samples.t_s.push(t);
-        samples.field_nt.push(Vector3::new(fx, fy, fz));
-        samples
-            .raw_ent
-            .push(Vector3::new(rx, ry, rz) * options.conversion_nt_per_count);
-        samples.t_sensor_c.push(ts);
-        samples.t_coil_c.push(tc);
-        if let (Some(index), Some(column)) = (position_index, samples.position.as_mut()) {
-            let text = field(index)?;
-            let id: i64 = text.parse().map_err(|_| {
-                ReadError::at(
-                    name,
-                    line,
-                    Some((index + 1, "position")),
-                    format!("`{text}` is not a whole position number"),
-                )
-            })?;
-            if let Some(declared) = options.declared_positions
-                && !declared.contains(&id)
-            {
-                let known: Vec<String> = declared.iter().map(i64::to_string).collect();
-                return Err(ReadError::at(
-                    name,
-                    line,
-                    Some((index + 1, "position")),
-                    format!(
-                        "position {id} is not declared in the campaign (it declares {})",
-                        known.join(", ")
-                    ),
-                ));
-            }
-            column.push(id);
-        }
-        if let (Some(index), Some(column)) = (freq_index, samples.freq_hz.as_mut()) {
-            let f = number(index)?;
-            if let Some(why) = impossible("freq_hz", f) {
-                return Err(ReadError::at(
-                    name,
-                    line,
-                    Some((index + 1, "freq_hz")),
-                    format!("`{}` is {why}", field(index)?),
-                ));
-            }
-            column.push(f);
-        }
-    }
-    if samples.is_empty() {
-        return Err(ReadError::at(
-            name,
-            header_line,
-            None,
-            "the file has a header but no samples",
-        ));
-    }
+    let mut stream = MeasurementStream::open(input, name, options)?;
+    let mut samples = stream.empty_samples();
+    while stream.read_into(&mut samples, usize::MAX)? > 0 {}
     Ok(Measurement {
-        metadata,
+        metadata: stream.metadata().to_vec(),
+        ignored_columns: stream.ignored_columns(),
         samples,
-        ignored_columns,
     })
-}
-
-fn csv_error(
-    name: &str,
-    comment_lines: u64,
-    headers: Option<&csv::StringRecord>,
-    error: csv::Error,
-) -> ReadError {
-    let line = error
-        .position()
-        .map_or(comment_lines + 1, |p| comment_lines + p.line());
-    match error.kind() {
-        csv::ErrorKind::UnequalLengths {
-            expected_len, len, ..
-        } => ReadError::at(
-            name,
-            line,
-            // A short line: the first field missing.
-            if len < expected_len {
-                headers
-                    .and_then(|h| h.get(*len as usize))
-                    .map(|column| (*len as usize + 1, column))
-            } else {
-                None
-            },
-            format!(
-                "this line has {len} fields but the header names {expected_len} columns{}",
-                if len < expected_len {
-                    ": is the file truncated?"
-                } else {
-                    ""
-                }
-            ),
-        ),
-        csv::ErrorKind::Utf8 { .. } => {
-            ReadError::at(name, line, None, "the line is not valid UTF-8")
-        }
-        csv::ErrorKind::Io(e) => ReadError::Io {
-            file: name.to_string(),
-            source: std::io::Error::new(e.kind(), e.to_string()),
-        },
-        _ => ReadError::at(name, line, None, error.to_string()),
-    }
 }
 
 /// Writes `measurement` in the measurement-file format. Numbers are written in their shortest
@@ -492,6 +257,7 @@ pub fn write_measurement_with(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::Vector3;
 
     const EXAMPLE: &str = "# recorder: MRode CDRS\n# program: LIN11000XYZ.MAG\n\
 t,fld_x,fld_y,fld_z,raw_x,raw_y,raw_z,t_sensor,t_coil,position,freq_hz\n\
