@@ -35,7 +35,9 @@ pub fn bounded_svd(
 }
 pub use error::EngineError;
 pub use frame::{AxisMapping, CoilAxis, MappingError, SensorAxis, SignedAxis};
-pub use linear::{LinearCalibration, LinearOptions, calibrate_linear};
+pub use linear::{
+    LinearCalibration, LinearOptions, LinearStream, ResidualStream, calibrate_linear,
+};
 pub use offset::{OffsetCalibration, OffsetOptions, OffsetPair, calibrate_offset};
 pub use samples::Samples;
 pub use thermal::{

@@ -65,33 +65,93 @@ pub(super) fn block_qr(
     time: &TimeScale,
     n_poly: usize,
 ) -> (DMatrix<f64>, Vec<Vector3<f64>>) {
-    let n_params = 3 + n_poly;
-    let n_cols = n_params + 3;
-    let mut stacked_rows: Vec<f64> = Vec::with_capacity(used.len() * n_cols * n_cols);
-    let mut n_stacked = 0;
+    let mut stack = FactorStack::new(3 + n_poly + 3, None);
     let mut raw_std = Vec::with_capacity(used.len());
     for block in used {
-        let factor = block
-            .constant_field
-            .and_then(|f| local_factor(samples, &block.range, time, n_poly, &(r_nom * f)))
-            .unwrap_or_else(|| householder_factor(samples, r_nom, &block.range, time, n_poly));
-        for row in factor.z.row_iter() {
-            stacked_rows.extend(row.iter());
-        }
-        n_stacked += factor.z.nrows();
+        let factor = block_factor(
+            samples,
+            &block.range,
+            block.constant_field,
+            r_nom,
+            time,
+            n_poly,
+        );
+        stack.push(&factor.z);
         raw_std.push(factor.raw_std_ent);
     }
-    let stacked = DMatrix::from_row_slice(n_stacked, n_cols, &stacked_rows);
-    let r = stacked.qr().unpack_r();
-    let r = if r.nrows() == n_cols {
-        r
-    } else {
-        // Fewer stacked rows than columns: pad with zero rows so the residual block exists.
-        let mut padded = DMatrix::zeros(n_cols, n_cols);
-        padded.view_mut((0, 0), (r.nrows(), n_cols)).copy_from(&r);
+    (stack.finish(), raw_std)
+}
+
+/// The factor of one used block: from its local Gram matrix where its field is constant,
+/// else (or where that matrix is not positive definite) by Householder QR of its rows.
+pub(super) fn block_factor(
+    samples: &Samples,
+    range: &Range<usize>,
+    constant_field: Option<Vector3<f64>>,
+    r_nom: &Matrix3<f64>,
+    time: &TimeScale,
+    n_poly: usize,
+) -> BlockFactor {
+    constant_field
+        .and_then(|f| local_factor(samples, range, time, n_poly, &(r_nom * f)))
+        .unwrap_or_else(|| householder_factor(samples, r_nom, range, time, n_poly))
+}
+
+/// Block factors stacked row by row; the `R` of the stack is that of the whole design.
+/// With a limit, the stack is replaced by its own `R` whenever it grows past the limit, so a
+/// design of any length is factored in the memory of the limit.
+pub(super) struct FactorStack {
+    n_cols: usize,
+    fold_rows: Option<usize>,
+    rows: Vec<f64>,
+    n_rows: usize,
+}
+
+impl FactorStack {
+    pub(super) fn new(n_cols: usize, fold_rows: Option<usize>) -> Self {
+        FactorStack {
+            n_cols,
+            fold_rows,
+            rows: Vec::new(),
+            n_rows: 0,
+        }
+    }
+
+    pub(super) fn push(&mut self, z: &DMatrix<f64>) {
+        for row in z.row_iter() {
+            self.rows.extend(row.iter());
+        }
+        self.n_rows += z.nrows();
+        if self.fold_rows.is_some_and(|limit| self.n_rows > limit) {
+            let r = self.r();
+            self.rows.clear();
+            for row in r.row_iter() {
+                self.rows.extend(row.iter());
+            }
+            self.n_rows = r.nrows();
+        }
+    }
+
+    /// The triangular factor of the rows so far.
+    fn r(&self) -> DMatrix<f64> {
+        DMatrix::from_row_slice(self.n_rows, self.n_cols, &self.rows)
+            .qr()
+            .unpack_r()
+    }
+
+    /// The `n_cols × n_cols` triangular factor of everything pushed, padded with zero rows
+    /// where there were fewer rows than columns (so the residual block exists).
+    pub(super) fn finish(self) -> DMatrix<f64> {
+        let r = self.r();
+        if r.nrows() == self.n_cols {
+            return r;
+        }
+        let mut padded = DMatrix::zeros(self.n_cols, self.n_cols);
         padded
-    };
-    (r, raw_std)
+            .view_mut((0, 0), (r.nrows(), self.n_cols))
+            .copy_from(&r);
+        padded
+    }
 }
 
 fn local_sums(
@@ -262,6 +322,6 @@ pub(super) fn householder_factor(
     }
 }
 
-fn binomial(n: usize, k: usize) -> f64 {
+pub(super) fn binomial(n: usize, k: usize) -> f64 {
     (0..k).fold(1.0, |acc, i| acc * (n - i) as f64 / (i + 1) as f64)
 }

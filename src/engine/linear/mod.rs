@@ -5,6 +5,9 @@ use nalgebra::{DMatrix, Matrix3, SymmetricEigen, Vector3};
 use std::ops::Range;
 
 mod factor;
+mod stream;
+
+pub use stream::{LinearStream, ResidualStream};
 
 use crate::engine::EngineError;
 use crate::engine::decompose::{Decomposition, decompose};
@@ -662,11 +665,16 @@ fn field_dwell_s(samples: &Samples, blocks: &[Range<usize>], tolerance_nt: f64) 
         .filter(|b| samples.field_nt[b.start].amax() > tolerance_nt)
         .map(|b| block_duration_s(samples, b))
         .collect();
-    if durations.is_empty() {
+    median(&mut durations)
+}
+
+/// The median (the upper one of an even count); `None` for no values.
+fn median(values: &mut [f64]) -> Option<f64> {
+    if values.is_empty() {
         return None;
     }
-    let mid = durations.len() / 2;
-    let (_, m, _) = durations.select_nth_unstable_by(mid, f64::total_cmp);
+    let mid = values.len() / 2;
+    let (_, m, _) = values.select_nth_unstable_by(mid, f64::total_cmp);
     Some(*m)
 }
 
