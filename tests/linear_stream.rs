@@ -12,7 +12,12 @@
 //! relative to the scale it is computed from: Φ, σ and the angles (in radians) to 1, the
 //! offset trend and the raw-data statistics to the raw output's largest component, and the
 //! residual extremes and standard deviations to the largest applied field, since a residual
-//! is the difference of two numbers of that size.
+//! is the difference of two numbers of that size; the covariance of Φ, which is the residual
+//! variance times the inverse normal matrix, to its own size times twice the field over the
+//! residual scatter (δcov / cov = 2 δs / s). Blocks factored in pieces (the streamed fit's
+//! bound on memory for long blocks) stay within them too: a one-sample piece is a different
+//! but equally exact factorisation, and the residual scatter of 0.05 nT from fields of
+//! 11 000 nT loses five digits in either.
 
 mod common;
 
@@ -88,13 +93,43 @@ fn streamed(
     r_nom: &Matrix3<f64>,
     options: &LinearOptions,
 ) -> Result<LinearCalibration, EngineError> {
-    let mut first = LinearStream::new(r_nom, options)?;
+    streamed_in_pieces(samples, chunks, r_nom, options, usize::MAX, 0)
+}
+
+/// [`streamed`] where the first pass keeps the used samples for the residuals, as
+/// `analyse linear` does for files of up to half a million samples.
+fn streamed_once(
+    samples: &Samples,
+    chunks: &[std::ops::Range<usize>],
+    r_nom: &Matrix3<f64>,
+    options: &LinearOptions,
+) -> Result<LinearCalibration, EngineError> {
+    streamed_in_pieces(samples, chunks, r_nom, options, usize::MAX, usize::MAX)
+}
+
+/// [`streamed`], factoring blocks in pieces of at most `piece_samples` settled samples and
+/// keeping up to `retain` used samples for the residuals (0: a second pass always).
+fn streamed_in_pieces(
+    samples: &Samples,
+    chunks: &[std::ops::Range<usize>],
+    r_nom: &Matrix3<f64>,
+    options: &LinearOptions,
+    piece_samples: usize,
+    retain: usize,
+) -> Result<LinearCalibration, EngineError> {
+    let mut first =
+        LinearStream::with_piece_samples(r_nom, options, piece_samples)?.retaining(retain);
     for c in chunks {
         first.push(&slice(samples, c.clone()))?;
     }
     let mut second = first.finish()?;
-    for c in chunks {
-        second.push(&slice(samples, c.clone()))?;
+    let kept_all = !second.needs_samples();
+    // A budget of at least every sample keeps them all; none, or fewer, keeps none.
+    assert_eq!(kept_all, retain >= samples.len(), "retain {retain}");
+    if second.needs_samples() {
+        for c in chunks {
+            second.push(&slice(samples, c.clone()))?;
+        }
     }
     second.finish()
 }
@@ -190,15 +225,18 @@ fn assert_agree(s: &LinearCalibration, r: &LinearCalibration, samples: &Samples)
     close("model error std", &v(&es.std), &v(&er.std), field_scale);
     close("model error max", &v(&es.max), &v(&er.max), field_scale);
     close("model error min", &v(&es.min), &v(&er.min), field_scale);
+    // The covariance is s² N⁻¹ with s the residual scatter, whose rounding is that of the
+    // model error (against the field's scale): δcov / cov = 2 δs / s.
+    let s_min = er.std.min();
     for row in 0..3 {
-        let scale = m(&r.phi_row_covariance[row])
+        let cov_max = m(&r.phi_row_covariance[row])
             .iter()
             .fold(0.0, |a: f64, x| a.max(x.abs()));
         close(
             "Φ row covariance",
             &m(&s.phi_row_covariance[row]),
             &m(&r.phi_row_covariance[row]),
-            scale,
+            cov_max * 2.0 * field_scale / s_min,
         );
     }
     close(
@@ -229,6 +267,8 @@ fn check_all_chunkings(samples: &Samples, r_nom: &Matrix3<f64>, options: &Linear
     chunkings.extend((0..3).map(|seed| ragged_chunks(n, seed)));
     for chunks in &chunkings {
         let s = streamed(samples, chunks, r_nom, options).unwrap();
+        assert_agree(&s, &reference, samples);
+        let s = streamed_once(samples, chunks, r_nom, options).unwrap();
         assert_agree(&s, &reference, samples);
     }
 }
@@ -292,6 +332,40 @@ fn a_field_that_wanders_within_the_tolerance_agrees() {
 }
 
 #[test]
+fn blocks_factored_in_pieces_agree() {
+    // A block of the program has 220 settled samples: pieces of 1, 50 and 219 split every
+    // block, 220 exactly fills it, and the wandering field mixes the two factorisations.
+    let (mut samples, r_nom) = mascot_like_lin(2, 17);
+    for (i, f) in samples
+        .field_nt
+        .iter_mut()
+        .enumerate()
+        .skip(4000)
+        .take(1000)
+    {
+        if f.amax() > 0.0 {
+            *f += Vector3::repeat(0.1 * ((i % 3) as f64 - 1.0));
+        }
+    }
+    let gapped = without(&samples, &[700..820, 3000..3001]);
+    let options = LinearOptions::default();
+    let reference = calibrate_linear(&gapped, &r_nom, &options).unwrap();
+    for piece in [1, 50, 219, 220, 100_000] {
+        for chunks in [
+            even_chunks(gapped.len(), 333),
+            ragged_chunks(gapped.len(), 9),
+        ] {
+            for retain in [0, 1000, usize::MAX] {
+                let s =
+                    streamed_in_pieces(&gapped, &chunks, &r_nom, &options, piece, retain).unwrap();
+                assert_agree(&s, &reference, &gapped);
+            }
+        }
+    }
+    assert!(LinearStream::with_piece_samples(&r_nom, &options, 0).is_err());
+}
+
+#[test]
 fn the_same_errors_as_in_memory() {
     let (samples, r_nom) = mascot_like_lin(1, 3);
     // Every block is shorter than the settle time.
@@ -339,12 +413,20 @@ fn time_that_goes_back_between_chunks_is_refused() {
 #[test]
 fn a_second_pass_over_other_samples_is_refused() {
     let (samples, r_nom) = mascot_like_lin(1, 3);
-    let mut first = LinearStream::new(&r_nom, &LinearOptions::default()).unwrap();
+    let mut first = LinearStream::new(&r_nom, &LinearOptions::default())
+        .unwrap()
+        .retaining(0);
     first.push(&samples).unwrap();
     let mut second = first.finish().unwrap();
     second.push(&slice(&samples, 0..samples.len() - 1)).unwrap();
     let error = second.finish().unwrap_err();
     assert!(error.to_string().contains("data changed"), "{error}");
+    // A first pass that kept every sample takes none again.
+    let mut first = LinearStream::new(&r_nom, &LinearOptions::default()).unwrap();
+    first.push(&samples).unwrap();
+    let mut second = first.finish().unwrap();
+    assert!(!second.needs_samples());
+    assert!(second.push(&samples).is_err());
 }
 
 #[test]
@@ -391,4 +473,53 @@ fn a_lin_file_of_the_second_campaigns_twin_agrees() {
     let n = samples.len();
     let gapped = without(&samples, &[n / 7..n / 7 + 3000, n / 2..n / 2 + 1]);
     check_all_chunkings(&gapped, &r_nom, &options);
+}
+
+#[test]
+fn analyse_linear_streams_a_file_of_several_chunks_to_the_in_memory_numbers() {
+    // Ten LIN runs back to back with a quadratic drift over the whole: 156 000 samples, more
+    // than two chunks of `CHUNK_ROWS`, with chunk boundaries inside blocks.
+    let r_nom = report_position(4).r_nom().unwrap();
+    let once = lin_program(24.0);
+    let program: Vec<_> = (0..10).flat_map(|_| once.iter().copied()).collect();
+    let duration_s: f64 = program.iter().map(|(d, _)| d).sum();
+    let samples = simulate(
+        &program,
+        &mascot_like_phi(),
+        &r_nom,
+        |t| quadratic_b_or(t, duration_s),
+        21,
+    );
+    assert!(samples.len() > 2 * fluxcamp::interpret::analyse::CHUNK_ROWS);
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("long.csv");
+    let mut text = String::from("t,fld_x,fld_y,fld_z,raw_x,raw_y,raw_z,t_sensor,t_coil\n");
+    for i in 0..samples.len() {
+        let (f, r) = (samples.field_nt[i], samples.raw_ent[i]);
+        text.push_str(&format!(
+            "{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?}\n",
+            samples.t_s[i],
+            f.x,
+            f.y,
+            f.z,
+            r.x,
+            r.y,
+            r.z,
+            samples.t_sensor_c[i],
+            samples.t_coil_c[i]
+        ));
+    }
+    std::fs::write(&path, text).unwrap();
+    let read = fluxcamp::data::measurement::read_measurement_file(&path)
+        .unwrap()
+        .samples;
+    assert_eq!(read, samples, "the file holds the samples exactly");
+    let options = LinearOptions::default();
+    let reference = calibrate_linear(&samples, &r_nom, &options).unwrap();
+    // Once, keeping the used samples; and twice, reading the file again for the residuals.
+    let streamed = fluxcamp::interpret::analyse::linear(&path, 1.0, &r_nom, &options).unwrap();
+    assert_agree(&streamed, &reference, &samples);
+    let twice =
+        fluxcamp::interpret::analyse::linear_retaining(&path, 1.0, &r_nom, &options, 0).unwrap();
+    assert_agree(&twice, &reference, &samples);
 }

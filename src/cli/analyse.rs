@@ -185,7 +185,7 @@ fn file_label(path: &std::path::Path) -> String {
 fn failed(error: AnalyseError, err: &mut dyn Write) -> u8 {
     let _ = writeln!(err, "error: {error}");
     match error {
-        AnalyseError::Read(_) => 2,
+        AnalyseError::Read(_) | AnalyseError::Changed { .. } => 2,
         AnalyseError::Engine { .. } => 1,
     }
 }

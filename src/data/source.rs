@@ -5,6 +5,8 @@ use std::path::{Component, Path, PathBuf};
 
 use std::collections::BTreeSet;
 
+use sha2::{Digest, Sha256};
+
 use super::measurement::{ReadError, ReadOptions, read_measurement_with};
 use crate::engine::Samples;
 
@@ -60,15 +62,36 @@ pub trait DataSource: Sync {
     }
 }
 
-/// A reader that hashes what passes through it.
-struct Hashing<R> {
+/// A reader that hashes what passes through it: a file is parsed and fingerprinted in one
+/// pass, never held whole.
+pub(crate) struct Hashing<R> {
     inner: R,
-    hasher: sha2::Sha256,
+    hasher: Sha256,
+}
+
+impl<R: std::io::Read> Hashing<R> {
+    /// Hashes what is read from `inner`.
+    pub(crate) fn new(inner: R) -> Self {
+        Hashing {
+            inner,
+            hasher: Sha256::new(),
+        }
+    }
+
+    /// Reads what is left to the end, then gives the sha256 (lower-case hex) of everything.
+    pub(crate) fn finish_hex(mut self) -> std::io::Result<String> {
+        std::io::copy(&mut self, &mut std::io::sink())?;
+        Ok(self
+            .hasher
+            .finalize()
+            .iter()
+            .map(|b| format!("{b:02x}"))
+            .collect())
+    }
 }
 
 impl<R: std::io::Read> std::io::Read for Hashing<R> {
     fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
-        use sha2::Digest;
         let n = self.inner.read(buf)?;
         self.hasher.update(&buf[..n]);
         Ok(n)
@@ -190,7 +213,6 @@ impl DataSource for DataRoot {
     }
 
     fn load_with_fingerprint(&self, name: &str) -> Result<(Samples, Option<String>), SourceError> {
-        use sha2::{Digest, Sha256};
         let path = self.resolve(name)?;
         self.refuse_links(&path)?;
         let file_name = path.display().to_string();
@@ -203,22 +225,13 @@ impl DataSource for DataRoot {
             conversion_nt_per_count: self.conversion_nt_per_count,
         };
         // One pass: the bytes are hashed as the reader takes them, never held whole.
-        let mut hashing = Hashing {
-            inner: file,
-            hasher: Sha256::new(),
-        };
+        let mut hashing = Hashing::new(file);
         let samples = read_measurement_with(&mut hashing, &file_name, &options)?.samples;
         // Whatever the reader left unread (nothing, for a file it accepts) is hashed too.
-        std::io::copy(&mut hashing, &mut std::io::sink()).map_err(|source| ReadError::Io {
+        let digest = hashing.finish_hex().map_err(|source| ReadError::Io {
             file: file_name.clone(),
             source,
         })?;
-        let digest: String = hashing
-            .hasher
-            .finalize()
-            .iter()
-            .map(|b| format!("{b:02x}"))
-            .collect();
         Ok((samples, Some(digest)))
     }
 }

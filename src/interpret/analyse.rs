@@ -1,15 +1,21 @@
 //! One measurement file analysed without a campaign: read with its conversion, then one
-//! analysis of the engine. `fluxcamp analyse` is the command-line face of this.
+//! analysis of the engine. `fluxcamp analyse` is the command-line face of this. The linear
+//! calibration streams the file twice in chunks, so its memory does not grow with the file.
 
 use std::collections::BTreeMap;
 use std::path::Path;
 
+use crate::data::measurement::MeasurementStream;
 use crate::data::{ReadError, ReadOptions, read_measurement_file_with};
 use crate::engine::frequency::{FrequencyAnalysis, FrequencyOptions, analyse_frequency};
+use crate::engine::linear::DEFAULT_RETAINED_SAMPLES;
 use crate::engine::{
-    EngineError, LinearCalibration, LinearOptions, OffsetCalibration, OffsetOptions, OffsetPair,
-    Samples, calibrate_linear, calibrate_offset,
+    EngineError, LinearCalibration, LinearOptions, LinearStream, OffsetCalibration, OffsetOptions,
+    OffsetPair, Samples, calibrate_offset,
 };
+
+/// Rows read per chunk of a streamed file: 64 Ki rows, about 6 MiB of samples.
+pub const CHUNK_ROWS: usize = 1 << 16;
 
 /// Why one file gave no result.
 #[derive(Debug, thiserror::Error)]
@@ -25,6 +31,76 @@ pub enum AnalyseError {
         /// Why.
         error: EngineError,
     },
+    /// The file differs between the two passes of a streamed analysis: it was written to
+    /// while it was read.
+    #[error(
+        "{file} changed while it was read (its samples, length or modification time differ between the two passes): analyse it again once nothing writes to it"
+    )]
+    Changed {
+        /// The file, as given.
+        file: String,
+    },
+}
+
+/// A digest of the samples a pass read (every bit of time, field and raw output, in order)
+/// and of the file's length and modification time: two passes that agree read the same data.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+struct PassDigest {
+    rows: usize,
+    hash: u64,
+    length: u64,
+    modified: Option<std::time::SystemTime>,
+}
+
+impl PassDigest {
+    /// Mixes in every sample of `chunk` (a multiply-rotate hash: one cycle a value, where
+    /// parsing the value takes tens).
+    fn push(&mut self, chunk: &Samples) {
+        const K: u64 = 0x9E37_79B9_7F4A_7C15;
+        let mix = |h: u64, x: f64| (h ^ x.to_bits()).wrapping_mul(K).rotate_left(23);
+        for i in 0..chunk.len() {
+            let (f, r) = (&chunk.field_nt[i], &chunk.raw_ent[i]);
+            self.hash = [chunk.t_s[i], f.x, f.y, f.z, r.x, r.y, r.z]
+                .into_iter()
+                .fold(self.hash, mix);
+        }
+        self.rows += chunk.len();
+    }
+}
+
+/// Reads the measurement at `path` in chunks of [`CHUNK_ROWS`], giving each to `take`;
+/// returns the digest of what it read.
+fn stream_file(
+    path: &Path,
+    options: &ReadOptions,
+    mut take: impl FnMut(&Samples) -> Result<(), EngineError>,
+) -> Result<PassDigest, AnalyseError> {
+    let file = path.display().to_string();
+    let io = |source| ReadError::Io {
+        file: file.clone(),
+        source,
+    };
+    let opened = std::fs::File::open(path).map_err(io)?;
+    let metadata = opened.metadata().map_err(io)?;
+    let mut digest = PassDigest {
+        length: metadata.len(),
+        modified: metadata.modified().ok(),
+        ..PassDigest::default()
+    };
+    let mut stream = MeasurementStream::open(opened, &file, options)?;
+    let mut chunk = stream.empty_samples();
+    loop {
+        chunk.clear();
+        if stream.read_into(&mut chunk, CHUNK_ROWS)? == 0 {
+            break;
+        }
+        digest.push(&chunk);
+        take(&chunk).map_err(|error| AnalyseError::Engine {
+            file: file.clone(),
+            error,
+        })?;
+    }
+    Ok(digest)
 }
 
 /// Reads the measurement at `path` (raw counts of `conversion_nt_per_count` enT each) and
@@ -45,16 +121,55 @@ pub fn analyse_file<T>(
     })
 }
 
-/// The linear calibration of the file at `path`, taken in a position with `r_nom`.
+/// The linear calibration of the file at `path`, taken in a position with `r_nom`: the same
+/// numbers as [`crate::engine::calibrate_linear`] on the whole file (to 1e-12 relative),
+/// streamed: the fit, then its residuals from the samples the fit kept or, for a file longer
+/// than that budget, from a second reading, refused if the file changed in between.
 pub fn linear(
     path: &Path,
     conversion_nt_per_count: f64,
     r_nom: &nalgebra::Matrix3<f64>,
     options: &LinearOptions,
 ) -> Result<LinearCalibration, AnalyseError> {
-    analyse_file(path, conversion_nt_per_count, |s| {
-        calibrate_linear(s, r_nom, options)
-    })
+    linear_retaining(
+        path,
+        conversion_nt_per_count,
+        r_nom,
+        options,
+        DEFAULT_RETAINED_SAMPLES,
+    )
+}
+
+/// [`linear`], keeping up to `retain_samples` used samples for the residuals instead of the
+/// default budget (0: the file is always read twice).
+pub fn linear_retaining(
+    path: &Path,
+    conversion_nt_per_count: f64,
+    r_nom: &nalgebra::Matrix3<f64>,
+    options: &LinearOptions,
+    retain_samples: usize,
+) -> Result<LinearCalibration, AnalyseError> {
+    let file = path.display().to_string();
+    let engine = |error| AnalyseError::Engine {
+        file: file.clone(),
+        error,
+    };
+    let read_options = ReadOptions {
+        conversion_nt_per_count,
+        ..ReadOptions::default()
+    };
+    let mut fit = LinearStream::new(r_nom, options)
+        .map_err(engine)?
+        .retaining(retain_samples);
+    let first = stream_file(path, &read_options, |chunk| fit.push(chunk))?;
+    let mut residuals = fit.finish().map_err(engine)?;
+    if residuals.needs_samples() {
+        let second = stream_file(path, &read_options, |chunk| residuals.push(chunk))?;
+        if first != second {
+            return Err(AnalyseError::Changed { file });
+        }
+    }
+    residuals.finish().map_err(engine)
 }
 
 /// The offset calculation of the file at `path` with one normal/turned pair per sensor axis.
@@ -79,4 +194,37 @@ pub fn frequency(
     analyse_file(path, conversion_nt_per_count, |s| {
         analyse_frequency(s, options)
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const FILE: &str = "t,fld_x,fld_y,fld_z,raw_x,raw_y,raw_z,t_sensor,t_coil\n\
+                        0.0,0,0,0,1.5,2.5,3.5,20,18\n\
+                        0.1,0,0,0,1.5,2.5,3.5,20,18\n";
+
+    fn digest_of(path: &Path) -> PassDigest {
+        stream_file(path, &ReadOptions::default(), |_| Ok(())).unwrap()
+    }
+
+    #[test]
+    fn a_pass_digest_sees_a_changed_value_of_the_same_length_and_time() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("m.csv");
+        std::fs::write(&path, FILE).unwrap();
+        let modified = std::fs::metadata(&path).unwrap().modified().unwrap();
+        let first = digest_of(&path);
+        assert_eq!(first, digest_of(&path));
+        assert_eq!(first.rows, 2);
+        std::fs::write(&path, FILE.replace("3.5,20,18\n0.1", "3.6,20,18\n0.1")).unwrap();
+        let file = std::fs::File::options().write(true).open(&path).unwrap();
+        file.set_modified(modified).unwrap();
+        let second = digest_of(&path);
+        assert_eq!(
+            (second.length, second.modified),
+            (first.length, first.modified)
+        );
+        assert_ne!(first, second);
+    }
 }

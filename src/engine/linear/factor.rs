@@ -29,6 +29,7 @@ pub(super) fn scaled_condition_number(r: &DMatrix<f64>) -> f64 {
 pub(super) struct BlockFactor {
     pub(super) z: DMatrix<f64>,
     pub(super) raw_std_ent: Vector3<f64>,
+    pub(super) raw_mean_ent: Vector3<f64>,
 }
 
 /// Sums over one block in local, centred coordinates: raw output relative to the block's
@@ -288,7 +289,11 @@ pub(super) fn local_factor(
             r_local[(row, 3)] * bc[col - n_params]
         }
     });
-    Some(BlockFactor { z, raw_std_ent })
+    Some(BlockFactor {
+        z,
+        raw_std_ent,
+        raw_mean_ent: raw0 + raw_mean,
+    })
 }
 
 /// A block's factor by Householder QR of its rows of the augmented design.
@@ -316,9 +321,11 @@ pub(super) fn householder_factor(
             a[(row, n_params + axis)] = bc[axis];
         }
     }
+    let moments = Moments::of(&samples.raw_ent[block.clone()]);
     BlockFactor {
         z: a.qr().unpack_r(),
-        raw_std_ent: Moments::of(&samples.raw_ent[block.clone()]).std(),
+        raw_std_ent: moments.std(),
+        raw_mean_ent: moments.mean(),
     }
 }
 

@@ -7,7 +7,7 @@ use std::ops::Range;
 mod factor;
 mod stream;
 
-pub use stream::{LinearStream, ResidualStream};
+pub use stream::{DEFAULT_PIECE_SAMPLES, DEFAULT_RETAINED_SAMPLES, LinearStream, ResidualStream};
 
 use crate::engine::EngineError;
 use crate::engine::decompose::{Decomposition, decompose};

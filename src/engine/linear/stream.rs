@@ -26,6 +26,76 @@ use crate::engine::samples::Samples;
 /// units of the factor's width: 64 blocks' worth.
 const FOLD_BLOCKS: usize = 64;
 
+/// Settled samples of one block held before they are factored as a piece of it: 2¹⁷ samples
+/// (7 MiB; 3.6 hours at 10 Hz, 17 minutes at 128 Hz), so a file that is one long block is
+/// read in bounded memory too. A block of the report's programs is a few hundred samples.
+pub const DEFAULT_PIECE_SAMPLES: usize = 1 << 17;
+
+/// Used samples kept for the residual pass by default: 2¹⁹ (28 MiB), so a file of up to
+/// about half a million samples is read once; a longer one is read a second time.
+pub const DEFAULT_RETAINED_SAMPLES: usize = 1 << 19;
+
+/// The used samples of the fit, kept while there are no more than a budget of them, so the
+/// residual pass needs no second reading.
+#[derive(Debug, Clone, Default)]
+struct Retained {
+    t_s: Vec<f64>,
+    raw_ent: Vec<Vector3<f64>>,
+    field_nt: Vec<Vector3<f64>>,
+}
+
+/// Count, mean and sum of squared deviations of the raw output over the pieces of one block,
+/// merged piece by piece, for the block's standard deviation.
+#[derive(Debug, Clone, Copy)]
+struct BlockRaw {
+    pieces: usize,
+    n: usize,
+    mean: Vector3<f64>,
+    m2: Vector3<f64>,
+    /// The standard deviation of the only piece, where there is one: as the in-memory fit
+    /// computes it, bit for bit.
+    single_std: Vector3<f64>,
+}
+
+impl BlockRaw {
+    const EMPTY: BlockRaw = BlockRaw {
+        pieces: 0,
+        n: 0,
+        mean: Vector3::new(0.0, 0.0, 0.0),
+        m2: Vector3::new(0.0, 0.0, 0.0),
+        single_std: Vector3::new(0.0, 0.0, 0.0),
+    };
+
+    /// Adds a piece of `n` samples with its mean and standard deviation (pairwise update).
+    fn merge(&mut self, n: usize, mean: &Vector3<f64>, std: &Vector3<f64>) {
+        let m2 = std.component_mul(std) * n.saturating_sub(1) as f64;
+        if self.n == 0 {
+            self.mean = *mean;
+            self.m2 = m2;
+            self.single_std = *std;
+        } else {
+            let total = (self.n + n) as f64;
+            let delta = mean - self.mean;
+            let weight = self.n as f64 * n as f64 / total;
+            self.m2 += m2 + delta.component_mul(&delta) * weight;
+            self.mean += delta * (n as f64 / total);
+        }
+        self.n += n;
+        self.pieces += 1;
+    }
+
+    /// The block's standard deviation per axis.
+    fn std(&self) -> Vector3<f64> {
+        if self.pieces == 1 {
+            self.single_std
+        } else if self.n > 1 {
+            (self.m2 / (self.n - 1) as f64).map(|v| v.max(0.0).sqrt())
+        } else {
+            Vector3::zeros()
+        }
+    }
+}
+
 /// Where the blocks of constant field begin and which samples of them are settled: the same
 /// rule as the in-memory scan, one sample at a time.
 #[derive(Debug, Clone)]
@@ -156,12 +226,43 @@ pub struct LinearStream {
     excitation: Option<Excitation>,
     raw_std: StatsAccumulator,
     stack: FactorStack,
+    /// The most settled samples of the open block held before they are factored.
+    piece_samples: usize,
+    /// The raw statistics of the open block's pieces factored so far.
+    block_raw: BlockRaw,
+    /// Every used sample so far, while within `retain_samples`; `None` once past it.
+    retained: Option<Retained>,
+    retain_samples: usize,
 }
 
 impl LinearStream {
     /// A first pass for a measurement taken in a position with nominal rotation `r_nom`.
     pub fn new(r_nom: &Matrix3<f64>, options: &LinearOptions) -> Result<Self, EngineError> {
+        Self::with_piece_samples(r_nom, options, DEFAULT_PIECE_SAMPLES)
+    }
+
+    /// Keeps up to `samples` used samples (instead of [`DEFAULT_RETAINED_SAMPLES`]) so that
+    /// the residual pass needs no second reading; 0 always reads twice.
+    pub fn retaining(mut self, samples: usize) -> Self {
+        self.retain_samples = samples;
+        self.retained = (samples > 0).then(Retained::default);
+        self
+    }
+
+    /// [`Self::new`], holding at most `piece_samples` settled samples of a block before
+    /// factoring them as a piece of it (memory against a last-place difference from the
+    /// in-memory fit in blocks longer than that).
+    pub fn with_piece_samples(
+        r_nom: &Matrix3<f64>,
+        options: &LinearOptions,
+        piece_samples: usize,
+    ) -> Result<Self, EngineError> {
         check_options(options)?;
+        if piece_samples == 0 {
+            return Err(EngineError::InvalidArgument(
+                "a block must be factored in pieces of at least one sample".into(),
+            ));
+        }
         let n_poly = options.trend_order + 1;
         let n_cols = 3 + n_poly + 3;
         Ok(LinearStream {
@@ -184,6 +285,10 @@ impl LinearStream {
             excitation: None,
             raw_std: StatsAccumulator::default(),
             stack: FactorStack::new(n_cols, Some(FOLD_BLOCKS * n_cols)),
+            piece_samples,
+            block_raw: BlockRaw::EMPTY,
+            retained: Some(Retained::default()),
+            retain_samples: DEFAULT_RETAINED_SAMPLES,
         })
     }
 
@@ -206,6 +311,10 @@ impl LinearStream {
                 self.settled.t_s.push(t);
                 self.settled.raw_ent.push(chunk.raw_ent[i]);
                 self.settled.field_nt.push(field);
+                if self.settled.len() >= self.piece_samples {
+                    let open = self.scanner.open.expect("a settled sample is in a block");
+                    self.factor_piece(open.exact.then_some(open.first_field));
+                }
             }
             let dt = t - t0;
             let dt2 = dt * dt;
@@ -230,10 +339,21 @@ impl LinearStream {
         if closed.block.first_field.amax() > self.options.step_tolerance_nt {
             self.field_durations_s.push(duration_s);
         }
-        let len = self.settled.len();
-        if len == 0 {
-            return;
+        if !self.settled.is_empty() {
+            let block = &closed.block;
+            self.factor_piece(block.exact.then_some(block.first_field));
         }
+        if self.block_raw.pieces > 0 {
+            self.raw_std.push(&self.block_raw.std());
+            self.blocks_used += 1;
+            self.block_raw = BlockRaw::EMPTY;
+        }
+    }
+
+    /// The settled samples held of the open block enter the fit; `constant_field` is the
+    /// field every one of them carries, where they all carry the same.
+    fn factor_piece(&mut self, constant_field: Option<Vector3<f64>>) {
+        let len = self.settled.len();
         let first_t = self.settled.t_s[0];
         let provisional = *self
             .provisional
@@ -241,7 +361,6 @@ impl LinearStream {
         let excitation = self
             .excitation
             .get_or_insert_with(|| Excitation::new(self.settled.field_nt[0]));
-        let constant_field = closed.block.exact.then_some(closed.block.first_field);
         match constant_field {
             Some(f) => excitation.push_constant(&f, len),
             None => self
@@ -259,10 +378,19 @@ impl LinearStream {
             self.n_poly,
         );
         self.stack.push(&factor.z);
-        self.raw_std.push(&factor.raw_std_ent);
+        self.block_raw
+            .merge(len, &factor.raw_mean_ent, &factor.raw_std_ent);
+        if let Some(kept) = self.retained.as_mut() {
+            if kept.t_s.len() + len <= self.retain_samples {
+                kept.t_s.extend_from_slice(&self.settled.t_s);
+                kept.raw_ent.extend_from_slice(&self.settled.raw_ent);
+                kept.field_nt.extend_from_slice(&self.settled.field_nt);
+            } else {
+                self.retained = None;
+            }
+        }
         self.last_used_t = self.settled.t_s[len - 1];
         self.n_used += len;
-        self.blocks_used += 1;
         self.settled.clear();
     }
 
@@ -332,7 +460,16 @@ impl LinearStream {
             mean_tau_powers,
             mean_sensor_temperature_c: self.sensor_temperature_sum / n,
         };
-        let fitted = solve(gathered, &self.r_nom, &self.options)?;
+        let mut fitted = solve(gathered, &self.r_nom, &self.options)?;
+        let complete = match self.retained.take() {
+            Some(kept) => {
+                for ((t, raw), field) in kept.t_s.iter().zip(&kept.raw_ent).zip(&kept.field_nt) {
+                    fitted.extremes.push(&(self.r_nom * field), *t, raw);
+                }
+                true
+            }
+            None => false,
+        };
         Ok(ResidualStream {
             fitted,
             r_nom: self.r_nom,
@@ -340,11 +477,13 @@ impl LinearStream {
             previous_t: f64::NEG_INFINITY,
             n_all: 0,
             n_all_first_pass: self.n_all,
+            complete,
         })
     }
 }
 
-/// The second pass of a streamed linear calibration: the same samples again.
+/// The second pass of a streamed linear calibration: the same samples again, unless the first
+/// pass kept them all ([`Self::needs_samples`]).
 pub struct ResidualStream {
     fitted: Fitted,
     r_nom: Matrix3<f64>,
@@ -352,11 +491,24 @@ pub struct ResidualStream {
     previous_t: f64,
     n_all: usize,
     n_all_first_pass: usize,
+    /// The first pass kept every used sample and found the extremes already.
+    complete: bool,
 }
 
 impl ResidualStream {
+    /// Whether the samples must be given again: false where the first pass kept every used
+    /// sample (no more than its budget), and [`Self::finish`] may be called at once.
+    pub fn needs_samples(&self) -> bool {
+        !self.complete
+    }
+
     /// The next samples of the file, in order, as the first pass saw them.
     pub fn push(&mut self, chunk: &Samples) -> Result<(), EngineError> {
+        if self.complete {
+            return Err(EngineError::InvalidArgument(
+                "the first pass kept every used sample: the residual pass takes no more".into(),
+            ));
+        }
         check_chunk(chunk, self.previous_t)?;
         if let Some(&t) = chunk.t_s.last() {
             self.previous_t = t;
@@ -373,7 +525,7 @@ impl ResidualStream {
 
     /// The calibration; an error where the second pass did not see the first pass's samples.
     pub fn finish(self) -> Result<LinearCalibration, EngineError> {
-        if self.n_all != self.n_all_first_pass {
+        if !self.complete && self.n_all != self.n_all_first_pass {
             return Err(EngineError::InvalidArgument(format!(
                 "the second pass read {} samples where the first read {}: the data changed between the passes",
                 self.n_all, self.n_all_first_pass
