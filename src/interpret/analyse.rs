@@ -91,7 +91,8 @@ fn stream_file(
     let mut chunk = stream.empty_samples();
     loop {
         chunk.clear();
-        if stream.read_into(&mut chunk, CHUNK_ROWS)? == 0 {
+        while chunk.len() < CHUNK_ROWS && stream.read_chunk(&mut chunk)? > 0 {}
+        if chunk.is_empty() {
             break;
         }
         digest.push(&chunk);

@@ -193,7 +193,7 @@ pub fn read_measurement_with(
 ) -> Result<Measurement, ReadError> {
     let mut stream = MeasurementStream::open(input, name, options)?;
     let mut samples = stream.empty_samples();
-    while stream.read_into(&mut samples, usize::MAX)? > 0 {}
+    while stream.read_chunk(&mut samples)? > 0 {}
     Ok(Measurement {
         metadata: stream.metadata().to_vec(),
         ignored_columns: stream.ignored_columns(),

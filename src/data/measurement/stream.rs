@@ -43,15 +43,8 @@ struct RowValues {
 /// A measurement file open for reading: metadata and columns known, samples still to come.
 pub struct MeasurementStream<'o, R> {
     lines: Lines<R>,
-    name: String,
-    options: ReadOptions<'o>,
+    parser: RowParser<'o>,
     metadata: Vec<(String, String)>,
-    headers: Vec<String>,
-    roles: Vec<Role>,
-    /// Field index of each required column.
-    required: [usize; 9],
-    position_index: Option<usize>,
-    freq_index: Option<usize>,
     /// 1-based number of the line read last.
     line: u64,
     header_line: u64,
@@ -59,7 +52,36 @@ pub struct MeasurementStream<'o, R> {
     rows_read: usize,
     /// Field ranges of the row the careful path reads, kept to reuse their room.
     fields: Vec<Range<usize>>,
+    /// The parts of a slab parsed side by side, kept to reuse their room.
+    parts: Vec<Part>,
 }
+
+/// What reading a row needs to know of the file: its columns and the campaign's options.
+struct RowParser<'o> {
+    name: String,
+    options: ReadOptions<'o>,
+    headers: Vec<String>,
+    roles: Vec<Role>,
+    /// Field index of each required column.
+    required: [usize; 9],
+    position_index: Option<usize>,
+    freq_index: Option<usize>,
+}
+
+/// One part of a slab, parsed on its own.
+#[derive(Default)]
+struct Part {
+    range: Range<usize>,
+    samples: Samples,
+    lines: u64,
+    /// Whether every row parsed and kept time increasing within the part.
+    ok: bool,
+}
+
+/// Bytes of whole lines read at a time by [`MeasurementStream::read_chunk`], and the size of
+/// the parts they are cut into for parsing side by side.
+const SLAB_BYTES: usize = 1 << 20;
+const PART_BYTES: usize = 1 << 18;
 
 impl<'o, R: Read> MeasurementStream<'o, R> {
     /// Reads the comments and the header of `input`; `name` is used in error messages.
@@ -159,19 +181,22 @@ impl<'o, R: Read> MeasurementStream<'o, R> {
         }
         Ok(MeasurementStream {
             lines,
-            name: name.to_string(),
-            options: *options,
             metadata,
             fields: Vec::with_capacity(headers.len()),
-            headers,
-            roles,
-            required,
-            position_index,
-            freq_index,
+            parser: RowParser {
+                name: name.to_string(),
+                options: *options,
+                headers,
+                roles,
+                required,
+                position_index,
+                freq_index,
+            },
             line: header_line,
             header_line,
             previous_t: f64::NEG_INFINITY,
             rows_read: 0,
+            parts: Vec::new(),
         })
     }
 
@@ -182,9 +207,10 @@ impl<'o, R: Read> MeasurementStream<'o, R> {
 
     /// Names of the columns the reader does not use.
     pub fn ignored_columns(&self) -> Vec<String> {
-        self.headers
+        self.parser
+            .headers
             .iter()
-            .zip(&self.roles)
+            .zip(&self.parser.roles)
             .filter(|(_, role)| **role == Role::Ignored)
             .map(|(h, _)| h.clone())
             .collect()
@@ -193,8 +219,8 @@ impl<'o, R: Read> MeasurementStream<'o, R> {
     /// Empty samples with the optional columns this file has.
     pub fn empty_samples(&self) -> Samples {
         Samples {
-            position: self.position_index.map(|_| Vec::new()),
-            freq_hz: self.freq_index.map(|_| Vec::new()),
+            position: self.parser.position_index.map(|_| Vec::new()),
+            freq_hz: self.parser.freq_index.map(|_| Vec::new()),
             ..Samples::default()
         }
     }
@@ -217,21 +243,13 @@ impl<'o, R: Read> MeasurementStream<'o, R> {
         max_rows: usize,
     ) -> Result<usize, ReadError> {
         let mut appended = 0;
-        let conversion = self.options.conversion_nt_per_count;
         while appended < max_rows {
-            let next = self.lines.next_line().map_err(|source| ReadError::Io {
-                file: self.name.clone(),
-                source,
-            })?;
+            let next = self
+                .lines
+                .next_line()
+                .map_err(|source| self.parser.io(source))?;
             let Some(range) = next else {
-                if self.rows_read == 0 {
-                    return Err(ReadError::at(
-                        &self.name,
-                        self.header_line,
-                        None,
-                        "the file has a header but no samples",
-                    ));
-                }
+                self.check_not_empty()?;
                 break;
             };
             self.line += 1;
@@ -240,60 +258,284 @@ impl<'o, R: Read> MeasurementStream<'o, R> {
             if row.is_empty() {
                 continue;
             }
-            let mut values = RowValues::default();
-            if quick_row(row, &self.roles, conversion, &mut values).is_none() {
-                values = careful_row(
-                    row,
-                    &self.headers,
-                    &self.roles,
-                    conversion,
-                    &mut self.fields,
-                    (&self.name, self.line),
-                )?;
-            }
-            let [t, fx, fy, fz, rx, ry, rz, ts, tc] = values.required;
-            if t <= self.previous_t {
-                return Err(ReadError::at(
-                    &self.name,
-                    self.line,
-                    Some((self.required[0] + 1, "t")),
-                    format!(
-                        "time {t} s does not increase (the previous sample is at {} s)",
-                        self.previous_t
-                    ),
-                ));
-            }
-            self.previous_t = t;
-            if let (Some(index), Some(column)) = (self.position_index, samples.position.as_mut()) {
-                let id = values.position;
-                if let Some(declared) = self.options.declared_positions
-                    && !declared.contains(&id)
-                {
-                    let known: Vec<String> = declared.iter().map(i64::to_string).collect();
-                    return Err(ReadError::at(
-                        &self.name,
-                        self.line,
-                        Some((index + 1, "position")),
-                        format!(
-                            "position {id} is not declared in the campaign (it declares {})",
-                            known.join(", ")
-                        ),
-                    ));
-                }
-                column.push(id);
-            }
-            if let Some(column) = samples.freq_hz.as_mut() {
-                column.push(values.freq_hz);
-            }
-            samples.t_s.push(t);
-            samples.field_nt.push(Vector3::new(fx, fy, fz));
-            samples.raw_ent.push(Vector3::new(rx, ry, rz) * conversion);
-            samples.t_sensor_c.push(ts);
-            samples.t_coil_c.push(tc);
+            self.parser.row(
+                row,
+                self.line,
+                &mut self.previous_t,
+                samples,
+                &mut self.fields,
+            )?;
             appended += 1;
             self.rows_read += 1;
         }
         Ok(appended)
+    }
+
+    /// Appends the samples of the next slab of the file (about a megabyte of text, whole
+    /// lines), parsed in parts side by side on the threads there are, and returns how many;
+    /// 0 at the end of the file. The same samples and the same errors as [`Self::read_into`].
+    pub fn read_chunk(&mut self, samples: &mut Samples) -> Result<usize, ReadError> {
+        let slab = self
+            .lines
+            .next_slab(SLAB_BYTES)
+            .map_err(|source| self.parser.io(source))?;
+        let Some(slab) = slab else {
+            // No whole line ends with `\n` in a full buffer (lone `\r` endings, or a line
+            // longer than the buffer): line by line.
+            return self.read_into(samples, 4096);
+        };
+        if slab.is_empty() {
+            self.check_not_empty()?;
+            return Ok(0);
+        }
+        let bytes = self.lines.slab(slab.clone());
+        // Parts end after a `\n`, so no `\r\n` is cut in two.
+        let mut cuts = vec![0];
+        while let Some(&last) = cuts.last() {
+            let target = last + PART_BYTES;
+            if target >= bytes.len() {
+                break;
+            }
+            match memchr::memchr(b'\n', &bytes[target..]) {
+                Some(i) if target + i + 1 < bytes.len() => cuts.push(target + i + 1),
+                _ => break,
+            }
+        }
+        cuts.push(bytes.len());
+        let n_parts = cuts.len() - 1;
+        if self.parts.len() < n_parts {
+            let template = self.empty_samples();
+            self.parts.resize_with(n_parts, || Part {
+                samples: template.clone(),
+                ..Part::default()
+            });
+        }
+        for (part, w) in self.parts.iter_mut().zip(cuts.windows(2)) {
+            part.range = w[0]..w[1];
+            part.samples.clear();
+        }
+        let parser = &self.parser;
+        let previous_t = self.previous_t;
+        let parts = &mut self.parts[..n_parts];
+        rayon::scope(|scope| {
+            for (k, part) in parts.iter_mut().enumerate() {
+                let text = &bytes[part.range.clone()];
+                scope.spawn(move |_| {
+                    let start_t = if k == 0 {
+                        previous_t
+                    } else {
+                        f64::NEG_INFINITY
+                    };
+                    parser.part(text, start_t, part);
+                });
+            }
+        });
+        // Time must increase across the parts too.
+        let mut last_t = previous_t;
+        let mut increasing = true;
+        for part in parts.iter() {
+            if let Some(&first) = part.samples.t_s.first() {
+                increasing &= first > last_t;
+                last_t = *part.samples.t_s.last().unwrap_or(&first);
+            }
+        }
+        if !(increasing && parts.iter().all(|p| p.ok)) {
+            // Something is wrong in this slab: read it again line by line, which finds the
+            // first problem and says it as the sequential reader does.
+            return self.slab_line_by_line(slab, samples);
+        }
+        let mut appended = 0;
+        for part in parts.iter() {
+            append(samples, &part.samples);
+            appended += part.samples.len();
+            self.line += part.lines;
+        }
+        self.previous_t = last_t;
+        self.rows_read += appended;
+        self.lines.consume(slab.end);
+        Ok(appended)
+    }
+
+    /// The rows of a slab one after the other, with line numbers and every check in order.
+    fn slab_line_by_line(
+        &mut self,
+        slab: Range<usize>,
+        samples: &mut Samples,
+    ) -> Result<usize, ReadError> {
+        let mut appended = 0;
+        let mut line = self.line;
+        let mut previous_t = self.previous_t;
+        let bytes = self.lines.slab(slab.clone());
+        for row in SlabLines::new(bytes) {
+            line += 1;
+            if row.is_empty() {
+                continue;
+            }
+            self.parser
+                .row(row, line, &mut previous_t, samples, &mut self.fields)?;
+            appended += 1;
+        }
+        self.line = line;
+        self.previous_t = previous_t;
+        self.rows_read += appended;
+        self.lines.consume(slab.end);
+        Ok(appended)
+    }
+
+    /// At the end of the file: an error if it held no sample at all.
+    fn check_not_empty(&self) -> Result<(), ReadError> {
+        if self.rows_read == 0 {
+            return Err(ReadError::at(
+                &self.parser.name,
+                self.header_line,
+                None,
+                "the file has a header but no samples",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Appends every column of `part` to `samples`.
+fn append(samples: &mut Samples, part: &Samples) {
+    samples.t_s.extend_from_slice(&part.t_s);
+    samples.field_nt.extend_from_slice(&part.field_nt);
+    samples.raw_ent.extend_from_slice(&part.raw_ent);
+    samples.t_sensor_c.extend_from_slice(&part.t_sensor_c);
+    samples.t_coil_c.extend_from_slice(&part.t_coil_c);
+    if let (Some(to), Some(from)) = (samples.position.as_mut(), part.position.as_ref()) {
+        to.extend_from_slice(from);
+    }
+    if let (Some(to), Some(from)) = (samples.freq_hz.as_mut(), part.freq_hz.as_ref()) {
+        to.extend_from_slice(from);
+    }
+}
+
+impl RowParser<'_> {
+    fn io(&self, source: std::io::Error) -> ReadError {
+        ReadError::Io {
+            file: self.name.clone(),
+            source,
+        }
+    }
+
+    /// Parses every row of `text` (whole lines) into `part`, quick path only; `part.ok` is
+    /// false at the first row that needs a closer look, which the caller then takes.
+    fn part(&self, text: &[u8], previous_t: f64, part: &mut Part) {
+        let mut previous_t = previous_t;
+        let mut fields = Vec::new();
+        part.lines = 0;
+        part.ok = true;
+        for row in SlabLines::new(text) {
+            part.lines += 1;
+            if row.is_empty() {
+                continue;
+            }
+            // Line numbers are only for errors, and an error sends the slab the careful way.
+            if self
+                .row(row, 0, &mut previous_t, &mut part.samples, &mut fields)
+                .is_err()
+            {
+                part.ok = false;
+                return;
+            }
+        }
+    }
+
+    /// Reads one row (line number `line`) and appends its sample.
+    #[inline]
+    fn row(
+        &self,
+        row: &[u8],
+        line: u64,
+        previous_t: &mut f64,
+        samples: &mut Samples,
+        fields: &mut Vec<Range<usize>>,
+    ) -> Result<(), ReadError> {
+        let conversion = self.options.conversion_nt_per_count;
+        let mut values = RowValues::default();
+        if quick_row(row, &self.roles, conversion, &mut values).is_none() {
+            values = careful_row(
+                row,
+                &self.headers,
+                &self.roles,
+                conversion,
+                fields,
+                (&self.name, line),
+            )?;
+        }
+        let [t, fx, fy, fz, rx, ry, rz, ts, tc] = values.required;
+        if t <= *previous_t {
+            return Err(ReadError::at(
+                &self.name,
+                line,
+                Some((self.required[0] + 1, "t")),
+                format!("time {t} s does not increase (the previous sample is at {previous_t} s)"),
+            ));
+        }
+        *previous_t = t;
+        if let (Some(index), Some(column)) = (self.position_index, samples.position.as_mut()) {
+            let id = values.position;
+            if let Some(declared) = self.options.declared_positions
+                && !declared.contains(&id)
+            {
+                let known: Vec<String> = declared.iter().map(i64::to_string).collect();
+                return Err(ReadError::at(
+                    &self.name,
+                    line,
+                    Some((index + 1, "position")),
+                    format!(
+                        "position {id} is not declared in the campaign (it declares {})",
+                        known.join(", ")
+                    ),
+                ));
+            }
+            column.push(id);
+        }
+        if let Some(column) = samples.freq_hz.as_mut() {
+            column.push(values.freq_hz);
+        }
+        samples.t_s.push(t);
+        samples.field_nt.push(Vector3::new(fx, fy, fz));
+        samples.raw_ent.push(Vector3::new(rx, ry, rz) * conversion);
+        samples.t_sensor_c.push(ts);
+        samples.t_coil_c.push(tc);
+        Ok(())
+    }
+}
+
+/// The lines of a slab of whole lines, split as [`Lines`] splits them: at `\n`, `\r\n` or a
+/// lone `\r`; a last line without a terminator (the end of the file) is a line too.
+struct SlabLines<'a> {
+    bytes: &'a [u8],
+}
+
+impl<'a> SlabLines<'a> {
+    fn new(bytes: &'a [u8]) -> Self {
+        SlabLines { bytes }
+    }
+}
+
+impl<'a> Iterator for SlabLines<'a> {
+    type Item = &'a [u8];
+
+    #[inline]
+    fn next(&mut self) -> Option<&'a [u8]> {
+        if self.bytes.is_empty() {
+            return None;
+        }
+        let bytes = self.bytes;
+        match memchr::memchr2(b'\n', b'\r', bytes) {
+            Some(i) => {
+                let crlf = bytes[i] == b'\r' && bytes.get(i + 1) == Some(&b'\n');
+                self.bytes = &bytes[i + if crlf { 2 } else { 1 }..];
+                Some(&bytes[..i])
+            }
+            None => {
+                self.bytes = &[];
+                Some(bytes)
+            }
+        }
     }
 }
 
@@ -582,5 +824,32 @@ impl<R: Read> Lines<R> {
     /// The bytes of a line [`Self::next_line`] handed out, until the next call.
     fn line(&self, range: Range<usize>) -> &[u8] {
         &self.buffer[range]
+    }
+
+    /// The range of the next run of whole lines of up to about `want` bytes, ending after a
+    /// `\n` (or at the end of the stream: an empty range there); `None` where the buffer
+    /// holds no `\n` to end one at. The range stays in the buffer until [`Self::consume`].
+    fn next_slab(&mut self, want: usize) -> std::io::Result<Option<Range<usize>>> {
+        if self.buffer.len() < 2 * want {
+            self.buffer.resize(2 * want, 0);
+        }
+        while self.end - self.start < want && !self.eof {
+            self.fill()?;
+        }
+        if self.eof {
+            return Ok(Some(self.start..self.end));
+        }
+        let window = &self.buffer[self.start..self.end];
+        Ok(memchr::memrchr(b'\n', window).map(|i| self.start..self.start + i + 1))
+    }
+
+    /// The bytes of a slab [`Self::next_slab`] handed out.
+    fn slab(&self, range: Range<usize>) -> &[u8] {
+        &self.buffer[range]
+    }
+
+    /// Marks everything up to `end` as read.
+    fn consume(&mut self, end: usize) {
+        self.start = end;
     }
 }
