@@ -149,13 +149,131 @@ pub struct FrequencyAnalysis {
     pub mean_sensor_temperature_c: f64,
 }
 
-/// Linear least-squares fit of `a sin(2πμn) + b cos(2πμn) + c` with `μ` fixed; returns
-/// (a, b, c, residual sum of squares). `n` counts from the segment's first sample.
+/// The normal equations of a design are solved where the condition number of its normal
+/// matrix, scaled to a unit diagonal, is below this: a design condition below 100, so the
+/// solution keeps twelve correct digits of the sixteen. A worse design (a segment of a fraction
+/// of a cycle, a frequency near a multiple of the rate) is solved by SVD instead.
+const MAX_SCALED_NORMAL_CONDITION: f64 = 1e4;
+
+/// Solves the normal equations `G x = g` of a well-conditioned design by Cholesky after
+/// scaling `G` to a unit diagonal; `None` where the scaled matrix's condition number in the
+/// 1-norm (never below the 2-norm's, so the test is if anything stricter) exceeds
+/// [`MAX_SCALED_NORMAL_CONDITION`]. Also returns `G⁻¹`.
+fn solve_normal<const P: usize>(
+    gram: &nalgebra::SMatrix<f64, P, P>,
+    rhs: &nalgebra::SVector<f64, P>,
+) -> Option<(nalgebra::SVector<f64, P>, nalgebra::SMatrix<f64, P, P>)> {
+    let scale = nalgebra::SVector::<f64, P>::from_fn(|i, _| gram[(i, i)].sqrt());
+    if scale.iter().any(|d| !(d.is_finite() && *d > 0.0)) {
+        return None;
+    }
+    let scaled =
+        nalgebra::SMatrix::<f64, P, P>::from_fn(|i, j| gram[(i, j)] / (scale[i] * scale[j]));
+    let cholesky = scaled.cholesky()?;
+    let inverse = cholesky.inverse();
+    let norm_1 = |m: &nalgebra::SMatrix<f64, P, P>| {
+        m.column_iter()
+            .map(|c| c.iter().map(|v| v.abs()).sum::<f64>())
+            .fold(0.0, f64::max)
+    };
+    let condition = norm_1(&scaled) * norm_1(&inverse);
+    if !(condition.is_finite() && condition <= MAX_SCALED_NORMAL_CONDITION) {
+        return None;
+    }
+    let x = cholesky
+        .solve(&rhs.component_div(&scale))
+        .component_div(&scale);
+    let inverse =
+        nalgebra::SMatrix::<f64, P, P>::from_fn(|i, j| inverse[(i, j)] / (scale[i] * scale[j]));
+    Some((x, inverse))
+}
+
+/// Samples between exact evaluations of the phasor: the rotation's rounding grows by about
+/// one unit in the last place a step, so 32 steps stay within 10⁻¹⁴.
+const PHASOR_ANCHOR: usize = 32;
+
+/// `(sin, cos)` of the phase `2πμ(k − middle)` of samples `k = 0, 1, …` of a segment, phase
+/// counted from the segment's middle so that the phase columns are orthogonal to the
+/// frequency column: a rotation by the phase step each sample, anchored to an exact `sin_cos`
+/// every [`PHASOR_ANCHOR`] samples.
+struct Phasor {
+    mu: f64,
+    middle: f64,
+    step: (f64, f64),
+    k: usize,
+    current: (f64, f64),
+}
+
+impl Phasor {
+    fn new(mu: f64, n: usize) -> Self {
+        Phasor {
+            mu,
+            middle: (n as f64 - 1.0) / 2.0,
+            step: (2.0 * PI * mu).sin_cos(),
+            k: 0,
+            current: (0.0, 1.0),
+        }
+    }
+}
+
+impl Iterator for Phasor {
+    type Item = (f64, f64);
+
+    #[inline]
+    fn next(&mut self) -> Option<(f64, f64)> {
+        let k = self.k;
+        self.k += 1;
+        if k % PHASOR_ANCHOR == 0 {
+            self.current = (2.0 * PI * self.mu * (k as f64 - self.middle)).sin_cos();
+        } else {
+            let ((s, c), (ss, sc)) = (self.current, self.step);
+            self.current = (s * sc + c * ss, c * sc - s * ss);
+        }
+        Some(self.current)
+    }
+}
+
+/// Linear least-squares fit of `a sin(2πμn) + b cos(2πμn) + c` with `μ` fixed, `n` counted
+/// from the segment's middle; returns (a, b, c, residual sum of squares). The normal
+/// equations of the three columns, which are nearly orthogonal over a segment of a cycle or
+/// more; an SVD of the design where they are not.
 fn fit_fixed(values: &[f64], mu: f64) -> Option<(f64, f64, f64, f64)> {
+    // The data relative to their mean, so a large offset costs no digits of the sinusoid.
+    let mean = values.iter().sum::<f64>() / values.len() as f64;
+    let (mut ss, mut sc, mut s1, mut cc, mut c1) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    let (mut ys, mut yc, mut y1) = (0.0, 0.0, 0.0);
+    for (y, (s, c)) in values.iter().zip(Phasor::new(mu, values.len())) {
+        let y = y - mean;
+        ss += s * s;
+        sc += s * c;
+        s1 += s;
+        cc += c * c;
+        c1 += c;
+        ys += y * s;
+        yc += y * c;
+        y1 += y;
+    }
+    let n = values.len() as f64;
+    let gram = nalgebra::Matrix3::new(ss, sc, s1, sc, cc, c1, s1, c1, n);
+    let rhs = nalgebra::Vector3::new(ys, yc, y1);
+    let Some((x, _)) = solve_normal(&gram, &rhs) else {
+        return fit_fixed_svd(values, mu);
+    };
+    let rss = values
+        .iter()
+        .zip(Phasor::new(mu, values.len()))
+        .map(|(y, (s, c))| (y - mean - (x[0] * s + x[1] * c + x[2])).powi(2))
+        .sum();
+    Some((x[0], x[1], x[2] + mean, rss))
+}
+
+/// [`fit_fixed`] by an SVD of the design, phase counted from the segment's first sample, for
+/// designs the normal equations do not resolve: how every segment was fitted before.
+fn fit_fixed_svd(values: &[f64], mu: f64) -> Option<(f64, f64, f64, f64)> {
     let n = values.len();
     let mut a = DMatrix::<f64>::zeros(n, 3);
     let step = 2.0 * PI * mu;
-    for (k, _) in values.iter().enumerate() {
+    for k in 0..n {
         let (s, c) = (step * k as f64).sin_cos();
         a[(k, 0)] = s;
         a[(k, 1)] = c;
@@ -168,11 +286,85 @@ fn fit_fixed(values: &[f64], mu: f64) -> Option<(f64, f64, f64, f64)> {
     Some((x[0], x[1], x[2], r.norm_squared()))
 }
 
-/// Gauss-Newton refinement of `μ` together with a, b, c (each step an exact least-squares
-/// solution by SVD); returns (μ, σ_μ, amplitude, rss), or `None` without convergence.
+/// The Gauss–Newton system of the four-parameter sinusoid at (μ, a, b, c): `JᵀJ`, `Jᵀr` and
+/// the residual sum of squares, in one pass over the segment.
+fn gauss_newton_system(
+    values: &[f64],
+    (mu, a, b, c): (f64, f64, f64, f64),
+) -> (nalgebra::Matrix4<f64>, nalgebra::Vector4<f64>, f64) {
+    let middle = (values.len() as f64 - 1.0) / 2.0;
+    // The ten distinct sums of JᵀJ (the constant column's own is the count), Jᵀr and rᵀr.
+    let (mut ss, mut sc, mut s1, mut sd) = (0.0, 0.0, 0.0, 0.0);
+    let (mut cc, mut c1, mut cd, mut d1, mut dd) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    let (mut rs, mut rc, mut r1, mut rd, mut rr) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    let phasor = Phasor::new(mu, values.len());
+    for (k, (y, (s, co))) in values.iter().zip(phasor).enumerate() {
+        let d = 2.0 * PI * (k as f64 - middle) * (a * co - b * s);
+        let r = y - (a * s + b * co + c);
+        ss += s * s;
+        sc += s * co;
+        s1 += s;
+        sd += s * d;
+        cc += co * co;
+        c1 += co;
+        cd += co * d;
+        d1 += d;
+        dd += d * d;
+        rs += r * s;
+        rc += r * co;
+        r1 += r;
+        rd += r * d;
+        rr += r * r;
+    }
+    let n = values.len() as f64;
+    let gram = nalgebra::Matrix4::new(
+        ss, sc, s1, sd, sc, cc, c1, cd, s1, c1, n, d1, sd, cd, d1, dd,
+    );
+    (gram, nalgebra::Vector4::new(rs, rc, r1, rd), rr)
+}
+
+/// Gauss-Newton refinement of `μ` together with a, b, c; returns (μ, σ_μ, amplitude, rss),
+/// or `None` without convergence. Each step solves the normal equations of the 4-column
+/// Jacobian (phase counted from the segment's middle, which keeps them well conditioned);
+/// a segment whose Jacobian they would not resolve is refined by SVD steps instead.
 fn refine(values: &[f64], mu0: f64) -> Option<(f64, f64, f64, f64)> {
     let n = values.len();
     let (mut a, mut b, mut c, _) = fit_fixed(values, mu0)?;
+    let mut mu = mu0;
+    let mut converged = false;
+    for _ in 0..30 {
+        let (gram, rhs, _) = gauss_newton_system(values, (mu, a, b, c));
+        let Some((step, _)) = solve_normal(&gram, &rhs) else {
+            return refine_svd(values, mu0);
+        };
+        a += step[0];
+        b += step[1];
+        c += step[2];
+        mu += step[3];
+        if step[3].abs() <= 1e-14 * mu.abs().max(1.0) {
+            converged = true;
+            break;
+        }
+    }
+    if !converged || !mu.is_finite() {
+        return None;
+    }
+    let (gram, _, rss) = gauss_newton_system(values, (mu, a, b, c));
+    let normal_inverse = match solve_normal(&gram, &nalgebra::Vector4::zeros()) {
+        Some((_, inverse)) => inverse,
+        None => gram.try_inverse()?,
+    };
+    let variance = rss / (n as f64 - 4.0).max(1.0);
+    let sigma_mu = (variance * normal_inverse[(3, 3)]).max(0.0).sqrt();
+    Some((mu, sigma_mu, a.hypot(b), rss))
+}
+
+/// [`refine`] with every step an exact least-squares solution by SVD of the Jacobian, phase
+/// counted from the segment's first sample, for segments whose normal equations are not
+/// trusted: how every segment was refined before.
+fn refine_svd(values: &[f64], mu0: f64) -> Option<(f64, f64, f64, f64)> {
+    let n = values.len();
+    let (mut a, mut b, mut c, _) = fit_fixed_svd(values, mu0)?;
     let mut mu = mu0;
     let y = DVector::from_column_slice(values);
     let jacobian = |mu: f64, a: f64, b: f64, c: f64| {
@@ -212,21 +404,35 @@ fn refine(values: &[f64], mu0: f64) -> Option<(f64, f64, f64, f64)> {
     Some((mu, sigma_mu, a.hypot(b), rss))
 }
 
-/// Power of the mean-removed samples at `μ` cycles per sample (periodogram), by a rotating
-/// phasor: ranks the candidates of the grid search in O(n) each.
-fn power(values: &[f64], mean: f64, mu: f64) -> f64 {
-    let (step_s, step_c) = (2.0 * PI * mu).sin_cos();
-    let (mut s, mut c) = (0.0f64, 1.0f64);
-    let (mut re, mut im) = (0.0, 0.0);
+/// Candidates whose power one pass over the samples finds together: independent
+/// recurrences that the processor runs side by side.
+const POWER_LANES: usize = 4;
+
+/// Power of the mean-removed samples at each `μ` of `mus` cycles per sample (periodogram), by
+/// Goertzel's recurrence (one multiplication a sample and candidate): ranks the candidates of
+/// the grid search. Unused lanes (where `mus` is shorter) are left at zero power.
+fn powers(values: &[f64], mean: f64, mus: &[f64]) -> [f64; POWER_LANES] {
+    let mut coefficient = [0.0; POWER_LANES];
+    for (c, mu) in coefficient.iter_mut().zip(mus) {
+        *c = 2.0 * (2.0 * PI * mu).cos();
+    }
+    let mut s1 = [0.0f64; POWER_LANES];
+    let mut s2 = [0.0f64; POWER_LANES];
     for v in values {
         let d = v - mean;
-        re += d * c;
-        im += d * s;
-        let next_c = c * step_c - s * step_s;
-        s = s * step_c + c * step_s;
-        c = next_c;
+        for lane in 0..POWER_LANES {
+            let s0 = d + coefficient[lane] * s1[lane] - s2[lane];
+            s2[lane] = s1[lane];
+            s1[lane] = s0;
+        }
     }
-    re * re + im * im
+    std::array::from_fn(|lane| {
+        if lane < mus.len() {
+            s1[lane] * s1[lane] + s2[lane] * s2[lane] - coefficient[lane] * s1[lane] * s2[lane]
+        } else {
+            0.0
+        }
+    })
 }
 
 /// The `μ` of largest power on a grid around `centre` of half-width `half_width`.
@@ -235,12 +441,16 @@ fn grid_search(values: &[f64], centre: f64, half_width: f64) -> f64 {
     let mean = values.iter().sum::<f64>() / n;
     let spacing = 0.1 / n;
     let points = ((2.0 * half_width / spacing).ceil() as usize).clamp(2, 20_000);
+    let grid: Vec<f64> = (0..=points)
+        .map(|i| centre - half_width + 2.0 * half_width * i as f64 / points as f64)
+        .collect();
     let mut best = (centre, f64::NEG_INFINITY);
-    for i in 0..=points {
-        let mu = centre - half_width + 2.0 * half_width * i as f64 / points as f64;
-        let p = power(values, mean, mu);
-        if p > best.1 {
-            best = (mu, p);
+    for mus in grid.chunks(POWER_LANES) {
+        let p = powers(values, mean, mus);
+        for (mu, p) in mus.iter().zip(p) {
+            if p > best.1 {
+                best = (*mu, p);
+            }
         }
     }
     best.0
@@ -620,5 +830,82 @@ mod tests {
         let (m, _, amplitude, _) = refine(&values, grid_search(&values, 0.1235, 0.001)).unwrap();
         assert!((m - mu).abs() < 1e-12, "{m}");
         assert!((amplitude - 3.0).abs() < 1e-9);
+    }
+
+    fn relative(a: f64, b: f64) -> f64 {
+        if a == b {
+            0.0
+        } else {
+            (a - b).abs() / a.abs().max(b.abs())
+        }
+    }
+
+    /// The normal-equation fits give the SVD fits' (the fallback, as every segment was fitted
+    /// before) μ, σ_μ, amplitude and residual sum of squares to 1e-9 relative on segments of every kind the analysis meets: from a
+    /// fraction of a cycle to thousands, aliased frequencies, white noise from none to a
+    /// tenth of the amplitude, offsets of a thousand times the amplitude.
+    #[test]
+    fn the_normal_equations_agree_with_the_svd_fits() {
+        use rand::SeedableRng;
+        use rand_distr::{Distribution, Normal};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let mut compared = 0;
+        let mut worst = [0.0f64; 4];
+        for &n in &[12usize, 40, 200, 660, 2000, 6600] {
+            for &mu in &[
+                0.0004, 0.003, 0.0123, 0.0731, 0.1999, 0.3141, 0.4472, 0.4913,
+            ] {
+                for &(noise, offset) in &[(0.0f64, 0.0), (1e-3, 20.0), (0.1, 3000.0)] {
+                    let normal = Normal::new(0.0, noise.max(1e-300)).unwrap();
+                    let values: Vec<f64> = (0..n)
+                        .map(|k| {
+                            3.0 * (2.0 * PI * mu * k as f64 + 0.7).sin()
+                                + offset
+                                + normal.sample(&mut rng)
+                        })
+                        .collect();
+                    let start = mu * (1.0 + 1e-4);
+                    let fixed = (fit_fixed(&values, mu), fit_fixed_svd(&values, mu));
+                    if let (Some(new), Some(old)) = fixed {
+                        let amplitude = (new.0.hypot(new.1), old.0.hypot(old.1));
+                        assert!(
+                            relative(amplitude.0, amplitude.1) <= 1e-9,
+                            "{n} {mu} {amplitude:?}"
+                        );
+                    }
+                    let (new, old) = (refine(&values, start), refine_svd(&values, start));
+                    match (new, old) {
+                        (Some(new), Some(old)) => {
+                            let pairs = [
+                                (new.0, old.0),
+                                (new.1, old.1),
+                                (new.2, old.2),
+                                (new.3, old.3),
+                            ];
+                            for (slot, (x, y)) in pairs.into_iter().enumerate() {
+                                // σ_μ and the rss of a noiseless segment are rounding: compare
+                                // them against the scale the noise would have.
+                                let e = if noise == 0.0 && slot % 2 == 1 {
+                                    (x - y).abs()
+                                        / if slot == 1 { mu } else { 3.0 * 3.0 * n as f64 }
+                                } else {
+                                    relative(x, y)
+                                };
+                                worst[slot] = worst[slot].max(e);
+                                assert!(
+                                    e <= 1e-9,
+                                    "n {n} μ {mu} noise {noise}: {slot} {x:e} {y:e}"
+                                );
+                            }
+                            compared += 1;
+                        }
+                        (None, None) => {}
+                        other => panic!("n {n} μ {mu} noise {noise}: {other:?}"),
+                    }
+                }
+            }
+        }
+        assert!(compared >= 120, "{compared}");
+        eprintln!("worst relative differences (μ, σ_μ, amplitude, rss): {worst:?}");
     }
 }
