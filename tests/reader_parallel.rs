@@ -3,9 +3,9 @@
 //! bit for bit, and the same first error with the same line and message wherever it falls,
 //! at the boundaries between parts and slabs included.
 //!
-//! A part is about 256 KiB and a slab about 2 MiB; the files here are 2.6 to 5 MB, and the
-//! faults are put on every row within two rows of each multiple of 256 KiB, so some fall on
-//! the first row of a part, some on the last.
+//! A part is about 64 KiB and a slab about 512 KiB; the files here are 2.6 to 5 MB, and the
+//! faults are put on the two rows at each multiple of 64 KiB, so some fall on the first row
+//! of a part, some on the last.
 
 use fluxcamp::data::measurement::{MeasurementStream, ReadOptions};
 use fluxcamp::engine::Samples;
@@ -89,7 +89,7 @@ fn assert_same(bytes: &[u8], options: &ReadOptions, what: &str) {
     }
 }
 
-/// Indices of the rows within `reach` rows of every multiple of 256 KiB of the file.
+/// Indices of the rows within `reach` rows of every multiple of 64 KiB of the file.
 fn rows_near_part_boundaries(rows: &[String], reach: usize) -> Vec<usize> {
     let mut offset = HEADER.len();
     let mut starts = Vec::with_capacity(rows.len());
@@ -98,7 +98,7 @@ fn rows_near_part_boundaries(rows: &[String], reach: usize) -> Vec<usize> {
         offset += row.len() + 1;
     }
     let mut near = BTreeSet::new();
-    for boundary in (1..).map(|k| k << 18).take_while(|b| *b < offset) {
+    for boundary in (1..).map(|k| k << 16).take_while(|b| *b < offset) {
         let at = starts.partition_point(|s| *s < boundary);
         near.extend(at.saturating_sub(reach)..(at + reach).min(rows.len()));
     }
@@ -125,11 +125,11 @@ fn clean_files_read_the_same_with_every_line_ending() {
 
 #[test]
 fn the_first_error_is_the_same_wherever_it_falls() {
-    // 30 000 rows, 2.6 MB: ten part boundaries and one slab boundary.
+    // 30 000 rows, 2.6 MB: about forty part boundaries and five slab boundaries.
     let mut clean = rows();
     clean.truncate(30_000);
-    let near = rows_near_part_boundaries(&clean, 2);
-    assert!(near.len() >= 30, "{}", near.len());
+    let near = rows_near_part_boundaries(&clean, 1);
+    assert!(near.len() >= 60, "{}", near.len());
     let declared: BTreeSet<i64> = [1, 2, 3].into();
     let campaign = ReadOptions {
         declared_positions: Some(&declared),

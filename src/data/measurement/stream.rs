@@ -78,10 +78,12 @@ struct Part {
     ok: bool,
 }
 
-/// Bytes of whole lines read at a time by [`MeasurementStream::read_chunk`], and the size of
-/// the parts they are cut into for parsing side by side.
-const SLAB_BYTES: usize = 1 << 20;
-const PART_BYTES: usize = 1 << 18;
+/// Bytes of whole lines wanted at a time by [`MeasurementStream::read_chunk`] (a slab is up
+/// to twice that), and the size of the parts it is cut into for parsing side by side: small
+/// enough that a slab is parsed while it is still in the cache it was read into (a 2 MiB slab
+/// read 20 % slower on one core).
+const SLAB_BYTES: usize = 1 << 18;
+const PART_BYTES: usize = 1 << 16;
 
 impl<'o, R: Read> MeasurementStream<'o, R> {
     /// Reads the comments and the header of `input`; `name` is used in error messages.
@@ -271,7 +273,7 @@ impl<'o, R: Read> MeasurementStream<'o, R> {
         Ok(appended)
     }
 
-    /// Appends the samples of the next slab of the file (about a megabyte of text, whole
+    /// Appends the samples of the next slab of the file (a few hundred kilobytes of text, whole
     /// lines), parsed in parts side by side on the threads there are, and returns how many;
     /// 0 at the end of the file. The same samples and the same errors as [`Self::read_into`].
     pub fn read_chunk(&mut self, samples: &mut Samples) -> Result<usize, ReadError> {
@@ -303,6 +305,10 @@ impl<'o, R: Read> MeasurementStream<'o, R> {
         }
         cuts.push(bytes.len());
         let n_parts = cuts.len() - 1;
+        if n_parts == 1 || rayon::current_num_threads() == 1 {
+            // Nothing to share: straight into the samples, without parts to copy from.
+            return self.slab_line_by_line(slab, samples);
+        }
         if self.parts.len() < n_parts {
             let template = self.empty_samples();
             self.parts.resize_with(n_parts, || Part {
