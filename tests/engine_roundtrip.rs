@@ -323,15 +323,7 @@ fn block_wise_factorisation_agrees_with_one_direct_qr() {
 #[test]
 fn residuals_agree_with_the_model_quality() {
     let r_nom = position_1().r_nom().unwrap();
-    let program = lin_program(24.0);
-    let duration_s: f64 = program.iter().map(|(d, _)| d).sum();
-    let samples = simulate(
-        &program,
-        &mascot_like_phi(),
-        &r_nom,
-        |t| quadratic_b_or(t, duration_s),
-        3,
-    );
+    let samples = simulate_lin(&r_nom, 3);
     let options = LinearOptions::default();
     let fit = calibrate_linear(&samples, &r_nom, &options).unwrap();
     let residuals = fit.residuals_nt(&samples, &options);

@@ -12,15 +12,7 @@ use fluxcamp::report::figures::{ChannelNames, linear_figures};
 #[test]
 fn linear_figures_keep_the_extremes_of_what_they_draw() {
     let r_nom = report_position(1).r_nom().unwrap();
-    let program = lin_program(24.0);
-    let duration_s: f64 = program.iter().map(|(d, _)| d).sum();
-    let samples = simulate(
-        &program,
-        &mascot_like_phi(),
-        &r_nom,
-        |t| quadratic_b_or(t, duration_s),
-        11,
-    );
+    let samples = simulate_lin(&r_nom, 11);
     let options = LinearOptions::default();
     let fit = calibrate_linear(&samples, &r_nom, &options).unwrap();
     let channels = ChannelNames {

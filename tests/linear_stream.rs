@@ -275,16 +275,7 @@ fn check_all_chunkings(samples: &Samples, r_nom: &Matrix3<f64>, options: &Linear
 
 fn mascot_like_lin(position: i64, seed: u64) -> (Samples, Matrix3<f64>) {
     let r_nom = report_position(position).r_nom().unwrap();
-    let program = lin_program(24.0);
-    let duration_s: f64 = program.iter().map(|(d, _)| d).sum();
-    let samples = simulate(
-        &program,
-        &mascot_like_phi(),
-        &r_nom,
-        |t| quadratic_b_or(t, duration_s),
-        seed,
-    );
-    (samples, r_nom)
+    (simulate_lin(&r_nom, seed), r_nom)
 }
 
 #[test]

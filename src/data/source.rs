@@ -64,14 +64,14 @@ pub trait DataSource: Sync {
 
 /// A reader that hashes what passes through it: a file is parsed and fingerprinted in one
 /// pass, never held whole.
-pub(crate) struct Hashing<R> {
+struct Hashing<R> {
     inner: R,
     hasher: Sha256,
 }
 
 impl<R: std::io::Read> Hashing<R> {
     /// Hashes what is read from `inner`.
-    pub(crate) fn new(inner: R) -> Self {
+    fn new(inner: R) -> Self {
         Hashing {
             inner,
             hasher: Sha256::new(),
@@ -79,7 +79,7 @@ impl<R: std::io::Read> Hashing<R> {
     }
 
     /// Reads what is left to the end, then gives the sha256 (lower-case hex) of everything.
-    pub(crate) fn finish_hex(mut self) -> std::io::Result<String> {
+    fn finish_hex(mut self) -> std::io::Result<String> {
         std::io::copy(&mut self, &mut std::io::sink())?;
         Ok(self
             .hasher

@@ -323,40 +323,56 @@ fn gauss_newton_system(
     (gram, nalgebra::Vector4::new(rs, rc, r1, rd), rr)
 }
 
+/// Parameters `(μ, a, b, c)` of the sinusoid; `μ` is `None` where the refinement did not
+/// converge (or a step could not be found) within 30 steps.
+type Refined = (Option<f64>, f64, f64, f64);
+
+/// Gauss–Newton steps from `start`, each found by `step` at the current parameters, until the
+/// step in `μ` is below 10⁻¹⁴ of `μ`.
+fn gauss_newton(
+    start: (f64, f64, f64, f64),
+    mut step: impl FnMut((f64, f64, f64, f64)) -> Option<nalgebra::Vector4<f64>>,
+) -> Refined {
+    let (mut mu, mut a, mut b, mut c) = start;
+    for _ in 0..30 {
+        let Some(d) = step((mu, a, b, c)) else {
+            return (None, a, b, c);
+        };
+        a += d[0];
+        b += d[1];
+        c += d[2];
+        mu += d[3];
+        if d[3].abs() <= 1e-14 * mu.abs().max(1.0) {
+            return (mu.is_finite().then_some(mu), a, b, c);
+        }
+    }
+    (None, a, b, c)
+}
+
 /// Gauss-Newton refinement of `μ` together with a, b, c; returns (μ, σ_μ, amplitude, rss),
 /// or `None` without convergence. Each step solves the normal equations of the 4-column
 /// Jacobian (phase counted from the segment's middle, which keeps them well conditioned);
 /// a segment whose Jacobian they would not resolve is refined by SVD steps instead.
 fn refine(values: &[f64], mu0: f64) -> Option<(f64, f64, f64, f64)> {
     let n = values.len();
-    let (mut a, mut b, mut c, _) = fit_fixed(values, mu0)?;
-    let mut mu = mu0;
-    let mut converged = false;
-    for _ in 0..30 {
-        let (gram, rhs, _) = gauss_newton_system(values, (mu, a, b, c));
-        let Some((step, _)) = solve_normal(&gram, &rhs) else {
-            return refine_svd(values, mu0);
-        };
-        a += step[0];
-        b += step[1];
-        c += step[2];
-        mu += step[3];
-        if step[3].abs() <= 1e-14 * mu.abs().max(1.0) {
-            converged = true;
-            break;
-        }
+    let start = fit_fixed(values, mu0)?;
+    let mut fell_back = false;
+    let (mu, a, b, c) = gauss_newton((mu0, start.0, start.1, start.2), |params| {
+        let (gram, rhs, _) = gauss_newton_system(values, params);
+        let step = solve_normal(&gram, &rhs).map(|(step, _)| step);
+        fell_back = step.is_none();
+        step
+    });
+    if fell_back {
+        return refine_svd(values, mu0);
     }
-    if !converged || !mu.is_finite() {
-        return None;
-    }
+    let mu = mu?;
     let (gram, _, rss) = gauss_newton_system(values, (mu, a, b, c));
     let normal_inverse = match solve_normal(&gram, &nalgebra::Vector4::zeros()) {
         Some((_, inverse)) => inverse,
         None => gram.try_inverse()?,
     };
-    let variance = rss / (n as f64 - 4.0).max(1.0);
-    let sigma_mu = (variance * normal_inverse[(3, 3)]).max(0.0).sqrt();
-    Some((mu, sigma_mu, a.hypot(b), rss))
+    Some(refined(n, mu, a.hypot(b), rss, normal_inverse[(3, 3)]))
 }
 
 /// [`refine`] with every step an exact least-squares solution by SVD of the Jacobian, phase
@@ -364,8 +380,7 @@ fn refine(values: &[f64], mu0: f64) -> Option<(f64, f64, f64, f64)> {
 /// trusted: how every segment was refined before.
 fn refine_svd(values: &[f64], mu0: f64) -> Option<(f64, f64, f64, f64)> {
     let n = values.len();
-    let (mut a, mut b, mut c, _) = fit_fixed_svd(values, mu0)?;
-    let mut mu = mu0;
+    let (a, b, c, _) = fit_fixed_svd(values, mu0)?;
     let y = DVector::from_column_slice(values);
     let jacobian = |mu: f64, a: f64, b: f64, c: f64| {
         let mut j = DMatrix::<f64>::zeros(n, 4);
@@ -380,28 +395,30 @@ fn refine_svd(values: &[f64], mu0: f64) -> Option<(f64, f64, f64, f64)> {
         }
         (j, residual)
     };
-    let mut converged = false;
-    for _ in 0..30 {
+    let (mu, a, b, c) = gauss_newton((mu0, a, b, c), |(mu, a, b, c)| {
         let (j, residual) = jacobian(mu, a, b, c);
         let step = super::bounded_svd(j)?.solve(&residual, 1e-14).ok()?;
-        a += step[0];
-        b += step[1];
-        c += step[2];
-        mu += step[3];
-        if step[3].abs() <= 1e-14 * mu.abs().max(1.0) {
-            converged = true;
-            break;
-        }
-    }
-    if !converged || !mu.is_finite() {
-        return None;
-    }
+        Some(nalgebra::Vector4::new(step[0], step[1], step[2], step[3]))
+    });
+    let mu = mu?;
     let (j, residual) = jacobian(mu, a, b, c);
     let rss = residual.norm_squared();
     let normal_inverse = (j.transpose() * &j).try_inverse()?;
+    Some(refined(n, mu, a.hypot(b), rss, normal_inverse[(3, 3)]))
+}
+
+/// (μ, σ_μ, amplitude, rss) of a converged refinement of `n` samples, σ_μ from the residual
+/// variance and the `μ` element of the inverse normal matrix.
+fn refined(
+    n: usize,
+    mu: f64,
+    amplitude: f64,
+    rss: f64,
+    inverse_mu_mu: f64,
+) -> (f64, f64, f64, f64) {
     let variance = rss / (n as f64 - 4.0).max(1.0);
-    let sigma_mu = (variance * normal_inverse[(3, 3)]).max(0.0).sqrt();
-    Some((mu, sigma_mu, a.hypot(b), rss))
+    let sigma_mu = (variance * inverse_mu_mu).max(0.0).sqrt();
+    (mu, sigma_mu, amplitude, rss)
 }
 
 /// Candidates whose power one pass over the samples finds together: independent

@@ -1,6 +1,7 @@
 //! One measurement file analysed without a campaign: read with its conversion, then one
 //! analysis of the engine. `fluxcamp analyse` is the command-line face of this. The linear
-//! calibration streams the file twice in chunks, so its memory does not grow with the file.
+//! calibration streams the file in chunks (a long file twice), so its memory does not grow
+//! with the file.
 
 use std::collections::BTreeMap;
 use std::path::Path;

@@ -87,6 +87,20 @@ pub fn simulate(
     s
 }
 
+/// One LIN11000XYZ run (24 s a step) of the MASCOT-like sensor in a position with `r_nom`,
+/// with the quadratic offset trend over the run.
+pub fn simulate_lin(r_nom: &Matrix3<f64>, seed: u64) -> Samples {
+    let program = lin_program(24.0);
+    let duration_s: f64 = program.iter().map(|(d, _)| d).sum();
+    simulate(
+        &program,
+        &mascot_like_phi(),
+        r_nom,
+        |t| quadratic_b_or(t, duration_s),
+        seed,
+    )
+}
+
 /// The normal/turned pairs of the report's offset calculations (2.2.2, 7.4.2): x 1/2, y 1/2,
 /// z 3/4.
 pub const REPORT_PAIRS: [OffsetPair; 3] = [
