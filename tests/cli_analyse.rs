@@ -283,7 +283,12 @@ fn data_without_a_result_exit_1_with_the_reason() {
 fn frequency_json_follows_the_contract() {
     use fluxcamp::data::twin::{FieldProgram, MeasurementSetup, Orientation, TwinTruth, simulate};
     use fluxcamp::plan::setups::box_rotation;
-    let truth = TwinTruth::from_toml(include_str!("../campaigns/mascot_m1_fm.twin.toml")).unwrap();
+    let mut truth =
+        TwinTruth::from_toml(include_str!("../campaigns/mascot_m1_fm.twin.toml")).unwrap();
+    // A steady clock and exact frequencies: the bound below is the fit's precision, not the
+    // clock's wander or the applied field's phase wander.
+    truth.clock.wander_hz = 0.0;
+    truth.coil.phase_wander_rad = 0.0;
     let setup = MeasurementSetup {
         file: "14-01-20\\10-00-00.CCR".into(),
         program: FieldProgram::Frequency {

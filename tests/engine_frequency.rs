@@ -3,7 +3,8 @@
 //! noise), and the report's own amplitude tables.
 
 use fluxcamp::data::twin::{
-    Effects, FieldProgram, MeasurementSetup, Orientation, TwinTruth, boxcar_gain, simulate,
+    Effects, FieldProgram, MeasurementSetup, NoiseTruth, Orientation, TwinTruth, boxcar_gain,
+    simulate,
 };
 use fluxcamp::engine::CoilAxis;
 use fluxcamp::engine::frequency::{CornerMethod, FrequencyOptions, analyse_frequency, crossing};
@@ -24,8 +25,12 @@ fn truth() -> TwinTruth {
     let mut truth =
         TwinTruth::from_toml(include_str!("../campaigns/mascot_m1_fm.twin.toml")).unwrap();
     truth.clock.true_rate_hz = vec![TRUE_RATE_HZ];
+    // A steady clock and exact frequencies: the bounds below are the analysis's precision.
+    truth.clock.wander_hz = 0.0;
+    truth.coil.phase_wander_rad = 0.0;
+    truth.noise = NoiseTruth::default();
     truth.effects = Effects {
-        noise_ent: 0.05,
+        noise: true,
         frequency_response: true,
         true_clock: true,
         ..Effects::none()

@@ -527,3 +527,124 @@ fn the_folders_a_run_reads_are_checked_before_anything_is_written() {
     );
     assert!(!data.join("results").exists());
 }
+
+/// `x / y` as a factor of at least 1, so "within a factor k" is `factor(x, y) <= k`.
+fn factor(x: f64, y: f64) -> f64 {
+    assert!(x > 0.0 && y > 0.0, "{x} and {y} must be positive");
+    (x / y).max(y / x)
+}
+
+/// The entry of `kind` in results.json for the file a printed section names.
+fn entry_for<'a>(value: &'a serde_json::Value, kind: &str, file: &str) -> &'a serde_json::Value {
+    value[kind]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|e| e["file"] == file)
+        .unwrap_or_else(|| panic!("no {kind} result for {file}"))
+}
+
+/// A polynomial of results.json or the fixture (ascending coefficients) at `t_c`.
+fn poly_at(coefficients: &serde_json::Value, t_c: f64) -> f64 {
+    coefficients
+        .as_array()
+        .unwrap()
+        .iter()
+        .rev()
+        .fold(0.0, |acc, c| acc * t_c + c.as_f64().unwrap())
+}
+
+#[test]
+fn the_twin_is_as_noisy_as_the_instrument_the_report_measured() {
+    // What the twin does not take from a printed run — its noise, clock, residual field and
+    // nonlinearity — against the statistics the report prints (docs/twin.md derives each
+    // parameter). Statistics of the same kind are averaged over the printed runs per axis
+    // (four LIN runs, two OFFSET runs): one run's minimum block, or one disturbed segment, is
+    // an accident of that run; a model of the instrument answers for the typical one.
+    let value = results(mascot_run());
+    let printed_value: serde_json::Value =
+        serde_json::to_value(reported()).expect("the fixture is plain data");
+    let reported = &printed_value;
+    let linear = reported["linear"].as_array().unwrap();
+    let f = |v: &serde_json::Value| v.as_f64().unwrap();
+    let average =
+        |runs: &[serde_json::Value], kind: &str, pick: &dyn Fn(&serde_json::Value) -> f64| {
+            runs.iter()
+                .map(|p| pick(entry_for(&value, kind, p["file"].as_str().unwrap())))
+                .sum::<f64>()
+                / runs.len() as f64
+        };
+    let printed_average = |runs: &[serde_json::Value], pick: &dyn Fn(&serde_json::Value) -> f64| {
+        runs.iter().map(pick).sum::<f64>() / runs.len() as f64
+    };
+    for axis in 0..3 {
+        // Block std: mean within 1.5, minimum and maximum within 2.
+        for (stat, bound) in [("mean", 1.5), ("min", 2.0), ("max", 2.0)] {
+            let got = average(linear, "linear", &|e| f(&e["raw_std_ent"][stat][axis]));
+            let want = printed_average(linear, &|p| f(&p["raw_std_ent"][stat][axis]));
+            assert!(
+                factor(got, want) <= bound,
+                "block std {stat} axis {axis}: {got:.4} vs printed {want:.4}"
+            );
+        }
+        // Model error: both extremes within 1.5, and two-sided as printed.
+        for stat in ["max", "min"] {
+            let got = average(linear, "linear", &|e| f(&e["model_error_nt"][stat][axis]));
+            let want = printed_average(linear, &|p| f(&p["model_error_nt"][stat][axis]));
+            assert!(
+                factor(got.abs(), want.abs()) <= 1.5 && got.signum() == want.signum(),
+                "model error {stat} axis {axis}: {got:.3} vs printed {want:.3}"
+            );
+        }
+        // Offset std: within 1.5.
+        let offsets = reported["offset"].as_array().unwrap();
+        let got = average(offsets, "offset", &|e| f(&e["offset_std_ent"][axis]));
+        let want = printed_average(offsets, &|p| f(&p["offset_std_ent"][axis]));
+        assert!(
+            factor(got, want) <= 1.5,
+            "offset std axis {axis}: {got:.3} vs printed {want:.3}"
+        );
+    }
+    // f_s std of each printed FREQ run, the mean over the axes (one clock samples all three;
+    // that the print's axes differ by up to 10 is one of its inconsistencies): within 3.
+    for printed in reported["frequency"].as_array().unwrap() {
+        let file = printed["file"].as_str().unwrap();
+        let entry = entry_for(&value, "frequency", file);
+        let mean = |v: &serde_json::Value| (0..3).map(|a| f(&v[a])).sum::<f64>() / 3.0;
+        let (got, want) = (mean(&entry["fs_std_hz"]), mean(&printed["fs_std_hz"]));
+        assert!(
+            factor(got, want) <= 3.0,
+            "{file} f_s std: {got:e} vs printed {want:e}"
+        );
+    }
+    // 8.1.3: the mean sample rate of the five AC runs within 2·10⁻⁴ Hz.
+    let thermal = |id: &str| {
+        value["thermal"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|t| t["id"] == id)
+            .unwrap_or_else(|| panic!("no thermal result {id}"))
+    };
+    let rate = f(&thermal("th_ac")["sample_rate_mean_hz"]);
+    let printed_rate = f(&reported["thermal"]["frequency"]["sample_rate_mean_hz"]);
+    assert!(
+        (rate - printed_rate).abs() < 2e-4,
+        "{rate} vs {printed_rate}"
+    );
+    // 8.1.1 and 8.1.2 at 20 °C: B^or within 1.5 enT, B_off within 0.5 enT.
+    for axis in 0..3 {
+        let b_or = poly_at(&thermal("th_lin")["b_or_ent"][axis], 20.0);
+        let printed_b_or = poly_at(&reported["thermal"]["linear"]["b_or_ent"][axis], 20.0);
+        assert!(
+            (b_or - printed_b_or).abs() < 1.5,
+            "B^or(20 °C) axis {axis}: {b_or:.2} vs printed {printed_b_or:.2}"
+        );
+        let b_off = poly_at(&thermal("th_off")["b_off_ent"][axis], 20.0);
+        let printed_b_off = poly_at(&reported["thermal"]["offset"]["b_off_ent"][axis], 20.0);
+        assert!(
+            (b_off - printed_b_off).abs() < 0.5,
+            "B_off(20 °C) axis {axis}: {b_off:.2} vs printed {printed_b_off:.2}"
+        );
+    }
+}

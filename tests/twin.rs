@@ -108,46 +108,90 @@ fn the_mascot_twin_reads_and_holds_the_report_runs() {
             .phi
             .is_some()
     );
-    assert!((truth.true_rate_at(43.2) - 9.999182).abs() < 1e-6);
+    // The clock runs at the printed 10.0001 Hz of 7.3.1 (20 °C) and 6.4.1 (40 °C), and its mean
+    // over the temperatures of the five runs of 8.1.3 is the printed 9.999182 Hz.
+    for t_c in [20.0, 40.0] {
+        assert!((truth.true_rate_at(t_c) - 10.0001).abs() < 1e-7, "{t_c} °C");
+    }
+    let mean = [16.6, 20.0, 40.0, 58.77, 80.0]
+        .iter()
+        .map(|t| truth.true_rate_at(*t))
+        .sum::<f64>()
+        / 5.0;
+    assert!((mean - 9.999182).abs() < 1e-6, "{mean}");
+}
+
+/// The standard deviation of `σ` a LIN run's field-dependent noise leaves (the largest axis):
+/// the slope through the block means, each block mean carrying the noise of its level,
+/// `field_ent (L / reference)^exponent`, averaged over the settled block by a first-order
+/// process of the noise's correlation time. The other parts of the noise are an order of
+/// magnitude smaller at the levels that set `σ`.
+fn field_noise_sigma_std(truth: &TwinTruth) -> f64 {
+    let noise = &truth.noise;
+    let used_s = 25.0 - LinearOptions::default().settle_s;
+    let tau = noise.field_correlation_s;
+    let mean_fraction = if tau > 0.0 {
+        2.0 * (tau / used_s).powi(2) * (used_s / tau - 1.0 + (-used_s / tau).exp())
+    } else {
+        1.0 / (used_s * truth.recorder.nominal_rate_hz)
+    };
+    let rms = noise.field_ent.iter().copied().fold(0.0, f64::max);
+    let (mut weighted, mut sum_sq) = (0.0, 0.0);
+    for level in (0..6).map(|j| 1000.0 + 2000.0 * j as f64) {
+        let block_mean_var = (rms * (level / noise.field_reference_nt).powf(noise.field_exponent))
+            .powi(2)
+            * mean_fraction;
+        // Both signs of every level.
+        weighted += 2.0 * block_mean_var * level * level;
+        sum_sq += 2.0 * level * level;
+    }
+    weighted.sqrt() / sum_sq
 }
 
 #[test]
 fn without_nonlinearity_the_engine_recovers_the_twin_exactly() {
     // Noise, drift, transients and the true clock on; only the nonlinearity off. The drift is
     // uncorrelated with the field steps, the transients end inside the settle time, and the
-    // true clock only shifts block edges by a sample: the noise bounds of the engine's round
-    // trip (tests/engine_roundtrip.rs) still hold.
+    // true clock only shifts block edges by a sample: what is left is the noise, mostly its
+    // field-dependent part (σ's std ≈ 2.3·10⁻⁶ for MASCOT, field_noise_sigma_std). Angles
+    // carry the same relative error in radians. Bound: 5 standard deviations.
     let mut truth = mascot_truth();
     truth.effects.nonlinearity = false;
+    let sigma_bound = 5.0 * field_noise_sigma_std(&truth);
+    let angle_bound = sigma_bound.to_degrees() * 3600.0;
+    assert!(sigma_bound < 2e-5, "the bound is no test: {sigma_bound}");
     for position in [1, 4] {
         let (sigma, _, angles) = linear_errors(&truth, position, 7);
-        assert!(sigma <= 2e-6, "position {position}: sigma off by {sigma:e}");
         assert!(
-            angles <= 1.0,
-            "position {position}: angles off by {angles}\""
+            sigma <= sigma_bound,
+            "position {position}: sigma off by {sigma:e} (bound {sigma_bound:e})"
+        );
+        assert!(
+            angles <= angle_bound,
+            "position {position}: angles off by {angles}\" (bound {angle_bound}\")"
         );
     }
 }
 
 #[test]
 fn with_every_effect_on_the_engine_recovers_the_twin_as_closely() {
-    // The nonlinearity adds model residuals of up to 0.67 nT rms (z), but it is built
-    // orthogonal to the linear design over the program (docs/twin.md), so it moves Φ by
-    // < 10⁻⁷ (measured noise-free: 5·10⁻⁸); the part of the drift a quadratic trend cannot
-    // follow moves it by ≈ 3·10⁻⁷. What is left is the white noise's ≈ 1.5·10⁻⁷ per element:
-    // the bounds of the ideal round trip (σ within 2·10⁻⁶, angles within 1″) hold with every
-    // effect on, for every seed tried.
+    // The nonlinearity adds model residuals of up to 1 nT rms (z), but it is built orthogonal
+    // to the linear design over the program (docs/twin.md), so it moves Φ by < 10⁻⁷; the part
+    // of the drift a quadratic trend cannot follow moves it by ≈ 3·10⁻⁷. What is left is the
+    // noise: the bounds without the nonlinearity hold with every effect on, for every seed.
     let truth = mascot_truth();
+    let sigma_bound = 5.0 * field_noise_sigma_std(&truth);
+    let angle_bound = sigma_bound.to_degrees() * 3600.0;
     for seed in 1..=5 {
         for position in [1, 4] {
             let (sigma, _, angles) = linear_errors(&truth, position, seed);
             assert!(
-                sigma <= 2e-6,
-                "seed {seed} position {position}: sigma off by {sigma:e}"
+                sigma <= sigma_bound,
+                "seed {seed} position {position}: sigma off by {sigma:e} (bound {sigma_bound:e})"
             );
             assert!(
-                angles <= 1.0,
-                "seed {seed} position {position}: angles off by {angles}\""
+                angles <= angle_bound,
+                "seed {seed} position {position}: angles off by {angles}\" (bound {angle_bound}\")"
             );
         }
     }
@@ -219,7 +263,14 @@ fn the_same_seed_gives_the_same_samples_and_another_seed_others() {
     let c = simulate(&truth, &setup, 2).unwrap();
     assert_eq!(a, b);
     assert_ne!(a.raw_ent, c.raw_ent);
-    assert_eq!(a.field_nt, c.field_nt);
+    // The program is the same; the wandering clock moves a step's edge by a sample at most.
+    let moved = a
+        .field_nt
+        .iter()
+        .zip(&c.field_nt)
+        .filter(|(x, y)| x != y)
+        .count();
+    assert!(moved <= 73, "{moved} samples of the field differ");
 }
 
 #[test]
@@ -264,11 +315,14 @@ fn expected_offset(truth: &TwinTruth, t_c: f64) -> Vector3<f64> {
 
 #[test]
 fn offsets_from_the_polynomials_are_recovered_without_drift() {
-    // Every effect but the drift: each position mean carries 0.05/√1900 ≈ 0.001 enT of noise,
-    // and the turn disturbance has decayed to 5·e^(−10/1.5) ≈ 0.006 enT when the 10 s settle
-    // time ends: 0.02 enT is three times their sum.
+    // Every effect but the drift and the disturbance after a turn (whose sign is the turn's
+    // own; the next test bounds it). What remains is the noise of the position means: the 1/f
+    // part, whose slow terms the normal and the turned position share, carries ≈ 0.011 enT
+    // rms into a 190 s mean (S_w f_c (ln(1/(f_lo T)) + 0.4) with S_w = 0.003²/5 Hz⁻¹,
+    // f_c = 14 Hz, f_lo = 10⁻⁴ Hz); 0.05 enT is above four times that.
     let mut truth = mascot_truth();
     truth.effects.drift = false;
+    truth.coil.turn_disturbance_ent = 0.0;
     let t_c = -40.0;
     let samples = simulate(&truth, &offset_setup("14-01-13\\10-25-04.CCR", t_c), 5).unwrap();
     let fit = calibrate_offset(
@@ -280,26 +334,34 @@ fn offsets_from_the_polynomials_are_recovered_without_drift() {
     .unwrap();
     let expected = expected_offset(&truth, t_c);
     assert!(
-        (fit.offset_ent - expected).amax() < 0.02,
+        (fit.offset_ent - expected).amax() < 0.05,
         "{} vs {}",
         fit.offset_ent,
         expected
     );
     // The leak itself is real and larger than the bound: the pair does not measure B_off alone.
-    assert!((expected - truth.offset_at(t_c)).amax() > 0.02);
+    assert!((expected - truth.offset_at(t_c)).amax() > 0.05);
 }
 
 #[test]
 fn with_drift_an_offset_pair_is_off_by_at_most_half_the_drift_between_its_visits() {
     // The residual field drifts by at most 2π·3 nT·(0.7/240 min + 0.3/120 min) ≈ 1.7·10⁻³ nT/s;
     // the two positions of a pair are 200 s apart, so a pair's offset moves by at most
-    // ½ · 0.34 nT, plus the 0.02 enT of the drift-free case.
+    // ½ · 0.34 nT. Each visit begins with the disturbance of a placed box, of either sign,
+    // whose mean over the settled part of the visit (10 s to 200 s) is a·τ/190 s·(e^(−10/τ) −
+    // e^(−200/τ)): a pair's offset moves by at most that. Plus the 0.05 enT of the quiet case.
     let truth = mascot_truth();
     let t_c = -40.0;
-    let bound =
+    let drift =
         0.5 * 2.0 * std::f64::consts::PI * truth.coil.drift_nt * (0.7 / 240.0 + 0.3 / 120.0) / 60.0
-            * 200.0
-            + 0.02;
+            * 200.0;
+    let (a, tau) = (
+        truth.coil.turn_disturbance_ent,
+        truth.coil.turn_disturbance_s,
+    );
+    let settle = OffsetOptions::default().settle_s;
+    let disturbance = a * tau / (200.0 - settle) * ((-settle / tau).exp() - (-200.0 / tau).exp());
+    let bound = drift + disturbance + 0.05;
     for seed in 1..=5 {
         let samples = simulate(&truth, &offset_setup("14-01-13\\10-25-04.CCR", t_c), seed).unwrap();
         let fit = calibrate_offset(

@@ -6,19 +6,20 @@
 //! setup and seed give the same samples, bit for bit, on every machine and thread count: the
 //! random stream of a measurement is seeded from the campaign seed and the file name alone.
 
+pub mod noise;
 pub mod thermal;
 pub mod truth;
 
 use nalgebra::{Matrix3, Vector3};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use rand_distr::{Distribution, Normal};
+use rand_distr::Distribution;
 use std::collections::BTreeMap;
 use std::f64::consts::PI;
 
 use crate::engine::{CoilAxis, EngineError, Samples};
 pub use thermal::{ThermalEvent, ThermalTimeline, setups};
-pub use truth::{Effects, MeasurementTruth, TruthError, TwinTruth};
+pub use truth::{Effects, MeasurementTruth, NoiseTruth, TruthError, TwinTruth};
 
 /// A field program (a facility `.MAG` file) as the twin plays it.
 #[derive(Debug, Clone, PartialEq)]
@@ -241,18 +242,24 @@ pub fn boxcar_gain(f_hz: f64, sample_rate_hz: f64) -> f64 {
     }
 }
 
-/// The sensor's nonlinearity: a response quadratic in the normalised field `u = B / 11 000 nT`
-/// each axis sees, less the part a linear calibration absorbs. For every segment of the
-/// program, `h_i = u_i² − (its least-squares projection onto [u_x, u_y, u_z, 1, τ, τ²])`, with
+/// The sensor's nonlinearity: a response quadratic and cubic in the normalised field
+/// `u = B / full scale`, less the part a linear calibration absorbs. For every segment of the
+/// program and axis `i`, each of `u_i²` (even), `Σ_{j≠i} u_j²` (cross: the other axes' field)
+/// and `u_i³` (odd) less its least-squares projection onto `[u_x, u_y, u_z, 1, τ, τ²]`, with
 /// `τ` the scaled time of the report's order-2 offset trend and every segment weighted by its
-/// duration. So the nonlinearity adds model residuals of a known size and biases neither `Φ`
-/// nor `B^or` (see `docs/twin.md`).
+/// duration. So the
+/// nonlinearity adds model residuals of a known size and biases neither `Φ` nor `B^or` (see
+/// `docs/twin.md`).
 #[derive(Debug, Clone)]
 struct Nonlinearity {
-    /// `h` per segment and axis.
-    per_segment: Vec<[f64; 3]>,
-    /// rms of `h` over the program, per axis and unit amplitude.
-    rms: [f64; 3],
+    /// The even `h` per segment and axis.
+    even: Vec<[f64; 3]>,
+    /// The cross `h` per segment and axis.
+    cross: Vec<[f64; 3]>,
+    /// The odd `h` per segment and axis.
+    odd: Vec<[f64; 3]>,
+    /// Segment durations over the program's, the weights of the rms.
+    weights: Vec<f64>,
 }
 
 impl Nonlinearity {
@@ -264,14 +271,16 @@ impl Nonlinearity {
         let n = segments.len();
         let total_s: f64 = segments.iter().map(|s| s.duration_s).sum();
         let none = Nonlinearity {
-            per_segment: vec![[0.0; 3]; n],
-            rms: [0.0; 3],
+            even: vec![[0.0; 3]; n],
+            cross: vec![[0.0; 3]; n],
+            odd: vec![[0.0; 3]; n],
+            weights: vec![0.0; n],
         };
         if n < 7 || total_s <= 0.0 {
             return none;
         }
         let mut design = nalgebra::DMatrix::<f64>::zeros(n, 6);
-        let mut squares = nalgebra::DMatrix::<f64>::zeros(n, 3);
+        let mut powers = nalgebra::DMatrix::<f64>::zeros(n, 9);
         let mut start = 0.0;
         for (row, s) in segments.iter().enumerate() {
             let w = (s.duration_s / total_s).sqrt();
@@ -281,8 +290,11 @@ impl Nonlinearity {
             for (c, v) in columns.iter().enumerate() {
                 design[(row, c)] = w * v;
             }
+            let total = u.norm_squared();
             for a in 0..3 {
-                squares[(row, a)] = w * u[a] * u[a];
+                powers[(row, a)] = w * u[a] * u[a];
+                powers[(row, 3 + a)] = w * (total - u[a] * u[a]);
+                powers[(row, 6 + a)] = w * u[a] * u[a] * u[a];
             }
             start += s.duration_s;
         }
@@ -291,23 +303,50 @@ impl Nonlinearity {
         let Some(svd) = crate::engine::bounded_svd(design.clone()) else {
             return none;
         };
-        let Ok(coefficients) = svd.solve(&squares, 1e-12) else {
+        let Ok(coefficients) = svd.solve(&powers, 1e-12) else {
             return none;
         };
-        let residual = &squares - &design * coefficients;
-        let mut per_segment = vec![[0.0; 3]; n];
-        let mut rms = [0.0; 3];
+        let residual = &powers - &design * coefficients;
+        let mut even = vec![[0.0; 3]; n];
+        let mut cross = vec![[0.0; 3]; n];
+        let mut odd = vec![[0.0; 3]; n];
+        let mut weights = vec![0.0; n];
         for (row, s) in segments.iter().enumerate() {
             let w = (s.duration_s / total_s).sqrt();
+            weights[row] = w * w;
             for a in 0..3 {
-                per_segment[row][a] = if w > 0.0 { residual[(row, a)] / w } else { 0.0 };
-                rms[a] += residual[(row, a)] * residual[(row, a)];
+                if w > 0.0 {
+                    even[row][a] = residual[(row, a)] / w;
+                    cross[row][a] = residual[(row, 3 + a)] / w;
+                    odd[row][a] = residual[(row, 6 + a)] / w;
+                }
             }
         }
         Nonlinearity {
-            per_segment,
-            rms: rms.map(f64::sqrt),
+            even,
+            cross,
+            odd,
+            weights,
         }
+    }
+
+    /// The nonlinearity of axis `axis` in segment `segment` for the amplitudes
+    /// `[even, cross, odd]`.
+    fn at(&self, segment: usize, axis: usize, amplitudes: [f64; 3]) -> f64 {
+        amplitudes[0] * self.even[segment][axis]
+            + amplitudes[1] * self.cross[segment][axis]
+            + amplitudes[2] * self.odd[segment][axis]
+    }
+
+    /// The rms over the program of axis `axis`'s nonlinearity for the amplitudes
+    /// `[even, cross, odd]`.
+    fn rms(&self, axis: usize, amplitudes: [f64; 3]) -> f64 {
+        self.weights
+            .iter()
+            .enumerate()
+            .map(|(k, w)| w * self.at(k, axis, amplitudes).powi(2))
+            .sum::<f64>()
+            .sqrt()
     }
 }
 
@@ -442,16 +481,34 @@ pub fn simulate(
         &setup.orientation.coil_to_sensor,
         truth.sensor.nonlinearity_full_scale_nt,
     );
-    let nonlinearity_amplitude: [f64; 3] = [0, 1, 2].map(|a| {
+    // What the noise leaves in the model residuals: the fit follows each run's slow trend
+    // and nothing faster, so the 1/f part counts from the run's length up.
+    let step_s = 1.0 / sampling_rate;
+    let noise_variance: [f64; 3] = if effects.noise {
+        segments.iter().fold([0.0; 3], |sum, s| {
+            let v = noise::variance_over(&truth.noise, step_s, duration_s, s.field_nt.norm());
+            [0, 1, 2].map(|a| sum[a] + s.duration_s * v[a] / duration_s)
+        })
+    } else {
+        [0.0; 3]
+    };
+    let nonlinearity_amplitude: [[f64; 3]; 3] = [0, 1, 2].map(|a| {
         if !effects.nonlinearity {
-            return 0.0;
+            return [0.0; 3];
         }
+        let sensor = &truth.sensor;
+        let amplitudes = [
+            sensor.nonlinearity_even_nt[a],
+            sensor.nonlinearity_cross_nt[a],
+            sensor.nonlinearity_odd_nt[a],
+        ];
+        let rms = nonlinearity.rms(a, amplitudes);
         match overrides.and_then(|o| o.model_error_std_nt) {
-            Some(std) if nonlinearity.rms[a] > 0.0 => {
-                let excess = (std[a] * std[a] - effects.noise_ent * effects.noise_ent).max(0.0);
-                excess.sqrt() / nonlinearity.rms[a]
+            Some(std) if rms > 0.0 => {
+                let scale = (std[a] * std[a] - noise_variance[a]).max(0.0).sqrt() / rms;
+                amplitudes.map(|x| x * scale)
             }
-            _ => truth.sensor.nonlinearity_nt[a],
+            _ => amplitudes,
         }
     });
     let response = overrides
@@ -492,7 +549,29 @@ pub fn simulate(
         })
     };
     let residual_coil = Vector3::from(truth.coil.residual_nt);
-    let noise = Normal::new(0.0, effects.noise_ent.max(0.0)).expect("a valid deviation");
+    let mut noise = if effects.noise {
+        noise::NoiseSource::new(&truth.noise, step_s, &mut rng)
+    } else {
+        None
+    };
+    let mut wander = if effects.true_clock {
+        noise::ClockWander::new(&truth.clock, step_s, &mut rng)
+    } else {
+        None
+    };
+    // How far the wandering clock's sample instants are from the steady rate's [s].
+    let mut clock_offset_s = 0.0;
+    // The applied field's phase wander, advanced on the samples of AC segments only.
+    let mut phase_wander = if effects.true_clock && segments.iter().any(|s| s.ac.is_some()) {
+        noise::Wander::new(
+            truth.coil.phase_wander_rad,
+            truth.coil.phase_wander_correlation_s,
+            step_s,
+            &mut rng,
+        )
+    } else {
+        None
+    };
 
     // Offset-plus-residual overrides.
     let b_or_override = overrides.and_then(|o| o.b_or_ent).map(Vector3::from);
@@ -525,8 +604,31 @@ pub fn simulate(
     let mut previous_field = Vector3::zeros();
     let mut previous_position: Option<i64> = None;
     let mut turned_at: Option<f64> = None;
+    // The disturbance after a turn: its sign on each axis is the turn's own (handling the box
+    // has no preferred direction). Where a printed offset run fixes each position's mean,
+    // the disturbance's mean over the settled position is taken off, so only its scatter is
+    // added.
+    let mut turn_signs = Vector3::repeat(1.0);
+    let fixed_position_means = offset_override.is_some() && residual_override.is_some();
+    let turn_decay_s = truth.coil.turn_disturbance_s;
+    // Its mean over the part of a visit the offset analysis uses, after its settle time.
+    let settle_s = crate::engine::limits::OFFSET_SETTLE_S;
+    let mean_disturbance = |dwell_s: f64| -> f64 {
+        let used_s = dwell_s - settle_s;
+        if used_s > 0.0 && turn_decay_s > 0.0 {
+            turn_decay_s / used_s
+                * ((-settle_s / turn_decay_s).exp() - (-dwell_s / turn_decay_s).exp())
+        } else {
+            0.0
+        }
+    };
     for k in 0..n_samples {
-        let time = k as f64 / sampling_rate;
+        if let Some(w) = wander.as_mut()
+            && k > 0
+        {
+            clock_offset_s += 1.0 / (sampling_rate + w.next(&mut rng)) - step_s;
+        }
+        let time = k as f64 / sampling_rate + clock_offset_s;
         while segment_index + 1 < segments.len()
             && time >= segment_start + segments[segment_index].duration_s
         {
@@ -536,8 +638,19 @@ pub fn simulate(
         }
         let segment = &segments[segment_index];
         if segment.position != previous_position {
-            if previous_position.is_some() {
+            // Every visit of a program that moves the box begins with the box just placed,
+            // the first one included.
+            if segment.position.is_some() {
                 turned_at = Some(segment_start);
+                if effects.transients {
+                    turn_signs = Vector3::from_fn(|_, _| {
+                        if rand::RngExt::random_bool(&mut rng, 0.5) {
+                            1.0
+                        } else {
+                            -1.0
+                        }
+                    });
+                }
             }
             previous_position = segment.position;
         }
@@ -557,7 +670,8 @@ pub fn simulate(
         let mut recorded = segment.field_nt;
         let mut sensor_field = phi_inverse * (coil_to_sensor * dc_seen);
         if let Some((axis, amplitude, f_hz)) = segment.ac {
-            let phase = 2.0 * PI * f_hz * time;
+            let phase_error = phase_wander.as_mut().map_or(0.0, |w| w.next(&mut rng));
+            let phase = 2.0 * PI * f_hz * time + phase_error;
             recorded[axis.index()] += amplitude * phase.sin();
             let mut direction = Vector3::zeros();
             direction[axis.index()] = amplitude;
@@ -599,17 +713,20 @@ pub fn simulate(
             },
         };
         let mut raw = sensor_field + b_or;
-        for (a, amplitude) in nonlinearity_amplitude.iter().enumerate() {
-            raw[a] += amplitude * nonlinearity.per_segment[segment_index][a];
+        for (a, amplitudes) in nonlinearity_amplitude.iter().enumerate() {
+            raw[a] += nonlinearity.at(segment_index, a, *amplitudes);
         }
         if let Some(t0) = turned_at
             && effects.transients
         {
-            raw += Vector3::repeat(truth.coil.turn_disturbance_ent)
-                * (-(time - t0) / truth.coil.turn_disturbance_s).exp();
+            let mut shape = (-(time - t0) / turn_decay_s).exp();
+            if fixed_position_means {
+                shape -= mean_disturbance(segment.duration_s);
+            }
+            raw += turn_signs * (truth.coil.turn_disturbance_ent * shape);
         }
-        if effects.noise_ent > 0.0 {
-            raw += Vector3::from_fn(|_, _| noise.sample(&mut rng));
+        if let Some(n) = noise.as_mut() {
+            raw += n.next(recorded.norm(), &mut rng);
         }
 
         samples.t_s.push(k as f64 / nominal_rate);
@@ -672,28 +789,36 @@ mod tests {
         let segments = program.segments();
         let h = Nonlinearity::for_program(&segments, &Matrix3::identity(), 11_000.0);
         let total: f64 = segments.iter().map(|s| s.duration_s).sum();
-        let mut start = 0.0;
-        let mut dots = [[0.0; 6]; 3];
-        for (s, hs) in segments.iter().zip(&h.per_segment) {
-            let tau = 2.0 * (start + 0.5 * s.duration_s) / total - 1.0;
-            let columns = [
-                s.field_nt.x,
-                s.field_nt.y,
-                s.field_nt.z,
-                1.0,
-                tau,
-                tau * tau,
-            ];
-            for a in 0..3 {
-                for (c, v) in columns.iter().enumerate() {
-                    dots[a][c] += s.duration_s * hs[a] * v;
+        for part in [&h.even, &h.cross, &h.odd] {
+            let mut start = 0.0;
+            let mut dots = [[0.0; 6]; 3];
+            for (s, hs) in segments.iter().zip(part) {
+                let tau = 2.0 * (start + 0.5 * s.duration_s) / total - 1.0;
+                let columns = [
+                    s.field_nt.x,
+                    s.field_nt.y,
+                    s.field_nt.z,
+                    1.0,
+                    tau,
+                    tau * tau,
+                ];
+                for a in 0..3 {
+                    for (c, v) in columns.iter().enumerate() {
+                        dots[a][c] += s.duration_s * hs[a] * v;
+                    }
                 }
+                start += s.duration_s;
             }
-            start += s.duration_s;
+            assert!(dots.iter().flatten().all(|d| d.abs() < 1e-6), "{dots:?}");
         }
-        assert!(dots.iter().flatten().all(|d| d.abs() < 1e-6), "{dots:?}");
-        // What is left of u² is still a sizeable residual: about 0.2 per unit amplitude.
-        assert!(h.rms.iter().all(|r| *r > 0.1 && *r < 0.3), "{:?}", h.rms);
+        // What is left of u², the other axes' u² and u³ is still a sizeable residual: 0.05 to
+        // 0.3 per unit amplitude.
+        for a in 0..3 {
+            for amplitudes in [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]] {
+                let rms = h.rms(a, amplitudes);
+                assert!(rms > 0.05 && rms < 0.3, "axis {a}: {rms}");
+            }
+        }
     }
 
     #[test]

@@ -44,7 +44,9 @@ pub struct TwinTruth {
     pub clock: ClockTruth,
     /// The thermal box.
     pub thermal: ThermalTruth,
-    /// Which effects are simulated, and the noise.
+    /// The noise of the raw output.
+    pub noise: NoiseTruth,
+    /// Which effects are simulated.
     pub effects: Effects,
     /// Truth of single measurements, by file name as the campaign writes it, overriding the
     /// polynomials.
@@ -62,9 +64,15 @@ pub struct SensorTruth {
     pub misalignment_deg: Poly3,
     /// `B_off,i(T)` \[enT\].
     pub offset_ent: Poly3,
-    /// Amplitude of the even nonlinearity per axis at the full-scale field \[nT\]; see
+    /// Amplitude of the even (`u²`) nonlinearity per axis at the full-scale field \[nT\]; see
     /// `docs/twin.md`.
-    pub nonlinearity_nt: [f64; 3],
+    pub nonlinearity_even_nt: [f64; 3],
+    /// Amplitude of the cross nonlinearity per axis, the response to the square of the
+    /// field on the other two axes \[nT\].
+    pub nonlinearity_cross_nt: [f64; 3],
+    /// Amplitude of the odd (`u³`) nonlinearity per axis at the full-scale field \[nT\]: with
+    /// the even part it makes the model residuals two-sided.
+    pub nonlinearity_odd_nt: [f64; 3],
     /// The field at which the nonlinearity has its amplitude: `u = B / full scale` \[nT\].
     pub nonlinearity_full_scale_nt: f64,
 }
@@ -107,6 +115,12 @@ pub struct CoilTruth {
     pub turn_disturbance_ent: f64,
     /// Decay time of that disturbance \[s\].
     pub turn_disturbance_s: f64,
+    /// Rms of the applied AC field's phase wander (the generator's and amplifier's phase
+    /// noise, a first-order process) \[rad\]: it moves the sampling frequency fitted at the
+    /// lowest frequencies and nothing at the highest.
+    pub phase_wander_rad: f64,
+    /// Correlation time of that wander \[s\].
+    pub phase_wander_correlation_s: f64,
 }
 
 /// One sinusoid of the residual-field drift.
@@ -140,6 +154,48 @@ pub struct RecorderTruth {
 pub struct ClockTruth {
     /// The instrument's true rate as a polynomial in sensor temperature [Hz, °C].
     pub true_rate_hz: Vec<f64>,
+    /// Rms of the rate's wander about that polynomial \[Hz\]: what makes the sampling
+    /// frequency fitted segment by segment scatter.
+    pub wander_hz: f64,
+    /// Correlation time of the wander (a first-order process) \[s\].
+    pub wander_correlation_s: f64,
+}
+
+/// The noise of the raw output, per axis: a white part, a 1/f part above it below its
+/// corner, and a part that grows with the applied field.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NoiseTruth {
+    /// The white part \[enT rms per sample\].
+    pub white_ent: f64,
+    /// Where the 1/f part's density equals the white part's \[Hz\]; 0 for none. A corner
+    /// above the Nyquist frequency makes the noise 1/f throughout the band.
+    pub pink_corner_hz: f64,
+    /// The field-dependent part: its rms per sensor axis at an applied field of
+    /// `field_reference_nt` \[enT\]; every axis sees the magnitude of the whole field.
+    pub field_ent: [f64; 3],
+    /// The field at which the field-dependent part has the rms `field_ent` \[nT\].
+    pub field_reference_nt: f64,
+    /// How the field-dependent part grows with the field: `rms ∝ |B|^exponent`.
+    pub field_exponent: f64,
+    /// Correlation time of the field-dependent part (a first-order process) \[s\]; 0 for white.
+    /// The coil current's noise is slow: blocks show it in their scatter, single samples
+    /// less in their extremes.
+    pub field_correlation_s: f64,
+}
+
+impl Default for NoiseTruth {
+    /// White noise of 0.05 enT, nothing else: a plain instrument for code that builds a truth.
+    fn default() -> Self {
+        NoiseTruth {
+            white_ent: 0.05,
+            pink_corner_hz: 0.0,
+            field_ent: [0.0; 3],
+            field_reference_nt: 1.0,
+            field_exponent: 1.0,
+            field_correlation_s: 0.0,
+        }
+    }
 }
 
 /// The thermal box: a first-order approach of the sensor to the set-point while the
@@ -155,13 +211,13 @@ pub struct ThermalTruth {
     pub ambient_c: f64,
 }
 
-/// Switches for every effect the twin can simulate, and the noise level. A truth file states
-/// every one; [`Effects::default`] (all on, the MASCOT noise) is for code that builds a truth.
+/// Switches for every effect the twin can simulate. A truth file states every one;
+/// [`Effects::default`] (all on) is for code that builds a truth.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Effects {
-    /// White noise of the raw output [enT rms]; 0 switches it off.
-    pub noise_ent: f64,
+    /// The noise of `[noise]`.
+    pub noise: bool,
     /// The slow drift of the residual field.
     pub drift: bool,
     /// The sensor's cubic nonlinearity.
@@ -177,7 +233,7 @@ pub struct Effects {
 impl Default for Effects {
     fn default() -> Self {
         Effects {
-            noise_ent: 0.05,
+            noise: true,
             drift: true,
             nonlinearity: true,
             transients: true,
@@ -191,7 +247,7 @@ impl Effects {
     /// Every effect off: the ideal instrument, for tests of the engine's exactness.
     pub fn none() -> Self {
         Effects {
-            noise_ent: 0.0,
+            noise: false,
             drift: false,
             nonlinearity: false,
             transients: false,
@@ -325,8 +381,42 @@ impl TwinTruth {
                 );
             }
         }
-        if self.effects.noise_ent < 0.0 || !self.effects.noise_ent.is_finite() {
-            return invalid("effects.noise_ent must be a non-negative number".into());
+        for (name, value) in [
+            ("coil.phase_wander_rad", self.coil.phase_wander_rad),
+            (
+                "coil.phase_wander_correlation_s",
+                self.coil.phase_wander_correlation_s,
+            ),
+            ("noise.white_ent", self.noise.white_ent),
+            ("noise.pink_corner_hz", self.noise.pink_corner_hz),
+            (
+                "noise.field_ent",
+                self.noise.field_ent.into_iter().fold(0.0, f64::min),
+            ),
+            ("noise.field_exponent", self.noise.field_exponent),
+            ("noise.field_correlation_s", self.noise.field_correlation_s),
+            ("clock.wander_hz", self.clock.wander_hz),
+            (
+                "clock.wander_correlation_s",
+                self.clock.wander_correlation_s,
+            ),
+        ] {
+            if value < 0.0 {
+                return invalid(format!("{name} must not be negative"));
+            }
+        }
+        if self.noise.field_reference_nt.is_nan() || self.noise.field_reference_nt <= 0.0 {
+            return invalid("noise.field_reference_nt must be positive".into());
+        }
+        if self.coil.phase_wander_rad > 0.0 && self.coil.phase_wander_correlation_s <= 0.0 {
+            return invalid(
+                "coil.phase_wander_correlation_s must be positive where the phase wanders".into(),
+            );
+        }
+        if self.clock.wander_hz > 0.0 && self.clock.wander_correlation_s <= 0.0 {
+            return invalid(
+                "clock.wander_correlation_s must be positive where the rate wanders".into(),
+            );
         }
         for p in self
             .sensor
