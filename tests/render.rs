@@ -57,3 +57,32 @@ fn a_diagnostic_past_column_65536_is_shown_cut_to_its_window() {
         }
     }
 }
+
+#[test]
+fn a_label_at_the_end_of_a_long_line_is_shown_where_it_is() {
+    // MASCOT's campaign with one `section` keyword of a 290-character line typed as `data`: the
+    // missing block is pointed at past the line's last character, which the shown window must
+    // hold (found by tests/check_fuzz.rs).
+    let campaign = include_str!("../campaigns/mascot_2014.camp");
+    let text = campaign.replacen(
+        "    section \"6.9 DC-Analysis",
+        "    data \"6.9 DC-Analysis",
+        1,
+    );
+    assert_ne!(text, campaign);
+    let checked = check(text.as_bytes());
+    let renderer = Renderer::new("x.camp", &text);
+    let d = checked
+        .diagnostics
+        .iter()
+        .find(|d| d.code == "camp::syntax::missing_block")
+        .expect("the missing block");
+    let json = renderer.json(d);
+    assert!(json["column"].as_u64().unwrap() > 240, "{json}");
+    let human = renderer.human(d, Style::default());
+    assert_eq!(
+        header(&human),
+        format!("{}:{}", json["line"], json["column"]),
+        "{human}"
+    );
+}

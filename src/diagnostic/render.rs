@@ -74,11 +74,12 @@ impl Excerpt {
                 if line_text.chars().count() <= MAX_SHOWN_LINE_CHARS {
                     (range.clone(), false, false)
                 } else {
-                    // Around the first label that starts on this line, else its start.
+                    // Around the first label that starts on this line (or at its very end,
+                    // where a missing `{` is pointed at), else its start.
                     let anchor = spans
                         .iter()
                         .map(|s| s.0)
-                        .filter(|s| range.contains(s))
+                        .filter(|s| (range.start..=range.end).contains(s))
                         .min()
                         .unwrap_or(range.start);
                     let lead = text[range.start..anchor]
