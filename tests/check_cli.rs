@@ -29,7 +29,7 @@ fn the_mascot_campaign_passes_with_its_warnings() {
     assert!(out.is_empty());
     assert!(err.contains("camp::phase::unchanged"), "{err}");
     assert!(
-        err.ends_with("ok: 0 errors, 6 warnings, 4 notes\n"),
+        err.ends_with("ok: 0 errors, 7 warnings, 4 notes\n"),
         "{err}"
     );
 }
@@ -116,7 +116,7 @@ mod process {
         let camp = root("campaigns/mascot_2014.camp");
         let (code, _, err) = fluxcamp(&["check", camp.to_str().expect("path")]);
         assert_eq!(code, Some(0), "{err}");
-        assert!(err.contains("ok: 0 errors, 6 warnings, 4 notes"), "{err}");
+        assert!(err.contains("ok: 0 errors, 7 warnings, 4 notes"), "{err}");
     }
 
     #[test]

@@ -33,7 +33,8 @@ fn mascot_2014_has_no_errors_and_its_warnings_mark_the_report_inconsistencies() 
             "camp::data::no_data",
             "camp::data::no_data",
             "camp::phase::unchanged",
-            "camp::phase::unchanged"
+            "camp::phase::unchanged",
+            "camp::thermal::mixed_positions"
         ],
         "{rendered}"
     );

@@ -8,6 +8,7 @@ pub mod limits;
 pub mod outputs;
 pub mod rules;
 pub mod sources;
+pub mod thermal;
 
 pub use sources::SourceContext;
 

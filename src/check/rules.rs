@@ -25,6 +25,7 @@ pub fn check_campaign(c: &Campaign, diags: &mut Vec<Diagnostic>) {
     cx.steps();
     cx.sections();
     cx.never_analysed();
+    super::thermal::mixed_positions(c, diags);
 }
 
 struct Context<'c, 'd> {
