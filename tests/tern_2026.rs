@@ -23,8 +23,8 @@
 
 mod common;
 
-use fluxcamp::data::twin::TwinTruth;
 use fluxcamp::data::twin::truth::polynomial;
+use fluxcamp::data::twin::{TwinTruth, run_deviation};
 use serde_json::Value;
 use std::path::Path;
 use std::process::Command;
@@ -129,6 +129,8 @@ fn every_step_runs_at_its_set_point() {
 
 #[test]
 fn the_linear_runs_and_their_thermal_fit_give_back_the_twin() {
+    // Each run gives back its own σ and ξ: the polynomials at its temperature plus the run's
+    // own deviation (sensor.run_scatter_*, 3·10⁻⁶ and 1.1″ rms), within 1·10⁻⁶ and 1″.
     let r = results();
     let truth = truth();
     let mounting = truth.mounting_rotation(None);
@@ -136,7 +138,8 @@ fn the_linear_runs_and_their_thermal_fit_give_back_the_twin() {
         let s = step(&r, "linear", id);
         let t = s["mean_sensor_temperature_c"].as_f64().unwrap();
         let sigma = f64s(&s["sigma"]);
-        let sigma_truth = truth.sigma_at(t);
+        let deviation = run_deviation(&truth, s["file"].as_str().unwrap(), 2026);
+        let sigma_truth = truth.sigma_at(t) + nalgebra::Vector3::from(deviation.sigma);
         for axis in 0..3 {
             assert!(
                 (sigma[axis] - sigma_truth[axis]).abs() < 1e-6,
@@ -146,7 +149,12 @@ fn the_linear_runs_and_their_thermal_fit_give_back_the_twin() {
             );
         }
         let xi = truth.misalignment_at(t);
-        for (key, want) in [("xy", xi.xy_deg), ("xz", xi.xz_deg), ("yz", xi.yz_deg)] {
+        let d = deviation.misalignment_deg;
+        for (key, want) in [
+            ("xy", xi.xy_deg + d[0]),
+            ("xz", xi.xz_deg + d[1]),
+            ("yz", xi.yz_deg + d[2]),
+        ] {
             let got = s["misalignment_deg"][key].as_f64().unwrap();
             assert!((got - want).abs() * 3600.0 < 1.0, "{id} ξ_{key}: {got}");
         }
@@ -162,21 +170,36 @@ fn the_linear_runs_and_their_thermal_fit_give_back_the_twin() {
             }
         }
     }
+    // The thermal fit through four runs at -20, 0, 20, 40 °C, each off the polynomial by its
+    // own deviation of rms s: its constant term (at 0 °C, near the runs' mean of 10 °C) is
+    // off by ≈ s/2 rms, its slope by s/√2000 °C². Bounds: 4 of those, plus the fit's 1·10⁻⁶
+    // (0.03·10⁻⁶ per °C) of noise.
     let th = step(&r, "thermal", "th_lin");
+    let spread_c2: f64 = [-20.0f64, 0.0, 20.0, 40.0]
+        .iter()
+        .map(|t| (t - 10.0).powi(2))
+        .sum();
     for axis in 0..3 {
+        let s_sigma = truth.sensor.run_scatter_sigma[axis];
         let fitted = f64s(&th["sigma"][axis]);
         let true_poly = &truth.sensor.sigma[axis];
-        assert!((fitted[0] - true_poly[0]).abs() < 1e-6, "σ_0,{axis}");
-        // Over a 60 °C span, 1·10⁻⁶ at each end bounds the slope to 3·10⁻⁸ per °C.
-        assert!((fitted[1] - true_poly[1]).abs() < 3e-8, "σ_1,{axis}");
+        assert!(
+            (fitted[0] - true_poly[0]).abs() < 4.0 * s_sigma / 2.0 + 1e-6,
+            "σ_0,{axis}"
+        );
+        assert!(
+            (fitted[1] - true_poly[1]).abs() < 4.0 * s_sigma / spread_c2.sqrt() + 3e-8,
+            "σ_1,{axis}"
+        );
+        let s_xi = truth.sensor.run_scatter_misalignment_deg[axis] * 3600.0;
         let fitted = f64s(&th["misalignment_deg"][axis]);
         let true_poly = &truth.sensor.misalignment_deg[axis];
         assert!(
-            (fitted[0] - true_poly[0]).abs() * 3600.0 < 1.0,
+            (fitted[0] - true_poly[0]).abs() * 3600.0 < 4.0 * s_xi / 2.0 + 1.0,
             "ξ_0,{axis}"
         );
         assert!(
-            (fitted[1] - true_poly[1]).abs() * 3600.0 < 1.0 / 30.0,
+            (fitted[1] - true_poly[1]).abs() * 3600.0 < 4.0 * s_xi / spread_c2.sqrt() + 1.0 / 30.0,
             "ξ_1,{axis}"
         );
     }

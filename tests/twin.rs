@@ -5,7 +5,7 @@ mod common;
 
 use common::{REPORT_PAIRS, report_position};
 use fluxcamp::data::twin::{
-    Effects, FieldProgram, MeasurementSetup, Orientation, TwinTruth, simulate,
+    Effects, FieldProgram, MeasurementSetup, Orientation, TwinTruth, simulate, true_phi,
 };
 use fluxcamp::engine::{
     AxisMapping, CoilAxis, LinearOptions, OffsetOptions, OffsetPair, calibrate_linear,
@@ -81,8 +81,9 @@ fn linear_errors(truth: &TwinTruth, position: i64, seed: u64) -> (f64, f64, f64)
     let samples = simulate(truth, &setup, seed).unwrap();
     let r_nom = setup.orientation.coil_to_sensor;
     let fit = calibrate_linear(&samples, &r_nom, &LinearOptions::default()).unwrap();
+    // The run's own Φ: the polynomials at its temperature plus its own deviation.
     let expected = decompose(
-        &truth.phi_at(t_c, Some(&position.to_string())).unwrap(),
+        &true_phi(truth, &setup, seed, Some(&position.to_string())).unwrap(),
         &r_nom,
     )
     .unwrap();

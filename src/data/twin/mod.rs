@@ -19,7 +19,7 @@ use std::f64::consts::PI;
 
 use crate::engine::{CoilAxis, EngineError, Samples};
 pub use thermal::{ThermalEvent, ThermalTimeline, setups};
-pub use truth::{Effects, MeasurementTruth, NoiseTruth, TruthError, TwinTruth};
+pub use truth::{Effects, MeasurementTruth, NoiseTruth, RunDeviation, TruthError, TwinTruth};
 
 /// A field program (a facility `.MAG` file) as the twin plays it.
 #[derive(Debug, Clone, PartialEq)]
@@ -231,6 +231,46 @@ fn stream_seed(seed: u64, file: &str) -> u64 {
     hash
 }
 
+/// The deviation of `σ` and `ξ` from their polynomials in the run of `file`: drawn from its own
+/// stream (the seed and the file name), so it is the same whatever else the twin simulates, and
+/// none where the truth prints the run's `Φ`.
+pub fn run_deviation(truth: &TwinTruth, file: &str, seed: u64) -> RunDeviation {
+    let printed = truth.measurement(file).and_then(|m| m.phi).is_some();
+    let scatter = (
+        truth.sensor.run_scatter_sigma,
+        truth.sensor.run_scatter_misalignment_deg,
+    );
+    let off = !truth.effects.run_scatter || scatter.0.iter().chain(&scatter.1).all(|s| *s == 0.0);
+    if printed || off {
+        return RunDeviation::default();
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(stream_seed(seed ^ 0x7275_6e5f_7363_6174, file));
+    let mut draw = |rms: f64| {
+        rms * rand_distr::Distribution::<f64>::sample(&rand_distr::StandardNormal, &mut rng)
+    };
+    RunDeviation {
+        sigma: scatter.0.map(&mut draw),
+        misalignment_deg: scatter.1.map(&mut draw),
+    }
+}
+
+/// The transfer matrix the twin gives the run of `setup` in `position` (`None`: the setup's
+/// own), so that a test knows what a fit of its samples should give back.
+pub fn true_phi(
+    truth: &TwinTruth,
+    setup: &MeasurementSetup,
+    seed: u64,
+    position: Option<&str>,
+) -> Result<Matrix3<f64>, EngineError> {
+    let (t_start_c, t_end_c) = setup.sensor_temperature_c;
+    let t_c = truth
+        .measurement(&setup.file)
+        .and_then(|o| o.mean_sensor_temperature_c)
+        .unwrap_or(0.5 * (t_start_c + t_end_c));
+    let position = position.or(setup.orientation.position.as_deref());
+    truth.phi_deviating(t_c, position, &run_deviation(truth, &setup.file, seed))
+}
+
 /// Amplitude gain of the instrument's boxcar average over one sample period at frequency
 /// `f_hz`: `sinc(f / f_s) = sin(π f/f_s) / (π f/f_s)`.
 pub fn boxcar_gain(f_hz: f64, sample_rate_hz: f64) -> f64 {
@@ -430,6 +470,8 @@ pub fn simulate(
     // Keep the requested mean when an override moves it.
     let temperature_shift = mean_temperature_c - 0.5 * (t_start_c + t_end_c);
 
+    // This run's own deviation of σ and ξ from the polynomials.
+    let deviation = run_deviation(truth, &setup.file, seed);
     // Orientation and transfer matrix of every position the program uses.
     let mut inverse_phi: BTreeMap<Option<i64>, (Matrix3<f64>, Matrix3<f64>)> = BTreeMap::new();
     let mut orientation_of =
@@ -447,7 +489,11 @@ pub fn simulate(
             let phi = match overrides.and_then(|o| o.phi) {
                 Some(rows) if position.is_none() => Matrix3::from_fn(|r, c| rows[r][c]),
                 _ => truth
-                    .phi_at(mean_temperature_c, orientation.position.as_deref())
+                    .phi_deviating(
+                        mean_temperature_c,
+                        orientation.position.as_deref(),
+                        &deviation,
+                    )
                     .map_err(engine_error)?,
             };
             let inverse = phi.try_inverse().ok_or_else(|| {

@@ -75,6 +75,11 @@ pub struct SensorTruth {
     pub nonlinearity_odd_nt: [f64; 3],
     /// The field at which the nonlinearity has its amplitude: `u = B / full scale` \[nT\].
     pub nonlinearity_full_scale_nt: f64,
+    /// Rms of each run's own deviation of `σ_i` from the polynomial: what makes runs at one
+    /// temperature differ by more than their noise (the sensor's repeatability).
+    pub run_scatter_sigma: [f64; 3],
+    /// Rms of each run's own deviation of `ξ_xy, ξ_xz, ξ_yz` from the polynomial \[deg\].
+    pub run_scatter_misalignment_deg: [f64; 3],
 }
 
 /// The rotation of the sensor against its nominal orientation, per mounting position.
@@ -226,6 +231,8 @@ pub struct Effects {
     pub transients: bool,
     /// The instrument's frequency response (boxcar over one sample period).
     pub frequency_response: bool,
+    /// Each run's own deviation of `σ` and `ξ` (`sensor.run_scatter_*`).
+    pub run_scatter: bool,
     /// Sampling at the true rate while the recorder stamps the nominal clock.
     pub true_clock: bool,
 }
@@ -238,6 +245,7 @@ impl Default for Effects {
             nonlinearity: true,
             transients: true,
             frequency_response: true,
+            run_scatter: true,
             true_clock: true,
         }
     }
@@ -252,6 +260,7 @@ impl Effects {
             nonlinearity: false,
             transients: false,
             frequency_response: false,
+            run_scatter: false,
             true_clock: false,
         }
     }
@@ -386,6 +395,20 @@ impl TwinTruth {
             (
                 "coil.phase_wander_correlation_s",
                 self.coil.phase_wander_correlation_s,
+            ),
+            (
+                "sensor.run_scatter_sigma",
+                self.sensor
+                    .run_scatter_sigma
+                    .into_iter()
+                    .fold(0.0, f64::min),
+            ),
+            (
+                "sensor.run_scatter_misalignment_deg",
+                self.sensor
+                    .run_scatter_misalignment_deg
+                    .into_iter()
+                    .fold(0.0, f64::min),
             ),
             ("noise.white_ent", self.noise.white_ent),
             ("noise.pink_corner_hz", self.noise.pink_corner_hz),
@@ -525,13 +548,37 @@ impl TwinTruth {
     /// The transfer matrix `Φ` (field in the ideal sensor frame ← raw output) at `t_c` in
     /// `position`, from the polynomials: `Φ = (R_nom ρ) ω σ`.
     pub fn phi_at(&self, t_c: f64, position: Option<&str>) -> Result<Matrix3<f64>, EngineError> {
+        self.phi_deviating(t_c, position, &RunDeviation::default())
+    }
+
+    /// [`TwinTruth::phi_at`] for a run whose `σ` and `ξ` deviate from the polynomials by
+    /// `deviation`.
+    pub fn phi_deviating(
+        &self,
+        t_c: f64,
+        position: Option<&str>,
+        deviation: &RunDeviation,
+    ) -> Result<Matrix3<f64>, EngineError> {
+        let mut misalignment = self.misalignment_at(t_c);
+        misalignment.xy_deg += deviation.misalignment_deg[0];
+        misalignment.xz_deg += deviation.misalignment_deg[1];
+        misalignment.yz_deg += deviation.misalignment_deg[2];
         compose(
             &Matrix3::identity(),
             &self.mounting_rotation(position),
-            &self.misalignment_at(t_c),
-            &self.sigma_at(t_c),
+            &misalignment,
+            &(self.sigma_at(t_c) + Vector3::from(deviation.sigma)),
         )
     }
+}
+
+/// One run's own deviation of the sensor's `σ` and `ξ` from their polynomials.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct RunDeviation {
+    /// Added to `σ_x, σ_y, σ_z`.
+    pub sigma: [f64; 3],
+    /// Added to `ξ_xy, ξ_xz, ξ_yz` \[deg\].
+    pub misalignment_deg: [f64; 3],
 }
 
 /// The first field of `value` (a dotted path) that holds a non-finite float.
