@@ -3,8 +3,8 @@
 //! noise), and the report's own amplitude tables.
 
 use fluxcamp::data::twin::{
-    Effects, FieldProgram, MeasurementSetup, NoiseTruth, Orientation, TwinTruth, boxcar_gain,
-    simulate,
+    Effects, FieldProgram, MeasurementSetup, NoiseTruth, Orientation, ResponseTruth, TwinTruth,
+    boxcar_gain, simulate,
 };
 use fluxcamp::engine::CoilAxis;
 use fluxcamp::engine::frequency::{CornerMethod, FrequencyOptions, analyse_frequency, crossing};
@@ -29,6 +29,8 @@ fn truth() -> TwinTruth {
     truth.clock.wander_hz = 0.0;
     truth.coil.phase_wander_rad = 0.0;
     truth.noise = NoiseTruth::default();
+    // The continuous boxcar, whose corner is known in closed form.
+    truth.response = ResponseTruth::boxcar();
     truth.effects = Effects {
         noise: true,
         frequency_response: true,

@@ -19,7 +19,9 @@ use std::f64::consts::PI;
 
 use crate::engine::{CoilAxis, EngineError, Samples};
 pub use thermal::{ThermalEvent, ThermalTimeline, setups};
-pub use truth::{Effects, MeasurementTruth, NoiseTruth, RunDeviation, TruthError, TwinTruth};
+pub use truth::{
+    Effects, MeasurementTruth, NoiseTruth, ResponseTruth, RunDeviation, TruthError, TwinTruth,
+};
 
 /// A field program (a facility `.MAG` file) as the twin plays it.
 #[derive(Debug, Clone, PartialEq)]
@@ -734,7 +736,7 @@ pub fn simulate(
                         seen[a] = seen[a].signum() * r.plateau[a] * gain[a];
                     }
                 }
-                None if effects.frequency_response => seen *= boxcar_gain(f_hz, true_rate),
+                None if effects.frequency_response => seen *= truth.response.gain(f_hz, true_rate),
                 None => {}
             }
             sensor_field += seen * delayed;

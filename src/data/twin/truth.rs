@@ -46,6 +46,8 @@ pub struct TwinTruth {
     pub thermal: ThermalTruth,
     /// The noise of the raw output.
     pub noise: NoiseTruth,
+    /// How the instrument forms a sample from the field: its frequency response.
+    pub response: ResponseTruth,
     /// Which effects are simulated.
     pub effects: Effects,
     /// Truth of single measurements, by file name as the campaign writes it, overriding the
@@ -164,6 +166,71 @@ pub struct ClockTruth {
     pub wander_hz: f64,
     /// Correlation time of the wander (a first-order process) \[s\].
     pub wander_correlation_s: f64,
+}
+
+/// How a sample is formed: an analog stage (a pole and a zero), an integration window at each
+/// internal sample, and the average of the internal samples of one output period. Its gain at
+/// `f` is `D_N(f / f_s) · sinc(f τ) · |1 + i f/f_z| / |1 + i f/f_p|`, with `D_N` the average of
+/// `N` samples (the continuous boxcar `sinc(f / f_s)` for `N` = 0); above the Nyquist
+/// frequency it is what sets the aliases' amplitudes.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ResponseTruth {
+    /// Internal samples averaged into one output sample; 0 for a continuous average.
+    pub samples_averaged: u32,
+    /// Integration window of each internal sample \[s\]; 0 for none.
+    pub integration_window_s: f64,
+    /// The analog stage's pole \[Hz\]; 0 for none.
+    pub pole_hz: f64,
+    /// The analog stage's zero \[Hz\]; 0 for none.
+    pub zero_hz: f64,
+}
+
+impl ResponseTruth {
+    /// The continuous average over one sample period and nothing else: `sinc(f / f_s)`.
+    pub fn boxcar() -> Self {
+        ResponseTruth {
+            samples_averaged: 0,
+            integration_window_s: 0.0,
+            pole_hz: 0.0,
+            zero_hz: 0.0,
+        }
+    }
+
+    /// The gain (with its sign, which flips the phase) at `f_hz` for a true sample rate of
+    /// `sample_rate_hz`.
+    pub fn gain(&self, f_hz: f64, sample_rate_hz: f64) -> f64 {
+        let sinc = |x: f64| {
+            if x.abs() < 1e-12 {
+                1.0
+            } else {
+                (std::f64::consts::PI * x).sin() / (std::f64::consts::PI * x)
+            }
+        };
+        let x = f_hz / sample_rate_hz;
+        let average = match self.samples_averaged {
+            0 => sinc(x),
+            n => {
+                let n = f64::from(n);
+                let denominator = n * (std::f64::consts::PI * x / n).sin();
+                if denominator.abs() < 1e-12 {
+                    // At a multiple of the internal rate every internal sample is the same.
+                    1.0
+                } else {
+                    (std::f64::consts::PI * x).sin() / denominator
+                }
+            }
+        };
+        let window = sinc(f_hz * self.integration_window_s);
+        let stage = |corner_hz: f64| {
+            if corner_hz > 0.0 {
+                (1.0 + (f_hz / corner_hz).powi(2)).sqrt()
+            } else {
+                1.0
+            }
+        };
+        average * window * stage(self.zero_hz) / stage(self.pole_hz)
+    }
 }
 
 /// The noise of the raw output, per axis: a white part, a 1/f part above it below its
@@ -410,6 +477,12 @@ impl TwinTruth {
                     .into_iter()
                     .fold(0.0, f64::min),
             ),
+            (
+                "response.integration_window_s",
+                self.response.integration_window_s,
+            ),
+            ("response.pole_hz", self.response.pole_hz),
+            ("response.zero_hz", self.response.zero_hz),
             ("noise.white_ent", self.noise.white_ent),
             ("noise.pink_corner_hz", self.noise.pink_corner_hz),
             (
