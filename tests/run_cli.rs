@@ -605,18 +605,18 @@ fn the_twin_is_as_noisy_as_the_instrument_the_report_measured() {
             "offset std axis {axis}: {got:.3} vs printed {want:.3}"
         );
     }
-    // f_s std of each printed FREQ run, the mean over the axes (one clock samples all three;
-    // that the print's axes differ by up to 10 is one of its inconsistencies): within 3.
-    for printed in reported["frequency"].as_array().unwrap() {
-        let file = printed["file"].as_str().unwrap();
-        let entry = entry_for(&value, "frequency", file);
-        let mean = |v: &serde_json::Value| (0..3).map(|a| f(&v[a])).sum::<f64>() / 3.0;
-        let (got, want) = (mean(&entry["fs_std_hz"]), mean(&printed["fs_std_hz"]));
-        assert!(
-            factor(got, want) <= 3.0,
-            "{file} f_s std: {got:e} vs printed {want:e}"
-        );
-    }
+    // f_s std, the mean over the axes (one clock samples all three; that the print's axes differ
+    // by up to 10 is one of its inconsistencies) and over the two printed FREQ runs: a run's
+    // f_s std is set by its few lowest frequencies, so one run's is an accident of those (the
+    // print's two differ by 3.5, the twin's over seeds by 3). Within 3.
+    let frequency = reported["frequency"].as_array().unwrap();
+    let axis_mean = |v: &serde_json::Value| (0..3).map(|a| f(&v[a])).sum::<f64>() / 3.0;
+    let got = average(frequency, "frequency", &|e| axis_mean(&e["fs_std_hz"]));
+    let want = printed_average(frequency, &|p| axis_mean(&p["fs_std_hz"]));
+    assert!(
+        factor(got, want) <= 3.0,
+        "f_s std: {got:e} vs printed {want:e}"
+    );
     // 8.1.3: the mean sample rate of the five AC runs within 2·10⁻⁴ Hz.
     let thermal = |id: &str| {
         value["thermal"]

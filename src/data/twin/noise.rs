@@ -63,14 +63,20 @@ pub struct NoiseSource {
     field_process: FirstOrder,
     field_state: [f64; 3],
     pink: Vec<FirstOrder>,
+    /// Every how many samples each 1/f term moves: the slow ones move rarely (at least 20 times
+    /// a correlation time), so a sample costs a few draws, not one per term.
+    pink_every: Vec<usize>,
     state: Vec<[f64; 3]>,
+    /// Samples drawn so far.
+    count: usize,
 }
 
 impl NoiseSource {
     /// The noise of `truth` at a sample interval of `step_s`, its 1/f terms started from
     /// their stationary distribution with draws from `rng`. `None` for no noise.
     pub fn new(truth: &NoiseTruth, step_s: f64, rng: &mut impl Rng) -> Option<Self> {
-        let pink = pink_terms(truth, step_s);
+        let (pink, pink_every): (Vec<FirstOrder>, Vec<usize>) =
+            pink_terms(truth, step_s).into_iter().unzip();
         let state = pink
             .iter()
             .map(|term| {
@@ -99,7 +105,9 @@ impl NoiseSource {
             field_process,
             field_state,
             pink,
+            pink_every,
             state,
+            count: 0,
         };
         (source.white_ent > 0.0
             || source.field_ent.iter().any(|f| *f > 0.0)
@@ -123,13 +131,20 @@ impl NoiseSource {
                 *state = self.field_process.decay * *state + self.field_process.drive * normal(rng);
                 value += field * *state;
             }
-            for (term, state) in self.pink.iter().zip(self.state.iter_mut()) {
-                let n = normal(rng);
-                state[axis] = term.decay * state[axis] + term.drive * n;
+            for ((term, every), state) in self
+                .pink
+                .iter()
+                .zip(&self.pink_every)
+                .zip(self.state.iter_mut())
+            {
+                if self.count % every == 0 {
+                    state[axis] = term.decay * state[axis] + term.drive * normal(rng);
+                }
                 value += state[axis];
             }
             noise[axis] = value;
         }
+        self.count += 1;
         noise
     }
 }
@@ -149,8 +164,10 @@ fn normal(rng: &mut impl Rng) -> f64 {
     StandardNormal.sample(rng)
 }
 
-/// The first-order terms of the 1/f part of `truth` at a sample interval of `step_s`.
-fn pink_terms(truth: &NoiseTruth, step_s: f64) -> Vec<FirstOrder> {
+/// The first-order terms of the 1/f part of `truth` at a sample interval of `step_s`, each with
+/// the number of samples between its moves (a power of two, at least 20 moves a correlation
+/// time).
+fn pink_terms(truth: &NoiseTruth, step_s: f64) -> Vec<(FirstOrder, usize)> {
     let nyquist_hz = 0.5 / step_s;
     if !(truth.pink_corner_hz > 0.0 && truth.white_ent > 0.0 && nyquist_hz > PINK_LOWEST_HZ) {
         return Vec::new();
@@ -163,7 +180,16 @@ fn pink_terms(truth: &NoiseTruth, step_s: f64) -> Vec<FirstOrder> {
     (0..terms)
         .map(|j| {
             let corner_hz = PINK_LOWEST_HZ * ((j as f64 + 0.5) * ln_spacing).exp();
-            FirstOrder::new(corner_hz, step_s, variance)
+            let per_move = 1.0 / (20.0 * 2.0 * PI * corner_hz * step_s);
+            let every = if per_move >= 2.0 {
+                1usize << (per_move.log2().floor() as u32).min(20)
+            } else {
+                1
+            };
+            (
+                FirstOrder::new(corner_hz, step_s * every as f64, variance),
+                every,
+            )
         })
         .collect()
 }
