@@ -647,6 +647,21 @@ pub fn simulate(
     };
 
     let true_period = 1.0 / true_rate;
+    // The response to each segment's frequency (per axis from a printed table, else the
+    // model's, the same on every axis): constant within a segment, so found once.
+    let segment_gain: Vec<Option<[f64; 3]>> = segments
+        .iter()
+        .map(|segment| {
+            let (_, _, f_hz) = segment.ac?;
+            match &response {
+                Some(r) => Some(r.gain(f_hz)),
+                None if effects.frequency_response => {
+                    Some([truth.response.gain(f_hz, true_rate); 3])
+                }
+                None => None,
+            }
+        })
+        .collect();
     let mut segment_index = 0;
     let mut segment_start = 0.0;
     let mut previous_field = Vector3::zeros();
@@ -729,15 +744,14 @@ pub fn simulate(
             } else {
                 phase.sin()
             };
-            match &response {
-                Some(r) => {
-                    let gain = r.gain(f_hz);
+            match (&response, segment_gain[segment_index]) {
+                (Some(r), Some(gain)) => {
                     for a in 0..3 {
                         seen[a] = seen[a].signum() * r.plateau[a] * gain[a];
                     }
                 }
-                None if effects.frequency_response => seen *= truth.response.gain(f_hz, true_rate),
-                None => {}
+                (None, Some(gain)) => seen *= gain[0],
+                _ => {}
             }
             sensor_field += seen * delayed;
         }

@@ -137,7 +137,8 @@ impl NoiseSource {
                 .zip(&self.pink_every)
                 .zip(self.state.iter_mut())
             {
-                if self.count % every == 0 {
+                // `every` is a power of two.
+                if self.count & (every - 1) == 0 {
                     state[axis] = term.decay * state[axis] + term.drive * normal(rng);
                 }
                 value += state[axis];
