@@ -3,16 +3,20 @@
 //! of analysis and the three thermal fits, run on its own twin (`tern_fgm.twin.toml`). Its
 //! report and results are snapshots, and the run must give back the twin's truth.
 //!
-//! Tolerances, from the twin's noise and effects (0.1 enT white noise, 0.5 nT drift over
-//! 180 min, a 0.5° mounting error, a residual field of 2.5 nT):
+//! Tolerances, from the twin's noise and effects (0.1 enT white noise, 1/f below 0.05 Hz,
+//! 0.1 enT of field-dependent noise at 50 000 nT correlated over 1 s, 0.5 nT drift over 180 min,
+//! a 0.5° mounting error, a residual field of 2.5 nT):
 //! - σ of one LIN run: 11 520 settled samples per axis at an rms field of 28 700 nT determine
-//!   it to 0.1 / (28 700 · √11 520) ≈ 3·10⁻⁸; the drift's part a quadratic trend cannot follow
-//!   and the nonlinearity's leakage through the settle time add ≈ 10⁻⁷. Bound 1·10⁻⁶.
+//!   it to 0.1 / (28 700 · √11 520) ≈ 3·10⁻⁸ against the white part; the field-dependent part
+//!   leaves each 9 s block mean 0.1 (L / 50 000) √(2 · 1 s / 9 s) ≈ 0.05 L / 50 000 enT, so
+//!   over the ten blocks of an axis ≈ 3·10⁻⁷; the drift's part a quadratic trend cannot follow
+//!   and the nonlinearity's leakage through the settle time add ≈ 10⁻⁷. Bound 1·10⁻⁶ (each
+//!   run against its own σ: the polynomial plus the run's deviation).
 //!   Misalignment angles and the mounting error likewise: 0.01″ from the noise, bound 1″.
 //! - An offset: what the normal/turned method measures is the offset plus the residual field
 //!   the misaligned axes do not cancel, ≤ 2.5 nT · (0.5° + 0.1°) ≈ 0.03 enT, plus half the
 //!   drift between the two visits of a pair, ≤ 0.5 nT · 2π · 2 min / 180 min / 2 ≈ 0.02 enT;
-//!   the noise adds 0.001. Bound 0.05 enT, for each run and for the fitted polynomial at each
+//!   the noise adds 0.007 (its 1/f part, shared by a pair's two means, over a 50 s visit). Bound 0.05 enT, for each run and for the fitted polynomial at each
 //!   input's temperature.
 //! - f_s of one axis: the scatter of the segments' estimates over √(segments used), three
 //!   times. The corner f_3dB of the boxcar is 0.442 946 f_s: the fitted polynomial has the
