@@ -1,6 +1,6 @@
 //! `fluxcamp check` as a user runs it: exit codes, human and JSON output.
 
-use fluxcamp::cli::check::{CheckArgs, Format, run_to};
+use fluxcamp::cli::check::{CheckArgs, Deny, Format, run_to};
 use std::path::PathBuf;
 
 fn root(rel: &str) -> PathBuf {
@@ -8,10 +8,21 @@ fn root(rel: &str) -> PathBuf {
 }
 
 fn run(files: &[PathBuf], format: Format) -> (u8, String, String) {
+    run_with(files, format, None, false)
+}
+
+fn run_with(
+    files: &[PathBuf],
+    format: Format,
+    deny: Option<Deny>,
+    quiet: bool,
+) -> (u8, String, String) {
     let args = CheckArgs {
         files: files.to_vec(),
         format,
         width: 80,
+        deny,
+        quiet,
     };
     let (mut out, mut err) = (Vec::new(), Vec::new());
     let status = run_to(&args, false, &mut out, &mut err);
@@ -65,7 +76,12 @@ fn json_gives_one_object_per_diagnostic_with_position_and_labels() {
         .lines()
         .map(|l| serde_json::from_str(l).expect("json line"))
         .collect();
-    assert_eq!(lines.len(), 1);
+    // The diagnostic, then the summary.
+    assert_eq!(lines.len(), 2);
+    let summary = &lines[1]["summary"];
+    assert_eq!(summary["errors"], 1);
+    assert_eq!(summary["ok"], false);
+    assert_eq!(summary["files"][0]["file"], file.display().to_string());
     let d = &lines[0];
     assert_eq!(d["code"], "camp::step::wrong_program");
     assert_eq!(d["severity"], "error");
@@ -188,4 +204,50 @@ mod process {
         assert_eq!(fluxcamp(&["check", "--format", "xml", "x.camp"]).0, Some(2));
         assert_eq!(fluxcamp(&["check", "no/such/file.camp"]).0, Some(2));
     }
+}
+
+#[test]
+fn a_clean_file_prints_a_json_summary_too() {
+    let file = root("examples/minimal.camp");
+    let (status, out, _) = run(std::slice::from_ref(&file), Format::Json);
+    assert_eq!(status, 0);
+    let last: serde_json::Value =
+        serde_json::from_str(out.lines().last().expect("a summary line")).expect("json");
+    let summary = &last["summary"];
+    assert_eq!(summary["ok"], true);
+    assert_eq!(summary["errors"], 0);
+    assert_eq!(summary["files"].as_array().map(Vec::len), Some(1));
+}
+
+#[test]
+fn deny_warnings_fails_on_warnings_and_quiet_shows_only_what_fails() {
+    let mascot = root("campaigns/mascot_2014.camp");
+    let files = std::slice::from_ref(&mascot);
+    // Warnings pass by default and fail when denied.
+    assert_eq!(run(files, Format::Human).0, 0);
+    let (status, _, err) = run_with(files, Format::Human, Some(Deny::Warnings), false);
+    assert_eq!(status, 1, "{err}");
+    assert!(
+        err.ends_with("failed (denied): 0 errors, 7 warnings, 4 notes\n"),
+        "{err}"
+    );
+    // Quiet: the four notes are not shown, the warnings that fail are, and the summary counts all.
+    let (status, _, err) = run_with(files, Format::Human, Some(Deny::Warnings), true);
+    assert_eq!(status, 1);
+    assert!(err.contains("camp::phase::unchanged"), "{err}");
+    assert!(!err.contains("camp::data::never_analysed"), "{err}");
+    assert!(err.contains("7 warnings, 4 notes"), "{err}");
+    // Quiet without deny: nothing but the summary line for a file without errors.
+    let (status, _, err) = run_with(files, Format::Human, None, true);
+    assert_eq!(status, 0);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    // Notes denied: the notes fail too, in JSON as well.
+    let (status, out, _) = run_with(files, Format::Json, Some(Deny::Notes), true);
+    assert_eq!(status, 1);
+    let lines: Vec<serde_json::Value> = out
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("json"))
+        .collect();
+    assert_eq!(lines.len(), 7 + 4 + 1);
+    assert_eq!(lines.last().unwrap()["summary"]["ok"], false);
 }

@@ -49,7 +49,7 @@ pub struct FrequencyArgs {
     /// Measurement file with a `freq_hz` column.
     #[arg(value_name = "FILE")]
     pub file: PathBuf,
-    /// The recorder's nominal sample rate \[Hz\]; default 1 / median Δt.
+    /// The recorder's nominal sample rate in Hz; default 1 / median Δt.
     #[arg(long, value_parser = parse_positive_hz)]
     pub nominal_rate: Option<f64>,
     /// How the corner frequency is found.

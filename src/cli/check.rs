@@ -1,7 +1,9 @@
 //! `fluxcamp check FILE...`: check campaign files and report every problem.
 //!
-//! Exit status: 0 when no file has an error (warnings and notes allowed), 1 when any file has
-//! an error, 2 on a usage or I/O error (a file that cannot be read).
+//! Exit status: 0 when no file has an error (warnings and notes allowed, unless `--deny` makes
+//! them count as errors), 1 when any file has an error, 2 on a usage or I/O error (a file that
+//! cannot be read). In JSON, a last line `{"summary": …}` gives the counts per file and in all,
+//! so that a clean run prints something too.
 
 use crate::check::{SourceContext, check_with_sources};
 use crate::diagnostic::Severity;
@@ -13,10 +15,30 @@ use std::process::ExitCode;
 /// Output format of `fluxcamp check`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum Format {
-    /// miette's graphical report on stderr, with a summary line.
+    /// A report for people on stderr: each diagnostic with its excerpt, then a summary line.
     Human,
-    /// One JSON object per diagnostic and line on stdout, for editors and CI.
+    /// One JSON object per diagnostic and line on stdout, then one summary object, for editors
+    /// and CI.
     Json,
+}
+
+/// Which diagnostics fail `fluxcamp check` besides errors.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Deny {
+    /// Warnings fail the check, as errors do (for CI).
+    Warnings,
+    /// Warnings and notes fail the check.
+    Notes,
+}
+
+impl Deny {
+    /// Whether a diagnostic of `severity` fails the check under this level.
+    fn denies(self, severity: Severity) -> bool {
+        match self {
+            Deny::Warnings => severity == Severity::Warning,
+            Deny::Notes => severity != Severity::Error,
+        }
+    }
 }
 
 /// Arguments of `fluxcamp check`.
@@ -31,6 +53,12 @@ pub struct CheckArgs {
     /// Width of human output in columns.
     #[arg(long, default_value_t = 100)]
     pub width: usize,
+    /// Fail on warnings (or on warnings and notes) as on errors.
+    #[arg(long, value_enum, value_name = "LEVEL")]
+    pub deny: Option<Deny>,
+    /// Show errors (and what `--deny` fails on) only; the summary still counts everything.
+    #[arg(long, short)]
+    pub quiet: bool,
 }
 
 /// Runs `fluxcamp check` on the process's stdout and stderr and returns its exit status.
@@ -52,12 +80,21 @@ pub fn run_to(args: &CheckArgs, colour: bool, out: &mut dyn Write, err: &mut dyn
         colour,
     };
     let mut status = 0u8;
+    let mut summary: Vec<serde_json::Value> = Vec::new();
+    let mut totals = [0usize; 3];
+    let fails = |severity: Severity| {
+        severity == Severity::Error || args.deny.is_some_and(|d| d.denies(severity))
+    };
     for path in &args.files {
         let name = super::shown_name(&path.display().to_string());
         let bytes = match std::fs::read(path) {
             Ok(b) => b,
             Err(e) => {
                 let _ = writeln!(err, "error: cannot read {name}: {e}");
+                summary.push(serde_json::json!({
+                    "file": path.display().to_string(),
+                    "unreadable": e.to_string(),
+                }));
                 status = 2;
                 continue;
             }
@@ -70,22 +107,38 @@ pub fn run_to(args: &CheckArgs, colour: bool, out: &mut dyn Write, err: &mut dyn
             Format::Json => Renderer::new(&path.display().to_string(), &text),
             Format::Human => Renderer::new(&name, &text),
         };
+        let shown = checked
+            .diagnostics
+            .iter()
+            .filter(|d| !args.quiet || fails(d.severity));
+        let (e, w, n) = (
+            checked.count(Severity::Error),
+            checked.count(Severity::Warning),
+            checked.count(Severity::Note),
+        );
+        let failed = checked.diagnostics.iter().any(|d| fails(d.severity));
+        totals = [totals[0] + e, totals[1] + w, totals[2] + n];
+        summary.push(serde_json::json!({
+            "file": path.display().to_string(),
+            "errors": e,
+            "warnings": w,
+            "notes": n,
+            "ok": !failed,
+        }));
         let written = match args.format {
-            Format::Json => checked
-                .diagnostics
-                .iter()
+            Format::Json => shown
+                .into_iter()
                 .try_for_each(|d| writeln!(out, "{}", renderer.json(d)))
                 .and_then(|()| out.flush()),
             Format::Human => (|| {
-                for d in &checked.diagnostics {
+                for d in shown {
                     writeln!(err, "{}", renderer.human(d, style))?;
                 }
-                let (e, w, n) = (
-                    checked.count(Severity::Error),
-                    checked.count(Severity::Warning),
-                    checked.count(Severity::Note),
-                );
-                let verdict = if e == 0 { "ok" } else { "failed" };
+                let verdict = match (failed, e) {
+                    (false, _) => "ok",
+                    (true, 0) => "failed (denied)",
+                    (true, _) => "failed",
+                };
                 writeln!(
                     err,
                     "{}: {verdict}: {}, {}, {}",
@@ -102,8 +155,23 @@ pub fn run_to(args: &CheckArgs, colour: bool, out: &mut dyn Write, err: &mut dyn
             let _ = writeln!(err, "error: cannot write the diagnostics of {name}: {e}");
             return 2;
         }
-        if checked.has_errors() && status == 0 {
+        if failed && status == 0 {
             status = 1;
+        }
+    }
+    if args.format == Format::Json {
+        let line = serde_json::json!({
+            "summary": {
+                "files": summary,
+                "errors": totals[0],
+                "warnings": totals[1],
+                "notes": totals[2],
+                "ok": status == 0,
+            }
+        });
+        if let Err(e) = writeln!(out, "{line}").and_then(|()| out.flush()) {
+            let _ = writeln!(err, "error: cannot write the summary: {e}");
+            return 2;
         }
     }
     status
