@@ -4,6 +4,7 @@
 //! semantic [`rules`]. It never panics on any input; it returns the lowered campaign (when the
 //! file parsed) and every diagnostic in source order.
 
+pub mod allow;
 pub mod limits;
 pub mod outputs;
 pub mod rules;
@@ -44,6 +45,20 @@ impl Checked {
 
 /// Checks one campaign file given as raw bytes.
 pub fn check(bytes: &[u8]) -> Checked {
+    let mut checked = check_unallowed(bytes);
+    apply_allows(bytes, &mut checked);
+    checked
+}
+
+/// The campaign's allow directives applied to its diagnostics (see [`allow`]).
+fn apply_allows(bytes: &[u8], checked: &mut Checked) {
+    if let (Some(campaign), Ok(text)) = (&checked.campaign, std::str::from_utf8(bytes)) {
+        allow::apply(text, campaign, &mut checked.diagnostics);
+    }
+}
+
+/// [`check`] before the campaign's allow directives are applied.
+fn check_unallowed(bytes: &[u8]) -> Checked {
     let text = match std::str::from_utf8(bytes) {
         Ok(t) => t,
         Err(e) => {
@@ -60,23 +75,31 @@ pub fn check(bytes: &[u8]) -> Checked {
             };
         }
     };
-    check_str(text)
+    check_str_unallowed(text)
 }
 
 /// Checks one campaign file given as raw bytes, and the sources it names, resolved in
 /// `context` (a data root that is not there, a twin truth that cannot be read or contradicts
 /// the campaign).
 pub fn check_with_sources(bytes: &[u8], context: &SourceContext) -> Checked {
-    let mut checked = check(bytes);
+    let mut checked = check_unallowed(bytes);
     if let Some(campaign) = &checked.campaign {
         sources::check_sources(campaign, context, &mut checked.diagnostics);
         checked.diagnostics.sort_by_key(|d| d.primary_span().start);
     }
+    apply_allows(bytes, &mut checked);
     checked
 }
 
 /// Checks one campaign file.
 pub fn check_str(text: &str) -> Checked {
+    let mut checked = check_str_unallowed(text);
+    apply_allows(text.as_bytes(), &mut checked);
+    checked
+}
+
+/// [`check_str`] before the campaign's allow directives are applied.
+fn check_str_unallowed(text: &str) -> Checked {
     let statements = match crate::syntax::parse::parse(text) {
         Ok(s) => s,
         Err(d) => {

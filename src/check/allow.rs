@@ -1,0 +1,305 @@
+//! Lint levels in a campaign: comment directives that allow a warning or a note where the
+//! campaign accepts it on purpose, as `# noqa` and `#[allow]` do elsewhere.
+//!
+//! - `# camp: allow(CODE, ...) why` at the end of a statement's line, or on its own line just
+//!   before a statement, allows those codes for that statement (a block: all it holds);
+//! - `# camp: allow-file(CODE, ...) why` anywhere allows them for the whole file.
+//!
+//! A code is written whole (`camp::phase::unchanged`) or without its `camp::`. Errors cannot be
+//! allowed (`camp::allow::error`); a code no check emits is reported with the nearest known
+//! one (`camp::allow::unknown_code`); an allow that allows nothing is noted
+//! (`camp::allow::unused`), so that directives do not outlive their reason.
+
+use std::collections::BTreeMap;
+use std::sync::OnceLock;
+
+use crate::diagnostic::{Diagnostic, Severity};
+use crate::syntax::{Campaign, Span};
+
+/// The marker that starts a directive inside a comment.
+const MARKER: &str = "camp:";
+/// What every code starts with, and what a directive may leave out.
+const PREFIX: &str = concat!("camp", "::");
+
+/// Every diagnostic code and its severity, from the table of `docs/language.md`: the one list
+/// people read is the one the checker holds allows against.
+pub fn known_codes() -> &'static BTreeMap<String, Severity> {
+    static CODES: OnceLock<BTreeMap<String, Severity>> = OnceLock::new();
+    CODES.get_or_init(|| {
+        let docs = include_str!("../../docs/language.md");
+        let mut codes = BTreeMap::new();
+        for line in docs.lines() {
+            let cells: Vec<&str> = line.split('|').map(str::trim).collect();
+            // `| codes | severity | meaning |` splits into ["", codes, severity, meaning, ""].
+            if cells.len() < 5 || !cells[1].starts_with("`camp::") {
+                continue;
+            }
+            let severity = match cells[2] {
+                "error" => Severity::Error,
+                "warning" => Severity::Warning,
+                "note" => Severity::Note,
+                _ => continue,
+            };
+            let mut namespace = String::new();
+            for name in cells[1].split(',').map(|c| c.trim().trim_matches('`')) {
+                let code = if name.starts_with("camp::") {
+                    namespace = name.rsplit_once("::").map_or("", |(n, _)| n).to_string();
+                    name.to_string()
+                } else {
+                    format!("{namespace}::{name}")
+                };
+                codes.insert(code, severity);
+            }
+        }
+        codes
+    })
+}
+
+/// One directive: the codes it names, where each is written, and what it covers.
+struct Directive {
+    codes: Vec<(String, Span)>,
+    covers: Span,
+    used: Vec<bool>,
+}
+
+/// Applies the campaign's allow directives to `diagnostics`: drops the warnings and notes they
+/// allow, and adds what is wrong with the directives themselves.
+pub fn apply(text: &str, campaign: &Campaign, diagnostics: &mut Vec<Diagnostic>) {
+    let nodes = statement_spans(campaign);
+    let mut directives = Vec::new();
+    let mut problems = Vec::new();
+    let mut line_start = 0;
+    let lines: Vec<&str> = text.split_inclusive('\n').collect();
+    for (index, line) in lines.iter().enumerate() {
+        let start = line_start;
+        line_start += line.len();
+        let Some(comment) = comment_start(line) else {
+            continue;
+        };
+        let body = &line[comment + 1..];
+        let Some(after) = body.trim_start().strip_prefix(MARKER) else {
+            continue;
+        };
+        let offset = start + comment + 1 + (body.len() - body.trim_start().len()) + MARKER.len();
+        let after_trimmed = after.trim_start();
+        let offset = offset + (after.len() - after_trimmed.len());
+        let (file_wide, rest, skip) = if let Some(r) = after_trimmed.strip_prefix("allow-file(") {
+            (true, r, "allow-file(".len())
+        } else if let Some(r) = after_trimmed.strip_prefix("allow(") {
+            (false, r, "allow(".len())
+        } else {
+            let end = start + line.trim_end().len();
+            problems.push(
+                Diagnostic::error(
+                    "camp::allow::malformed",
+                    "a `camp:` comment is a directive, but not one fluxcamp knows",
+                )
+                .label(
+                    Span::new(offset, end.max(offset)),
+                    "not `allow(…)` or `allow-file(…)`",
+                )
+                .help("write `# camp: allow(CODE) why`, or drop `camp:` from the comment"),
+            );
+            continue;
+        };
+        let Some(close) = rest.find(')') else {
+            let end = start + line.trim_end().len();
+            problems.push(
+                Diagnostic::error(
+                    "camp::allow::malformed",
+                    "the directive's `(` is not closed",
+                )
+                .label(Span::new(offset, end.max(offset)), "no `)` on this line")
+                .help("close the list of codes with `)`, like `allow(phase::unchanged)`"),
+            );
+            continue;
+        };
+        let list_start = offset + skip;
+        let mut codes = Vec::new();
+        let mut at = 0;
+        for part in rest[..close].split(',') {
+            let lead = part.len() - part.trim_start().len();
+            let name = part.trim();
+            let span = Span::new(list_start + at + lead, list_start + at + lead + name.len());
+            at += part.len() + 1;
+            if name.is_empty() {
+                continue;
+            }
+            let code = if name.starts_with(PREFIX) {
+                name.to_string()
+            } else {
+                format!("{PREFIX}{name}")
+            };
+            match known_codes().get(&code) {
+                None => {
+                    let known = known_codes().keys().map(String::as_str);
+                    let mut d = Diagnostic::warning(
+                        "camp::allow::unknown_code",
+                        format!("`{name}` is no diagnostic code"),
+                    )
+                    .label(span, "allows nothing");
+                    d = match crate::diagnostic::suggest::suggest(&code, known) {
+                        Some(s) => d.help(format!("did you mean `{s}`?")),
+                        None => d.help("`fluxcamp check` prints each diagnostic's code above it"),
+                    };
+                    problems.push(d);
+                }
+                Some(Severity::Error) => problems.push(
+                    Diagnostic::error(
+                        "camp::allow::error",
+                        format!("`{code}` is an error, and errors cannot be allowed"),
+                    )
+                    .label(span, "an error")
+                    .help("correct what the error reports; only warnings and notes can be allowed"),
+                ),
+                Some(_) => codes.push((code, span)),
+            }
+        }
+        if codes.is_empty() {
+            continue;
+        }
+        let covers = if file_wide {
+            Span::new(0, text.len())
+        } else {
+            // A statement starting on this line (a trailing comment), else on the next line
+            // that holds more than a comment.
+            let own_line = line[..comment].trim().is_empty();
+            let target_line = if own_line {
+                (index + 1..lines.len()).find(|&i| {
+                    let l = lines[i];
+                    let code = comment_start(l).map_or(l, |c| &l[..c]);
+                    !code.trim().is_empty()
+                })
+            } else {
+                Some(index)
+            };
+            let target = target_line.map(|i| {
+                let s: usize = lines[..i].iter().map(|l| l.len()).sum();
+                (s, s + lines[i].len())
+            });
+            let covered = target.and_then(|(from, to)| {
+                nodes
+                    .iter()
+                    .filter(|n| n.start >= from && n.start < to)
+                    .max_by_key(|n| n.end - n.start)
+                    .copied()
+            });
+            match covered {
+                Some(span) => span,
+                None => {
+                    let first = codes[0].1;
+                    problems.push(
+                        Diagnostic::warning(
+                            "camp::allow::no_statement",
+                            "this allow is followed by no statement it could cover",
+                        )
+                        .label(Span::new(first.start, codes[codes.len() - 1].1.end), "covers nothing")
+                        .help("put it before or at the end of a statement's first line, or write `allow-file(…)`"),
+                    );
+                    continue;
+                }
+            }
+        };
+        let used = vec![false; codes.len()];
+        directives.push(Directive {
+            codes,
+            covers,
+            used,
+        });
+    }
+    diagnostics.retain(|d| {
+        if d.severity == Severity::Error {
+            return true;
+        }
+        let at = d.primary_span();
+        let mut allowed = false;
+        for directive in directives.iter_mut() {
+            if at.start < directive.covers.start || at.end > directive.covers.end {
+                continue;
+            }
+            for (k, (code, _)) in directive.codes.iter().enumerate() {
+                if code == d.code {
+                    directive.used[k] = true;
+                    allowed = true;
+                }
+            }
+        }
+        !allowed
+    });
+    for directive in &directives {
+        for ((code, span), used) in directive.codes.iter().zip(&directive.used) {
+            if !used {
+                problems.push(
+                    Diagnostic::note(
+                        "camp::allow::unused",
+                        format!("`{code}` is allowed here, but nothing here reports it"),
+                    )
+                    .label(*span, "allows nothing")
+                    .help(
+                        "remove it: an allow outlives its reason once the file no longer needs it",
+                    ),
+                );
+            }
+        }
+    }
+    diagnostics.extend(problems);
+    diagnostics.sort_by_key(|d| d.primary_span().start);
+}
+
+/// The byte where a line's comment starts: the first `#` outside quotes.
+fn comment_start(line: &str) -> Option<usize> {
+    let mut quote: Option<char> = None;
+    for (i, c) in line.char_indices() {
+        match (quote, c) {
+            (None, '#') => return Some(i),
+            (None, '"' | '\'') => quote = Some(c),
+            (Some(q), c) if c == q => quote = None,
+            _ => {}
+        }
+    }
+    None
+}
+
+/// The spans of every statement and block of the campaign a directive can cover.
+fn statement_spans(c: &Campaign) -> Vec<Span> {
+    let mut spans = Vec::new();
+    spans.extend(c.header.as_ref().map(|h| h.span));
+    spans.extend(c.instrument.as_ref().map(|i| i.span));
+    spans.extend(c.linear_defaults.as_ref().map(|d| d.span));
+    spans.extend(c.positions.iter().map(|p| p.span));
+    spans.extend(c.programs.iter().map(|p| p.span));
+    for day in &c.days {
+        spans.push(day.span);
+        spans.extend(day.events.iter().map(|e| e.span));
+        spans.extend(day.rows.iter().map(|r| r.span));
+    }
+    spans.extend(c.steps.iter().map(|s| s.span));
+    spans
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_docs_table_gives_every_code_its_severity() {
+        let codes = known_codes();
+        assert_eq!(
+            codes.get("camp::phase::unchanged"),
+            Some(&Severity::Warning)
+        );
+        assert_eq!(
+            codes.get("camp::data::never_analysed"),
+            Some(&Severity::Note)
+        );
+        // A row of several codes shares the first one's namespace.
+        assert_eq!(codes.get("camp::syntax::too_deep"), Some(&Severity::Error));
+        assert_eq!(codes.get("camp::allow::unused"), Some(&Severity::Note));
+    }
+
+    #[test]
+    fn a_hash_inside_quotes_starts_no_comment() {
+        assert_eq!(comment_start("note \"#1\" # camp: allow(x)"), Some(10));
+        assert_eq!(comment_start("'a#b'"), None);
+    }
+}
