@@ -34,13 +34,14 @@ fn run_with(
 }
 
 #[test]
-fn the_mascot_campaign_passes_with_its_warnings() {
+fn the_mascot_campaign_passes_with_what_it_allows() {
     let (status, out, err) = run(&[root("campaigns/mascot_2014.camp")], Format::Human);
     assert_eq!(status, 0, "{err}");
     assert!(out.is_empty());
-    assert!(err.contains("camp::phase::unchanged"), "{err}");
+    // Its accepted warnings are allowed in the file, with reasons: only the summary is left.
+    assert_eq!(err.lines().count(), 1, "{err}");
     assert!(
-        err.ends_with("ok: 0 errors, 7 warnings, 4 notes\n"),
+        err.ends_with("ok: 0 errors, 0 warnings, 0 notes\n"),
         "{err}"
     );
 }
@@ -132,7 +133,7 @@ mod process {
         let camp = root("campaigns/mascot_2014.camp");
         let (code, _, err) = fluxcamp(&["check", camp.to_str().expect("path")]);
         assert_eq!(code, Some(0), "{err}");
-        assert!(err.contains("ok: 0 errors, 7 warnings, 4 notes"), "{err}");
+        assert!(err.contains("ok: 0 errors, 0 warnings, 0 notes"), "{err}");
     }
 
     #[test]
@@ -221,33 +222,51 @@ fn a_clean_file_prints_a_json_summary_too() {
 
 #[test]
 fn deny_warnings_fails_on_warnings_and_quiet_shows_only_what_fails() {
-    let mascot = root("campaigns/mascot_2014.camp");
-    let files = std::slice::from_ref(&mascot);
+    let warned = root("tests/ui/phase_unchanged.camp");
+    let noted = root("tests/ui/data_never_analysed.camp");
     // Warnings pass by default and fail when denied.
-    assert_eq!(run(files, Format::Human).0, 0);
-    let (status, _, err) = run_with(files, Format::Human, Some(Deny::Warnings), false);
+    assert_eq!(run(std::slice::from_ref(&warned), Format::Human).0, 0);
+    let (status, _, err) = run_with(
+        std::slice::from_ref(&warned),
+        Format::Human,
+        Some(Deny::Warnings),
+        false,
+    );
     assert_eq!(status, 1, "{err}");
     assert!(
-        err.ends_with("failed (denied): 0 errors, 7 warnings, 4 notes\n"),
+        err.contains("failed (denied): 0 errors, 2 warnings"),
         "{err}"
     );
-    // Quiet: the four notes are not shown, the warnings that fail are, and the summary counts all.
-    let (status, _, err) = run_with(files, Format::Human, Some(Deny::Warnings), true);
-    assert_eq!(status, 1);
-    assert!(err.contains("camp::phase::unchanged"), "{err}");
-    assert!(!err.contains("camp::data::never_analysed"), "{err}");
-    assert!(err.contains("7 warnings, 4 notes"), "{err}");
-    // Quiet without deny: nothing but the summary line for a file without errors.
-    let (status, _, err) = run_with(files, Format::Human, None, true);
+    // A note passes `--deny warnings` and fails `--deny notes`.
+    let notes = std::slice::from_ref(&noted);
+    assert_eq!(
+        run_with(notes, Format::Human, Some(Deny::Warnings), false).0,
+        0
+    );
+    assert_eq!(
+        run_with(notes, Format::Human, Some(Deny::Notes), false).0,
+        1
+    );
+    // Quiet: the note is not shown unless it fails; the summary counts it either way.
+    let (status, _, err) = run_with(notes, Format::Human, None, true);
     assert_eq!(status, 0);
     assert_eq!(err.lines().count(), 1, "{err}");
-    // Notes denied: the notes fail too, in JSON as well.
-    let (status, out, _) = run_with(files, Format::Json, Some(Deny::Notes), true);
-    assert_eq!(status, 1);
+    assert!(err.contains("1 note"), "{err}");
+    let (_, out, _) = run_with(notes, Format::Json, Some(Deny::Notes), true);
     let lines: Vec<serde_json::Value> = out
         .lines()
         .map(|l| serde_json::from_str(l).expect("json"))
         .collect();
-    assert_eq!(lines.len(), 7 + 4 + 1);
-    assert_eq!(lines.last().unwrap()["summary"]["ok"], false);
+    assert_eq!(lines.len(), 2, "{out}");
+    assert_eq!(lines[0]["code"], "camp::data::never_analysed");
+    assert_eq!(lines[1]["summary"]["ok"], false);
+    // MASCOT allows what it accepts on purpose: it passes even with notes denied.
+    let mascot = root("campaigns/mascot_2014.camp");
+    let (status, _, err) = run_with(
+        std::slice::from_ref(&mascot),
+        Format::Human,
+        Some(Deny::Notes),
+        false,
+    );
+    assert_eq!(status, 0, "{err}");
 }

@@ -7,18 +7,47 @@ use fluxcamp::diagnostic::render::{self, Style};
 const PATH: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/campaigns/mascot_2014.camp");
 
 #[test]
-fn mascot_2014_has_no_errors_and_its_warnings_mark_the_report_inconsistencies() {
+fn mascot_2014_checks_clean_and_allows_what_it_accepts_with_reasons() {
     let bytes = std::fs::read(PATH).expect("campaign file");
     let checked = check(&bytes);
     let text = String::from_utf8(bytes).expect("utf-8");
-    let source = miette::NamedSource::new("campaigns/mascot_2014.camp", text);
+    let source = miette::NamedSource::new("campaigns/mascot_2014.camp", text.clone());
     let rendered: String = checked
         .diagnostics
         .iter()
         .map(|d| render::human(d, &source, Style::default()))
         .collect();
-    assert!(!checked.has_errors(), "{rendered}");
-    let mut warnings: Vec<&str> = checked
+    // No diagnostic at all: the warnings that mark where the report contradicts itself are
+    // allowed where the transcription accepts them, and every allow is used (an unused one
+    // would be a note).
+    assert!(checked.diagnostics.is_empty(), "{rendered}");
+    assert!(!checked.has_errors());
+    // Each accepted code is allowed, with a reason after the directive.
+    for code in [
+        "data::assumed_row",
+        "data::no_data",
+        "data::never_analysed",
+        "phase::unchanged",
+        "thermal::mixed_positions",
+    ] {
+        let directive = text
+            .lines()
+            .find(|l| l.contains("# camp: allow") && l.contains(code))
+            .unwrap_or_else(|| panic!("no allow of {code}"));
+        let reason = directive.split(')').nth(1).unwrap_or("").trim();
+        assert!(
+            reason.len() > 20,
+            "the allow of {code} gives no reason: {directive}"
+        );
+    }
+    // Without its directives the same file warns as before: the allows hide nothing else.
+    let bare: String = text
+        .lines()
+        .filter(|l| !l.trim_start().starts_with("# camp: allow"))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    let unallowed = check(bare.as_bytes());
+    let mut warnings: Vec<&str> = unallowed
         .diagnostics
         .iter()
         .filter(|d| d.severity == Severity::Warning)
@@ -35,8 +64,7 @@ fn mascot_2014_has_no_errors_and_its_warnings_mark_the_report_inconsistencies() 
             "camp::phase::unchanged",
             "camp::phase::unchanged",
             "camp::thermal::mixed_positions"
-        ],
-        "{rendered}"
+        ]
     );
 }
 
