@@ -68,11 +68,14 @@ pub fn apply(text: &str, campaign: &Campaign, diagnostics: &mut Vec<Diagnostic>)
     let nodes = statement_spans(campaign);
     let mut directives = Vec::new();
     let mut problems = Vec::new();
-    let mut line_start = 0;
-    let lines: Vec<&str> = text.split_inclusive('\n').collect();
+    // Lines end at `\n`, `\r\n` or a lone `\r`, as everywhere else in the checker.
+    let index_of_lines = crate::diagnostic::lines::LineIndex::new(text);
+    let ranges: Vec<std::ops::Range<usize>> = (0..index_of_lines.len())
+        .map(|i| index_of_lines.full_range(i))
+        .collect();
+    let lines: Vec<&str> = ranges.iter().map(|r| &text[r.clone()]).collect();
     for (index, line) in lines.iter().enumerate() {
-        let start = line_start;
-        line_start += line.len();
+        let start = ranges[index].start;
         let Some(comment) = comment_start(line) else {
             continue;
         };
@@ -173,10 +176,7 @@ pub fn apply(text: &str, campaign: &Campaign, diagnostics: &mut Vec<Diagnostic>)
             } else {
                 Some(index)
             };
-            let target = target_line.map(|i| {
-                let s: usize = lines[..i].iter().map(|l| l.len()).sum();
-                (s, s + lines[i].len())
-            });
+            let target = target_line.map(|i| (ranges[i].start, ranges[i].end));
             let covered = target.and_then(|(from, to)| {
                 nodes
                     .iter()
@@ -295,6 +295,24 @@ mod tests {
         // A row of several codes shares the first one's namespace.
         assert_eq!(codes.get("camp::syntax::too_deep"), Some(&Severity::Error));
         assert_eq!(codes.get("camp::allow::unused"), Some(&Severity::Note));
+    }
+
+    #[test]
+    fn directives_cover_the_same_statements_whatever_ends_the_lines() {
+        let text = "campaign \"x\" { source twin 't' }\ninstrument { phase x 104 y 107 z 109 }\n\
+                    day 2014-01-15 {\n    # camp: allow(phase::unchanged) on purpose\n    \
+                    phase x 104 y 107 z 109\n    phase x 104 y 107 z 109  # camp: allow(note::x)\n}\n";
+        for ending in ["\n", "\r\n", "\r"] {
+            let checked = crate::check::check_str(&text.replace('\n', ending));
+            let codes: Vec<&str> = checked.diagnostics.iter().map(|d| d.code).collect();
+            // The first phase change is allowed; the second is not, and its directive names
+            // no code.
+            assert_eq!(
+                codes,
+                ["camp::phase::unchanged", "camp::allow::unknown_code"],
+                "{ending:?}"
+            );
+        }
     }
 
     #[test]
