@@ -21,37 +21,14 @@ const MARKER: &str = "camp:";
 /// What every code starts with, and what a directive may leave out.
 const PREFIX: &str = concat!("camp", "::");
 
-/// Every diagnostic code and its severity, from the table of `docs/language.md`: the one list
-/// people read is the one the checker holds allows against.
+/// Every diagnostic code and its severity (see [`super::codes::registry`]).
 pub fn known_codes() -> &'static BTreeMap<String, Severity> {
     static CODES: OnceLock<BTreeMap<String, Severity>> = OnceLock::new();
     CODES.get_or_init(|| {
-        let docs = include_str!("../../docs/language.md");
-        let mut codes = BTreeMap::new();
-        for line in docs.lines() {
-            let cells: Vec<&str> = line.split('|').map(str::trim).collect();
-            // `| codes | severity | meaning |` splits into ["", codes, severity, meaning, ""].
-            if cells.len() < 5 || !cells[1].starts_with("`camp::") {
-                continue;
-            }
-            let severity = match cells[2] {
-                "error" => Severity::Error,
-                "warning" => Severity::Warning,
-                "note" => Severity::Note,
-                _ => continue,
-            };
-            let mut namespace = String::new();
-            for name in cells[1].split(',').map(|c| c.trim().trim_matches('`')) {
-                let code = if name.starts_with("camp::") {
-                    namespace = name.rsplit_once("::").map_or("", |(n, _)| n).to_string();
-                    name.to_string()
-                } else {
-                    format!("{namespace}::{name}")
-                };
-                codes.insert(code, severity);
-            }
-        }
-        codes
+        super::codes::registry()
+            .iter()
+            .map(|(code, info)| (code.clone(), info.severity))
+            .collect()
     })
 }
 

@@ -5,6 +5,7 @@
 //! file parsed) and every diagnostic in source order.
 
 pub mod allow;
+pub mod codes;
 pub mod limits;
 pub mod outputs;
 pub mod rules;

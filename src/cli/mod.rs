@@ -6,6 +6,7 @@
 
 pub mod analyse;
 pub mod check;
+pub mod explain;
 pub mod plan;
 pub mod run;
 pub mod simulate;
@@ -165,6 +166,8 @@ pub enum Command {
     Run(run::RunArgs),
     /// Write the campaign's measurement files as the digital twin records them.
     Simulate(simulate::SimulateArgs),
+    /// Explain a diagnostic code: what it means, an example, and the fix.
+    Explain(explain::ExplainArgs),
     /// Analyse one measurement file directly, without a campaign.
     Analyse {
         /// The analysis.
@@ -197,6 +200,11 @@ pub fn main() -> ExitCode {
         // written, and a lock held here for the whole command would block it forever.
         Command::Run(args) => ExitCode::from(run::run_to(args, &mut std::io::stderr())),
         Command::Simulate(args) => ExitCode::from(simulate::run_to(args, &mut std::io::stderr())),
+        Command::Explain(args) => ExitCode::from(explain::run_to(
+            args,
+            &mut std::io::stdout().lock(),
+            &mut std::io::stderr().lock(),
+        )),
         Command::Analyse { analysis } => {
             let stdout = std::io::stdout();
             let stderr = std::io::stderr();

@@ -1,0 +1,91 @@
+//! The registry of diagnostic codes: each code's severity and meaning, read from the table of
+//! `docs/language.md` (the one list people read is the one `allow` and `explain` hold codes
+//! against), and an example campaign for each from `tests/ui/`.
+
+use std::collections::BTreeMap;
+use std::sync::OnceLock;
+
+use crate::diagnostic::Severity;
+
+mod embedded {
+    include!(concat!(env!("OUT_DIR"), "/examples.rs"));
+}
+
+/// What the registry knows of one code.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct CodeInfo {
+    /// How bad it is.
+    pub severity: Severity,
+    /// What it reports, as the table says it.
+    pub meaning: String,
+}
+
+/// Every diagnostic code with its severity and meaning, from the table of `docs/language.md`.
+pub fn registry() -> &'static BTreeMap<String, CodeInfo> {
+    static CODES: OnceLock<BTreeMap<String, CodeInfo>> = OnceLock::new();
+    CODES.get_or_init(|| {
+        let docs = include_str!("../../docs/language.md");
+        let mut codes = BTreeMap::new();
+        for line in docs.lines() {
+            let cells: Vec<&str> = line.split('|').map(str::trim).collect();
+            // `| codes | severity | meaning |` splits into ["", codes, severity, meaning, ""].
+            if cells.len() < 5 || !cells[1].starts_with("`camp::") {
+                continue;
+            }
+            let severity = match cells[2] {
+                "error" => Severity::Error,
+                "warning" => Severity::Warning,
+                "note" => Severity::Note,
+                _ => continue,
+            };
+            let meaning = cells[3..cells.len() - 1].join("|").trim().to_string();
+            let mut namespace = String::new();
+            for name in cells[1].split(',').map(|c| c.trim().trim_matches('`')) {
+                let code = if name.starts_with("camp::") {
+                    namespace = name.rsplit_once("::").map_or("", |(n, _)| n).to_string();
+                    name.to_string()
+                } else {
+                    format!("{namespace}::{name}")
+                };
+                codes.insert(
+                    code,
+                    CodeInfo {
+                        severity,
+                        meaning: meaning.clone(),
+                    },
+                );
+            }
+        }
+        codes
+    })
+}
+
+/// The example campaigns of `tests/ui/`, by file stem, with their bytes (one is not UTF-8, on
+/// purpose).
+pub fn examples() -> &'static [(&'static str, &'static [u8])] {
+    embedded::EXAMPLES
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_table_gives_every_code_its_severity_and_meaning() {
+        let codes = registry();
+        let unchanged = &codes["camp::phase::unchanged"];
+        assert_eq!(unchanged.severity, Severity::Warning);
+        assert!(
+            unchanged.meaning.contains("changes nothing"),
+            "{unchanged:?}"
+        );
+        assert_eq!(codes["camp::data::never_analysed"].severity, Severity::Note);
+        // A row of several codes shares the first one's namespace.
+        assert_eq!(codes["camp::syntax::too_deep"].severity, Severity::Error);
+        assert!(
+            examples()
+                .iter()
+                .any(|(stem, _)| *stem == "phase_unchanged")
+        );
+    }
+}
