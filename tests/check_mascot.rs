@@ -84,3 +84,22 @@ fn mascot_2014_transcribes_every_table_row_and_analysis() {
     assert_eq!(count("frequency"), 5);
     assert_eq!(count("thermal"), 3);
 }
+
+#[test]
+fn plus_minus_is_the_ascii_spelling_of_the_plus_minus_sign() {
+    let text = std::fs::read_to_string(PATH).expect("campaign file");
+    assert!(text.contains("±1000 nT"));
+    let ascii = text.replace('±', "+-");
+    let (a, b) = (check(text.as_bytes()), check(ascii.as_bytes()));
+    assert!(b.diagnostics.is_empty(), "{:?}", b.diagnostics.first());
+    let plan = |c: &fluxcamp::check::Checked| {
+        fluxcamp::plan::lower(c.campaign.as_ref().expect("parses")).expect("plans")
+    };
+    // The same programs, so the same recordings: every level with both signs, where writing
+    // the levels without a sign would give positive ones only.
+    let recordings = |c: &fluxcamp::check::Checked| format!("{:?}", plan(c).recordings);
+    assert_eq!(recordings(&a), recordings(&b));
+    assert!(recordings(&a).contains("both_signs: true"));
+    let unsigned = check(text.replace('±', "").as_bytes());
+    assert_ne!(recordings(&a), recordings(&unsigned));
+}

@@ -107,7 +107,8 @@ fn push_atom(atoms: &mut Vec<Atom>, p: Pair<'_, Rule>) {
 
 fn number(p: &Pair<'_, Rule>) -> Number {
     let text = p.as_str().trim();
-    let (plus_minus, digits) = match text.strip_prefix('±') {
+    // `+-` is the ASCII spelling of `±`.
+    let (plus_minus, digits) = match text.strip_prefix('±').or(text.strip_prefix("+-")) {
         Some(rest) => (true, rest),
         None => (false, text),
     };
