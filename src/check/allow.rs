@@ -10,28 +10,11 @@
 //! one (`camp::allow::unknown_code`); an allow that allows nothing is noted
 //! (`camp::allow::unused`), so that directives do not outlive their reason.
 
-use std::collections::BTreeMap;
-use std::sync::OnceLock;
-
 use crate::diagnostic::{Diagnostic, Severity};
 use crate::syntax::{Campaign, Span};
 
 /// The marker that starts a directive inside a comment.
 const MARKER: &str = "camp:";
-/// What every code starts with, and what a directive may leave out.
-const PREFIX: &str = concat!("camp", "::");
-
-/// Every diagnostic code and its severity (see [`super::codes::registry`]).
-pub fn known_codes() -> &'static BTreeMap<String, Severity> {
-    static CODES: OnceLock<BTreeMap<String, Severity>> = OnceLock::new();
-    CODES.get_or_init(|| {
-        super::codes::registry()
-            .iter()
-            .map(|(code, info)| (code.clone(), info.severity))
-            .collect()
-    })
-}
-
 /// One directive: the codes it names, where each is written, and what it covers.
 struct Directive {
     codes: Vec<(String, Span)>,
@@ -105,20 +88,18 @@ pub fn apply(text: &str, campaign: &Campaign, diagnostics: &mut Vec<Diagnostic>)
             if name.is_empty() {
                 continue;
             }
-            let code = if name.starts_with(PREFIX) {
-                name.to_string()
-            } else {
-                format!("{PREFIX}{name}")
-            };
-            match known_codes().get(&code) {
+            let code = super::codes::full_code(name);
+            match super::codes::registry()
+                .get(&code)
+                .map(|info| info.severity)
+            {
                 None => {
-                    let known = known_codes().keys().map(String::as_str);
                     let mut d = Diagnostic::warning(
                         "camp::allow::unknown_code",
                         format!("`{name}` is no diagnostic code"),
                     )
                     .label(span, "allows nothing");
-                    d = match crate::diagnostic::suggest::suggest(&code, known) {
+                    d = match super::codes::nearest(&code) {
                         Some(s) => d.help(format!("did you mean `{s}`?")),
                         None => d.help("`fluxcamp check` prints each diagnostic's code above it"),
                     };
@@ -257,22 +238,6 @@ fn statement_spans(c: &Campaign) -> Vec<Span> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn the_docs_table_gives_every_code_its_severity() {
-        let codes = known_codes();
-        assert_eq!(
-            codes.get("camp::phase::unchanged"),
-            Some(&Severity::Warning)
-        );
-        assert_eq!(
-            codes.get("camp::data::never_analysed"),
-            Some(&Severity::Note)
-        );
-        // A row of several codes shares the first one's namespace.
-        assert_eq!(codes.get("camp::syntax::too_deep"), Some(&Severity::Error));
-        assert_eq!(codes.get("camp::allow::unused"), Some(&Severity::Note));
-    }
 
     #[test]
     fn directives_cover_the_same_statements_whatever_ends_the_lines() {

@@ -60,6 +60,24 @@ pub fn registry() -> &'static BTreeMap<String, CodeInfo> {
     })
 }
 
+/// What every code starts with, and what a person may leave out when naming one.
+const PREFIX: &str = concat!("camp", "::");
+
+/// A code as a person writes it (whole, or without its `camp::`) in its whole form.
+pub fn full_code(written: &str) -> String {
+    let written = written.trim();
+    if written.starts_with(PREFIX) {
+        written.to_string()
+    } else {
+        format!("{PREFIX}{written}")
+    }
+}
+
+/// The known code nearest to `code`, for a "did you mean".
+pub fn nearest(code: &str) -> Option<&'static str> {
+    crate::diagnostic::suggest::suggest(code, registry().keys().map(String::as_str))
+}
+
 /// The example campaigns of `tests/ui/`, by file stem, with their bytes (one is not UTF-8, on
 /// purpose).
 pub fn examples() -> &'static [(&'static str, &'static [u8])] {
@@ -86,6 +104,16 @@ mod tests {
             examples()
                 .iter()
                 .any(|(stem, _)| *stem == "phase_unchanged")
+        );
+        assert_eq!(codes["camp::allow::unused"].severity, Severity::Note);
+        assert_eq!(full_code("phase::unchanged"), "camp::phase::unchanged");
+        assert_eq!(
+            full_code("camp::phase::unchanged"),
+            "camp::phase::unchanged"
+        );
+        assert_eq!(
+            nearest("camp::phase::unchange"),
+            Some("camp::phase::unchanged")
         );
     }
 }

@@ -1,7 +1,5 @@
 //! Rules on what a thermal fit mixes: inputs that measure different quantities under one name.
 
-use std::collections::BTreeMap;
-
 use crate::diagnostic::Diagnostic;
 use crate::engine::frame::AxisMapping;
 use crate::syntax::{Campaign, StepKind, ThermalKind};
@@ -22,9 +20,8 @@ pub fn mixed_positions(c: &Campaign, diags: &mut Vec<Diagnostic>) {
             continue;
         }
         // Each input's position and its mapping, where both resolve (other rules report the rest).
-        let mut by_mapping: BTreeMap<String, Vec<(&crate::syntax::Spanned<String>, String)>> =
-            BTreeMap::new();
-        let mut mapping_of: BTreeMap<String, AxisMapping> = BTreeMap::new();
+        type Inputs<'a> = Vec<(&'a crate::syntax::Spanned<String>, String)>;
+        let mut by_mapping: Vec<(AxisMapping, Inputs)> = Vec::new();
         for input in &t.inputs {
             let Some(StepKind::Linear(own)) = c
                 .steps
@@ -51,9 +48,10 @@ pub fn mixed_positions(c: &Campaign, diags: &mut Vec<Diagnostic>) {
             let Some(mapping) = c.position(&position).and_then(|p| p.mapping()) else {
                 continue;
             };
-            let key = format!("{mapping:?}");
-            mapping_of.insert(key.clone(), mapping);
-            by_mapping.entry(key).or_default().push((input, position));
+            match by_mapping.iter_mut().find(|(m, _)| *m == mapping) {
+                Some((_, inputs)) => inputs.push((input, position)),
+                None => by_mapping.push((mapping, vec![(input, position)])),
+            }
         }
         if by_mapping.len() < 2 {
             continue;

@@ -5,7 +5,7 @@
 
 use std::io::Write;
 
-use crate::check::codes::{examples, registry};
+use crate::check::codes::{examples, full_code, nearest, registry};
 use crate::diagnostic::Severity;
 use crate::diagnostic::render::{Renderer, Style};
 
@@ -21,14 +21,9 @@ pub struct ExplainArgs {
 /// exit status.
 pub fn run_to(args: &ExplainArgs, out: &mut dyn Write, err: &mut dyn Write) -> u8 {
     let wanted = args.code.trim();
-    let code = if wanted.starts_with("camp::") {
-        wanted.to_string()
-    } else {
-        format!("camp::{wanted}")
-    };
+    let code = full_code(wanted);
     let Some(info) = registry().get(&code) else {
-        let known = registry().keys().map(String::as_str);
-        let hint = match crate::diagnostic::suggest::suggest(&code, known) {
+        let hint = match nearest(&code) {
             Some(s) => format!("; did you mean `{s}`?"),
             None => "; `fluxcamp check` prints each diagnostic's code above it".to_string(),
         };

@@ -247,9 +247,7 @@ pub fn run_deviation(truth: &TwinTruth, file: &str, seed: u64) -> RunDeviation {
         return RunDeviation::default();
     }
     let mut rng = ChaCha8Rng::seed_from_u64(stream_seed(seed ^ 0x7275_6e5f_7363_6174, file));
-    let mut draw = |rms: f64| {
-        rms * rand_distr::Distribution::<f64>::sample(&rand_distr::StandardNormal, &mut rng)
-    };
+    let mut draw = |rms: f64| rms * noise::normal(&mut rng);
     RunDeviation {
         sigma: scatter.0.map(&mut draw),
         misalignment_deg: scatter.1.map(&mut draw),
@@ -276,12 +274,7 @@ pub fn true_phi(
 /// Amplitude gain of the instrument's boxcar average over one sample period at frequency
 /// `f_hz`: `sinc(f / f_s) = sin(π f/f_s) / (π f/f_s)`.
 pub fn boxcar_gain(f_hz: f64, sample_rate_hz: f64) -> f64 {
-    let x = f_hz / sample_rate_hz;
-    if x.abs() < 1e-12 {
-        1.0
-    } else {
-        (PI * x).sin() / (PI * x)
-    }
+    ResponseTruth::boxcar().gain(f_hz, sample_rate_hz)
 }
 
 /// The sensor's nonlinearity: a response quadratic and cubic in the normalised field
@@ -603,14 +596,20 @@ pub fn simulate(
         None
     };
     let mut wander = if effects.true_clock {
-        noise::ClockWander::new(&truth.clock, step_s, &mut rng)
+        noise::Wander::new(
+            truth.clock.wander_hz,
+            truth.clock.wander_correlation_s,
+            step_s,
+            &mut rng,
+        )
     } else {
         None
     };
     // How far the wandering clock's sample instants are from the steady rate's [s].
     let mut clock_offset_s = 0.0;
     // The applied field's phase wander, advanced on the samples of AC segments only.
-    let mut phase_wander = if effects.true_clock && segments.iter().any(|s| s.ac.is_some()) {
+    let has_ac = segments.iter().any(|s| s.ac.is_some());
+    let mut phase_wander = if effects.true_clock && has_ac {
         noise::Wander::new(
             truth.coil.phase_wander_rad,
             truth.coil.phase_wander_correlation_s,
@@ -635,7 +634,6 @@ pub fn simulate(
     };
 
     let has_positions = segments.iter().any(|s| s.position.is_some());
-    let has_ac = segments.iter().any(|s| s.ac.is_some());
     let mut samples = Samples {
         t_s: Vec::with_capacity(n_samples),
         field_nt: Vec::with_capacity(n_samples),

@@ -1,5 +1,5 @@
 //! The random processes of the twin: the raw output's noise (white, 1/f, field-dependent) and
-//! the wander of the sample clock. Each is drawn from the measurement's own random stream, so
+//! the wanders of the sample clock's rate and of the applied field's phase. Each is drawn from the measurement's own random stream, so
 //! the samples depend on the seed and the file name alone.
 
 use nalgebra::Vector3;
@@ -10,7 +10,7 @@ use std::f64::consts::{LN_10, PI};
 /// Euler's constant γ.
 const EULER_GAMMA: f64 = 0.577_215_664_901_532_9;
 
-use super::truth::{ClockTruth, NoiseTruth};
+use super::truth::NoiseTruth;
 
 /// Lowest corner of the 1/f part \[Hz\]: about three hours, longer than any recording, so the
 /// 1/f shape holds over every file.
@@ -161,7 +161,7 @@ fn field_growth(field_nt: f64, reference_nt: f64, exponent: f64) -> f64 {
 }
 
 /// A draw of the standard normal distribution.
-fn normal(rng: &mut impl Rng) -> f64 {
+pub(super) fn normal(rng: &mut impl Rng) -> f64 {
     StandardNormal.sample(rng)
 }
 
@@ -246,27 +246,10 @@ impl Wander {
     }
 }
 
-/// The sample clock's wander about its temperature polynomial: a first-order process of rms
-/// `wander_hz` and correlation time `wander_correlation_s`, advanced once per sample.
-#[derive(Debug, Clone)]
-pub struct ClockWander(Wander);
-
-impl ClockWander {
-    /// The wander of `clock` at a sample interval of `step_s`, started from its stationary
-    /// distribution; `None` where the clock does not wander.
-    pub fn new(clock: &ClockTruth, step_s: f64, rng: &mut impl Rng) -> Option<Self> {
-        Wander::new(clock.wander_hz, clock.wander_correlation_s, step_s, rng).map(ClockWander)
-    }
-
-    /// The rate's deviation for the next sample \[Hz\].
-    pub fn next(&mut self, rng: &mut impl Rng) -> f64 {
-        self.0.next(rng)
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::data::twin::truth::ClockTruth;
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
 
@@ -279,7 +262,7 @@ mod tests {
     #[test]
     fn the_1_over_f_part_grows_with_the_window_as_its_density_says() {
         // 1/f throughout the band: the variance about the mean of a window of T seconds is
-        // S_w f_c ln(f_N T). Measured over 400 windows of 24 s and 50 of 192 s; the spread of
+        // S_w f_c (ln(f_N T) + ln 2π + γ − 3/2). Measured over 400 windows of 24 s and 50 of 192 s; the spread of
         // a mean of 50 variance estimates is below 10 %, so 15 % is the bound.
         let truth = NoiseTruth {
             white_ent: 0.003,
@@ -337,7 +320,8 @@ mod tests {
             wander_correlation_s: 30.0,
         };
         let mut rng = ChaCha8Rng::seed_from_u64(11);
-        let mut wander = ClockWander::new(&clock, 0.1, &mut rng).unwrap();
+        let mut wander =
+            Wander::new(clock.wander_hz, clock.wander_correlation_s, 0.1, &mut rng).unwrap();
         let values: Vec<f64> = (0..2_000_000).map(|_| wander.next(&mut rng)).collect();
         // 2e5 s of a process correlated over 30 s: about 3 000 independent stretches, so the
         // rms is known within 2 %; 5 % is the bound.
