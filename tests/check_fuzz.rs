@@ -192,6 +192,23 @@ proptest! {
         if checked.campaign.is_none() {
             prop_assert!(checked.count(Severity::Error) >= 1, "a file that did not parse has no error");
         }
+        // Formatting says the same and is a fixed point; only a syntax error refuses it.
+        if let Ok(text) = std::str::from_utf8(&bytes) {
+            match fluxcamp::syntax::format::format(text) {
+                Ok(formatted) => {
+                    let said = |c: &fluxcamp::check::Checked| -> Vec<(String, String)> {
+                        c.diagnostics.iter().map(|d| (d.code.to_string(), d.message.clone())).collect()
+                    };
+                    prop_assert_eq!(said(&check(formatted.as_bytes())), said(&checked));
+                    let again = fluxcamp::syntax::format::format(&formatted);
+                    prop_assert!(again.as_ref().is_ok_and(|a| *a == formatted), "not idempotent");
+                }
+                Err(fluxcamp::syntax::format::FormatError::Syntax(_)) => {
+                    prop_assert!(checked.campaign.is_none());
+                }
+                Err(e) => prop_assert!(false, "{}", e),
+            }
+        }
         // Every diagnostic, in both formats, at one location.
         let text = String::from_utf8_lossy(&bytes).into_owned();
         let renderer = Renderer::new("mutated.camp", &text);

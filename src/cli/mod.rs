@@ -7,6 +7,7 @@
 pub mod analyse;
 pub mod check;
 pub mod explain;
+pub mod fmt;
 pub mod plan;
 pub mod run;
 pub mod simulate;
@@ -168,6 +169,8 @@ pub enum Command {
     Simulate(simulate::SimulateArgs),
     /// Explain a diagnostic code: what it means, an example, and the fix.
     Explain(explain::ExplainArgs),
+    /// Give campaign files their canonical layout (indentation, spaces, blank lines).
+    Fmt(fmt::FmtArgs),
     /// Analyse one measurement file directly, without a campaign.
     Analyse {
         /// The analysis.
@@ -202,6 +205,12 @@ pub fn main() -> ExitCode {
         Command::Simulate(args) => ExitCode::from(simulate::run_to(args, &mut std::io::stderr())),
         Command::Explain(args) => ExitCode::from(explain::run_to(
             args,
+            &mut std::io::stdout().lock(),
+            &mut std::io::stderr().lock(),
+        )),
+        Command::Fmt(args) => ExitCode::from(fmt::run_to(
+            args,
+            &mut std::io::stdin().lock(),
             &mut std::io::stdout().lock(),
             &mut std::io::stderr().lock(),
         )),
