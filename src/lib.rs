@@ -16,6 +16,7 @@ pub mod data;
 pub mod diagnostic;
 pub mod engine;
 pub mod interpret;
+pub mod lsp;
 pub mod plan;
 pub mod report;
 pub mod syntax;

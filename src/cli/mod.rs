@@ -171,6 +171,8 @@ pub enum Command {
     Explain(explain::ExplainArgs),
     /// Give campaign files their canonical layout (indentation, spaces, blank lines).
     Fmt(fmt::FmtArgs),
+    /// Serve the language server protocol on stdin and stdout, for editors.
+    Lsp,
     /// Analyse one measurement file directly, without a campaign.
     Analyse {
         /// The analysis.
@@ -214,6 +216,16 @@ pub fn main() -> ExitCode {
             &mut std::io::stdout().lock(),
             &mut std::io::stderr().lock(),
         )),
+        Command::Lsp => match crate::lsp::run_stdio() {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                // A protocol error quotes the whole message it could not take; its start says
+                // what went wrong.
+                let what: String = e.to_string().chars().take(300).collect();
+                eprintln!("error: the language server stopped: {what}");
+                ExitCode::from(2)
+            }
+        },
         Command::Analyse { analysis } => {
             let stdout = std::io::stdout();
             let stderr = std::io::stderr();

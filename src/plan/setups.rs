@@ -190,91 +190,15 @@ pub fn recordings(campaign: &Campaign) -> Recordings {
             continue;
         };
         let next_start = rows[index + 1..].iter().find_map(|(_, s, _)| *s);
-        let dwell = program.dwell.as_ref().map(|d| d.value.value);
-        let field_program = match program.kind.value {
-            ProgramKind::Linearity => {
-                let (Some(levels), Some(dwell_s)) = (&program.levels, dwell) else {
-                    out.skipped.push(skip(format!(
-                        "program {} needs levels and a dwell",
-                        program.name.value
-                    )));
-                    continue;
-                };
-                let (from, to, step) = (
-                    levels.from.value.value,
-                    levels.to.value.value,
-                    levels.step.value.value,
-                );
-                if !(step > 0.0 && to >= from) {
-                    out.skipped.push(skip(format!(
-                        "program {} has no levels",
-                        program.name.value
-                    )));
+        let zero_field_s = next_start.map_or(f64::INFINITY, |next| (next - start_s).max(1.0));
+        let field_program =
+            match field_program(program, |id| positions.contains_key(&id), zero_field_s) {
+                Ok(p) => p,
+                Err(reason) => {
+                    out.skipped.push(skip(reason));
                     continue;
                 }
-                let count = ((to - from) / step + 1e-9).floor().min(1e12) as usize + 1;
-                if count > crate::engine::limits::MAX_PROGRAM_STEPS {
-                    out.skipped.push(skip(format!(
-                        "program {} has {count} levels, more than any program plays",
-                        program.name.value
-                    )));
-                    continue;
-                }
-                let axes: Vec<CoilAxis> = if program.axes.is_empty() {
-                    CoilAxis::ALL.to_vec()
-                } else {
-                    program.axes.iter().map(|a| a.value).collect()
-                };
-                FieldProgram::Linearity {
-                    axes,
-                    levels_nt: (0..count).map(|k| from + step * k as f64).collect(),
-                    both_signs: levels.both_signs,
-                    dwell_s,
-                    zero_between: program.zero_between.is_some(),
-                }
-            }
-            ProgramKind::Offset => {
-                let Some(dwell_s) = dwell else {
-                    out.skipped.push(skip(format!(
-                        "program {} needs a dwell",
-                        program.name.value
-                    )));
-                    continue;
-                };
-                let visits: Option<Vec<i64>> = program
-                    .visits
-                    .iter()
-                    .map(|v| v.value.parse().ok())
-                    .collect();
-                let Some(visits) = visits.filter(|v| v.iter().all(|id| positions.contains_key(id)))
-                else {
-                    out.skipped.push(skip("the offset program visits a position without a numeric id and an axis mapping".into()));
-                    continue;
-                };
-                FieldProgram::Offset { visits, dwell_s }
-            }
-            // Until the next file; the last of the campaign has no end the plan can know.
-            ProgramKind::ZeroField => FieldProgram::ZeroField {
-                duration_s: next_start.map_or(f64::INFINITY, |next| (next - start_s).max(1.0)),
-            },
-            ProgramKind::Frequency => {
-                let (Some(axis), Some(pp), Some(dwell_s)) =
-                    (&program.axis, &program.peak_to_peak, dwell)
-                else {
-                    out.skipped.push(skip(format!(
-                        "program {} needs an axis, an amplitude and a dwell",
-                        program.name.value
-                    )));
-                    continue;
-                };
-                FieldProgram::Frequency {
-                    axis: axis.value,
-                    amplitude_nt: 0.5 * pp.value.value,
-                    frequencies_hz: program.frequencies.iter().map(|f| f.value.value).collect(),
-                    dwell_s,
-                }
-            }
-        };
+            };
         let orientation = match frequency_setups.get(file.as_str()) {
             Some(o) => o.clone(),
             None => {
@@ -296,6 +220,91 @@ pub fn recordings(campaign: &Campaign) -> Recordings {
         });
     }
     out
+}
+
+/// The field program a `program` declaration plays: its segments and their durations. Offset
+/// programs may visit only positions `known` to the plan; a zero-field program lasts
+/// `zero_field_s` (until the next file). The error says why it cannot be played.
+pub fn field_program(
+    program: &crate::syntax::Program,
+    known: impl Fn(i64) -> bool,
+    zero_field_s: f64,
+) -> Result<FieldProgram, String> {
+    let dwell = program.dwell.as_ref().map(|d| d.value.value);
+    Ok(match program.kind.value {
+        ProgramKind::Linearity => {
+            let (Some(levels), Some(dwell_s)) = (&program.levels, dwell) else {
+                return Err(format!(
+                    "program {} needs levels and a dwell",
+                    program.name.value
+                ));
+            };
+            let (from, to, step) = (
+                levels.from.value.value,
+                levels.to.value.value,
+                levels.step.value.value,
+            );
+            if !(step > 0.0 && to >= from) {
+                return Err(format!("program {} has no levels", program.name.value));
+            }
+            let count = ((to - from) / step + 1e-9).floor().min(1e12) as usize + 1;
+            if count > crate::engine::limits::MAX_PROGRAM_STEPS {
+                return Err(format!(
+                    "program {} has {count} levels, more than any program plays",
+                    program.name.value
+                ));
+            }
+            let axes: Vec<CoilAxis> = if program.axes.is_empty() {
+                CoilAxis::ALL.to_vec()
+            } else {
+                program.axes.iter().map(|a| a.value).collect()
+            };
+            FieldProgram::Linearity {
+                axes,
+                levels_nt: (0..count).map(|k| from + step * k as f64).collect(),
+                both_signs: levels.both_signs,
+                dwell_s,
+                zero_between: program.zero_between.is_some(),
+            }
+        }
+        ProgramKind::Offset => {
+            let Some(dwell_s) = dwell else {
+                return Err(format!("program {} needs a dwell", program.name.value));
+            };
+            let visits: Option<Vec<i64>> = program
+                .visits
+                .iter()
+                .map(|v| v.value.parse().ok())
+                .collect();
+            let Some(visits) = visits.filter(|v| v.iter().all(|&id| known(id))) else {
+                return Err(
+                    "the offset program visits a position without a numeric id and an axis mapping"
+                        .into(),
+                );
+            };
+            FieldProgram::Offset { visits, dwell_s }
+        }
+        // Until the next file; the last of the campaign has no end the plan can know.
+        ProgramKind::ZeroField => FieldProgram::ZeroField {
+            duration_s: zero_field_s,
+        },
+        ProgramKind::Frequency => {
+            let (Some(axis), Some(pp), Some(dwell_s)) =
+                (&program.axis, &program.peak_to_peak, dwell)
+            else {
+                return Err(format!(
+                    "program {} needs an axis, an amplitude and a dwell",
+                    program.name.value
+                ));
+            };
+            FieldProgram::Frequency {
+                axis: axis.value,
+                amplitude_nt: 0.5 * pp.value.value,
+                frequencies_hz: program.frequencies.iter().map(|f| f.value.value).collect(),
+                dwell_s,
+            }
+        }
+    })
 }
 
 #[cfg(test)]

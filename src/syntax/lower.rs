@@ -18,6 +18,127 @@ use crate::engine::frame::{CoilAxis, SensorAxis, SignedAxis};
 use crate::engine::limits::MAX_TREND_ORDER;
 
 /// Lowers the top-level statements of a file; problems are appended to `diags`.
+/// The keywords each kind of block reads, as the lowering reads them: one list per block, for
+/// "did you mean", completion and docs/language.md's table.
+pub mod keywords {
+    /// The top level of a file.
+    pub const TOP: &[&str] = &[
+        "campaign",
+        "instrument",
+        "position",
+        "program",
+        "day",
+        "defaults",
+        "linear",
+        "offset",
+        "frequency",
+        "thermal",
+    ];
+    /// A `campaign` block.
+    pub const CAMPAIGN: &[&str] = &[
+        "document",
+        "issue",
+        "revision",
+        "date",
+        "author",
+        "institute",
+        "facility",
+        "report",
+        "sensor",
+        "electronics",
+        "period",
+        "person",
+        "role",
+        "supply",
+        "meta",
+        "tempctrl",
+        "note",
+        "source",
+    ];
+    /// An `instrument` block.
+    pub const INSTRUMENT: &[&str] = &["phase", "sample_rate", "conversion", "channel"];
+    /// A `position` block, besides its axis equations.
+    pub const POSITION: &[&str] = &["elevation", "azimuth", "note"];
+    /// A linearity program.
+    pub const PROGRAM_LINEARITY: &[&str] = &["axes", "levels", "dwell", "zero", "note"];
+    /// An offset program.
+    pub const PROGRAM_OFFSET: &[&str] = &["visit", "dwell", "note"];
+    /// A zero-field program.
+    pub const PROGRAM_ZERO_FIELD: &[&str] = &["dwell", "note"];
+    /// A frequency program.
+    pub const PROGRAM_FREQUENCY: &[&str] =
+        &["axis", "peak_to_peak", "frequencies", "dwell", "note"];
+    /// A `day` block.
+    pub const DAY: &[&str] = &[
+        "at",
+        "note",
+        "section",
+        "thermistors",
+        "target",
+        "phase",
+        "position",
+        "data",
+    ];
+    /// A row of a `data` table, after its file name and program.
+    pub const DATA_ROW: &[&str] = &["position", "assumed", "no_data"];
+    /// A `linear` step; `defaults linear` takes all but the first two.
+    pub const LINEAR: &[&str] = &[
+        "file",
+        "position",
+        "offset_trend",
+        "settle",
+        "field_source",
+        "coil_correction",
+        "earthfield",
+    ];
+    /// An `offset` step.
+    pub const OFFSET: &[&str] = &["file", "pairs"];
+    /// A `frequency` step.
+    pub const FREQUENCY: &[&str] = &[
+        "file",
+        "elevation",
+        "azimuth",
+        "field",
+        "attenuator",
+        "corner",
+    ];
+    /// A `thermal` step.
+    pub const THERMAL: &[&str] = &["inputs", "order", "sensor", "coil"];
+    /// Every analysis step, besides its own.
+    pub const EVERY_STEP: &[&str] = &["parameter_file", "text"];
+
+    /// The keywords of the block opened by a statement whose words begin with `head`
+    /// (`["program", "X.MAG", "offset"]`, `["day", …]`), or of the top level for none.
+    pub fn of_block(head: &[&str]) -> Vec<&'static str> {
+        let own: &[&str] = match head {
+            [] => TOP,
+            ["campaign", ..] => CAMPAIGN,
+            ["instrument", ..] => INSTRUMENT,
+            ["position", ..] => POSITION,
+            ["program", _, "linearity", ..] => PROGRAM_LINEARITY,
+            ["program", _, "offset", ..] => PROGRAM_OFFSET,
+            ["program", _, "zero_field", ..] => PROGRAM_ZERO_FIELD,
+            ["program", _, "frequency", ..] => PROGRAM_FREQUENCY,
+            ["day", ..] => DAY,
+            ["data", ..] => DATA_ROW,
+            ["defaults", ..] => &LINEAR[2..],
+            ["linear", ..] => LINEAR,
+            ["offset", ..] => OFFSET,
+            ["frequency", ..] => FREQUENCY,
+            ["thermal", ..] => THERMAL,
+            _ => &[],
+        };
+        let step = matches!(
+            head.first(),
+            Some(&("linear" | "offset" | "frequency" | "thermal"))
+        );
+        own.iter()
+            .chain(if step { EVERY_STEP } else { &[] })
+            .copied()
+            .collect()
+    }
+}
+
 pub fn lower(statements: &[Statement], diags: &mut Vec<Diagnostic>) -> Campaign {
     let mut c = Campaign::default();
     let mut header_span: Option<Span> = None;
@@ -88,7 +209,12 @@ pub fn lower(statements: &[Statement], diags: &mut Vec<Diagnostic>) -> Campaign 
                 }
             }
             other => {
-                cur.unknown_key(other, kspan, TOP_KEYS, "at the top level of a campaign");
+                cur.unknown_key(
+                    other,
+                    kspan,
+                    keywords::TOP,
+                    "at the top level of a campaign",
+                );
                 continue;
             }
         }
@@ -96,19 +222,6 @@ pub fn lower(statements: &[Statement], diags: &mut Vec<Diagnostic>) -> Campaign 
     }
     c
 }
-
-const TOP_KEYS: &[&str] = &[
-    "campaign",
-    "instrument",
-    "position",
-    "program",
-    "day",
-    "defaults",
-    "linear",
-    "offset",
-    "frequency",
-    "thermal",
-];
 
 fn duplicate_block(what: &str, first: Span, again: Span) -> Diagnostic {
     Diagnostic::error(
@@ -779,30 +892,10 @@ fn lower_header(cur: &mut Cursor<'_, '_>, span: Span) -> Option<Header> {
         source: Source::default(),
         span,
     };
-    const KEYS: &[&str] = &[
-        "document",
-        "issue",
-        "revision",
-        "date",
-        "author",
-        "institute",
-        "facility",
-        "report",
-        "sensor",
-        "electronics",
-        "period",
-        "person",
-        "role",
-        "supply",
-        "meta",
-        "tempctrl",
-        "note",
-        "source",
-    ];
     each_setting(
         block,
         cur.diags,
-        KEYS,
+        keywords::CAMPAIGN,
         "in a `campaign` block",
         |c, key, kspan| match key {
             "document" => {
@@ -1030,11 +1123,10 @@ fn lower_instrument(cur: &mut Cursor<'_, '_>, span: Span) -> Option<Instrument> 
         channels: Vec::new(),
         span,
     };
-    const KEYS: &[&str] = &["phase", "sample_rate", "conversion", "channel"];
     each_setting(
         block,
         cur.diags,
-        KEYS,
+        keywords::INSTRUMENT,
         "in an `instrument` block",
         |c, key, kspan| match key {
             "phase" => {
@@ -1193,7 +1285,7 @@ fn lower_position(cur: &mut Cursor<'_, '_>, span: Span) -> Option<Position> {
         each_setting(
             &one,
             cur.diags,
-            &["elevation", "azimuth", "note"],
+            keywords::POSITION,
             "in a `position` block",
             |c, key, kspan| match key {
                 "elevation" => {
@@ -1254,10 +1346,10 @@ fn lower_program(cur: &mut Cursor<'_, '_>, span: Span) -> Option<Program> {
     }
     let block = cur.expect_block("program")?;
     let keys: &[&str] = match k {
-        ProgramKind::Linearity => &["axes", "levels", "dwell", "zero", "note"],
-        ProgramKind::Offset => &["visit", "dwell", "note"],
-        ProgramKind::ZeroField => &["dwell", "note"],
-        ProgramKind::Frequency => &["axis", "peak_to_peak", "frequencies", "dwell", "note"],
+        ProgramKind::Linearity => keywords::PROGRAM_LINEARITY,
+        ProgramKind::Offset => keywords::PROGRAM_OFFSET,
+        ProgramKind::ZeroField => keywords::PROGRAM_ZERO_FIELD,
+        ProgramKind::Frequency => keywords::PROGRAM_FREQUENCY,
     };
     let place = format!("in a `{}` program", k.keyword());
     each_setting(block, cur.diags, keys, &place, |c, key, kspan| match key {
@@ -1421,16 +1513,6 @@ fn lower_day(cur: &mut Cursor<'_, '_>, span: Span) -> Option<Day> {
         rows: Vec::new(),
         span,
     };
-    const KEYS: &[&str] = &[
-        "at",
-        "note",
-        "section",
-        "thermistors",
-        "target",
-        "phase",
-        "position",
-        "data",
-    ];
     for st in &block.statements {
         let mut c = Cursor::new(st, cur.diags);
         let mut time: Option<Spanned<TimeOfDay>> = None;
@@ -1459,7 +1541,7 @@ fn lower_day(cur: &mut Cursor<'_, '_>, span: Span) -> Option<Day> {
                     let mut readings = Vec::new();
                     while let Some(a) = c.peek() {
                         let Some(w) = word_of(a) else { break };
-                        if KEYS.contains(&w) {
+                        if keywords::DAY.contains(&w) {
                             break;
                         }
                         c.pos += 1;
@@ -1505,7 +1587,7 @@ fn lower_day(cur: &mut Cursor<'_, '_>, span: Span) -> Option<Day> {
                     None
                 }
                 other => {
-                    c.unknown_key(other, kspan, KEYS, "in a `day` block");
+                    c.unknown_key(other, kspan, keywords::DAY, "in a `day` block");
                     break;
                 }
             };
@@ -1563,12 +1645,7 @@ fn lower_rows(block: &Block, diags: &mut Vec<Diagnostic>, rows: &mut Vec<Row>) {
                     set_once(&mut row.no_data, v, key, kspan, c.diags)
                 }
                 other => {
-                    c.unknown_key(
-                        other,
-                        kspan,
-                        &["position", "assumed", "no_data"],
-                        "in a data row",
-                    );
+                    c.unknown_key(other, kspan, keywords::DATA_ROW, "in a data row");
                     break;
                 }
             }
@@ -1577,16 +1654,6 @@ fn lower_rows(block: &Block, diags: &mut Vec<Diagnostic>, rows: &mut Vec<Row>) {
         rows.push(row);
     }
 }
-
-const LINEAR_KEYS: &[&str] = &[
-    "file",
-    "position",
-    "offset_trend",
-    "settle",
-    "field_source",
-    "coil_correction",
-    "earthfield",
-];
 
 fn lower_linear_settings(
     block: &Block,
@@ -1598,9 +1665,9 @@ fn lower_linear_settings(
         ..LinearSettings::default()
     };
     let keys: &[&str] = if with_file {
-        LINEAR_KEYS
+        keywords::LINEAR
     } else {
-        &LINEAR_KEYS[2..]
+        &keywords::LINEAR[2..]
     };
     each_setting(
         block,
@@ -1736,7 +1803,7 @@ fn lower_step(cur: &mut Cursor<'_, '_>, keyword: &str, span: Span) -> Option<Ste
             each_setting(
                 block,
                 cur.diags,
-                &["file", "pairs"],
+                keywords::OFFSET,
                 "in an offset analysis",
                 |c, key, kspan| match key {
                     "file" => {
@@ -1802,18 +1869,10 @@ fn lower_step(cur: &mut Cursor<'_, '_>, keyword: &str, span: Span) -> Option<Ste
         }
         "frequency" => {
             let mut s = FrequencySettings::default();
-            const KEYS: &[&str] = &[
-                "file",
-                "elevation",
-                "azimuth",
-                "field",
-                "attenuator",
-                "corner",
-            ];
             each_setting(
                 block,
                 cur.diags,
-                KEYS,
+                keywords::FREQUENCY,
                 "in a frequency analysis",
                 |c, key, kspan| match key {
                     "file" => {
@@ -1877,7 +1936,7 @@ fn lower_step(cur: &mut Cursor<'_, '_>, keyword: &str, span: Span) -> Option<Ste
             each_setting(
                 block,
                 cur.diags,
-                &["inputs", "order", "sensor", "coil"],
+                keywords::THERMAL,
                 "in a thermal fit",
                 |c, key, kspan| match key {
                     "inputs" => {

@@ -3,7 +3,7 @@
 //! `text → parse (pest) → tree → lower → Campaign`. Parsing stops at the first syntax error
 //! (pest has no recovery); lowering and the checks in [`crate::check`] report every problem of
 //! a file at once. Every node of both trees carries the byte [`Span`] it was read from.
-//! [`format`] gives a file its canonical layout without changing a word of it.
+//! [`format`](mod@format) gives a file its canonical layout without changing a word of it.
 
 pub mod campaign;
 pub mod format;

@@ -1,0 +1,247 @@
+//! Completion: what may be written where the cursor stands, from the text before it (which
+//! need not parse while it is being typed) and the names of the campaign as last checked.
+
+use lsp_types::{CompletionItem, CompletionItemKind};
+
+use super::Document;
+use super::symbols::Kind;
+use crate::syntax::lower::keywords;
+
+/// Unit symbols, as the grammar reads them.
+const UNITS: &[(&str, &str)] = &[
+    ("nT", "magnetic field"),
+    ("enT", "engineering nT (counts × conversion)"),
+    ("nT/count", "conversion factor"),
+    ("°C", "temperature"),
+    ("degC", "temperature"),
+    ("e°C", "engineering temperature (uncalibrated thermistor)"),
+    ("s", "duration"),
+    ("min", "duration"),
+    ("h", "duration"),
+    ("Hz", "frequency"),
+    ("deg", "angle"),
+    ("°", "angle"),
+    ("arcmin", "angle"),
+    ("arcsec", "angle"),
+    ("V", "voltage"),
+    ("A", "current"),
+];
+
+/// What the text before the cursor says is wanted.
+#[derive(Debug, PartialEq, Eq)]
+enum Wanted {
+    Names(Kind),
+    Units,
+    Keywords(Vec<&'static str>),
+}
+
+/// The completions at byte `offset` of the document.
+pub fn complete(doc: &Document, offset: usize) -> Vec<CompletionItem> {
+    let wanted = wanted(&doc.text, offset);
+    match wanted {
+        Wanted::Names(kind) => names(doc, kind),
+        Wanted::Units => UNITS
+            .iter()
+            .map(|(unit, what)| item(unit, CompletionItemKind::UNIT, what))
+            .collect(),
+        Wanted::Keywords(words) => words
+            .into_iter()
+            .map(|w| item(w, CompletionItemKind::KEYWORD, "keyword"))
+            .chain(
+                [Kind::Step, Kind::Position, Kind::Program]
+                    .into_iter()
+                    .flat_map(|k| names(doc, k)),
+            )
+            .collect(),
+    }
+}
+
+fn item(label: &str, kind: CompletionItemKind, detail: &str) -> CompletionItem {
+    CompletionItem {
+        label: label.to_owned(),
+        kind: Some(kind),
+        detail: Some(detail.to_owned()),
+        ..CompletionItem::default()
+    }
+}
+
+fn names(doc: &Document, kind: Kind) -> Vec<CompletionItem> {
+    let completion_kind = match kind {
+        Kind::Step => CompletionItemKind::FUNCTION,
+        Kind::Position => CompletionItemKind::ENUM_MEMBER,
+        Kind::Program => CompletionItemKind::MODULE,
+        Kind::File => CompletionItemKind::FILE,
+    };
+    let mut seen = std::collections::BTreeSet::new();
+    doc.index
+        .declared(kind)
+        .filter(|o| seen.insert(o.name.clone()))
+        .map(|o| {
+            let label = match kind {
+                Kind::File => format!("'{}'", o.name),
+                Kind::Program => doc
+                    .campaign
+                    .as_ref()
+                    .and_then(|c| c.program(&o.name))
+                    .map_or(o.name.clone(), |p| p.name.value.clone()),
+                _ => o.name.clone(),
+            };
+            item(&label, completion_kind, kind.word())
+        })
+        .collect()
+}
+
+/// The words of the statement line that opens each block around `offset`, outermost first, and
+/// the words of the cursor's own line before it; quotes and comments are skipped as the grammar
+/// skips them, so an unbalanced quote on an earlier line does not confuse it.
+fn context(text: &str, offset: usize) -> (Vec<Vec<String>>, bool, Vec<String>) {
+    let before = text.get(..offset).unwrap_or(text);
+    let mut blocks: Vec<Vec<String>> = Vec::new();
+    let mut in_inputs_list = false;
+    let mut line: Vec<String> = Vec::new();
+    let mut word = String::new();
+    let mut chars = before.chars().peekable();
+    let flush = |word: &mut String, line: &mut Vec<String>| {
+        if !word.is_empty() {
+            line.push(std::mem::take(word));
+        }
+    };
+    while let Some(c) = chars.next() {
+        match c {
+            '#' => {
+                while chars.peek().is_some_and(|&c| c != '\n' && c != '\r') {
+                    chars.next();
+                }
+            }
+            '"' | '\'' => {
+                flush(&mut word, &mut line);
+                let mut quoted = String::from(c);
+                while let Some(&q) = chars.peek() {
+                    if q == '\n' || q == '\r' {
+                        break;
+                    }
+                    chars.next();
+                    quoted.push(q);
+                    if q == '\\' && c == '"' {
+                        if let Some(e) = chars.next() {
+                            quoted.push(e);
+                        }
+                    } else if q == c {
+                        break;
+                    }
+                }
+                line.push(quoted);
+            }
+            '{' => {
+                flush(&mut word, &mut line);
+                blocks.push(std::mem::take(&mut line));
+            }
+            '}' => {
+                flush(&mut word, &mut line);
+                blocks.pop();
+                line.clear();
+            }
+            '[' => {
+                flush(&mut word, &mut line);
+                in_inputs_list = line.last().is_some_and(|w| w == "inputs");
+            }
+            ']' => {
+                flush(&mut word, &mut line);
+                in_inputs_list = false;
+            }
+            '\n' | '\r' | ';' => {
+                flush(&mut word, &mut line);
+                if !in_inputs_list {
+                    line.clear();
+                }
+            }
+            c if c.is_whitespace() || c == ',' => flush(&mut word, &mut line),
+            c => word.push(c),
+        }
+    }
+    // The word being typed is what completion replaces; the words before it decide.
+    (blocks, in_inputs_list, line)
+}
+
+fn wanted(text: &str, offset: usize) -> Wanted {
+    let (blocks, in_inputs_list, line) = context(text, offset);
+    let typing = text
+        .get(..offset)
+        .and_then(|t| t.chars().last())
+        .is_some_and(|c| !c.is_whitespace() && !matches!(c, ',' | '[' | '{' | ';'));
+    let mut before = line;
+    if typing {
+        before.pop();
+    }
+    if in_inputs_list {
+        return Wanted::Names(Kind::Step);
+    }
+    let head: Vec<&str> = blocks
+        .last()
+        .map(|b| b.iter().map(String::as_str).collect())
+        .unwrap_or_default();
+    let last = before.last().map(String::as_str);
+    let is_number = |w: &str| {
+        let w = w.trim_start_matches(['+', '-', '±']);
+        !w.is_empty() && w.chars().all(|c| c.is_ascii_digit() || c == '.')
+    };
+    match last {
+        Some("position" | "visit") => return Wanted::Names(Kind::Position),
+        Some("file") => return Wanted::Names(Kind::File),
+        Some("inputs") => return Wanted::Names(Kind::Step),
+        Some(w) if is_number(w) => return Wanted::Units,
+        _ => {}
+    }
+    let in_data = head.first() == Some(&"data");
+    if in_data && before.len() == 1 && before[0].starts_with('\'') {
+        return Wanted::Names(Kind::Program);
+    }
+    if in_data && before.is_empty() {
+        return Wanted::Names(Kind::File);
+    }
+    let mut words = keywords::of_block(&head);
+    if head.first() == Some(&"pairs") || head.first() == Some(&"visit") {
+        words.clear();
+    }
+    Wanted::Keywords(words)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn what_is_wanted_follows_the_text_before_the_cursor() {
+        let at_end = |t: &str| wanted(t, t.len());
+        assert_eq!(
+            at_end("thermal linear t {\n    inputs [a, "),
+            Wanted::Names(Kind::Step)
+        );
+        assert_eq!(
+            at_end("thermal linear t {\n    inputs [\n        a,\n        b"),
+            Wanted::Names(Kind::Step)
+        );
+        assert_eq!(
+            at_end("day 2014-01-10 {\n    position "),
+            Wanted::Names(Kind::Position)
+        );
+        assert_eq!(at_end("linear a {\n    file '"), Wanted::Names(Kind::File));
+        assert_eq!(at_end("program P offset {\n    dwell 200 "), Wanted::Units);
+        assert_eq!(
+            at_end("day 2014-01-10 {\n    data {\n        'a.CCR' "),
+            Wanted::Names(Kind::Program)
+        );
+        assert_eq!(
+            at_end("instrument {\n    sam"),
+            Wanted::Keywords(keywords::INSTRUMENT.to_vec())
+        );
+        assert_eq!(
+            at_end("# a { comment\nli"),
+            Wanted::Keywords(keywords::TOP.to_vec())
+        );
+        assert_eq!(
+            at_end("note \"a { b\"\nlinear a {\n    "),
+            Wanted::Keywords(keywords::of_block(&["linear", "a"]))
+        );
+    }
+}
