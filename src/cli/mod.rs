@@ -10,6 +10,7 @@ pub mod explain;
 pub mod fmt;
 pub mod plan;
 pub mod run;
+pub mod shell;
 pub mod simulate;
 
 use clap::{Parser, Subcommand};
@@ -173,6 +174,10 @@ pub enum Command {
     Fmt(fmt::FmtArgs),
     /// Serve the language server protocol on stdin and stdout, for editors.
     Lsp,
+    /// Print the shell completion script for bash, zsh, fish, elvish or PowerShell.
+    Completions(shell::CompletionsArgs),
+    /// Print the man page (roff) of fluxcamp or of one of its commands.
+    Man(shell::ManArgs),
     /// Analyse one measurement file directly, without a campaign.
     Analyse {
         /// The analysis.
@@ -213,6 +218,16 @@ pub fn main() -> ExitCode {
         Command::Fmt(args) => ExitCode::from(fmt::run_to(
             args,
             &mut std::io::stdin().lock(),
+            &mut std::io::stdout().lock(),
+            &mut std::io::stderr().lock(),
+        )),
+        Command::Completions(args) => ExitCode::from(shell::completions_to(
+            args,
+            &mut std::io::stdout().lock(),
+            &mut std::io::stderr().lock(),
+        )),
+        Command::Man(args) => ExitCode::from(shell::man_to(
+            args,
             &mut std::io::stdout().lock(),
             &mut std::io::stderr().lock(),
         )),
