@@ -766,14 +766,23 @@ impl<'c, 'd> Context<'c, 'd> {
                                 .filter(|k| k.starts_with(day))
                                 .collect();
                             known.sort_unstable();
-                            let hint = suggest(&f.value, known.iter().copied());
+                            // A file name written with `/` where the table has the
+                            // facility's `\`.
+                            let backslashed = f.value.replace('/', "\\");
+                            let help = if backslashed != f.value
+                                && self.rows.contains_key(backslashed.as_str())
+                            {
+                                format!("write it with `\\` as the data table does: '{backslashed}'")
+                            } else {
+                                match suggest(&f.value, known.iter().copied()) {
+                                    Some(h) => format!("did you mean '{h}'?"),
+                                    None => "add the row to the data table of the day it was recorded on".to_owned(),
+                                }
+                            };
                             self.diags.push(
                                 Diagnostic::error("camp::step::file_not_listed", format!("'{}' is in no day's data table", f.value))
                                     .label(f.span, "not listed in any `data` block")
-                                    .help(match hint {
-                                        Some(h) => format!("did you mean '{h}'?"),
-                                        None => "add the row to the data table of the day it was recorded on".to_owned(),
-                                    }),
+                                    .help(help),
                             );
                         }
                         Some((row, pos)) => {

@@ -446,6 +446,18 @@ impl<'a, 'd> Cursor<'a, 'd> {
                 self.pos += 1;
                 Some(Spanned::new(t.clone(), span))
             }
+            Some((AtomKind::Text(t), span)) => {
+                self.diags.push(
+                    Diagnostic::error(
+                        "camp::syntax::expected_value",
+                        format!("`{key}` needs a file name in single quotes, found free text"),
+                    )
+                    .label(span, "double quotes make free text")
+                    .help(format!("write the file name in single quotes: `{key} '{t}'`")),
+                );
+                self.abandon();
+                None
+            }
             _ => {
                 self.missing(
                     key,

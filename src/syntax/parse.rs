@@ -193,10 +193,22 @@ fn atom(p: Pair<'_, Rule>) -> Atom {
 /// work pest can be made to do.
 fn nesting_error(src: &str) -> Option<Diagnostic> {
     let bytes = src.as_bytes();
-    let mut open: Vec<usize> = Vec::new();
+    // Each open `{` with the indentation of its line.
+    let mut open: Vec<(usize, usize)> = Vec::new();
+    // The first `}` that starts its line indented less than the `{` it closes: the block it
+    // was written for is an outer one, so the `{` it closed is likely the one left open.
+    let mut misindented: Option<(usize, usize)> = None;
+    let mut line_start = 0;
+    let indent_at = |line_start: usize| {
+        bytes[line_start..]
+            .iter()
+            .take_while(|b| matches!(b, b' ' | b'\t'))
+            .count()
+    };
     let mut i = 0;
     while i < bytes.len() {
         match bytes[i] {
+            b'\n' | b'\r' => line_start = i + 1,
             b'#' => {
                 while i < bytes.len() && bytes[i] != b'\n' && bytes[i] != b'\r' {
                     i += 1;
@@ -211,9 +223,10 @@ fn nesting_error(src: &str) -> Option<Diagnostic> {
                     }
                     i += 1;
                 }
+                note_line_end(bytes, i, &mut line_start);
             }
             b'{' => {
-                open.push(i);
+                open.push((i, indent_at(line_start)));
                 if open.len() > MAX_NESTING {
                     return Some(
                         Diagnostic::error(
@@ -225,23 +238,54 @@ fn nesting_error(src: &str) -> Option<Diagnostic> {
                     );
                 }
             }
-            b'}' if open.pop().is_none() => {
-                return Some(
-                    Diagnostic::error("camp::syntax::unmatched_brace", "this `}` closes no block")
-                        .label(Span::new(i, i + 1), "no `{` before it is still open")
-                        .help("remove it, or add the `{` it was meant to close"),
-                );
-            }
+            b'}' => match open.pop() {
+                None => {
+                    return Some(
+                        Diagnostic::error("camp::syntax::unmatched_brace", "this `}` closes no block")
+                            .label(Span::new(i, i + 1), "no `{` before it is still open")
+                            .help("remove it, or add the `{` it was meant to close"),
+                    );
+                }
+                Some((at, indent)) => {
+                    let first_on_line = indent_at(line_start) == i - line_start;
+                    if misindented.is_none() && first_on_line && i - line_start < indent {
+                        misindented = Some((at, i));
+                    }
+                }
+            },
             _ => {}
         }
         i += 1;
     }
-    open.last().map(|&at| {
-        Diagnostic::error("camp::syntax::unclosed_block", "this block is never closed")
-            .label(Span::new(at, at + 1), "this `{` has no matching `}`")
-            .label(Span::point(src.len()), "the file ends here")
-            .help("add a `}` where the block ends")
+    let &(last, _) = open.last()?;
+    let end = Span::point(src.len());
+    Some(match misindented {
+        Some((at, close)) => {
+            let line_of = |offset: usize| src[..offset].matches('\n').count() + 1;
+            Diagnostic::error("camp::syntax::unclosed_block", "a block is never closed")
+                .label(Span::new(at, at + 1), "this `{` is probably the one without its `}`")
+                .label(
+                    Span::new(close, close + 1),
+                    format!(
+                        "this `}}` is indented as for an outer block, yet closes the `{{` of line {}",
+                        line_of(at)
+                    ),
+                )
+                .label(end, "the file ends here with a block open")
+                .help("add the missing `}` before the line of this `}`")
+        }
+        None => Diagnostic::error("camp::syntax::unclosed_block", "this block is never closed")
+            .label(Span::new(last, last + 1), "this `{` has no matching `}`")
+            .label(end, "the file ends here")
+            .help("add a `}` where the block ends"),
     })
+}
+
+/// Notes a line end that ended an unclosed quote, so that the next line starts after it.
+fn note_line_end(bytes: &[u8], i: usize, line_start: &mut usize) {
+    if let Some(b'\n' | b'\r') = bytes.get(i) {
+        *line_start = i + 1;
+    }
 }
 
 fn describe(rule: Rule) -> Option<&'static str> {
@@ -313,6 +357,23 @@ fn syntax_error(src: &str, e: &pest::error::Error<Rule>) -> Diagnostic {
                 .help(format!(
                     "add a `{quote}` where the {what} ends; a {what} cannot span lines"
                 ));
+            }
+        }
+    }
+    // A file name in double quotes: its `\` is an escape free text does not know.
+    if src[at..].starts_with('"') {
+        let rest = &src[at + 1..line_end];
+        if let Some(body) = rest.find('"').map(|close| &rest[..close]) {
+            if body.contains('\\') {
+                return Diagnostic::error(
+                    "camp::syntax::unexpected",
+                    "a file name is written in single quotes",
+                )
+                .label(
+                    Span::new(at, at + body.len() + 2),
+                    "in double quotes this is free text, where `\\` may only escape `\"` or `\\`",
+                )
+                .help(format!("write '{body}'"));
             }
         }
     }
