@@ -189,22 +189,26 @@ proptest! {
                     "{}: span {:?} outside a file of {} bytes", d.code, l.span, len);
             }
         }
-        if checked.campaign.is_none() {
+        if checked.campaign.is_none() || checked.partial {
             prop_assert!(checked.count(Severity::Error) >= 1, "a file that did not parse has no error");
         }
         // Formatting says the same and is a fixed point; only a syntax error refuses it.
         if let Ok(text) = std::str::from_utf8(&bytes) {
             match fluxcamp::syntax::format::format(text) {
                 Ok(formatted) => {
+                    // The same diagnostics; two at one place may swap when blank lines
+                    // before them go.
                     let said = |c: &fluxcamp::check::Checked| -> Vec<(String, String)> {
-                        c.diagnostics.iter().map(|d| (d.code.to_string(), d.message.clone())).collect()
+                        let mut said: Vec<_> = c.diagnostics.iter().map(|d| (d.code.to_string(), d.message.clone())).collect();
+                        said.sort();
+                        said
                     };
                     prop_assert_eq!(said(&check(formatted.as_bytes())), said(&checked));
                     let again = fluxcamp::syntax::format::format(&formatted);
                     prop_assert!(again.as_ref().is_ok_and(|a| *a == formatted), "not idempotent");
                 }
                 Err(fluxcamp::syntax::format::FormatError::Syntax(_)) => {
-                    prop_assert!(checked.campaign.is_none());
+                    prop_assert!(checked.partial);
                 }
                 Err(e) => prop_assert!(false, "{}", e),
             }

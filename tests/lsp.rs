@@ -397,5 +397,31 @@ fn a_half_typed_line_keeps_the_server_answering() {
         labels.contains(&"sample_rate") && labels.contains(&"conversion"),
         "{labels:?}"
     );
+
+    // A syntax error in one statement of MASCOT: it is reported, and the rest still answers.
+    let (uri, text) = mascot();
+    let typing = text.replace(
+        "program NULL.MAG zero_field\n",
+        "program NULL.MAG zero_field\nprogram X.MAG offset { visit 1, ( }\n",
+    );
+    let diagnostics = client.open(&uri, &typing);
+    let codes: Vec<&str> = diagnostics
+        .iter()
+        .map(|d| d["code"].as_str().expect("code"))
+        .collect();
+    assert_eq!(codes, ["camp::syntax::unexpected"], "{diagnostics:#?}");
+    let (line, column) = find(&typing, "'14-01-10\\16-36-30.CCR'", "LIN11000XYZ.MAG");
+    let hover = client.at("textDocument/hover", &uri, line, column);
+    assert!(
+        hover["contents"]["value"]
+            .as_str()
+            .expect("markdown")
+            .contains("lasts"),
+        "{hover}"
+    );
+    let (line, column) = find(&typing, "inputs [ac_0110_assumed", "ac_0114_40");
+    let definition = client.at("textDocument/definition", &uri, line, column);
+    let (def_line, _) = find(&typing, "frequency ac_0114_40 ", "ac_0114_40");
+    assert_eq!(definition["range"]["start"]["line"], def_line);
     client.shutdown();
 }

@@ -25,6 +25,9 @@ pub struct Checked {
     pub campaign: Option<Campaign>,
     /// Every diagnostic, in source order.
     pub diagnostics: Vec<Diagnostic>,
+    /// Some top-level statements did not parse: the campaign holds the others, and only what
+    /// each statement says by itself was checked (no rule that relates statements ran).
+    pub partial: bool,
 }
 
 impl Checked {
@@ -55,6 +58,12 @@ pub fn check(bytes: &[u8]) -> Checked {
 fn apply_allows(bytes: &[u8], checked: &mut Checked) {
     if let (Some(campaign), Ok(text)) = (&checked.campaign, std::str::from_utf8(bytes)) {
         allow::apply(text, campaign, &mut checked.diagnostics);
+        // What an allow accepts may come from a rule that did not run.
+        if checked.partial {
+            checked
+                .diagnostics
+                .retain(|d| d.code != "camp::allow::unused");
+        }
     }
 }
 
@@ -73,6 +82,7 @@ fn check_unallowed(bytes: &[u8]) -> Checked {
                         .label(Span::new(at, end), "invalid byte here")
                         .help("save the file as UTF-8"),
                 ],
+                partial: false,
             };
         }
     };
@@ -84,7 +94,7 @@ fn check_unallowed(bytes: &[u8]) -> Checked {
 /// the campaign).
 pub fn check_with_sources(bytes: &[u8], context: &SourceContext) -> Checked {
     let mut checked = check_unallowed(bytes);
-    if let Some(campaign) = &checked.campaign {
+    if let (Some(campaign), false) = (&checked.campaign, checked.partial) {
         sources::check_sources(campaign, context, &mut checked.diagnostics);
         checked.diagnostics.sort_by_key(|d| d.primary_span().start);
     }
@@ -101,23 +111,26 @@ pub fn check_str(text: &str) -> Checked {
 
 /// [`check_str`] before the campaign's allow directives are applied.
 fn check_str_unallowed(text: &str) -> Checked {
-    let statements = match crate::syntax::parse::parse(text) {
-        Ok(s) => s,
-        Err(d) => {
-            return Checked {
-                campaign: None,
-                diagnostics: vec![*d],
-            };
-        }
-    };
-    let mut diagnostics = Vec::new();
+    let (statements, syntax_errors) = crate::syntax::parse::parse_recovering(text);
+    let partial = !syntax_errors.is_empty();
+    if partial && statements.is_empty() {
+        return Checked {
+            campaign: None,
+            diagnostics: syntax_errors,
+            partial: true,
+        };
+    }
+    let mut diagnostics = syntax_errors;
     let campaign = crate::syntax::lower::lower(&statements, &mut diagnostics);
-    rules::check_campaign(&campaign, &mut diagnostics);
-    limits::check_limits(&campaign, &mut diagnostics);
-    outputs::check_outputs(&campaign, &mut diagnostics);
+    if !partial {
+        rules::check_campaign(&campaign, &mut diagnostics);
+        limits::check_limits(&campaign, &mut diagnostics);
+        outputs::check_outputs(&campaign, &mut diagnostics);
+    }
     diagnostics.sort_by_key(|d| d.primary_span().start);
     Checked {
         campaign: Some(campaign),
         diagnostics,
+        partial,
     }
 }

@@ -772,7 +772,9 @@ impl<'c, 'd> Context<'c, 'd> {
                             let help = if backslashed != f.value
                                 && self.rows.contains_key(backslashed.as_str())
                             {
-                                format!("write it with `\\` as the data table does: '{backslashed}'")
+                                format!(
+                                    "write it with `\\` as the data table does: '{backslashed}'"
+                                )
                             } else {
                                 match suggest(&f.value, known.iter().copied()) {
                                     Some(h) => format!("did you mean '{h}'?"),
@@ -780,9 +782,12 @@ impl<'c, 'd> Context<'c, 'd> {
                                 }
                             };
                             self.diags.push(
-                                Diagnostic::error("camp::step::file_not_listed", format!("'{}' is in no day's data table", f.value))
-                                    .label(f.span, "not listed in any `data` block")
-                                    .help(help),
+                                Diagnostic::error(
+                                    "camp::step::file_not_listed",
+                                    format!("'{}' is in no day's data table", f.value),
+                                )
+                                .label(f.span, "not listed in any `data` block")
+                                .help(help),
                             );
                         }
                         Some((row, pos)) => {

@@ -39,9 +39,10 @@ use symbols::Index;
 pub struct Document {
     /// The client's text.
     pub text: String,
-    /// The lowered campaign, when the file parsed.
+    /// The lowered campaign of the statements that parsed (all of them, or all but those with a
+    /// syntax error).
     pub campaign: Option<Campaign>,
-    /// The untyped tree, when the file parsed.
+    /// The untyped tree of the statements that parsed.
     pub tree: Option<Vec<crate::syntax::tree::Statement>>,
     /// Every name and where it is used.
     pub index: Index,
@@ -64,7 +65,8 @@ impl Document {
             Some(c) if !checked.has_errors() => crate::plan::lower(c).ok(),
             _ => None,
         };
-        let tree = crate::syntax::parse::parse(&text).ok();
+        let (statements, _) = crate::syntax::parse::parse_recovering(&text);
+        let tree = Some(statements);
         Document {
             text,
             campaign,

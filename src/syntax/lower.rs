@@ -453,7 +453,9 @@ impl<'a, 'd> Cursor<'a, 'd> {
                         format!("`{key}` needs a file name in single quotes, found free text"),
                     )
                     .label(span, "double quotes make free text")
-                    .help(format!("write the file name in single quotes: `{key} '{t}'`")),
+                    .help(format!(
+                        "write the file name in single quotes: `{key} '{t}'`"
+                    )),
                 );
                 self.abandon();
                 None

@@ -1,8 +1,9 @@
 //! The pest parser and its conversion to the untyped [`tree`](super::tree).
 //!
-//! pest has no error recovery, so parsing stops at the first syntax error. The error is turned
+//! pest has no error recovery, so [`parse`] stops at the first syntax error. The error is turned
 //! into a [`Diagnostic`] that says in words what was expected (never a rule name) and carries a
-//! byte span into the whole file.
+//! byte span into the whole file. [`parse_recovering`] parses each top-level statement on its
+//! own when the whole file does not parse, so that one broken statement hides none of the others.
 
 use super::span::Span;
 use super::tree::{Atom, AtomKind, Block, Date, Number, Statement, TimeOfDay};
@@ -39,6 +40,129 @@ pub fn parse(src: &str) -> Result<Vec<Statement>, Box<Diagnostic>> {
         .filter(|p| p.as_rule() != Rule::EOI)
         .map(statement)
         .collect())
+}
+
+/// Parses a whole file, recovering at each top-level statement: the statements that parse, in
+/// order, and the syntax error of each one that does not. A brace that is unclosed, unmatched
+/// or too deep leaves no statement boundary to trust, so it is the only error reported.
+pub fn parse_recovering(src: &str) -> (Vec<Statement>, Vec<Diagnostic>) {
+    let whole = match parse(src) {
+        Ok(statements) => return (statements, Vec::new()),
+        Err(d) => d,
+    };
+    if nesting_error(src).is_some() {
+        return (Vec::new(), vec![*whole]);
+    }
+    let mut statements = Vec::new();
+    let mut errors = Vec::new();
+    for (start, end) in top_level_chunks(src) {
+        let chunk = &src[start..end];
+        match CampaignParser::parse(Rule::file, chunk) {
+            Ok(mut pairs) => {
+                if let Some(file) = pairs.next() {
+                    statements.extend(
+                        file.into_inner()
+                            .filter(|p| p.as_rule() != Rule::EOI)
+                            .map(|p| shifted(statement(p), start)),
+                    );
+                }
+            }
+            Err(e) => {
+                let mut d = syntax_error(chunk, &e);
+                for label in &mut d.labels {
+                    label.span = Span::new(label.span.start + start, label.span.end + start);
+                }
+                errors.push(d);
+            }
+        }
+    }
+    (statements, errors)
+}
+
+/// The byte ranges of the top-level statements of `src`, each with the line end or `;` that
+/// ends it: split where no block, list, quote or comment is open.
+fn top_level_chunks(src: &str) -> Vec<(usize, usize)> {
+    let bytes = src.as_bytes();
+    let (mut braces, mut brackets) = (0usize, 0usize);
+    let mut chunks = Vec::new();
+    let mut start = 0;
+    let mut i = 0;
+    while i < bytes.len() {
+        match bytes[i] {
+            b'#' => {
+                while i + 1 < bytes.len() && !matches!(bytes[i + 1], b'\n' | b'\r') {
+                    i += 1;
+                }
+            }
+            q @ (b'"' | b'\'') => {
+                while i + 1 < bytes.len() && !matches!(bytes[i + 1], b'\n' | b'\r') {
+                    i += 1;
+                    if bytes[i] == q {
+                        break;
+                    }
+                    if q == b'"'
+                        && bytes[i] == b'\\'
+                        && i + 1 < bytes.len()
+                        && bytes[i + 1] != b'\n'
+                    {
+                        i += 1;
+                    }
+                }
+            }
+            b'{' => braces += 1,
+            b'}' => braces = braces.saturating_sub(1),
+            b'[' => brackets += 1,
+            b']' => brackets = brackets.saturating_sub(1),
+            b'\n' | b'\r' | b';' if braces == 0 && brackets == 0 => {
+                chunks.push((start, i + 1));
+                start = i + 1;
+            }
+            _ => {}
+        }
+        i += 1;
+    }
+    if start < bytes.len() {
+        chunks.push((start, bytes.len()));
+    }
+    chunks
+}
+
+/// `statement` with every span moved `by` bytes later.
+fn shifted(mut statement: Statement, by: usize) -> Statement {
+    fn span(s: &mut Span, by: usize) {
+        *s = Span::new(s.start + by, s.end + by);
+    }
+    fn atom(a: &mut Atom, by: usize) {
+        span(&mut a.span, by);
+        match &mut a.kind {
+            AtomKind::Quantity(_, _, unit) => span(unit, by),
+            AtomKind::Equation { lhs, rhs, .. } => {
+                span(&mut lhs.1, by);
+                span(&mut rhs.1, by);
+            }
+            AtomKind::Pair(a, b) => {
+                span(&mut a.1, by);
+                span(&mut b.1, by);
+            }
+            AtomKind::List(items) => items.iter_mut().for_each(|i| atom(i, by)),
+            AtomKind::Word(_)
+            | AtomKind::Text(_)
+            | AtomKind::Path(_)
+            | AtomKind::Number(_)
+            | AtomKind::Date(_)
+            | AtomKind::Time(_) => {}
+        }
+    }
+    fn walk(s: &mut Statement, by: usize) {
+        span(&mut s.span, by);
+        s.atoms.iter_mut().for_each(|a| atom(a, by));
+        if let Some(block) = &mut s.block {
+            span(&mut block.span, by);
+            block.statements.iter_mut().for_each(|t| walk(t, by));
+        }
+    }
+    walk(&mut statement, by);
+    statement
 }
 
 fn span_of(p: &Pair<'_, Rule>) -> Span {
@@ -241,9 +365,12 @@ fn nesting_error(src: &str) -> Option<Diagnostic> {
             b'}' => match open.pop() {
                 None => {
                     return Some(
-                        Diagnostic::error("camp::syntax::unmatched_brace", "this `}` closes no block")
-                            .label(Span::new(i, i + 1), "no `{` before it is still open")
-                            .help("remove it, or add the `{` it was meant to close"),
+                        Diagnostic::error(
+                            "camp::syntax::unmatched_brace",
+                            "this `}` closes no block",
+                        )
+                        .label(Span::new(i, i + 1), "no `{` before it is still open")
+                        .help("remove it, or add the `{` it was meant to close"),
                     );
                 }
                 Some((at, indent)) => {
@@ -401,4 +528,29 @@ fn syntax_error(src: &str, e: &pest::error::Error<Rule>) -> Diagnostic {
     )
     .label(span, format!("unexpected {found}"))
     .help(help)
+}
+
+#[cfg(test)]
+mod recovery_tests {
+    use super::*;
+
+    #[test]
+    fn statements_around_a_broken_one_keep_their_places_in_the_file() {
+        let broken = "a 1 s\nb %; c 2\nd {\n    e 2 Hz\n}\nf [1,\n 2] g %\n";
+        let (statements, errors) = parse_recovering(broken);
+        assert_eq!(errors.len(), 2, "{errors:?}");
+        assert_eq!(errors[0].primary_span(), Span::new(8, 9));
+        // The same file with the broken statements blanked parses whole, to the same spans.
+        let blanked = "a 1 s\n   ; c 2\nd {\n    e 2 Hz\n}\n              \n";
+        let expected = parse(blanked).expect("parses");
+        assert_eq!(statements, expected);
+    }
+
+    #[test]
+    fn an_unclosed_brace_is_the_only_error() {
+        let (statements, errors) = parse_recovering("a %\nb {\n");
+        assert!(statements.is_empty());
+        assert_eq!(errors.len(), 1);
+        assert_eq!(errors[0].code, "camp::syntax::unclosed_block");
+    }
 }
