@@ -120,7 +120,7 @@ fn highlight(set: &SyntaxSet, text: &str) -> Vec<Vec<(String, String)>> {
         let ops = state.parse_line(&line, set).expect("parses");
         let mut tokens = Vec::new();
         let mut at = 0;
-        let mut push =
+        let push =
             |stack: &ScopeStack, from: usize, to: usize, tokens: &mut Vec<(String, String)>| {
                 let text = line[from..to].trim();
                 if text.is_empty() {
