@@ -99,7 +99,10 @@ fn the_mascot_campaign_runs_on_its_twin_and_follows_the_contract() {
     let text =
         std::fs::read_to_string(one.join("parameters/PARAMETER_LIN__14-01-14_14-42-36.toml"))
             .unwrap();
-    let parameters: LinearResult = toml::from_str(&text).unwrap();
+    let file: fluxcamp::report::calibration::ParameterFile<LinearResult> =
+        toml::from_str(&text).unwrap();
+    assert_eq!(file.format, "fluxcamp-linear/1");
+    let parameters = file.parameters;
     assert_eq!(parameters.id, "dc_hot_turned_0114");
     assert_eq!(
         parameters.r_nom,
@@ -351,7 +354,27 @@ fn plan_resolves_every_step_without_reading_anything() {
         .iter()
         .find(|s| s["id"] == "dc_hot_turned_0114")
         .unwrap();
-    assert_eq!(turned["settings"]["position"], "4");
+    // Values are typed: numbers, booleans and matrices, not their text.
+    assert_eq!(turned["settings"]["position"], 4);
+    assert_eq!(turned["settings"]["settle_s"], 1.0);
+    assert_eq!(turned["settings"]["trend_order"], 2);
+    assert_eq!(turned["settings"]["coil_correction"], true);
+    assert_eq!(
+        turned["settings"]["r_nom"],
+        serde_json::json!([[0.0, 0.0, -1.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0]])
+    );
+    assert_eq!(turned["settings"]["earthfield"]["z"], "dynamic");
+    // What the plan announces is what the run writes.
+    assert_eq!(
+        turned["writes"],
+        "parameters/PARAMETER_LIN__14-01-14_14-42-36.toml"
+    );
+    let offset = steps.iter().find(|s| s["id"] == "off_env_0110").unwrap();
+    assert_eq!(
+        offset["settings"]["pairs"]["z"],
+        serde_json::json!({ "normal": 3, "turned": 4 })
+    );
+    assert_eq!(offset["settings"]["settle_s"], 10.0);
     let thermal = steps.iter().find(|s| s["id"] == "th_lin").unwrap();
     assert_eq!(thermal["depends_on"].as_array().unwrap().len(), 19);
     // Thermal fits come after every step they use.
@@ -647,4 +670,43 @@ fn the_twin_is_as_noisy_as_the_instrument_the_report_measured() {
             "B_off(20 °C) axis {axis}: {b_off:.2} vs printed {printed_b_off:.2}"
         );
     }
+}
+
+#[test]
+fn run_prints_a_summary_for_scripts_in_json() {
+    let dir = tempfile::tempdir().unwrap();
+    let out_dir = dir.path().join("out");
+    let out = Command::new(env!("CARGO_BIN_EXE_fluxcamp"))
+        .args([
+            "run",
+            "campaigns/tern_2026.camp",
+            "--format",
+            "json",
+            "--out",
+        ])
+        .arg(&out_dir)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let summary: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(summary["status"], 0);
+    assert_eq!(summary["simulated"], true);
+    assert_eq!(summary["data"]["kind"], "twin");
+    assert_eq!(summary["data"]["seed"], 2014);
+    assert_eq!(summary["steps"], summary["computed"]);
+    assert_eq!(summary["failed"], serde_json::json!([]));
+    let files = summary["parameter_files"].as_array().unwrap();
+    assert_eq!(files.len() as u64, summary["computed"].as_u64().unwrap());
+    for f in files {
+        assert!(out_dir.join(f.as_str().unwrap()).is_file(), "{f}");
+    }
+    let results: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out_dir.join("results.json")).unwrap())
+            .unwrap();
+    assert_eq!(
+        summary["campaign_sha256"],
+        results["campaign"]["source_sha256"]
+    );
+    // The messages stay on stderr.
+    assert!(stderr(&out).contains("computed"), "{}", stderr(&out));
 }

@@ -87,16 +87,20 @@ pub fn run_to(args: &PlanArgs, out: &mut dyn Write, err: &mut dyn Write) -> u8 {
                         .as_deref()
                         .map(|s| format!("  [{s}]"))
                         .unwrap_or_default(),
-                    step.parameter_file
-                        .as_deref()
-                        .map(|p| format!("  → {p}"))
-                        .unwrap_or_default()
+                    match step.parameter_file.as_deref() {
+                        Some(p) => format!("  → {} (reproduces {p})", step.parameter_output()),
+                        None => format!("  → {}", step.parameter_output()),
+                    }
                 )?;
                 let mut details: Vec<String> = Vec::new();
                 if let Some(file) = step.file() {
                     details.push(format!("file '{file}'"));
                 }
-                details.extend(view.settings.iter().map(|(k, v)| format!("{k} {v}")));
+                details.extend(
+                    view.settings
+                        .iter()
+                        .map(|(k, v)| format!("{k} {}", crate::plan::setting_text(v))),
+                );
                 writeln!(out, "{stem}  {}", details.join(", "))?;
                 if !step.depends_on().is_empty() {
                     writeln!(out, "{stem}  ← {}", step.depends_on().join(", "))?;

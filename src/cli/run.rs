@@ -36,6 +36,19 @@ pub struct RunArgs {
     /// Print the time spent in each phase (parse and check, plan, data, analysis, write).
     #[arg(long)]
     pub timings: bool,
+    /// `json`: also print a summary object on stdout (steps computed and failed, the data's
+    /// provenance, the files written), for scripts.
+    #[arg(long, value_enum, default_value_t = RunFormat::Text)]
+    pub format: RunFormat,
+}
+
+/// What `fluxcamp run` prints besides its messages on stderr.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum RunFormat {
+    /// Messages on stderr only.
+    Text,
+    /// Messages on stderr and one JSON summary object on stdout.
+    Json,
 }
 
 /// Runs `fluxcamp run`, reporting to `err`; returns the exit status.
@@ -185,9 +198,39 @@ pub fn run_to(args: &RunArgs, err: &mut dyn Write) -> u8 {
         written.figures,
         written.parameter_files
     );
-    if run.results.failures.is_empty() {
+    let status = if run.results.failures.is_empty() {
         0
     } else {
         3
+    };
+    if args.format == RunFormat::Json {
+        let parameter_files: Vec<String> = plan
+            .steps
+            .iter()
+            .filter(|s| !run.results.failures.iter().any(|f| f.step == s.id))
+            .map(|s| s.parameter_output())
+            .collect();
+        let summary = serde_json::json!({
+            "campaign": run.results.campaign.name,
+            "document": run.results.campaign.document,
+            "campaign_sha256": run.results.campaign.source_sha256,
+            "data": run.results.campaign.data,
+            "simulated": run.simulated,
+            "out": out_dir.display().to_string(),
+            "results": written.results.display().to_string(),
+            "steps": plan.steps.len(),
+            "computed": run.computed(),
+            "failed": run.results.failures,
+            "figures": written.figures,
+            "parameter_files": parameter_files,
+            "warnings": written.warnings,
+            "status": status,
+        });
+        let mut stdout = std::io::stdout().lock();
+        if let Err(e) = writeln!(stdout, "{summary}").and_then(|()| stdout.flush()) {
+            let _ = writeln!(err, "error: cannot write the summary: {e}");
+            return 2;
+        }
     }
+    status
 }

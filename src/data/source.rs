@@ -41,6 +41,25 @@ pub enum SourceError {
     },
 }
 
+/// Where a run's measurements came from, as its results and calibration files record it: a
+/// calibration must never be mistaken for one made from recorded data when it was simulated.
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Provenance {
+    /// Simulated by the digital twin.
+    Twin {
+        /// The twin truth's name.
+        name: String,
+        /// The seed of its random streams.
+        seed: u64,
+    },
+    /// Read from recorded measurement files.
+    Recorded {
+        /// The data root, as given.
+        data_root: String,
+    },
+}
+
 /// A source of measurements, by the file name the campaign uses.
 pub trait DataSource: Sync {
     /// A short description for reports and logs ("data root data/mascot_2014").
@@ -51,6 +70,9 @@ pub trait DataSource: Sync {
     fn simulates(&self) -> bool {
         false
     }
+
+    /// Where the measurements come from.
+    fn provenance(&self) -> Provenance;
 
     /// The samples of the measurement the campaign calls `name` (`14-01-10\17-37-32.CCR`).
     fn load(&self, name: &str) -> Result<Samples, SourceError>;
@@ -206,6 +228,12 @@ impl DataRoot {
 impl DataSource for DataRoot {
     fn describe(&self) -> String {
         format!("data root {}", self.root.display())
+    }
+
+    fn provenance(&self) -> Provenance {
+        Provenance::Recorded {
+            data_root: self.root.display().to_string(),
+        }
     }
 
     fn load(&self, name: &str) -> Result<Samples, SourceError> {

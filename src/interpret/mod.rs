@@ -224,6 +224,8 @@ pub fn execute(
             source_sha256: write::sha256_hex(campaign_bytes),
             data_source: source.describe(),
             data_sha256: BTreeMap::new(),
+            data: Some(source.provenance()),
+            fluxcamp_version: env!("CARGO_PKG_VERSION").to_owned(),
         },
         linear: vec![],
         offset: vec![],

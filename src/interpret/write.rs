@@ -35,31 +35,6 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     result
 }
 
-/// A JSON value as TOML: nulls are dropped from tables and written as "" in arrays.
-pub fn json_to_toml(value: &serde_json::Value) -> Option<toml::Value> {
-    use serde_json::Value as J;
-    Some(match value {
-        J::Null => return None,
-        J::Bool(b) => toml::Value::Boolean(*b),
-        J::Number(n) => match n.as_i64() {
-            Some(i) => toml::Value::Integer(i),
-            None => toml::Value::Float(n.as_f64().unwrap_or(0.0)),
-        },
-        J::String(s) => toml::Value::String(s.clone()),
-        J::Array(items) => toml::Value::Array(
-            items
-                .iter()
-                .map(|v| json_to_toml(v).unwrap_or_else(|| toml::Value::String(String::new())))
-                .collect(),
-        ),
-        J::Object(map) => toml::Value::Table(
-            map.iter()
-                .filter_map(|(k, v)| Some((k.clone(), json_to_toml(v)?)))
-                .collect(),
-        ),
-    })
-}
-
 /// `path` with every existing leading part resolved (symbolic links, `.` and `..`), so that two
 /// spellings of one folder compare equal even before the last parts exist.
 fn resolved(path: &Path) -> PathBuf {
@@ -319,7 +294,16 @@ fn build_outputs(run: &Run, plan: &Plan, dir: &Path) -> Result<Written, WriteErr
     }
     write(dir.join("report.md"), run.report_md.as_bytes())?;
     write(dir.join("report.html"), run.report_html.as_bytes())?;
-    for (id, value) in parameter_entries(run) {
+    let context = crate::report::calibration::Context {
+        results: &run.results,
+        parts: plan
+            .report
+            .parts
+            .as_ref()
+            .map(|(s, e)| (s.as_str(), e.as_str())),
+        simulated: run.simulated,
+    };
+    for (id, text) in parameter_files(run, plan, &context) {
         let step = plan.steps.iter().find(|s| s.id == id);
         let file_name =
             crate::plan::parameter_output_name(&id, step.and_then(|s| s.parameter_file.as_deref()));
@@ -336,16 +320,10 @@ fn build_outputs(run: &Run, plan: &Plan, dir: &Path) -> Result<Written, WriteErr
                 source: std::io::Error::other("two steps would write this parameter file"),
             });
         }
-        let Some(table) = json_to_toml(&value) else {
-            continue;
-        };
-        let text = format!(
-            "# fluxcamp calibration parameters of step `{id}`{}\n# Vectors are [x, y, z] in sensor coordinates; matrices row-major; polynomials ascending in T [°C].\n{}",
-            step.and_then(|s| s.section.as_deref())
-                .map(|s| format!(" (report section {s})"))
-                .unwrap_or_default(),
-            toml::to_string(&table).unwrap_or_default()
-        );
+        let text = text.map_err(|e| WriteError {
+            path: path.clone(),
+            source: std::io::Error::other(e),
+        })?;
         write(path, text.as_bytes())?;
         written.parameter_files += 1;
     }
@@ -403,27 +381,48 @@ fn sync_files(dir: &Path) -> std::io::Result<()> {
     Ok(())
 }
 
-/// Every result of a run as its step id and JSON value, in the order of `results.json`.
-fn parameter_entries(run: &Run) -> Vec<(String, serde_json::Value)> {
+/// Every step's calibration file as its step id and TOML text, in the order of `results.json`.
+fn parameter_files(
+    run: &Run,
+    plan: &Plan,
+    context: &crate::report::calibration::Context<'_>,
+) -> Vec<(String, Result<String, String>)> {
+    use crate::report::calibration::{parameter_file, to_toml};
+    fn one<T: serde::Serialize + Clone>(
+        kind: &str,
+        id: &str,
+        entry: &T,
+        plan: &Plan,
+        context: &crate::report::calibration::Context<'_>,
+    ) -> (String, Result<String, String>) {
+        let step = plan.steps.iter().find(|s| s.id == id);
+        let file = parameter_file(
+            kind,
+            entry,
+            step.and_then(|s| s.section.as_deref()),
+            step.and_then(|s| s.parameter_file.as_deref()),
+            context,
+        );
+        (id.to_owned(), file.and_then(|f| to_toml(&f)))
+    }
     let r = &run.results;
-    let entries = r
-        .linear
+    r.linear
         .iter()
-        .map(|x| (x.id.clone(), serde_json::to_value(x)))
+        .map(|x| one("linear", &x.id, x, plan, context))
         .chain(
             r.offset
                 .iter()
-                .map(|x| (x.id.clone(), serde_json::to_value(x))),
+                .map(|x| one("offset", &x.id, x, plan, context)),
         )
         .chain(
             r.frequency
                 .iter()
-                .map(|x| (x.id.clone(), serde_json::to_value(x))),
+                .map(|x| one("frequency", &x.id, x, plan, context)),
         )
         .chain(
             r.thermal
                 .iter()
-                .map(|x| (x.id.clone(), serde_json::to_value(x))),
-        );
-    entries.filter_map(|(id, v)| Some((id, v.ok()?))).collect()
+                .map(|x| one("thermal", &x.id, x, plan, context)),
+        )
+        .collect()
 }

@@ -184,7 +184,7 @@ fn step(doc: &Document, campaign: &Campaign, name: &str) -> Option<String> {
                 let _ = write!(s, "\n- file `'{file}'`");
             }
             for (key, value) in &view.settings {
-                let _ = write!(s, "\n- {key} `{value}`");
+                let _ = write!(s, "\n- {key} `{}`", crate::plan::setting_text(value));
             }
             if !view.depends_on.is_empty() {
                 let _ = write!(s, "\n- from {}", view.depends_on.join(", "));

@@ -226,6 +226,17 @@ pub fn parameter_output_name(id: &str, parameter_file: Option<&str>) -> String {
     }
 }
 
+impl PlannedStep {
+    /// Where the step's calibration file is written in the output folder:
+    /// `parameters/<facility file stem or id>.toml`.
+    pub fn parameter_output(&self) -> String {
+        format!(
+            "parameters/{}",
+            parameter_output_name(&self.id, self.parameter_file.as_deref())
+        )
+    }
+}
+
 /// The whole plan of a campaign.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Plan {
@@ -426,6 +437,39 @@ pub fn lower(campaign: &Campaign) -> Result<Plan, Vec<String>> {
     })
 }
 
+/// A setting's value as `fluxcamp plan` prints it: text bare, a pair `1/2`, a table of axes
+/// `x 1/2, y 1/2`, a number as Rust prints it (`1`, `0.5`), a matrix `[[1, 0, 0], …]`.
+pub fn setting_text(value: &serde_json::Value) -> String {
+    use serde_json::Value;
+    match value {
+        Value::String(s) => s.clone(),
+        Value::Bool(true) => "on".to_owned(),
+        Value::Bool(false) => "off".to_owned(),
+        Value::Object(map) if map.contains_key("normal") => {
+            format!(
+                "{}/{}",
+                setting_text(&map["normal"]),
+                setting_text(map.get("turned").unwrap_or(&Value::Null))
+            )
+        }
+        Value::Object(map) => map
+            .iter()
+            .map(|(k, v)| format!("{k} {}", setting_text(v)))
+            .collect::<Vec<_>>()
+            .join(", "),
+        Value::Array(items) => format!(
+            "[{}]",
+            items
+                .iter()
+                .map(setting_text)
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+        Value::Number(n) => n.as_f64().map_or_else(|| n.to_string(), |x| x.to_string()),
+        Value::Null => "none".to_owned(),
+    }
+}
+
 /// A step as `fluxcamp plan --format json` prints it.
 #[derive(Debug, Serialize)]
 pub struct StepView<'a> {
@@ -437,10 +481,13 @@ pub struct StepView<'a> {
     pub section: Option<&'a str>,
     /// Facility parameter file.
     pub parameter_file: Option<&'a str>,
+    /// The calibration file the run writes for it, in the output folder.
+    pub writes: String,
     /// Measurement file read.
     pub file: Option<&'a str>,
-    /// Resolved settings, as text.
-    pub settings: BTreeMap<&'static str, String>,
+    /// Resolved settings, typed: numbers as numbers (`settle_s`, `trend_order`, a numbered
+    /// position), switches as booleans, `r_nom` as a matrix, pairs and earth-field modes by axis.
+    pub settings: BTreeMap<&'static str, serde_json::Value>,
     /// Steps it depends on.
     pub depends_on: &'a [String],
 }
@@ -448,60 +495,71 @@ pub struct StepView<'a> {
 impl PlannedStep {
     /// The step for display.
     pub fn view(&self) -> StepView<'_> {
-        let mut settings = BTreeMap::new();
+        use serde_json::{Value, json};
+        let mut settings: BTreeMap<&'static str, Value> = BTreeMap::new();
+        // A position named by a number is that number.
+        let position = |p: &str| p.parse::<i64>().map_or_else(|_| json!(p), |n| json!(n));
         let kind = match &self.kind {
             PlannedKind::Linear {
-                position,
+                position: at,
                 r_nom,
                 options,
                 facility,
                 ..
             } => {
-                settings.insert("position", position.clone());
+                settings.insert("position", position(at));
                 if let Some(source) = &facility.field_source {
-                    settings.insert("field_source", source.clone());
+                    settings.insert("field_source", json!(source));
                 }
                 if let Some(on) = facility.coil_correction {
-                    settings.insert("coil_correction", if on { "on" } else { "off" }.into());
+                    settings.insert("coil_correction", json!(on));
                 }
                 if facility.earthfield.iter().any(Option::is_some) {
-                    let axes: Vec<String> = ["x", "y", "z"]
+                    let axes: serde_json::Map<String, Value> = ["x", "y", "z"]
                         .iter()
                         .zip(&facility.earthfield)
                         .filter_map(|(a, e)| {
-                            Some(format!("{a} {}", e.as_ref()?.word().to_lowercase()))
+                            Some((a.to_string(), json!(e.as_ref()?.word().to_lowercase())))
                         })
                         .collect();
-                    settings.insert("earthfield", axes.join(", "));
+                    settings.insert("earthfield", Value::Object(axes));
                 }
                 settings.insert(
                     "r_nom",
-                    format!("{:?}", [0, 1, 2].map(|r| [0, 1, 2].map(|c| r_nom[(r, c)]))),
+                    json!([0, 1, 2].map(|r| [0, 1, 2].map(|c| r_nom[(r, c)]))),
                 );
-                settings.insert("trend_order", options.trend_order.to_string());
-                settings.insert("settle_s", options.settle_s.to_string());
+                settings.insert("trend_order", json!(options.trend_order));
+                settings.insert("settle_s", json!(options.settle_s));
                 "linear"
             }
             PlannedKind::Offset { pairs, options, .. } => {
-                let p: Vec<String> = ["x", "y", "z"]
+                let p: serde_json::Map<String, Value> = ["x", "y", "z"]
                     .iter()
                     .zip(pairs)
-                    .map(|(a, p)| format!("{a} {}/{}", p.normal, p.turned))
+                    .map(|(a, p)| {
+                        (
+                            a.to_string(),
+                            json!({ "normal": p.normal, "turned": p.turned }),
+                        )
+                    })
                     .collect();
-                settings.insert("pairs", p.join(", "));
-                settings.insert("settle_s", options.settle_s.to_string());
+                settings.insert("pairs", Value::Object(p));
+                settings.insert("settle_s", json!(options.settle_s));
                 "offset"
             }
             PlannedKind::Frequency { options, .. } => {
-                settings.insert("corner", format!("{:?}", options.corner).to_lowercase());
+                settings.insert(
+                    "corner",
+                    json!(format!("{:?}", options.corner).to_lowercase()),
+                );
                 if let Some(r) = options.nominal_rate_hz {
-                    settings.insert("nominal_rate_hz", r.to_string());
+                    settings.insert("nominal_rate_hz", json!(r));
                 }
                 "frequency"
             }
             PlannedKind::Thermal { kind, order, .. } => {
-                settings.insert("fit", kind.keyword().to_string());
-                settings.insert("order", order.to_string());
+                settings.insert("fit", json!(kind.keyword()));
+                settings.insert("order", json!(order));
                 "thermal"
             }
         };
@@ -510,6 +568,7 @@ impl PlannedStep {
             kind,
             section: self.section.as_deref(),
             parameter_file: self.parameter_file.as_deref(),
+            writes: self.parameter_output(),
             file: self.file(),
             settings,
             depends_on: self.depends_on(),

@@ -1,5 +1,6 @@
 //! Number formats, text blocks and machine-readable results.
 
+pub mod calibration;
 pub mod figure;
 pub mod figures;
 pub mod finite;

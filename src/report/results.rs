@@ -527,6 +527,13 @@ pub struct CampaignInfo {
     pub data_source: String,
     /// Beyond the contract: sha256 of every data file read, by file name.
     pub data_sha256: BTreeMap<String, String>,
+    /// Beyond the contract: where the data came from, for machines (`kind` twin with its
+    /// seed, or recorded with the data root).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub data: Option<crate::data::source::Provenance>,
+    /// Beyond the contract: the fluxcamp that computed the results.
+    #[serde(default)]
+    pub fluxcamp_version: String,
 }
 
 /// The whole `results.json` of a run.

@@ -944,6 +944,13 @@ impl crate::data::DataSource for TwinSource {
         true
     }
 
+    fn provenance(&self) -> crate::data::source::Provenance {
+        crate::data::source::Provenance::Twin {
+            name: self.truth.name.clone(),
+            seed: self.seed,
+        }
+    }
+
     fn load(&self, name: &str) -> Result<Samples, crate::data::SourceError> {
         let setup = self.setups.get(name).ok_or_else(|| {
             crate::data::SourceError::Unavailable(format!(

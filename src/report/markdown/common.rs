@@ -66,7 +66,15 @@ pub(super) fn used_file(out: &mut String, file: &str, used: &UsedFile) {
         cell(used.remark.unwrap_or(""))
     );
     if let Some(p) = used.parameter {
-        let _ = writeln!(out, "Parameter file: {}\n", code(p));
+        let _ = writeln!(
+            out,
+            "Parameter file: {}, written by fluxcamp as {}\n",
+            code(p),
+            code(&format!(
+                "parameters/{}",
+                crate::plan::parameter_output_name("", Some(p))
+            ))
+        );
     }
 }
 

@@ -52,7 +52,11 @@ pub(super) fn thermal_section(
     let _ = writeln!(out, "{title}\n");
     inputs_table(out, r, context);
     if let Some(p) = parameter {
-        let _ = writeln!(out, "Thermal parameter file: `{p}`\n");
+        let _ = writeln!(
+            out,
+            "Thermal parameter file: `{p}`, written by fluxcamp as `parameters/{}`\n",
+            crate::plan::parameter_output_name("", Some(p))
+        );
     }
     if !r.dropped.is_empty() {
         let _ = writeln!(out, "Left out: {}\n", r.dropped.join("; "));

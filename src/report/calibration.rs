@@ -1,0 +1,272 @@
+//! The calibration files a run writes under `parameters/`, one per step, for the software that
+//! loads them: each states its format and version, the fluxcamp and campaign (with its sha256)
+//! it came from, the instrument, whether the data were simulated or recorded, the temperature
+//! it is valid at, the unit of every value and the model its numbers belong to, then the step's
+//! parameters in the order of `results.json`.
+
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+use super::results::Results;
+use crate::data::source::Provenance;
+
+/// The version of every per-step format; a reader refuses another.
+pub const FORMAT_VERSION: u32 = 1;
+
+/// The format name of a step's file of `kind` (`linear`, `offset`, `frequency`, `thermal`):
+/// `fluxcamp-linear/1`.
+pub fn format_name(kind: &str) -> String {
+    format!("fluxcamp-{kind}/{FORMAT_VERSION}")
+}
+
+/// What a calibration file says of where it came from.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FileProvenance {
+    /// The fluxcamp that wrote it.
+    pub fluxcamp_version: String,
+    /// The campaign's title.
+    pub campaign: String,
+    /// The report the campaign reproduces.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub document: Option<String>,
+    /// sha256 of the campaign file.
+    pub campaign_sha256: String,
+    /// The sensor, as the campaign names it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sensor: Option<String>,
+    /// The electronics, as the campaign names it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub electronics: Option<String>,
+    /// Whether the data were simulated (with the twin and seed) or recorded (with the root).
+    pub data: Provenance,
+    /// `true` when the numbers come from the digital twin, not from measurements: such a file
+    /// calibrates no instrument.
+    pub simulated: bool,
+    /// The measurement file of the step, as the campaign names it (none for thermal fits).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub file: Option<String>,
+    /// sha256 of that file as read (recorded data only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub file_sha256: Option<String>,
+}
+
+/// The sensor temperatures a file's numbers hold at.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Validity {
+    /// The mean sensor temperature of the measurement \[°C\] (a step of one file).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sensor_temperature_c: Option<f64>,
+    /// The lowest and highest mean sensor temperature of the inputs \[°C\] (a thermal fit):
+    /// its polynomials are fitted there and extrapolate outside.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sensor_temperature_range_c: Option<[f64; 2]>,
+    /// What the numbers may be used for.
+    pub note: String,
+}
+
+/// One step's calibration file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ParameterFile<T> {
+    /// `fluxcamp-<kind>/<version>`.
+    pub format: String,
+    /// The step's name.
+    pub step: String,
+    /// The report section it reproduces.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub section: Option<String>,
+    /// The facility's parameter file the step reproduces (`PARAMETER_LIN__….CPF`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reproduces: Option<String>,
+    /// The model the numbers belong to, with the order and sign of every term.
+    pub model: String,
+    /// Where it came from.
+    pub provenance: FileProvenance,
+    /// Where it holds.
+    pub validity: Validity,
+    /// The unit of every parameter, by key (`1` for a ratio such as `Φ`'s enT per nT).
+    pub units: BTreeMap<String, String>,
+    /// The step's entry of `results.json`, in its order.
+    pub parameters: T,
+}
+
+/// The model of a step of `kind`, in words and symbols.
+pub fn model(kind: &str) -> &'static str {
+    match kind {
+        "linear" => {
+            "B^c = Φ (B^r − B^or(t)), Φ = R_nom ρ ω σ: B^r the raw output [enT], B^c = R_nom B^FLD the applied field in the position's nominal sensor axes [nT], B^or(t) the offset plus coil residual field (its polynomial in the file's time); vectors [x, y, z], matrices row-major"
+        }
+        "offset" => {
+            "B^r(normal) + B^r(turned) = 2 B_off on an axis the turn flips: B_off the sensor offset [enT] in sensor coordinates, residual the coil's residual field [enT]; vectors [x, y, z]"
+        }
+        "frequency" => {
+            "the amplitude of each axis at each applied frequency relative to the lowest, the -3 dB corner f_3dB and the true sample rate f_s [Hz] per axis; vectors [x, y, z]"
+        }
+        _ => {
+            "q(T) = Σ_k c_k T^k per quantity and axis, T the mean sensor temperature [°C], coefficients ascending; σ(T) a ratio, ξ(T) [deg], B^or(T), B_off(T) [enT], f_3dB(T) [Hz]"
+        }
+    }
+}
+
+/// The unit of a parameter, from its key (`_nt`, `_ent`, `_deg`, `_c`, `_hz`, `_s`) or its
+/// name (`phi`, `sigma`, … are ratios of enT to nT).
+pub fn unit_of(key: &str) -> Option<&'static str> {
+    let suffixes = [
+        ("_std_deg", "deg"),
+        ("_deg", "deg"),
+        ("_std_ent", "enT"),
+        ("_sem_ent", "enT"),
+        ("_ent", "enT"),
+        ("_nt", "nT"),
+        ("_std_hz", "Hz"),
+        ("_hz", "Hz"),
+        ("_c", "°C"),
+        ("_s", "s"),
+    ];
+    if let Some((_, unit)) = suffixes.iter().find(|(s, _)| key.ends_with(s)) {
+        return Some(unit);
+    }
+    match key {
+        "phi" | "phi_std" | "phi_reduced" | "sigma" | "sigma_std" | "omega" | "rho" | "r_nom"
+        | "mounting_rotation" | "initial_rho" => Some("1"),
+        _ => None,
+    }
+}
+
+/// Every key of `value` (subtables as `table.key`) with a unit, and that unit.
+fn units(value: &serde_json::Value) -> BTreeMap<String, String> {
+    let mut out = BTreeMap::new();
+    if let serde_json::Value::Object(map) = value {
+        for (key, v) in map {
+            if let Some(unit) = unit_of(key) {
+                out.insert(key.clone(), unit.to_owned());
+            } else if let serde_json::Value::Object(inner) = v {
+                for k in inner.keys() {
+                    if let Some(unit) = unit_of(k) {
+                        out.insert(format!("{key}.{k}"), unit.to_owned());
+                    }
+                }
+            }
+        }
+    }
+    out
+}
+
+/// What a file needs from the run besides its entry.
+#[derive(Debug, Clone)]
+pub struct Context<'a> {
+    /// The run's results (provenance, and the inputs of thermal fits).
+    pub results: &'a Results,
+    /// The sensor and electronics the campaign names.
+    pub parts: Option<(&'a str, &'a str)>,
+    /// Whether the data were simulated.
+    pub simulated: bool,
+}
+
+/// The calibration file of one step: `kind`, its `id`, its `section` and facility file, and its
+/// entry of `results.json` (`entry`, whose serialisation gives the order of the keys).
+pub fn parameter_file<T: Serialize + Clone>(
+    kind: &str,
+    entry: &T,
+    section: Option<&str>,
+    reproduces: Option<&str>,
+    context: &Context<'_>,
+) -> Result<ParameterFile<T>, String> {
+    let json = serde_json::to_value(entry).map_err(|e| e.to_string())?;
+    let id = json["id"].as_str().unwrap_or_default().to_owned();
+    let file = json["file"].as_str().map(str::to_owned);
+    let campaign = &context.results.campaign;
+    let data = campaign
+        .data
+        .clone()
+        .ok_or("the run does not say where its data came from")?;
+    let temperature = json["mean_sensor_temperature_c"].as_f64();
+    let range = (kind == "thermal")
+        .then(|| thermal_range(context.results, &json))
+        .flatten();
+    let note = match (temperature, range) {
+        (Some(_), _) => {
+            "measured at this sensor temperature; elsewhere use the thermal calibration"
+        }
+        (None, Some(_)) => {
+            "fitted over this range of sensor temperatures; outside it the polynomials extrapolate"
+        }
+        (None, None) => "no temperature is known for these numbers",
+    };
+    Ok(ParameterFile {
+        format: format_name(kind),
+        step: id,
+        section: section.map(str::to_owned),
+        reproduces: reproduces.map(str::to_owned),
+        model: model(kind).to_owned(),
+        provenance: FileProvenance {
+            fluxcamp_version: env!("CARGO_PKG_VERSION").to_owned(),
+            campaign: campaign.name.clone(),
+            document: campaign.document.clone(),
+            campaign_sha256: campaign.source_sha256.clone(),
+            sensor: context.parts.map(|p| p.0.to_owned()),
+            electronics: context.parts.map(|p| p.1.to_owned()),
+            data,
+            simulated: context.simulated,
+            file_sha256: file
+                .as_ref()
+                .and_then(|f| campaign.data_sha256.get(f).cloned()),
+            file,
+        },
+        validity: Validity {
+            sensor_temperature_c: temperature,
+            sensor_temperature_range_c: range,
+            note: note.to_owned(),
+        },
+        units: units(&json),
+        parameters: entry.clone(),
+    })
+}
+
+/// The lowest and highest mean sensor temperature of a thermal fit's inputs.
+fn thermal_range(results: &Results, entry: &serde_json::Value) -> Option<[f64; 2]> {
+    let inputs: Vec<&str> = entry["inputs"]
+        .as_array()?
+        .iter()
+        .filter_map(|v| v.as_str())
+        .collect();
+    let temperatures = results
+        .linear
+        .iter()
+        .map(|r| (r.id.as_str(), r.mean_sensor_temperature_c))
+        .chain(
+            results
+                .offset
+                .iter()
+                .map(|r| (r.id.as_str(), r.mean_sensor_temperature_c)),
+        )
+        .chain(
+            results
+                .frequency
+                .iter()
+                .map(|r| (r.id.as_str(), r.mean_sensor_temperature_c)),
+        )
+        .filter(|(id, _)| inputs.contains(id))
+        .map(|(_, t)| t);
+    temperatures.fold(None, |range, t| match range {
+        None => Some([t, t]),
+        Some([lo, hi]) => Some([lo.min(t), hi.max(t)]),
+    })
+}
+
+/// The file as TOML, under a comment that says what it is.
+pub fn to_toml<T: Serialize>(file: &ParameterFile<T>) -> Result<String, String> {
+    let body = toml::to_string(file).map_err(|e| e.to_string())?;
+    let simulated = if file.provenance.simulated {
+        "\n# SIMULATED: computed from the digital twin, not from measurements; it calibrates no instrument."
+    } else {
+        ""
+    };
+    Ok(format!(
+        "# fluxcamp calibration parameters of step `{}`{}.{simulated}\n{body}",
+        file.step,
+        file.section
+            .as_deref()
+            .map(|s| format!(" (report section {s})"))
+            .unwrap_or_default(),
+    ))
+}

@@ -1,0 +1,251 @@
+//! The calibration files of a run: one per step, each of a versioned format with provenance,
+//! validity and units, valid against its JSON Schema in `docs/calibration/`, and read back into
+//! the numbers of `results.json`. The schemas are generated from `docs/results.schema.json`,
+//! so a parameter means the same in both.
+
+use fluxcamp::report::calibration::ParameterFile;
+use fluxcamp::report::results::{FrequencyResult, LinearResult, OffsetResult, ThermalResult};
+use serde_json::{Value, json};
+use std::path::Path;
+use std::process::Command;
+
+const KINDS: [&str; 4] = ["linear", "offset", "frequency", "thermal"];
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// The schema of a step's calibration file of `kind`: the envelope, and the step's entry as
+/// `results.schema.json` defines it.
+fn schema(kind: &str) -> Value {
+    let results: Value = serde_json::from_str(
+        &std::fs::read_to_string(root().join("docs/results.schema.json"))
+            .expect("the results schema"),
+    )
+    .expect("JSON");
+    let string = json!({ "type": "string" });
+    json!({
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "$id": format!("https://fluxcamp.invalid/calibration/{kind}.schema.json"),
+        "title": format!("fluxcamp {kind} calibration file (fluxcamp-{kind}/1), as TOML read into JSON"),
+        "description": "Generated from docs/results.schema.json by tests/calibration_files.rs; do not edit.",
+        "type": "object",
+        "required": ["format", "step", "model", "provenance", "validity", "units", "parameters"],
+        "properties": {
+            "format": { "const": format!("fluxcamp-{kind}/1") },
+            "step": string,
+            "section": string,
+            "reproduces": string,
+            "model": string,
+            "provenance": {
+                "type": "object",
+                "required": ["fluxcamp_version", "campaign", "campaign_sha256", "data", "simulated"],
+                "properties": {
+                    "fluxcamp_version": string,
+                    "campaign": string,
+                    "document": string,
+                    "campaign_sha256": { "type": "string", "pattern": "^[0-9a-f]{64}$" },
+                    "sensor": string,
+                    "electronics": string,
+                    "data": {
+                        "oneOf": [
+                            {
+                                "type": "object",
+                                "required": ["kind", "name", "seed"],
+                                "properties": {
+                                    "kind": { "const": "twin" },
+                                    "name": string,
+                                    "seed": { "type": "integer", "minimum": 0 }
+                                }
+                            },
+                            {
+                                "type": "object",
+                                "required": ["kind", "data_root"],
+                                "properties": { "kind": { "const": "recorded" }, "data_root": string }
+                            }
+                        ]
+                    },
+                    "simulated": { "type": "boolean" },
+                    "file": string,
+                    "file_sha256": { "type": "string", "pattern": "^[0-9a-f]{64}$" }
+                }
+            },
+            "validity": {
+                "type": "object",
+                "required": ["note"],
+                "properties": {
+                    "sensor_temperature_c": { "type": "number" },
+                    "sensor_temperature_range_c": {
+                        "type": "array", "items": { "type": "number" }, "minItems": 2, "maxItems": 2
+                    },
+                    "note": string
+                }
+            },
+            "units": { "type": "object", "additionalProperties": string },
+            "parameters": { "$ref": format!("#/$defs/{kind}") }
+        },
+        "$defs": results["$defs"].clone()
+    })
+}
+
+#[test]
+fn the_calibration_schemas_are_generated_from_the_results_schema() {
+    for kind in KINDS {
+        let path = root().join(format!("docs/calibration/{kind}.schema.json"));
+        let generated = serde_json::to_string_pretty(&schema(kind)).expect("JSON") + "\n";
+        if std::env::var_os("FLUXCAMP_UPDATE_SCHEMAS").is_some() {
+            std::fs::create_dir_all(path.parent().expect("a folder")).expect("folder");
+            std::fs::write(&path, &generated).expect("written");
+        }
+        let committed = std::fs::read_to_string(&path).unwrap_or_else(|_| {
+            panic!(
+                "{} is missing; run with FLUXCAMP_UPDATE_SCHEMAS=1",
+                path.display()
+            )
+        });
+        assert_eq!(
+            committed, generated,
+            "{kind}: run with FLUXCAMP_UPDATE_SCHEMAS=1"
+        );
+    }
+}
+
+fn run(campaign: &str, out: &Path, extra: &[&str]) {
+    let status = Command::new(env!("CARGO_BIN_EXE_fluxcamp"))
+        .args(["run", campaign, "--out"])
+        .arg(out)
+        .args(extra)
+        .current_dir(root())
+        .output()
+        .expect("fluxcamp runs");
+    assert!(
+        status.status.success(),
+        "{}",
+        String::from_utf8_lossy(&status.stderr)
+    );
+}
+
+#[test]
+fn every_parameter_file_of_both_campaigns_is_valid_and_reads_back() {
+    let validators: Vec<(&str, jsonschema::Validator)> = KINDS
+        .iter()
+        .map(|k| (*k, jsonschema::validator_for(&schema(k)).expect("a schema")))
+        .collect();
+    for campaign in ["campaigns/mascot_2014.camp", "campaigns/tern_2026.camp"] {
+        let dir = tempfile::tempdir().expect("temporary folder");
+        let out = dir.path().join("out");
+        run(campaign, &out, &[]);
+        let results: Value = serde_json::from_str(
+            &std::fs::read_to_string(out.join("results.json")).expect("results"),
+        )
+        .expect("JSON");
+        let mut seen = 0;
+        for entry in std::fs::read_dir(out.join("parameters")).expect("parameters") {
+            let path = entry.expect("entry").path();
+            let text = std::fs::read_to_string(&path).expect("readable");
+            assert!(
+                text.starts_with("# fluxcamp calibration parameters of step"),
+                "{}",
+                path.display()
+            );
+            assert!(
+                text.contains("# SIMULATED"),
+                "twin data are marked: {}",
+                path.display()
+            );
+            let value: Value = toml::from_str(&text).expect("TOML");
+            let kind = value["format"]
+                .as_str()
+                .and_then(|f| f.strip_prefix("fluxcamp-"))
+                .and_then(|f| f.strip_suffix("/1"))
+                .expect("a format");
+            let (_, validator) = validators
+                .iter()
+                .find(|(k, _)| *k == kind)
+                .expect("a known kind");
+            let errors: Vec<String> = validator
+                .iter_errors(&value)
+                .map(|e| e.to_string())
+                .collect();
+            assert!(errors.is_empty(), "{}: {errors:#?}", path.display());
+            // The schema can fail: another version, or a parameter of the wrong shape.
+            let mut newer = value.clone();
+            newer["format"] = json!(format!("fluxcamp-{kind}/2"));
+            assert!(!validator.is_valid(&newer));
+            let mut broken = value.clone();
+            broken["parameters"]["id"] = json!(7);
+            assert!(!validator.is_valid(&broken));
+            assert_eq!(
+                value["provenance"]["campaign_sha256"],
+                results["campaign"]["source_sha256"]
+            );
+            assert_eq!(value["provenance"]["data"]["kind"], "twin");
+            assert_eq!(value["provenance"]["simulated"], true);
+            // The numbers are the results' own.
+            let step = value["step"].as_str().expect("a step");
+            let listed = results[kind]
+                .as_array()
+                .expect("a list")
+                .iter()
+                .find(|r| r["id"] == step)
+                .expect("the step in results.json");
+            match kind {
+                "linear" => {
+                    let file: ParameterFile<LinearResult> = toml::from_str(&text).expect("reads");
+                    let listed: LinearResult =
+                        serde_json::from_value(listed.clone()).expect("reads");
+                    assert_eq!(file.parameters, listed);
+                    assert_eq!(
+                        file.validity.sensor_temperature_c,
+                        Some(listed.mean_sensor_temperature_c)
+                    );
+                    assert_eq!(file.units["phi"], "1");
+                    assert_eq!(file.units["b_or_mean_nt"], "nT");
+                }
+                "offset" => {
+                    let file: ParameterFile<OffsetResult> = toml::from_str(&text).expect("reads");
+                    let listed: OffsetResult =
+                        serde_json::from_value(listed.clone()).expect("reads");
+                    assert_eq!(file.parameters, listed);
+                    assert_eq!(file.units["offset_ent"], "enT");
+                }
+                "frequency" => {
+                    let file: ParameterFile<FrequencyResult> =
+                        toml::from_str(&text).expect("reads");
+                    let listed: FrequencyResult =
+                        serde_json::from_value(listed.clone()).expect("reads");
+                    assert_eq!(file.parameters, listed);
+                    assert_eq!(file.units["fs_hz"], "Hz");
+                }
+                _ => {
+                    let file: ParameterFile<ThermalResult> = toml::from_str(&text).expect("reads");
+                    let listed: ThermalResult =
+                        serde_json::from_value(listed.clone()).expect("reads");
+                    assert_eq!(file.parameters, listed);
+                    let [lo, hi] = file.validity.sensor_temperature_range_c.expect("a range");
+                    assert!(lo < hi, "{lo} {hi}");
+                }
+            }
+            seen += 1;
+        }
+        let steps = ["linear", "offset", "frequency", "thermal"]
+            .iter()
+            .map(|k| results[k].as_array().map_or(0, Vec::len))
+            .sum::<usize>();
+        assert_eq!(seen, steps, "{campaign}: one file per step");
+        // Every file the plan announces is the one written.
+        let plan = Command::new(env!("CARGO_BIN_EXE_fluxcamp"))
+            .args(["plan", campaign, "--format", "json"])
+            .current_dir(root())
+            .output()
+            .expect("fluxcamp plan runs");
+        let plan: Value = serde_json::from_slice(&plan.stdout).expect("JSON");
+        for step in plan["steps"].as_array().expect("steps") {
+            let writes = step["writes"].as_str().expect("writes");
+            assert!(
+                out.join(writes).is_file(),
+                "{campaign}: {writes} announced, not written"
+            );
+        }
+    }
+}
