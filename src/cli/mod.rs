@@ -6,6 +6,7 @@
 
 pub mod analyse;
 pub mod check;
+pub mod diff;
 pub mod explain;
 pub mod fmt;
 pub mod plan;
@@ -168,6 +169,8 @@ pub enum Command {
     Run(run::RunArgs),
     /// Write the campaign's measurement files as the digital twin records them.
     Simulate(simulate::SimulateArgs),
+    /// Compare two runs: each quantity's change in its unit and in σ.
+    Diff(diff::DiffArgs),
     /// Explain a diagnostic code: what it means, an example, and the fix.
     Explain(explain::ExplainArgs),
     /// Give campaign files their canonical layout (indentation, spaces, blank lines).
@@ -211,6 +214,11 @@ pub fn main() -> ExitCode {
         Command::Run(args) => ExitCode::from(run::run_to(args, &mut std::io::stderr())),
         Command::Simulate(args) => ExitCode::from(simulate::run_to(args, &mut std::io::stderr())),
         Command::Explain(args) => ExitCode::from(explain::run_to(
+            args,
+            &mut std::io::stdout().lock(),
+            &mut std::io::stderr().lock(),
+        )),
+        Command::Diff(args) => ExitCode::from(diff::run_to(
             args,
             &mut std::io::stdout().lock(),
             &mut std::io::stderr().lock(),
