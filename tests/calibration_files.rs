@@ -39,7 +39,7 @@ fn schema(kind: &str) -> Value {
             "model": string,
             "provenance": {
                 "type": "object",
-                "required": ["fluxcamp_version", "campaign", "campaign_sha256", "data", "simulated"],
+                "required": ["fluxcamp_version", "campaign", "campaign_sha256", "conversion_nt_per_count", "data", "simulated"],
                 "properties": {
                     "fluxcamp_version": string,
                     "campaign": string,
@@ -47,6 +47,7 @@ fn schema(kind: &str) -> Value {
                     "campaign_sha256": { "type": "string", "pattern": "^[0-9a-f]{64}$" },
                     "sensor": string,
                     "electronics": string,
+                    "conversion_nt_per_count": { "type": "number", "exclusiveMinimum": 0 },
                     "data": {
                         "oneOf": [
                             {

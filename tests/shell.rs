@@ -15,7 +15,8 @@ fn fluxcamp(args: &[&str]) -> (i32, String, String) {
     )
 }
 
-const COMMANDS: [&str; 11] = [
+const COMMANDS: [&str; 12] = [
+    "apply",
     "diff",
     "check",
     "plan",

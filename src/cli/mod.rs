@@ -5,6 +5,7 @@
 //! a file that cannot be read.
 
 pub mod analyse;
+pub mod apply;
 pub mod check;
 pub mod diff;
 pub mod explain;
@@ -169,6 +170,8 @@ pub enum Command {
     Run(run::RunArgs),
     /// Write the campaign's measurement files as the digital twin records them.
     Simulate(simulate::SimulateArgs),
+    /// Apply a step's calibration file to a measurement file: the calibrated field as CSV.
+    Apply(apply::ApplyArgs),
     /// Compare two runs: each quantity's change in its unit and in σ.
     Diff(diff::DiffArgs),
     /// Explain a diagnostic code: what it means, an example, and the fix.
@@ -218,6 +221,7 @@ pub fn main() -> ExitCode {
             &mut std::io::stdout().lock(),
             &mut std::io::stderr().lock(),
         )),
+        Command::Apply(args) => ExitCode::from(apply::run_to(args, &mut std::io::stderr())),
         Command::Diff(args) => ExitCode::from(diff::run_to(
             args,
             &mut std::io::stdout().lock(),

@@ -9,6 +9,7 @@
 //! succeeded. The results do not depend on the number of workers.
 
 pub mod analyse;
+pub mod apply;
 pub mod simulate;
 pub mod source;
 pub mod write;

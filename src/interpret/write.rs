@@ -302,6 +302,7 @@ fn build_outputs(run: &Run, plan: &Plan, dir: &Path) -> Result<Written, WriteErr
             .as_ref()
             .map(|(s, e)| (s.as_str(), e.as_str())),
         simulated: run.simulated,
+        conversion_nt_per_count: plan.instrument.conversion_nt_per_count,
     };
     for (id, text) in parameter_files(run, plan, &context) {
         let step = plan.steps.iter().find(|s| s.id == id);

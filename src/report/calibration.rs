@@ -37,6 +37,9 @@ pub struct FileProvenance {
     /// The electronics, as the campaign names it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub electronics: Option<String>,
+    /// Engineering nT per ADC count of the raw columns the numbers were fitted to: applying
+    /// the file to raw counts needs it.
+    pub conversion_nt_per_count: f64,
     /// Whether the data were simulated (with the twin and seed) or recorded (with the root).
     pub data: Provenance,
     /// `true` when the numbers come from the digital twin, not from measurements: such a file
@@ -160,6 +163,8 @@ pub struct Context<'a> {
     pub parts: Option<(&'a str, &'a str)>,
     /// Whether the data were simulated.
     pub simulated: bool,
+    /// The campaign's conversion, nT per count.
+    pub conversion_nt_per_count: f64,
 }
 
 /// The calibration file of one step: `kind`, its `id`, its `section` and facility file, and its
@@ -205,6 +210,7 @@ pub fn parameter_file<T: Serialize + Clone>(
             campaign_sha256: campaign.source_sha256.clone(),
             sensor: context.parts.map(|p| p.0.to_owned()),
             electronics: context.parts.map(|p| p.1.to_owned()),
+            conversion_nt_per_count: context.conversion_nt_per_count,
             data,
             simulated: context.simulated,
             file_sha256: file

@@ -116,6 +116,10 @@ pub struct LinearResult {
     pub blocks_used: usize,
     /// Beyond the contract: condition number of the column-scaled design.
     pub condition_number: f64,
+    /// Beyond the contract: the fitted `B^or(t)` itself, so that the file calibrates samples
+    /// at any time of the run (`fluxcamp apply`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub b_or_trend: Option<OffsetTrend>,
     /// Beyond the contract: 1σ of `σ_x, σ_y, σ_z`, propagated from the covariance of `Φ`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sigma_std: Option<[f64; 3]>,
@@ -133,6 +137,34 @@ pub struct LinearResult {
     /// from `mounting_rotation` as `rotation_angles_deg` is from `rho` \[deg\].
     #[serde(default)]
     pub mounting_rotation_angles_deg: [f64; 3],
+}
+
+/// `B^or(t) = Σ_k b_k τ^k` with `τ = (t − time_centre_s) / time_half_span_s`, `t` the file's
+/// time column \[s\]: the offset plus coil residual field over one run \[enT\].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct OffsetTrend {
+    /// Centre of the fitted time span \[s\].
+    pub time_centre_s: f64,
+    /// Half the fitted time span \[s\].
+    pub time_half_span_s: f64,
+    /// `b_0 … b_n`, each `[x, y, z]` \[enT\].
+    pub coefficients_ent: Vec<[f64; 3]>,
+}
+
+impl OffsetTrend {
+    /// `B^or` at the file's time `t_s` \[enT\].
+    pub fn at(&self, t_s: f64) -> [f64; 3] {
+        let tau = (t_s - self.time_centre_s) / self.time_half_span_s;
+        let mut power = 1.0;
+        let mut sum = [0.0; 3];
+        for b in &self.coefficients_ent {
+            for (s, b) in sum.iter_mut().zip(b) {
+                *s += b * power;
+            }
+            power *= tau;
+        }
+        sum
+    }
 }
 
 impl LinearResult {
@@ -182,6 +214,11 @@ impl LinearResult {
             mounting_rotation_angles_deg: vec3(&d.mounting_angles_deg),
             blocks_used: fit.blocks_used,
             condition_number: fit.condition_number,
+            b_or_trend: Some(OffsetTrend {
+                time_centre_s: fit.time_centre_s,
+                time_half_span_s: fit.time_half_span_s,
+                coefficients_ent: fit.b_or_scaled_coefficients.iter().map(vec3).collect(),
+            }),
         }
     }
 }

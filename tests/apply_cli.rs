@@ -1,0 +1,195 @@
+//! `fluxcamp apply`: a linear step's calibration file applied to its own measurement file gives
+//! the applied field back, `B^c = R_nom B^FLD`, with exactly the model quality the step
+//! reports; the output says what it is; what cannot calibrate is refused.
+
+use fluxcamp::report::calibration::ParameterFile;
+use fluxcamp::report::results::LinearResult;
+use std::path::Path;
+use std::process::Command;
+
+fn fluxcamp(args: &[&str]) -> (i32, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_fluxcamp"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("fluxcamp runs");
+    (
+        out.status.code().expect("exit code"),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn path(p: &Path) -> &str {
+    p.to_str().expect("utf-8")
+}
+
+/// `(t, [x, y, z])` rows of a CSV after its `#` lines, for the named columns.
+fn rows(file: &Path, columns: [&str; 4]) -> Vec<(f64, [f64; 3])> {
+    let text = std::fs::read_to_string(file).expect("readable");
+    let body: String = text
+        .lines()
+        .filter(|l| !l.starts_with('#'))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    let mut reader = csv::Reader::from_reader(body.as_bytes());
+    let header = reader.headers().expect("a header").clone();
+    let at = |name: &str| header.iter().position(|h| h == name).expect("a column");
+    let index = columns.map(at);
+    reader
+        .records()
+        .map(|r| {
+            let r = r.expect("a row");
+            let f = |i: usize| r[index[i]].parse::<f64>().expect("a number");
+            (f(0), [f(1), f(2), f(3)])
+        })
+        .collect()
+}
+
+#[test]
+fn a_step_s_calibration_applied_to_its_own_data_gives_the_applied_field_back() {
+    let dir = tempfile::tempdir().expect("temporary folder");
+    let (data, out) = (dir.path().join("data"), dir.path().join("out"));
+    let (status, err) = fluxcamp(&[
+        "simulate",
+        "campaigns/tern_2026.camp",
+        "--out",
+        path(&data),
+        "--only-analysed",
+    ]);
+    assert_eq!(status, 0, "{err}");
+    let (status, err) = fluxcamp(&[
+        "run",
+        "campaigns/tern_2026.camp",
+        "--data",
+        path(&data),
+        "--out",
+        path(&out),
+    ]);
+    assert_eq!(status, 0, "{err}");
+
+    let calibration = out.join("parameters/lin_m20.toml");
+    let file: ParameterFile<LinearResult> =
+        toml::from_str(&std::fs::read_to_string(&calibration).expect("readable")).expect("reads");
+    assert_eq!(
+        file.provenance.data.clone(),
+        fluxcamp::data::source::Provenance::Recorded {
+            data_root: path(&data).to_owned()
+        }
+    );
+    assert!(!file.provenance.simulated);
+    assert!(
+        file.provenance.file_sha256.is_some(),
+        "a recorded file's sha256"
+    );
+    let measurement = data.join("26-03-02/09-10-00.CCR.csv");
+    let calibrated = dir.path().join("lin_m20.csv");
+    let (status, err) = fluxcamp(&[
+        "apply",
+        path(&calibration),
+        path(&measurement),
+        "--out",
+        path(&calibrated),
+    ]);
+    assert_eq!(status, 0, "{err}");
+    assert!(!err.contains("warning"), "{err}");
+
+    let text = std::fs::read_to_string(&calibrated).expect("readable");
+    assert!(
+        text.contains("# frame: the nominal sensor axes of position 1"),
+        "{text:.600}"
+    );
+    assert!(text.contains("sha256"), "provenance");
+    let b = rows(&calibrated, ["t", "b_x", "b_y", "b_z"]);
+    let input = rows(&measurement, ["t", "fld_x", "fld_y", "fld_z"]);
+    assert_eq!(b.len(), input.len());
+
+    // The residual B^c − R_nom B^FLD over the samples the fit used (blocks of a constant field,
+    // less the first `settle` second) is the step's model error with its sign turned: the
+    // report's model error is B^c(applied) − Φ(B^r − B^or).
+    let r_nom = file.parameters.r_nom;
+    let settle_s = 1.0;
+    let mut residuals: [Vec<f64>; 3] = Default::default();
+    let mut block: Option<([f64; 3], f64)> = None;
+    for ((t, calibrated), (t_in, field)) in b.iter().zip(&input) {
+        assert_eq!(t, t_in);
+        let new_block = block
+            .is_none_or(|(start, _)| start.iter().zip(field).any(|(a, f)| (a - f).abs() > 0.5));
+        if new_block {
+            block = Some((*field, *t));
+        }
+        let (_, started) = block.expect("a block");
+        if t - started < settle_s {
+            continue;
+        }
+        for (axis, residual) in residuals.iter_mut().enumerate() {
+            let applied: f64 = (0..3).map(|c| r_nom[axis][c] * field[c]).sum();
+            residual.push(calibrated[axis] - applied);
+        }
+    }
+    let reported = &file.parameters.model_error_nt;
+    assert_eq!(residuals[0].len(), file.parameters.samples_used);
+    for (axis, r) in residuals.iter().enumerate() {
+        let mean = r.iter().sum::<f64>() / r.len() as f64;
+        // The sample standard deviation (n − 1), as the fit reports it.
+        let std = (r.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (r.len() - 1) as f64).sqrt();
+        // The CSV holds every value to its shortest round-trip form, so the numbers agree to
+        // rounding.
+        assert!(
+            (std - reported.std[axis]).abs() < 1e-9 * reported.std[axis].max(1.0),
+            "{axis}: {std} vs {}",
+            reported.std[axis]
+        );
+        let max = r.iter().copied().fold(f64::MIN, f64::max);
+        let min = r.iter().copied().fold(f64::MAX, f64::min);
+        assert!((max + reported.min[axis]).abs() < 1e-9, "{axis}");
+        assert!((min + reported.max[axis]).abs() < 1e-9, "{axis}");
+    }
+
+    // Another temperature: applied, with a warning that the calibration holds elsewhere.
+    let warm = data.join("26-03-03/11-10-00.CCR.csv");
+    let (status, err) = fluxcamp(&[
+        "apply",
+        path(&calibration),
+        path(&warm),
+        "--out",
+        path(&dir.path().join("warm.csv")),
+    ]);
+    assert_eq!(status, 0, "{err}");
+    assert!(
+        err.contains("warning: the calibration holds at a sensor temperature of -20.0 °C"),
+        "{err}"
+    );
+
+    // An output is never replaced; a file that cannot calibrate is refused.
+    let (status, err) = fluxcamp(&[
+        "apply",
+        path(&calibration),
+        path(&measurement),
+        "--out",
+        path(&calibrated),
+    ]);
+    assert_eq!(status, 2);
+    assert!(err.contains("exists"), "{err}");
+    let offset = out.join("parameters/off_m20.toml");
+    let (status, err) = fluxcamp(&[
+        "apply",
+        path(&offset),
+        path(&measurement),
+        "--out",
+        path(&dir.path().join("x.csv")),
+    ]);
+    assert_eq!(status, 1);
+    assert!(
+        err.contains("`fluxcamp-offset/1` file cannot calibrate samples"),
+        "{err}"
+    );
+    let (status, err) = fluxcamp(&[
+        "apply",
+        path(&measurement),
+        path(&measurement),
+        "--out",
+        path(&dir.path().join("y.csv")),
+    ]);
+    assert_eq!(status, 1, "{err}");
+    assert!(!dir.path().join("x.csv").exists() && !dir.path().join("y.csv").exists());
+}
