@@ -67,6 +67,13 @@ fn a_step_s_calibration_applied_to_its_own_data_gives_the_applied_field_back() {
     ]);
     assert_eq!(status, 0, "{err}");
 
+    // Recorded data: the report carries no mark of simulation.
+    let html = std::fs::read_to_string(out.join("report.html")).expect("the report");
+    assert!(!html.contains("class=\"simulated\""));
+    let markdown = std::fs::read_to_string(out.join("report.md")).expect("the report");
+    assert!(!markdown.contains("Simulated data"));
+    assert!(markdown.contains("## Summary of results"));
+
     let calibration = out.join("parameters/lin_m20.toml");
     let file: ParameterFile<LinearResult> =
         toml::from_str(&std::fs::read_to_string(&calibration).expect("readable")).expect("reads");

@@ -140,6 +140,17 @@ fn every_parameter_file_of_both_campaigns_is_valid_and_reads_back() {
             &std::fs::read_to_string(out.join("results.json")).expect("results"),
         )
         .expect("JSON");
+        // Twin data: the report says so up front and on every page.
+        let html = std::fs::read_to_string(out.join("report.html")).expect("the report");
+        assert!(html.contains(
+            "<div class=\"simulated\" role=\"note\">SIMULATED DATA: digital twin, seed 2014"
+        ));
+        assert!(
+            html.contains(".simulated{position:fixed"),
+            "fixed, so it repeats on printed pages"
+        );
+        let markdown = std::fs::read_to_string(out.join("report.md")).expect("the report");
+        assert!(markdown.contains("> **Simulated data.**"));
         let mut seen = 0;
         for entry in std::fs::read_dir(out.join("parameters")).expect("parameters") {
             let path = entry.expect("entry").path();

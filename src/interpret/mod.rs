@@ -345,7 +345,14 @@ pub fn execute(
             Some((format!("figures/{}.svg", f.figure.name), svg))
         })
         .collect();
-    let report_html = crate::report::html::render_html(&plan.name, &report_md, &svgs);
+    let banner = match &results.campaign.data {
+        Some(crate::data::source::Provenance::Twin { seed, .. }) => Some(format!(
+            "SIMULATED DATA: digital twin, seed {seed}; this report calibrates no instrument"
+        )),
+        _ => None,
+    };
+    let report_html =
+        crate::report::html::render_html(&plan.name, &report_md, &svgs, banner.as_deref());
     timings.report_s = report_started.elapsed().as_secs_f64();
     Run {
         results,

@@ -228,8 +228,9 @@ pub fn parameter_file<T: Serialize + Clone>(
     })
 }
 
-/// The lowest and highest mean sensor temperature of a thermal fit's inputs.
-fn thermal_range(results: &Results, entry: &serde_json::Value) -> Option<[f64; 2]> {
+/// The lowest and highest mean sensor temperature of a thermal fit's inputs (its entry of
+/// `results.json`).
+pub fn thermal_range(results: &Results, entry: &serde_json::Value) -> Option<[f64; 2]> {
     let inputs: Vec<&str> = entry["inputs"]
         .as_array()?
         .iter()

@@ -13,6 +13,8 @@ table{border-collapse:collapse;margin:.8rem 0;font-variant-numeric:tabular-nums}
 pre{background:#f6f6fa;padding:.5rem .8rem;border-radius:4px;overflow-x:auto}code{font-family:'DejaVu Sans Mono',monospace;font-size:.92em}\
 figure{margin:1.5rem 0;text-align:center;break-inside:avoid}figure svg{max-width:100%;height:auto;border:1px solid #eee}figcaption{font-style:italic;margin-top:.3rem}\
 a{color:#124;text-decoration:none}a:hover{text-decoration:underline}\
+.simulated{position:fixed;top:0;left:0;right:0;z-index:10;background:#a3001b;color:#fff;text-align:center;font:bold .9rem 'Helvetica Neue',Arial,sans-serif;padding:.25rem;letter-spacing:.03em}\
+.simulated+h1{margin-top:3rem}\
 @media print{body{max-width:none;margin:0}h2{break-before:page}table,pre{break-inside:avoid}}";
 
 /// The anchor of a section number: `2.2.1` → `s-2.2.1`.
@@ -181,8 +183,14 @@ fn inline_figures<'a>(events: Vec<Event<'a>>, svgs: &BTreeMap<String, &str>) -> 
 }
 
 /// The HTML page of a Markdown report titled `title`, with the figures `svgs` (by the path
-/// the Markdown links, `figures/<name>.svg`) drawn inline.
-pub fn render_html(title: &str, markdown: &str, svgs: &BTreeMap<String, &str>) -> String {
+/// the Markdown links, `figures/<name>.svg`) drawn inline, and `banner` (the data were
+/// simulated) fixed at the top of the window and of every printed page.
+pub fn render_html(
+    title: &str,
+    markdown: &str,
+    svgs: &BTreeMap<String, &str>,
+    banner: Option<&str>,
+) -> String {
     let mut options = Options::empty();
     options.insert(Options::ENABLE_TABLES);
     let events: Vec<Event> = Parser::new_ext(markdown, options).collect();
@@ -192,8 +200,16 @@ pub fn render_html(title: &str, markdown: &str, svgs: &BTreeMap<String, &str>) -
         link_sections(inline_figures(sanitise(events, svgs), svgs)).into_iter(),
     );
     let escaped_title = escape(title);
+    let banner = banner
+        .map(|b| {
+            format!(
+                "<div class=\"simulated\" role=\"note\">{}</div>\n",
+                escape(b)
+            )
+        })
+        .unwrap_or_default();
     format!(
-        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>{escaped_title}</title>\n<style>{STYLE}</style>\n</head>\n<body>\n{body}</body>\n</html>\n"
+        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>{escaped_title}</title>\n<style>{STYLE}</style>\n</head>\n<body>\n{banner}{body}</body>\n</html>\n"
     )
 }
 
@@ -207,6 +223,7 @@ mod tests {
             "a < b",
             "# T\n\n| a | b |\n| --- | --- |\n| 1 | 2 |\n\n```text\n+1.0\n```\n",
             &BTreeMap::new(),
+            None,
         );
         assert!(page.contains("<title>a &lt; b</title>"));
         assert!(page.contains("<table>") && page.contains("<td>1</td>"));
@@ -224,6 +241,7 @@ mod tests {
             "t",
             "Text.\n\n![Figure 1: Applied & measured fields](figures/a.svg)\n\nMore ![b](figures/b.svg) text.\n",
             &svgs,
+            None,
         );
         assert!(page.contains("<figure>\n<svg id=\"a\"></svg>\n<figcaption>Figure 1: Applied &amp; measured fields</figcaption>\n</figure>"));
         assert!(
@@ -243,6 +261,7 @@ mod tests {
             "t",
             "# Title\n\n## Contents\n\n- 1 Introduction\n  - 2.2.1 Calibration\n\n## 1 Introduction\n\n#### 2.2.1 Calibration (`x`)\n\n- 3 not a link outside the contents\n",
             &BTreeMap::new(),
+            None,
         );
         assert!(
             page.contains("<h2 id=\"s-1\">1 Introduction</h2>"),

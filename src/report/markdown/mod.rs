@@ -42,6 +42,81 @@ fn step_heading(
     heading_text
 }
 
+/// The results up front: each thermal fit's polynomials, coefficient by coefficient with its
+/// 1σ, and the sensor temperatures it was fitted over; outside them it extrapolates.
+fn summary(doc: &mut String, results: &Results) {
+    use crate::report::format::precise;
+    if results.thermal.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        doc,
+        "## Summary of results\n\nThe instrument's temperature calibration: each quantity as `c₀ + c₁·T + …` in the mean sensor temperature `T` [°C], every coefficient with its 1σ.\n\n| fit | quantity | x | y | z | fitted over |\n| --- | --- | --- | --- | --- | --- |"
+    );
+    for fit in &results.thermal {
+        let entry = serde_json::to_value(fit).unwrap_or_default();
+        let range = crate::report::calibration::thermal_range(results, &entry)
+            .map(|[lo, hi]| format!("{lo:.1} … {hi:.1} °C"))
+            .unwrap_or_else(|| "–".to_owned());
+        // (key of the 1σ, label, polynomials per axis, decimals of c₀)
+        type Row<'a> = (&'a str, &'a str, Option<&'a Vec<Vec<f64>>>, usize);
+        let quantities: [Row<'_>; 5] = [
+            ("sigma", "σ", fit.sigma.as_ref(), 6),
+            (
+                "misalignment_deg",
+                "ξ_xy, ξ_xz, ξ_yz [deg]",
+                fit.misalignment_deg.as_ref(),
+                4,
+            ),
+            ("b_or_ent", "B^or [enT]", fit.b_or_ent.as_ref(), 3),
+            ("b_off_ent", "B_off [enT]", fit.b_off_ent.as_ref(), 3),
+            ("f3db_hz", "f_3dB [Hz]", fit.f3db_hz.as_ref(), 2),
+        ];
+        for (key, label, polynomials, decimals) in quantities {
+            let Some(polynomials) = polynomials else {
+                continue;
+            };
+            let stds = fit.coefficient_std.get(key);
+            let cells: Vec<String> = polynomials
+                .iter()
+                .enumerate()
+                .map(|(axis, coefficients)| {
+                    coefficients
+                        .iter()
+                        .enumerate()
+                        .map(|(k, c)| {
+                            let digits = decimals + 2 * k;
+                            let std = stds
+                                .and_then(|s| s.get(axis))
+                                .and_then(|s| s.get(k))
+                                .map(|s| format!(" ± {}", precise(*s, digits)))
+                                .unwrap_or_default();
+                            const SUBSCRIPTS: [&str; 6] = ["₀", "₁", "₂", "₃", "₄", "₅"];
+                            let k = SUBSCRIPTS.get(k).copied().unwrap_or("ₙ");
+                            format!("c{k} {}{std}", precise(*c, digits))
+                        })
+                        .collect::<Vec<_>>()
+                        .join("<br>")
+                })
+                .collect();
+            let _ = writeln!(
+                doc,
+                "| {} | {label} | {} | {} | {} | {range} |",
+                fit.id, cells[0], cells[1], cells[2]
+            );
+        }
+        if let Some(rate) = fit.sample_rate_mean_hz {
+            let _ = writeln!(
+                doc,
+                "| {} | f_s mean [Hz] | {} | | | {range} |",
+                fit.id,
+                precise(rate, 6)
+            );
+        }
+    }
+    doc.push('\n');
+}
+
 /// Renders the reproduced report with the seed's structure: title block, contents,
 /// introduction, one chapter per day (its events, its data table and the analyses the report
 /// gives that day), the combined thermal analyses with the complete temperature profile, the
@@ -398,6 +473,13 @@ pub fn render_markdown(plan: &Plan, results: &Results, figures: &[(&str, &str)])
         "\n_Reproduced by fluxcamp from {} (campaign sha256 `{}`)._\n",
         results.campaign.data_source, results.campaign.source_sha256
     );
+    if let Some(crate::data::source::Provenance::Twin { name, seed }) = &results.campaign.data {
+        let _ = writeln!(
+            doc,
+            "> **Simulated data.** Every number in this report was computed from the digital twin \"{name}\" (seed {seed}), not from measurements. It shows what the campaign's method gives; it calibrates no instrument.\n"
+        );
+    }
+    summary(&mut doc, results);
     if !results.failures.is_empty() {
         let _ = writeln!(
             doc,
