@@ -76,9 +76,16 @@ fn every_case_reports_something() {
 fn every_diagnostic_code_has_a_case() {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     let mut emitted = std::collections::BTreeSet::new();
-    for dir in ["src/syntax", "src/check"] {
-        for entry in std::fs::read_dir(root.join(dir)).expect("source dir") {
-            let text = std::fs::read_to_string(entry.expect("entry").path()).expect("source");
+    // Every source file of the front end, in its folders too.
+    let mut folders = vec![root.join("src/syntax"), root.join("src/check")];
+    while let Some(folder) = folders.pop() {
+        for entry in std::fs::read_dir(&folder).expect("source dir") {
+            let path = entry.expect("entry").path();
+            if path.is_dir() {
+                folders.push(path);
+                continue;
+            }
+            let text = std::fs::read_to_string(&path).expect("source");
             for (i, _) in text.match_indices("\"camp::") {
                 let code: String = text[i + 1..].chars().take_while(|c| *c != '"').collect();
                 emitted.insert(code);

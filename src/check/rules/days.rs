@@ -1,0 +1,225 @@
+//! The checks of each day (times in order, phases, positions, thermistors, the data table) and
+//! of the measurements no step analyses.
+
+use super::*;
+
+impl<'c> Context<'c, '_> {
+    pub(super) fn days(&mut self) {
+        let default_phase: [Option<i64>; 3] = self
+            .c
+            .instrument
+            .as_ref()
+            .and_then(|i| i.phase.as_ref())
+            .map_or([None; 3], |p| {
+                [0, 1, 2].map(|k| p.values[k].as_ref().map(|v| v.value))
+            });
+        let mut phase = default_phase;
+        for day in &self.c.days {
+            self.day(day, default_phase, &mut phase);
+        }
+    }
+
+    fn day(&mut self, day: &'c Day, default_phase: [Option<i64>; 3], phase: &mut [Option<i64>; 3]) {
+        let mut last_time: Option<&Spanned<crate::syntax::TimeOfDay>> = None;
+        for e in &day.events {
+            if let Some(t) = &e.time {
+                if let Some(prev) = last_time {
+                    if t.value < prev.value {
+                        self.diags.push(
+                            Diagnostic::warning(
+                                "camp::day::time_order",
+                                format!("{} is earlier than the event before it", t.value),
+                            )
+                            .label(t.span, "earlier")
+                            .label(prev.span, "previous event")
+                            .help("write a day's events in the order they happened"),
+                        );
+                    }
+                }
+                last_time = Some(t);
+            }
+            match &e.kind {
+                EventKind::Readings(rs) => {
+                    for r in rs {
+                        self.channel_known(&r.channel);
+                    }
+                }
+                EventKind::Position(p) => {
+                    self.position_known(p);
+                }
+                EventKind::Phase(PhaseChange::Set(p)) => {
+                    let changes = [0, 1, 2].iter().any(|&k| {
+                        p.values[k]
+                            .as_ref()
+                            .is_some_and(|v| Some(v.value) != phase[k])
+                    });
+                    if !changes {
+                        self.diags.push(
+                            Diagnostic::warning(
+                                "camp::phase::unchanged",
+                                "this phase change sets the values already set",
+                            )
+                            .label(
+                                p.span,
+                                format!(
+                                    "phases are already x {} y {} z {}",
+                                    show(phase[0]),
+                                    show(phase[1]),
+                                    show(phase[2])
+                                ),
+                            )
+                            .help("remove it, or write the phase values that were actually used"),
+                        );
+                    }
+                    for (slot, v) in phase.iter_mut().zip(p.values.iter()) {
+                        if let Some(v) = v {
+                            *slot = Some(v.value);
+                        }
+                    }
+                }
+                EventKind::Phase(PhaseChange::Default(span)) => {
+                    if *phase == default_phase {
+                        self.diags.push(
+                            Diagnostic::warning("camp::phase::unchanged", "the phases are reset to their defaults, but they already have them")
+                                .label(*span, "changes nothing")
+                                .help("remove it, or the phase change before it that changed nothing"),
+                        );
+                    }
+                    *phase = default_phase;
+                }
+                EventKind::Note(_)
+                | EventKind::Target(_)
+                | EventKind::TargetOff(_)
+                | EventKind::Section(_) => {}
+            }
+        }
+        let empty: Vec<&Row> = day.rows.iter().filter(|r| r.no_data.is_some()).collect();
+        if let Some(first) = empty.first() {
+            let n = empty.len();
+            let mut d = Diagnostic::warning(
+                "camp::data::no_data",
+                format!(
+                    "{n} file{} of {} {} listed without magnetometer data",
+                    if n == 1 { "" } else { "s" },
+                    day.date.value,
+                    if n == 1 { "is" } else { "are" }
+                ),
+            );
+            for r in &empty {
+                d = d.label(r.file.span, "");
+            }
+            if let Some(reason) = &first.no_data {
+                d = d.label(reason.span, "reason given");
+            }
+            self.diags.push(d.help(
+                "the campaign marks them `no_data`: they can be neither analysed nor simulated",
+            ));
+        }
+        let mut last: Option<(&Row, u32)> = None;
+        for r in &day.rows {
+            if self.program_of(r).is_none() {
+                let known: Vec<&str> = self
+                    .c
+                    .programs
+                    .iter()
+                    .map(|p| p.name.value.as_str())
+                    .collect();
+                self.diags.push(unknown("program", &r.program, known));
+            }
+            if let Some(p) = &r.position {
+                self.position_known(p);
+            }
+            if let Some(a) = &r.assumed {
+                self.diags.push(
+                    Diagnostic::warning("camp::data::assumed_row", format!("'{}' is not in the report's data table", r.file.value))
+                        .label(r.file.span, "supplied by this campaign")
+                        .label(a.span, "reason given")
+                        .help("an assumed row is not a measurement the report lists; confirm it with the facility log"),
+                );
+            }
+            let Some(((y, m, d), t)) = file_stamp(&r.file.value) else {
+                continue;
+            };
+            let dd = day.date.value;
+            if (y, m, d) != (dd.year, dd.month, dd.day) {
+                self.diags.push(
+                    Diagnostic::error(
+                        "camp::data::wrong_day",
+                        format!(
+                            "'{}' was recorded on {y:04}-{m:02}-{d:02}, not on {dd}",
+                            r.file.value
+                        ),
+                    )
+                    .label(
+                        r.file.span,
+                        format!("this file's name dates it {y:04}-{m:02}-{d:02}"),
+                    )
+                    .label(day.date.span, "listed under this day")
+                    .help("move the row to the day it was recorded on, or correct the file name"),
+                );
+            }
+            if let Some((prev, pt)) = last {
+                if t < pt {
+                    self.diags.push(
+                        Diagnostic::error(
+                            "camp::data::out_of_order",
+                            format!("'{}' was recorded before the row above it", r.file.value),
+                        )
+                        .label(r.file.span, "earlier")
+                        .label(prev.file.span, "than this")
+                        .help("list a day's files in the order they were recorded"),
+                    );
+                }
+            }
+            last = Some((r, t));
+        }
+    }
+
+    pub(super) fn never_analysed(&mut self) {
+        let used: HashSet<&str> = self
+            .c
+            .steps
+            .iter()
+            .filter_map(|s| s.kind.file())
+            .map(|f| f.value.as_str())
+            .collect();
+        for day in &self.c.days {
+            let idle: Vec<&Row> = day
+                .rows
+                .iter()
+                .filter(|r| !used.contains(r.file.value.as_str()) && r.no_data.is_none())
+                .filter(|r| {
+                    self.program_of(r)
+                        .is_some_and(|p| p.kind.value != ProgramKind::ZeroField)
+                })
+                .collect();
+            if idle.is_empty() {
+                continue;
+            }
+            let n = idle.len();
+            let files: Vec<String> = idle
+                .iter()
+                .map(|r| match file_stamp(&r.file.value) {
+                    Some((_, t)) => format!("{:02}:{:02}:{:02}", t / 3600, t / 60 % 60, t % 60),
+                    None => format!("'{}'", r.file.value),
+                })
+                .collect();
+            self.diags.push(
+                Diagnostic::note(
+                    "camp::data::never_analysed",
+                    format!(
+                        "{n} measurement{} of {} {} analysed by no step",
+                        if n == 1 { "" } else { "s" },
+                        day.date.value,
+                        if n == 1 { "is" } else { "are" }
+                    ),
+                )
+                .label(day.date.span, "recorded on this day")
+                .help(format!(
+                    "the files of {}; analyse them with a step, or ignore this note",
+                    files.join(", ")
+                )),
+            );
+        }
+    }
+}

@@ -1,0 +1,423 @@
+//! The checks of the analysis steps: each step's file, program, position and settings, the
+//! offset pairs and the thermal fits.
+
+use super::*;
+
+impl<'c> Context<'c, '_> {
+    pub(super) fn steps(&mut self) {
+        let c = self.c;
+        let defaults = c.linear_defaults.as_ref();
+        // A settle time inherited from `defaults linear` is reported once, not once per step.
+        let mut default_settle_reported = false;
+        for s in &c.steps {
+            let expected = match &s.kind {
+                StepKind::Linear(_) => Some(ProgramKind::Linearity),
+                StepKind::Offset(_) => Some(ProgramKind::Offset),
+                StepKind::Frequency(_) => Some(ProgramKind::Frequency),
+                StepKind::Thermal(_) => None,
+            };
+            let quiet = self.reported_within(s.span);
+            let mut recorded_position: Option<&Spanned<String>> = None;
+            let mut program: Option<&crate::syntax::Program> = None;
+            let listed = s
+                .kind
+                .file()
+                .is_some_and(|f| self.rows.contains_key(f.value.as_str()));
+            if let Some(kind) = expected {
+                match s.kind.file() {
+                    None if quiet => {}
+                    None => self.diags.push(
+                        Diagnostic::error(
+                            "camp::step::missing_file",
+                            format!(
+                                "the {} step `{}` names no file",
+                                s.kind.keyword(),
+                                s.name.value
+                            ),
+                        )
+                        .label(s.name.span, "no `file`")
+                        .help(
+                            "add the measurement it analyses, like `file '14-01-10\\17-37-32.CCR'`",
+                        ),
+                    ),
+                    Some(f) => match self.rows.get(f.value.as_str()).copied() {
+                        None => {
+                            // A misspelt facility name keeps its day (`14-01-10\`): look among
+                            // that day's files only, so a large campaign stays fast.
+                            let day = f.value.get(..9).unwrap_or(&f.value);
+                            let mut known: Vec<&str> = self
+                                .rows
+                                .keys()
+                                .copied()
+                                .filter(|k| k.starts_with(day))
+                                .collect();
+                            known.sort_unstable();
+                            // A file name written with `/` where the table has the
+                            // facility's `\`.
+                            let backslashed = f.value.replace('/', "\\");
+                            let help = if backslashed != f.value
+                                && self.rows.contains_key(backslashed.as_str())
+                            {
+                                format!(
+                                    "write it with `\\` as the data table does: '{backslashed}'"
+                                )
+                            } else {
+                                match suggest(&f.value, known.iter().copied()) {
+                                    Some(h) => format!("did you mean '{h}'?"),
+                                    None => "add the row to the data table of the day it was recorded on".to_owned(),
+                                }
+                            };
+                            self.diags.push(
+                                Diagnostic::error(
+                                    "camp::step::file_not_listed",
+                                    format!("'{}' is in no day's data table", f.value),
+                                )
+                                .label(f.span, "not listed in any `data` block")
+                                .help(help),
+                            );
+                        }
+                        Some((row, pos)) => {
+                            if let Some(reason) = &row.no_data {
+                                self.diags.push(
+                                    Diagnostic::error(
+                                        "camp::step::no_data",
+                                        format!("'{}' holds no magnetometer data to analyse", f.value),
+                                    )
+                                    .label(f.span, "analysed here")
+                                    .label(reason.span, "marked `no_data` here")
+                                    .help("analyse another measurement, or remove `no_data` from the row if the data exist"),
+                                );
+                            }
+                            recorded_position = pos;
+                            program = self.program_of(row);
+                            if let Some(p) = program {
+                                if p.kind.value != kind {
+                                    self.diags.push(
+                                        Diagnostic::error(
+                                            "camp::step::wrong_program",
+                                            format!("a {} analysis needs a {} measurement, but this file was recorded with {}", s.kind.keyword(), kind.keyword(), p.name.value),
+                                        )
+                                        .label(f.span, format!("a {} measurement", p.kind.value.keyword()))
+                                        .label(row.program.span, format!("recorded with {}", row.program.value))
+                                        .help(format!("analyse a file recorded with a {} program", kind.keyword())),
+                                    );
+                                }
+                            }
+                        }
+                    },
+                }
+            }
+            if let (Some(pf), Some(f)) = (&s.parameter_file, s.kind.file()) {
+                if let (Some(a), Some(b)) = (parameter_stamp(&pf.value), file_stamp(&f.value)) {
+                    if a != b {
+                        self.diags.push(
+                            Diagnostic::warning(
+                                "camp::step::parameter_file_mismatch",
+                                "the parameter file is named after another measurement",
+                            )
+                            .label(pf.span, "named after a different date and time")
+                            .label(f.span, "the measurement analysed")
+                            .help("the facility names a parameter file after the measurement it comes from; check both names"),
+                        );
+                    }
+                }
+            }
+            match &s.kind {
+                StepKind::Linear(own) => {
+                    let l = own.merged(defaults);
+                    match (&own.position, recorded_position) {
+                        (Some(p), rec) if self.position_known(p) => {
+                            if let Some(rec) = rec.filter(|rec| rec.value != p.value) {
+                                {
+                                    self.diags.push(
+                                            Diagnostic::error("camp::step::position_mismatch", format!("the file was recorded in position `{}`, not `{}`", rec.value, p.value))
+                                                .label(p.span, "position given here")
+                                                .label(rec.span, "position when the file was recorded")
+                                                .help("remove `position` to use the recorded one, or correct the day's `position`"),
+                                        );
+                                }
+                            }
+                        }
+                        (None, None) if l.position.is_none() && listed && !quiet => self
+                            .diags
+                            .push(
+                            Diagnostic::error(
+                                "camp::step::no_position",
+                                format!("the linear step `{}` has no position", s.name.value),
+                            )
+                            .label(
+                                s.name.span,
+                                "no position here or in the day its file was recorded on",
+                            )
+                            .help(
+                                "add `position NAME` to the step, or a `position` event to the day",
+                            ),
+                        ),
+                        _ => {}
+                    }
+                    if let (Some(settle), Some(dwell)) =
+                        (&l.settle, program.and_then(|p| p.dwell.as_ref()))
+                    {
+                        let from_defaults = own.settle.is_none();
+                        if settle.value.value >= dwell.value.value
+                            && !(from_defaults && default_settle_reported)
+                        {
+                            default_settle_reported |= from_defaults;
+                            self.diags.push(
+                                Diagnostic::error(
+                                    "camp::step::settle_too_long",
+                                    format!(
+                                        "settling for {} s leaves nothing of a {} s dwell",
+                                        settle.value.value, dwell.value.value
+                                    ),
+                                )
+                                .label(settle.span, "time discarded at the start of each step")
+                                .label(dwell.span, "the program's dwell per step")
+                                .help("the settle time must be shorter than the dwell; the report settles for 1 or 2 s of 25 s"),
+                            );
+                        }
+                    }
+                    if l.trend_order.is_none() && !quiet {
+                        self.diags.push(
+                            Diagnostic::error(
+                                "camp::step::incomplete",
+                                format!(
+                                    "the linear step `{}` has no offset trend order",
+                                    s.name.value
+                                ),
+                            )
+                            .label(s.name.span, "`offset_trend` missing")
+                            .help("add `offset_trend order 2` to the step or to `defaults linear`"),
+                        );
+                    }
+                }
+                StepKind::Offset(o) => self.offset_step(s, o, program, quiet),
+                StepKind::Frequency(f) => {
+                    if let (Some(axis), Some(p)) = (&f.field, program) {
+                        if let Some(pa) = &p.axis {
+                            if pa.value != axis.value {
+                                self.diags.push(
+                                    Diagnostic::error("camp::frequency::axis_mismatch", format!("{} applies its field on {}, not {}", p.name.value, pa.value, axis.value))
+                                        .label(axis.span, "field axis given here")
+                                        .label(pa.span, "the program's axis")
+                                        .help("the analysis must use the axis the program applied the field on"),
+                                );
+                            }
+                        }
+                    }
+                }
+                StepKind::Thermal(t) => self.thermal_step(s, t, quiet),
+            }
+        }
+    }
+
+    fn offset_step(
+        &mut self,
+        s: &crate::syntax::Step,
+        o: &crate::syntax::OffsetSettings,
+        program: Option<&crate::syntax::Program>,
+        quiet: bool,
+    ) {
+        for axis in SensorAxis::ALL {
+            if !quiet && !o.pairs.iter().any(|p| p.axis.value == axis) {
+                self.diags.push(
+                    Diagnostic::error(
+                        "camp::offset::missing_pair",
+                        format!("the offset step `{}` has no pair for {axis}", s.name.value),
+                    )
+                    .label(
+                        s.name.span,
+                        format!("no normal/turned pair for {}", axis.letter()),
+                    )
+                    .help("give a pair for every axis, like `pairs x 1/2 y 1/2 z 3/4`"),
+                );
+            }
+        }
+        for pair in &o.pairs {
+            let a = self.position_known(&pair.normal);
+            let b = self.position_known(&pair.turned);
+            if !(a && b) {
+                continue;
+            }
+            if let Some(p) = program {
+                for side in [&pair.normal, &pair.turned] {
+                    if !p.visits.is_empty() && !p.visits.iter().any(|v| v.value == side.value) {
+                        self.diags.push(
+                            Diagnostic::error(
+                                "camp::offset::not_visited",
+                                format!("{} never visits position `{}`", p.name.value, side.value),
+                            )
+                            .label(side.span, "not visited by the program")
+                            .label(p.name.span, "the program")
+                            .help("pair positions the offset program visits"),
+                        );
+                    }
+                }
+            }
+            let (Some(n), Some(t)) = (
+                self.mappings.get(pair.normal.value.as_str()),
+                self.mappings.get(pair.turned.value.as_str()),
+            ) else {
+                continue;
+            };
+            let axis = pair.axis.value;
+            if !n.flips(t, axis) {
+                self.diags.push(
+                    Diagnostic::error(
+                        "camp::offset::no_flip",
+                        format!(
+                            "{axis} does not flip between positions `{}` and `{}`",
+                            pair.normal.value, pair.turned.value
+                        ),
+                    )
+                    .label(
+                        pair.span,
+                        format!(
+                            "{axis} sees {} in `{}` and {} in `{}`",
+                            n.get(axis),
+                            pair.normal.value,
+                            t.get(axis),
+                            pair.turned.value
+                        ),
+                    )
+                    .help(format!(
+                        "an offset pair needs {axis} on the same coil axis with opposite signs"
+                    )),
+                );
+            }
+        }
+    }
+
+    fn thermal_step(
+        &mut self,
+        s: &crate::syntax::Step,
+        t: &crate::syntax::ThermalSettings,
+        quiet: bool,
+    ) {
+        let want = match t.kind.value {
+            ThermalKind::Linear => "linear",
+            ThermalKind::Offset => "offset",
+            ThermalKind::Frequency => "frequency",
+        };
+        let mut seen: HashSet<&str> = HashSet::new();
+        for input in &t.inputs {
+            if !seen.insert(input.value.as_str()) {
+                self.diags.push(
+                    Diagnostic::warning(
+                        "camp::thermal::duplicate_input",
+                        format!("`{}` is an input twice", input.value),
+                    )
+                    .label(input.span, "listed again")
+                    .help("each step's result enters a thermal fit once"),
+                );
+                continue;
+            }
+            match self.steps.get(input.value.as_str()).copied() {
+                None => {
+                    let known = self
+                        .c
+                        .steps
+                        .iter()
+                        .filter(|x| x.kind.keyword() == want)
+                        .map(|x| x.name.value.as_str())
+                        .collect();
+                    self.diags.push(unknown("step", input, known));
+                }
+                Some(x) if x.kind.keyword() != want => self.diags.push(
+                    Diagnostic::error(
+                        "camp::thermal::wrong_input",
+                        format!(
+                            "a thermal {want} fit takes {want} steps, but `{}` is a {} step",
+                            input.value,
+                            x.kind.keyword()
+                        ),
+                    )
+                    .label(input.span, format!("a {} step", x.kind.keyword()))
+                    .label(x.name.span, "declared here")
+                    .help(format!("list only {want} steps in `inputs`")),
+                ),
+                Some(_) => {}
+            }
+        }
+        match &t.order {
+            None if quiet => {}
+            None => self.diags.push(
+                Diagnostic::error(
+                    "camp::thermal::no_order",
+                    format!("the thermal fit `{}` has no polynomial order", s.name.value),
+                )
+                .label(s.name.span, "`order` missing")
+                .help("add `order 1` for a linear temperature dependence"),
+            ),
+            Some(o) if o.value < 0 || o.value > MAX_THERMAL_ORDER as i64 => self.diags.push(
+                Diagnostic::error(
+                    "camp::value::out_of_range",
+                    format!("a thermal fit has order 0 to {MAX_THERMAL_ORDER}"),
+                )
+                .label(o.span, "out of range")
+                .help(format!(
+                    "the report's tables have room for coefficients of order 0 to {MAX_THERMAL_ORDER}"
+                )),
+            ),
+            Some(o) if thermal_min_inputs(o.value as usize) > seen.len() && !seen.is_empty() => {
+                let mut d = Diagnostic::error(
+                    "camp::thermal::order_too_high",
+                    format!(
+                        "a fit of order {} needs at least {} inputs, `{}` has {}",
+                        o.value,
+                        o.value + 1,
+                        s.name.value,
+                        seen.len()
+                    ),
+                )
+                .label(o.span, format!("order {}", o.value));
+                if let Some(sp) = t.inputs_span {
+                    d = d.label(
+                        sp,
+                        format!(
+                            "{} input{}",
+                            seen.len(),
+                            if seen.len() == 1 { "" } else { "s" }
+                        ),
+                    );
+                }
+                self.diags.push(d.help(format!(
+                    "lower the order below {}, or add inputs",
+                    seen.len()
+                )));
+            }
+            Some(_) => {}
+        }
+        if t.inputs.is_empty() && !quiet {
+            self.diags.push(
+                Diagnostic::error(
+                    "camp::thermal::no_inputs",
+                    format!("the thermal fit `{}` has no inputs", s.name.value),
+                )
+                .label(s.name.span, "`inputs` missing")
+                .help("list the steps whose results are fitted, like `inputs [a, b, c]`"),
+            );
+        }
+        for (ch, role, what) in [
+            (&t.sensor_channel, ChannelRole::Sensor, "sensor"),
+            (&t.coil_channel, ChannelRole::Coil, "coil"),
+        ] {
+            if let Some(ch) = ch {
+                if let Some(r) = self.channel_known(ch) {
+                    if r != role {
+                        self.diags.push(
+                            Diagnostic::error(
+                                "camp::thermal::channel_role",
+                                format!("`{}` is not a {what} channel", ch.value),
+                            )
+                            .label(ch.span, format!("used as the {what} channel"))
+                            .help(format!(
+                                "use a channel declared `channel NAME {what}` in the instrument"
+                            )),
+                        );
+                    }
+                }
+            }
+        }
+    }
+}
