@@ -200,6 +200,12 @@ fn the_report_links_and_embeds_every_figure() {
     for tick in ["0.1", "1", "10", "100"] {
         assert!(texts.contains(&tick), "tick {tick} in {texts:?}");
     }
+    // The Nyquist frequency is marked, and what lies above it is drawn apart as aliases.
+    assert!(
+        texts.iter().any(|t| t.starts_with("f_s/2 = 5.00 Hz")),
+        "{texts:?}"
+    );
+    assert!(texts.contains(&"aliased (above f_s/2)"), "{texts:?}");
 
     let page = std::fs::read_to_string(out.join("report.html")).unwrap();
     assert_eq!(page.matches("<figure>\n<svg").count(), files);

@@ -281,6 +281,10 @@ pub fn frequency_figures(
     ));
     let mut response: Vec<Series> = Vec::new();
     let mut excluded: Vec<(f64, f64)> = Vec::new();
+    // Above the Nyquist frequency an amplitude is an alias, not the response at the applied
+    // frequency: those points are drawn apart, unjoined, with the Nyquist frequency marked.
+    let nyquist_hz = 0.5 * fit.fs_mean_hz;
+    let mut aliased: Vec<(f64, f64)> = Vec::new();
     for (axis, name) in AXES.iter().enumerate() {
         let plateau = fit.plateau_ent[axis];
         let mut points = Vec::new();
@@ -288,6 +292,8 @@ pub fn frequency_figures(
             let gain = s.axes[axis].amplitude_ent / plateau;
             if s.axes[axis].excluded.is_some() {
                 excluded.push((s.freq_hz, gain));
+            } else if s.freq_hz > nyquist_hz {
+                aliased.push((s.freq_hz, gain));
             } else {
                 points.push((s.freq_hz, gain));
             }
@@ -301,6 +307,14 @@ pub fn frequency_figures(
             Style::Line,
             axis,
             points,
+        ));
+    }
+    if !aliased.is_empty() {
+        response.push(Series::new(
+            "aliased (above f_s/2)",
+            Style::Points,
+            4,
+            aliased,
         ));
     }
     let (lo, hi) = fit
@@ -324,6 +338,22 @@ pub fn frequency_figures(
         3,
         excluded,
     ));
+    // The marker spans the amplitudes drawn, so it sets no range of its own.
+    let gains = response
+        .iter()
+        .flat_map(|s| s.points.iter().map(|p| p.1))
+        .filter(|g| g.is_finite() && *g > 0.0);
+    let (low, high) = gains.fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), g| {
+        (l.min(g), h.max(g))
+    });
+    if nyquist_hz.is_finite() && nyquist_hz > lo && low < high {
+        response.push(Series::new(
+            format!("f_s/2 = {nyquist_hz:.2} Hz"),
+            Style::Line,
+            3,
+            vec![(nyquist_hz, low), (nyquist_hz, high)],
+        ));
+    }
     figures.push(Figure {
         name: format!("{step}-frequency-response"),
         caption: "Calculated Frequency Response".into(),
