@@ -211,6 +211,33 @@ mod tests {
     use super::*;
 
     #[test]
+    fn every_unit_offered_is_one_the_language_reads_and_every_unit_is_offered() {
+        use crate::syntax::Unit;
+        let offered: Vec<Unit> = UNITS
+            .iter()
+            .map(|(symbol, _)| Unit::from_symbol(symbol).unwrap_or_else(|| panic!("{symbol}")))
+            .collect();
+        for unit in [
+            Unit::NanoTesla,
+            Unit::EngNanoTesla,
+            Unit::NanoTeslaPerCount,
+            Unit::Celsius,
+            Unit::EngCelsius,
+            Unit::Second,
+            Unit::Minute,
+            Unit::Hour,
+            Unit::Hertz,
+            Unit::Degree,
+            Unit::Arcminute,
+            Unit::Arcsecond,
+            Unit::Volt,
+            Unit::Ampere,
+        ] {
+            assert!(offered.contains(&unit), "{unit:?} is not offered");
+        }
+    }
+
+    #[test]
     fn what_is_wanted_follows_the_text_before_the_cursor() {
         let at_end = |t: &str| wanted(t, t.len());
         assert_eq!(

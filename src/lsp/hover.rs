@@ -7,7 +7,7 @@ use std::fmt::Write;
 use super::Document;
 use super::symbols::{Kind, Occurrence};
 use crate::syntax::tree::{Atom, AtomKind, Statement};
-use crate::syntax::{Campaign, Dimension, ProgramKind, Span, StepKind};
+use crate::syntax::{Campaign, ProgramKind, Span, StepKind};
 
 /// The explanation (markdown) of what is at byte `offset`, and the span it explains.
 pub fn hover(doc: &Document, offset: usize) -> Option<(String, Span)> {
@@ -275,16 +275,7 @@ fn quantity(kind: &AtomKind) -> Option<String> {
         return None;
     };
     let dimension = unit.dimension();
-    let base = match dimension {
-        Dimension::Field => "nT",
-        Dimension::Conversion => "nT/count",
-        Dimension::Temperature => "°C",
-        Dimension::Time => "s",
-        Dimension::Frequency => "Hz",
-        Dimension::Angle => "deg",
-        Dimension::Voltage => "V",
-        Dimension::Current => "A",
-    };
+    let base = dimension.base_symbol();
     let mut s = format!("**{}**: {}", dimension.name(), dimension.describe());
     let factor = unit.to_base();
     if factor != 1.0 {

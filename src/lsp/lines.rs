@@ -4,6 +4,7 @@
 
 use lsp_types::{Position, Range};
 
+use crate::diagnostic::lines::{LineIndex, floor_boundary};
 use crate::syntax::Span;
 
 /// How a position's `character` counts.
@@ -15,47 +16,31 @@ pub enum Encoding {
     Utf8,
 }
 
-/// The start of every line of one text, for conversions both ways.
+/// The lines of one text (the checker's [`LineIndex`]), for conversions both ways.
 #[derive(Debug, Clone)]
 pub struct Lines<'a> {
     text: &'a str,
-    starts: Vec<usize>,
+    index: LineIndex,
     encoding: Encoding,
 }
 
 impl<'a> Lines<'a> {
     /// The lines of `text`, ended by `\n`, `\r\n` or a lone `\r` as LSP counts them.
     pub fn new(text: &'a str, encoding: Encoding) -> Self {
-        let bytes = text.as_bytes();
-        let mut starts = vec![0];
-        let mut i = 0;
-        while i < bytes.len() {
-            match bytes[i] {
-                b'\r' if bytes.get(i + 1) == Some(&b'\n') => {
-                    starts.push(i + 2);
-                    i += 2;
-                    continue;
-                }
-                b'\r' | b'\n' => starts.push(i + 1),
-                _ => {}
-            }
-            i += 1;
-        }
         Lines {
             text,
-            starts,
+            index: LineIndex::new(text),
             encoding,
         }
     }
 
-    /// The position of byte `offset` (clamped to the text and to a character boundary).
+    /// The position of byte `offset` (clamped to the text, to a character boundary and to the
+    /// end of its line's text).
     pub fn position(&self, offset: usize) -> Position {
-        let mut offset = offset.min(self.text.len());
-        while !self.text.is_char_boundary(offset) {
-            offset -= 1;
-        }
-        let line = self.starts.partition_point(|&s| s <= offset) - 1;
-        let prefix = &self.text[self.starts[line]..offset];
+        let offset = floor_boundary(self.text, offset);
+        let line = self.index.line_of(offset);
+        let range = self.index.text_range(line);
+        let prefix = &self.text[range.start..offset.clamp(range.start, range.end)];
         let character = match self.encoding {
             Encoding::Utf16 => prefix.encode_utf16().count(),
             Encoding::Utf8 => prefix.len(),
@@ -66,27 +51,23 @@ impl<'a> Lines<'a> {
     /// The byte offset of `position`; a character past its line's end is the line's end, a line
     /// past the text's end is the text's end, as the protocol asks.
     pub fn offset(&self, position: Position) -> usize {
-        let Some(&start) = self.starts.get(position.line as usize) else {
+        let line = position.line as usize;
+        if line >= self.index.len() {
             return self.text.len();
-        };
-        let end = self
-            .starts
-            .get(position.line as usize + 1)
-            .copied()
-            .unwrap_or(self.text.len());
-        let line = self.text[start..end].trim_end_matches(['\n', '\r']);
+        }
+        let range = self.index.text_range(line);
         let wanted = position.character as usize;
         let mut units = 0;
-        for (i, c) in line.char_indices() {
+        for (i, c) in self.text[range.clone()].char_indices() {
             if units >= wanted {
-                return start + i;
+                return range.start + i;
             }
             units += match self.encoding {
                 Encoding::Utf16 => c.len_utf16(),
                 Encoding::Utf8 => c.len_utf8(),
             };
         }
-        start + line.len()
+        range.end
     }
 
     /// The range of `span`.

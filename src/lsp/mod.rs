@@ -312,8 +312,8 @@ impl Server<'_> {
 
     fn definition(&self, params: &serde_json::Value, all: bool) -> serde_json::Value {
         let found = (|| {
-            let (uri, position) = at(params)?;
-            let (doc, uri) = self.document(params).filter(|(_, u)| u.as_str() == uri)?;
+            let (_, position) = at(params)?;
+            let (doc, uri) = self.document(params)?;
             let lines = Lines::new(&doc.text, self.encoding);
             let here = doc.index.at(lines.offset(position))?;
             let location = |span: Span| Location::new(uri.clone(), lines.range(span));

@@ -24,6 +24,20 @@ pub enum Dimension {
 }
 
 impl Dimension {
+    /// The symbol of the unit [`Unit::to_base`] converts to.
+    pub fn base_symbol(self) -> &'static str {
+        match self {
+            Dimension::Field => "nT",
+            Dimension::Conversion => "nT/count",
+            Dimension::Temperature => "°C",
+            Dimension::Time => "s",
+            Dimension::Frequency => "Hz",
+            Dimension::Angle => "deg",
+            Dimension::Voltage => "V",
+            Dimension::Current => "A",
+        }
+    }
+
     /// The bare name of the dimension ("frequency").
     pub fn name(self) -> &'static str {
         match self {
