@@ -121,7 +121,8 @@ fn check_str_unallowed(text: &str) -> Checked {
         };
     }
     let mut diagnostics = syntax_errors;
-    let campaign = crate::syntax::lower::lower(&statements, &mut diagnostics);
+    let mut campaign = crate::syntax::lower::lower(&statements, &mut diagnostics);
+    crate::syntax::reported::attach_text(&mut campaign, text);
     if !partial {
         rules::check_campaign(&campaign, &mut diagnostics);
         limits::check_limits(&campaign, &mut diagnostics);

@@ -710,6 +710,9 @@ pub struct Step {
     /// `text "paragraph" ...`: what the report says in the step's section besides its
     /// numbers, one paragraph per string.
     pub text: Vec<Spanned<String>>,
+    /// `reported { … }`: the values the report section printed, which a run compares with
+    /// what it reproduces.
+    pub reported: Vec<super::reported::Reported>,
     /// What it does.
     pub kind: StepKind,
     /// The whole declaration.

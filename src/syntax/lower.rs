@@ -17,6 +17,8 @@ use crate::diagnostic::suggest::suggest;
 use crate::engine::frame::{CoilAxis, SensorAxis, SignedAxis};
 use crate::engine::limits::MAX_TREND_ORDER;
 
+mod reported;
+
 /// Lowers the top-level statements of a file; problems are appended to `diags`.
 /// The keywords each kind of block reads, as the lowering reads them: one list per block, for
 /// "did you mean", completion and docs/language.md's table.
@@ -105,7 +107,7 @@ pub mod keywords {
     /// A `thermal` step.
     pub const THERMAL: &[&str] = &["inputs", "order", "sensor", "coil"];
     /// Every analysis step, besides its own.
-    pub const EVERY_STEP: &[&str] = &["parameter_file", "text"];
+    pub const EVERY_STEP: &[&str] = &["parameter_file", "text", "reported"];
 
     /// The keywords of the block opened by a statement whose words begin with `head`
     /// (`["program", "X.MAG", "offset"]`, `["day", …]`), or of the top level for none.
@@ -1809,6 +1811,7 @@ fn lower_step(cur: &mut Cursor<'_, '_>, keyword: &str, span: Span) -> Option<Ste
     let block = cur.expect_block(keyword)?;
     let (parameter_file, rest) = split_parameter_file(block, cur.diags);
     let (text, rest) = split_text(&rest, cur.diags);
+    let (reported_blocks, rest) = reported::split_reported(&rest, cur.diags);
     let block = &rest;
     let kind = match keyword {
         "linear" => StepKind::Linear(lower_linear_settings(block, cur.diags, true)),
@@ -1986,11 +1989,22 @@ fn lower_step(cur: &mut Cursor<'_, '_>, keyword: &str, span: Span) -> Option<Ste
             StepKind::Thermal(s)
         }
     };
+    let (reporting_kind, order) = match &kind {
+        StepKind::Thermal(t) => (
+            format!("thermal {}", t.kind.value.keyword()),
+            t.order
+                .as_ref()
+                .map_or(1, |o| o.value.clamp(0, 64) as usize),
+        ),
+        other => (other.keyword().to_owned(), 0),
+    };
+    let reported = reported::lower_reported(&reported_blocks, &reporting_kind, order, cur.diags);
     Some(Step {
         name,
         section,
         parameter_file,
         text,
+        reported,
         kind,
         span,
     })

@@ -10,6 +10,7 @@ pub mod campaign;
 pub mod format;
 pub mod lower;
 pub mod parse;
+pub mod reported;
 pub mod span;
 pub mod tree;
 pub mod units;

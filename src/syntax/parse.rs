@@ -241,6 +241,39 @@ fn number(p: &Pair<'_, Rule>) -> Number {
         value: digits.parse().unwrap_or(f64::NAN),
         plus_minus,
         integral,
+        resolution: resolution_of(digits),
+    }
+}
+
+/// The value of one unit in the last digit of a number as written (`21.089` → 0.001,
+/// `9.98815e-1` → 1e-6, `12` → 1).
+fn resolution_of(digits: &str) -> f64 {
+    let (mantissa, exponent) = match digits.find(['e', 'E']) {
+        Some(at) => (&digits[..at], digits[at + 1..].parse::<i32>().unwrap_or(0)),
+        None => (digits, 0),
+    };
+    let decimals = mantissa
+        .split_once('.')
+        .map_or(0, |(_, frac)| frac.len() as i32);
+    10f64.powi(exponent.saturating_sub(decimals))
+}
+
+/// An angle written `+89°41′1″`: the degrees are `n`, the rest is the `dms` tail. Returns the
+/// angle in degrees, its sign that of the degrees as written (`-0°33′16″` is negative), with
+/// the resolution of its last digit of arcseconds.
+fn dms_angle(n: &Pair<'_, Rule>, tail: &str) -> Number {
+    let degrees = number(n);
+    let negative = n.as_str().trim_start().starts_with('-');
+    let body = tail.trim_start_matches('°').trim_end_matches('″');
+    let (minutes, seconds) = body.split_once('′').unwrap_or((body, "0"));
+    let minutes: f64 = minutes.parse().unwrap_or(f64::NAN);
+    let magnitude =
+        degrees.value.abs() + minutes / 60.0 + seconds.parse().unwrap_or(f64::NAN) / 3600.0;
+    Number {
+        value: if negative { -magnitude } else { magnitude },
+        plus_minus: degrees.plus_minus,
+        integral: false,
+        resolution: resolution_of(seconds) / 3600.0,
     }
 }
 
@@ -275,6 +308,9 @@ fn atom(p: Pair<'_, Rule>) -> Atom {
                 Some(u) if u.as_rule() == Rule::unit => {
                     let unit = Unit::from_symbol(u.as_str()).unwrap_or(Unit::NanoTesla);
                     AtomKind::Quantity(value, unit, span_of(&u))
+                }
+                Some(tail) if tail.as_rule() == Rule::dms => {
+                    AtomKind::Quantity(dms_angle(&n, tail.as_str()), Unit::Degree, span_of(&tail))
                 }
                 Some(side) => AtomKind::Pair(
                     (n.as_str().to_owned(), span_of(&n)),
@@ -430,6 +466,7 @@ fn describe(rule: Rule) -> Option<&'static str> {
         | Rule::sign => "a value",
         Rule::signed_word => "an axis such as `-Z_c`",
         Rule::unit => "a unit",
+        Rule::dms => "an angle such as `+89°41′1″`",
         Rule::EOI => "the end of the line",
         _ => return None,
     })
@@ -451,6 +488,41 @@ fn char_span(src: &str, at: usize) -> Span {
     Span::new(at, at + len)
 }
 
+/// An angle written as the report prints it, `+89°41'1"`, on the line `line_start..line_end`:
+/// its `'` would open a file name, so the language spells arcminutes and arcseconds with the
+/// prime signs.
+fn ascii_angle(src: &str, line_start: usize, line_end: usize) -> Option<Diagnostic> {
+    let line = &src[line_start..line_end];
+    let (degree, _) = line.match_indices('°').find(|(i, _)| {
+        let rest = &line[i + '°'.len_utf8()..];
+        let minutes = rest.bytes().take_while(u8::is_ascii_digit).count();
+        minutes > 0 && rest[minutes..].starts_with('\'')
+    })?;
+    let start = line[..degree]
+        .rfind(|c: char| !(c.is_ascii_digit() || c == '+' || c == '-' || c == '.'))
+        .map_or(0, |i| i + 1);
+    let rest = &line[degree..];
+    let end = rest
+        .find('"')
+        .map_or(rest.find(char::is_whitespace).unwrap_or(rest.len()), |q| {
+            q + 1
+        });
+    let written = &line[start..degree + end];
+    let fixed = written.replace('\'', "′").replace('"', "″");
+    let at = line_start + start;
+    Some(
+        Diagnostic::error(
+            "camp::syntax::unexpected",
+            "arcminutes and arcseconds are written with `′` and `″`",
+        )
+        .label(
+            Span::new(at, at + written.len()),
+            "here `'` opens a file name and `\"` a text",
+        )
+        .help(format!("write `{fixed}` (U+2032 and U+2033)")),
+    )
+}
+
 fn syntax_error(src: &str, e: &pest::error::Error<Rule>) -> Diagnostic {
     use pest::error::{ErrorVariant, InputLocation};
     let at = match e.location {
@@ -463,6 +535,9 @@ fn syntax_error(src: &str, e: &pest::error::Error<Rule>) -> Diagnostic {
     // An opening quote with no closing quote on its line is the most common cause.
     let line_start = src[..at].rfind(['\n', '\r']).map_or(0, |i| i + 1);
     let line_end = src[at..].find(['\n', '\r']).map_or(src.len(), |i| at + i);
+    if let Some(d) = ascii_angle(src, line_start, line_end) {
+        return d;
+    }
     for quote in ['"', '\''] {
         let line = &src[line_start..line_end];
         if line.matches(quote).count() % 2 == 1 && !line.trim_start().starts_with('#') {
@@ -552,5 +627,60 @@ mod recovery_tests {
         assert!(statements.is_empty());
         assert_eq!(errors.len(), 1);
         assert_eq!(errors[0].code, "camp::syntax::unclosed_block");
+    }
+}
+
+#[cfg(test)]
+mod number_tests {
+    use super::*;
+
+    fn first_atom(text: &str) -> AtomKind {
+        let (statements, errors) = parse_recovering(text);
+        assert!(errors.is_empty(), "{errors:?}");
+        statements[0].atoms[0].kind.clone()
+    }
+
+    #[test]
+    fn a_number_knows_its_last_written_digit() {
+        for (text, value, resolution) in [
+            ("21.089", 21.089, 1e-3),
+            ("0.020", 0.02, 1e-3),
+            ("12", 12.0, 1.0),
+            ("9.98815e-1", 0.998815, 1e-6),
+            ("-1.78666e-5", -1.78666e-5, 1e-10),
+            ("2.220e+1", 22.2, 1e-2),
+        ] {
+            let AtomKind::Number(n) = first_atom(text) else {
+                panic!("{text} is no number")
+            };
+            assert_eq!(n.value, value, "{text}");
+            assert!(
+                (n.resolution / resolution - 1.0).abs() < 1e-12,
+                "{text}: {}",
+                n.resolution
+            );
+        }
+    }
+
+    #[test]
+    fn an_angle_in_degrees_minutes_and_seconds_is_a_quantity_in_degrees() {
+        for (text, degrees) in [
+            ("+89°41′1″", 89.0 + 41.0 / 60.0 + 1.0 / 3600.0),
+            ("-0°33′16″", -(33.0 / 60.0 + 16.0 / 3600.0)),
+            ("90°7′4.5″", 90.0 + 7.0 / 60.0 + 4.5 / 3600.0),
+        ] {
+            let AtomKind::Quantity(n, unit, _) = first_atom(text) else {
+                panic!("{text} is no quantity")
+            };
+            assert_eq!(unit, Unit::Degree);
+            assert!((n.value - degrees).abs() < 1e-12, "{text}: {}", n.value);
+            let resolution = if text.contains('.') { 0.1 } else { 1.0 } / 3600.0;
+            assert!((n.resolution - resolution).abs() < 1e-15, "{text}");
+        }
+        // A plain degree stays one.
+        let AtomKind::Quantity(n, Unit::Degree, _) = first_atom("45°") else {
+            panic!("45° is no angle")
+        };
+        assert_eq!(n.value, 45.0);
     }
 }

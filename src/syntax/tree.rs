@@ -35,6 +35,10 @@ pub struct Number {
     pub plus_minus: bool,
     /// Written without a fractional part or exponent (`12`, `-3`).
     pub integral: bool,
+    /// The value of one unit in the last digit written, in the number's own unit: `0.001`
+    /// for `21.089`, `1e-6` for `9.98815e-1`, `1/3600` (deg) for `+89°41′1″`. A printed
+    /// value is known to half of it.
+    pub resolution: f64,
 }
 
 /// A calendar date as written (`2014-01-10`), not yet validated.
