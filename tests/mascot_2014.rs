@@ -43,4 +43,161 @@ fn the_mascot_report_and_results_are_stable() {
     assert_eq!(page.matches("<table>").count(), tables);
     assert!(!page.contains("src=\"http") && !page.contains("href=\"http"));
     insta::assert_snapshot!("mascot_2014_results_json", results);
+    the_printed_values_are_compared(&serde_json::from_str(&results).unwrap());
+}
+
+/// The campaign carries the printed values of the report's eight fully printed sections and of
+/// its thermal fits; the run sets every one beside its reproduction, and every value outside
+/// its tolerance carries an explanation. The transcription in the campaign is held against the
+/// independent one in `tests/fixtures/mascot_2014_reported.toml`, value for value.
+fn the_printed_values_are_compared(results: &serde_json::Value) {
+    let comparison = results["comparison"].as_array().expect("a comparison");
+    assert!(comparison.len() >= 150, "{} entries", comparison.len());
+    let sections: std::collections::BTreeSet<&str> = comparison
+        .iter()
+        .filter_map(|e| e["section"].as_str()?.split(' ').next())
+        .collect();
+    for printed in [
+        "2.2.1", "2.2.2", "6.4.1", "6.7.1", "7.2.1", "7.3.1", "7.4.1", "7.4.2",
+    ] {
+        assert!(sections.contains(printed), "{printed} is not compared");
+    }
+    for e in comparison {
+        let within = e["within"].as_bool().unwrap();
+        let explained = e.get("explanation").is_some() || e.get("excluded").is_some();
+        assert!(within || explained, "unexplained: {e}");
+        assert!(e["reproduced"].is_number(), "not reproduced: {e}");
+        // The tolerance is what the docs say it is.
+        let sigma = e.get("sigma").and_then(|s| s.as_f64()).unwrap_or(0.0);
+        let tolerance = e["half_last_digit"].as_f64().unwrap() + 3.0 * sigma;
+        assert!((e["tolerance"].as_f64().unwrap() - tolerance).abs() <= 1e-15 * tolerance.max(1.0));
+        let difference = e["difference"].as_f64().unwrap();
+        assert_eq!(within, difference.abs() <= tolerance, "{e}");
+    }
+    // Every printed value of the fixture, found in the comparison under its section.
+    let fixture: toml::Value =
+        toml::from_str(include_str!("fixtures/mascot_2014_reported.toml")).unwrap();
+    let printed = |section: &str, quantity: &str| -> f64 {
+        let found: Vec<&serde_json::Value> = comparison
+            .iter()
+            .filter(|e| {
+                e["section"]
+                    .as_str()
+                    .is_some_and(|s| s.starts_with(section))
+                    && e["quantity"] == quantity
+            })
+            .collect();
+        assert_eq!(found.len(), 1, "{section} {quantity}");
+        found[0]["printed"].as_f64().unwrap()
+    };
+    let number = |v: &toml::Value| v.as_float().or(v.as_integer().map(|i| i as f64)).unwrap();
+    const AXES: [&str; 3] = ["x", "y", "z"];
+    let mut checked = 0;
+    for table in fixture["linear"].as_array().unwrap() {
+        let section = table["section"].as_str().unwrap();
+        for key in ["rho", "phi", "phi_reduced", "omega", "r_nom"] {
+            for (r, row) in table[key].as_array().unwrap().iter().enumerate() {
+                for (c, v) in row.as_array().unwrap().iter().enumerate() {
+                    let q = format!("{key}.{}.{}", AXES[r], AXES[c]);
+                    assert_eq!(printed(section, &q), number(v), "{section} {q}");
+                    checked += 1;
+                }
+            }
+        }
+        for (key, fixture_key) in [("sigma", "sigma"), ("b_or_mean_nt", "b_or_mean_nt")] {
+            for (a, v) in table[fixture_key].as_array().unwrap().iter().enumerate() {
+                assert_eq!(printed(section, &format!("{key}.{}", AXES[a])), number(v));
+                checked += 1;
+            }
+        }
+        for stat in ["std", "max", "min"] {
+            for (a, v) in table["model_error_nt"][stat]
+                .as_array()
+                .unwrap()
+                .iter()
+                .enumerate()
+            {
+                let q = format!("model_error_nt.{stat}.{}", AXES[a]);
+                assert_eq!(printed(section, &q), number(v), "{section} {q}");
+                checked += 1;
+            }
+        }
+        for stat in ["min", "mean", "max"] {
+            for (a, v) in table["raw_std_ent"][stat]
+                .as_array()
+                .unwrap()
+                .iter()
+                .enumerate()
+            {
+                let q = format!("raw_std_ent.{stat}.{}", AXES[a]);
+                assert_eq!(printed(section, &q), number(v), "{section} {q}");
+                checked += 1;
+            }
+        }
+        // Angles: the fixture's `+1°43'42"` strings against the campaign's `+1°43′42″`.
+        let dms = |text: &str| -> f64 {
+            let sign = if text.starts_with('-') { -1.0 } else { 1.0 };
+            let parts: Vec<f64> = text
+                .trim_start_matches(['+', '-'])
+                .split(['°', '\'', '"'])
+                .filter(|p| !p.is_empty())
+                .map(|p| p.parse().unwrap())
+                .collect();
+            sign * (parts[0] + parts[1] / 60.0 + parts[2] / 3600.0)
+        };
+        for (a, v) in table["rotation_angles"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .enumerate()
+        {
+            let q = format!("rotation_angles_deg.{}", AXES[a]);
+            let want = dms(v.as_str().unwrap());
+            assert!((printed(section, &q) - want).abs() < 1e-12, "{section} {q}");
+            checked += 1;
+        }
+        for pair in ["xy", "xz", "yz"] {
+            let want = dms(table["misalignment"][pair].as_str().unwrap());
+            let q = format!("misalignment_deg.{pair}");
+            assert!((printed(section, &q) - want).abs() < 1e-12, "{section} {q}");
+            checked += 1;
+        }
+    }
+    for table in fixture["offset"].as_array().unwrap() {
+        let section = table["section"].as_str().unwrap();
+        for key in ["offset_ent", "offset_std_ent", "residual_ent"] {
+            for (a, v) in table[key].as_array().unwrap().iter().enumerate() {
+                assert_eq!(printed(section, &format!("{key}.{}", AXES[a])), number(v));
+                checked += 1;
+            }
+        }
+    }
+    for table in fixture["frequency"].as_array().unwrap() {
+        let section = table["section"].as_str().unwrap();
+        for key in ["fs_hz", "fs_std_hz", "f3db_hz"] {
+            for (a, v) in table[key].as_array().unwrap().iter().enumerate() {
+                assert_eq!(printed(section, &format!("{key}.{}", AXES[a])), number(v));
+                checked += 1;
+            }
+        }
+        for row in table["amplitudes"].as_array().unwrap() {
+            let row: Vec<f64> = row.as_array().unwrap().iter().map(number).collect();
+            for a in 0..3 {
+                let found: Vec<&serde_json::Value> = comparison
+                    .iter()
+                    .filter(|e| {
+                        e["section"]
+                            .as_str()
+                            .is_some_and(|s| s.starts_with(section))
+                            && e["quantity"] == format!("amplitudes.{}", AXES[a])
+                            && e["at_hz"].as_f64() == Some(row[0])
+                    })
+                    .collect();
+                assert_eq!(found.len(), 1, "{section} {} Hz", row[0]);
+                assert_eq!(found[0]["printed"].as_f64(), Some(row[a + 1]));
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked >= 550, "{checked} values held against the fixture");
 }

@@ -108,6 +108,19 @@ fn the_tern_report_and_results_are_stable() {
     insta::assert_snapshot!("tern_2026_report_md", report);
     let results = std::fs::read_to_string(tern_run().join("results.json")).unwrap();
     insta::assert_snapshot!("tern_2026_results_json", results);
+    // The thermal fits' `reported` values are the twin's truth: each coefficient is within
+    // half its last digit plus 3σ of the fit.
+    let parsed: serde_json::Value = serde_json::from_str(&results).unwrap();
+    let comparison = parsed["comparison"].as_array().unwrap();
+    assert_eq!(
+        comparison.len(),
+        21,
+        "3 + 3 two-coefficient σ and ξ, 3 three-coefficient offsets"
+    );
+    for e in comparison {
+        assert!(e["sigma"].as_f64().is_some_and(|s| s > 0.0), "{e}");
+        assert_eq!(e["within"], true, "{e}");
+    }
 }
 
 #[test]
@@ -339,4 +352,51 @@ fn its_files_in_counts_read_back_to_the_same_results() {
     for kind in ["linear", "offset", "frequency", "thermal"] {
         assert_eq!(from_files[kind], from_twin[kind], "{kind}");
     }
+}
+
+/// A printed value the run does not reproduce, with no explanation, is a finding: the run
+/// warns of it by name, counts it in its JSON summary, and the report lists it first.
+#[test]
+fn an_unexplained_deviation_from_a_printed_value_is_reported() {
+    let dir = tempfile::tempdir().unwrap();
+    let campaign_dir = dir.path().join("campaign");
+    std::fs::create_dir(&campaign_dir).unwrap();
+    for f in ["tern_2026.camp", "tern_fgm.twin.toml"] {
+        std::fs::copy(Path::new("campaigns").join(f), campaign_dir.join(f)).unwrap();
+    }
+    let camp = campaign_dir.join("tern_2026.camp");
+    let text = std::fs::read_to_string(&camp).unwrap();
+    // σ_x at 0 °C off by 10⁻⁴, forty times its tolerance.
+    let wrong = text.replace("sigma [0.99210, 3.1e-5]", "sigma [0.99220, 3.1e-5]");
+    assert_ne!(wrong, text);
+    std::fs::write(&camp, wrong).unwrap();
+    let out = dir.path().join("out");
+    let run = Command::new(env!("CARGO_BIN_EXE_fluxcamp"))
+        .args(["run", "--format", "json", "--seed", "2026", "--out"])
+        .arg(&out)
+        .arg(&camp)
+        .output()
+        .unwrap();
+    assert_eq!(run.status.code(), Some(0));
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(
+        stderr.contains("warning: th_lin sigma.x.c0: printed 0.99220, reproduced 0.99209"),
+        "{stderr}"
+    );
+    assert!(
+        stderr
+            .contains("20 within tolerance, 0 outside with an explanation, 1 outside unexplained"),
+        "{stderr}"
+    );
+    let summary: Value = serde_json::from_slice(&run.stdout).unwrap();
+    assert_eq!(summary["comparison"]["unexplained"], 1);
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    let unexplained = report
+        .split("**Unexplained deviations.**")
+        .nth(1)
+        .expect("the report lists the unexplained deviation");
+    assert!(
+        unexplained.contains("| `th_lin` | `sigma.x.c0` | 0.99220 |"),
+        "{unexplained}"
+    );
 }

@@ -151,6 +151,34 @@ pub fn run_to(args: &RunArgs, err: &mut dyn Write) -> u8 {
     for w in &written.warnings {
         let _ = writeln!(err, "warning: {w}");
     }
+    let comparison = crate::report::comparison::tally(&run.results.comparison);
+    for e in run.results.comparison.iter().filter(|e| e.unexplained()) {
+        let _ = writeln!(
+            err,
+            "warning: {} {}{}: printed {}, reproduced {}, outside its tolerance {:.3e} with no explanation in the campaign",
+            e.step,
+            e.quantity,
+            e.at_hz.map(|f| format!(" at {f} Hz")).unwrap_or_default(),
+            e.printed_text,
+            e.reproduced.unwrap_or(f64::NAN),
+            e.tolerance
+        );
+    }
+    if comparison.compared > 0 {
+        let _ = writeln!(
+            err,
+            "compared {} printed values: {} within tolerance, {} outside with an explanation, {} outside unexplained{}",
+            comparison.compared,
+            comparison.within,
+            comparison.explained,
+            comparison.unexplained,
+            if comparison.not_reproduced > 0 {
+                format!(", {} not reproduced", comparison.not_reproduced)
+            } else {
+                String::new()
+            }
+        );
+    }
     run.timings.write_s = phase.elapsed().as_secs_f64();
     if args.timings {
         let timings = &run.timings;
@@ -224,6 +252,7 @@ pub fn run_to(args: &RunArgs, err: &mut dyn Write) -> u8 {
             "figures": written.figures,
             "parameter_files": parameter_files,
             "warnings": written.warnings,
+            "comparison": comparison,
             "status": status,
         });
         let mut stdout = std::io::stdout().lock();

@@ -233,6 +233,7 @@ pub fn execute(
         frequency: vec![],
         thermal: vec![],
         failures: vec![],
+        comparison: vec![],
     };
     // The figures and traces move out of the steps; the outcomes stay for the thermal fits.
     let mut figures: Vec<Figure> = Vec::new();
@@ -311,6 +312,14 @@ pub fn execute(
         }
     }
     timings.thermal_s = thermal_started.elapsed().as_secs_f64();
+    match serde_json::to_value(&results) {
+        Ok(json) => results.comparison = crate::report::comparison::compare(&plan.steps, &json),
+        Err(e) => results.failures.push(Failure {
+            step: "comparison".into(),
+            file: None,
+            error: format!("the results could not be compared with the printed values: {e}"),
+        }),
+    }
     let figures_started = Instant::now();
     for thermal in &results.thermal {
         figures.extend(thermal_figures(plan, thermal, &results, &traces));

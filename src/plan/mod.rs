@@ -152,6 +152,8 @@ pub struct PlannedStep {
     pub parameter_file: Option<String>,
     /// The words of its report section, one paragraph each.
     pub text: Vec<String>,
+    /// The values its report section printed, which the run is compared with.
+    pub reported: Vec<syntax::reported::Reported>,
     /// What it computes.
     pub kind: PlannedKind,
 }
@@ -399,6 +401,7 @@ pub fn lower(campaign: &Campaign) -> Result<Plan, Vec<String>> {
             section: step.section.as_ref().map(|s| s.value.clone()),
             parameter_file: step.parameter_file.as_ref().map(|s| s.value.clone()),
             text: step.text.iter().map(|t| t.value.clone()).collect(),
+            reported: step.reported.clone(),
             kind,
         });
     }

@@ -80,7 +80,7 @@ pub struct Comparison {
 }
 
 /// A numeric leaf: its name below the key and its value.
-fn leaves(value: &Value, name: &str, thermal: bool, out: &mut Vec<(String, f64)>) {
+pub(super) fn leaves(value: &Value, name: &str, thermal: bool, out: &mut Vec<(String, f64)>) {
     const AXES: [&str; 3] = ["x", "y", "z"];
     match value {
         Value::Number(n) => {
@@ -125,7 +125,7 @@ const SIGMA_OF: &[(&str, &str)] = &[
 
 /// The 1σ values of `key` in `entry`, leaf for leaf, where the entry gives them (a thermal fit:
 /// its `coefficient_std`).
-fn sigmas(entry: &Value, key: &str, polynomial: bool) -> Option<Vec<f64>> {
+pub(super) fn sigmas(entry: &Value, key: &str, polynomial: bool) -> Option<Vec<f64>> {
     let found = if polynomial {
         entry.get("coefficient_std").and_then(|c| c.get(key))?
     } else {
@@ -160,7 +160,7 @@ fn quantities(entry: &Value, thermal: bool) -> Vec<(String, f64, Option<f64>)> {
 }
 
 /// The unit of a quantity named `key.…`; a thermal coefficient `….c<k>` is per °C to the `k`.
-fn unit(quantity: &str) -> Option<String> {
+pub(super) fn unit(quantity: &str) -> Option<String> {
     let key = quantity.split('.').next().unwrap_or(quantity);
     let base = super::calibration::unit_of(key)?;
     let power = quantity

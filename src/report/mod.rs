@@ -1,6 +1,7 @@
 //! Number formats, text blocks and machine-readable results.
 
 pub mod calibration;
+pub mod comparison;
 pub mod diff;
 pub mod figure;
 pub mod figures;

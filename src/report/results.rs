@@ -590,4 +590,8 @@ pub struct Results {
     pub thermal: Vec<ThermalResult>,
     /// Steps that could not be computed.
     pub failures: Vec<Failure>,
+    /// The values the report printed beside those the run reproduced, for steps that carry
+    /// a `reported` block, in campaign order.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub comparison: Vec<super::comparison::ComparisonEntry>,
 }

@@ -7,6 +7,7 @@
 
 mod closing;
 mod common;
+mod comparison;
 mod frequency;
 mod linear;
 mod numbering;
@@ -445,6 +446,17 @@ pub fn render_markdown(plan: &Plan, results: &Results, figures: &[(&str, &str)])
         let _ = writeln!(out, "| {item} | {meaning} |");
     }
     let _ = writeln!(out);
+    // After the report's own chapters, so that their numbers stay the printed ones.
+    let comparison_number = (combined + 3).to_string();
+    if !results.comparison.is_empty() {
+        automatic(
+            out,
+            &mut contents,
+            &comparison_number,
+            "Comparison with the Printed Report",
+        );
+        comparison::comparison_chapter(out, results);
+    }
 
     // Title block, contents, then the body.
     let mut doc = String::new();
@@ -480,6 +492,9 @@ pub fn render_markdown(plan: &Plan, results: &Results, figures: &[(&str, &str)])
         );
     }
     summary(&mut doc, results);
+    if let Some(line) = comparison::summary_line(results, &comparison_number) {
+        let _ = writeln!(doc, "{line}");
+    }
     if !results.failures.is_empty() {
         let _ = writeln!(
             doc,

@@ -1,0 +1,222 @@
+//! The chapter that sets the run beside the printed report: how many printed values it
+//! reproduces within their tolerance, the largest deviations, and why the campaign expects
+//! each value that lies outside.
+
+use std::collections::BTreeMap;
+use std::fmt::Write;
+
+use super::common::{cell, code};
+use crate::report::comparison::{ComparisonEntry, tally};
+use crate::report::format::precise;
+use crate::report::results::Results;
+
+/// How many of the largest deviations the chapter lists one by one.
+const WORST_LISTED: usize = 12;
+
+/// A number of a deviation, in the printed value's precision and two more digits.
+fn shown(entry: &ComparisonEntry, value: f64) -> String {
+    let decimals = (-(2.0 * entry.half_last_digit).log10()).round().max(0.0) as usize + 2;
+    precise(value, decimals)
+}
+
+/// The quantity as a reader finds it in the section: its name, and for an amplitude the
+/// frequency.
+fn quantity(entry: &ComparisonEntry) -> String {
+    match entry.at_hz {
+        Some(f) => format!("{} at {f} Hz", entry.quantity),
+        None => entry.quantity.clone(),
+    }
+}
+
+/// The one-line summary for the report's opening, or nothing without printed values.
+pub(super) fn summary_line(results: &Results, chapter: &str) -> Option<String> {
+    if results.comparison.is_empty() {
+        return None;
+    }
+    let t = tally(&results.comparison);
+    let missing = if t.not_reproduced > 0 {
+        format!("; {} have no reproduced value", t.not_reproduced)
+    } else {
+        String::new()
+    };
+    Some(format!(
+        "**Comparison with the printed report** (chapter {chapter}): of {} printed values, {} are reproduced within their tolerance and {} lie outside it with an explanation; {} lie outside it unexplained{missing}.\n",
+        t.compared, t.within, t.explained, t.unexplained
+    ))
+}
+
+/// The chapter's body (its heading is the caller's).
+pub(super) fn comparison_chapter(out: &mut String, results: &Results) {
+    let entries = &results.comparison;
+    let t = tally(entries);
+    let _ = writeln!(
+        out,
+        "The campaign transcribes the values the facility report printed (each step's `reported` block, in the report's units and digits). Each is set beside the value this run reproduced. The tolerance is half the printed last digit plus three times the reproduced value's 1σ, where the run gives one (σ, Φ, the angles, the offset, a thermal coefficient); other values have only the printed digit. A value outside its tolerance carries the campaign's explanation, or the run's own reason for not trusting it. Every entry is in `results.json` under `comparison`.\n"
+    );
+    let _ = writeln!(
+        out,
+        "Of **{}** printed values, **{}** are within their tolerance, **{}** are outside it with an explanation, and **{}** are outside it unexplained{}.\n",
+        t.compared,
+        t.within,
+        t.explained,
+        t.unexplained,
+        if t.not_reproduced > 0 {
+            format!(
+                "; **{}** have no reproduced value (their steps could not be computed)",
+                t.not_reproduced
+            )
+        } else {
+            String::new()
+        }
+    );
+    let _ = writeln!(
+        out,
+        "| step | section | values | within | explained | unexplained |\n| --- | --- | --- | --- | --- | --- |"
+    );
+    let mut steps: Vec<&str> = Vec::new();
+    for e in entries {
+        if !steps.contains(&e.step.as_str()) {
+            steps.push(&e.step);
+        }
+    }
+    for step in &steps {
+        let of_step: Vec<ComparisonEntry> = entries
+            .iter()
+            .filter(|e| e.step == *step)
+            .cloned()
+            .collect();
+        let s = tally(&of_step);
+        let section = of_step
+            .first()
+            .and_then(|e| e.section.as_deref())
+            .unwrap_or("");
+        let _ = writeln!(
+            out,
+            "| {} | {} | {} | {} | {} | {} |",
+            code(step),
+            cell(section),
+            s.compared,
+            s.within,
+            s.explained,
+            s.unexplained
+        );
+    }
+    let _ = writeln!(out);
+
+    // The values the analysis itself excludes (an amplitude aliased onto 0 Hz) are listed with
+    // its reason, not among the deviations.
+    let mut outside: Vec<&ComparisonEntry> = entries
+        .iter()
+        .filter(|e| e.reproduced.is_some() && !e.within && e.excluded.is_none())
+        .collect();
+    outside.sort_by(|a, b| {
+        let size = |e: &ComparisonEntry| e.deviation().unwrap_or(f64::INFINITY);
+        size(b).total_cmp(&size(a))
+    });
+    let unexplained: Vec<&&ComparisonEntry> = outside.iter().filter(|e| e.unexplained()).collect();
+    if !unexplained.is_empty() {
+        let _ = writeln!(
+            out,
+            "**Unexplained deviations.** These printed values are not reproduced, and neither the campaign nor the run says why:\n"
+        );
+        deviation_table(out, unexplained.iter().map(|e| **e));
+    }
+    if !outside.is_empty() {
+        let _ = writeln!(
+            out,
+            "The {} largest deviations, in units of their tolerance (values the analysis excludes aside):\n",
+            WORST_LISTED.min(outside.len())
+        );
+        deviation_table(out, outside.iter().take(WORST_LISTED).copied());
+    }
+
+    // Each explanation once, with what it covers.
+    let mut reasons: BTreeMap<(String, String), Vec<&ComparisonEntry>> = BTreeMap::new();
+    let mut order: Vec<(String, String)> = Vec::new();
+    for e in entries
+        .iter()
+        .filter(|e| e.reproduced.is_some() && !e.within && !e.unexplained())
+    {
+        let why = e
+            .excluded
+            .as_ref()
+            .map(|x| format!("excluded by the analysis: {x}"))
+            .or_else(|| e.explanation.clone())
+            .unwrap_or_default();
+        let key = (e.step.clone(), why);
+        if !reasons.contains_key(&key) {
+            order.push(key.clone());
+        }
+        reasons.entry(key).or_default().push(e);
+    }
+    if !order.is_empty() {
+        let _ = writeln!(
+            out,
+            "Why the values outside their tolerance differ, as the campaign and the analysis explain it:\n\n| step | values | largest deviation | explanation |\n| --- | --- | --- | --- |"
+        );
+        for key in &order {
+            let covered = &reasons[key];
+            let worst = covered
+                .iter()
+                .max_by(|a, b| {
+                    let size = |e: &ComparisonEntry| e.deviation().unwrap_or(f64::INFINITY);
+                    size(a).total_cmp(&size(b))
+                })
+                .copied();
+            let mut names: Vec<String> = Vec::new();
+            for e in covered {
+                let head = e
+                    .quantity
+                    .split('.')
+                    .next()
+                    .unwrap_or(&e.quantity)
+                    .to_owned();
+                if !names.contains(&head) {
+                    names.push(head);
+                }
+            }
+            let _ = writeln!(
+                out,
+                "| {} | {} × {} | {} | {} |",
+                code(&key.0),
+                covered.len(),
+                names.iter().map(|n| code(n)).collect::<Vec<_>>().join(", "),
+                worst.map_or(String::new(), |w| format!(
+                    "{}: {} printed, {} reproduced",
+                    code(&quantity(w)),
+                    w.printed_text,
+                    w.reproduced.map_or("none".to_owned(), |r| shown(w, r))
+                )),
+                cell(&key.1)
+            );
+        }
+        let _ = writeln!(out);
+    }
+}
+
+fn deviation_table<'a>(out: &mut String, rows: impl Iterator<Item = &'a ComparisonEntry>) {
+    let _ = writeln!(
+        out,
+        "| step | quantity | printed | reproduced | difference | tolerance | × tolerance |\n| --- | --- | --- | --- | --- | --- | --- |"
+    );
+    for e in rows {
+        let unit = e
+            .unit
+            .as_deref()
+            .filter(|u| *u != "1")
+            .map(|u| format!(" {u}"))
+            .unwrap_or_default();
+        let _ = writeln!(
+            out,
+            "| {} | {} | {}{unit} | {} | {} | {} | {} |",
+            code(&e.step),
+            code(&quantity(e)),
+            e.printed_text,
+            e.reproduced.map_or("none".to_owned(), |r| shown(e, r)),
+            e.difference.map_or("–".to_owned(), |d| shown(e, d)),
+            shown(e, e.tolerance),
+            e.deviation().map_or("–".to_owned(), |d| format!("{d:.1}"))
+        );
+    }
+    let _ = writeln!(out);
+}
