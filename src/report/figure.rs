@@ -93,9 +93,14 @@ impl Axis {
 /// Where a panel's legend sits, so that it hides no data.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Legend {
-    /// Top right corner.
+    /// The corner whose legend box covers the fewest data, or, where every corner holds some,
+    /// the top right corner above the data, with the vertical axis extended to make room.
     #[default]
+    Auto,
+    /// Top right corner.
     UpperRight,
+    /// Top left corner.
+    UpperLeft,
     /// Bottom left corner.
     LowerLeft,
     /// Bottom right corner.
@@ -116,7 +121,7 @@ pub struct Panel {
 }
 
 impl Panel {
-    /// A panel with its legend in the top right corner.
+    /// A panel whose legend is placed off its data ([`Legend::Auto`]).
     pub fn new(x: Axis, y: Axis, series: Vec<Series>) -> Self {
         Panel {
             x,
@@ -317,13 +322,93 @@ fn draw_panel(area: &DrawingArea<SVGBackend<'_>, Shift>, panel: &Panel) -> Resul
         .iter()
         .flat_map(|s| s.points.iter().copied())
         .collect();
-    let ((x0, x1), (y0, y1)) =
+    let ((x0, x1), (y0, mut y1)) =
         extent(&all, panel.x.log, panel.y.log).unwrap_or(((0.0, 1.0), (0.0, 1.0)));
+    let (legend, headroom) = place_legend(panel, (x0, x1), (y0, y1));
+    if let Some(fraction) = headroom {
+        // The data end `fraction` of the height below the top: the legend sits above them.
+        y1 = if panel.y.log {
+            10f64.powf(y0.log10() + (y1.log10() - y0.log10()) / (1.0 - fraction))
+        } else {
+            y0 + (y1 - y0) / (1.0 - fraction)
+        };
+    }
+    let placed = Panel {
+        legend,
+        ..panel.clone()
+    };
+    let panel = &placed;
     match (panel.x.log, panel.y.log) {
         (false, false) => draw_on(area, panel, x0..x1, y0..y1),
         (true, false) => draw_on(area, panel, (x0..x1).log_scale(), y0..y1),
         (false, true) => draw_on(area, panel, x0..x1, (y0..y1).log_scale()),
         (true, true) => draw_on(area, panel, (x0..x1).log_scale(), (y0..y1).log_scale()),
+    }
+}
+
+/// The size of a panel's plotting area \[px\], less its label areas and margins.
+const PLOT_WIDTH_PX: f64 = (WIDTH_PX - 72 - 16) as f64;
+const PLOT_HEIGHT_PX: f64 = (PANEL_HEIGHT_PX - 40 - 16) as f64;
+
+/// Where the legend of `panel` goes over the drawn ranges, and the fraction of the height
+/// to free above the data for it, where no corner is free.
+fn place_legend(panel: &Panel, xs: (f64, f64), ys: (f64, f64)) -> (Legend, Option<f64>) {
+    let labels: Vec<&str> = panel
+        .series
+        .iter()
+        .map(|s| s.label.as_str())
+        .filter(|l| !l.is_empty())
+        .collect();
+    if labels.is_empty() || panel.legend != Legend::Auto {
+        return (panel.legend, None);
+    }
+    // The box plotters draws (a sample and the text per entry, with its margins), and a
+    // clearance of 12 px beside and 8 px below it, so that no line touches it.
+    let widest = labels.iter().map(|l| l.chars().count()).max().unwrap_or(0) as f64;
+    let width = (60.0 + 7.0 * widest) / PLOT_WIDTH_PX;
+    let height = (24.0 + 17.0 * labels.len() as f64) / PLOT_HEIGHT_PX;
+    let unit = |v: f64, (lo, hi): (f64, f64), log: bool| {
+        if log {
+            (v.max(f64::MIN_POSITIVE).log10() - lo.log10()) / (hi.log10() - lo.log10())
+        } else {
+            (v - lo) / (hi - lo)
+        }
+    };
+    // Every point, and along lines the way between them, in the unit square.
+    let mut at: Vec<(f64, f64)> = Vec::new();
+    for series in &panel.series {
+        let points: Vec<(f64, f64)> = series
+            .points
+            .iter()
+            .filter(|(x, y)| x.is_finite() && y.is_finite())
+            .map(|&(x, y)| (unit(x, xs, panel.x.log), unit(y, ys, panel.y.log)))
+            .collect();
+        let joined = !matches!(series.style, Style::Points | Style::Circles);
+        for (k, &p) in points.iter().enumerate() {
+            if joined && k > 0 {
+                let q = points[k - 1];
+                for i in 1..8 {
+                    let f = f64::from(i) / 8.0;
+                    at.push((q.0 + f * (p.0 - q.0), q.1 + f * (p.1 - q.1)));
+                }
+            }
+            at.push(p);
+        }
+    }
+    let corners = [
+        (Legend::UpperRight, (1.0 - width, 1.0), (1.0 - height, 1.0)),
+        (Legend::UpperLeft, (0.0, width), (1.0 - height, 1.0)),
+        (Legend::LowerRight, (1.0 - width, 1.0), (0.0, height)),
+        (Legend::LowerLeft, (0.0, width), (0.0, height)),
+    ];
+    let covered = |(u0, u1): (f64, f64), (v0, v1): (f64, f64)| {
+        at.iter()
+            .filter(|(u, v)| (u0..=u1).contains(u) && (v0..=v1).contains(v))
+            .count()
+    };
+    match corners.iter().find(|(_, u, v)| covered(*u, *v) == 0) {
+        Some((legend, ..)) => (*legend, None),
+        None => (Legend::UpperRight, Some(height.min(0.5))),
     }
 }
 
@@ -410,7 +495,8 @@ where
         chart
             .configure_series_labels()
             .position(match panel.legend {
-                Legend::UpperRight => SeriesLabelPosition::UpperRight,
+                Legend::Auto | Legend::UpperRight => SeriesLabelPosition::UpperRight,
+                Legend::UpperLeft => SeriesLabelPosition::UpperLeft,
                 Legend::LowerLeft => SeriesLabelPosition::LowerLeft,
                 Legend::LowerRight => SeriesLabelPosition::LowerRight,
             })
@@ -426,6 +512,55 @@ where
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn spikes(at_s: &[f64], level: f64) -> Vec<(f64, f64)> {
+        let mut points = vec![(0.0, 0.0)];
+        for &t in at_s {
+            points.extend([(t, 0.0), (t, level), (t + 20.0, level), (t + 20.0, 0.0)]);
+        }
+        points.push((1820.0, 0.0));
+        points
+    }
+
+    #[test]
+    fn a_legend_goes_where_it_hides_no_data() {
+        let axis = || Axis::linear("x");
+        // Data reach the top right corner only: the legend goes top left.
+        let panel = Panel::new(
+            axis(),
+            axis(),
+            vec![
+                Series::new("BX", Style::Line, 0, spikes(&[1770.0], 11000.0)),
+                Series::new("BY", Style::Line, 1, spikes(&[1000.0], -11000.0)),
+            ],
+        );
+        let ((x0, x1), ys) = extent(&panel.series[0].points, false, false).unwrap();
+        let all: Vec<(f64, f64)> = panel.series.iter().flat_map(|s| s.points.clone()).collect();
+        let (_, ys_all) = extent(&all, false, false).unwrap();
+        let _ = ys;
+        assert_eq!(
+            place_legend(&panel, (x0, x1), ys_all),
+            (Legend::UpperLeft, None)
+        );
+        // Data in every corner: top right, above the data.
+        let everywhere = Panel::new(
+            axis(),
+            axis(),
+            vec![Series::new(
+                "B",
+                Style::Line,
+                0,
+                spikes(&[0.0, 1790.0], 11000.0)
+                    .into_iter()
+                    .chain(spikes(&[0.0, 1790.0], -11000.0))
+                    .collect(),
+            )],
+        );
+        let (xs, ys) = extent(&everywhere.series[0].points, false, false).unwrap();
+        let (legend, headroom) = place_legend(&everywhere, xs, ys);
+        assert_eq!(legend, Legend::UpperRight);
+        assert!(headroom.is_some_and(|h| h > 0.0 && h < 0.5));
+    }
 
     #[test]
     fn extreme_ranges_are_drawn_in_bounded_time() {
