@@ -37,6 +37,7 @@ fn run_once(out: &Path) -> (f64, String) {
         out: Some(out.to_path_buf()),
         jobs: None,
         timings: true,
+        pdf: false,
         format: fluxcamp::cli::run::RunFormat::Text,
     };
     let mut report = Vec::new();

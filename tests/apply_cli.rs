@@ -200,3 +200,139 @@ fn a_step_s_calibration_applied_to_its_own_data_gives_the_applied_field_back() {
     assert_eq!(status, 1, "{err}");
     assert!(!dir.path().join("x.csv").exists() && !dir.path().join("y.csv").exists());
 }
+
+/// The combined calibration applied to twin data the run did not see (another seed) at
+/// temperatures in its range gives the applied field back within the 1σ it predicts per
+/// sample: the rms of (error / predicted 1σ) is 1 within the 25 % its estimate from one
+/// campaign allows (the predicted 1σ is dominated by the linear model's error, the rms of
+/// the inputs' residuals), on each axis of runs at both ends and inside the range. The twin's
+/// coil residual and drift are switched off: they are the facility's field, not the
+/// instrument's, and no instrument calibration removes them.
+#[test]
+fn the_instrument_calibration_gives_the_field_within_its_predicted_error() {
+    let dir = tempfile::tempdir().expect("temporary folder");
+    let campaign_dir = dir.path().join("campaign");
+    std::fs::create_dir(&campaign_dir).expect("folder");
+    std::fs::copy(
+        "campaigns/tern_2026.camp",
+        campaign_dir.join("tern_2026.camp"),
+    )
+    .expect("copied");
+    let twin = std::fs::read_to_string("campaigns/tern_fgm.twin.toml").expect("the twin");
+    let quiet = twin
+        .replace(
+            "residual_nt = [1.5, -2.0, 0.8]",
+            "residual_nt = [0.0, 0.0, 0.0]",
+        )
+        .replace("drift_nt = 0.5", "drift_nt = 0.0");
+    assert_ne!(quiet, twin);
+    std::fs::write(campaign_dir.join("tern_fgm.twin.toml"), quiet).expect("written");
+    let camp = campaign_dir.join("tern_2026.camp");
+    let (out, data) = (dir.path().join("out"), dir.path().join("data"));
+    let (status, err) = fluxcamp(&["run", path(&camp), "--out", path(&out)]);
+    assert_eq!(status, 0, "{err}");
+    let (status, err) = fluxcamp(&[
+        "simulate",
+        path(&camp),
+        "--out",
+        path(&data),
+        "--seed",
+        "7",
+        "--only-analysed",
+    ]);
+    assert_eq!(status, 0, "{err}");
+    let calibration = out.join("calibration.toml");
+    let file = fluxcamp::report::instrument::from_toml(
+        &std::fs::read_to_string(&calibration).expect("readable"),
+    )
+    .expect("reads");
+    let r_nom = file.rotation.r_nom;
+    // −20, 0 and +40 °C: the linear runs at both ends of the range and one inside.
+    for (name, temperature_c) in [
+        ("26-03-02/09-10-00.CCR.csv", -20.0),
+        ("26-03-02/12-10-00.CCR.csv", 0.0),
+        ("26-03-03/11-10-00.CCR.csv", 40.0),
+    ] {
+        let input = data.join(name);
+        let output = dir.path().join(format!("{}.csv", temperature_c));
+        let (status, err) = fluxcamp(&[
+            "apply",
+            path(&calibration),
+            path(&input),
+            "--out",
+            path(&output),
+        ]);
+        assert_eq!(status, 0, "{err}");
+        assert!(!err.contains("outside"), "{name} is in range: {err}");
+        let calibrated = rows(&output, ["t", "b_x", "b_y", "b_z"]);
+        let predicted = rows(
+            &output,
+            ["sensor_temperature_c", "b_x_std", "b_y_std", "b_z_std"],
+        );
+        let applied = rows(&input, ["t", "fld_x", "fld_y", "fld_z"]);
+        assert_eq!(calibrated.len(), applied.len());
+        let mut sums = [(0.0f64, 0.0f64, 0usize); 3];
+        let mut since = 0.0;
+        for i in 0..applied.len() {
+            if i > 0 && applied[i].1 != applied[i - 1].1 {
+                since = applied[i].0;
+            }
+            // Skip the second after each field step, where the facility settles.
+            if applied[i].0 - since < 1.0 {
+                continue;
+            }
+            assert!((predicted[i].0 - temperature_c).abs() < 1.0);
+            let f = applied[i].1;
+            for a in 0..3 {
+                let expected: f64 = (0..3).map(|c| r_nom[a][c] * f[c]).sum();
+                let error = calibrated[i].1[a] - expected;
+                let z = error / predicted[i].1[a];
+                sums[a].0 += z * z;
+                sums[a].1 += error;
+                sums[a].2 += 1;
+            }
+        }
+        for (a, (z2, error, n)) in sums.iter().enumerate() {
+            let rms_z = (z2 / *n as f64).sqrt();
+            let mean_error = error / *n as f64;
+            assert!(
+                (0.75..=1.25).contains(&rms_z),
+                "{name} axis {a}: rms of error/σ {rms_z:.3}"
+            );
+            assert!(
+                mean_error.abs() < 0.1,
+                "{name} axis {a}: mean error {mean_error:.3} nT"
+            );
+        }
+    }
+    // Samples outside the range are flagged and warned of: here the range is narrowed.
+    let text = std::fs::read_to_string(&calibration).expect("readable");
+    let narrowed = dir.path().join("narrowed.toml");
+    let mut value: toml::Value = toml::from_str(&text).expect("TOML");
+    value["validity"]["sensor_temperature_range_c"] =
+        toml::Value::try_from([0.0, 10.0]).expect("a range");
+    std::fs::write(&narrowed, toml::to_string(&value).expect("TOML")).expect("written");
+    let output = dir.path().join("outside.csv");
+    let (status, err) = fluxcamp(&[
+        "apply",
+        path(&narrowed),
+        path(&data.join("26-03-02/09-10-00.CCR.csv")),
+        "--out",
+        path(&output),
+    ]);
+    assert_eq!(status, 0, "{err}");
+    assert!(
+        err.contains("samples have sensor temperatures outside 0.0 … 10.0 °C"),
+        "{err}"
+    );
+    let flags = rows(
+        &output,
+        [
+            "t",
+            "outside_validity",
+            "outside_validity",
+            "outside_validity",
+        ],
+    );
+    assert!(flags.iter().all(|(_, f)| f[0] == 1.0));
+}

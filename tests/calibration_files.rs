@@ -245,6 +245,7 @@ fn every_parameter_file_of_both_campaigns_is_valid_and_reads_back() {
             .map(|k| results[k].as_array().map_or(0, Vec::len))
             .sum::<usize>();
         assert_eq!(seen, steps, "{campaign}: one file per step");
+        the_instrument_calibration_is_valid(&out, &results);
         // Every file the plan announces is the one written.
         let plan = Command::new(env!("CARGO_BIN_EXE_fluxcamp"))
             .args(["plan", campaign, "--format", "json"])
@@ -252,6 +253,13 @@ fn every_parameter_file_of_both_campaigns_is_valid_and_reads_back() {
             .output()
             .expect("fluxcamp plan runs");
         let plan: Value = serde_json::from_slice(&plan.stdout).expect("JSON");
+        let combined = plan["instrument_calibration"]["writes"]
+            .as_str()
+            .expect("both campaigns fit σ, ξ and B_off over temperature");
+        assert!(
+            out.join(combined).is_file(),
+            "{campaign}: {combined} announced, not written"
+        );
         for step in plan["steps"].as_array().expect("steps") {
             let writes = step["writes"].as_str().expect("writes");
             assert!(
@@ -260,4 +268,89 @@ fn every_parameter_file_of_both_campaigns_is_valid_and_reads_back() {
             );
         }
     }
+}
+
+/// `calibration.toml`: valid against its schema (which refuses another version, a missing
+/// quantity or a polynomial of the wrong shape), its polynomials the thermal fits' own, its
+/// validity the overlap of the fits' temperatures widened by the stated margin.
+fn the_instrument_calibration_is_valid(out: &Path, results: &Value) {
+    use fluxcamp::report::instrument::{VALIDITY_MARGIN_C, from_toml};
+    let schema: Value = serde_json::from_str(
+        &std::fs::read_to_string(root().join("docs/calibration/calibration.schema.json"))
+            .expect("the schema"),
+    )
+    .expect("JSON");
+    let validator = jsonschema::validator_for(&schema).expect("a schema");
+    let text = std::fs::read_to_string(out.join("calibration.toml")).expect("calibration.toml");
+    assert!(text.starts_with("# fluxcamp instrument calibration of "));
+    assert!(text.contains("# SIMULATED"));
+    let value: Value = toml::from_str(&text).expect("TOML");
+    let errors: Vec<String> = validator
+        .iter_errors(&value)
+        .map(|e| e.to_string())
+        .collect();
+    assert!(errors.is_empty(), "{errors:#?}");
+    let mut newer = value.clone();
+    newer["format"] = json!("fluxcamp-calibration/2");
+    assert!(!validator.is_valid(&newer));
+    let mut missing = value.clone();
+    missing
+        .as_object_mut()
+        .expect("a table")
+        .remove("offset_ent");
+    assert!(!validator.is_valid(&missing));
+    let mut short = value.clone();
+    short["sensitivity"]["coefficients"] = json!([[1.0], [1.0]]);
+    assert!(!validator.is_valid(&short));
+
+    let file = from_toml(&text).expect("reads");
+    let thermal = |kind: &str| -> &Value {
+        results["thermal"]
+            .as_array()
+            .expect("thermal fits")
+            .iter()
+            .find(|t| t["kind"] == kind)
+            .expect("a fit of the kind")
+    };
+    let coefficients =
+        |v: &Value| -> Vec<Vec<f64>> { serde_json::from_value(v.clone()).expect("polynomials") };
+    let linear = thermal("linear");
+    assert_eq!(
+        file.sensitivity.coefficients,
+        coefficients(&linear["sigma"])
+    );
+    assert_eq!(
+        file.misalignment_deg.coefficients,
+        coefficients(&linear["misalignment_deg"])
+    );
+    assert_eq!(
+        file.sensitivity.coefficient_std,
+        coefficients(&linear["coefficient_std"]["sigma"])
+    );
+    assert_eq!(
+        file.offset_ent.coefficients,
+        coefficients(&thermal("offset")["b_off_ent"])
+    );
+    assert_eq!(
+        file.corner_hz.as_ref().expect("a corner").coefficients,
+        coefficients(&thermal("frequency")["f3db_hz"])
+    );
+    assert_eq!(
+        file.rotation.step,
+        linear["initial_step"].as_str().expect("a step")
+    );
+    // A polynomial's 1σ at a temperature includes one run's scatter about it.
+    let t = 20.0;
+    for a in 0..3 {
+        let scatter = file.sensitivity.residual_std.as_ref().expect("a scatter")[a];
+        assert!(file.sensitivity.std(a, t) > scatter);
+        assert!(
+            file.sensitivity.std(a, t) < scatter + 10.0 * file.sensitivity.coefficient_std[a][0]
+        );
+    }
+    let [lo, hi] = file.validity.sensor_temperature_range_c;
+    let [slo, shi] = file.sensitivity.fitted_range_c;
+    let [olo, ohi] = file.offset_ent.fitted_range_c;
+    assert!((lo - (slo.max(olo) - VALIDITY_MARGIN_C)).abs() < 1e-12);
+    assert!((hi - (shi.min(ohi) + VALIDITY_MARGIN_C)).abs() < 1e-12);
 }

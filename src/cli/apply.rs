@@ -1,5 +1,6 @@
-//! `fluxcamp apply CALIBRATION FILE --out OUT.csv`: a step's calibration file applied to a
-//! measurement file, the calibrated field of every sample written as CSV with its provenance.
+//! `fluxcamp apply CALIBRATION FILE --out OUT.csv`: a linear step's calibration file, or the
+//! combined `calibration.toml`, applied to a measurement file; the calibrated field of every
+//! sample written as CSV with its provenance.
 //!
 //! Exit status: 0 written, 1 the calibration cannot calibrate this file (another kind of file,
 //! no offset trend), 2 a usage error, a file that cannot be read, or an output that exists.
@@ -7,7 +8,9 @@
 use std::io::Write;
 use std::path::PathBuf;
 
-use crate::interpret::apply::{apply_linear, read_linear_calibration, to_csv};
+use crate::interpret::apply::{
+    CalibrationFile, apply_instrument, apply_linear, instrument_csv, read_calibration, to_csv,
+};
 use crate::interpret::write::{sha256_hex, write_atomically};
 
 /// A file's sensor temperature further than this from the calibration's is warned of \[°C\].
@@ -16,7 +19,8 @@ pub const TEMPERATURE_WARNING_C: f64 = 2.0;
 /// Arguments of `fluxcamp apply`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct ApplyArgs {
-    /// A linear step's calibration file (`parameters/….toml` of a run).
+    /// A linear step's calibration file (`parameters/….toml` of a run), or the run's combined
+    /// instrument calibration (`calibration.toml`), evaluated at each sample's temperature.
     #[arg(value_name = "CALIBRATION")]
     pub calibration: PathBuf,
     /// The measurement file (docs/measurement-format.md).
@@ -47,9 +51,10 @@ pub fn run_to(args: &ApplyArgs, err: &mut dyn Write) -> u8 {
     };
     let calibration = match std::str::from_utf8(&text)
         .map_err(|e| e.to_string())
-        .and_then(|t| read_linear_calibration(t).map_err(|e| e.to_string()))
+        .and_then(|t| read_calibration(t).map_err(|e| e.to_string()))
     {
-        Ok(c) => c,
+        Ok(CalibrationFile::Linear(c)) => c,
+        Ok(CalibrationFile::Instrument(c)) => return apply_combined(args, &c, &text, err),
         Err(e) => {
             let _ = writeln!(err, "error: {}: {e}", shown(&args.calibration));
             return 1;
@@ -75,35 +80,22 @@ pub fn run_to(args: &ApplyArgs, err: &mut dyn Write) -> u8 {
             );
         }
     }
-    if calibration.provenance.simulated {
-        let _ = writeln!(
-            err,
-            "warning: the calibration was computed from the digital twin; it calibrates no instrument"
-        );
-    }
-    let input_sha256 = match std::fs::read(&args.file) {
-        Ok(bytes) => sha256_hex(&bytes),
-        Err(e) => {
-            let _ = writeln!(err, "error: cannot read {}: {e}", shown(&args.file));
-            return 2;
-        }
-    };
-    let csv = match to_csv(
-        &calibrated,
-        &calibration,
-        &sha256_hex(&text),
-        &args.file.display().to_string(),
-        &input_sha256,
+    let calibration_sha256 = sha256_hex(&text);
+    if let Err(status) = write_samples(
+        args,
+        calibration.provenance.simulated,
+        err,
+        |input_sha256| {
+            to_csv(
+                &calibrated,
+                &calibration,
+                &calibration_sha256,
+                &args.file.display().to_string(),
+                input_sha256,
+            )
+        },
     ) {
-        Ok(c) => c,
-        Err(e) => {
-            let _ = writeln!(err, "error: cannot write the samples: {e}");
-            return 2;
-        }
-    };
-    if let Err(e) = write_atomically(&args.out, &csv) {
-        let _ = writeln!(err, "error: cannot write {}: {e}", shown(&args.out));
-        return 2;
+        return status;
     }
     let _ = writeln!(
         err,
@@ -114,4 +106,98 @@ pub fn run_to(args: &ApplyArgs, err: &mut dyn Write) -> u8 {
         shown(&args.out)
     );
     0
+}
+
+/// `apply` with the combined calibration: every sample at its own sensor temperature, with a
+/// warning for samples outside the temperatures the calibration was fitted over.
+fn apply_combined(
+    args: &ApplyArgs,
+    calibration: &crate::report::instrument::InstrumentCalibration,
+    text: &[u8],
+    err: &mut dyn Write,
+) -> u8 {
+    let shown = |p: &std::path::Path| super::shown_name(&p.display().to_string());
+    let calibrated = match apply_instrument(calibration, &args.file) {
+        Ok(c) => c,
+        Err(crate::interpret::apply::ApplyError::Calibration(e)) => {
+            let _ = writeln!(err, "error: {}: {e}", shown(&args.calibration));
+            return 1;
+        }
+        Err(e) => {
+            let _ = writeln!(err, "error: {e}");
+            return 2;
+        }
+    };
+    if calibrated.outside_validity > 0 {
+        let [lo, hi] = calibration.validity.sensor_temperature_range_c;
+        let (min, max) = calibrated
+            .sensor_temperature_c
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), t| {
+                (a.min(*t), b.max(*t))
+            });
+        let _ = writeln!(
+            err,
+            "warning: {} of {} samples have sensor temperatures outside {lo:.1} … {hi:.1} °C, where the calibration was fitted ({min:.1} … {max:.1} °C here); their polynomials extrapolate, and the CSV flags them (outside_validity = 1)",
+            calibrated.outside_validity,
+            calibrated.t_s.len()
+        );
+    }
+    let calibration_sha256 = sha256_hex(text);
+    if let Err(status) = write_samples(
+        args,
+        calibration.provenance.simulated,
+        err,
+        |input_sha256| {
+            instrument_csv(
+                &calibrated,
+                calibration,
+                &calibration_sha256,
+                &args.file.display().to_string(),
+                input_sha256,
+            )
+        },
+    ) {
+        return status;
+    }
+    let _ = writeln!(
+        err,
+        "calibrated {} samples of {} with the instrument calibration at their sensor temperatures; wrote {}",
+        calibrated.t_s.len(),
+        shown(&args.file),
+        shown(&args.out)
+    );
+    0
+}
+
+/// Warns of a simulated calibration, then writes the CSV `csv` makes from the input's sha256
+/// to `--out`; the error is the exit status, its message written.
+fn write_samples(
+    args: &ApplyArgs,
+    simulated: bool,
+    err: &mut dyn Write,
+    csv: impl FnOnce(&str) -> Result<Vec<u8>, csv::Error>,
+) -> Result<(), u8> {
+    let shown = |p: &std::path::Path| super::shown_name(&p.display().to_string());
+    if simulated {
+        let _ = writeln!(
+            err,
+            "warning: the calibration was computed from the digital twin; it calibrates no instrument"
+        );
+    }
+    let input_sha256 = match std::fs::read(&args.file) {
+        Ok(bytes) => sha256_hex(&bytes),
+        Err(e) => {
+            let _ = writeln!(err, "error: cannot read {}: {e}", shown(&args.file));
+            return Err(2);
+        }
+    };
+    let bytes = csv(&input_sha256).map_err(|e| {
+        let _ = writeln!(err, "error: cannot write the samples: {e}");
+        2u8
+    })?;
+    write_atomically(&args.out, &bytes).map_err(|e| {
+        let _ = writeln!(err, "error: cannot write {}: {e}", shown(&args.out));
+        2u8
+    })
 }

@@ -49,12 +49,18 @@ pub fn run_to(args: &PlanArgs, out: &mut dyn Write, err: &mut dyn Write) -> u8 {
     };
     let written = match args.format {
         PlanFormat::Json => {
-            let value = serde_json::json!({
+            let mut value = serde_json::json!({
                 "campaign": plan.name,
                 "document": plan.document,
                 "source": source,
                 "steps": plan.steps.iter().map(|s| s.view()).collect::<Vec<_>>(),
             });
+            if let Some((linear, offset)) = plan.instrument_calibration_fits() {
+                value["instrument_calibration"] = serde_json::json!({
+                    "writes": crate::interpret::write::INSTRUMENT_CALIBRATION,
+                    "from": [linear, offset],
+                });
+            }
             serde_json::to_writer_pretty(&mut *out, &value)
                 .map_err(std::io::Error::other)
                 .and_then(|_| writeln!(out))
@@ -105,6 +111,13 @@ pub fn run_to(args: &PlanArgs, out: &mut dyn Write, err: &mut dyn Write) -> u8 {
                 if !step.depends_on().is_empty() {
                     writeln!(out, "{stem}  ← {}", step.depends_on().join(", "))?;
                 }
+            }
+            if let Some((linear, offset)) = plan.instrument_calibration_fits() {
+                writeln!(
+                    out,
+                    "→ {} (the instrument calibration, from {linear} and {offset})",
+                    crate::interpret::write::INSTRUMENT_CALIBRATION
+                )?;
             }
             Ok(())
         })(),

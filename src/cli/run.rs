@@ -9,7 +9,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use crate::interpret::write::{check_output_folder, replaceable, write_outputs};
+use crate::interpret::write::{WriteOptions, check_output_folder, replaceable, write_outputs_with};
 use crate::interpret::{SourceChoice, SourceProblem, execute, open_source};
 
 /// Arguments of `fluxcamp run`.
@@ -36,6 +36,11 @@ pub struct RunArgs {
     /// Print the time spent in each phase (parse and check, plan, data, analysis, write).
     #[arg(long)]
     pub timings: bool,
+    /// Also print the report to `report.pdf` with a headless Chromium (`chromium` on PATH,
+    /// or the command in FLUXCAMP_CHROMIUM); without one, the other outputs are written and a
+    /// warning says why there is no PDF.
+    #[arg(long)]
+    pub pdf: bool,
     /// `json`: also print a summary object on stdout (steps computed and failed, the data's
     /// provenance, the files written), for scripts.
     #[arg(long, value_enum, default_value_t = RunFormat::Text)]
@@ -141,7 +146,8 @@ pub fn run_to(args: &RunArgs, err: &mut dyn Write) -> u8 {
     run.timings.plan_s = plan_s;
 
     let phase = Instant::now();
-    let written = match write_outputs(&run, &plan, &out_dir) {
+    let options = WriteOptions { pdf: args.pdf };
+    let written = match write_outputs_with(&run, &plan, &out_dir, &options) {
         Ok(w) => w,
         Err(e) => {
             let _ = writeln!(err, "error: {e}");
@@ -218,14 +224,22 @@ pub fn run_to(args: &RunArgs, err: &mut dyn Write) -> u8 {
     }
     let _ = writeln!(
         err,
-        "computed {} of {} steps from {}; wrote {}, report.md, report.html, {} figures and {} parameter files",
+        "computed {} of {} steps from {}; wrote {}, report.md, report.html, {} figures and {} parameter files{}",
         run.computed(),
         plan.steps.len(),
         run.results.campaign.data_source,
         written.results.display(),
         written.figures,
-        written.parameter_files
+        written.parameter_files,
+        if written.instrument_calibration {
+            format!(", and {}", crate::interpret::write::INSTRUMENT_CALIBRATION)
+        } else {
+            String::new()
+        }
     );
+    if let Some(pages) = written.pdf_pages {
+        let _ = writeln!(err, "printed report.pdf: {pages} pages");
+    }
     let status = if run.results.failures.is_empty() {
         0
     } else {
@@ -251,6 +265,10 @@ pub fn run_to(args: &RunArgs, err: &mut dyn Write) -> u8 {
             "failed": run.results.failures,
             "figures": written.figures,
             "parameter_files": parameter_files,
+            "pdf_pages": written.pdf_pages,
+            "instrument_calibration": written
+                .instrument_calibration
+                .then_some(crate::interpret::write::INSTRUMENT_CALIBRATION),
             "warnings": written.warnings,
             "comparison": comparison,
             "status": status,

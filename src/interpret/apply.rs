@@ -1,10 +1,16 @@
-//! A step's calibration file applied to a measurement file: the calibrated field of every
-//! sample, `B^c = Φ (B^r − B^or(t))`, in the nominal sensor axes of the step's position.
+//! A calibration applied to a measurement file: a step's file gives the calibrated field of
+//! every sample as `B^c = Φ (B^r − B^or(t))`, in the nominal sensor axes of the step's
+//! position; the combined instrument calibration evaluates σ, ξ and B_off at each sample's
+//! sensor temperature and gives every sample its predicted 1σ.
 
 use std::path::Path;
 
+use nalgebra::{Matrix3, Vector3};
+
 use crate::data::measurement::{ReadOptions, read_measurement_with};
+use crate::engine::Misalignment;
 use crate::report::calibration::ParameterFile;
+use crate::report::instrument::{self, InstrumentCalibration};
 use crate::report::results::LinearResult;
 
 /// The calibrated samples of one file.
@@ -19,6 +25,12 @@ pub struct Calibrated {
     pub applied_nt: Vec<[f64; 3]>,
     /// The mean sensor temperature of the file \[°C\].
     pub mean_sensor_temperature_c: f64,
+    /// The sensor temperature of every sample \[°C\] (the combined calibration's input).
+    pub sensor_temperature_c: Vec<f64>,
+    /// The predicted 1σ of every sample's field \[nT\] (the combined calibration).
+    pub field_std_nt: Option<Vec<[f64; 3]>>,
+    /// Samples whose sensor temperature lies outside the calibration's validity range.
+    pub outside_validity: usize,
 }
 
 /// Why a calibration could not be applied.
@@ -48,7 +60,7 @@ pub fn read_linear_calibration(text: &str) -> Result<ParameterFile<LinearResult>
         Some("fluxcamp-linear/1") => {}
         Some(other) => {
             return Err(ApplyError::Calibration(format!(
-                "a `{other}` file cannot calibrate samples; give a linear step's file (fluxcamp-linear/1)"
+                "a `{other}` file cannot calibrate samples; give a linear step's file (fluxcamp-linear/1) or a run's calibration.toml (fluxcamp-calibration/1)"
             )));
         }
         None => {
@@ -59,6 +71,27 @@ pub fn read_linear_calibration(text: &str) -> Result<ParameterFile<LinearResult>
     }
     toml::from_str(text)
         .map_err(|e| ApplyError::Calibration(format!("a malformed fluxcamp-linear/1 file: {e}")))
+}
+
+/// The measurement file at `path`, read as counts × `conversion_nt_per_count`.
+fn read_samples(
+    path: &Path,
+    conversion_nt_per_count: f64,
+) -> Result<crate::data::measurement::Measurement, ApplyError> {
+    let name = path.display().to_string();
+    let file = std::fs::File::open(path).map_err(|source| ApplyError::Io {
+        path: name.clone(),
+        source,
+    })?;
+    let options = ReadOptions {
+        declared_positions: None,
+        conversion_nt_per_count,
+    };
+    Ok(read_measurement_with(
+        std::io::BufReader::new(file),
+        &name,
+        &options,
+    )?)
 }
 
 /// `calibration` applied to every sample of the measurement file at `path` (read as counts ×
@@ -73,16 +106,7 @@ pub fn apply_linear(
             "the file holds no offset trend B^or(t) (written before fluxcamp recorded it); run the campaign again".to_owned(),
         )
     })?;
-    let name = path.display().to_string();
-    let file = std::fs::File::open(path).map_err(|source| ApplyError::Io {
-        path: name.clone(),
-        source,
-    })?;
-    let options = ReadOptions {
-        declared_positions: None,
-        conversion_nt_per_count: calibration.provenance.conversion_nt_per_count,
-    };
-    let measurement = read_measurement_with(std::io::BufReader::new(file), &name, &options)?;
+    let measurement = read_samples(path, calibration.provenance.conversion_nt_per_count)?;
     let samples = &measurement.samples;
     let phi = nalgebra::Matrix3::from_fn(|r, c| parameters.phi[r][c]);
     let r_nom = nalgebra::Matrix3::from_fn(|r, c| parameters.r_nom[r][c]);
@@ -92,6 +116,9 @@ pub fn apply_linear(
         applied_nt: Vec::with_capacity(samples.len()),
         mean_sensor_temperature_c: samples.t_sensor_c.iter().sum::<f64>()
             / samples.len().max(1) as f64,
+        sensor_temperature_c: samples.t_sensor_c.clone(),
+        field_std_nt: None,
+        outside_validity: 0,
     };
     for i in 0..samples.len() {
         let b_or = nalgebra::Vector3::from(trend.at(samples.t_s[i]));
@@ -101,6 +128,176 @@ pub fn apply_linear(
         out.applied_nt.push([applied.x, applied.y, applied.z]);
     }
     Ok(out)
+}
+
+/// What a file is, from its `format`: a step's linear file or the combined calibration.
+pub enum CalibrationFile {
+    /// `fluxcamp-linear/1`.
+    Linear(Box<ParameterFile<LinearResult>>),
+    /// `fluxcamp-calibration/1`.
+    Instrument(Box<InstrumentCalibration>),
+}
+
+/// Reads a calibration file of either kind `apply` can use, refusing others.
+pub fn read_calibration(text: &str) -> Result<CalibrationFile, ApplyError> {
+    let value: toml::Value = toml::from_str(text)
+        .map_err(|e| ApplyError::Calibration(format!("not a TOML calibration file: {e}")))?;
+    if value.get("format").and_then(|f| f.as_str()) == Some(instrument::FORMAT) {
+        return instrument::from_toml(text)
+            .map(|c| CalibrationFile::Instrument(Box::new(c)))
+            .map_err(ApplyError::Calibration);
+    }
+    read_linear_calibration(text).map(|c| CalibrationFile::Linear(Box::new(c)))
+}
+
+/// The combined calibration applied to every sample of the measurement file at `path`:
+/// `B = R_nom ρ₀ ω(ξ(T)) σ(T) (B^r − B_off(T))` at each sample's sensor temperature `T`, with
+/// its predicted 1σ from the uncertainty of σ, ξ, B_off (the fits' and one run's scatter
+/// about them), of ρ₀'s angles, and the linear model's error.
+pub fn apply_instrument(
+    calibration: &InstrumentCalibration,
+    path: &Path,
+) -> Result<Calibrated, ApplyError> {
+    let measurement = read_samples(path, calibration.provenance.conversion_nt_per_count)?;
+    let samples = &measurement.samples;
+    let matrix = |m: &[[f64; 3]; 3]| Matrix3::from_fn(|r, c| m[r][c]);
+    let mounting = matrix(&calibration.rotation.r_nom) * matrix(&calibration.rotation.rho);
+    let [lo, hi] = calibration.validity.sensor_temperature_range_c;
+    // The rotation's 1σ as a small turn about each axis (the angles λ, μ, ν are those between
+    // each coil axis and its sensor axis).
+    let rotation_std_rad = calibration
+        .rotation
+        .rotation_angles_std_deg
+        .map_or([0.0; 3], |s| s.map(f64::to_radians));
+    let (sigma, xi, offset) = (
+        &calibration.sensitivity,
+        &calibration.misalignment_deg,
+        &calibration.offset_ent,
+    );
+    let field_at =
+        |t_c: f64, dsigma: [f64; 3], dxi: [f64; 3], doff: [f64; 3], raw: &Vector3<f64>| {
+            let s = Vector3::from_fn(|a, _| sigma.value(a, t_c) + dsigma[a]);
+            let m = Misalignment {
+                xy_deg: xi.value(0, t_c) + dxi[0],
+                xz_deg: xi.value(1, t_c) + dxi[1],
+                yz_deg: xi.value(2, t_c) + dxi[2],
+            };
+            let b_off = Vector3::from_fn(|a, _| offset.value(a, t_c) + doff[a]);
+            let omega = m.omega().map_err(|e| {
+                ApplyError::Calibration(format!(
+                    "the angles at {t_c:.1} °C give no orthogonalisation: {e}"
+                ))
+            })?;
+            Ok::<_, ApplyError>(mounting * omega * Matrix3::from_diagonal(&s) * (raw - b_off))
+        };
+    let mut out = Calibrated {
+        t_s: samples.t_s.clone(),
+        field_nt: Vec::with_capacity(samples.len()),
+        applied_nt: Vec::with_capacity(samples.len()),
+        mean_sensor_temperature_c: samples.t_sensor_c.iter().sum::<f64>()
+            / samples.len().max(1) as f64,
+        sensor_temperature_c: samples.t_sensor_c.clone(),
+        field_std_nt: Some(Vec::with_capacity(samples.len())),
+        outside_validity: 0,
+    };
+    let r_nom = matrix(&calibration.rotation.r_nom);
+    for i in 0..samples.len() {
+        let t_c = samples.t_sensor_c[i];
+        if !(lo..=hi).contains(&t_c) {
+            out.outside_validity += 1;
+        }
+        let raw = samples.raw_ent[i];
+        let b = field_at(t_c, [0.0; 3], [0.0; 3], [0.0; 3], &raw)?;
+        // The field moves linearly with each parameter over its 1σ: one step of 1σ each.
+        let mut variance = Vector3::zeros();
+        for a in 0..3 {
+            let mut d = [0.0; 3];
+            d[a] = sigma.std(a, t_c);
+            variance += (field_at(t_c, d, [0.0; 3], [0.0; 3], &raw)? - b).map(|x| x * x);
+            d[a] = xi.std(a, t_c);
+            variance += (field_at(t_c, [0.0; 3], d, [0.0; 3], &raw)? - b).map(|x| x * x);
+            d[a] = offset.std(a, t_c);
+            variance += (field_at(t_c, [0.0; 3], [0.0; 3], d, &raw)? - b).map(|x| x * x);
+            // A turn by δ about axis a moves the other two components by δ times the field.
+            let turn = Vector3::from_fn(|k, _| if k == a { rotation_std_rad[a] } else { 0.0 });
+            variance += turn.cross(&b).map(|x| x * x);
+        }
+        variance += Vector3::from(calibration.model_error_nt).map(|x| x * x);
+        out.field_nt.push([b.x, b.y, b.z]);
+        if let Some(std) = out.field_std_nt.as_mut() {
+            std.push([variance.x.sqrt(), variance.y.sqrt(), variance.z.sqrt()]);
+        }
+        let applied = r_nom * samples.field_nt[i];
+        out.applied_nt.push([applied.x, applied.y, applied.z]);
+    }
+    Ok(out)
+}
+
+/// The samples the combined calibration calibrated, as CSV: a header of `#` lines that says
+/// what the numbers are and where they came from, then `t,b_x,b_y,b_z` and, beside them, the
+/// sample's sensor temperature, the predicted 1σ of each component and whether the temperature
+/// lies outside the calibration's validity.
+pub fn instrument_csv(
+    calibrated: &Calibrated,
+    calibration: &InstrumentCalibration,
+    calibration_sha256: &str,
+    input: &str,
+    input_sha256: &str,
+) -> Result<Vec<u8>, csv::Error> {
+    let p = &calibration.provenance;
+    let [lo, hi] = calibration.validity.sensor_temperature_range_c;
+    let mut header = format!(
+        "# fluxcamp apply {version}: calibrated field B = R_nom ρ₀ ω(ξ(T)) σ(T) (B^r − B_off(T)) [nT] at each sample's sensor temperature T\n\
+         # frame: {frame}\n\
+         # calibration: {format}, sha256 {calibration_sha256}\n\
+         # campaign: {campaign}, sha256 {campaign_sha256}\n\
+         # input: {input}, sha256 {input_sha256}; raw counts × {conversion} nT/count\n\
+         # valid for sensor temperatures {lo:.1} … {hi:.1} °C; {outside} of {n} samples lie outside (flag outside_validity = 1)\n",
+        version = env!("CARGO_PKG_VERSION"),
+        frame = calibration.frame,
+        format = calibration.format,
+        campaign = p.campaign,
+        campaign_sha256 = p.campaign_sha256,
+        conversion = p.conversion_nt_per_count,
+        outside = calibrated.outside_validity,
+        n = calibrated.t_s.len(),
+    );
+    if p.simulated {
+        header.push_str("# SIMULATED: the calibration was computed from the digital twin\n");
+    }
+    let mut bytes = header.into_bytes();
+    {
+        let mut writer = csv::Writer::from_writer(&mut bytes);
+        writer.write_record([
+            "t",
+            "b_x",
+            "b_y",
+            "b_z",
+            "sensor_temperature_c",
+            "b_x_std",
+            "b_y_std",
+            "b_z_std",
+            "outside_validity",
+        ])?;
+        let stds = calibrated.field_std_nt.as_deref().unwrap_or_default();
+        for (i, (t, b)) in calibrated.t_s.iter().zip(&calibrated.field_nt).enumerate() {
+            let temperature = calibrated.sensor_temperature_c[i];
+            let std = stds.get(i).copied().unwrap_or([f64::NAN; 3]);
+            writer.write_record([
+                t.to_string(),
+                b[0].to_string(),
+                b[1].to_string(),
+                b[2].to_string(),
+                temperature.to_string(),
+                std[0].to_string(),
+                std[1].to_string(),
+                std[2].to_string(),
+                u8::from(!(lo..=hi).contains(&temperature)).to_string(),
+            ])?;
+        }
+        writer.flush()?;
+    }
+    Ok(bytes)
 }
 
 /// The calibrated samples as CSV: a header of `#` lines that says what the numbers are and

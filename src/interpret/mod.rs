@@ -10,6 +10,7 @@
 
 pub mod analyse;
 pub mod apply;
+pub mod pdf;
 pub mod simulate;
 pub mod source;
 pub mod write;
@@ -360,8 +361,17 @@ pub fn execute(
         )),
         _ => None,
     };
-    let report_html =
-        crate::report::html::render_html(&plan.name, &report_md, &svgs, banner.as_deref());
+    let running_header = format!(
+        "{} · reproduced by fluxcamp",
+        plan.document.as_deref().unwrap_or(&plan.name)
+    );
+    let report_html = crate::report::html::render_html(
+        &plan.name,
+        &report_md,
+        &svgs,
+        banner.as_deref(),
+        &running_header,
+    );
     timings.report_s = report_started.elapsed().as_secs_f64();
     Run {
         results,

@@ -98,6 +98,10 @@ pub struct Written {
     pub figures: usize,
     /// Parameter files written.
     pub parameter_files: usize,
+    /// Whether the combined instrument calibration, `calibration.toml`, was written.
+    pub instrument_calibration: bool,
+    /// The pages of `report.pdf`, where it was printed.
+    pub pdf_pages: Option<usize>,
     /// Problems that did not stop the writing (a figure not drawn, an old one not removed).
     pub warnings: Vec<String>,
 }
@@ -204,12 +208,32 @@ fn sync_dir(dir: &Path) -> std::io::Result<()> {
     std::fs::File::open(dir)?.sync_all()
 }
 
+/// The combined instrument calibration's file name in the output folder.
+pub const INSTRUMENT_CALIBRATION: &str = "calibration.toml";
+
+/// What a run writes besides its fixed outputs.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct WriteOptions {
+    /// Print the report to `report.pdf` with a headless Chromium, where one is installed.
+    pub pdf: bool,
+}
+
+/// [`write_outputs_with`] the default options: no PDF.
+pub fn write_outputs(run: &Run, plan: &Plan, out_dir: &Path) -> Result<Written, WriteError> {
+    write_outputs_with(run, plan, out_dir, &WriteOptions::default())
+}
+
 /// Writes every output of `run` (of `plan`) as the folder `out_dir`: built whole in a staging
 /// folder beside it, then put in the place of the old one, so that a reader sees the earlier
 /// run's complete outputs or this run's, never a mix and nothing stale. What killed runs left
 /// beside it is removed first. A folder that holds anything but an earlier run's outputs is
 /// not replaced.
-pub fn write_outputs(run: &Run, plan: &Plan, out_dir: &Path) -> Result<Written, WriteError> {
+pub fn write_outputs_with(
+    run: &Run,
+    plan: &Plan,
+    out_dir: &Path,
+    options: &WriteOptions,
+) -> Result<Written, WriteError> {
     let io = |path: &Path| {
         let path = path.to_path_buf();
         move |source| WriteError { path, source }
@@ -224,7 +248,7 @@ pub fn write_outputs(run: &Run, plan: &Plan, out_dir: &Path) -> Result<Written, 
         std::fs::create_dir_all(parent).map_err(io(parent))?;
     }
     let staging = sibling(out_dir, "staging");
-    let built = build_outputs(run, plan, &staging);
+    let built = build_outputs(run, plan, &staging, options);
     let mut written = match built {
         Ok(w) => w,
         Err(e) => {
@@ -263,7 +287,12 @@ pub fn write_outputs(run: &Run, plan: &Plan, out_dir: &Path) -> Result<Written, 
 
 /// Writes every output of `run` into the new folder `dir`, each file made durable, and the
 /// folder's entries too.
-fn build_outputs(run: &Run, plan: &Plan, dir: &Path) -> Result<Written, WriteError> {
+fn build_outputs(
+    run: &Run,
+    plan: &Plan,
+    dir: &Path,
+    options: &WriteOptions,
+) -> Result<Written, WriteError> {
     let write = |path: PathBuf, bytes: &[u8]| {
         write_file(&path, bytes).map_err(|source| WriteError { path, source })
     };
@@ -294,6 +323,32 @@ fn build_outputs(run: &Run, plan: &Plan, dir: &Path) -> Result<Written, WriteErr
     }
     write(dir.join("report.md"), run.report_md.as_bytes())?;
     write(dir.join("report.html"), run.report_html.as_bytes())?;
+    if options.pdf {
+        // Printed from the staged page, so that the PDF is of this run's report and is put in
+        // place with it, or not at all.
+        match super::pdf::find_chromium() {
+            None => written.warnings.push(format!(
+                "report.pdf not written: no Chromium found (install the `chromium` package, or name the browser in {})",
+                super::pdf::CHROMIUM_VARIABLE
+            )),
+            Some(chromium) => {
+                let pdf = dir.join("report.pdf");
+                match super::pdf::print_to_pdf(&chromium, &dir.join("report.html"), &pdf) {
+                    Ok(()) => {
+                        written.pdf_pages = std::fs::read(&pdf)
+                            .ok()
+                            .map(|bytes| super::pdf::page_count(&bytes));
+                    }
+                    Err(why) => {
+                        let _ = std::fs::remove_file(&pdf);
+                        written
+                            .warnings
+                            .push(format!("report.pdf not written: {why}"));
+                    }
+                }
+            }
+        }
+    }
     let context = crate::report::calibration::Context {
         results: &run.results,
         parts: plan
@@ -327,6 +382,25 @@ fn build_outputs(run: &Run, plan: &Plan, dir: &Path) -> Result<Written, WriteErr
         })?;
         write(path, text.as_bytes())?;
         written.parameter_files += 1;
+    }
+    // The combined calibration needs the thermal fits: a campaign without them has none to
+    // write, and one whose fits failed or are ambiguous says why not.
+    let has_thermal = plan
+        .steps
+        .iter()
+        .any(|s| matches!(s.kind, crate::plan::PlannedKind::Thermal { .. }));
+    let channel = crate::report::figures::ChannelNames::of(plan).sensor;
+    match crate::report::instrument::instrument_calibration(&context, Some(&channel))
+        .and_then(|c| crate::report::instrument::to_toml(&c))
+    {
+        Ok(text) => {
+            write(dir.join(INSTRUMENT_CALIBRATION), text.as_bytes())?;
+            written.instrument_calibration = true;
+        }
+        Err(why) if has_thermal => written
+            .warnings
+            .push(format!("{INSTRUMENT_CALIBRATION} not written: {why}")),
+        Err(_) => {}
     }
     write(
         dir.join(OUTPUT_MARKER),

@@ -260,6 +260,27 @@ pub struct Plan {
     pub steps: Vec<PlannedStep>,
 }
 
+impl Plan {
+    /// The thermal linear and offset fits the combined `calibration.toml` is built from, when
+    /// the plan has exactly one of each (with none, or two of a kind, no file is written).
+    pub fn instrument_calibration_fits(&self) -> Option<(&str, &str)> {
+        let of_kind = |kind: ThermalKind| -> Vec<&str> {
+            self.steps
+                .iter()
+                .filter(|s| matches!(&s.kind, PlannedKind::Thermal { kind: k, .. } if *k == kind))
+                .map(|s| s.id.as_str())
+                .collect()
+        };
+        match (
+            of_kind(ThermalKind::Linear).as_slice(),
+            of_kind(ThermalKind::Offset).as_slice(),
+        ) {
+            ([linear], [offset]) => Some((linear, offset)),
+            _ => None,
+        }
+    }
+}
+
 /// Lowers a campaign that checks without errors into its plan; the messages say what could
 /// not be resolved (which `fluxcamp check` reports as errors first).
 pub fn lower(campaign: &Campaign) -> Result<Plan, Vec<String>> {

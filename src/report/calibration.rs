@@ -53,6 +53,29 @@ pub struct FileProvenance {
     pub file_sha256: Option<String>,
 }
 
+impl FileProvenance {
+    /// The provenance of a file written from `context`'s run, whose data came from `data`;
+    /// `file` is the step's measurement file (none for a fit over steps).
+    pub fn of_run(context: &Context<'_>, data: Provenance, file: Option<String>) -> Self {
+        let campaign = &context.results.campaign;
+        FileProvenance {
+            fluxcamp_version: env!("CARGO_PKG_VERSION").to_owned(),
+            campaign: campaign.name.clone(),
+            document: campaign.document.clone(),
+            campaign_sha256: campaign.source_sha256.clone(),
+            sensor: context.parts.map(|p| p.0.to_owned()),
+            electronics: context.parts.map(|p| p.1.to_owned()),
+            conversion_nt_per_count: context.conversion_nt_per_count,
+            data,
+            simulated: context.simulated,
+            file_sha256: file
+                .as_ref()
+                .and_then(|f| campaign.data_sha256.get(f).cloned()),
+            file,
+        }
+    }
+}
+
 /// The sensor temperatures a file's numbers hold at.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Validity {
@@ -86,7 +109,7 @@ pub struct ParameterFile<T> {
     pub provenance: FileProvenance,
     /// Where it holds.
     pub validity: Validity,
-    /// The unit of every parameter, by key (`1` for a ratio such as `Φ`'s enT per nT).
+    /// The unit of every parameter, by key (`1` for a ratio such as `Φ`'s nT per enT).
     pub units: BTreeMap<String, String>,
     /// The step's entry of `results.json`, in its order.
     pub parameters: T,
@@ -203,21 +226,7 @@ pub fn parameter_file<T: Serialize + Clone>(
         section: section.map(str::to_owned),
         reproduces: reproduces.map(str::to_owned),
         model: model(kind).to_owned(),
-        provenance: FileProvenance {
-            fluxcamp_version: env!("CARGO_PKG_VERSION").to_owned(),
-            campaign: campaign.name.clone(),
-            document: campaign.document.clone(),
-            campaign_sha256: campaign.source_sha256.clone(),
-            sensor: context.parts.map(|p| p.0.to_owned()),
-            electronics: context.parts.map(|p| p.1.to_owned()),
-            conversion_nt_per_count: context.conversion_nt_per_count,
-            data,
-            simulated: context.simulated,
-            file_sha256: file
-                .as_ref()
-                .and_then(|f| campaign.data_sha256.get(f).cloned()),
-            file,
-        },
+        provenance: FileProvenance::of_run(context, data, file),
         validity: Validity {
             sensor_temperature_c: temperature,
             sensor_temperature_range_c: range,

@@ -15,7 +15,14 @@ figure{margin:1.5rem 0;text-align:center;break-inside:avoid}figure svg{max-width
 a{color:#124;text-decoration:none}a:hover{text-decoration:underline}\
 .simulated{position:fixed;top:0;left:0;right:0;z-index:10;background:#a3001b;color:#fff;text-align:center;font:bold .9rem 'Helvetica Neue',Arial,sans-serif;padding:.25rem;letter-spacing:.03em}\
 .simulated+h1{margin-top:3rem}\
-@media print{body{max-width:none;margin:0}h2{break-before:page}table,pre{break-inside:avoid}}";
+code{white-space:nowrap}pre code{white-space:pre}\
+@media print{body{max-width:none;margin:0;font-size:10.5pt}h2{break-before:page}h1,h2,h3,h4{break-after:avoid}\
+table,pre,tr{break-inside:avoid}p:has(+table),p:has(+pre){break-after:avoid}figure{break-inside:avoid}\
+.simulated{position:static;font-size:8pt;padding:.1rem}.simulated+h1{margin-top:1rem}}";
+
+/// The print page: A4 with room for the running header and the page number in its margins.
+const PAGE: &str = "@page{size:A4;margin:18mm 14mm 16mm 14mm;\
+@bottom-right{content:\"Page \" counter(page) \" of \" counter(pages);font:9pt 'Helvetica Neue',Arial,sans-serif;color:#445}";
 
 /// The anchor of a section number: `2.2.1` → `s-2.2.1`.
 fn anchor(number: &str) -> String {
@@ -182,14 +189,33 @@ fn inline_figures<'a>(events: Vec<Event<'a>>, svgs: &BTreeMap<String, &str>) -> 
     out
 }
 
+/// A CSS string literal of `text`.
+fn css_string(text: &str) -> String {
+    let mut out = String::from("\"");
+    for c in text.chars() {
+        match c {
+            '"' | '\\' => {
+                out.push('\\');
+                out.push(c);
+            }
+            '\n' | '\r' => out.push(' '),
+            c => out.push(c),
+        }
+    }
+    out.push('"');
+    out
+}
+
 /// The HTML page of a Markdown report titled `title`, with the figures `svgs` (by the path
 /// the Markdown links, `figures/<name>.svg`) drawn inline, and `banner` (the data were
-/// simulated) fixed at the top of the window and of every printed page.
+/// simulated) fixed at the top of the window. Printed, every page carries `running_header`
+/// (the document it reproduces), its number and, for simulated data, the banner's mark.
 pub fn render_html(
     title: &str,
     markdown: &str,
     svgs: &BTreeMap<String, &str>,
     banner: Option<&str>,
+    running_header: &str,
 ) -> String {
     let mut options = Options::empty();
     options.insert(Options::ENABLE_TABLES);
@@ -208,8 +234,19 @@ pub fn render_html(
             )
         })
         .unwrap_or_default();
+    // `</` cannot occur in the header's CSS: `<` is escaped as a CSS code point.
+    let header = css_string(running_header).replace('<', "\\3c ");
+    // Printed, the banner stands once at the top; every page's margin says it again.
+    let simulated = if banner.is_empty() {
+        ""
+    } else {
+        "@top-right{content:\"SIMULATED DATA\";font:bold 9pt 'Helvetica Neue',Arial,sans-serif;color:#a3001b}"
+    };
+    let page = format!(
+        "{PAGE}@top-left{{content:{header};font:9pt 'Helvetica Neue',Arial,sans-serif;color:#445}}{simulated}}}"
+    );
     format!(
-        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>{escaped_title}</title>\n<style>{STYLE}</style>\n</head>\n<body>\n{banner}{body}</body>\n</html>\n"
+        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>{escaped_title}</title>\n<style>{STYLE}{page}</style>\n</head>\n<body>\n{banner}{body}</body>\n</html>\n"
     )
 }
 
@@ -224,6 +261,7 @@ mod tests {
             "# T\n\n| a | b |\n| --- | --- |\n| 1 | 2 |\n\n```text\n+1.0\n```\n",
             &BTreeMap::new(),
             None,
+            "T",
         );
         assert!(page.contains("<title>a &lt; b</title>"));
         assert!(page.contains("<table>") && page.contains("<td>1</td>"));
@@ -242,6 +280,7 @@ mod tests {
             "Text.\n\n![Figure 1: Applied & measured fields](figures/a.svg)\n\nMore ![b](figures/b.svg) text.\n",
             &svgs,
             None,
+            "T",
         );
         assert!(page.contains("<figure>\n<svg id=\"a\"></svg>\n<figcaption>Figure 1: Applied &amp; measured fields</figcaption>\n</figure>"));
         assert!(
@@ -262,6 +301,7 @@ mod tests {
             "# Title\n\n## Contents\n\n- 1 Introduction\n  - 2.2.1 Calibration\n\n## 1 Introduction\n\n#### 2.2.1 Calibration (`x`)\n\n- 3 not a link outside the contents\n",
             &BTreeMap::new(),
             None,
+            "T",
         );
         assert!(
             page.contains("<h2 id=\"s-1\">1 Introduction</h2>"),

@@ -8,6 +8,7 @@ pub mod figures;
 pub mod finite;
 pub mod format;
 pub mod html;
+pub mod instrument;
 pub mod markdown;
 pub mod results;
 pub mod text;

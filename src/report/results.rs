@@ -431,6 +431,14 @@ pub struct ThermalResult {
     /// Beyond the contract: 1σ of every coefficient, in the order of the polynomials above
     /// (empty without degrees of freedom).
     pub coefficient_std: BTreeMap<String, Vec<Vec<f64>>>,
+    /// The covariance of each axis's coefficients (row-major, in the units of
+    /// `coefficient_std` squared), by quantity; absent without degrees of freedom.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub coefficient_covariance: BTreeMap<String, Vec<Vec<Vec<f64>>>>,
+    /// The scatter of one input's value about each axis's polynomial, by quantity: what a run
+    /// at one temperature differs from the fit by; absent without degrees of freedom.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub residual_std: BTreeMap<String, Vec<f64>>,
     /// Beyond the contract: inputs left out, as `id: reason`.
     pub dropped: Vec<String>,
 }
@@ -445,7 +453,38 @@ fn poly_std(fits: &[crate::engine::thermal::PolynomialFit; 3]) -> Vec<Vec<f64>> 
         .collect()
 }
 
+/// The covariance of each axis's coefficients, row-major, where every axis has one.
+fn poly_covariance(
+    fits: &[crate::engine::thermal::PolynomialFit; 3],
+) -> Option<Vec<Vec<Vec<f64>>>> {
+    fits.iter()
+        .map(|f| {
+            let c = f.covariance.as_ref()?;
+            Some(
+                (0..c.nrows())
+                    .map(|r| (0..c.ncols()).map(|k| c[(r, k)]).collect())
+                    .collect(),
+            )
+        })
+        .collect()
+}
+
+/// The scatter of one input about each axis's polynomial, where every axis has one.
+fn poly_residual_std(fits: &[crate::engine::thermal::PolynomialFit; 3]) -> Option<Vec<f64>> {
+    fits.iter().map(|f| f.residual_std).collect()
+}
+
 impl ThermalResult {
+    /// Records the covariance and residual scatter of `key`'s fits, where they exist.
+    fn uncertainties(&mut self, key: &str, fits: &[crate::engine::thermal::PolynomialFit; 3]) {
+        if let Some(c) = poly_covariance(fits) {
+            self.coefficient_covariance.insert(key.to_owned(), c);
+        }
+        if let Some(s) = poly_residual_std(fits) {
+            self.residual_std.insert(key.to_owned(), s);
+        }
+    }
+
     fn base(id: &str, kind: &str, inputs: Vec<String>, order: usize) -> Self {
         ThermalResult {
             id: id.to_string(),
@@ -464,6 +503,8 @@ impl ThermalResult {
             sample_rate_mean_hz: None,
             sample_rate_std_hz: None,
             coefficient_std: BTreeMap::new(),
+            coefficient_covariance: BTreeMap::new(),
+            residual_std: BTreeMap::new(),
             dropped: Vec::new(),
         }
     }
@@ -485,10 +526,13 @@ impl ThermalResult {
         r.initial_rho_det = Some(fit.initial_rho_det);
         r.coefficient_std
             .insert("sigma".into(), poly_std(&fit.sigma));
+        r.uncertainties("sigma", &fit.sigma);
         r.coefficient_std
             .insert("misalignment_deg".into(), poly_std(&fit.misalignment_deg));
+        r.uncertainties("misalignment_deg", &fit.misalignment_deg);
         r.coefficient_std
             .insert("b_or_ent".into(), poly_std(&fit.b_or_ent));
+        r.uncertainties("b_or_ent", &fit.b_or_ent);
         r.dropped = fit
             .dropped
             .iter()
@@ -508,6 +552,7 @@ impl ThermalResult {
         r.b_off_ent = Some(polys(&fit.offset_ent));
         r.coefficient_std
             .insert("b_off_ent".into(), poly_std(&fit.offset_ent));
+        r.uncertainties("b_off_ent", &fit.offset_ent);
         r.dropped = fit
             .dropped
             .iter()
@@ -529,6 +574,7 @@ impl ThermalResult {
         r.sample_rate_std_hz = fit.sample_rate_std_hz;
         r.coefficient_std
             .insert("f3db_hz".into(), poly_std(&fit.f3db_hz));
+        r.uncertainties("f3db_hz", &fit.f3db_hz);
         r.dropped = fit
             .dropped
             .iter()

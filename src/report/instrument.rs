@@ -1,0 +1,367 @@
+//! The instrument's calibration in one file, `calibration.toml`: everything ground software
+//! needs to calibrate the sensor at any temperature the campaign covered, from the thermal
+//! fits of one run. The sensitivity σ(T), the misalignment angles ξ(T) and the sensor offset
+//! B_off(T) are polynomials in the sensor temperature, each with the covariance of its
+//! coefficients and the scatter of one run about it, so that the 1σ of a calibrated sample
+//! follows; the rotation ρ₀ is the initial step's; the corner f_3dB(T) and the true sample rate
+//! complete it where the campaign fits them.
+
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+use super::calibration::{Context, FileProvenance, thermal_range};
+use super::results::{Mat3, Results, ThermalResult};
+
+/// How far beyond its fits' inputs the calibration is declared valid \[°C\]: the inputs'
+/// temperatures are the means of runs whose samples scatter about them, so that a run at an
+/// edge temperature would otherwise fall half outside; half a degree of a polynomial fitted over
+/// tens of degrees extrapolates nothing that matters.
+pub const VALIDITY_MARGIN_C: f64 = 0.5;
+
+/// The format of the combined file; a reader refuses another.
+pub const FORMAT: &str = "fluxcamp-calibration/1";
+
+/// The model the file's numbers belong to.
+pub const MODEL: &str = "B = R_nom ρ₀ ω(ξ(T)) σ(T) (B^r − B_off(T)): B^r the raw output [enT] (counts × conversion), T the sensor temperature [°C] of the sample, σ(T) the diagonal sensitivity, ω the orthogonalisation built from the angles ξ_xy, ξ_xz, ξ_yz(T) [deg] as in section 9, ρ₀ and R_nom the rotation and nominal mounting of the step ρ₀ was measured in, B_off(T) the sensor offset [enT]; polynomials Σ_k c_k T^k, coefficients ascending, one per axis (x, y, z; for ξ the pairs xy, xz, yz); matrices row-major";
+
+/// A quantity's polynomials in the sensor temperature, one per axis, with what their
+/// uncertainty needs.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Polynomials {
+    /// The thermal fit they come from.
+    pub step: String,
+    /// The lowest and highest sensor temperature of the fit's inputs \[°C\].
+    pub fitted_range_c: [f64; 2],
+    /// Ascending coefficients per axis, `c_k` in the unit per °Cᵏ.
+    pub coefficients: Vec<Vec<f64>>,
+    /// 1σ of every coefficient.
+    pub coefficient_std: Vec<Vec<f64>>,
+    /// Covariance of each axis's coefficients, row-major; absent without degrees of freedom.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub covariance: Option<Vec<Vec<Vec<f64>>>>,
+    /// The scatter of one run's value about the polynomial, per axis: what a run at one
+    /// temperature differs from the fit by, beyond the fit's own uncertainty.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub residual_std: Option<Vec<f64>>,
+}
+
+impl Polynomials {
+    /// The value on `axis` at `temperature_c`.
+    pub fn value(&self, axis: usize, temperature_c: f64) -> f64 {
+        self.coefficients[axis]
+            .iter()
+            .rev()
+            .fold(0.0, |acc, c| acc * temperature_c + c)
+    }
+
+    /// The 1σ of a run's value on `axis` at `temperature_c`: the fit's uncertainty there
+    /// (`√(xᵀ C x)`, `x = (1, T, …)`) and the scatter of one run about the fit, in quadrature.
+    /// Without a covariance, the coefficients' 1σ are taken as independent (an upper bound
+    /// for a positively correlated pair, which centred temperatures make rare).
+    pub fn std(&self, axis: usize, temperature_c: f64) -> f64 {
+        let powers: Vec<f64> = (0..self.coefficients[axis].len())
+            .map(|k| temperature_c.powi(k as i32))
+            .collect();
+        let fit_var = match &self.covariance {
+            Some(c) => {
+                let c = &c[axis];
+                let mut v = 0.0;
+                for (i, xi) in powers.iter().enumerate() {
+                    for (j, xj) in powers.iter().enumerate() {
+                        v += xi * c[i][j] * xj;
+                    }
+                }
+                v.max(0.0)
+            }
+            None => powers
+                .iter()
+                .zip(&self.coefficient_std[axis])
+                .map(|(x, s)| (x * s).powi(2))
+                .sum(),
+        };
+        let scatter = self.residual_std.as_ref().map_or(0.0, |s| s[axis]);
+        (fit_var + scatter * scatter).sqrt()
+    }
+}
+
+/// The rotation of the sensor, as the initial step of the thermal fit measured it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Rotation {
+    /// The step.
+    pub step: String,
+    /// Its mounting position.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub position: Option<serde_json::Value>,
+    /// The position's nominal rotation.
+    pub r_nom: Mat3,
+    /// ρ₀.
+    pub rho: Mat3,
+    /// λ, μ, ν \[deg\].
+    pub rotation_angles_deg: [f64; 3],
+    /// 1σ of the angles \[deg\], where the step gives them.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rotation_angles_std_deg: Option<[f64; 3]>,
+}
+
+/// The instrument's true sample rate over the campaign.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SampleRate {
+    /// The frequency fit it comes from.
+    pub step: String,
+    /// Mean over the inputs \[Hz\].
+    pub mean_hz: f64,
+    /// Spread over the inputs \[Hz\].
+    pub std_hz: f64,
+}
+
+/// The temperatures the calibration holds at.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TemperatureValidity {
+    /// Where σ, ξ and B_off were all fitted \[°C\]: the overlap of their fits' ranges, widened by
+    /// [`VALIDITY_MARGIN_C`].
+    pub sensor_temperature_range_c: [f64; 2],
+    /// The channel the temperatures were read from.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sensor_channel: Option<String>,
+    /// What the range means.
+    pub note: String,
+}
+
+/// `calibration.toml`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct InstrumentCalibration {
+    /// [`FORMAT`].
+    pub format: String,
+    /// [`MODEL`].
+    pub model: String,
+    /// The axes the calibrated field is given in.
+    pub frame: String,
+    /// Where it came from.
+    pub provenance: FileProvenance,
+    /// Where it holds.
+    pub validity: TemperatureValidity,
+    /// The unit of every quantity.
+    pub units: BTreeMap<String, String>,
+    /// σ(T).
+    pub sensitivity: Polynomials,
+    /// ξ_xy, ξ_xz, ξ_yz (T) \[deg\].
+    pub misalignment_deg: Polynomials,
+    /// B_off(T) \[enT\].
+    pub offset_ent: Polynomials,
+    /// ρ₀.
+    pub rotation: Rotation,
+    /// The rms over the linear fit's inputs of their model error's standard deviation \[nT\]:
+    /// what the linear model leaves (nonlinearity and noise), per axis.
+    pub model_error_nt: [f64; 3],
+    /// f_3dB(T) \[Hz\], where the campaign fits it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub corner_hz: Option<Polynomials>,
+    /// The true sample rate, where the campaign measures it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sample_rate: Option<SampleRate>,
+}
+
+fn polynomials(
+    results: &Results,
+    fit: &ThermalResult,
+    key: &str,
+    coefficients: Option<&Vec<Vec<f64>>>,
+) -> Result<Polynomials, String> {
+    let entry = serde_json::to_value(fit).map_err(|e| e.to_string())?;
+    let coefficients = coefficients
+        .ok_or_else(|| format!("the thermal fit `{}` has no `{key}`", fit.id))?
+        .clone();
+    let coefficient_std = fit
+        .coefficient_std
+        .get(key)
+        .cloned()
+        .ok_or_else(|| format!("the thermal fit `{}` gives `{key}` no 1σ", fit.id))?;
+    Ok(Polynomials {
+        step: fit.id.clone(),
+        fitted_range_c: thermal_range(results, &entry)
+            .ok_or_else(|| format!("the inputs of `{}` have no temperatures", fit.id))?,
+        coefficients,
+        coefficient_std,
+        covariance: fit.coefficient_covariance.get(key).cloned(),
+        residual_std: fit.residual_std.get(key).cloned(),
+    })
+}
+
+/// The one thermal fit of `kind`, or why there is none to use.
+fn the_fit<'a>(results: &'a Results, kind: &str) -> Result<&'a ThermalResult, String> {
+    let fits: Vec<&ThermalResult> = results.thermal.iter().filter(|t| t.kind == kind).collect();
+    match fits.as_slice() {
+        [one] => Ok(one),
+        [] => Err(format!("the run has no thermal {kind} fit")),
+        _ => Err(format!(
+            "the run has {} thermal {kind} fits ({}); which one calibrates the instrument is not stated",
+            fits.len(),
+            fits.iter()
+                .map(|f| f.id.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        )),
+    }
+}
+
+/// The combined calibration of a run, or why the run cannot give one (no thermal linear or
+/// offset fit, or two of a kind): the sensitivity, angles and offset are all needed to
+/// calibrate a sample.
+pub fn instrument_calibration(
+    context: &Context<'_>,
+    sensor_channel: Option<&str>,
+) -> Result<InstrumentCalibration, String> {
+    let results = context.results;
+    let linear = the_fit(results, "linear")?;
+    let offset = the_fit(results, "offset")?;
+    let sensitivity = polynomials(results, linear, "sigma", linear.sigma.as_ref())?;
+    let misalignment_deg = polynomials(
+        results,
+        linear,
+        "misalignment_deg",
+        linear.misalignment_deg.as_ref(),
+    )?;
+    let offset_ent = polynomials(results, offset, "b_off_ent", offset.b_off_ent.as_ref())?;
+    let initial = linear
+        .initial_step
+        .as_deref()
+        .ok_or_else(|| format!("the thermal fit `{}` names no initial step", linear.id))?;
+    let step = results
+        .linear
+        .iter()
+        .find(|l| l.id == initial)
+        .ok_or_else(|| format!("the initial step `{initial}` has no result"))?;
+    let inputs: Vec<&super::results::LinearResult> = results
+        .linear
+        .iter()
+        .filter(|l| linear.inputs.contains(&l.id))
+        .collect();
+    let model_error_nt = [0, 1, 2].map(|a| {
+        let n = inputs.len().max(1) as f64;
+        (inputs
+            .iter()
+            .map(|l| l.model_error_nt.std[a].powi(2))
+            .sum::<f64>()
+            / n)
+            .sqrt()
+    });
+    let (corner_hz, sample_rate) = match the_fit(results, "frequency") {
+        Ok(f) => (
+            Some(polynomials(results, f, "f3db_hz", f.f3db_hz.as_ref())?),
+            match (f.sample_rate_mean_hz, f.sample_rate_std_hz) {
+                (Some(mean_hz), Some(std_hz)) => Some(SampleRate {
+                    step: f.id.clone(),
+                    mean_hz,
+                    std_hz,
+                }),
+                _ => None,
+            },
+        ),
+        Err(_) => (None, None),
+    };
+    let overlap = [&sensitivity, &misalignment_deg, &offset_ent]
+        .iter()
+        .fold([f64::NEG_INFINITY, f64::INFINITY], |[lo, hi], p| {
+            [lo.max(p.fitted_range_c[0]), hi.min(p.fitted_range_c[1])]
+        });
+    if overlap[0] > overlap[1] {
+        return Err(format!(
+            "the linear fit covers {:.1} … {:.1} °C and the offset fit {:.1} … {:.1} °C: no temperature has both",
+            sensitivity.fitted_range_c[0],
+            sensitivity.fitted_range_c[1],
+            offset_ent.fitted_range_c[0],
+            offset_ent.fitted_range_c[1]
+        ));
+    }
+    let data = results
+        .campaign
+        .data
+        .clone()
+        .ok_or("the run does not say where its data came from")?;
+    let position = step
+        .position
+        .as_ref()
+        .map_or_else(|| "(unknown)".to_owned(), |p| p.to_string());
+    let units = [
+        ("sensitivity", "1 (nT per enT), per °C^k"),
+        ("misalignment_deg", "deg, per °C^k"),
+        ("offset_ent", "enT, per °C^k"),
+        ("corner_hz", "Hz, per °C^k"),
+        ("sample_rate", "Hz"),
+        ("rotation", "1; angles deg"),
+        ("model_error_nt", "nT"),
+        ("validity.sensor_temperature_range_c", "°C"),
+    ]
+    .into_iter()
+    .map(|(k, v)| (k.to_owned(), v.to_owned()))
+    .collect();
+    Ok(InstrumentCalibration {
+        format: FORMAT.to_owned(),
+        model: MODEL.to_owned(),
+        frame: format!(
+            "the nominal sensor axes of position {position}, where step `{initial}` measured ρ₀ (B = R_nom B^FLD for a sensor mounted so)"
+        ),
+        provenance: FileProvenance::of_run(context, data, None),
+        validity: TemperatureValidity {
+            sensor_temperature_range_c: [
+                overlap[0] - VALIDITY_MARGIN_C,
+                overlap[1] + VALIDITY_MARGIN_C,
+            ],
+            sensor_channel: sensor_channel.map(str::to_owned),
+            note: format!(
+                "σ, ξ and B_off were all fitted over the inputs' mean sensor temperatures in this range, widened by {VALIDITY_MARGIN_C} °C on either side; outside it the polynomials extrapolate and `apply` warns"
+            ),
+        },
+        units,
+        sensitivity,
+        misalignment_deg,
+        offset_ent,
+        rotation: Rotation {
+            step: initial.to_owned(),
+            position: step.position.clone(),
+            r_nom: step.r_nom,
+            rho: step.rho,
+            rotation_angles_deg: step.rotation_angles_deg,
+            rotation_angles_std_deg: step.rotation_angles_std_deg,
+        },
+        model_error_nt,
+        corner_hz,
+        sample_rate,
+    })
+}
+
+/// The file as TOML, under a comment that says what it is.
+pub fn to_toml(calibration: &InstrumentCalibration) -> Result<String, String> {
+    let body = toml::to_string(calibration).map_err(|e| e.to_string())?;
+    let simulated = if calibration.provenance.simulated {
+        "\n# SIMULATED: computed from the digital twin, not from measurements; it calibrates no instrument."
+    } else {
+        ""
+    };
+    let [lo, hi] = calibration.validity.sensor_temperature_range_c;
+    Ok(format!(
+        "# fluxcamp instrument calibration of {}, valid for sensor temperatures {lo:.1} … {hi:.1} °C.{simulated}\n{body}",
+        calibration.provenance.campaign
+    ))
+}
+
+/// Reads a combined calibration, refusing any other format or version.
+pub fn from_toml(text: &str) -> Result<InstrumentCalibration, String> {
+    let file: InstrumentCalibration =
+        toml::from_str(text).map_err(|e| format!("a malformed {FORMAT} file: {e}"))?;
+    for p in [&file.sensitivity, &file.misalignment_deg, &file.offset_ent] {
+        if p.coefficients.len() != 3 || p.coefficient_std.len() != 3 {
+            return Err(format!(
+                "a malformed {FORMAT} file: `{}` needs one polynomial per axis",
+                p.step
+            ));
+        }
+        if p.coefficients.iter().flatten().any(|c| !c.is_finite()) {
+            return Err(format!(
+                "a malformed {FORMAT} file: a coefficient of `{}` is not finite",
+                p.step
+            ));
+        }
+    }
+    Ok(file)
+}
