@@ -92,6 +92,15 @@ fn the_printed_values_are_compared(results: &serde_json::Value) {
     };
     let number = |v: &toml::Value| v.as_float().or(v.as_integer().map(|i| i as f64)).unwrap();
     const AXES: [&str; 3] = ["x", "y", "z"];
+    // A printed vector of the fixture against the comparison's `key.x`, `key.y`, `key.z`.
+    let per_axis = |section: &str, key: &str, values: &toml::Value| -> usize {
+        let values = values.as_array().unwrap();
+        for (a, v) in values.iter().enumerate() {
+            let q = format!("{key}.{}", AXES[a]);
+            assert_eq!(printed(section, &q), number(v), "{section} {q}");
+        }
+        values.len()
+    };
     let mut checked = 0;
     for table in fixture["linear"].as_array().unwrap() {
         let section = table["section"].as_str().unwrap();
@@ -104,35 +113,18 @@ fn the_printed_values_are_compared(results: &serde_json::Value) {
                 }
             }
         }
-        for (key, fixture_key) in [("sigma", "sigma"), ("b_or_mean_nt", "b_or_mean_nt")] {
-            for (a, v) in table[fixture_key].as_array().unwrap().iter().enumerate() {
-                assert_eq!(printed(section, &format!("{key}.{}", AXES[a])), number(v));
-                checked += 1;
-            }
-        }
-        for stat in ["std", "max", "min"] {
-            for (a, v) in table["model_error_nt"][stat]
-                .as_array()
-                .unwrap()
-                .iter()
-                .enumerate()
-            {
-                let q = format!("model_error_nt.{stat}.{}", AXES[a]);
-                assert_eq!(printed(section, &q), number(v), "{section} {q}");
-                checked += 1;
-            }
-        }
-        for stat in ["min", "mean", "max"] {
-            for (a, v) in table["raw_std_ent"][stat]
-                .as_array()
-                .unwrap()
-                .iter()
-                .enumerate()
-            {
-                let q = format!("raw_std_ent.{stat}.{}", AXES[a]);
-                assert_eq!(printed(section, &q), number(v), "{section} {q}");
-                checked += 1;
-            }
+        let vectors = [
+            ("sigma", &table["sigma"]),
+            ("b_or_mean_nt", &table["b_or_mean_nt"]),
+            ("model_error_nt.std", &table["model_error_nt"]["std"]),
+            ("model_error_nt.max", &table["model_error_nt"]["max"]),
+            ("model_error_nt.min", &table["model_error_nt"]["min"]),
+            ("raw_std_ent.min", &table["raw_std_ent"]["min"]),
+            ("raw_std_ent.mean", &table["raw_std_ent"]["mean"]),
+            ("raw_std_ent.max", &table["raw_std_ent"]["max"]),
+        ];
+        for (key, values) in vectors {
+            checked += per_axis(section, key, values);
         }
         // Angles: the fixture's `+1°43'42"` strings against the campaign's `+1°43′42″`.
         let dms = |text: &str| -> f64 {
@@ -166,19 +158,13 @@ fn the_printed_values_are_compared(results: &serde_json::Value) {
     for table in fixture["offset"].as_array().unwrap() {
         let section = table["section"].as_str().unwrap();
         for key in ["offset_ent", "offset_std_ent", "residual_ent"] {
-            for (a, v) in table[key].as_array().unwrap().iter().enumerate() {
-                assert_eq!(printed(section, &format!("{key}.{}", AXES[a])), number(v));
-                checked += 1;
-            }
+            checked += per_axis(section, key, &table[key]);
         }
     }
     for table in fixture["frequency"].as_array().unwrap() {
         let section = table["section"].as_str().unwrap();
         for key in ["fs_hz", "fs_std_hz", "f3db_hz"] {
-            for (a, v) in table[key].as_array().unwrap().iter().enumerate() {
-                assert_eq!(printed(section, &format!("{key}.{}", AXES[a])), number(v));
-                checked += 1;
-            }
+            checked += per_axis(section, key, &table[key]);
         }
         for row in table["amplitudes"].as_array().unwrap() {
             let row: Vec<f64> = row.as_array().unwrap().iter().map(number).collect();

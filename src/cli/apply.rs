@@ -60,16 +60,9 @@ pub fn run_to(args: &ApplyArgs, err: &mut dyn Write) -> u8 {
             return 1;
         }
     };
-    let calibrated = match apply_linear(&calibration, &args.file) {
+    let calibrated = match applied(apply_linear(&calibration, &args.file), args, err) {
         Ok(c) => c,
-        Err(crate::interpret::apply::ApplyError::Calibration(e)) => {
-            let _ = writeln!(err, "error: {}: {e}", shown(&args.calibration));
-            return 1;
-        }
-        Err(e) => {
-            let _ = writeln!(err, "error: {e}");
-            return 2;
-        }
+        Err(status) => return status,
     };
     if let Some(t) = calibration.validity.sensor_temperature_c {
         let here = calibrated.mean_sensor_temperature_c;
@@ -117,16 +110,9 @@ fn apply_combined(
     err: &mut dyn Write,
 ) -> u8 {
     let shown = |p: &std::path::Path| super::shown_name(&p.display().to_string());
-    let calibrated = match apply_instrument(calibration, &args.file) {
+    let calibrated = match applied(apply_instrument(calibration, &args.file), args, err) {
         Ok(c) => c,
-        Err(crate::interpret::apply::ApplyError::Calibration(e)) => {
-            let _ = writeln!(err, "error: {}: {e}", shown(&args.calibration));
-            return 1;
-        }
-        Err(e) => {
-            let _ = writeln!(err, "error: {e}");
-            return 2;
-        }
+        Err(status) => return status,
     };
     if calibrated.outside_validity > 0 {
         let [lo, hi] = calibration.validity.sensor_temperature_range_c;
@@ -199,5 +185,25 @@ fn write_samples(
     write_atomically(&args.out, &bytes).map_err(|e| {
         let _ = writeln!(err, "error: cannot write {}: {e}", shown(&args.out));
         2u8
+    })
+}
+
+/// The calibrated samples, or the exit status with its message written: 1 when the
+/// calibration cannot calibrate the file, 2 when the file cannot be read.
+fn applied(
+    result: Result<crate::interpret::apply::Calibrated, crate::interpret::apply::ApplyError>,
+    args: &ApplyArgs,
+    err: &mut dyn Write,
+) -> Result<crate::interpret::apply::Calibrated, u8> {
+    result.map_err(|e| match e {
+        crate::interpret::apply::ApplyError::Calibration(e) => {
+            let shown = super::shown_name(&args.calibration.display().to_string());
+            let _ = writeln!(err, "error: {shown}: {e}");
+            1
+        }
+        e => {
+            let _ = writeln!(err, "error: {e}");
+            2
+        }
     })
 }

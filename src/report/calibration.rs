@@ -245,6 +245,11 @@ pub fn thermal_range(results: &Results, entry: &serde_json::Value) -> Option<[f6
         .iter()
         .filter_map(|v| v.as_str())
         .collect();
+    inputs_range(results, &inputs)
+}
+
+/// The lowest and highest mean sensor temperature of the steps `inputs` names.
+pub fn inputs_range(results: &Results, inputs: &[&str]) -> Option<[f64; 2]> {
     let temperatures = results
         .linear
         .iter()

@@ -270,13 +270,11 @@ pub struct Tally {
     pub not_reproduced: usize,
 }
 
-/// The counts of a comparison.
-pub fn tally(entries: &[ComparisonEntry]) -> Tally {
-    let mut t = Tally {
-        compared: entries.len(),
-        ..Tally::default()
-    };
+/// The counts of a comparison (or of part of one).
+pub fn tally<'a>(entries: impl IntoIterator<Item = &'a ComparisonEntry>) -> Tally {
+    let mut t = Tally::default();
     for e in entries {
+        t.compared += 1;
         if e.reproduced.is_none() {
             t.not_reproduced += 1;
         } else if e.within {

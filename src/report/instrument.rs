@@ -9,7 +9,7 @@
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
-use super::calibration::{Context, FileProvenance, thermal_range};
+use super::calibration::{Context, FileProvenance, inputs_range};
 use super::results::{Mat3, Results, ThermalResult};
 
 /// How far beyond its fits' inputs the calibration is declared valid \[°C\]: the inputs'
@@ -167,7 +167,7 @@ fn polynomials(
     key: &str,
     coefficients: Option<&Vec<Vec<f64>>>,
 ) -> Result<Polynomials, String> {
-    let entry = serde_json::to_value(fit).map_err(|e| e.to_string())?;
+    let inputs: Vec<&str> = fit.inputs.iter().map(String::as_str).collect();
     let coefficients = coefficients
         .ok_or_else(|| format!("the thermal fit `{}` has no `{key}`", fit.id))?
         .clone();
@@ -178,7 +178,7 @@ fn polynomials(
         .ok_or_else(|| format!("the thermal fit `{}` gives `{key}` no 1σ", fit.id))?;
     Ok(Polynomials {
         step: fit.id.clone(),
-        fitted_range_c: thermal_range(results, &entry)
+        fitted_range_c: inputs_range(results, &inputs)
             .ok_or_else(|| format!("the inputs of `{}` have no temperatures", fit.id))?,
         coefficients,
         coefficient_std,

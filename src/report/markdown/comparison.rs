@@ -80,14 +80,10 @@ pub(super) fn comparison_chapter(out: &mut String, results: &Results) {
         }
     }
     for step in &steps {
-        let of_step: Vec<ComparisonEntry> = entries
-            .iter()
-            .filter(|e| e.step == *step)
-            .cloned()
-            .collect();
-        let s = tally(&of_step);
-        let section = of_step
-            .first()
+        let of_step = || entries.iter().filter(|e| e.step == *step);
+        let s = tally(of_step());
+        let section = of_step()
+            .next()
             .and_then(|e| e.section.as_deref())
             .unwrap_or("");
         let _ = writeln!(
