@@ -55,6 +55,7 @@ pub fn run_to(args: &PlanArgs, out: &mut dyn Write, err: &mut dyn Write) -> u8 {
                 "source": source,
                 "steps": plan.steps.iter().map(|s| s.view()).collect::<Vec<_>>(),
             });
+            value["timeline"] = serde_json::json!(crate::plan::timeline::timeline(&plan));
             if let Some((linear, offset)) = plan.instrument_calibration_fits() {
                 value["instrument_calibration"] = serde_json::json!({
                     "writes": crate::interpret::write::INSTRUMENT_CALIBRATION,
@@ -111,6 +112,29 @@ pub fn run_to(args: &PlanArgs, out: &mut dyn Write, err: &mut dyn Write) -> u8 {
                 if !step.depends_on().is_empty() {
                     writeln!(out, "{stem}  ← {}", step.depends_on().join(", "))?;
                 }
+            }
+            let timeline = crate::plan::timeline::timeline(&plan);
+            use crate::plan::timeline::hours_minutes;
+            writeln!(
+                out,
+                "timeline: {} of programmed fields over {} days",
+                hours_minutes(timeline.programmed_s),
+                timeline.days.len()
+            )?;
+            for day in &timeline.days {
+                writeln!(
+                    out,
+                    "  {}: {} programmed recording{}, {}{}",
+                    day.date,
+                    day.programmed,
+                    if day.programmed == 1 { "" } else { "s" },
+                    hours_minutes(day.programmed_s),
+                    match day.zero_field {
+                        0 => String::new(),
+                        1 => ", and a zero-field run as long as it was left".to_owned(),
+                        n => format!(", and {n} zero-field runs as long as they were left"),
+                    }
+                )?;
             }
             if let Some((linear, offset)) = plan.instrument_calibration_fits() {
                 writeln!(

@@ -4,6 +4,7 @@
 
 pub mod document;
 pub mod setups;
+pub mod timeline;
 
 use nalgebra::Matrix3;
 use serde::Serialize;
