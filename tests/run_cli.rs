@@ -716,3 +716,41 @@ fn run_prints_a_summary_for_scripts_in_json() {
     // The messages stay on stderr.
     assert!(stderr(&out).contains("computed"), "{}", stderr(&out));
 }
+
+#[test]
+fn plan_shows_what_the_campaign_costs_in_facility_time() {
+    // TERN's programs: LIN45K.MAG plays 61 steps of 10 s (3 axes × 5 levels × 2 signs, each
+    // followed by zero, after a first zero) = 610 s; OFFSET_60.MAG 4 visits of 60 s = 240 s;
+    // FREQ4K.MAG 16 frequencies of 8 s = 128 s. Day one holds two offset, two linear and one
+    // frequency run (1828 s) and a zero-field run; day two two of each (1956 s) and one.
+    let out = Command::new(env!("CARGO_BIN_EXE_fluxcamp"))
+        .args(["plan", "campaigns/tern_2026.camp", "--format", "json"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let value: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let timeline = &value["timeline"];
+    assert_eq!(
+        timeline["days"],
+        serde_json::json!([
+            { "date": "2026-03-02", "programmed": 5, "programmed_s": 1828.0, "zero_field": 1 },
+            { "date": "2026-03-03", "programmed": 6, "programmed_s": 1956.0, "zero_field": 1 },
+        ])
+    );
+    assert_eq!(timeline["programmed_s"], 3784.0);
+    let text = Command::new(env!("CARGO_BIN_EXE_fluxcamp"))
+        .args(["plan", "campaigns/tern_2026.camp"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&text.stdout);
+    assert!(
+        text.contains("timeline: 1 h 03 min of programmed fields over 2 days"),
+        "{text}"
+    );
+    assert!(
+        text.contains(
+            "2026-03-02: 5 programmed recordings, 30 min 28 s, and a zero-field run as long as it was left"
+        ),
+        "{text}"
+    );
+}
