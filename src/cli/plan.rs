@@ -24,6 +24,163 @@ pub struct PlanArgs {
     /// Output format.
     #[arg(long, value_enum, default_value_t = PlanFormat::Text)]
     pub format: PlanFormat,
+    /// Predict each step's statistical 1σ from its design and the noise model (the twin
+    /// truth's, changed by `--noise`), before anything is measured.
+    #[arg(long)]
+    pub predict: bool,
+    /// "What if" for `--predict`: noise-model values that replace the default's, as TOML
+    /// (`--noise 'white_ent = 0.01'`) or a TOML file of them. Keys: white_ent, pink_corner_hz,
+    /// field_ent, field_reference_nt, field_exponent, field_correlation_s, drift_nt.
+    #[arg(long, value_name = "TOML", requires = "predict")]
+    pub noise: Option<String>,
+}
+
+/// Noise-model values `--noise` replaces; every key is optional.
+#[derive(Debug, Default, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct NoiseChange {
+    white_ent: Option<f64>,
+    pink_corner_hz: Option<f64>,
+    field_ent: Option<[f64; 3]>,
+    field_reference_nt: Option<f64>,
+    field_exponent: Option<f64>,
+    field_correlation_s: Option<f64>,
+    /// The drift's peak amplitude: the sum of its terms' amplitudes, their shares kept.
+    drift_nt: Option<f64>,
+}
+
+impl NoiseChange {
+    /// Reads `--noise`: TOML itself where it holds `=`, else a file of it.
+    fn read(text_or_path: &str) -> Result<Self, String> {
+        let text = if text_or_path.contains('=') {
+            text_or_path.to_owned()
+        } else {
+            std::fs::read_to_string(text_or_path)
+                .map_err(|e| format!("cannot read the noise model {text_or_path}: {e}"))?
+        };
+        toml::from_str(&text).map_err(|e| format!("--noise: {}", e.message()))
+    }
+
+    /// `model` with these values in place, and the keys changed.
+    fn apply(&self, model: &mut crate::engine::predict::NoiseModel) -> Vec<&'static str> {
+        let mut changed = Vec::new();
+        let mut set = |name: &'static str, value: Option<f64>, slot: &mut f64| {
+            if let Some(v) = value {
+                *slot = v;
+                changed.push(name);
+            }
+        };
+        set("white_ent", self.white_ent, &mut model.white_ent);
+        set(
+            "pink_corner_hz",
+            self.pink_corner_hz,
+            &mut model.pink_corner_hz,
+        );
+        set(
+            "field_reference_nt",
+            self.field_reference_nt,
+            &mut model.field_reference_nt,
+        );
+        set(
+            "field_exponent",
+            self.field_exponent,
+            &mut model.field_exponent,
+        );
+        set(
+            "field_correlation_s",
+            self.field_correlation_s,
+            &mut model.field_correlation_s,
+        );
+        if let Some(f) = self.field_ent {
+            model.field_ent = f;
+            changed.push("field_ent");
+        }
+        if let Some(d) = self.drift_nt {
+            let total: f64 = model.drift.iter().map(|t| t.amplitude_nt).sum();
+            if total > 0.0 {
+                model
+                    .drift
+                    .iter_mut()
+                    .for_each(|t| t.amplitude_nt *= d / total);
+            } else if d > 0.0 {
+                // No drift to scale: one of four hours, the slowest the twins know.
+                model.drift = vec![crate::engine::predict::DriftTerm {
+                    period_s: 4.0 * 3600.0,
+                    amplitude_nt: d,
+                }];
+            }
+            changed.push("drift_nt");
+        }
+        changed
+    }
+}
+
+/// The prediction of `plan` for `fluxcamp plan --predict`, or the message why there is none.
+fn prediction(
+    args: &PlanArgs,
+    plan: &crate::plan::Plan,
+) -> Result<crate::plan::predict::Prediction, String> {
+    let truth = match &plan.twin {
+        Some(twin) => {
+            let path = args
+                .campaign
+                .parent()
+                .unwrap_or(std::path::Path::new("."))
+                .join(twin);
+            Some(
+                crate::interpret::source::read_twin(&path)
+                    .map_err(|e| format!("{e}: its noise model is the prediction's default"))?,
+            )
+        }
+        None => None,
+    };
+    let change = args.noise.as_deref().map(NoiseChange::read).transpose()?;
+    let (mut noise, mut source) = match (&truth, &change) {
+        (Some(t), _) => (
+            t.noise_model(),
+            format!(
+                "the twin truth {}",
+                plan.twin.as_deref().unwrap_or_default()
+            ),
+        ),
+        (None, Some(_)) => (
+            crate::engine::predict::NoiseModel {
+                white_ent: 0.0,
+                pink_corner_hz: 0.0,
+                field_ent: [0.0; 3],
+                field_reference_nt: 1.0,
+                field_exponent: 0.0,
+                field_correlation_s: 0.0,
+                drift: Vec::new(),
+            },
+            "--noise".to_owned(),
+        ),
+        (None, None) => {
+            return Err(
+                "the campaign names no twin truth, whose noise model a prediction takes: \
+                 give one with --noise (for example --noise 'white_ent = 0.01')"
+                    .into(),
+            );
+        }
+    };
+    if let Some(change) = &change {
+        let changed = change.apply(&mut noise);
+        if truth.is_some() && !changed.is_empty() {
+            source = format!("{source}, with {} from --noise", changed.join(", "));
+        }
+    }
+    if !noise.is_valid() {
+        return Err(
+            "--noise: every value must be a finite number, none negative, and field_reference_nt above 0"
+                .into(),
+        );
+    }
+    Ok(crate::plan::predict::predict(
+        plan,
+        truth.as_ref(),
+        noise,
+        source,
+    ))
 }
 
 /// Runs `fluxcamp plan`, printing to `out` and problems to `err`; returns the exit status.
@@ -47,6 +204,13 @@ pub fn run_to(args: &PlanArgs, out: &mut dyn Write, err: &mut dyn Write) -> u8 {
         (None, Some(t)) => format!("twin {t}"),
         (None, None) => "no data source".to_string(),
     };
+    let prediction = match args.predict.then(|| prediction(args, &plan)).transpose() {
+        Ok(p) => p,
+        Err(message) => {
+            let _ = writeln!(err, "error: {message}");
+            return 2;
+        }
+    };
     let written = match args.format {
         PlanFormat::Json => {
             let mut value = serde_json::json!({
@@ -56,6 +220,21 @@ pub fn run_to(args: &PlanArgs, out: &mut dyn Write, err: &mut dyn Write) -> u8 {
                 "steps": plan.steps.iter().map(|s| s.view()).collect::<Vec<_>>(),
             });
             value["timeline"] = serde_json::json!(crate::plan::timeline::timeline(&plan));
+            if let Some(prediction) = &prediction {
+                value["noise"] = serde_json::json!({
+                    "model": prediction.noise,
+                    "from": prediction.noise_source,
+                });
+                if let Some(steps) = value["steps"].as_array_mut() {
+                    for (step, predicted) in steps.iter_mut().zip(&prediction.steps) {
+                        match (&predicted.predicted, &predicted.not_predicted) {
+                            (Some(p), _) => step["predicted"] = serde_json::json!(p),
+                            (None, Some(why)) => step["not_predicted"] = serde_json::json!(why),
+                            (None, None) => {}
+                        }
+                    }
+                }
+            }
             if let Some((linear, offset)) = plan.instrument_calibration_fits() {
                 value["instrument_calibration"] = serde_json::json!({
                     "writes": crate::interpret::write::INSTRUMENT_CALIBRATION,
@@ -143,6 +322,9 @@ pub fn run_to(args: &PlanArgs, out: &mut dyn Write, err: &mut dyn Write) -> u8 {
                     crate::interpret::write::INSTRUMENT_CALIBRATION
                 )?;
             }
+            if let Some(prediction) = &prediction {
+                write_prediction(out, prediction)?;
+            }
             Ok(())
         })(),
     };
@@ -154,4 +336,78 @@ pub fn run_to(args: &PlanArgs, out: &mut dyn Write, err: &mut dyn Write) -> u8 {
             2
         }
     }
+}
+
+/// The prediction as text: the noise model, then one line per linear step with its predicted
+/// 1σ, and the steps that have none, with why.
+fn write_prediction(
+    out: &mut dyn Write,
+    prediction: &crate::plan::predict::Prediction,
+) -> std::io::Result<()> {
+    let noise = &prediction.noise;
+    writeln!(
+        out,
+        "predicted statistical 1σ (noise model from {}):",
+        prediction.noise_source
+    )?;
+    writeln!(
+        out,
+        "  white {} enT, 1/f corner {} Hz, field-dependent [{}] enT at {} nT (∝ |B|^{}, over {} s), drift {}",
+        noise.white_ent,
+        noise.pink_corner_hz,
+        noise.field_ent.map(|v| v.to_string()).join(", "),
+        noise.field_reference_nt,
+        noise.field_exponent,
+        noise.field_correlation_s,
+        if noise.drift.is_empty() {
+            "none".to_owned()
+        } else {
+            noise
+                .drift
+                .iter()
+                .map(|d| format!("{:.3} nT over {:.0} min", d.amplitude_nt, d.period_s / 60.0))
+                .collect::<Vec<_>>()
+                .join(" + ")
+        }
+    )?;
+    let e = |v: &[f64; 3]| v.map(|x| format!("{x:.1e}")).join(" ");
+    let mut skipped: Vec<(&str, &str)> = Vec::new();
+    for step in &prediction.steps {
+        match (&step.predicted, &step.not_predicted) {
+            (Some(p), _) => {
+                writeln!(
+                    out,
+                    "  {:<22} σ {}  ξ {} deg{}  B^or {} enT  ({} samples{})",
+                    step.id,
+                    e(&p.sigma_std),
+                    e(&p.misalignment_std_deg),
+                    p.rotation_angles_std_deg
+                        .map(|r| format!("  λμν {} deg", e(&r)))
+                        .unwrap_or_default(),
+                    e(&p.b_or_mean_std_ent),
+                    p.samples_used,
+                    p.sensor_temperature_c
+                        .map(|t| format!(", Φ of the twin at {t:.1} °C"))
+                        .unwrap_or_default()
+                )?;
+            }
+            (None, Some(why)) => skipped.push((&step.id, why)),
+            (None, None) => {}
+        }
+    }
+    let mut reasons: Vec<&str> = Vec::new();
+    for (_, why) in &skipped {
+        if !reasons.contains(why) {
+            reasons.push(why);
+        }
+    }
+    for reason in reasons {
+        let ids: Vec<&str> = skipped
+            .iter()
+            .filter(|(_, why)| *why == reason)
+            .map(|(id, _)| *id)
+            .collect();
+        writeln!(out, "  {} ({}): {reason}", ids.len(), ids.join(", "))?;
+    }
+    Ok(())
 }

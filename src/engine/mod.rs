@@ -9,6 +9,7 @@ pub mod frequency;
 pub mod limits;
 pub mod linear;
 pub mod offset;
+pub mod predict;
 pub mod samples;
 pub mod thermal;
 

@@ -3,6 +3,7 @@
 //! inputs of thermal fits) and their dependencies explicit. Nothing is read or computed.
 
 pub mod document;
+pub mod predict;
 pub mod setups;
 pub mod timeline;
 

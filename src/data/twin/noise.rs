@@ -5,18 +5,14 @@
 use nalgebra::Vector3;
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
-use std::f64::consts::{LN_10, PI};
+use std::f64::consts::PI;
+
+use crate::engine::predict::pink_lorentzians;
 
 /// Euler's constant γ.
 const EULER_GAMMA: f64 = 0.577_215_664_901_532_9;
 
 use super::truth::NoiseTruth;
-
-/// Lowest corner of the 1/f part \[Hz\]: about three hours, longer than any recording, so the
-/// 1/f shape holds over every file.
-const PINK_LOWEST_HZ: f64 = 1e-4;
-/// First-order terms of the 1/f part per decade: two keep its density within ±0.5 dB of 1/f.
-const PINK_TERMS_PER_DECADE: f64 = 2.0;
 
 /// One first-order (Ornstein–Uhlenbeck) term: `x ← a x + drive · n`, stationary variance
 /// `drive² / (1 − a²)`.
@@ -165,22 +161,13 @@ pub(super) fn normal(rng: &mut impl Rng) -> f64 {
     StandardNormal.sample(rng)
 }
 
-/// The first-order terms of the 1/f part of `truth` at a sample interval of `step_s`, each with
-/// the number of samples between its moves (a power of two, at least 20 moves a correlation
-/// time).
+/// The first-order terms of the 1/f part of `truth` at a sample interval of `step_s`
+/// ([`pink_lorentzians`], which the prediction shares), each with the number of samples between
+/// its moves (a power of two, at least 20 moves a correlation time).
 fn pink_terms(truth: &NoiseTruth, step_s: f64) -> Vec<(FirstOrder, usize)> {
-    let nyquist_hz = 0.5 / step_s;
-    if !(truth.pink_corner_hz > 0.0 && truth.white_ent > 0.0 && nyquist_hz > PINK_LOWEST_HZ) {
-        return Vec::new();
-    }
-    let decades = (nyquist_hz / PINK_LOWEST_HZ).log10();
-    let terms = (decades * PINK_TERMS_PER_DECADE).ceil().max(1.0) as usize;
-    let ln_spacing = decades * LN_10 / terms as f64;
-    let white_density = truth.white_ent * truth.white_ent / nyquist_hz;
-    let variance = white_density * truth.pink_corner_hz * ln_spacing;
-    (0..terms)
-        .map(|j| {
-            let corner_hz = PINK_LOWEST_HZ * ((j as f64 + 0.5) * ln_spacing).exp();
+    pink_lorentzians(truth.white_ent, truth.pink_corner_hz, step_s)
+        .into_iter()
+        .map(|(corner_hz, variance)| {
             let per_move = 1.0 / (20.0 * 2.0 * PI * corner_hz * step_s);
             let every = if per_move >= 2.0 {
                 1usize << (per_move.log2().floor() as u32).min(20)

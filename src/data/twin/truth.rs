@@ -703,6 +703,44 @@ pub fn orthonormalise(m: &Matrix3<f64>) -> Matrix3<f64> {
     }
 }
 
+impl TwinTruth {
+    /// The noise model a prediction takes from this truth: its raw-output noise and its coil's
+    /// drift, each only where its effect is on.
+    pub fn noise_model(&self) -> crate::engine::predict::NoiseModel {
+        let noise = if self.effects.noise {
+            self.noise.clone()
+        } else {
+            NoiseTruth {
+                white_ent: 0.0,
+                pink_corner_hz: 0.0,
+                field_ent: [0.0; 3],
+                ..self.noise.clone()
+            }
+        };
+        let drift = if self.effects.drift {
+            self.coil
+                .drift_components
+                .iter()
+                .map(|c| crate::engine::predict::DriftTerm {
+                    period_s: c.period_min * 60.0,
+                    amplitude_nt: c.weight * self.coil.drift_nt,
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
+        crate::engine::predict::NoiseModel {
+            white_ent: noise.white_ent,
+            pink_corner_hz: noise.pink_corner_hz,
+            field_ent: noise.field_ent,
+            field_reference_nt: noise.field_reference_nt,
+            field_exponent: noise.field_exponent,
+            field_correlation_s: noise.field_correlation_s,
+            drift,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,0 +1,481 @@
+//! What a design will achieve before anything is measured: the covariance of a least-squares
+//! estimate under a declared noise model, from the design alone.
+//!
+//! Every estimator of the engine is linear least squares, so the error of its parameters is
+//! `A⁻¹ Xᵀ n` for the design `X` (`A = XᵀX`) and the noise `n`, with covariance
+//! `A⁻¹ Xᵀ C X A⁻¹`. The noise model's parts have covariances whose products with the design
+//! take one pass each: white (diagonal), first-order processes (`e^{−2π f_c |t−t'|}`, a forward
+//! and a backward recursion) and sinusoids of unknown phase (rank two). The 1/f part is a sum of
+//! first-order processes, as the digital twin draws it, so prediction and twin share one model.
+
+use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
+use serde::Serialize;
+use std::f64::consts::{LN_10, PI};
+
+use super::EngineError;
+use super::thermal::{LinearUncertainty, propagate_phi_uncertainty};
+
+/// Lowest corner of the 1/f part \[Hz\]: about three hours, longer than any recording, so the
+/// 1/f shape holds over every file.
+pub const PINK_LOWEST_HZ: f64 = 1e-4;
+/// First-order terms of the 1/f part per decade: two keep its density within ±0.5 dB of 1/f.
+pub const PINK_TERMS_PER_DECADE: f64 = 2.0;
+/// The smallest rotation angle whose 1σ a first-order propagation gives \[deg\]: `arccos` has
+/// no derivative at 0, so an angle near it has no Gaussian spread to predict.
+pub const MIN_PREDICTED_ROTATION_DEG: f64 = 0.05;
+
+/// The noise of the raw output and of the facility's field, as a prediction models it: the
+/// same parts, in the same units, as the digital twin's truth.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct NoiseModel {
+    /// The white part \[enT rms per sample\].
+    pub white_ent: f64,
+    /// Where the 1/f part's density equals the white part's \[Hz\]; 0 for none.
+    pub pink_corner_hz: f64,
+    /// The field-dependent part's rms per sensor axis at `field_reference_nt` \[enT\].
+    pub field_ent: [f64; 3],
+    /// The field at which the field-dependent part has the rms `field_ent` \[nT\].
+    pub field_reference_nt: f64,
+    /// `rms ∝ |B|^field_exponent`.
+    pub field_exponent: f64,
+    /// Correlation time of the field-dependent part \[s\]; 0 for white.
+    pub field_correlation_s: f64,
+    /// The facility's slow residual-field drift: sinusoids of unknown phase on every coil axis.
+    pub drift: Vec<DriftTerm>,
+}
+
+/// One sinusoid of the residual-field drift.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct DriftTerm {
+    /// Its period \[s\].
+    pub period_s: f64,
+    /// Its peak amplitude on each coil axis \[nT\].
+    pub amplitude_nt: f64,
+}
+
+impl NoiseModel {
+    /// The rms of the field-dependent part at `field_nt` relative to its rms at the reference.
+    pub fn field_growth(&self, field_nt: f64) -> f64 {
+        let ratio = field_nt.abs() / self.field_reference_nt;
+        if ratio > 0.0 && self.field_reference_nt > 0.0 {
+            ratio.powf(self.field_exponent)
+        } else {
+            0.0
+        }
+    }
+
+    /// Whether every number is finite and none that must be is negative.
+    pub fn is_valid(&self) -> bool {
+        let non_negative = |v: f64| v.is_finite() && v >= 0.0;
+        non_negative(self.white_ent)
+            && non_negative(self.pink_corner_hz)
+            && self.field_ent.iter().all(|v| non_negative(*v))
+            && self.field_reference_nt.is_finite()
+            && self.field_reference_nt > 0.0
+            && self.field_exponent.is_finite()
+            && non_negative(self.field_correlation_s)
+            && self
+                .drift
+                .iter()
+                .all(|d| d.period_s.is_finite() && d.period_s > 0.0 && non_negative(d.amplitude_nt))
+    }
+}
+
+/// The 1/f part of white noise `white_ent` with corner `pink_corner_hz`, sampled every `step_s`,
+/// as first-order processes `(corner_hz, variance)`: corners spaced evenly in log frequency
+/// from [`PINK_LOWEST_HZ`] to the Nyquist frequency, each of variance `S_w f_c ln r` (`S_w` the
+/// white part's one-sided density, `r` the spacing), whose Lorentzians sum to `S_w f_c / f`.
+pub fn pink_lorentzians(white_ent: f64, pink_corner_hz: f64, step_s: f64) -> Vec<(f64, f64)> {
+    let nyquist_hz = 0.5 / step_s;
+    if !(pink_corner_hz > 0.0 && white_ent > 0.0 && nyquist_hz > PINK_LOWEST_HZ) {
+        return Vec::new();
+    }
+    let decades = (nyquist_hz / PINK_LOWEST_HZ).log10();
+    let terms = (decades * PINK_TERMS_PER_DECADE).ceil().max(1.0) as usize;
+    let ln_spacing = decades * LN_10 / terms as f64;
+    let white_density = white_ent * white_ent / nyquist_hz;
+    let variance = white_density * pink_corner_hz * ln_spacing;
+    (0..terms)
+        .map(|j| {
+            (
+                PINK_LOWEST_HZ * ((j as f64 + 0.5) * ln_spacing).exp(),
+                variance,
+            )
+        })
+        .collect()
+}
+
+/// A zero-mean Gaussian process, by its covariance between two samples.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Process {
+    /// Independent samples of variance `variance`.
+    White {
+        /// \[unit²\]
+        variance: f64,
+    },
+    /// `variance · e^{−2π corner_hz |t − t'|}`.
+    FirstOrder {
+        /// \[Hz\]
+        corner_hz: f64,
+        /// \[unit²\]
+        variance: f64,
+    },
+    /// A sinusoid of unknown phase: `variance · cos 2π f (t − t')`, `variance` half its peak
+    /// amplitude squared.
+    Sinusoid {
+        /// \[Hz\]
+        frequency_hz: f64,
+        /// \[unit²\]
+        variance: f64,
+    },
+}
+
+/// `Xᵀ G C G X` for the design `design` (one row per sample at `times_s`), the covariance `C`
+/// of `process` and `G` the per-sample rms `scale` (1 where `None`).
+pub fn noise_gram(
+    design: &DMatrix<f64>,
+    times_s: &[f64],
+    process: Process,
+    scale: Option<&[f64]>,
+) -> DMatrix<f64> {
+    let (n, p) = design.shape();
+    let weighted = match scale {
+        Some(g) => DMatrix::from_fn(n, p, |i, j| design[(i, j)] * g[i]),
+        None => design.clone(),
+    };
+    match process {
+        Process::White { variance } => weighted.tr_mul(&weighted) * variance,
+        Process::FirstOrder {
+            corner_hz,
+            variance,
+        } => {
+            let rate = 2.0 * PI * corner_hz;
+            // decay[i]: the correlation between samples i − 1 and i.
+            let decay: Vec<f64> = (0..n)
+                .map(|i| {
+                    if i == 0 {
+                        0.0
+                    } else {
+                        (-rate * (times_s[i] - times_s[i - 1])).exp()
+                    }
+                })
+                .collect();
+            let mut filtered = DMatrix::zeros(n, p);
+            let mut forward = vec![0.0; n];
+            for j in 0..p {
+                let column = weighted.column(j);
+                let mut f = 0.0;
+                for i in 0..n {
+                    f = column[i] + decay[i] * f;
+                    forward[i] = f;
+                }
+                let mut b = 0.0;
+                for i in (0..n).rev() {
+                    let next = if i + 1 < n { decay[i + 1] } else { 0.0 };
+                    b = column[i] + next * b;
+                    filtered[(i, j)] = forward[i] + b - column[i];
+                }
+            }
+            weighted.tr_mul(&filtered) * variance
+        }
+        Process::Sinusoid {
+            frequency_hz,
+            variance,
+        } => {
+            let omega = 2.0 * PI * frequency_hz;
+            let cos = DVector::from_fn(n, |i, _| (omega * times_s[i]).cos());
+            let sin = DVector::from_fn(n, |i, _| (omega * times_s[i]).sin());
+            let (xc, xs) = (weighted.tr_mul(&cos), weighted.tr_mul(&sin));
+            (&xc * xc.transpose() + &xs * xs.transpose()) * variance
+        }
+    }
+}
+
+/// The covariance `A⁻¹ M A⁻¹` of the least-squares parameters of `design` whose noise has the
+/// gram `M = Xᵀ C X` ([`noise_gram`]); `None` where the design does not determine them. The
+/// columns are equilibrated first, so fields of 10⁴ nT beside a time polynomial of order 1
+/// lose nothing.
+pub fn least_squares_covariance(
+    design: &DMatrix<f64>,
+    gram: &DMatrix<f64>,
+) -> Option<DMatrix<f64>> {
+    let p = design.ncols();
+    let norms: Vec<f64> = (0..p).map(|j| design.column(j).norm()).collect();
+    if norms.iter().any(|n| !(n.is_finite() && *n > 0.0)) {
+        return None;
+    }
+    let scale = DMatrix::from_fn(p, p, |i, j| 1.0 / (norms[i] * norms[j]));
+    let normal = design.tr_mul(design).component_mul(&scale);
+    let inverse = normal.cholesky()?.inverse();
+    let middle = gram.component_mul(&scale);
+    Some((&inverse * middle * &inverse).component_mul(&scale))
+}
+
+/// The used samples of a linear calibration as the design plans them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LinearDesign {
+    /// Time of every used sample since the recording began \[s\].
+    pub t_s: Vec<f64>,
+    /// The applied field of every used sample, coil coordinates \[nT\].
+    pub field_nt: Vec<Vector3<f64>>,
+    /// Start of the recording since the campaign's first day began \[s\]: the drift's clock.
+    pub start_s: f64,
+    /// The sample interval \[s\], for the 1/f part's terms.
+    pub step_s: f64,
+}
+
+/// The predicted statistical 1σ of a linear calibration.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LinearPrediction {
+    /// Covariance of each row of `Φ`.
+    pub phi_row_covariance: [Matrix3<f64>; 3],
+    /// 1σ of every element of `Φ`.
+    pub phi_std: Matrix3<f64>,
+    /// 1σ of `σ` and `ξ` \[deg\], and of the rotation angles where they are far enough from 0
+    /// ([`MIN_PREDICTED_ROTATION_DEG`]).
+    pub uncertainty: LinearUncertainty,
+    /// Whether the rotation angles' 1σ is predicted.
+    pub rotation_predicted: bool,
+    /// 1σ of the mean `B^or` over the run \[enT\].
+    pub b_or_mean_std_ent: Vector3<f64>,
+    /// Samples the fit will use.
+    pub samples_used: usize,
+}
+
+/// Predicts the statistical 1σ of a linear calibration of `design` with a trend of
+/// `trend_order`, for a sensor whose transfer matrix is about `phi` in a position of nominal
+/// rotation `r_nom`, under `noise`.
+pub fn predict_linear(
+    design: &LinearDesign,
+    phi: &Matrix3<f64>,
+    r_nom: &Matrix3<f64>,
+    trend_order: usize,
+    noise: &NoiseModel,
+) -> Result<LinearPrediction, EngineError> {
+    let n = design.t_s.len();
+    let n_poly = trend_order + 1;
+    if n < 3 + n_poly + 1 {
+        return Err(EngineError::TooFewSamples {
+            analysis: "predicted linear calibration",
+            got: n,
+            needed: 3 + n_poly + 1,
+        });
+    }
+    if !noise.is_valid() {
+        return Err(EngineError::InvalidArgument(
+            "the noise model holds a negative or non-finite number".into(),
+        ));
+    }
+    let phi_inverse = phi
+        .try_inverse()
+        .ok_or_else(|| EngineError::SingularTransfer("the expected Φ of the prediction".into()))?;
+    let (t_first, t_last) = (design.t_s[0], design.t_s[n - 1]);
+    let half_span_s = 0.5 * (t_last - t_first);
+    if half_span_s <= 0.0 {
+        return Err(EngineError::TooFewSamples {
+            analysis: "predicted offset trend (the used samples span no time)",
+            got: n,
+            needed: 3 + n_poly + 1,
+        });
+    }
+    let centre_s = 0.5 * (t_first + t_last);
+    let raw: Vec<Vector3<f64>> = design
+        .field_nt
+        .iter()
+        .map(|b| phi_inverse * (r_nom * b))
+        .collect();
+    let x = DMatrix::from_fn(n, 3 + n_poly, |i, j| {
+        if j < 3 {
+            raw[i][j]
+        } else {
+            ((design.t_s[i] - centre_s) / half_span_s).powi((j - 3) as i32)
+        }
+    });
+
+    // The parts every raw axis shares: white and 1/f.
+    let mut common = noise_gram(
+        &x,
+        &design.t_s,
+        Process::White {
+            variance: noise.white_ent * noise.white_ent,
+        },
+        None,
+    );
+    for (corner_hz, variance) in
+        pink_lorentzians(noise.white_ent, noise.pink_corner_hz, design.step_s)
+    {
+        common += noise_gram(
+            &x,
+            &design.t_s,
+            Process::FirstOrder {
+                corner_hz,
+                variance,
+            },
+            None,
+        );
+    }
+    // The field-dependent part, per raw axis.
+    let growth: Vec<f64> = design
+        .field_nt
+        .iter()
+        .map(|b| noise.field_growth(b.norm()))
+        .collect();
+    let per_axis: Vec<DMatrix<f64>> = (0..3)
+        .map(|axis| {
+            let variance = noise.field_ent[axis].powi(2);
+            let process = if noise.field_correlation_s > 0.0 {
+                Process::FirstOrder {
+                    corner_hz: 1.0 / (2.0 * PI * noise.field_correlation_s),
+                    variance,
+                }
+            } else {
+                Process::White { variance }
+            };
+            &common + noise_gram(&x, &design.t_s, process, Some(&growth))
+        })
+        .collect();
+    // The drift is a coil field: every output axis sees one coil axis's worth of it.
+    let absolute: Vec<f64> = design.t_s.iter().map(|t| design.start_s + t).collect();
+    let drift = noise
+        .drift
+        .iter()
+        .fold(DMatrix::zeros(3 + n_poly, 3 + n_poly), |sum, term| {
+            sum + noise_gram(
+                &x,
+                &absolute,
+                Process::Sinusoid {
+                    frequency_hz: 1.0 / term.period_s,
+                    variance: 0.5 * term.amplitude_nt * term.amplitude_nt,
+                },
+                None,
+            )
+        });
+
+    let singular = || EngineError::IllConditioned {
+        condition: f64::INFINITY,
+    };
+    let mut phi_row_covariance = [Matrix3::zeros(); 3];
+    let mut trend_variance = Vector3::<f64>::zeros();
+    let mean_tau_powers: Vec<f64> = (0..n_poly)
+        .map(|k| x.column(3 + k).sum() / n as f64)
+        .collect();
+    for row in 0..3 {
+        // Row `row` of the fit sees the raw noise through that row of Φ.
+        let mut gram = drift.clone();
+        for (axis, axis_gram) in per_axis.iter().enumerate() {
+            gram += axis_gram * phi[(row, axis)].powi(2);
+        }
+        let covariance = least_squares_covariance(&x, &gram).ok_or_else(singular)?;
+        phi_row_covariance[row] = covariance.fixed_view::<3, 3>(0, 0).into_owned();
+        let trend = covariance.view((3, 3), (n_poly, n_poly));
+        trend_variance[row] = (0..n_poly)
+            .flat_map(|a| (0..n_poly).map(move |b| (a, b)))
+            .map(|(a, b)| mean_tau_powers[a] * trend[(a, b)] * mean_tau_powers[b])
+            .sum::<f64>();
+    }
+    // B^or = −Φ⁻¹ Σ d_k τ^k, the rows' trends independent.
+    let b_or_mean_std_ent = Vector3::from_fn(|a, _| {
+        (0..3)
+            .map(|row| phi_inverse[(a, row)].powi(2) * trend_variance[row])
+            .sum::<f64>()
+            .sqrt()
+    });
+    let phi_std = Matrix3::from_fn(|r, c| phi_row_covariance[r][(c, c)].max(0.0).sqrt());
+    let mut uncertainty = propagate_phi_uncertainty(phi, r_nom, &phi_row_covariance)?;
+    let angles = super::decompose(phi, r_nom)?.rotation_angles_deg;
+    let rotation_predicted = angles.min() >= MIN_PREDICTED_ROTATION_DEG;
+    if !rotation_predicted {
+        uncertainty.rotation_angles_deg = Vector3::repeat(f64::NAN);
+    }
+    Ok(LinearPrediction {
+        phi_row_covariance,
+        phi_std,
+        uncertainty,
+        rotation_predicted,
+        b_or_mean_std_ent,
+        samples_used: n,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The full covariance matrix of `process` at `times_s`, for checking the recursions.
+    fn dense(times_s: &[f64], process: Process, scale: &[f64]) -> DMatrix<f64> {
+        let n = times_s.len();
+        DMatrix::from_fn(n, n, |i, j| {
+            let dt = times_s[i] - times_s[j];
+            let c = match process {
+                Process::White { variance } => {
+                    if i == j {
+                        variance
+                    } else {
+                        0.0
+                    }
+                }
+                Process::FirstOrder {
+                    corner_hz,
+                    variance,
+                } => variance * (-2.0 * PI * corner_hz * dt.abs()).exp(),
+                Process::Sinusoid {
+                    frequency_hz,
+                    variance,
+                } => variance * (2.0 * PI * frequency_hz * dt).cos(),
+            };
+            c * scale[i] * scale[j]
+        })
+    }
+
+    #[test]
+    fn the_recursions_give_the_dense_products() {
+        // Irregular times with a gap, three columns, a scale per sample.
+        let times: Vec<f64> = (0..60)
+            .map(|i| i as f64 * 0.1 + if i >= 30 { 2.5 } else { 0.0 })
+            .collect();
+        let x = DMatrix::from_fn(60, 3, |i, j| ((i * (j + 2)) as f64 * 0.37).sin() + j as f64);
+        let scale: Vec<f64> = (0..60).map(|i| 1.0 + 0.01 * i as f64).collect();
+        for process in [
+            Process::White { variance: 0.7 },
+            Process::FirstOrder {
+                corner_hz: 0.3,
+                variance: 1.3,
+            },
+            Process::Sinusoid {
+                frequency_hz: 0.05,
+                variance: 2.0,
+            },
+        ] {
+            let fast = noise_gram(&x, &times, process, Some(&scale));
+            let slow = x.transpose() * dense(&times, process, &scale) * &x;
+            assert!(
+                (&fast - &slow).amax() < 1e-10 * slow.amax(),
+                "{process:?}: {fast} vs {slow}"
+            );
+        }
+    }
+
+    #[test]
+    fn white_noise_gives_the_textbook_covariance() {
+        // A mean of 100 samples of white noise of variance 4: 1σ = 2/√100.
+        let x = DMatrix::from_element(100, 1, 1.0);
+        let times: Vec<f64> = (0..100).map(|i| i as f64).collect();
+        let gram = noise_gram(&x, &times, Process::White { variance: 4.0 }, None);
+        let covariance = least_squares_covariance(&x, &gram).unwrap();
+        assert!((covariance[(0, 0)].sqrt() - 0.2).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_1_over_f_terms_hold_the_density_they_stand_for() {
+        // Σ variance_j over the terms is ∫ S_w f_c / f df from the lowest corner to Nyquist,
+        // to within the half-spacing at either end: S_w f_c ln(f_N / 10⁻⁴).
+        let (white, corner, step) = (0.003, 14.0, 0.1);
+        let total: f64 = pink_lorentzians(white, corner, step)
+            .iter()
+            .map(|(_, v)| v)
+            .sum();
+        let nyquist = 0.5 / step;
+        let expected = white * white / nyquist * corner * (nyquist / PINK_LOWEST_HZ).ln();
+        assert!((total / expected - 1.0).abs() < 1e-12, "{total} {expected}");
+    }
+}

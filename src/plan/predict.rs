@@ -1,0 +1,249 @@
+//! What a campaign will achieve, before anything is measured: each step's predicted statistical
+//! 1σ from its design (levels, dwell, settle, rate, trend order) and a noise model, by the
+//! design's covariance ([`crate::engine::predict`]), not by simulation.
+
+use nalgebra::{Matrix3, Vector3};
+use serde::Serialize;
+
+use super::{Plan, PlannedKind};
+use crate::data::twin::{self, FieldProgram, TwinTruth};
+use crate::engine::predict::{LinearDesign, NoiseModel, predict_linear};
+
+/// Where a prediction's noise model came from.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Prediction {
+    /// The noise model used.
+    pub noise: NoiseModel,
+    /// Where it came from, in words (the twin truth's file, and what `--noise` changed).
+    pub noise_source: String,
+    /// One entry per step of the plan, in its order.
+    pub steps: Vec<StepPrediction>,
+}
+
+/// The prediction for one step.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StepPrediction {
+    /// The step's id.
+    pub id: String,
+    /// The predicted 1σ, named as `results.json` names the uncertainties.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub predicted: Option<LinearPredicted>,
+    /// Why the step has no prediction.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub not_predicted: Option<String>,
+}
+
+/// The predicted statistical 1σ of a linear step.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LinearPredicted {
+    /// 1σ of every element of `Φ`.
+    pub phi_std: [[f64; 3]; 3],
+    /// 1σ of `σ_x, σ_y, σ_z`.
+    pub sigma_std: [f64; 3],
+    /// 1σ of `ξ_xy, ξ_xz, ξ_yz` \[deg\].
+    pub misalignment_std_deg: [f64; 3],
+    /// 1σ of the rotation angles \[deg\]; absent where an angle is too near 0 for a Gaussian
+    /// spread (the nominal `Φ` of a campaign without a twin has none).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rotation_angles_std_deg: Option<[f64; 3]>,
+    /// 1σ of the run's mean `B^or` \[enT\].
+    pub b_or_mean_std_ent: [f64; 3],
+    /// Samples the fit will use.
+    pub samples_used: usize,
+    /// The sensor temperature the expected `Φ` is taken at \[°C\], where a twin gives it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sensor_temperature_c: Option<f64>,
+}
+
+/// The used samples of a linear fit of `program` recorded at `rate_hz` from `start_s`:
+/// stretches of one field (within `tolerance_nt`) each less its first `settle_s`, as
+/// [`crate::engine::calibrate_linear`] finds them in the data.
+pub fn linear_design(
+    program: &FieldProgram,
+    rate_hz: f64,
+    settle_s: f64,
+    tolerance_nt: f64,
+    start_s: f64,
+) -> LinearDesign {
+    let segments = program.segments();
+    // Block boundaries, adjacent segments of one field merged.
+    let mut blocks: Vec<(f64, f64, Vector3<f64>)> = Vec::new();
+    let mut t = 0.0;
+    for segment in &segments {
+        let end = t + segment.duration_s;
+        match blocks.last_mut() {
+            Some(last) if (last.2 - segment.field_nt).amax() <= tolerance_nt => last.1 = end,
+            _ => blocks.push((t, end, segment.field_nt)),
+        }
+        t = end;
+    }
+    let n = (t * rate_hz).floor() as usize;
+    let mut design = LinearDesign {
+        t_s: Vec::new(),
+        field_nt: Vec::new(),
+        start_s,
+        step_s: 1.0 / rate_hz,
+    };
+    let mut block = 0;
+    let mut block_first_s: Option<f64> = None;
+    for k in 0..n {
+        let time = k as f64 / rate_hz;
+        while block + 1 < blocks.len() && time >= blocks[block].1 {
+            block += 1;
+            block_first_s = None;
+        }
+        let first = *block_first_s.get_or_insert(time);
+        if time >= first + settle_s {
+            design.t_s.push(time);
+            design.field_nt.push(blocks[block].2);
+        }
+    }
+    design
+}
+
+/// Predicts every step of `plan` under `noise`, with `truth` (the campaign's twin, where it
+/// names one) for the expected `Φ` at each run's temperature; without it, `Φ` is the nominal
+/// `R_nom`. `noise_source` says where the noise model came from.
+pub fn predict(
+    plan: &Plan,
+    truth: Option<&TwinTruth>,
+    noise: NoiseModel,
+    noise_source: String,
+) -> Prediction {
+    let rate_hz = plan
+        .instrument
+        .sample_rate_hz
+        .or_else(|| truth.map(TwinTruth::recorder_rate_hz));
+    let setups = truth.map(|t| {
+        twin::setups(
+            t,
+            &plan.recordings.recordings,
+            &plan.recordings.thermal_events,
+        )
+    });
+    let steps = plan
+        .steps
+        .iter()
+        .map(|step| {
+            let outcome = match &step.kind {
+                PlannedKind::Linear {
+                    file,
+                    position,
+                    r_nom,
+                    options,
+                    ..
+                } => predict_linear_step(
+                    plan,
+                    file,
+                    position,
+                    r_nom,
+                    options,
+                    rate_hz,
+                    truth.zip(setups.as_deref()),
+                    &noise,
+                ),
+                PlannedKind::Offset { .. } => Err("offset steps are not predicted yet".into()),
+                PlannedKind::Frequency { .. } => {
+                    Err("frequency steps are not predicted yet".into())
+                }
+                PlannedKind::Thermal { .. } => Err("thermal fits are not predicted yet".into()),
+            };
+            let (predicted, not_predicted) = match outcome {
+                Ok(p) => (Some(p), None),
+                Err(why) => (None, Some(why)),
+            };
+            StepPrediction {
+                id: step.id.clone(),
+                predicted,
+                not_predicted,
+            }
+        })
+        .collect();
+    Prediction {
+        noise,
+        noise_source,
+        steps,
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn predict_linear_step(
+    plan: &Plan,
+    file: &str,
+    position: &str,
+    r_nom: &Matrix3<f64>,
+    options: &crate::engine::LinearOptions,
+    rate_hz: Option<f64>,
+    twin: Option<(&TwinTruth, &[twin::MeasurementSetup])>,
+    noise: &NoiseModel,
+) -> Result<LinearPredicted, String> {
+    let rate_hz = rate_hz.ok_or("the campaign declares no sample_rate in its instrument block")?;
+    let recording = plan
+        .recordings
+        .recordings
+        .iter()
+        .find(|r| r.file == file)
+        .ok_or_else(|| format!("no data table row plays a program for '{file}'"))?;
+    let design = linear_design(
+        &recording.program,
+        rate_hz,
+        options.settle_s,
+        options.step_tolerance_nt,
+        recording.start_s,
+    );
+    let (phi, temperature_c) = match twin {
+        Some((truth, setups)) => {
+            let setup = setups.iter().find(|s| s.file == file);
+            let t_c = truth
+                .measurement(file)
+                .and_then(|m| m.mean_sensor_temperature_c)
+                .or_else(|| {
+                    setup.map(|s| 0.5 * (s.sensor_temperature_c.0 + s.sensor_temperature_c.1))
+                })
+                .unwrap_or(20.0);
+            let phi = truth
+                .phi_at(t_c, Some(position))
+                .map_err(|e| format!("the twin's Φ: {e}"))?;
+            (phi, Some(t_c))
+        }
+        None => (*r_nom, None),
+    };
+    let p = predict_linear(&design, &phi, r_nom, options.trend_order, noise)
+        .map_err(|e| e.to_string())?;
+    let v = |x: &Vector3<f64>| [x.x, x.y, x.z];
+    Ok(LinearPredicted {
+        phi_std: [0, 1, 2].map(|r| [0, 1, 2].map(|c| p.phi_std[(r, c)])),
+        sigma_std: v(&p.uncertainty.sigma),
+        misalignment_std_deg: v(&p.uncertainty.misalignment_deg),
+        rotation_angles_std_deg: p
+            .rotation_predicted
+            .then(|| v(&p.uncertainty.rotation_angles_deg)),
+        b_or_mean_std_ent: v(&p.b_or_mean_std_ent),
+        samples_used: p.samples_used,
+        sensor_temperature_c: temperature_c,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::engine::CoilAxis;
+
+    #[test]
+    fn the_design_drops_each_block_s_settle_time() {
+        // Zero, +1000, zero, −1000, zero on X for 2 s each at 10 Hz, 0.5 s settle: five blocks
+        // of 20 samples, each less its first 5.
+        let program = FieldProgram::Linearity {
+            axes: vec![CoilAxis::X],
+            levels_nt: vec![1000.0],
+            both_signs: true,
+            dwell_s: 2.0,
+            zero_between: true,
+        };
+        let design = linear_design(&program, 10.0, 0.5, 1e-6, 0.0);
+        assert_eq!(design.t_s.len(), 5 * 15);
+        assert_eq!(design.t_s[0], 0.5);
+        assert_eq!(design.field_nt[15].x, 1000.0);
+        assert_eq!(design.field_nt[45].x, -1000.0);
+    }
+}
