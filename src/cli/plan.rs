@@ -30,7 +30,8 @@ pub struct PlanArgs {
     pub predict: bool,
     /// "What if" for `--predict`: noise-model values that replace the default's, as TOML
     /// (`--noise 'white_ent = 0.01'`) or a TOML file of them. Keys: white_ent, pink_corner_hz,
-    /// field_ent, field_reference_nt, field_exponent, field_correlation_s, drift_nt.
+    /// field_ent, field_reference_nt, field_exponent, field_correlation_s, drift_nt,
+    /// turn_disturbance_ent, turn_disturbance_s, phase_wander_rad, phase_wander_correlation_s.
     #[arg(long, value_name = "TOML", requires = "predict")]
     pub noise: Option<String>,
 }
@@ -47,6 +48,10 @@ struct NoiseChange {
     field_correlation_s: Option<f64>,
     /// The drift's peak amplitude: the sum of its terms' amplitudes, their shares kept.
     drift_nt: Option<f64>,
+    turn_disturbance_ent: Option<f64>,
+    turn_disturbance_s: Option<f64>,
+    phase_wander_rad: Option<f64>,
+    phase_wander_correlation_s: Option<f64>,
 }
 
 impl NoiseChange {
@@ -90,6 +95,26 @@ impl NoiseChange {
             "field_correlation_s",
             self.field_correlation_s,
             &mut model.field_correlation_s,
+        );
+        set(
+            "turn_disturbance_ent",
+            self.turn_disturbance_ent,
+            &mut model.turn_disturbance_ent,
+        );
+        set(
+            "turn_disturbance_s",
+            self.turn_disturbance_s,
+            &mut model.turn_disturbance_s,
+        );
+        set(
+            "phase_wander_rad",
+            self.phase_wander_rad,
+            &mut model.phase_wander_rad,
+        );
+        set(
+            "phase_wander_correlation_s",
+            self.phase_wander_correlation_s,
+            &mut model.phase_wander_correlation_s,
         );
         if let Some(f) = self.field_ent {
             model.field_ent = f;
@@ -152,6 +177,10 @@ fn prediction(
                 field_exponent: 0.0,
                 field_correlation_s: 0.0,
                 drift: Vec::new(),
+                turn_disturbance_ent: 0.0,
+                turn_disturbance_s: 0.0,
+                phase_wander_rad: 0.0,
+                phase_wander_correlation_s: 0.0,
             },
             "--noise".to_owned(),
         ),
@@ -344,6 +373,7 @@ fn write_prediction(
     out: &mut dyn Write,
     prediction: &crate::plan::predict::Prediction,
 ) -> std::io::Result<()> {
+    use crate::plan::predict::Predicted;
     let noise = &prediction.noise;
     writeln!(
         out,
@@ -374,7 +404,7 @@ fn write_prediction(
     let mut skipped: Vec<(&str, &str)> = Vec::new();
     for step in &prediction.steps {
         match (&step.predicted, &step.not_predicted) {
-            (Some(p), _) => {
+            (Some(Predicted::Linear(p)), _) => {
                 writeln!(
                     out,
                     "  {:<22} σ {}  ξ {} deg{}  B^or {} enT  ({} samples{})",
@@ -389,6 +419,27 @@ fn write_prediction(
                     p.sensor_temperature_c
                         .map(|t| format!(", Φ of the twin at {t:.1} °C"))
                         .unwrap_or_default()
+                )?;
+            }
+            (Some(Predicted::Offset(p)), _) => {
+                writeln!(
+                    out,
+                    "  {:<22} B_off {} enT  B_res {} enT  ({} samples per pair)",
+                    step.id,
+                    e(&p.offset_sem_ent),
+                    e(&p.residual_std_ent),
+                    p.samples_used.map(|n| n.to_string()).join("/")
+                )?;
+            }
+            (Some(Predicted::Frequency(p)), _) => {
+                writeln!(
+                    out,
+                    "  {:<22} f_s {} Hz, segments spread by {} Hz  ({} segments, at {:.6} Hz)",
+                    step.id,
+                    e(&p.fs_error_std_hz),
+                    e(&p.fs_std_hz),
+                    p.segments_used.map(|n| n.to_string()).join("/"),
+                    p.rate_hz
                 )?;
             }
             (None, Some(why)) => skipped.push((&step.id, why)),

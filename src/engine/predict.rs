@@ -20,6 +20,9 @@ use super::thermal::{LinearUncertainty, propagate_phi_uncertainty};
 pub const PINK_LOWEST_HZ: f64 = 1e-4;
 /// First-order terms of the 1/f part per decade: two keep its density within ±0.5 dB of 1/f.
 pub const PINK_TERMS_PER_DECADE: f64 = 2.0;
+/// `ln 2π + γ − 3/2`: the variance of 1/f noise about its mean over a window of `T` is
+/// `S_w f_c (ln(f_N T) + this)`.
+pub const PINK_WINDOW_CONSTANT: f64 = 1.837_877_066_409_345_5 + 0.577_215_664_901_532_9 - 1.5;
 /// The smallest rotation angle whose 1σ a first-order propagation gives \[deg\]: `arccos` has
 /// no derivative at 0, so an angle near it has no Gaussian spread to predict.
 pub const MIN_PREDICTED_ROTATION_DEG: f64 = 0.05;
@@ -42,6 +45,15 @@ pub struct NoiseModel {
     pub field_correlation_s: f64,
     /// The facility's slow residual-field drift: sinusoids of unknown phase on every coil axis.
     pub drift: Vec<DriftTerm>,
+    /// What placing the box leaves at the start of every visit of an offset program, with a
+    /// sign of its own per visit and axis \[enT\].
+    pub turn_disturbance_ent: f64,
+    /// How fast it decays \[s\].
+    pub turn_disturbance_s: f64,
+    /// The applied AC field's phase wander: rms \[rad\] of a first-order process.
+    pub phase_wander_rad: f64,
+    /// Its correlation time \[s\].
+    pub phase_wander_correlation_s: f64,
 }
 
 /// One sinusoid of the residual-field drift.
@@ -78,6 +90,56 @@ impl NoiseModel {
                 .drift
                 .iter()
                 .all(|d| d.period_s.is_finite() && d.period_s > 0.0 && non_negative(d.amplitude_nt))
+            && non_negative(self.turn_disturbance_ent)
+            && non_negative(self.turn_disturbance_s)
+            && non_negative(self.phase_wander_rad)
+            && non_negative(self.phase_wander_correlation_s)
+    }
+
+    /// The parts a zero-mean column of weights `w` at `times_s` sees of the raw output's
+    /// noise at zero field: white and 1/f, as `wᵀ C w`.
+    fn zero_field_variance(&self, w: &DMatrix<f64>, times_s: &[f64], step_s: f64) -> f64 {
+        let mut v = noise_gram(
+            w,
+            times_s,
+            Process::White {
+                variance: self.white_ent * self.white_ent,
+            },
+            None,
+        )[(0, 0)];
+        for (corner_hz, variance) in pink_lorentzians(self.white_ent, self.pink_corner_hz, step_s) {
+            v += noise_gram(
+                w,
+                times_s,
+                Process::FirstOrder {
+                    corner_hz,
+                    variance,
+                },
+                None,
+            )[(0, 0)];
+        }
+        v
+    }
+
+    /// The one-sided density of the raw output's noise at `f_hz` on `axis` in a field whose
+    /// field-dependent part has the mean square growth `growth_squared` \[enT²/Hz\], for a
+    /// sample interval of `step_s`.
+    fn density(&self, f_hz: f64, axis: usize, growth_squared: f64, step_s: f64) -> f64 {
+        let nyquist_hz = 0.5 / step_s;
+        let white = self.white_ent * self.white_ent / nyquist_hz;
+        let pink = if f_hz > 0.0 {
+            white * self.pink_corner_hz / f_hz
+        } else {
+            0.0
+        };
+        let field_variance = self.field_ent[axis].powi(2) * growth_squared;
+        let field = if self.field_correlation_s > 0.0 {
+            let tau = self.field_correlation_s;
+            4.0 * field_variance * tau / (1.0 + (2.0 * PI * f_hz * tau).powi(2))
+        } else {
+            field_variance / nyquist_hz
+        };
+        white + pink + field
     }
 }
 
@@ -394,6 +456,274 @@ pub fn predict_linear(
         rotation_predicted,
         b_or_mean_std_ent,
         samples_used: n,
+    })
+}
+
+/// The settled samples of an offset program as the design plans them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OffsetDesign {
+    /// Time of every settled sample since the recording began \[s\].
+    pub t_s: Vec<f64>,
+    /// Its position id.
+    pub position: Vec<i64>,
+    /// Its visit: the index of the stretch of one position it belongs to.
+    pub visit: Vec<usize>,
+    /// Its time since its visit began \[s\].
+    pub since_visit_s: Vec<f64>,
+    /// Rotation from coil to sensor coordinates of each position, by id.
+    pub coil_to_sensor: std::collections::BTreeMap<i64, Matrix3<f64>>,
+    /// Start of the recording since the campaign's first day began \[s\].
+    pub start_s: f64,
+    /// The sample interval \[s\].
+    pub step_s: f64,
+}
+
+/// The predicted statistical 1σ of an offset calculation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OffsetPrediction {
+    /// 1σ of `B_off` \[enT\].
+    pub offset_sem_ent: Vector3<f64>,
+    /// 1σ of `B_res` \[enT\].
+    pub residual_std_ent: Vector3<f64>,
+    /// Settled samples per position pair (normal + turned), per axis.
+    pub samples_used: [usize; 3],
+}
+
+/// Predicts the statistical 1σ of the offsets and residual field of `design` with the
+/// normal/turned `pairs` under `noise`: `B_off` and `B_res` are half the sum and half the
+/// difference of two positions' means, so each is a weighted sum of samples, whose variance
+/// takes the 1/f part, each visit's turn disturbance and the drift as the positions see it.
+pub fn predict_offset(
+    design: &OffsetDesign,
+    pairs: &[super::OffsetPair; 3],
+    noise: &NoiseModel,
+) -> Result<OffsetPrediction, EngineError> {
+    if !noise.is_valid() {
+        return Err(EngineError::InvalidArgument(
+            "the noise model holds a negative or non-finite number".into(),
+        ));
+    }
+    let n = design.t_s.len();
+    let absolute: Vec<f64> = design.t_s.iter().map(|t| design.start_s + t).collect();
+    let visits = design.visit.iter().max().map_or(0, |v| v + 1);
+    let mut offset = Vector3::zeros();
+    let mut residual = Vector3::zeros();
+    let mut samples_used = [0; 3];
+    for (axis, pair) in pairs.iter().enumerate() {
+        let count = |id: i64| design.position.iter().filter(|p| **p == id).count();
+        let (n_normal, n_turned) = (count(pair.normal), count(pair.turned));
+        if n_normal < 2 || n_turned < 2 {
+            let missing = if n_normal < 2 {
+                pair.normal
+            } else {
+                pair.turned
+            };
+            return Err(EngineError::PositionMissing {
+                position: missing,
+                axis: super::SensorAxis::ALL[axis],
+                settle_s: 0.0,
+            });
+        }
+        samples_used[axis] = n_normal + n_turned;
+        for (turned_sign, out) in [(1.0, &mut offset), (-1.0, &mut residual)] {
+            let w = DMatrix::from_fn(n, 1, |k, _| {
+                let p = design.position[k];
+                if p == pair.normal {
+                    0.5 / n_normal as f64
+                } else if p == pair.turned {
+                    turned_sign * 0.5 / n_turned as f64
+                } else {
+                    0.0
+                }
+            });
+            let mut variance = noise.zero_field_variance(&w, &design.t_s, design.step_s);
+            // Each visit's disturbance: a decaying shape with a sign of its own.
+            if noise.turn_disturbance_ent > 0.0 && noise.turn_disturbance_s > 0.0 {
+                let mut per_visit = vec![0.0; visits];
+                for k in 0..n {
+                    per_visit[design.visit[k]] += w[(k, 0)]
+                        * noise.turn_disturbance_ent
+                        * (-design.since_visit_s[k] / noise.turn_disturbance_s).exp();
+                }
+                variance += per_visit.iter().map(|v| v * v).sum::<f64>();
+            }
+            // The drift of every coil axis, as each position turns it onto this axis.
+            for coil in 0..3 {
+                let u = DMatrix::from_fn(n, 1, |k, _| {
+                    let r = design
+                        .coil_to_sensor
+                        .get(&design.position[k])
+                        .map_or(0.0, |r| r[(axis, coil)]);
+                    w[(k, 0)] * r
+                });
+                for term in &noise.drift {
+                    variance += noise_gram(
+                        &u,
+                        &absolute,
+                        Process::Sinusoid {
+                            frequency_hz: 1.0 / term.period_s,
+                            variance: 0.5 * term.amplitude_nt * term.amplitude_nt,
+                        },
+                        None,
+                    )[(0, 0)];
+                }
+            }
+            out[axis] = variance.max(0.0).sqrt();
+        }
+    }
+    Ok(OffsetPrediction {
+        offset_sem_ent: offset,
+        residual_std_ent: residual,
+        samples_used,
+    })
+}
+
+/// One segment of a frequency program as the design plans it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FrequencySegmentDesign {
+    /// The applied frequency \[Hz\].
+    pub freq_hz: f64,
+    /// Index of its first used sample in the recording.
+    pub first_sample: usize,
+    /// Its used samples (after the settle time).
+    pub samples: usize,
+    /// The amplitude each sensor axis sees \[enT\].
+    pub amplitude_ent: [f64; 3],
+    /// The applied field's peak \[nT\], for the field-dependent noise.
+    pub field_peak_nt: f64,
+}
+
+/// The predicted statistical 1σ of a frequency analysis's sampling frequency.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FrequencyPrediction {
+    /// 1σ of each axis's `f_s` (the mean over its segments) \[Hz\].
+    pub fs_error_std_hz: [f64; 3],
+    /// The expected spread of the segments' `f_s` about their mean, which `results.json`
+    /// calls `fs_std_hz` \[Hz\].
+    pub fs_std_hz: [f64; 3],
+    /// Segments each axis will use.
+    pub segments_used: [usize; 3],
+}
+
+/// Predicts the 1σ of the sampling frequency of a frequency program recorded at `rate_hz`
+/// (the instrument's expected true rate) under `noise`. A segment's `f_s = f / μ` follows the
+/// slope of its phase, so its error is the slope of the phase error: the applied field's phase
+/// wander (one process through the recording) and the additive noise as phase noise
+/// (`2 S(f_alias) f_N / A²` per sample). Segments the analysis will exclude (the design's
+/// limits, or an amplitude under [`super::frequency::MIN_AMPLITUDE_SNR`] times the noise) are
+/// left out, as the analysis leaves them.
+pub fn predict_frequency(
+    segments: &[FrequencySegmentDesign],
+    rate_hz: f64,
+    noise: &NoiseModel,
+) -> Result<FrequencyPrediction, EngineError> {
+    if !noise.is_valid() {
+        return Err(EngineError::InvalidArgument(
+            "the noise model holds a negative or non-finite number".into(),
+        ));
+    }
+    let step_s = 1.0 / rate_hz;
+    let nyquist_hz = 0.5 * rate_hz;
+    let mut fs_error_std_hz = [0.0; 3];
+    let mut fs_std_hz = [0.0; 3];
+    let mut segments_used = [0; 3];
+    for axis in 0..3 {
+        // Per used segment: its phase-slope weights (per sample), its white phase variance.
+        let mut used: Vec<(&FrequencySegmentDesign, f64, f64)> = Vec::new();
+        for s in segments {
+            if super::limits::segment_limit(s.freq_hz, rate_hz, s.samples).is_some() {
+                continue;
+            }
+            let mu = s.freq_hz / rate_hz;
+            let alias_hz = (mu - mu.round()).abs() * rate_hz;
+            // The field part's mean square growth over a cycle of the applied field.
+            let growth_squared = (0..64)
+                .map(|k| {
+                    let phase = 2.0 * PI * (k as f64 + 0.5) / 64.0;
+                    noise.field_growth(s.field_peak_nt * phase.sin()).powi(2)
+                })
+                .sum::<f64>()
+                / 64.0;
+            let noise_variance = noise.density(alias_hz, axis, growth_squared, step_s) * nyquist_hz;
+            // The scatter the analysis holds the amplitude against: every part of the noise
+            // over the segment, the 1/f part from the segment's length up.
+            let length_s = s.samples as f64 * step_s;
+            let pink = if noise.pink_corner_hz > 0.0 && length_s * nyquist_hz > 1.0 {
+                noise.white_ent.powi(2) / nyquist_hz
+                    * noise.pink_corner_hz
+                    * ((length_s * nyquist_hz).ln() + PINK_WINDOW_CONSTANT)
+            } else {
+                0.0
+            };
+            let scatter_variance =
+                noise.white_ent.powi(2) + pink + noise.field_ent[axis].powi(2) * growth_squared;
+            let amplitude = s.amplitude_ent[axis].abs();
+            if !amplitude.is_finite() || amplitude <= 0.0
+                || amplitude * amplitude
+                    < super::frequency::MIN_AMPLITUDE_SNR.powi(2) * scatter_variance
+            {
+                continue;
+            }
+            used.push((s, mu, 2.0 * noise_variance / (amplitude * amplitude)));
+        }
+        let n_used = used.len();
+        segments_used[axis] = n_used;
+        if n_used == 0 {
+            return Err(EngineError::InvalidArgument(format!(
+                "no segment will give the sampling frequency on axis {}",
+                ['x', 'y', 'z'][axis]
+            )));
+        }
+        // One column per segment: δf_s = −(f_s / μ) δμ, δμ = slope of the phase error / 2π.
+        let total: usize = used.iter().map(|(s, ..)| s.samples).sum();
+        let mut times = Vec::with_capacity(total);
+        let mut columns = DMatrix::zeros(total, n_used);
+        let mut white_phase = 0.0;
+        let mut white_variances = vec![0.0; n_used];
+        let mut row = 0;
+        for (j, (s, mu, phase_variance)) in used.iter().enumerate() {
+            let m = s.samples as f64;
+            let centre = 0.5 * (m - 1.0);
+            let sxx = m * (m * m - 1.0) / 12.0;
+            let scale = -(rate_hz / mu) / (2.0 * PI * sxx);
+            for k in 0..s.samples {
+                times.push((s.first_sample + k) as f64 * step_s);
+                columns[(row, j)] = scale * (k as f64 - centre);
+                row += 1;
+            }
+            // The white phase noise's share: Σ w² var.
+            white_variances[j] = scale * scale * sxx * phase_variance;
+            white_phase += white_variances[j];
+        }
+        let wander = if noise.phase_wander_rad > 0.0 && noise.phase_wander_correlation_s > 0.0 {
+            noise_gram(
+                &columns,
+                &times,
+                Process::FirstOrder {
+                    corner_hz: 1.0 / (2.0 * PI * noise.phase_wander_correlation_s),
+                    variance: noise.phase_wander_rad.powi(2),
+                },
+                None,
+            )
+        } else {
+            DMatrix::zeros(n_used, n_used)
+        };
+        let nf = n_used as f64;
+        let variance_of_mean = (wander.sum() + white_phase) / (nf * nf);
+        let sum_of_variances = wander.trace() + white_phase;
+        fs_error_std_hz[axis] = variance_of_mean.max(0.0).sqrt();
+        fs_std_hz[axis] = if n_used > 1 {
+            ((sum_of_variances - nf * variance_of_mean) / (nf - 1.0))
+                .max(0.0)
+                .sqrt()
+        } else {
+            0.0
+        };
+    }
+    Ok(FrequencyPrediction {
+        fs_error_std_hz,
+        fs_std_hz,
+        segments_used,
     })
 }
 

@@ -27,10 +27,47 @@ pub struct StepPrediction {
     pub id: String,
     /// The predicted 1σ, named as `results.json` names the uncertainties.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub predicted: Option<LinearPredicted>,
+    pub predicted: Option<Predicted>,
     /// Why the step has no prediction.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub not_predicted: Option<String>,
+}
+
+/// The predicted statistical 1σ of one step, by its kind.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum Predicted {
+    /// A linear calibration.
+    Linear(LinearPredicted),
+    /// An offset calculation.
+    Offset(OffsetPredicted),
+    /// A frequency analysis.
+    Frequency(FrequencyPredicted),
+}
+
+/// The predicted statistical 1σ of an offset step.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct OffsetPredicted {
+    /// 1σ of `B_off` \[enT\].
+    pub offset_sem_ent: [f64; 3],
+    /// 1σ of `B_res` \[enT\].
+    pub residual_std_ent: [f64; 3],
+    /// Settled samples of each axis's two positions.
+    pub samples_used: [usize; 3],
+}
+
+/// The predicted statistical 1σ of a frequency step's sampling frequency.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FrequencyPredicted {
+    /// 1σ of each axis's `f_s` \[Hz\].
+    pub fs_error_std_hz: [f64; 3],
+    /// The expected spread of the segments' `f_s` about their mean, as `results.json`'s
+    /// `fs_std_hz` \[Hz\].
+    pub fs_std_hz: [f64; 3],
+    /// Segments each axis will use.
+    pub segments_used: [usize; 3],
+    /// The sample rate the design is taken at \[Hz\]: the twin's true rate, or the declared.
+    pub rate_hz: f64,
 }
 
 /// The predicted statistical 1σ of a linear step.
@@ -141,11 +178,24 @@ pub fn predict(
                     rate_hz,
                     truth.zip(setups.as_deref()),
                     &noise,
-                ),
-                PlannedKind::Offset { .. } => Err("offset steps are not predicted yet".into()),
-                PlannedKind::Frequency { .. } => {
-                    Err("frequency steps are not predicted yet".into())
-                }
+                )
+                .map(Predicted::Linear),
+                PlannedKind::Offset {
+                    file,
+                    pairs,
+                    options,
+                    ..
+                } => predict_offset_step(plan, file, pairs, options, rate_hz, &noise)
+                    .map(Predicted::Offset),
+                PlannedKind::Frequency { file, options, .. } => predict_frequency_step(
+                    plan,
+                    file,
+                    options,
+                    rate_hz,
+                    truth.zip(setups.as_deref()),
+                    &noise,
+                )
+                .map(Predicted::Frequency),
                 PlannedKind::Thermal { .. } => Err("thermal fits are not predicted yet".into()),
             };
             let (predicted, not_predicted) = match outcome {
@@ -166,6 +216,159 @@ pub fn predict(
     }
 }
 
+/// The recording of `file`, or why the plan has none.
+fn recording<'a>(plan: &'a Plan, file: &str) -> Result<&'a twin::Recording, String> {
+    plan.recordings
+        .recordings
+        .iter()
+        .find(|r| r.file == file)
+        .ok_or_else(|| format!("no data table row plays a program for '{file}'"))
+}
+
+/// The settled samples of an offset `program` recorded at `rate_hz` from `start_s`: stretches
+/// of one position, each less its first `settle_s`, as [`crate::engine::calibrate_offset`]
+/// finds them.
+pub fn offset_design(
+    recording: &twin::Recording,
+    rate_hz: f64,
+    settle_s: f64,
+) -> crate::engine::predict::OffsetDesign {
+    let mut visits: Vec<(f64, f64, i64)> = Vec::new();
+    let mut t = 0.0;
+    for segment in recording.program.segments() {
+        let end = t + segment.duration_s;
+        let id = segment.position.unwrap_or(0);
+        match visits.last_mut() {
+            Some(last) if last.2 == id => last.1 = end,
+            _ => visits.push((t, end, id)),
+        }
+        t = end;
+    }
+    let mut design = crate::engine::predict::OffsetDesign {
+        t_s: Vec::new(),
+        position: Vec::new(),
+        visit: Vec::new(),
+        since_visit_s: Vec::new(),
+        coil_to_sensor: recording
+            .positions
+            .iter()
+            .map(|(id, o)| (*id, o.coil_to_sensor))
+            .collect(),
+        start_s: recording.start_s,
+        step_s: 1.0 / rate_hz,
+    };
+    let n = (t * rate_hz).floor() as usize;
+    let mut visit = 0;
+    let mut first_s: Option<f64> = None;
+    for k in 0..n {
+        let time = k as f64 / rate_hz;
+        while visit + 1 < visits.len() && time >= visits[visit].1 {
+            visit += 1;
+            first_s = None;
+        }
+        let first = *first_s.get_or_insert(time);
+        if time >= first + settle_s {
+            design.t_s.push(time);
+            design.position.push(visits[visit].2);
+            design.visit.push(visit);
+            design.since_visit_s.push(time - visits[visit].0);
+        }
+    }
+    design
+}
+
+fn predict_offset_step(
+    plan: &Plan,
+    file: &str,
+    pairs: &[crate::engine::OffsetPair; 3],
+    options: &crate::engine::OffsetOptions,
+    rate_hz: Option<f64>,
+    noise: &NoiseModel,
+) -> Result<OffsetPredicted, String> {
+    let rate_hz = rate_hz.ok_or("the campaign declares no sample_rate in its instrument block")?;
+    let recording = recording(plan, file)?;
+    let design = offset_design(recording, rate_hz, options.settle_s);
+    let p =
+        crate::engine::predict::predict_offset(&design, pairs, noise).map_err(|e| e.to_string())?;
+    let v = |x: &Vector3<f64>| [x.x, x.y, x.z];
+    Ok(OffsetPredicted {
+        offset_sem_ent: v(&p.offset_sem_ent),
+        residual_std_ent: v(&p.residual_std_ent),
+        samples_used: p.samples_used,
+    })
+}
+
+fn predict_frequency_step(
+    plan: &Plan,
+    file: &str,
+    options: &crate::engine::frequency::FrequencyOptions,
+    rate_hz: Option<f64>,
+    twin: Option<(&TwinTruth, &[twin::MeasurementSetup])>,
+    noise: &NoiseModel,
+) -> Result<FrequencyPredicted, String> {
+    let nominal_hz = options
+        .nominal_rate_hz
+        .or(rate_hz)
+        .ok_or("the campaign declares no sample_rate in its instrument block")?;
+    let recording = recording(plan, file)?;
+    // The instrument samples at its true rate, which the twin knows.
+    let rate_hz = match twin {
+        Some((truth, setups)) if truth.effects.true_clock => {
+            let t_c = setups
+                .iter()
+                .find(|s| s.file == file)
+                .map(|s| 0.5 * (s.sensor_temperature_c.0 + s.sensor_temperature_c.1));
+            truth
+                .measurement(file)
+                .and_then(|m| m.sample_rate_hz)
+                .or_else(|| {
+                    let t_c = truth
+                        .measurement(file)
+                        .and_then(|m| m.mean_sensor_temperature_c)
+                        .or(t_c)?;
+                    Some(truth.true_rate_at(t_c))
+                })
+                .unwrap_or(nominal_hz)
+        }
+        _ => nominal_hz,
+    };
+    let gain = |f_hz: f64| match twin {
+        Some((truth, _)) if truth.effects.frequency_response => truth.response.gain(f_hz, rate_hz),
+        Some(_) => 1.0,
+        None => twin::boxcar_gain(f_hz, rate_hz),
+    };
+    let r = recording.orientation.coil_to_sensor;
+    let mut segments = Vec::new();
+    let mut t = 0.0;
+    for segment in recording.program.segments() {
+        let end = t + segment.duration_s;
+        if let Some((axis, amplitude_nt, f_hz)) = segment.ac {
+            let first = (t * rate_hz).ceil() as usize;
+            let last = (end * rate_hz).ceil() as usize;
+            let settled = (((t + options.settle_s) * rate_hz).ceil() as usize).max(first);
+            if last > settled {
+                let g = gain(f_hz).abs();
+                segments.push(crate::engine::predict::FrequencySegmentDesign {
+                    freq_hz: f_hz,
+                    first_sample: settled,
+                    samples: last - settled,
+                    amplitude_ent: [0, 1, 2].map(|a| amplitude_nt * r[(a, axis.index())].abs() * g),
+                    field_peak_nt: amplitude_nt,
+                });
+            }
+        }
+        t = end;
+    }
+    let p = crate::engine::predict::predict_frequency(&segments, rate_hz, noise)
+        .map_err(|e| e.to_string())?;
+    Ok(FrequencyPredicted {
+        fs_error_std_hz: p.fs_error_std_hz,
+        fs_std_hz: p.fs_std_hz,
+        segments_used: p.segments_used,
+        rate_hz,
+    })
+}
+
 #[allow(clippy::too_many_arguments)]
 fn predict_linear_step(
     plan: &Plan,
@@ -178,12 +381,7 @@ fn predict_linear_step(
     noise: &NoiseModel,
 ) -> Result<LinearPredicted, String> {
     let rate_hz = rate_hz.ok_or("the campaign declares no sample_rate in its instrument block")?;
-    let recording = plan
-        .recordings
-        .recordings
-        .iter()
-        .find(|r| r.file == file)
-        .ok_or_else(|| format!("no data table row plays a program for '{file}'"))?;
+    let recording = recording(plan, file)?;
     let design = linear_design(
         &recording.program,
         rate_hz,

@@ -737,6 +737,18 @@ impl TwinTruth {
             field_exponent: noise.field_exponent,
             field_correlation_s: noise.field_correlation_s,
             drift,
+            turn_disturbance_ent: if self.effects.transients {
+                self.coil.turn_disturbance_ent
+            } else {
+                0.0
+            },
+            turn_disturbance_s: self.coil.turn_disturbance_s,
+            phase_wander_rad: if self.effects.true_clock {
+                self.coil.phase_wander_rad
+            } else {
+                0.0
+            },
+            phase_wander_correlation_s: self.coil.phase_wander_correlation_s,
         }
     }
 }
