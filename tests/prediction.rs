@@ -4,12 +4,16 @@
 
 use fluxcamp::check::check;
 use fluxcamp::data::twin::{TwinTruth, simulate, true_phi};
-use fluxcamp::engine::frequency::analyse_frequency;
-use fluxcamp::engine::{calibrate_linear, calibrate_offset, decompose};
+use fluxcamp::engine::frequency::{FrequencyAnalysis, analyse_frequency};
+use fluxcamp::engine::{
+    Decomposition, LinearCalibration, OffsetCalibration, PolynomialFit, calibrate_linear,
+    calibrate_offset, decompose, thermal_linear, thermal_offset,
+};
 use fluxcamp::interpret::simulate::setups_to_simulate;
 use fluxcamp::plan::PlannedKind;
 use fluxcamp::plan::predict::{Predicted, predict};
 use rayon::prelude::*;
+use std::collections::BTreeMap;
 
 /// Seeds of the Monte Carlo: eight, as the prediction is checked with.
 const SEEDS: [u64; 8] = [101, 202, 303, 404, 505, 606, 707, 808];
@@ -36,114 +40,208 @@ fn v3(v: nalgebra::Vector3<f64>) -> [f64; 3] {
     [v.x, v.y, v.z]
 }
 
+/// One step's fits over the seeds.
+enum Fits {
+    Linear(Vec<(LinearCalibration, Decomposition)>),
+    Offset(Vec<OffsetCalibration>),
+    Frequency(Vec<FrequencyAnalysis>),
+}
+
 fn monte_carlo(campaign: &str, twin: &str) -> Vec<Compared> {
     let campaign = check(&std::fs::read(campaign).unwrap()).campaign.unwrap();
     let plan = fluxcamp::plan::lower(&campaign).unwrap();
     let truth = TwinTruth::from_toml(&std::fs::read_to_string(twin).unwrap()).unwrap();
     let prediction = predict(&plan, Some(&truth), truth.noise_model(), "twin".into());
     let setups = setups_to_simulate(&plan, &truth, false).setups;
-    plan.steps
+    // Every measurement step's fits, seed by seed (with each linear run's own true Φ).
+    let fits: BTreeMap<String, Fits> = plan
+        .steps
         .par_iter()
-        .zip(&prediction.steps)
-        .flat_map_iter(|(step, predicted)| {
-            let Some(file) = step.file() else {
-                return Vec::new();
-            };
-            let setup = setups.iter().find(|s| s.file == file).unwrap();
-            let printed = truth.measurement(file);
+        .filter_map(|step| {
+            let setup = setups
+                .iter()
+                .find(|s| Some(s.file.as_str()) == step.file())?;
             let runs = SEEDS
                 .iter()
                 .map(|&seed| (seed, simulate(&truth, setup, seed).unwrap()));
-            let row = |quantity, predicted, observed| Compared {
+            let fits = match &step.kind {
+                PlannedKind::Linear {
+                    r_nom,
+                    options,
+                    position,
+                    ..
+                } => Fits::Linear(
+                    runs.map(|(seed, samples)| {
+                        let phi = true_phi(&truth, setup, seed, Some(position)).unwrap();
+                        (
+                            calibrate_linear(&samples, r_nom, options).unwrap(),
+                            decompose(&phi, r_nom).unwrap(),
+                        )
+                    })
+                    .collect(),
+                ),
+                PlannedKind::Offset {
+                    pairs,
+                    mappings,
+                    options,
+                    ..
+                } => Fits::Offset(
+                    runs.map(|(_, samples)| {
+                        calibrate_offset(&samples, pairs, mappings, options).unwrap()
+                    })
+                    .collect(),
+                ),
+                PlannedKind::Frequency { options, .. } => Fits::Frequency(
+                    runs.map(|(_, samples)| analyse_frequency(&samples, options).unwrap())
+                        .collect(),
+                ),
+                PlannedKind::Thermal { .. } => return None,
+            };
+            Some((step.id.clone(), fits))
+        })
+        .collect();
+
+    let mut compared = Vec::new();
+    for (step, predicted) in plan.steps.iter().zip(&prediction.steps) {
+        let printed = step.file().and_then(|f| truth.measurement(f));
+        let mut row = |quantity, predicted, observed| {
+            compared.push(Compared {
                 step: step.id.clone(),
                 quantity,
                 predicted,
                 observed,
-            };
-            match (&step.kind, predicted.predicted.as_ref().unwrap()) {
-                (
-                    PlannedKind::Linear {
-                        r_nom,
-                        options,
-                        position,
-                        ..
-                    },
-                    Predicted::Linear(p),
-                ) => {
-                    // The fit's error against the run's own truth, which each seed deviates.
-                    let errors: Vec<[[f64; 3]; 4]> = runs
-                        .map(|(seed, samples)| {
-                            let fit = calibrate_linear(&samples, r_nom, options).unwrap();
-                            let phi = true_phi(&truth, setup, seed, Some(position)).unwrap();
-                            let want = decompose(&phi, r_nom).unwrap();
-                            let got = &fit.decomposition;
-                            let (g, w) =
-                                (got.misalignment.as_array(), want.misalignment.as_array());
-                            [
-                                v3(got.sigma - want.sigma),
-                                [g[0] - w[0], g[1] - w[1], g[2] - w[2]],
-                                v3(got.rotation_angles_deg - want.rotation_angles_deg),
-                                v3(fit.b_or_mean_ent),
-                            ]
-                        })
-                        .collect();
-                    let of = |q: usize| scatter(&errors.iter().map(|e| e[q]).collect::<Vec<_>>());
-                    let b_or_imposed = printed.is_some_and(|m| m.b_or_ent.is_some());
-                    vec![
-                        row("σ", p.sigma_std, Some(of(0))),
-                        row("ξ", p.misalignment_std_deg, Some(of(1))),
-                        row("λμν", p.rotation_angles_std_deg.unwrap(), Some(of(2))),
-                        row("B^or", p.b_or_mean_std_ent, (!b_or_imposed).then(|| of(3))),
-                    ]
-                }
-                (
-                    PlannedKind::Offset {
-                        pairs,
-                        mappings,
-                        options,
-                        ..
-                    },
-                    Predicted::Offset(p),
-                ) => {
-                    let fits: Vec<[[f64; 3]; 2]> = runs
-                        .map(|(_, samples)| {
-                            let fit = calibrate_offset(&samples, pairs, mappings, options).unwrap();
-                            [v3(fit.offset_ent), v3(fit.residual_ent)]
-                        })
-                        .collect();
-                    let imposed = printed.is_some_and(|m| m.offset_ent.is_some());
-                    let of = |q: usize| scatter(&fits.iter().map(|e| e[q]).collect::<Vec<_>>());
-                    vec![
-                        row("B_off", p.offset_sem_ent, (!imposed).then(|| of(0))),
-                        row("B_res", p.residual_std_ent, (!imposed).then(|| of(1))),
-                    ]
-                }
-                (PlannedKind::Frequency { options, .. }, Predicted::Frequency(p)) => {
-                    let fits: Vec<[[f64; 3]; 2]> = runs
-                        .map(|(_, samples)| {
-                            let a = analyse_frequency(&samples, options).unwrap();
-                            [a.fs_hz, a.fs_std_hz]
-                        })
-                        .collect();
-                    // The spread of the segments is itself a statistic: its rms over the seeds
-                    // is what the prediction of it says.
-                    let spread = [0, 1, 2].map(|a| {
-                        (fits.iter().map(|f| f[1][a].powi(2)).sum::<f64>() / fits.len() as f64)
-                            .sqrt()
-                    });
-                    vec![
-                        row(
-                            "f_s",
-                            p.fs_error_std_hz,
-                            Some(scatter(&fits.iter().map(|f| f[0]).collect::<Vec<_>>())),
-                        ),
-                        row("f_s spread", p.fs_std_hz, Some(spread)),
-                    ]
-                }
-                _ => Vec::new(),
+            })
+        };
+        match (fits.get(&step.id), predicted.predicted.as_ref()) {
+            (Some(Fits::Linear(runs)), Some(Predicted::Linear(p))) => {
+                // The fit's error against the run's own truth, which each seed deviates.
+                let errors: Vec<[[f64; 3]; 4]> = runs
+                    .iter()
+                    .map(|(fit, want)| {
+                        let got = &fit.decomposition;
+                        let (g, w) = (got.misalignment.as_array(), want.misalignment.as_array());
+                        [
+                            v3(got.sigma - want.sigma),
+                            [g[0] - w[0], g[1] - w[1], g[2] - w[2]],
+                            v3(got.rotation_angles_deg - want.rotation_angles_deg),
+                            v3(fit.b_or_mean_ent),
+                        ]
+                    })
+                    .collect();
+                let of = |q: usize| scatter(&errors.iter().map(|e| e[q]).collect::<Vec<_>>());
+                let b_or_imposed = printed.is_some_and(|m| m.b_or_ent.is_some());
+                row("σ", p.sigma_std, Some(of(0)));
+                row("ξ", p.misalignment_std_deg, Some(of(1)));
+                row("λμν", p.rotation_angles_std_deg.unwrap(), Some(of(2)));
+                row("B^or", p.b_or_mean_std_ent, (!b_or_imposed).then(|| of(3)));
             }
-        })
-        .collect()
+            (Some(Fits::Offset(runs)), Some(Predicted::Offset(p))) => {
+                let imposed = printed.is_some_and(|m| m.offset_ent.is_some());
+                let of = |f: fn(&OffsetCalibration) -> [f64; 3]| {
+                    scatter(&runs.iter().map(f).collect::<Vec<_>>())
+                };
+                row(
+                    "B_off",
+                    p.offset_sem_ent,
+                    (!imposed).then(|| of(|c| v3(c.offset_ent))),
+                );
+                row(
+                    "B_res",
+                    p.residual_std_ent,
+                    (!imposed).then(|| of(|c| v3(c.residual_ent))),
+                );
+            }
+            (Some(Fits::Frequency(runs)), Some(Predicted::Frequency(p))) => {
+                // The spread of the segments is itself a statistic: its rms over the seeds is
+                // what the prediction of it says.
+                let spread = [0, 1, 2].map(|a| {
+                    (runs.iter().map(|f| f.fs_std_hz[a].powi(2)).sum::<f64>() / runs.len() as f64)
+                        .sqrt()
+                });
+                row(
+                    "f_s",
+                    p.fs_error_std_hz,
+                    Some(scatter(&runs.iter().map(|f| f.fs_hz).collect::<Vec<_>>())),
+                );
+                row("f_s spread", p.fs_std_hz, Some(spread));
+            }
+            (None, Some(Predicted::Thermal(p))) => {
+                let PlannedKind::Thermal { inputs, order, .. } = &step.kind else {
+                    continue;
+                };
+                // The thermal fit of each seed's inputs.
+                let per_seed: Vec<BTreeMap<&'static str, Vec<[f64; 3]>>> = (0..SEEDS.len())
+                    .map(|seed| thermal_coefficients(inputs, *order, &fits, seed))
+                    .collect();
+                for (quantity, axes) in &p.coefficient_std {
+                    let name: &'static str = match quantity.as_str() {
+                        "sigma" => "σ(T)",
+                        "misalignment_deg" => "ξ(T)",
+                        "b_or_ent" => "B^or(T)",
+                        "b_off_ent" => "B_off(T)",
+                        _ => continue,
+                    };
+                    for k in 0..=*order {
+                        let values: Vec<[f64; 3]> = per_seed.iter().map(|c| c[name][k]).collect();
+                        let predicted = [axes[0][k], axes[1][k], axes[2][k]];
+                        let observed = scatter(&values);
+                        compared.push(Compared {
+                            step: format!("{} T^{k}", step.id),
+                            quantity: name,
+                            predicted,
+                            observed: Some(observed),
+                        });
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+    compared
+}
+
+/// The coefficients (per power of `T`, per axis) of the thermal fit over `inputs` of seed
+/// number `seed`, by quantity.
+fn thermal_coefficients(
+    inputs: &[String],
+    order: usize,
+    fits: &BTreeMap<String, Fits>,
+    seed: usize,
+) -> BTreeMap<&'static str, Vec<[f64; 3]>> {
+    let coefficients = |polys: &[PolynomialFit; 3]| -> Vec<[f64; 3]> {
+        (0..=order)
+            .map(|k| [0, 1, 2].map(|a| polys[a].coefficients[k]))
+            .collect()
+    };
+    let mut out = BTreeMap::new();
+    match fits.get(&inputs[0]) {
+        Some(Fits::Linear(_)) => {
+            let runs: Vec<(String, Result<&LinearCalibration, String>)> = inputs
+                .iter()
+                .map(|id| match &fits[id] {
+                    Fits::Linear(r) => (id.clone(), Ok(&r[seed].0)),
+                    _ => unreachable!("a thermal linear fit takes linear steps"),
+                })
+                .collect();
+            let fit = thermal_linear(&runs, order).unwrap();
+            out.insert("σ(T)", coefficients(&fit.sigma));
+            out.insert("ξ(T)", coefficients(&fit.misalignment_deg));
+            out.insert("B^or(T)", coefficients(&fit.b_or_ent));
+        }
+        Some(Fits::Offset(_)) => {
+            let runs: Vec<(String, Result<&OffsetCalibration, String>)> = inputs
+                .iter()
+                .map(|id| match &fits[id] {
+                    Fits::Offset(r) => (id.clone(), Ok(&r[seed])),
+                    _ => unreachable!("a thermal offset fit takes offset steps"),
+                })
+                .collect();
+            let fit = thermal_offset(&runs, order).unwrap();
+            out.insert("B_off(T)", coefficients(&fit.offset_ent));
+        }
+        _ => {}
+    }
+    out
 }
 
 /// The pooled ratio of observed to predicted over the three axes: the rms of the per-axis
@@ -169,20 +267,24 @@ fn median(mut values: Vec<f64>) -> f64 {
     }
 }
 
-/// Prints the table of pooled ratios and holds each quantity's median within 0.75–1.33 and
-/// every step's within 0.5–2. With 8 seeds a step's pooled ratio has 21 degrees of freedom:
-/// its spread about 1 is ±15 % (1σ), so 0.5–2 is beyond 3σ either way; the median of many
-/// steps is tighter still.
-fn assert_scatter_as_predicted(compared: &[Compared], quantities: &[&str]) {
-    for quantity in quantities {
+/// Prints the table of pooled ratios of each group of quantities and holds its median within
+/// 0.75–1.33 and every entry within 0.5–2. With 8 seeds an entry's pooled ratio has 21 degrees
+/// of freedom (fewer where the axes share a cause, as f_s's phase wander): its spread about 1
+/// is ±15 % (1σ), so 0.5–2 is beyond 3σ either way, and the median of many entries is tighter.
+/// The thermal coefficients form one group: each fit gives only a few, and the eight seeds'
+/// run deviations of TERN's four runs happen to give an intercept of σ(T) 0.55 times its
+/// expected scatter on their own (399 seeds give 1.01).
+fn assert_scatter_as_predicted(compared: &[Compared], groups: &[(&str, &[&str])]) {
+    for (group, quantities) in groups {
         let rows: Vec<&Compared> = compared
             .iter()
-            .filter(|c| c.quantity == *quantity)
+            .filter(|c| quantities.contains(&c.quantity))
             .collect();
-        println!("{quantity}: step, observed/predicted, predicted 1σ per axis");
+        println!("{group}: step, observed/predicted, predicted 1σ per axis");
         for c in &rows {
             println!(
-                "  {:<22} {:>5}  {:.2e} {:.2e} {:.2e}",
+                "  {:<10} {:<22} {:>5}  {:.2e} {:.2e} {:.2e}",
+                c.quantity,
                 c.step,
                 pooled(c).map_or("-".to_owned(), |r| format!("{r:.2}")),
                 c.predicted[0],
@@ -191,29 +293,33 @@ fn assert_scatter_as_predicted(compared: &[Compared], quantities: &[&str]) {
             );
         }
         let ratios: Vec<f64> = rows.iter().filter_map(|c| pooled(c)).collect();
-        assert!(!ratios.is_empty(), "{quantity}: nothing compared");
+        assert!(!ratios.is_empty(), "{group}: nothing compared");
         let m = median(ratios.clone());
         let (low, high) = ratios
             .iter()
             .fold((f64::INFINITY, 0.0_f64), |(l, h), r| (l.min(*r), h.max(*r)));
         println!(
-            "{quantity}: median observed/predicted {m:.2} over {} steps, range {low:.2}–{high:.2}",
+            "{group}: median observed/predicted {m:.2} over {} entries, range {low:.2}–{high:.2}",
             ratios.len()
         );
-        assert!((0.75..=1.33).contains(&m), "{quantity}: median ratio {m}");
-        assert!(low >= 0.5 && high <= 2.0, "{quantity}: {low}–{high}");
+        assert!((0.75..=1.33).contains(&m), "{group}: median ratio {m}");
+        assert!(low >= 0.5 && high <= 2.0, "{group}: {low}–{high}");
     }
 }
 
-const QUANTITIES: [&str; 8] = [
-    "σ",
-    "ξ",
-    "λμν",
-    "B^or",
-    "B_off",
-    "B_res",
-    "f_s",
-    "f_s spread",
+const GROUPS: [(&str, &[&str]); 9] = [
+    ("σ", &["σ"]),
+    ("ξ", &["ξ"]),
+    ("λμν", &["λμν"]),
+    ("B^or", &["B^or"]),
+    ("B_off", &["B_off"]),
+    ("B_res", &["B_res"]),
+    ("f_s", &["f_s"]),
+    ("f_s spread", &["f_s spread"]),
+    (
+        "thermal coefficients",
+        &["σ(T)", "ξ(T)", "B^or(T)", "B_off(T)"],
+    ),
 ];
 
 #[test]
@@ -223,12 +329,12 @@ fn mascot_steps_scatter_as_predicted() {
         "campaigns/mascot_m1_fm.twin.toml",
     );
     assert_eq!(compared.iter().filter(|c| c.quantity == "σ").count(), 19);
-    assert_scatter_as_predicted(&compared, &QUANTITIES);
+    assert_scatter_as_predicted(&compared, &GROUPS);
 }
 
 #[test]
 fn tern_steps_scatter_as_predicted() {
     let compared = monte_carlo("campaigns/tern_2026.camp", "campaigns/tern_fgm.twin.toml");
     assert_eq!(compared.iter().filter(|c| c.quantity == "σ").count(), 4);
-    assert_scatter_as_predicted(&compared, &QUANTITIES);
+    assert_scatter_as_predicted(&compared, &GROUPS);
 }

@@ -31,7 +31,8 @@ pub struct PlanArgs {
     /// "What if" for `--predict`: noise-model values that replace the default's, as TOML
     /// (`--noise 'white_ent = 0.01'`) or a TOML file of them. Keys: white_ent, pink_corner_hz,
     /// field_ent, field_reference_nt, field_exponent, field_correlation_s, drift_nt,
-    /// turn_disturbance_ent, turn_disturbance_s, phase_wander_rad, phase_wander_correlation_s.
+    /// turn_disturbance_ent, turn_disturbance_s, phase_wander_rad, phase_wander_correlation_s,
+    /// run_scatter_sigma, run_scatter_misalignment_deg.
     #[arg(long, value_name = "TOML", requires = "predict")]
     pub noise: Option<String>,
 }
@@ -52,6 +53,8 @@ struct NoiseChange {
     turn_disturbance_s: Option<f64>,
     phase_wander_rad: Option<f64>,
     phase_wander_correlation_s: Option<f64>,
+    run_scatter_sigma: Option<[f64; 3]>,
+    run_scatter_misalignment_deg: Option<[f64; 3]>,
 }
 
 impl NoiseChange {
@@ -116,9 +119,23 @@ impl NoiseChange {
             self.phase_wander_correlation_s,
             &mut model.phase_wander_correlation_s,
         );
-        if let Some(f) = self.field_ent {
-            model.field_ent = f;
-            changed.push("field_ent");
+        for (name, value, slot) in [
+            ("field_ent", self.field_ent, &mut model.field_ent),
+            (
+                "run_scatter_sigma",
+                self.run_scatter_sigma,
+                &mut model.run_scatter_sigma,
+            ),
+            (
+                "run_scatter_misalignment_deg",
+                self.run_scatter_misalignment_deg,
+                &mut model.run_scatter_misalignment_deg,
+            ),
+        ] {
+            if let Some(v) = value {
+                *slot = v;
+                changed.push(name);
+            }
         }
         if let Some(d) = self.drift_nt {
             let total: f64 = model.drift.iter().map(|t| t.amplitude_nt).sum();
@@ -181,6 +198,8 @@ fn prediction(
                 turn_disturbance_s: 0.0,
                 phase_wander_rad: 0.0,
                 phase_wander_correlation_s: 0.0,
+                run_scatter_sigma: [0.0; 3],
+                run_scatter_misalignment_deg: [0.0; 3],
             },
             "--noise".to_owned(),
         ),
@@ -440,6 +459,39 @@ fn write_prediction(
                     e(&p.fs_std_hz),
                     p.segments_used.map(|n| n.to_string()).join("/"),
                     p.rate_hz
+                )?;
+            }
+            (Some(Predicted::Thermal(p)), _) => {
+                let parts: Vec<String> = p
+                    .coefficient_std
+                    .iter()
+                    .map(|(quantity, axes)| {
+                        let slopes: Vec<String> = axes
+                            .iter()
+                            .map(|c| format!("{:.1e}", c.get(1).copied().unwrap_or(f64::NAN)))
+                            .collect();
+                        format!("{quantity} {}", slopes.join(" "))
+                    })
+                    .collect();
+                writeln!(
+                    out,
+                    "  {:<22} slope per °C: {}  ({} inputs, {:.1} to {:.1} °C{})",
+                    step.id,
+                    parts.join("  "),
+                    p.temperatures_c.len(),
+                    p.temperatures_c
+                        .iter()
+                        .copied()
+                        .fold(f64::INFINITY, f64::min),
+                    p.temperatures_c
+                        .iter()
+                        .copied()
+                        .fold(f64::NEG_INFINITY, f64::max),
+                    if p.includes_run_scatter {
+                        ", with the run scatter"
+                    } else {
+                        ""
+                    }
                 )?;
             }
             (None, Some(why)) => skipped.push((&step.id, why)),

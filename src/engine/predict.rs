@@ -54,6 +54,11 @@ pub struct NoiseModel {
     pub phase_wander_rad: f64,
     /// Its correlation time \[s\].
     pub phase_wander_correlation_s: f64,
+    /// How far one run's `σ` departs from the instrument's `σ(T)`, rms per axis: what the
+    /// sensor does not repeat between runs, which no design averages away.
+    pub run_scatter_sigma: [f64; 3],
+    /// The same for `ξ_xy, ξ_xz, ξ_yz` \[deg\].
+    pub run_scatter_misalignment_deg: [f64; 3],
 }
 
 /// One sinusoid of the residual-field drift.
@@ -94,6 +99,11 @@ impl NoiseModel {
             && non_negative(self.turn_disturbance_s)
             && non_negative(self.phase_wander_rad)
             && non_negative(self.phase_wander_correlation_s)
+            && self
+                .run_scatter_sigma
+                .iter()
+                .chain(&self.run_scatter_misalignment_deg)
+                .all(|v| non_negative(*v))
     }
 
     /// The parts a zero-mean column of weights `w` at `times_s` sees of the raw output's
@@ -165,6 +175,35 @@ pub fn pink_lorentzians(white_ent: f64, pink_corner_hz: f64, step_s: f64) -> Vec
             )
         })
         .collect()
+}
+
+/// How an estimate of one run depends on the facility's drift: per output axis, coil axis and
+/// drift term, the weighted sums `(Σ w cos ωt, Σ w sin ωt)` of the run's samples at their
+/// times since the campaign began. Two runs' drift-borne errors are correlated through them,
+/// since the drift's phase is one for the whole campaign.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct DriftLoading {
+    /// `sums[axis][coil][term]`.
+    pub sums: [[Vec<(f64, f64)>; 3]; 3],
+}
+
+impl DriftLoading {
+    /// The covariance of the drift-borne errors on `axis` of this run and `other` under
+    /// `drift`: `Σ_coil Σ_term A²/2 (C C' + S S')`.
+    pub fn covariance(&self, other: &DriftLoading, axis: usize, drift: &[DriftTerm]) -> f64 {
+        (0..3)
+            .map(|coil| {
+                drift
+                    .iter()
+                    .zip(&self.sums[axis][coil])
+                    .zip(&other.sums[axis][coil])
+                    .map(|((term, (c1, s1)), (c2, s2))| {
+                        0.5 * term.amplitude_nt.powi(2) * (c1 * c2 + s1 * s2)
+                    })
+                    .sum::<f64>()
+            })
+            .sum()
+    }
 }
 
 /// A zero-mean Gaussian process, by its covariance between two samples.
@@ -300,6 +339,8 @@ pub struct LinearPrediction {
     pub rotation_predicted: bool,
     /// 1σ of the mean `B^or` over the run \[enT\].
     pub b_or_mean_std_ent: Vector3<f64>,
+    /// How the mean `B^or` depends on the drift, for the covariance between runs.
+    pub b_or_drift: DriftLoading,
     /// Samples the fit will use.
     pub samples_used: usize,
 }
@@ -442,6 +483,43 @@ pub fn predict_linear(
             .sum::<f64>()
             .sqrt()
     });
+    // The mean B^or's drift loading: B^or = Σ_c (Φ⁻¹ R_nom)[a, c] Σ_k h_k drift_c(t_k), h the
+    // weights of the trend's mean over the run, the same for every row.
+    let b_or_drift = {
+        let normal = x.tr_mul(&x);
+        let solve = normal
+            .cholesky()
+            .ok_or_else(singular)?
+            .solve(&x.transpose());
+        let h: Vec<f64> = (0..n)
+            .map(|k| {
+                (0..n_poly)
+                    .map(|j| mean_tau_powers[j] * solve[(3 + j, k)])
+                    .sum()
+            })
+            .collect();
+        let terms: Vec<(f64, f64)> = noise
+            .drift
+            .iter()
+            .map(|term| {
+                let omega = 2.0 * PI / term.period_s;
+                h.iter().zip(&absolute).fold((0.0, 0.0), |(c, s), (w, t)| {
+                    (c + w * (omega * t).cos(), s + w * (omega * t).sin())
+                })
+            })
+            .collect();
+        let coupling = phi_inverse * r_nom;
+        DriftLoading {
+            sums: [0, 1, 2].map(|a| {
+                [0, 1, 2].map(|c| {
+                    terms
+                        .iter()
+                        .map(|(cs, sn)| (coupling[(a, c)] * cs, coupling[(a, c)] * sn))
+                        .collect()
+                })
+            }),
+        }
+    };
     let phi_std = Matrix3::from_fn(|r, c| phi_row_covariance[r][(c, c)].max(0.0).sqrt());
     let mut uncertainty = propagate_phi_uncertainty(phi, r_nom, &phi_row_covariance)?;
     let angles = super::decompose(phi, r_nom)?.rotation_angles_deg;
@@ -455,6 +533,7 @@ pub fn predict_linear(
         uncertainty,
         rotation_predicted,
         b_or_mean_std_ent,
+        b_or_drift,
         samples_used: n,
     })
 }
@@ -479,12 +558,14 @@ pub struct OffsetDesign {
 }
 
 /// The predicted statistical 1σ of an offset calculation.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct OffsetPrediction {
     /// 1σ of `B_off` \[enT\].
     pub offset_sem_ent: Vector3<f64>,
     /// 1σ of `B_res` \[enT\].
     pub residual_std_ent: Vector3<f64>,
+    /// How `B_off` depends on the drift, for the covariance between runs.
+    pub offset_drift: DriftLoading,
     /// Settled samples per position pair (normal + turned), per axis.
     pub samples_used: [usize; 3],
 }
@@ -509,6 +590,7 @@ pub fn predict_offset(
     let mut offset = Vector3::zeros();
     let mut residual = Vector3::zeros();
     let mut samples_used = [0; 3];
+    let mut offset_drift = DriftLoading::default();
     for (axis, pair) in pairs.iter().enumerate() {
         let count = |id: i64| design.position.iter().filter(|p| **p == id).count();
         let (n_normal, n_turned) = (count(pair.normal), count(pair.turned));
@@ -548,24 +630,31 @@ pub fn predict_offset(
                 variance += per_visit.iter().map(|v| v * v).sum::<f64>();
             }
             // The drift of every coil axis, as each position turns it onto this axis.
+            let mut loading = DriftLoading::default();
             for coil in 0..3 {
-                let u = DMatrix::from_fn(n, 1, |k, _| {
-                    let r = design
-                        .coil_to_sensor
-                        .get(&design.position[k])
-                        .map_or(0.0, |r| r[(axis, coil)]);
-                    w[(k, 0)] * r
-                });
-                for term in &noise.drift {
-                    variance += noise_gram(
-                        &u,
-                        &absolute,
-                        Process::Sinusoid {
-                            frequency_hz: 1.0 / term.period_s,
-                            variance: 0.5 * term.amplitude_nt * term.amplitude_nt,
-                        },
-                        None,
-                    )[(0, 0)];
+                loading.sums[axis][coil] = noise
+                    .drift
+                    .iter()
+                    .map(|term| {
+                        let omega = 2.0 * PI / term.period_s;
+                        (0..n).fold((0.0, 0.0), |(c, s), k| {
+                            let r = design
+                                .coil_to_sensor
+                                .get(&design.position[k])
+                                .map_or(0.0, |r| r[(axis, coil)]);
+                            let u = w[(k, 0)] * r;
+                            (
+                                c + u * (omega * absolute[k]).cos(),
+                                s + u * (omega * absolute[k]).sin(),
+                            )
+                        })
+                    })
+                    .collect();
+            }
+            variance += loading.covariance(&loading, axis, &noise.drift);
+            if turned_sign > 0.0 {
+                for coil in 0..3 {
+                    offset_drift.sums[axis][coil] = std::mem::take(&mut loading.sums[axis][coil]);
                 }
             }
             out[axis] = variance.max(0.0).sqrt();
@@ -574,6 +663,7 @@ pub fn predict_offset(
     Ok(OffsetPrediction {
         offset_sem_ent: offset,
         residual_std_ent: residual,
+        offset_drift,
         samples_used,
     })
 }
@@ -658,7 +748,8 @@ pub fn predict_frequency(
             let scatter_variance =
                 noise.white_ent.powi(2) + pink + noise.field_ent[axis].powi(2) * growth_squared;
             let amplitude = s.amplitude_ent[axis].abs();
-            if !amplitude.is_finite() || amplitude <= 0.0
+            if !amplitude.is_finite()
+                || amplitude <= 0.0
                 || amplitude * amplitude
                     < super::frequency::MIN_AMPLITUDE_SNR.powi(2) * scatter_variance
             {
@@ -727,6 +818,45 @@ pub fn predict_frequency(
     })
 }
 
+/// The predicted covariance of the coefficients (ascending powers of `T` in °C) of a
+/// polynomial of `order` fitted by least squares to inputs at `temperatures_c` whose values
+/// have the covariance `input_covariance`; `None` where the temperatures do not determine it.
+pub fn predict_polynomial(
+    temperatures_c: &[f64],
+    input_covariance: &DMatrix<f64>,
+    order: usize,
+) -> Option<DMatrix<f64>> {
+    let n = temperatures_c.len();
+    if n <= order || input_covariance.shape() != (n, n) {
+        return None;
+    }
+    // Centred and scaled, then mapped to °C: `T^k = Σ_j C(k, j) c^(k−j) s^j τ^j`.
+    let centre = temperatures_c.iter().sum::<f64>() / n as f64;
+    let scale = temperatures_c
+        .iter()
+        .map(|t| (t - centre).abs())
+        .fold(0.0, f64::max)
+        .max(1e-9);
+    let p = order + 1;
+    let a = DMatrix::from_fn(n, p, |i, k| {
+        ((temperatures_c[i] - centre) / scale).powi(k as i32)
+    });
+    let gram = a.transpose() * input_covariance * &a;
+    let scaled = least_squares_covariance(&a, &gram)?;
+    // τ^k = ((T − c)/s)^k = Σ_m C(k, m) T^m (−c)^(k−m) / s^k: the map to °C coefficients.
+    let binomial = |k: usize, m: usize| -> f64 {
+        (0..m).fold(1.0, |b, i| b * (k - i) as f64 / (i + 1) as f64)
+    };
+    let to_celsius = DMatrix::from_fn(p, p, |m, k| {
+        if m > k {
+            0.0
+        } else {
+            binomial(k, m) * (-centre).powi((k - m) as i32) / scale.powi(k as i32)
+        }
+    });
+    Some(&to_celsius * scaled * to_celsius.transpose())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -783,6 +913,18 @@ mod tests {
                 "{process:?}: {fast} vs {slow}"
             );
         }
+    }
+
+    #[test]
+    fn a_straight_line_through_two_temperatures_has_the_textbook_slope_error() {
+        // Two inputs at 0 and 40 °C, each of 1σ 2: slope 1σ = 2√2 / 40, intercept 1σ = 2.
+        let c = predict_polynomial(&[0.0, 40.0], &DMatrix::from_diagonal_element(2, 2, 4.0), 1)
+            .unwrap();
+        assert!((c[(0, 0)].sqrt() - 2.0).abs() < 1e-12, "{c}");
+        assert!(
+            (c[(1, 1)].sqrt() - 2.0 * 2f64.sqrt() / 40.0).abs() < 1e-12,
+            "{c}"
+        );
     }
 
     #[test]

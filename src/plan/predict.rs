@@ -4,6 +4,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 use serde::Serialize;
+use std::collections::BTreeMap;
 
 use super::{Plan, PlannedKind};
 use crate::data::twin::{self, FieldProgram, TwinTruth};
@@ -43,6 +44,21 @@ pub enum Predicted {
     Offset(OffsetPredicted),
     /// A frequency analysis.
     Frequency(FrequencyPredicted),
+    /// A thermal fit.
+    Thermal(ThermalPredicted),
+}
+
+/// The predicted 1σ of a thermal fit's coefficients.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ThermalPredicted {
+    /// Per quantity (named as `results.json` names it: `sigma`, `misalignment_deg`,
+    /// `b_or_ent`, `b_off_ent`) and axis, the 1σ of each coefficient, ascending powers of `T`.
+    pub coefficient_std: BTreeMap<String, Vec<Vec<f64>>>,
+    /// The inputs' temperatures \[°C\], in input order.
+    pub temperatures_c: Vec<f64>,
+    /// What each input's value scatters by beside its statistical 1σ: one run's departure of
+    /// `σ` and `ξ` from the instrument's polynomial (the noise model's run scatter).
+    pub includes_run_scatter: bool,
 }
 
 /// The predicted statistical 1σ of an offset step.
@@ -52,8 +68,14 @@ pub struct OffsetPredicted {
     pub offset_sem_ent: [f64; 3],
     /// 1σ of `B_res` \[enT\].
     pub residual_std_ent: [f64; 3],
+    /// How `B_off` depends on the drift, for a thermal fit's covariance between runs.
+    #[serde(skip)]
+    pub offset_drift: crate::engine::predict::DriftLoading,
     /// Settled samples of each axis's two positions.
     pub samples_used: [usize; 3],
+    /// The run's mean sensor temperature \[°C\], where a twin gives it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sensor_temperature_c: Option<f64>,
 }
 
 /// The predicted statistical 1σ of a frequency step's sampling frequency.
@@ -85,6 +107,9 @@ pub struct LinearPredicted {
     pub rotation_angles_std_deg: Option<[f64; 3]>,
     /// 1σ of the run's mean `B^or` \[enT\].
     pub b_or_mean_std_ent: [f64; 3],
+    /// How the mean `B^or` depends on the drift, for a thermal fit's covariance between runs.
+    #[serde(skip)]
+    pub b_or_drift: crate::engine::predict::DriftLoading,
     /// Samples the fit will use.
     pub samples_used: usize,
     /// The sensor temperature the expected `Φ` is taken at \[°C\], where a twin gives it.
@@ -158,6 +183,7 @@ pub fn predict(
             &plan.recordings.thermal_events,
         )
     });
+    let mut done: BTreeMap<String, Predicted> = BTreeMap::new();
     let steps = plan
         .steps
         .iter()
@@ -185,8 +211,14 @@ pub fn predict(
                     pairs,
                     options,
                     ..
-                } => predict_offset_step(plan, file, pairs, options, rate_hz, &noise)
-                    .map(Predicted::Offset),
+                } => predict_offset_step(plan, file, pairs, options, rate_hz, &noise).map(|p| {
+                    Predicted::Offset(OffsetPredicted {
+                        sensor_temperature_c: truth
+                            .zip(setups.as_deref())
+                            .and_then(|(t, s)| run_temperature_c(t, s, file)),
+                        ..p
+                    })
+                }),
                 PlannedKind::Frequency { file, options, .. } => predict_frequency_step(
                     plan,
                     file,
@@ -196,10 +228,17 @@ pub fn predict(
                     &noise,
                 )
                 .map(Predicted::Frequency),
-                PlannedKind::Thermal { .. } => Err("thermal fits are not predicted yet".into()),
+                PlannedKind::Thermal {
+                    kind,
+                    inputs,
+                    order,
+                } => predict_thermal(*kind, inputs, *order, &done, &noise).map(Predicted::Thermal),
             };
             let (predicted, not_predicted) = match outcome {
-                Ok(p) => (Some(p), None),
+                Ok(p) => {
+                    done.insert(step.id.clone(), p.clone());
+                    (Some(p), None)
+                }
                 Err(why) => (None, Some(why)),
             };
             StepPrediction {
@@ -214,6 +253,129 @@ pub fn predict(
         noise_source,
         steps,
     }
+}
+
+/// The predicted 1σ of the coefficients of a thermal fit of `kind` and `order` over `inputs`,
+/// from the inputs' predictions in `done`: each input scatters by its statistical 1σ and, for
+/// `σ` and `ξ`, by the noise model's run scatter.
+fn predict_thermal(
+    kind: crate::syntax::ThermalKind,
+    inputs: &[String],
+    order: usize,
+    done: &BTreeMap<String, Predicted>,
+    noise: &NoiseModel,
+) -> Result<ThermalPredicted, String> {
+    use crate::syntax::ThermalKind;
+    // Per input: its temperature and, per quantity, its 1σ per axis and its drift loading
+    // (the drift's share of that 1σ, correlated between runs).
+    let mut temperatures_c = Vec::new();
+    type PerInput<'a> = Vec<([f64; 3], Option<&'a crate::engine::predict::DriftLoading>)>;
+    let mut stds: BTreeMap<&'static str, PerInput> = BTreeMap::new();
+    let quadrature = |a: [f64; 3], b: [f64; 3]| [0, 1, 2].map(|i| a[i].hypot(b[i]));
+    let no_twin =
+        "the inputs' temperatures come from a twin's thermal model, and the campaign names no twin";
+    for id in inputs {
+        let predicted = done
+            .get(id)
+            .ok_or_else(|| format!("input {id} has no prediction"))?;
+        match (kind, predicted) {
+            (ThermalKind::Linear, Predicted::Linear(p)) => {
+                temperatures_c.push(p.sensor_temperature_c.ok_or(no_twin)?);
+                stds.entry("sigma")
+                    .or_default()
+                    .push((quadrature(p.sigma_std, noise.run_scatter_sigma), None));
+                stds.entry("misalignment_deg").or_default().push((
+                    quadrature(p.misalignment_std_deg, noise.run_scatter_misalignment_deg),
+                    None,
+                ));
+                stds.entry("b_or_ent")
+                    .or_default()
+                    .push((p.b_or_mean_std_ent, Some(&p.b_or_drift)));
+            }
+            (ThermalKind::Offset, Predicted::Offset(p)) => {
+                temperatures_c.push(p.sensor_temperature_c.ok_or(no_twin)?);
+                stds.entry("b_off_ent")
+                    .or_default()
+                    .push((p.offset_sem_ent, Some(&p.offset_drift)));
+            }
+            (ThermalKind::Frequency, _) => {
+                return Err(
+                    "the corner's 1σ is not predicted, so neither is its thermal fit".into(),
+                );
+            }
+            _ => return Err(format!("input {id} is not of the fit's kind")),
+        }
+    }
+    let mut coefficient_std = BTreeMap::new();
+    let n = temperatures_c.len();
+    for (quantity, per_input) in stds {
+        let per_axis: Option<Vec<Vec<f64>>> = (0..3)
+            .map(|axis| {
+                // The drift's part is shared between runs; the rest is each run's own.
+                let covariance = nalgebra::DMatrix::from_fn(n, n, |i, j| {
+                    let (std_i, drift_i) = &per_input[i];
+                    let (_, drift_j) = &per_input[j];
+                    let shared = match (drift_i, drift_j) {
+                        (Some(a), Some(b)) => a.covariance(b, axis, &noise.drift),
+                        _ => 0.0,
+                    };
+                    if i == j {
+                        std_i[axis].powi(2).max(shared)
+                    } else {
+                        shared
+                    }
+                });
+                let covariance = crate::engine::predict::predict_polynomial(
+                    &temperatures_c,
+                    &covariance,
+                    order,
+                )?;
+                Some(
+                    (0..=order)
+                        .map(|k| covariance[(k, k)].max(0.0).sqrt())
+                        .collect(),
+                )
+            })
+            .collect();
+        let per_axis = per_axis.ok_or_else(|| {
+            format!(
+                "the inputs' temperatures ({}) do not determine a polynomial of order {order}",
+                temperatures_c
+                    .iter()
+                    .map(|t| format!("{t:.1} °C"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
+        })?;
+        coefficient_std.insert(quantity.to_owned(), per_axis);
+    }
+    Ok(ThermalPredicted {
+        coefficient_std,
+        temperatures_c,
+        includes_run_scatter: kind == ThermalKind::Linear
+            && noise
+                .run_scatter_sigma
+                .iter()
+                .chain(&noise.run_scatter_misalignment_deg)
+                .any(|v| *v > 0.0),
+    })
+}
+
+/// The mean sensor temperature of the run of `file` as the twin plays it \[°C\].
+fn run_temperature_c(
+    truth: &TwinTruth,
+    setups: &[twin::MeasurementSetup],
+    file: &str,
+) -> Option<f64> {
+    truth
+        .measurement(file)
+        .and_then(|m| m.mean_sensor_temperature_c)
+        .or_else(|| {
+            setups
+                .iter()
+                .find(|s| s.file == file)
+                .map(|s| 0.5 * (s.sensor_temperature_c.0 + s.sensor_temperature_c.1))
+        })
 }
 
 /// The recording of `file`, or why the plan has none.
@@ -294,7 +456,9 @@ fn predict_offset_step(
     Ok(OffsetPredicted {
         offset_sem_ent: v(&p.offset_sem_ent),
         residual_std_ent: v(&p.residual_std_ent),
+        offset_drift: p.offset_drift,
         samples_used: p.samples_used,
+        sensor_temperature_c: None,
     })
 }
 
@@ -313,23 +477,11 @@ fn predict_frequency_step(
     let recording = recording(plan, file)?;
     // The instrument samples at its true rate, which the twin knows.
     let rate_hz = match twin {
-        Some((truth, setups)) if truth.effects.true_clock => {
-            let t_c = setups
-                .iter()
-                .find(|s| s.file == file)
-                .map(|s| 0.5 * (s.sensor_temperature_c.0 + s.sensor_temperature_c.1));
-            truth
-                .measurement(file)
-                .and_then(|m| m.sample_rate_hz)
-                .or_else(|| {
-                    let t_c = truth
-                        .measurement(file)
-                        .and_then(|m| m.mean_sensor_temperature_c)
-                        .or(t_c)?;
-                    Some(truth.true_rate_at(t_c))
-                })
-                .unwrap_or(nominal_hz)
-        }
+        Some((truth, setups)) if truth.effects.true_clock => truth
+            .measurement(file)
+            .and_then(|m| m.sample_rate_hz)
+            .or_else(|| Some(truth.true_rate_at(run_temperature_c(truth, setups, file)?)))
+            .unwrap_or(nominal_hz),
         _ => nominal_hz,
     };
     let gain = |f_hz: f64| match twin {
@@ -391,14 +543,7 @@ fn predict_linear_step(
     );
     let (phi, temperature_c) = match twin {
         Some((truth, setups)) => {
-            let setup = setups.iter().find(|s| s.file == file);
-            let t_c = truth
-                .measurement(file)
-                .and_then(|m| m.mean_sensor_temperature_c)
-                .or_else(|| {
-                    setup.map(|s| 0.5 * (s.sensor_temperature_c.0 + s.sensor_temperature_c.1))
-                })
-                .unwrap_or(20.0);
+            let t_c = run_temperature_c(truth, setups, file).unwrap_or(20.0);
             let phi = truth
                 .phi_at(t_c, Some(position))
                 .map_err(|e| format!("the twin's Φ: {e}"))?;
@@ -417,6 +562,7 @@ fn predict_linear_step(
             .rotation_predicted
             .then(|| v(&p.uncertainty.rotation_angles_deg)),
         b_or_mean_std_ent: v(&p.b_or_mean_std_ent),
+        b_or_drift: p.b_or_drift,
         samples_used: p.samples_used,
         sensor_temperature_c: temperature_c,
     })

@@ -749,6 +749,16 @@ impl TwinTruth {
                 0.0
             },
             phase_wander_correlation_s: self.coil.phase_wander_correlation_s,
+            run_scatter_sigma: if self.effects.run_scatter {
+                self.sensor.run_scatter_sigma
+            } else {
+                [0.0; 3]
+            },
+            run_scatter_misalignment_deg: if self.effects.run_scatter {
+                self.sensor.run_scatter_misalignment_deg
+            } else {
+                [0.0; 3]
+            },
         }
     }
 }
