@@ -6,6 +6,7 @@
 
 pub mod allow;
 pub mod codes;
+mod design;
 pub mod limits;
 pub mod outputs;
 pub mod rules;
@@ -126,6 +127,7 @@ fn check_str_unallowed(text: &str) -> Checked {
     if !partial {
         rules::check_campaign(&campaign, &mut diagnostics);
         limits::check_limits(&campaign, &mut diagnostics);
+        design::check_design(&campaign, &mut diagnostics);
         outputs::check_outputs(&campaign, &mut diagnostics);
     }
     diagnostics.sort_by_key(|d| d.primary_span().start);
