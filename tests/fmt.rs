@@ -140,8 +140,9 @@ fn a_scrambled_campaign_formats_to_the_same_bytes_with_its_comments_and_its_diag
     for path in CAMPAIGNS {
         let clean = read(path);
         let expected_codes = codes(&clean);
-        // MASCOT's allowed warnings and notes; the second campaign checks clean.
-        assert_eq!(expected_codes.is_empty(), path.contains("tern"), "{path}");
+        // Both carry diagnostics they allow (MASCOT's warnings and notes, TERN's 200 Hz that
+        // aliases onto its 56 Hz), which the scrambled text must keep allowed.
+        assert!(!expected_codes.is_empty(), "{path}");
         let expected_comments = comments(&clean);
         assert!(expected_comments.len() >= 5, "{path} has comments to keep");
         for seed in 0..3 {
