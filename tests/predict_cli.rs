@@ -1,0 +1,170 @@
+//! `fluxcamp plan --predict`: each step's predicted 1σ in the plan's JSON under the names
+//! `results.json` uses, "what if" with `--noise`, and a clear refusal without a noise model.
+
+use std::process::{Command, Output};
+
+fn fluxcamp(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_fluxcamp"))
+        .args(args)
+        .output()
+        .expect("the binary runs")
+}
+
+fn json(out: &Output) -> serde_json::Value {
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("JSON")
+}
+
+fn step<'a>(plan: &'a serde_json::Value, id: &str) -> &'a serde_json::Value {
+    plan["steps"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|s| s["id"] == id)
+        .unwrap()
+}
+
+fn numbers(v: &serde_json::Value) -> Vec<f64> {
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
+}
+
+#[test]
+fn every_kind_of_step_is_predicted_under_the_names_results_use() {
+    let plan = json(&fluxcamp(&[
+        "plan",
+        "campaigns/tern_2026.camp",
+        "--predict",
+        "--format",
+        "json",
+    ]));
+    assert_eq!(plan["noise"]["from"], "the twin truth tern_fgm.twin.toml");
+    assert_eq!(plan["noise"]["model"]["white_ent"], 0.1);
+    let linear = &step(&plan, "lin_m20")["predicted"];
+    for key in [
+        "sigma_std",
+        "misalignment_std_deg",
+        "rotation_angles_std_deg",
+        "b_or_mean_std_ent",
+    ] {
+        let v = numbers(&linear[key]);
+        assert!(v.iter().all(|x| x.is_finite() && *x > 0.0), "{key}: {v:?}");
+    }
+    assert!(numbers(&step(&plan, "off_m20")["predicted"]["offset_sem_ent"])[0] > 0.0);
+    assert!(numbers(&step(&plan, "ac_m20")["predicted"]["fs_std_hz"])[0] > 0.0);
+    let thermal = &step(&plan, "th_lin")["predicted"]["coefficient_std"];
+    assert_eq!(thermal["sigma"].as_array().unwrap().len(), 3);
+    // What is not predicted says why, instead of a number.
+    assert!(
+        step(&plan, "th_ac")["not_predicted"]
+            .as_str()
+            .unwrap()
+            .contains("corner")
+    );
+    assert!(step(&plan, "th_ac").get("predicted").is_none());
+    // Without --predict the plan holds no prediction.
+    let plain = json(&fluxcamp(&[
+        "plan",
+        "campaigns/tern_2026.camp",
+        "--format",
+        "json",
+    ]));
+    assert!(step(&plain, "lin_m20").get("predicted").is_none());
+    assert!(plain.get("noise").is_none());
+}
+
+#[test]
+fn what_if_scales_the_prediction_as_the_noise() {
+    // White noise alone: the 1σ of every linear parameter scales with its level exactly.
+    let white_only = "pink_corner_hz = 0\nfield_ent = [0, 0, 0]\ndrift_nt = 0\nwhite_ent = ";
+    let predict = |white: &str| {
+        let noise = format!("{white_only}{white}");
+        json(&fluxcamp(&[
+            "plan",
+            "campaigns/tern_2026.camp",
+            "--predict",
+            "--noise",
+            &noise,
+            "--format",
+            "json",
+        ]))
+    };
+    let (one, two) = (predict("0.1"), predict("0.2"));
+    assert!(
+        one["noise"]["from"]
+            .as_str()
+            .unwrap()
+            .contains("white_ent, pink_corner_hz")
+    );
+    let sigma = |p: &serde_json::Value| numbers(&step(p, "lin_0")["predicted"]["sigma_std"]);
+    for (a, b) in sigma(&one).iter().zip(sigma(&two)) {
+        assert!((b / a - 2.0).abs() < 1e-9, "{a} {b}");
+    }
+}
+
+#[test]
+fn without_a_noise_model_or_with_a_bad_one_the_prediction_is_refused() {
+    // A campaign without a twin has no default noise model.
+    let dir = tempfile::tempdir().unwrap();
+    let camp = dir.path().join("no_twin.camp");
+    let text = std::fs::read_to_string("campaigns/tern_2026.camp")
+        .unwrap()
+        .replace("    source twin 'tern_fgm.twin.toml'\n", "");
+    std::fs::write(&camp, text).unwrap();
+    let camp = camp.to_str().unwrap();
+    let out = fluxcamp(&["plan", camp, "--predict"]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("give one with --noise"), "{err}");
+    // With --noise it predicts the measurement steps; thermal fits need the twin's
+    // temperatures and say so.
+    let plan = json(&fluxcamp(&[
+        "plan",
+        camp,
+        "--predict",
+        "--noise",
+        "white_ent = 0.1",
+        "--format",
+        "json",
+    ]));
+    assert!(step(&plan, "lin_0")["predicted"]["sigma_std"].is_array());
+    // No twin, so no rotation to take the angles' spread at.
+    assert!(
+        step(&plan, "lin_0")["predicted"]
+            .get("rotation_angles_std_deg")
+            .is_none()
+    );
+    assert!(
+        step(&plan, "th_lin")["not_predicted"]
+            .as_str()
+            .unwrap()
+            .contains("twin")
+    );
+    for bad in ["whit_ent = 0.1", "white_ent = -1", "white_ent = 'loud'"] {
+        let out = fluxcamp(&[
+            "plan",
+            "campaigns/tern_2026.camp",
+            "--predict",
+            "--noise",
+            bad,
+        ]);
+        assert_eq!(out.status.code(), Some(2), "{bad}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains("--noise"), "{bad}: {err}");
+    }
+    let out = fluxcamp(&[
+        "plan",
+        "campaigns/tern_2026.camp",
+        "--noise",
+        "white_ent = 1",
+    ]);
+    assert_eq!(out.status.code(), Some(2), "--noise needs --predict");
+}
