@@ -168,3 +168,55 @@ fn without_a_noise_model_or_with_a_bad_one_the_prediction_is_refused() {
     ]);
     assert_eq!(out.status.code(), Some(2), "--noise needs --predict");
 }
+
+#[test]
+fn a_thermal_fit_over_temperatures_too_close_together_is_warned_of_with_its_numbers() {
+    // TERN with its set-points moved to 19, 20 and 21 °C: the four linear runs span 2 °C, and
+    // each run's ξ departs from ξ(T) by 3·10⁻⁴ deg, so ξ's slope (5·10⁻⁵ to 1.5·10⁻⁴ deg per °C in
+    // the twin) cannot be told from zero.
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::copy(
+        "campaigns/tern_fgm.twin.toml",
+        dir.path().join("tern_fgm.twin.toml"),
+    )
+    .unwrap();
+    let text = std::fs::read_to_string("campaigns/tern_2026.camp")
+        .unwrap()
+        .replace("target -20 °C", "target 19 °C")
+        .replace("target 0 °C", "target 20 °C")
+        .replace("target 40 °C", "target 21 °C");
+    let camp = dir.path().join("weak.camp");
+    std::fs::write(&camp, text).unwrap();
+    let camp = camp.to_str().unwrap();
+    let out = fluxcamp(&["plan", camp, "--predict"]);
+    assert_eq!(out.status.code(), Some(0));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("camp::design::weak_thermal_fit"), "{err}");
+    assert!(
+        err.contains("cannot tell ξ's temperature coefficient from zero"),
+        "{err}"
+    );
+    let plan = json(&fluxcamp(&["plan", camp, "--predict", "--format", "json"]));
+    let design = plan["design"].as_array().unwrap();
+    let weak = design
+        .iter()
+        .find(|d| d["code"] == "camp::design::weak_thermal_fit")
+        .unwrap();
+    assert_eq!(weak["severity"], "warning");
+    assert!(weak["labels"][0].as_str().unwrap().contains("predicted 1σ"));
+    // The campaign as designed spreads them over 60 °C, and its fits are not warned of.
+    let designed = json(&fluxcamp(&[
+        "plan",
+        "campaigns/tern_2026.camp",
+        "--predict",
+        "--format",
+        "json",
+    ]));
+    assert!(
+        designed["design"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|d| d["code"] != "camp::design::weak_thermal_fit")
+    );
+}

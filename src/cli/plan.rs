@@ -161,7 +161,13 @@ impl NoiseChange {
 fn prediction(
     args: &PlanArgs,
     plan: &crate::plan::Plan,
-) -> Result<crate::plan::predict::Prediction, String> {
+) -> Result<
+    (
+        crate::plan::predict::Prediction,
+        Option<crate::data::twin::TwinTruth>,
+    ),
+    String,
+> {
     let truth = match &plan.twin {
         Some(twin) => {
             let path = args
@@ -223,12 +229,8 @@ fn prediction(
                 .into(),
         );
     }
-    Ok(crate::plan::predict::predict(
-        plan,
-        truth.as_ref(),
-        noise,
-        source,
-    ))
+    let prediction = crate::plan::predict::predict(plan, truth.as_ref(), noise, source);
+    Ok((prediction, truth))
 }
 
 /// Runs `fluxcamp plan`, printing to `out` and problems to `err`; returns the exit status.
@@ -252,13 +254,31 @@ pub fn run_to(args: &PlanArgs, out: &mut dyn Write, err: &mut dyn Write) -> u8 {
         (None, Some(t)) => format!("twin {t}"),
         (None, None) => "no data source".to_string(),
     };
-    let prediction = match args.predict.then(|| prediction(args, &plan)).transpose() {
-        Ok(p) => p,
+    let (prediction, truth) = match args.predict.then(|| prediction(args, &plan)).transpose() {
+        Ok(Some((p, t))) => (Some(p), t),
+        Ok(None) => (None, None),
         Err(message) => {
             let _ = writeln!(err, "error: {message}");
             return 2;
         }
     };
+    // What only a prediction can say about the design: on stderr as warnings, in the JSON
+    // as `design`.
+    let design = prediction.as_ref().map_or_else(Vec::new, |p| {
+        crate::plan::predict::design_diagnostics(campaign, &plan, p, truth.as_ref())
+    });
+    if args.format == PlanFormat::Text && !design.is_empty() {
+        let name = super::shown_name(&args.campaign.display().to_string());
+        let text = String::from_utf8_lossy(&loaded.bytes).into_owned();
+        let renderer = crate::diagnostic::render::Renderer::new(&name, &text);
+        let style = crate::diagnostic::render::Style {
+            width: 100,
+            colour: false,
+        };
+        for d in &design {
+            let _ = writeln!(err, "{}", renderer.human(d, style));
+        }
+    }
     let written = match args.format {
         PlanFormat::Json => {
             let mut value = serde_json::json!({
@@ -273,6 +293,18 @@ pub fn run_to(args: &PlanArgs, out: &mut dyn Write, err: &mut dyn Write) -> u8 {
                     "model": prediction.noise,
                     "from": prediction.noise_source,
                 });
+                value["design"] = serde_json::json!(
+                    design
+                        .iter()
+                        .map(|d| serde_json::json!({
+                            "code": d.code,
+                            "severity": d.severity.as_str(),
+                            "message": d.message,
+                            "labels": d.labels.iter().map(|l| l.text.clone()).collect::<Vec<_>>(),
+                            "help": d.help,
+                        }))
+                        .collect::<Vec<_>>()
+                );
                 if let Some(steps) = value["steps"].as_array_mut() {
                     for (step, predicted) in steps.iter_mut().zip(&prediction.steps) {
                         match (&predicted.predicted, &predicted.not_predicted) {
@@ -436,7 +468,10 @@ fn write_prediction(
                     e(&p.b_or_mean_std_ent),
                     p.samples_used,
                     p.sensor_temperature_c
-                        .map(|t| format!(", Φ of the twin at {t:.1} °C"))
+                        .map(|t| format!(
+                            ", Φ of the twin at {:.1} °C",
+                            (t * 10.0).round() / 10.0 + 0.0
+                        ))
                         .unwrap_or_default()
                 )?;
             }
