@@ -182,6 +182,7 @@ fn every_keyword_the_language_reads_is_highlighted_as_one() {
         keywords::TOP,
         keywords::CAMPAIGN,
         keywords::INSTRUMENT,
+        keywords::NOISE,
         keywords::POSITION,
         keywords::PROGRAM_LINEARITY,
         keywords::PROGRAM_OFFSET,

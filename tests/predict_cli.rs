@@ -220,3 +220,62 @@ fn a_thermal_fit_over_temperatures_too_close_together_is_warned_of_with_its_numb
             .all(|d| d["code"] != "camp::design::weak_thermal_fit")
     );
 }
+
+#[test]
+fn the_instrument_block_s_noise_comes_before_the_twin_s() {
+    // TERN declaring its white noise and no field-dependent part, with --noise taking away
+    // the twin's 1/f part and drift (--noise comes after the declaration): σ's 1σ is what
+    // white noise alone gives, and doubling the declared level doubles it.
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::copy(
+        "campaigns/tern_fgm.twin.toml",
+        dir.path().join("tern_fgm.twin.toml"),
+    )
+    .unwrap();
+    let original = std::fs::read_to_string("campaigns/tern_2026.camp").unwrap();
+    let declare = |white: &str| {
+        let text = original.replace(
+            "    conversion 0.25 nT/count\n",
+            &format!(
+                "    conversion 0.25 nT/count\n    noise {{\n        white {white} enT\n        field 0 enT 0 enT 0 enT at 50000 nT\n    }}\n"
+            ),
+        );
+        assert_ne!(text, original);
+        let camp = dir.path().join(format!("declared_{white}.camp"));
+        std::fs::write(&camp, text).unwrap();
+        json(&fluxcamp(&[
+            "plan",
+            camp.to_str().unwrap(),
+            "--predict",
+            "--noise",
+            "pink_corner_hz = 0\ndrift_nt = 0",
+            "--format",
+            "json",
+        ]))
+    };
+    let (one, two) = (declare("0.1"), declare("0.2"));
+    let from = one["noise"]["from"].as_str().unwrap();
+    assert!(
+        from.contains("the instrument block (white, field) and the twin truth"),
+        "{from}"
+    );
+    assert_eq!(two["noise"]["model"]["white_ent"], 0.2);
+    let sigma = |p: &serde_json::Value| numbers(&step(p, "lin_0")["predicted"]["sigma_std"]);
+    for (a, b) in sigma(&one).iter().zip(sigma(&two)) {
+        assert!((b / a - 2.0).abs() < 1e-9, "{a} {b}");
+    }
+    // A negative part is an error of the campaign, where it is written.
+    let bad = dir.path().join("bad.camp");
+    std::fs::write(
+        &bad,
+        original.replace(
+            "    conversion 0.25 nT/count\n",
+            "    conversion 0.25 nT/count\n    noise { white -0.1 enT }\n",
+        ),
+    )
+    .unwrap();
+    let out = fluxcamp(&["check", bad.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("`white` cannot be negative"), "{err}");
+}

@@ -292,6 +292,27 @@ pub struct Instrument {
     pub conversion: Option<Spanned<Quantity>>,
     /// Temperature channels.
     pub channels: Vec<Channel>,
+    /// `noise { … }`: the raw output's noise, which `plan --predict` takes before the twin's.
+    pub noise: Option<NoiseDeclaration>,
+    /// The whole block.
+    pub span: Span,
+}
+
+/// `noise { white 0.003 enT; pink_corner 14 Hz; field 0.121 enT 0.085 enT 0.147 enT at 11000 nT;
+/// field_exponent 0.5; field_correlation 3 s }`: the instrument's noise as a prediction models
+/// it, each part optional.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NoiseDeclaration {
+    /// The white part, rms per sample.
+    pub white: Option<Spanned<Quantity>>,
+    /// Where the 1/f part's density equals the white part's.
+    pub pink_corner: Option<Spanned<Quantity>>,
+    /// The field-dependent part's rms per sensor axis, at the field of the second value.
+    pub field: Option<Spanned<([Quantity; 3], Quantity)>>,
+    /// How the field-dependent part grows with the field: `rms ∝ |B|^exponent`.
+    pub field_exponent: Option<Spanned<f64>>,
+    /// The field-dependent part's correlation time.
+    pub field_correlation: Option<Spanned<Quantity>>,
     /// The whole block.
     pub span: Span,
 }
