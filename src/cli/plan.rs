@@ -157,26 +157,6 @@ impl NoiseChange {
     }
 }
 
-/// A noise model with no part: where neither a twin nor the campaign gives one, what the
-/// declaration and `--noise` build on.
-fn zero_noise() -> crate::engine::predict::NoiseModel {
-    crate::engine::predict::NoiseModel {
-        white_ent: 0.0,
-        pink_corner_hz: 0.0,
-        field_ent: [0.0; 3],
-        field_reference_nt: 1.0,
-        field_exponent: 0.0,
-        field_correlation_s: 0.0,
-        drift: Vec::new(),
-        turn_disturbance_ent: 0.0,
-        turn_disturbance_s: 0.0,
-        phase_wander_rad: 0.0,
-        phase_wander_correlation_s: 0.0,
-        run_scatter_sigma: [0.0; 3],
-        run_scatter_misalignment_deg: [0.0; 3],
-    }
-}
-
 /// The prediction of `plan` for `fluxcamp plan --predict`, or the message why there is none.
 fn prediction(
     args: &PlanArgs,
@@ -203,18 +183,15 @@ fn prediction(
         None => None,
     };
     let change = args.noise.as_deref().map(NoiseChange::read).transpose()?;
-    let (mut noise, mut source) = match (&truth, &change) {
-        (Some(t), _) => (
-            t.noise_model(),
-            format!(
-                "the twin truth {}",
-                plan.twin.as_deref().unwrap_or_default()
-            ),
+    let (mut noise, mut source) = match (
+        crate::plan::predict::default_noise(plan, truth.as_ref()),
+        &change,
+    ) {
+        (Some(found), _) => found,
+        (None, Some(_)) => (
+            crate::engine::predict::NoiseModel::none(),
+            "--noise".to_owned(),
         ),
-        (None, Some(_)) => (zero_noise(), "--noise".to_owned()),
-        (None, None) if plan.instrument.noise.is_declared() => {
-            (zero_noise(), "the instrument block".to_owned())
-        }
         (None, None) => {
             return Err(
                 "the campaign names no twin truth, whose noise model a prediction takes, and \
@@ -224,14 +201,6 @@ fn prediction(
             );
         }
     };
-    // The campaign's declaration comes before the twin's, and --noise before both.
-    let declared = plan.instrument.noise.apply(&mut noise);
-    if truth.is_some() && !declared.is_empty() {
-        source = format!(
-            "the instrument block ({}) and {source} for the rest",
-            declared.join(", ")
-        );
-    }
     if let Some(change) = &change {
         let changed = change.apply(&mut noise);
         if truth.is_some() && !changed.is_empty() {

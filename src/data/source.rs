@@ -74,6 +74,12 @@ pub trait DataSource: Sync {
     /// Where the measurements come from.
     fn provenance(&self) -> Provenance;
 
+    /// The twin truth the samples are simulated from, where they are: its noise model and
+    /// thermal model give each step's predicted statistical 1σ beside the run's own.
+    fn twin_truth(&self) -> Option<&crate::data::twin::TwinTruth> {
+        None
+    }
+
     /// The samples of the measurement the campaign calls `name` (`14-01-10\17-37-32.CCR`).
     fn load(&self, name: &str) -> Result<Samples, SourceError>;
 

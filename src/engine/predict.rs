@@ -71,6 +71,25 @@ pub struct DriftTerm {
 }
 
 impl NoiseModel {
+    /// A model with no part: what a declaration or `--noise` builds on where no twin gives one.
+    pub fn none() -> Self {
+        NoiseModel {
+            white_ent: 0.0,
+            pink_corner_hz: 0.0,
+            field_ent: [0.0; 3],
+            field_reference_nt: 1.0,
+            field_exponent: 0.0,
+            field_correlation_s: 0.0,
+            drift: Vec::new(),
+            turn_disturbance_ent: 0.0,
+            turn_disturbance_s: 0.0,
+            phase_wander_rad: 0.0,
+            phase_wander_correlation_s: 0.0,
+            run_scatter_sigma: [0.0; 3],
+            run_scatter_misalignment_deg: [0.0; 3],
+        }
+    }
+
     /// The rms of the field-dependent part at `field_nt` relative to its rms at the reference.
     pub fn field_growth(&self, field_nt: f64) -> f64 {
         let ratio = field_nt.abs() / self.field_reference_nt;
@@ -765,43 +784,41 @@ pub fn predict_frequency(
                 ['x', 'y', 'z'][axis]
             )));
         }
-        // One column per segment: δf_s = −(f_s / μ) δμ, δμ = slope of the phase error / 2π.
-        let total: usize = used.iter().map(|(s, ..)| s.samples).sum();
-        let mut times = Vec::with_capacity(total);
-        let mut columns = DMatrix::zeros(total, n_used);
-        let mut white_phase = 0.0;
-        let mut white_variances = vec![0.0; n_used];
-        let mut row = 0;
-        for (j, (s, mu, phase_variance)) in used.iter().enumerate() {
+        // Per segment its weights: δf_s = −(f_s / μ) δμ, δμ = the slope of the phase error / 2π.
+        // The mean over the segments is one weighted sum over all their samples; each segment's
+        // own variance needs only its own samples (the columns do not overlap).
+        let wander =
+            (noise.phase_wander_rad > 0.0 && noise.phase_wander_correlation_s > 0.0).then(|| {
+                Process::FirstOrder {
+                    corner_hz: 1.0 / (2.0 * PI * noise.phase_wander_correlation_s),
+                    variance: noise.phase_wander_rad.powi(2),
+                }
+            });
+        let nf = n_used as f64;
+        let mut times = Vec::new();
+        let mut mean_weights = Vec::new();
+        let mut sum_of_variances = 0.0;
+        let mut white_of_mean = 0.0;
+        for (s, mu, phase_variance) in &used {
             let m = s.samples as f64;
             let centre = 0.5 * (m - 1.0);
             let sxx = m * (m * m - 1.0) / 12.0;
             let scale = -(rate_hz / mu) / (2.0 * PI * sxx);
-            for k in 0..s.samples {
-                times.push((s.first_sample + k) as f64 * step_s);
-                columns[(row, j)] = scale * (k as f64 - centre);
-                row += 1;
-            }
+            let own_times: Vec<f64> = (0..s.samples)
+                .map(|k| (s.first_sample + k) as f64 * step_s)
+                .collect();
+            let own = DMatrix::from_fn(s.samples, 1, |k, _| scale * (k as f64 - centre));
             // The white phase noise's share: Σ w² var.
-            white_variances[j] = scale * scale * sxx * phase_variance;
-            white_phase += white_variances[j];
+            let white = scale * scale * sxx * phase_variance;
+            let own_wander = wander.map_or(0.0, |p| noise_gram(&own, &own_times, p, None)[(0, 0)]);
+            sum_of_variances += white + own_wander;
+            white_of_mean += white / (nf * nf);
+            mean_weights.extend(own.iter().map(|w| w / nf));
+            times.extend(own_times);
         }
-        let wander = if noise.phase_wander_rad > 0.0 && noise.phase_wander_correlation_s > 0.0 {
-            noise_gram(
-                &columns,
-                &times,
-                Process::FirstOrder {
-                    corner_hz: 1.0 / (2.0 * PI * noise.phase_wander_correlation_s),
-                    variance: noise.phase_wander_rad.powi(2),
-                },
-                None,
-            )
-        } else {
-            DMatrix::zeros(n_used, n_used)
-        };
-        let nf = n_used as f64;
-        let variance_of_mean = (wander.sum() + white_phase) / (nf * nf);
-        let sum_of_variances = wander.trace() + white_phase;
+        let mean = DMatrix::from_column_slice(mean_weights.len(), 1, &mean_weights);
+        let variance_of_mean =
+            white_of_mean + wander.map_or(0.0, |p| noise_gram(&mean, &times, p, None)[(0, 0)]);
         fs_error_std_hz[axis] = variance_of_mean.max(0.0).sqrt();
         fs_std_hz[axis] = if n_used > 1 {
             ((sum_of_variances - nf * variance_of_mean) / (nf - 1.0))

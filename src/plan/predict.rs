@@ -3,6 +3,7 @@
 //! design's covariance ([`crate::engine::predict`]), not by simulation.
 
 use nalgebra::{Matrix3, Vector3};
+use rayon::prelude::*;
 use serde::Serialize;
 use std::collections::BTreeMap;
 
@@ -183,12 +184,13 @@ pub fn predict(
             &plan.recordings.thermal_events,
         )
     });
-    let mut done: BTreeMap<String, Predicted> = BTreeMap::new();
-    let steps = plan
+    // The measurement steps are independent of each other: predicted side by side, each
+    // the same whatever the number of threads.
+    let measured: Vec<Option<Result<Predicted, String>>> = plan
         .steps
-        .iter()
+        .par_iter()
         .map(|step| {
-            let outcome = match &step.kind {
+            Some(match &step.kind {
                 PlannedKind::Linear {
                     file,
                     position,
@@ -228,11 +230,28 @@ pub fn predict(
                     &noise,
                 )
                 .map(Predicted::Frequency),
-                PlannedKind::Thermal {
-                    kind,
-                    inputs,
-                    order,
-                } => predict_thermal(*kind, inputs, *order, &done, &noise).map(Predicted::Thermal),
+                PlannedKind::Thermal { .. } => return None,
+            })
+        })
+        .collect();
+    // The thermal fits, in plan order, over the predictions before them.
+    let mut done: BTreeMap<String, Predicted> = BTreeMap::new();
+    let steps = plan
+        .steps
+        .iter()
+        .zip(measured)
+        .map(|(step, outcome)| {
+            let outcome = match (outcome, &step.kind) {
+                (Some(o), _) => o,
+                (
+                    None,
+                    PlannedKind::Thermal {
+                        kind,
+                        inputs,
+                        order,
+                    },
+                ) => predict_thermal(*kind, inputs, *order, &done, &noise).map(Predicted::Thermal),
+                (None, _) => Err("not a step a prediction knows".into()),
             };
             let (predicted, not_predicted) = match outcome {
                 Ok(p) => {
@@ -359,6 +378,34 @@ fn predict_thermal(
                 .chain(&noise.run_scatter_misalignment_deg)
                 .any(|v| *v > 0.0),
     })
+}
+
+/// The noise model a prediction of `plan` takes by default, and where it came from: the twin
+/// truth's (where there is one) with the parts the instrument block declares in their place;
+/// `None` where there is neither.
+pub fn default_noise(plan: &Plan, truth: Option<&TwinTruth>) -> Option<(NoiseModel, String)> {
+    let declared = &plan.instrument.noise;
+    let (mut noise, source) = match truth {
+        Some(t) => (
+            t.noise_model(),
+            format!(
+                "the twin truth {}",
+                plan.twin.as_deref().unwrap_or("named by the run")
+            ),
+        ),
+        None if declared.is_declared() => (NoiseModel::none(), "the instrument block".to_owned()),
+        None => return None,
+    };
+    let changed = declared.apply(&mut noise);
+    let source = if truth.is_some() && !changed.is_empty() {
+        format!(
+            "the instrument block ({}) and {source} for the rest",
+            changed.join(", ")
+        )
+    } else {
+        source
+    };
+    Some((noise, source))
 }
 
 /// The design diagnostics only a prediction can give, on the steps of `campaign` that earn

@@ -944,6 +944,10 @@ impl crate::data::DataSource for TwinSource {
         true
     }
 
+    fn twin_truth(&self) -> Option<&TwinTruth> {
+        Some(&self.truth)
+    }
+
     fn provenance(&self) -> crate::data::source::Provenance {
         crate::data::source::Provenance::Twin {
             name: self.truth.name.clone(),
