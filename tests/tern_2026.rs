@@ -348,8 +348,21 @@ fn its_files_in_counts_read_back_to_the_same_results() {
     run_into(&["--data", data.to_str().unwrap()], &out);
     let from_files: Value =
         serde_json::from_slice(&std::fs::read(out.join("results.json")).unwrap()).unwrap();
-    let from_twin = results();
+    let mut from_twin = results();
+    // The run on the twin also predicts each step's statistical 1σ from the twin's noise model;
+    // files carry none (and TERN declares none), so that part is the twin run's alone.
+    assert!(from_files.get("noise_model").is_none());
+    assert!(from_twin["noise_model"].is_object());
     for kind in ["linear", "offset", "frequency", "thermal"] {
+        let entries = from_twin[kind].as_array_mut().unwrap();
+        // Every kind is predicted but the corner's thermal fit (th_ac).
+        assert!(
+            entries.iter().any(|e| e["statistical"].is_object()),
+            "{kind}"
+        );
+        for entry in entries {
+            entry.as_object_mut().unwrap().remove("statistical");
+        }
         assert_eq!(from_files[kind], from_twin[kind], "{kind}");
     }
 }

@@ -173,6 +173,47 @@ impl Measured {
     }
 }
 
+/// Gives every result its statistical part, predicted from the design and the noise model
+/// of the run (the twin's, with the instrument block's parts in place), where the run has one.
+fn attach_statistical(plan: &Plan, source: &dyn DataSource, results: &mut Results) {
+    let truth = source.twin_truth();
+    let Some((noise, from)) = crate::plan::predict::default_noise(plan, truth) else {
+        return;
+    };
+    let prediction = crate::plan::predict::predict(plan, truth, noise, from);
+    results.noise_model = Some(serde_json::json!({
+        "from": prediction.noise_source,
+        "model": prediction.noise,
+    }));
+    let by_id: BTreeMap<&str, serde_json::Value> = prediction
+        .steps
+        .iter()
+        .filter_map(|s| {
+            Some((
+                s.id.as_str(),
+                serde_json::to_value(s.predicted.as_ref()?).ok()?,
+            ))
+        })
+        .collect();
+    let part = |id: &str| by_id.get(id).cloned();
+    results
+        .linear
+        .iter_mut()
+        .for_each(|r| r.statistical = part(&r.id));
+    results
+        .offset
+        .iter_mut()
+        .for_each(|r| r.statistical = part(&r.id));
+    results
+        .frequency
+        .iter_mut()
+        .for_each(|r| r.statistical = part(&r.id));
+    results
+        .thermal
+        .iter_mut()
+        .for_each(|r| r.statistical = part(&r.id));
+}
+
 /// The message of a step that panicked: a defect of fluxcamp, not of the data.
 fn internal_error(panic: &(dyn std::any::Any + Send)) -> String {
     let what = panic
@@ -235,6 +276,7 @@ pub fn execute(
         thermal: vec![],
         failures: vec![],
         comparison: vec![],
+        noise_model: None,
     };
     // The figures and traces move out of the steps; the outcomes stay for the thermal fits.
     let mut figures: Vec<Figure> = Vec::new();
@@ -312,6 +354,7 @@ pub fn execute(
             }),
         }
     }
+    attach_statistical(plan, source, &mut results);
     timings.thermal_s = thermal_started.elapsed().as_secs_f64();
     match serde_json::to_value(&results) {
         Ok(json) => results.comparison = crate::report::comparison::compare(&plan.steps, &json),

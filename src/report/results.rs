@@ -137,6 +137,12 @@ pub struct LinearResult {
     /// from `mounting_rotation` as `rotation_angles_deg` is from `rho` \[deg\].
     #[serde(default)]
     pub mounting_rotation_angles_deg: [f64; 3],
+    /// Beyond the contract: the statistical part of the uncertainty, predicted from the design
+    /// and the noise model (`noise_model`) as `plan --predict` gives it: what the noise does,
+    /// which repeating the run shows. `sigma_std` and its kin are the other part, from this
+    /// run's residuals, which the model's error dominates.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub statistical: Option<serde_json::Value>,
 }
 
 /// `B^or(t) = Σ_k b_k τ^k` with `τ = (t − time_centre_s) / time_half_span_s`, `t` the file's
@@ -219,6 +225,7 @@ impl LinearResult {
                 time_half_span_s: fit.time_half_span_s,
                 coefficients_ent: fit.b_or_scaled_coefficients.iter().map(vec3).collect(),
             }),
+            statistical: None,
         }
     }
 }
@@ -268,6 +275,10 @@ pub struct OffsetResult {
     pub pairs: Vec<PairResult>,
     /// Beyond the contract: every visited position.
     pub positions: Vec<PositionResult>,
+    /// Beyond the contract: the statistical part of the uncertainty, predicted from the design
+    /// and the noise model (`noise_model`), as `plan --predict` gives it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub statistical: Option<serde_json::Value>,
 }
 
 impl OffsetResult {
@@ -300,6 +311,7 @@ impl OffsetResult {
                     samples: p.samples,
                 })
                 .collect(),
+            statistical: None,
         }
     }
 }
@@ -342,6 +354,10 @@ pub struct FrequencyResult {
     pub corner_method: String,
     /// Beyond the contract: the nominal rate the aliases were placed with \[Hz\].
     pub nominal_rate_hz: f64,
+    /// Beyond the contract: the statistical part of the uncertainty, predicted from the design
+    /// and the noise model (`noise_model`), as `plan --predict` gives it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub statistical: Option<serde_json::Value>,
 }
 
 impl FrequencyResult {
@@ -380,6 +396,7 @@ impl FrequencyResult {
                 crate::engine::frequency::CornerMethod::Fit => "fit".into(),
             },
             nominal_rate_hz: analysis.nominal_rate_hz,
+            statistical: None,
         }
     }
 }
@@ -441,6 +458,10 @@ pub struct ThermalResult {
     pub residual_std: BTreeMap<String, Vec<f64>>,
     /// Beyond the contract: inputs left out, as `id: reason`.
     pub dropped: Vec<String>,
+    /// Beyond the contract: the statistical part of the uncertainty, predicted from the design
+    /// and the noise model (`noise_model`), as `plan --predict` gives it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub statistical: Option<serde_json::Value>,
 }
 
 fn polys(fits: &[crate::engine::thermal::PolynomialFit; 3]) -> Vec<Vec<f64>> {
@@ -506,6 +527,7 @@ impl ThermalResult {
             coefficient_covariance: BTreeMap::new(),
             residual_std: BTreeMap::new(),
             dropped: Vec::new(),
+            statistical: None,
         }
     }
 
@@ -640,4 +662,8 @@ pub struct Results {
     /// a `reported` block, in campaign order.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub comparison: Vec<super::comparison::ComparisonEntry>,
+    /// Beyond the contract: the noise model the steps' `statistical` parts are predicted
+    /// from (`from`, `model`), where the run has one (a twin, or the instrument block's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub noise_model: Option<serde_json::Value>,
 }

@@ -13,6 +13,7 @@ mod linear;
 mod numbering;
 mod offset;
 mod thermal;
+mod uncertainty;
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write;
@@ -456,6 +457,11 @@ pub fn render_markdown(plan: &Plan, results: &Results, figures: &[(&str, &str)])
             "Comparison with the Printed Report",
         );
         comparison::comparison_chapter(out, results);
+    }
+    if uncertainty::has_chapter(results) {
+        let number = (combined + 3 + u32::from(!results.comparison.is_empty())).to_string();
+        automatic(out, &mut contents, &number, "Two Kinds of Uncertainty");
+        uncertainty::uncertainty_chapter(out, results);
     }
 
     // Title block, contents, then the body.
