@@ -37,126 +37,6 @@ pub struct PlanArgs {
     pub noise: Option<String>,
 }
 
-/// Noise-model values `--noise` replaces; every key is optional.
-#[derive(Debug, Default, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
-struct NoiseChange {
-    white_ent: Option<f64>,
-    pink_corner_hz: Option<f64>,
-    field_ent: Option<[f64; 3]>,
-    field_reference_nt: Option<f64>,
-    field_exponent: Option<f64>,
-    field_correlation_s: Option<f64>,
-    /// The drift's peak amplitude: the sum of its terms' amplitudes, their shares kept.
-    drift_nt: Option<f64>,
-    turn_disturbance_ent: Option<f64>,
-    turn_disturbance_s: Option<f64>,
-    phase_wander_rad: Option<f64>,
-    phase_wander_correlation_s: Option<f64>,
-    run_scatter_sigma: Option<[f64; 3]>,
-    run_scatter_misalignment_deg: Option<[f64; 3]>,
-}
-
-impl NoiseChange {
-    /// Reads `--noise`: TOML itself where it holds `=`, else a file of it.
-    fn read(text_or_path: &str) -> Result<Self, String> {
-        let text = if text_or_path.contains('=') {
-            text_or_path.to_owned()
-        } else {
-            std::fs::read_to_string(text_or_path)
-                .map_err(|e| format!("cannot read the noise model {text_or_path}: {e}"))?
-        };
-        toml::from_str(&text).map_err(|e| format!("--noise: {}", e.message()))
-    }
-
-    /// `model` with these values in place, and the keys changed.
-    fn apply(&self, model: &mut crate::engine::predict::NoiseModel) -> Vec<&'static str> {
-        let mut changed = Vec::new();
-        let mut set = |name: &'static str, value: Option<f64>, slot: &mut f64| {
-            if let Some(v) = value {
-                *slot = v;
-                changed.push(name);
-            }
-        };
-        set("white_ent", self.white_ent, &mut model.white_ent);
-        set(
-            "pink_corner_hz",
-            self.pink_corner_hz,
-            &mut model.pink_corner_hz,
-        );
-        set(
-            "field_reference_nt",
-            self.field_reference_nt,
-            &mut model.field_reference_nt,
-        );
-        set(
-            "field_exponent",
-            self.field_exponent,
-            &mut model.field_exponent,
-        );
-        set(
-            "field_correlation_s",
-            self.field_correlation_s,
-            &mut model.field_correlation_s,
-        );
-        set(
-            "turn_disturbance_ent",
-            self.turn_disturbance_ent,
-            &mut model.turn_disturbance_ent,
-        );
-        set(
-            "turn_disturbance_s",
-            self.turn_disturbance_s,
-            &mut model.turn_disturbance_s,
-        );
-        set(
-            "phase_wander_rad",
-            self.phase_wander_rad,
-            &mut model.phase_wander_rad,
-        );
-        set(
-            "phase_wander_correlation_s",
-            self.phase_wander_correlation_s,
-            &mut model.phase_wander_correlation_s,
-        );
-        for (name, value, slot) in [
-            ("field_ent", self.field_ent, &mut model.field_ent),
-            (
-                "run_scatter_sigma",
-                self.run_scatter_sigma,
-                &mut model.run_scatter_sigma,
-            ),
-            (
-                "run_scatter_misalignment_deg",
-                self.run_scatter_misalignment_deg,
-                &mut model.run_scatter_misalignment_deg,
-            ),
-        ] {
-            if let Some(v) = value {
-                *slot = v;
-                changed.push(name);
-            }
-        }
-        if let Some(d) = self.drift_nt {
-            let total: f64 = model.drift.iter().map(|t| t.amplitude_nt).sum();
-            if total > 0.0 {
-                model
-                    .drift
-                    .iter_mut()
-                    .for_each(|t| t.amplitude_nt *= d / total);
-            } else if d > 0.0 {
-                // No drift to scale: one of four hours, the slowest the twins know.
-                model.drift = vec![crate::engine::predict::DriftTerm {
-                    period_s: 4.0 * 3600.0,
-                    amplitude_nt: d,
-                }];
-            }
-            changed.push("drift_nt");
-        }
-        changed
-    }
-}
-
 /// The prediction of `plan` for `fluxcamp plan --predict`, or the message why there is none.
 fn prediction(
     args: &PlanArgs,
@@ -182,37 +62,12 @@ fn prediction(
         }
         None => None,
     };
-    let change = args.noise.as_deref().map(NoiseChange::read).transpose()?;
-    let (mut noise, mut source) = match (
-        crate::plan::predict::default_noise(plan, truth.as_ref()),
-        &change,
-    ) {
-        (Some(found), _) => found,
-        (None, Some(_)) => (
-            crate::engine::predict::NoiseModel::none(),
-            "--noise".to_owned(),
-        ),
-        (None, None) => {
-            return Err(
-                "the campaign names no twin truth, whose noise model a prediction takes, and \
-                 declares none in its instrument block: declare one (`noise { white 0.01 enT }`) \
-                 or give one with --noise (for example --noise 'white_ent = 0.01')"
-                    .into(),
-            );
-        }
-    };
-    if let Some(change) = &change {
-        let changed = change.apply(&mut noise);
-        if truth.is_some() && !changed.is_empty() {
-            source = format!("{source}, with {} from --noise", changed.join(", "));
-        }
-    }
-    if !noise.is_valid() {
-        return Err(
-            "--noise: every value must be a finite number, none negative, and field_reference_nt above 0"
-                .into(),
-        );
-    }
+    let change = args
+        .noise
+        .as_deref()
+        .map(crate::plan::noise::NoiseChange::read)
+        .transpose()?;
+    let (noise, source) = crate::plan::noise::noise_for(plan, truth.as_ref(), change.as_ref())?;
     let prediction = crate::plan::predict::predict(plan, truth.as_ref(), noise, source);
     Ok((prediction, truth))
 }

@@ -177,7 +177,7 @@ impl Measured {
 /// of the run (the twin's, with the instrument block's parts in place), where the run has one.
 fn attach_statistical(plan: &Plan, source: &dyn DataSource, results: &mut Results) {
     let truth = source.twin_truth();
-    let Some((noise, from)) = crate::plan::predict::default_noise(plan, truth) else {
+    let Some((noise, from)) = crate::plan::noise::default_noise(plan, truth) else {
         return;
     };
     let prediction = crate::plan::predict::predict(plan, truth, noise, from);

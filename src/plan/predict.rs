@@ -380,34 +380,6 @@ fn predict_thermal(
     })
 }
 
-/// The noise model a prediction of `plan` takes by default, and where it came from: the twin
-/// truth's (where there is one) with the parts the instrument block declares in their place;
-/// `None` where there is neither.
-pub fn default_noise(plan: &Plan, truth: Option<&TwinTruth>) -> Option<(NoiseModel, String)> {
-    let declared = &plan.instrument.noise;
-    let (mut noise, source) = match truth {
-        Some(t) => (
-            t.noise_model(),
-            format!(
-                "the twin truth {}",
-                plan.twin.as_deref().unwrap_or("named by the run")
-            ),
-        ),
-        None if declared.is_declared() => (NoiseModel::none(), "the instrument block".to_owned()),
-        None => return None,
-    };
-    let changed = declared.apply(&mut noise);
-    let source = if truth.is_some() && !changed.is_empty() {
-        format!(
-            "the instrument block ({}) and {source} for the rest",
-            changed.join(", ")
-        )
-    } else {
-        source
-    };
-    Some((noise, source))
-}
-
 /// The design diagnostics only a prediction can give, on the steps of `campaign` that earn
 /// them: a thermal fit whose predicted slope 1σ exceeds the slope the twin's truth has (its
 /// inputs' temperatures lie too close together to find it), and an offset step whose visits
@@ -713,7 +685,9 @@ fn predict_linear_step(
     );
     let (phi, temperature_c) = match twin {
         Some((truth, setups)) => {
-            let t_c = run_temperature_c(truth, setups, file).unwrap_or(20.0);
+            let t_c = run_temperature_c(truth, setups, file).ok_or_else(|| {
+                format!("the twin has no temperature for '{file}', at which to take its Φ")
+            })?;
             let phi = truth
                 .phi_at(t_c, Some(position))
                 .map_err(|e| format!("the twin's Φ: {e}"))?;
