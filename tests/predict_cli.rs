@@ -60,16 +60,42 @@ fn every_kind_of_step_is_predicted_under_the_names_results_use() {
     }
     assert!(numbers(&step(&plan, "off_m20")["predicted"]["offset_sem_ent"])[0] > 0.0);
     assert!(numbers(&step(&plan, "ac_m20")["predicted"]["fs_std_hz"])[0] > 0.0);
+    let ac = &step(&plan, "ac_m20")["predicted"];
+    assert!(numbers(&ac["f3db_std_hz"]).iter().all(|x| *x > 0.0));
+    let amplitudes = ac["amplitudes_std"].as_array().unwrap();
+    assert_eq!(amplitudes.len(), 16, "one per frequency of FREQ4K.MAG");
+    for a in amplitudes {
+        assert!(numbers(&a["ent"]).iter().all(|x| *x > 0.0), "{a}");
+        assert!(numbers(&a["response"]).iter().all(|x| *x > 0.0), "{a}");
+    }
     let thermal = &step(&plan, "th_lin")["predicted"]["coefficient_std"];
     assert_eq!(thermal["sigma"].as_array().unwrap().len(), 3);
-    // What is not predicted says why, instead of a number.
+    let corner = &step(&plan, "th_ac")["predicted"]["coefficient_std"]["f3db_hz"];
+    assert_eq!(corner.as_array().unwrap().len(), 3);
+    // What is not predicted says why, instead of a number: MASCOT's 10 Hz segment, a whole
+    // multiple of its 10 Hz rate, gives no f_s, so its amplitude follows the others' rate.
+    let mascot = json(&fluxcamp(&[
+        "plan",
+        "campaigns/mascot_2014.camp",
+        "--predict",
+        "--format",
+        "json",
+    ]));
+    let at_10_hz = step(&mascot, "ac_0115_20")["predicted"]["amplitudes_std"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|a| a["freq_hz"] == 10.0)
+        .unwrap()
+        .clone();
+    assert!(at_10_hz.get("ent").is_none(), "{at_10_hz}");
     assert!(
-        step(&plan, "th_ac")["not_predicted"]
+        at_10_hz["not_predicted"]
             .as_str()
             .unwrap()
-            .contains("corner")
+            .contains("multiple of the sampling frequency"),
+        "{at_10_hz}"
     );
-    assert!(step(&plan, "th_ac").get("predicted").is_none());
     // Without --predict the plan holds no prediction.
     let plain = json(&fluxcamp(&[
         "plan",

@@ -1,13 +1,17 @@
 //! The predicted statistical 1σ against the twin: the observed scatter of each step's
 //! parameters over eight seeds agrees with what `plan --predict` says before anything is
-//! measured, for every linear, offset and frequency step of MASCOT and of TERN.
+//! measured, for every linear, offset and frequency step of MASCOT and of TERN. The
+//! amplitudes, the response and the corner are held over more seeds
+//! ([`FREQUENCY_SEEDS`]), since the applied field's phase wander, which rules them, is one
+//! for the three axes.
 
 use fluxcamp::check::check;
 use fluxcamp::data::twin::{TwinTruth, simulate, true_phi};
 use fluxcamp::engine::frequency::{FrequencyAnalysis, analyse_frequency};
 use fluxcamp::engine::{
-    Decomposition, LinearCalibration, OffsetCalibration, PolynomialFit, calibrate_linear,
-    calibrate_offset, decompose, thermal_linear, thermal_offset,
+    Decomposition, FrequencyStepSummary, LinearCalibration, OffsetCalibration, PolynomialFit,
+    calibrate_linear, calibrate_offset, decompose, thermal_frequency, thermal_linear,
+    thermal_offset,
 };
 use fluxcamp::interpret::simulate::setups_to_simulate;
 use fluxcamp::plan::PlannedKind;
@@ -17,6 +21,16 @@ use std::collections::BTreeMap;
 
 /// Seeds of the Monte Carlo: eight, as the prediction is checked with.
 const SEEDS: [u64; 8] = [101, 202, 303, 404, 505, 606, 707, 808];
+
+/// Seeds of the frequency steps: the first eight are [`SEEDS`]. The phase wander moves the
+/// three axes' amplitudes and corners together, so over eight seeds a ratio pooled over the
+/// axes has 7 degrees of freedom (±27 % at 1σ), not 21; over 32 it has 31 (±13 %).
+const FREQUENCY_SEEDS: usize = 32;
+
+/// The seed number `k` of the Monte Carlo: [`SEEDS`], then on in the same steps.
+fn seed(k: usize) -> u64 {
+    101 * (k as u64 + 1)
+}
 
 /// One quantity of one step: the predicted 1σ and the observed scatter over the seeds, per
 /// axis. `None` where the twin imposes the run's printed value, so it does not scatter.
@@ -61,9 +75,14 @@ fn monte_carlo(campaign: &str, twin: &str) -> Vec<Compared> {
             let setup = setups
                 .iter()
                 .find(|s| Some(s.file.as_str()) == step.file())?;
-            let runs = SEEDS
-                .iter()
-                .map(|&seed| (seed, simulate(&truth, setup, seed).unwrap()));
+            let seeds = match step.kind {
+                PlannedKind::Frequency { .. } => FREQUENCY_SEEDS,
+                _ => SEEDS.len(),
+            };
+            assert!((0..SEEDS.len()).all(|k| seed(k) == SEEDS[k]));
+            let runs = (0..seeds)
+                .map(seed)
+                .map(|seed| (seed, simulate(&truth, setup, seed).unwrap()));
             let fits = match &step.kind {
                 PlannedKind::Linear {
                     r_nom,
@@ -151,7 +170,8 @@ fn monte_carlo(campaign: &str, twin: &str) -> Vec<Compared> {
                     (!imposed).then(|| of(|c| v3(c.residual_ent))),
                 );
             }
-            (Some(Fits::Frequency(runs)), Some(Predicted::Frequency(p))) => {
+            (Some(Fits::Frequency(all_runs)), Some(Predicted::Frequency(p))) => {
+                let runs = &all_runs[..SEEDS.len()];
                 // The spread of the segments is itself a statistic: its rms over the seeds is
                 // what the prediction of it says.
                 let spread = [0, 1, 2].map(|a| {
@@ -164,13 +184,56 @@ fn monte_carlo(campaign: &str, twin: &str) -> Vec<Compared> {
                     Some(scatter(&runs.iter().map(|f| f.fs_hz).collect::<Vec<_>>())),
                 );
                 row("f_s spread", p.fs_std_hz, Some(spread));
+                // Each segment's amplitude and response over all the seeds, pooled over the
+                // segments the prediction gives (the others follow the rate the rest give).
+                let mut amplitude = Pool::default();
+                let mut response = Pool::default();
+                for (k, predicted) in p.amplitudes_std.iter().enumerate() {
+                    let of = |f: &dyn Fn(&FrequencyAnalysis, usize) -> f64| {
+                        scatter(
+                            &all_runs
+                                .iter()
+                                .map(|run| [0, 1, 2].map(|a| f(run, a)))
+                                .collect::<Vec<_>>(),
+                        )
+                    };
+                    let observed_amplitude = of(&|run, a| run.segments[k].axes[a].amplitude_ent);
+                    let observed_response =
+                        of(&|run, a| run.segments[k].axes[a].amplitude_ent / run.plateau_ent[a]);
+                    if let (Some(noise), Some(with_run), Some(r)) =
+                        (predicted.noise_ent, predicted.ent, predicted.response)
+                    {
+                        // Where the twin imposes the run's measured response, its amplitudes
+                        // do not take the run's σ.
+                        let imposed = printed.is_some_and(|m| m.response.is_some());
+                        amplitude.add(if imposed { noise } else { with_run }, observed_amplitude);
+                        response.add(r, observed_response);
+                    }
+                }
+                row(
+                    "amplitude",
+                    amplitude.predicted(),
+                    Some(amplitude.observed()),
+                );
+                row("response", response.predicted(), Some(response.observed()));
+                row(
+                    "f3dB",
+                    p.f3db_std_hz.expect("the design's response crosses −3 dB"),
+                    Some(scatter(
+                        &all_runs.iter().map(|f| f.f3db_hz).collect::<Vec<_>>(),
+                    )),
+                );
             }
             (None, Some(Predicted::Thermal(p))) => {
                 let PlannedKind::Thermal { inputs, order, .. } = &step.kind else {
                     continue;
                 };
                 // The thermal fit of each seed's inputs.
-                let per_seed: Vec<BTreeMap<&'static str, Vec<[f64; 3]>>> = (0..SEEDS.len())
+                let seeds = match fits.get(&inputs[0]) {
+                    Some(Fits::Frequency(runs)) => runs.len(),
+                    _ => SEEDS.len(),
+                };
+                let per_seed: Vec<BTreeMap<&'static str, Vec<[f64; 3]>>> = (0..seeds)
                     .map(|seed| thermal_coefficients(inputs, *order, &fits, seed))
                     .collect();
                 for (quantity, axes) in &p.coefficient_std {
@@ -179,6 +242,7 @@ fn monte_carlo(campaign: &str, twin: &str) -> Vec<Compared> {
                         "misalignment_deg" => "ξ(T)",
                         "b_or_ent" => "B^or(T)",
                         "b_off_ent" => "B_off(T)",
+                        "f3db_hz" => "f3dB(T)",
                         _ => continue,
                     };
                     for k in 0..=*order {
@@ -239,9 +303,52 @@ fn thermal_coefficients(
             let fit = thermal_offset(&runs, order).unwrap();
             out.insert("B_off(T)", coefficients(&fit.offset_ent));
         }
+        Some(Fits::Frequency(_)) => {
+            let runs: Vec<(String, Result<FrequencyStepSummary, String>)> = inputs
+                .iter()
+                .map(|id| match &fits[id] {
+                    Fits::Frequency(r) => (id.clone(), Ok(FrequencyStepSummary::from(&r[seed]))),
+                    _ => unreachable!("a thermal frequency fit takes frequency steps"),
+                })
+                .collect();
+            let fit = thermal_frequency(&runs, order).unwrap();
+            out.insert("f3dB(T)", coefficients(&fit.f3db_hz));
+        }
         _ => {}
     }
     out
+}
+
+/// Per axis, predicted 1σ and observed scatter pooled over many entries (the segments of a
+/// run): the rms of each, weighted so that the ratio of the two is the rms of the entries'
+/// ratios.
+#[derive(Default)]
+struct Pool {
+    ratios_squared: [f64; 3],
+    predicted_squared: [f64; 3],
+    entries: usize,
+}
+
+impl Pool {
+    fn add(&mut self, predicted: [f64; 3], observed: [f64; 3]) {
+        for a in 0..3 {
+            self.ratios_squared[a] += (observed[a] / predicted[a]).powi(2);
+            self.predicted_squared[a] += predicted[a].powi(2);
+        }
+        self.entries += 1;
+    }
+
+    /// The rms of the predicted 1σ per axis.
+    fn predicted(&self) -> [f64; 3] {
+        self.predicted_squared
+            .map(|v| (v / self.entries as f64).sqrt())
+    }
+
+    /// What, beside [`Pool::predicted`], gives the rms of the entries' ratios per axis.
+    fn observed(&self) -> [f64; 3] {
+        let predicted = self.predicted();
+        [0, 1, 2].map(|a| (self.ratios_squared[a] / self.entries as f64).sqrt() * predicted[a])
+    }
 }
 
 /// The pooled ratio of observed to predicted over the three axes: the rms of the per-axis
@@ -307,7 +414,7 @@ fn assert_scatter_as_predicted(compared: &[Compared], groups: &[(&str, &[&str])]
     }
 }
 
-const GROUPS: [(&str, &[&str]); 9] = [
+const GROUPS: [(&str, &[&str]); 12] = [
     ("σ", &["σ"]),
     ("ξ", &["ξ"]),
     ("λμν", &["λμν"]),
@@ -316,9 +423,12 @@ const GROUPS: [(&str, &[&str]); 9] = [
     ("B_res", &["B_res"]),
     ("f_s", &["f_s"]),
     ("f_s spread", &["f_s spread"]),
+    ("amplitude", &["amplitude"]),
+    ("response", &["response"]),
+    ("f3dB", &["f3dB"]),
     (
         "thermal coefficients",
-        &["σ(T)", "ξ(T)", "B^or(T)", "B_off(T)"],
+        &["σ(T)", "ξ(T)", "B^or(T)", "B_off(T)", "f3dB(T)"],
     ),
 ];
 

@@ -355,9 +355,9 @@ fn its_files_in_counts_read_back_to_the_same_results() {
     assert!(from_twin["noise_model"].is_object());
     for kind in ["linear", "offset", "frequency", "thermal"] {
         let entries = from_twin[kind].as_array_mut().unwrap();
-        // Every kind is predicted but the corner's thermal fit (th_ac).
+        // Every step of every kind is predicted.
         assert!(
-            entries.iter().any(|e| e["statistical"].is_object()),
+            entries.iter().all(|e| e["statistical"].is_object()),
             "{kind}"
         );
         for entry in entries {

@@ -325,13 +325,23 @@ fn write_prediction(
                 )?;
             }
             (Some(Predicted::Frequency(p)), _) => {
+                // The amplitudes' largest 1σ per axis, over the segments predicted.
+                let predicted: Vec<[f64; 3]> =
+                    p.amplitudes_std.iter().filter_map(|a| a.ent).collect();
+                let largest = [0, 1, 2].map(|a| predicted.iter().map(|v| v[a]).fold(0.0, f64::max));
                 writeln!(
                     out,
-                    "  {:<22} f_s {} Hz, segments spread by {} Hz  ({} segments, at {:.6} Hz)",
+                    "  {:<22} f_s {} Hz, segments spread by {} Hz{}  amplitudes to {} enT  ({} segments, {} of {} amplitudes, at {:.6} Hz)",
                     step.id,
                     e(&p.fs_error_std_hz),
                     e(&p.fs_std_hz),
+                    p.f3db_std_hz
+                        .map(|f| format!("  f_3dB {} Hz", e(&f)))
+                        .unwrap_or_default(),
+                    e(&largest),
                     p.segments_used.map(|n| n.to_string()).join("/"),
+                    predicted.len(),
+                    p.amplitudes_std.len(),
                     p.rate_hz
                 )?;
             }

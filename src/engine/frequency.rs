@@ -98,6 +98,22 @@ impl std::fmt::Display for Exclusion {
     }
 }
 
+impl From<SegmentLimit> for Exclusion {
+    fn from(limit: SegmentLimit) -> Self {
+        match limit {
+            SegmentLimit::TooFewSamples(n) => Exclusion::TooFewSamples(n),
+            SegmentLimit::NearMultipleOfRate { cycles } => Exclusion::NearMultipleOfRate { cycles },
+            SegmentLimit::NearNyquist { beats } => Exclusion::NearNyquist { beats },
+        }
+    }
+}
+
+/// Why the analysis will not fit the frequency of a segment of `samples` samples of a field at
+/// `f_hz` sampled at `rate_hz`, whatever the data: the design's own limits.
+pub fn design_exclusion(f_hz: f64, rate_hz: f64, samples: usize) -> Option<Exclusion> {
+    segment_limit(f_hz, rate_hz, samples).map(Exclusion::from)
+}
+
 /// The fit of one segment on one axis.
 #[derive(Debug, Clone, PartialEq)]
 pub struct AxisFit {
@@ -646,12 +662,7 @@ fn fit_axis(values: &[f64], f_hz: f64, rate_hz: f64, relative_uncertainty: f64) 
                 excluded: Some(Exclusion::TooFewSamples(n)),
             };
         }
-        Some(SegmentLimit::NearMultipleOfRate { cycles }) => {
-            return excluded(Exclusion::NearMultipleOfRate { cycles }, predicted);
-        }
-        Some(SegmentLimit::NearNyquist { beats }) => {
-            return excluded(Exclusion::NearNyquist { beats }, predicted);
-        }
+        Some(limit) => return excluded(limit.into(), predicted),
         None => {}
     }
     let half_width = (predicted * relative_uncertainty * 3.0).max(0.5 / n as f64);

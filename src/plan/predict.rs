@@ -53,7 +53,7 @@ pub enum Predicted {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ThermalPredicted {
     /// Per quantity (named as `results.json` names it: `sigma`, `misalignment_deg`,
-    /// `b_or_ent`, `b_off_ent`) and axis, the 1σ of each coefficient, ascending powers of `T`.
+    /// `b_or_ent`, `b_off_ent`, `f3db_hz`) and axis, the 1σ of each coefficient, ascending powers of `T`.
     pub coefficient_std: BTreeMap<String, Vec<Vec<f64>>>,
     /// The inputs' temperatures \[°C\], in input order.
     pub temperatures_c: Vec<f64>,
@@ -91,6 +91,38 @@ pub struct FrequencyPredicted {
     pub segments_used: [usize; 3],
     /// The sample rate the design is taken at \[Hz\]: the twin's true rate, or the declared.
     pub rate_hz: f64,
+    /// Per segment of the program, in file order (as `results.json`'s `amplitudes`), the 1σ
+    /// of its amplitude and of its response.
+    pub amplitudes_std: Vec<AmplitudeStd>,
+    /// The corner the design's response gives \[Hz\], where it crosses −3 dB below `f_s`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub f3db_expected_hz: Option<[f64; 3]>,
+    /// 1σ of the corner per axis \[Hz\].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub f3db_std_hz: Option<[f64; 3]>,
+    /// The run's mean sensor temperature \[°C\], where a twin gives it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sensor_temperature_c: Option<f64>,
+}
+
+/// The predicted 1σ of one segment's amplitude, or why it is not predicted.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct AmplitudeStd {
+    /// The applied frequency \[Hz\].
+    pub freq_hz: f64,
+    /// Why the amplitude is not predicted: the analysis fits no frequency to the segment, so
+    /// its amplitude follows the rate the other segments give.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub not_predicted: Option<String>,
+    /// 1σ of the amplitude per axis \[enT\], with the run's own departure of `σ` and `ξ`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ent: Option<[f64; 3]>,
+    /// The noise's part alone \[enT\].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub noise_ent: Option<[f64; 3]>,
+    /// 1σ of the amplitude over the plateau, which the corner is found from.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub response: Option<[f64; 3]>,
 }
 
 /// The predicted statistical 1σ of a linear step.
@@ -317,10 +349,12 @@ fn predict_thermal(
                     .or_default()
                     .push((p.offset_sem_ent, Some(&p.offset_drift)));
             }
-            (ThermalKind::Frequency, _) => {
-                return Err(
-                    "the corner's 1σ is not predicted, so neither is its thermal fit".into(),
-                );
+            (ThermalKind::Frequency, Predicted::Frequency(p)) => {
+                temperatures_c.push(p.sensor_temperature_c.ok_or(no_twin)?);
+                let std = p.f3db_std_hz.ok_or_else(|| {
+                    format!("input {id}'s corner is not predicted: its design's response never crosses −3 dB")
+                })?;
+                stds.entry("f3db_hz").or_default().push((std, None));
             }
             _ => return Err(format!("input {id} is not of the fit's kind")),
         }
@@ -631,7 +665,9 @@ fn predict_frequency_step(
         Some(_) => 1.0,
         None => twin::boxcar_gain(f_hz, rate_hz),
     };
-    let r = recording.orientation.coil_to_sensor;
+    // The output lags the field by half a sample where it averages over one (the boxcar).
+    let averages = twin.is_none_or(|(truth, _)| truth.effects.frequency_response);
+    let transfer = AmplitudeTransfer::new(recording, file, twin, noise)?;
     let mut segments = Vec::new();
     let mut t = 0.0;
     for segment in recording.program.segments() {
@@ -642,25 +678,148 @@ fn predict_frequency_step(
             let settled = (((t + options.settle_s) * rate_hz).ceil() as usize).max(first);
             if last > settled {
                 let g = gain(f_hz).abs();
+                let unit = transfer.per_nt[axis.index()];
+                let run_per_nt = transfer.run_std_per_nt[axis.index()];
+                let field_phase_rad =
+                    2.0 * std::f64::consts::PI * (f_hz * settled as f64 / rate_hz).fract();
+                let delay_rad = if averages {
+                    std::f64::consts::PI * f_hz / rate_hz
+                } else {
+                    0.0
+                };
+                // A run whose measured response the twin holds has those amplitudes.
+                let measured =
+                    twin.and_then(|(truth, _)| twin::measured_amplitude_ent(truth, file, f_hz));
+                let amplitude_ent =
+                    measured.unwrap_or_else(|| [0, 1, 2].map(|a| amplitude_nt * unit[a] * g));
+                // The run's Φ scales what the response gives each axis.
+                let amplitude_run_std_ent = [0, 1, 2].map(|a| {
+                    let gain = if unit[a] > 0.0 {
+                        amplitude_ent[a] / (amplitude_nt * unit[a])
+                    } else {
+                        g
+                    };
+                    amplitude_nt * gain * run_per_nt[a]
+                });
                 segments.push(crate::engine::predict::FrequencySegmentDesign {
                     freq_hz: f_hz,
                     first_sample: settled,
                     samples: last - settled,
-                    amplitude_ent: [0, 1, 2].map(|a| amplitude_nt * r[(a, axis.index())].abs() * g),
+                    amplitude_ent,
+                    amplitude_run_std_ent,
                     field_peak_nt: amplitude_nt,
+                    output_phase_rad: field_phase_rad - delay_rad,
+                    field_phase_rad,
                 });
             }
         }
         t = end;
     }
-    let p = crate::engine::predict::predict_frequency(&segments, rate_hz, noise)
+    let p = crate::engine::predict::predict_frequency(&segments, rate_hz, options.corner, noise)
         .map_err(|e| e.to_string())?;
+    let amplitudes_std = segments
+        .iter()
+        .enumerate()
+        .map(|(k, s)| AmplitudeStd {
+            freq_hz: s.freq_hz,
+            not_predicted: crate::engine::frequency::design_exclusion(s.freq_hz, rate_hz, s.samples)
+                .map(|why| {
+                    format!(
+                        "{why}; the analysis fits no frequency here, so the amplitude follows the rate the other segments give"
+                    )
+                }),
+            ent: p.amplitude_std_ent[k],
+            noise_ent: p.amplitude_noise_std_ent[k],
+            response: p.response_std.get(k).copied().flatten(),
+        })
+        .collect();
     Ok(FrequencyPredicted {
         fs_error_std_hz: p.fs_error_std_hz,
         fs_std_hz: p.fs_std_hz,
         segments_used: p.segments_used,
         rate_hz,
+        amplitudes_std,
+        f3db_expected_hz: p.f3db_expected_hz,
+        f3db_std_hz: p.f3db_std_hz,
+        sensor_temperature_c: twin
+            .and_then(|(truth, setups)| run_temperature_c(truth, setups, file)),
     })
+}
+
+/// What each sensor axis sees of a unit field on each coil axis in a frequency run, and its
+/// 1σ from the run's own departure of `σ` and `ξ` (the noise model's run scatter): through
+/// the twin's `Φ` at the run's temperature where a twin gives it, else an ideal sensor's.
+struct AmplitudeTransfer {
+    /// `|(Φ⁻¹ R)_{a,c}|` by coil axis `c`, then sensor axis `a`.
+    per_nt: [[f64; 3]; 3],
+    /// Its 1σ, the same way.
+    run_std_per_nt: [[f64; 3]; 3],
+}
+
+impl AmplitudeTransfer {
+    fn new(
+        recording: &twin::Recording,
+        file: &str,
+        twin: Option<(&TwinTruth, &[twin::MeasurementSetup])>,
+        noise: &NoiseModel,
+    ) -> Result<Self, String> {
+        use crate::data::twin::RunDeviation;
+        let r = recording.orientation.coil_to_sensor;
+        let position = recording.orientation.position.as_deref();
+        let temperature_c = twin.and_then(|(truth, setups)| run_temperature_c(truth, setups, file));
+        let phi = |deviation: &RunDeviation| -> Result<Matrix3<f64>, String> {
+            match (twin, temperature_c) {
+                (Some((truth, _)), Some(t_c)) => truth.phi_deviating(t_c, position, deviation),
+                _ => crate::engine::compose(
+                    &Matrix3::identity(),
+                    &Matrix3::identity(),
+                    &crate::engine::Misalignment {
+                        xy_deg: deviation.misalignment_deg[0],
+                        xz_deg: deviation.misalignment_deg[1],
+                        yz_deg: deviation.misalignment_deg[2],
+                    },
+                    &(Vector3::repeat(1.0) + Vector3::from(deviation.sigma)),
+                ),
+            }
+            .map_err(|e| format!("the run's Φ: {e}"))
+        };
+        let seen = |deviation: &RunDeviation| -> Result<Matrix3<f64>, String> {
+            let phi = phi(deviation)?;
+            let inverse = phi
+                .try_inverse()
+                .ok_or("the run's Φ is singular, so no field reaches the output")?;
+            Ok(inverse * r)
+        };
+        let nominal = seen(&RunDeviation::default())?;
+        // Each of σ_x, σ_y, σ_z, ξ_xy, ξ_xz, ξ_yz moved by its rms, one at a time: the
+        // departures are independent and small, so their effects add in quadrature.
+        let mut variance = Matrix3::<f64>::zeros();
+        for parameter in 0..6 {
+            let rms = if parameter < 3 {
+                noise.run_scatter_sigma[parameter]
+            } else {
+                noise.run_scatter_misalignment_deg[parameter - 3]
+            };
+            if rms == 0.0 {
+                continue;
+            }
+            let moved = |sign: f64| {
+                let mut deviation = RunDeviation::default();
+                if parameter < 3 {
+                    deviation.sigma[parameter] = sign * rms;
+                } else {
+                    deviation.misalignment_deg[parameter - 3] = sign * rms;
+                }
+                seen(&deviation)
+            };
+            let change = (moved(1.0)? - moved(-1.0)?) * 0.5;
+            variance += change.component_mul(&change);
+        }
+        Ok(AmplitudeTransfer {
+            per_nt: [0, 1, 2].map(|c| [0, 1, 2].map(|a| nominal[(a, c)].abs())),
+            run_std_per_nt: [0, 1, 2].map(|c| [0, 1, 2].map(|a| variance[(a, c)].sqrt())),
+        })
+    }
 }
 
 #[allow(clippy::too_many_arguments)]

@@ -1,5 +1,6 @@
 //! The closing chapter on the two kinds of uncertainty: for every step, the 1σ its own
-//! residuals give beside the statistical 1σ the design and the noise model predict.
+//! residuals give beside the statistical 1σ the design and the noise model predict; for
+//! frequency steps, which have no residual 1σ, the measured spread beside the predicted one.
 
 use std::fmt::Write;
 
@@ -78,6 +79,37 @@ pub(super) fn uncertainty_chapter(out: &mut String, results: &Results) {
                 three(&r.offset_sem_ent),
                 numbers(statistical, "offset_sem_ent")
                     .map_or_else(|| "–".to_owned(), |v| three(&v)),
+            );
+        }
+        let _ = writeln!(out);
+    }
+    if results.frequency.iter().any(|r| r.statistical.is_some()) {
+        let _ = writeln!(
+            out,
+            "A frequency step's residuals give no 1σ of its own. Its segments' spread of `f_s` is measured, beside the spread its noise predicts, and the statistical 1σ of `f_s` and of the corner follow from the design, the corner's from the amplitudes it is found from.\n"
+        );
+        let _ = writeln!(
+            out,
+            "| Step | spread of the segments' f_s measured \\[Hz\\] | predicted \\[Hz\\] | f_s 1σ statistical \\[Hz\\] | f_3dB \\[Hz\\] | f_3dB 1σ statistical \\[Hz\\] |\n| --- | --- | --- | --- | --- | --- |"
+        );
+        for r in &results.frequency {
+            let Some(statistical) = &r.statistical else {
+                continue;
+            };
+            let of = |key| numbers(statistical, key).map_or_else(|| "–".to_owned(), |v| three(&v));
+            let _ = writeln!(
+                out,
+                "| `{}` | {} | {} | {} | {} | {} |",
+                r.id,
+                three(&r.fs_std_hz),
+                of("fs_std_hz"),
+                of("fs_error_std_hz"),
+                r.f3db_hz
+                    .iter()
+                    .map(|v| crate::report::format::fixed(*v, 3))
+                    .collect::<Vec<_>>()
+                    .join(" "),
+                of("f3db_std_hz"),
             );
         }
         let _ = writeln!(out);
