@@ -2,7 +2,8 @@
 //! design alone before anyone enters the hall. These need no noise model (`plan --predict`
 //! adds the ones that do): a frequency program whose frequencies alias onto 0 Hz, where no
 //! sampling frequency can be fitted, or onto each other, where the samples alone cannot tell
-//! the two segments apart.
+//! the two segments apart; a linear program whose field on an axis follows the offset's trend
+//! in time, so that the fit can barely tell the axis's response from the offset's drift.
 
 use crate::diagnostic::Diagnostic;
 use crate::engine::limits::{FREQUENCY_SETTLE_S, SegmentLimit, segment_limit};
@@ -14,8 +15,125 @@ fn alias_hz(f_hz: f64, rate_hz: f64) -> f64 {
     (mu - mu.round()).abs() * rate_hz
 }
 
-/// Checks every program a frequency step analyses, once per program.
+/// The largest variance inflation of a coil axis's field against the offset and its trend that
+/// a linear design may have before `check` warns: beyond it the 1σ of `Φ`'s column for that
+/// axis is more than twice what the same levels give when they step about zero, so the same
+/// result would take more than four times the facility time.
+pub const MAX_FIELD_INFLATION: f64 = 4.0;
+
+/// Checks every program a frequency step analyses, once per program, and every linear step's
+/// design, once per program and trend.
 pub fn check_design(c: &Campaign, diags: &mut Vec<Diagnostic>) {
+    check_excitation(c, diags);
+    check_frequency_programs(c, diags);
+}
+
+/// Linear steps whose program's field on a coil axis follows the offset's trend in time
+/// ([`MAX_FIELD_INFLATION`]): the design the analysis will take, as `plan --predict` builds it,
+/// whatever the noise. Only for a campaign without errors, which the plan can be made from.
+fn check_excitation(c: &Campaign, diags: &mut Vec<Diagnostic>) {
+    use crate::plan::PlannedKind;
+    if diags
+        .iter()
+        .any(|d| d.severity == crate::diagnostic::Severity::Error)
+    {
+        return;
+    }
+    let Ok(plan) = crate::plan::lower(c) else {
+        return;
+    };
+    let Some(rate_hz) = plan.instrument.sample_rate_hz else {
+        return;
+    };
+    // (program, trend order) already judged.
+    let mut seen: Vec<(String, usize)> = Vec::new();
+    for planned in &plan.steps {
+        let PlannedKind::Linear { file, options, .. } = &planned.kind else {
+            continue;
+        };
+        let (Some(recording), Some(row), Some(step)) = (
+            plan.recordings.recordings.iter().find(|r| &r.file == file),
+            c.days
+                .iter()
+                .flat_map(|d| &d.rows)
+                .find(|r| &r.file.value == file),
+            c.steps.iter().find(|s| s.name.value == planned.id),
+        ) else {
+            continue;
+        };
+        let key = (row.program.value.clone(), options.trend_order);
+        if seen.contains(&key) {
+            continue;
+        }
+        seen.push(key);
+        let design = crate::plan::predict::linear_design(
+            &recording.program,
+            rate_hz,
+            options.settle_s,
+            options.step_tolerance_nt,
+            recording.start_s,
+        );
+        let Some(inflation) = crate::engine::predict::field_inflation(&design, options.trend_order)
+        else {
+            continue;
+        };
+        let weak: Vec<usize> = (0..3)
+            .filter(|&a| inflation[a] > MAX_FIELD_INFLATION)
+            .collect();
+        if weak.is_empty() {
+            continue;
+        }
+        let axes = ["X_c", "Y_c", "Z_c"];
+        let named: Vec<&str> = weak.iter().map(|&a| axes[a]).collect();
+        let mut d = Diagnostic::warning(
+            "camp::design::weak_excitation",
+            format!(
+                "`{}`'s program {} barely excites {} apart from the offset's trend: the fit can \
+                 hardly tell the response to {} from the offset's drift",
+                planned.id,
+                row.program.value,
+                match named.split_last() {
+                    Some((last, [])) => last.to_string(),
+                    Some((last, rest)) => format!("{} and {last}", rest.join(", ")),
+                    None => String::new(),
+                },
+                if weak.len() == 1 { "it" } else { "them" }
+            ),
+        )
+        .label(
+            step.name.span,
+            weak.iter()
+                .map(|&a| {
+                    format!(
+                        "{}: the 1σ of Φ's {} column is {:.1} times what the same field gives apart from the trend",
+                        axes[a],
+                        axes[a],
+                        inflation[a].sqrt()
+                    )
+                })
+                .collect::<Vec<_>>()
+                .join("; "),
+        );
+        if let Some(levels) = c
+            .program(&row.program.value)
+            .and_then(|p| p.levels.as_ref())
+        {
+            d = d.label(levels.span, "the levels, in the order played");
+        }
+        let worst = weak.iter().map(|&a| inflation[a]).fold(0.0, f64::max);
+        diags.push(d.help(format!(
+            "the offset's trend is a polynomial of order {} in time, and a field that stays on \
+             one side of zero through the run looks like it: reaching the same 1σ would take \
+             {worst:.1} times the dwell. Apply every level with both signs (±), or a zero field \
+             between the levels, so the field steps about zero; or fit a lower trend order \
+             (`offset_trend order`)",
+            options.trend_order
+        )));
+    }
+}
+
+/// Checks every program a frequency step analyses, once per program.
+fn check_frequency_programs(c: &Campaign, diags: &mut Vec<Diagnostic>) {
     let Some(rate) = c
         .instrument
         .as_ref()

@@ -364,6 +364,42 @@ pub struct LinearPrediction {
     pub samples_used: usize,
 }
 
+/// How far the offset and its trend blur each coil axis's field in a linear calibration of
+/// `design` with a trend of `trend_order`: the variance inflation factor of each field column
+/// against the other two and the time polynomial, whatever the noise. 1 where a field varies
+/// independently of the rest; the 1σ of `Φ`'s column for that axis grows as its square root.
+/// `None` where the columns do not determine the fit at all.
+pub fn field_inflation(design: &LinearDesign, trend_order: usize) -> Option<[f64; 3]> {
+    let n = design.t_s.len();
+    let p = 3 + trend_order + 1;
+    if n <= p {
+        return None;
+    }
+    let (t0, t1) = (design.t_s[0], design.t_s[n - 1]);
+    let half_span = (0.5 * (t1 - t0)).max(f64::MIN_POSITIVE);
+    let x = DMatrix::from_fn(n, p, |i, j| {
+        if j < 3 {
+            design.field_nt[i][j]
+        } else {
+            ((design.t_s[i] - t0) / half_span - 1.0).powi((j - 3) as i32)
+        }
+    });
+    let norms: Vec<f64> = (0..p).map(|j| x.column(j).norm()).collect();
+    if norms.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
+        return None;
+    }
+    let normal = DMatrix::from_fn(p, p, |i, j| {
+        x.column(i).dot(&x.column(j)) / (norms[i] * norms[j])
+    });
+    let inverse = normal.cholesky()?.inverse();
+    Some(std::array::from_fn(|j| {
+        let column = x.column(j);
+        let mean = column.sum() / n as f64;
+        let centred = column.iter().map(|v| (v - mean).powi(2)).sum::<f64>();
+        (inverse[(j, j)] * centred / (norms[j] * norms[j])).max(1.0)
+    }))
+}
+
 /// Predicts the statistical 1σ of a linear calibration of `design` with a trend of
 /// `trend_order`, for a sensor whose transfer matrix is about `phi` in a position of nominal
 /// rotation `r_nom`, under `noise`.
@@ -1228,6 +1264,35 @@ mod tests {
             (c[(1, 1)].sqrt() - 2.0 * 2f64.sqrt() / 40.0).abs() < 1e-12,
             "{c}"
         );
+    }
+
+    /// A field that steps independently of the time has no inflation; one that rises through
+    /// the run like the trend has a large one.
+    #[test]
+    fn a_field_that_follows_the_trend_is_inflated() {
+        let design = |field: &dyn Fn(usize) -> [f64; 3]| LinearDesign {
+            t_s: (0..600).map(|k| k as f64).collect(),
+            field_nt: (0..600).map(|k| Vector3::from(field(k))).collect(),
+            start_s: 0.0,
+            step_s: 1.0,
+        };
+        // ±1000 nT on each axis in turn, the signs alternating every 10 s: balanced in time.
+        let sign = |k: usize| if (k / 10) % 2 == 0 { 1000.0 } else { -1000.0 };
+        let balanced = design(&|k| {
+            let mut f = [0.0; 3];
+            f[k / 200] = sign(k);
+            f
+        });
+        let inflation = field_inflation(&balanced, 1).unwrap();
+        assert!(
+            inflation.iter().all(|v| (1.0..1.05).contains(v)),
+            "{inflation:?}"
+        );
+        // X rises with the time (with a little of its own to step about), Y and Z balanced.
+        let ramp = design(&|k| [10.0 * (k + k % 7) as f64, sign(k), sign(k + 5)]);
+        let inflation = field_inflation(&ramp, 1).unwrap();
+        assert!(inflation[0] > 1e3, "{inflation:?}");
+        assert!(inflation[1] < 1.1 && inflation[2] < 1.1, "{inflation:?}");
     }
 
     #[test]
