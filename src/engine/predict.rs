@@ -125,6 +125,20 @@ impl NoiseModel {
                 .all(|v| non_negative(*v))
     }
 
+    /// The field-dependent part on `axis` at the reference field, as a process: first-order
+    /// over its correlation time, white without one.
+    fn field_process(&self, axis: usize) -> Process {
+        let variance = self.field_ent[axis].powi(2);
+        if self.field_correlation_s > 0.0 {
+            Process::FirstOrder {
+                corner_hz: 1.0 / (2.0 * PI * self.field_correlation_s),
+                variance,
+            }
+        } else {
+            Process::White { variance }
+        }
+    }
+
     /// The parts a zero-mean column of weights `w` at `times_s` sees of the raw output's
     /// noise at zero field: white and 1/f, as `wᵀ C w`.
     fn zero_field_variance(&self, w: &DMatrix<f64>, times_s: &[f64], step_s: f64) -> f64 {
@@ -479,18 +493,7 @@ pub fn predict_linear(
         .map(|b| noise.field_growth(b.norm()))
         .collect();
     let per_axis: Vec<DMatrix<f64>> = (0..3)
-        .map(|axis| {
-            let variance = noise.field_ent[axis].powi(2);
-            let process = if noise.field_correlation_s > 0.0 {
-                Process::FirstOrder {
-                    corner_hz: 1.0 / (2.0 * PI * noise.field_correlation_s),
-                    variance,
-                }
-            } else {
-                Process::White { variance }
-            };
-            &common + noise_gram(&x, &design.t_s, process, Some(&growth))
-        })
+        .map(|axis| &common + noise_gram(&x, &design.t_s, noise.field_process(axis), Some(&growth)))
         .collect();
     // The drift is a coil field: every output axis sees one coil axis's worth of it.
     let absolute: Vec<f64> = design.t_s.iter().map(|t| design.start_s + t).collect();
@@ -1016,16 +1019,7 @@ fn amplitude_noise_variance_of(
                 noise.field_growth(s.field_peak_nt * phase.sin())
             })
             .collect();
-        let variance = noise.field_ent[axis].powi(2);
-        let process = if noise.field_correlation_s > 0.0 {
-            Process::FirstOrder {
-                corner_hz: 1.0 / (2.0 * PI * noise.field_correlation_s),
-                variance,
-            }
-        } else {
-            Process::White { variance }
-        };
-        gram += noise_gram(&design, &times, process, Some(&growth));
+        gram += noise_gram(&design, &times, noise.field_process(axis), Some(&growth));
     }
     let covariance = least_squares_covariance(&design, &gram)?;
     // The output is A sin(2πμ(k − middle) + φ): sine's coefficient A cos φ, cosine's A sin φ.
@@ -1293,6 +1287,45 @@ mod tests {
         let inflation = field_inflation(&ramp, 1).unwrap();
         assert!(inflation[0] > 1e3, "{inflation:?}");
         assert!(inflation[1] < 1.1 && inflation[2] < 1.1, "{inflation:?}");
+    }
+
+    /// White noise alone: an amplitude fitted over N samples has the textbook 1σ
+    /// `σ √(2/N)`, whatever the phase, and the run's own Φ adds in quadrature.
+    #[test]
+    fn white_noise_gives_an_amplitude_the_textbook_error() {
+        let mut noise = NoiseModel::none();
+        noise.white_ent = 0.1;
+        let segment = |freq_hz: f64, first_sample: usize, phase: f64| FrequencySegmentDesign {
+            freq_hz,
+            first_sample,
+            samples: 2000,
+            amplitude_ent: [100.0, 50.0, 20.0],
+            field_peak_nt: 100.0,
+            output_phase_rad: phase,
+            field_phase_rad: phase,
+            amplitude_run_std_ent: [0.0, 0.0, 0.003],
+        };
+        let design = [segment(1.0, 0, 0.3), segment(2.0, 2000, 1.9)];
+        let p = predict_frequency(
+            &design,
+            100.0,
+            super::super::frequency::CornerMethod::Crossing,
+            &noise,
+        )
+        .unwrap();
+        let textbook = 0.1 * (2.0f64 / 2000.0).sqrt();
+        for k in 0..2 {
+            let noise_std = p.amplitude_noise_std_ent[k].unwrap();
+            assert!(
+                noise_std.iter().all(|v| (v / textbook - 1.0).abs() < 1e-9),
+                "{noise_std:?}"
+            );
+            let with_run = p.amplitude_std_ent[k].unwrap();
+            assert!(
+                (with_run[2] - textbook.hypot(0.003)).abs() < 1e-12,
+                "{with_run:?}"
+            );
+        }
     }
 
     #[test]
