@@ -1,7 +1,7 @@
 //! `fluxcamp explain CODE`: every code of the table in `docs/language.md` is explained with an
 //! example that `check` gives it for, and an unknown code exits 2 with the nearest known one.
 
-use fluxcamp::check::codes::registry;
+use fluxcamp::check::codes::{RAISED_BY_PREDICTION, registry};
 use fluxcamp::cli::explain::{ExplainArgs, run_to};
 
 fn explain(code: &str) -> (u8, String, String) {
@@ -28,6 +28,17 @@ fn every_code_is_explained_with_an_example_that_gets_it() {
         assert_eq!(status, 0, "{code}: {err}");
         assert!(out.starts_with(code.as_str()), "{code}: {out}");
         assert!(out.contains(&info.meaning), "{code}");
+        // The prediction's own codes need a noise model, which no ui case has: they point to
+        // the command that raises them and the campaigns that show them.
+        if RAISED_BY_PREDICTION.contains(&code.as_str()) {
+            assert!(out.contains("plan CAMPAIGN --predict"), "{code}:\n{out}");
+            assert!(out.contains("docs/prediction.md"), "{code}:\n{out}");
+            assert!(
+                out.contains(&format!("allow({})", &code["camp::".len()..])),
+                "{code}"
+            );
+            continue;
+        }
         assert!(
             out.contains("Example (tests/ui/"),
             "{code} has no example:\n{out}"

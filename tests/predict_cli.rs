@@ -305,3 +305,77 @@ fn the_instrument_block_s_noise_comes_before_the_twin_s() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("`white` cannot be negative"), "{err}");
 }
+
+#[test]
+fn a_campaign_allows_a_prediction_s_warning_where_it_accepts_it() {
+    // TERN's offset runs trip camp::design::offset_drift marginally. Allowing it on off_m20,
+    // with the reason, silences it there and nowhere else; an allow on a step that raises
+    // nothing is noted by the prediction, and check, which never raises it, leaves both be.
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::copy(
+        "campaigns/tern_fgm.twin.toml",
+        dir.path().join("tern_fgm.twin.toml"),
+    )
+    .unwrap();
+    let original = std::fs::read_to_string("campaigns/tern_2026.camp").unwrap();
+    assert!(original.contains("\noffset off_m20 ") && original.contains("\nlinear lin_0 "));
+    let text = original
+        .replace(
+            "\noffset off_m20 ",
+            "\n# camp: allow(design::offset_drift) the facility visits 1-2-3-4\noffset off_m20 ",
+        )
+        .replace(
+            "\nlinear lin_0 ",
+            "\n# camp: allow(design::offset_drift) no offsets here\nlinear lin_0 ",
+        );
+    let camp = dir.path().join("allowed.camp");
+    std::fs::write(&camp, text).unwrap();
+    let camp = camp.to_str().unwrap();
+    let checked = fluxcamp(&["check", camp]);
+    assert_eq!(checked.status.code(), Some(0));
+    let said = String::from_utf8_lossy(&checked.stdout).into_owned()
+        + &String::from_utf8_lossy(&checked.stderr);
+    assert!(!said.contains("allow::"), "{said}");
+    let plan = json(&fluxcamp(&["plan", camp, "--predict", "--format", "json"]));
+    let design = plan["design"].as_array().unwrap();
+    let drifting: Vec<&str> = design
+        .iter()
+        .filter(|d| d["code"] == "camp::design::offset_drift")
+        .map(|d| d["message"].as_str().unwrap())
+        .collect();
+    assert_eq!(drifting.len(), 3, "{design:?}");
+    assert!(
+        drifting.iter().all(|m| !m.contains("off_m20")),
+        "{drifting:?}"
+    );
+    let unused: Vec<&serde_json::Value> = design
+        .iter()
+        .filter(|d| d["code"] == "camp::allow::unused")
+        .collect();
+    assert_eq!(unused.len(), 1, "{design:?}");
+}
+
+/// Every code the prediction raises is one the registry knows as the prediction's, so that a
+/// campaign can allow it and `explain` knows it.
+#[test]
+fn the_prediction_s_codes_are_in_the_registry() {
+    use fluxcamp::check::codes::{RAISED_BY_PREDICTION, registry};
+    let mut raised = std::collections::BTreeSet::new();
+    for entry in std::fs::read_dir("src/plan").unwrap() {
+        let text = std::fs::read_to_string(entry.unwrap().path()).unwrap();
+        for (i, _) in text.match_indices("\"camp::") {
+            let code: String = text[i + 1..].chars().take_while(|c| *c != '"').collect();
+            raised.insert(code);
+        }
+    }
+    assert_eq!(raised.iter().map(String::as_str).collect::<Vec<_>>(), {
+        let mut codes = RAISED_BY_PREDICTION.to_vec();
+        codes.sort();
+        codes
+    });
+    assert!(
+        RAISED_BY_PREDICTION
+            .iter()
+            .all(|c| registry().contains_key(*c))
+    );
+}

@@ -96,8 +96,11 @@ fn every_diagnostic_code_has_a_case() {
     for entry in std::fs::read_dir(root.join("tests/snapshots")).expect("snapshots") {
         shown.push_str(&std::fs::read_to_string(entry.expect("entry").path()).expect("snapshot"));
     }
+    // The prediction's own codes are named in the registry (so that they can be allowed), and
+    // raised by `plan --predict` only: tests/predict_cli.rs shows them.
     let missing: Vec<&String> = emitted
         .iter()
+        .filter(|c| !fluxcamp::check::codes::RAISED_BY_PREDICTION.contains(&c.as_str()))
         .filter(|c| !shown.contains(c.as_str()))
         .collect();
     assert!(missing.is_empty(), "codes without a ui case: {missing:?}");

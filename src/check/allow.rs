@@ -22,9 +22,30 @@ struct Directive {
     used: Vec<bool>,
 }
 
+/// Which diagnostics a pass of the allow directives judges.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Stage {
+    /// `check`'s own: every problem of the directives, and unused allows of its codes.
+    Check,
+    /// `plan --predict`'s: unused allows of the codes only it raises.
+    Prediction,
+}
+
 /// Applies the campaign's allow directives to `diagnostics`: drops the warnings and notes they
 /// allow, and adds what is wrong with the directives themselves.
 pub fn apply(text: &str, campaign: &Campaign, diagnostics: &mut Vec<Diagnostic>) {
+    apply_at(text, campaign, diagnostics, Stage::Check);
+}
+
+/// Applies the campaign's allow directives to what `plan --predict` raises: drops the
+/// warnings they allow, and notes an allow of one of
+/// [`super::codes::RAISED_BY_PREDICTION`] that allows nothing. What else is wrong with the
+/// directives `check` has said already.
+pub fn apply_to_prediction(text: &str, campaign: &Campaign, diagnostics: &mut Vec<Diagnostic>) {
+    apply_at(text, campaign, diagnostics, Stage::Prediction);
+}
+
+fn apply_at(text: &str, campaign: &Campaign, diagnostics: &mut Vec<Diagnostic>, stage: Stage) {
     let nodes = statement_spans(campaign);
     let mut directives = Vec::new();
     let mut problems = Vec::new();
@@ -184,9 +205,17 @@ pub fn apply(text: &str, campaign: &Campaign, diagnostics: &mut Vec<Diagnostic>)
         }
         !allowed
     });
+    if stage == Stage::Prediction {
+        problems.clear();
+    }
+    // Each stage judges the allows of the codes it raises.
+    let judged_here = |code: &str| {
+        let predicted = super::codes::RAISED_BY_PREDICTION.contains(&code);
+        predicted == (stage == Stage::Prediction)
+    };
     for directive in &directives {
         for ((code, span), used) in directive.codes.iter().zip(&directive.used) {
-            if !used {
+            if !used && judged_here(code) {
                 problems.push(
                     Diagnostic::note(
                         "camp::allow::unused",

@@ -11,6 +11,14 @@ mod embedded {
     include!(concat!(env!("OUT_DIR"), "/examples.rs"));
 }
 
+/// The codes only `fluxcamp plan --predict` raises, from the design and the noise model: the
+/// registry holds them so that a campaign can allow them, but `check` never gives them, so
+/// its allow directives are judged unused by the prediction, not by `check`.
+pub const RAISED_BY_PREDICTION: [&str; 2] = [
+    "camp::design::weak_thermal_fit",
+    "camp::design::offset_drift",
+];
+
 /// What the registry knows of one code.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct CodeInfo {
