@@ -195,25 +195,36 @@ fn without_a_noise_model_or_with_a_bad_one_the_prediction_is_refused() {
     assert_eq!(out.status.code(), Some(2), "--noise needs --predict");
 }
 
-#[test]
-fn a_thermal_fit_over_temperatures_too_close_together_is_warned_of_with_its_numbers() {
-    // TERN with its set-points moved to 19, 20 and 21 °C: the four linear runs span 2 °C, and
-    // each run's ξ departs from ξ(T) by 3·10⁻⁴ deg, so ξ's slope (5·10⁻⁵ to 1.5·10⁻⁴ deg per °C in
-    // the twin) cannot be told from zero.
+/// TERN's campaign edited by `edit`, beside its twin truth in a folder of its own: the folder
+/// (kept while it is held) and the campaign's path.
+fn tern_edited(edit: impl Fn(String) -> String) -> (tempfile::TempDir, String) {
     let dir = tempfile::tempdir().unwrap();
     std::fs::copy(
         "campaigns/tern_fgm.twin.toml",
         dir.path().join("tern_fgm.twin.toml"),
     )
     .unwrap();
-    let text = std::fs::read_to_string("campaigns/tern_2026.camp")
-        .unwrap()
-        .replace("target -20 °C", "target 19 °C")
-        .replace("target 0 °C", "target 20 °C")
-        .replace("target 40 °C", "target 21 °C");
-    let camp = dir.path().join("weak.camp");
-    std::fs::write(&camp, text).unwrap();
-    let camp = camp.to_str().unwrap();
+    let camp = dir.path().join("edited.camp");
+    std::fs::write(
+        &camp,
+        edit(std::fs::read_to_string("campaigns/tern_2026.camp").unwrap()),
+    )
+    .unwrap();
+    let camp = camp.to_str().unwrap().to_owned();
+    (dir, camp)
+}
+
+#[test]
+fn a_thermal_fit_over_temperatures_too_close_together_is_warned_of_with_its_numbers() {
+    // TERN with its set-points moved to 19, 20 and 21 °C: the four linear runs span 2 °C, and
+    // each run's ξ departs from ξ(T) by 3·10⁻⁴ deg, so ξ's slope (5·10⁻⁵ to 1.5·10⁻⁴ deg per °C in
+    // the twin) cannot be told from zero.
+    let (_dir, camp) = tern_edited(|text| {
+        text.replace("target -20 °C", "target 19 °C")
+            .replace("target 0 °C", "target 20 °C")
+            .replace("target 40 °C", "target 21 °C")
+    });
+    let camp = camp.as_str();
     let out = fluxcamp(&["plan", camp, "--predict"]);
     assert_eq!(out.status.code(), Some(0));
     let err = String::from_utf8_lossy(&out.stderr);
@@ -252,26 +263,20 @@ fn the_instrument_block_s_noise_comes_before_the_twin_s() {
     // TERN declaring its white noise and no field-dependent part, with --noise taking away
     // the twin's 1/f part and drift (--noise comes after the declaration): σ's 1σ is what
     // white noise alone gives, and doubling the declared level doubles it.
-    let dir = tempfile::tempdir().unwrap();
-    std::fs::copy(
-        "campaigns/tern_fgm.twin.toml",
-        dir.path().join("tern_fgm.twin.toml"),
-    )
-    .unwrap();
-    let original = std::fs::read_to_string("campaigns/tern_2026.camp").unwrap();
     let declare = |white: &str| {
-        let text = original.replace(
-            "    conversion 0.25 nT/count\n",
-            &format!(
-                "    conversion 0.25 nT/count\n    noise {{\n        white {white} enT\n        field 0 enT 0 enT 0 enT at 50000 nT\n    }}\n"
-            ),
-        );
-        assert_ne!(text, original);
-        let camp = dir.path().join(format!("declared_{white}.camp"));
-        std::fs::write(&camp, text).unwrap();
+        let (_dir, camp) = tern_edited(|original| {
+            let text = original.replace(
+                "    conversion 0.25 nT/count\n",
+                &format!(
+                    "    conversion 0.25 nT/count\n    noise {{\n        white {white} enT\n        field 0 enT 0 enT 0 enT at 50000 nT\n    }}\n"
+                ),
+            );
+            assert_ne!(text, original);
+            text
+        });
         json(&fluxcamp(&[
             "plan",
-            camp.to_str().unwrap(),
+            &camp,
             "--predict",
             "--noise",
             "pink_corner_hz = 0\ndrift_nt = 0",
@@ -291,16 +296,13 @@ fn the_instrument_block_s_noise_comes_before_the_twin_s() {
         assert!((b / a - 2.0).abs() < 1e-9, "{a} {b}");
     }
     // A negative part is an error of the campaign, where it is written.
-    let bad = dir.path().join("bad.camp");
-    std::fs::write(
-        &bad,
+    let (_dir, bad) = tern_edited(|original| {
         original.replace(
             "    conversion 0.25 nT/count\n",
             "    conversion 0.25 nT/count\n    noise { white -0.1 enT }\n",
-        ),
-    )
-    .unwrap();
-    let out = fluxcamp(&["check", bad.to_str().unwrap()]);
+        )
+    });
+    let out = fluxcamp(&["check", &bad]);
     assert_eq!(out.status.code(), Some(1));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("`white` cannot be negative"), "{err}");
@@ -311,26 +313,18 @@ fn a_campaign_allows_a_prediction_s_warning_where_it_accepts_it() {
     // TERN's offset runs trip camp::design::offset_drift marginally. Allowing it on off_m20,
     // with the reason, silences it there and nowhere else; an allow on a step that raises
     // nothing is noted by the prediction, and check, which never raises it, leaves both be.
-    let dir = tempfile::tempdir().unwrap();
-    std::fs::copy(
-        "campaigns/tern_fgm.twin.toml",
-        dir.path().join("tern_fgm.twin.toml"),
-    )
-    .unwrap();
-    let original = std::fs::read_to_string("campaigns/tern_2026.camp").unwrap();
-    assert!(original.contains("\noffset off_m20 ") && original.contains("\nlinear lin_0 "));
-    let text = original
-        .replace(
+    let (_dir, camp) = tern_edited(|text| {
+        assert!(text.contains("\noffset off_m20 ") && text.contains("\nlinear lin_0 "));
+        text.replace(
             "\noffset off_m20 ",
             "\n# camp: allow(design::offset_drift) the facility visits 1-2-3-4\noffset off_m20 ",
         )
         .replace(
             "\nlinear lin_0 ",
             "\n# camp: allow(design::offset_drift) no offsets here\nlinear lin_0 ",
-        );
-    let camp = dir.path().join("allowed.camp");
-    std::fs::write(&camp, text).unwrap();
-    let camp = camp.to_str().unwrap();
+        )
+    });
+    let camp = camp.as_str();
     let checked = fluxcamp(&["check", camp]);
     assert_eq!(checked.status.code(), Some(0));
     let said = String::from_utf8_lossy(&checked.stdout).into_owned()

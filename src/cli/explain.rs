@@ -47,19 +47,16 @@ pub fn run_to(args: &ExplainArgs, out: &mut dyn Write, err: &mut dyn Write) -> u
              # camp: allow({short}) why\n"
         ));
     }
-    let example = if crate::check::codes::RAISED_BY_PREDICTION.contains(&code.as_str()) {
-        None
-    } else {
-        example_for(&code)
-    };
-    if example.is_none() && crate::check::codes::RAISED_BY_PREDICTION.contains(&code.as_str()) {
+    // The prediction's own codes need a noise model, which no example campaign has.
+    let predicted = crate::check::codes::RAISED_BY_PREDICTION.contains(&code.as_str());
+    if predicted {
         text.push_str(
             "\n`fluxcamp plan CAMPAIGN --predict` raises it, from the design and the noise model \
              (the twin truth's, the instrument block's, or --noise); `check` never does. \
              docs/prediction.md shows it on MASCOT and TERN, with the numbers.\n",
         );
     }
-    match example {
+    match (!predicted).then(|| example_for(&code)).flatten() {
         Some((stem, bytes, shown)) => {
             let source = String::from_utf8_lossy(bytes);
             text.push_str(&format!("\nExample (tests/ui/{stem}.camp):\n\n"));
@@ -83,7 +80,7 @@ pub fn run_to(args: &ExplainArgs, out: &mut dyn Write, err: &mut dyn Write) -> u
                 }
             }
         }
-        None if crate::check::codes::RAISED_BY_PREDICTION.contains(&code.as_str()) => {}
+        None if predicted => {}
         None => text.push_str("\nNo example campaign has this code yet.\n"),
     }
     match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
