@@ -821,8 +821,7 @@ pub fn predict_frequency(
             if super::limits::segment_limit(s.freq_hz, rate_hz, s.samples).is_some() {
                 return None;
             }
-            let v = [0, 1, 2].map(|axis| amplitude_noise_variance_of(s, axis, rate_hz, noise));
-            Some([v[0]?, v[1]?, v[2]?])
+            amplitude_noise_variance_of(s, rate_hz, noise)
         })
         .collect();
     let mut used_by_axis: [Vec<usize>; 3] = Default::default();
@@ -948,17 +947,17 @@ pub fn predict_frequency(
     })
 }
 
-/// The variance of the amplitude of segment `s` on `axis` from the noise (white, 1/f, the
+/// The variance of the amplitude of segment `s` on each axis from the noise (white, 1/f, the
 /// field-dependent part at the field each sample sees, and the applied field's phase wander
-/// as the output's change with phase): the covariance of the
-/// least-squares sine, cosine and constant over its used samples, projected on the phase of
-/// the output's sinusoid. `None` where the segment does not determine them.
+/// as the output's change with phase): the covariance of the least-squares sine, cosine and
+/// constant over its used samples, projected on the phase of the output's sinusoid. The
+/// design and the white and 1/f parts are the same on every axis, so they are found once.
+/// `None` where the segment does not determine them.
 fn amplitude_noise_variance_of(
     s: &FrequencySegmentDesign,
-    axis: usize,
     rate_hz: f64,
     noise: &NoiseModel,
-) -> Option<f64> {
+) -> Option<[f64; 3]> {
     let m = s.samples;
     if m < 4 {
         return None;
@@ -975,7 +974,7 @@ fn amplitude_noise_variance_of(
         design[(k, 2)] = 1.0;
     }
     let times: Vec<f64> = (0..m).map(|k| k as f64 * step_s).collect();
-    let mut gram = noise_gram(
+    let mut common = noise_gram(
         &design,
         &times,
         Process::White {
@@ -984,7 +983,7 @@ fn amplitude_noise_variance_of(
         None,
     );
     for (corner_hz, variance) in pink_lorentzians(noise.white_ent, noise.pink_corner_hz, step_s) {
-        gram += noise_gram(
+        common += noise_gram(
             &design,
             &times,
             Process::FirstOrder {
@@ -994,40 +993,44 @@ fn amplitude_noise_variance_of(
             None,
         );
     }
-    // The applied field's phase wander moves the output by `A cos θ · δφ`: the part of the
-    // wander at twice the field's frequency, which neither the fitted phase nor the fitted
-    // frequency takes up, lands in the amplitude.
-    if noise.phase_wander_rad > 0.0 && noise.phase_wander_correlation_s > 0.0 {
-        let amplitude = s.amplitude_ent[axis];
-        let slope: Vec<f64> = (0..m)
-            .map(|k| amplitude * (s.output_phase_rad + 2.0 * PI * mu * k as f64).cos())
-            .collect();
-        gram += noise_gram(
-            &design,
-            &times,
-            Process::FirstOrder {
-                corner_hz: 1.0 / (2.0 * PI * noise.phase_wander_correlation_s),
-                variance: noise.phase_wander_rad.powi(2),
-            },
-            Some(&slope),
-        );
-    }
-    if noise.field_ent[axis] > 0.0 {
-        let growth: Vec<f64> = (0..m)
-            .map(|k| {
-                let phase = s.field_phase_rad + 2.0 * PI * mu * k as f64;
-                noise.field_growth(s.field_peak_nt * phase.sin())
-            })
-            .collect();
-        gram += noise_gram(&design, &times, noise.field_process(axis), Some(&growth));
-    }
-    let covariance = least_squares_covariance(&design, &gram)?;
     // The output is A sin(2πμ(k − middle) + φ): sine's coefficient A cos φ, cosine's A sin φ.
     let (sin_phi, cos_phi) = (s.output_phase_rad + 2.0 * PI * mu * middle).sin_cos();
-    let variance = cos_phi * cos_phi * covariance[(0, 0)]
-        + 2.0 * cos_phi * sin_phi * covariance[(0, 1)]
-        + sin_phi * sin_phi * covariance[(1, 1)];
-    (variance.is_finite() && variance >= 0.0).then_some(variance)
+    let per_axis = |axis: usize| -> Option<f64> {
+        let mut gram = common.clone();
+        // The applied field's phase wander moves the output by `A cos θ · δφ`: the part of
+        // the wander at twice the field's frequency, which neither the fitted phase nor the
+        // fitted frequency takes up, lands in the amplitude.
+        if noise.phase_wander_rad > 0.0 && noise.phase_wander_correlation_s > 0.0 {
+            let amplitude = s.amplitude_ent[axis];
+            let slope: Vec<f64> = (0..m)
+                .map(|k| amplitude * (s.output_phase_rad + 2.0 * PI * mu * k as f64).cos())
+                .collect();
+            gram += noise_gram(
+                &design,
+                &times,
+                Process::FirstOrder {
+                    corner_hz: 1.0 / (2.0 * PI * noise.phase_wander_correlation_s),
+                    variance: noise.phase_wander_rad.powi(2),
+                },
+                Some(&slope),
+            );
+        }
+        if noise.field_ent[axis] > 0.0 {
+            let growth: Vec<f64> = (0..m)
+                .map(|k| {
+                    let phase = s.field_phase_rad + 2.0 * PI * mu * k as f64;
+                    noise.field_growth(s.field_peak_nt * phase.sin())
+                })
+                .collect();
+            gram += noise_gram(&design, &times, noise.field_process(axis), Some(&growth));
+        }
+        let covariance = least_squares_covariance(&design, &gram)?;
+        let variance = cos_phi * cos_phi * covariance[(0, 0)]
+            + 2.0 * cos_phi * sin_phi * covariance[(0, 1)]
+            + sin_phi * sin_phi * covariance[(1, 1)];
+        (variance.is_finite() && variance >= 0.0).then_some(variance)
+    };
+    Some([per_axis(0)?, per_axis(1)?, per_axis(2)?])
 }
 
 /// Per segment the response's 1σ, and the corner the design's response gives with its 1σ,

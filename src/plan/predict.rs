@@ -417,8 +417,11 @@ fn predict_thermal(
 /// The design diagnostics only a prediction can give, on the steps of `campaign` that earn
 /// them: a thermal fit whose predicted slope 1σ exceeds the slope the twin's truth has (its
 /// inputs' temperatures lie too close together to find it), and an offset step whose visits
-/// lie so far apart that the drift's part of `B_off`'s 1σ exceeds the noise's.
+/// lie so far apart that the drift's part of `B_off`'s 1σ exceeds the noise's; less those the
+/// allow directives of the campaign's `text` allow, with a note for such an allow that allows
+/// nothing.
 pub fn design_diagnostics(
+    text: &str,
     campaign: &crate::syntax::Campaign,
     plan: &Plan,
     prediction: &Prediction,
@@ -534,6 +537,8 @@ pub fn design_diagnostics(
             _ => {}
         }
     }
+    // The campaign's allow directives (in `text`) hold for these as for check's own.
+    crate::check::allow::apply_to_prediction(text, campaign, &mut out);
     out
 }
 
