@@ -19,4 +19,5 @@ pub mod interpret;
 pub mod lsp;
 pub mod plan;
 pub mod report;
+pub mod results;
 pub mod syntax;

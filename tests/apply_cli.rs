@@ -2,8 +2,8 @@
 //! the applied field back, `B^c = R_nom B^FLD`, with exactly the model quality the step
 //! reports; the output says what it is; what cannot calibrate is refused.
 
-use fluxcamp::report::calibration::ParameterFile;
-use fluxcamp::report::results::LinearResult;
+use fluxcamp::results::LinearResult;
+use fluxcamp::results::parameters::ParameterFile;
 use std::path::Path;
 use std::process::Command;
 
@@ -242,7 +242,7 @@ fn the_instrument_calibration_gives_the_field_within_its_predicted_error() {
     ]);
     assert_eq!(status, 0, "{err}");
     let calibration = out.join("calibration.toml");
-    let file = fluxcamp::report::instrument::from_toml(
+    let file = fluxcamp::results::instrument::from_toml(
         &std::fs::read_to_string(&calibration).expect("readable"),
     )
     .expect("reads");

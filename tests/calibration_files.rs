@@ -3,8 +3,8 @@
 //! the numbers of `results.json`. The schemas are generated from `docs/results.schema.json`,
 //! so a parameter means the same in both.
 
-use fluxcamp::report::calibration::ParameterFile;
-use fluxcamp::report::results::{FrequencyResult, LinearResult, OffsetResult, ThermalResult};
+use fluxcamp::results::parameters::ParameterFile;
+use fluxcamp::results::{FrequencyResult, LinearResult, OffsetResult, ThermalResult};
 use serde_json::{Value, json};
 use std::path::Path;
 use std::process::Command;
@@ -274,7 +274,7 @@ fn every_parameter_file_of_both_campaigns_is_valid_and_reads_back() {
 /// quantity or a polynomial of the wrong shape), its polynomials the thermal fits' own, its
 /// validity the overlap of the fits' temperatures widened by the stated margin.
 fn the_instrument_calibration_is_valid(out: &Path, results: &Value) {
-    use fluxcamp::report::instrument::{VALIDITY_MARGIN_C, from_toml};
+    use fluxcamp::results::instrument::{VALIDITY_MARGIN_C, from_toml};
     let schema: Value = serde_json::from_str(
         &std::fs::read_to_string(root().join("docs/calibration/calibration.schema.json"))
             .expect("the schema"),

@@ -296,7 +296,7 @@ proptest! {
                     opened.source.as_ref(),
                     &fluxcamp::interpret::Silent,
                 );
-                prop_assert_eq!(fluxcamp::report::finite::first_non_finite(&run.results), None);
+                prop_assert_eq!(fluxcamp::results::finite::first_non_finite(&run.results), None);
                 prop_assert!(!run.report_html.is_empty());
             }
         }

@@ -13,7 +13,7 @@ use fluxcamp::engine::frequency::FrequencyOptions;
 use fluxcamp::engine::{AxisMapping, LinearOptions, OffsetOptions, OffsetPair};
 use fluxcamp::interpret::analyse;
 use fluxcamp::interpret::{Silent, execute};
-use fluxcamp::report::finite::first_non_finite;
+use fluxcamp::results::finite::first_non_finite;
 use proptest::prelude::*;
 use proptest::sample::Index;
 use std::collections::BTreeMap;
@@ -215,7 +215,7 @@ proptest! {
         let path = dir.path().join(FILES[which]);
         let mapping: AxisMapping = "X_m=X_c,Y_m=Y_c,Z_m=Z_c".parse().unwrap();
         // Each analysis gives a result or an error; a result must hold finite numbers only.
-        use fluxcamp::report::results::{FrequencyResult, LinearResult, OffsetResult};
+        use fluxcamp::results::{FrequencyResult, LinearResult, OffsetResult};
         let bad: Option<String> = match which {
             0 => analyse::linear(&path, 1.0, &mapping.r_nom().unwrap(), &LinearOptions::default())
                 .ok()

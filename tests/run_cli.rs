@@ -2,7 +2,7 @@
 //! every number of workers, parameter files that read back, and a corrupt file that fails only
 //! its own step.
 
-use fluxcamp::report::results::LinearResult;
+use fluxcamp::results::LinearResult;
 use std::path::Path;
 use std::process::{Command, Output};
 
@@ -99,7 +99,7 @@ fn the_mascot_campaign_runs_on_its_twin_and_follows_the_contract() {
     let text =
         std::fs::read_to_string(one.join("parameters/PARAMETER_LIN__14-01-14_14-42-36.toml"))
             .unwrap();
-    let file: fluxcamp::report::calibration::ParameterFile<LinearResult> =
+    let file: fluxcamp::results::parameters::ParameterFile<LinearResult> =
         toml::from_str(&text).unwrap();
     assert_eq!(file.format, "fluxcamp-linear/1");
     let parameters = file.parameters;

@@ -11,8 +11,8 @@ use std::path::PathBuf;
 use crate::engine::frequency::{CornerMethod, FrequencyOptions};
 use crate::engine::{AxisMapping, LinearOptions, OffsetOptions, OffsetPair, SensorAxis};
 use crate::interpret::analyse::{self, AnalyseError};
-use crate::report::results::{FrequencyResult, LinearResult, OffsetResult};
 use crate::report::text::{frequency_block, linear_block, offset_block};
+use crate::results::{FrequencyResult, LinearResult, OffsetResult};
 
 /// Output format of `fluxcamp analyse`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]

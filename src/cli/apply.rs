@@ -105,7 +105,7 @@ pub fn run_to(args: &ApplyArgs, err: &mut dyn Write) -> u8 {
 /// warning for samples outside the temperatures the calibration was fitted over.
 fn apply_combined(
     args: &ApplyArgs,
-    calibration: &crate::report::instrument::InstrumentCalibration,
+    calibration: &crate::results::instrument::InstrumentCalibration,
     text: &[u8],
     err: &mut dyn Write,
 ) -> u8 {

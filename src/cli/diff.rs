@@ -8,7 +8,7 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use crate::report::diff::{Comparison, compare};
+use crate::results::diff::{Comparison, compare};
 
 /// Output format of `fluxcamp diff`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]

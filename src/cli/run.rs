@@ -157,7 +157,7 @@ pub fn run_to(args: &RunArgs, err: &mut dyn Write) -> u8 {
     for w in &written.warnings {
         let _ = writeln!(err, "warning: {w}");
     }
-    let comparison = crate::report::comparison::tally(&run.results.comparison);
+    let comparison = crate::results::comparison::tally(&run.results.comparison);
     for e in run.results.comparison.iter().filter(|e| e.unexplained()) {
         let _ = writeln!(
             err,

@@ -9,9 +9,9 @@ use nalgebra::{Matrix3, Vector3};
 
 use crate::data::measurement::{ReadOptions, read_measurement_with};
 use crate::engine::Misalignment;
-use crate::report::calibration::ParameterFile;
-use crate::report::instrument::{self, InstrumentCalibration};
-use crate::report::results::LinearResult;
+use crate::results::LinearResult;
+use crate::results::instrument::{self, InstrumentCalibration};
+use crate::results::parameters::ParameterFile;
 
 /// The calibrated samples of one file.
 #[derive(Debug, Clone, PartialEq)]

@@ -32,8 +32,8 @@ use crate::report::figures::{
     ChannelNames, TemperatureTrace, complete_temperature_profile, frequency_figures,
     linear_figures, offset_figures, thermal_figures,
 };
-use crate::report::finite::first_non_finite;
-use crate::report::results::{
+use crate::results::finite::first_non_finite;
+use crate::results::{
     CampaignInfo, Failure, FrequencyResult, LinearResult, OffsetResult, Results, ThermalResult,
 };
 use crate::syntax::ThermalKind;
@@ -357,7 +357,7 @@ pub fn execute(
     attach_statistical(plan, source, &mut results);
     timings.thermal_s = thermal_started.elapsed().as_secs_f64();
     match serde_json::to_value(&results) {
-        Ok(json) => results.comparison = crate::report::comparison::compare(&plan.steps, &json),
+        Ok(json) => results.comparison = crate::results::comparison::compare(&plan.steps, &json),
         Err(e) => results.failures.push(Failure {
             step: "comparison".into(),
             file: None,

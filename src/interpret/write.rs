@@ -349,7 +349,7 @@ fn build_outputs(
             }
         }
     }
-    let context = crate::report::calibration::Context {
+    let context = crate::results::parameters::Context {
         results: &run.results,
         parts: plan
             .report
@@ -390,8 +390,8 @@ fn build_outputs(
         .iter()
         .any(|s| matches!(s.kind, crate::plan::PlannedKind::Thermal { .. }));
     let channel = crate::report::figures::ChannelNames::of(plan).sensor;
-    match crate::report::instrument::instrument_calibration(&context, Some(&channel))
-        .and_then(|c| crate::report::instrument::to_toml(&c))
+    match crate::results::instrument::instrument_calibration(&context, Some(&channel))
+        .and_then(|c| crate::results::instrument::to_toml(&c))
     {
         Ok(text) => {
             write(dir.join(INSTRUMENT_CALIBRATION), text.as_bytes())?;
@@ -460,15 +460,15 @@ fn sync_files(dir: &Path) -> std::io::Result<()> {
 fn parameter_files(
     run: &Run,
     plan: &Plan,
-    context: &crate::report::calibration::Context<'_>,
+    context: &crate::results::parameters::Context<'_>,
 ) -> Vec<(String, Result<String, String>)> {
-    use crate::report::calibration::{parameter_file, to_toml};
+    use crate::results::parameters::{parameter_file, to_toml};
     fn one<T: serde::Serialize + Clone>(
         kind: &str,
         id: &str,
         entry: &T,
         plan: &Plan,
-        context: &crate::report::calibration::Context<'_>,
+        context: &crate::results::parameters::Context<'_>,
     ) -> (String, Result<String, String>) {
         let step = plan.steps.iter().find(|s| s.id == id);
         let file = parameter_file(

@@ -11,11 +11,11 @@ use super::figure::{
     Axis, ENVELOPE_BUCKETS, Figure, Legend, Panel, SCATTER_CELLS, Series, Style, envelope,
     thin_scatter,
 };
-use super::results::{Results, ThermalResult};
 use crate::data::twin::ThermalEvent;
 use crate::engine::frequency::FrequencyAnalysis;
 use crate::engine::{LinearCalibration, LinearOptions, Samples};
 use crate::plan::Plan;
+use crate::results::{Results, ThermalResult};
 
 const AXES: [&str; 3] = ["x", "y", "z"];
 const SECONDS_PER_HOUR: f64 = 3600.0;
@@ -538,7 +538,7 @@ pub fn thermal_figures(
                 .filter_map(|i| results.linear.iter().find(|r| &r.id == i))
                 .collect();
             let at =
-                |f: &dyn Fn(&super::results::LinearResult) -> [f64; 3]| -> Vec<(f64, [f64; 3])> {
+                |f: &dyn Fn(&crate::results::LinearResult) -> [f64; 3]| -> Vec<(f64, [f64; 3])> {
                     steps
                         .iter()
                         .map(|r| (r.mean_sensor_temperature_c, f(r)))

@@ -1,14 +1,9 @@
-//! Number formats, text blocks and machine-readable results.
+//! Rendering of a run's results: number formats, terminal blocks, the reproduced report in
+//! Markdown and HTML, and its figures. What is rendered comes from `crate::results`.
 
-pub mod calibration;
-pub mod comparison;
-pub mod diff;
 pub mod figure;
 pub mod figures;
-pub mod finite;
 pub mod format;
 pub mod html;
-pub mod instrument;
 pub mod markdown;
-pub mod results;
 pub mod text;

@@ -5,8 +5,8 @@
 use std::fmt::Write;
 
 use super::super::format::{fixed, precise, signed_fixed};
-use super::super::results::{Mat3, Results};
 use crate::plan::{FacilitySettings, Plan};
+use crate::results::{Mat3, Results};
 
 pub(super) fn matrix(out: &mut String, title: &str, m: &Mat3) {
     let _ = writeln!(out, "{title}\n\n```text");

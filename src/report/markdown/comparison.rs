@@ -6,9 +6,9 @@ use std::collections::BTreeMap;
 use std::fmt::Write;
 
 use super::common::{cell, code};
-use crate::report::comparison::{ComparisonEntry, tally};
 use crate::report::format::precise;
-use crate::report::results::Results;
+use crate::results::Results;
+use crate::results::comparison::{ComparisonEntry, tally};
 
 /// How many of the largest deviations the chapter lists one by one.
 const WORST_LISTED: usize = 12;

@@ -4,9 +4,9 @@ use std::fmt::Write;
 
 use super::super::figure::tick_label as tick;
 use super::super::format::{fixed, precise};
-use super::super::results::FrequencyResult;
 use super::common::{UsedFile, used_file};
 use crate::plan::FrequencySetup;
+use crate::results::FrequencyResult;
 
 /// How the field was applied and which sensor axes saw it, in words.
 fn field_sentence(setup: Option<&FrequencySetup>) -> String {

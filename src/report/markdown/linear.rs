@@ -3,10 +3,10 @@
 use std::fmt::Write;
 
 use super::super::format::{dms, fixed, scientific};
-use super::super::results::LinearResult;
 use super::common::{
     UsedFile, arcsec_std, diagonal, matrix, source_and_correction, used_file, xyz_table,
 };
+use crate::results::LinearResult;
 
 pub(super) fn linear_section(out: &mut String, title: &str, used: &UsedFile, r: &LinearResult) {
     let _ = writeln!(out, "{title}\n");

@@ -18,9 +18,9 @@ mod uncertainty;
 use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write;
 
-use super::results::Results;
 use crate::plan::document::{DayEvent, SectionDoc};
 use crate::plan::{Plan, PlannedKind, PlannedStep};
+use crate::results::Results;
 use closing::MATHEMATICS;
 use common::{Context, FigureList, UsedFile};
 use numbering::{heading, section_key, section_numbers};
@@ -57,7 +57,7 @@ fn summary(doc: &mut String, results: &Results) {
     );
     for fit in &results.thermal {
         let entry = serde_json::to_value(fit).unwrap_or_default();
-        let range = crate::report::calibration::thermal_range(results, &entry)
+        let range = crate::results::parameters::thermal_range(results, &entry)
             .map(|[lo, hi]| format!("{lo:.1} … {hi:.1} °C"))
             .unwrap_or_else(|| "–".to_owned());
         // (key of the 1σ, label, polynomials per axis, decimals of c₀)

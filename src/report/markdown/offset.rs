@@ -3,8 +3,8 @@
 use std::fmt::Write;
 
 use super::super::format::fixed;
-use super::super::results::OffsetResult;
 use super::common::{UsedFile, used_file};
+use crate::results::OffsetResult;
 
 pub(super) fn offset_section(out: &mut String, title: &str, used: &UsedFile, r: &OffsetResult) {
     let _ = writeln!(out, "{title}\n");

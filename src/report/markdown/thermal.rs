@@ -4,9 +4,9 @@
 use std::fmt::Write;
 
 use super::super::format::{dms, fixed, scientific};
-use super::super::results::ThermalResult;
 use super::common::{Context, FigureList, matrix, source_and_correction};
 use crate::plan::PlannedKind;
+use crate::results::ThermalResult;
 
 /// A table of polynomials, one row per component, each followed by the 1σ of its
 /// coefficients where the fit gives them (the report prints none).

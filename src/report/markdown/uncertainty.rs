@@ -4,7 +4,7 @@
 
 use std::fmt::Write;
 
-use crate::report::results::Results;
+use crate::results::Results;
 
 /// Three values in the report's scientific format.
 fn three(values: &[f64]) -> String {

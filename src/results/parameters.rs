@@ -7,7 +7,8 @@
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
-use super::results::Results;
+use super::quantities::units;
+use super::run::Results;
 use crate::data::source::Provenance;
 
 /// The version of every per-step format; a reader refuses another.
@@ -131,50 +132,6 @@ pub fn model(kind: &str) -> &'static str {
             "q(T) = Σ_k c_k T^k per quantity and axis, T the mean sensor temperature [°C], coefficients ascending; σ(T) a ratio, ξ(T) [deg], B^or(T), B_off(T) [enT], f_3dB(T) [Hz]"
         }
     }
-}
-
-/// The unit of a parameter, from its key (`_nt`, `_ent`, `_deg`, `_c`, `_hz`, `_s`) or its
-/// name (`phi`, `sigma`, … are ratios of enT to nT).
-pub fn unit_of(key: &str) -> Option<&'static str> {
-    let suffixes = [
-        ("_std_deg", "deg"),
-        ("_deg", "deg"),
-        ("_std_ent", "enT"),
-        ("_sem_ent", "enT"),
-        ("_ent", "enT"),
-        ("_nt", "nT"),
-        ("_std_hz", "Hz"),
-        ("_hz", "Hz"),
-        ("_c", "°C"),
-        ("_s", "s"),
-    ];
-    if let Some((_, unit)) = suffixes.iter().find(|(s, _)| key.ends_with(s)) {
-        return Some(unit);
-    }
-    match key {
-        "phi" | "phi_std" | "phi_reduced" | "sigma" | "sigma_std" | "omega" | "rho" | "r_nom"
-        | "mounting_rotation" | "initial_rho" => Some("1"),
-        _ => None,
-    }
-}
-
-/// Every key of `value` (subtables as `table.key`) with a unit, and that unit.
-fn units(value: &serde_json::Value) -> BTreeMap<String, String> {
-    let mut out = BTreeMap::new();
-    if let serde_json::Value::Object(map) = value {
-        for (key, v) in map {
-            if let Some(unit) = unit_of(key) {
-                out.insert(key.clone(), unit.to_owned());
-            } else if let serde_json::Value::Object(inner) = v {
-                for k in inner.keys() {
-                    if let Some(unit) = unit_of(k) {
-                        out.insert(format!("{key}.{k}"), unit.to_owned());
-                    }
-                }
-            }
-        }
-    }
-    out
 }
 
 /// What a file needs from the run besides its entry.

@@ -9,8 +9,9 @@
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
-use super::calibration::{Context, FileProvenance, inputs_range};
-use super::results::{Mat3, Results, ThermalResult};
+use super::parameters::{Context, FileProvenance, inputs_range};
+use super::run::Results;
+use super::steps::{LinearResult, Mat3, ThermalResult};
 
 /// How far beyond its fits' inputs the calibration is declared valid \[°C\]: the inputs'
 /// temperatures are the means of runs whose samples scatter about them, so that a run at an
@@ -231,7 +232,7 @@ pub fn instrument_calibration(
         .iter()
         .find(|l| l.id == initial)
         .ok_or_else(|| format!("the initial step `{initial}` has no result"))?;
-    let inputs: Vec<&super::results::LinearResult> = results
+    let inputs: Vec<&LinearResult> = results
         .linear
         .iter()
         .filter(|l| linear.inputs.contains(&l.id))

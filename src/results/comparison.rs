@@ -10,7 +10,7 @@
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
-use super::diff::{leaves, sigmas, unit};
+use super::quantities::{leaves, sigmas, unit};
 use crate::plan::{PlannedKind, PlannedStep};
 use crate::syntax::reported::{Printed, Reported};
 

@@ -1,0 +1,153 @@
+//! The vocabulary of `results.json`: which keys are quantities, their units, their numeric
+//! leaves by name (`sigma.x`, `phi.y.z`, `b_or_ent.x.c1`) and the 1σ each entry gives them.
+//! The calibration files, the comparison with the printed report and `diff` all name a
+//! quantity this way.
+
+use serde_json::Value;
+use std::collections::BTreeMap;
+
+/// The kinds of step, as `results.json` lists them.
+pub const KINDS: [&str; 4] = ["linear", "offset", "frequency", "thermal"];
+
+/// Keys that name, count or configure rather than measure, and the uncertainties themselves.
+pub const NOT_QUANTITIES: &[&str] = &[
+    "id",
+    "file",
+    "kind",
+    "position",
+    "r_nom",
+    "offset_trend_order",
+    "field_duration_s",
+    "field_dwell_s",
+    "samples_used",
+    "blocks_used",
+    "order",
+    "inputs",
+    "dropped",
+    "initial_step",
+    "corner_method",
+    "nominal_rate_hz",
+    "pairs",
+    "positions",
+    "coefficient_std",
+    "excluded",
+    "freq_hz",
+];
+
+/// A numeric leaf: its name below the key and its value.
+pub fn leaves(value: &Value, name: &str, thermal: bool, out: &mut Vec<(String, f64)>) {
+    const AXES: [&str; 3] = ["x", "y", "z"];
+    match value {
+        Value::Number(n) => {
+            if let Some(x) = n.as_f64() {
+                out.push((name.to_owned(), x));
+            }
+        }
+        Value::Array(items) => {
+            let innermost = items.iter().all(Value::is_number);
+            for (i, item) in items.iter().enumerate() {
+                let label = if thermal && innermost {
+                    format!("c{i}")
+                } else if items.len() == 3 {
+                    AXES[i].to_owned()
+                } else {
+                    i.to_string()
+                };
+                leaves(item, &format!("{name}.{label}"), thermal, out);
+            }
+        }
+        Value::Object(map) => {
+            for (key, item) in map {
+                if !NOT_QUANTITIES.contains(&key.as_str()) {
+                    leaves(item, &format!("{name}.{key}"), thermal, out);
+                }
+            }
+        }
+        _ => {}
+    }
+}
+
+/// The quantities whose entry gives the 1σ of their estimate, and that key. Only these: the
+/// `_std` of an offset or a sampling frequency is the spread of the samples or segments (the
+/// printed statistic), not the uncertainty of the value, and would make every change look small.
+const SIGMA_OF: &[(&str, &str)] = &[
+    ("sigma", "sigma_std"),
+    ("phi", "phi_std"),
+    ("misalignment_deg", "misalignment_std_deg"),
+    ("rotation_angles_deg", "rotation_angles_std_deg"),
+    ("offset_ent", "offset_sem_ent"),
+];
+
+/// The 1σ values of `key` in `entry`, leaf for leaf, where the entry gives them (a thermal fit:
+/// its `coefficient_std`).
+pub fn sigmas(entry: &Value, key: &str, polynomial: bool) -> Option<Vec<f64>> {
+    let found = if polynomial {
+        entry.get("coefficient_std").and_then(|c| c.get(key))?
+    } else {
+        let (_, std_key) = SIGMA_OF.iter().find(|(k, _)| *k == key)?;
+        entry.get(*std_key)?
+    };
+    let mut out = Vec::new();
+    leaves(found, "", polynomial, &mut out);
+    Some(out.into_iter().map(|(_, s)| s).collect())
+}
+
+/// The unit of a quantity named `key.…`; a thermal coefficient `….c<k>` is per °C to the `k`.
+pub fn unit(quantity: &str) -> Option<String> {
+    let key = quantity.split('.').next().unwrap_or(quantity);
+    let base = unit_of(key)?;
+    let power = quantity
+        .rsplit('.')
+        .next()
+        .and_then(|last| last.strip_prefix('c'))
+        .and_then(|k| k.parse::<u32>().ok());
+    Some(match power {
+        None | Some(0) => base.to_owned(),
+        Some(1) => format!("{base}/°C"),
+        Some(k) => format!("{base}/°C^{k}"),
+    })
+}
+
+/// The unit of a parameter, from its key (`_nt`, `_ent`, `_deg`, `_c`, `_hz`, `_s`) or its
+/// name (`phi`, `sigma`, … are ratios of enT to nT).
+pub fn unit_of(key: &str) -> Option<&'static str> {
+    let suffixes = [
+        ("_std_deg", "deg"),
+        ("_deg", "deg"),
+        ("_std_ent", "enT"),
+        ("_sem_ent", "enT"),
+        ("_ent", "enT"),
+        ("_nt", "nT"),
+        ("_std_hz", "Hz"),
+        ("_hz", "Hz"),
+        ("_c", "°C"),
+        ("_s", "s"),
+    ];
+    if let Some((_, unit)) = suffixes.iter().find(|(s, _)| key.ends_with(s)) {
+        return Some(unit);
+    }
+    match key {
+        "phi" | "phi_std" | "phi_reduced" | "sigma" | "sigma_std" | "omega" | "rho" | "r_nom"
+        | "mounting_rotation" | "initial_rho" => Some("1"),
+        _ => None,
+    }
+}
+
+/// Every key of `value` (subtables as `table.key`) with a unit, and that unit.
+pub fn units(value: &Value) -> BTreeMap<String, String> {
+    let mut out = BTreeMap::new();
+    if let Value::Object(map) = value {
+        for (key, v) in map {
+            if let Some(unit) = unit_of(key) {
+                out.insert(key.clone(), unit.to_owned());
+            } else if let Value::Object(inner) = v {
+                for k in inner.keys() {
+                    if let Some(unit) = unit_of(k) {
+                        out.insert(format!("{key}.{k}"), unit.to_owned());
+                    }
+                }
+            }
+        }
+    }
+    out
+}

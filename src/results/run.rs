@@ -1,0 +1,71 @@
+//! The whole `results.json` of a run: the campaign it computed, each kind of step's results,
+//! the failures and the comparison with the printed report.
+
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+use super::comparison::ComparisonEntry;
+use super::steps::{FrequencyResult, LinearResult, OffsetResult, ThermalResult};
+use crate::data::source::Provenance;
+
+/// A step that could not be computed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Failure {
+    /// The step.
+    pub step: String,
+    /// The file it reads, if any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub file: Option<String>,
+    /// Why it failed.
+    pub error: String,
+}
+
+/// The campaign a run computed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CampaignInfo {
+    /// The campaign's title.
+    pub name: String,
+    /// The report it reproduces.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub document: Option<String>,
+    /// sha256 of the campaign file.
+    pub source_sha256: String,
+    /// Beyond the contract: where the data came from.
+    pub data_source: String,
+    /// Beyond the contract: sha256 of every data file read, by file name.
+    pub data_sha256: BTreeMap<String, String>,
+    /// Beyond the contract: where the data came from, for machines (`kind` twin with its
+    /// seed, or recorded with the data root).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub data: Option<Provenance>,
+    /// Beyond the contract: the fluxcamp that computed the results.
+    #[serde(default)]
+    pub fluxcamp_version: String,
+}
+
+/// The whole `results.json` of a run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Results {
+    /// `fluxcamp-results/1`.
+    pub format: String,
+    /// The campaign.
+    pub campaign: CampaignInfo,
+    /// Linear calibrations.
+    pub linear: Vec<LinearResult>,
+    /// Offset calculations.
+    pub offset: Vec<OffsetResult>,
+    /// Frequency analyses.
+    pub frequency: Vec<FrequencyResult>,
+    /// Thermal fits.
+    pub thermal: Vec<ThermalResult>,
+    /// Steps that could not be computed.
+    pub failures: Vec<Failure>,
+    /// The values the report printed beside those the run reproduced, for steps that carry
+    /// a `reported` block, in campaign order.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub comparison: Vec<ComparisonEntry>,
+    /// Beyond the contract: the noise model the steps' `statistical` parts are predicted
+    /// from (`from`, `model`), where the run has one (a twin, or the instrument block's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub noise_model: Option<serde_json::Value>,
+}
