@@ -358,7 +358,15 @@ impl Tree {
 
     /// Every file each file imports from, itself left out.
     fn edges(&self) -> BTreeMap<PathBuf, BTreeSet<PathBuf>> {
-        let mut edges: BTreeMap<PathBuf, BTreeSet<PathBuf>> = BTreeMap::new();
+        self.edges_with_paths()
+            .into_iter()
+            .map(|(from, targets)| (from, targets.into_keys().collect()))
+            .collect()
+    }
+
+    /// Every file each file imports from, with the paths written that import it.
+    fn edges_with_paths(&self) -> BTreeMap<PathBuf, BTreeMap<PathBuf, BTreeSet<String>>> {
+        let mut edges: BTreeMap<PathBuf, BTreeMap<PathBuf, BTreeSet<String>>> = BTreeMap::new();
         for (path, module) in &self.modules {
             let entry = edges.entry(module.file.clone()).or_default();
             let written = module
@@ -373,7 +381,7 @@ impl Tree {
                 if let Some((file, _)) = self.resolve(&absolute, 0)
                     && file != module.file
                 {
-                    entry.insert(file);
+                    entry.entry(file).or_default().insert(segments.join("::"));
                 }
             }
         }
@@ -461,15 +469,22 @@ fn layer_of(module: &str) -> Option<usize> {
 #[test]
 fn no_import_circle_between_files() {
     let (tree, _) = read_tree();
+    let with_paths = tree.edges_with_paths();
     let edges = tree.edges();
     let found = circles(&edges);
     let mut message = String::new();
     for component in &found {
         message.push_str("circle:\n");
         for a in component {
-            for b in &edges[a] {
+            for (b, paths) in &with_paths[a] {
                 if component.contains(b) {
-                    message.push_str(&format!("  {} -> {}\n", relative(a), relative(b)));
+                    let named: Vec<&str> = paths.iter().map(String::as_str).take(6).collect();
+                    message.push_str(&format!(
+                        "  {} -> {} ({})\n",
+                        relative(a),
+                        relative(b),
+                        named.join(", ")
+                    ));
                 }
             }
         }

@@ -1,6 +1,6 @@
 //! Lowering of a step's `reported { … }` block: the values its report section printed.
 
-use super::Cursor;
+use super::cursor::Cursor;
 use crate::diagnostic::Diagnostic;
 use crate::syntax::reported::{Printed, Reportable, Reported, Shape, find, reportable};
 use crate::syntax::span::{Span, Spanned};
@@ -385,7 +385,7 @@ fn value(atom: &Atom, name: &str, dimension: Option<Dimension>) -> Result<Printe
 /// Takes the `reported { … }` blocks out of a step's block.
 pub(super) fn split_reported(block: &Block, diags: &mut Vec<Diagnostic>) -> (Vec<Block>, Block) {
     let mut blocks = Vec::new();
-    let rest = super::split_statements(block, diags, "reported", |c, _| {
+    let rest = super::cursor::split_statements(block, diags, "reported", |c, _| {
         if let Some(b) = c.expect_block("reported") {
             blocks.push(b.clone());
         }

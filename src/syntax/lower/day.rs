@@ -1,0 +1,161 @@
+//! Days and the rows of their data tables.
+
+use super::cursor::{Cursor, set_once, word_of};
+use super::header::lower_phases;
+use super::keywords;
+use crate::diagnostic::Diagnostic;
+use crate::syntax::campaign::*;
+use crate::syntax::span::{Span, Spanned};
+use crate::syntax::tree::{Block, TimeOfDay};
+use crate::syntax::units::Dimension;
+
+pub(super) fn lower_day(cur: &mut Cursor<'_, '_>, span: Span) -> Option<Day> {
+    let date = cur.expect_date("day")?;
+    let block = cur.expect_block("day")?;
+    let mut d = Day {
+        date,
+        events: Vec::new(),
+        rows: Vec::new(),
+        span,
+    };
+    for st in &block.statements {
+        let mut c = Cursor::new(st, cur.diags);
+        let mut time: Option<Spanned<TimeOfDay>> = None;
+        while !c.at_end() {
+            let Some((key, kspan)) = c.expect_key() else {
+                break;
+            };
+            let kind = match key {
+                "at" => {
+                    let t = c.expect_time(key);
+                    set_once(&mut time, t, key, kspan, c.diags);
+                    continue;
+                }
+                "note" => c.expect_text(key).map(EventKind::Note),
+                "section" => c.expect_text(key).map(|heading| {
+                    let mut paragraphs = Vec::new();
+                    while let Some(text) = c.optional_text() {
+                        paragraphs.push(text);
+                    }
+                    EventKind::Section(ReportSection {
+                        heading,
+                        paragraphs,
+                    })
+                }),
+                "thermistors" => {
+                    let mut readings = Vec::new();
+                    while let Some(a) = c.peek() {
+                        let Some(w) = word_of(a) else { break };
+                        if keywords::DAY.contains(&w) {
+                            break;
+                        }
+                        c.pos += 1;
+                        let Some(v) = c.expect_quantity(key, Dimension::Temperature) else {
+                            break;
+                        };
+                        readings.push(Reading {
+                            channel: Spanned::new(w.to_owned(), a.span),
+                            value: v,
+                        });
+                    }
+                    if readings.is_empty() && !c.abandoned {
+                        c.missing(
+                            key,
+                            "a channel and a temperature",
+                            "thermistors T59 16.6 °C",
+                        );
+                    }
+                    Some(EventKind::Readings(readings))
+                }
+                "target" => {
+                    if c.peek().and_then(word_of) == Some("off") {
+                        let s = c.bump().map_or(kspan, |a| kspan.to(a.span));
+                        Some(EventKind::TargetOff(s))
+                    } else {
+                        c.expect_quantity(key, Dimension::Temperature)
+                            .map(EventKind::Target)
+                    }
+                }
+                "phase" => {
+                    if c.peek().and_then(word_of) == Some("default") {
+                        let s = c.bump().map_or(kspan, |a| kspan.to(a.span));
+                        Some(EventKind::Phase(PhaseChange::Default(s)))
+                    } else {
+                        lower_phases(&mut c, kspan).map(|p| EventKind::Phase(PhaseChange::Set(p)))
+                    }
+                }
+                "position" => c.expect_name(key, "a position").map(EventKind::Position),
+                "data" => {
+                    if let Some(b) = c.expect_block(key) {
+                        lower_rows(b, c.diags, &mut d.rows);
+                    }
+                    None
+                }
+                other => {
+                    c.unknown_key(other, kspan, keywords::DAY, "in a `day` block");
+                    break;
+                }
+            };
+            if let Some(kind) = kind {
+                d.events.push(Event {
+                    time: time.clone(),
+                    kind,
+                    span: st.span,
+                });
+            }
+        }
+        c.finish();
+    }
+    Some(d)
+}
+
+pub(super) fn lower_rows(block: &Block, diags: &mut Vec<Diagnostic>, rows: &mut Vec<Row>) {
+    for st in &block.statements {
+        let mut c = Cursor::new(st, diags);
+        let Some(file) = c.expect_path("a data row") else {
+            c.finish();
+            continue;
+        };
+        let Some(program) =
+            c.expect_name("a data row", "the configuration file it was recorded with")
+        else {
+            c.finish();
+            continue;
+        };
+        let mut row = Row {
+            file,
+            program,
+            remark: None,
+            position: None,
+            assumed: None,
+            no_data: None,
+            span: st.span,
+        };
+        row.remark = c.optional_text();
+        while !c.at_end() {
+            let Some((key, kspan)) = c.expect_key() else {
+                break;
+            };
+            match key {
+                "position" => {
+                    let v = c.expect_name(key, "a position");
+                    set_once(&mut row.position, v, key, kspan, c.diags)
+                }
+                "assumed" => {
+                    let v = c.expect_text(key);
+                    set_once(&mut row.assumed, v, key, kspan, c.diags)
+                }
+                "no_data" => {
+                    let v = c.expect_text(key);
+                    set_once(&mut row.no_data, v, key, kspan, c.diags)
+                }
+                other => {
+                    c.unknown_key(other, kspan, keywords::DATA_ROW, "in a data row");
+                    break;
+                }
+            }
+        }
+        c.finish();
+        rows.push(row);
+    }
+}

@@ -1,0 +1,200 @@
+//! The `instrument` block: rate, conversion, channel names and the declared noise.
+
+use super::cursor::{Cursor, each_setting, set_once};
+use super::header::lower_phases;
+use super::keywords;
+use crate::diagnostic::Diagnostic;
+use crate::syntax::campaign::*;
+use crate::syntax::span::{Span, Spanned};
+use crate::syntax::tree::{AtomKind, Block};
+use crate::syntax::units::{Dimension, Quantity};
+
+pub(super) fn lower_instrument(cur: &mut Cursor<'_, '_>, span: Span) -> Option<Instrument> {
+    let block = cur.expect_block("instrument")?;
+    let mut i = Instrument {
+        phase: None,
+        sample_rate: None,
+        conversion: None,
+        channels: Vec::new(),
+        noise: None,
+        span,
+    };
+    each_setting(
+        block,
+        cur.diags,
+        keywords::INSTRUMENT,
+        "in an `instrument` block",
+        |c, key, kspan| match key {
+            "phase" => {
+                if let Some(p) = lower_phases(c, kspan) {
+                    if i.phase.is_some() {
+                        c.diags.push(
+                            Diagnostic::error(
+                                "camp::syntax::duplicate_setting",
+                                "`phase` is set twice",
+                            )
+                            .label(kspan, "set again here")
+                            .help("give all three axes in one `phase x .. y .. z ..`"),
+                        );
+                    } else {
+                        i.phase = Some(p);
+                    }
+                }
+            }
+            "sample_rate" => {
+                let v = c.expect_quantity(key, Dimension::Frequency);
+                set_once(&mut i.sample_rate, v, key, kspan, c.diags)
+            }
+            "conversion" => {
+                let v = c.expect_quantity(key, Dimension::Conversion);
+                set_once(&mut i.conversion, v, key, kspan, c.diags)
+            }
+            "channel" => {
+                let Some(name) = c.expect_name(key, "a channel name") else {
+                    return;
+                };
+                let Some(role) = c.expect_choice(key, &["sensor", "coil", "housekeeping"]) else {
+                    return;
+                };
+                let r = match role.value {
+                    "sensor" => ChannelRole::Sensor,
+                    "coil" => ChannelRole::Coil,
+                    _ => ChannelRole::Housekeeping,
+                };
+                i.channels.push(Channel {
+                    name,
+                    role: Spanned::new(r, role.span),
+                });
+            }
+            "noise" => {
+                let Some(block) = c.expect_block(key) else {
+                    return;
+                };
+                let noise = lower_noise(block, Span::new(kspan.start, block.span.end), c.diags);
+                if let Some(first) = &i.noise {
+                    c.diags.push(
+                        Diagnostic::error(
+                            "camp::syntax::duplicate_setting",
+                            "`noise` is set twice",
+                        )
+                        .label(kspan, "set again here")
+                        .label(first.span, "first set here")
+                        .help("give every part of the noise in one `noise { … }`"),
+                    );
+                } else {
+                    i.noise = Some(noise);
+                }
+            }
+            _ => {}
+        },
+    );
+    Some(i)
+}
+
+/// A value of the noise model that must not be negative, or an error on it.
+pub(super) fn non_negative(
+    q: Option<Spanned<Quantity>>,
+    key: &str,
+    diags: &mut Vec<Diagnostic>,
+) -> Option<Spanned<Quantity>> {
+    let q = q?;
+    if q.value.value < 0.0 {
+        diags.push(
+            Diagnostic::error(
+                "camp::value::out_of_range",
+                format!("`{key}` cannot be negative"),
+            )
+            .label(q.span, "an rms, a frequency or a time, all at least 0")
+            .help("write 0 for a part the instrument does not have"),
+        );
+        return None;
+    }
+    Some(q)
+}
+
+pub(super) fn lower_noise(
+    block: &Block,
+    span: Span,
+    diags: &mut Vec<Diagnostic>,
+) -> NoiseDeclaration {
+    let mut n = NoiseDeclaration {
+        white: None,
+        pink_corner: None,
+        field: None,
+        field_exponent: None,
+        field_correlation: None,
+        span,
+    };
+    each_setting(
+        block,
+        diags,
+        keywords::NOISE,
+        "in a `noise` block",
+        |c, key, kspan| match key {
+            "white" => {
+                let v = c.expect_quantity(key, Dimension::Field);
+                let v = non_negative(v, key, c.diags);
+                set_once(&mut n.white, v, key, kspan, c.diags)
+            }
+            "pink_corner" => {
+                let v = c.expect_quantity(key, Dimension::Frequency);
+                let v = non_negative(v, key, c.diags);
+                set_once(&mut n.pink_corner, v, key, kspan, c.diags)
+            }
+            "field_correlation" => {
+                let v = c.expect_quantity(key, Dimension::Time);
+                let v = non_negative(v, key, c.diags);
+                set_once(&mut n.field_correlation, v, key, kspan, c.diags)
+            }
+            "field_exponent" => {
+                let v = match c.peek().map(|a| (&a.kind, a.span)) {
+                    Some((AtomKind::Number(x), span)) if !x.plus_minus && x.value.is_finite() => {
+                        c.pos += 1;
+                        Some(Spanned::new(x.value, span))
+                    }
+                    _ => {
+                        c.missing(key, "a number", "field_exponent 0.5");
+                        None
+                    }
+                };
+                set_once(&mut n.field_exponent, v, key, kspan, c.diags)
+            }
+            "field" => {
+                let mut axes = Vec::new();
+                for _ in 0..3 {
+                    match non_negative(c.expect_quantity(key, Dimension::Field), key, c.diags) {
+                        Some(q) => axes.push(q),
+                        None => return,
+                    }
+                }
+                if c.expect_literal(key, "at").is_none() {
+                    return;
+                }
+                let Some(reference) = c.expect_quantity(key, Dimension::Field) else {
+                    return;
+                };
+                if reference.value.value <= 0.0 {
+                    c.diags.push(
+                        Diagnostic::error(
+                            "camp::value::out_of_range",
+                            "the field the field-dependent noise is given at must be above 0",
+                        )
+                        .label(reference.span, "at this field")
+                        .help("give the rms at a field the instrument sees, like `at 11000 nT`"),
+                    );
+                    return;
+                }
+                let v = Spanned::new(
+                    (
+                        [axes[0].value, axes[1].value, axes[2].value],
+                        reference.value,
+                    ),
+                    Span::new(axes[0].span.start, reference.span.end),
+                );
+                set_once(&mut n.field, Some(v), key, kspan, c.diags)
+            }
+            _ => {}
+        },
+    );
+    n
+}

@@ -1,0 +1,204 @@
+//! Field programs (`.MAG`): linearity, offset, zero-field and frequency programs.
+
+use super::cursor::{
+    Cursor, QuantityResult, each_setting, name_of, quantity_of, set_once, word_of,
+};
+use super::keywords;
+use super::position::{bad_axis, coil_axis};
+use crate::diagnostic::Diagnostic;
+use crate::syntax::campaign::*;
+use crate::syntax::span::{Span, Spanned};
+use crate::syntax::tree::AtomKind;
+use crate::syntax::units::Dimension;
+
+pub(super) fn lower_program(cur: &mut Cursor<'_, '_>, span: Span) -> Option<Program> {
+    let name = cur.expect_name(
+        "program",
+        "the configuration file name, like `LIN11000XYZ.MAG`",
+    )?;
+    let kind = cur.expect_choice(
+        "program",
+        &["linearity", "offset", "zero_field", "frequency"],
+    )?;
+    let k = match kind.value {
+        "linearity" => ProgramKind::Linearity,
+        "offset" => ProgramKind::Offset,
+        "zero_field" => ProgramKind::ZeroField,
+        _ => ProgramKind::Frequency,
+    };
+    let mut p = Program {
+        name,
+        kind: Spanned::new(k, kind.span),
+        axes: Vec::new(),
+        levels: None,
+        dwell: None,
+        zero_between: None,
+        visits: Vec::new(),
+        axis: None,
+        peak_to_peak: None,
+        frequencies: Vec::new(),
+        notes: Vec::new(),
+        span,
+    };
+    if cur.block.is_none() && k == ProgramKind::ZeroField {
+        return Some(p);
+    }
+    let block = cur.expect_block("program")?;
+    let keys: &[&str] = match k {
+        ProgramKind::Linearity => keywords::PROGRAM_LINEARITY,
+        ProgramKind::Offset => keywords::PROGRAM_OFFSET,
+        ProgramKind::ZeroField => keywords::PROGRAM_ZERO_FIELD,
+        ProgramKind::Frequency => keywords::PROGRAM_FREQUENCY,
+    };
+    let place = format!("in a `{}` program", k.keyword());
+    each_setting(block, cur.diags, keys, &place, |c, key, kspan| match key {
+        "axes" => {
+            while let Some(a) = c.peek() {
+                let Some(w) = word_of(a) else { break };
+                if keys.contains(&w) {
+                    break;
+                }
+                c.pos += 1;
+                match coil_axis(w) {
+                    Some(ax) => p.axes.push(Spanned::new(ax, a.span)),
+                    None => bad_axis(c.diags, w, a.span, false),
+                }
+            }
+            if p.axes.is_empty() {
+                c.missing(key, "coil axes", "axes X_c Y_c Z_c");
+            }
+        }
+        "levels" => {
+            let Some(from) = c.expect_quantity(key, Dimension::Field) else {
+                return;
+            };
+            let both = matches!(c.atoms.get(c.pos - 1).map(|a| &a.kind), Some(AtomKind::Quantity(n, ..)) if n.plus_minus);
+            if c.expect_literal(key, "to").is_none() {
+                return;
+            }
+            let Some(to) = c.expect_quantity(key, Dimension::Field) else {
+                return;
+            };
+            if c.expect_literal(key, "step").is_none() {
+                return;
+            }
+            let Some(step) = c.expect_quantity(key, Dimension::Field) else {
+                return;
+            };
+            if step.value.value <= 0.0 {
+                c.diags.push(
+                    Diagnostic::error(
+                        "camp::value::out_of_range",
+                        "the step between levels must be positive",
+                    )
+                    .label(step.span, "zero or negative")
+                    .help("write the step as a positive field, like `step 2000 nT`"),
+                );
+            } else if to.value.value < from.value.value {
+                c.diags.push(
+                    Diagnostic::error(
+                        "camp::value::out_of_range",
+                        "the levels end below where they start",
+                    )
+                    .label(to.span, "smaller than the first level")
+                    .label(from.span, "first level")
+                    .help("write the smaller magnitude first"),
+                );
+            } else if (to.value.value - from.value.value) / step.value.value > 1e5 {
+                c.diags.push(
+                    Diagnostic::error(
+                        "camp::value::out_of_range",
+                        "these levels make more than 100000 steps",
+                    )
+                    .label(step.span, "too small a step")
+                    .help("a facility program has at most a few hundred steps"),
+                );
+            }
+            let span = kspan.to(step.span);
+            if p.levels.is_some() {
+                c.diags.push(
+                    Diagnostic::error("camp::syntax::duplicate_setting", "`levels` is set twice")
+                        .label(kspan, "set again here")
+                        .help("remove one of them"),
+                );
+            } else {
+                p.levels = Some(Levels {
+                    from,
+                    to,
+                    step,
+                    both_signs: both,
+                    span,
+                });
+            }
+        }
+        "dwell" => {
+            let v = c.expect_quantity(key, Dimension::Time);
+            set_once(&mut p.dwell, v, key, kspan, c.diags)
+        }
+        "zero" => {
+            if let Some(s) = c.expect_literal(key, "between") {
+                p.zero_between = Some(kspan.to(s));
+            }
+        }
+        "visit" => {
+            let Some((items, _)) = c.expect_items(key) else {
+                return;
+            };
+            for a in items {
+                match name_of(a) {
+                    Some(n) => p.visits.push(Spanned::new(n, a.span)),
+                    None => c.diags.push(
+                        Diagnostic::error(
+                            "camp::syntax::unexpected_value",
+                            format!("expected a position, found {}", a.kind.describe()),
+                        )
+                        .label(a.span, "not a position name")
+                        .help("list the positions by name, like `visit 1, 2, 3, 4`"),
+                    ),
+                }
+            }
+        }
+        "axis" => {
+            let Some(n) = c.expect_name(key, "a coil axis") else {
+                return;
+            };
+            match coil_axis(&n.value) {
+                Some(ax) => set_once(
+                    &mut p.axis,
+                    Some(Spanned::new(ax, n.span)),
+                    key,
+                    kspan,
+                    c.diags,
+                ),
+                None => bad_axis(c.diags, &n.value, n.span, false),
+            }
+        }
+        "peak_to_peak" => {
+            let v = c.expect_quantity(key, Dimension::Field);
+            set_once(&mut p.peak_to_peak, v, key, kspan, c.diags)
+        }
+        "frequencies" => {
+            let Some((items, _)) = c.expect_items(key) else {
+                return;
+            };
+            for a in items {
+                if let QuantityResult::Ok(q) =
+                    quantity_of(Some(a), key, Dimension::Frequency, c.diags, a.span)
+                {
+                    p.frequencies.push(q);
+                } else if !matches!(a.kind, AtomKind::Quantity(..) | AtomKind::Number(_)) {
+                    c.diags.push(
+                        Diagnostic::error(
+                            "camp::syntax::unexpected_value",
+                            format!("expected a frequency, found {}", a.kind.describe()),
+                        )
+                        .label(a.span, "not a frequency")
+                        .help("list frequencies with their unit, like `[1000 Hz, 794 Hz]`"),
+                    );
+                }
+            }
+        }
+        _ => p.notes.extend(c.expect_text(key)),
+    });
+    Some(p)
+}
