@@ -294,6 +294,7 @@ proptest! {
                     &plan,
                     &bytes,
                     opened.source.as_ref(),
+                    opened.twin.as_ref(),
                     &fluxcamp::interpret::Silent,
                 );
                 prop_assert_eq!(fluxcamp::results::finite::first_non_finite(&run.results), None);

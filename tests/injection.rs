@@ -192,7 +192,13 @@ fn no_campaign_text_reaches_the_page_as_markup() {
             ..SourceChoice::default()
         };
         let opened = open_source(&plan, dir.path(), &choice).unwrap();
-        let run = execute(&plan, text.as_bytes(), opened.source.as_ref(), &Silent);
+        let run = execute(
+            &plan,
+            text.as_bytes(),
+            opened.source.as_ref(),
+            opened.twin.as_ref(),
+            &Silent,
+        );
         assert!(
             run.results.failures.is_empty(),
             "{:?}",

@@ -19,7 +19,13 @@ fn a_campaign_runs_end_to_end_through_the_library() {
         ..SourceChoice::default()
     };
     let opened = open_source(&plan, path.parent().unwrap(), &choice).unwrap();
-    let run = execute(&plan, &bytes, opened.source.as_ref(), &Silent);
+    let run = execute(
+        &plan,
+        &bytes,
+        opened.source.as_ref(),
+        opened.twin.as_ref(),
+        &Silent,
+    );
 
     assert!(
         run.results.failures.is_empty(),

@@ -252,7 +252,7 @@ proptest! {
         };
         prop_assert_eq!(bad, None, "the analysis of a mutated file gave a non-finite number");
         let source = DataRoot::new(dir.path()).with_declared_positions([1, 2, 3, 4].into());
-        let run = execute(&fixture.plan, fixture.text.as_bytes(), &source, &Silent);
+        let run = execute(&fixture.plan, fixture.text.as_bytes(), &source, None, &Silent);
         prop_assert_eq!(first_non_finite(&run.results), None, "a non-finite number in the results");
         prop_assert!(run.computed() + run.results.failures.len() >= 3);
         prop_assert!(!run.report_html.is_empty());

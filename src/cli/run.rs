@@ -129,18 +129,19 @@ pub fn run_to(args: &RunArgs, err: &mut dyn Write) -> u8 {
 
     let bar = super::Bar(super::progress_bar(0));
     let source = opened.source.as_ref();
+    let twin = opened.twin.as_ref();
     let mut run = match args.jobs {
         Some(jobs) => match rayon::ThreadPoolBuilder::new()
             .num_threads(jobs.max(1))
             .build()
         {
-            Ok(pool) => pool.install(|| execute(&plan, bytes, source, &bar)),
+            Ok(pool) => pool.install(|| execute(&plan, bytes, source, twin, &bar)),
             Err(e) => {
                 let _ = writeln!(err, "error: cannot start {jobs} workers: {e}");
                 return 2;
             }
         },
-        None => execute(&plan, bytes, source, &bar),
+        None => execute(&plan, bytes, source, twin, &bar),
     };
     run.timings.check_s = check_s;
     run.timings.plan_s = plan_s;

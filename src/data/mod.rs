@@ -1,6 +1,7 @@
 //! Measurement files and data sources.
 
 pub mod measurement;
+pub mod root;
 pub mod source;
 pub mod twin;
 
@@ -9,5 +10,6 @@ pub use measurement::{
     read_measurement_file, read_measurement_file_with, read_measurement_with, write_measurement,
     write_measurement_with,
 };
-pub use source::{DataRoot, DataSource, SourceError};
+pub use root::DataRoot;
+pub use source::{DataSource, Provenance, SourceError};
 pub use twin::TwinSource;

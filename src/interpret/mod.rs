@@ -38,6 +38,7 @@ use crate::results::{
 };
 use crate::syntax::ThermalKind;
 
+use crate::data::twin::TwinTruth;
 pub use source::{SourceChoice, SourceProblem, open_source, read_twin, twin_contradiction};
 
 /// Time spent per phase of a run \[s\]; data and analysis are summed over the steps, which run
@@ -175,8 +176,7 @@ impl Measured {
 
 /// Gives every result its statistical part, predicted from the design and the noise model
 /// of the run (the twin's, with the instrument block's parts in place), where the run has one.
-fn attach_statistical(plan: &Plan, source: &dyn DataSource, results: &mut Results) {
-    let truth = source.twin_truth();
+fn attach_statistical(plan: &Plan, truth: Option<&TwinTruth>, results: &mut Results) {
     let Some((noise, from)) = crate::plan::noise::default_noise(plan, truth) else {
         return;
     };
@@ -225,11 +225,14 @@ fn internal_error(panic: &(dyn std::any::Any + Send)) -> String {
 }
 
 /// Executes `plan` (lowered from the campaign whose file held `campaign_bytes`) against
-/// `source`: every measurement step, the thermal fits, the figures and the report.
+/// `source`: every measurement step, the thermal fits, the figures and the report. `twin` is
+/// the truth the source simulates from, where it does: its noise model gives every result its
+/// predicted statistical part.
 pub fn execute(
     plan: &Plan,
     campaign_bytes: &[u8],
     source: &dyn DataSource,
+    twin: Option<&TwinTruth>,
     progress: &dyn Progress,
 ) -> Run {
     let mut timings = Timings::default();
@@ -354,7 +357,7 @@ pub fn execute(
             }),
         }
     }
-    attach_statistical(plan, source, &mut results);
+    attach_statistical(plan, twin, &mut results);
     timings.thermal_s = thermal_started.elapsed().as_secs_f64();
     match serde_json::to_value(&results) {
         Ok(json) => results.comparison = crate::results::comparison::compare(&plan.steps, &json),

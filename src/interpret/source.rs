@@ -52,6 +52,8 @@ pub struct OpenedSource {
     pub source: Box<dyn DataSource>,
     /// The data root read, so outputs can be kept out of it.
     pub data_root: Option<PathBuf>,
+    /// The twin truth the source simulates from, where it is a twin.
+    pub twin: Option<TwinTruth>,
 }
 
 /// Opens the data source of `plan` (lowered from a campaign whose file is in `base`), or the
@@ -78,6 +80,7 @@ pub fn open_source(
         Ok(OpenedSource {
             source: Box::new(root),
             data_root: Some(dir),
+            twin: None,
         })
     };
     if let Some(dir) = &choice.data {
@@ -99,8 +102,9 @@ pub fn open_source(
         &plan.recordings.thermal_events,
     );
     Ok(OpenedSource {
-        source: Box::new(TwinSource::new(truth, choice.seed, setups)),
+        source: Box::new(TwinSource::new(truth.clone(), choice.seed, setups)),
         data_root: None,
+        twin: Some(truth),
     })
 }
 

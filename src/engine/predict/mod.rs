@@ -17,10 +17,12 @@ pub use frequency::{FrequencyPrediction, FrequencySegmentDesign, predict_frequen
 pub use linear::{
     LinearDesign, LinearPrediction, MIN_PREDICTED_ROTATION_DEG, field_inflation, predict_linear,
 };
+
 pub use noise::{
     DriftLoading, DriftTerm, NoiseModel, PINK_LOWEST_HZ, PINK_TERMS_PER_DECADE,
     PINK_WINDOW_CONSTANT, Process, least_squares_covariance, noise_gram, pink_lorentzians,
 };
+
 pub use offset::{OffsetDesign, OffsetPrediction, predict_offset};
 pub use thermal::predict_polynomial;
 

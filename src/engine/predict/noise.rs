@@ -116,7 +116,7 @@ impl NoiseModel {
 
     /// The field-dependent part on `axis` at the reference field, as a process: first-order
     /// over its correlation time, white without one.
-    pub(super) fn field_process(&self, axis: usize) -> Process {
+    pub(crate) fn field_process(&self, axis: usize) -> Process {
         let variance = self.field_ent[axis].powi(2);
         if self.field_correlation_s > 0.0 {
             Process::FirstOrder {
@@ -130,7 +130,7 @@ impl NoiseModel {
 
     /// The parts a zero-mean column of weights `w` at `times_s` sees of the raw output's
     /// noise at zero field: white and 1/f, as `wᵀ C w`.
-    pub(super) fn zero_field_variance(
+    pub(crate) fn zero_field_variance(
         &self,
         w: &DMatrix<f64>,
         times_s: &[f64],
@@ -161,7 +161,7 @@ impl NoiseModel {
     /// The one-sided density of the raw output's noise at `f_hz` on `axis` in a field whose
     /// field-dependent part has the mean square growth `growth_squared` \[enT²/Hz\], for a
     /// sample interval of `step_s`.
-    pub(super) fn density(&self, f_hz: f64, axis: usize, growth_squared: f64, step_s: f64) -> f64 {
+    pub(crate) fn density(&self, f_hz: f64, axis: usize, growth_squared: f64, step_s: f64) -> f64 {
         let nyquist_hz = 0.5 / step_s;
         let white = self.white_ent * self.white_ent / nyquist_hz;
         let pink = if f_hz > 0.0 {

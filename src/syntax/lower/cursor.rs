@@ -12,9 +12,9 @@ pub(super) struct Cursor<'a, 'd> {
     pub(super) atoms: &'a [Atom],
     pub(super) pos: usize,
     pub(super) block: Option<&'a Block>,
-    pub(super) block_taken: bool,
+    block_taken: bool,
     /// Where the statement's atoms end: missing values are reported there.
-    pub(super) end: usize,
+    end: usize,
     pub(super) diags: &'d mut Vec<Diagnostic>,
     pub(super) abandoned: bool,
 }
@@ -27,7 +27,7 @@ pub(super) fn word_of(a: &Atom) -> Option<&str> {
 }
 
 impl<'a, 'd> Cursor<'a, 'd> {
-    pub(super) fn new(st: &'a Statement, diags: &'d mut Vec<Diagnostic>) -> Self {
+    pub(crate) fn new(st: &'a Statement, diags: &'d mut Vec<Diagnostic>) -> Self {
         let end = st.atoms.last().map_or(st.span.start, |a| a.span.end);
         Cursor {
             atoms: &st.atoms,
@@ -40,22 +40,22 @@ impl<'a, 'd> Cursor<'a, 'd> {
         }
     }
 
-    pub(super) fn peek(&self) -> Option<&'a Atom> {
+    pub(crate) fn peek(&self) -> Option<&'a Atom> {
         self.atoms.get(self.pos)
     }
 
-    pub(super) fn at_end(&self) -> bool {
+    pub(crate) fn at_end(&self) -> bool {
         self.abandoned || self.pos >= self.atoms.len()
     }
 
-    pub(super) fn bump(&mut self) -> Option<&'a Atom> {
+    pub(crate) fn bump(&mut self) -> Option<&'a Atom> {
         let a = self.atoms.get(self.pos);
         self.pos += 1;
         a
     }
 
     /// The span where a missing value would have been written.
-    pub(super) fn here(&self) -> Span {
+    fn here(&self) -> Span {
         match self.peek() {
             Some(a) => a.span,
             None => Span::point(self.end),
@@ -63,11 +63,11 @@ impl<'a, 'd> Cursor<'a, 'd> {
     }
 
     /// Stops reading this statement (after an error, the rest of the line is not trusted).
-    pub(super) fn abandon(&mut self) {
+    pub(crate) fn abandon(&mut self) {
         self.abandoned = true;
     }
 
-    pub(super) fn missing(&mut self, key: &str, what: &str, example: &str) {
+    pub(crate) fn missing(&mut self, key: &str, what: &str, example: &str) {
         let span = self.here();
         let found = match self.peek() {
             Some(a) => format!("found {}", a.kind.describe()),
@@ -85,7 +85,7 @@ impl<'a, 'd> Cursor<'a, 'd> {
     }
 
     /// The next key (a word); reports anything else.
-    pub(super) fn expect_key(&mut self) -> Option<(&'a str, Span)> {
+    pub(crate) fn expect_key(&mut self) -> Option<(&'a str, Span)> {
         if self.at_end() {
             return None;
         }
@@ -107,7 +107,7 @@ impl<'a, 'd> Cursor<'a, 'd> {
         }
     }
 
-    pub(super) fn unknown_key(&mut self, key: &str, span: Span, known: &[&str], place: &str) {
+    pub(crate) fn unknown_key(&mut self, key: &str, span: Span, known: &[&str], place: &str) {
         let hint = suggest(key, known.iter().copied());
         let help = match hint {
             Some(s) => format!("did you mean `{s}`?"),
@@ -132,7 +132,7 @@ impl<'a, 'd> Cursor<'a, 'd> {
     }
 
     /// Reports atoms left over and a block nobody took.
-    pub(super) fn finish(&mut self) {
+    pub(crate) fn finish(&mut self) {
         if let Some(b) = self.block {
             if !self.block_taken && !self.abandoned {
                 self.diags.push(
@@ -150,7 +150,7 @@ impl<'a, 'd> Cursor<'a, 'd> {
         }
     }
 
-    pub(super) fn expect_block(&mut self, key: &str) -> Option<&'a Block> {
+    pub(crate) fn expect_block(&mut self, key: &str) -> Option<&'a Block> {
         match self.block {
             Some(b) if !self.block_taken && self.at_end() => {
                 self.block_taken = true;
@@ -188,7 +188,7 @@ impl<'a, 'd> Cursor<'a, 'd> {
         }
     }
 
-    pub(super) fn expect_text(&mut self, key: &str) -> Option<Spanned<String>> {
+    pub(crate) fn expect_text(&mut self, key: &str) -> Option<Spanned<String>> {
         match self.peek().map(|a| (&a.kind, a.span)) {
             Some((AtomKind::Text(t), span)) => {
                 self.pos += 1;
@@ -201,7 +201,7 @@ impl<'a, 'd> Cursor<'a, 'd> {
         }
     }
 
-    pub(super) fn optional_text(&mut self) -> Option<Spanned<String>> {
+    pub(crate) fn optional_text(&mut self) -> Option<Spanned<String>> {
         if self.at_end() {
             return None;
         }
@@ -214,7 +214,7 @@ impl<'a, 'd> Cursor<'a, 'd> {
         }
     }
 
-    pub(super) fn expect_path(&mut self, key: &str) -> Option<Spanned<String>> {
+    pub(crate) fn expect_path(&mut self, key: &str) -> Option<Spanned<String>> {
         match self.peek().map(|a| (&a.kind, a.span)) {
             Some((AtomKind::Path(t), span)) => {
                 self.pos += 1;
@@ -246,7 +246,7 @@ impl<'a, 'd> Cursor<'a, 'd> {
     }
 
     /// A name: a word or a whole number (positions are numbered).
-    pub(super) fn expect_name(&mut self, key: &str, what: &str) -> Option<Spanned<String>> {
+    pub(crate) fn expect_name(&mut self, key: &str, what: &str) -> Option<Spanned<String>> {
         match self.peek().map(|a| (name_of(a), a.span)) {
             Some((Some(n), span)) => {
                 self.pos += 1;
@@ -259,7 +259,7 @@ impl<'a, 'd> Cursor<'a, 'd> {
         }
     }
 
-    pub(super) fn expect_literal(&mut self, key: &str, word: &str) -> Option<Span> {
+    pub(crate) fn expect_literal(&mut self, key: &str, word: &str) -> Option<Span> {
         match self.peek() {
             Some(a) if word_of(a) == Some(word) => {
                 self.pos += 1;
@@ -276,7 +276,7 @@ impl<'a, 'd> Cursor<'a, 'd> {
         }
     }
 
-    pub(super) fn expect_integer(&mut self, key: &str, example: &str) -> Option<Spanned<i64>> {
+    pub(crate) fn expect_integer(&mut self, key: &str, example: &str) -> Option<Spanned<i64>> {
         match self.peek().map(|a| (&a.kind, a.span)) {
             Some((AtomKind::Number(n), span))
                 if n.integral && !n.plus_minus && n.value.abs() < 1e15 =>
@@ -291,7 +291,7 @@ impl<'a, 'd> Cursor<'a, 'd> {
         }
     }
 
-    pub(super) fn expect_choice(
+    pub(crate) fn expect_choice(
         &mut self,
         key: &str,
         choices: &'static [&'static str],
@@ -324,12 +324,12 @@ impl<'a, 'd> Cursor<'a, 'd> {
         None
     }
 
-    pub(super) fn expect_on_off(&mut self, key: &str) -> Option<Spanned<bool>> {
+    pub(crate) fn expect_on_off(&mut self, key: &str) -> Option<Spanned<bool>> {
         self.expect_choice(key, &["on", "off"])
             .map(|c| Spanned::new(c.value == "on", c.span))
     }
 
-    pub(super) fn expect_date(&mut self, key: &str) -> Option<Spanned<Date>> {
+    pub(crate) fn expect_date(&mut self, key: &str) -> Option<Spanned<Date>> {
         match self.peek().map(|a| (&a.kind, a.span)) {
             Some((AtomKind::Date(d), span)) => {
                 self.pos += 1;
@@ -354,7 +354,7 @@ impl<'a, 'd> Cursor<'a, 'd> {
         }
     }
 
-    pub(super) fn expect_time(&mut self, key: &str) -> Option<Spanned<TimeOfDay>> {
+    pub(crate) fn expect_time(&mut self, key: &str) -> Option<Spanned<TimeOfDay>> {
         match self.peek().map(|a| (&a.kind, a.span)) {
             Some((AtomKind::Time(t), span)) => {
                 self.pos += 1;
@@ -379,7 +379,7 @@ impl<'a, 'd> Cursor<'a, 'd> {
         }
     }
 
-    pub(super) fn expect_quantity(
+    pub(crate) fn expect_quantity(
         &mut self,
         key: &str,
         dim: Dimension,
@@ -428,7 +428,7 @@ impl<'a, 'd> Cursor<'a, 'd> {
     }
 
     /// A bracketed list, or else every atom up to the end of the statement.
-    pub(super) fn expect_items(&mut self, key: &str) -> Option<(Vec<&'a Atom>, Span)> {
+    pub(crate) fn expect_items(&mut self, key: &str) -> Option<(Vec<&'a Atom>, Span)> {
         match self.peek() {
             Some(Atom {
                 kind: AtomKind::List(items),

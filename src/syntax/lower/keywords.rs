@@ -14,6 +14,7 @@ pub const TOP: &[&str] = &[
     "frequency",
     "thermal",
 ];
+
 /// A `campaign` block.
 pub const CAMPAIGN: &[&str] = &[
     "document",
@@ -35,8 +36,10 @@ pub const CAMPAIGN: &[&str] = &[
     "note",
     "source",
 ];
+
 /// An `instrument` block.
 pub const INSTRUMENT: &[&str] = &["phase", "sample_rate", "conversion", "channel", "noise"];
+
 /// An instrument's `noise` block.
 pub const NOISE: &[&str] = &[
     "white",
@@ -45,16 +48,22 @@ pub const NOISE: &[&str] = &[
     "field_exponent",
     "field_correlation",
 ];
+
 /// A `position` block, besides its axis equations.
 pub const POSITION: &[&str] = &["elevation", "azimuth", "note"];
+
 /// A linearity program.
 pub const PROGRAM_LINEARITY: &[&str] = &["axes", "levels", "dwell", "zero", "note"];
+
 /// An offset program.
 pub const PROGRAM_OFFSET: &[&str] = &["visit", "dwell", "note"];
+
 /// A zero-field program.
 pub const PROGRAM_ZERO_FIELD: &[&str] = &["dwell", "note"];
+
 /// A frequency program.
 pub const PROGRAM_FREQUENCY: &[&str] = &["axis", "peak_to_peak", "frequencies", "dwell", "note"];
+
 /// A `day` block.
 pub const DAY: &[&str] = &[
     "at",
@@ -66,8 +75,10 @@ pub const DAY: &[&str] = &[
     "position",
     "data",
 ];
+
 /// A row of a `data` table, after its file name and program.
 pub const DATA_ROW: &[&str] = &["position", "assumed", "no_data"];
+
 /// A `linear` step; `defaults linear` takes all but the first two.
 pub const LINEAR: &[&str] = &[
     "file",
@@ -78,8 +89,10 @@ pub const LINEAR: &[&str] = &[
     "coil_correction",
     "earthfield",
 ];
+
 /// An `offset` step.
 pub const OFFSET: &[&str] = &["file", "pairs"];
+
 /// A `frequency` step.
 pub const FREQUENCY: &[&str] = &[
     "file",
@@ -89,8 +102,10 @@ pub const FREQUENCY: &[&str] = &[
     "attenuator",
     "corner",
 ];
+
 /// A `thermal` step.
 pub const THERMAL: &[&str] = &["inputs", "order", "sensor", "coil"];
+
 /// Every analysis step, besides its own.
 pub const EVERY_STEP: &[&str] = &["parameter_file", "text", "reported"];
 
