@@ -1,6 +1,7 @@
 //! One measurement simulated: the samples a recorder writes while a program plays on the
 //! instrument, with every effect of the truth, from a random stream seeded by the file name.
 
+use super::noise::stream_seed;
 use super::response::{MeasuredResponse, Nonlinearity};
 use super::{MeasurementSetup, Orientation, TwinTruth, noise, run_deviation};
 use crate::engine::{EngineError, Samples};
@@ -44,17 +45,6 @@ pub enum TwinError {
         /// Why.
         source: EngineError,
     },
-}
-
-/// A stable 64-bit hash (FNV-1a) of the file name, so each measurement's random stream depends
-/// on the seed and its name only, never on the order in which files are simulated.
-pub(super) fn stream_seed(seed: u64, file: &str) -> u64 {
-    let mut hash: u64 = 0xcbf2_9ce4_8422_2325 ^ seed;
-    for byte in file.bytes() {
-        hash ^= u64::from(byte);
-        hash = hash.wrapping_mul(0x0100_0000_01b3);
-    }
-    hash
 }
 
 /// Simulates one measurement: the samples the recorder writes while `setup.program` plays

@@ -28,8 +28,8 @@ pub use truth::{
 mod tests {
     use super::*;
     use crate::engine::CoilAxis;
-    use measure::stream_seed;
     use nalgebra::Matrix3;
+    use noise::stream_seed;
     use response::Nonlinearity;
 
     #[test]

@@ -14,6 +14,17 @@ const EULER_GAMMA: f64 = 0.577_215_664_901_532_9;
 
 use super::truth::NoiseTruth;
 
+/// A stable 64-bit hash (FNV-1a) of the file name, so each measurement's random stream depends
+/// on the seed and its name only, never on the order in which files are simulated.
+pub(super) fn stream_seed(seed: u64, file: &str) -> u64 {
+    let mut hash: u64 = 0xcbf2_9ce4_8422_2325 ^ seed;
+    for byte in file.bytes() {
+        hash ^= u64::from(byte);
+        hash = hash.wrapping_mul(0x0100_0000_01b3);
+    }
+    hash
+}
+
 /// One first-order (Ornstein–Uhlenbeck) term: `x ← a x + drive · n`, stationary variance
 /// `drive² / (1 − a²)`.
 #[derive(Debug, Clone, Copy)]

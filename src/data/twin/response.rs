@@ -1,7 +1,7 @@
 //! The instrument model: the true transfer matrix with a run's own departure, the
 //! nonlinearity, and the frequency response the sensor and its filters give an applied field.
 
-use super::measure::stream_seed;
+use super::noise::stream_seed;
 use super::{MeasurementSetup, ResponseTruth, RunDeviation, Segment, TwinTruth, noise};
 use crate::engine::EngineError;
 use nalgebra::Matrix3;

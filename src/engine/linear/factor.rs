@@ -3,7 +3,8 @@
 use nalgebra::{DMatrix, Matrix3, SMatrix, SVector, Vector3};
 use std::ops::Range;
 
-use super::{MAX_PARAMS, MAX_TREND_ORDER, TimeScale, UsedBlock};
+use super::MAX_TREND_ORDER;
+use super::model::{MAX_PARAMS, TimeScale, UsedBlock};
 use crate::engine::samples::{Moments, Samples};
 
 /// Condition number of `R` after scaling its columns to unit length (the columns of `R` have

@@ -13,10 +13,12 @@
 
 use nalgebra::{DMatrix, Matrix3, Vector3};
 
+use super::MAX_TREND_ORDER;
+use super::blocks::median;
 use super::factor::{FactorStack, binomial, block_factor};
-use super::{
-    Excitation, Fitted, Gathered, LinearCalibration, LinearOptions, MAX_TREND_ORDER,
-    StatsAccumulator, TimeScale, check_options, fit_time_scale, median, solve,
+use super::model::{LinearCalibration, LinearOptions, TimeScale};
+use super::solve::{
+    Excitation, Fitted, Gathered, StatsAccumulator, check_options, fit_time_scale, solve,
 };
 use crate::engine::EngineError;
 use crate::engine::limits::linear_min_samples;
