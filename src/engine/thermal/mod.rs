@@ -332,7 +332,7 @@ pub fn thermal_frequency(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use nalgebra::{DMatrix, DVector};
+    use nalgebra::DVector;
     use polynomial::scaled_to_celsius;
 
     #[test]
