@@ -123,7 +123,7 @@ fn check_str_unallowed(text: &str) -> Checked {
     }
     let mut diagnostics = syntax_errors;
     let mut campaign = crate::syntax::lower::lower(&statements, &mut diagnostics);
-    crate::syntax::reported::attach_text(&mut campaign, text);
+    campaign.attach_reported_text(text);
     if !partial {
         rules::check_campaign(&campaign, &mut diagnostics);
         limits::check_limits(&campaign, &mut diagnostics);

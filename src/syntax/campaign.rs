@@ -46,6 +46,20 @@ impl Position {
 }
 
 impl Campaign {
+    /// Fills in the written text of every printed value of the `reported` blocks, from the
+    /// `source` the campaign was lowered from.
+    pub fn attach_reported_text(&mut self, source: &str) {
+        for step in &mut self.steps {
+            for line in &mut step.reported {
+                for p in line.values.iter_mut().chain(line.at_hz.as_mut()) {
+                    if let Some(text) = source.get(p.span.start..p.span.end) {
+                        p.text = text.to_owned();
+                    }
+                }
+            }
+        }
+    }
+
     /// The program a data row names, written with or without its `.MAG`.
     pub fn program(&self, name: &str) -> Option<&Program> {
         self.programs.iter().find(|p| {

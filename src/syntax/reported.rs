@@ -21,21 +21,9 @@ pub struct Printed {
     pub dms: bool,
     /// Where.
     pub span: Span,
-    /// As written in the campaign (`+0.999545`, `+89°41′1″`), once [`attach_text`] has read it.
+    /// As written in the campaign (`+0.999545`, `+89°41′1″`), once
+    /// [`Campaign::attach_reported_text`](super::Campaign::attach_reported_text) has read it.
     pub text: String,
-}
-
-/// Fills in the written text of every printed value of `campaign`, lowered from `source`.
-pub fn attach_text(campaign: &mut super::Campaign, source: &str) {
-    for step in &mut campaign.steps {
-        for line in &mut step.reported {
-            for p in line.values.iter_mut().chain(line.at_hz.as_mut()) {
-                if let Some(text) = source.get(p.span.start..p.span.end) {
-                    p.text = text.to_owned();
-                }
-            }
-        }
-    }
 }
 
 /// One line of a `reported` block: the printed values of one quantity.
