@@ -5,61 +5,6 @@ use super::Plan;
 use crate::data::twin::TwinTruth;
 use crate::engine::predict::NoiseModel;
 
-/// The instrument's noise as the campaign declares it, each part where it is given: white
-/// \[enT\], 1/f corner \[Hz\], field-dependent rms per axis \[enT\] at a field \[nT\], its
-/// exponent and its correlation time \[s\].
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct DeclaredNoise {
-    /// `white`.
-    pub white_ent: Option<f64>,
-    /// `pink_corner`.
-    pub pink_corner_hz: Option<f64>,
-    /// `field … at …`: rms per axis and the field it is given at.
-    pub field: Option<([f64; 3], f64)>,
-    /// `field_exponent`.
-    pub field_exponent: Option<f64>,
-    /// `field_correlation`.
-    pub field_correlation_s: Option<f64>,
-}
-
-impl DeclaredNoise {
-    /// Whether the campaign declares any part.
-    pub fn is_declared(&self) -> bool {
-        self.white_ent.is_some()
-            || self.pink_corner_hz.is_some()
-            || self.field.is_some()
-            || self.field_exponent.is_some()
-            || self.field_correlation_s.is_some()
-    }
-
-    /// `model` with the declared parts in place, and their names.
-    pub fn apply(&self, model: &mut NoiseModel) -> Vec<&'static str> {
-        let mut changed = Vec::new();
-        if let Some(v) = self.white_ent {
-            model.white_ent = v;
-            changed.push("white");
-        }
-        if let Some(v) = self.pink_corner_hz {
-            model.pink_corner_hz = v;
-            changed.push("pink_corner");
-        }
-        if let Some((axes, reference)) = self.field {
-            model.field_ent = axes;
-            model.field_reference_nt = reference;
-            changed.push("field");
-        }
-        if let Some(v) = self.field_exponent {
-            model.field_exponent = v;
-            changed.push("field_exponent");
-        }
-        if let Some(v) = self.field_correlation_s {
-            model.field_correlation_s = v;
-            changed.push("field_correlation");
-        }
-        changed
-    }
-}
-
 /// The noise model a prediction of `plan` takes by default, and where it came from: the twin
 /// truth's (where there is one) with the parts the instrument block declares in their place;
 /// `None` where there is neither.
