@@ -269,24 +269,6 @@ mod tests {
     use super::*;
 
     #[test]
-    fn directives_cover_the_same_statements_whatever_ends_the_lines() {
-        let text = "campaign \"x\" { source twin 't' }\ninstrument { phase x 104 y 107 z 109 }\n\
-                    day 2014-01-15 {\n    # camp: allow(phase::unchanged) on purpose\n    \
-                    phase x 104 y 107 z 109\n    phase x 104 y 107 z 109  # camp: allow(note::x)\n}\n";
-        for ending in ["\n", "\r\n", "\r"] {
-            let checked = crate::check::check_str(&text.replace('\n', ending));
-            let codes: Vec<&str> = checked.diagnostics.iter().map(|d| d.code).collect();
-            // The first phase change is allowed; the second is not, and its directive names
-            // no code.
-            assert_eq!(
-                codes,
-                ["camp::phase::unchanged", "camp::allow::unknown_code"],
-                "{ending:?}"
-            );
-        }
-    }
-
-    #[test]
     fn a_hash_inside_quotes_starts_no_comment() {
         assert_eq!(comment_start("note \"#1\" # camp: allow(x)"), Some(10));
         assert_eq!(comment_start("'a#b'"), None);

@@ -5,8 +5,11 @@
 //! the two segments apart; a linear program whose field on an axis follows the offset's trend
 //! in time, so that the fit can barely tell the axis's response from the offset's drift.
 
+use crate::data::twin::TwinTruth;
 use crate::diagnostic::Diagnostic;
 use crate::engine::limits::{FREQUENCY_SETTLE_S, SegmentLimit, segment_limit};
+use crate::plan::{Plan, PlannedKind};
+use crate::plan::predict::{Predicted, Prediction};
 use crate::syntax::{Campaign, ProgramKind, StepKind};
 
 /// Where the samples put a frequency `f_hz` at `rate_hz`: its alias in 0 … rate/2 \[Hz\].
@@ -261,4 +264,132 @@ fn check_frequency_programs(c: &Campaign, diags: &mut Vec<Diagnostic>) {
             ));
         }
     }
+}
+
+/// The design diagnostics only a prediction can give, on the steps of `campaign` that earn
+/// them: a thermal fit whose predicted slope 1σ exceeds the slope the twin's truth has (its
+/// inputs' temperatures lie too close together to find it), and an offset step whose visits
+/// lie so far apart that the drift's part of `B_off`'s 1σ exceeds the noise's; less those the
+/// allow directives of the campaign's `text` allow, with a note for such an allow that allows
+/// nothing.
+pub fn prediction_diagnostics(
+    text: &str,
+    campaign: &crate::syntax::Campaign,
+    plan: &Plan,
+    prediction: &Prediction,
+    truth: Option<&TwinTruth>,
+) -> Vec<crate::diagnostic::Diagnostic> {
+    use crate::diagnostic::Diagnostic;
+    let mut out = Vec::new();
+    let axes = ["x", "y", "z"];
+    for (planned, predicted) in plan.steps.iter().zip(&prediction.steps) {
+        let Some(step) = campaign.steps.iter().find(|s| s.name.value == planned.id) else {
+            continue;
+        };
+        match (&planned.kind, &predicted.predicted) {
+            (PlannedKind::Thermal { .. }, Some(Predicted::Thermal(p))) => {
+                let Some(truth) = truth else { continue };
+                let expected: [(&str, &str, [f64; 3]); 2] = [
+                    (
+                        "sigma",
+                        "σ",
+                        [0, 1, 2].map(|a| truth.sensor.sigma[a].get(1).copied().unwrap_or(0.0)),
+                    ),
+                    (
+                        "misalignment_deg",
+                        "ξ",
+                        [0, 1, 2].map(|a| {
+                            truth.sensor.misalignment_deg[a]
+                                .get(1)
+                                .copied()
+                                .unwrap_or(0.0)
+                        }),
+                    ),
+                ];
+                for (key, symbol, slope) in expected {
+                    let Some(std) = p.coefficient_std.get(key) else {
+                        continue;
+                    };
+                    let weak: Vec<String> = (0..3)
+                        .filter(|&a| std[a].get(1).is_some_and(|s| *s > slope[a].abs()))
+                        .map(|a| {
+                            format!(
+                                "{}_{}: predicted 1σ {:.1e} per °C against a slope of {:.1e}",
+                                symbol, axes[a], std[a][1], slope[a]
+                            )
+                        })
+                        .collect();
+                    if weak.is_empty() {
+                        continue;
+                    }
+                    let (low, high) = p
+                        .temperatures_c
+                        .iter()
+                        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), t| {
+                            (l.min(*t), h.max(*t))
+                        });
+                    out.push(
+                        Diagnostic::warning(
+                            "camp::design::weak_thermal_fit",
+                            format!(
+                                "`{}` cannot tell {symbol}'s temperature coefficient from zero: its inputs lie between {low:.1} and {high:.1} °C",
+                                planned.id
+                            ),
+                        )
+                        .label(step.name.span, weak.join("; "))
+                        .help(format!(
+                            "the slope's 1σ falls as 1/√n with more inputs and as 1/spread with temperatures further apart ({} inputs over {:.1} °C now){}",
+                            p.temperatures_c.len(),
+                            high - low,
+                            if p.includes_run_scatter {
+                                "; each run's own departure from the polynomial (the noise model's run scatter) is part of every input's 1σ, and no longer dwell reduces it"
+                            } else {
+                                ""
+                            }
+                        )),
+                    );
+                }
+            }
+            (PlannedKind::Offset { .. }, Some(Predicted::Offset(p))) => {
+                let drift: Vec<(usize, f64, f64)> = (0..3)
+                    .filter_map(|a| {
+                        let drift_var =
+                            p.offset_drift
+                                .covariance(&p.offset_drift, a, &prediction.noise.drift);
+                        let noise = (p.offset_sem_ent[a].powi(2) - drift_var).max(0.0).sqrt();
+                        let drift = drift_var.max(0.0).sqrt();
+                        (drift > noise).then_some((a, drift, noise))
+                    })
+                    .collect();
+                if drift.is_empty() {
+                    continue;
+                }
+                let what: Vec<String> = drift
+                    .iter()
+                    .map(|(a, d, n)| {
+                        format!(
+                            "B_off {}: drift {d:.2e} enT against noise {n:.2e} enT",
+                            axes[*a]
+                        )
+                    })
+                    .collect();
+                let span = step.kind.file().map_or(step.name.span, |f| f.span);
+                out.push(
+                    Diagnostic::warning(
+                        "camp::design::offset_drift",
+                        format!(
+                            "`{}`'s positions lie so far apart in time that the coil's drift moves its offsets more than the noise does",
+                            planned.id
+                        ),
+                    )
+                    .label(span, what.join("; "))
+                    .help("a pair's offset takes the drift between its two visits: visit the pair symmetrically in time (1, 2, 2, 1), which cancels a drift linear over the visits, or closer together"),
+                );
+            }
+            _ => {}
+        }
+    }
+    // The campaign's allow directives (in `text`) hold for these as for check's own.
+    super::allow::apply_to_prediction(text, campaign, &mut out);
+    out
 }

@@ -6,7 +6,7 @@
 
 pub mod allow;
 pub mod codes;
-mod design;
+pub mod design;
 pub mod limits;
 pub mod outputs;
 pub mod rules;
@@ -135,5 +135,28 @@ fn check_str_unallowed(text: &str) -> Checked {
         campaign: Some(campaign),
         diagnostics,
         partial,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn directives_cover_the_same_statements_whatever_ends_the_lines() {
+        let text = "campaign \"x\" { source twin 't' }\ninstrument { phase x 104 y 107 z 109 }\n\
+                    day 2014-01-15 {\n    # camp: allow(phase::unchanged) on purpose\n    \
+                    phase x 104 y 107 z 109\n    phase x 104 y 107 z 109  # camp: allow(note::x)\n}\n";
+        for ending in ["\n", "\r\n", "\r"] {
+            let checked = check_str(&text.replace('\n', ending));
+            let codes: Vec<&str> = checked.diagnostics.iter().map(|d| d.code).collect();
+            // The first phase change is allowed; the second is not, and its directive names
+            // no code.
+            assert_eq!(
+                codes,
+                ["camp::phase::unchanged", "camp::allow::unknown_code"],
+                "{ending:?}"
+            );
+        }
     }
 }

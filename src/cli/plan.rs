@@ -105,7 +105,7 @@ pub fn run_to(args: &PlanArgs, out: &mut dyn Write, err: &mut dyn Write) -> u8 {
     // as `design`.
     let text = String::from_utf8_lossy(&loaded.bytes).into_owned();
     let design = prediction.as_ref().map_or_else(Vec::new, |p| {
-        crate::plan::predict::design_diagnostics(&text, campaign, &plan, p, truth.as_ref())
+        crate::check::design::prediction_diagnostics(&text, campaign, &plan, p, truth.as_ref())
     });
     if args.format == PlanFormat::Text && !design.is_empty() {
         let name = super::shown_name(&args.campaign.display().to_string());
