@@ -8,8 +8,8 @@
 use crate::data::twin::TwinTruth;
 use crate::diagnostic::Diagnostic;
 use crate::engine::limits::{FREQUENCY_SETTLE_S, SegmentLimit, segment_limit};
-use crate::plan::{Plan, PlannedKind};
 use crate::plan::predict::{Predicted, Prediction};
+use crate::plan::{Plan, PlannedKind};
 use crate::syntax::{Campaign, ProgramKind, StepKind};
 
 /// Where the samples put a frequency `f_hz` at `rate_hz`: its alias in 0 … rate/2 \[Hz\].

@@ -8,10 +8,11 @@
 use std::io::Write;
 use std::path::PathBuf;
 
+use crate::data::fingerprint::sha256_hex;
 use crate::interpret::apply::{
     CalibrationFile, apply_instrument, apply_linear, instrument_csv, read_calibration, to_csv,
 };
-use crate::interpret::write::{sha256_hex, write_atomically};
+use crate::interpret::write::write_atomically;
 
 /// A file's sensor temperature further than this from the calibration's is warned of \[°C\].
 pub const TEMPERATURE_WARNING_C: f64 = 2.0;
@@ -33,7 +34,7 @@ pub struct ApplyArgs {
 
 /// Runs `fluxcamp apply`, with messages to `err`; returns the exit status.
 pub fn run_to(args: &ApplyArgs, err: &mut dyn Write) -> u8 {
-    let shown = |p: &std::path::Path| super::shown_name(&p.display().to_string());
+    let shown = |p: &std::path::Path| super::common::shown_name(&p.display().to_string());
     if args.out.exists() {
         let _ = writeln!(
             err,
@@ -109,7 +110,7 @@ fn apply_combined(
     text: &[u8],
     err: &mut dyn Write,
 ) -> u8 {
-    let shown = |p: &std::path::Path| super::shown_name(&p.display().to_string());
+    let shown = |p: &std::path::Path| super::common::shown_name(&p.display().to_string());
     let calibrated = match applied(apply_instrument(calibration, &args.file), args, err) {
         Ok(c) => c,
         Err(status) => return status,
@@ -164,7 +165,7 @@ fn write_samples(
     err: &mut dyn Write,
     csv: impl FnOnce(&str) -> Result<Vec<u8>, csv::Error>,
 ) -> Result<(), u8> {
-    let shown = |p: &std::path::Path| super::shown_name(&p.display().to_string());
+    let shown = |p: &std::path::Path| super::common::shown_name(&p.display().to_string());
     if simulated {
         let _ = writeln!(
             err,
@@ -197,7 +198,7 @@ fn applied(
 ) -> Result<crate::interpret::apply::Calibrated, u8> {
     result.map_err(|e| match e {
         crate::interpret::apply::ApplyError::Calibration(e) => {
-            let shown = super::shown_name(&args.calibration.display().to_string());
+            let shown = super::common::shown_name(&args.calibration.display().to_string());
             let _ = writeln!(err, "error: {shown}: {e}");
             1
         }

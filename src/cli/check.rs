@@ -86,7 +86,7 @@ pub fn run_to(args: &CheckArgs, colour: bool, out: &mut dyn Write, err: &mut dyn
         severity == Severity::Error || args.deny.is_some_and(|d| d.denies(severity))
     };
     for path in &args.files {
-        let name = super::shown_name(&path.display().to_string());
+        let name = super::common::shown_name(&path.display().to_string());
         let bytes = match std::fs::read(path) {
             Ok(b) => b,
             Err(e) => {

@@ -46,7 +46,7 @@ fn load(path: &Path) -> Result<serde_json::Value, String> {
     } else {
         path.to_path_buf()
     };
-    let name = super::shown_name(&file.display().to_string());
+    let name = super::common::shown_name(&file.display().to_string());
     let text = std::fs::read_to_string(&file).map_err(|e| format!("cannot read {name}: {e}"))?;
     let value: serde_json::Value =
         serde_json::from_str(&text).map_err(|e| format!("{name} is not JSON: {e}"))?;

@@ -30,7 +30,7 @@ pub fn run_to(args: &ExplainArgs, out: &mut dyn Write, err: &mut dyn Write) -> u
         let _ = writeln!(
             err,
             "error: `{}` is no diagnostic code{hint}",
-            super::shown_name(wanted)
+            super::common::shown_name(wanted)
         );
         return 2;
     };

@@ -38,7 +38,7 @@ pub fn run_to(
         let name = if stdin {
             "<stdin>".to_owned()
         } else {
-            super::shown_name(&path.display().to_string())
+            super::common::shown_name(&path.display().to_string())
         };
         let read = if stdin {
             let mut bytes = Vec::new();

@@ -75,16 +75,16 @@ fn prediction(
 /// Runs `fluxcamp plan`, printing to `out` and problems to `err`; returns the exit status.
 pub fn run_to(args: &PlanArgs, out: &mut dyn Write, err: &mut dyn Write) -> u8 {
     // A plan reads nothing, so its sources need not exist yet.
-    let uses = super::UsesSources {
+    let uses = super::common::UsesSources {
         data: false,
         twin: false,
     };
-    let loaded = match super::load_checked_campaign(&args.campaign, uses, "no plan", err) {
+    let loaded = match super::common::load_checked_campaign(&args.campaign, uses, "no plan", err) {
         Ok(l) => l,
         Err(status) => return status,
     };
     let campaign = &loaded.campaign;
-    let plan = match super::plan_or_report(campaign, err) {
+    let plan = match super::common::plan_or_report(campaign, err) {
         Ok(p) => p,
         Err(status) => return status,
     };
@@ -108,7 +108,7 @@ pub fn run_to(args: &PlanArgs, out: &mut dyn Write, err: &mut dyn Write) -> u8 {
         crate::check::design::prediction_diagnostics(&text, campaign, &plan, p, truth.as_ref())
     });
     if args.format == PlanFormat::Text && !design.is_empty() {
-        let name = super::shown_name(&args.campaign.display().to_string());
+        let name = super::common::shown_name(&args.campaign.display().to_string());
         let renderer = crate::diagnostic::render::Renderer::new(&name, &text);
         let style = crate::diagnostic::render::Style {
             width: 100,

@@ -59,21 +59,22 @@ pub enum RunFormat {
 /// Runs `fluxcamp run`, reporting to `err`; returns the exit status.
 pub fn run_to(args: &RunArgs, err: &mut dyn Write) -> u8 {
     let started = Instant::now();
-    let name = super::shown_name(&args.campaign.display().to_string());
+    let name = super::common::shown_name(&args.campaign.display().to_string());
     // The campaign's own sources must be there unless others are given instead; a twin given
     // is still held to the campaign's instrument when the source is opened.
-    let uses = super::UsesSources {
+    let uses = super::common::UsesSources {
         data: args.data.is_none() && args.twin.is_none(),
         twin: args.data.is_none() && args.twin.is_none(),
     };
-    let loaded = match super::load_checked_campaign(&args.campaign, uses, "nothing computed", err) {
-        Ok(l) => l,
-        Err(status) => return status,
-    };
+    let loaded =
+        match super::common::load_checked_campaign(&args.campaign, uses, "nothing computed", err) {
+            Ok(l) => l,
+            Err(status) => return status,
+        };
     let check_s = started.elapsed().as_secs_f64();
     let (bytes, campaign) = (&loaded.bytes, &loaded.campaign);
     let phase = Instant::now();
-    let plan = match super::plan_or_report(campaign, err) {
+    let plan = match super::common::plan_or_report(campaign, err) {
         Ok(p) => p,
         Err(status) => return status,
     };
@@ -127,7 +128,7 @@ pub fn run_to(args: &RunArgs, err: &mut dyn Write) -> u8 {
         return 2;
     }
 
-    let bar = super::Bar(super::progress_bar(0));
+    let bar = super::common::Bar(super::common::progress_bar(0));
     let source = opened.source.as_ref();
     let twin = opened.twin.as_ref();
     let mut run = match args.jobs {

@@ -1,7 +1,6 @@
 //! `fluxcamp completions SHELL` and `fluxcamp man [COMMAND]`: what a package installs beside
 //! the binary, generated from the same argument definitions the binary parses.
 
-use clap::CommandFactory;
 use std::io::Write;
 
 /// Arguments of `fluxcamp completions`.
@@ -20,18 +19,27 @@ pub struct ManArgs {
     pub command: Option<String>,
 }
 
-/// Writes the completion script for `args.shell` to `out`; returns the exit status.
-pub fn completions_to(args: &CompletionsArgs, out: &mut dyn Write, err: &mut dyn Write) -> u8 {
-    let mut command = super::Cli::command();
+/// Writes the completion script of `command` (the whole command line's definition) for
+/// `args.shell` to `out`; returns the exit status.
+pub fn completions_to(
+    args: &CompletionsArgs,
+    mut command: clap::Command,
+    out: &mut dyn Write,
+    err: &mut dyn Write,
+) -> u8 {
     let mut script = Vec::new();
     clap_complete::generate(args.shell, &mut command, "fluxcamp", &mut script);
     finish(out.write_all(&script), err)
 }
 
-/// Writes the man page (roff) of `fluxcamp` or of one of its commands to `out`; an unknown
-/// command is exit status 2 with the commands listed.
-pub fn man_to(args: &ManArgs, out: &mut dyn Write, err: &mut dyn Write) -> u8 {
-    let command = super::Cli::command();
+/// Writes the man page (roff) of `command` (the whole command line's definition) or of one of
+/// its commands to `out`; an unknown command is exit status 2 with the commands listed.
+pub fn man_to(
+    args: &ManArgs,
+    command: clap::Command,
+    out: &mut dyn Write,
+    err: &mut dyn Write,
+) -> u8 {
     let (page, title) = match &args.command {
         None => (command, "fluxcamp".to_owned()),
         Some(name) => {
@@ -40,7 +48,7 @@ pub fn man_to(args: &ManArgs, out: &mut dyn Write, err: &mut dyn Write) -> u8 {
                 let _ = writeln!(
                     err,
                     "error: `{}` is not a command of fluxcamp; the commands are {}",
-                    super::shown_name(name),
+                    super::common::shown_name(name),
                     names.join(", ")
                 );
                 return 2;

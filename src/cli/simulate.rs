@@ -42,13 +42,17 @@ pub struct SimulateArgs {
 
 /// Runs `fluxcamp simulate`, reporting to `err`; returns the exit status.
 pub fn run_to(args: &SimulateArgs, err: &mut dyn Write) -> u8 {
-    let name = super::shown_name(&args.campaign.display().to_string());
-    let uses = super::UsesSources {
+    let name = super::common::shown_name(&args.campaign.display().to_string());
+    let uses = super::common::UsesSources {
         data: false,
         twin: args.twin.is_none(),
     };
-    let loaded = match super::load_checked_campaign(&args.campaign, uses, "nothing simulated", err)
-    {
+    let loaded = match super::common::load_checked_campaign(
+        &args.campaign,
+        uses,
+        "nothing simulated",
+        err,
+    ) {
         Ok(l) => l,
         Err(status) => return status,
     };
@@ -86,7 +90,7 @@ pub fn run_to(args: &SimulateArgs, err: &mut dyn Write) -> u8 {
         let _ = writeln!(err, "error: twin {}: {reason}", twin_path.display());
         return 1;
     }
-    let plan = match super::plan_or_report(campaign, err) {
+    let plan = match super::common::plan_or_report(campaign, err) {
         Ok(p) => p,
         Err(status) => return status,
     };
@@ -130,7 +134,7 @@ pub fn run_to(args: &SimulateArgs, err: &mut dyn Write) -> u8 {
             return 2;
         }
     }
-    let bar = super::Bar(super::progress_bar(0));
+    let bar = super::common::Bar(super::common::progress_bar(0));
     let results = simulate_files(&truth, &planned.setups, args.seed, &root, &bar);
 
     let mut failed = 0;

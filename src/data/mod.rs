@@ -1,5 +1,6 @@
 //! Measurement files and data sources.
 
+pub mod fingerprint;
 pub mod measurement;
 pub mod root;
 pub mod source;

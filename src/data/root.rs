@@ -27,12 +27,7 @@ impl<R: std::io::Read> Hashing<R> {
     /// Reads what is left to the end, then gives the sha256 (lower-case hex) of everything.
     fn finish_hex(mut self) -> std::io::Result<String> {
         std::io::copy(&mut self, &mut std::io::sink())?;
-        Ok(self
-            .hasher
-            .finalize()
-            .iter()
-            .map(|b| format!("{b:02x}"))
-            .collect())
+        Ok(super::fingerprint::hex(&self.hasher.finalize()))
     }
 }
 

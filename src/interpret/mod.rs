@@ -267,7 +267,7 @@ pub fn execute(
         campaign: CampaignInfo {
             name: plan.name.clone(),
             document: plan.document.clone(),
-            source_sha256: write::sha256_hex(campaign_bytes),
+            source_sha256: crate::data::fingerprint::sha256_hex(campaign_bytes),
             data_source: source.describe(),
             data_sha256: BTreeMap::new(),
             data: Some(source.provenance()),

@@ -2,20 +2,11 @@
 //! `report.html` and one parameter file per step, the folder built whole beside the old one
 //! and put in its place, and kept apart from the folders the run reads.
 
-use sha2::{Digest, Sha256};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use super::Run;
 use crate::plan::Plan;
-
-/// The sha256 of `bytes` as lower-case hex.
-pub fn sha256_hex(bytes: &[u8]) -> String {
-    Sha256::digest(bytes)
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect()
-}
 
 /// Writes `bytes` to `path` atomically: a temporary file beside it, then a rename.
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {

@@ -3,7 +3,7 @@
 
 use lsp_types::{CompletionItem, CompletionItemKind};
 
-use super::Document;
+use super::document::Document;
 use super::symbols::Kind;
 use crate::syntax::lower::keywords;
 

@@ -4,7 +4,7 @@
 
 use std::fmt::Write;
 
-use super::Document;
+use super::document::Document;
 use super::symbols::{Kind, Occurrence};
 use crate::syntax::tree::{Atom, AtomKind, Statement};
 use crate::syntax::{Campaign, ProgramKind, Span, StepKind};

@@ -1,0 +1,49 @@
+//! One open document: its text, where its lines start, and its campaign checked as the
+//! checker sees it, which every request of the server reads.
+use super::symbols::Index;
+use crate::check::{Checked, SourceContext, check_str, check_with_sources};
+use crate::syntax::Campaign;
+
+/// One open document and what the server knows of it, as of its last change.
+#[derive(Debug)]
+pub struct Document {
+    /// The client's text.
+    pub text: String,
+    /// The lowered campaign of the statements that parsed (all of them, or all but those with a
+    /// syntax error).
+    pub campaign: Option<Campaign>,
+    /// The untyped tree of the statements that parsed.
+    pub tree: Option<Vec<crate::syntax::tree::Statement>>,
+    /// Every name and where it is used.
+    pub index: Index,
+    /// The plan, when the campaign checks without errors.
+    pub plan: Option<crate::plan::Plan>,
+    /// The diagnostics of the last check.
+    pub checked: Checked,
+}
+
+impl Document {
+    /// Checks `text` as the file at `path` (sources resolved beside it), or alone without one.
+    pub fn new(text: String, path: Option<&std::path::Path>) -> Self {
+        let checked = match path.and_then(|p| p.parent()) {
+            Some(dir) => check_with_sources(text.as_bytes(), &SourceContext::all(dir)),
+            None => check_str(&text),
+        };
+        let campaign = checked.campaign.clone();
+        let index = campaign.as_ref().map(Index::of).unwrap_or_default();
+        let plan = match &campaign {
+            Some(c) if !checked.has_errors() => crate::plan::lower(c).ok(),
+            _ => None,
+        };
+        let (statements, _) = crate::syntax::parse::parse_recovering(&text);
+        let tree = Some(statements);
+        Document {
+            text,
+            campaign,
+            tree,
+            index,
+            plan,
+            checked,
+        }
+    }
+}
