@@ -112,8 +112,10 @@ mod tests {
         .replace("../campaigns/", "campaigns/")
             + "\nlinear lin2 \"Second Look\" { file '14-01-10\\17-37-32.CCR'; position 1 }\n"
             + "thermal linear th \"Temperature Fit\" { inputs [lin, lin2]; order 1; sensor T59; coil T29 }\n";
-        let checked = crate::check::check(text.as_bytes());
-        let campaign = checked.campaign.expect("parses");
+        let statements = crate::syntax::parse::parse(&text).expect("parses");
+        let mut diagnostics = Vec::new();
+        let campaign = crate::syntax::lower::lower(&statements, &mut diagnostics);
+        assert!(diagnostics.is_empty(), "{diagnostics:?}");
         let plan = crate::plan::lower(&campaign).expect("plans");
         let own: Vec<&PlannedStep> = plan
             .steps

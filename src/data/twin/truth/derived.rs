@@ -1,0 +1,173 @@
+//! What the twin computes from its truth: the sensor's parameters at a temperature, a run's
+//! `Φ`, the mounting as an exact rotation and the noise model a prediction takes.
+
+use nalgebra::{Matrix3, Vector3};
+
+use super::model::*;
+use crate::engine::decompose::Misalignment;
+use crate::engine::{EngineError, compose};
+
+impl TwinTruth {
+    /// The recorder's nominal sample rate \[Hz\].
+    pub fn recorder_rate_hz(&self) -> f64 {
+        self.recorder.nominal_rate_hz
+    }
+
+    /// Engineering nT per count of the files the twin writes.
+    pub fn conversion_nt_per_count(&self) -> f64 {
+        self.recorder.conversion_nt_per_count
+    }
+
+    /// Per-measurement truth for `file`, if the twin has one.
+    pub fn measurement(&self, file: &str) -> Option<&MeasurementTruth> {
+        self.measurements.iter().find(|m| m.file == file)
+    }
+
+    /// The sensor's rotation against the ideal sensor frame of `position` (`R_nom ρ`).
+    pub fn mounting_rotation(&self, position: Option<&str>) -> Matrix3<f64> {
+        let rows = position
+            .and_then(|p| self.mounting.positions.get(p))
+            .map_or(self.mounting.rotation, |m| m.rotation);
+        orthonormalise(&Matrix3::from_fn(|r, c| rows[r][c]))
+    }
+
+    /// `σ(T)`.
+    pub fn sigma_at(&self, t_c: f64) -> Vector3<f64> {
+        poly3(&self.sensor.sigma, t_c)
+    }
+
+    /// `ξ(T)`.
+    pub fn misalignment_at(&self, t_c: f64) -> Misalignment {
+        let m = poly3(&self.sensor.misalignment_deg, t_c);
+        Misalignment {
+            xy_deg: m.x,
+            xz_deg: m.y,
+            yz_deg: m.z,
+        }
+    }
+
+    /// `B_off(T)` \[enT\].
+    pub fn offset_at(&self, t_c: f64) -> Vector3<f64> {
+        poly3(&self.sensor.offset_ent, t_c)
+    }
+
+    /// The true sample rate at sensor temperature `t_c` \[Hz\].
+    pub fn true_rate_at(&self, t_c: f64) -> f64 {
+        polynomial(&self.clock.true_rate_hz, t_c)
+    }
+
+    /// The transfer matrix `Φ` (field in the ideal sensor frame ← raw output) at `t_c` in
+    /// `position`, from the polynomials: `Φ = (R_nom ρ) ω σ`.
+    pub fn phi_at(&self, t_c: f64, position: Option<&str>) -> Result<Matrix3<f64>, EngineError> {
+        self.phi_deviating(t_c, position, &RunDeviation::default())
+    }
+
+    /// [`TwinTruth::phi_at`] for a run whose `σ` and `ξ` deviate from the polynomials by
+    /// `deviation`.
+    pub fn phi_deviating(
+        &self,
+        t_c: f64,
+        position: Option<&str>,
+        deviation: &RunDeviation,
+    ) -> Result<Matrix3<f64>, EngineError> {
+        let mut misalignment = self.misalignment_at(t_c);
+        misalignment.xy_deg += deviation.misalignment_deg[0];
+        misalignment.xz_deg += deviation.misalignment_deg[1];
+        misalignment.yz_deg += deviation.misalignment_deg[2];
+        compose(
+            &Matrix3::identity(),
+            &self.mounting_rotation(position),
+            &misalignment,
+            &(self.sigma_at(t_c) + Vector3::from(deviation.sigma)),
+        )
+    }
+}
+
+/// The nearest rotation to `m` (polar decomposition by SVD), so a printed, rounded rotation
+/// matrix becomes an exact one.
+pub fn orthonormalise(m: &Matrix3<f64>) -> Matrix3<f64> {
+    if !m.iter().all(|v| v.is_finite()) {
+        return Matrix3::identity();
+    }
+    let Some(svd) = m.try_svd(
+        true,
+        true,
+        crate::engine::SVD_EPSILON,
+        crate::engine::MAX_SVD_ITERATIONS,
+    ) else {
+        return Matrix3::identity();
+    };
+    match (svd.u, svd.v_t) {
+        (Some(u), Some(v_t)) => {
+            let r = u * v_t;
+            if r.determinant() < 0.0 {
+                let mut u = u;
+                u.column_mut(2).neg_mut();
+                u * v_t
+            } else {
+                r
+            }
+        }
+        _ => Matrix3::identity(),
+    }
+}
+
+impl TwinTruth {
+    /// The noise model a prediction takes from this truth: its raw-output noise and its coil's
+    /// drift, each only where its effect is on.
+    pub fn noise_model(&self) -> crate::engine::predict::NoiseModel {
+        let noise = if self.effects.noise {
+            self.noise.clone()
+        } else {
+            NoiseTruth {
+                white_ent: 0.0,
+                pink_corner_hz: 0.0,
+                field_ent: [0.0; 3],
+                ..self.noise.clone()
+            }
+        };
+        let drift = if self.effects.drift {
+            self.coil
+                .drift_components
+                .iter()
+                .map(|c| crate::engine::predict::DriftTerm {
+                    period_s: c.period_min * 60.0,
+                    amplitude_nt: c.weight * self.coil.drift_nt,
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
+        crate::engine::predict::NoiseModel {
+            white_ent: noise.white_ent,
+            pink_corner_hz: noise.pink_corner_hz,
+            field_ent: noise.field_ent,
+            field_reference_nt: noise.field_reference_nt,
+            field_exponent: noise.field_exponent,
+            field_correlation_s: noise.field_correlation_s,
+            drift,
+            turn_disturbance_ent: if self.effects.transients {
+                self.coil.turn_disturbance_ent
+            } else {
+                0.0
+            },
+            turn_disturbance_s: self.coil.turn_disturbance_s,
+            phase_wander_rad: if self.effects.true_clock {
+                self.coil.phase_wander_rad
+            } else {
+                0.0
+            },
+            phase_wander_correlation_s: self.coil.phase_wander_correlation_s,
+            run_scatter_sigma: if self.effects.run_scatter {
+                self.sensor.run_scatter_sigma
+            } else {
+                [0.0; 3]
+            },
+            run_scatter_misalignment_deg: if self.effects.run_scatter {
+                self.sensor.run_scatter_misalignment_deg
+            } else {
+                [0.0; 3]
+            },
+        }
+    }
+}
