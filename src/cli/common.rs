@@ -1,5 +1,6 @@
 //! What the commands share: a path or name as the messages show it, the progress bar, and
 //! loading a campaign that checks, with its sources, into its plan.
+
 use crate::check::{SourceContext, check_with_sources};
 use crate::diagnostic::{Severity, render};
 use crate::syntax::Campaign;

@@ -1,5 +1,6 @@
 //! One open document: its text, where its lines start, and its campaign checked as the
 //! checker sees it, which every request of the server reads.
+
 use super::symbols::Index;
 use crate::check::{Checked, SourceContext, check_str, check_with_sources};
 use crate::syntax::Campaign;
