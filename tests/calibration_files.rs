@@ -1,7 +1,7 @@
 //! The calibration files of a run: one per step, each of a versioned format with provenance,
 //! validity and units, valid against its JSON Schema in `docs/calibration/`, and read back into
-//! the numbers of `results.json`. The schemas are generated from `docs/results.schema.json`,
-//! so a parameter means the same in both.
+//! the numbers of `results.json`. The schemas are generated from the same types as
+//! `docs/results.schema.json`, so a parameter means the same in both.
 
 use fluxcamp::results::parameters::ParameterFile;
 use fluxcamp::results::{FrequencyResult, LinearResult, OffsetResult, ThermalResult};
@@ -15,100 +15,11 @@ fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
 }
 
-/// The schema of a step's calibration file of `kind`: the envelope, and the step's entry as
-/// `results.schema.json` defines it.
+/// The published schema of a step's calibration file of `kind` (`docs/calibration/`, which
+/// `tests/schemas.rs` holds to the types).
 fn schema(kind: &str) -> Value {
-    let results: Value = serde_json::from_str(
-        &std::fs::read_to_string(root().join("docs/results.schema.json"))
-            .expect("the results schema"),
-    )
-    .expect("JSON");
-    let string = json!({ "type": "string" });
-    json!({
-        "$schema": "https://json-schema.org/draft/2020-12/schema",
-        "$id": format!("https://fluxcamp.invalid/calibration/{kind}.schema.json"),
-        "title": format!("fluxcamp {kind} calibration file (fluxcamp-{kind}/1), as TOML read into JSON"),
-        "description": "Generated from docs/results.schema.json by tests/calibration_files.rs; do not edit.",
-        "type": "object",
-        "required": ["format", "step", "model", "provenance", "validity", "units", "parameters"],
-        "properties": {
-            "format": { "const": format!("fluxcamp-{kind}/1") },
-            "step": string,
-            "section": string,
-            "reproduces": string,
-            "model": string,
-            "provenance": {
-                "type": "object",
-                "required": ["fluxcamp_version", "campaign", "campaign_sha256", "conversion_nt_per_count", "data", "simulated"],
-                "properties": {
-                    "fluxcamp_version": string,
-                    "campaign": string,
-                    "document": string,
-                    "campaign_sha256": { "type": "string", "pattern": "^[0-9a-f]{64}$" },
-                    "sensor": string,
-                    "electronics": string,
-                    "conversion_nt_per_count": { "type": "number", "exclusiveMinimum": 0 },
-                    "data": {
-                        "oneOf": [
-                            {
-                                "type": "object",
-                                "required": ["kind", "name", "seed"],
-                                "properties": {
-                                    "kind": { "const": "twin" },
-                                    "name": string,
-                                    "seed": { "type": "integer", "minimum": 0 }
-                                }
-                            },
-                            {
-                                "type": "object",
-                                "required": ["kind", "data_root"],
-                                "properties": { "kind": { "const": "recorded" }, "data_root": string }
-                            }
-                        ]
-                    },
-                    "simulated": { "type": "boolean" },
-                    "file": string,
-                    "file_sha256": { "type": "string", "pattern": "^[0-9a-f]{64}$" }
-                }
-            },
-            "validity": {
-                "type": "object",
-                "required": ["note"],
-                "properties": {
-                    "sensor_temperature_c": { "type": "number" },
-                    "sensor_temperature_range_c": {
-                        "type": "array", "items": { "type": "number" }, "minItems": 2, "maxItems": 2
-                    },
-                    "note": string
-                }
-            },
-            "units": { "type": "object", "additionalProperties": string },
-            "parameters": { "$ref": format!("#/$defs/{kind}") }
-        },
-        "$defs": results["$defs"].clone()
-    })
-}
-
-#[test]
-fn the_calibration_schemas_are_generated_from_the_results_schema() {
-    for kind in KINDS {
-        let path = root().join(format!("docs/calibration/{kind}.schema.json"));
-        let generated = serde_json::to_string_pretty(&schema(kind)).expect("JSON") + "\n";
-        if std::env::var_os("FLUXCAMP_UPDATE_SCHEMAS").is_some() {
-            std::fs::create_dir_all(path.parent().expect("a folder")).expect("folder");
-            std::fs::write(&path, &generated).expect("written");
-        }
-        let committed = std::fs::read_to_string(&path).unwrap_or_else(|_| {
-            panic!(
-                "{} is missing; run with FLUXCAMP_UPDATE_SCHEMAS=1",
-                path.display()
-            )
-        });
-        assert_eq!(
-            committed, generated,
-            "{kind}: run with FLUXCAMP_UPDATE_SCHEMAS=1"
-        );
-    }
+    let path = root().join(format!("docs/calibration/{kind}.schema.json"));
+    serde_json::from_str(&std::fs::read_to_string(path).expect("the schema")).expect("JSON")
 }
 
 fn run(campaign: &str, out: &Path, extra: &[&str]) {

@@ -36,12 +36,28 @@ fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
-/// The definition of one kind of entry (`linear`, `offset`, `frequency`) of the results
-/// contract, with the contract's `$defs` beside it.
+/// The definition of one kind of entry (`linear`, `offset`, `frequency`) in the published
+/// results schema, with its `$defs` beside it.
 fn entry_schema(kind: &str) -> serde_json::Value {
     let schema: serde_json::Value =
         serde_json::from_str(include_str!("../docs/results.schema.json")).unwrap();
+    let name = match kind {
+        "linear" => "LinearResult",
+        "offset" => "OffsetResult",
+        _ => "FrequencyResult",
+    };
+    let mut entry = schema["$defs"][name].clone();
+    assert!(entry.is_object(), "the schema defines {name}");
+    entry["$defs"] = schema["$defs"].clone();
+    entry
+}
+
+/// The same kind of entry as the results contract fluxcamp was given defines it.
+fn contract_entry_schema(kind: &str) -> serde_json::Value {
+    let schema: serde_json::Value =
+        serde_json::from_str(include_str!("fixtures/results_contract.schema.json")).unwrap();
     let mut entry = schema["$defs"][kind].clone();
+    assert!(entry.is_object(), "the contract defines {kind}");
     entry["$defs"] = schema["$defs"].clone();
     entry
 }
@@ -106,11 +122,14 @@ fn linear_json_follows_the_contract_and_recovers_the_truth() {
     assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
     let value: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_valid(&entry_schema("linear"), &value);
+    assert_valid(&contract_entry_schema("linear"), &value);
     // The contract really is checked: without a required field the entry is rejected.
     let mut incomplete = value.clone();
     incomplete.as_object_mut().unwrap().remove("sigma");
-    let validator = jsonschema::validator_for(&entry_schema("linear")).unwrap();
-    assert!(!validator.is_valid(&incomplete));
+    for schema in [entry_schema("linear"), contract_entry_schema("linear")] {
+        let validator = jsonschema::validator_for(&schema).unwrap();
+        assert!(!validator.is_valid(&incomplete));
+    }
     let truth = decompose(&phi, &r_nom).unwrap();
     for axis in 0..3 {
         let sigma = value["sigma"][axis].as_f64().unwrap();
@@ -157,6 +176,7 @@ fn offset_json_follows_the_contract() {
     assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
     let value: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_valid(&entry_schema("offset"), &value);
+    assert_valid(&contract_entry_schema("offset"), &value);
     assert_eq!(value["offset_ent"], serde_json::json!([19.0, 19.0, 7.5]));
     assert_eq!(value["residual_ent"], serde_json::json!([2.0, 2.0, 1.5]));
 }
@@ -320,6 +340,7 @@ fn frequency_json_follows_the_contract() {
     assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
     let value: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_valid(&entry_schema("frequency"), &value);
+    assert_valid(&contract_entry_schema("frequency"), &value);
     assert_eq!(value["amplitudes"].as_array().unwrap().len(), 7);
     let fs = value["fs_mean_hz"].as_f64().unwrap();
     assert!((fs - truth.true_rate_at(20.0)).abs() < 2e-5, "{fs}");

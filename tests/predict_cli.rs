@@ -354,13 +354,19 @@ fn a_campaign_allows_a_prediction_s_warning_where_it_accepts_it() {
 #[test]
 fn the_prediction_s_codes_are_in_the_registry() {
     use fluxcamp::check::codes::{RAISED_BY_PREDICTION, registry};
+    // The prediction's diagnostics are `check::design::prediction_diagnostics`, the file's
+    // last function.
+    let text = std::fs::read_to_string("src/check/design.rs").unwrap();
+    let start = text
+        .find("pub fn prediction_diagnostics(")
+        .expect("the prediction's diagnostics");
     let mut raised = std::collections::BTreeSet::new();
-    for entry in std::fs::read_dir("src/plan").unwrap() {
-        let text = std::fs::read_to_string(entry.unwrap().path()).unwrap();
-        for (i, _) in text.match_indices("\"camp::") {
-            let code: String = text[i + 1..].chars().take_while(|c| *c != '"').collect();
-            raised.insert(code);
-        }
+    for (i, _) in text[start..].match_indices("\"camp::") {
+        let code: String = text[start + i + 1..]
+            .chars()
+            .take_while(|c| *c != '"')
+            .collect();
+        raised.insert(code);
     }
     assert_eq!(raised.iter().map(String::as_str).collect::<Vec<_>>(), {
         let mut codes = RAISED_BY_PREDICTION.to_vec();

@@ -37,7 +37,9 @@ pub enum SourceError {
 
 /// Where a run's measurements came from, as its results and calibration files record it: a
 /// calibration must never be mistaken for one made from recorded data when it was simulated.
-#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize, schemars::JsonSchema,
+)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum Provenance {
     /// Simulated by the digital twin.

@@ -263,7 +263,7 @@ pub fn execute(
     let thermal_started = Instant::now();
 
     let mut results = Results {
-        format: "fluxcamp-results/1".into(),
+        format: crate::results::run::RESULTS_FORMAT.into(),
         campaign: CampaignInfo {
             name: plan.name.clone(),
             document: plan.document.clone(),

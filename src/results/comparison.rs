@@ -7,6 +7,7 @@
 //! and offsets' 1σ, a thermal fit's coefficient 1σ). A value outside its tolerance is either
 //! explained by the campaign (the line's text) or reported as unexplained.
 
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
@@ -15,7 +16,7 @@ use crate::plan::{PlannedKind, PlannedStep};
 use crate::syntax::reported::{Printed, Reported};
 
 /// One printed number beside its reproduction.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct ComparisonEntry {
     /// The step's id.
     pub step: String,

@@ -6,6 +6,7 @@
 //! follows; the rotation ρ₀ is the initial step's; the corner f_3dB(T) and the true sample rate
 //! complete it where the campaign fits them.
 
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -27,15 +28,17 @@ pub const MODEL: &str = "B = R_nom ρ₀ ω(ξ(T)) σ(T) (B^r − B_off(T)): B^r
 
 /// A quantity's polynomials in the sensor temperature, one per axis, with what their
 /// uncertainty needs.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct Polynomials {
     /// The thermal fit they come from.
     pub step: String,
     /// The lowest and highest sensor temperature of the fit's inputs \[°C\].
     pub fitted_range_c: [f64; 2],
     /// Ascending coefficients per axis, `c_k` in the unit per °Cᵏ.
+    #[schemars(length(equal = 3))]
     pub coefficients: Vec<Vec<f64>>,
     /// 1σ of every coefficient.
+    #[schemars(length(equal = 3))]
     pub coefficient_std: Vec<Vec<f64>>,
     /// Covariance of each axis's coefficients, row-major; absent without degrees of freedom.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -86,7 +89,7 @@ impl Polynomials {
 }
 
 /// The rotation of the sensor, as the initial step of the thermal fit measured it.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct Rotation {
     /// The step.
     pub step: String,
@@ -105,7 +108,7 @@ pub struct Rotation {
 }
 
 /// The instrument's true sample rate over the campaign.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct SampleRate {
     /// The frequency fit it comes from.
     pub step: String,
@@ -116,7 +119,7 @@ pub struct SampleRate {
 }
 
 /// The temperatures the calibration holds at.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct TemperatureValidity {
     /// Where σ, ξ and B_off were all fitted \[°C\]: the overlap of their fits' ranges, widened by
     /// [`VALIDITY_MARGIN_C`].
@@ -129,7 +132,7 @@ pub struct TemperatureValidity {
 }
 
 /// `calibration.toml`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct InstrumentCalibration {
     /// [`FORMAT`].
     pub format: String,

@@ -13,6 +13,7 @@ pub mod instrument;
 pub mod parameters;
 pub mod quantities;
 pub mod run;
+pub mod schema;
 pub mod steps;
 
 pub use run::{CampaignInfo, Failure, Results};

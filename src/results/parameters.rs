@@ -4,6 +4,7 @@
 //! it is valid at, the unit of every value and the model its numbers belong to, then the step's
 //! parameters in the order of `results.json`.
 
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -21,7 +22,7 @@ pub fn format_name(kind: &str) -> String {
 }
 
 /// What a calibration file says of where it came from.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct FileProvenance {
     /// The fluxcamp that wrote it.
     pub fluxcamp_version: String,
@@ -31,6 +32,7 @@ pub struct FileProvenance {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub document: Option<String>,
     /// sha256 of the campaign file.
+    #[schemars(pattern(r"^[0-9a-f]{64}$"))]
     pub campaign_sha256: String,
     /// The sensor, as the campaign names it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -40,6 +42,7 @@ pub struct FileProvenance {
     pub electronics: Option<String>,
     /// Engineering nT per ADC count of the raw columns the numbers were fitted to: applying
     /// the file to raw counts needs it.
+    #[schemars(extend("exclusiveMinimum" = 0))]
     pub conversion_nt_per_count: f64,
     /// Whether the data were simulated (with the twin and seed) or recorded (with the root).
     pub data: Provenance,
@@ -51,6 +54,7 @@ pub struct FileProvenance {
     pub file: Option<String>,
     /// sha256 of that file as read (recorded data only).
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(pattern(r"^[0-9a-f]{64}$"))]
     pub file_sha256: Option<String>,
 }
 
@@ -78,7 +82,7 @@ impl FileProvenance {
 }
 
 /// The sensor temperatures a file's numbers hold at.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct Validity {
     /// The mean sensor temperature of the measurement \[°C\] (a step of one file).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -92,7 +96,7 @@ pub struct Validity {
 }
 
 /// One step's calibration file.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct ParameterFile<T> {
     /// `fluxcamp-<kind>/<version>`.
     pub format: String,

@@ -1,6 +1,7 @@
 //! The whole `results.json` of a run: the campaign it computed, each kind of step's results,
 //! the failures and the comparison with the printed report.
 
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -8,8 +9,11 @@ use super::comparison::ComparisonEntry;
 use super::steps::{FrequencyResult, LinearResult, OffsetResult, ThermalResult};
 use crate::data::source::Provenance;
 
+/// The format of `results.json` this fluxcamp writes.
+pub const RESULTS_FORMAT: &str = "fluxcamp-results/1";
+
 /// A step that could not be computed.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct Failure {
     /// The step.
     pub step: String,
@@ -21,7 +25,7 @@ pub struct Failure {
 }
 
 /// The campaign a run computed.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct CampaignInfo {
     /// The campaign's title.
     pub name: String,
@@ -29,6 +33,7 @@ pub struct CampaignInfo {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub document: Option<String>,
     /// sha256 of the campaign file.
+    #[schemars(pattern(r"^[0-9a-f]{64}$"))]
     pub source_sha256: String,
     /// Beyond the contract: where the data came from.
     pub data_source: String,
@@ -44,7 +49,7 @@ pub struct CampaignInfo {
 }
 
 /// The whole `results.json` of a run.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct Results {
     /// `fluxcamp-results/1`.
     pub format: String,

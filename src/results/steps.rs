@@ -3,6 +3,7 @@
 //! beyond it (uncertainties, diagnostics of the fit) are added freely.
 
 use nalgebra::{Matrix3, Vector3};
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -21,7 +22,7 @@ fn vec3(v: &Vector3<f64>) -> [f64; 3] {
 }
 
 /// Minimum, mean and maximum per axis.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct Stats3Result {
     /// Smallest per axis.
     pub min: [f64; 3],
@@ -42,7 +43,7 @@ impl From<&Stats3> for Stats3Result {
 }
 
 /// The three misalignment angles \[deg\].
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct MisalignmentResult {
     /// `ξ_xy`.
     pub xy: f64,
@@ -53,7 +54,7 @@ pub struct MisalignmentResult {
 }
 
 /// Residuals of the model per axis \[nT\].
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct ModelErrorResult {
     /// Standard deviation.
     pub std: [f64; 3],
@@ -64,7 +65,7 @@ pub struct ModelErrorResult {
 }
 
 /// A `linear` entry of `results.json`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct LinearResult {
     /// The analysis step's name.
     pub id: String,
@@ -147,7 +148,7 @@ pub struct LinearResult {
 
 /// `B^or(t) = Σ_k b_k τ^k` with `τ = (t − time_centre_s) / time_half_span_s`, `t` the file's
 /// time column \[s\]: the offset plus coil residual field over one run \[enT\].
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct OffsetTrend {
     /// Centre of the fitted time span \[s\].
     pub time_centre_s: f64,
@@ -231,7 +232,7 @@ impl LinearResult {
 }
 
 /// A normal/turned pair as it appears in results.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct PairResult {
     /// Sensor axis (`x`, `y`, `z`).
     pub axis: String,
@@ -242,7 +243,7 @@ pub struct PairResult {
 }
 
 /// Mean and scatter of one visited position.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct PositionResult {
     /// Position id.
     pub position: i64,
@@ -255,7 +256,7 @@ pub struct PositionResult {
 }
 
 /// An `offset` entry of `results.json`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct OffsetResult {
     /// The analysis step's name.
     pub id: String,
@@ -317,7 +318,7 @@ impl OffsetResult {
 }
 
 /// One row of the amplitude table.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct AmplitudeResult {
     /// Applied frequency \[Hz\].
     pub freq_hz: f64,
@@ -330,7 +331,7 @@ pub struct AmplitudeResult {
 }
 
 /// A `frequency` entry of `results.json`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct FrequencyResult {
     /// The analysis step's name.
     pub id: String,
@@ -402,7 +403,7 @@ impl FrequencyResult {
 }
 
 /// A `thermal` entry of `results.json`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct ThermalResult {
     /// The step's name.
     pub id: String,
