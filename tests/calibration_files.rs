@@ -43,6 +43,15 @@ fn every_parameter_file_of_both_campaigns_is_valid_and_reads_back() {
         .iter()
         .map(|k| (*k, jsonschema::validator_for(&schema(k)).expect("a schema")))
         .collect();
+    let read_schema = |path: &str| -> Value {
+        serde_json::from_str(&std::fs::read_to_string(root().join(path)).expect("a schema"))
+            .expect("JSON")
+    };
+    let published =
+        jsonschema::validator_for(&read_schema("docs/results.schema.json")).expect("a schema");
+    let contract =
+        jsonschema::validator_for(&read_schema("tests/fixtures/results_contract.schema.json"))
+            .expect("a schema");
     for campaign in ["campaigns/mascot_2014.camp", "campaigns/tern_2026.camp"] {
         let dir = tempfile::tempdir().expect("temporary folder");
         let out = dir.path().join("out");
@@ -51,6 +60,14 @@ fn every_parameter_file_of_both_campaigns_is_valid_and_reads_back() {
             &std::fs::read_to_string(out.join("results.json")).expect("results"),
         )
         .expect("JSON");
+        // The results meet the published schema and the contract fluxcamp was given.
+        for (name, validator) in [("published", &published), ("contract", &contract)] {
+            let errors: Vec<String> = validator
+                .iter_errors(&results)
+                .map(|e| format!("{e} at {}", e.instance_path()))
+                .collect();
+            assert!(errors.is_empty(), "{campaign}, {name} schema: {errors:#?}");
+        }
         // Twin data: the report says so up front and on every page.
         let html = std::fs::read_to_string(out.join("report.html")).expect("the report");
         assert!(html.contains(

@@ -1,8 +1,8 @@
 //! The published JSON Schemas (`docs/results.schema.json`, `docs/calibration/*.schema.json`)
 //! are the ones the result types generate, byte for byte, so the contract cannot drift from
-//! the code; they refuse what the types refuse; and the generated results schema is no looser
-//! than the results contract fluxcamp was given (`tests/fixtures/results_contract.schema.json`),
-//! which every run's results must meet as well.
+//! the code, and they refuse what the types refuse. That the results of both campaigns meet
+//! the generated schema and the results contract fluxcamp was given
+//! (`tests/fixtures/results_contract.schema.json`) is held by `tests/calibration_files.rs`.
 
 use fluxcamp::results::schema::{calibration_schema, published, results_schema};
 use serde_json::{Value, json};
@@ -84,43 +84,4 @@ fn the_calibration_schema_refuses_a_polynomial_of_another_shape() {
         schema["properties"]["format"]["const"],
         "fluxcamp-calibration/1"
     );
-}
-
-fn run_results(campaign: &str) -> Value {
-    let dir = tempfile::tempdir().expect("a temporary folder");
-    let out = dir.path().join("out");
-    let status = std::process::Command::new(env!("CARGO_BIN_EXE_fluxcamp"))
-        .args(["run", campaign, "--out"])
-        .arg(&out)
-        .current_dir(root())
-        .output()
-        .expect("fluxcamp runs");
-    assert!(
-        status.status.success(),
-        "{}",
-        String::from_utf8_lossy(&status.stderr)
-    );
-    serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).expect("results"))
-        .expect("JSON")
-}
-
-/// A run of a campaign that is not MASCOT meets both the generated schema and the contract.
-#[test]
-fn a_run_meets_the_generated_schema_and_the_contract() {
-    let contract: Value = serde_json::from_str(
-        &std::fs::read_to_string(root().join("tests/fixtures/results_contract.schema.json"))
-            .expect("the contract"),
-    )
-    .expect("JSON");
-    let contract = jsonschema::validator_for(&contract).expect("a schema");
-    let generated = jsonschema::validator_for(&results_schema()).expect("a schema");
-    let results = run_results("campaigns/tern_2026.camp");
-    for (name, validator) in [("contract", &contract), ("generated", &generated)] {
-        let errors: Vec<String> = validator
-            .iter_errors(&results)
-            .map(|e| format!("{} at {}", e, e.instance_path()))
-            .collect();
-        assert!(errors.is_empty(), "{name}: {errors:#?}");
-    }
-    assert!(!results["thermal"].as_array().expect("thermal").is_empty());
 }
