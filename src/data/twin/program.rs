@@ -133,7 +133,7 @@ pub struct Orientation {
 
 /// One recording as the campaign plans it: which program played where and when. The twin
 /// turns it into a [`MeasurementSetup`] by adding the temperatures of its model
-/// ([`thermal::setups`]).
+/// ([`super::thermal::setups`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Recording {
     /// The file, as the campaign writes it.

@@ -207,7 +207,7 @@ impl MeasuredResponse {
 }
 
 /// The amplitude per sensor axis \[enT\] the twin gives a field at `f_hz` in the run of `file`
-/// where its truth holds that run's measured response table, as [`simulate`] imposes it;
+/// where its truth holds that run's measured response table, as [`simulate`](super::simulate) imposes it;
 /// `None` where it holds none (the response model applies).
 pub fn measured_amplitude_ent(truth: &TwinTruth, file: &str, f_hz: f64) -> Option<[f64; 3]> {
     let table = truth.measurement(file)?.response.as_deref()?;

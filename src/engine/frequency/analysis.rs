@@ -43,14 +43,14 @@ impl Default for FrequencyOptions {
 /// Why a segment was not used for the sampling frequency or the corner.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Exclusion {
-    /// Fewer than [`MIN_SEGMENT_SAMPLES`] samples after the settle time.
+    /// Fewer than [`MIN_SEGMENT_SAMPLES`](crate::engine::limits::MIN_SEGMENT_SAMPLES) samples after the settle time.
     TooFewSamples(usize),
-    /// The alias makes fewer than [`MIN_CYCLES`] cycles: too close to a multiple of `f_s`.
+    /// The alias makes fewer than [`MIN_CYCLES`](crate::engine::limits::MIN_CYCLES) cycles: too close to a multiple of `f_s`.
     NearMultipleOfRate {
         /// Cycles in the segment.
         cycles: f64,
     },
-    /// The alias is within [`MIN_NYQUIST_BEATS`] beat cycles of Nyquist.
+    /// The alias is within [`MIN_NYQUIST_BEATS`](crate::engine::limits::MIN_NYQUIST_BEATS) beat cycles of Nyquist.
     NearNyquist {
         /// Beat cycles in the segment.
         beats: f64,
