@@ -4,6 +4,7 @@
 
 pub mod decompose;
 mod error;
+pub mod facility;
 pub mod frame;
 pub mod frequency;
 pub mod limits;
