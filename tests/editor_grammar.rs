@@ -183,6 +183,7 @@ fn every_keyword_the_language_reads_is_highlighted_as_one() {
         keywords::CAMPAIGN,
         keywords::INSTRUMENT,
         keywords::NOISE,
+        keywords::FACILITY_UNCERTAINTY,
         keywords::POSITION,
         keywords::PROGRAM_LINEARITY,
         keywords::PROGRAM_OFFSET,

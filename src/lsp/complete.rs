@@ -25,6 +25,8 @@ const UNITS: &[(&str, &str)] = &[
     ("arcsec", "angle"),
     ("V", "voltage"),
     ("A", "current"),
+    ("ppm", "ratio (a relative error)"),
+    ("%", "ratio (a relative error)"),
 ];
 
 /// What the text before the cursor says is wanted.
@@ -232,6 +234,8 @@ mod tests {
             Unit::Arcsecond,
             Unit::Volt,
             Unit::Ampere,
+            Unit::PartsPerMillion,
+            Unit::Percent,
         ] {
             assert!(offered.contains(&unit), "{unit:?} is not offered");
         }

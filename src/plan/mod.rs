@@ -3,6 +3,7 @@
 //! inputs of thermal fits) and their dependencies explicit. Nothing is read or computed.
 
 pub mod document;
+pub mod facility;
 pub mod noise;
 pub mod predict;
 pub mod setups;
@@ -194,6 +195,7 @@ pub fn lower(campaign: &Campaign) -> Result<Plan, Vec<String>> {
             .and_then(|h| h.source.data.as_ref())
             .map(|t| t.value.clone()),
         instrument: InstrumentPlan::of(campaign),
+        facility: facility::FacilityPlan::of(campaign),
         recordings: setups::recordings(campaign),
         report: document::Document::of(campaign),
         steps,

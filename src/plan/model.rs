@@ -265,6 +265,8 @@ pub struct Plan {
     pub data: Option<String>,
     /// The instrument: rate, conversion and channel names.
     pub instrument: InstrumentPlan,
+    /// The facility's declared errors, where the campaign declares them.
+    pub facility: Option<super::facility::FacilityPlan>,
     /// What every data-table row recorded, and the campaign's thermal events.
     pub recordings: setups::Recordings,
     /// What the report says besides the results.

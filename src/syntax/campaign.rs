@@ -17,6 +17,8 @@ pub struct Campaign {
     pub header: Option<Header>,
     /// The `instrument` block.
     pub instrument: Option<Instrument>,
+    /// The `facility_uncertainty` block: the facility's own errors.
+    pub facility_uncertainty: Option<FacilityUncertainty>,
     /// `position` declarations, in source order.
     pub positions: Vec<Position>,
     /// `program` declarations (the facility's .MAG files), in source order.
@@ -329,6 +331,37 @@ pub struct NoiseDeclaration {
     pub field_correlation: Option<Spanned<Quantity>>,
     /// The whole block.
     pub span: Span,
+}
+
+/// `facility_uncertainty { coil_constant 100 ppm; coil_orthogonality 10 arcsec; alignment
+/// 30 arcsec; thermometer 0.1 °C; timing 1 ppm }`: the 1σ of the facility's own errors, each
+/// the same for every run of the campaign, with where each comes from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FacilityUncertainty {
+    /// Relative error of each coil axis's field per current (`X_c, Y_c, Z_c`).
+    pub coil_constant: Option<Spanned<Declared<[Quantity; 3]>>>,
+    /// Each pair of coil axes' departure from 90° (`xy, xz, yz`).
+    pub coil_orthogonality: Option<Spanned<Declared<[Quantity; 3]>>>,
+    /// The alignment reference behind `ρ` (cube, theodolite), about each coil axis.
+    pub alignment: Option<Spanned<Declared<[Quantity; 3]>>>,
+    /// The sensor temperature's.
+    pub thermometer: Option<Spanned<Declared<Quantity>>>,
+    /// The relative error of the facility's time and frequency base.
+    pub timing: Option<Spanned<Declared<Quantity>>>,
+    /// The whole block.
+    pub span: Span,
+}
+
+/// One declared value and where it comes from: `source "text"` for a figure the facility
+/// states, `assumed "text"` for one taken from elsewhere (a facility of its class).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Declared<T> {
+    /// The value (for three axes, one per axis; one value written stands for all three).
+    pub value: Spanned<T>,
+    /// Where it comes from.
+    pub source: Option<Spanned<String>>,
+    /// Whether it is assumed rather than stated for this facility.
+    pub assumed: bool,
 }
 
 /// `X_m = -Z_c`: one line of a position's axis mapping.

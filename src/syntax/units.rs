@@ -21,6 +21,8 @@ pub enum Dimension {
     Voltage,
     /// Electric current.
     Current,
+    /// A ratio of two like quantities (a relative error).
+    Ratio,
 }
 
 impl Dimension {
@@ -35,6 +37,7 @@ impl Dimension {
             Dimension::Angle => "deg",
             Dimension::Voltage => "V",
             Dimension::Current => "A",
+            Dimension::Ratio => "1",
         }
     }
 
@@ -49,6 +52,7 @@ impl Dimension {
             Dimension::Angle => "angle",
             Dimension::Voltage => "voltage",
             Dimension::Current => "current",
+            Dimension::Ratio => "ratio",
         }
     }
 
@@ -63,6 +67,7 @@ impl Dimension {
             Dimension::Angle => "an angle (deg, °, arcmin or arcsec)",
             Dimension::Voltage => "a voltage (V)",
             Dimension::Current => "a current (A)",
+            Dimension::Ratio => "a ratio (ppm or %)",
         }
     }
 }
@@ -98,6 +103,10 @@ pub enum Unit {
     Volt,
     /// A
     Ampere,
+    /// ppm, parts per million
+    PartsPerMillion,
+    /// %
+    Percent,
 }
 
 impl Unit {
@@ -118,6 +127,8 @@ impl Unit {
             "arcsec" => Unit::Arcsecond,
             "V" => Unit::Volt,
             "A" => Unit::Ampere,
+            "ppm" => Unit::PartsPerMillion,
+            "%" => Unit::Percent,
             _ => return None,
         })
     }
@@ -133,16 +144,19 @@ impl Unit {
             Unit::Degree | Unit::Arcminute | Unit::Arcsecond => Dimension::Angle,
             Unit::Volt => Dimension::Voltage,
             Unit::Ampere => Dimension::Current,
+            Unit::PartsPerMillion | Unit::Percent => Dimension::Ratio,
         }
     }
 
-    /// Factor to the base unit of the dimension (nT, °C, s, Hz, degree, V, A).
+    /// Factor to the base unit of the dimension (nT, °C, s, Hz, degree, V, A, a plain ratio).
     pub fn to_base(self) -> f64 {
         match self {
             Unit::Minute => 60.0,
             Unit::Hour => 3600.0,
             Unit::Arcminute => 1.0 / 60.0,
             Unit::Arcsecond => 1.0 / 3600.0,
+            Unit::PartsPerMillion => 1e-6,
+            Unit::Percent => 1e-2,
             _ => 1.0,
         }
     }
@@ -165,6 +179,8 @@ impl fmt::Display for Unit {
             Unit::Arcsecond => "arcsec",
             Unit::Volt => "V",
             Unit::Ampere => "A",
+            Unit::PartsPerMillion => "ppm",
+            Unit::Percent => "%",
         })
     }
 }

@@ -15,6 +15,7 @@ use crate::syntax::{
 use std::collections::{HashMap, HashSet};
 
 mod days;
+mod facility;
 mod steps;
 
 /// Runs every check on a lowered campaign.
@@ -29,6 +30,7 @@ pub fn check_campaign(c: &Campaign, diags: &mut Vec<Diagnostic>) {
     cx.sections();
     cx.never_analysed();
     super::thermal::mixed_positions(c, diags);
+    facility::check_facility(c, diags);
 }
 
 struct Context<'c, 'd> {

@@ -481,6 +481,7 @@ pub(super) fn example_of(dim: Dimension) -> &'static str {
         Dimension::Angle => "180 deg",
         Dimension::Voltage => "5 V",
         Dimension::Current => "0.0678 A",
+        Dimension::Ratio => "100 ppm",
     }
 }
 

@@ -5,6 +5,7 @@
 pub const TOP: &[&str] = &[
     "campaign",
     "instrument",
+    "facility_uncertainty",
     "position",
     "program",
     "day",
@@ -35,6 +36,17 @@ pub const CAMPAIGN: &[&str] = &[
     "tempctrl",
     "note",
     "source",
+];
+
+/// A `facility_uncertainty` block.
+pub const FACILITY_UNCERTAINTY: &[&str] = &[
+    "coil_constant",
+    "coil_orthogonality",
+    "alignment",
+    "thermometer",
+    "timing",
+    "source",
+    "assumed",
 ];
 
 /// An `instrument` block.
@@ -117,6 +129,7 @@ pub fn of_block(head: &[&str]) -> Vec<&'static str> {
         ["campaign", ..] => CAMPAIGN,
         ["instrument", ..] => INSTRUMENT,
         ["noise", ..] => NOISE,
+        ["facility_uncertainty", ..] => FACILITY_UNCERTAINTY,
         ["position", ..] => POSITION,
         ["program", _, "linearity", ..] => PROGRAM_LINEARITY,
         ["program", _, "offset", ..] => PROGRAM_OFFSET,

@@ -14,6 +14,7 @@ use super::tree::Statement;
 use crate::diagnostic::Diagnostic;
 use cursor::Cursor;
 use day::lower_day;
+use facility::lower_facility_uncertainty;
 use header::lower_header;
 use instrument::lower_instrument;
 use position::lower_position;
@@ -22,6 +23,7 @@ use step::{lower_linear_settings, lower_step};
 
 mod cursor;
 mod day;
+mod facility;
 mod header;
 mod instrument;
 pub mod keywords;
@@ -35,6 +37,7 @@ pub fn lower(statements: &[Statement], diags: &mut Vec<Diagnostic>) -> Campaign 
     let mut c = Campaign::default();
     let mut header_span: Option<Span> = None;
     let mut instrument_span: Option<Span> = None;
+    let mut facility_span: Option<Span> = None;
     for st in statements {
         let mut cur = Cursor::new(st, diags);
         let Some((key, kspan)) = cur.expect_key() else {
@@ -59,6 +62,17 @@ pub fn lower(statements: &[Statement], diags: &mut Vec<Diagnostic>) -> Campaign 
                 let i = lower_instrument(&mut cur, st.span);
                 if c.instrument.is_none() {
                     c.instrument = i;
+                }
+            }
+            "facility_uncertainty" => {
+                if let Some(prev) = facility_span {
+                    cur.diags
+                        .push(duplicate_block("facility_uncertainty", prev, kspan));
+                }
+                facility_span.get_or_insert(kspan);
+                let f = lower_facility_uncertainty(&mut cur, st.span);
+                if c.facility_uncertainty.is_none() {
+                    c.facility_uncertainty = f;
                 }
             }
             "position" => {
