@@ -1,6 +1,7 @@
 //! `fluxcamp diff A B`: a run compared with itself has no change; with another seed of the
-//! twin, the thermal fits change within their 1σ; `--threshold` fails on larger changes and on
-//! steps one run lacks; unreadable input is exit 2.
+//! twin, every change lies within its run-to-run 1σ (statistical and reproducibility), so
+//! `--threshold 3` passes, while a real change of the instrument beyond the run scatter fails
+//! it; a step one run lacks fails any threshold; unreadable input is exit 2.
 
 use serde_json::Value;
 use std::path::Path;
@@ -68,10 +69,10 @@ fn a_run_against_itself_and_against_another_seed() {
         "{out}"
     );
 
-    // Another seed: every quantity moves. The thermal fits average over the runs, so their
-    // coefficients move within their 1σ: the change's 1σ is √(σ_a² + σ_b²) of the two fits'
-    // coefficient 1σ, and the bound is 4σ (17 and 7 degrees of freedom for th_lin and th_off)
-    // or 5σ (th_ac: 5 inputs, 3 degrees of freedom, where a t-variable passes 4 one time in 35).
+    // Another seed: every quantity moves, by its run-to-run 1σ: each run's statistical and
+    // reproducibility parts, the facility's being the same draw in both. The thermal fits'
+    // coefficients move within 4σ (their 1σ is predicted, not fitted: a Gaussian passes 4σ
+    // one time in 16 000).
     let seeds = comparison(&one, &other);
     let changes = seeds["changes"].as_array().expect("changes");
     assert!(seeds["changed"].as_u64().expect("a count") > 1000);
@@ -85,8 +86,7 @@ fn a_run_against_itself_and_against_another_seed() {
         let Some(s) = c["change_sigma"].as_f64() else {
             continue;
         };
-        let bound = if c["step"] == "th_ac" { 5.0 } else { 4.0 };
-        assert!(s.abs() < bound, "{c}");
+        assert!(s.abs() < 4.0, "{c}");
     }
     // A coefficient's unit says its power of temperature.
     let slope = thermal
@@ -94,15 +94,32 @@ fn a_run_against_itself_and_against_another_seed() {
         .find(|c| c["quantity"] == "sigma.x.c1")
         .expect("the slope of σ_x");
     assert_eq!(slope["unit"], "1/°C");
-    // The changes are sorted, the largest in σ first, and --threshold fails on them.
+    // The changes are sorted, the largest in σ first; over a thousand of them, chance alone
+    // gives one past 3σ, which --threshold 3 does not call a change: it takes what is as rare
+    // over all of them as 3σ of one (4.7σ), and a threshold below the largest fails.
     let first = changes[0]["change_sigma"].as_f64().expect("a 1σ").abs();
     assert!((first - seeds["max_change_sigma"].as_f64().expect("max")).abs() < 1e-9);
-    assert_eq!(fluxcamp(&["diff", &one, &other, "--threshold", "3"]).0, 1);
-    let beyond = format!("{}", first.ceil() + 1.0);
-    assert_eq!(
-        fluxcamp(&["diff", &one, &other, "--threshold", &beyond]).0,
-        0
+    assert!(first < 4.7, "{first}σ between two seeds");
+    assert!(
+        seeds["with_sigma"].as_u64().expect("a count") > 900,
+        "{seeds}"
     );
+    let (status, out, _) = fluxcamp(&["diff", &one, &other, "--threshold", "3"]);
+    assert_eq!(status, 0, "{out}");
+    assert!(
+        out.contains("systematic part is one draw for every run"),
+        "{out}"
+    );
+    let with_sigma = seeds["with_sigma"].as_u64().expect("a count") as usize;
+    let over_all = fluxcamp::results::diff::family_threshold(3.0, with_sigma);
+    assert!((4.6..4.8).contains(&over_all), "{over_all}");
+    assert!(
+        out.contains(&format!(
+            "threshold: 3σ of one quantity is {over_all:.2}σ over the {with_sigma} compared"
+        )),
+        "{out}"
+    );
+    assert_eq!(fluxcamp(&["diff", &one, &other, "--threshold", "0"]).0, 1);
 
     // A step that one run lacks is a change no threshold passes.
     let mut results: Value = serde_json::from_str(
@@ -141,4 +158,54 @@ fn what_is_not_a_run_is_a_usage_error() {
     let (status, _, err) = fluxcamp(&["diff", other, other, "--threshold=-1"]);
     assert_eq!(status, 2);
     assert!(err.contains("--threshold"), "{err}");
+}
+
+/// A real change of the instrument, a sensitivity 2·10⁻³ higher in the twin of a campaign
+/// that is not MASCOT, is flagged far beyond any threshold, while another seed of the same
+/// twin is not.
+#[test]
+fn a_real_change_beyond_the_run_scatter_is_flagged() {
+    let dir = tempfile::tempdir().expect("temporary folder");
+    let truth = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("campaigns/tern_fgm.twin.toml"),
+    )
+    .expect("the twin");
+    let changed = truth.replacen(
+        "sigma = [[0.99210, 3.1e-5]",
+        "sigma = [[0.99408, 3.1e-5]",
+        1,
+    );
+    assert_ne!(
+        changed, truth,
+        "the sensitivity line is where the test expects it"
+    );
+    let twin = dir.path().join("changed.twin.toml");
+    std::fs::write(&twin, changed).expect("written");
+    let run_tern = |name: &str, extra: &[&str]| -> String {
+        let out = dir.path().join(name).to_str().expect("utf-8").to_owned();
+        let mut args = vec!["run", "campaigns/tern_2026.camp", "--out", &out];
+        args.extend_from_slice(extra);
+        let (status, _, err) = fluxcamp(&args);
+        assert_eq!(status, 0, "{err}");
+        out
+    };
+    let base = run_tern("base", &[]);
+    let seed = run_tern("seed", &["--seed", "7"]);
+    let twin = twin.to_str().expect("utf-8");
+    let higher = run_tern("higher", &["--twin", twin]);
+    assert_eq!(fluxcamp(&["diff", &base, &seed, "--threshold", "3"]).0, 0);
+    let (status, out, _) = fluxcamp(&["diff", &base, &higher, "--threshold", "3"]);
+    assert_eq!(status, 1, "{out}");
+    let changed = comparison(&base, &higher);
+    let first = &changed["changes"][0];
+    assert!(
+        first["quantity"]
+            .as_str()
+            .is_some_and(|q| q.starts_with("sigma.x") || q.starts_with("phi.")),
+        "{first}"
+    );
+    assert!(
+        first["change_sigma"].as_f64().expect("a 1σ").abs() > 20.0,
+        "{first}"
+    );
 }

@@ -1,6 +1,8 @@
 //! The predicted statistical 1σ against the twin: the observed scatter of each step's
 //! parameters over eight seeds agrees with what `plan --predict` says before anything is
-//! measured, for every linear, offset and frequency step of MASCOT and of TERN. The
+//! measured, for every linear, offset and frequency step of MASCOT and of TERN (each against
+//! its run's own truth, which the twin's run scatter moves), and for the thermal fits with
+//! their reproducibility part (the inputs' run scatter) beside the statistical one. The
 //! amplitudes, the response and the corner are held over more seeds
 //! ([`FREQUENCY_SEEDS`]), since the applied field's phase wander, which rules them, is one
 //! for the three axes.
@@ -245,9 +247,19 @@ fn monte_carlo(campaign: &str, twin: &str) -> Vec<Compared> {
                         "f3db_hz" => "f3dB(T)",
                         _ => continue,
                     };
+                    // Each seed's inputs depart from the polynomials by their own run scatter
+                    // too: the statistical and the reproducibility part together.
+                    let reproducibility = |a: usize, k: usize| {
+                        predicted
+                            .parts
+                            .reproducibility
+                            .as_ref()
+                            .and_then(|r| r["coefficient_std"][quantity.as_str()][a][k].as_f64())
+                            .unwrap_or(0.0)
+                    };
                     for k in 0..=*order {
                         let values: Vec<[f64; 3]> = per_seed.iter().map(|c| c[name][k]).collect();
-                        let predicted = [axes[0][k], axes[1][k], axes[2][k]];
+                        let predicted = [0, 1, 2].map(|a| axes[a][k].hypot(reproducibility(a, k)));
                         let observed = scatter(&values);
                         compared.push(Compared {
                             step: format!("{} T^{k}", step.id),

@@ -346,11 +346,12 @@ fn its_files_in_counts_read_back_to_the_same_results() {
     assert!(text.contains("# twin: TERN fluxgate magnetometer"));
     let out = dir.path().join("out");
     run_into(&["--data", data.to_str().unwrap()], &out);
-    let from_files: Value =
+    let mut from_files: Value =
         serde_json::from_slice(&std::fs::read(out.join("results.json")).unwrap()).unwrap();
     let mut from_twin = results();
-    // The run on the twin also predicts each step's statistical 1σ from the twin's noise model;
-    // files carry none (and TERN declares none), so that part is the twin run's alone.
+    // The run on the twin also predicts each step's statistical 1σ and its reproducibility from
+    // the twin's noise model; files carry none (and TERN declares none), so those parts and the
+    // total they enter are the twin run's alone. The facility's part is the same in both.
     assert!(from_files.get("noise_model").is_none());
     assert!(from_twin["noise_model"].is_object());
     for kind in ["linear", "offset", "frequency", "thermal"] {
@@ -361,7 +362,17 @@ fn its_files_in_counts_read_back_to_the_same_results() {
             "{kind}"
         );
         for entry in entries {
-            entry.as_object_mut().unwrap().remove("statistical");
+            for part in ["statistical", "reproducibility", "total"] {
+                entry.as_object_mut().unwrap().remove(part);
+            }
+        }
+        let files = from_files[kind].as_array_mut().unwrap();
+        for entry in files.iter_mut() {
+            assert!(
+                entry["systematic"].is_object(),
+                "{kind}: the facility's part"
+            );
+            entry.as_object_mut().unwrap().remove("total");
         }
         assert_eq!(from_files[kind], from_twin[kind], "{kind}");
     }

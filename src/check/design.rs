@@ -5,6 +5,8 @@
 //! the two segments apart; a linear program whose field on an axis follows the offset's trend
 //! in time, so that the fit can barely tell the axis's response from the offset's drift.
 
+use std::collections::BTreeMap;
+
 use crate::data::twin::TwinTruth;
 use crate::diagnostic::Diagnostic;
 use crate::engine::limits::{FREQUENCY_SETTLE_S, SegmentLimit, segment_limit};
@@ -306,8 +308,19 @@ pub fn prediction_diagnostics(
                         }),
                     ),
                 ];
+                // The slope's 1σ with every part: the statistical, each run's own departure
+                // (reproducibility) and the facility's.
+                let all = predicted
+                    .total
+                    .as_ref()
+                    .and_then(|t| t.get("coefficient_std"))
+                    .and_then(|c| {
+                        serde_json::from_value::<BTreeMap<String, Vec<Vec<f64>>>>(c.clone()).ok()
+                    })
+                    .unwrap_or_else(|| p.coefficient_std.clone());
+                let with_run_scatter = predicted.parts.reproducibility.is_some();
                 for (key, symbol, slope) in expected {
-                    let Some(std) = p.coefficient_std.get(key) else {
+                    let Some(std) = all.get(key) else {
                         continue;
                     };
                     let weak: Vec<String> = (0..3)
@@ -341,7 +354,7 @@ pub fn prediction_diagnostics(
                             "the slope's 1σ falls as 1/√n with more inputs and as 1/spread with temperatures further apart ({} inputs over {:.1} °C now){}",
                             p.temperatures_c.len(),
                             high - low,
-                            if p.includes_run_scatter {
+                            if with_run_scatter {
                                 "; each run's own departure from the polynomial (the noise model's run scatter) is part of every input's 1σ, and no longer dwell reduces it"
                             } else {
                                 ""

@@ -1,14 +1,14 @@
 //! `fluxcamp diff A B`: what changed between two runs (output folders or their
 //! `results.json`): each quantity's change in its unit and in σ of the change.
 //!
-//! Exit status: 0 compared (and, with `--threshold`, no change beyond it), 1 a change larger
-//! than `--threshold` σ or a step computed by one run only, 2 a usage error or a file that
-//! cannot be read or is not a fluxcamp run's results.
+//! Exit status: 0 compared (and, with `--threshold`, no change beyond it), 1 a change beyond
+//! what `--threshold` σ means over all the quantities compared, or a step computed by one run
+//! only, 2 a usage error or a file that cannot be read or is not a fluxcamp run's results.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use crate::results::diff::{Comparison, compare};
+use crate::results::diff::{Comparison, compare, family_threshold};
 
 /// Output format of `fluxcamp diff`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -28,7 +28,9 @@ pub struct DiffArgs {
     /// The second run.
     #[arg(value_name = "B")]
     pub b: PathBuf,
-    /// Exit 1 when a change exceeds this many σ (or a step was computed by one run only).
+    /// Exit 1 when a change is as rare as one quantity changing by this many σ, over all the
+    /// quantities compared with a 1σ (4.7σ for 3 over a thousand), or a step was computed by
+    /// one run only.
     #[arg(long, value_name = "SIGMA")]
     pub threshold: Option<f64>,
     /// Output format.
@@ -72,7 +74,10 @@ pub fn run_to(args: &DiffArgs, out: &mut dyn Write, err: &mut dyn Write) -> u8 {
         }
     };
     let comparison = compare(&a, &b);
-    let exceeded = args.threshold.is_some_and(|t| {
+    let over_all = args
+        .threshold
+        .map(|t| family_threshold(t, comparison.with_sigma));
+    let exceeded = over_all.is_some_and(|t| {
         comparison.max_change_sigma > t
             || !comparison.only_in_a.is_empty()
             || !comparison.only_in_b.is_empty()
@@ -83,12 +88,13 @@ pub fn run_to(args: &DiffArgs, out: &mut dyn Write, err: &mut dyn Write) -> u8 {
                 "a": args.a.display().to_string(),
                 "b": args.b.display().to_string(),
                 "threshold": args.threshold,
+                "threshold_over_all": over_all,
                 "exceeded": exceeded,
                 "comparison": comparison,
             });
             writeln!(out, "{value}")
         }
-        DiffFormat::Text => text(&comparison, args, out),
+        DiffFormat::Text => text(&comparison, args, over_all, out),
     };
     if let Err(e) = written.and_then(|()| out.flush()) {
         if e.kind() != std::io::ErrorKind::BrokenPipe {
@@ -99,7 +105,12 @@ pub fn run_to(args: &DiffArgs, out: &mut dyn Write, err: &mut dyn Write) -> u8 {
     u8::from(exceeded)
 }
 
-fn text(c: &Comparison, args: &DiffArgs, out: &mut dyn Write) -> std::io::Result<()> {
+fn text(
+    c: &Comparison,
+    args: &DiffArgs,
+    over_all: Option<f64>,
+    out: &mut dyn Write,
+) -> std::io::Result<()> {
     writeln!(
         out,
         "{} quantities compared: {} changed ({} with a 1σ), largest change {:.2}σ{}",
@@ -113,6 +124,14 @@ fn text(c: &Comparison, args: &DiffArgs, out: &mut dyn Write) -> std::io::Result
             "; the campaign files differ"
         }
     )?;
+    writeln!(out, "1σ of a change: {}", c.sigma_basis)?;
+    if let (Some(t), Some(over)) = (args.threshold, over_all) {
+        writeln!(
+            out,
+            "threshold: {t}σ of one quantity is {over:.2}σ over the {} compared with a 1σ",
+            c.with_sigma
+        )?;
+    }
     for (which, steps) in [("A", &c.only_in_a), ("B", &c.only_in_b)] {
         if !steps.is_empty() {
             writeln!(out, "computed in {which} only: {}", steps.join(", "))?;

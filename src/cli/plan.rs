@@ -147,7 +147,21 @@ pub fn run_to(args: &PlanArgs, out: &mut dyn Write, err: &mut dyn Write) -> u8 {
                 if let Some(steps) = value["steps"].as_array_mut() {
                     for (step, predicted) in steps.iter_mut().zip(&prediction.steps) {
                         match (&predicted.predicted, &predicted.not_predicted) {
-                            (Some(p), _) => step["predicted"] = serde_json::json!(p),
+                            (Some(p), _) => {
+                                step["predicted"] = serde_json::json!(p);
+                                let parts = &predicted.parts;
+                                if let Some(r) = &parts.reproducibility {
+                                    step["reproducibility"] = r.clone();
+                                }
+                                if let Some(s) = &parts.systematic {
+                                    step["systematic"] = s.clone();
+                                    step["systematic_components"] =
+                                        serde_json::json!(parts.systematic_components);
+                                }
+                                if let Some(t) = &predicted.total {
+                                    step["total"] = t.clone();
+                                }
+                            }
                             (None, Some(why)) => step["not_predicted"] = serde_json::json!(why),
                             (None, None) => {}
                         }
@@ -257,8 +271,81 @@ pub fn run_to(args: &PlanArgs, out: &mut dyn Write, err: &mut dyn Write) -> u8 {
     }
 }
 
-/// The prediction as text: the noise model, then one line per linear step with its predicted
-/// 1σ, and the steps that have none, with why.
+/// The 1σ under `part` of the quantities a line shows, as `σ 1.2e-6 … ξ … deg`.
+fn quantities_of(part: &serde_json::Value) -> String {
+    const SHOWN: &[(&str, &str, &str)] = &[
+        ("sigma_std", "σ", ""),
+        ("misalignment_std_deg", "ξ", " deg"),
+        ("rotation_angles_std_deg", "λμν", " deg"),
+        ("offset_sem_ent", "B_off", " enT"),
+        ("fs_error_std_hz", "f_s", " Hz"),
+        ("f3db_std_hz", "f_3dB", " Hz"),
+        ("mean_sensor_temperature_std_c", "T", " °C"),
+    ];
+    let three = |v: &serde_json::Value| -> Option<String> {
+        let items = v.as_array()?;
+        let numbers: Option<Vec<String>> = items
+            .iter()
+            .map(|x| x.as_f64().map(|x| format!("{x:.1e}")))
+            .collect();
+        Some(numbers?.join(" "))
+    };
+    let mut shown: Vec<String> = Vec::new();
+    for (key, symbol, unit) in SHOWN {
+        let Some(value) = part.get(*key) else {
+            continue;
+        };
+        if let Some(t) = three(value) {
+            shown.push(format!("{symbol} {t}{unit}"));
+        } else if let Some(x) = value.as_f64() {
+            shown.push(format!("{symbol} {x:.1e}{unit}"));
+        }
+    }
+    if let Some(polynomials) = part.get("coefficient_std").and_then(|c| c.as_object()) {
+        for (quantity, axes) in polynomials {
+            let slopes: Vec<String> = axes
+                .as_array()
+                .into_iter()
+                .flatten()
+                .map(|c| {
+                    c.get(1)
+                        .and_then(serde_json::Value::as_f64)
+                        .map_or("–".into(), |s| format!("{s:.1e}"))
+                })
+                .collect();
+            shown.push(format!("{quantity} slope {}", slopes.join(" ")));
+        }
+    }
+    shown.join("  ")
+}
+
+/// A predicted step's reproducibility and systematic parts and its total, a line each.
+fn write_parts(
+    out: &mut dyn Write,
+    step: &crate::plan::predict::StepPrediction,
+) -> std::io::Result<()> {
+    let parts = [
+        ("reproducibility", step.parts.reproducibility.as_ref()),
+        ("systematic", step.parts.systematic.as_ref()),
+        ("total", step.total.as_ref()),
+    ];
+    if step.parts.reproducibility.is_none() && step.parts.systematic.is_none() {
+        return Ok(());
+    }
+    for (name, part) in parts {
+        if let Some(part) = part {
+            let shown = quantities_of(part);
+            if !shown.is_empty() {
+                writeln!(out, "  {:<22}   {name:<15} {shown}", "")?;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The prediction as text: the noise model, then one line per step with its predicted
+/// statistical 1σ, its reproducibility and systematic parts and the total beneath, and the
+/// steps that have none, with why.
 fn write_prediction(
     out: &mut dyn Write,
     prediction: &crate::plan::predict::Prediction,
@@ -371,8 +458,8 @@ fn write_prediction(
                         .iter()
                         .copied()
                         .fold(f64::NEG_INFINITY, f64::max),
-                    if p.includes_run_scatter {
-                        ", with the run scatter"
+                    if step.parts.reproducibility.is_some() {
+                        ", the run scatter apart"
                     } else {
                         ""
                     }
@@ -381,6 +468,7 @@ fn write_prediction(
             (None, Some(why)) => skipped.push((&step.id, why)),
             (None, None) => {}
         }
+        write_parts(out, step)?;
     }
     let mut reasons: Vec<&str> = Vec::new();
     for (_, why) in &skipped {

@@ -13,6 +13,7 @@ pub mod apply;
 pub mod pdf;
 pub mod simulate;
 pub mod source;
+mod uncertainty;
 pub mod write;
 
 use rayon::prelude::*;
@@ -174,46 +175,6 @@ impl Measured {
     }
 }
 
-/// Gives every result its statistical part, predicted from the design and the noise model
-/// of the run (the twin's, with the instrument block's parts in place), where the run has one.
-fn attach_statistical(plan: &Plan, truth: Option<&TwinTruth>, results: &mut Results) {
-    let Some((noise, from)) = crate::plan::noise::default_noise(plan, truth) else {
-        return;
-    };
-    let prediction = crate::plan::predict::predict(plan, truth, noise, from);
-    results.noise_model = Some(serde_json::json!({
-        "from": prediction.noise_source,
-        "model": prediction.noise,
-    }));
-    let by_id: BTreeMap<&str, serde_json::Value> = prediction
-        .steps
-        .iter()
-        .filter_map(|s| {
-            Some((
-                s.id.as_str(),
-                serde_json::to_value(s.predicted.as_ref()?).ok()?,
-            ))
-        })
-        .collect();
-    let part = |id: &str| by_id.get(id).cloned();
-    results
-        .linear
-        .iter_mut()
-        .for_each(|r| r.statistical = part(&r.id));
-    results
-        .offset
-        .iter_mut()
-        .for_each(|r| r.statistical = part(&r.id));
-    results
-        .frequency
-        .iter_mut()
-        .for_each(|r| r.statistical = part(&r.id));
-    results
-        .thermal
-        .iter_mut()
-        .for_each(|r| r.statistical = part(&r.id));
-}
-
 /// The message of a step that panicked: a defect of fluxcamp, not of the data.
 fn internal_error(panic: &(dyn std::any::Any + Send)) -> String {
     let what = panic
@@ -357,7 +318,7 @@ pub fn execute(
             }),
         }
     }
-    attach_statistical(plan, twin, &mut results);
+    uncertainty::attach(plan, twin, &mut results);
     timings.thermal_s = thermal_started.elapsed().as_secs_f64();
     match serde_json::to_value(&results) {
         Ok(json) => results.comparison = crate::results::comparison::compare(&plan.steps, &json),

@@ -8,6 +8,7 @@ pub mod noise;
 pub mod predict;
 pub mod setups;
 pub mod timeline;
+pub mod uncertainty;
 
 use std::collections::BTreeMap;
 

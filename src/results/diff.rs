@@ -1,11 +1,14 @@
 //! The comparison of two runs' `results.json`: every quantity of every step both computed, its
 //! change in its unit and, where both runs give a 1σ, in units of the difference's 1σ
-//! (`√(σ_a² + σ_b²)`), so "within noise" has a number.
+//! (`√(σ_a² + σ_b²)`), so "within noise" has a number. Each run's 1σ is the one a second run
+//! of the same campaign and facility scatters by: its statistical and reproducibility parts
+//! ([`super::quantities::run_to_run_sigmas`]). The facility's systematic part is one draw for
+//! every run and cancels in a change; the residual-based 1σ, the model's, does not enter.
 
 use serde::Serialize;
 use serde_json::Value;
 
-use super::quantities::{KINDS, NOT_QUANTITIES, leaves, sigmas, unit};
+use super::quantities::{KINDS, NOT_QUANTITIES, leaves, run_to_run_sigmas, unit};
 
 /// One quantity of one step in both runs.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -51,9 +54,69 @@ pub struct Comparison {
     pub only_in_b: Vec<String>,
     /// Whether the two runs are of the same campaign file (equal sha256).
     pub same_campaign: bool,
+    /// What the 1σ of a change is made of, in words.
+    pub sigma_basis: String,
 }
 
-/// Every quantity of one entry: its name, value and 1σ.
+/// `erfc(x)` for `x ≥ 0` (Chebyshev fit, relative error below 1.2·10⁻⁷).
+fn erfc(x: f64) -> f64 {
+    let t = 1.0 / (1.0 + 0.5 * x.abs());
+    let poly = -x * x - 1.265_512_23
+        + t * (1.000_023_68
+            + t * (0.374_091_96
+                + t * (0.096_784_18
+                    + t * (-0.186_288_06
+                        + t * (0.278_868_07
+                            + t * (-1.135_203_98
+                                + t * (1.488_515_87 + t * (-0.822_152_23 + t * 0.170_872_77))))))));
+    let r = t * poly.exp();
+    if x >= 0.0 { r } else { 2.0 - r }
+}
+
+/// The `z ≥ 0` at which a Gaussian's two tails hold `p`: `erfc(z/√2) = p`, by bisection.
+fn two_sided_z(p: f64) -> f64 {
+    let (mut low, mut high) = (0.0_f64, 40.0_f64);
+    for _ in 0..200 {
+        let mid = 0.5 * (low + high);
+        if erfc(mid / std::f64::consts::SQRT_2) > p {
+            low = mid;
+        } else {
+            high = mid;
+        }
+    }
+    0.5 * (low + high)
+}
+
+/// The largest `|change| / σ` that `quantities` changes of run-to-run scatter alone exceed as
+/// rarely as one change exceeds `n_sigma` (Šidák's correction for looking at many at once):
+/// over a thousand quantities, chance alone gives a 3σ change most of the time, and a 4.7σ one
+/// as rarely as one quantity gives 3σ.
+pub fn family_threshold(n_sigma: f64, quantities: usize) -> f64 {
+    if quantities <= 1 {
+        return n_sigma;
+    }
+    let p_one = erfc(n_sigma / std::f64::consts::SQRT_2);
+    let p_each = -((-p_one).ln_1p() / quantities as f64).exp_m1();
+    two_sided_z(p_each)
+}
+
+/// What [`Comparison::sigma_basis`] says.
+fn sigma_basis(same_campaign: bool) -> String {
+    let parts = "each run's statistical and reproducibility 1σ in quadrature; the facility's \
+                 systematic part is one draw for every run of a campaign and facility and \
+                 cancels in a change between them";
+    if same_campaign {
+        parts.to_owned()
+    } else {
+        format!(
+            "{parts}; the runs are of different campaign files: where they used different \
+             facilities, their systematic parts do not cancel and the change is rated too \
+             strictly"
+        )
+    }
+}
+
+/// Every quantity of one entry: its name, value and run-to-run 1σ.
 fn quantities(entry: &Value, thermal: bool) -> Vec<(String, f64, Option<f64>)> {
     let Some(map) = entry.as_object() else {
         return Vec::new();
@@ -67,9 +130,10 @@ fn quantities(entry: &Value, thermal: bool) -> Vec<(String, f64, Option<f64>)> {
         let polynomial = thermal && !key.starts_with("initial");
         let mut found = Vec::new();
         leaves(value, key, polynomial, &mut found);
-        let sigma = sigmas(entry, key, polynomial).filter(|s| s.len() == found.len());
-        for (i, (name, x)) in found.into_iter().enumerate() {
-            out.push((name, x, sigma.as_ref().map(|s| s[i])));
+        let sigma = run_to_run_sigmas(entry, key, polynomial);
+        for (name, x) in found {
+            let s = sigma.get(&name).copied();
+            out.push((name, x, s));
         }
     }
     out
@@ -77,6 +141,7 @@ fn quantities(entry: &Value, thermal: bool) -> Vec<(String, f64, Option<f64>)> {
 
 /// Compares the results of run `a` with those of run `b`.
 pub fn compare(a: &Value, b: &Value) -> Comparison {
+    let same_campaign = a["campaign"]["source_sha256"] == b["campaign"]["source_sha256"];
     let mut changes = Vec::new();
     let (mut compared, mut only_in_a, mut only_in_b) = (0, Vec::new(), Vec::new());
     let entries = |r: &Value, kind: &str| -> Vec<Value> {
@@ -142,7 +207,8 @@ pub fn compare(a: &Value, b: &Value) -> Comparison {
         changes,
         only_in_a,
         only_in_b,
-        same_campaign: a["campaign"]["source_sha256"] == b["campaign"]["source_sha256"],
+        same_campaign,
+        sigma_basis: sigma_basis(same_campaign),
     }
 }
 
@@ -151,13 +217,22 @@ mod tests {
     use super::*;
     use serde_json::json;
 
+    /// A run whose σ's run-to-run 1σ is 0.001 (statistical 0.0006 and reproducibility 0.0008
+    /// in quadrature), ξ's the statistical [0.01, 0.02, 0.03]; the residual-based 1σ at the top
+    /// of the entry, which a change between runs does not take, is far off both.
     fn run(sigma_x: f64, extra: bool) -> Value {
         let mut linear = vec![json!({
             "id": "a", "file": "f", "position": 1, "samples_used": 10,
-            "sigma": [sigma_x, 1.0, 1.0], "sigma_std": [0.001, 0.001, 0.001],
+            "sigma": [sigma_x, 1.0, 1.0], "sigma_std": [1.0, 1.0, 1.0],
             "misalignment_deg": { "xy": 90.0, "xz": 90.1, "yz": 89.9 },
-            "misalignment_std_deg": [0.01, 0.02, 0.03],
+            "misalignment_std_deg": [1.0, 1.0, 1.0],
             "b_or_mean_nt": [1.0, 2.0, 3.0],
+            "statistical": {
+                "sigma_std": [0.0006, 0.0006, 0.0006],
+                "misalignment_std_deg": [0.01, 0.02, 0.03],
+            },
+            "reproducibility": { "sigma_std": [0.0008, 0.0008, 0.0008] },
+            "systematic": { "sigma_std": [5.0, 5.0, 5.0] },
         })];
         if extra {
             linear.push(json!({ "id": "b", "sigma": [1.0, 1.0, 1.0] }));
@@ -166,8 +241,22 @@ mod tests {
             "campaign": { "source_sha256": "0" },
             "linear": linear,
             "thermal": [{ "id": "t", "sigma": [[1.0, 1e-5], [1.0, 2e-5], [1.0, 3e-5]],
-                          "coefficient_std": { "sigma": [[1e-4, 1e-6], [1e-4, 1e-6], [1e-4, 1e-6]] } }],
+                          "coefficient_std": { "sigma": [[1.0, 1.0], [1.0, 1.0], [1.0, 1.0]] },
+                          "statistical": { "coefficient_std":
+                              { "sigma": [[1e-4, 1e-6], [1e-4, 1e-6], [1e-4, 1e-6]] } } }],
         })
+    }
+
+    #[test]
+    fn the_threshold_over_many_quantities_is_as_rare_as_one_over_one() {
+        // One quantity: the threshold itself. A thousand: P(max |z| > z) = P(|z₁| > 3).
+        assert!((family_threshold(3.0, 1) - 3.0).abs() < 1e-12);
+        let z = family_threshold(3.0, 1000);
+        let p_one = erfc(3.0 / std::f64::consts::SQRT_2);
+        assert!((p_one - 2.699_796e-3).abs() < 1e-8, "{p_one}");
+        let p_max = 1.0 - (1.0 - erfc(z / std::f64::consts::SQRT_2)).powi(1000);
+        assert!((p_max - p_one).abs() < 1e-7, "{z}: {p_max}");
+        assert!((4.6..4.8).contains(&z), "{z}");
     }
 
     #[test]

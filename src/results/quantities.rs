@@ -32,6 +32,11 @@ pub const NOT_QUANTITIES: &[&str] = &[
     "coefficient_std",
     "excluded",
     "freq_hz",
+    "statistical",
+    "reproducibility",
+    "systematic",
+    "systematic_components",
+    "total",
 ];
 
 /// A numeric leaf: its name below the key and its value.
@@ -90,6 +95,47 @@ pub fn sigmas(entry: &Value, key: &str, polynomial: bool) -> Option<Vec<f64>> {
     let mut out = Vec::new();
     leaves(found, "", polynomial, &mut out);
     Some(out.into_iter().map(|(_, s)| s).collect())
+}
+
+/// The 1σ with which a second run of the same campaign and facility would give each leaf of
+/// `key` in `entry` (by leaf name, `sigma.x`, `amplitudes.3.ent.z`, `sigma.x.c1`): the
+/// statistical and the reproducibility parts in quadrature. The facility's systematic part is
+/// the same draw in both runs and does not enter a change between them; the residual-based 1σ
+/// at the top of an entry is the model's, not the run-to-run one, and does not either. Empty
+/// where the entry has neither part (a run without a noise model).
+pub fn run_to_run_sigmas(entry: &Value, key: &str, polynomial: bool) -> BTreeMap<String, f64> {
+    let mut variance: BTreeMap<String, f64> = BTreeMap::new();
+    for part in ["statistical", "reproducibility"] {
+        let Some(part) = entry.get(part) else {
+            continue;
+        };
+        let found = if polynomial {
+            part.get("coefficient_std").and_then(|c| c.get(key))
+        } else if key == "amplitudes" {
+            part.get("amplitudes_std")
+        } else {
+            part.get(crate::plan::uncertainty::std_key(key))
+        };
+        let Some(found) = found else { continue };
+        let mut out = Vec::new();
+        leaves(found, key, polynomial, &mut out);
+        for (name, s) in out {
+            // A step's angles are an object (`xy`, `xz`, `yz`), their 1σ a list in that order.
+            let name = match (polynomial, key, name.rsplit_once('.')) {
+                (false, "misalignment_deg", Some((head, axis))) => {
+                    let pair = match axis {
+                        "x" => "xy",
+                        "y" => "xz",
+                        _ => "yz",
+                    };
+                    format!("{head}.{pair}")
+                }
+                _ => name,
+            };
+            *variance.entry(name).or_default() += s * s;
+        }
+    }
+    variance.into_iter().map(|(k, v)| (k, v.sqrt())).collect()
 }
 
 /// The unit of a quantity named `key.…`; a thermal coefficient `….c<k>` is per °C to the `k`.

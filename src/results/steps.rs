@@ -9,6 +9,7 @@ use std::collections::BTreeMap;
 
 use crate::engine::linear::{LinearCalibration, Stats3};
 use crate::engine::offset::OffsetCalibration;
+use crate::plan::uncertainty::Parts;
 
 /// A 3×3 matrix as row-major nested arrays.
 pub type Mat3 = [[f64; 3]; 3];
@@ -144,6 +145,14 @@ pub struct LinearResult {
     /// run's residuals, which the model's error dominates.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub statistical: Option<serde_json::Value>,
+    /// Beyond the contract: the reproducibility and systematic parts of the uncertainty,
+    /// under the names of `statistical`, with each facility error's signed change.
+    #[serde(flatten)]
+    pub parts: Parts,
+    /// Beyond the contract: the total 1σ, the quadrature of the statistical, reproducibility
+    /// and systematic parts, under the same names.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub total: Option<serde_json::Value>,
 }
 
 /// `B^or(t) = Σ_k b_k τ^k` with `τ = (t − time_centre_s) / time_half_span_s`, `t` the file's
@@ -227,6 +236,8 @@ impl LinearResult {
                 coefficients_ent: fit.b_or_scaled_coefficients.iter().map(vec3).collect(),
             }),
             statistical: None,
+            parts: Parts::default(),
+            total: None,
         }
     }
 }
@@ -280,6 +291,14 @@ pub struct OffsetResult {
     /// and the noise model (`noise_model`), as `plan --predict` gives it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub statistical: Option<serde_json::Value>,
+    /// Beyond the contract: the reproducibility and systematic parts of the uncertainty,
+    /// under the names of `statistical`, with each facility error's signed change.
+    #[serde(flatten)]
+    pub parts: Parts,
+    /// Beyond the contract: the total 1σ, the quadrature of the statistical, reproducibility
+    /// and systematic parts, under the same names.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub total: Option<serde_json::Value>,
 }
 
 impl OffsetResult {
@@ -313,6 +332,8 @@ impl OffsetResult {
                 })
                 .collect(),
             statistical: None,
+            parts: Parts::default(),
+            total: None,
         }
     }
 }
@@ -359,6 +380,14 @@ pub struct FrequencyResult {
     /// and the noise model (`noise_model`), as `plan --predict` gives it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub statistical: Option<serde_json::Value>,
+    /// Beyond the contract: the reproducibility and systematic parts of the uncertainty,
+    /// under the names of `statistical`, with each facility error's signed change.
+    #[serde(flatten)]
+    pub parts: Parts,
+    /// Beyond the contract: the total 1σ, the quadrature of the statistical, reproducibility
+    /// and systematic parts, under the same names.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub total: Option<serde_json::Value>,
 }
 
 impl FrequencyResult {
@@ -398,6 +427,8 @@ impl FrequencyResult {
             },
             nominal_rate_hz: analysis.nominal_rate_hz,
             statistical: None,
+            parts: Parts::default(),
+            total: None,
         }
     }
 }
@@ -463,6 +494,14 @@ pub struct ThermalResult {
     /// and the noise model (`noise_model`), as `plan --predict` gives it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub statistical: Option<serde_json::Value>,
+    /// Beyond the contract: the reproducibility and systematic parts of the uncertainty,
+    /// under the names of `statistical`, with each facility error's signed change.
+    #[serde(flatten)]
+    pub parts: Parts,
+    /// Beyond the contract: the total 1σ, the quadrature of the statistical, reproducibility
+    /// and systematic parts, under the same names.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub total: Option<serde_json::Value>,
 }
 
 fn polys(fits: &[crate::engine::thermal::PolynomialFit; 3]) -> Vec<Vec<f64>> {
@@ -529,6 +568,8 @@ impl ThermalResult {
             residual_std: BTreeMap::new(),
             dropped: Vec::new(),
             statistical: None,
+            parts: Parts::default(),
+            total: None,
         }
     }
 

@@ -63,7 +63,7 @@ pub(super) fn predict_linear_step(
     rate_hz: Option<f64>,
     twin: Option<(&TwinTruth, &[twin::MeasurementSetup])>,
     noise: &NoiseModel,
-) -> Result<LinearPredicted, String> {
+) -> Result<(LinearPredicted, Matrix3<f64>), String> {
     let rate_hz = rate_hz.ok_or("the campaign declares no sample_rate in its instrument block")?;
     let recording = recording(plan, file)?;
     let design = linear_design(
@@ -88,16 +88,19 @@ pub(super) fn predict_linear_step(
     let p = predict_linear(&design, &phi, r_nom, options.trend_order, noise)
         .map_err(|e| e.to_string())?;
     let v = |x: &Vector3<f64>| [x.x, x.y, x.z];
-    Ok(LinearPredicted {
-        phi_std: [0, 1, 2].map(|r| [0, 1, 2].map(|c| p.phi_std[(r, c)])),
-        sigma_std: v(&p.uncertainty.sigma),
-        misalignment_std_deg: v(&p.uncertainty.misalignment_deg),
-        rotation_angles_std_deg: p
-            .rotation_predicted
-            .then(|| v(&p.uncertainty.rotation_angles_deg)),
-        b_or_mean_std_ent: v(&p.b_or_mean_std_ent),
-        b_or_drift: p.b_or_drift,
-        samples_used: p.samples_used,
-        sensor_temperature_c: temperature_c,
-    })
+    Ok((
+        LinearPredicted {
+            phi_std: [0, 1, 2].map(|r| [0, 1, 2].map(|c| p.phi_std[(r, c)])),
+            sigma_std: v(&p.uncertainty.sigma),
+            misalignment_std_deg: v(&p.uncertainty.misalignment_deg),
+            rotation_angles_std_deg: p
+                .rotation_predicted
+                .then(|| v(&p.uncertainty.rotation_angles_deg)),
+            b_or_mean_std_ent: v(&p.b_or_mean_std_ent),
+            b_or_drift: p.b_or_drift,
+            samples_used: p.samples_used,
+            sensor_temperature_c: temperature_c,
+        },
+        phi,
+    ))
 }

@@ -15,6 +15,10 @@ mod offset;
 mod predicted;
 mod runs;
 mod thermal;
+use crate::plan::uncertainty::{
+    Parts, ThermalInput, frequency_parts, linear_parts, offset_parts, thermal_parts, total,
+    uncertainty_keys,
+};
 use frequency::predict_frequency_step;
 pub use linear::linear_design;
 use linear::predict_linear_step;
@@ -47,9 +51,15 @@ pub fn predict(
             &plan.recordings.thermal_events,
         )
     });
+    let budget = plan.facility.as_ref().map(|f| &f.budget);
+    let twin_temperature = |file: &str| {
+        truth
+            .zip(setups.as_deref())
+            .and_then(|(t, s)| run_temperature_c(t, s, file))
+    };
     // The measurement steps are independent of each other: predicted side by side, each
     // the same whatever the number of threads.
-    let measured: Vec<Option<Result<Predicted, String>>> = plan
+    let measured: Vec<Option<Result<(Predicted, Parts), String>>> = plan
         .steps
         .par_iter()
         .map(|step| {
@@ -70,19 +80,43 @@ pub fn predict(
                     truth.zip(setups.as_deref()),
                     &noise,
                 )
-                .map(Predicted::Linear),
+                .and_then(|(p, phi)| {
+                    let mut parts = linear_parts(
+                        &phi,
+                        r_nom,
+                        noise.run_scatter_sigma,
+                        noise.run_scatter_misalignment_deg,
+                        budget,
+                    )
+                    .map_err(|e| e.to_string())?;
+                    // B^or follows the offset with temperature: its slope is the offset's.
+                    if let (Some(t), Some(truth)) = (p.sensor_temperature_c, truth) {
+                        let offset = truth.offset_at(t);
+                        parts
+                            .values
+                            .insert("b_or_mean_nt", [offset.x, offset.y, offset.z]);
+                    }
+                    Ok((Predicted::Linear(p), parts))
+                }),
                 PlannedKind::Offset {
                     file,
                     pairs,
                     options,
                     ..
                 } => predict_offset_step(plan, file, pairs, options, rate_hz, &noise).map(|p| {
-                    Predicted::Offset(OffsetPredicted {
-                        sensor_temperature_c: truth
-                            .zip(setups.as_deref())
-                            .and_then(|(t, s)| run_temperature_c(t, s, file)),
+                    let sensor_temperature_c = twin_temperature(file);
+                    let mut parts = offset_parts(budget);
+                    if let (Some(t), Some(truth)) = (sensor_temperature_c, truth) {
+                        let offset = truth.offset_at(t);
+                        parts
+                            .values
+                            .insert("offset_ent", [offset.x, offset.y, offset.z]);
+                    }
+                    let p = OffsetPredicted {
+                        sensor_temperature_c,
                         ..p
-                    })
+                    };
+                    (Predicted::Offset(p), parts)
                 }),
                 PlannedKind::Frequency { file, options, .. } => predict_frequency_step(
                     plan,
@@ -92,13 +126,17 @@ pub fn predict(
                     truth.zip(setups.as_deref()),
                     &noise,
                 )
-                .map(Predicted::Frequency),
+                .map(|p| {
+                    let parts = frequency_parts([p.rate_hz; 3], p.f3db_expected_hz, budget);
+                    (Predicted::Frequency(p), parts)
+                }),
                 PlannedKind::Thermal { .. } => return None,
             })
         })
         .collect();
     // The thermal fits, in plan order, over the predictions before them.
     let mut done: BTreeMap<String, Predicted> = BTreeMap::new();
+    let mut done_parts: BTreeMap<String, Parts> = BTreeMap::new();
     let steps = plan
         .steps
         .iter()
@@ -113,20 +151,40 @@ pub fn predict(
                         inputs,
                         order,
                     },
-                ) => predict_thermal(*kind, inputs, *order, &done, &noise).map(Predicted::Thermal),
+                ) => predict_thermal(*kind, inputs, *order, &done, &noise).and_then(|p| {
+                    let parts = thermal_prediction_parts(
+                        *kind,
+                        inputs,
+                        *order,
+                        &p,
+                        &done_parts,
+                        &noise,
+                        budget,
+                    )?;
+                    Ok((Predicted::Thermal(p), parts))
+                }),
                 (None, _) => Err("not a step a prediction knows".into()),
             };
-            let (predicted, not_predicted) = match outcome {
-                Ok(p) => {
+            let (predicted, parts, not_predicted) = match outcome {
+                Ok((p, parts)) => {
                     done.insert(step.id.clone(), p.clone());
-                    (Some(p), None)
+                    done_parts.insert(step.id.clone(), parts.clone());
+                    (Some(p), parts, None)
                 }
-                Err(why) => (None, Some(why)),
+                Err(why) => (None, Parts::default(), Some(why)),
             };
+            let statistical = predicted
+                .as_ref()
+                .and_then(|p| serde_json::to_value(p).ok())
+                .map(|v| uncertainty_keys(&v));
             StepPrediction {
                 id: step.id.clone(),
+                total: predicted
+                    .as_ref()
+                    .and_then(|_| total(statistical.as_ref(), &parts)),
                 predicted,
                 not_predicted,
+                parts,
             }
         })
         .collect();
@@ -135,6 +193,80 @@ pub fn predict(
         noise_source,
         steps,
     }
+}
+
+/// A thermal fit's reproducibility and systematic parts from its inputs' parts: the run
+/// scatter of `σ` and `ξ` through the fit, and each facility error's changes of all the inputs
+/// together, with the thermometer's move of the polynomials the inputs' expected values give.
+fn thermal_prediction_parts(
+    kind: crate::syntax::ThermalKind,
+    inputs: &[String],
+    order: usize,
+    predicted: &ThermalPredicted,
+    done_parts: &BTreeMap<String, Parts>,
+    noise: &NoiseModel,
+    budget: Option<&crate::engine::facility::FacilityBudget>,
+) -> Result<Parts, String> {
+    use crate::syntax::ThermalKind;
+    let parts: Vec<&Parts> = inputs
+        .iter()
+        .map(|id| {
+            done_parts
+                .get(id)
+                .ok_or(format!("input {id} has no prediction"))
+        })
+        .collect::<Result<_, _>>()?;
+    let temperatures = &predicted.temperatures_c;
+    let thermal_inputs: Vec<ThermalInput> = parts
+        .iter()
+        .zip(temperatures)
+        .map(|(parts, t)| ThermalInput {
+            temperature_c: *t,
+            parts,
+        })
+        .collect();
+    // The polynomials the inputs' expected values give, for the thermometer's part.
+    let names: &[(&str, &str)] = match kind {
+        ThermalKind::Linear => &[
+            ("sigma", "sigma"),
+            ("misalignment_deg", "misalignment_deg"),
+            ("b_or_ent", "b_or_mean_nt"),
+        ],
+        ThermalKind::Offset => &[("b_off_ent", "offset_ent")],
+        ThermalKind::Frequency => &[("f3db_hz", "f3db_hz")],
+    };
+    let mut polynomials = BTreeMap::new();
+    for (polynomial, quantity) in names {
+        let per_axis: Option<Vec<Vec<f64>>> = (0..3)
+            .map(|a| {
+                let values: Option<Vec<f64>> = parts
+                    .iter()
+                    .map(|p| p.values.get(quantity).map(|v| v[a]))
+                    .collect();
+                crate::engine::fit_polynomial(temperatures, &values?, order)
+                    .ok()
+                    .map(|f| f.coefficients)
+            })
+            .collect();
+        if let Some(per_axis) = per_axis {
+            polynomials.insert((*polynomial).to_owned(), per_axis);
+        }
+    }
+    let run_scatter: BTreeMap<&str, [f64; 3]> = match kind {
+        ThermalKind::Linear => BTreeMap::from([
+            ("sigma", noise.run_scatter_sigma),
+            ("misalignment_deg", noise.run_scatter_misalignment_deg),
+        ]),
+        _ => BTreeMap::new(),
+    };
+    // A polynomial without expected values still takes the run scatter.
+    for name in run_scatter.keys() {
+        polynomials
+            .entry((*name).to_owned())
+            .or_insert_with(|| vec![vec![0.0; order + 1]; 3]);
+    }
+    thermal_parts(&polynomials, order, &thermal_inputs, &run_scatter, budget)
+        .map_err(|e| e.to_string())
 }
 
 #[cfg(test)]

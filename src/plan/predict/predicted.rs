@@ -26,6 +26,12 @@ pub struct StepPrediction {
     /// Why the step has no prediction.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub not_predicted: Option<String>,
+    /// The reproducibility and systematic parts, under the names of `predicted`.
+    #[serde(flatten)]
+    pub parts: crate::plan::uncertainty::Parts,
+    /// The quadrature of the statistical part (`predicted`) and the other two.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub total: Option<serde_json::Value>,
 }
 
 /// The predicted statistical 1σ of one step, by its kind.
@@ -50,9 +56,6 @@ pub struct ThermalPredicted {
     pub coefficient_std: BTreeMap<String, Vec<Vec<f64>>>,
     /// The inputs' temperatures \[°C\], in input order.
     pub temperatures_c: Vec<f64>,
-    /// What each input's value scatters by beside its statistical 1σ: one run's departure of
-    /// `σ` and `ξ` from the instrument's polynomial (the noise model's run scatter).
-    pub includes_run_scatter: bool,
 }
 
 /// The predicted statistical 1σ of an offset step.

@@ -4,9 +4,10 @@ use super::{Predicted, ThermalPredicted};
 use crate::engine::predict::NoiseModel;
 use std::collections::BTreeMap;
 
-/// The predicted 1σ of the coefficients of a thermal fit of `kind` and `order` over `inputs`,
-/// from the inputs' predictions in `done`: each input scatters by its statistical 1σ and, for
-/// `σ` and `ξ`, by the noise model's run scatter.
+/// The predicted statistical 1σ of the coefficients of a thermal fit of `kind` and `order` over
+/// `inputs`, from the inputs' predictions in `done`: each input scatters by its statistical 1σ,
+/// the drift's share correlated between runs. One run's own departure of `σ` and `ξ` (the run
+/// scatter) is the reproducibility part ([`crate::plan::uncertainty::thermal_parts`]).
 pub(super) fn predict_thermal(
     kind: crate::syntax::ThermalKind,
     inputs: &[String],
@@ -20,7 +21,6 @@ pub(super) fn predict_thermal(
     let mut temperatures_c = Vec::new();
     type PerInput<'a> = Vec<([f64; 3], Option<&'a crate::engine::predict::DriftLoading>)>;
     let mut stds: BTreeMap<&'static str, PerInput> = BTreeMap::new();
-    let quadrature = |a: [f64; 3], b: [f64; 3]| [0, 1, 2].map(|i| a[i].hypot(b[i]));
     let no_twin =
         "the inputs' temperatures come from a twin's thermal model, and the campaign names no twin";
     for id in inputs {
@@ -30,13 +30,10 @@ pub(super) fn predict_thermal(
         match (kind, predicted) {
             (ThermalKind::Linear, Predicted::Linear(p)) => {
                 temperatures_c.push(p.sensor_temperature_c.ok_or(no_twin)?);
-                stds.entry("sigma")
+                stds.entry("sigma").or_default().push((p.sigma_std, None));
+                stds.entry("misalignment_deg")
                     .or_default()
-                    .push((quadrature(p.sigma_std, noise.run_scatter_sigma), None));
-                stds.entry("misalignment_deg").or_default().push((
-                    quadrature(p.misalignment_std_deg, noise.run_scatter_misalignment_deg),
-                    None,
-                ));
+                    .push((p.misalignment_std_deg, None));
                 stds.entry("b_or_ent")
                     .or_default()
                     .push((p.b_or_mean_std_ent, Some(&p.b_or_drift)));
@@ -103,11 +100,5 @@ pub(super) fn predict_thermal(
     Ok(ThermalPredicted {
         coefficient_std,
         temperatures_c,
-        includes_run_scatter: kind == ThermalKind::Linear
-            && noise
-                .run_scatter_sigma
-                .iter()
-                .chain(&noise.run_scatter_misalignment_deg)
-                .any(|v| *v > 0.0),
     })
 }

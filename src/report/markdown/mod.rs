@@ -458,10 +458,10 @@ pub fn render_markdown(plan: &Plan, results: &Results, figures: &[(&str, &str)])
         );
         comparison::comparison_chapter(out, results);
     }
-    if uncertainty::has_chapter(results) {
+    if uncertainty::has_chapter(results, plan.facility.as_ref()) {
         let number = (combined + 3 + u32::from(!results.comparison.is_empty())).to_string();
-        automatic(out, &mut contents, &number, "Two Kinds of Uncertainty");
-        uncertainty::uncertainty_chapter(out, results);
+        automatic(out, &mut contents, &number, "The Parts of the Uncertainty");
+        uncertainty::uncertainty_chapter(out, results, plan.facility.as_ref());
     }
 
     // Title block, contents, then the body.

@@ -1,9 +1,11 @@
-//! The closing chapter on the two kinds of uncertainty: for every step, the 1σ its own
-//! residuals give beside the statistical 1σ the design and the noise model predict; for
-//! frequency steps, which have no residual 1σ, the measured spread beside the predicted one.
+//! The closing chapter on the parts of the uncertainty: the facility's declared errors; every
+//! step's 1σ in its three parts (statistical, reproducibility, systematic) and their total;
+//! and, beside the statistical 1σ the design and the noise model predict, the 1σ a step's own
+//! residuals give (for frequency steps, which have no residual 1σ, the measured spread).
 
 use std::fmt::Write;
 
+use crate::plan::facility::{DeclaredError, FacilityPlan};
 use crate::results::Results;
 
 /// Three values in the report's scientific format.
@@ -22,13 +24,164 @@ fn numbers(value: &serde_json::Value, key: &str) -> Option<Vec<f64>> {
     (v.len() == 3).then_some(v)
 }
 
-/// Whether the chapter has anything to say: the run has a noise model.
-pub(super) fn has_chapter(results: &Results) -> bool {
-    results.noise_model.is_some()
+/// Whether the chapter has anything to say: the run has a noise model or a facility budget.
+pub(super) fn has_chapter(results: &Results, facility: Option<&FacilityPlan>) -> bool {
+    results.noise_model.is_some() || facility.is_some()
+}
+
+/// A declared facility error's value as the campaign would write it.
+fn declared_value(d: &DeclaredError) -> String {
+    let (scale, unit) = match d.unit.as_str() {
+        "1" => (1e6, " ppm"),
+        "deg" => (3600.0, " arcsec"),
+        other => (1.0, if other == "°C" { " °C" } else { "" }),
+    };
+    d.values
+        .iter()
+        .map(|v| format!("{}{unit}", (v * scale * 1e3).round() / 1e3))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// The facility's declared errors, one row each, with their sources.
+fn facility_table(out: &mut String, facility: &FacilityPlan) {
+    let _ = writeln!(
+        out,
+        "The facility's own errors, as the campaign declares them (`facility_uncertainty`): each is one draw for every run of the campaign, so it does not shrink with more runs, a thermal fit takes it through all its inputs together, and a change between two runs of the campaign does not see it.\n"
+    );
+    let _ = writeln!(out, "| Error | 1σ | Source |\n| --- | --- | --- |");
+    for d in &facility.declared {
+        let source = match (&d.source, d.assumed) {
+            (Some(s), true) => format!("assumed: {}", super::common::cell(s)),
+            (Some(s), false) => super::common::cell(s),
+            (None, _) => "not stated".to_owned(),
+        };
+        let _ = writeln!(out, "| `{}` | {} | {source} |", d.name, declared_value(d));
+    }
+    let _ = writeln!(out);
+}
+
+/// The three numbers of `part[key]`, where the part has them.
+fn part_numbers(part: Option<&serde_json::Value>, key: &str) -> Option<Vec<f64>> {
+    numbers(part?, key)
+}
+
+/// One table of a quantity's parts per step: statistical, reproducibility, systematic, total.
+fn parts_table(out: &mut String, what: &str, rows: &[(&str, [Option<Vec<f64>>; 4])]) {
+    if rows
+        .iter()
+        .all(|(_, parts)| parts.iter().all(Option::is_none))
+    {
+        return;
+    }
+    let _ = writeln!(
+        out,
+        "| Step | {what} statistical | reproducibility | systematic | total |\n| --- | --- | --- | --- | --- |"
+    );
+    for (id, parts) in rows {
+        let cells: Vec<String> = parts
+            .iter()
+            .map(|p| p.as_ref().map_or_else(|| "–".to_owned(), |v| three(v)))
+            .collect();
+        let _ = writeln!(out, "| `{id}` | {} |", cells.join(" | "));
+    }
+    let _ = writeln!(out);
+}
+
+/// Every step's 1σ in its parts, per quantity.
+fn parts_tables(out: &mut String, results: &Results) {
+    let _ = writeln!(
+        out,
+        "Every 1σ in its three parts and their total (`statistical`, `reproducibility`, `systematic` and `total` in `results.json`, under the same names): the noise of the run through its design; each run's own departure of σ and ξ from the instrument's polynomials (the noise model's run scatter); the facility's errors, propagated through each step's own fit (docs/uncertainty.md).\n"
+    );
+    let linear = |key: &str| -> Vec<(&str, [Option<Vec<f64>>; 4])> {
+        results
+            .linear
+            .iter()
+            .map(|r| {
+                (
+                    r.id.as_str(),
+                    [
+                        part_numbers(r.statistical.as_ref(), key),
+                        part_numbers(r.parts.reproducibility.as_ref(), key),
+                        part_numbers(r.parts.systematic.as_ref(), key),
+                        part_numbers(r.total.as_ref(), key),
+                    ],
+                )
+            })
+            .collect()
+    };
+    parts_table(out, "σ", &linear("sigma_std"));
+    parts_table(out, "ξ \\[deg\\]", &linear("misalignment_std_deg"));
+    parts_table(out, "λ μ ν \\[deg\\]", &linear("rotation_angles_std_deg"));
+    let frequency: Vec<(&str, [Option<Vec<f64>>; 4])> = results
+        .frequency
+        .iter()
+        .map(|r| {
+            let key = "fs_error_std_hz";
+            (
+                r.id.as_str(),
+                [
+                    part_numbers(r.statistical.as_ref(), key),
+                    part_numbers(r.parts.reproducibility.as_ref(), key),
+                    part_numbers(r.parts.systematic.as_ref(), key),
+                    part_numbers(r.total.as_ref(), key),
+                ],
+            )
+        })
+        .collect();
+    parts_table(out, "f_s \\[Hz\\]", &frequency);
+    // A thermal fit's slopes, per polynomial.
+    for t in &results.thermal {
+        let slopes = |part: Option<&serde_json::Value>, q: &str| -> Option<Vec<f64>> {
+            let axes = part?.get("coefficient_std")?.get(q)?.as_array()?;
+            let v: Vec<f64> = axes
+                .iter()
+                .filter_map(|a| a.get(1).and_then(serde_json::Value::as_f64))
+                .collect();
+            (v.len() == 3).then_some(v)
+        };
+        let names = [
+            "sigma",
+            "misalignment_deg",
+            "b_or_ent",
+            "b_off_ent",
+            "f3db_hz",
+        ];
+        let rows: Vec<(String, [Option<Vec<f64>>; 4])> = names
+            .iter()
+            .filter_map(|q| {
+                let parts = [
+                    slopes(t.statistical.as_ref(), q),
+                    slopes(t.parts.reproducibility.as_ref(), q),
+                    slopes(t.parts.systematic.as_ref(), q),
+                    slopes(t.total.as_ref(), q),
+                ];
+                parts
+                    .iter()
+                    .any(Option::is_some)
+                    .then(|| (format!("{} {q}", t.id), parts))
+            })
+            .collect();
+        let rows: Vec<(&str, [Option<Vec<f64>>; 4])> =
+            rows.iter().map(|(n, p)| (n.as_str(), p.clone())).collect();
+        parts_table(out, "slope per °C", &rows);
+    }
 }
 
 /// The chapter's body.
-pub(super) fn uncertainty_chapter(out: &mut String, results: &Results) {
+pub(super) fn uncertainty_chapter(
+    out: &mut String,
+    results: &Results,
+    facility: Option<&FacilityPlan>,
+) {
+    if let Some(facility) = facility {
+        facility_table(out, facility);
+    }
+    parts_tables(out, results);
+    if results.noise_model.is_none() {
+        return;
+    }
     let from = results
         .noise_model
         .as_ref()
