@@ -460,3 +460,179 @@ fn tern_steps_scatter_as_predicted() {
     assert_eq!(compared.iter().filter(|c| c.quantity == "σ").count(), 4);
     assert_scatter_as_predicted(&compared, &GROUPS);
 }
+
+/// Campaigns of the Monte Carlo of the total: each seed its own facility draw.
+const TOTAL_SEEDS: usize = 16;
+
+/// The 1σ under `total[key]` of a step's prediction, per axis.
+fn total_of(step: &fluxcamp::plan::predict::StepPrediction, key: &str) -> Option<[f64; 3]> {
+    let v = step.total.as_ref()?.get(key)?.as_array()?;
+    let v: Vec<f64> = v.iter().filter_map(serde_json::Value::as_f64).collect();
+    (v.len() == 3).then(|| [v[0], v[1], v[2]])
+}
+
+/// Every step over [`TOTAL_SEEDS`] seeds with the twin drawing the facility's errors: the
+/// scatter of the results themselves (each seed is a campaign of its own: its facility draw,
+/// its runs' departures, its noise) against the predicted total.
+fn monte_carlo_total(campaign: &str, twin: &str) -> Vec<Compared> {
+    let campaign = check(&std::fs::read(campaign).unwrap()).campaign.unwrap();
+    let plan = fluxcamp::plan::lower(&campaign).unwrap();
+    let mut truth = TwinTruth::from_toml(&std::fs::read_to_string(twin).unwrap()).unwrap();
+    truth.effects.facility_errors = true;
+    let prediction = predict(&plan, Some(&truth), truth.noise_model(), "twin".into());
+    let setups = setups_to_simulate(&plan, &truth, false).setups;
+    let fits: BTreeMap<String, Fits> = plan
+        .steps
+        .par_iter()
+        .filter_map(|step| {
+            let setup = setups
+                .iter()
+                .find(|s| Some(s.file.as_str()) == step.file())?;
+            let runs = (0..TOTAL_SEEDS)
+                .map(seed)
+                .map(|seed| simulate(&truth, setup, seed).unwrap());
+            let fits = match &step.kind {
+                PlannedKind::Linear { r_nom, options, .. } => Fits::Linear(
+                    runs.map(|samples| {
+                        let fit = calibrate_linear(&samples, r_nom, options).unwrap();
+                        let d = fit.decomposition.clone();
+                        (fit, d)
+                    })
+                    .collect(),
+                ),
+                PlannedKind::Offset {
+                    pairs,
+                    mappings,
+                    options,
+                    ..
+                } => Fits::Offset(
+                    runs.map(|samples| {
+                        calibrate_offset(&samples, pairs, mappings, options).unwrap()
+                    })
+                    .collect(),
+                ),
+                PlannedKind::Frequency { options, .. } => Fits::Frequency(
+                    runs.map(|samples| analyse_frequency(&samples, options).unwrap())
+                        .collect(),
+                ),
+                PlannedKind::Thermal { .. } => return None,
+            };
+            Some((step.id.clone(), fits))
+        })
+        .collect();
+    let mut compared = Vec::new();
+    for (step, predicted) in plan.steps.iter().zip(&prediction.steps) {
+        // A run whose printed Φ or offsets the twin imposes does not depart as others do.
+        if step
+            .file()
+            .and_then(|f| truth.measurement(f))
+            .is_some_and(|m| m.phi.is_some() || m.offset_ent.is_some())
+        {
+            continue;
+        }
+        let mut row = |quantity, key: &str, observed: [f64; 3]| {
+            let predicted = total_of(predicted, key).expect("a total");
+            compared.push(Compared {
+                step: step.id.clone(),
+                quantity,
+                predicted,
+                observed: Some(observed),
+            });
+        };
+        match fits.get(&step.id) {
+            Some(Fits::Linear(runs)) => {
+                let of = |f: &dyn Fn(&Decomposition) -> [f64; 3]| {
+                    scatter(
+                        &runs
+                            .iter()
+                            .map(|(fit, _)| f(&fit.decomposition))
+                            .collect::<Vec<_>>(),
+                    )
+                };
+                row("σ", "sigma_std", of(&|d| v3(d.sigma)));
+                row(
+                    "ξ",
+                    "misalignment_std_deg",
+                    of(&|d| d.misalignment.as_array()),
+                );
+                row(
+                    "λμν",
+                    "rotation_angles_std_deg",
+                    of(&|d| v3(d.rotation_angles_deg)),
+                );
+            }
+            Some(Fits::Offset(runs)) => {
+                let values: Vec<[f64; 3]> = runs.iter().map(|c| v3(c.offset_ent)).collect();
+                row("B_off", "offset_sem_ent", scatter(&values));
+            }
+            Some(Fits::Frequency(runs)) => {
+                let values: Vec<[f64; 3]> = runs.iter().map(|f| f.fs_hz).collect();
+                row("f_s", "fs_error_std_hz", scatter(&values));
+            }
+            _ => {}
+        }
+        if let PlannedKind::Thermal { inputs, order, .. } = &step.kind {
+            let Some(total) = predicted.total.as_ref() else {
+                continue;
+            };
+            let per_seed: Vec<BTreeMap<&'static str, Vec<[f64; 3]>>> = (0..TOTAL_SEEDS)
+                .map(|seed| thermal_coefficients(inputs, *order, &fits, seed))
+                .collect();
+            for (quantity, name) in [
+                ("sigma", "σ(T)"),
+                ("misalignment_deg", "ξ(T)"),
+                ("b_or_ent", "B^or(T)"),
+                ("b_off_ent", "B_off(T)"),
+                ("f3db_hz", "f3dB(T)"),
+            ] {
+                let Some(axes) = total["coefficient_std"].get(quantity) else {
+                    continue;
+                };
+                for k in 0..=*order {
+                    let values: Vec<[f64; 3]> = per_seed.iter().map(|c| c[name][k]).collect();
+                    let predicted = [0, 1, 2].map(|a| axes[a][k].as_f64().unwrap_or(f64::NAN));
+                    compared.push(Compared {
+                        step: format!("{} T^{k}", step.id),
+                        quantity: name,
+                        predicted,
+                        observed: Some(scatter(&values)),
+                    });
+                }
+            }
+        }
+    }
+    compared
+}
+
+const TOTAL_GROUPS: [(&str, &[&str]); 6] = [
+    ("σ", &["σ"]),
+    ("ξ", &["ξ"]),
+    ("λμν", &["λμν"]),
+    ("B_off", &["B_off"]),
+    ("f_s", &["f_s"]),
+    (
+        "thermal coefficients",
+        &["σ(T)", "ξ(T)", "B^or(T)", "B_off(T)", "f3dB(T)"],
+    ),
+];
+
+/// With the twin drawing the facility's errors, the results of 16 campaigns scatter as the
+/// predicted total (statistical, reproducibility and systematic): MASCOT's runs whose printed
+/// values the twin imposes are left out.
+#[test]
+fn mascot_results_scatter_as_their_total_with_the_facility_drawn() {
+    let compared = monte_carlo_total(
+        "campaigns/mascot_2014.camp",
+        "campaigns/mascot_m1_fm.twin.toml",
+    );
+    assert!(compared.iter().filter(|c| c.quantity == "σ").count() >= 10);
+    assert_scatter_as_predicted(&compared, &TOTAL_GROUPS);
+}
+
+/// The same for TERN, every run of which departs as the twin draws it.
+#[test]
+fn tern_results_scatter_as_their_total_with_the_facility_drawn() {
+    let compared = monte_carlo_total("campaigns/tern_2026.camp", "campaigns/tern_fgm.twin.toml");
+    assert_eq!(compared.iter().filter(|c| c.quantity == "σ").count(), 4);
+    assert_scatter_as_predicted(&compared, &TOTAL_GROUPS);
+}

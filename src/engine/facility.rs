@@ -21,13 +21,14 @@
 //! changes of all its inputs together and never averages them down.
 
 use nalgebra::{Matrix3, Vector3};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::EngineError;
 use super::decompose::decompose;
 
 /// The facility's declared 1σ errors, each one draw for the whole campaign.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct FacilityBudget {
     /// Relative 1σ of each coil axis's field per current (`X_c, Y_c, Z_c`).
     pub coil_constant: [f64; 3],

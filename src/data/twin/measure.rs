@@ -83,6 +83,12 @@ pub fn simulate(
 
     // This run's own deviation of σ and ξ from the polynomials.
     let deviation = run_deviation(truth, &setup.file, seed);
+    // The facility's errors of this seed: the applied field off the set one, the
+    // thermometer off the sensor, the time base off the set frequencies.
+    let facility = truth.facility_draw(seed);
+    let applied = facility.map_or(Matrix3::identity(), |f| f.field_matrix);
+    let thermometer_c = facility.map_or(0.0, |f| f.thermometer_c);
+    let frequency_factor = 1.0 + facility.map_or(0.0, |f| f.timing);
     // Orientation and transfer matrix of every position the program uses.
     let mut inverse_phi: BTreeMap<Option<i64>, (Matrix3<f64>, Matrix3<f64>)> = BTreeMap::new();
     let mut orientation_of =
@@ -345,14 +351,17 @@ pub fn simulate(
         };
         let dc_seen = segment.field_nt - (segment.field_nt - previous_field) * settling;
         let mut recorded = segment.field_nt;
-        let mut sensor_field = phi_inverse * (coil_to_sensor * dc_seen);
+        let mut sensor_field = phi_inverse * (coil_to_sensor * (applied * dc_seen));
         if let Some((axis, amplitude, f_hz)) = segment.ac {
             let phase_error = phase_wander.as_mut().map_or(0.0, |w| w.next(&mut rng));
+            // The facility records the field it sets; its time base applies another frequency.
+            let set_phase = 2.0 * PI * f_hz * time + phase_error;
+            recorded[axis.index()] += amplitude * set_phase.sin();
+            let f_hz = f_hz * frequency_factor;
             let phase = 2.0 * PI * f_hz * time + phase_error;
-            recorded[axis.index()] += amplitude * phase.sin();
             let mut direction = Vector3::zeros();
             direction[axis.index()] = amplitude;
-            let mut seen = phi_inverse * (coil_to_sensor * direction);
+            let mut seen = phi_inverse * (coil_to_sensor * (applied * direction));
             let delayed = if effects.frequency_response {
                 (phase - PI * f_hz * true_period).sin()
             } else {
@@ -408,7 +417,7 @@ pub fn simulate(
         samples.t_s.push(k as f64 / nominal_rate);
         samples.field_nt.push(recorded);
         samples.raw_ent.push(raw);
-        samples.t_sensor_c.push(t_sensor);
+        samples.t_sensor_c.push(t_sensor + thermometer_c);
         samples.t_coil_c.push(t_coil);
         if let Some(p) = samples.position.as_mut() {
             p.push(segment.position.unwrap_or(0));

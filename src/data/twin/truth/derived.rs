@@ -171,3 +171,33 @@ impl TwinTruth {
         }
     }
 }
+
+/// One campaign's draw of the facility's errors: what the twin applies to every run of a seed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FacilityDraw {
+    /// The applied field is `field_matrix` times the set one, in coil axes.
+    pub field_matrix: Matrix3<f64>,
+    /// Every recorded sensor temperature is this much off the true one \[°C\].
+    pub thermometer_c: f64,
+    /// Every applied frequency is `(1 + timing)` times the set one.
+    pub timing: f64,
+}
+
+impl TwinTruth {
+    /// The facility's errors of `seed`, the same for every run of it, where the truth turns
+    /// them on: each error a normal draw of its 1σ, from a stream of the seed alone.
+    pub fn facility_draw(&self, seed: u64) -> Option<FacilityDraw> {
+        use rand::SeedableRng;
+        use rand_distr::Distribution;
+        if !self.effects.facility_errors {
+            return None;
+        }
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ 0x6661_6369_6c69_7479);
+        let draws: [f64; 11] = std::array::from_fn(|_| rand_distr::StandardNormal.sample(&mut rng));
+        Some(FacilityDraw {
+            field_matrix: self.facility.field_matrix_at(&draws),
+            thermometer_c: self.facility.thermometer_c * draws[9],
+            timing: self.facility.timing * draws[10],
+        })
+    }
+}

@@ -6,7 +6,7 @@ mod derived;
 mod model;
 mod validate;
 
-pub use derived::orthonormalise;
+pub use derived::{FacilityDraw, orthonormalise};
 pub use model::{
     ClockTruth, CoilTruth, DriftComponent, Effects, MeasurementTruth, MountingTruth, NoiseTruth,
     Poly3, PositionMounting, RecorderSetting, RecorderTruth, ResponseTruth, RunDeviation,

@@ -47,6 +47,10 @@ pub struct TwinTruth {
     pub response: ResponseTruth,
     /// Which effects are simulated.
     pub effects: Effects,
+    /// The facility's own errors (1σ), drawn once per seed for the whole campaign where
+    /// `effects.facility_errors` is on.
+    #[serde(default)]
+    pub facility: crate::engine::facility::FacilityBudget,
     /// Truth of single measurements, by file name as the campaign writes it, overriding the
     /// polynomials.
     #[serde(default, rename = "measurement")]
@@ -299,6 +303,11 @@ pub struct Effects {
     pub run_scatter: bool,
     /// Sampling at the true rate while the recorder stamps the nominal clock.
     pub true_clock: bool,
+    /// The facility's errors of `[facility]`, one draw per seed for every run: the applied
+    /// field off the set one, the thermometer off the sensor's temperature, the time base off
+    /// the set frequencies. Off unless a truth turns it on.
+    #[serde(default)]
+    pub facility_errors: bool,
 }
 
 impl Default for Effects {
@@ -311,6 +320,7 @@ impl Default for Effects {
             frequency_response: true,
             run_scatter: true,
             true_clock: true,
+            facility_errors: false,
         }
     }
 }
@@ -326,6 +336,7 @@ impl Effects {
             frequency_response: false,
             run_scatter: false,
             true_clock: false,
+            facility_errors: false,
         }
     }
 }

@@ -128,6 +128,23 @@ impl TwinTruth {
             ),
             ("noise.field_exponent", self.noise.field_exponent),
             ("noise.field_correlation_s", self.noise.field_correlation_s),
+            (
+                "facility.coil_constant",
+                self.facility.coil_constant.into_iter().fold(0.0, f64::min),
+            ),
+            (
+                "facility.coil_orthogonality_deg",
+                self.facility
+                    .coil_orthogonality_deg
+                    .into_iter()
+                    .fold(0.0, f64::min),
+            ),
+            (
+                "facility.alignment_deg",
+                self.facility.alignment_deg.into_iter().fold(0.0, f64::min),
+            ),
+            ("facility.thermometer_c", self.facility.thermometer_c),
+            ("facility.timing", self.facility.timing),
             ("clock.wander_hz", self.clock.wander_hz),
             (
                 "clock.wander_correlation_s",
