@@ -63,28 +63,25 @@ enum Fits {
     Frequency(Vec<FrequencyAnalysis>),
 }
 
-fn monte_carlo(campaign: &str, twin: &str) -> Vec<Compared> {
-    let campaign = check(&std::fs::read(campaign).unwrap()).campaign.unwrap();
-    let plan = fluxcamp::plan::lower(&campaign).unwrap();
-    let truth = TwinTruth::from_toml(&std::fs::read_to_string(twin).unwrap()).unwrap();
-    let prediction = predict(&plan, Some(&truth), truth.noise_model(), "twin".into());
-    let setups = setups_to_simulate(&plan, &truth, false).setups;
-    // Every measurement step's fits, seed by seed (with each linear run's own true Φ).
-    let fits: BTreeMap<String, Fits> = plan
-        .steps
+/// Every measurement step of `plan` simulated on `truth` over `seeds(kind)` seeds and fitted,
+/// each linear fit with its run's own true `Φ` decomposed beside it.
+fn fits_over_seeds(
+    plan: &fluxcamp::plan::Plan,
+    truth: &TwinTruth,
+    seeds: impl Fn(&PlannedKind) -> usize + Sync,
+) -> BTreeMap<String, Fits> {
+    let setups = setups_to_simulate(plan, truth, false).setups;
+    plan.steps
         .par_iter()
         .filter_map(|step| {
             let setup = setups
                 .iter()
                 .find(|s| Some(s.file.as_str()) == step.file())?;
-            let seeds = match step.kind {
-                PlannedKind::Frequency { .. } => FREQUENCY_SEEDS,
-                _ => SEEDS.len(),
-            };
+            let seeds = seeds(&step.kind);
             assert!((0..SEEDS.len()).all(|k| seed(k) == SEEDS[k]));
             let runs = (0..seeds)
                 .map(seed)
-                .map(|seed| (seed, simulate(&truth, setup, seed).unwrap()));
+                .map(|seed| (seed, simulate(truth, setup, seed).unwrap()));
             let fits = match &step.kind {
                 PlannedKind::Linear {
                     r_nom,
@@ -93,7 +90,7 @@ fn monte_carlo(campaign: &str, twin: &str) -> Vec<Compared> {
                     ..
                 } => Fits::Linear(
                     runs.map(|(seed, samples)| {
-                        let phi = true_phi(&truth, setup, seed, Some(position)).unwrap();
+                        let phi = true_phi(truth, setup, seed, Some(position)).unwrap();
                         (
                             calibrate_linear(&samples, r_nom, options).unwrap(),
                             decompose(&phi, r_nom).unwrap(),
@@ -120,7 +117,19 @@ fn monte_carlo(campaign: &str, twin: &str) -> Vec<Compared> {
             };
             Some((step.id.clone(), fits))
         })
-        .collect();
+        .collect()
+}
+
+fn monte_carlo(campaign: &str, twin: &str) -> Vec<Compared> {
+    let campaign = check(&std::fs::read(campaign).unwrap()).campaign.unwrap();
+    let plan = fluxcamp::plan::lower(&campaign).unwrap();
+    let truth = TwinTruth::from_toml(&std::fs::read_to_string(twin).unwrap()).unwrap();
+    let prediction = predict(&plan, Some(&truth), truth.noise_model(), "twin".into());
+    // Every measurement step's fits, seed by seed (with each linear run's own true Φ).
+    let fits = fits_over_seeds(&plan, &truth, |kind| match kind {
+        PlannedKind::Frequency { .. } => FREQUENCY_SEEDS,
+        _ => SEEDS.len(),
+    });
 
     let mut compared = Vec::new();
     for (step, predicted) in plan.steps.iter().zip(&prediction.steps) {
@@ -480,46 +489,7 @@ fn monte_carlo_total(campaign: &str, twin: &str) -> Vec<Compared> {
     let mut truth = TwinTruth::from_toml(&std::fs::read_to_string(twin).unwrap()).unwrap();
     truth.effects.facility_errors = true;
     let prediction = predict(&plan, Some(&truth), truth.noise_model(), "twin".into());
-    let setups = setups_to_simulate(&plan, &truth, false).setups;
-    let fits: BTreeMap<String, Fits> = plan
-        .steps
-        .par_iter()
-        .filter_map(|step| {
-            let setup = setups
-                .iter()
-                .find(|s| Some(s.file.as_str()) == step.file())?;
-            let runs = (0..TOTAL_SEEDS)
-                .map(seed)
-                .map(|seed| simulate(&truth, setup, seed).unwrap());
-            let fits = match &step.kind {
-                PlannedKind::Linear { r_nom, options, .. } => Fits::Linear(
-                    runs.map(|samples| {
-                        let fit = calibrate_linear(&samples, r_nom, options).unwrap();
-                        let d = fit.decomposition.clone();
-                        (fit, d)
-                    })
-                    .collect(),
-                ),
-                PlannedKind::Offset {
-                    pairs,
-                    mappings,
-                    options,
-                    ..
-                } => Fits::Offset(
-                    runs.map(|samples| {
-                        calibrate_offset(&samples, pairs, mappings, options).unwrap()
-                    })
-                    .collect(),
-                ),
-                PlannedKind::Frequency { options, .. } => Fits::Frequency(
-                    runs.map(|samples| analyse_frequency(&samples, options).unwrap())
-                        .collect(),
-                ),
-                PlannedKind::Thermal { .. } => return None,
-            };
-            Some((step.id.clone(), fits))
-        })
-        .collect();
+    let fits = fits_over_seeds(&plan, &truth, |_| TOTAL_SEEDS);
     let mut compared = Vec::new();
     for (step, predicted) in plan.steps.iter().zip(&prediction.steps) {
         // A run whose printed Φ or offsets the twin imposes does not depart as others do.
