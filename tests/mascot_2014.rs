@@ -48,7 +48,7 @@ fn the_mascot_report_and_results_are_stable() {
 
 /// The campaign carries the printed values of the report's eight fully printed sections and of
 /// its thermal fits; the run sets every one beside its reproduction, and every value outside
-/// its tolerance carries an explanation. The transcription in the campaign is held against the
+/// its tolerance lies within the bound of the campaign's explanation. The transcription in the campaign is held against the
 /// independent one in `tests/fixtures/mascot_2014_reported.toml`, value for value.
 fn the_printed_values_are_compared(results: &serde_json::Value) {
     let comparison = results["comparison"].as_array().expect("a comparison");
@@ -64,8 +64,13 @@ fn the_printed_values_are_compared(results: &serde_json::Value) {
     }
     for e in comparison {
         let within = e["within"].as_bool().unwrap();
-        let explained = e.get("explanation").is_some() || e.get("excluded").is_some();
+        // Explained means inside the bound the explanation claims, never just a text.
+        let explained = e.get("excluded").is_some()
+            || e["explanation_bound"]
+                .as_f64()
+                .is_some_and(|b| e["difference"].as_f64().unwrap().abs() <= b);
         assert!(within || explained, "unexplained: {e}");
+        assert_ne!(e["outcome"], "unexplained", "{e}");
         assert!(e["reproduced"].is_number(), "not reproduced: {e}");
         // The tolerance is what the docs say it is.
         let sigma = e.get("sigma").and_then(|s| s.as_f64()).unwrap_or(0.0);

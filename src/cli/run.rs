@@ -163,23 +163,32 @@ pub fn run_to(args: &RunArgs, err: &mut dyn Write) -> u8 {
     for e in run.results.comparison.iter().filter(|e| e.unexplained()) {
         let _ = writeln!(
             err,
-            "warning: {} {}{}: printed {}, reproduced {}, outside its tolerance {:.3e} with no explanation in the campaign",
+            "warning: {} {}{}: printed {}, reproduced {}, outside its tolerance {:.3e} {}",
             e.step,
             e.quantity,
             e.at_hz.map(|f| format!(" at {f} Hz")).unwrap_or_default(),
             e.printed_text,
             e.reproduced.unwrap_or(f64::NAN),
-            e.tolerance
+            e.tolerance,
+            match e.explanation_bound {
+                Some(b) => format!("and outside the bound {b:.3e} its explanation claims"),
+                None => "with no explanation in the campaign".to_owned(),
+            }
         );
     }
     if comparison.compared > 0 {
         let _ = writeln!(
             err,
-            "compared {} printed values: {} within tolerance, {} outside with an explanation, {} outside unexplained{}",
+            "compared {} printed values: {} within tolerance, {} outside with an explanation, {} outside unexplained{}{}",
             comparison.compared,
             comparison.within,
             comparison.explained,
             comparison.unexplained,
+            if comparison.excluded > 0 {
+                format!(", {} excluded by the analysis", comparison.excluded)
+            } else {
+                String::new()
+            },
             if comparison.not_reproduced > 0 {
                 format!(", {} not reproduced", comparison.not_reproduced)
             } else {

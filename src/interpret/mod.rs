@@ -240,6 +240,7 @@ pub fn execute(
         thermal: vec![],
         failures: vec![],
         comparison: vec![],
+        comparison_counts: None,
         noise_model: None,
     };
     // The figures and traces move out of the steps; the outcomes stay for the thermal fits.
@@ -321,7 +322,11 @@ pub fn execute(
     uncertainty::attach(plan, twin, &mut results);
     timings.thermal_s = thermal_started.elapsed().as_secs_f64();
     match serde_json::to_value(&results) {
-        Ok(json) => results.comparison = crate::results::comparison::compare(&plan.steps, &json),
+        Ok(json) => {
+            results.comparison = crate::results::comparison::compare(&plan.steps, &json, twin);
+            results.comparison_counts = (!results.comparison.is_empty())
+                .then(|| crate::results::comparison::counts(&results.comparison));
+        }
         Err(e) => results.failures.push(Failure {
             step: "comparison".into(),
             file: None,

@@ -72,31 +72,6 @@ pub fn leaves(value: &Value, name: &str, thermal: bool, out: &mut Vec<(String, f
     }
 }
 
-/// The quantities whose entry gives the 1σ of their estimate, and that key. Only these: the
-/// `_std` of an offset or a sampling frequency is the spread of the samples or segments (the
-/// printed statistic), not the uncertainty of the value, and would make every change look small.
-const SIGMA_OF: &[(&str, &str)] = &[
-    ("sigma", "sigma_std"),
-    ("phi", "phi_std"),
-    ("misalignment_deg", "misalignment_std_deg"),
-    ("rotation_angles_deg", "rotation_angles_std_deg"),
-    ("offset_ent", "offset_sem_ent"),
-];
-
-/// The 1σ values of `key` in `entry`, leaf for leaf, where the entry gives them (a thermal fit:
-/// its `coefficient_std`).
-pub fn sigmas(entry: &Value, key: &str, polynomial: bool) -> Option<Vec<f64>> {
-    let found = if polynomial {
-        entry.get("coefficient_std").and_then(|c| c.get(key))?
-    } else {
-        let (_, std_key) = SIGMA_OF.iter().find(|(k, _)| *k == key)?;
-        entry.get(*std_key)?
-    };
-    let mut out = Vec::new();
-    leaves(found, "", polynomial, &mut out);
-    Some(out.into_iter().map(|(_, s)| s).collect())
-}
-
 /// The 1σ with which a second run of the same campaign and facility would give each leaf of
 /// `key` in `entry` (by leaf name, `sigma.x`, `amplitudes.3.ent.z`, `sigma.x.c1`): the
 /// statistical and the reproducibility parts in quadrature. The facility's systematic part is

@@ -5,7 +5,7 @@ use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
-use super::comparison::ComparisonEntry;
+use super::comparison::{ComparisonCounts, ComparisonEntry};
 use super::steps::{FrequencyResult, LinearResult, OffsetResult, ThermalResult};
 use crate::data::source::Provenance;
 
@@ -69,6 +69,9 @@ pub struct Results {
     /// a `reported` block, in campaign order.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub comparison: Vec<ComparisonEntry>,
+    /// How the comparison came out, in all and for each provenance apart, where there is one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub comparison_counts: Option<ComparisonCounts>,
     /// Beyond the contract: the noise model the steps' `statistical` parts are predicted
     /// from (`from`, `model`), where the run has one (a twin, or the instrument block's).
     #[serde(default, skip_serializing_if = "Option::is_none")]

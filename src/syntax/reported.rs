@@ -4,8 +4,10 @@
 //! Each line names one quantity by its key in `results.json` (`sigma`, `model_error_nt.std`,
 //! `misalignment_deg`), then gives its printed values in the report's precision: a printed
 //! value is known to half its last digit, which the comparison with the reproduced value
-//! takes as part of its tolerance. A line may end in a text that explains why the value is not
-//! reproduced.
+//! takes as part of its tolerance. A line may end in an explanation of why the value is not
+//! reproduced: a claim with a bound (`within 0.02 enT "why"`, `within 5 % "why"`) that the
+//! comparison checks, so that an explanation covers a difference of the size it names and no
+//! other.
 
 use super::span::{Span, Spanned};
 use super::units::Dimension;
@@ -35,10 +37,38 @@ pub struct Reported {
     pub at_hz: Option<Printed>,
     /// The values, row by row for a matrix or a set of polynomials.
     pub values: Vec<Printed>,
-    /// Why the value is not reproduced, where the campaign knows.
-    pub explanation: Option<Spanned<String>>,
+    /// Why the value is not reproduced and by how much it may differ, where the campaign knows.
+    pub explanation: Option<Explanation>,
     /// The whole line.
     pub span: Span,
+}
+
+/// How far a reproduced value may lie from its printed value and still be explained.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Bound {
+    /// At most this far, in the quantity's unit (`within 0.02 enT`, `within 5 arcsec`).
+    Absolute(f64),
+    /// At most this fraction of the printed value's magnitude (`within 5 %`, `within 20 ppm`).
+    Relative(f64),
+}
+
+impl Bound {
+    /// The largest difference this bound explains for a value printed as `printed`.
+    pub fn limit(&self, printed: f64) -> f64 {
+        match *self {
+            Bound::Absolute(b) => b,
+            Bound::Relative(r) => r * printed.abs(),
+        }
+    }
+}
+
+/// A campaign's explanation of a difference: why, and how large it may be.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Explanation {
+    /// Why the value differs.
+    pub text: Spanned<String>,
+    /// How far it may differ, as written after `within`.
+    pub bound: Spanned<Bound>,
 }
 
 /// How many values a quantity has and how they are written.

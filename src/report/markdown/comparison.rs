@@ -1,6 +1,7 @@
 //! The chapter that sets the run beside the printed report: how many printed values it
-//! reproduces within their tolerance, the largest deviations, and why the campaign expects
-//! each value that lies outside.
+//! reproduces within their tolerance, counted apart by what the reproduction owes to the print
+//! (the free ones first), the largest deviations, and why the campaign expects each value that
+//! lies outside, with the bound its explanation claims.
 
 use std::collections::BTreeMap;
 use std::fmt::Write;
@@ -8,7 +9,7 @@ use std::fmt::Write;
 use super::common::{cell, code};
 use crate::report::format::precise;
 use crate::results::Results;
-use crate::results::comparison::{ComparisonEntry, tally};
+use crate::results::comparison::{ComparisonEntry, Outcome, Provenance, Tally, tally};
 
 /// How many of the largest deviations the chapter lists one by one.
 const WORST_LISTED: usize = 12;
@@ -34,15 +35,54 @@ pub(super) fn summary_line(results: &Results, chapter: &str) -> Option<String> {
         return None;
     }
     let t = tally(&results.comparison);
-    let missing = if t.not_reproduced > 0 {
-        format!("; {} have no reproduced value", t.not_reproduced)
-    } else {
-        String::new()
-    };
+    let free = tally(
+        results
+            .comparison
+            .iter()
+            .filter(|e| e.provenance == Provenance::Free),
+    );
     Some(format!(
-        "**Comparison with the printed report** (chapter {chapter}): of {} printed values, {} are reproduced within their tolerance and {} lie outside it with an explanation; {} lie outside it unexplained{missing}.\n",
-        t.compared, t.within, t.explained, t.unexplained
+        "**Comparison with the printed report** (chapter {chapter}): of {} printed values, {} are reproduced within their tolerance and {} lie outside it within the bound of an explanation; {} lie outside it unexplained{}. Of the {} values reproduced freely (nothing printed went into them), {} are within their tolerance.\n",
+        t.compared,
+        t.within,
+        t.explained,
+        t.unexplained,
+        rest(&t),
+        free.compared,
+        free.within
     ))
+}
+
+/// The counts a sentence adds after the unexplained ones: excluded and not reproduced values.
+fn rest(t: &Tally) -> String {
+    let mut out = String::new();
+    if t.excluded > 0 {
+        let _ = write!(
+            out,
+            "; {} lie outside it where the analysis itself does not trust its value",
+            t.excluded
+        );
+    }
+    if t.not_reproduced > 0 {
+        let _ = write!(
+            out,
+            "; {} have no reproduced value (their steps could not be computed)",
+            t.not_reproduced
+        );
+    }
+    out
+}
+
+/// What each provenance means, for the chapter's table.
+fn provenance_meaning(p: Provenance) -> &'static str {
+    match p {
+        Provenance::Free => "reproduced independently of the print",
+        Provenance::Tuned => {
+            "a twin parameter was derived from printed values or statistics; reproduced through the noise"
+        }
+        Provenance::Imposed => "the twin holds this run's printed value as its truth",
+        Provenance::Setting => "echoes the campaign or the model's construction",
+    }
 }
 
 /// The chapter's body (its heading is the caller's).
@@ -51,27 +91,44 @@ pub(super) fn comparison_chapter(out: &mut String, results: &Results) {
     let t = tally(entries);
     let _ = writeln!(
         out,
-        "The campaign transcribes the values the facility report printed (each step's `reported` block, in the report's units and digits). Each is set beside the value this run reproduced. The tolerance is half the printed last digit plus three times the reproduced value's 1σ, where the run gives one (σ, Φ, the angles, the offset, a thermal coefficient); other values have only the printed digit. A value outside its tolerance carries the campaign's explanation, or the run's own reason for not trusting it. Every entry is in `results.json` under `comparison`.\n"
+        "The campaign transcribes the values the facility report printed (each step's `reported` block, in the report's units and digits). Each is set beside the value this run reproduced. The tolerance is half the printed last digit plus three times the reproduced value's statistical and reproducibility 1σ combined, where the run gives them (the facility's systematic part is shared with the print and left out); other values have only the printed digit. A value outside its tolerance is explained only where the campaign's explanation claims a bound and the value lies within it; values the analysis itself does not trust are counted apart. Every entry is in `results.json` under `comparison`, the counts under `comparison_counts`.\n"
     );
     let _ = writeln!(
         out,
-        "Of **{}** printed values, **{}** are within their tolerance, **{}** are outside it with an explanation, and **{}** are outside it unexplained{}.\n",
+        "Of **{}** printed values, **{}** are within their tolerance, **{}** are outside it within the bound of an explanation, and **{}** are outside it unexplained{}.\n",
         t.compared,
         t.within,
         t.explained,
         t.unexplained,
-        if t.not_reproduced > 0 {
-            format!(
-                "; **{}** have no reproduced value (their steps could not be computed)",
-                t.not_reproduced
-            )
-        } else {
-            String::new()
-        }
+        rest(&t)
     );
+    // A value the twin was given says less than one it reproduced freely: counted apart, the
+    // free ones first.
     let _ = writeln!(
         out,
-        "| step | section | values | within | explained | unexplained |\n| --- | --- | --- | --- | --- | --- |"
+        "What the reproduction owes to the print:\n\n| provenance | meaning | values | within | explained | unexplained | excluded |\n| --- | --- | --- | --- | --- | --- | --- |"
+    );
+    for p in Provenance::ALL {
+        let s = tally(entries.iter().filter(|e| e.provenance == p));
+        if s.compared == 0 {
+            continue;
+        }
+        let _ = writeln!(
+            out,
+            "| {} | {} | {} | {} | {} | {} | {} |",
+            code(p.name()),
+            provenance_meaning(p),
+            s.compared,
+            s.within,
+            s.explained,
+            s.unexplained,
+            s.excluded
+        );
+    }
+    let _ = writeln!(out);
+    let _ = writeln!(
+        out,
+        "| step | section | values | within | explained | unexplained | excluded |\n| --- | --- | --- | --- | --- | --- | --- |"
     );
     let mut steps: Vec<&str> = Vec::new();
     for e in entries {
@@ -88,13 +145,14 @@ pub(super) fn comparison_chapter(out: &mut String, results: &Results) {
             .unwrap_or("");
         let _ = writeln!(
             out,
-            "| {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} |",
             code(step),
             cell(section),
             s.compared,
             s.within,
             s.explained,
-            s.unexplained
+            s.unexplained,
+            s.excluded
         );
     }
     let _ = writeln!(out);
@@ -113,7 +171,7 @@ pub(super) fn comparison_chapter(out: &mut String, results: &Results) {
     if !unexplained.is_empty() {
         let _ = writeln!(
             out,
-            "**Unexplained deviations.** These printed values are not reproduced, and neither the campaign nor the run says why:\n"
+            "**Unexplained deviations.** These printed values are not reproduced, and no explanation of the campaign claims a bound they lie within:\n"
         );
         deviation_table(out, unexplained.iter().map(|e| **e));
     }
@@ -131,7 +189,7 @@ pub(super) fn comparison_chapter(out: &mut String, results: &Results) {
     let mut order: Vec<(String, String)> = Vec::new();
     for e in entries
         .iter()
-        .filter(|e| e.reproduced.is_some() && !e.within && !e.unexplained())
+        .filter(|e| matches!(e.outcome, Outcome::Explained | Outcome::Excluded))
     {
         let why = e
             .excluded
@@ -148,7 +206,7 @@ pub(super) fn comparison_chapter(out: &mut String, results: &Results) {
     if !order.is_empty() {
         let _ = writeln!(
             out,
-            "Why the values outside their tolerance differ, as the campaign and the analysis explain it:\n\n| step | values | largest deviation | explanation |\n| --- | --- | --- | --- |"
+            "Why the values outside their tolerance differ, as the campaign and the analysis explain it, with the largest difference each explanation claims:\n\n| step | values | largest deviation | bound | explanation |\n| --- | --- | --- | --- | --- |"
         );
         for key in &order {
             let covered = &reasons[key];
@@ -171,9 +229,12 @@ pub(super) fn comparison_chapter(out: &mut String, results: &Results) {
                     names.push(head);
                 }
             }
+            let bound = worst
+                .and_then(|w| Some((w, w.explanation_bound?)))
+                .map_or("–".to_owned(), |(w, b)| shown(w, b));
             let _ = writeln!(
                 out,
-                "| {} | {} × {} | {} | {} |",
+                "| {} | {} × {} | {} | {bound} | {} |",
                 code(&key.0),
                 covered.len(),
                 names.iter().map(|n| code(n)).collect::<Vec<_>>().join(", "),

@@ -2,7 +2,9 @@
 
 use super::cursor::Cursor;
 use crate::diagnostic::Diagnostic;
-use crate::syntax::reported::{Printed, Reportable, Reported, Shape, find, reportable};
+use crate::syntax::reported::{
+    Bound, Explanation, Printed, Reportable, Reported, Shape, find, reportable,
+};
 use crate::syntax::span::{Span, Spanned};
 use crate::syntax::tree::{Atom, AtomKind, Block};
 use crate::syntax::units::{Dimension, Unit};
@@ -16,7 +18,7 @@ pub(super) fn lower_reported(
     diags: &mut Vec<Diagnostic>,
 ) -> Vec<Reported> {
     let mut out: Vec<Reported> = Vec::new();
-    let mut explained: Vec<(Spanned<String>, Spanned<String>)> = Vec::new();
+    let mut explained: Vec<(Spanned<String>, Explanation)> = Vec::new();
     let mut known: Vec<&str> = reportable(kind).map(|r| r.name).collect();
     known.push("explain");
     for block in blocks {
@@ -70,7 +72,8 @@ pub(super) fn lower_reported(
             out.push(line);
         }
     }
-    // `explain QUANTITY "why"` explains every line of the quantity that has no text of its own.
+    // `explain QUANTITY within B "why"` explains every line of the quantity that has no
+    // explanation of its own.
     for (quantity, why) in &explained {
         let mut used = false;
         for line in out
@@ -96,15 +99,15 @@ pub(super) fn lower_reported(
     out
 }
 
-/// `explain QUANTITY "why"`: one explanation for every line of a quantity.
+/// `explain QUANTITY within B "why"`: one explanation for every line of a quantity.
 fn read_explain(
     c: &mut Cursor<'_, '_>,
     kind: &str,
     known: &[&str],
-    explained: &[(Spanned<String>, Spanned<String>)],
-) -> Option<(Spanned<String>, Spanned<String>)> {
+    explained: &[(Spanned<String>, Explanation)],
+) -> Option<(Spanned<String>, Explanation)> {
     let name = c.expect_name("explain", "a reported quantity")?;
-    if find(kind, &name.value).is_none() {
+    let Some(quantity) = find(kind, &name.value) else {
         c.unknown_key(
             &name.value,
             name.span,
@@ -112,8 +115,19 @@ fn read_explain(
             &format!("in what a {kind} step reports"),
         );
         return None;
-    }
-    let why = c.expect_text("explain")?;
+    };
+    let why = match read_explanation(c, quantity, name.span) {
+        Ok(Some(why)) => why,
+        Ok(None) => {
+            c.missing(
+                "explain",
+                "a bound and a text",
+                &format!("explain {} within 5 % \"why it differs\"", name.value),
+            );
+            return None;
+        }
+        Err(()) => return None,
+    };
     if let Some((first, _)) = explained.iter().find(|(q, _)| q.value == name.value) {
         c.diags.push(
             Diagnostic::error(
@@ -127,6 +141,120 @@ fn read_explain(
         return None;
     }
     Some((name, why))
+}
+
+/// An explanation where the cursor stands: `within B "why"`, nothing (`Ok(None)`), or a
+/// reported problem (`Err`): a text without a bound, a bound without a text, a bound that
+/// measures something else than `quantity`.
+fn read_explanation(
+    c: &mut Cursor<'_, '_>,
+    quantity: &Reportable,
+    at: Span,
+) -> Result<Option<Explanation>, ()> {
+    let name = quantity.name;
+    let example = bound_example(quantity);
+    match c.peek().map(|a| (&a.kind, a.span)) {
+        None => return Ok(None),
+        Some((AtomKind::Text(_), tspan)) => {
+            c.diags.push(
+                Diagnostic::error(
+                    "camp::reported::unbounded_explanation",
+                    format!("the explanation of `{name}` says why, but not by how much"),
+                )
+                .label(tspan, "an explanation without a bound")
+                .label(at, "for this quantity")
+                .help(format!(
+                    "an explanation is a claim the run checks: say how far the value may lie from the print, like `within {example} \"why\"` (or `within 5 % \"why\"`)"
+                )),
+            );
+            c.pos = c.atoms.len();
+            return Err(());
+        }
+        Some(_) if c.peek().and_then(super::cursor::word_of) == Some("within") => {
+            c.pos += 1;
+        }
+        Some(_) => return Ok(None),
+    }
+    let Some(atom) = c.peek() else {
+        c.missing(
+            "within",
+            "how far the value may differ",
+            &format!("within {example} \"why\""),
+        );
+        return Err(());
+    };
+    let bound = match bound(atom, quantity) {
+        Ok(b) => b,
+        Err(d) => {
+            c.diags.push(d);
+            c.pos = c.atoms.len();
+            return Err(());
+        }
+    };
+    c.pos += 1;
+    let Some(text) = c.optional_text() else {
+        c.missing(
+            "within",
+            "a text after the bound, saying why the value differs",
+            &format!("within {example} \"why\""),
+        );
+        return Err(());
+    };
+    Ok(Some(Explanation {
+        text,
+        bound: Spanned::new(bound, atom.span),
+    }))
+}
+
+/// A bound as written: a bare number in the quantity's unit, a quantity of its dimension, or a
+/// ratio of the printed value (`%`, `ppm`).
+fn bound(atom: &Atom, quantity: &Reportable) -> Result<Bound, Diagnostic> {
+    let name = quantity.name;
+    let bad = |what: String| {
+        Diagnostic::error(
+            "camp::reported::bad_bound",
+            format!("the bound of an explanation of `{name}` {what}"),
+        )
+        .label(atom.span, "this bound")
+        .help(format!(
+            "write a positive number in the quantity's unit, or a share of the printed value: `within {}` or `within 5 %`",
+            bound_example(quantity)
+        ))
+    };
+    let (value, unit) = match &atom.kind {
+        AtomKind::Number(n) if !n.plus_minus => (n.value, None),
+        AtomKind::Quantity(n, unit, _) if !n.plus_minus => (n.value, Some(*unit)),
+        other => return Err(bad(format!("is {}, not a number", other.describe()))),
+    };
+    if !(value.is_finite() && value > 0.0) {
+        return Err(bad("must be a positive number".to_owned()));
+    }
+    match unit {
+        None => Ok(Bound::Absolute(value)),
+        Some(u) if u.dimension() == Dimension::Ratio => Ok(Bound::Relative(value * u.to_base())),
+        Some(u) if Some(u.dimension()) == quantity.dimension => {
+            Ok(Bound::Absolute(value * u.to_base()))
+        }
+        Some(u) => Err(bad(format!(
+            "is in `{u}`, a unit of {}, but `{name}` is {}",
+            u.dimension().name(),
+            quantity
+                .dimension
+                .map_or("a ratio or a coefficient", |d| d.describe())
+        ))),
+    }
+}
+
+/// A bound written as a campaign would write one for `quantity`.
+fn bound_example(quantity: &Reportable) -> &'static str {
+    match quantity.dimension {
+        Some(Dimension::Field) => "0.02 enT",
+        Some(Dimension::Angle) => "5 arcsec",
+        Some(Dimension::Frequency) => "0.001 Hz",
+        Some(Dimension::Temperature) => "0.1 °C",
+        Some(Dimension::Time) => "1 s",
+        _ => "2e-5",
+    }
 }
 
 /// What one line holds after its keyword: its values by shape, then an explanation.
@@ -174,7 +302,9 @@ fn read_line(
                 3
             };
             while let Some(a) = c.peek() {
-                if matches!(a.kind, AtomKind::Text(_)) {
+                if matches!(a.kind, AtomKind::Text(_))
+                    || super::cursor::word_of(a) == Some("within")
+                {
                     break;
                 }
                 c.pos += 1;
@@ -235,7 +365,10 @@ fn read_line(
             }
             let extra = c
                 .peek()
-                .filter(|a| !matches!(a.kind, AtomKind::Text(_)))
+                .filter(|a| {
+                    !matches!(a.kind, AtomKind::Text(_))
+                        && super::cursor::word_of(a) != Some("within")
+                })
                 .map(|a| a.span);
             if ok && (rows != 3 || extra.is_some()) {
                 let mut d = Diagnostic::error(
@@ -253,21 +386,18 @@ fn read_line(
             }
         }
     }
-    let explanation = match c.peek().map(|a| (&a.kind, a.span)) {
-        Some((AtomKind::Text(t), tspan)) => {
-            c.pos += 1;
-            Some(Spanned::new(t.clone(), tspan))
-        }
-        _ => None,
+    let explanation = match read_explanation(c, quantity, span) {
+        Ok(e) => e,
+        Err(()) => return None,
     };
     if let Some(a) = c.peek() {
         c.diags.push(
             Diagnostic::error(
                 "camp::syntax::unexpected_value",
-                format!("unexpected {} after the explanation", a.kind.describe()),
+                format!("unexpected {} after the values", a.kind.describe()),
             )
             .label(a.span, "not expected here")
-            .help("a line ends in at most one text, which says why the value is not reproduced"),
+            .help("a line ends in at most one explanation: `within B \"why the value differs\"`"),
         );
         c.pos = c.atoms.len();
         return None;

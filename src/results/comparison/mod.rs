@@ -3,15 +3,25 @@
 //! the printed precision and the run's own uncertainty allow.
 //!
 //! The tolerance is half the printed last digit (the printed value's own rounding) plus three
-//! times the reproduced value's 1σ, where the run gives one (`sigma_std`, `phi_std`, the angles'
-//! and offsets' 1σ, a thermal fit's coefficient 1σ). A value outside its tolerance is either
-//! explained by the campaign (the line's text) or reported as unexplained.
+//! times the reproduced value's statistical and reproducibility 1σ combined, where the run gives
+//! them; never the residual-based 1σ, which the twin's correlated noise makes too small, and
+//! never the facility's systematic part, which a value printed from the same facility shares.
+//! A value outside its tolerance is explained where the campaign's explanation claims a bound
+//! it lies within, excluded where the run's own analysis does not trust it, and unexplained
+//! otherwise. Each entry says what the reproduction owes to the print ([`Provenance`]).
+
+mod provenance;
+
+use std::collections::BTreeMap;
 
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
-use super::quantities::{leaves, sigmas, unit};
+pub use provenance::{Provenance, provenance};
+
+use super::quantities::{leaves, run_to_run_sigmas, unit};
+use crate::data::twin::TwinTruth;
 use crate::plan::{PlannedKind, PlannedStep};
 use crate::syntax::reported::{Printed, Reported};
 
@@ -45,7 +55,8 @@ pub struct ComparisonEntry {
     pub difference: Option<f64>,
     /// Half the printed last digit.
     pub half_last_digit: f64,
-    /// The reproduced value's 1σ, where the run gives one.
+    /// The reproduced value's statistical and reproducibility 1σ combined, where the run
+    /// gives them.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sigma: Option<f64>,
     /// `half_last_digit + 3 sigma`.
@@ -55,10 +66,47 @@ pub struct ComparisonEntry {
     /// Why the campaign expects a difference, where it says.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub explanation: Option<String>,
+    /// The largest `|difference|` the explanation claims, in the quantity's unit (a bound
+    /// written as a share of the printed value, resolved).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub explanation_bound: Option<f64>,
     /// Why the run itself does not trust its value (an amplitude the frequency analysis
     /// excludes), where it says.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub excluded: Option<String>,
+    /// What the reproduction owes to the printed value.
+    pub provenance: Provenance,
+    /// How the comparison came out.
+    pub outcome: Outcome,
+}
+
+/// How one printed value compares with its reproduction.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    /// Within its tolerance.
+    Within,
+    /// Outside its tolerance, inside the bound of the campaign's explanation.
+    Explained,
+    /// Outside its tolerance, and outside any explanation's bound: a finding.
+    Unexplained,
+    /// Outside its tolerance where the run's own analysis does not trust its value.
+    Excluded,
+    /// The run has no value for it (its step failed, or it applies no such frequency).
+    NotReproduced,
+}
+
+impl Outcome {
+    /// What an entry with these facts comes to.
+    fn of(difference: Option<f64>, tolerance: f64, bound: Option<f64>, excluded: bool) -> Outcome {
+        match difference {
+            None => Outcome::NotReproduced,
+            Some(d) if d.abs() <= tolerance => Outcome::Within,
+            Some(_) if excluded => Outcome::Excluded,
+            Some(d) if bound.is_some_and(|b| d.abs() <= b) => Outcome::Explained,
+            Some(_) => Outcome::Unexplained,
+        }
+    }
 }
 
 impl ComparisonEntry {
@@ -67,13 +115,11 @@ impl ComparisonEntry {
         self.difference.map(|d| d.abs() / self.tolerance)
     }
 
-    /// Reproduced, but outside its tolerance with no explanation from the campaign or the run:
-    /// a finding. (A value not reproduced at all is counted apart: its step failed.)
+    /// Reproduced, but outside its tolerance and outside what the campaign's explanation
+    /// claims, and not excluded by the run: a finding. (A value not reproduced at all is
+    /// counted apart: its step failed.)
     pub fn unexplained(&self) -> bool {
-        self.reproduced.is_some()
-            && !self.within
-            && self.explanation.is_none()
-            && self.excluded.is_none()
+        self.outcome == Outcome::Unexplained
     }
 }
 
@@ -88,8 +134,13 @@ fn results_key(kind: &PlannedKind) -> &'static str {
 }
 
 /// Every printed value of every step beside what `results` (a run's `results.json`, as JSON)
-/// reproduced, in campaign order.
-pub fn compare(steps: &[PlannedStep], results: &Value) -> Vec<ComparisonEntry> {
+/// reproduced, in campaign order; `twin` is the truth the run simulated, if it did, which
+/// decides each entry's provenance.
+pub fn compare(
+    steps: &[PlannedStep],
+    results: &Value,
+    twin: Option<&TwinTruth>,
+) -> Vec<ComparisonEntry> {
     let mut out = Vec::new();
     for step in steps.iter().filter(|s| !s.reported.is_empty()) {
         let kind = results_key(&step.kind);
@@ -98,10 +149,32 @@ pub fn compare(steps: &[PlannedStep], results: &Value) -> Vec<ComparisonEntry> {
             .and_then(Value::as_array)
             .and_then(|list| list.iter().find(|e| e["id"].as_str() == Some(&step.id)));
         for line in &step.reported {
-            compare_line(step, kind, entry, line, &mut out);
+            let provenance = provenance(step, &line.quantity.value, twin);
+            compare_line(step, kind, entry, line, provenance, &mut out);
         }
     }
     out
+}
+
+/// The statistical and reproducibility 1σ of the amplitudes at `freq_hz`, axis by axis.
+fn amplitude_sigmas(entry: Option<&Value>, freq_hz: f64) -> [Option<f64>; 3] {
+    let mut variance = [None::<f64>; 3];
+    for part in ["statistical", "reproducibility"] {
+        let row = entry
+            .and_then(|e| e.get(part))
+            .and_then(|p| p.get("amplitudes_std"))
+            .and_then(Value::as_array)
+            .and_then(|rows| rows.iter().find(|r| r["freq_hz"].as_f64() == Some(freq_hz)));
+        let Some(ent) = row.and_then(|r| r["ent"].as_array()) else {
+            continue;
+        };
+        for (v, s) in variance.iter_mut().zip(ent) {
+            if let Some(s) = s.as_f64() {
+                *v = Some(v.unwrap_or(0.0) + s * s);
+            }
+        }
+    }
+    variance.map(|v| v.map(f64::sqrt))
 }
 
 fn compare_line(
@@ -109,6 +182,7 @@ fn compare_line(
     kind: &str,
     entry: Option<&Value>,
     line: &Reported,
+    provenance: Provenance,
     out: &mut Vec<ComparisonEntry>,
 ) {
     let key = line.quantity.value.as_str();
@@ -136,10 +210,14 @@ fn compare_line(
                 .to_vec();
         }
         if let Some(ent) = row.and_then(|r| r["ent"].as_array()) {
+            let sigma = row
+                .and_then(|r| r["freq_hz"].as_f64())
+                .map_or([None; 3], |f| amplitude_sigmas(entry, f));
             reproduced = names
                 .iter()
                 .zip(ent)
-                .filter_map(|(n, v)| Some((n.clone(), v.as_f64()?, None)))
+                .zip(sigma)
+                .filter_map(|((n, v), s)| Some((n.clone(), v.as_f64()?, s)))
                 .collect();
         }
     } else {
@@ -153,15 +231,13 @@ fn compare_line(
         if let Some(value) = value {
             let mut found = Vec::new();
             leaves(value, key, polynomial, &mut found);
-            let sigma = if key.contains('.') {
-                None
-            } else {
-                entry
-                    .and_then(|e| sigmas(e, key, polynomial))
-                    .filter(|s| s.len() == found.len())
+            let sigma: BTreeMap<String, f64> = match entry {
+                Some(e) if !key.contains('.') => run_to_run_sigmas(e, key, polynomial),
+                _ => BTreeMap::new(),
             };
-            for (i, (name, x)) in found.into_iter().enumerate() {
-                reproduced.push((name, x, sigma.as_ref().map(|s| s[i])));
+            for (name, x) in found {
+                let s = sigma.get(&name).copied();
+                reproduced.push((name, x, s));
             }
         }
         if reproduced.len() == line.values.len() {
@@ -182,6 +258,11 @@ fn compare_line(
         let tolerance = half + 3.0 * sigma.unwrap_or(0.0);
         let value = found.map(|(_, x, _)| *x);
         let difference = value.map(|x| x - printed.value);
+        let bound = line
+            .explanation
+            .as_ref()
+            .map(|e| e.bound.value.limit(printed.value));
+        let excluded = excluded.get(i).cloned().flatten();
         out.push(ComparisonEntry {
             step: step.id.clone(),
             section: step.section.clone(),
@@ -200,8 +281,11 @@ fn compare_line(
             sigma,
             tolerance,
             within: difference.is_some_and(|d| d.abs() <= tolerance),
-            explanation: line.explanation.as_ref().map(|e| e.value.clone()),
-            excluded: excluded.get(i).cloned().flatten(),
+            explanation: line.explanation.as_ref().map(|e| e.text.value.clone()),
+            explanation_bound: bound,
+            outcome: Outcome::of(difference, tolerance, bound, excluded.is_some()),
+            excluded,
+            provenance,
         });
     }
 }
@@ -257,16 +341,18 @@ fn decimals_of(resolution: f64) -> usize {
 }
 
 /// How a comparison came out: the counts a report and a summary quote.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 pub struct Tally {
     /// Printed values compared.
     pub compared: usize,
     /// Within their tolerance.
     pub within: usize,
-    /// Outside it, with the campaign's explanation or the run's reason for excluding it.
+    /// Outside it, within the bound of the campaign's explanation.
     pub explained: usize,
-    /// Outside it with no explanation.
+    /// Outside it and outside any explanation's bound.
     pub unexplained: usize,
+    /// Outside it where the run's own analysis does not trust its value.
+    pub excluded: usize,
     /// Printed values the run has no value for (a failed step), in none of the counts above.
     pub not_reproduced: usize,
 }
@@ -276,17 +362,40 @@ pub fn tally<'a>(entries: impl IntoIterator<Item = &'a ComparisonEntry>) -> Tall
     let mut t = Tally::default();
     for e in entries {
         t.compared += 1;
-        if e.reproduced.is_none() {
-            t.not_reproduced += 1;
-        } else if e.within {
-            t.within += 1;
-        } else if e.unexplained() {
-            t.unexplained += 1;
-        } else {
-            t.explained += 1;
+        match e.outcome {
+            Outcome::Within => t.within += 1,
+            Outcome::Explained => t.explained += 1,
+            Outcome::Unexplained => t.unexplained += 1,
+            Outcome::Excluded => t.excluded += 1,
+            Outcome::NotReproduced => t.not_reproduced += 1,
         }
     }
     t
+}
+
+/// The counts of a comparison, in all and for each provenance apart: a reader weighs a value
+/// the twin was given differently from one it reproduced freely.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct ComparisonCounts {
+    /// Every entry.
+    pub all: Tally,
+    /// The entries of each provenance that has any, by its name.
+    pub by_provenance: BTreeMap<Provenance, Tally>,
+}
+
+/// The counts of `entries`, in all and by provenance.
+pub fn counts(entries: &[ComparisonEntry]) -> ComparisonCounts {
+    let mut by_provenance = BTreeMap::new();
+    for p in Provenance::ALL {
+        let of: Vec<&ComparisonEntry> = entries.iter().filter(|e| e.provenance == p).collect();
+        if !of.is_empty() {
+            by_provenance.insert(p, tally(of));
+        }
+    }
+    ComparisonCounts {
+        all: tally(entries),
+        by_provenance,
+    }
 }
 
 #[cfg(test)]
