@@ -282,3 +282,60 @@ fn the_instrument_calibration_is_valid(out: &Path, results: &Value) {
     assert!((lo - (slo.max(olo) - VALIDITY_MARGIN_C)).abs() < 1e-12);
     assert!((hi - (shi.min(ohi) + VALIDITY_MARGIN_C)).abs() < 1e-12);
 }
+
+/// A thermal fit with as many coefficients as inputs leaves no scatter to estimate a 1σ from;
+/// its coefficients still carry the uncertainty of their inputs: calibration.toml and the
+/// report give the total of the parts, and say so.
+#[test]
+fn an_exactly_determined_thermal_fit_keeps_its_uncertainty() {
+    let dir = tempfile::tempdir().expect("temporary folder");
+    let campaign = std::fs::read_to_string(root().join("campaigns/tern_2026.camp"))
+        .expect("the campaign")
+        .replacen(
+            "inputs [lin_m20, lin_0, lin_20, lin_40]",
+            "inputs [lin_m20, lin_40]",
+            1,
+        )
+        .replacen(
+            "inputs [off_m20, off_0, off_20, off_40]",
+            "inputs [off_m20, off_20, off_40]",
+            1,
+        );
+    assert!(
+        campaign.contains("inputs [lin_m20, lin_40]")
+            && campaign.contains("[off_m20, off_20, off_40]")
+    );
+    let folder = dir.path().join("campaign");
+    std::fs::create_dir(&folder).expect("created");
+    std::fs::write(folder.join("exact.camp"), campaign).expect("written");
+    std::fs::copy(
+        root().join("campaigns/tern_fgm.twin.toml"),
+        folder.join("tern_fgm.twin.toml"),
+    )
+    .expect("copied");
+    let out = dir.path().join("out");
+    run(folder.join("exact.camp").to_str().unwrap(), &out, &[]);
+    let calibration: toml::Value =
+        toml::from_str(&std::fs::read_to_string(out.join("calibration.toml")).expect("written"))
+            .expect("TOML");
+    for key in ["sensitivity", "misalignment_deg", "offset_ent"] {
+        let p = &calibration[key];
+        assert_eq!(p["coefficient_std_from"].as_str(), Some("total"), "{key}");
+        assert!(p.get("covariance").is_none(), "{key}");
+        for axis in p["coefficient_std"].as_array().expect("per axis") {
+            let stds = axis.as_array().expect("per coefficient");
+            assert_eq!(stds.len(), p["coefficients"][0].as_array().unwrap().len());
+            assert!(
+                stds.iter().all(|s| s.as_float().is_some_and(|s| s > 0.0)),
+                "{key}: {axis}"
+            );
+        }
+    }
+    let report = std::fs::read_to_string(out.join("report.md")).expect("the report");
+    assert!(
+        report.contains(
+            "the 1σ rows are the total of its statistical, reproducibility and systematic parts"
+        ),
+        "the report says what its 1σ is"
+    );
+}

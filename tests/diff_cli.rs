@@ -160,52 +160,59 @@ fn what_is_not_a_run_is_a_usage_error() {
     assert!(err.contains("--threshold"), "{err}");
 }
 
-/// A real change of the instrument, a sensitivity 2·10⁻³ higher in the twin of a campaign
-/// that is not MASCOT, is flagged far beyond any threshold, while another seed of the same
-/// twin is not.
+/// A real change of the instrument, a sensitivity 2·10⁻³ higher in the twin, is flagged far
+/// beyond any threshold, while another seed of the same twin is not: on TERN, and on MASCOT,
+/// where the change reaches the runs whose Φ the twin does not impose and the thermal fits.
 #[test]
 fn a_real_change_beyond_the_run_scatter_is_flagged() {
-    let dir = tempfile::tempdir().expect("temporary folder");
-    let truth = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("campaigns/tern_fgm.twin.toml"),
-    )
-    .expect("the twin");
-    let changed = truth.replacen(
-        "sigma = [[0.99210, 3.1e-5]",
-        "sigma = [[0.99408, 3.1e-5]",
-        1,
+    a_sensitivity_change_is_flagged(
+        "campaigns/tern_2026.camp",
+        "campaigns/tern_fgm.twin.toml",
+        ("sigma = [[0.99210, 3.1e-5]", "sigma = [[0.99408, 3.1e-5]"),
     );
+    a_sensitivity_change_is_flagged(
+        "campaigns/mascot_2014.camp",
+        "campaigns/mascot_m1_fm.twin.toml",
+        ("sigma = [[9.98815e-1,", "sigma = [[1.000813e+0,"),
+    );
+}
+
+fn a_sensitivity_change_is_flagged(campaign: &str, twin: &str, (from, to): (&str, &str)) {
+    let dir = tempfile::tempdir().expect("temporary folder");
+    let truth = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join(twin))
+        .expect("the twin");
+    let changed = truth.replacen(from, to, 1);
     assert_ne!(
         changed, truth,
         "the sensitivity line is where the test expects it"
     );
     let twin = dir.path().join("changed.twin.toml");
     std::fs::write(&twin, changed).expect("written");
-    let run_tern = |name: &str, extra: &[&str]| -> String {
+    let run = |name: &str, extra: &[&str]| -> String {
         let out = dir.path().join(name).to_str().expect("utf-8").to_owned();
-        let mut args = vec!["run", "campaigns/tern_2026.camp", "--out", &out];
+        let mut args = vec!["run", campaign, "--out", &out];
         args.extend_from_slice(extra);
         let (status, _, err) = fluxcamp(&args);
         assert_eq!(status, 0, "{err}");
         out
     };
-    let base = run_tern("base", &[]);
-    let seed = run_tern("seed", &["--seed", "7"]);
+    let base = run("base", &[]);
+    let seed = run("seed", &["--seed", "7"]);
     let twin = twin.to_str().expect("utf-8");
-    let higher = run_tern("higher", &["--twin", twin]);
+    let higher = run("higher", &["--twin", twin]);
     assert_eq!(fluxcamp(&["diff", &base, &seed, "--threshold", "3"]).0, 0);
     let (status, out, _) = fluxcamp(&["diff", &base, &higher, "--threshold", "3"]);
-    assert_eq!(status, 1, "{out}");
+    assert_eq!(status, 1, "{campaign}: {out}");
     let changed = comparison(&base, &higher);
     let first = &changed["changes"][0];
     assert!(
         first["quantity"]
             .as_str()
             .is_some_and(|q| q.starts_with("sigma.x") || q.starts_with("phi.")),
-        "{first}"
+        "{campaign}: {first}"
     );
     assert!(
         first["change_sigma"].as_f64().expect("a 1σ").abs() > 20.0,
-        "{first}"
+        "{campaign}: {first}"
     );
 }

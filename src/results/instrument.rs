@@ -12,7 +12,7 @@ use std::collections::BTreeMap;
 
 use super::parameters::{Context, FileProvenance, inputs_range};
 use super::run::Results;
-use super::steps::{LinearResult, Mat3, ThermalResult};
+use super::steps::{LinearResult, Mat3, OneSigmaFrom, ThermalResult};
 
 /// How far beyond its fits' inputs the calibration is declared valid \[°C\]: the inputs'
 /// temperatures are the means of runs whose samples scatter about them, so that a run at an
@@ -37,16 +37,26 @@ pub struct Polynomials {
     /// Ascending coefficients per axis, `c_k` in the unit per °Cᵏ.
     #[schemars(length(equal = 3))]
     pub coefficients: Vec<Vec<f64>>,
-    /// 1σ of every coefficient.
+    /// 1σ of every coefficient: from the inputs' scatter about the fit, or, where the fit has
+    /// as many coefficients as inputs and no scatter is left, the total of its statistical,
+    /// reproducibility and systematic parts (`coefficient_std_from`).
     #[schemars(length(equal = 3))]
     pub coefficient_std: Vec<Vec<f64>>,
-    /// Covariance of each axis's coefficients, row-major; absent without degrees of freedom.
+    /// What `coefficient_std` is: `scatter` or `total` (files written before it was stated
+    /// give the scatter).
+    #[serde(default = "scatter")]
+    pub coefficient_std_from: String,
+    /// Covariance of each axis's coefficients, row-major, with `scatter`; absent otherwise.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub covariance: Option<Vec<Vec<Vec<f64>>>>,
     /// The scatter of one run's value about the polynomial, per axis: what a run at one
     /// temperature differs from the fit by, beyond the fit's own uncertainty.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub residual_std: Option<Vec<f64>>,
+}
+
+fn scatter() -> String {
+    OneSigmaFrom::Scatter.name().to_owned()
 }
 
 impl Polynomials {
@@ -175,10 +185,8 @@ fn polynomials(
     let coefficients = coefficients
         .ok_or_else(|| format!("the thermal fit `{}` has no `{key}`", fit.id))?
         .clone();
-    let coefficient_std = fit
-        .coefficient_std
-        .get(key)
-        .cloned()
+    let (coefficient_std, from) = fit
+        .one_sigma(key)
         .ok_or_else(|| format!("the thermal fit `{}` gives `{key}` no 1σ", fit.id))?;
     Ok(Polynomials {
         step: fit.id.clone(),
@@ -186,7 +194,12 @@ fn polynomials(
             .ok_or_else(|| format!("the inputs of `{}` have no temperatures", fit.id))?,
         coefficients,
         coefficient_std,
-        covariance: fit.coefficient_covariance.get(key).cloned(),
+        coefficient_std_from: from.name().to_owned(),
+        covariance: if from == OneSigmaFrom::Scatter {
+            fit.coefficient_covariance.get(key).cloned()
+        } else {
+            None
+        },
         residual_std: fit.residual_std.get(key).cloned(),
     })
 }

@@ -504,6 +504,41 @@ pub struct ThermalResult {
     pub total: Option<serde_json::Value>,
 }
 
+/// Where a thermal fit's 1σ of a coefficient comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OneSigmaFrom {
+    /// The inputs' scatter about the fit.
+    Scatter,
+    /// The total of the statistical, reproducibility and systematic parts, where the fit has
+    /// no degrees of freedom left for a scatter.
+    Total,
+}
+
+impl OneSigmaFrom {
+    /// Its name in the files.
+    pub fn name(self) -> &'static str {
+        match self {
+            OneSigmaFrom::Scatter => "scatter",
+            OneSigmaFrom::Total => "total",
+        }
+    }
+}
+
+impl ThermalResult {
+    /// The 1σ of every coefficient of `key`, per axis, and where it comes from: the scatter
+    /// about the fit where the fit has degrees of freedom, else its total, so that an exactly
+    /// determined fit still carries the uncertainty its inputs give it.
+    pub fn one_sigma(&self, key: &str) -> Option<(Vec<Vec<f64>>, OneSigmaFrom)> {
+        let whole = |axes: &Vec<Vec<f64>>| axes.len() == 3 && axes.iter().all(|a| !a.is_empty());
+        if let Some(scatter) = self.coefficient_std.get(key).filter(|a| whole(a)) {
+            return Some((scatter.clone(), OneSigmaFrom::Scatter));
+        }
+        let axes = self.total.as_ref()?.get("coefficient_std")?.get(key)?;
+        let total: Vec<Vec<f64>> = serde_json::from_value(axes.clone()).ok()?;
+        whole(&total).then_some((total, OneSigmaFrom::Total))
+    }
+}
+
 fn polys(fits: &[crate::engine::thermal::PolynomialFit; 3]) -> Vec<Vec<f64>> {
     fits.iter().map(|f| f.coefficients.clone()).collect()
 }

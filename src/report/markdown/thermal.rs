@@ -108,7 +108,8 @@ pub(super) fn thermal_section(
         figures.place(out, &r.id, "coil-temperature");
     }
     // Without degrees of freedom (as many inputs as coefficients) the scatter about the fit
-    // is zero by construction, and says nothing of the coefficients' uncertainty.
+    // is zero by construction, and says nothing of the coefficients' uncertainty: the rows
+    // then give the total of the parts, which the inputs' own 1σ carry.
     let has_std = r.coefficient_std.values().flatten().any(|s| !s.is_empty());
     let _ = writeln!(
         out,
@@ -117,7 +118,7 @@ pub(super) fn thermal_section(
         if has_std {
             "the 1σ rows, from the steps' scatter about the fit, are not in the printed report"
         } else {
-            "no 1σ: the fit has as many coefficients as inputs, so no scatter about it is left to estimate one from"
+            "the fit has as many coefficients as inputs, so no scatter about it is left: the 1σ rows are the total of its statistical, reproducibility and systematic parts (The Parts of the Uncertainty), not in the printed report"
         }
     );
     // (polynomials, what they are, symbol, component names, decimals, key of their 1σ, figure)
@@ -186,7 +187,7 @@ pub(super) fn thermal_section(
             names,
             p,
             decimals,
-            r.coefficient_std.get(std_key),
+            r.one_sigma(std_key).map(|(s, _)| s).as_ref(),
         );
         figures.place(out, &r.id, figure);
     }
