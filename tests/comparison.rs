@@ -144,7 +144,11 @@ fn a_print_one_percent_off_is_not_explained() {
 }
 
 /// results.json counts the comparison by provenance, and the report leads with the free
-/// values; a run of data it reads as recorded has only free values and settings.
+/// values; a run of data it reads as recorded has only free values and settings, and, with no
+/// noise model declared, every 1σ still in its parts: the statistical part from each fit's
+/// residuals, the reproducibility part from the runs' scatter about their thermal fits, so
+/// that a thermal fit's statistical and reproducibility parts together are the scatter-based
+/// 1σ of its coefficients.
 #[test]
 fn the_comparison_is_counted_by_provenance() {
     let dir = tempfile::tempdir().unwrap();
@@ -197,4 +201,43 @@ fn the_comparison_is_counted_by_provenance() {
             "{e}"
         );
     }
+    for r in recorded["linear"].as_array().unwrap() {
+        assert_eq!(r["statistical"]["basis"], "residuals", "{}", r["id"]);
+        assert!(r["reproducibility"]["sigma_std"].is_array(), "{}", r["id"]);
+    }
+    for r in recorded["offset"].as_array().unwrap() {
+        assert_eq!(r["statistical"]["basis"], "residuals", "{}", r["id"]);
+    }
+    let mut checked = 0;
+    for fit in recorded["thermal"].as_array().unwrap() {
+        let Some(scatter) = fit["coefficient_std"].as_object() else {
+            continue;
+        };
+        for (quantity, axes) in scatter {
+            let (Some(stat), Some(repro)) = (
+                fit["statistical"]["coefficient_std"][quantity].as_array(),
+                fit["reproducibility"]["coefficient_std"][quantity].as_array(),
+            ) else {
+                continue;
+            };
+            for (a, axis) in axes.as_array().unwrap().iter().enumerate() {
+                for (k, s) in axis.as_array().unwrap().iter().enumerate() {
+                    let s = s.as_f64().unwrap();
+                    let both = stat[a][k]
+                        .as_f64()
+                        .unwrap()
+                        .hypot(repro[a][k].as_f64().unwrap());
+                    // Equal where the inputs' statistical 1σ are equal; theirs differ by a few
+                    // per cent, a small part of the scatter.
+                    assert!(
+                        (both - s).abs() <= 0.02 * s,
+                        "{} {quantity}[{a}][{k}]: {both:e} against the scatter's {s:e}",
+                        fit["id"]
+                    );
+                    checked += 1;
+                }
+            }
+        }
+    }
+    assert!(checked >= 12, "{checked} coefficients checked");
 }

@@ -203,6 +203,17 @@ fn a_sensitivity_change_is_flagged(campaign: &str, twin: &str, (from, to): (&str
     assert_eq!(fluxcamp(&["diff", &base, &seed, "--threshold", "3"]).0, 0);
     let (status, out, _) = fluxcamp(&["diff", &base, &higher, "--threshold", "3"]);
     assert_eq!(status, 1, "{campaign}: {out}");
+    // The calibration files the runs wrote, as a mission loads them, the same.
+    let file = |run: &str| format!("{run}/calibration.toml");
+    let (status, out, err) = fluxcamp(&["diff", &file(&base), &file(&seed), "--threshold", "3"]);
+    assert_eq!(status, 0, "{campaign}: {out}{err}");
+    assert!(out.contains("quantities compared"), "{out}");
+    let (status, out, _) = fluxcamp(&["diff", &file(&base), &file(&higher), "--threshold", "3"]);
+    assert_eq!(status, 1, "{campaign}: {out}");
+    assert!(out.contains("sigma.x.c0"), "{campaign}: {out}");
+    let (status, _, err) = fluxcamp(&["diff", &file(&base), &seed]);
+    assert_eq!(status, 2, "{err}");
+    assert!(err.contains("two of a kind"), "{err}");
     let changed = comparison(&base, &higher);
     let first = &changed["changes"][0];
     assert!(

@@ -349,9 +349,10 @@ fn its_files_in_counts_read_back_to_the_same_results() {
     let mut from_files: Value =
         serde_json::from_slice(&std::fs::read(out.join("results.json")).unwrap()).unwrap();
     let mut from_twin = results();
-    // The run on the twin also predicts each step's statistical 1σ and its reproducibility from
-    // the twin's noise model; files carry none (and TERN declares none), so those parts and the
-    // total they enter are the twin run's alone. The facility's part is the same in both.
+    // The run on the twin predicts each step's statistical 1σ and its reproducibility from the
+    // twin's noise model; files carry none (and TERN declares none), so the run on them takes
+    // both from the data (the fits' residuals, the runs' scatter about the thermal fits), and
+    // they and the total differ. The facility's part is the same in both.
     assert!(from_files.get("noise_model").is_none());
     assert!(from_twin["noise_model"].is_object());
     for kind in ["linear", "offset", "frequency", "thermal"] {
@@ -372,7 +373,15 @@ fn its_files_in_counts_read_back_to_the_same_results() {
                 entry["systematic"].is_object(),
                 "{kind}: the facility's part"
             );
-            entry.as_object_mut().unwrap().remove("total");
+            if kind != "frequency" && entry["kind"] != "frequency" {
+                assert_eq!(
+                    entry["statistical"]["basis"], "residuals",
+                    "{kind}: the data's own statistical part"
+                );
+            }
+            for part in ["statistical", "reproducibility", "total"] {
+                entry.as_object_mut().unwrap().remove(part);
+            }
         }
         assert_eq!(from_files[kind], from_twin[kind], "{kind}");
     }

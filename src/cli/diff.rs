@@ -1,5 +1,6 @@
 //! `fluxcamp diff A B`: what changed between two runs (output folders or their
-//! `results.json`): each quantity's change in its unit and in σ of the change.
+//! `results.json`) or two calibration files (`calibration.toml`): each quantity's change in
+//! its unit and in σ of the change.
 //!
 //! Exit status: 0 compared (and, with `--threshold`, no change beyond it), 1 a change beyond
 //! what `--threshold` σ means over all the quantities compared, or a step computed by one run
@@ -8,7 +9,7 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use crate::results::diff::{Comparison, compare, family_threshold};
+use crate::results::diff::{Comparison, calibration_as_results, compare, family_threshold};
 
 /// Output format of `fluxcamp diff`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -22,10 +23,10 @@ pub enum DiffFormat {
 /// Arguments of `fluxcamp diff`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct DiffArgs {
-    /// The first run: its output folder or its `results.json`.
+    /// The first run: its output folder or its `results.json`; or a `calibration.toml`.
     #[arg(value_name = "A")]
     pub a: PathBuf,
-    /// The second run.
+    /// The second run, or calibration file.
     #[arg(value_name = "B")]
     pub b: PathBuf,
     /// Exit 1 when a change is as rare as one quantity changing by this many σ, over all the
@@ -41,7 +42,8 @@ pub struct DiffArgs {
     pub rows: usize,
 }
 
-/// The results of a run at `path` (a folder or the file).
+/// The results of a run at `path` (a folder or the file), or a calibration file's numbers as
+/// the results of the steps they come from.
 fn load(path: &Path) -> Result<serde_json::Value, String> {
     let file = if path.is_dir() {
         path.join("results.json")
@@ -50,6 +52,11 @@ fn load(path: &Path) -> Result<serde_json::Value, String> {
     };
     let name = super::common::shown_name(&file.display().to_string());
     let text = std::fs::read_to_string(&file).map_err(|e| format!("cannot read {name}: {e}"))?;
+    if file.extension().is_some_and(|e| e == "toml") {
+        let calibration = crate::results::instrument::from_toml(&text)
+            .map_err(|e| format!("{name} is not a fluxcamp calibration file: {e}"))?;
+        return Ok(calibration_as_results(&calibration));
+    }
     let value: serde_json::Value =
         serde_json::from_str(&text).map_err(|e| format!("{name} is not JSON: {e}"))?;
     match value["format"].as_str() {
@@ -73,6 +80,14 @@ pub fn run_to(args: &DiffArgs, out: &mut dyn Write, err: &mut dyn Write) -> u8 {
             return 2;
         }
     };
+    let calibration = |v: &serde_json::Value| v["format"] == "fluxcamp-results/calibration";
+    if calibration(&a) != calibration(&b) {
+        let _ = writeln!(
+            err,
+            "error: one of the two is a calibration file and the other a run's results; give two of a kind"
+        );
+        return 2;
+    }
     let comparison = compare(&a, &b);
     let over_all = args
         .threshold

@@ -1,7 +1,10 @@
 //! Every result's uncertainty in its three parts: the statistical part predicted from the
-//! step's design and the run's noise model (as `plan --predict` gives it), the reproducibility
-//! part from the noise model's run scatter, and the systematic part from the campaign's
-//! facility declaration, the last two taken at the run's own fits; and their total.
+//! step's design and the run's noise model (as `plan --predict` gives it; without a noise
+//! model, the fit's own residual-based 1σ, marked `"basis": "residuals"`), the reproducibility
+//! part from the noise model's run scatter (without one, from the scatter of the campaign's
+//! repeated runs about their thermal fit, less their statistical part), and the systematic
+//! part from the campaign's facility declaration, the last two taken at the run's own fits;
+//! and their total.
 
 use std::collections::BTreeMap;
 
@@ -15,6 +18,116 @@ use crate::results::{Mat3, Results};
 
 fn matrix(m: &Mat3) -> nalgebra::Matrix3<f64> {
     nalgebra::Matrix3::from_fn(|r, c| m[r][c])
+}
+
+/// The 1σ of a quantity's value, per axis, under `key` of a step's statistical part.
+fn statistical_axes(part: Option<&serde_json::Value>, key: &str) -> Option<[f64; 3]> {
+    serde_json::from_value(part?.get(key)?.clone()).ok()
+}
+
+/// The run-to-run scatter of one run's value about a thermal fit, per axis, where the data
+/// show it: the scatter of the fit's inputs about their polynomial (`residual_std`, which
+/// holds each input's statistical noise and its run's own departure) less the inputs' mean
+/// statistical variance, by quantity of the inputs (`sigma_std`, …), for each input of the fit.
+fn scatter_about_fits(
+    results: &Results,
+    statistical: &BTreeMap<String, serde_json::Value>,
+) -> BTreeMap<String, BTreeMap<&'static str, [f64; 3]>> {
+    // (polynomial, the inputs' 1σ key, the name the scatter goes by)
+    const OF: [(&str, &str, &str); 3] = [
+        ("sigma", "sigma_std", "sigma"),
+        (
+            "misalignment_deg",
+            "misalignment_std_deg",
+            "misalignment_deg",
+        ),
+        ("b_off_ent", "offset_sem_ent", "b_off_ent"),
+    ];
+    let mut out: BTreeMap<String, BTreeMap<&'static str, [f64; 3]>> = BTreeMap::new();
+    for fit in &results.thermal {
+        for (polynomial, std_key, name) in OF {
+            let Some(residual) = fit.residual_std.get(polynomial).filter(|r| r.len() == 3) else {
+                continue;
+            };
+            let inputs: Vec<[f64; 3]> = fit
+                .inputs
+                .iter()
+                .filter_map(|id| statistical_axes(statistical.get(id), std_key))
+                .collect();
+            let mean_variance = |a: usize| {
+                if inputs.is_empty() {
+                    0.0
+                } else {
+                    inputs.iter().map(|s| s[a] * s[a]).sum::<f64>() / inputs.len() as f64
+                }
+            };
+            let scatter =
+                [0, 1, 2].map(|a| (residual[a].powi(2) - mean_variance(a)).max(0.0).sqrt());
+            for id in &fit.inputs {
+                out.entry(id.clone()).or_default().insert(name, scatter);
+            }
+            out.entry(fit.id.clone()).or_default().insert(name, scatter);
+        }
+    }
+    out
+}
+
+/// A step's residual-based 1σ as its statistical part, where no noise model predicts one:
+/// too small where the noise is correlated (docs/uncertainty.md), but the data's own.
+fn from_residuals(values: serde_json::Value) -> serde_json::Value {
+    let mut v = values;
+    v["basis"] = serde_json::json!("residuals");
+    v
+}
+
+/// A thermal fit's statistical part from its inputs' statistical 1σ (`std_key` of each
+/// input, by polynomial), where no noise model predicts one.
+fn thermal_from_inputs(
+    fit: &crate::results::ThermalResult,
+    temperatures_c: &[f64],
+    statistical: &BTreeMap<String, serde_json::Value>,
+) -> Option<serde_json::Value> {
+    const OF: [(&str, &str); 3] = [
+        ("sigma", "sigma_std"),
+        ("misalignment_deg", "misalignment_std_deg"),
+        ("b_off_ent", "offset_sem_ent"),
+    ];
+    let mut coefficient_std = serde_json::Map::new();
+    for (polynomial, std_key) in OF {
+        if !fit.residual_std.contains_key(polynomial)
+            && !fit.coefficient_std.contains_key(polynomial)
+        {
+            continue;
+        }
+        let inputs: Option<Vec<[f64; 3]>> = fit
+            .inputs
+            .iter()
+            .map(|id| statistical_axes(statistical.get(id), std_key))
+            .collect();
+        let Some(inputs) = inputs else { continue };
+        let per_axis: Option<Vec<Vec<f64>>> = (0..3)
+            .map(|a| {
+                let variances: Vec<f64> = inputs.iter().map(|s| s[a] * s[a]).collect();
+                let c = nalgebra::DMatrix::from_diagonal(&nalgebra::DVector::from_vec(variances));
+                let cov =
+                    crate::engine::predict::predict_polynomial(temperatures_c, &c, fit.order)?;
+                Some(
+                    (0..=fit.order)
+                        .map(|k| cov[(k, k)].max(0.0).sqrt())
+                        .collect(),
+                )
+            })
+            .collect();
+        if let Some(per_axis) = per_axis {
+            coefficient_std.insert(polynomial.to_owned(), serde_json::json!(per_axis));
+        }
+    }
+    (!coefficient_std.is_empty()).then(|| {
+        from_residuals(serde_json::json!({
+            "coefficient_std": coefficient_std,
+            "temperatures_c": temperatures_c,
+        }))
+    })
 }
 
 /// Gives every result of `results` its parts and total.
@@ -41,10 +154,44 @@ pub(super) fn attach(plan: &Plan, truth: Option<&TwinTruth>, results: &mut Resul
         }
         None => BTreeMap::new(),
     };
+    let mut statistical = statistical;
+    if noise.is_none() {
+        for r in &results.linear {
+            let mut v = serde_json::json!({ "phi_std": r.phi_std });
+            for (key, value) in [
+                ("sigma_std", r.sigma_std),
+                ("misalignment_std_deg", r.misalignment_std_deg),
+                ("rotation_angles_std_deg", r.rotation_angles_std_deg),
+            ] {
+                if let Some(value) = value {
+                    v[key] = serde_json::json!(value);
+                }
+            }
+            statistical.insert(r.id.clone(), from_residuals(v));
+        }
+        for r in &results.offset {
+            let v = serde_json::json!({ "offset_sem_ent": r.offset_sem_ent });
+            statistical.insert(r.id.clone(), from_residuals(v));
+        }
+    }
     let budget = plan.facility.as_ref().map(|f| &f.budget);
-    let (scatter_sigma, scatter_xi) = noise.as_ref().map_or(([0.0; 3], [0.0; 3]), |(n, _)| {
+    let (declared_sigma, declared_xi) = noise.as_ref().map_or(([0.0; 3], [0.0; 3]), |(n, _)| {
         (n.run_scatter_sigma, n.run_scatter_misalignment_deg)
     });
+    // The noise model's run scatter where it declares one, else what the thermal fits show.
+    let declared = declared_sigma.iter().chain(&declared_xi).any(|s| *s > 0.0);
+    let shown = if declared {
+        BTreeMap::new()
+    } else {
+        scatter_about_fits(results, &statistical)
+    };
+    let scatter_of = |id: &str, name: &str, declared: [f64; 3]| -> [f64; 3] {
+        shown
+            .get(id)
+            .and_then(|s| s.get(name))
+            .copied()
+            .unwrap_or(declared)
+    };
     let part = |id: &str| statistical.get(id).cloned();
     let with_total = |stat: &Option<serde_json::Value>, parts: &Parts| {
         let stat = stat.as_ref().map(uncertainty_keys);
@@ -56,8 +203,8 @@ pub(super) fn attach(plan: &Plan, truth: Option<&TwinTruth>, results: &mut Resul
         let parts = linear_parts(
             &matrix(&r.phi),
             &matrix(&r.r_nom),
-            scatter_sigma,
-            scatter_xi,
+            scatter_of(&r.id, "sigma", declared_sigma),
+            scatter_of(&r.id, "misalignment_deg", declared_xi),
             budget,
         );
         if let Ok(mut parts) = parts {
@@ -71,6 +218,10 @@ pub(super) fn attach(plan: &Plan, truth: Option<&TwinTruth>, results: &mut Resul
         r.statistical = part(&r.id);
         let mut parts = offset_parts(budget);
         parts.values.insert("offset_ent", r.offset_ent);
+        let scatter = scatter_of(&r.id, "b_off_ent", [0.0; 3]);
+        if scatter.iter().any(|s| *s > 0.0) {
+            parts.reproducibility = Some(serde_json::json!({ "offset_sem_ent": scatter }));
+        }
         r.total = with_total(&r.statistical, &parts);
         inputs.insert(r.id.clone(), (r.mean_sensor_temperature_c, parts.clone()));
         r.parts = parts;
@@ -106,10 +257,20 @@ pub(super) fn attach(plan: &Plan, truth: Option<&TwinTruth>, results: &mut Resul
             })
             .collect();
         let Some(of_inputs) = of_inputs else { continue };
-        let run_scatter: BTreeMap<&str, [f64; 3]> = if r.kind == "linear" {
-            BTreeMap::from([("sigma", scatter_sigma), ("misalignment_deg", scatter_xi)])
-        } else {
-            BTreeMap::new()
+        if r.statistical.is_none() && noise.is_none() {
+            let temperatures: Vec<f64> = of_inputs.iter().map(|i| i.temperature_c).collect();
+            r.statistical = thermal_from_inputs(r, &temperatures, &statistical);
+        }
+        let run_scatter: BTreeMap<&str, [f64; 3]> = match r.kind.as_str() {
+            "linear" => BTreeMap::from([
+                ("sigma", scatter_of(&r.id, "sigma", declared_sigma)),
+                (
+                    "misalignment_deg",
+                    scatter_of(&r.id, "misalignment_deg", declared_xi),
+                ),
+            ]),
+            "offset" => BTreeMap::from([("b_off_ent", scatter_of(&r.id, "b_off_ent", [0.0; 3]))]),
+            _ => BTreeMap::new(),
         };
         if let Ok(parts) = thermal_parts(&polynomials, r.order, &of_inputs, &run_scatter, budget) {
             r.total = with_total(&r.statistical, &parts);

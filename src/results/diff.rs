@@ -6,8 +6,9 @@
 //! every run and cancels in a change; the residual-based 1σ, the model's, does not enter.
 
 use serde::Serialize;
-use serde_json::Value;
+use serde_json::{Value, json};
 
+use super::instrument::{InstrumentCalibration, Polynomials};
 use super::quantities::{KINDS, NOT_QUANTITIES, leaves, run_to_run_sigmas, unit};
 
 /// One quantity of one step in both runs.
@@ -137,6 +138,53 @@ fn quantities(entry: &Value, thermal: bool) -> Vec<(String, f64, Option<f64>)> {
         }
     }
     out
+}
+
+/// A `calibration.toml` as the results of the steps its numbers come from, so that two of them
+/// compare as two runs do: each polynomial as its thermal fit's entry, ρ₀ and its angles as
+/// the linear step's, the sample rate as the frequency fit's. Each coefficient's 1σ is the
+/// file's, the scatter of the repeated runs about the fit (their statistical and
+/// reproducibility parts), or where the fit had no scatter its total, which rates a change
+/// too leniently by the facility's part.
+pub fn calibration_as_results(calibration: &InstrumentCalibration) -> Value {
+    let mut thermal: Vec<Value> = Vec::new();
+    let mut add = |p: &Polynomials, key: &str| {
+        let entry = match thermal.iter_mut().find(|e| e["id"] == p.step.as_str()) {
+            Some(e) => e,
+            None => {
+                thermal.push(json!({ "id": p.step, "statistical": { "coefficient_std": {} } }));
+                thermal.last_mut().expect("just pushed")
+            }
+        };
+        entry[key] = json!(p.coefficients);
+        entry["statistical"]["coefficient_std"][key] = json!(p.coefficient_std);
+    };
+    add(&calibration.sensitivity, "sigma");
+    add(&calibration.misalignment_deg, "misalignment_deg");
+    add(&calibration.offset_ent, "b_off_ent");
+    if let Some(corner) = &calibration.corner_hz {
+        add(corner, "f3db_hz");
+    }
+    let r = &calibration.rotation;
+    let mut rotation = json!({
+        "id": r.step,
+        "rho": r.rho,
+        "rotation_angles_deg": r.rotation_angles_deg,
+        "model_error_nt": { "std": calibration.model_error_nt },
+    });
+    if let Some(std) = r.rotation_angles_std_deg {
+        rotation["statistical"] = json!({ "rotation_angles_std_deg": std });
+    }
+    let mut results = json!({
+        "format": "fluxcamp-results/calibration",
+        "campaign": { "source_sha256": calibration.provenance.campaign_sha256 },
+        "linear": [rotation],
+        "thermal": thermal,
+    });
+    if let Some(rate) = &calibration.sample_rate {
+        results["frequency"] = json!([{ "id": rate.step, "fs_mean_hz": rate.mean_hz }]);
+    }
+    results
 }
 
 /// Compares the results of run `a` with those of run `b`.

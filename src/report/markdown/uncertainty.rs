@@ -90,10 +90,17 @@ fn parts_table(out: &mut String, what: &str, rows: &[(&str, [Option<Vec<f64>>; 4
 
 /// Every step's 1σ in its parts, per quantity.
 fn parts_tables(out: &mut String, results: &Results) {
-    let _ = writeln!(
-        out,
-        "Every 1σ in its three parts and their total (`statistical`, `reproducibility`, `systematic` and `total` in `results.json`, under the same names): the noise of the run through its design; each run's own departure of σ and ξ from the instrument's polynomials (the noise model's run scatter); the facility's errors, propagated through each step's own fit (docs/uncertainty.md).\n"
-    );
+    let _ = if results.noise_model.is_some() {
+        writeln!(
+            out,
+            "Every 1σ in its three parts and their total (`statistical`, `reproducibility`, `systematic` and `total` in `results.json`, under the same names): the noise of the run through its design; each run's own departure of σ and ξ from the instrument's polynomials (the noise model's run scatter); the facility's errors, propagated through each step's own fit (docs/uncertainty.md).\n"
+        )
+    } else {
+        writeln!(
+            out,
+            "Every 1σ in its three parts and their total (`statistical`, `reproducibility`, `systematic` and `total` in `results.json`, under the same names). The campaign declares no noise model, so the statistical part is each fit's own residual-based 1σ (`\"basis\": \"residuals\"`), which correlated noise makes too small; the reproducibility part is what the data show: the scatter of the repeated runs about their thermal fit, less their statistical part, for every input of that fit; the systematic part is the facility's errors, propagated through each step's own fit (docs/uncertainty.md).\n"
+        )
+    };
     let linear = |key: &str| -> Vec<(&str, [Option<Vec<f64>>; 4])> {
         results
             .linear
