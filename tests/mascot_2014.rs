@@ -42,6 +42,18 @@ fn the_mascot_report_and_results_are_stable() {
     assert!(tables >= 30, "{tables} tables");
     assert_eq!(page.matches("<table>").count(), tables);
     assert!(!page.contains("src=\"http") && !page.contains("href=\"http"));
+    // No markup shows as text: the summary's line breaks are breaks.
+    let literal_tag = page.match_indices("&lt;").find(|(i, _)| {
+        page[i + 4..]
+            .chars()
+            .next()
+            .is_some_and(|c| c.is_ascii_alphabetic() || c == '/')
+    });
+    assert!(
+        literal_tag.is_none(),
+        "literal markup in report.html: {}",
+        literal_tag.map_or(String::new(), |(i, _)| page[i..].chars().take(40).collect())
+    );
     insta::assert_snapshot!("mascot_2014_results_json", results);
     the_printed_values_are_compared(&serde_json::from_str(&results).unwrap());
 }

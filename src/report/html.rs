@@ -111,8 +111,14 @@ fn scheme(dest: &str) -> Option<String> {
     }
 }
 
+/// `<br>`, `<br/>` or `<br />`, in any case: the one piece of raw HTML the report keeps.
+fn is_line_break(raw: &str) -> bool {
+    let tag: String = raw.chars().filter(|c| !c.is_whitespace()).collect();
+    matches!(tag.to_ascii_lowercase().as_str(), "<br>" | "<br/>")
+}
+
 /// Makes the events of a Markdown text safe to show: raw HTML (which in the report can only
-/// come from campaign text) becomes text that shows its characters, a link with an unsafe
+/// come from campaign text) becomes text that shows its characters, but for a line break, a link with an unsafe
 /// target becomes its text, and an image that is neither one of the run's figures nor a
 /// relative path (the page loads nothing from elsewhere) becomes its alt text. Nothing a campaign writes can then add an element, an attribute or a script.
 fn sanitise<'a>(events: Vec<Event<'a>>, svgs: &BTreeMap<String, &str>) -> Vec<Event<'a>> {
@@ -121,6 +127,10 @@ fn sanitise<'a>(events: Vec<Event<'a>>, svgs: &BTreeMap<String, &str>) -> Vec<Ev
     let mut kept: Vec<bool> = Vec::new();
     for event in events {
         match event {
+            // A line break inside a table cell (the summary's polynomials, one coefficient a
+            // line) is the one tag the report's own Markdown writes; it adds no element a
+            // campaign could use, and is kept as the break it means.
+            Event::InlineHtml(raw) if is_line_break(&raw) => out.push(Event::HardBreak),
             Event::Html(raw) | Event::InlineHtml(raw) => out.push(Event::Text(raw)),
             Event::Start(Tag::Link { ref dest_url, .. }) => {
                 let keep = safe_link(dest_url);
@@ -270,6 +280,25 @@ mod tests {
             !page.contains("http"),
             "self-contained: no external resources"
         );
+    }
+
+    #[test]
+    fn a_line_break_in_a_cell_is_a_break_and_other_markup_stays_text() {
+        let page = render_html(
+            "t",
+            "| a |\n| --- |\n| c₀ 1<br>c₁ 2 |\n| x <BR /> y |\n| <b>bold</b> <br onclick=1> |\n",
+            &BTreeMap::new(),
+            None,
+            "T",
+        );
+        assert!(page.contains("<td>c₀ 1<br />"), "{page}");
+        assert!(page.contains("<td>x <br />"), "{page}");
+        assert!(
+            !page.contains("&lt;br&gt;") && !page.contains("&lt;BR"),
+            "{page}"
+        );
+        assert!(page.contains("&lt;b&gt;bold&lt;/b&gt;"), "{page}");
+        assert!(page.contains("&lt;br onclick=1&gt;"), "{page}");
     }
 
     #[test]
