@@ -9,10 +9,12 @@
 #   - the PNG and the PDF exist and are not trivially small,
 #   - the DOM loaded (it has the report's body and a heading),
 #   - when OUT/figures/ exists: the DOM holds at least one <svg, and as many as there are
-#     figures written by this run.
+#     figures written by this run,
+#   - no markup shows as text on the page (a tag escaped into the text, like a literal <br>).
 # Environment: CHROMIUM (browser command, default chromium), SCREENSHOT_HEIGHT (window height
 # in CSS pixels, default 8000), SCREENSHOT_TIMEOUT_S (limit of each Chromium launch, default
-# 120), CARGO_TARGET_DIR (as for cargo). See docs/report-rendering.md.
+# 120), FLUXCAMP_BIN (a fluxcamp binary to use instead of building one), CARGO_TARGET_DIR (as
+# for cargo). See docs/report-rendering.md.
 set -euo pipefail
 
 fail() {
@@ -33,9 +35,14 @@ command -v "$CHROMIUM" >/dev/null 2>&1 ||
     fail "no '$CHROMIUM' on PATH; install Debian's package: apt-get install -y chromium"
 command -v timeout >/dev/null 2>&1 || fail "no 'timeout' (coreutils) on PATH"
 
-cargo build --release --quiet
-BIN="${CARGO_TARGET_DIR:-target}/release/fluxcamp"
-[[ -x "$BIN" ]] || fail "no binary at $BIN after the build"
+# FLUXCAMP_BIN names a binary already built (CI's, from its test build); else build one.
+if [[ -n "${FLUXCAMP_BIN:-}" ]]; then
+    BIN="$FLUXCAMP_BIN"
+else
+    cargo build --release --quiet
+    BIN="${CARGO_TARGET_DIR:-target}/release/fluxcamp"
+fi
+[[ -x "$BIN" ]] || fail "no binary at $BIN"
 
 mkdir -p "$OUT"
 OUT="$(cd "$OUT" && pwd)"
@@ -108,4 +115,8 @@ if [[ -d "$OUT/figures" ]]; then
 else
     echo "screenshot_report: <svg elements in the DOM: $svg_in_dom; $OUT/figures/ is absent, so the figure count is not checked"
 fi
+# (c) no markup shown as text: a tag the HTML writer escaped reads `&lt;br&gt;` in the DOM
+literal=$({ grep -o '&lt;[A-Za-z/][^&]\{0,20\}' "$OUT/report.dom.html" || true; } | head -n 5)
+[[ -z "$literal" ]] || fail "the page shows markup as text: $literal"
+echo "screenshot_report: no literal markup in the page's text"
 echo "screenshot_report: ok ($OUT/report.png, $OUT/report.pdf, $OUT/report.dom.html)"

@@ -52,12 +52,13 @@ fn without_a_browser_the_run_writes_everything_but_the_pdf_and_says_why() {
     );
 }
 
+/// Needs Chromium, which a bare machine lacks: `.ci/run` installs it and runs the ignored
+/// tests, where a missing Chromium fails instead of passing untested.
 #[test]
+#[ignore = "needs Chromium (apt-get install -y chromium); .ci/run installs it and runs this"]
 fn with_chromium_the_report_is_printed_to_pages() {
-    let Some(chromium) = fluxcamp::interpret::pdf::find_chromium() else {
-        eprintln!("no Chromium on PATH: the PDF is not printed here (docs/report-rendering.md)");
-        return;
-    };
+    let chromium = fluxcamp::interpret::pdf::find_chromium()
+        .expect("no Chromium on PATH: install Debian's package (apt-get install -y chromium)");
     let dir = tempfile::tempdir().expect("temporary folder");
     let out = dir.path().join("out");
     let (status, err) = run(&out, chromium.to_str());
