@@ -322,6 +322,28 @@ fn an_exactly_determined_thermal_fit_keeps_its_uncertainty() {
         let p = &calibration[key];
         assert_eq!(p["coefficient_std_from"].as_str(), Some("total"), "{key}");
         assert!(p.get("covariance").is_none(), "{key}");
+        // The parts beside it: their total is the 1σ given, the facility's errors each apart.
+        let parts = p.get("parts").expect("the parts");
+        assert_eq!(parts.get("total"), Some(&p["coefficient_std"]), "{key}");
+        // The twin's run scatter is of σ and ξ; offsets have no reproducibility part here.
+        let expected: &[&str] = if key == "offset_ent" {
+            &["statistical", "systematic"]
+        } else {
+            &["statistical", "reproducibility", "systematic"]
+        };
+        for part in expected {
+            assert!(
+                parts.get(*part).is_some_and(toml::Value::is_array),
+                "{key}: {part}"
+            );
+        }
+        let components = parts.get("systematic_components");
+        let coil = components.and_then(|c| c.get("coil_constant.x"));
+        let thermometer = components.and_then(|c| c.get("thermometer"));
+        assert!(
+            coil.or(thermometer).is_some_and(toml::Value::is_array),
+            "{key}: each facility error's signed change"
+        );
         for axis in p["coefficient_std"].as_array().expect("per axis") {
             let stds = axis.as_array().expect("per coefficient");
             assert_eq!(stds.len(), p["coefficients"][0].as_array().unwrap().len());

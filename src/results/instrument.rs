@@ -53,6 +53,59 @@ pub struct Polynomials {
     /// temperature differs from the fit by, beyond the fit's own uncertainty.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub residual_std: Option<Vec<f64>>,
+    /// Every coefficient's 1σ in its parts (docs/uncertainty.md), where the run gives them.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub parts: Option<CoefficientParts>,
+}
+
+/// A polynomial's coefficient 1σ in the three parts and their total, per axis and coefficient,
+/// and each facility error's signed change: a mission combining this file with others needs
+/// to know which part is shared (the facility's, the same in every run of the campaign).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize, JsonSchema)]
+pub struct CoefficientParts {
+    /// The noise of the runs through the fit.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub statistical: Option<Vec<Vec<f64>>>,
+    /// The runs' own departures from the polynomial.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reproducibility: Option<Vec<Vec<f64>>>,
+    /// The facility's errors together.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub systematic: Option<Vec<Vec<f64>>>,
+    /// The quadrature of the three.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub total: Option<Vec<Vec<f64>>>,
+    /// Per facility error (`coil_constant.x`, `thermometer`, …), the signed change of every
+    /// coefficient at its +1σ.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub systematic_components: BTreeMap<String, Vec<Vec<f64>>>,
+}
+
+impl CoefficientParts {
+    /// The parts of `key`'s coefficients in the thermal fit `fit`, or `None` where it has none.
+    fn of(fit: &ThermalResult, key: &str) -> Option<CoefficientParts> {
+        let read = |part: Option<&serde_json::Value>| -> Option<Vec<Vec<f64>>> {
+            serde_json::from_value(part?.get("coefficient_std")?.get(key)?.clone()).ok()
+        };
+        let parts = CoefficientParts {
+            statistical: read(fit.statistical.as_ref()),
+            reproducibility: read(fit.parts.reproducibility.as_ref()),
+            systematic: read(fit.parts.systematic.as_ref()),
+            total: read(fit.total.as_ref()),
+            systematic_components: fit
+                .parts
+                .systematic_components
+                .iter()
+                .filter_map(|(name, change)| {
+                    Some((
+                        name.clone(),
+                        serde_json::from_value(change.get(key)?.clone()).ok()?,
+                    ))
+                })
+                .collect(),
+        };
+        (parts != CoefficientParts::default()).then_some(parts)
+    }
 }
 
 fn scatter() -> String {
@@ -201,6 +254,7 @@ fn polynomials(
             None
         },
         residual_std: fit.residual_std.get(key).cloned(),
+        parts: CoefficientParts::of(fit, key),
     })
 }
 
