@@ -202,8 +202,8 @@ fn student_t_coverage(x: f64, nu: usize) -> f64 {
 
 /// `Γ(m/2)` for integer m ≥ 1.
 fn gamma_half(m: usize) -> f64 {
-    let mut x = if m % 2 == 0 { 1.0 } else { 0.5 };
-    let mut g = if m % 2 == 0 {
+    let mut x = if m.is_multiple_of(2) { 1.0 } else { 0.5 };
+    let mut g = if m.is_multiple_of(2) {
         1.0
     } else {
         std::f64::consts::PI.sqrt()

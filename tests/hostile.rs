@@ -38,7 +38,7 @@ fn poison(path: &Path, column: &str, value: &str, first: usize, every: usize) {
             }
             Some(column) => {
                 let mut fields: Vec<&str> = line.split(',').collect();
-                if row >= first && (row - first) % every == 0 {
+                if row >= first && (row - first).is_multiple_of(every) {
                     fields[column] = value;
                 }
                 out.push_str(&fields.join(","));

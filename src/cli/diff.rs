@@ -111,11 +111,11 @@ pub fn run_to(args: &DiffArgs, out: &mut dyn Write, err: &mut dyn Write) -> u8 {
         }
         DiffFormat::Text => text(&comparison, args, over_all, out),
     };
-    if let Err(e) = written.and_then(|()| out.flush()) {
-        if e.kind() != std::io::ErrorKind::BrokenPipe {
-            let _ = writeln!(err, "error: cannot write the comparison: {e}");
-            return 2;
-        }
+    if let Err(e) = written.and_then(|()| out.flush())
+        && e.kind() != std::io::ErrorKind::BrokenPipe
+    {
+        let _ = writeln!(err, "error: cannot write the comparison: {e}");
+        return 2;
     }
     u8::from(exceeded)
 }

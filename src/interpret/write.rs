@@ -161,13 +161,13 @@ fn remove_leftovers(out_dir: &Path, warnings: &mut Vec<String>) {
     };
     for entry in entries.flatten() {
         let file_name = entry.file_name().to_string_lossy().into_owned();
-        if prefixes.iter().any(|p| file_name.starts_with(p.as_str())) {
-            if let Err(e) = std::fs::remove_dir_all(entry.path()) {
-                warnings.push(format!(
-                    "cannot remove {} left by an earlier run: {e}",
-                    entry.path().display()
-                ));
-            }
+        if prefixes.iter().any(|p| file_name.starts_with(p.as_str()))
+            && let Err(e) = std::fs::remove_dir_all(entry.path())
+        {
+            warnings.push(format!(
+                "cannot remove {} left by an earlier run: {e}",
+                entry.path().display()
+            ));
         }
     }
 }

@@ -540,43 +540,44 @@ fn syntax_error(src: &str, e: &pest::error::Error<Rule>) -> Diagnostic {
     }
     for quote in ['"', '\''] {
         let line = &src[line_start..line_end];
-        if line.matches(quote).count() % 2 == 1 && !line.trim_start().starts_with('#') {
-            if let Some(q) = line.rfind(quote) {
-                let q = line_start + q;
-                let what = if quote == '"' {
-                    "free text"
-                } else {
-                    "file name"
-                };
-                return Diagnostic::error(
-                    "camp::syntax::unterminated",
-                    format!("this {what} is never closed"),
-                )
-                .label(
-                    Span::new(q, q + 1),
-                    format!("this `{quote}` has no closing `{quote}` on its line"),
-                )
-                .help(format!(
-                    "add a `{quote}` where the {what} ends; a {what} cannot span lines"
-                ));
-            }
+        if line.matches(quote).count() % 2 == 1
+            && !line.trim_start().starts_with('#')
+            && let Some(q) = line.rfind(quote)
+        {
+            let q = line_start + q;
+            let what = if quote == '"' {
+                "free text"
+            } else {
+                "file name"
+            };
+            return Diagnostic::error(
+                "camp::syntax::unterminated",
+                format!("this {what} is never closed"),
+            )
+            .label(
+                Span::new(q, q + 1),
+                format!("this `{quote}` has no closing `{quote}` on its line"),
+            )
+            .help(format!(
+                "add a `{quote}` where the {what} ends; a {what} cannot span lines"
+            ));
         }
     }
     // A file name in double quotes: its `\` is an escape free text does not know.
     if src[at..].starts_with('"') {
         let rest = &src[at + 1..line_end];
-        if let Some(body) = rest.find('"').map(|close| &rest[..close]) {
-            if body.contains('\\') {
-                return Diagnostic::error(
-                    "camp::syntax::unexpected",
-                    "a file name is written in single quotes",
-                )
-                .label(
-                    Span::new(at, at + body.len() + 2),
-                    "in double quotes this is free text, where `\\` may only escape `\"` or `\\`",
-                )
-                .help(format!("write '{body}'"));
-            }
+        if let Some(body) = rest.find('"').map(|close| &rest[..close])
+            && body.contains('\\')
+        {
+            return Diagnostic::error(
+                "camp::syntax::unexpected",
+                "a file name is written in single quotes",
+            )
+            .label(
+                Span::new(at, at + body.len() + 2),
+                "in double quotes this is free text, where `\\` may only escape `\"` or `\\`",
+            )
+            .help(format!("write '{body}'"));
         }
     }
     let mut expected: Vec<&str> = match &e.variant {

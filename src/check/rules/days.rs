@@ -23,18 +23,18 @@ impl<'c> Context<'c, '_> {
         let mut last_time: Option<&Spanned<crate::syntax::TimeOfDay>> = None;
         for e in &day.events {
             if let Some(t) = &e.time {
-                if let Some(prev) = last_time {
-                    if t.value < prev.value {
-                        self.diags.push(
-                            Diagnostic::warning(
-                                "camp::day::time_order",
-                                format!("{} is earlier than the event before it", t.value),
-                            )
-                            .label(t.span, "earlier")
-                            .label(prev.span, "previous event")
-                            .help("write a day's events in the order they happened"),
-                        );
-                    }
+                if let Some(prev) = last_time
+                    && t.value < prev.value
+                {
+                    self.diags.push(
+                        Diagnostic::warning(
+                            "camp::day::time_order",
+                            format!("{} is earlier than the event before it", t.value),
+                        )
+                        .label(t.span, "earlier")
+                        .label(prev.span, "previous event")
+                        .help("write a day's events in the order they happened"),
+                    );
                 }
                 last_time = Some(t);
             }
@@ -158,18 +158,18 @@ impl<'c> Context<'c, '_> {
                     .help("move the row to the day it was recorded on, or correct the file name"),
                 );
             }
-            if let Some((prev, pt)) = last {
-                if t < pt {
-                    self.diags.push(
-                        Diagnostic::error(
-                            "camp::data::out_of_order",
-                            format!("'{}' was recorded before the row above it", r.file.value),
-                        )
-                        .label(r.file.span, "earlier")
-                        .label(prev.file.span, "than this")
-                        .help("list a day's files in the order they were recorded"),
-                    );
-                }
+            if let Some((prev, pt)) = last
+                && t < pt
+            {
+                self.diags.push(
+                    Diagnostic::error(
+                        "camp::data::out_of_order",
+                        format!("'{}' was recorded before the row above it", r.file.value),
+                    )
+                    .label(r.file.span, "earlier")
+                    .label(prev.file.span, "than this")
+                    .help("list a day's files in the order they were recorded"),
+                );
             }
             last = Some((r, t));
         }

@@ -246,18 +246,18 @@ impl<'c, 'd> Context<'c, 'd> {
             } else {
                 seen.insert(d.date.value, d.date.span);
             }
-            if let Some(prev) = last {
-                if d.date.value < prev.value {
-                    self.diags.push(
-                        Diagnostic::error(
-                            "camp::day::out_of_order",
-                            format!("{} comes after {}", d.date.value, prev.value),
-                        )
-                        .label(d.date.span, "earlier than the day before it")
-                        .label(prev.span, "previous day")
-                        .help("write the days in the order they happened"),
-                    );
-                }
+            if let Some(prev) = last
+                && d.date.value < prev.value
+            {
+                self.diags.push(
+                    Diagnostic::error(
+                        "camp::day::out_of_order",
+                        format!("{} comes after {}", d.date.value, prev.value),
+                    )
+                    .label(d.date.span, "earlier than the day before it")
+                    .label(prev.span, "previous day")
+                    .help("write the days in the order they happened"),
+                );
             }
             last = Some(&d.date);
         }

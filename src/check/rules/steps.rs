@@ -90,9 +90,10 @@ impl<'c> Context<'c, '_> {
                             }
                             recorded_position = pos;
                             program = self.program_of(row);
-                            if let Some(p) = program {
-                                if p.kind.value != kind {
-                                    self.diags.push(
+                            if let Some(p) = program
+                                && p.kind.value != kind
+                            {
+                                self.diags.push(
                                         Diagnostic::error(
                                             "camp::step::wrong_program",
                                             format!("a {} analysis needs a {} measurement, but this file was recorded with {}", s.kind.keyword(), kind.keyword(), p.name.value),
@@ -101,16 +102,16 @@ impl<'c> Context<'c, '_> {
                                         .label(row.program.span, format!("recorded with {}", row.program.value))
                                         .help(format!("analyse a file recorded with a {} program", kind.keyword())),
                                     );
-                                }
                             }
                         }
                     },
                 }
             }
-            if let (Some(pf), Some(f)) = (&s.parameter_file, s.kind.file()) {
-                if let (Some(a), Some(b)) = (parameter_stamp(&pf.value), file_stamp(&f.value)) {
-                    if a != b {
-                        self.diags.push(
+            if let (Some(pf), Some(f)) = (&s.parameter_file, s.kind.file())
+                && let (Some(a), Some(b)) = (parameter_stamp(&pf.value), file_stamp(&f.value))
+                && a != b
+            {
+                self.diags.push(
                             Diagnostic::warning(
                                 "camp::step::parameter_file_mismatch",
                                 "the parameter file is named after another measurement",
@@ -119,8 +120,6 @@ impl<'c> Context<'c, '_> {
                             .label(f.span, "the measurement analysed")
                             .help("the facility names a parameter file after the measurement it comes from; check both names"),
                         );
-                    }
-                }
             }
             match &s.kind {
                 StepKind::Linear(own) => {
@@ -193,17 +192,24 @@ impl<'c> Context<'c, '_> {
                 }
                 StepKind::Offset(o) => self.offset_step(s, o, program, quiet),
                 StepKind::Frequency(f) => {
-                    if let (Some(axis), Some(p)) = (&f.field, program) {
-                        if let Some(pa) = &p.axis {
-                            if pa.value != axis.value {
-                                self.diags.push(
-                                    Diagnostic::error("camp::frequency::axis_mismatch", format!("{} applies its field on {}, not {}", p.name.value, pa.value, axis.value))
-                                        .label(axis.span, "field axis given here")
-                                        .label(pa.span, "the program's axis")
-                                        .help("the analysis must use the axis the program applied the field on"),
-                                );
-                            }
-                        }
+                    if let (Some(axis), Some(p)) = (&f.field, program)
+                        && let Some(pa) = &p.axis
+                        && pa.value != axis.value
+                    {
+                        self.diags.push(
+                            Diagnostic::error(
+                                "camp::frequency::axis_mismatch",
+                                format!(
+                                    "{} applies its field on {}, not {}",
+                                    p.name.value, pa.value, axis.value
+                                ),
+                            )
+                            .label(axis.span, "field axis given here")
+                            .label(pa.span, "the program's axis")
+                            .help(
+                                "the analysis must use the axis the program applied the field on",
+                            ),
+                        );
                     }
                 }
                 StepKind::Thermal(t) => self.thermal_step(s, t, quiet),
@@ -402,21 +408,20 @@ impl<'c> Context<'c, '_> {
             (&t.sensor_channel, ChannelRole::Sensor, "sensor"),
             (&t.coil_channel, ChannelRole::Coil, "coil"),
         ] {
-            if let Some(ch) = ch {
-                if let Some(r) = self.channel_known(ch) {
-                    if r != role {
-                        self.diags.push(
-                            Diagnostic::error(
-                                "camp::thermal::channel_role",
-                                format!("`{}` is not a {what} channel", ch.value),
-                            )
-                            .label(ch.span, format!("used as the {what} channel"))
-                            .help(format!(
-                                "use a channel declared `channel NAME {what}` in the instrument"
-                            )),
-                        );
-                    }
-                }
+            if let Some(ch) = ch
+                && let Some(r) = self.channel_known(ch)
+                && r != role
+            {
+                self.diags.push(
+                    Diagnostic::error(
+                        "camp::thermal::channel_role",
+                        format!("`{}` is not a {what} channel", ch.value),
+                    )
+                    .label(ch.span, format!("used as the {what} channel"))
+                    .help(format!(
+                        "use a channel declared `channel NAME {what}` in the instrument"
+                    )),
+                );
             }
         }
     }

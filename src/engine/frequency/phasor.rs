@@ -81,7 +81,7 @@ impl Iterator for Phasor {
     fn next(&mut self) -> Option<(f64, f64)> {
         let k = self.k;
         self.k += 1;
-        if k % PHASOR_ANCHOR == 0 {
+        if k.is_multiple_of(PHASOR_ANCHOR) {
             self.current = (2.0 * PI * self.mu * (k as f64 - self.middle)).sin_cos();
         } else {
             let ((s, c), (ss, sc)) = (self.current, self.step);

@@ -109,7 +109,13 @@ mod tests {
             step_s: 1.0,
         };
         // ±1000 nT on each axis in turn, the signs alternating every 10 s: balanced in time.
-        let sign = |k: usize| if (k / 10) % 2 == 0 { 1000.0 } else { -1000.0 };
+        let sign = |k: usize| {
+            if (k / 10).is_multiple_of(2) {
+                1000.0
+            } else {
+                -1000.0
+            }
+        };
         let balanced = design(&|k| {
             let mut f = [0.0; 3];
             f[k / 200] = sign(k);

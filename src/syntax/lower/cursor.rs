@@ -133,20 +133,21 @@ impl<'a, 'd> Cursor<'a, 'd> {
 
     /// Reports atoms left over and a block nobody took.
     pub(crate) fn finish(&mut self) {
-        if let Some(b) = self.block {
-            if !self.block_taken && !self.abandoned {
-                self.diags.push(
-                    Diagnostic::error(
-                        "camp::syntax::unexpected_block",
-                        "this statement takes no block",
-                    )
-                    .label(
-                        Span::new(b.span.start, b.span.start + 1),
-                        "block not expected here",
-                    )
-                    .help("remove the braces, or move the settings into the block they belong to"),
-                );
-            }
+        if let Some(b) = self.block
+            && !self.block_taken
+            && !self.abandoned
+        {
+            self.diags.push(
+                Diagnostic::error(
+                    "camp::syntax::unexpected_block",
+                    "this statement takes no block",
+                )
+                .label(
+                    Span::new(b.span.start, b.span.start + 1),
+                    "block not expected here",
+                )
+                .help("remove the braces, or move the settings into the block they belong to"),
+            );
         }
     }
 
@@ -391,18 +392,17 @@ impl<'a, 'd> Cursor<'a, 'd> {
             }),
             Some(next),
         ) = (self.peek(), self.atoms.get(self.pos + 1))
+            && let Some(meant) = word_of(next).and_then(unit_hint)
         {
-            if let Some(meant) = word_of(next).and_then(unit_hint) {
-                let w = word_of(next).unwrap_or_default();
-                self.diags.push(
-                    Diagnostic::error("camp::unit::unknown", format!("`{w}` is not a unit"))
-                        .label(next.span, format!("did you mean `{meant}`?"))
-                        .label(*span, format!("`{key}` needs {}", dim.describe()))
-                        .help(format!("write it like `{key} {}`", example_of(dim))),
-                );
-                self.pos += 2;
-                return None;
-            }
+            let w = word_of(next).unwrap_or_default();
+            self.diags.push(
+                Diagnostic::error("camp::unit::unknown", format!("`{w}` is not a unit"))
+                    .label(next.span, format!("did you mean `{meant}`?"))
+                    .label(*span, format!("`{key}` needs {}", dim.describe()))
+                    .help(format!("write it like `{key} {}`", example_of(dim))),
+            );
+            self.pos += 2;
+            return None;
         }
         let q = quantity_of(self.peek(), key, dim, self.diags, Span::point(self.end));
         match q {
@@ -413,10 +413,10 @@ impl<'a, 'd> Cursor<'a, 'd> {
             QuantityResult::Reported => {
                 self.pos += 1;
                 // A unit-less number followed by a stray unit-like word: skip that word too.
-                if let Some(next) = self.peek() {
-                    if word_of(next).is_some_and(|w| unit_hint(w).is_some()) {
-                        self.pos += 1;
-                    }
+                if let Some(next) = self.peek()
+                    && word_of(next).is_some_and(|w| unit_hint(w).is_some())
+                {
+                    self.pos += 1;
                 }
                 None
             }

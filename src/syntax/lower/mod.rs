@@ -91,21 +91,21 @@ pub fn lower(statements: &[Statement], diags: &mut Vec<Diagnostic>) -> Campaign 
                 }
             }
             "defaults" => {
-                if cur.expect_literal("defaults", "linear").is_some() {
-                    if let Some(block) = cur.expect_block("defaults linear") {
-                        let s = lower_linear_settings(block, cur.diags, false);
-                        if c.linear_defaults.is_some() {
-                            cur.diags.push(
-                                Diagnostic::error(
-                                    "camp::name::duplicate",
-                                    "`defaults linear` is declared twice",
-                                )
-                                .label(kspan, "declared again here")
-                                .help("merge the two blocks into one"),
-                            );
-                        } else {
-                            c.linear_defaults = Some(s);
-                        }
+                if cur.expect_literal("defaults", "linear").is_some()
+                    && let Some(block) = cur.expect_block("defaults linear")
+                {
+                    let s = lower_linear_settings(block, cur.diags, false);
+                    if c.linear_defaults.is_some() {
+                        cur.diags.push(
+                            Diagnostic::error(
+                                "camp::name::duplicate",
+                                "`defaults linear` is declared twice",
+                            )
+                            .label(kspan, "declared again here")
+                            .help("merge the two blocks into one"),
+                        );
+                    } else {
+                        c.linear_defaults = Some(s);
                     }
                 }
             }

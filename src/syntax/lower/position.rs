@@ -124,14 +124,19 @@ pub(super) fn lower_position(cur: &mut Cursor<'_, '_>, span: Span) -> Option<Pos
             |c, key, kspan| match key {
                 "elevation" => {
                     let v = c.expect_quantity(key, Dimension::Angle);
-                    if let Some(q) = &v {
-                        if !(-90.0..=90.0).contains(&q.value.value) {
-                            c.diags.push(
-                            Diagnostic::error("camp::value::out_of_range", "an elevation lies between -90° and +90°")
-                                .label(q.span, "out of range")
-                                .help("the elevation of the thermal box is an angle from the horizontal"),
+                    if let Some(q) = &v
+                        && !(-90.0..=90.0).contains(&q.value.value)
+                    {
+                        c.diags.push(
+                            Diagnostic::error(
+                                "camp::value::out_of_range",
+                                "an elevation lies between -90° and +90°",
+                            )
+                            .label(q.span, "out of range")
+                            .help(
+                                "the elevation of the thermal box is an angle from the horizontal",
+                            ),
                         );
-                        }
                     }
                     set_once(&mut p.elevation, v, key, kspan, c.diags)
                 }

@@ -44,18 +44,18 @@ pub(super) fn lower_linear_settings(
                     return;
                 }
                 let v = c.expect_integer(key, "offset_trend order 2");
-                if let Some(o) = &v {
-                    if !(0..=MAX_TREND_ORDER as i64).contains(&o.value) {
-                        c.diags.push(
-                            Diagnostic::error(
-                                "camp::value::out_of_range",
-                                format!("an offset trend has order 0 to {MAX_TREND_ORDER}"),
-                            )
-                            .label(o.span, "out of range")
-                            .help("the report fits a trend of order 2"),
-                        );
-                        return;
-                    }
+                if let Some(o) = &v
+                    && !(0..=MAX_TREND_ORDER as i64).contains(&o.value)
+                {
+                    c.diags.push(
+                        Diagnostic::error(
+                            "camp::value::out_of_range",
+                            format!("an offset trend has order 0 to {MAX_TREND_ORDER}"),
+                        )
+                        .label(o.span, "out of range")
+                        .help("the report fits a trend of order 2"),
+                    );
+                    return;
                 }
                 set_once(&mut s.trend_order, v, key, kspan, c.diags)
             }
