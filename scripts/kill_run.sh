@@ -6,7 +6,8 @@
 # complete run must leave no staging or parked folder beside it.
 #
 # Usage: scripts/kill_run.sh [KILLS] [WORK_DIR]   (default 25 kills, a temporary folder)
-# Needs target/release/fluxcamp (cargo build --release). Exit 0 when every check held.
+# Needs target/release/fluxcamp (cargo build --release) and python3 (its standard library reads
+# the folders). Exit 0 when every check held, 1 when one did not, 2 when it cannot run.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 kills="${1:-25}"
@@ -16,6 +17,8 @@ campaign="campaigns/mascot_2014.camp"
 out="$work/out"
 mkdir -p "$work"
 [ -x "$bin" ] || { echo "kill_run: build first: cargo build --release" >&2; exit 2; }
+command -v python3 >/dev/null 2>&1 ||
+    { echo "kill_run: needs python3 to read the output folders (apt-get install -y python3)" >&2; exit 2; }
 
 fail() { echo "kill_run: FAILED after kill $1: $2" >&2; exit 1; }
 

@@ -73,6 +73,14 @@ fn rest(t: &Tally) -> String {
     out
 }
 
+/// A table row of two leading cells and the counts of `t`.
+fn counts_row(first: &str, second: &str, t: &Tally) -> String {
+    format!(
+        "| {first} | {second} | {} | {} | {} | {} | {} |",
+        t.compared, t.within, t.explained, t.unexplained, t.excluded
+    )
+}
+
 /// What each provenance means, for the chapter's table.
 fn provenance_meaning(p: Provenance) -> &'static str {
     match p {
@@ -115,14 +123,8 @@ pub(super) fn comparison_chapter(out: &mut String, results: &Results) {
         }
         let _ = writeln!(
             out,
-            "| {} | {} | {} | {} | {} | {} | {} |",
-            code(p.name()),
-            provenance_meaning(p),
-            s.compared,
-            s.within,
-            s.explained,
-            s.unexplained,
-            s.excluded
+            "{}",
+            counts_row(&code(p.name()), provenance_meaning(p), &s)
         );
     }
     let _ = writeln!(out);
@@ -143,17 +145,7 @@ pub(super) fn comparison_chapter(out: &mut String, results: &Results) {
             .next()
             .and_then(|e| e.section.as_deref())
             .unwrap_or("");
-        let _ = writeln!(
-            out,
-            "| {} | {} | {} | {} | {} | {} | {} |",
-            code(step),
-            cell(section),
-            s.compared,
-            s.within,
-            s.explained,
-            s.unexplained,
-            s.excluded
-        );
+        let _ = writeln!(out, "{}", counts_row(&code(step), &cell(section), &s));
     }
     let _ = writeln!(out);
 
