@@ -2,6 +2,7 @@
 //! offset pairs and the thermal fits.
 
 use super::*;
+use crate::diagnostic::suggest::with_article;
 
 impl<'c> Context<'c, '_> {
     pub(super) fn steps(&mut self) {
@@ -96,9 +97,9 @@ impl<'c> Context<'c, '_> {
                                 self.diags.push(
                                         Diagnostic::error(
                                             "camp::step::wrong_program",
-                                            format!("a {} analysis needs a {} measurement, but this file was recorded with {}", s.kind.keyword(), kind.keyword(), p.name.value),
+                                            format!("{} analysis needs {} measurement, but this file was recorded with {}", with_article(s.kind.keyword()), with_article(kind.keyword()), p.name.value),
                                         )
-                                        .label(f.span, format!("a {} measurement", p.kind.value.keyword()))
+                                        .label(f.span, format!("{} measurement", with_article(p.kind.value.keyword())))
                                         .label(row.program.span, format!("recorded with {}", row.program.value))
                                         .help(format!("analyse a file recorded with a {} program", kind.keyword())),
                                     );
@@ -333,12 +334,15 @@ impl<'c> Context<'c, '_> {
                     Diagnostic::error(
                         "camp::thermal::wrong_input",
                         format!(
-                            "a thermal {want} fit takes {want} steps, but `{}` is a {} step",
+                            "a thermal {want} fit takes {want} steps, but `{}` is {} step",
                             input.value,
-                            x.kind.keyword()
+                            with_article(x.kind.keyword())
                         ),
                     )
-                    .label(input.span, format!("a {} step", x.kind.keyword()))
+                    .label(
+                        input.span,
+                        format!("{} step", with_article(x.kind.keyword())),
+                    )
                     .label(x.name.span, "declared here")
                     .help(format!("list only {want} steps in `inputs`")),
                 ),

@@ -2,6 +2,7 @@
 
 use super::cursor::Cursor;
 use crate::diagnostic::Diagnostic;
+use crate::diagnostic::suggest::with_article;
 use crate::syntax::reported::{
     Bound, Explanation, Printed, Reportable, Reported, Shape, find, reportable,
 };
@@ -40,7 +41,7 @@ pub(super) fn lower_reported(
                     key,
                     kspan,
                     &known,
-                    &format!("in what a {kind} step reports"),
+                    &format!("in what {} step reports", with_article(kind)),
                 );
                 c.finish();
                 continue;
@@ -112,7 +113,7 @@ fn read_explain(
             &name.value,
             name.span,
             &known[..known.len() - 1],
-            &format!("in what a {kind} step reports"),
+            &format!("in what {} step reports", with_article(kind)),
         );
         return None;
     };
