@@ -20,6 +20,14 @@ fn matrix(m: &Mat3) -> nalgebra::Matrix3<f64> {
     nalgebra::Matrix3::from_fn(|r, c| m[r][c])
 }
 
+/// The thermal polynomials whose inputs' statistical 1σ the data-driven parts read, and the
+/// key of that 1σ in an input's statistical part.
+const INPUT_STD: [(&str, &str); 3] = [
+    ("sigma", "sigma_std"),
+    ("misalignment_deg", "misalignment_std_deg"),
+    ("b_off_ent", "offset_sem_ent"),
+];
+
 /// The 1σ of a quantity's value, per axis, under `key` of a step's statistical part.
 fn statistical_axes(part: Option<&serde_json::Value>, key: &str) -> Option<[f64; 3]> {
     serde_json::from_value(part?.get(key)?.clone()).ok()
@@ -33,19 +41,9 @@ fn scatter_about_fits(
     results: &Results,
     statistical: &BTreeMap<String, serde_json::Value>,
 ) -> BTreeMap<String, BTreeMap<&'static str, [f64; 3]>> {
-    // (polynomial, the inputs' 1σ key, the name the scatter goes by)
-    const OF: [(&str, &str, &str); 3] = [
-        ("sigma", "sigma_std", "sigma"),
-        (
-            "misalignment_deg",
-            "misalignment_std_deg",
-            "misalignment_deg",
-        ),
-        ("b_off_ent", "offset_sem_ent", "b_off_ent"),
-    ];
     let mut out: BTreeMap<String, BTreeMap<&'static str, [f64; 3]>> = BTreeMap::new();
     for fit in &results.thermal {
-        for (polynomial, std_key, name) in OF {
+        for (polynomial, std_key) in INPUT_STD {
             let Some(residual) = fit.residual_std.get(polynomial).filter(|r| r.len() == 3) else {
                 continue;
             };
@@ -64,9 +62,13 @@ fn scatter_about_fits(
             let scatter =
                 [0, 1, 2].map(|a| (residual[a].powi(2) - mean_variance(a)).max(0.0).sqrt());
             for id in &fit.inputs {
-                out.entry(id.clone()).or_default().insert(name, scatter);
+                out.entry(id.clone())
+                    .or_default()
+                    .insert(polynomial, scatter);
             }
-            out.entry(fit.id.clone()).or_default().insert(name, scatter);
+            out.entry(fit.id.clone())
+                .or_default()
+                .insert(polynomial, scatter);
         }
     }
     out
@@ -87,13 +89,8 @@ fn thermal_from_inputs(
     temperatures_c: &[f64],
     statistical: &BTreeMap<String, serde_json::Value>,
 ) -> Option<serde_json::Value> {
-    const OF: [(&str, &str); 3] = [
-        ("sigma", "sigma_std"),
-        ("misalignment_deg", "misalignment_std_deg"),
-        ("b_off_ent", "offset_sem_ent"),
-    ];
     let mut coefficient_std = serde_json::Map::new();
-    for (polynomial, std_key) in OF {
+    for (polynomial, std_key) in INPUT_STD {
         if !fit.residual_std.contains_key(polynomial)
             && !fit.coefficient_std.contains_key(polynomial)
         {
