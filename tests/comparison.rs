@@ -80,11 +80,13 @@ fn eight_seeds_leave_no_more_unexplained_values_than_chance() {
 /// transfer matrix, an angle or an offset 1 % off, and what an explanation still covers is
 /// a noise statistic or a value the print contradicts.
 ///
-/// Measured at seed 2014: 101 of 646 values (15.6 %) stay explained, all of them statistics
-/// of one noise realisation the twin does not model run by run (block stds, the model error's
-/// std and extremes, the spreads of f_s and of an offset position: 89) and the corners the
-/// print contradicts (12). The limit holds that number, not a share the noise model cannot
-/// yet give (the twin's per-run noise floors would make those values comparable).
+/// Measured at seed 2014: 49 of 646 values (7.6 %) stay explained, under the limit of 10 %:
+/// the quietest blocks' std, which the twin draws from one floor where the print's runs range
+/// over a factor 5 (11), the mean and loudest blocks' std and the model error's extremes where
+/// the twin's differ from the print's by more than the campaign's runs scatter (17), the
+/// spreads of f_s (6), the corners the print contradicts (12) and a few thermal values. The
+/// noise statistics' tolerance holds their scatter over the campaign's runs, their only
+/// run-to-run 1σ (docs/uncertainty.md).
 #[test]
 fn a_print_one_percent_off_is_not_explained() {
     let dir = tempfile::tempdir().unwrap();
@@ -114,8 +116,8 @@ fn a_print_one_percent_off_is_not_explained() {
         .collect();
     assert_eq!(all.compared, 646);
     assert!(
-        explained.len() <= 101,
-        "{} of {} explained",
+        explained.len() * 10 <= all.compared,
+        "{} of {} explained, more than 10 %",
         explained.len(),
         all.compared
     );
@@ -207,6 +209,31 @@ fn the_comparison_is_counted_by_provenance() {
     }
     for r in recorded["offset"].as_array().unwrap() {
         assert_eq!(r["statistical"]["basis"], "residuals", "{}", r["id"]);
+    }
+    // The noise statistics' reproducibility is their sample std over the campaign's runs.
+    let linear = recorded["linear"].as_array().unwrap();
+    assert!(linear.len() >= 3);
+    for (statistic, key) in [("raw_std_ent", "min"), ("model_error_nt", "std")] {
+        for a in 0..3 {
+            let values: Vec<f64> = linear
+                .iter()
+                .map(|r| r[statistic][key][a].as_f64().unwrap())
+                .collect();
+            let n = values.len() as f64;
+            let mean = values.iter().sum::<f64>() / n;
+            let std = (values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+            assert!(std > 0.0);
+            for r in linear {
+                let stated = r["reproducibility"][format!("{statistic}_std")][key][a]
+                    .as_f64()
+                    .unwrap();
+                assert!(
+                    (stated - std).abs() <= 1e-12 * std,
+                    "{} {statistic}.{key}[{a}]: {stated} against {std}",
+                    r["id"]
+                );
+            }
+        }
     }
     let mut checked = 0;
     for fit in recorded["thermal"].as_array().unwrap() {

@@ -2,7 +2,8 @@
 //! step's design and the run's noise model (as `plan --predict` gives it; without a noise
 //! model, the fit's own residual-based 1σ, marked `"basis": "residuals"`), the reproducibility
 //! part from the noise model's run scatter (without one, from the scatter of the campaign's
-//! repeated runs about their thermal fit, less their statistical part), and the systematic
+//! repeated runs about their thermal fit, less their statistical part; for the statistics of
+//! a run's noise and residuals, their scatter over the campaign's runs), and the systematic
 //! part from the campaign's facility declaration, the last two taken at the run's own fits;
 //! and their total.
 
@@ -72,6 +73,99 @@ fn scatter_about_fits(
         }
     }
     out
+}
+
+/// How many runs of one kind a campaign needs before the scatter of their noise statistics
+/// stands for a run's reproducibility: two give a standard deviation with one degree of freedom.
+const MIN_RUNS_FOR_SCATTER: usize = 3;
+
+/// The sample standard deviation of `values` per axis, where there are enough of them.
+fn scatter_per_axis(values: &[[f64; 3]]) -> Option<[f64; 3]> {
+    if values.len() < MIN_RUNS_FOR_SCATTER {
+        return None;
+    }
+    let n = values.len() as f64;
+    Some([0, 1, 2].map(|a| {
+        let mean = values.iter().map(|v| v[a]).sum::<f64>() / n;
+        let square = values.iter().map(|v| (v[a] - mean).powi(2)).sum::<f64>();
+        (square / (n - 1.0)).sqrt()
+    }))
+}
+
+/// The reproducibility of the statistics of one run's noise and residuals (block stds, the
+/// model error's std and extremes, the spread at an offset position, the spread of the rate):
+/// no design predicts them, and one run is one draw of a floor that moves between runs, so
+/// their 1σ is their standard deviation over the campaign's runs of the same kind (at least
+/// three), the same for each run. Keys as the comparison and `diff` read them
+/// (`raw_std_ent_std.min`, `fs_std_hz_std`); one object per kind, `None` with too few runs.
+struct NoiseStatisticsScatter {
+    linear: Option<serde_json::Value>,
+    offset: Option<serde_json::Value>,
+    frequency: Option<serde_json::Value>,
+}
+
+impl NoiseStatisticsScatter {
+    fn of(results: &Results) -> Self {
+        let linear = |pick: fn(&crate::results::LinearResult) -> [f64; 3]| {
+            scatter_per_axis(&results.linear.iter().map(pick).collect::<Vec<_>>())
+        };
+        let linear = (|| {
+            Some(serde_json::json!({
+                "raw_std_ent_std": {
+                    "min": linear(|r| r.raw_std_ent.min)?,
+                    "mean": linear(|r| r.raw_std_ent.mean)?,
+                    "max": linear(|r| r.raw_std_ent.max)?,
+                },
+                "model_error_nt_std": {
+                    "std": linear(|r| r.model_error_nt.std)?,
+                    "max": linear(|r| r.model_error_nt.max)?,
+                    "min": linear(|r| r.model_error_nt.min)?,
+                },
+            }))
+        })();
+        let offset = scatter_per_axis(
+            &results
+                .offset
+                .iter()
+                .map(|r| r.offset_std_ent)
+                .collect::<Vec<_>>(),
+        )
+        .map(|s| serde_json::json!({ "offset_std_ent_std": s }));
+        let frequency = scatter_per_axis(
+            &results
+                .frequency
+                .iter()
+                .map(|r| r.fs_std_hz)
+                .collect::<Vec<_>>(),
+        )
+        .and_then(|fs| {
+            let mean: Vec<[f64; 3]> = results
+                .frequency
+                .iter()
+                .map(|r| [r.fs_mean_std_hz; 3])
+                .collect();
+            Some(serde_json::json!({
+                "fs_std_hz_std": fs,
+                "fs_mean_std_hz_std": scatter_per_axis(&mean)?[0],
+            }))
+        });
+        NoiseStatisticsScatter {
+            linear,
+            offset,
+            frequency,
+        }
+    }
+}
+
+/// Adds the keys of `extra` (an object) to a part, creating it where there is none.
+fn merge_into(part: &mut Option<serde_json::Value>, extra: &Option<serde_json::Value>) {
+    let Some(serde_json::Value::Object(extra)) = extra else {
+        return;
+    };
+    let target = part.get_or_insert_with(|| serde_json::json!({}));
+    if let serde_json::Value::Object(map) = target {
+        map.extend(extra.clone());
+    }
 }
 
 /// A step's residual-based 1σ as its statistical part, where no noise model predicts one:
@@ -194,6 +288,7 @@ pub(super) fn attach(plan: &Plan, truth: Option<&TwinTruth>, results: &mut Resul
         let stat = stat.as_ref().map(uncertainty_keys);
         total(stat.as_ref(), parts)
     };
+    let noise_statistics = NoiseStatisticsScatter::of(results);
     let mut inputs: BTreeMap<String, (f64, Parts)> = BTreeMap::new();
     for r in &mut results.linear {
         r.statistical = part(&r.id);
@@ -206,6 +301,7 @@ pub(super) fn attach(plan: &Plan, truth: Option<&TwinTruth>, results: &mut Resul
         );
         if let Ok(mut parts) = parts {
             parts.values.insert("b_or_mean_nt", r.b_or_mean_nt);
+            merge_into(&mut parts.reproducibility, &noise_statistics.linear);
             r.total = with_total(&r.statistical, &parts);
             inputs.insert(r.id.clone(), (r.mean_sensor_temperature_c, parts.clone()));
             r.parts = parts;
@@ -219,13 +315,15 @@ pub(super) fn attach(plan: &Plan, truth: Option<&TwinTruth>, results: &mut Resul
         if scatter.iter().any(|s| *s > 0.0) {
             parts.reproducibility = Some(serde_json::json!({ "offset_sem_ent": scatter }));
         }
+        merge_into(&mut parts.reproducibility, &noise_statistics.offset);
         r.total = with_total(&r.statistical, &parts);
         inputs.insert(r.id.clone(), (r.mean_sensor_temperature_c, parts.clone()));
         r.parts = parts;
     }
     for r in &mut results.frequency {
         r.statistical = part(&r.id);
-        let parts = frequency_parts(r.fs_hz, Some(r.f3db_hz), budget);
+        let mut parts = frequency_parts(r.fs_hz, Some(r.f3db_hz), budget);
+        merge_into(&mut parts.reproducibility, &noise_statistics.frequency);
         r.total = with_total(&r.statistical, &parts);
         inputs.insert(r.id.clone(), (r.mean_sensor_temperature_c, parts.clone()));
         r.parts = parts;

@@ -231,9 +231,11 @@ fn compare_line(
         if let Some(value) = value {
             let mut found = Vec::new();
             leaves(value, key, polynomial, &mut found);
+            // A key below a quantity (`raw_std_ent.min`) takes its leaves' 1σ from the
+            // quantity's (`raw_std_ent_std.min.x`), by the same leaf names.
             let sigma: BTreeMap<String, f64> = match entry {
-                Some(e) if !key.contains('.') => run_to_run_sigmas(e, key, polynomial),
-                _ => BTreeMap::new(),
+                Some(e) => run_to_run_sigmas(e, top, polynomial),
+                None => BTreeMap::new(),
             };
             for (name, x) in found {
                 let s = sigma.get(&name).copied();
