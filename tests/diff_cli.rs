@@ -77,11 +77,24 @@ fn a_run_against_itself_and_against_another_seed() {
     let changes = seeds["changes"].as_array().expect("changes");
     assert!(seeds["changed"].as_u64().expect("a count") > 1000);
     let thermal: Vec<&Value> = changes.iter().filter(|c| c["kind"] == "thermal").collect();
-    let with_sigma = thermal
-        .iter()
-        .filter(|c| c["change_sigma"].is_number())
-        .count();
-    assert_eq!(with_sigma, 18 + 6 + 6, "every coefficient has its 1σ");
+    let with_sigma = |initial: bool| {
+        thermal
+            .iter()
+            .filter(|c| c["change_sigma"].is_number())
+            .filter(|c| c["quantity"].as_str().unwrap().starts_with("initial") == initial)
+            .count()
+    };
+    assert_eq!(
+        with_sigma(false),
+        18 + 6 + 6,
+        "every coefficient has its 1σ"
+    );
+    // The initial rotation (ρ, its angles and determinant) has its first input's 1σ.
+    assert_eq!(
+        with_sigma(true),
+        9 + 3 + 1,
+        "the initial rotation has its 1σ"
+    );
     for c in &thermal {
         let Some(s) = c["change_sigma"].as_f64() else {
             continue;
@@ -94,14 +107,16 @@ fn a_run_against_itself_and_against_another_seed() {
         .find(|c| c["quantity"] == "sigma.x.c1")
         .expect("the slope of σ_x");
     assert_eq!(slope["unit"], "1/°C");
-    // The changes are sorted, the largest in σ first; over a thousand of them, chance alone
-    // gives one past 3σ, which --threshold 3 does not call a change: it takes what is as rare
-    // over all of them as 3σ of one (4.7σ), and a threshold below the largest fails.
+    // The changes are sorted, the largest in σ first; over 1800 of them, chance alone gives
+    // several past 3σ, which --threshold 3 does not call a change: it takes what is as rare
+    // over all of them as 3σ of one (4.8σ), and a threshold below the largest fails.
     let first = changes[0]["change_sigma"].as_f64().expect("a 1σ").abs();
     assert!((first - seeds["max_change_sigma"].as_f64().expect("max")).abs() < 1e-9);
-    assert!(first < 4.7, "{first}σ between two seeds");
+    assert!(first < 4.8, "{first}σ between two seeds");
+    // Every quantity has a σ but B^or's trend coefficients, the mounting rotation's angles
+    // (no Gaussian spread near 0), the amplitudes the analysis excludes and a few diagnostics.
     assert!(
-        seeds["with_sigma"].as_u64().expect("a count") > 900,
+        seeds["with_sigma"].as_u64().expect("a count") > 1800,
         "{seeds}"
     );
     let (status, out, _) = fluxcamp(&["diff", &one, &other, "--threshold", "3"]);
@@ -112,7 +127,7 @@ fn a_run_against_itself_and_against_another_seed() {
     );
     let with_sigma = seeds["with_sigma"].as_u64().expect("a count") as usize;
     let over_all = fluxcamp::results::diff::family_threshold(3.0, with_sigma);
-    assert!((4.6..4.8).contains(&over_all), "{over_all}");
+    assert!((4.7..4.9).contains(&over_all), "{over_all}");
     assert!(
         out.contains(&format!(
             "threshold: 3σ of one quantity is {over_all:.2}σ over the {with_sigma} compared"

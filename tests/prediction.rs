@@ -18,6 +18,7 @@ use fluxcamp::engine::{
 use fluxcamp::interpret::simulate::setups_to_simulate;
 use fluxcamp::plan::PlannedKind;
 use fluxcamp::plan::predict::{Predicted, predict};
+use nalgebra::Matrix3;
 use rayon::prelude::*;
 use std::collections::BTreeMap;
 
@@ -480,6 +481,14 @@ fn total_of(step: &fluxcamp::plan::predict::StepPrediction, key: &str) -> Option
     (v.len() == 3).then(|| [v[0], v[1], v[2]])
 }
 
+/// The 1σ under `total[key]` of a step's prediction, per element of a matrix.
+fn total_matrix(
+    step: &fluxcamp::plan::predict::StepPrediction,
+    key: &str,
+) -> Option<[[f64; 3]; 3]> {
+    serde_json::from_value(step.total.as_ref()?.get(key)?.clone()).ok()
+}
+
 /// Every step over [`TOTAL_SEEDS`] seeds with the twin drawing the facility's errors: the
 /// scatter of the results themselves (each seed is a campaign of its own: its facility draw,
 /// its runs' departures, its noise) against the predicted total.
@@ -530,6 +539,42 @@ fn monte_carlo_total(campaign: &str, twin: &str) -> Vec<Compared> {
                     "rotation_angles_std_deg",
                     of(&|d| v3(d.rotation_angles_deg)),
                 );
+                // The derived matrices element by element, three elements an entry; an
+                // element whose predicted 1σ is under 1 % of its matrix's largest (a zero of
+                // ω, a diagonal element of ρ near ±1, first-order flat) is left out.
+                for (name, key, pick) in [
+                    (
+                        "ρ",
+                        "rho_std",
+                        (|d| d.rho) as fn(&Decomposition) -> Matrix3<f64>,
+                    ),
+                    ("ω", "omega_std", |d| d.omega),
+                    ("Φ̃", "phi_reduced_std", |d| d.phi_reduced),
+                ] {
+                    let predicted = total_matrix(predicted, key).expect("a total");
+                    let largest = predicted.iter().flatten().fold(0.0_f64, |m, v| m.max(*v));
+                    let mut pairs = Vec::new();
+                    for (r, row) in predicted.iter().enumerate() {
+                        for (c, std) in row.iter().enumerate() {
+                            if *std < 0.01 * largest {
+                                continue;
+                            }
+                            let values: Vec<[f64; 3]> = runs
+                                .iter()
+                                .map(|(fit, _)| [pick(&fit.decomposition)[(r, c)]; 3])
+                                .collect();
+                            pairs.push((*std, scatter(&values)[0]));
+                        }
+                    }
+                    for chunk in pairs.chunks_exact(3) {
+                        compared.push(Compared {
+                            step: step.id.clone(),
+                            quantity: name,
+                            predicted: [chunk[0].0, chunk[1].0, chunk[2].0],
+                            observed: Some([chunk[0].1, chunk[1].1, chunk[2].1]),
+                        });
+                    }
+                }
             }
             Some(Fits::Offset(runs)) => {
                 let values: Vec<[f64; 3]> = runs.iter().map(|c| v3(c.offset_ent)).collect();
@@ -574,10 +619,13 @@ fn monte_carlo_total(campaign: &str, twin: &str) -> Vec<Compared> {
     compared
 }
 
-const TOTAL_GROUPS: [(&str, &[&str]); 6] = [
+const TOTAL_GROUPS: [(&str, &[&str]); 9] = [
     ("σ", &["σ"]),
     ("ξ", &["ξ"]),
     ("λμν", &["λμν"]),
+    ("ρ", &["ρ"]),
+    ("ω", &["ω"]),
+    ("Φ̃", &["Φ̃"]),
     ("B_off", &["B_off"]),
     ("f_s", &["f_s"]),
     (

@@ -47,6 +47,77 @@ pub struct Decomposition {
     pub mounting_angles_deg: Vector3<f64>,
 }
 
+/// The matrices a decomposition derives from `Φ` beside its parameters: `ρ`, `ω`, `Φ̃`, the
+/// mounting rotation `R_nom ρ`, and `det ρ`. Loaders take them as they are, so each element
+/// needs a 1σ of its own; the same shape holds a decomposition's values, their 1σ or a change.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DerivedMatrices {
+    /// `ρ`.
+    pub rho: Matrix3<f64>,
+    /// `ω`.
+    pub omega: Matrix3<f64>,
+    /// `Φ̃ = ω σ`.
+    pub phi_reduced: Matrix3<f64>,
+    /// `R_nom ρ`.
+    pub mounting: Matrix3<f64>,
+    /// `det ρ`.
+    pub rho_det: f64,
+}
+
+impl DerivedMatrices {
+    /// How many numbers [`Self::to_flat`] gives.
+    pub const LEN: usize = 37;
+
+    /// The elements in one array (matrices row by row, then `det ρ`).
+    pub fn to_flat(&self) -> [f64; Self::LEN] {
+        let mut out = [0.0; Self::LEN];
+        for (m, matrix) in [self.rho, self.omega, self.phi_reduced, self.mounting]
+            .iter()
+            .enumerate()
+        {
+            for r in 0..3 {
+                for c in 0..3 {
+                    out[9 * m + 3 * r + c] = matrix[(r, c)];
+                }
+            }
+        }
+        out[36] = self.rho_det;
+        out
+    }
+
+    /// The inverse of [`Self::to_flat`].
+    pub fn from_flat(flat: &[f64; Self::LEN]) -> Self {
+        let matrix = |m: usize| Matrix3::from_fn(|r, c| flat[9 * m + 3 * r + c]);
+        DerivedMatrices {
+            rho: matrix(0),
+            omega: matrix(1),
+            phi_reduced: matrix(2),
+            mounting: matrix(3),
+            rho_det: flat[36],
+        }
+    }
+
+    /// Each element's half-difference between `plus` and `minus`: the change at +1σ of an
+    /// error taken symmetrically.
+    pub fn half_difference(plus: &Self, minus: &Self) -> Self {
+        let (p, m) = (plus.to_flat(), minus.to_flat());
+        Self::from_flat(&std::array::from_fn(|i| 0.5 * (p[i] - m[i])))
+    }
+}
+
+impl Decomposition {
+    /// The matrices derived from `Φ` (see [`DerivedMatrices`]).
+    pub fn derived(&self) -> DerivedMatrices {
+        DerivedMatrices {
+            rho: self.rho,
+            omega: self.omega,
+            phi_reduced: self.phi_reduced,
+            mounting: self.mounting,
+            rho_det: self.rho_det,
+        }
+    }
+}
+
 /// Angles between the affine sensor base vectors, in degrees.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Misalignment {

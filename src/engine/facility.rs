@@ -138,6 +138,8 @@ pub struct LinearShift {
     pub rotation_angles_deg: [f64; 3],
     /// Of the mounting rotation's angles \[deg\].
     pub mounting_angles_deg: [f64; 3],
+    /// Of every element of the derived matrices and of `det ρ`.
+    pub derived: crate::engine::decompose::DerivedMatrices,
 }
 
 /// The change of a linear step's results (its fitted `phi` in a position of nominal rotation
@@ -170,6 +172,10 @@ pub fn linear_shift(
         mounting_angles_deg: half(
             plus.mounting_angles_deg.into(),
             minus.mounting_angles_deg.into(),
+        ),
+        derived: crate::engine::decompose::DerivedMatrices::half_difference(
+            &plus.derived(),
+            &minus.derived(),
         ),
     })
 }

@@ -157,6 +157,33 @@ impl NoiseStatisticsScatter {
     }
 }
 
+/// A thermal linear fit's initial rotation is its first input's: the 1σ of that step's `ρ` and
+/// rotation angles, in its statistical and reproducibility parts, under the fit's names
+/// (`initial_rho_std`, `initial_rotation_angles_std_deg`, `initial_rho_det_std`).
+fn initial_rotation_parts(
+    statistical: Option<&serde_json::Value>,
+    parts: Option<&Parts>,
+) -> (Option<serde_json::Value>, Option<serde_json::Value>) {
+    let renamed = |part: Option<&serde_json::Value>| {
+        let part = part?;
+        let mut out = serde_json::Map::new();
+        for (from, to) in [
+            ("rho_std", "initial_rho_std"),
+            ("rotation_angles_std_deg", "initial_rotation_angles_std_deg"),
+            ("rho_det_std", "initial_rho_det_std"),
+        ] {
+            if let Some(v) = part.get(from) {
+                out.insert(to.to_owned(), v.clone());
+            }
+        }
+        (!out.is_empty()).then_some(serde_json::Value::Object(out))
+    };
+    (
+        renamed(statistical),
+        renamed(parts.and_then(|p| p.reproducibility.as_ref())),
+    )
+}
+
 /// Adds the keys of `extra` (an object) to a part, creating it where there is none.
 fn merge_into(part: &mut Option<serde_json::Value>, extra: &Option<serde_json::Value>) {
     let Some(serde_json::Value::Object(extra)) = extra else {
@@ -249,6 +276,11 @@ pub(super) fn attach(plan: &Plan, truth: Option<&TwinTruth>, results: &mut Resul
     if noise.is_none() {
         for r in &results.linear {
             let mut v = serde_json::json!({ "phi_std": r.phi_std });
+            if let Some(derived) = &r.derived_std {
+                for (key, value) in crate::plan::uncertainty::derived_json(derived) {
+                    v[crate::plan::uncertainty::std_key(key)] = value;
+                }
+            }
             for (key, value) in [
                 ("sigma_std", r.sigma_std),
                 ("misalignment_std_deg", r.misalignment_std_deg),
@@ -367,7 +399,17 @@ pub(super) fn attach(plan: &Plan, truth: Option<&TwinTruth>, results: &mut Resul
             "offset" => BTreeMap::from([("b_off_ent", scatter_of(&r.id, "b_off_ent", [0.0; 3]))]),
             _ => BTreeMap::new(),
         };
-        if let Ok(parts) = thermal_parts(&polynomials, r.order, &of_inputs, &run_scatter, budget) {
+        if let Ok(mut parts) =
+            thermal_parts(&polynomials, r.order, &of_inputs, &run_scatter, budget)
+        {
+            if let Some(initial) = r.initial_step.clone() {
+                let (stat, repro) = initial_rotation_parts(
+                    statistical.get(&initial),
+                    inputs.get(&initial).map(|(_, p)| p),
+                );
+                merge_into(&mut r.statistical, &stat);
+                merge_into(&mut parts.reproducibility, &repro);
+            }
             r.total = with_total(&r.statistical, &parts);
             r.parts = parts;
         }

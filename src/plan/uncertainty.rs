@@ -18,7 +18,7 @@ use serde_json::{Map, Value, json};
 use std::collections::BTreeMap;
 
 use crate::engine::EngineError;
-use crate::engine::decompose::{Misalignment, compose, decompose};
+use crate::engine::decompose::{DerivedMatrices, Misalignment, compose, decompose};
 use crate::engine::facility::{
     Component, FacilityBudget, linear_shift, thermometer_shift, timing_shift,
 };
@@ -49,6 +49,7 @@ pub fn std_key(quantity: &str) -> String {
     match quantity {
         "misalignment_deg" => "misalignment_std_deg".into(),
         "rotation_angles_deg" => "rotation_angles_std_deg".into(),
+        "initial_rotation_angles_deg" => "initial_rotation_angles_std_deg".into(),
         "mounting_rotation_angles_deg" => "mounting_rotation_angles_std_deg".into(),
         "mean_sensor_temperature_c" => "mean_sensor_temperature_std_c".into(),
         "fs_hz" => "fs_error_std_hz".into(),
@@ -177,6 +178,18 @@ fn thermometer_component(budget: &FacilityBudget, components: &mut BTreeMap<Stri
     }
 }
 
+/// The derived matrices under their names in `results.json` (`rho`, `omega`, `phi_reduced`,
+/// `mounting_rotation`, `rho_det`).
+pub fn derived_json(d: &DerivedMatrices) -> [(&'static str, Value); 5] {
+    [
+        ("rho", json!(m3(&d.rho))),
+        ("omega", json!(m3(&d.omega))),
+        ("phi_reduced", json!(m3(&d.phi_reduced))),
+        ("mounting_rotation", json!(m3(&d.mounting))),
+        ("rho_det", json!(d.rho_det)),
+    ]
+}
+
 /// A linear step's parts, for its fitted (or expected) `phi` in a position of nominal rotation
 /// `r_nom`: the run scatter of `σ` and `ξ` carried to `Φ`, and each field error of `budget`.
 pub fn linear_parts(
@@ -197,16 +210,30 @@ pub fn linear_parts(
         .chain(&run_scatter_misalignment_deg)
         .any(|s| *s > 0.0)
     {
-        // Each departure at its 1σ, as the half-difference of ±, composed back into Φ.
+        // Each departure at its 1σ, as the half-difference of ±, composed back into Φ and
+        // decomposed again for the derived matrices.
         let mut phi_var = Matrix3::zeros();
+        let mut derived_var = [0.0; DerivedMatrices::LEN];
+        let mut add = |plus: Matrix3<f64>, minus: Matrix3<f64>| -> Result<(), EngineError> {
+            let change = (plus - minus) * 0.5;
+            phi_var += change.component_mul(&change);
+            let derived = DerivedMatrices::half_difference(
+                &decompose(&plus, r_nom)?.derived(),
+                &decompose(&minus, r_nom)?.derived(),
+            )
+            .to_flat();
+            for (v, d) in derived_var.iter_mut().zip(derived) {
+                *v += d * d;
+            }
+            Ok(())
+        };
         for a in 0..3 {
             let at = |sign: f64| -> Result<Matrix3<f64>, EngineError> {
                 let mut sigma = d.sigma;
                 sigma[a] += sign * run_scatter_sigma[a];
                 compose(r_nom, &d.rho, &d.misalignment, &sigma)
             };
-            let change = (at(1.0)? - at(-1.0)?) * 0.5;
-            phi_var += change.component_mul(&change);
+            add(at(1.0)?, at(-1.0)?)?;
         }
         for k in 0..3 {
             let at = |sign: f64| -> Result<Matrix3<f64>, EngineError> {
@@ -219,29 +246,36 @@ pub fn linear_parts(
                 };
                 compose(r_nom, &d.rho, &misalignment, &d.sigma)
             };
-            let change = (at(1.0)? - at(-1.0)?) * 0.5;
-            phi_var += change.component_mul(&change);
+            add(at(1.0)?, at(-1.0)?)?;
         }
-        parts.reproducibility = Some(json!({
+        let derived = DerivedMatrices::from_flat(&derived_var.map(f64::sqrt));
+        let mut part = json!({
             "sigma_std": run_scatter_sigma,
             "misalignment_std_deg": run_scatter_misalignment_deg,
             "phi_std": m3(&phi_var.map(f64::sqrt)),
-        }));
+        });
+        for (key, value) in derived_json(&derived) {
+            part[std_key(key)] = value;
+        }
+        parts.reproducibility = Some(part);
     }
     if let Some(budget) = budget {
         for (name, c) in budget.components() {
             if let Component::Field(m) = c {
                 let s = linear_shift(phi, r_nom, &m)?;
-                parts.systematic_components.insert(
-                    name,
-                    json!({
+                parts.systematic_components.insert(name, {
+                    let mut shift = json!({
                         "sigma": v3(&s.sigma),
                         "misalignment_deg": s.misalignment_deg,
                         "rotation_angles_deg": s.rotation_angles_deg,
                         "mounting_rotation_angles_deg": s.mounting_angles_deg,
                         "phi": m3(&s.phi),
-                    }),
-                );
+                    });
+                    for (key, value) in derived_json(&s.derived) {
+                        shift[key] = value;
+                    }
+                    shift
+                });
             }
         }
         thermometer_component(budget, &mut parts.systematic_components);

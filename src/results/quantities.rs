@@ -30,6 +30,7 @@ pub const NOT_QUANTITIES: &[&str] = &[
     "pairs",
     "positions",
     "coefficient_std",
+    "coefficient_covariance",
     "excluded",
     "freq_hz",
     "statistical",

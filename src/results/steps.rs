@@ -139,6 +139,12 @@ pub struct LinearResult {
     /// from `mounting_rotation` as `rotation_angles_deg` is from `rho` \[deg\].
     #[serde(default)]
     pub mounting_rotation_angles_deg: [f64; 3],
+    /// The residual-based 1σ of each element of `ρ`, `ω`, `Φ̃` and `R_nom ρ` and of `det ρ`,
+    /// for the statistical part of a run with no noise model; not written, since the parts
+    /// carry it.
+    #[serde(skip)]
+    #[schemars(skip)]
+    pub derived_std: Option<crate::engine::decompose::DerivedMatrices>,
     /// Beyond the contract: the statistical part of the uncertainty, predicted from the design
     /// and the noise model (`noise_model`) as `plan --predict` gives it: what the noise does,
     /// which repeating the run shows. `sigma_std` and its kin are the other part, from this
@@ -226,6 +232,7 @@ impl LinearResult {
             sigma_std: uncertainty.map(|u| vec3(&u.sigma)),
             misalignment_std_deg: uncertainty.map(|u| vec3(&u.misalignment_deg)),
             rotation_angles_std_deg: uncertainty.map(|u| vec3(&u.rotation_angles_deg)),
+            derived_std: uncertainty.map(|u| u.derived),
             mounting_rotation: mat3(&d.mounting),
             mounting_rotation_angles_deg: vec3(&d.mounting_angles_deg),
             blocks_used: fit.blocks_used,

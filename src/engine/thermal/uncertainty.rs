@@ -2,7 +2,7 @@
 //! covariance of its Φ through the decomposition of section 9.
 
 use crate::engine::EngineError;
-use crate::engine::decompose::decompose;
+use crate::engine::decompose::{DerivedMatrices, decompose};
 use crate::engine::linear::LinearCalibration;
 use nalgebra::{Matrix3, Vector3};
 
@@ -20,6 +20,8 @@ pub struct LinearUncertainty {
     pub misalignment_deg: Vector3<f64>,
     /// 1σ of the rotation angles `λ, μ, ν` \[deg\].
     pub rotation_angles_deg: Vector3<f64>,
+    /// 1σ of each element of `ρ`, `ω`, `Φ̃`, `R_nom ρ` and of `det ρ`.
+    pub derived: DerivedMatrices,
 }
 
 /// Propagates the covariance of `Φ` of one linear calibration to its decomposition: see
@@ -31,7 +33,8 @@ pub fn propagate_linear_uncertainty(
     propagate_phi_uncertainty(&d.phi, &d.r_nom, &calibration.phi_row_covariance)
 }
 
-/// Propagates the covariance of `Φ` to `σ`, `ξ` and the rotation angles, to first order: the
+/// Propagates the covariance of `Φ` to `σ`, `ξ`, the rotation angles and the matrices derived
+/// from them ([`DerivedMatrices`]), to first order: the
 /// rows of `Φ` are independent (each output axis has its own residuals), row `i` has the
 /// covariance `row_covariance[i]` over its three elements, and the Jacobian of [`decompose`]
 /// comes from central differences with a step of 10⁻⁶ of each element's size. Valid while the
@@ -49,18 +52,22 @@ pub fn propagate_phi_uncertainty(
     {
         return Err(EngineError::NonFinite("the covariance of Φ".into()));
     }
-    let outputs = |phi: &Matrix3<f64>| -> Result<[f64; 9], EngineError> {
+    const OUTPUTS: usize = 9 + DerivedMatrices::LEN;
+    let outputs = |phi: &Matrix3<f64>| -> Result<[f64; OUTPUTS], EngineError> {
         let d = decompose(phi, r_nom)?;
         let m = d.misalignment.as_array();
         let r = d.rotation_angles_deg;
-        Ok([
+        let mut out = [0.0; OUTPUTS];
+        out[..9].copy_from_slice(&[
             d.sigma.x, d.sigma.y, d.sigma.z, m[0], m[1], m[2], r.x, r.y, r.z,
-        ])
+        ]);
+        out[9..].copy_from_slice(&d.derived().to_flat());
+        Ok(out)
     };
     outputs(phi)?;
     let floor = JACOBIAN_RELATIVE_STEP * phi.amax();
     // jacobian[row][col]: derivatives of the nine outputs by Φ[(row, col)].
-    let mut jacobian = [[[0.0; 9]; 3]; 3];
+    let mut jacobian = [[[0.0; OUTPUTS]; 3]; 3];
     for (row, row_jacobian) in jacobian.iter_mut().enumerate() {
         for (col, derivative) in row_jacobian.iter_mut().enumerate() {
             let h = (JACOBIAN_RELATIVE_STEP * phi[(row, col)].abs()).max(floor);
@@ -70,12 +77,12 @@ pub fn propagate_phi_uncertainty(
             minus[(row, col)] -= h;
             let (up, down) = (outputs(&plus)?, outputs(&minus)?);
             let step = plus[(row, col)] - minus[(row, col)];
-            for k in 0..9 {
+            for k in 0..OUTPUTS {
                 derivative[k] = (up[k] - down[k]) / step;
             }
         }
     }
-    let mut variance = [0.0; 9];
+    let mut variance = [0.0; OUTPUTS];
     for (k, v) in variance.iter_mut().enumerate() {
         for (row, covariance) in row_covariance.iter().enumerate() {
             let g = Vector3::from_fn(|col, _| jacobian[row][col][k]);
@@ -87,5 +94,6 @@ pub fn propagate_phi_uncertainty(
         sigma: Vector3::new(std[0], std[1], std[2]),
         misalignment_deg: Vector3::new(std[3], std[4], std[5]),
         rotation_angles_deg: Vector3::new(std[6], std[7], std[8]),
+        derived: DerivedMatrices::from_flat(std[9..].try_into().expect("37 derived elements")),
     })
 }

@@ -1,7 +1,7 @@
 //! A linear step's design sample by sample and its predicted 1σ.
 
-use super::LinearPredicted;
 use super::runs::{recording, run_temperature_c};
+use super::{DerivedStd, LinearPredicted};
 use crate::data::twin::{self, FieldProgram, TwinTruth};
 use crate::engine::predict::{LinearDesign, NoiseModel, predict_linear};
 use crate::plan::Plan;
@@ -88,6 +88,7 @@ pub(super) fn predict_linear_step(
     let p = predict_linear(&design, &phi, r_nom, options.trend_order, noise)
         .map_err(|e| e.to_string())?;
     let v = |x: &Vector3<f64>| [x.x, x.y, x.z];
+    let m = |x: &Matrix3<f64>| [0, 1, 2].map(|r| [0, 1, 2].map(|c| x[(r, c)]));
     Ok((
         LinearPredicted {
             phi_std: [0, 1, 2].map(|r| [0, 1, 2].map(|c| p.phi_std[(r, c)])),
@@ -96,6 +97,13 @@ pub(super) fn predict_linear_step(
             rotation_angles_std_deg: p
                 .rotation_predicted
                 .then(|| v(&p.uncertainty.rotation_angles_deg)),
+            derived_std: Box::new(DerivedStd {
+                rho_std: m(&p.uncertainty.derived.rho),
+                omega_std: m(&p.uncertainty.derived.omega),
+                phi_reduced_std: m(&p.uncertainty.derived.phi_reduced),
+                mounting_rotation_std: m(&p.uncertainty.derived.mounting),
+                rho_det_std: p.uncertainty.derived.rho_det,
+            }),
             b_or_mean_std_ent: v(&p.b_or_mean_std_ent),
             b_or_drift: p.b_or_drift,
             samples_used: p.samples_used,

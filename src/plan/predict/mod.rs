@@ -25,8 +25,8 @@ use linear::predict_linear_step;
 pub use offset::offset_design;
 use offset::predict_offset_step;
 pub use predicted::{
-    AmplitudeStd, FrequencyPredicted, LinearPredicted, OffsetPredicted, Predicted, Prediction,
-    StepPrediction, ThermalPredicted,
+    AmplitudeStd, DerivedStd, FrequencyPredicted, LinearPredicted, OffsetPredicted, Predicted,
+    Prediction, StepPrediction, ThermalPredicted,
 };
 use runs::run_temperature_c;
 use thermal::predict_thermal;

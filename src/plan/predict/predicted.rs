@@ -121,6 +121,21 @@ pub struct AmplitudeStd {
     pub response: Option<[f64; 3]>,
 }
 
+/// 1σ of each element of the matrices a linear step derives from `Φ`, and of `det ρ`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DerivedStd {
+    /// 1σ of every element of `ρ`.
+    pub rho_std: [[f64; 3]; 3],
+    /// 1σ of every element of `ω`.
+    pub omega_std: [[f64; 3]; 3],
+    /// 1σ of every element of `Φ̃ = ω σ`.
+    pub phi_reduced_std: [[f64; 3]; 3],
+    /// 1σ of every element of the mounting rotation `R_nom ρ`.
+    pub mounting_rotation_std: [[f64; 3]; 3],
+    /// 1σ of `det ρ`.
+    pub rho_det_std: f64,
+}
+
 /// The predicted statistical 1σ of a linear step.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct LinearPredicted {
@@ -134,6 +149,9 @@ pub struct LinearPredicted {
     /// spread (the nominal `Φ` of a campaign without a twin has none).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub rotation_angles_std_deg: Option<[f64; 3]>,
+    /// 1σ of the matrices derived from `Φ`.
+    #[serde(flatten)]
+    pub derived_std: Box<DerivedStd>,
     /// 1σ of the run's mean `B^or` \[enT\].
     pub b_or_mean_std_ent: [f64; 3],
     /// How the mean `B^or` depends on the drift, for a thermal fit's covariance between runs.
