@@ -2,6 +2,7 @@
 //! the applied field back, `B^c = R_nom B^FLD`, with exactly the model quality the step
 //! reports; the output says what it is; what cannot calibrate is refused.
 
+use fluxcamp::engine::facility::Component;
 use fluxcamp::results::LinearResult;
 use fluxcamp::results::parameters::ParameterFile;
 use std::path::Path;
@@ -247,6 +248,17 @@ fn the_instrument_calibration_gives_the_field_within_its_predicted_error() {
     )
     .expect("reads");
     let r_nom = file.rotation.r_nom;
+    let r_nom_matrix = nalgebra::Matrix3::from_fn(|r, c| r_nom[r][c]);
+    let campaign = fluxcamp::check::check(&std::fs::read(&camp).expect("readable"))
+        .campaign
+        .expect("checks");
+    let components = fluxcamp::plan::lower(&campaign)
+        .expect("lowers")
+        .facility
+        .expect("TERN declares its facility's uncertainty")
+        .budget
+        .components();
+    let mut facility_ratio = (f64::INFINITY, 0.0_f64);
     // −20, 0 and +40 °C: the linear runs at both ends of the range and one inside.
     for (name, temperature_c) in [
         ("26-03-02/09-10-00.CCR.csv", -20.0),
@@ -269,6 +281,15 @@ fn the_instrument_calibration_gives_the_field_within_its_predicted_error() {
             &output,
             ["sensor_temperature_c", "b_x_std", "b_y_std", "b_z_std"],
         );
+        let facility = rows(
+            &output,
+            [
+                "sensor_temperature_c",
+                "b_x_std_facility",
+                "b_y_std_facility",
+                "b_z_std_facility",
+            ],
+        );
         let applied = rows(&input, ["t", "fld_x", "fld_y", "fld_z"]);
         assert_eq!(calibrated.len(), applied.len());
         let mut sums = [(0.0f64, 0.0f64, 0usize); 3];
@@ -283,10 +304,32 @@ fn the_instrument_calibration_gives_the_field_within_its_predicted_error() {
             }
             assert!((predicted[i].0 - temperature_c).abs() < 1.0);
             let f = applied[i].1;
+            // The facility's part: every declared field error E moves the calibrated field
+            // by E B (coil axes) to first order, whatever it does to σ, ξ and ρ₀ on the way.
+            let f_coil = nalgebra::Vector3::from(f);
+            let mut expected_facility = [0.0; 3];
+            for (_, component) in &components {
+                if let Component::Field(m) = component {
+                    let change = r_nom_matrix * (m - nalgebra::Matrix3::identity()) * f_coil;
+                    for (sum, c) in expected_facility.iter_mut().zip(change.iter()) {
+                        *sum += c * c;
+                    }
+                }
+            }
+            for (variance, got) in expected_facility.iter().zip(facility[i].1) {
+                let expected = variance.sqrt();
+                if expected > 1.0 {
+                    let ratio = got / expected;
+                    facility_ratio.0 = facility_ratio.0.min(ratio);
+                    facility_ratio.1 = facility_ratio.1.max(ratio);
+                }
+            }
             for a in 0..3 {
                 let expected: f64 = (0..3).map(|c| r_nom[a][c] * f[c]).sum();
                 let error = calibrated[i].1[a] - expected;
-                let z = error / predicted[i].1[a];
+                // The twin's facility is ideal here: the error is the independent part alone.
+                let independent = (predicted[i].1[a].powi(2) - facility[i].1[a].powi(2)).sqrt();
+                let z = error / independent;
                 sums[a].0 += z * z;
                 sums[a].1 += error;
                 sums[a].2 += 1;
@@ -305,6 +348,13 @@ fn the_instrument_calibration_gives_the_field_within_its_predicted_error() {
             );
         }
     }
+    // Measured 0.9999–1.0003 where E B exceeds 1 nT: the thermometer's part and the
+    // decomposition's curvature are all that separate the file's propagation from E B.
+    println!("facility's part against E B: {facility_ratio:?}");
+    assert!(
+        facility_ratio.0 > 0.99 && facility_ratio.1 < 1.01,
+        "the facility's part against E B: {facility_ratio:?}"
+    );
     // Samples outside the range are flagged and warned of: here the range is narrowed.
     let text = std::fs::read_to_string(&calibration).expect("readable");
     let narrowed = dir.path().join("narrowed.toml");

@@ -27,8 +27,11 @@ pub struct Calibrated {
     pub mean_sensor_temperature_c: f64,
     /// The sensor temperature of every sample \[°C\] (the combined calibration's input).
     pub sensor_temperature_c: Vec<f64>,
-    /// The predicted 1σ of every sample's field \[nT\] (the combined calibration).
+    /// The predicted 1σ of every sample's field \[nT\] (the combined calibration), all parts.
     pub field_std_nt: Option<Vec<[f64; 3]>>,
+    /// The facility's part of [`Self::field_std_nt`] \[nT\]: one draw for every sample (and
+    /// every calibration of the same facility), so it does not average down over samples.
+    pub field_std_facility_nt: Option<Vec<[f64; 3]>>,
     /// Samples whose sensor temperature lies outside the calibration's validity range.
     pub outside_validity: usize,
 }
@@ -118,6 +121,7 @@ pub fn apply_linear(
             / samples.len().max(1) as f64,
         sensor_temperature_c: samples.t_sensor_c.clone(),
         field_std_nt: None,
+        field_std_facility_nt: None,
         outside_validity: 0,
     };
     for i in 0..samples.len() {
@@ -153,7 +157,9 @@ pub fn read_calibration(text: &str) -> Result<CalibrationFile, ApplyError> {
 /// The combined calibration applied to every sample of the measurement file at `path`:
 /// `B = R_nom ρ₀ ω(ξ(T)) σ(T) (B^r − B_off(T))` at each sample's sensor temperature `T`, with
 /// its predicted 1σ from the uncertainty of σ, ξ, B_off (the fits' and one run's scatter
-/// about them), of ρ₀'s angles, and the linear model's error.
+/// about them), of ρ₀'s angles, the linear model's error, and the facility's errors: each
+/// moves σ, ξ, B_off and ρ₀ together by the file's signed components, so its part of the
+/// field is taken as one change, not as four independent ones.
 pub fn apply_instrument(
     calibration: &InstrumentCalibration,
     path: &Path,
@@ -174,21 +180,44 @@ pub fn apply_instrument(
         &calibration.misalignment_deg,
         &calibration.offset_ent,
     );
+    let rho = matrix(&calibration.rotation.rho);
+    let r_nom = matrix(&calibration.rotation.r_nom);
+    let facility_errors: std::collections::BTreeSet<&String> = sigma
+        .systematic_names()
+        .chain(xi.systematic_names())
+        .chain(offset.systematic_names())
+        .chain(calibration.rotation.systematic_components.keys())
+        .collect();
+    let rotation_change = |name: &str| {
+        calibration
+            .rotation
+            .systematic_components
+            .get(name)
+            .map_or(Matrix3::zeros(), matrix)
+    };
+    let field_with = |mounting: &Matrix3<f64>,
+                      t_c: f64,
+                      dsigma: [f64; 3],
+                      dxi: [f64; 3],
+                      doff: [f64; 3],
+                      raw: &Vector3<f64>| {
+        let s = Vector3::from_fn(|a, _| sigma.value(a, t_c) + dsigma[a]);
+        let m = Misalignment {
+            xy_deg: xi.value(0, t_c) + dxi[0],
+            xz_deg: xi.value(1, t_c) + dxi[1],
+            yz_deg: xi.value(2, t_c) + dxi[2],
+        };
+        let b_off = Vector3::from_fn(|a, _| offset.value(a, t_c) + doff[a]);
+        let omega = m.omega().map_err(|e| {
+            ApplyError::Calibration(format!(
+                "the angles at {t_c:.1} °C give no orthogonalisation: {e}"
+            ))
+        })?;
+        Ok::<_, ApplyError>(mounting * omega * Matrix3::from_diagonal(&s) * (raw - b_off))
+    };
     let field_at =
         |t_c: f64, dsigma: [f64; 3], dxi: [f64; 3], doff: [f64; 3], raw: &Vector3<f64>| {
-            let s = Vector3::from_fn(|a, _| sigma.value(a, t_c) + dsigma[a]);
-            let m = Misalignment {
-                xy_deg: xi.value(0, t_c) + dxi[0],
-                xz_deg: xi.value(1, t_c) + dxi[1],
-                yz_deg: xi.value(2, t_c) + dxi[2],
-            };
-            let b_off = Vector3::from_fn(|a, _| offset.value(a, t_c) + doff[a]);
-            let omega = m.omega().map_err(|e| {
-                ApplyError::Calibration(format!(
-                    "the angles at {t_c:.1} °C give no orthogonalisation: {e}"
-                ))
-            })?;
-            Ok::<_, ApplyError>(mounting * omega * Matrix3::from_diagonal(&s) * (raw - b_off))
+            field_with(&mounting, t_c, dsigma, dxi, doff, raw)
         };
     let mut out = Calibrated {
         t_s: samples.t_s.clone(),
@@ -198,9 +227,9 @@ pub fn apply_instrument(
             / samples.len().max(1) as f64,
         sensor_temperature_c: samples.t_sensor_c.clone(),
         field_std_nt: Some(Vec::with_capacity(samples.len())),
+        field_std_facility_nt: Some(Vec::with_capacity(samples.len())),
         outside_validity: 0,
     };
-    let r_nom = matrix(&calibration.rotation.r_nom);
     for i in 0..samples.len() {
         let t_c = samples.t_sensor_c[i];
         if !(lo..=hi).contains(&t_c) {
@@ -212,17 +241,30 @@ pub fn apply_instrument(
         let mut variance = Vector3::zeros();
         for a in 0..3 {
             let mut d = [0.0; 3];
-            d[a] = sigma.std(a, t_c);
+            d[a] = sigma.std_without_systematic(a, t_c);
             variance += (field_at(t_c, d, [0.0; 3], [0.0; 3], &raw)? - b).map(|x| x * x);
-            d[a] = xi.std(a, t_c);
+            d[a] = xi.std_without_systematic(a, t_c);
             variance += (field_at(t_c, [0.0; 3], d, [0.0; 3], &raw)? - b).map(|x| x * x);
-            d[a] = offset.std(a, t_c);
+            d[a] = offset.std_without_systematic(a, t_c);
             variance += (field_at(t_c, [0.0; 3], [0.0; 3], d, &raw)? - b).map(|x| x * x);
             // A turn by δ about axis a moves the other two components by δ times the field.
             let turn = Vector3::from_fn(|k, _| if k == a { rotation_std_rad[a] } else { 0.0 });
             variance += turn.cross(&b).map(|x| x * x);
         }
+        let mut facility = Vector3::zeros();
+        for name in &facility_errors {
+            let change = |p: &crate::results::instrument::Polynomials| {
+                [0, 1, 2].map(|a| p.systematic_change(name, a, t_c))
+            };
+            let moved = r_nom * (rho + rotation_change(name));
+            let shifted = field_with(&moved, t_c, change(sigma), change(xi), change(offset), &raw)?;
+            facility += (shifted - b).map(|x| x * x);
+        }
+        variance += facility;
         variance += Vector3::from(calibration.model_error_nt).map(|x| x * x);
+        if let Some(std) = out.field_std_facility_nt.as_mut() {
+            std.push([facility.x.sqrt(), facility.y.sqrt(), facility.z.sqrt()]);
+        }
         out.field_nt.push([b.x, b.y, b.z]);
         if let Some(std) = out.field_std_nt.as_mut() {
             std.push([variance.x.sqrt(), variance.y.sqrt(), variance.z.sqrt()]);
@@ -277,12 +319,20 @@ pub fn instrument_csv(
             "b_x_std",
             "b_y_std",
             "b_z_std",
+            "b_x_std_facility",
+            "b_y_std_facility",
+            "b_z_std_facility",
             "outside_validity",
         ])?;
         let stds = calibrated.field_std_nt.as_deref().unwrap_or_default();
+        let facility = calibrated
+            .field_std_facility_nt
+            .as_deref()
+            .unwrap_or_default();
         for (i, (t, b)) in calibrated.t_s.iter().zip(&calibrated.field_nt).enumerate() {
             let temperature = calibrated.sensor_temperature_c[i];
             let std = stds.get(i).copied().unwrap_or([f64::NAN; 3]);
+            let shared = facility.get(i).copied().unwrap_or([f64::NAN; 3]);
             writer.write_record([
                 t.to_string(),
                 b[0].to_string(),
@@ -292,6 +342,9 @@ pub fn instrument_csv(
                 std[0].to_string(),
                 std[1].to_string(),
                 std[2].to_string(),
+                shared[0].to_string(),
+                shared[1].to_string(),
+                shared[2].to_string(),
                 u8::from(!(lo..=hi).contains(&temperature)).to_string(),
             ])?;
         }

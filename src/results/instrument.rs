@@ -113,6 +113,50 @@ fn scatter() -> String {
 }
 
 impl Polynomials {
+    /// The signed change on `axis` at `temperature_c` that the facility error `component`
+    /// makes, 0 where the file gives none.
+    pub fn systematic_change(&self, component: &str, axis: usize, temperature_c: f64) -> f64 {
+        self.parts
+            .as_ref()
+            .and_then(|p| p.systematic_components.get(component))
+            .and_then(|change| change.get(axis))
+            .map_or(0.0, |c| {
+                c.iter().rev().fold(0.0, |acc, c| acc * temperature_c + c)
+            })
+    }
+
+    /// The facility errors the file gives a change for.
+    pub fn systematic_names(&self) -> impl Iterator<Item = &String> {
+        self.parts
+            .iter()
+            .flat_map(|p| p.systematic_components.keys())
+    }
+
+    /// The 1σ on `axis` at `temperature_c` of what differs from run to run, without the
+    /// facility's part (which `apply` takes from the signed components, the same draw for
+    /// every quantity): [`Self::std`] where the coefficients' 1σ is the runs' scatter; where
+    /// it is the total of an exactly determined fit, its statistical and reproducibility parts.
+    pub fn std_without_systematic(&self, axis: usize, temperature_c: f64) -> f64 {
+        let parts = self.parts.as_ref();
+        if self.coefficient_std_from != OneSigmaFrom::Scatter.name()
+            && let Some(parts) =
+                parts.filter(|p| p.statistical.is_some() || p.reproducibility.is_some())
+        {
+            let at = |part: &Option<Vec<Vec<f64>>>| -> f64 {
+                part.as_ref().and_then(|p| p.get(axis)).map_or(0.0, |c| {
+                    c.iter()
+                        .enumerate()
+                        .map(|(k, s)| (s * temperature_c.powi(k as i32)).powi(2))
+                        .sum()
+                })
+            };
+            let scatter = self.residual_std.as_ref().map_or(0.0, |s| s[axis]);
+            return (at(&parts.statistical) + at(&parts.reproducibility) + scatter * scatter)
+                .sqrt();
+        }
+        self.std(axis, temperature_c)
+    }
+
     /// The value on `axis` at `temperature_c`.
     pub fn value(&self, axis: usize, temperature_c: f64) -> f64 {
         self.coefficients[axis]
@@ -168,6 +212,11 @@ pub struct Rotation {
     /// 1σ of the angles \[deg\], where the step gives them.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rotation_angles_std_deg: Option<[f64; 3]>,
+    /// Per facility error (`alignment.x`, `coil_constant.y`, …), the signed change of every
+    /// element of ρ₀ at its +1σ: the same draw as the polynomials' components of that name,
+    /// so `apply` moves them together.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub systematic_components: BTreeMap<String, Mat3>,
 }
 
 /// The instrument's true sample rate over the campaign.
@@ -394,6 +443,17 @@ pub fn instrument_calibration(
             rho: step.rho,
             rotation_angles_deg: step.rotation_angles_deg,
             rotation_angles_std_deg: step.rotation_angles_std_deg,
+            systematic_components: step
+                .parts
+                .systematic_components
+                .iter()
+                .filter_map(|(name, change)| {
+                    Some((
+                        name.clone(),
+                        serde_json::from_value(change.get("rho")?.clone()).ok()?,
+                    ))
+                })
+                .collect(),
         },
         model_error_nt,
         corner_hz,
