@@ -124,6 +124,9 @@ fn check_str_unallowed(text: &str) -> Checked {
     let mut diagnostics = syntax_errors;
     let mut campaign = crate::syntax::lower::lower(&statements, &mut diagnostics);
     campaign.attach_reported_text(text);
+    // A statement of unknown keyword may be a misspelt declaration: every use of what it
+    // declares would be an error too.
+    let partial = partial || !campaign.unknown_statements.is_empty();
     if !partial {
         rules::check_campaign(&campaign, &mut diagnostics);
         limits::check_limits(&campaign, &mut diagnostics);

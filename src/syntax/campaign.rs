@@ -19,6 +19,10 @@ pub struct Campaign {
     pub instrument: Option<Instrument>,
     /// The `facility_uncertainty` block: the facility's own errors.
     pub facility_uncertainty: Option<FacilityUncertainty>,
+    /// Top-level statements whose keyword is unknown: each may be a misspelt declaration
+    /// (`positon 1 { … }`), so the checks that relate statements wait until they are
+    /// corrected, as they do for a syntax error.
+    pub unknown_statements: Vec<Span>,
     /// `position` declarations, in source order.
     pub positions: Vec<Position>,
     /// `program` declarations (the facility's .MAG files), in source order.
@@ -568,6 +572,9 @@ pub struct Day {
     pub events: Vec<Event>,
     /// The data table, in source order (possibly from several `data` blocks).
     pub rows: Vec<Row>,
+    /// The file names of rows that could not be read whole (a row without its program): a
+    /// step that analyses one is not told its file is missing, the row's error says why.
+    pub unreadable_rows: Vec<String>,
     /// The whole block.
     pub span: Span,
 }

@@ -523,6 +523,47 @@ fn ascii_angle(src: &str, line_start: usize, line_end: usize) -> Option<Diagnost
     )
 }
 
+/// A file name written without its single quotes (`14-01-10\17-37-32.CCR`): the parser stops
+/// inside it, at a `\`, `/` or `.`. The token around `at` on its line (up to white space, `;`
+/// or a brace) is taken as a file name where it holds a path separator, or a dot followed by
+/// an extension after a name with a digit (a facility's timestamped file).
+fn unquoted_file_name(
+    src: &str,
+    at: usize,
+    line_start: usize,
+    line_end: usize,
+) -> Option<Diagnostic> {
+    let ends = |c: char| c.is_whitespace() || matches!(c, ';' | '{' | '}' | '\'' | '"' | '#');
+    let start = src[line_start..at]
+        .rfind(|c: char| ends(c) && c != '\\')
+        .map_or(line_start, |i| line_start + i + 1);
+    let end = src[at..line_end]
+        .find(|c: char| ends(c) && c != '\\')
+        .map_or(line_end, |i| at + i);
+    let token = src.get(start..end)?;
+    let separator = token.contains(['\\', '/']);
+    let extension = token.rsplit_once('.').is_some_and(|(name, ext)| {
+        name.chars().any(|c| c.is_ascii_digit())
+            && (2..=4).contains(&ext.len())
+            && ext.chars().all(|c| c.is_ascii_alphabetic())
+    });
+    let numeric = token.chars().next().is_some_and(|c| c.is_ascii_digit());
+    if token.is_empty() || !(separator || (extension && numeric)) {
+        return None;
+    }
+    Some(
+        Diagnostic::error(
+            "camp::syntax::unquoted_file_name",
+            "a file name is written in single quotes",
+        )
+        .label(
+            Span::new(start, end),
+            "this reads as a file name without its quotes",
+        )
+        .help(format!("write '{token}'")),
+    )
+}
+
 fn syntax_error(src: &str, e: &pest::error::Error<Rule>) -> Diagnostic {
     use pest::error::{ErrorVariant, InputLocation};
     let at = match e.location {
@@ -562,6 +603,9 @@ fn syntax_error(src: &str, e: &pest::error::Error<Rule>) -> Diagnostic {
                 "add a `{quote}` where the {what} ends; a {what} cannot span lines"
             ));
         }
+    }
+    if let Some(d) = unquoted_file_name(src, at, line_start, line_end) {
+        return d;
     }
     // A file name in double quotes: its `\` is an escape free text does not know.
     if src[at..].starts_with('"') {

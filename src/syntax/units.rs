@@ -62,7 +62,7 @@ impl Dimension {
             Dimension::Field => "a magnetic field (nT or enT)",
             Dimension::Conversion => "a conversion factor (nT/count)",
             Dimension::Temperature => "a temperature (°C, degC or e°C)",
-            Dimension::Time => "a duration (s, min or h)",
+            Dimension::Time => "a duration (ms, s, min or h)",
             Dimension::Frequency => "a frequency (Hz)",
             Dimension::Angle => "an angle (deg, °, arcmin or arcsec)",
             Dimension::Voltage => "a voltage (V)",
@@ -85,6 +85,8 @@ pub enum Unit {
     Celsius,
     /// e°C, engineering degrees (uncalibrated thermistor)
     EngCelsius,
+    /// ms
+    Millisecond,
     /// s
     Second,
     /// min
@@ -118,6 +120,7 @@ impl Unit {
             "nT/count" => Unit::NanoTeslaPerCount,
             "°C" | "degC" => Unit::Celsius,
             "e°C" => Unit::EngCelsius,
+            "ms" => Unit::Millisecond,
             "s" => Unit::Second,
             "min" => Unit::Minute,
             "h" => Unit::Hour,
@@ -139,7 +142,7 @@ impl Unit {
             Unit::NanoTesla | Unit::EngNanoTesla => Dimension::Field,
             Unit::NanoTeslaPerCount => Dimension::Conversion,
             Unit::Celsius | Unit::EngCelsius => Dimension::Temperature,
-            Unit::Second | Unit::Minute | Unit::Hour => Dimension::Time,
+            Unit::Millisecond | Unit::Second | Unit::Minute | Unit::Hour => Dimension::Time,
             Unit::Hertz => Dimension::Frequency,
             Unit::Degree | Unit::Arcminute | Unit::Arcsecond => Dimension::Angle,
             Unit::Volt => Dimension::Voltage,
@@ -151,6 +154,7 @@ impl Unit {
     /// Factor to the base unit of the dimension (nT, °C, s, Hz, degree, V, A, a plain ratio).
     pub fn to_base(self) -> f64 {
         match self {
+            Unit::Millisecond => 1e-3,
             Unit::Minute => 60.0,
             Unit::Hour => 3600.0,
             Unit::Arcminute => 1.0 / 60.0,
@@ -170,6 +174,7 @@ impl fmt::Display for Unit {
             Unit::NanoTeslaPerCount => "nT/count",
             Unit::Celsius => "°C",
             Unit::EngCelsius => "e°C",
+            Unit::Millisecond => "ms",
             Unit::Second => "s",
             Unit::Minute => "min",
             Unit::Hour => "h",

@@ -137,6 +137,7 @@ impl<'c> Context<'c, '_> {
                         .help("an assumed row is not a measurement the report lists; confirm it with the facility log"),
                 );
             }
+            self.file_name_separator(r);
             let Some(((y, m, d), t)) = file_stamp(&r.file.value) else {
                 continue;
             };
@@ -175,13 +176,55 @@ impl<'c> Context<'c, '_> {
         }
     }
 
+    /// A row whose file name separates with `/` where a step names the same file with the
+    /// facility's `\\`: the row is the one to correct, and the step's missing file and the
+    /// row's idle measurement are the same mistake, not reported again.
+    fn file_name_separator(&mut self, r: &Row) {
+        if !r.file.value.contains('/') {
+            return;
+        }
+        let backslashed = r.file.value.replace('/', "\\");
+        let Some(step) = self
+            .c
+            .steps
+            .iter()
+            .find(|s| s.kind.file().is_some_and(|f| f.value == backslashed))
+        else {
+            return;
+        };
+        let file = step.kind.file().expect("found by its file");
+        self.diags.push(
+            Diagnostic::error(
+                "camp::data::file_name_separator",
+                format!(
+                    "'{}' separates its folder with `/`, but step `{}` names it '{backslashed}'",
+                    r.file.value, step.name.value
+                ),
+            )
+            .label(r.file.span, "written with `/`")
+            .label(file.span, "named with `\\` here")
+            .help(format!(
+                "write '{backslashed}', with `\\` as the facility names its files"
+            )),
+        );
+    }
+
     pub(super) fn never_analysed(&mut self) {
+        // A step's file counts for a row that writes it with `/` (reported on the row).
+        let slashed: Vec<String> = self
+            .c
+            .steps
+            .iter()
+            .filter_map(|s| s.kind.file())
+            .map(|f| f.value.replace('\\', "/"))
+            .collect();
         let used: HashSet<&str> = self
             .c
             .steps
             .iter()
             .filter_map(|s| s.kind.file())
             .map(|f| f.value.as_str())
+            .chain(slashed.iter().map(String::as_str))
             .collect();
         for day in &self.c.days {
             let idle: Vec<&Row> = day

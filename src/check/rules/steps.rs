@@ -42,6 +42,15 @@ impl<'c> Context<'c, '_> {
                         ),
                     ),
                     Some(f) => match self.rows.get(f.value.as_str()).copied() {
+                        // The row could not be read: its own error says why.
+                        None if self
+                            .c
+                            .days
+                            .iter()
+                            .any(|d| d.unreadable_rows.contains(&f.value)) => {}
+                        // The row writes it with `/`: reported on the row.
+                        None if f.value.contains('\\')
+                            && self.rows.contains_key(f.value.replace('\\', "/").as_str()) => {}
                         None => {
                             // A misspelt facility name keeps its day (`14-01-10\`): look among
                             // that day's files only, so a large campaign stays fast.

@@ -246,6 +246,75 @@ impl<'a, 'd> Cursor<'a, 'd> {
         }
     }
 
+    /// The file name a data row starts with. A row has no keyword, so its messages name the
+    /// row and show one whole.
+    pub(crate) fn expect_row_file(&mut self) -> Option<Spanned<String>> {
+        let example = "'14-01-10\\17-37-32.CCR'  LIN.MAG";
+        match self.peek().map(|a| (&a.kind, a.span)) {
+            Some((AtomKind::Path(t), span)) => {
+                self.pos += 1;
+                Some(Spanned::new(t.clone(), span))
+            }
+            Some((kind, span)) => {
+                let (message, help) = match kind {
+                    AtomKind::Text(t) => (
+                        "a data row's file name is written in single quotes, not double".to_owned(),
+                        format!("write the row like `'{t}'  PROGRAM`"),
+                    ),
+                    other => (
+                        format!(
+                            "a data row starts with its file name in single quotes, found {}",
+                            other.describe()
+                        ),
+                        format!(
+                            "write the row like `{example}`: the file, then the field program it was recorded with"
+                        ),
+                    ),
+                };
+                self.diags.push(
+                    Diagnostic::error("camp::syntax::expected_value", message)
+                        .label(span, "expected the file name here")
+                        .help(help),
+                );
+                self.abandon();
+                None
+            }
+            None => None,
+        }
+    }
+
+    /// The field program a data row's file was recorded with, after its file name.
+    pub(crate) fn expect_row_program(&mut self, file: &Spanned<String>) -> Option<Spanned<String>> {
+        match self.peek().map(|a| (name_of(a), a.span)) {
+            Some((Some(n), span)) => {
+                self.pos += 1;
+                Some(Spanned::new(n, span))
+            }
+            _ => {
+                let found = match self.peek() {
+                    Some(a) => format!("found {}", a.kind.describe()),
+                    None => "found the end of the line".to_owned(),
+                };
+                let span = self.here();
+                self.diags.push(
+                    Diagnostic::error(
+                        "camp::syntax::expected_value",
+                        format!(
+                            "a data row names the field program its file was recorded with after the file name, {found}"
+                        ),
+                    )
+                    .label(span, "expected the program here")
+                    .help(format!(
+                        "write the row like `'{}'  LIN.MAG`, with the `.MAG` program of the facility's log",
+                        file.value
+                    )),
+                );
+                self.abandon();
+                None
+            }
+        }
+    }
+
     /// A name: a word or a whole number (positions are numbered).
     pub(crate) fn expect_name(&mut self, key: &str, what: &str) -> Option<Spanned<String>> {
         match self.peek().map(|a| (name_of(a), a.span)) {
@@ -489,6 +558,7 @@ pub(super) fn example_of(dim: Dimension) -> &'static str {
 pub(super) fn unit_hint(w: &str) -> Option<&'static str> {
     Some(match w {
         "sec" | "secs" | "seconds" | "second" => "s",
+        "msec" | "msecs" | "millisecond" | "milliseconds" => "ms",
         "mins" | "minute" | "minutes" => "min",
         "hr" | "hrs" | "hours" | "hour" => "h",
         "hz" | "HZ" | "kHz" => "Hz",

@@ -16,6 +16,7 @@ pub(super) fn lower_day(cur: &mut Cursor<'_, '_>, span: Span) -> Option<Day> {
         date,
         events: Vec::new(),
         rows: Vec::new(),
+        unreadable_rows: Vec::new(),
         span,
     };
     for st in &block.statements {
@@ -87,7 +88,7 @@ pub(super) fn lower_day(cur: &mut Cursor<'_, '_>, span: Span) -> Option<Day> {
                 "position" => c.expect_name(key, "a position").map(EventKind::Position),
                 "data" => {
                     if let Some(b) = c.expect_block(key) {
-                        lower_rows(b, c.diags, &mut d.rows);
+                        lower_rows(b, c.diags, &mut d.rows, &mut d.unreadable_rows);
                     }
                     None
                 }
@@ -109,16 +110,20 @@ pub(super) fn lower_day(cur: &mut Cursor<'_, '_>, span: Span) -> Option<Day> {
     Some(d)
 }
 
-pub(super) fn lower_rows(block: &Block, diags: &mut Vec<Diagnostic>, rows: &mut Vec<Row>) {
+pub(super) fn lower_rows(
+    block: &Block,
+    diags: &mut Vec<Diagnostic>,
+    rows: &mut Vec<Row>,
+    unreadable: &mut Vec<String>,
+) {
     for st in &block.statements {
         let mut c = Cursor::new(st, diags);
-        let Some(file) = c.expect_path("a data row") else {
+        let Some(file) = c.expect_row_file() else {
             c.finish();
             continue;
         };
-        let Some(program) =
-            c.expect_name("a data row", "the configuration file it was recorded with")
-        else {
+        let Some(program) = c.expect_row_program(&file) else {
+            unreadable.push(file.value);
             c.finish();
             continue;
         };

@@ -121,6 +121,7 @@ pub fn lower(statements: &[Statement], diags: &mut Vec<Diagnostic>) -> Campaign 
                     keywords::TOP,
                     "at the top level of a campaign",
                 );
+                c.unknown_statements.push(st.span);
                 continue;
             }
         }
