@@ -523,20 +523,29 @@ fn the_initial_rotation_of_the_thermal_fit_is_the_printed_one() {
     assert_eq!(thermal["initial_step"], "tl_0110_1707");
 }
 
-/// The folders a run reads are checked before anything is written: outputs into the
-/// campaign's folder or the data root are refused, and so is a data root that is not a folder
-/// (exit 2, nothing written, the folder named in the message).
+/// The folders a run reads are checked before anything is written, with the same verdict from
+/// any working directory: an output folder that holds the campaign's folder (which the run
+/// would replace) or lies inside the data root is refused, and so is a data root that is not
+/// a folder (exit 2, nothing written, the folder named in the message).
 #[test]
 fn the_folders_a_run_reads_are_checked_before_anything_is_written() {
-    let inside_campaigns = Path::new("campaigns/out-refused");
-    let run = fluxcamp(&["run", "campaigns/mascot_2014.camp"], inside_campaigns);
-    assert_eq!(run.status.code(), Some(2), "{}", stderr(&run));
-    assert!(
-        stderr(&run).contains("inside the campaign's folder"),
-        "{}",
-        stderr(&run)
-    );
-    assert!(!inside_campaigns.exists());
+    for (cwd, campaign, out) in [
+        (".", "campaigns/mascot_2014.camp", "campaigns"),
+        ("campaigns", "mascot_2014.camp", "."),
+        ("campaigns", "mascot_2014.camp", "../campaigns"),
+    ] {
+        let run = Command::new(env!("CARGO_BIN_EXE_fluxcamp"))
+            .current_dir(cwd)
+            .args(["run", campaign, "--out", out])
+            .output()
+            .unwrap();
+        assert_eq!(run.status.code(), Some(2), "{cwd}: {}", stderr(&run));
+        assert!(
+            stderr(&run).contains("holds the campaign's folder"),
+            "{cwd}: {}",
+            stderr(&run)
+        );
+    }
 
     let dir = tempfile::tempdir().unwrap();
     let data = dir.path().join("data");

@@ -27,15 +27,25 @@ pub struct ApplyArgs {
     /// The measurement file (docs/measurement-format.md).
     #[arg(value_name = "FILE")]
     pub file: PathBuf,
-    /// Where to write the calibrated samples (CSV); an existing file is not replaced.
+    /// Where to write the calibrated samples (CSV); an existing file is not replaced; `-`
+    /// for standard output.
     #[arg(long, value_name = "OUT.csv")]
     pub out: PathBuf,
 }
 
+/// A path as messages name it: `-` (only ever an output here) is standard output.
+fn shown_path(p: &std::path::Path) -> String {
+    if super::common::is_standard_stream(p) {
+        "standard output".to_owned()
+    } else {
+        super::common::shown_name(&p.display().to_string())
+    }
+}
+
 /// Runs `fluxcamp apply`, with messages to `err`; returns the exit status.
 pub fn run_to(args: &ApplyArgs, err: &mut dyn Write) -> u8 {
-    let shown = |p: &std::path::Path| super::common::shown_name(&p.display().to_string());
-    if args.out.exists() {
+    let shown = shown_path;
+    if !super::common::is_standard_stream(&args.out) && args.out.exists() {
         let _ = writeln!(
             err,
             "error: {} exists; apply never replaces an output, so give a new name",
@@ -110,7 +120,7 @@ fn apply_combined(
     text: &[u8],
     err: &mut dyn Write,
 ) -> u8 {
-    let shown = |p: &std::path::Path| super::common::shown_name(&p.display().to_string());
+    let shown = shown_path;
     let calibrated = match applied(apply_instrument(calibration, &args.file), args, err) {
         Ok(c) => c,
         Err(status) => return status,
@@ -165,7 +175,7 @@ fn write_samples(
     err: &mut dyn Write,
     csv: impl FnOnce(&str) -> Result<Vec<u8>, csv::Error>,
 ) -> Result<(), u8> {
-    let shown = |p: &std::path::Path| super::common::shown_name(&p.display().to_string());
+    let shown = shown_path;
     if simulated {
         let _ = writeln!(
             err,
@@ -183,6 +193,15 @@ fn write_samples(
         let _ = writeln!(err, "error: cannot write the samples: {e}");
         2u8
     })?;
+    if super::common::is_standard_stream(&args.out) {
+        let mut stdout = std::io::stdout().lock();
+        return std::io::Write::write_all(&mut stdout, &bytes)
+            .and_then(|()| std::io::Write::flush(&mut stdout))
+            .map_err(|e| {
+                let _ = writeln!(err, "error: cannot write to standard output: {e}");
+                2u8
+            });
+    }
     write_atomically(&args.out, &bytes).map_err(|e| {
         let _ = writeln!(err, "error: cannot write {}: {e}", shown(&args.out));
         2u8

@@ -44,7 +44,8 @@ impl Deny {
 /// Arguments of `fluxcamp check`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct CheckArgs {
-    /// Campaign files (`.camp`) to check.
+    /// Campaign files (`.camp`) to check; `-` for standard input (its sources are named
+    /// relative to the current folder).
     #[arg(required = true, value_name = "FILE")]
     pub files: Vec<PathBuf>,
     /// Output format.
@@ -64,9 +65,7 @@ pub struct CheckArgs {
 /// Runs `fluxcamp check` on the process's stdout and stderr and returns its exit status.
 pub fn run(args: &CheckArgs) -> ExitCode {
     let stderr = std::io::stderr();
-    let colour = args.format == Format::Human
-        && stderr.is_terminal()
-        && std::env::var_os("NO_COLOR").is_none_or(|v| v.is_empty());
+    let colour = args.format == Format::Human && super::use_colour(stderr.is_terminal());
     let stdout = std::io::stdout();
     let status = run_to(args, colour, &mut stdout.lock(), &mut stderr.lock());
     ExitCode::from(status)
@@ -86,8 +85,8 @@ pub fn run_to(args: &CheckArgs, colour: bool, out: &mut dyn Write, err: &mut dyn
         severity == Severity::Error || args.deny.is_some_and(|d| d.denies(severity))
     };
     for path in &args.files {
-        let name = super::common::shown_name(&path.display().to_string());
-        let bytes = match std::fs::read(path) {
+        let name = super::common::input_name(path);
+        let bytes = match super::common::read_input(path) {
             Ok(b) => b,
             Err(e) => {
                 let _ = writeln!(err, "error: cannot read {name}: {e}");

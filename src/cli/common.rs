@@ -64,6 +64,31 @@ pub fn plan_or_report(campaign: &Campaign, err: &mut dyn Write) -> Result<crate:
     })
 }
 
+/// Whether a path argument is `-`, standard input or output.
+pub fn is_standard_stream(path: &Path) -> bool {
+    path.as_os_str() == "-"
+}
+
+/// The bytes of the file at `path`, or of standard input for `-`.
+pub fn read_input(path: &Path) -> std::io::Result<Vec<u8>> {
+    if is_standard_stream(path) {
+        let mut bytes = Vec::new();
+        std::io::Read::read_to_end(&mut std::io::stdin().lock(), &mut bytes)?;
+        Ok(bytes)
+    } else {
+        std::fs::read(path)
+    }
+}
+
+/// How an input path is named in messages: `<stdin>` for `-`.
+pub fn input_name(path: &Path) -> String {
+    if is_standard_stream(path) {
+        "<stdin>".to_owned()
+    } else {
+        shown_name(&path.display().to_string())
+    }
+}
+
 /// A campaign file read and checked without errors, with its bytes (for fingerprints).
 pub struct LoadedCampaign {
     /// The file's bytes.
@@ -90,8 +115,8 @@ pub fn load_checked_campaign(
     consequence: &str,
     err: &mut dyn Write,
 ) -> Result<LoadedCampaign, u8> {
-    let name = shown_name(&path.display().to_string());
-    let bytes = std::fs::read(path).map_err(|e| {
+    let name = input_name(path);
+    let bytes = read_input(path).map_err(|e| {
         let _ = writeln!(err, "error: cannot read {name}: {e}");
         2
     })?;
@@ -115,7 +140,7 @@ pub fn load_checked_campaign(
             let renderer = render::Renderer::new(&name, &text);
             let style = render::Style {
                 width: 100,
-                colour: false,
+                colour: crate::cli::stderr_colour(),
             };
             for d in checked
                 .diagnostics

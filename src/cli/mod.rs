@@ -15,18 +15,76 @@ pub mod run;
 pub mod shell;
 pub mod simulate;
 
-use clap::{CommandFactory, Parser, Subcommand};
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand, ValueEnum};
 use std::process::ExitCode;
+use std::sync::OnceLock;
 
 mod common;
+
+/// What every `--help` and man page ends with: the exit status scripts can rely on, and the
+/// environment.
+pub const EXIT_STATUS_HELP: &str = "\
+Exit status:
+  0  success (warnings allowed)
+  1  the input is wrong in substance: a campaign with errors, data that give no result, a change
+     past `diff --threshold`, files `fmt --check` would change
+  2  a usage error, or a file that cannot be read or written
+  3  `run`: some steps failed; the others are written and the failures listed
+
+Environment:
+  NO_COLOR  set and not empty: no colour where `--color auto` (the default) would use it";
+
+/// When messages use colour.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ValueEnum)]
+pub enum ColorChoice {
+    /// On a terminal, unless NO_COLOR is set and not empty.
+    #[default]
+    Auto,
+    /// Always, even into a file or a pipe.
+    Always,
+    /// Never.
+    Never,
+}
+
+/// The choice of the command line being run, read by the commands that draw diagnostics.
+static COLOR: OnceLock<ColorChoice> = OnceLock::new();
+
+/// Whether output to a stream that is (`terminal`) or is not a terminal gets colour, by the
+/// command line's `--color` and `NO_COLOR`.
+pub fn use_colour(terminal: bool) -> bool {
+    match COLOR.get().copied().unwrap_or_default() {
+        ColorChoice::Always => true,
+        ColorChoice::Never => false,
+        ColorChoice::Auto => terminal && std::env::var_os("NO_COLOR").is_none_or(|v| v.is_empty()),
+    }
+}
+
+/// Whether diagnostics on the process's stderr get colour.
+pub fn stderr_colour() -> bool {
+    use std::io::IsTerminal;
+    use_colour(std::io::stderr().is_terminal())
+}
 
 /// fluxcamp: campaigns for the ground calibration of fluxgate magnetometers.
 #[derive(Debug, Parser)]
 #[command(name = "fluxcamp", version, about, long_about = None)]
 pub struct Cli {
+    /// When to use colour: auto (on a terminal, unless NO_COLOR is set), always or never.
+    #[arg(long, value_enum, global = true, default_value_t = ColorChoice::Auto, value_name = "WHEN")]
+    pub color: ColorChoice,
     /// What to do.
     #[command(subcommand)]
     pub command: Command,
+}
+
+/// The command line's definition with the exit status and environment at the end of every
+/// command's help: what the parser, the completions and the man pages are made from.
+pub fn command() -> clap::Command {
+    fn with_exit_status(cmd: clap::Command) -> clap::Command {
+        cmd.after_help(EXIT_STATUS_HELP)
+            .mut_subcommands(with_exit_status)
+    }
+    with_exit_status(Cli::command())
 }
 
 /// The commands of `fluxcamp`.
@@ -64,7 +122,10 @@ pub enum Command {
 
 /// Parses the process's arguments and runs the command; usage errors exit with 2.
 pub fn main() -> ExitCode {
-    let cli = match Cli::try_parse() {
+    let parsed = command()
+        .try_get_matches()
+        .and_then(|m| Cli::from_arg_matches(&m));
+    let cli = match parsed {
         Ok(cli) => cli,
         Err(e) => {
             let _ = e.print();
@@ -75,6 +136,7 @@ pub fn main() -> ExitCode {
             };
         }
     };
+    let _ = COLOR.set(cli.color);
     match &cli.command {
         Command::Check(args) => check::run(args),
         Command::Plan(args) => ExitCode::from(plan::run_to(
@@ -105,13 +167,13 @@ pub fn main() -> ExitCode {
         )),
         Command::Completions(args) => ExitCode::from(shell::completions_to(
             args,
-            Cli::command(),
+            command(),
             &mut std::io::stdout().lock(),
             &mut std::io::stderr().lock(),
         )),
         Command::Man(args) => ExitCode::from(shell::man_to(
             args,
-            Cli::command(),
+            command(),
             &mut std::io::stdout().lock(),
             &mut std::io::stderr().lock(),
         )),

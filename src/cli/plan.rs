@@ -18,7 +18,8 @@ pub enum PlanFormat {
 /// Arguments of `fluxcamp plan`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct PlanArgs {
-    /// The campaign (`.camp`).
+    /// The campaign (`.camp`); `-` for standard input (its sources are named relative to the
+    /// current folder).
     #[arg(value_name = "CAMPAIGN")]
     pub campaign: PathBuf,
     /// Output format.
@@ -108,11 +109,11 @@ pub fn run_to(args: &PlanArgs, out: &mut dyn Write, err: &mut dyn Write) -> u8 {
         crate::check::design::prediction_diagnostics(&text, campaign, &plan, p, truth.as_ref())
     });
     if args.format == PlanFormat::Text && !design.is_empty() {
-        let name = super::common::shown_name(&args.campaign.display().to_string());
+        let name = super::common::input_name(&args.campaign);
         let renderer = crate::diagnostic::render::Renderer::new(&name, &text);
         let style = crate::diagnostic::render::Style {
             width: 100,
-            colour: false,
+            colour: crate::cli::stderr_colour(),
         };
         for d in &design {
             let _ = writeln!(err, "{}", renderer.human(d, style));

@@ -15,7 +15,8 @@ use crate::interpret::{SourceChoice, SourceProblem, execute, open_source};
 /// Arguments of `fluxcamp run`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct RunArgs {
-    /// The campaign (`.camp`).
+    /// The campaign (`.camp`); `-` for standard input (its sources are named relative to the
+    /// current folder, its outputs go to `out/stdin` unless `--out` says where).
     #[arg(value_name = "CAMPAIGN")]
     pub campaign: PathBuf,
     /// Read measurement files under this data root instead of the campaign's source.
@@ -59,7 +60,7 @@ pub enum RunFormat {
 /// Runs `fluxcamp run`, reporting to `err`; returns the exit status.
 pub fn run_to(args: &RunArgs, err: &mut dyn Write) -> u8 {
     let started = Instant::now();
-    let name = super::common::shown_name(&args.campaign.display().to_string());
+    let name = super::common::input_name(&args.campaign);
     // The campaign's own sources must be there unless others are given instead; a twin given
     // is still held to the campaign's instrument when the source is opened.
     let uses = super::common::UsesSources {
@@ -112,9 +113,12 @@ pub fn run_to(args: &RunArgs, err: &mut dyn Write) -> u8 {
         }
     };
     let out_dir = args.out.clone().unwrap_or_else(|| {
-        let stem = args
-            .campaign
-            .file_stem()
+        let stem = if super::common::is_standard_stream(&args.campaign) {
+            Some(std::ffi::OsStr::new("stdin"))
+        } else {
+            args.campaign.file_stem()
+        };
+        let stem = stem
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_else(|| "campaign".into());
         PathBuf::from("out").join(stem)

@@ -20,7 +20,8 @@ use crate::interpret::{read_twin, twin_contradiction};
 /// Arguments of `fluxcamp simulate`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct SimulateArgs {
-    /// The campaign (`.camp`).
+    /// The campaign (`.camp`); `-` for standard input (its sources are named relative to the
+    /// current folder).
     #[arg(value_name = "CAMPAIGN")]
     pub campaign: PathBuf,
     /// Twin truth (TOML); defaults to the twin the campaign names.
@@ -42,7 +43,7 @@ pub struct SimulateArgs {
 
 /// Runs `fluxcamp simulate`, reporting to `err`; returns the exit status.
 pub fn run_to(args: &SimulateArgs, err: &mut dyn Write) -> u8 {
-    let name = super::common::shown_name(&args.campaign.display().to_string());
+    let name = super::common::input_name(&args.campaign);
     let uses = super::common::UsesSources {
         data: false,
         twin: args.twin.is_none(),

@@ -55,27 +55,46 @@ pub fn is_within(path: &Path, dir: &Path) -> bool {
     resolved(path).starts_with(resolved(dir))
 }
 
-/// Refuses an output folder inside the folders a run reads: the data root, and the
-/// campaign's folder unless that is the working directory itself. The message says which.
+/// Refuses an output folder that would mix a run's outputs with what it reads, whatever the
+/// working directory: one inside the data root or holding it (its files would be taken for
+/// measurements, or replaced with the folder), and one that holds the campaign's own folder
+/// (a run replaces its output folder). A folder inside the campaign's folder is a project's
+/// `out/` beside its campaign, and allowed. The message says which.
 pub fn check_output_folder(
     out_dir: &Path,
     data_root: Option<&Path>,
     campaign_dir: Option<&Path>,
 ) -> Result<(), String> {
-    for (what, dir) in [
-        ("data root", data_root),
-        ("campaign's folder", campaign_dir),
-    ] {
-        let Some(dir) = dir else { continue };
-        if is_within(out_dir, dir)
-            && !(what == "campaign's folder" && is_within(Path::new("."), dir))
-        {
+    let shown = |p: &Path| {
+        if p.as_os_str().is_empty() {
+            ".".to_owned()
+        } else {
+            p.display().to_string()
+        }
+    };
+    if let Some(root) = data_root {
+        if is_within(out_dir, root) {
             return Err(format!(
-                "the output folder {} is inside the {what} {}; give --out a folder outside it",
-                out_dir.display(),
-                dir.display()
+                "the output folder {} is inside the data root {}; give --out a folder outside it",
+                shown(out_dir),
+                shown(root)
             ));
         }
+        if is_within(root, out_dir) {
+            return Err(format!(
+                "the output folder {} holds the data root {}; give --out a folder beside it",
+                shown(out_dir),
+                shown(root)
+            ));
+        }
+    }
+    let campaign_dir = campaign_dir.unwrap_or(Path::new("."));
+    if is_within(campaign_dir, out_dir) {
+        return Err(format!(
+            "the output folder {} holds the campaign's folder {}, which a run would replace; give --out a folder inside or beside it",
+            shown(out_dir),
+            shown(campaign_dir)
+        ));
     }
     Ok(())
 }
