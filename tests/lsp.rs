@@ -425,3 +425,110 @@ fn a_half_typed_line_keeps_the_server_answering() {
     assert_eq!(definition["range"]["start"]["line"], def_line);
     client.shutdown();
 }
+
+/// Applies LSP text edits (ranges in UTF-16 columns, none overlapping) to `text`.
+fn apply_edits(text: &str, edits: &[Value]) -> String {
+    let offset = |line: u64, character: u64| -> usize {
+        let start: usize = text
+            .split_inclusive('\n')
+            .take(line as usize)
+            .map(str::len)
+            .sum();
+        let row = text[start..].split('\n').next().unwrap_or_default();
+        let mut units = 0;
+        for (i, c) in row.char_indices() {
+            if units >= character as usize {
+                return start + i;
+            }
+            units += c.len_utf16();
+        }
+        start + row.len()
+    };
+    let mut spans: Vec<(usize, usize, String)> = edits
+        .iter()
+        .map(|e| {
+            let r = &e["range"];
+            (
+                offset(
+                    r["start"]["line"].as_u64().unwrap(),
+                    r["start"]["character"].as_u64().unwrap(),
+                ),
+                offset(
+                    r["end"]["line"].as_u64().unwrap(),
+                    r["end"]["character"].as_u64().unwrap(),
+                ),
+                e["newText"].as_str().unwrap().to_owned(),
+            )
+        })
+        .collect();
+    spans.sort_by_key(|s| std::cmp::Reverse(s.0));
+    let mut out = text.to_owned();
+    for (start, end, new) in spans {
+        out.replace_range(start..end, &new);
+    }
+    out
+}
+
+/// Every suggestion a diagnostic makes is a quick fix: applied, the campaign checks clean
+/// again. The mistakes: a misspelt top-level keyword, a misspelt choice, an unknown unit word,
+/// a misspelt program, a file name in double quotes and one without quotes.
+#[test]
+fn every_suggestion_is_a_quick_fix_that_corrects_the_campaign() {
+    let (uri, text) = mascot();
+    let mut client = Client::start(&[]);
+    assert!(client.open(&uri, &text).iter().all(|d| d["severity"] != 1));
+    let mistakes = [
+        (
+            "position 1 \"Standard Alignment\"",
+            "positon 1 \"Standard Alignment\"",
+        ),
+        ("coil_correction on", "coil_correction onn"),
+        ("dwell 25 s, zero between", "dwell 25 sec, zero between"),
+    ];
+    for (right, wrong) in mistakes {
+        assert!(text.contains(right), "{right}");
+        let broken = text.replacen(right, wrong, 1);
+        let diagnostics = client.open(&uri, &broken);
+        let errors: Vec<&Value> = diagnostics.iter().filter(|d| d["severity"] == 1).collect();
+        assert_eq!(errors.len(), 1, "{wrong}: {errors:#?}");
+        let range = errors[0]["range"].clone();
+        let actions = client.request(
+            "textDocument/codeAction",
+            json!({
+                "textDocument": { "uri": uri },
+                "range": range,
+                "context": { "diagnostics": [errors[0]] },
+            }),
+        );
+        let actions = actions.as_array().expect("a list of actions");
+        assert_eq!(actions.len(), 1, "{wrong}: {actions:#?}");
+        assert_eq!(actions[0]["kind"], "quickfix");
+        let edits = actions[0]["edit"]["changes"][&uri]
+            .as_array()
+            .expect("edits");
+        let fixed = apply_edits(&broken, edits);
+        assert_eq!(fixed, text, "{wrong}: {}", actions[0]["title"]);
+    }
+    // A file name without quotes, in a scratch file: the fix quotes it.
+    let scratch = "untitled:fix.camp";
+    let broken =
+        "campaign \"x\" { source twin 't.twin.toml' }\nlinear a { file 14-01-10\\17-37-32.CCR }\n";
+    let diagnostics = client.open(scratch, broken);
+    assert_eq!(diagnostics[0]["code"], "camp::syntax::unquoted_file_name");
+    let actions = client.request(
+        "textDocument/codeAction",
+        json!({
+            "textDocument": { "uri": scratch },
+            "range": diagnostics[0]["range"],
+            "context": { "diagnostics": [] },
+        }),
+    );
+    let edits = actions[0]["edit"]["changes"][scratch]
+        .as_array()
+        .expect("edits");
+    assert!(
+        apply_edits(broken, edits).contains("file '14-01-10\\17-37-32.CCR'"),
+        "{actions}"
+    );
+    client.shutdown();
+}

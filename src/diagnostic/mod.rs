@@ -43,6 +43,16 @@ pub struct Label {
     pub span: Span,
 }
 
+/// A correction a diagnostic is sure of: replace the text under `span` with `replacement`.
+/// Editors offer it as a quick fix; the help line says the same in words.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Fix {
+    /// What to replace.
+    pub span: Span,
+    /// What to write instead.
+    pub replacement: String,
+}
+
 /// A diagnostic with a stable code such as `camp::position::axis_reused`.
 ///
 /// The first label is the primary one: its span is the position of the diagnostic and decides
@@ -59,6 +69,8 @@ pub struct Diagnostic {
     pub labels: Vec<Label>,
     /// What to do about it.
     pub help: Option<String>,
+    /// The corrections the help names, where they are mechanical.
+    pub fixes: Vec<Fix>,
 }
 
 impl Diagnostic {
@@ -70,6 +82,7 @@ impl Diagnostic {
             message: message.into(),
             labels: Vec::new(),
             help: None,
+            fixes: Vec::new(),
         }
     }
 
@@ -102,6 +115,23 @@ impl Diagnostic {
     pub fn help(mut self, help: impl Into<String>) -> Self {
         self.help = Some(help.into());
         self
+    }
+
+    /// Adds a correction: `replacement` for the text under `span`.
+    pub fn fix(mut self, span: Span, replacement: impl Into<String>) -> Self {
+        self.fixes.push(Fix {
+            span,
+            replacement: replacement.into(),
+        });
+        self
+    }
+
+    /// Adds a correction if there is one.
+    pub fn maybe_fix(self, span: Span, replacement: Option<String>) -> Self {
+        match replacement {
+            Some(r) => self.fix(span, r),
+            None => self,
+        }
     }
 
     /// Sets the help line if there is one.

@@ -4,12 +4,14 @@
 //! line, with the campaign's sources resolved beside the file); go-to-definition and
 //! find-references follow steps, positions, programs and measurement files; hover explains
 //! what it is on; completion offers the block's keywords, units and the campaign's names;
-//! document symbols outline the file; formatting is `fluxcamp fmt`. Positions count UTF-8 bytes
+//! document symbols outline the file; formatting is `fluxcamp fmt`; code actions apply the
+//! corrections diagnostics carry (`actions`). Positions count UTF-8 bytes
 //! when the client offers that, else UTF-16 units as the protocol's default.
 //!
 //! The server is synchronous (`lsp-server`): one loop owns the documents, and each change is
 //! checked whole (a campaign checks in well under a millisecond per kilobyte).
 
+mod actions;
 pub mod complete;
 pub mod hover;
 pub mod lines;
@@ -93,6 +95,7 @@ fn capabilities(encoding: Encoding) -> ServerCapabilities {
         }),
         document_symbol_provider: Some(OneOf::Left(true)),
         document_formatting_provider: Some(OneOf::Left(true)),
+        code_action_provider: Some(lsp_types::CodeActionProviderCapability::Simple(true)),
         ..ServerCapabilities::default()
     }
 }
@@ -200,38 +203,7 @@ impl Server<'_> {
         doc.checked
             .diagnostics
             .iter()
-            .map(|d| {
-                let related: Vec<DiagnosticRelatedInformation> = d
-                    .labels
-                    .iter()
-                    .skip(1)
-                    .filter(|l| !l.text.is_empty())
-                    .map(|l| DiagnosticRelatedInformation {
-                        location: Location::new(uri.clone(), lines.range(l.span)),
-                        message: l.text.clone(),
-                    })
-                    .collect();
-                let mut message = d.message.clone();
-                if let Some(label) = d.labels.first().filter(|l| !l.text.is_empty()) {
-                    message.push_str(&format!(" ({})", label.text));
-                }
-                if let Some(help) = &d.help {
-                    message.push_str(&format!("\nhelp: {help}"));
-                }
-                LspDiagnostic {
-                    range: lines.range(d.primary_span()),
-                    severity: Some(match d.severity {
-                        Severity::Error => DiagnosticSeverity::ERROR,
-                        Severity::Warning => DiagnosticSeverity::WARNING,
-                        Severity::Note => DiagnosticSeverity::INFORMATION,
-                    }),
-                    code: Some(NumberOrString::String(d.code.to_owned())),
-                    source: Some("fluxcamp".to_owned()),
-                    message,
-                    related_information: (!related.is_empty()).then_some(related),
-                    ..LspDiagnostic::default()
-                }
-            })
+            .map(|d| lsp_diagnostic(d, &lines, uri))
             .collect()
     }
 
@@ -247,6 +219,7 @@ impl Server<'_> {
             Completion::METHOD => self.completion(&request.params),
             DocumentSymbolRequest::METHOD => self.symbols(&request.params),
             Formatting::METHOD => self.formatting(&request.params),
+            lsp_types::request::CodeActionRequest::METHOD => self.code_actions(&request.params),
             other => {
                 return self.send(Response::new_err(
                     id,
@@ -347,6 +320,45 @@ impl Server<'_> {
         })();
         // A file that does not parse is not formatted: no edits, as taplo answers.
         found.unwrap_or(serde_json::Value::Null)
+    }
+}
+
+/// A diagnostic as the protocol has it: the primary label in the message, the help on its own
+/// line, the other labels as related information.
+fn lsp_diagnostic(
+    d: &crate::diagnostic::Diagnostic,
+    lines: &Lines<'_>,
+    uri: &Uri,
+) -> LspDiagnostic {
+    let related: Vec<DiagnosticRelatedInformation> = d
+        .labels
+        .iter()
+        .skip(1)
+        .filter(|l| !l.text.is_empty())
+        .map(|l| DiagnosticRelatedInformation {
+            location: Location::new(uri.clone(), lines.range(l.span)),
+            message: l.text.clone(),
+        })
+        .collect();
+    let mut message = d.message.clone();
+    if let Some(label) = d.labels.first().filter(|l| !l.text.is_empty()) {
+        message.push_str(&format!(" ({})", label.text));
+    }
+    if let Some(help) = &d.help {
+        message.push_str(&format!("\nhelp: {help}"));
+    }
+    LspDiagnostic {
+        range: lines.range(d.primary_span()),
+        severity: Some(match d.severity {
+            Severity::Error => DiagnosticSeverity::ERROR,
+            Severity::Warning => DiagnosticSeverity::WARNING,
+            Severity::Note => DiagnosticSeverity::INFORMATION,
+        }),
+        code: Some(NumberOrString::String(d.code.to_owned())),
+        source: Some("fluxcamp".to_owned()),
+        message,
+        related_information: (!related.is_empty()).then_some(related),
+        ..LspDiagnostic::default()
     }
 }
 

@@ -72,6 +72,9 @@ pub fn parse_recovering(src: &str) -> (Vec<Statement>, Vec<Diagnostic>) {
                 for label in &mut d.labels {
                     label.span = Span::new(label.span.start + start, label.span.end + start);
                 }
+                for fix in &mut d.fixes {
+                    fix.span = Span::new(fix.span.start + start, fix.span.end + start);
+                }
                 errors.push(d);
             }
         }
@@ -519,7 +522,8 @@ fn ascii_angle(src: &str, line_start: usize, line_end: usize) -> Option<Diagnost
             Span::new(at, at + written.len()),
             "here `'` opens a file name and `\"` a text",
         )
-        .help(format!("write `{fixed}` (U+2032 and U+2033)")),
+        .help(format!("write `{fixed}` (U+2032 and U+2033)"))
+        .fix(Span::new(at, at + written.len()), fixed),
     )
 }
 
@@ -560,7 +564,8 @@ fn unquoted_file_name(
             Span::new(start, end),
             "this reads as a file name without its quotes",
         )
-        .help(format!("write '{token}'")),
+        .help(format!("write '{token}'"))
+        .fix(Span::new(start, end), format!("'{token}'")),
     )
 }
 
@@ -621,7 +626,8 @@ fn syntax_error(src: &str, e: &pest::error::Error<Rule>) -> Diagnostic {
                 Span::new(at, at + body.len() + 2),
                 "in double quotes this is free text, where `\\` may only escape `\"` or `\\`",
             )
-            .help(format!("write '{body}'"));
+            .help(format!("write '{body}'"))
+            .fix(Span::new(at, at + body.len() + 2), format!("'{body}'"));
         }
     }
     let mut expected: Vec<&str> = match &e.variant {

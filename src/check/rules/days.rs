@@ -205,7 +205,8 @@ impl<'c> Context<'c, '_> {
             .label(file.span, "named with `\\` here")
             .help(format!(
                 "write '{backslashed}', with `\\` as the facility names its files"
-            )),
+            ))
+            .fix(r.file.span, format!("'{backslashed}'")),
         );
     }
 

@@ -54,12 +54,16 @@ fn unknown(what: &str, name: &Spanned<String>, known: Vec<&str>) -> Diagnostic {
             known.len()
         ),
     };
-    Diagnostic::error(
+    let d = Diagnostic::error(
         "camp::name::unknown",
         format!("no {what} is named `{}`", name.value),
     )
     .label(name.span, format!("unknown {what}"))
-    .help(help)
+    .help(help);
+    match hint {
+        Some(s) => d.fix(name.span, s),
+        None => d,
+    }
 }
 
 fn duplicates<'a>(

@@ -65,16 +65,19 @@ impl<'c> Context<'c, '_> {
                             // A file name written with `/` where the table has the
                             // facility's `\`.
                             let backslashed = f.value.replace('/', "\\");
-                            let help = if backslashed != f.value
+                            let (help, fix) = if backslashed != f.value
                                 && self.rows.contains_key(backslashed.as_str())
                             {
-                                format!(
-                                    "write it with `\\` as the data table does: '{backslashed}'"
+                                (
+                                    format!(
+                                        "write it with `\\` as the data table does: '{backslashed}'"
+                                    ),
+                                    Some(backslashed.clone()),
                                 )
                             } else {
                                 match suggest(&f.value, known.iter().copied()) {
-                                    Some(h) => format!("did you mean '{h}'?"),
-                                    None => "add the row to the data table of the day it was recorded on".to_owned(),
+                                    Some(h) => (format!("did you mean '{h}'?"), Some(h.to_owned())),
+                                    None => ("add the row to the data table of the day it was recorded on".to_owned(), None),
                                 }
                             };
                             self.diags.push(
@@ -83,7 +86,8 @@ impl<'c> Context<'c, '_> {
                                     format!("'{}' is in no day's data table", f.value),
                                 )
                                 .label(f.span, "not listed in any `data` block")
-                                .help(help),
+                                .help(help)
+                                .maybe_fix(f.span, fix.map(|f| format!("'{f}'"))),
                             );
                         }
                         Some((row, pos)) => {

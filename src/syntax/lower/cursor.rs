@@ -120,14 +120,16 @@ impl<'a, 'd> Cursor<'a, 'd> {
                     .join(", ")
             ),
         };
-        self.diags.push(
-            Diagnostic::error(
-                "camp::syntax::unknown_keyword",
-                format!("unknown keyword `{key}` {place}"),
-            )
-            .label(span, "not a keyword here")
-            .help(help),
-        );
+        let mut d = Diagnostic::error(
+            "camp::syntax::unknown_keyword",
+            format!("unknown keyword `{key}` {place}"),
+        )
+        .label(span, "not a keyword here")
+        .help(help);
+        if let Some(s) = hint {
+            d = d.fix(span, s);
+        }
+        self.diags.push(d);
         self.abandon();
     }
 
@@ -230,7 +232,8 @@ impl<'a, 'd> Cursor<'a, 'd> {
                     .label(span, "double quotes make free text")
                     .help(format!(
                         "write the file name in single quotes: `{key} '{t}'`"
-                    )),
+                    ))
+                    .fix(span, format!("'{t}'")),
                 );
                 self.abandon();
                 None
@@ -378,18 +381,21 @@ impl<'a, 'd> Cursor<'a, 'd> {
         if let Some(c) = choices.iter().find(|c| c.eq_ignore_ascii_case(w)) {
             return Some(Spanned::new(*c, a.span));
         }
-        let help = match suggest(w, choices.iter().copied()) {
+        let hint = suggest(w, choices.iter().copied());
+        let help = match hint {
             Some(s) => format!("did you mean `{s}`?"),
             None => format!("write {}", one_of(choices)),
         };
-        self.diags.push(
-            Diagnostic::error(
-                "camp::syntax::unknown_choice",
-                format!("`{key}` cannot be `{w}`"),
-            )
-            .label(a.span, format!("expected {}", one_of(choices)))
-            .help(help),
-        );
+        let mut d = Diagnostic::error(
+            "camp::syntax::unknown_choice",
+            format!("`{key}` cannot be `{w}`"),
+        )
+        .label(a.span, format!("expected {}", one_of(choices)))
+        .help(help);
+        if let Some(s) = hint {
+            d = d.fix(a.span, s);
+        }
+        self.diags.push(d);
         self.abandon();
         None
     }
@@ -468,7 +474,8 @@ impl<'a, 'd> Cursor<'a, 'd> {
                 Diagnostic::error("camp::unit::unknown", format!("`{w}` is not a unit"))
                     .label(next.span, format!("did you mean `{meant}`?"))
                     .label(*span, format!("`{key}` needs {}", dim.describe()))
-                    .help(format!("write it like `{key} {}`", example_of(dim))),
+                    .help(format!("write it like `{key} {}`", example_of(dim)))
+                    .fix(next.span, meant),
             );
             self.pos += 2;
             return None;
