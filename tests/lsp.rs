@@ -532,3 +532,107 @@ fn every_suggestion_is_a_quick_fix_that_corrects_the_campaign() {
     );
     client.shutdown();
 }
+
+/// Rename over stdio: a program (written with and without `.MAG`) and a step at every use,
+/// the campaign checking clean afterwards; a file name renamed inside its quotes; a name
+/// already declared refused with the reason.
+#[test]
+fn a_name_is_renamed_at_its_declaration_and_every_use() {
+    let (uri, text) = mascot();
+    let mut client = Client::start(&[]);
+    client.open(&uri, &text);
+    let rename = |client: &mut Client, line_has: &str, needle: &str, new: &str| -> Value {
+        let (line, character) = find(&text, line_has, needle);
+        let id = client.next_id;
+        client.next_id += 1;
+        client.write(&json!({
+            "jsonrpc": "2.0", "id": id, "method": "textDocument/rename",
+            "params": {
+                "textDocument": { "uri": uri },
+                "position": { "line": line, "character": character },
+                "newName": new,
+            },
+        }));
+        loop {
+            let message = client.read();
+            if message["id"] == json!(id) {
+                return message;
+            }
+            client.notifications.push(message);
+        }
+    };
+    for (line_has, needle, new, old_written, new_written) in [
+        (
+            "program NULL.MAG zero_field",
+            "NULL",
+            "ZERO",
+            "NULL.MAG",
+            "ZERO.MAG",
+        ),
+        (
+            "linear dc_env_0110",
+            "dc_env_0110",
+            "dc_env_first",
+            "dc_env_0110",
+            "dc_env_first",
+        ),
+    ] {
+        let answer = rename(&mut client, line_has, needle, new);
+        let edits = answer["result"]["changes"][&uri]
+            .as_array()
+            .expect("edits")
+            .clone();
+        assert!(edits.len() >= 2, "{needle}: {answer}");
+        let renamed = apply_edits(&text, &edits);
+        assert_eq!(
+            renamed.matches(new_written).count(),
+            edits.len(),
+            "{needle}: every edit writes the new name"
+        );
+        assert_eq!(
+            renamed.matches(old_written).count() + edits.len(),
+            text.matches(old_written).count(),
+            "{needle}: what is left of the old name is in comments and texts"
+        );
+        let diagnostics = client.open(&uri, &renamed);
+        assert!(
+            diagnostics.iter().all(|d| d["severity"] != 1),
+            "{needle}: {diagnostics:#?}"
+        );
+        client.open(&uri, &text);
+    }
+    let refused = rename(
+        &mut client,
+        "linear dc_env_0110",
+        "dc_env_0110",
+        "dc_env_0115",
+    );
+    assert!(
+        refused["error"]["message"]
+            .as_str()
+            .is_some_and(|m| m.contains("declared already")),
+        "{refused}"
+    );
+    let bad = rename(
+        &mut client,
+        "linear dc_env_0110",
+        "dc_env_0110",
+        "two words",
+    );
+    assert!(
+        bad["error"]["message"]
+            .as_str()
+            .is_some_and(|m| m.contains("a word")),
+        "{bad}"
+    );
+    // A file name: the range a client edits is inside its quotes.
+    let (line, character) = find(&text, "'14-01-10\\16-35-17.CCR'  NULL.MAG", "14-01-10");
+    let range = client.at("textDocument/prepareRename", &uri, line, character);
+    assert_eq!(range["start"]["character"], json!(character), "{range}");
+    assert_eq!(
+        range["end"]["character"],
+        json!(character + "14-01-10\\16-35-17.CCR".len()),
+        "{range}"
+    );
+    client.shutdown();
+}

@@ -5,7 +5,8 @@
 //! find-references follow steps, positions, programs and measurement files; hover explains
 //! what it is on; completion offers the block's keywords, units and the campaign's names;
 //! document symbols outline the file; formatting is `fluxcamp fmt`; code actions apply the
-//! corrections diagnostics carry (`actions`). Positions count UTF-8 bytes
+//! corrections diagnostics carry (`actions`); rename follows the same names as the references
+//! (`rename`). Positions count UTF-8 bytes
 //! when the client offers that, else UTF-16 units as the protocol's default.
 //!
 //! The server is synchronous (`lsp-server`): one loop owns the documents, and each change is
@@ -15,6 +16,7 @@ mod actions;
 pub mod complete;
 pub mod hover;
 pub mod lines;
+mod rename;
 pub mod symbols;
 
 use std::collections::HashMap;
@@ -96,6 +98,10 @@ fn capabilities(encoding: Encoding) -> ServerCapabilities {
         document_symbol_provider: Some(OneOf::Left(true)),
         document_formatting_provider: Some(OneOf::Left(true)),
         code_action_provider: Some(lsp_types::CodeActionProviderCapability::Simple(true)),
+        rename_provider: Some(OneOf::Right(lsp_types::RenameOptions {
+            prepare_provider: Some(true),
+            work_done_progress_options: lsp_types::WorkDoneProgressOptions::default(),
+        })),
         ..ServerCapabilities::default()
     }
 }
@@ -220,6 +226,15 @@ impl Server<'_> {
             DocumentSymbolRequest::METHOD => self.symbols(&request.params),
             Formatting::METHOD => self.formatting(&request.params),
             lsp_types::request::CodeActionRequest::METHOD => self.code_actions(&request.params),
+            lsp_types::request::PrepareRenameRequest::METHOD => {
+                self.prepare_rename(&request.params)
+            }
+            lsp_types::request::Rename::METHOD => match self.rename(&request.params) {
+                Ok(edit) => edit,
+                Err(why) => {
+                    return self.send(Response::new_err(id, ErrorCode::RequestFailed as i32, why));
+                }
+            },
             other => {
                 return self.send(Response::new_err(
                     id,
