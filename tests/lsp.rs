@@ -636,3 +636,61 @@ fn a_name_is_renamed_at_its_declaration_and_every_use() {
     );
     client.shutdown();
 }
+
+/// Every keyword the language reads has a line in docs/language.md's keyword reference for
+/// each block it is read in, and hovering it shows that line.
+#[test]
+fn every_keyword_is_explained_on_hover_from_the_reference() {
+    use fluxcamp::lsp::hover::keyword_reference;
+    use fluxcamp::syntax::lower::keywords;
+    let reference: Vec<(&str, &str, &str)> = keyword_reference().collect();
+    let places: [(&str, &[&str]); 17] = [
+        ("the top level", keywords::TOP),
+        ("`campaign`", keywords::CAMPAIGN),
+        ("`instrument`", keywords::INSTRUMENT),
+        ("`noise`", keywords::NOISE),
+        ("`facility_uncertainty`", keywords::FACILITY_UNCERTAINTY),
+        ("`position`", keywords::POSITION),
+        ("`program`", keywords::PROGRAM_LINEARITY),
+        ("`program`", keywords::PROGRAM_OFFSET),
+        ("`program`", keywords::PROGRAM_ZERO_FIELD),
+        ("`program`", keywords::PROGRAM_FREQUENCY),
+        ("`day`", keywords::DAY),
+        ("a data row", keywords::DATA_ROW),
+        ("`linear`", keywords::LINEAR),
+        ("`offset`", keywords::OFFSET),
+        ("`frequency`", keywords::FREQUENCY),
+        ("`thermal`", keywords::THERMAL),
+        ("every step", keywords::EVERY_STEP),
+    ];
+    for (place, words) in places {
+        for word in words {
+            assert!(
+                reference
+                    .iter()
+                    .any(|(w, p, text)| w == word && *p == place && !text.is_empty()),
+                "no line for `{word}` in {place}"
+            );
+        }
+    }
+    let (uri, text) = mascot();
+    let mut client = Client::start(&[]);
+    client.open(&uri, &text);
+    for (line_has, needle, expected) in [
+        ("    settle 1 s", "settle", "while the facility settles"),
+        ("dwell 25 s, zero between", "dwell", "how long each level"),
+        (
+            "linear dc_env_0110",
+            "linear",
+            "a linear calibration of one file",
+        ),
+        ("    pairs x 1/2, y", "pairs", "normal and turned position"),
+    ] {
+        let (line, character) = find(&text, line_has, needle);
+        let hover = client.at("textDocument/hover", &uri, line, character);
+        let shown = hover["contents"]["value"].as_str().unwrap_or_default();
+        assert!(shown.contains(expected), "{needle}: {hover}");
+        assert!(shown.starts_with(&format!("**`{needle}`**")), "{shown}");
+    }
+    client.shutdown();
+}

@@ -97,7 +97,7 @@ fn names(doc: &Document, kind: Kind) -> Vec<CompletionItem> {
 /// The words of the statement line that opens each block around `offset`, outermost first, and
 /// the words of the cursor's own line before it; quotes and comments are skipped as the grammar
 /// skips them, so an unbalanced quote on an earlier line does not confuse it.
-fn context(text: &str, offset: usize) -> (Vec<Vec<String>>, bool, Vec<String>) {
+pub(super) fn context(text: &str, offset: usize) -> (Vec<Vec<String>>, bool, Vec<String>) {
     let before = text.get(..offset).unwrap_or(text);
     let mut blocks: Vec<Vec<String>> = Vec::new();
     let mut in_inputs_list = false;

@@ -1,11 +1,13 @@
 //! What hovering a name or value explains: a position its mapping and R_nom, a program what it
 //! plays and for how long, a step its plan, a file where and how it was recorded, a quantity its
-//! unit, a code in an allow directive its meaning.
+//! unit, a code in an allow directive its meaning, a keyword what it says (docs/language.md's
+//! keyword reference).
 
 use std::fmt::Write;
 
 use super::document::Document;
 use super::symbols::{Kind, Occurrence};
+use crate::syntax::lower::keywords;
 use crate::syntax::tree::{Atom, AtomKind, Statement};
 use crate::syntax::{Campaign, ProgramKind, Span, StepKind};
 
@@ -25,7 +27,55 @@ pub fn hover(doc: &Document, offset: usize) -> Option<(String, Span)> {
         return Some((text, o.span));
     }
     let atom = atom_at(doc.tree.as_deref()?, offset)?;
-    quantity(&atom.kind).map(|t| (t, atom.span))
+    keyword(doc, atom)
+        .or_else(|| quantity(&atom.kind))
+        .map(|t| (t, atom.span))
+}
+
+/// The language reference, whose keyword table hover shows.
+const LANGUAGE: &str = include_str!("../../docs/language.md");
+
+/// The rows of docs/language.md's keyword reference: the keyword, where it is read (`the top
+/// level`, `` `linear` ``, `a data row`, `every step`) and what it says.
+pub fn keyword_reference() -> impl Iterator<Item = (&'static str, &'static str, &'static str)> {
+    let section = LANGUAGE
+        .split("\n## Keyword reference\n")
+        .nth(1)
+        .unwrap_or_default();
+    let section = section.split("\n## ").next().unwrap_or_default();
+    section.lines().filter_map(|line| {
+        let mut cells = line.strip_prefix("| `")?.splitn(3, " | ");
+        let word = cells.next()?.strip_suffix('`')?;
+        let place = cells.next()?;
+        let text = cells.next()?.trim_end().strip_suffix('|')?.trim_end();
+        Some((word, place, text))
+    })
+}
+
+/// What a keyword says, where `atom` is a keyword of the block it is written in.
+fn keyword(doc: &Document, atom: &Atom) -> Option<String> {
+    let AtomKind::Word(word) = &atom.kind else {
+        return None;
+    };
+    let (blocks, _, _) = super::complete::context(&doc.text, atom.span.start);
+    let head: Vec<&str> = blocks
+        .last()
+        .map(|b| b.iter().map(String::as_str).collect())
+        .unwrap_or_default();
+    if !keywords::of_block(&head).contains(&word.as_str()) {
+        return None;
+    }
+    let place = match head.first() {
+        None => "the top level".to_owned(),
+        Some(&"data") => "a data row".to_owned(),
+        Some(&"defaults") => "`linear`".to_owned(),
+        Some(_) if keywords::EVERY_STEP.contains(&word.as_str()) => "every step".to_owned(),
+        Some(block) => format!("`{block}`"),
+    };
+    let (_, _, text) = keyword_reference().find(|(w, p, _)| w == word && *p == place)?;
+    Some(format!(
+        "**`{word}`** (in {place}): {text}\n\n*docs/language.md, keyword reference*"
+    ))
 }
 
 fn uses(doc: &Document, kind: Kind, name: &str) -> usize {
