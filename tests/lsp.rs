@@ -694,3 +694,38 @@ fn every_keyword_is_explained_on_hover_from_the_reference() {
     }
     client.shutdown();
 }
+
+/// Completion by context: a new line of a step offers the step's keywords and no names, a
+/// setting with a few values offers those, and a name being declared gets nothing.
+#[test]
+fn completion_offers_what_is_valid_where_the_cursor_is() {
+    let uri = "untitled:complete.camp";
+    let mut client = Client::start(&[]);
+    let labels = |client: &mut Client, text: &str| -> Vec<String> {
+        client.open(uri, text);
+        let last = text.lines().count() - 1;
+        let character = text.lines().last().unwrap().encode_utf16().count();
+        let completion = client.at("textDocument/completion", uri, last, character);
+        completion
+            .as_array()
+            .map(|a| {
+                a.iter()
+                    .map(|c| c["label"].as_str().unwrap().to_owned())
+                    .collect()
+            })
+            .unwrap_or_default()
+    };
+    let base = "linear dc_a { file 'a' }\nfrequency ac_b {\n";
+    let inside = labels(&mut client, &format!("{base}    "));
+    assert!(inside.iter().any(|l| l == "corner"), "{inside:?}");
+    assert!(
+        !inside.iter().any(|l| l == "dc_a" || l == "ac_b"),
+        "{inside:?}"
+    );
+    assert_eq!(
+        labels(&mut client, &format!("{base}    corner ")),
+        ["crossing", "fit"]
+    );
+    assert!(labels(&mut client, "linear ").is_empty());
+    client.shutdown();
+}

@@ -36,6 +36,36 @@ enum Wanted {
     Names(Kind),
     Units,
     Keywords(Vec<&'static str>),
+    /// The words a setting takes after its keyword (`corner crossing|fit`).
+    Choices(&'static [&'static str]),
+    /// Nothing the language can know: a number, a name being declared, free text.
+    Nothing,
+}
+
+/// The words that follow a keyword (the words before the cursor on its line, the last last),
+/// where the language takes one of a few.
+fn choices_after(head: Option<&str>, before: &[String]) -> Option<&'static [&'static str]> {
+    const COIL_AXES: &[&str] = &["X_c", "Y_c", "Z_c"];
+    let words: Vec<&str> = before.iter().map(String::as_str).collect();
+    Some(match (head, words.as_slice()) {
+        (None, ["thermal"]) => &["linear", "offset", "frequency"],
+        (None, ["program", _]) => &["linearity", "offset", "zero_field", "frequency"],
+        (None, ["defaults"]) => &["linear"],
+        (Some("campaign"), ["source"]) => &["twin", "data"],
+        (Some("campaign"), ["tempctrl"]) => &["heating", "cooling"],
+        (Some("instrument"), ["channel", _]) => &["sensor", "coil", "housekeeping"],
+        (Some("program"), ["axes", ..]) | (Some("program"), ["axis"]) => COIL_AXES,
+        (Some("program"), ["dwell", _, _]) => &["zero"],
+        (Some("program"), ["dwell", _, _, "zero"]) | (Some("program"), ["zero"]) => &["between"],
+        (Some("frequency"), ["field"]) => COIL_AXES,
+        (Some("frequency"), ["corner"]) => &["crossing", "fit"],
+        (Some(_), ["coil_correction" | "attenuator"]) => &["on", "off"],
+        (Some(_), ["earthfield", ..]) => &["dynamic", "fixed", "off"],
+        (Some(_), ["offset_trend"]) => &["order"],
+        (Some("day"), ["target"]) | (Some("day"), ["at", _, "target"]) => &["off"],
+        (Some("day"), ["phase"]) | (Some("day"), ["at", _, "phase"]) => &["default"],
+        _ => return None,
+    })
 }
 
 /// The completions at byte `offset` of the document.
@@ -47,15 +77,16 @@ pub fn complete(doc: &Document, offset: usize) -> Vec<CompletionItem> {
             .iter()
             .map(|(unit, what)| item(unit, CompletionItemKind::UNIT, what))
             .collect(),
+        // A statement starts with a keyword: no name is valid there.
         Wanted::Keywords(words) => words
             .into_iter()
             .map(|w| item(w, CompletionItemKind::KEYWORD, "keyword"))
-            .chain(
-                [Kind::Step, Kind::Position, Kind::Program]
-                    .into_iter()
-                    .flat_map(|k| names(doc, k)),
-            )
             .collect(),
+        Wanted::Choices(words) => words
+            .iter()
+            .map(|w| item(w, CompletionItemKind::ENUM_MEMBER, "value"))
+            .collect(),
+        Wanted::Nothing => Vec::new(),
     }
 }
 
@@ -202,7 +233,17 @@ fn wanted(text: &str, offset: usize) -> Wanted {
     if in_data && before.is_empty() {
         return Wanted::Names(Kind::File);
     }
+    if let Some(words) = choices_after(head.first().copied(), &before) {
+        return Wanted::Choices(words);
+    }
     let mut words = keywords::of_block(&head);
+    // Right after a keyword comes its value, which no list holds, and a top-level statement
+    // holds one keyword; after a value, a block's line may go on with another keyword
+    // (`elevation 45 deg  azimuth 126 deg`, `at 07:42 target -10 °C`).
+    let after_keyword = last.is_some_and(|w| words.contains(&w));
+    if !before.is_empty() && (head.is_empty() || after_keyword) {
+        return Wanted::Nothing;
+    }
     if head.first() == Some(&"pairs") || head.first() == Some(&"visit") {
         words.clear();
     }
@@ -276,5 +317,28 @@ mod tests {
             at_end("note \"a { b\"\nlinear a {\n    "),
             Wanted::Keywords(keywords::of_block(&["linear", "a"]))
         );
+        assert_eq!(
+            at_end("frequency f {\n    corner "),
+            Wanted::Choices(&["crossing", "fit"])
+        );
+        assert_eq!(
+            at_end("program P.MAG "),
+            Wanted::Choices(&["linearity", "offset", "zero_field", "frequency"])
+        );
+        assert_eq!(
+            at_end("thermal "),
+            Wanted::Choices(&["linear", "offset", "frequency"])
+        );
+        assert_eq!(
+            at_end("day 2014-01-10 {\n    at 07:42 target "),
+            Wanted::Choices(&["off"])
+        );
+        assert_eq!(
+            at_end("day 2014-01-10 {\n    at 07:42 "),
+            Wanted::Keywords(keywords::DAY.to_vec())
+        );
+        // A name being declared, or free text after a keyword: nothing to offer.
+        assert_eq!(at_end("linear "), Wanted::Nothing);
+        assert_eq!(at_end("campaign \"x\" {\n    author "), Wanted::Nothing);
     }
 }
