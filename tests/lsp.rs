@@ -729,3 +729,52 @@ fn completion_offers_what_is_valid_where_the_cursor_is() {
     assert!(labels(&mut client, "linear ").is_empty());
     client.shutdown();
 }
+
+/// While the block being typed is still open (the one error is its `{`), hover, definition
+/// and outline answer for the rest of the file and for the open block itself.
+#[test]
+fn navigation_works_while_a_block_is_still_open() {
+    let (uri, text) = mascot();
+    let mut client = Client::start(&[]);
+    let typing = format!("{text}\nlinear being_typed {{\n    file '14-01-10\\17-37-32.CCR'\n");
+    let diagnostics = client.open(&uri, &typing);
+    let codes: Vec<&str> = diagnostics
+        .iter()
+        .map(|d| d["code"].as_str().unwrap())
+        .collect();
+    assert_eq!(codes, ["camp::syntax::unclosed_block"], "{diagnostics:#?}");
+    let (line, column) = find(&typing, "'14-01-10\\16-36-30.CCR'", "LIN11000XYZ.MAG");
+    let hover = client.at("textDocument/hover", &uri, line, column);
+    assert!(
+        hover["contents"]["value"]
+            .as_str()
+            .is_some_and(|v| v.contains("lasts")),
+        "{hover}"
+    );
+    let definition = client.at("textDocument/definition", &uri, line, column);
+    assert!(
+        definition["range"]["start"]["line"].is_number(),
+        "{definition}"
+    );
+    // The open block's own file name leads to its data row.
+    let column = "    file '".len();
+    let file = client.at(
+        "textDocument/definition",
+        &uri,
+        typing.lines().count() - 1,
+        column,
+    );
+    assert!(file["range"]["start"]["line"].is_number(), "{file}");
+    let symbols = client.request(
+        "textDocument/documentSymbol",
+        json!({ "textDocument": { "uri": uri } }),
+    );
+    let names: Vec<&str> = symbols
+        .as_array()
+        .expect("a list")
+        .iter()
+        .map(|s| s["name"].as_str().unwrap())
+        .collect();
+    assert!(names.contains(&"being_typed"), "{names:?}");
+    client.shutdown();
+}

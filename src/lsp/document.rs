@@ -30,14 +30,17 @@ impl Document {
             Some(dir) => check_with_sources(text.as_bytes(), &SourceContext::all(dir)),
             None => check_str(&text),
         };
-        let campaign = checked.campaign.clone();
+        let (statements, _) = crate::syntax::parse::parse_recovering(&text);
+        let (campaign, tree) = match closed_for_navigation(&text, &checked) {
+            Some((campaign, statements)) => (campaign, statements),
+            None => (checked.campaign.clone(), statements),
+        };
+        let tree = Some(tree);
         let index = campaign.as_ref().map(Index::of).unwrap_or_default();
         let plan = match &campaign {
             Some(c) if !checked.has_errors() => crate::plan::lower(c).ok(),
             _ => None,
         };
-        let (statements, _) = crate::syntax::parse::parse_recovering(&text);
-        let tree = Some(statements);
         Document {
             text,
             campaign,
@@ -47,4 +50,31 @@ impl Document {
             checked,
         }
     }
+}
+
+/// While a block is still open (the one error reported is its `{`), the text as it would read
+/// with the block closed at its end: what hover, definition and outline navigate, the
+/// diagnostics staying those of the text as typed. Blocks nest at most three deep.
+fn closed_for_navigation(
+    text: &str,
+    checked: &Checked,
+) -> Option<(Option<Campaign>, Vec<crate::syntax::tree::Statement>)> {
+    let open = checked
+        .diagnostics
+        .iter()
+        .any(|d| d.code == "camp::syntax::unclosed_block");
+    if !open {
+        return None;
+    }
+    (1..=3).find_map(|depth| {
+        let closed = format!("{text}{}", "\n}".repeat(depth));
+        let (statements, errors) = crate::syntax::parse::parse_recovering(&closed);
+        let braces = errors.iter().any(|e| {
+            matches!(
+                e.code,
+                "camp::syntax::unclosed_block" | "camp::syntax::unmatched_brace"
+            )
+        });
+        (!braces && !statements.is_empty()).then(|| (check_str(&closed).campaign, statements))
+    })
 }
