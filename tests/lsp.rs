@@ -778,3 +778,62 @@ fn navigation_works_while_a_block_is_still_open() {
     assert!(names.contains(&"being_typed"), "{names:?}");
     client.shutdown();
 }
+
+/// Semantic tokens say what each word is, decoded from the protocol's relative encoding: a
+/// keyword, a step, a program, a number and its unit, an axis of a mapping.
+#[test]
+fn semantic_tokens_say_what_each_word_is() {
+    let (uri, text) = mascot();
+    let mut client = Client::start(&[]);
+    client.open(&uri, &text);
+    let answer = client.request(
+        "textDocument/semanticTokens/full",
+        json!({ "textDocument": { "uri": uri } }),
+    );
+    let data: Vec<u64> = answer["data"]
+        .as_array()
+        .expect("data")
+        .iter()
+        .map(|v| v.as_u64().unwrap())
+        .collect();
+    assert_eq!(data.len() % 5, 0);
+    let legend = [
+        "keyword",
+        "function",
+        "variable",
+        "class",
+        "string",
+        "number",
+        "type",
+        "parameter",
+    ];
+    let (mut line, mut character) = (0u64, 0u64);
+    let mut tokens = std::collections::HashMap::new();
+    for t in data.chunks(5) {
+        if t[0] > 0 {
+            character = 0;
+        }
+        line += t[0];
+        character += t[1];
+        tokens.insert(
+            (line as usize, character as usize),
+            (t[2] as usize, legend[t[3] as usize]),
+        );
+    }
+    for (line_has, needle, length, kind) in [
+        ("linear dc_env_0110 \"2.2.1", "linear", 6, "keyword"),
+        ("linear dc_env_0110 \"2.2.1", "dc_env_0110", 11, "function"),
+        ("'14-01-10\\16-36-30.CCR'", "LIN11000XYZ.MAG", 15, "class"),
+        ("dwell 25 s, zero between", "25", 2, "number"),
+        ("dwell 25 s, zero between", "s,", 1, "type"),
+        ("X_m = -Z_c, Y_m = -Y_c", "X_m", 3, "parameter"),
+    ] {
+        let at = find(&text, line_has, needle);
+        assert_eq!(
+            tokens.get(&at),
+            Some(&(length, kind)),
+            "{needle} on {line_has}"
+        );
+    }
+    client.shutdown();
+}

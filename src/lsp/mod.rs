@@ -6,7 +6,7 @@
 //! what it is on; completion offers the block's keywords, units and the campaign's names;
 //! document symbols outline the file; formatting is `fluxcamp fmt`; code actions apply the
 //! corrections diagnostics carry (`actions`); rename follows the same names as the references
-//! (`rename`). Positions count UTF-8 bytes
+//! (`rename`); semantic tokens say what each word is (`tokens`). Positions count UTF-8 bytes
 //! when the client offers that, else UTF-16 units as the protocol's default.
 //!
 //! The server is synchronous (`lsp-server`): one loop owns the documents, and each change is
@@ -18,6 +18,7 @@ pub mod hover;
 pub mod lines;
 mod rename;
 pub mod symbols;
+pub mod tokens;
 
 use std::collections::HashMap;
 use std::path::PathBuf;
@@ -98,6 +99,16 @@ fn capabilities(encoding: Encoding) -> ServerCapabilities {
         document_symbol_provider: Some(OneOf::Left(true)),
         document_formatting_provider: Some(OneOf::Left(true)),
         code_action_provider: Some(lsp_types::CodeActionProviderCapability::Simple(true)),
+        semantic_tokens_provider: Some(
+            lsp_types::SemanticTokensServerCapabilities::SemanticTokensOptions(
+                lsp_types::SemanticTokensOptions {
+                    legend: tokens::legend(),
+                    full: Some(lsp_types::SemanticTokensFullOptions::Bool(true)),
+                    range: None,
+                    work_done_progress_options: lsp_types::WorkDoneProgressOptions::default(),
+                },
+            ),
+        ),
         rename_provider: Some(OneOf::Right(lsp_types::RenameOptions {
             prepare_provider: Some(true),
             work_done_progress_options: lsp_types::WorkDoneProgressOptions::default(),
@@ -226,6 +237,9 @@ impl Server<'_> {
             DocumentSymbolRequest::METHOD => self.symbols(&request.params),
             Formatting::METHOD => self.formatting(&request.params),
             lsp_types::request::CodeActionRequest::METHOD => self.code_actions(&request.params),
+            lsp_types::request::SemanticTokensFullRequest::METHOD => {
+                self.semantic_tokens(&request.params)
+            }
             lsp_types::request::PrepareRenameRequest::METHOD => {
                 self.prepare_rename(&request.params)
             }
@@ -319,6 +333,15 @@ impl Server<'_> {
             serde_json::to_value(outline(doc.campaign.as_ref()?, &lines)).ok()
         })();
         found.unwrap_or(serde_json::Value::Null)
+    }
+
+    fn semantic_tokens(&self, params: &serde_json::Value) -> serde_json::Value {
+        self.document(params)
+            .and_then(|(doc, _)| {
+                let lines = Lines::new(&doc.text, self.encoding);
+                serde_json::to_value(tokens::tokens(doc, &lines)).ok()
+            })
+            .unwrap_or(serde_json::Value::Null)
     }
 
     fn formatting(&self, params: &serde_json::Value) -> serde_json::Value {
