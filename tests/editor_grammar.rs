@@ -178,25 +178,7 @@ fn mascot_highlights_as_an_editor_shows_it() {
 #[test]
 fn every_keyword_the_language_reads_is_highlighted_as_one() {
     let set = syntax_set();
-    let lists = [
-        keywords::TOP,
-        keywords::CAMPAIGN,
-        keywords::INSTRUMENT,
-        keywords::NOISE,
-        keywords::FACILITY_UNCERTAINTY,
-        keywords::POSITION,
-        keywords::PROGRAM_LINEARITY,
-        keywords::PROGRAM_OFFSET,
-        keywords::PROGRAM_ZERO_FIELD,
-        keywords::PROGRAM_FREQUENCY,
-        keywords::DAY,
-        keywords::DATA_ROW,
-        keywords::LINEAR,
-        keywords::OFFSET,
-        keywords::FREQUENCY,
-        keywords::THERMAL,
-        keywords::EVERY_STEP,
-    ];
+    let lists = keywords::ALL;
     for word in lists.iter().flat_map(|l| l.iter()) {
         // At the start of a line and after a value on it.
         let text = format!("{word} 1\nx 2 {word} 3\n");

@@ -80,23 +80,14 @@ fn a_name_is_renamed_at_its_declaration_and_every_use() {
     client.open(&uri, &text);
     let rename = |client: &mut Client, line_has: &str, needle: &str, new: &str| -> Value {
         let (line, character) = find(&text, line_has, needle);
-        let id = client.next_id;
-        client.next_id += 1;
-        client.write(&json!({
-            "jsonrpc": "2.0", "id": id, "method": "textDocument/rename",
-            "params": {
+        client.response(
+            "textDocument/rename",
+            json!({
                 "textDocument": { "uri": uri },
                 "position": { "line": line, "character": character },
                 "newName": new,
-            },
-        }));
-        loop {
-            let message = client.read();
-            if message["id"] == json!(id) {
-                return message;
-            }
-            client.notifications.push(message);
-        }
+            }),
+        )
     };
     for (line_has, needle, new, old_written, new_written) in [
         (

@@ -43,28 +43,10 @@ pub fn legend() -> SemanticTokensLegend {
 
 /// Every keyword of every block.
 fn all_keywords() -> HashSet<&'static str> {
-    [
-        keywords::TOP,
-        keywords::CAMPAIGN,
-        keywords::INSTRUMENT,
-        keywords::NOISE,
-        keywords::FACILITY_UNCERTAINTY,
-        keywords::POSITION,
-        keywords::PROGRAM_LINEARITY,
-        keywords::PROGRAM_OFFSET,
-        keywords::PROGRAM_ZERO_FIELD,
-        keywords::PROGRAM_FREQUENCY,
-        keywords::DAY,
-        keywords::DATA_ROW,
-        keywords::LINEAR,
-        keywords::OFFSET,
-        keywords::FREQUENCY,
-        keywords::THERMAL,
-        keywords::EVERY_STEP,
-    ]
-    .iter()
-    .flat_map(|l| l.iter().copied())
-    .collect()
+    keywords::ALL
+        .iter()
+        .flat_map(|l| l.iter().copied())
+        .collect()
 }
 
 /// The tokens of the whole document, in source order, encoded as the protocol wants them.

@@ -92,20 +92,27 @@ impl CoefficientParts {
             reproducibility: read(fit.parts.reproducibility.as_ref()),
             systematic: read(fit.parts.systematic.as_ref()),
             total: read(fit.total.as_ref()),
-            systematic_components: fit
-                .parts
-                .systematic_components
-                .iter()
-                .filter_map(|(name, change)| {
-                    Some((
-                        name.clone(),
-                        serde_json::from_value(change.get(key)?.clone()).ok()?,
-                    ))
-                })
-                .collect(),
+            systematic_components: components_of(&fit.parts.systematic_components, key),
         };
         (parts != CoefficientParts::default()).then_some(parts)
     }
+}
+
+/// Each facility error's signed change of the quantity `key`, from a result's components, for
+/// the errors that change it.
+fn components_of<T: serde::de::DeserializeOwned>(
+    components: &BTreeMap<String, serde_json::Value>,
+    key: &str,
+) -> BTreeMap<String, T> {
+    components
+        .iter()
+        .filter_map(|(name, change)| {
+            Some((
+                name.clone(),
+                serde_json::from_value(change.get(key)?.clone()).ok()?,
+            ))
+        })
+        .collect()
 }
 
 fn scatter() -> String {
@@ -443,17 +450,7 @@ pub fn instrument_calibration(
             rho: step.rho,
             rotation_angles_deg: step.rotation_angles_deg,
             rotation_angles_std_deg: step.rotation_angles_std_deg,
-            systematic_components: step
-                .parts
-                .systematic_components
-                .iter()
-                .filter_map(|(name, change)| {
-                    Some((
-                        name.clone(),
-                        serde_json::from_value(change.get("rho")?.clone()).ok()?,
-                    ))
-                })
-                .collect(),
+            systematic_components: components_of(&step.parts.systematic_components, "rho"),
         },
         model_error_nt,
         corner_hz,

@@ -121,6 +121,27 @@ pub const THERMAL: &[&str] = &["inputs", "order", "sensor", "coil"];
 /// Every analysis step, besides its own.
 pub const EVERY_STEP: &[&str] = &["parameter_file", "text", "reported"];
 
+/// Every list above: every keyword the language reads is in one of them.
+pub const ALL: [&[&str]; 17] = [
+    TOP,
+    CAMPAIGN,
+    INSTRUMENT,
+    NOISE,
+    FACILITY_UNCERTAINTY,
+    POSITION,
+    PROGRAM_LINEARITY,
+    PROGRAM_OFFSET,
+    PROGRAM_ZERO_FIELD,
+    PROGRAM_FREQUENCY,
+    DAY,
+    DATA_ROW,
+    LINEAR,
+    OFFSET,
+    FREQUENCY,
+    THERMAL,
+    EVERY_STEP,
+];
+
 /// The keywords of the block opened by a statement whose words begin with `head`
 /// (`["program", "X.MAG", "offset"]`, `["day", …]`), or of the top level for none.
 pub fn of_block(head: &[&str]) -> Vec<&'static str> {
