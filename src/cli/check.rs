@@ -65,7 +65,7 @@ pub struct CheckArgs {
 /// Runs `fluxcamp check` on the process's stdout and stderr and returns its exit status.
 pub fn run(args: &CheckArgs) -> ExitCode {
     let stderr = std::io::stderr();
-    let colour = args.format == Format::Human && super::use_colour(stderr.is_terminal());
+    let colour = args.format == Format::Human && super::colour::use_colour(stderr.is_terminal());
     let stdout = std::io::stdout();
     let status = run_to(args, colour, &mut stdout.lock(), &mut stderr.lock());
     ExitCode::from(status)

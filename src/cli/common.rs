@@ -140,7 +140,7 @@ pub fn load_checked_campaign(
             let renderer = render::Renderer::new(&name, &text);
             let style = render::Style {
                 width: 100,
-                colour: crate::cli::stderr_colour(),
+                colour: super::colour::stderr_colour(),
             };
             for d in checked
                 .diagnostics

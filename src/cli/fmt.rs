@@ -68,7 +68,7 @@ pub fn run_to(
                 let renderer = Renderer::new(&name, &text);
                 let style = Style {
                     width: 100,
-                    colour: crate::cli::stderr_colour(),
+                    colour: super::colour::stderr_colour(),
                 };
                 let _ = writeln!(err, "{}", renderer.human(&d, style));
                 let _ = writeln!(

@@ -15,10 +15,12 @@ pub mod run;
 pub mod shell;
 pub mod simulate;
 
-use clap::{CommandFactory, FromArgMatches, Parser, Subcommand, ValueEnum};
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 use std::process::ExitCode;
-use std::sync::OnceLock;
 
+pub use colour::{ColorChoice, stderr_colour, use_colour};
+
+mod colour;
 mod common;
 
 /// What every `--help` and man page ends with: the exit status scripts can rely on, and the
@@ -33,37 +35,6 @@ Exit status:
 
 Environment:
   NO_COLOR  set and not empty: no colour where `--color auto` (the default) would use it";
-
-/// When messages use colour.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ValueEnum)]
-pub enum ColorChoice {
-    /// On a terminal, unless NO_COLOR is set and not empty.
-    #[default]
-    Auto,
-    /// Always, even into a file or a pipe.
-    Always,
-    /// Never.
-    Never,
-}
-
-/// The choice of the command line being run, read by the commands that draw diagnostics.
-static COLOR: OnceLock<ColorChoice> = OnceLock::new();
-
-/// Whether output to a stream that is (`terminal`) or is not a terminal gets colour, by the
-/// command line's `--color` and `NO_COLOR`.
-pub fn use_colour(terminal: bool) -> bool {
-    match COLOR.get().copied().unwrap_or_default() {
-        ColorChoice::Always => true,
-        ColorChoice::Never => false,
-        ColorChoice::Auto => terminal && std::env::var_os("NO_COLOR").is_none_or(|v| v.is_empty()),
-    }
-}
-
-/// Whether diagnostics on the process's stderr get colour.
-pub fn stderr_colour() -> bool {
-    use std::io::IsTerminal;
-    use_colour(std::io::stderr().is_terminal())
-}
 
 /// fluxcamp: campaigns for the ground calibration of fluxgate magnetometers.
 #[derive(Debug, Parser)]
@@ -136,7 +107,7 @@ pub fn main() -> ExitCode {
             };
         }
     };
-    let _ = COLOR.set(cli.color);
+    colour::choose(cli.color);
     match &cli.command {
         Command::Check(args) => check::run(args),
         Command::Plan(args) => ExitCode::from(plan::run_to(

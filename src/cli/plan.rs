@@ -113,7 +113,7 @@ pub fn run_to(args: &PlanArgs, out: &mut dyn Write, err: &mut dyn Write) -> u8 {
         let renderer = crate::diagnostic::render::Renderer::new(&name, &text);
         let style = crate::diagnostic::render::Style {
             width: 100,
-            colour: crate::cli::stderr_colour(),
+            colour: super::colour::stderr_colour(),
         };
         for d in &design {
             let _ = writeln!(err, "{}", renderer.human(d, style));
