@@ -6,4 +6,5 @@ pub mod figures;
 pub mod format;
 pub mod html;
 pub mod markdown;
+pub mod prediction_text;
 pub mod text;
