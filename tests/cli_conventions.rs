@@ -114,8 +114,9 @@ fn with_stdin(args: &[&str], input: &[u8]) -> Output {
 }
 
 /// `-` is standard input for a campaign (`check -`, `plan -`), its sources named from the
-/// current folder, and standard output for `apply --out -`, which writes the same bytes a file
-/// would get.
+/// current folder, for the measurement file of `apply` and `analyse` and for one side of
+/// `diff`, and standard output for `apply --out -`, which writes the same bytes a file would
+/// get; what comes from standard input gives the same numbers and sha256 as the file.
 #[test]
 fn a_dash_is_standard_input_or_output() {
     let campaign = std::fs::read("tests/ui/syntax_misspelt_declaration.camp").unwrap();
@@ -192,4 +193,81 @@ fn a_dash_is_standard_input_or_output() {
     assert!(stderr(&to_stdout).contains("wrote standard output"));
     assert_eq!(to_stdout.stdout, std::fs::read(&file).unwrap());
     assert!(!Path::new("-").exists(), "no file named `-`");
+
+    // apply FILE `-`: the same CSV, the input named <stdin> with the file's sha256.
+    let measurement = std::fs::read(&input).unwrap();
+    let piped = with_stdin(
+        &["apply", calibration.to_str().unwrap(), "-", "--out", "-"],
+        &measurement,
+    );
+    assert_eq!(piped.status.code(), Some(0), "{}", stderr(&piped));
+    let from_file = String::from_utf8(std::fs::read(&file).unwrap()).unwrap();
+    assert_eq!(
+        stdout(&piped),
+        from_file.replace(input.to_str().unwrap(), "<stdin>")
+    );
+    assert!(stdout(&piped).contains("# input: <stdin>, sha256 "));
+    let only_calibration = with_stdin(&["apply", "-", "x.csv", "--out", "-"], b"");
+    assert_eq!(only_calibration.status.code(), Some(2));
+    assert!(stderr(&only_calibration).contains("the calibration cannot be standard input"));
+
+    // analyse: the same result from standard input as from the file.
+    for kind in [
+        vec!["linear", "--conversion", "0.25"],
+        vec![
+            "offset", "--pair", "x=1/2", "--pair", "y=1/2", "--pair", "z=3/4",
+        ],
+    ] {
+        let file_args: Vec<&str> = std::iter::once("analyse")
+            .chain(kind.iter().copied())
+            .chain([input.to_str().unwrap(), "--format", "json"])
+            .collect();
+        let stdin_args: Vec<&str> = std::iter::once("analyse")
+            .chain(kind.iter().copied())
+            .chain(["-", "--format", "json"])
+            .collect();
+        let (a, b) = (fluxcamp(&file_args), with_stdin(&stdin_args, &measurement));
+        assert_eq!(a.status.code(), b.status.code(), "{kind:?}: {}", stderr(&b));
+        if a.status.success() {
+            assert_eq!(
+                stdout(&b),
+                stdout(&a).replace(input.to_str().unwrap(), "<stdin>")
+            );
+        } else {
+            assert_eq!(
+                stderr(&b),
+                stderr(&a).replace(input.to_str().unwrap(), "<stdin>")
+            );
+        }
+    }
+
+    // diff with one side `-`: results JSON or calibration TOML, told apart by their content.
+    for (side, piped_file) in [
+        (out.clone(), out.join("results.json")),
+        (calibration.clone(), calibration.clone()),
+    ] {
+        let o = with_stdin(
+            &["diff", side.to_str().unwrap(), "-", "--format", "json"],
+            &std::fs::read(&piped_file).unwrap(),
+        );
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        let changes: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+        let same = fluxcamp(&[
+            "diff",
+            side.to_str().unwrap(),
+            side.to_str().unwrap(),
+            "--format",
+            "json",
+        ]);
+        assert_eq!(changes["b"], "<stdin>");
+        let same: serde_json::Value = serde_json::from_str(&stdout(&same)).unwrap();
+        assert_eq!(changes["comparison"], same["comparison"]);
+        assert!(
+            changes["comparison"]["compared"].as_u64().unwrap() > 10,
+            "{changes}"
+        );
+    }
+    let both = with_stdin(&["diff", "-", "-"], b"");
+    assert_eq!(both.status.code(), Some(2));
+    assert!(stderr(&both).contains("both standard input"));
 }

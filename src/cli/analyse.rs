@@ -46,7 +46,7 @@ pub enum CornerArg {
 /// Arguments of `fluxcamp analyse frequency`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct FrequencyArgs {
-    /// Measurement file with a `freq_hz` column.
+    /// Measurement file with a `freq_hz` column; `-` for standard input.
     #[arg(value_name = "FILE")]
     pub file: PathBuf,
     /// The recorder's nominal sample rate in Hz; default 1 / median Δt.
@@ -83,7 +83,7 @@ fn parse_positive_hz(text: &str) -> Result<f64, String> {
 /// Arguments of `fluxcamp analyse linear`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct LinearArgs {
-    /// Measurement file (CSV, docs/measurement-format.md).
+    /// Measurement file (CSV, docs/measurement-format.md); `-` for standard input.
     #[arg(value_name = "FILE")]
     pub file: PathBuf,
     /// Axis mapping of the mounting position, as the report writes it.
@@ -106,7 +106,7 @@ pub struct LinearArgs {
 /// Arguments of `fluxcamp analyse offset`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct OffsetArgs {
-    /// Measurement file with a `position` column.
+    /// Measurement file with a `position` column; `-` for standard input.
     #[arg(value_name = "FILE")]
     pub file: PathBuf,
     /// Normal/turned positions of one sensor axis, e.g. `x=1/2`; one for each of x, y, z.
@@ -177,7 +177,32 @@ pub fn run_to(command: &AnalyseCommand, out: &mut dyn Write, err: &mut dyn Write
 }
 
 fn file_label(path: &std::path::Path) -> String {
-    path.display().to_string()
+    super::common::input_name(path)
+}
+
+/// Runs `analysis` on the measurement file at `path`, or on standard input read whole for `-`
+/// (it cannot be read twice); an unreadable standard input is exit status 2, its message
+/// written.
+fn with_input<T>(
+    path: &std::path::Path,
+    err: &mut dyn Write,
+    analysis: impl FnOnce(analyse::Input<'_>) -> Result<T, AnalyseError>,
+) -> Result<T, u8> {
+    let bytes;
+    let name = file_label(path);
+    let input = if super::common::is_standard_stream(path) {
+        bytes = super::common::read_input(path).map_err(|e| {
+            let _ = writeln!(err, "error: cannot read {name}: {e}");
+            2u8
+        })?;
+        analyse::Input::Bytes {
+            name: &name,
+            bytes: &bytes,
+        }
+    } else {
+        analyse::Input::File(path)
+    };
+    analysis(input).map_err(|e| failed(e, err))
 }
 
 /// A failed analysis reported to `err`, as the exit status: 2 for a file that cannot be read,
@@ -200,9 +225,11 @@ fn run_linear(args: &LinearArgs, out: &mut dyn Write, err: &mut dyn Write) -> u8
         settle_s: args.settle,
         ..LinearOptions::default()
     };
-    let fit = match analyse::linear(&args.file, args.conversion, &r_nom, &options) {
+    let fit = match with_input(&args.file, err, |input| {
+        analyse::linear(input, args.conversion, &r_nom, &options)
+    }) {
         Ok(fit) => fit,
-        Err(e) => return failed(e, err),
+        Err(status) => return status,
     };
     let label = file_label(&args.file);
     let written = match args.format {
@@ -246,9 +273,11 @@ fn run_offset(args: &OffsetArgs, out: &mut dyn Write, err: &mut dyn Write) -> u8
     let options = OffsetOptions {
         settle_s: args.settle,
     };
-    let fit = match analyse::offset(&args.file, args.conversion, &[x, y, z], &mappings, &options) {
+    let fit = match with_input(&args.file, err, |input| {
+        analyse::offset(input, args.conversion, &[x, y, z], &mappings, &options)
+    }) {
         Ok(fit) => fit,
-        Err(e) => return failed(e, err),
+        Err(status) => return status,
     };
     let label = file_label(&args.file);
     let written = match args.format {
@@ -269,9 +298,11 @@ fn run_frequency(args: &FrequencyArgs, out: &mut dyn Write, err: &mut dyn Write)
         },
         ..FrequencyOptions::default()
     };
-    let analysis = match analyse::frequency(&args.file, args.conversion, &options) {
+    let analysis = match with_input(&args.file, err, |input| {
+        analyse::frequency(input, args.conversion, &options)
+    }) {
         Ok(a) => a,
-        Err(e) => return failed(e, err),
+        Err(status) => return status,
     };
     let label = file_label(&args.file);
     let written = match args.format {

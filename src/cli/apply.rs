@@ -24,7 +24,7 @@ pub struct ApplyArgs {
     /// instrument calibration (`calibration.toml`), evaluated at each sample's temperature.
     #[arg(value_name = "CALIBRATION")]
     pub calibration: PathBuf,
-    /// The measurement file (docs/measurement-format.md).
+    /// The measurement file (docs/measurement-format.md); `-` for standard input.
     #[arg(value_name = "FILE")]
     pub file: PathBuf,
     /// Where to write the calibrated samples (CSV); an existing file is not replaced; `-`
@@ -33,13 +33,31 @@ pub struct ApplyArgs {
     pub out: PathBuf,
 }
 
-/// A path as messages name it: `-` (only ever an output here) is standard output.
+/// An output path as messages name it: `-` is standard output.
 fn shown_path(p: &std::path::Path) -> String {
     if super::common::is_standard_stream(p) {
         "standard output".to_owned()
     } else {
         super::common::shown_name(&p.display().to_string())
     }
+}
+
+/// The measurement file, or standard input for `-`, opened for one reading; the error is the
+/// exit status (2), its message written.
+fn open_measurement(args: &ApplyArgs, err: &mut dyn Write) -> Result<Box<dyn std::io::Read>, u8> {
+    if super::common::is_standard_stream(&args.file) {
+        return Ok(Box::new(std::io::stdin().lock()));
+    }
+    std::fs::File::open(&args.file)
+        .map(|f| Box::new(f) as Box<dyn std::io::Read>)
+        .map_err(|e| {
+            let _ = writeln!(
+                err,
+                "error: cannot read {}: {e}",
+                super::common::input_name(&args.file)
+            );
+            2
+        })
 }
 
 /// Runs `fluxcamp apply`, with messages to `err`; returns the exit status.
@@ -50,6 +68,13 @@ pub fn run_to(args: &ApplyArgs, err: &mut dyn Write) -> u8 {
             err,
             "error: {} exists; apply never replaces an output, so give a new name",
             shown(&args.out)
+        );
+        return 2;
+    }
+    if super::common::is_standard_stream(&args.calibration) {
+        let _ = writeln!(
+            err,
+            "error: the calibration cannot be standard input; give its file (standard input can carry the measurement file, `-` as FILE)"
         );
         return 2;
     }
@@ -71,7 +96,12 @@ pub fn run_to(args: &ApplyArgs, err: &mut dyn Write) -> u8 {
             return 1;
         }
     };
-    let calibrated = match applied(apply_linear(&calibration, &args.file), args, err) {
+    let input = match open_measurement(args, err) {
+        Ok(input) => input,
+        Err(status) => return status,
+    };
+    let name = super::common::input_name(&args.file);
+    let calibrated = match applied(apply_linear(&calibration, input, &name), args, err) {
         Ok(c) => c,
         Err(status) => return status,
     };
@@ -85,27 +115,16 @@ pub fn run_to(args: &ApplyArgs, err: &mut dyn Write) -> u8 {
         }
     }
     let calibration_sha256 = sha256_hex(&text);
-    if let Err(status) = write_samples(
-        args,
-        calibration.provenance.simulated,
-        err,
-        |input_sha256| {
-            to_csv(
-                &calibrated,
-                &calibration,
-                &calibration_sha256,
-                &args.file.display().to_string(),
-                input_sha256,
-            )
-        },
-    ) {
+    if let Err(status) = write_samples(args, calibration.provenance.simulated, err, || {
+        to_csv(&calibrated, &calibration, &calibration_sha256, &name)
+    }) {
         return status;
     }
     let _ = writeln!(
         err,
         "calibrated {} samples of {} with step `{}`; wrote {}",
         calibrated.t_s.len(),
-        shown(&args.file),
+        name,
         calibration.step,
         shown(&args.out)
     );
@@ -121,7 +140,12 @@ fn apply_combined(
     err: &mut dyn Write,
 ) -> u8 {
     let shown = shown_path;
-    let calibrated = match applied(apply_instrument(calibration, &args.file), args, err) {
+    let input = match open_measurement(args, err) {
+        Ok(input) => input,
+        Err(status) => return status,
+    };
+    let name = super::common::input_name(&args.file);
+    let calibrated = match applied(apply_instrument(calibration, input, &name), args, err) {
         Ok(c) => c,
         Err(status) => return status,
     };
@@ -141,39 +165,28 @@ fn apply_combined(
         );
     }
     let calibration_sha256 = sha256_hex(text);
-    if let Err(status) = write_samples(
-        args,
-        calibration.provenance.simulated,
-        err,
-        |input_sha256| {
-            instrument_csv(
-                &calibrated,
-                calibration,
-                &calibration_sha256,
-                &args.file.display().to_string(),
-                input_sha256,
-            )
-        },
-    ) {
+    if let Err(status) = write_samples(args, calibration.provenance.simulated, err, || {
+        instrument_csv(&calibrated, calibration, &calibration_sha256, &name)
+    }) {
         return status;
     }
     let _ = writeln!(
         err,
         "calibrated {} samples of {} with the instrument calibration at their sensor temperatures; wrote {}",
         calibrated.t_s.len(),
-        shown(&args.file),
+        name,
         shown(&args.out)
     );
     0
 }
 
-/// Warns of a simulated calibration, then writes the CSV `csv` makes from the input's sha256
-/// to `--out`; the error is the exit status, its message written.
+/// Warns of a simulated calibration, then writes the CSV `csv` makes to `--out`; the error is
+/// the exit status, its message written.
 fn write_samples(
     args: &ApplyArgs,
     simulated: bool,
     err: &mut dyn Write,
-    csv: impl FnOnce(&str) -> Result<Vec<u8>, csv::Error>,
+    csv: impl FnOnce() -> Result<Vec<u8>, csv::Error>,
 ) -> Result<(), u8> {
     let shown = shown_path;
     if simulated {
@@ -182,14 +195,7 @@ fn write_samples(
             "warning: the calibration was computed from the digital twin; it calibrates no instrument"
         );
     }
-    let input_sha256 = match std::fs::read(&args.file) {
-        Ok(bytes) => sha256_hex(&bytes),
-        Err(e) => {
-            let _ = writeln!(err, "error: cannot read {}: {e}", shown(&args.file));
-            return Err(2);
-        }
-    };
-    let bytes = csv(&input_sha256).map_err(|e| {
+    let bytes = csv().map_err(|e| {
         let _ = writeln!(err, "error: cannot write the samples: {e}");
         2u8
     })?;

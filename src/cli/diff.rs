@@ -23,10 +23,11 @@ pub enum DiffFormat {
 /// Arguments of `fluxcamp diff`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct DiffArgs {
-    /// The first run: its output folder or its `results.json`; or a `calibration.toml`.
+    /// The first run: its output folder or its `results.json`; or a `calibration.toml`; `-`
+    /// for standard input (results JSON or calibration TOML, told apart by their content).
     #[arg(value_name = "A")]
     pub a: PathBuf,
-    /// The second run, or calibration file.
+    /// The second run, or calibration file; `-` for standard input.
     #[arg(value_name = "B")]
     pub b: PathBuf,
     /// Exit 1 when a change is as rare as one quantity changing by this many σ, over all the
@@ -42,17 +43,26 @@ pub struct DiffArgs {
     pub rows: usize,
 }
 
-/// The results of a run at `path` (a folder or the file), or a calibration file's numbers as
-/// the results of the steps they come from.
+/// The results of a run at `path` (a folder or the file, or standard input for `-`), or a
+/// calibration file's numbers as the results of the steps they come from.
 fn load(path: &Path) -> Result<serde_json::Value, String> {
-    let file = if path.is_dir() {
+    let standard_input = super::common::is_standard_stream(path);
+    let file = if !standard_input && path.is_dir() {
         path.join("results.json")
     } else {
         path.to_path_buf()
     };
-    let name = super::common::shown_name(&file.display().to_string());
-    let text = std::fs::read_to_string(&file).map_err(|e| format!("cannot read {name}: {e}"))?;
-    if file.extension().is_some_and(|e| e == "toml") {
+    let name = super::common::input_name(&file);
+    let bytes = super::common::read_input(&file).map_err(|e| format!("cannot read {name}: {e}"))?;
+    let text = String::from_utf8(bytes).map_err(|_| format!("{name} is not UTF-8 text"))?;
+    // A file says what it is by its extension; standard input by its first character (a
+    // results file is one JSON object, a calibration file TOML).
+    let toml = if standard_input {
+        !text.trim_start().starts_with('{')
+    } else {
+        file.extension().is_some_and(|e| e == "toml")
+    };
+    if toml {
         let calibration = crate::results::instrument::from_toml(&text)
             .map_err(|e| format!("{name} is not a fluxcamp calibration file: {e}"))?;
         return Ok(calibration_as_results(&calibration));
@@ -71,6 +81,13 @@ fn load(path: &Path) -> Result<serde_json::Value, String> {
 pub fn run_to(args: &DiffArgs, out: &mut dyn Write, err: &mut dyn Write) -> u8 {
     if let Some(t) = args.threshold.filter(|t| !(t.is_finite() && *t >= 0.0)) {
         let _ = writeln!(err, "error: --threshold must be a number of σ ≥ 0, not {t}");
+        return 2;
+    }
+    if super::common::is_standard_stream(&args.a) && super::common::is_standard_stream(&args.b) {
+        let _ = writeln!(
+            err,
+            "error: A and B are both standard input; give at most one of them as `-`"
+        );
         return 2;
     }
     let (a, b) = match (load(&args.a), load(&args.b)) {
@@ -100,8 +117,8 @@ pub fn run_to(args: &DiffArgs, out: &mut dyn Write, err: &mut dyn Write) -> u8 {
     let written = match args.format {
         DiffFormat::Json => {
             let value = serde_json::json!({
-                "a": args.a.display().to_string(),
-                "b": args.b.display().to_string(),
+                "a": super::common::input_name(&args.a),
+                "b": super::common::input_name(&args.b),
                 "threshold": args.threshold,
                 "threshold_over_all": over_all,
                 "exceeded": exceeded,

@@ -4,9 +4,9 @@
 //! with the file.
 
 use std::collections::BTreeMap;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-use crate::data::measurement::MeasurementStream;
+use crate::data::measurement::{MeasurementStream, read_measurement_with};
 use crate::data::{ReadError, ReadOptions, read_measurement_file_with};
 use crate::engine::frequency::{FrequencyAnalysis, FrequencyOptions, analyse_frequency};
 use crate::engine::linear::DEFAULT_RETAINED_SAMPLES;
@@ -43,6 +43,43 @@ pub enum AnalyseError {
     },
 }
 
+/// Where a measurement comes from: a file, or bytes already in memory (standard input, which
+/// cannot be read twice), with the name messages give it.
+#[derive(Debug, Clone, Copy)]
+pub enum Input<'a> {
+    /// The file at this path.
+    File(&'a Path),
+    /// These bytes, named `name`.
+    Bytes {
+        /// The name in messages (`<stdin>`).
+        name: &'a str,
+        /// The file's bytes.
+        bytes: &'a [u8],
+    },
+}
+
+impl<'a> From<&'a Path> for Input<'a> {
+    fn from(path: &'a Path) -> Self {
+        Input::File(path)
+    }
+}
+
+impl<'a> From<&'a PathBuf> for Input<'a> {
+    fn from(path: &'a PathBuf) -> Self {
+        Input::File(path)
+    }
+}
+
+impl Input<'_> {
+    /// The name messages give the input.
+    pub fn name(&self) -> String {
+        match self {
+            Input::File(path) => path.display().to_string(),
+            Input::Bytes { name, .. } => (*name).to_owned(),
+        }
+    }
+}
+
 /// A digest of the samples a pass read (every bit of time, field and raw output, in order)
 /// and of the file's length and modification time: two passes that agree read the same data.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -69,26 +106,32 @@ impl PassDigest {
     }
 }
 
-/// Reads the measurement at `path` in chunks of [`CHUNK_ROWS`], giving each to `take`;
+/// Reads the measurement from `input` in chunks of [`CHUNK_ROWS`], giving each to `take`;
 /// returns the digest of what it read.
 fn stream_file(
-    path: &Path,
+    input: Input<'_>,
     options: &ReadOptions,
     mut take: impl FnMut(&Samples) -> Result<(), EngineError>,
 ) -> Result<PassDigest, AnalyseError> {
-    let file = path.display().to_string();
+    let file = input.name();
     let io = |source| ReadError::Io {
         file: file.clone(),
         source,
     };
-    let opened = std::fs::File::open(path).map_err(io)?;
-    let metadata = opened.metadata().map_err(io)?;
-    let mut digest = PassDigest {
-        length: metadata.len(),
-        modified: metadata.modified().ok(),
-        ..PassDigest::default()
+    let (reader, mut digest): (Box<dyn std::io::Read>, _) = match input {
+        Input::File(path) => {
+            let opened = std::fs::File::open(path).map_err(io)?;
+            let metadata = opened.metadata().map_err(io)?;
+            let digest = PassDigest {
+                length: metadata.len(),
+                modified: metadata.modified().ok(),
+                ..PassDigest::default()
+            };
+            (Box::new(opened), digest)
+        }
+        Input::Bytes { bytes, .. } => (Box::new(bytes), PassDigest::default()),
     };
-    let mut stream = MeasurementStream::open(opened, &file, options)?;
+    let mut stream = MeasurementStream::open(reader, &file, options)?;
     let mut chunk = stream.empty_samples();
     loop {
         chunk.clear();
@@ -105,36 +148,40 @@ fn stream_file(
     Ok(digest)
 }
 
-/// Reads the measurement at `path` (raw counts of `conversion_nt_per_count` enT each) and
+/// Reads the measurement from `input` (raw counts of `conversion_nt_per_count` enT each) and
 /// runs `analysis` on its samples.
-pub fn analyse_file<T>(
-    path: &Path,
+pub fn analyse_file<'a, T>(
+    input: impl Into<Input<'a>>,
     conversion_nt_per_count: f64,
     analysis: impl FnOnce(&Samples) -> Result<T, EngineError>,
 ) -> Result<T, AnalyseError> {
+    let input = input.into();
     let options = ReadOptions {
         conversion_nt_per_count,
         ..ReadOptions::default()
     };
-    let measurement = read_measurement_file_with(path, &options)?;
+    let measurement = match input {
+        Input::File(path) => read_measurement_file_with(path, &options)?,
+        Input::Bytes { name, bytes } => read_measurement_with(bytes, name, &options)?,
+    };
     analysis(&measurement.samples).map_err(|error| AnalyseError::Engine {
-        file: path.display().to_string(),
+        file: input.name(),
         error,
     })
 }
 
-/// The linear calibration of the file at `path`, taken in a position with `r_nom`: the same
+/// The linear calibration of the measurement `input`, taken in a position with `r_nom`: the same
 /// numbers as [`crate::engine::calibrate_linear`] on the whole file (to 1e-12 relative),
 /// streamed: the fit, then its residuals from the samples the fit kept or, for a file longer
 /// than that budget, from a second reading, refused if the file changed in between.
-pub fn linear(
-    path: &Path,
+pub fn linear<'a>(
+    input: impl Into<Input<'a>>,
     conversion_nt_per_count: f64,
     r_nom: &nalgebra::Matrix3<f64>,
     options: &LinearOptions,
 ) -> Result<LinearCalibration, AnalyseError> {
     linear_retaining(
-        path,
+        input,
         conversion_nt_per_count,
         r_nom,
         options,
@@ -144,14 +191,15 @@ pub fn linear(
 
 /// [`linear`], keeping up to `retain_samples` used samples for the residuals instead of the
 /// default budget (0: the file is always read twice).
-pub fn linear_retaining(
-    path: &Path,
+pub fn linear_retaining<'a>(
+    input: impl Into<Input<'a>>,
     conversion_nt_per_count: f64,
     r_nom: &nalgebra::Matrix3<f64>,
     options: &LinearOptions,
     retain_samples: usize,
 ) -> Result<LinearCalibration, AnalyseError> {
-    let file = path.display().to_string();
+    let input = input.into();
+    let file = input.name();
     let engine = |error| AnalyseError::Engine {
         file: file.clone(),
         error,
@@ -163,10 +211,10 @@ pub fn linear_retaining(
     let mut fit = LinearStream::new(r_nom, options)
         .map_err(engine)?
         .retaining(retain_samples);
-    let first = stream_file(path, &read_options, |chunk| fit.push(chunk))?;
+    let first = stream_file(input, &read_options, |chunk| fit.push(chunk))?;
     let mut residuals = fit.finish().map_err(engine)?;
     if residuals.needs_samples() {
-        let second = stream_file(path, &read_options, |chunk| residuals.push(chunk))?;
+        let second = stream_file(input, &read_options, |chunk| residuals.push(chunk))?;
         if first != second {
             return Err(AnalyseError::Changed { file });
         }
@@ -174,26 +222,26 @@ pub fn linear_retaining(
     residuals.finish().map_err(engine)
 }
 
-/// The offset calculation of the file at `path` with one normal/turned pair per sensor axis.
-pub fn offset(
-    path: &Path,
+/// The offset calculation of the measurement `input` with one normal/turned pair per sensor axis.
+pub fn offset<'a>(
+    input: impl Into<Input<'a>>,
     conversion_nt_per_count: f64,
     pairs: &[OffsetPair; 3],
     mappings: &BTreeMap<i64, crate::engine::AxisMapping>,
     options: &OffsetOptions,
 ) -> Result<OffsetCalibration, AnalyseError> {
-    analyse_file(path, conversion_nt_per_count, |s| {
+    analyse_file(input, conversion_nt_per_count, |s| {
         calibrate_offset(s, pairs, mappings, options)
     })
 }
 
-/// The frequency analysis of the file at `path`.
-pub fn frequency(
-    path: &Path,
+/// The frequency analysis of the measurement `input`.
+pub fn frequency<'a>(
+    input: impl Into<Input<'a>>,
     conversion_nt_per_count: f64,
     options: &FrequencyOptions,
 ) -> Result<FrequencyAnalysis, AnalyseError> {
-    analyse_file(path, conversion_nt_per_count, |s| {
+    analyse_file(input, conversion_nt_per_count, |s| {
         analyse_frequency(s, options)
     })
 }
@@ -207,7 +255,7 @@ mod tests {
                         0.1,0,0,0,1.5,2.5,3.5,20,18\n";
 
     fn digest_of(path: &Path) -> PassDigest {
-        stream_file(path, &ReadOptions::default(), |_| Ok(())).unwrap()
+        stream_file(Input::File(path), &ReadOptions::default(), |_| Ok(())).unwrap()
     }
 
     #[test]

@@ -3,10 +3,11 @@
 //! position; the combined instrument calibration evaluates σ, ξ and B_off at each sample's
 //! sensor temperature and gives every sample its predicted 1σ.
 
-use std::path::Path;
+use std::io::Read;
 
 use nalgebra::{Matrix3, Vector3};
 
+use crate::data::fingerprint::HashingReader;
 use crate::data::measurement::{ReadOptions, read_measurement_with};
 use crate::engine::Misalignment;
 use crate::results::LinearResult;
@@ -34,6 +35,8 @@ pub struct Calibrated {
     pub field_std_facility_nt: Option<Vec<[f64; 3]>>,
     /// Samples whose sensor temperature lies outside the calibration's validity range.
     pub outside_validity: usize,
+    /// The sha256 of the measurement file's bytes, hashed as they were read.
+    pub input_sha256: String,
 }
 
 /// Why a calibration could not be applied.
@@ -76,32 +79,32 @@ pub fn read_linear_calibration(text: &str) -> Result<ParameterFile<LinearResult>
         .map_err(|e| ApplyError::Calibration(format!("a malformed fluxcamp-linear/1 file: {e}")))
 }
 
-/// The measurement file at `path`, read as counts × `conversion_nt_per_count`.
+/// The measurement file read from `input` (named `name` in messages) as counts ×
+/// `conversion_nt_per_count`, with the sha256 of its bytes, read once.
 fn read_samples(
-    path: &Path,
+    input: impl Read,
+    name: &str,
     conversion_nt_per_count: f64,
-) -> Result<crate::data::measurement::Measurement, ApplyError> {
-    let name = path.display().to_string();
-    let file = std::fs::File::open(path).map_err(|source| ApplyError::Io {
-        path: name.clone(),
-        source,
-    })?;
+) -> Result<(crate::data::measurement::Measurement, String), ApplyError> {
     let options = ReadOptions {
         declared_positions: None,
         conversion_nt_per_count,
     };
-    Ok(read_measurement_with(
-        std::io::BufReader::new(file),
-        &name,
-        &options,
-    )?)
+    let mut hashing = HashingReader::new(input);
+    let measurement = read_measurement_with(std::io::BufReader::new(&mut hashing), name, &options)?;
+    let sha256 = hashing.finish().map_err(|source| ApplyError::Io {
+        path: name.to_owned(),
+        source,
+    })?;
+    Ok((measurement, sha256))
 }
 
-/// `calibration` applied to every sample of the measurement file at `path` (read as counts ×
-/// the calibration's conversion).
+/// `calibration` applied to every sample of the measurement file read from `input` (named
+/// `name` in messages; read as counts × the calibration's conversion).
 pub fn apply_linear(
     calibration: &ParameterFile<LinearResult>,
-    path: &Path,
+    input: impl Read,
+    name: &str,
 ) -> Result<Calibrated, ApplyError> {
     let parameters = &calibration.parameters;
     let trend = parameters.b_or_trend.as_ref().ok_or_else(|| {
@@ -109,7 +112,8 @@ pub fn apply_linear(
             "the file holds no offset trend B^or(t) (written before fluxcamp recorded it); run the campaign again".to_owned(),
         )
     })?;
-    let measurement = read_samples(path, calibration.provenance.conversion_nt_per_count)?;
+    let (measurement, input_sha256) =
+        read_samples(input, name, calibration.provenance.conversion_nt_per_count)?;
     let samples = &measurement.samples;
     let phi = nalgebra::Matrix3::from_fn(|r, c| parameters.phi[r][c]);
     let r_nom = nalgebra::Matrix3::from_fn(|r, c| parameters.r_nom[r][c]);
@@ -123,6 +127,7 @@ pub fn apply_linear(
         field_std_nt: None,
         field_std_facility_nt: None,
         outside_validity: 0,
+        input_sha256,
     };
     for i in 0..samples.len() {
         let b_or = nalgebra::Vector3::from(trend.at(samples.t_s[i]));
@@ -154,7 +159,8 @@ pub fn read_calibration(text: &str) -> Result<CalibrationFile, ApplyError> {
     read_linear_calibration(text).map(|c| CalibrationFile::Linear(Box::new(c)))
 }
 
-/// The combined calibration applied to every sample of the measurement file at `path`:
+/// The combined calibration applied to every sample of the measurement file read from
+/// `input` (named `name` in messages):
 /// `B = R_nom ρ₀ ω(ξ(T)) σ(T) (B^r − B_off(T))` at each sample's sensor temperature `T`, with
 /// its predicted 1σ from the uncertainty of σ, ξ, B_off (the fits' and one run's scatter
 /// about them), of ρ₀'s angles, the linear model's error, and the facility's errors: each
@@ -162,9 +168,11 @@ pub fn read_calibration(text: &str) -> Result<CalibrationFile, ApplyError> {
 /// field is taken as one change, not as four independent ones.
 pub fn apply_instrument(
     calibration: &InstrumentCalibration,
-    path: &Path,
+    input: impl Read,
+    name: &str,
 ) -> Result<Calibrated, ApplyError> {
-    let measurement = read_samples(path, calibration.provenance.conversion_nt_per_count)?;
+    let (measurement, input_sha256) =
+        read_samples(input, name, calibration.provenance.conversion_nt_per_count)?;
     let samples = &measurement.samples;
     let matrix = |m: &[[f64; 3]; 3]| Matrix3::from_fn(|r, c| m[r][c]);
     let mounting = matrix(&calibration.rotation.r_nom) * matrix(&calibration.rotation.rho);
@@ -229,6 +237,7 @@ pub fn apply_instrument(
         field_std_nt: Some(Vec::with_capacity(samples.len())),
         field_std_facility_nt: Some(Vec::with_capacity(samples.len())),
         outside_validity: 0,
+        input_sha256,
     };
     for i in 0..samples.len() {
         let t_c = samples.t_sensor_c[i];
@@ -284,9 +293,9 @@ pub fn instrument_csv(
     calibration: &InstrumentCalibration,
     calibration_sha256: &str,
     input: &str,
-    input_sha256: &str,
 ) -> Result<Vec<u8>, csv::Error> {
     let p = &calibration.provenance;
+    let input_sha256 = &calibrated.input_sha256;
     let [lo, hi] = calibration.validity.sensor_temperature_range_c;
     let mut header = format!(
         "# fluxcamp apply {version}: calibrated field B = R_nom ρ₀ ω(ξ(T)) σ(T) (B^r − B_off(T)) [nT] at each sample's sensor temperature T\n\
@@ -360,9 +369,9 @@ pub fn to_csv(
     calibration: &ParameterFile<LinearResult>,
     calibration_sha256: &str,
     input: &str,
-    input_sha256: &str,
 ) -> Result<Vec<u8>, csv::Error> {
     let p = &calibration.provenance;
+    let input_sha256 = &calibrated.input_sha256;
     let mut header = format!(
         "# fluxcamp apply {version}: calibrated field B^c = Φ (B^r − B^or(t)) [nT]\n\
          # frame: the nominal sensor axes of position {position} (B^c = R_nom B^FLD), as step `{step}` fitted it\n\
