@@ -270,3 +270,40 @@ fn deny_warnings_fails_on_warnings_and_quiet_shows_only_what_fails() {
     );
     assert_eq!(status, 0, "{err}");
 }
+
+/// The JSON of a diagnostic carries the fixes it is sure of, as spans a script can apply: the
+/// misspelt declaration's fix, applied at its offset, gives a campaign with no error.
+#[test]
+fn json_diagnostics_carry_their_fixes_and_applying_them_mends_the_file() {
+    let file = root("tests/ui/syntax_misspelt_declaration.camp");
+    let (status, out, _) = run(std::slice::from_ref(&file), Format::Json);
+    assert_eq!(status, 1);
+    let diagnostics: Vec<serde_json::Value> = out
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("one JSON object per line"))
+        .filter(|v: &serde_json::Value| v.get("code").is_some())
+        .collect();
+    let fixes: Vec<&serde_json::Value> = diagnostics
+        .iter()
+        .flat_map(|d| d["fixes"].as_array().expect("every diagnostic has `fixes`"))
+        .collect();
+    assert_eq!(fixes.len(), 1, "{diagnostics:?}");
+    let fix = fixes[0];
+    assert_eq!(fix["replacement"], "position");
+    assert_eq!((fix["line"].as_u64(), fix["column"].as_u64()), (Some(4), Some(1)));
+    let mut text = std::fs::read_to_string(&file).unwrap();
+    let offset = fix["offset"].as_u64().unwrap() as usize;
+    let length = fix["length"].as_u64().unwrap() as usize;
+    assert_eq!(&text[offset..offset + length], "positon");
+    text.replace_range(offset..offset + length, "position");
+    let dir = tempfile::tempdir().unwrap();
+    let mended = dir.path().join("mended.camp");
+    std::fs::write(&mended, text).unwrap();
+    std::fs::copy(root("tests/ui/t.twin.toml"), dir.path().join("t.twin.toml")).unwrap();
+    let (_, out, _) = run(&[mended], Format::Json);
+    let errors: Vec<&str> = out
+        .lines()
+        .filter(|l| l.contains("\"severity\":\"error\""))
+        .collect();
+    assert!(errors.is_empty(), "{errors:?}");
+}

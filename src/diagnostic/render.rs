@@ -332,7 +332,9 @@ impl<'t> Renderer<'t> {
     }
 
     /// One diagnostic as a JSON object: code, severity, message, file, byte offset and length,
-    /// line, column, labels (each with message, offset, length, line, column) and help.
+    /// line, column, labels (each with message, offset, length, line, column), help and the
+    /// fixes it is sure of (each the span to replace, as a label's, and its replacement), so
+    /// that a script or an editor can apply them.
     pub fn json(&self, d: &Diagnostic) -> serde_json::Value {
         let span = d.primary_span();
         let (line, column) = self.line_col(span.start);
@@ -350,6 +352,20 @@ impl<'t> Renderer<'t> {
                 })
             })
             .collect();
+        let fixes: Vec<serde_json::Value> = d
+            .fixes
+            .iter()
+            .map(|f| {
+                let (line, column) = self.line_col(f.span.start);
+                serde_json::json!({
+                    "offset": f.span.start,
+                    "length": f.span.len(),
+                    "line": line,
+                    "column": column,
+                    "replacement": f.replacement,
+                })
+            })
+            .collect();
         serde_json::json!({
             "code": d.code,
             "severity": d.severity.as_str(),
@@ -361,6 +377,7 @@ impl<'t> Renderer<'t> {
             "column": column,
             "labels": labels,
             "help": d.help,
+            "fixes": fixes,
         })
     }
 }
