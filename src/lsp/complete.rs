@@ -10,10 +10,13 @@ use crate::syntax::lower::keywords;
 /// Unit symbols, as the grammar reads them.
 const UNITS: &[(&str, &str)] = &[
     ("nT", "magnetic field"),
+    ("µT", "magnetic field (1000 nT)"),
+    ("pT", "magnetic field (0.001 nT)"),
     ("enT", "engineering nT (counts × conversion)"),
     ("nT/count", "conversion factor"),
     ("°C", "temperature"),
     ("degC", "temperature"),
+    ("K", "temperature (0 K = −273.15 °C)"),
     ("e°C", "engineering temperature (uncalibrated thermistor)"),
     ("ms", "duration"),
     ("s", "duration"),

@@ -327,9 +327,14 @@ fn quantity(kind: &AtomKind) -> Option<String> {
     let dimension = unit.dimension();
     let base = dimension.base_symbol();
     let mut s = format!("**{}**: {}", dimension.name(), dimension.describe());
-    let factor = unit.to_base();
-    if factor != 1.0 {
-        let _ = write!(s, "\n\n{} = {} {base}", n.value, n.value * factor);
+    let (factor, offset) = (unit.to_base(), unit.offset_to_base());
+    if factor != 1.0 || offset != 0.0 {
+        let _ = write!(
+            s,
+            "\n\n{} {unit} = {} {base}",
+            n.value,
+            n.value * factor + offset
+        );
     }
     if n.plus_minus {
         s.push_str("\n\nwritten with ±: both signs");

@@ -59,9 +59,9 @@ impl Dimension {
     /// How the dimension is called in messages, with example units.
     pub fn describe(self) -> &'static str {
         match self {
-            Dimension::Field => "a magnetic field (nT or enT)",
+            Dimension::Field => "a magnetic field (nT, µT, pT or enT)",
             Dimension::Conversion => "a conversion factor (nT/count)",
-            Dimension::Temperature => "a temperature (°C, degC or e°C)",
+            Dimension::Temperature => "a temperature (°C, degC, K or e°C)",
             Dimension::Time => "a duration (ms, s, min or h)",
             Dimension::Frequency => "a frequency (Hz)",
             Dimension::Angle => "an angle (deg, °, arcmin or arcsec)",
@@ -77,6 +77,10 @@ impl Dimension {
 pub enum Unit {
     /// nT
     NanoTesla,
+    /// µT (or μT, with the Greek letter), 1000 nT
+    MicroTesla,
+    /// pT, 0.001 nT
+    PicoTesla,
     /// enT, engineering nanotesla (before the sensitivity is applied)
     EngNanoTesla,
     /// nT/count
@@ -85,6 +89,9 @@ pub enum Unit {
     Celsius,
     /// e°C, engineering degrees (uncalibrated thermistor)
     EngCelsius,
+    /// K: a temperature 273.15 above its value in °C; a difference of temperatures is the same
+    /// in K as in °C
+    Kelvin,
     /// ms
     Millisecond,
     /// s
@@ -116,10 +123,13 @@ impl Unit {
     pub fn from_symbol(s: &str) -> Option<Unit> {
         Some(match s {
             "nT" => Unit::NanoTesla,
+            "µT" | "μT" => Unit::MicroTesla,
+            "pT" => Unit::PicoTesla,
             "enT" => Unit::EngNanoTesla,
             "nT/count" => Unit::NanoTeslaPerCount,
             "°C" | "degC" => Unit::Celsius,
             "e°C" => Unit::EngCelsius,
+            "K" => Unit::Kelvin,
             "ms" => Unit::Millisecond,
             "s" => Unit::Second,
             "min" => Unit::Minute,
@@ -139,9 +149,11 @@ impl Unit {
     /// The dimension of the unit.
     pub fn dimension(self) -> Dimension {
         match self {
-            Unit::NanoTesla | Unit::EngNanoTesla => Dimension::Field,
+            Unit::NanoTesla | Unit::MicroTesla | Unit::PicoTesla | Unit::EngNanoTesla => {
+                Dimension::Field
+            }
             Unit::NanoTeslaPerCount => Dimension::Conversion,
-            Unit::Celsius | Unit::EngCelsius => Dimension::Temperature,
+            Unit::Celsius | Unit::EngCelsius | Unit::Kelvin => Dimension::Temperature,
             Unit::Millisecond | Unit::Second | Unit::Minute | Unit::Hour => Dimension::Time,
             Unit::Hertz => Dimension::Frequency,
             Unit::Degree | Unit::Arcminute | Unit::Arcsecond => Dimension::Angle,
@@ -151,9 +163,12 @@ impl Unit {
         }
     }
 
-    /// Factor to the base unit of the dimension (nT, °C, s, Hz, degree, V, A, a plain ratio).
+    /// Factor to the base unit of the dimension (nT, °C, s, Hz, degree, V, A, a plain ratio);
+    /// an absolute temperature in K also moves by [`Unit::offset_to_base`].
     pub fn to_base(self) -> f64 {
         match self {
+            Unit::MicroTesla => 1e3,
+            Unit::PicoTesla => 1e-3,
             Unit::Millisecond => 1e-3,
             Unit::Minute => 60.0,
             Unit::Hour => 3600.0,
@@ -166,14 +181,28 @@ impl Unit {
     }
 }
 
+impl Unit {
+    /// What is added, after [`Unit::to_base`], to an absolute value to give it in the base
+    /// unit: −273.15 for K (0 K is −273.15 °C), 0 for every other unit and for differences.
+    pub fn offset_to_base(self) -> f64 {
+        match self {
+            Unit::Kelvin => -273.15,
+            _ => 0.0,
+        }
+    }
+}
+
 impl fmt::Display for Unit {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(match self {
             Unit::NanoTesla => "nT",
+            Unit::MicroTesla => "µT",
+            Unit::PicoTesla => "pT",
             Unit::EngNanoTesla => "enT",
             Unit::NanoTeslaPerCount => "nT/count",
             Unit::Celsius => "°C",
             Unit::EngCelsius => "e°C",
+            Unit::Kelvin => "K",
             Unit::Millisecond => "ms",
             Unit::Second => "s",
             Unit::Minute => "min",
@@ -191,7 +220,9 @@ impl fmt::Display for Unit {
 }
 
 /// A checked quantity: a value in the base unit of its dimension, and the unit it was written
-/// in (kept for messages and for engineering units).
+/// in (kept for messages and for engineering units). A temperature is absolute (a set point,
+/// a reading: 300 K is 26.85 °C) unless the setting reads it as a difference (a 1σ, a band),
+/// where 0.1 K is 0.1 °C.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Quantity {
     /// The value in the base unit (nT, °C, s, Hz, degree, V, A).
@@ -199,3 +230,4 @@ pub struct Quantity {
     /// The unit as written.
     pub unit: Unit,
 }
+

@@ -503,6 +503,24 @@ impl<'a, 'd> Cursor<'a, 'd> {
         }
     }
 
+    /// A quantity read as a difference (a 1σ, a band's half-width): a temperature in K is not
+    /// moved by 273.15, so that 0.1 K is 0.1 °C.
+    pub(crate) fn expect_difference(
+        &mut self,
+        key: &str,
+        dim: Dimension,
+    ) -> Option<Spanned<Quantity>> {
+        let written = match self.peek().map(|a| &a.kind) {
+            Some(AtomKind::Quantity(n, unit, _)) => Some(n.value * unit.to_base()),
+            _ => None,
+        };
+        let mut q = self.expect_quantity(key, dim)?;
+        if let Some(value) = written {
+            q.value.value = value;
+        }
+        Some(q)
+    }
+
     /// A bracketed list, or else every atom up to the end of the statement.
     pub(crate) fn expect_items(&mut self, key: &str) -> Option<(Vec<&'a Atom>, Span)> {
         match self.peek() {
@@ -629,7 +647,7 @@ pub(super) fn quantity_of(
                 );
                 return QuantityResult::Reported;
             }
-            let value = n.value * unit.to_base();
+            let value = n.value * unit.to_base() + unit.offset_to_base();
             if let Some(d) = range_problem(key, dim, *unit, value, a.span) {
                 diags.push(d);
                 return QuantityResult::Reported;
@@ -666,14 +684,19 @@ pub(super) fn range_problem(
     span: Span,
 ) -> Option<Diagnostic> {
     match dim {
-        Dimension::Temperature if unit == Unit::Celsius && value < -273.15 => Some(
-            Diagnostic::error(
-                "camp::value::below_absolute_zero",
-                format!("{value} °C is below absolute zero"),
+        Dimension::Temperature
+            if matches!(unit, Unit::Celsius | Unit::Kelvin) && value < -273.15 =>
+        {
+            let written = (value - unit.offset_to_base()) / unit.to_base();
+            Some(
+                Diagnostic::error(
+                    "camp::value::below_absolute_zero",
+                    format!("{written} {unit} is below absolute zero"),
+                )
+                .label(span, "colder than 0 K (−273.15 °C)")
+                .help("check the sign and the unit (°C or K)"),
             )
-            .label(span, "colder than −273.15 °C")
-            .help("check the sign and the unit; a Kelvin value must be converted to °C"),
-        ),
+        }
         Dimension::Time if value < 0.0 => Some(
             Diagnostic::error(
                 "camp::value::negative_duration",

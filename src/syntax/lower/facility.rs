@@ -41,8 +41,9 @@ pub(super) fn lower_facility_uncertainty(
                 set_once(&mut f.alignment, v, key, kspan, c.diags)
             }
             "thermometer" => {
-                let v = non_negative(c.expect_quantity(key, Dimension::Temperature), key, c.diags)
-                    .map(|v| declared(c, v));
+                // The thermometer's 1σ is a difference of temperatures: 0.1 K is 0.1 °C.
+                let v = c.expect_difference(key, Dimension::Temperature);
+                let v = non_negative(v, key, c.diags).map(|v| declared(c, v));
                 set_once(&mut f.thermometer, v, key, kspan, c.diags)
             }
             "timing" => {

@@ -201,7 +201,7 @@ pub(super) fn free_value(c: &mut Cursor<'_, '_>, key: &str) -> Option<Spanned<Fr
         Some(AtomKind::Text(t)) => FreeValue::Text(t.clone()),
         Some(AtomKind::Word(w)) => FreeValue::Word(w.clone()),
         Some(AtomKind::Quantity(n, u, _)) if n.value.is_finite() => FreeValue::Quantity(Quantity {
-            value: n.value * u.to_base(),
+            value: n.value * u.to_base() + u.offset_to_base(),
             unit: *u,
         }),
         _ => {

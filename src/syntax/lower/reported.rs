@@ -501,7 +501,7 @@ fn value(atom: &Atom, name: &str, dimension: Option<Dimension>) -> Result<Printe
             // A `dms` tail is longer than the `°` of a plain degree.
             let dms = *unit == Unit::Degree && uspan.end - uspan.start > '°'.len_utf8();
             Ok(Printed {
-                value: n.value * unit.to_base(),
+                value: n.value * unit.to_base() + unit.offset_to_base(),
                 resolution: n.resolution * unit.to_base(),
                 dms,
                 span: atom.span,
