@@ -290,7 +290,10 @@ fn json_diagnostics_carry_their_fixes_and_applying_them_mends_the_file() {
     assert_eq!(fixes.len(), 1, "{diagnostics:?}");
     let fix = fixes[0];
     assert_eq!(fix["replacement"], "position");
-    assert_eq!((fix["line"].as_u64(), fix["column"].as_u64()), (Some(4), Some(1)));
+    assert_eq!(
+        (fix["line"].as_u64(), fix["column"].as_u64()),
+        (Some(4), Some(1))
+    );
     let mut text = std::fs::read_to_string(&file).unwrap();
     let offset = fix["offset"].as_u64().unwrap() as usize;
     let length = fix["length"].as_u64().unwrap() as usize;

@@ -7,7 +7,13 @@ fn plan_json(dir: &std::path::Path, campaign: &str) -> (Option<i32>, String, Str
     let file = dir.join("campaign.camp");
     std::fs::write(&file, campaign).unwrap();
     let out = Command::new(env!("CARGO_BIN_EXE_fluxcamp"))
-        .args(["plan", file.to_str().unwrap(), "--predict", "--format", "json"])
+        .args([
+            "plan",
+            file.to_str().unwrap(),
+            "--predict",
+            "--format",
+            "json",
+        ])
         .output()
         .unwrap();
     (
@@ -37,14 +43,19 @@ fn micro_and_pico_tesla_and_kelvin_plan_as_nt_and_celsius() {
         .replace("target -20 °C", "target 253.15 K")
         .replace("target 40 °C", "target 313.15 K")
         .replace("TS_SENS 21.0 °C", "TS_SENS 294.15 K");
-    assert_eq!(rewritten.matches(" K").count() - original.matches(" K").count(), 4);
+    assert_eq!(
+        rewritten.matches(" K").count() - original.matches(" K").count(),
+        4
+    );
     assert!(rewritten.contains("µT") && rewritten.contains("μT") && rewritten.contains("pT"));
     let (a_status, a, a_err) = plan_json(dir.path(), &original);
     let (b_status, b, b_err) = plan_json(dir.path(), &rewritten);
     assert_eq!(a_status, Some(0), "{a_err}");
     assert_eq!(b_status, Some(0), "{b_err}");
-    let (a, b): (serde_json::Value, serde_json::Value) =
-        (serde_json::from_str(&a).unwrap(), serde_json::from_str(&b).unwrap());
+    let (a, b): (serde_json::Value, serde_json::Value) = (
+        serde_json::from_str(&a).unwrap(),
+        serde_json::from_str(&b).unwrap(),
+    );
     let mut compared = 0;
     same_numbers(&a, &b, "", &mut compared);
     assert!(compared > 1000, "{compared} numbers compared");
@@ -70,7 +81,11 @@ fn same_numbers(a: &serde_json::Value, b: &serde_json::Value, at: &str, compared
             }
         }
         (Value::Object(x), Value::Object(y)) => {
-            assert_eq!(x.keys().collect::<Vec<_>>(), y.keys().collect::<Vec<_>>(), "{at}");
+            assert_eq!(
+                x.keys().collect::<Vec<_>>(),
+                y.keys().collect::<Vec<_>>(),
+                "{at}"
+            );
             for (k, x) in x {
                 same_numbers(x, &y[k], &format!("{at}.{k}"), compared);
             }

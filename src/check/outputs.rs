@@ -6,13 +6,33 @@ use std::collections::HashMap;
 
 use crate::data::DataRoot;
 use crate::diagnostic::Diagnostic;
-use crate::plan::{parameter_output_name, unsafe_file_name};
+use crate::plan::{
+    FILE_NAME_MAX_BYTES, LONGEST_STEP_FILE_SUFFIX, parameter_output_name, unsafe_file_name,
+};
 use crate::syntax::{Campaign, Span};
 
 /// Checks the names of `c` that become paths.
 pub fn check_outputs(c: &Campaign, diags: &mut Vec<Diagnostic>) {
     let mut written: HashMap<String, Span> = HashMap::new();
     for step in &c.steps {
+        let id = &step.name.value;
+        if id.len() + LONGEST_STEP_FILE_SUFFIX.len() > FILE_NAME_MAX_BYTES {
+            diags.push(
+                Diagnostic::error(
+                    "camp::step::name_too_long",
+                    format!(
+                        "the step name is {} bytes long: its output files, up to `…{LONGEST_STEP_FILE_SUFFIX}`, would pass the {FILE_NAME_MAX_BYTES} bytes a file name may have",
+                        id.len()
+                    ),
+                )
+                .label(step.name.span, "names the step's figures and parameter file")
+                .help(format!(
+                    "give the step a name of at most {} bytes; its section title may be as long as it needs",
+                    FILE_NAME_MAX_BYTES - LONGEST_STEP_FILE_SUFFIX.len()
+                )),
+            );
+            continue;
+        }
         if let Some(p) = &step.parameter_file
             && let Some(why) = unsafe_file_name(&p.value)
         {
@@ -39,6 +59,20 @@ pub fn check_outputs(c: &Campaign, diags: &mut Vec<Diagnostic>) {
             .parameter_file
             .as_ref()
             .map_or(step.name.span, |p| p.span);
+        if name.len() > FILE_NAME_MAX_BYTES {
+            diags.push(
+                Diagnostic::error(
+                    "camp::step::name_too_long",
+                    format!(
+                        "the parameter file `{name}` would be {} bytes long, past the {FILE_NAME_MAX_BYTES} bytes a file name may have",
+                        name.len()
+                    ),
+                )
+                .label(span, "written under the output folder's `parameters/`")
+                .help("name the facility's file by a shorter name"),
+            );
+            continue;
+        }
         // Names differ on every file system only if they differ ignoring case.
         match written.get(&name.to_lowercase()) {
             Some(first) => diags.push(

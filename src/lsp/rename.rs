@@ -21,13 +21,7 @@ fn name_span(o: &Occurrence) -> Span {
 
 /// Why `new` cannot name a `kind`, if it cannot.
 fn invalid(kind: Kind, new: &str) -> Option<String> {
-    let word = |s: &str| {
-        s.chars()
-            .next()
-            .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
-            && s.chars()
-                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '.')
-    };
+    let word = crate::syntax::parse::is_word;
     let ok = match kind {
         Kind::Step | Kind::Program => word(new),
         Kind::Position => word(new) || (!new.is_empty() && new.chars().all(|c| c.is_ascii_digit())),

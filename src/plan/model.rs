@@ -228,6 +228,14 @@ pub fn unsafe_file_name(name: &str) -> Option<&'static str> {
     None
 }
 
+/// The longest a file name may be on the file systems a run writes to (ext4, XFS, APFS, NTFS:
+/// 255 bytes or UTF-16 units), in bytes.
+pub const FILE_NAME_MAX_BYTES: usize = 255;
+
+/// The longest part a step's own output files add to its id: its figures are named
+/// `<id>-<what>.svg`, the longest `<id>-temperature-profile.svg`.
+pub const LONGEST_STEP_FILE_SUFFIX: &str = "-temperature-profile.svg";
+
 /// The name of the parameter file a step writes under `parameters/`: its facility parameter
 /// file with the extension `.toml`, or its id. Two steps must not share one (`check` refuses
 /// it), and it is always a single file name (`check` refuses a `parameter_file` that is not).

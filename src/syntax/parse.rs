@@ -42,6 +42,15 @@ pub fn parse(src: &str) -> Result<Vec<Statement>, Box<Diagnostic>> {
         .collect())
 }
 
+/// Whether `text` is one word of the language as a whole (a name a step, a program or a
+/// position may take: letters of any script, digits, `_` and `.`, not starting with a digit).
+pub fn is_word(text: &str) -> bool {
+    CampaignParser::parse(Rule::word, text)
+        .ok()
+        .and_then(|mut pairs| pairs.next())
+        .is_some_and(|p| p.as_str().len() == text.len())
+}
+
 /// Parses a whole file, recovering at each top-level statement: the statements that parse, in
 /// order, and the syntax error of each one that does not. A brace that is unclosed, unmatched
 /// or too deep leaves no statement boundary to trust, so it is the only error reported.

@@ -230,4 +230,3 @@ pub struct Quantity {
     /// The unit as written.
     pub unit: Unit,
 }
-

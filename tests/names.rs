@@ -1,0 +1,76 @@
+//! Names beyond ASCII and names against the file system: a campaign whose steps are named in
+//! another script runs and writes its files under those names, and no output file of a step is
+//! longer than the bound `check` holds step names to.
+
+use fluxcamp::plan::{FILE_NAME_MAX_BYTES, LONGEST_STEP_FILE_SUFFIX};
+use std::process::Command;
+
+/// TERN's campaign with a linear and a thermal step renamed in letters beyond ASCII runs with
+/// exit 0, writes `parameters/<name>.toml` and figures under the names, and every file a step
+/// writes adds at most `LONGEST_STEP_FILE_SUFFIX` to its name (so `check`'s bound on a step
+/// name's length holds for every file the run writes).
+#[test]
+fn steps_named_in_any_script_run_and_their_files_fit_the_bound() {
+    let dir = tempfile::tempdir().unwrap();
+    let twin = "tern_fgm.twin.toml";
+    std::fs::copy(format!("campaigns/{twin}"), dir.path().join(twin)).unwrap();
+    let campaign = std::fs::read_to_string("campaigns/tern_2026.camp")
+        .unwrap()
+        .replace("lin_m20", "größe_m20")
+        .replace("th_lin", "wärme_θ");
+    let file = dir.path().join("tern.camp");
+    std::fs::write(&file, campaign).unwrap();
+    let out = dir.path().join("out");
+    let run = Command::new(env!("CARGO_BIN_EXE_fluxcamp"))
+        .args([
+            "run",
+            file.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(
+        run.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    for written in ["parameters/größe_m20.toml", "parameters/wärme_θ.toml"] {
+        assert!(out.join(written).is_file(), "{written}");
+    }
+    let results: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("results.json")).unwrap()).unwrap();
+    let ids: Vec<String> = ["linear", "offset", "frequency", "thermal"]
+        .iter()
+        .flat_map(|kind| results[kind].as_array().cloned().unwrap_or_default())
+        .filter_map(|r| r["id"].as_str().map(str::to_owned))
+        .collect();
+    assert!(
+        ids.contains(&"größe_m20".to_owned()) && ids.contains(&"wärme_θ".to_owned()),
+        "{ids:?}"
+    );
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(report.contains("größe_m20") || report.contains("wärme_θ"));
+    let mut files_of_steps = 0;
+    for folder in ["figures", "parameters"] {
+        for entry in std::fs::read_dir(out.join(folder)).unwrap() {
+            let name = entry.unwrap().file_name().into_string().unwrap();
+            // The longest id a file name starts with is the step it belongs to.
+            let Some(id) = ids
+                .iter()
+                .filter(|id| name.starts_with(id.as_str()))
+                .max_by_key(|id| id.len())
+            else {
+                continue;
+            };
+            files_of_steps += 1;
+            assert!(
+                name.len() - id.len() <= LONGEST_STEP_FILE_SUFFIX.len(),
+                "{name} adds more than {LONGEST_STEP_FILE_SUFFIX:?} to `{id}`"
+            );
+            assert!(name.len() <= FILE_NAME_MAX_BYTES);
+        }
+    }
+    assert!(files_of_steps > 20, "{files_of_steps} files of steps");
+}
