@@ -126,21 +126,6 @@ fn position(doc: &Document, campaign: &Campaign, name: &str) -> Option<String> {
 }
 
 /// A duration in words: `1400 s (23 min 20 s)`.
-fn duration(seconds: f64) -> String {
-    if !seconds.is_finite() {
-        return "until the next file".to_owned();
-    }
-    let whole = seconds.round() as u64;
-    let (h, m, s) = (whole / 3600, whole / 60 % 60, whole % 60);
-    let long = match (h, m, s) {
-        (0, 0, _) => return format!("{seconds} s"),
-        (0, m, 0) => format!("{m} min"),
-        (0, m, s) => format!("{m} min {s} s"),
-        (h, m, _) => format!("{h} h {m} min"),
-    };
-    format!("{seconds} s ({long})")
-}
-
 fn program(doc: &Document, campaign: &Campaign, name: &str) -> Option<String> {
     let p = campaign.program(name)?;
     let mut s = format!("**program {}** ({})", p.name.value, p.kind.value.keyword());
@@ -198,7 +183,7 @@ fn program(doc: &Document, campaign: &Campaign, name: &str) -> Option<String> {
                 s,
                 "\n\nplays {} segments, lasts {}",
                 segments.len(),
-                duration(total)
+                crate::plan::timeline::duration_text(total)
             );
         }
         Err(why) => {

@@ -38,6 +38,23 @@ pub fn program_duration_s(program: &FieldProgram) -> Option<f64> {
     }
 }
 
+/// A duration as people read it: `320 s (5 min 20 s)`, `25 s`; an infinite one (a zero-field
+/// run) lasts "until the next file".
+pub fn duration_text(seconds: f64) -> String {
+    if !seconds.is_finite() {
+        return "until the next file".to_owned();
+    }
+    let whole = seconds.round() as u64;
+    let (h, m, s) = (whole / 3600, whole / 60 % 60, whole % 60);
+    let long = match (h, m, s) {
+        (0, 0, _) => return format!("{seconds} s"),
+        (0, m, 0) => format!("{m} min"),
+        (0, m, s) => format!("{m} min {s} s"),
+        (h, m, _) => format!("{h} h {m} min"),
+    };
+    format!("{seconds} s ({long})")
+}
+
 /// The timeline of `plan`: every recording of each day's data table that the plan can play.
 pub fn timeline(plan: &Plan) -> Timeline {
     let days: Vec<DayTime> = plan

@@ -160,6 +160,43 @@ impl<'c> Context<'c, '_> {
                 );
             }
             if let Some((prev, pt)) = last
+                && t >= pt
+                && let Some(program) = self.program_of(prev)
+                && let Ok(played) = crate::plan::setups::field_program(program, |_| true, 0.0)
+                && let Some(duration_s) = crate::plan::timeline::program_duration_s(&played)
+                // File names stamp whole seconds: a recording may start within the second its
+                // predecessor's program ends.
+                && f64::from(pt) + duration_s > f64::from(t) + 1.0
+            {
+                let clock = |s: f64| {
+                    let s = s.round() as u64;
+                    format!("{:02}:{:02}:{:02}", s / 3600, s / 60 % 60, s % 60)
+                };
+                self.diags.push(
+                    Diagnostic::warning(
+                        "camp::data::overlapping",
+                        format!(
+                            "'{}' starts at {} while the recording above it still plays {} until {}",
+                            r.file.value,
+                            clock(f64::from(t)),
+                            prev.program.value,
+                            clock(f64::from(pt) + duration_s)
+                        ),
+                    )
+                    .label(r.file.span, "starts here")
+                    .label(
+                        prev.file.span,
+                        format!(
+                            "started at {}; {} plays {}",
+                            clock(f64::from(pt)),
+                            prev.program.value,
+                            crate::plan::timeline::duration_text(duration_s)
+                        ),
+                    )
+                    .help("one coil system records one file at a time: correct the time in a file name or the program a row names (its dwell and levels fix how long it plays); a run stopped early is allowed with its reason"),
+                );
+            }
+            if let Some((prev, pt)) = last
                 && t < pt
             {
                 self.diags.push(
