@@ -60,6 +60,8 @@ pub fn check_sources(c: &Campaign, context: &SourceContext, diags: &mut Vec<Diag
                 .label(data.span, format!("resolves to {}", shown(&path)))
                 .help("name the folder that holds the measurement files"),
             );
+        } else {
+            missing_files(c, &path, data, diags);
         }
     }
     if context.twin
@@ -93,6 +95,56 @@ pub fn check_sources(c: &Campaign, context: &SourceContext, diags: &mut Vec<Diag
                 Ok(truth) => contradictions(c, &truth, twin, &path, diags),
             },
         }
+    }
+}
+
+/// The data-table rows whose measurement file is not under the data root at `root`: an error
+/// where a step analyses the file (the run would fail that step), a warning for one only
+/// listed. Rows marked `no_data` have no file to look for, and a name that would leave the root
+/// is reported by the output checks.
+fn missing_files(c: &Campaign, root: &Path, data: &Spanned<String>, diags: &mut Vec<Diagnostic>) {
+    let data_root = crate::data::DataRoot::new(root);
+    for row in c.days.iter().flat_map(|d| &d.rows) {
+        if row.no_data.is_some() {
+            continue;
+        }
+        let Ok(path) = data_root.resolve(&row.file.value) else {
+            continue;
+        };
+        if path.is_file() {
+            continue;
+        }
+        let analysing: Vec<&str> = c
+            .steps
+            .iter()
+            .filter(|s| s.kind.file().is_some_and(|f| f.value == row.file.value))
+            .map(|s| s.name.value.as_str())
+            .collect();
+        let message = format!(
+            "'{}' is not in the data root: there is no {}",
+            row.file.value,
+            shown(&path)
+        );
+        let d = if analysing.is_empty() {
+            Diagnostic::warning("camp::source::listed_file_missing", message)
+                .label(row.file.span, "listed here, analysed by no step")
+        } else {
+            Diagnostic::error("camp::source::file_missing", message).label(
+                row.file.span,
+                format!(
+                    "analysed by {}",
+                    analysing
+                        .iter()
+                        .map(|s| format!("`{s}`"))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            )
+        };
+        diags.push(
+            d.label(data.span, format!("the data root, {}", shown(root)))
+                .help("copy the file into the data root under that name (the facility's `\\` is a folder, `.csv` is added), or correct the row's file name"),
+        );
     }
 }
 

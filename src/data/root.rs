@@ -1,43 +1,12 @@
 //! A data root: the measurement files of a campaign in a folder, read and fingerprinted in one
 //! pass, with names that cannot leave the folder.
 
+use super::fingerprint::HashingReader;
 use super::measurement::{ReadError, ReadOptions, read_measurement_with};
 use super::source::{DataSource, Provenance, SourceError};
 use crate::engine::Samples;
-use sha2::{Digest, Sha256};
 use std::collections::BTreeSet;
 use std::path::{Component, Path, PathBuf};
-
-/// A reader that hashes what passes through it: a file is parsed and fingerprinted in one
-/// pass, never held whole.
-struct Hashing<R> {
-    inner: R,
-    hasher: Sha256,
-}
-
-impl<R: std::io::Read> Hashing<R> {
-    /// Hashes what is read from `inner`.
-    fn new(inner: R) -> Self {
-        Hashing {
-            inner,
-            hasher: Sha256::new(),
-        }
-    }
-
-    /// Reads what is left to the end, then gives the sha256 (lower-case hex) of everything.
-    fn finish_hex(mut self) -> std::io::Result<String> {
-        std::io::copy(&mut self, &mut std::io::sink())?;
-        Ok(super::fingerprint::hex(&self.hasher.finalize()))
-    }
-}
-
-impl<R: std::io::Read> std::io::Read for Hashing<R> {
-    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
-        let n = self.inner.read(buf)?;
-        self.hasher.update(&buf[..n]);
-        Ok(n)
-    }
-}
 
 /// Measurement files under one directory, named as the measurement format prescribes:
 /// `<root>/<name with every '\' replaced by '/'>.csv`.
@@ -172,10 +141,10 @@ impl DataSource for DataRoot {
             conversion_nt_per_count: self.conversion_nt_per_count,
         };
         // One pass: the bytes are hashed as the reader takes them, never held whole.
-        let mut hashing = Hashing::new(file);
+        let mut hashing = HashingReader::new(file);
         let samples = read_measurement_with(&mut hashing, &file_name, &options)?.samples;
         // Whatever the reader left unread (nothing, for a file it accepts) is hashed too.
-        let digest = hashing.finish_hex().map_err(|source| ReadError::Io {
+        let digest = hashing.finish().map_err(|source| ReadError::Io {
             file: file_name.clone(),
             source,
         })?;
