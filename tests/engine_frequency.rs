@@ -185,3 +185,31 @@ fn the_report_tables_imply_crossings_near_4_4_hz_not_the_printed_corners() {
         }
     }
 }
+
+/// A sweep whose lowest frequencies lie above Nyquist has no plateau to normalise the response
+/// to: the analysis refuses it with why, where before it gave a corner with no complaint
+/// (TERN's sweep cut to 70-200 Hz at 128 Hz: 89.45 Hz for a true 56.70 Hz).
+#[test]
+fn a_sweep_above_nyquist_only_gives_no_corner() {
+    let truth = truth();
+    let mut setup = setup();
+    // Between Nyquist (5 Hz) and the rate (10 Hz), clear of both.
+    let above = vec![6.31, 7.0, 7.9, 8.7];
+    setup.program = FieldProgram::Frequency {
+        axis: CoilAxis::Y,
+        amplitude_nt: 5000.0,
+        frequencies_hz: above,
+        dwell_s: 60.0,
+    };
+    let samples = simulate(&truth, &setup, 41).unwrap();
+    for corner in [CornerMethod::Crossing, CornerMethod::Fit] {
+        let options = FrequencyOptions {
+            corner,
+            ..FrequencyOptions::default()
+        };
+        let error = analyse_frequency(&samples, &options)
+            .unwrap_err()
+            .to_string();
+        assert!(error.contains("above Nyquist"), "{error}");
+    }
+}

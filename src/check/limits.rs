@@ -7,11 +7,12 @@
 
 use crate::diagnostic::Diagnostic;
 use crate::engine::CoilAxis;
+use crate::engine::frequency::PLATEAU_FREQUENCIES;
 use crate::engine::limits::{
     FREQUENCY_SETTLE_S, MAX_PROGRAM_DURATION_S, MAX_PROGRAM_STEPS, MIN_CYCLES, MIN_SEGMENT_SAMPLES,
     OFFSET_SETTLE_S, linear_min_samples, segment_limit,
 };
-use crate::syntax::{Campaign, Program, ProgramKind, StepKind};
+use crate::syntax::{Campaign, Program, ProgramKind, Quantity, Spanned, StepKind};
 
 /// Number of field blocks a linearity program plays: a zero block first, then every level on
 /// every axis (with both signs where written with `±`), each followed by a zero block when the
@@ -228,6 +229,29 @@ pub fn check_limits(c: &Campaign, diags: &mut Vec<Diagnostic>) {
                     .iter()
                     .filter(|f| segment_limit(f.value.value, rate, samples).is_none())
                     .count();
+                let mut lowest: Vec<&Spanned<Quantity>> = program.frequencies.iter().collect();
+                lowest.sort_by(|a, b| a.value.value.total_cmp(&b.value.value));
+                lowest.truncate(PLATEAU_FREQUENCIES);
+                let nyquist_hz = rate / 2.0;
+                if let Some(above) = lowest.iter().find(|f| f.value.value >= nyquist_hz) {
+                    let mut d = Diagnostic::error(
+                        "camp::frequency::no_plateau",
+                        format!(
+                            "{} cannot give a corner frequency: the response is normalised to its {PLATEAU_FREQUENCIES} lowest frequencies, and {} Hz among them lies above Nyquist ({nyquist_hz} Hz)",
+                            program.name.value, above.value.value
+                        ),
+                    )
+                    .label(above.span, "above Nyquist, where the response has already fallen");
+                    for f in lowest.iter().filter(|f| f.span != above.span) {
+                        d = d.label(f.span, "normalised to this too");
+                    }
+                    diags.push(
+                        d.label(file.span, "analysed here").help(format!(
+                            "play at least {PLATEAU_FREQUENCIES} frequencies well below the corner (a boxcar recorder's lies near 0.443 × the rate, {:.1} Hz); frequencies above Nyquist may stay for the response there",
+                            0.443 * rate
+                        )),
+                    );
+                }
                 if usable == 0 {
                     let first = &program.frequencies[0];
                     let last = &program.frequencies[program.frequencies.len() - 1];

@@ -126,10 +126,23 @@ pub fn analyse_frequency(
     // The response: amplitudes normalised to the plateau of the three lowest frequencies.
     let mut by_frequency: Vec<&Segment> = segments.iter().collect();
     by_frequency.sort_by(|a, b| a.freq_hz.total_cmp(&b.freq_hz));
+    // Above Nyquist a recorder's response has fallen far (a boxcar's to below 64 %): a
+    // normalisation there has no plateau, and a corner from it no meaning.
+    let nyquist_hz = nominal_rate_hz / 2.0;
+    if let Some(above) = by_frequency
+        .iter()
+        .take(PLATEAU_FREQUENCIES)
+        .find(|s| s.freq_hz >= nyquist_hz)
+    {
+        return Err(EngineError::InvalidArgument(format!(
+            "the response is normalised to its {PLATEAU_FREQUENCIES} lowest frequencies, but {} Hz lies above Nyquist ({nyquist_hz} Hz), where the response has fallen: play at least {PLATEAU_FREQUENCIES} frequencies well below the corner",
+            above.freq_hz
+        )));
+    }
     let plateau_ent = [0, 1, 2].map(|axis| {
         let low: Vec<f64> = by_frequency
             .iter()
-            .take(3)
+            .take(PLATEAU_FREQUENCIES)
             .map(|s| s.axes[axis].amplitude_ent)
             .collect();
         low.iter().sum::<f64>() / low.len() as f64
@@ -165,6 +178,10 @@ pub fn analyse_frequency(
         mean_sensor_temperature_c: samples.mean_sensor_temperature_c(),
     })
 }
+
+/// How many of the lowest frequencies make the low-frequency plateau the response is
+/// normalised to.
+pub const PLATEAU_FREQUENCIES: usize = 3;
 
 /// Mean and sample standard deviation (0 for a single value).
 fn mean_std(values: &[f64]) -> (f64, f64) {
