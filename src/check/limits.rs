@@ -197,23 +197,28 @@ pub fn check_limits(c: &Campaign, diags: &mut Vec<Diagnostic>) {
                         .help("number the positions an offset program visits, as the report does: `position 2 \"Turned\" { … }`"),
                     );
                 }
+                let settle_s = settings
+                    .settle
+                    .as_ref()
+                    .map_or(OFFSET_SETTLE_S, |q| q.value.value);
                 if let Some(dwell) = &program.dwell
-                    && dwell.value.value <= OFFSET_SETTLE_S
+                    && dwell.value.value <= settle_s
                 {
-                    diags.push(
-                        Diagnostic::error(
-                            "camp::step::settle_too_long",
-                            format!(
-                                "an offset calculation drops the first {OFFSET_SETTLE_S} s in every position, which leaves nothing of {}'s {} s",
-                                program.name.value, dwell.value.value
-                            ),
-                        )
-                        .label(dwell.span, "the program's dwell per position")
-                        .label(file.span, "analysed here")
-                        .help(format!(
-                            "the box is turned by hand and the sensor needs {OFFSET_SETTLE_S} s to come to rest; dwell longer than that in each position"
-                        )),
-                    );
+                    let mut d = Diagnostic::error(
+                        "camp::step::settle_too_long",
+                        format!(
+                            "an offset calculation drops the first {settle_s} s in every position, which leaves nothing of {}'s {} s",
+                            program.name.value, dwell.value.value
+                        ),
+                    )
+                    .label(dwell.span, "the program's dwell per position")
+                    .label(file.span, "analysed here");
+                    if let Some(settle) = &settings.settle {
+                        d = d.label(settle.span, "dropped after every turn");
+                    }
+                    diags.push(d.help(format!(
+                        "the box is turned by hand and the sensor needs time to come to rest ({OFFSET_SETTLE_S} s unless the step says `settle`); dwell longer than the settle in each position"
+                    )));
                 }
             }
             (StepKind::Frequency(_), ProgramKind::Frequency) => {

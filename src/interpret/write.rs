@@ -481,11 +481,19 @@ fn parameter_files(
         context: &crate::results::parameters::Context<'_>,
     ) -> (String, Result<String, String>) {
         let step = plan.steps.iter().find(|s| s.id == id);
+        let analysis = step.map_or_else(Default::default, |s| {
+            s.view()
+                .settings
+                .into_iter()
+                .map(|(k, v)| (k.to_owned(), v))
+                .collect()
+        });
         let file = parameter_file(
             kind,
             entry,
             step.and_then(|s| s.section.as_deref()),
             step.and_then(|s| s.parameter_file.as_deref()),
+            analysis,
             context,
         );
         (id.to_owned(), file.and_then(|f| to_toml(&f)))

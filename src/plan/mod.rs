@@ -103,7 +103,12 @@ pub fn lower(campaign: &Campaign) -> Result<Plan, Vec<String>> {
                     file,
                     pairs: [x, y, z],
                     mappings: mappings.clone(),
-                    options: OffsetOptions::default(),
+                    options: OffsetOptions {
+                        settle_s: s
+                            .settle
+                            .as_ref()
+                            .map_or(OffsetOptions::default().settle_s, |q| q.value.value),
+                    },
                 }
             }
             StepKind::Frequency(s) => {

@@ -116,6 +116,10 @@ pub struct ParameterFile<T> {
     pub validity: Validity,
     /// The unit of every parameter, by key (`1` for a ratio such as `Φ`'s nT per enT).
     pub units: BTreeMap<String, String>,
+    /// The settings the step was analysed with (settle times, trend order, pairs, corner
+    /// method), as `plan --format json` gives them: what repeating the analysis needs.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub analysis: BTreeMap<String, serde_json::Value>,
     /// The step's entry of `results.json`, in its order.
     pub parameters: T,
 }
@@ -151,13 +155,15 @@ pub struct Context<'a> {
     pub conversion_nt_per_count: f64,
 }
 
-/// The calibration file of one step: `kind`, its `id`, its `section` and facility file, and its
-/// entry of `results.json` (`entry`, whose serialisation gives the order of the keys).
+/// The calibration file of one step: `kind`, its `id`, its `section` and facility file, the
+/// settings it was analysed with (`analysis`), and its entry of `results.json` (`entry`, whose
+/// serialisation gives the order of the keys).
 pub fn parameter_file<T: Serialize + Clone>(
     kind: &str,
     entry: &T,
     section: Option<&str>,
     reproduces: Option<&str>,
+    analysis: BTreeMap<String, serde_json::Value>,
     context: &Context<'_>,
 ) -> Result<ParameterFile<T>, String> {
     let json = serde_json::to_value(entry).map_err(|e| e.to_string())?;
@@ -194,6 +200,7 @@ pub fn parameter_file<T: Serialize + Clone>(
             note: note.to_owned(),
         },
         units: units(&json),
+        analysis,
         parameters: entry.clone(),
     })
 }

@@ -670,6 +670,8 @@ pub struct OffsetSettings {
     pub file: Option<Spanned<String>>,
     /// Normal/turned pairs per axis.
     pub pairs: Vec<PairDecl>,
+    /// Time dropped after every turn, while the sensor comes to rest (default 10 s).
+    pub settle: Option<Spanned<Quantity>>,
 }
 
 /// How the −3 dB corner frequency is found.

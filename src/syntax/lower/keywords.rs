@@ -103,7 +103,7 @@ pub const LINEAR: &[&str] = &[
 ];
 
 /// An `offset` step.
-pub const OFFSET: &[&str] = &["file", "pairs"];
+pub const OFFSET: &[&str] = &["file", "pairs", "settle"];
 
 /// A `frequency` step.
 pub const FREQUENCY: &[&str] = &[

@@ -167,6 +167,10 @@ pub(super) fn lower_step(cur: &mut Cursor<'_, '_>, keyword: &str, span: Span) ->
                         let v = c.expect_path(key);
                         set_once(&mut s.file, v, key, kspan, c.diags)
                     }
+                    "settle" => {
+                        let v = c.expect_quantity(key, Dimension::Time);
+                        set_once(&mut s.settle, v, key, kspan, c.diags)
+                    }
                     _ => {
                         let mut any = false;
                         while let Some(a) = c.peek() {

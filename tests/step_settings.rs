@@ -1,0 +1,137 @@
+//! Analysis settings a step declares instead of taking MASCOT's: an offset step's `settle`
+//! against a sensor that relaxes slowly after each turn, and every step's settings written into
+//! its parameter file.
+
+use fluxcamp::data::twin::TwinTruth;
+use std::path::Path;
+use std::process::Command;
+
+/// TERN's twin with a relaxation after each turn of the box of `amplitude_ent` decaying in
+/// 5 s, where the campaign's own twin has 2 enT in 1 s.
+fn relaxing_twin(amplitude_ent: f64) -> String {
+    let twin = std::fs::read_to_string("campaigns/tern_fgm.twin.toml").unwrap();
+    let slow = twin
+        .replace(
+            "turn_disturbance_ent = 2.0",
+            &format!("turn_disturbance_ent = {amplitude_ent:.1}"),
+        )
+        .replace("turn_disturbance_s = 1.0", "turn_disturbance_s = 5.0");
+    assert_ne!(slow, twin);
+    slow
+}
+
+/// Runs TERN's campaign, its offset steps given `settle` (or the default), on the twin whose
+/// relaxation after a turn is `amplitude_ent`; the offset steps' (mean sensor temperature,
+/// offset) and the parameter file of `off_20`.
+fn offsets(
+    dir: &Path,
+    amplitude_ent: f64,
+    settle: Option<&str>,
+) -> (Vec<(f64, Vec<f64>)>, toml::Value) {
+    std::fs::write(dir.join("tern_fgm.twin.toml"), relaxing_twin(amplitude_ent)).unwrap();
+    let mut campaign = std::fs::read_to_string("campaigns/tern_2026.camp").unwrap();
+    if let Some(settle) = settle {
+        let with = campaign
+            .replacen(
+                "    pairs x 1/2, y 1/2, z 3/4\n}",
+                &format!("    pairs x 1/2, y 1/2, z 3/4\n    settle {settle}\n}}"),
+                1,
+            )
+            .replace(
+                "pairs x 1/2, y 1/2, z 3/4 }",
+                &format!("pairs x 1/2, y 1/2, z 3/4; settle {settle} }}"),
+            );
+        assert_eq!(with.matches("settle 40 s").count(), 4);
+        campaign = with;
+    }
+    let file = dir.join("tern.camp");
+    std::fs::write(&file, campaign).unwrap();
+    let out = dir.join("out");
+    let run = Command::new(env!("CARGO_BIN_EXE_fluxcamp"))
+        .args([
+            "run",
+            file.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(
+        run.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let results: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("results.json")).unwrap()).unwrap();
+    let offsets = results["offset"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|o| {
+            let t = o["mean_sensor_temperature_c"].as_f64().unwrap();
+            let b: Vec<f64> = o["offset_ent"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|v| v.as_f64().unwrap())
+                .collect();
+            (t, b)
+        })
+        .collect();
+    let parameters =
+        toml::from_str(&std::fs::read_to_string(out.join("parameters/off_20.toml")).unwrap())
+            .unwrap();
+    (offsets, parameters)
+}
+
+/// The largest difference between two runs' offsets over the steps and axes \[enT\].
+fn worst_difference(a: &[(f64, Vec<f64>)], b: &[(f64, Vec<f64>)]) -> f64 {
+    a.iter()
+        .zip(b)
+        .flat_map(|((_, a), (_, b))| (0..3).map(move |k| (a[k] - b[k]).abs()))
+        .fold(0.0, f64::max)
+}
+
+/// The largest |B_off − the twin's| over the steps and axes \[enT\].
+fn worst_error(offsets: &[(f64, Vec<f64>)]) -> f64 {
+    let truth = TwinTruth::from_toml(&relaxing_twin(0.0)).unwrap();
+    offsets
+        .iter()
+        .flat_map(|(t, b)| {
+            let want = truth.offset_at(*t);
+            (0..3).map(move |a| (b[a] - want[a]).abs())
+        })
+        .fold(0.0, f64::max)
+}
+
+/// With MASCOT's 10 s settle, what is left of a 20 enT relaxation of 5 s biases B_off by up
+/// to 0.27 enT (the offset's statistical 1σ is 0.005 enT); with `settle 40 s` the offsets are
+/// those of a sensor that does not relax, read over the same samples, to 0.005 enT: the
+/// relaxation's rest after 40 s is 1.7·10⁻³ enT on average over a visit, about one 1σ of the
+/// noise (1.4·10⁻³ enT). Against the twin's own offset both carry the coil's drift between
+/// visits (0.025 enT at worst here). The parameter file says which settle it used.
+#[test]
+fn a_declared_offset_settle_removes_a_slow_relaxation_s_bias() {
+    let dirs = [(); 3].map(|()| tempfile::tempdir().unwrap());
+    let (default, default_file) = offsets(dirs[0].path(), 20.0, None);
+    let (declared, declared_file) = offsets(dirs[1].path(), 20.0, Some("40 s"));
+    let (still, _) = offsets(dirs[2].path(), 0.0, Some("40 s"));
+    let biased = worst_difference(&default, &still);
+    let settled = worst_difference(&declared, &still);
+    assert!(
+        biased > 0.1,
+        "10 s settle: {biased} enT from a sensor at rest"
+    );
+    assert!(
+        settled < 0.005,
+        "40 s settle: {settled} enT from a sensor at rest"
+    );
+    assert!(worst_error(&still) < 0.05, "{}", worst_error(&still));
+    assert_eq!(default_file["analysis"]["settle_s"].as_float(), Some(10.0));
+    assert_eq!(declared_file["analysis"]["settle_s"].as_float(), Some(40.0));
+    assert_eq!(
+        declared_file["analysis"]["pairs"]["z"]["turned"].as_integer(),
+        Some(4)
+    );
+}
