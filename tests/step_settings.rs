@@ -135,3 +135,80 @@ fn a_declared_offset_settle_removes_a_slow_relaxation_s_bias() {
         Some(4)
     );
 }
+
+/// Runs `check` and `run` on TERN's campaign with every linear step's settle set to
+/// `settle`; `check`'s JSON lines and `lin_20`'s results.
+fn with_linear_settle(dir: &Path, settle: &str) -> (String, serde_json::Value) {
+    let twin = "tern_fgm.twin.toml";
+    std::fs::copy(format!("campaigns/{twin}"), dir.join(twin)).unwrap();
+    let campaign = std::fs::read_to_string("campaigns/tern_2026.camp")
+        .unwrap()
+        .replacen("    settle 1 s\n", &format!("    settle {settle}\n"), 1);
+    let file = dir.join("tern.camp");
+    std::fs::write(&file, campaign).unwrap();
+    let check = Command::new(env!("CARGO_BIN_EXE_fluxcamp"))
+        .args(["check", file.to_str().unwrap(), "--format", "json"])
+        .output()
+        .unwrap();
+    let out = dir.join("out");
+    let run = Command::new(env!("CARGO_BIN_EXE_fluxcamp"))
+        .args([
+            "run",
+            file.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(
+        run.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let results: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("results.json")).unwrap()).unwrap();
+    let lin_20 = results["linear"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|s| s["id"] == "lin_20")
+        .unwrap()
+        .clone();
+    (String::from_utf8(check.stdout).unwrap(), lin_20)
+}
+
+/// A settle shorter than the twin's coil needs (TERN's coil settles with 0.05 s; 0.1 s leaves
+/// 6000 nT of a 45 000 nT step at the first sample kept) is warned of by `check`, for every
+/// linear step, and shows in the fit: `lin_20`'s model error std grows from the noise's
+/// 0.23-0.43 nT to 106-112 nT and σ moves by 5.6·10⁻⁴, 1500 of its 1σ. TERN's own 1 s is not
+/// warned of.
+#[test]
+fn a_settle_shorter_than_the_coil_is_warned_of_and_biases_the_fit() {
+    let (short_dir, own_dir) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    let (short_check, short) = with_linear_settle(short_dir.path(), "0.1 s");
+    let (own_check, own) = with_linear_settle(own_dir.path(), "1 s");
+    let code = "camp::step::settle_shorter_than_coil";
+    assert_eq!(short_check.matches(code).count(), 4, "{short_check}");
+    assert!(!own_check.contains(code), "{own_check}");
+    let std = |s: &serde_json::Value| -> f64 {
+        s["model_error_nt"]["std"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .fold(0.0, f64::max)
+    };
+    assert!(std(&own) < 0.5, "1 s: model error std {}", std(&own));
+    assert!(std(&short) > 50.0, "0.1 s: model error std {}", std(&short));
+    let sigma_shift: f64 = (0..3)
+        .map(|a| {
+            let (s, o) = (
+                short["sigma"][a].as_f64().unwrap(),
+                own["sigma"][a].as_f64().unwrap(),
+            );
+            (s - o).abs() / own["statistical"]["sigma_std"][a].as_f64().unwrap()
+        })
+        .fold(0.0, f64::max);
+    assert!(sigma_shift > 100.0, "σ moves by {sigma_shift} of its 1σ");
+}

@@ -92,7 +92,10 @@ pub fn check_sources(c: &Campaign, context: &SourceContext, diags: &mut Vec<Diag
                     .label(twin.span, format!("resolves to {}", shown(&path)))
                     .help("docs/twin.md lists every field of a twin truth"),
                 ),
-                Ok(truth) => contradictions(c, &truth, twin, &path, diags),
+                Ok(truth) => {
+                    contradictions(c, &truth, twin, &path, diags);
+                    unsettled_steps(c, &truth, twin, diags);
+                }
             },
         }
     }
@@ -154,6 +157,97 @@ fn missing(what: &str, source: &Spanned<String>, path: &Path) -> Diagnostic {
         format!("the {what} '{}' does not exist", source.value),
     )
     .label(source.span, format!("resolves to {}", shown(path)))
+}
+
+/// Linear steps whose settle is shorter than the twin's coil needs: the transient after the
+/// largest field step of the program, averaged over the samples the fit keeps of a dwell
+/// (`A τ / T · e^(−settle/τ)` for a step of `A`, time constant `τ` and kept time `T`), above
+/// the standard error of the twin's white noise over them, biases σ and the model error.
+fn unsettled_steps(
+    c: &Campaign,
+    truth: &TwinTruth,
+    twin: &Spanned<String>,
+    diags: &mut Vec<Diagnostic>,
+) {
+    let tau_s = truth.coil.step_settling_s;
+    let Some(rate_hz) = c
+        .instrument
+        .as_ref()
+        .and_then(|i| i.sample_rate.as_ref())
+        .map(|q| q.value.value)
+    else {
+        return;
+    };
+    if !(tau_s > 0.0 && rate_hz > 0.0) {
+        return;
+    }
+    for step in &c.steps {
+        let crate::syntax::StepKind::Linear(own) = &step.kind else {
+            continue;
+        };
+        let settings = own.merged(c.linear_defaults.as_ref());
+        let Some(file) = &settings.file else { continue };
+        let Some(program) = c
+            .days
+            .iter()
+            .flat_map(|d| &d.rows)
+            .find(|r| r.file.value == file.value)
+            .and_then(|r| c.program(&r.program.value))
+        else {
+            continue;
+        };
+        let (Some(dwell), Ok(played)) = (
+            program.dwell.as_ref(),
+            crate::plan::setups::field_program(program, |_| true, 0.0),
+        ) else {
+            continue;
+        };
+        let settle_s = settings
+            .settle
+            .as_ref()
+            .map_or(crate::engine::LinearOptions::default().settle_s, |q| {
+                q.value.value
+            });
+        let kept_s = dwell.value.value - settle_s;
+        if kept_s <= 0.0 {
+            continue;
+        }
+        let segments = played.segments();
+        let largest_step_nt = segments
+            .windows(2)
+            .map(|w| (w[1].field_nt - w[0].field_nt).norm())
+            .fold(0.0, f64::max);
+        let left_nt = largest_step_nt * (-settle_s / tau_s).exp();
+        let mean_left_nt = left_nt * tau_s / kept_s;
+        let noise_nt = truth.noise.white_ent / (kept_s * rate_hz).sqrt();
+        if mean_left_nt <= noise_nt {
+            continue;
+        }
+        // Seconds as written, not as their binary fraction (25 s − 0.9 s is 24.1 s).
+        let seconds = |s: f64| (s * 1e6).round() / 1e6;
+        let mut d = Diagnostic::warning(
+            "camp::step::settle_shorter_than_coil",
+            format!(
+                "`{}` keeps samples {} s after each field step, but the twin's coil settles with a time constant of {tau_s} s: the largest step of {}, {largest_step_nt:.0} nT, leaves {mean_left_nt:.2e} nT on average over the {} s kept, above the noise's {noise_nt:.2e} nT",
+                step.name.value,
+                seconds(settle_s),
+                program.name.value,
+                seconds(kept_s)
+            ),
+        )
+        .label(step.name.span, "fitted with the transient in its samples");
+        if let Some(settle) = &settings.settle {
+            d = d.label(settle.span, "the settle");
+        }
+        let needed_s = tau_s * (largest_step_nt * tau_s / (kept_s * noise_nt)).ln();
+        diags.push(
+            d.label(twin.span, format!("the coil's time constant, {tau_s} s"))
+                .help(format!(
+                    "settle for at least {:.2} s, where the transient falls below the noise; it biases σ by the transient over the level and shows in the model error",
+                    needed_s.max(settle_s)
+                )),
+        );
+    }
 }
 
 /// A twin that records at another rate or conversion than the campaign declares would write
