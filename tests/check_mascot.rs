@@ -27,6 +27,7 @@ fn mascot_2014_checks_clean_and_allows_what_it_accepts_with_reasons() {
         "data::assumed_row",
         "data::no_data",
         "data::never_analysed",
+        "data::overlapping",
         "phase::unchanged",
         "thermal::mixed_positions",
     ] {
@@ -61,10 +62,18 @@ fn mascot_2014_checks_clean_and_allows_what_it_accepts_with_reasons() {
             "camp::data::no_data",
             "camp::data::no_data",
             "camp::data::no_data",
-            "camp::phase::unchanged",
-            "camp::phase::unchanged",
-            "camp::thermal::mixed_positions"
         ]
+        .into_iter()
+        // Nine recordings start while the one above them still plays: six offset runs held
+        // their positions for less than the 200 s the program's name gives, and three
+        // linearity runs were stopped or abandoned (14-01-14 07:27, 14-01-15 08:34 and 08:36).
+        .chain(["camp::data::overlapping"; 9])
+        .chain([
+            "camp::phase::unchanged",
+            "camp::phase::unchanged",
+            "camp::thermal::mixed_positions",
+        ])
+        .collect::<Vec<_>>()
     );
 }
 

@@ -2,8 +2,9 @@
 //! another script runs and writes its files under those names, and no output file of a step is
 //! longer than the bound `check` holds step names to.
 
+mod common;
+
 use fluxcamp::plan::{FILE_NAME_MAX_BYTES, LONGEST_STEP_FILE_SUFFIX};
-use std::process::Command;
 
 /// TERN's campaign with a linear and a thermal step renamed in letters beyond ASCII runs with
 /// exit 0, writes `parameters/<name>.toml` and figures under the names, and every file a step
@@ -21,26 +22,10 @@ fn steps_named_in_any_script_run_and_their_files_fit_the_bound() {
     let file = dir.path().join("tern.camp");
     std::fs::write(&file, campaign).unwrap();
     let out = dir.path().join("out");
-    let run = Command::new(env!("CARGO_BIN_EXE_fluxcamp"))
-        .args([
-            "run",
-            file.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
-    assert_eq!(
-        run.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
+    let results = common::run_ok(&file, &out);
     for written in ["parameters/größe_m20.toml", "parameters/wärme_θ.toml"] {
         assert!(out.join(written).is_file(), "{written}");
     }
-    let results: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(out.join("results.json")).unwrap()).unwrap();
     let ids: Vec<String> = ["linear", "offset", "frequency", "thermal"]
         .iter()
         .flat_map(|kind| results[kind].as_array().cloned().unwrap_or_default())

@@ -2,6 +2,8 @@
 //! against a sensor that relaxes slowly after each turn, and every step's settings written into
 //! its parameter file.
 
+mod common;
+
 use fluxcamp::data::twin::TwinTruth;
 use std::path::Path;
 use std::process::Command;
@@ -47,23 +49,7 @@ fn offsets(
     let file = dir.join("tern.camp");
     std::fs::write(&file, campaign).unwrap();
     let out = dir.join("out");
-    let run = Command::new(env!("CARGO_BIN_EXE_fluxcamp"))
-        .args([
-            "run",
-            file.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
-    assert_eq!(
-        run.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
-    let results: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(out.join("results.json")).unwrap()).unwrap();
+    let results = common::run_ok(&file, &out);
     let offsets = results["offset"]
         .as_array()
         .unwrap()
@@ -151,23 +137,7 @@ fn with_linear_settle(dir: &Path, settle: &str) -> (String, serde_json::Value) {
         .output()
         .unwrap();
     let out = dir.join("out");
-    let run = Command::new(env!("CARGO_BIN_EXE_fluxcamp"))
-        .args([
-            "run",
-            file.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
-    assert_eq!(
-        run.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
-    let results: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(out.join("results.json")).unwrap()).unwrap();
+    let results = common::run_ok(&file, &out);
     let lin_20 = results["linear"]
         .as_array()
         .unwrap()

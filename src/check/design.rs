@@ -153,13 +153,7 @@ fn check_frequency_programs(c: &Campaign, diags: &mut Vec<Diagnostic>) {
         let (StepKind::Frequency(_), Some(file)) = (&step.kind, step.kind.file()) else {
             continue;
         };
-        let Some(program) = c
-            .days
-            .iter()
-            .flat_map(|d| &d.rows)
-            .find(|r| r.file.value == file.value)
-            .and_then(|r| c.program(&r.program.value))
-        else {
+        let Some(program) = c.program_of_file(&file.value) else {
             continue;
         };
         if program.kind.value != ProgramKind::Frequency

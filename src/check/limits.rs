@@ -106,13 +106,7 @@ pub fn check_limits(c: &Campaign, diags: &mut Vec<Diagnostic>) {
         .map(|q| q.value.value)
         .filter(|r| r.is_finite() && *r > 0.0);
     let defaults = c.linear_defaults.as_ref();
-    let program_of_file = |file: &str| {
-        c.days
-            .iter()
-            .flat_map(|d| &d.rows)
-            .find(|r| r.file.value == file)
-            .and_then(|r| c.program(&r.program.value))
-    };
+    let program_of_file = |file: &str| c.program_of_file(file);
     for step in &c.steps {
         let Some(file) = step.kind.file() else {
             continue;

@@ -187,13 +187,7 @@ fn unsettled_steps(
         };
         let settings = own.merged(c.linear_defaults.as_ref());
         let Some(file) = &settings.file else { continue };
-        let Some(program) = c
-            .days
-            .iter()
-            .flat_map(|d| &d.rows)
-            .find(|r| r.file.value == file.value)
-            .and_then(|r| c.program(&r.program.value))
-        else {
+        let Some(program) = c.program_of_file(&file.value) else {
             continue;
         };
         let (Some(dwell), Ok(played)) = (

@@ -126,11 +126,7 @@ pub fn lower(campaign: &Campaign) -> Result<Plan, Vec<String>> {
                     .and_then(|i| i.sample_rate.as_ref())
                     .map(|q| q.value.value);
                 let program_axis = campaign
-                    .days
-                    .iter()
-                    .flat_map(|d| &d.rows)
-                    .find(|r| r.file.value == file)
-                    .and_then(|r| campaign.program(&r.program.value))
+                    .program_of_file(&file)
                     .and_then(|p| p.axis.as_ref().map(|a| a.value));
                 let elevation_azimuth_deg = match (&s.elevation, &s.azimuth) {
                     (Some(e), Some(a)) => Some((e.value.value, a.value.value)),

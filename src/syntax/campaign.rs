@@ -66,6 +66,15 @@ impl Campaign {
         }
     }
 
+    /// The program that played the measurement file `file`: the one its data-table row names.
+    pub fn program_of_file(&self, file: &str) -> Option<&Program> {
+        self.days
+            .iter()
+            .flat_map(|d| &d.rows)
+            .find(|r| r.file.value == file)
+            .and_then(|r| self.program(&r.program.value))
+    }
+
     /// The program a data row names, written with or without its `.MAG`.
     pub fn program(&self, name: &str) -> Option<&Program> {
         self.programs.iter().find(|p| {

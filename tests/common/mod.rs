@@ -172,3 +172,22 @@ pub fn assert_tables_are_whole(report: &str) {
         }
     }
 }
+
+/// `fluxcamp run FILE --out OUT`, which must exit 0; its results.json.
+pub fn run_ok(file: &std::path::Path, out: &std::path::Path) -> serde_json::Value {
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_fluxcamp"))
+        .arg("run")
+        .arg(file)
+        .arg("--out")
+        .arg(out)
+        .output()
+        .expect("the binary runs");
+    assert_eq!(
+        run.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    serde_json::from_slice(&std::fs::read(out.join("results.json")).expect("results.json"))
+        .expect("results.json is JSON")
+}
