@@ -1,6 +1,7 @@
 //! Names beyond ASCII and names against the file system: a campaign whose steps are named in
-//! another script runs and writes its files under those names, and no output file of a step is
-//! longer than the bound `check` holds step names to.
+//! another script runs and writes its files under those names, no output file of a step is
+//! longer than the bound `check` holds step names to, and a step with neither a section nor a
+//! thermal fit to show it still has its section in the report, under its name.
 
 mod common;
 
@@ -18,7 +19,8 @@ fn steps_named_in_any_script_run_and_their_files_fit_the_bound() {
     let campaign = std::fs::read_to_string("campaigns/tern_2026.camp")
         .unwrap()
         .replace("lin_m20", "größe_m20")
-        .replace("th_lin", "wärme_θ");
+        .replace("th_lin", "wärme_θ")
+        + "linear zweiter_blick { file '26-03-03\\08-40-00.CCR' }\n";
     let file = dir.path().join("tern.camp");
     std::fs::write(&file, campaign).unwrap();
     let out = dir.path().join("out");
@@ -37,6 +39,16 @@ fn steps_named_in_any_script_run_and_their_files_fit_the_bound() {
     );
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(report.contains("größe_m20") || report.contains("wärme_θ"));
+    // The step no section and no thermal fit shows gets a section titled by its name, with
+    // its figures.
+    let heading = report
+        .lines()
+        .find(|l| l.starts_with("###") && l.contains(" zweiter_blick"));
+    assert!(heading.is_some(), "no section for `zweiter_blick`");
+    assert!(
+        out.join("figures/zweiter_blick-measured-data.svg")
+            .is_file()
+    );
     let mut files_of_steps = 0;
     for folder in ["figures", "parameters"] {
         for entry in std::fs::read_dir(out.join(folder)).unwrap() {

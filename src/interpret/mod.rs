@@ -209,7 +209,16 @@ pub fn execute(
         .map(|(i, step)| {
             // A panic is a defect, but it fails its own step only: the others are written.
             let measured = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                measure(i, step, &plan.instrument, channels, source, row_start)
+                let figures = plan.reports_separately(step);
+                measure(
+                    i,
+                    step,
+                    figures,
+                    &plan.instrument,
+                    channels,
+                    source,
+                    row_start,
+                )
             }))
             .unwrap_or_else(|panic| Measured::failed(i, internal_error(panic.as_ref())));
             progress.step_done(&step.id);
@@ -450,11 +459,12 @@ fn fit_thermal(
     fitted.map_err(|e| e.to_string())
 }
 
-/// Reads and analyses the file of one measurement step, and draws its figures while its
-/// samples are in memory.
+/// Reads and analyses the file of one measurement step, and draws its figures (where the
+/// report shows them: `figures`) while its samples are in memory.
 fn measure(
     index: usize,
     step: &PlannedStep,
+    figures: bool,
     instrument: &InstrumentPlan,
     channels: &ChannelNames,
     source: &dyn DataSource,
@@ -526,7 +536,7 @@ fn measure(
         .get(file)
         .map(|start_s| TemperatureTrace::new(*start_s, &samples));
     let figures = match (&outcome, &step.kind) {
-        _ if !step.has_own_section() => Vec::new(),
+        _ if !figures => Vec::new(),
         (Ok(Outcome::Linear(fit, _)), PlannedKind::Linear { options, .. }) => {
             linear_figures(&step.id, &samples, fit, options, channels)
         }

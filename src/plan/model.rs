@@ -284,6 +284,16 @@ pub struct Plan {
 }
 
 impl Plan {
+    /// Whether the report gives `step` a section of its own with its full write-up and
+    /// figures: its section names a title, or it has no section at all and no thermal fit
+    /// takes it as an input (whose section then shows it), so that every step appears.
+    pub fn reports_separately(&self, step: &PlannedStep) -> bool {
+        step.has_own_section()
+            || (step.section.is_none()
+                && step.file().is_some()
+                && !self.steps.iter().any(|t| t.depends_on().contains(&step.id)))
+    }
+
     /// The thermal linear and offset fits the combined `calibration.toml` is built from, when
     /// the plan has exactly one of each (with none, or two of a kind, no file is written).
     pub fn instrument_calibration_fits(&self) -> Option<(&str, &str)> {

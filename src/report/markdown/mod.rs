@@ -202,7 +202,7 @@ pub fn render_markdown(plan: &Plan, results: &Results, figures: &[(&str, &str)])
     let mut own: Vec<_> = plan
         .steps
         .iter()
-        .filter(|s| s.file().is_some() && s.has_own_section())
+        .filter(|s| s.file().is_some() && plan.reports_separately(s))
         .collect();
     let thermal: Vec<&PlannedStep> = plan.steps.iter().filter(|s| s.file().is_none()).collect();
     let numbers = section_numbers(document, &own, &thermal);

@@ -120,7 +120,7 @@ mod tests {
         let own: Vec<&PlannedStep> = plan
             .steps
             .iter()
-            .filter(|s| s.file().is_some() && s.has_own_section())
+            .filter(|s| s.file().is_some() && plan.reports_separately(s))
             .collect();
         let thermal: Vec<&PlannedStep> = plan.steps.iter().filter(|s| s.file().is_none()).collect();
         let numbers = section_numbers(&plan.report, &own, &thermal);
