@@ -182,3 +182,93 @@ fn a_settle_shorter_than_the_coil_is_warned_of_and_biases_the_fit() {
         .fold(0.0, f64::max);
     assert!(sigma_shift > 100.0, "σ moves by {sigma_shift} of its 1σ");
 }
+
+/// `plan --predict --format json` of TERN's campaign with every frequency step given
+/// `settle`; the predicted f_s 1σ of `ac_20` per axis and its settings.
+fn predicted_frequency(dir: &Path, settle: Option<&str>) -> (Vec<f64>, serde_json::Value) {
+    let twin = "tern_fgm.twin.toml";
+    std::fs::copy(format!("campaigns/{twin}"), dir.join(twin)).unwrap();
+    let mut campaign = std::fs::read_to_string("campaigns/tern_2026.camp").unwrap();
+    if let Some(settle) = settle {
+        campaign = campaign.replace(
+            "    corner fit\n",
+            &format!("    corner fit\n    settle {settle}\n"),
+        );
+    }
+    let file = dir.join("tern.camp");
+    std::fs::write(&file, campaign).unwrap();
+    let plan = Command::new(env!("CARGO_BIN_EXE_fluxcamp"))
+        .args([
+            "plan",
+            file.to_str().unwrap(),
+            "--predict",
+            "--format",
+            "json",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(
+        plan.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&plan.stderr)
+    );
+    let plan: serde_json::Value = serde_json::from_slice(&plan.stdout).unwrap();
+    let step = plan["steps"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|s| s["id"] == "ac_20")
+        .unwrap()
+        .clone();
+    let std = step["predicted"]["fs_std_hz"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    (std, step["settings"].clone())
+}
+
+/// A frequency step's settle is its own: `settle 4 s` of TERN's 8 s dwell keeps 4 s of each
+/// frequency instead of 6, and the predicted f_s 1σ grows by (6/4)^(3/2) = 1.837 (a rate fitted
+/// to a phase slope over `T` seconds has a 1σ ∝ T^(−3/2)), to 1 %; a settle of the whole
+/// dwell leaves no segment, which `check` says with the settle it used.
+#[test]
+fn a_declared_frequency_settle_is_planned_predicted_and_checked() {
+    let (own_dir, declared_dir) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    let (own, own_settings) = predicted_frequency(own_dir.path(), None);
+    let (declared, settings) = predicted_frequency(declared_dir.path(), Some("4 s"));
+    assert_eq!(own_settings["settle_s"].as_f64(), Some(2.0));
+    assert_eq!(settings["settle_s"].as_f64(), Some(4.0));
+    for axis in 0..3 {
+        let ratio = declared[axis] / own[axis];
+        assert!(
+            (ratio / 1.5f64.powf(1.5) - 1.0).abs() < 0.01,
+            "axis {axis}: {ratio}"
+        );
+    }
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::copy(
+        "campaigns/tern_fgm.twin.toml",
+        dir.path().join("tern_fgm.twin.toml"),
+    )
+    .unwrap();
+    let campaign = std::fs::read_to_string("campaigns/tern_2026.camp")
+        .unwrap()
+        .replace("    corner fit\n", "    corner fit\n    settle 8 s\n");
+    let file = dir.path().join("tern.camp");
+    std::fs::write(&file, campaign).unwrap();
+    let check = Command::new(env!("CARGO_BIN_EXE_fluxcamp"))
+        .args(["check", file.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let said = String::from_utf8_lossy(&check.stderr).into_owned()
+        + &String::from_utf8_lossy(&check.stdout);
+    assert_eq!(check.status.code(), Some(1), "{said}");
+    assert!(
+        said.contains("camp::frequency::no_usable_segment"),
+        "{said}"
+    );
+    assert!(said.contains("after the 8 s settle"), "{said}");
+}

@@ -148,24 +148,28 @@ fn check_frequency_programs(c: &Campaign, diags: &mut Vec<Diagnostic>) {
     else {
         return;
     };
-    let mut seen: Vec<&str> = Vec::new();
+    // Each program once for each settle a step analyses it with.
+    let mut seen: Vec<(&str, u64)> = Vec::new();
     for step in &c.steps {
-        let (StepKind::Frequency(_), Some(file)) = (&step.kind, step.kind.file()) else {
+        let (StepKind::Frequency(settings), Some(file)) = (&step.kind, step.kind.file()) else {
             continue;
         };
         let Some(program) = c.program_of_file(&file.value) else {
             continue;
         };
-        if program.kind.value != ProgramKind::Frequency
-            || seen.contains(&program.name.value.as_str())
-        {
+        let settle_s = settings
+            .settle
+            .as_ref()
+            .map_or(FREQUENCY_SETTLE_S, |q| q.value.value);
+        let key = (program.name.value.as_str(), settle_s.to_bits());
+        if program.kind.value != ProgramKind::Frequency || seen.contains(&key) {
             continue;
         }
-        seen.push(&program.name.value);
+        seen.push(key);
         let Some(dwell) = program.dwell.as_ref() else {
             continue;
         };
-        let used_s = dwell.value.value - FREQUENCY_SETTLE_S;
+        let used_s = dwell.value.value - settle_s;
         if used_s <= 0.0 {
             continue;
         }

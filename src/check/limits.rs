@@ -215,14 +215,18 @@ pub fn check_limits(c: &Campaign, diags: &mut Vec<Diagnostic>) {
                     )));
                 }
             }
-            (StepKind::Frequency(_), ProgramKind::Frequency) => {
+            (StepKind::Frequency(settings), ProgramKind::Frequency) => {
                 let (Some(rate), Some(dwell)) = (rate_hz, program.dwell.as_ref()) else {
                     continue;
                 };
                 if program.frequencies.is_empty() {
                     continue;
                 }
-                let samples = whole_samples(dwell.value.value - FREQUENCY_SETTLE_S, rate);
+                let settle_s = settings
+                    .settle
+                    .as_ref()
+                    .map_or(FREQUENCY_SETTLE_S, |q| q.value.value);
+                let samples = whole_samples(dwell.value.value - settle_s, rate);
                 let usable = program
                     .frequencies
                     .iter()
@@ -263,7 +267,7 @@ pub fn check_limits(c: &Campaign, diags: &mut Vec<Diagnostic>) {
                             ),
                         )
                         .label(first.span.to(last.span), "each is too short, near a multiple of the rate, or at Nyquist")
-                        .label(dwell.span, format!("{samples} samples per frequency after the {FREQUENCY_SETTLE_S} s settle"))
+                        .label(dwell.span, format!("{samples} samples per frequency after the {settle_s} s settle"))
                         .label(file.span, "analysed here")
                         .help(format!(
                             "a segment needs at least {MIN_SEGMENT_SAMPLES} samples and {MIN_CYCLES} cycles of its alias, away from multiples of {rate} Hz and from Nyquist ({} Hz)",

@@ -145,6 +145,10 @@ pub fn lower(campaign: &Campaign) -> Result<Plan, Vec<String>> {
                     options: FrequencyOptions {
                         nominal_rate_hz,
                         corner,
+                        settle_s: s
+                            .settle
+                            .as_ref()
+                            .map_or(FrequencyOptions::default().settle_s, |q| q.value.value),
                         ..FrequencyOptions::default()
                     },
                     setup: FrequencySetup {

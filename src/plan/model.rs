@@ -432,6 +432,7 @@ impl PlannedStep {
                 if let Some(r) = options.nominal_rate_hz {
                     settings.insert("nominal_rate_hz", json!(r));
                 }
+                settings.insert("settle_s", json!(options.settle_s));
                 "frequency"
             }
             PlannedKind::Thermal { kind, order, .. } => {

@@ -12,6 +12,7 @@ pub mod lower;
 pub mod parse;
 pub mod reported;
 pub mod span;
+pub mod steps;
 pub mod tree;
 pub mod units;
 

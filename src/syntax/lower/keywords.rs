@@ -108,6 +108,7 @@ pub const OFFSET: &[&str] = &["file", "pairs", "settle"];
 /// A `frequency` step.
 pub const FREQUENCY: &[&str] = &[
     "file",
+    "settle",
     "elevation",
     "azimuth",
     "field",

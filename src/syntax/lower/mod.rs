@@ -29,6 +29,7 @@ mod instrument;
 pub mod keywords;
 mod position;
 mod program;
+mod quantity;
 mod reported;
 mod step;
 

@@ -244,6 +244,10 @@ pub(super) fn lower_step(cur: &mut Cursor<'_, '_>, keyword: &str, span: Span) ->
                         let v = c.expect_quantity(key, Dimension::Angle);
                         set_once(&mut s.elevation, v, key, kspan, c.diags)
                     }
+                    "settle" => {
+                        let v = c.expect_quantity(key, Dimension::Time);
+                        set_once(&mut s.settle, v, key, kspan, c.diags)
+                    }
                     "azimuth" => {
                         let v = c.expect_quantity(key, Dimension::Angle);
                         set_once(&mut s.azimuth, v, key, kspan, c.diags)
