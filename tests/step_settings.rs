@@ -158,7 +158,7 @@ fn a_settle_shorter_than_the_coil_is_warned_of_and_biases_the_fit() {
     let (short_dir, own_dir) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
     let (short_check, short) = with_linear_settle(short_dir.path(), "0.1 s");
     let (own_check, own) = with_linear_settle(own_dir.path(), "1 s");
-    let code = "camp::step::settle_shorter_than_coil";
+    let code = "camp::source::settle_shorter_than_coil";
     assert_eq!(short_check.matches(code).count(), 4, "{short_check}");
     assert!(!own_check.contains(code), "{own_check}");
     let std = |s: &serde_json::Value| -> f64 {

@@ -220,7 +220,7 @@ fn unsettled_steps(
         // Seconds as written, not as their binary fraction (25 s − 0.9 s is 24.1 s).
         let seconds = |s: f64| (s * 1e6).round() / 1e6;
         let mut d = Diagnostic::warning(
-            "camp::step::settle_shorter_than_coil",
+            "camp::source::settle_shorter_than_coil",
             format!(
                 "`{}` keeps samples {} s after each field step, but the twin's coil settles with a time constant of {tau_s} s: the largest step of {}, {largest_step_nt:.0} nT, leaves {mean_left_nt:.2e} nT on average over the {} s kept, above the noise's {noise_nt:.2e} nT",
                 step.name.value,
