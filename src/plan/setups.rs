@@ -10,7 +10,7 @@ use std::collections::BTreeMap;
 
 use crate::data::twin::{FieldProgram, Orientation, Recording, ThermalEvent};
 use crate::engine::CoilAxis;
-use crate::syntax::{Campaign, Date, EventKind, ProgramKind, StepKind, file_time_of_day_s};
+use crate::syntax::{Campaign, Date, EventKind, ProgramKind, StepKind};
 
 /// A row that cannot be recorded, and why.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -146,7 +146,9 @@ pub fn recordings(campaign: &Campaign) -> Recordings {
     let mut rows = Vec::new();
     for day in &campaign.days {
         for row in &day.rows {
-            let start = file_time_of_day_s(&row.file.value).map(|t| day_start(&day.date.value) + t);
+            let start = campaign
+                .row_stamp(day, row)
+                .map(|s| day_start(&s.date) + f64::from(s.time_of_day_s));
             if let Some(start_s) = start {
                 out.row_start_s.insert(row.file.value.clone(), start_s);
             }
@@ -177,9 +179,10 @@ pub fn recordings(campaign: &Campaign) -> Recordings {
             continue;
         }
         let Some(start_s) = *start else {
-            out.skipped.push(skip(
-                "the file name carries no time of day (HH-MM-SS)".into(),
-            ));
+            out.skipped.push(skip(format!(
+                "the name carries no start under `{}` and the row gives no `at`",
+                campaign.naming_of(row).text()
+            )));
             continue;
         };
         let Some(program) = campaign.program(&row.program.value) else {
@@ -327,13 +330,6 @@ mod tests {
             let r = box_rotation(elevation, azimuth);
             assert!((r - expected).amax() < 1e-12, "{elevation} {azimuth}: {r}");
         }
-    }
-
-    #[test]
-    fn file_names_carry_the_time_of_day() {
-        assert_eq!(file_time_of_day_s("14-01-10\\17-37-32.CCR"), Some(63452.0));
-        assert_eq!(file_time_of_day_s("14-01-10\\25-00-00.CCR"), None);
-        assert_eq!(file_time_of_day_s("nothing"), None);
     }
 
     #[test]

@@ -5,6 +5,7 @@
 //! equations, and `R_nom` is derived from them by [`crate::engine::frame::AxisMapping`] when
 //! needed, never stored.
 
+use super::naming::{FileNaming, Stamp};
 use super::span::{Span, Spanned};
 use super::tree::{Date, TimeOfDay};
 use super::units::Quantity;
@@ -37,7 +38,6 @@ pub struct Campaign {
     pub steps: Vec<Step>,
 }
 
-/// `document "ID" issue 1 revision 1 date 2014-01-16`.
 impl Position {
     /// The axis mapping the three equations describe, if each sensor axis has one; whether it
     /// is a rotation is for [`AxisMapping::r_nom`](crate::engine::frame::AxisMapping::r_nom) to say.
@@ -111,8 +111,41 @@ impl Campaign {
         out
     }
 
-    /// When each data-table row started [s since midnight of the first day], from the time of
-    /// day its file name carries; rows whose name carries none are absent.
+    /// How the names of `row`'s table carry their date and time: the table's own naming, the
+    /// campaign's `file_names`, or the facility's `YY-MM-DD\\hh-mm-ss*`.
+    pub fn naming_of<'a>(&'a self, row: &'a Row) -> std::borrow::Cow<'a, FileNaming> {
+        match row
+            .naming
+            .as_ref()
+            .or(self.header.as_ref().and_then(|h| h.file_naming.as_ref()))
+        {
+            Some(n) => std::borrow::Cow::Borrowed(&n.value),
+            None => std::borrow::Cow::Owned(FileNaming::facility()),
+        }
+    }
+
+    /// When the recording of `row` (listed under `day`) started: the row's `at` on that day, or
+    /// what its name carries under its table's naming; `None` where neither says.
+    pub fn row_stamp(&self, day: &Day, row: &Row) -> Option<Stamp> {
+        match &row.at {
+            Some(at) => Some(Stamp {
+                date: day.date.value,
+                time_of_day_s: at.value.seconds(),
+            }),
+            None => self.naming_of(row).stamp(&row.file.value, day.date.value),
+        }
+    }
+
+    /// When the recording of the file `name` started, from the first row that lists it.
+    pub fn stamp_of_file(&self, name: &str) -> Option<Stamp> {
+        self.days.iter().find_map(|day| {
+            let row = day.rows.iter().find(|r| r.file.value == name)?;
+            self.row_stamp(day, row)
+        })
+    }
+
+    /// When each data-table row started [s since midnight of the first day]; rows whose start
+    /// nothing says are absent.
     pub fn row_start_s(&self) -> std::collections::BTreeMap<&str, f64> {
         let Some(first) = self.days.first() else {
             return Default::default();
@@ -121,11 +154,12 @@ impl Campaign {
         self.days
             .iter()
             .flat_map(|day| {
-                let day_start_s = (day.date.value.days_since_1970() - epoch) as f64 * 86_400.0;
                 day.rows.iter().filter_map(move |row| {
+                    let stamp = self.row_stamp(day, row)?;
                     Some((
                         row.file.value.as_str(),
-                        day_start_s + file_time_of_day_s(&row.file.value)?,
+                        (stamp.date.days_since_1970() - epoch) as f64 * 86_400.0
+                            + f64::from(stamp.time_of_day_s),
                     ))
                 })
             })
@@ -169,15 +203,7 @@ impl Campaign {
     }
 }
 
-/// Seconds since midnight from a facility file name `YY-MM-DD\HH-MM-SS.CCR`.
-pub fn file_time_of_day_s(file: &str) -> Option<f64> {
-    let name = file.rsplit(['\\', '/']).next()?;
-    let stem = name.split('.').next()?;
-    let mut parts = stem.split('-').map(|p| p.parse::<u32>().ok());
-    let (h, m, s) = (parts.next()??, parts.next()??, parts.next()??);
-    (h < 24 && m < 60 && s < 60).then(|| f64::from(h * 3600 + m * 60 + s))
-}
-
+/// `document "ID" issue 1 revision 1 date 2014-01-16`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Document {
     /// Document identifier.
@@ -279,6 +305,12 @@ pub struct Header {
     pub notes: Vec<Spanned<String>>,
     /// Data source.
     pub source: Source,
+    /// `file_names 'mag_YYYYMMDD_hhmmss*'`: how the data tables' file names carry their date
+    /// and time, where a table declares none of its own.
+    pub file_naming: Option<Spanned<FileNaming>>,
+    /// Whether `file_names` was written but could not be read (its error says why; the rows
+    /// it would name are not reported again).
+    pub file_naming_unreadable: bool,
     /// The whole block.
     pub span: Span,
 }
@@ -570,6 +602,12 @@ pub struct Row {
     /// `no_data "why"`: the report lists the file but says it holds no magnetometer data
     /// (the EGSE was down); it can be neither analysed nor simulated.
     pub no_data: Option<Spanned<String>>,
+    /// `at 09:10:00`: when the recording started, for a name that does not say.
+    pub at: Option<Spanned<TimeOfDay>>,
+    /// `data names '…' { … }`: the naming of the table the row is in, where it declares one.
+    pub naming: Option<Spanned<FileNaming>>,
+    /// Whether its table's `names` was written but could not be read.
+    pub naming_unreadable: bool,
     /// The whole row.
     pub span: Span,
 }

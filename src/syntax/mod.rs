@@ -9,6 +9,7 @@
 pub mod campaign;
 pub mod format;
 pub mod lower;
+pub mod naming;
 pub mod parse;
 pub mod reported;
 pub mod span;
@@ -17,6 +18,7 @@ pub mod tree;
 pub mod units;
 
 pub use campaign::*;
+pub use naming::{FileNaming, Stamp};
 pub use span::{Span, Spanned};
 pub use tree::{Date, TimeOfDay};
 pub use units::{Dimension, Quantity, Unit};

@@ -138,11 +138,26 @@ impl<'c> Context<'c, '_> {
                 );
             }
             self.file_name_separator(r);
-            let Some(((y, m, d), t)) = file_stamp(&r.file.value) else {
+            let Some(stamp) = self.c.row_stamp(day, r) else {
+                let unreadable = r.naming_unreadable
+                    || (r.naming.is_none()
+                        && self
+                            .c
+                            .header
+                            .as_ref()
+                            .is_some_and(|h| h.file_naming_unreadable));
+                if r.no_data.is_none() && !unreadable {
+                    self.no_time(r);
+                }
                 continue;
             };
-            let dd = day.date.value;
-            if (y, m, d) != (dd.year, dd.month, dd.day) {
+            let (dd, t) = (day.date.value, stamp.time_of_day_s);
+            let crate::syntax::Date {
+                year: y,
+                month: m,
+                day: d,
+            } = stamp.date;
+            if stamp.date != dd {
                 self.diags.push(
                     Diagnostic::error(
                         "camp::data::wrong_day",
@@ -213,6 +228,32 @@ impl<'c> Context<'c, '_> {
         }
     }
 
+    /// A row whose start neither its name nor an `at` says: the twin cannot place it, and the
+    /// time order, the overlaps and the temperature profile would leave it out.
+    fn no_time(&mut self, r: &Row) {
+        let naming = self.c.naming_of(r);
+        let declared =
+            r.naming
+                .as_ref()
+                .or(self.c.header.as_ref().and_then(|h| h.file_naming.as_ref()));
+        let mut d = Diagnostic::error(
+            "camp::data::no_time",
+            format!(
+                "'{}' does not say when it was recorded: its name does not follow `{}`",
+                r.file.value,
+                naming.text()
+            ),
+        )
+        .label(r.file.span, "no date and time read from this name");
+        if let Some(n) = declared {
+            d = d.label(n.span, "the naming its table follows");
+        }
+        self.diags.push(d.help(format!(
+            "give the row its start (`'{}' {} at 09:10:00`), or declare how the names carry date and time: `data names 'mag_YYYYMMDD_hhmmss*' {{ … }}` for the table, `file_names '…'` in the `campaign` block for all",
+            r.file.value, r.program.value
+        )));
+    }
+
     /// A row whose file name separates with `/` where a step names the same file with the
     /// facility's `\\`: the row is the one to correct, and the step's missing file and the
     /// row's idle measurement are the same mistake, not reported again.
@@ -280,8 +321,8 @@ impl<'c> Context<'c, '_> {
             let n = idle.len();
             let files: Vec<String> = idle
                 .iter()
-                .map(|r| match file_stamp(&r.file.value) {
-                    Some((_, t)) => format!("{:02}:{:02}:{:02}", t / 3600, t / 60 % 60, t % 60),
+                .map(|r| match self.c.row_stamp(day, r) {
+                    Some(stamp) => stamp.clock(),
                     None => format!("'{}'", r.file.value),
                 })
                 .collect();

@@ -122,8 +122,11 @@ impl<'c> Context<'c, '_> {
                 }
             }
             if let (Some(pf), Some(f)) = (&s.parameter_file, s.kind.file())
-                && let (Some(a), Some(b)) = (parameter_stamp(&pf.value), file_stamp(&f.value))
-                && a != b
+                && let (Some(((y, m, d), t)), Some(b)) =
+                    (parameter_stamp(&pf.value), self.c.stamp_of_file(&f.value))
+                // A parameter file's name carries a two-digit year.
+                && (y % 100, m, d, t)
+                    != (b.date.year % 100, b.date.month, b.date.day, b.time_of_day_s)
             {
                 self.diags.push(
                             Diagnostic::warning(

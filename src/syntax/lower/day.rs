@@ -87,8 +87,21 @@ pub(super) fn lower_day(cur: &mut Cursor<'_, '_>, span: Span) -> Option<Day> {
                 }
                 "position" => c.expect_name(key, "a position").map(EventKind::Position),
                 "data" => {
+                    let (naming, unreadable) = if c.peek().and_then(word_of) == Some("names") {
+                        c.pos += 1;
+                        let n = super::header::expect_naming(&mut c, "data names");
+                        let unreadable = n.is_none();
+                        (n, unreadable)
+                    } else {
+                        (None, false)
+                    };
                     if let Some(b) = c.expect_block(key) {
+                        let first = d.rows.len();
                         lower_rows(b, c.diags, &mut d.rows, &mut d.unreadable_rows);
+                        for row in &mut d.rows[first..] {
+                            row.naming.clone_from(&naming);
+                            row.naming_unreadable = unreadable;
+                        }
                     }
                     None
                 }
@@ -134,6 +147,9 @@ pub(super) fn lower_rows(
             position: None,
             assumed: None,
             no_data: None,
+            at: None,
+            naming: None,
+            naming_unreadable: false,
             span: st.span,
         };
         row.remark = c.optional_text();
@@ -153,6 +169,10 @@ pub(super) fn lower_rows(
                 "no_data" => {
                     let v = c.expect_text(key);
                     set_once(&mut row.no_data, v, key, kspan, c.diags)
+                }
+                "at" => {
+                    let v = c.expect_time(key);
+                    set_once(&mut row.at, v, key, kspan, c.diags)
                 }
                 other => {
                     c.unknown_key(other, kspan, keywords::DATA_ROW, "in a data row");

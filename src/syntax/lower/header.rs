@@ -27,6 +27,8 @@ pub(super) fn lower_header(cur: &mut Cursor<'_, '_>, span: Span) -> Option<Heade
         tempctrl: Vec::new(),
         notes: Vec::new(),
         source: Source::default(),
+        file_naming: None,
+        file_naming_unreadable: false,
         span,
     };
     each_setting(
@@ -178,6 +180,11 @@ pub(super) fn lower_header(cur: &mut Cursor<'_, '_>, span: Span) -> Option<Heade
                 });
             }
             "note" => h.notes.extend(c.expect_text(key)),
+            "file_names" => {
+                let v = expect_naming(c, key);
+                h.file_naming_unreadable |= v.is_none();
+                set_once(&mut h.file_naming, v, key, kspan, c.diags)
+            }
             "source" => {
                 let Some(kind) = c.expect_choice(key, &["twin", "data"]) else {
                     return;
@@ -193,6 +200,25 @@ pub(super) fn lower_header(cur: &mut Cursor<'_, '_>, span: Span) -> Option<Heade
         },
     );
     Some(h)
+}
+
+/// A file-name pattern (`'mag_YYYYMMDD_hhmmss*'`) after `key`, checked.
+pub(super) fn expect_naming(
+    c: &mut Cursor<'_, '_>,
+    key: &str,
+) -> Option<Spanned<crate::syntax::FileNaming>> {
+    let text = c.expect_path(key)?;
+    match crate::syntax::FileNaming::parse(&text.value) {
+        Ok(n) => Some(Spanned::new(n, text.span)),
+        Err(why) => {
+            c.diags.push(
+                Diagnostic::error("camp::data::bad_naming", format!("cannot read the file-name pattern: {why}"))
+                    .label(text.span, "this pattern")
+                    .help("write the name with `YYYY` or `YY`, `MM`, `DD`, `hh`, `mm`, `ss` where it carries date and time and `*` for any characters, like 'mag_YYYYMMDD_hhmmss*.csv'"),
+            );
+            None
+        }
+    }
 }
 
 pub(super) fn free_value(c: &mut Cursor<'_, '_>, key: &str) -> Option<Spanned<FreeValue>> {

@@ -36,6 +36,7 @@ pub const CAMPAIGN: &[&str] = &[
     "tempctrl",
     "note",
     "source",
+    "file_names",
 ];
 
 /// A `facility_uncertainty` block.
@@ -89,7 +90,7 @@ pub const DAY: &[&str] = &[
 ];
 
 /// A row of a `data` table, after its file name and program.
-pub const DATA_ROW: &[&str] = &["position", "assumed", "no_data"];
+pub const DATA_ROW: &[&str] = &["position", "assumed", "no_data", "at"];
 
 /// A `linear` step; `defaults linear` takes all but the first two.
 pub const LINEAR: &[&str] = &[
