@@ -213,3 +213,160 @@ fn a_sweep_above_nyquist_only_gives_no_corner() {
         assert!(error.contains("above Nyquist"), "{error}");
     }
 }
+
+/// An axis that sees the field only by cross-talk pins f_s far less well than the one that sees
+/// it: the inverse-variance mean follows what each axis knows, the plain mean (the report's
+/// rule) takes the weak axes' scatter in full. The box is turned 1° about X_m, so with the field
+/// on Y_c the sensor's Z sees 1.7 % of it and X only its misalignment's share. Over 8 seeds the
+/// weighted mean is within 4 of its stated 1σ of the truth every time (a 1-in-16 000 miss
+/// for a normal error), and its rms error is less than a fifth of the plain mean's.
+#[test]
+fn the_weighted_rate_follows_the_axes_that_see_the_field() {
+    use fluxcamp::engine::frequency::RateMean;
+    let truth = truth();
+    let mut setup = setup();
+    setup.orientation.coil_to_sensor =
+        nalgebra::Rotation3::from_axis_angle(&nalgebra::Vector3::x_axis(), 1f64.to_radians())
+            .into_inner();
+    let (mut weighted_sq, mut plain_sq) = (0.0, 0.0);
+    let seeds = 8;
+    for seed in 0..seeds {
+        let samples = simulate(&truth, &setup, 100 + seed).unwrap();
+        let weighted = analyse_frequency(&samples, &FrequencyOptions::default()).unwrap();
+        let plain = analyse_frequency(
+            &samples,
+            &FrequencyOptions {
+                rate_mean: RateMean::Unweighted,
+                ..FrequencyOptions::default()
+            },
+        )
+        .unwrap();
+        assert_eq!(
+            weighted.fs_hz, plain.fs_hz,
+            "the axes' own values do not change"
+        );
+        let error = weighted.fs_mean_hz - TRUE_RATE_HZ;
+        assert!(
+            error.abs() < 4.0 * weighted.fs_mean_std_hz,
+            "seed {seed}: weighted f_s off by {error:e} Hz, stated 1σ {:e}",
+            weighted.fs_mean_std_hz
+        );
+        weighted_sq += error * error;
+        plain_sq += (plain.fs_mean_hz - TRUE_RATE_HZ).powi(2);
+    }
+    let (weighted_rms, plain_rms) = (
+        (weighted_sq / seeds as f64).sqrt(),
+        (plain_sq / seeds as f64).sqrt(),
+    );
+    eprintln!("rms error: weighted {weighted_rms:e} Hz, plain {plain_rms:e} Hz");
+    assert!(
+        weighted_rms < plain_rms / 5.0,
+        "weighted {weighted_rms:e} Hz against plain {plain_rms:e} Hz"
+    );
+}
+
+/// A sweep that starts near the corner (0.1 Hz, then 1.99 to 7.9 Hz): normalised to its three
+/// lowest frequencies (0.1, 1.99 and 2.51 Hz, where the 4.43 Hz boxcar has fallen 0, 6 and 10 %)
+/// the corner reads high and the analysis says by about how much; normalised at 0.1 Hz, far
+/// below the corner, it reads true (the fitted boxcar corner, within 0.01 Hz on this twin).
+#[test]
+fn a_sweep_starting_near_the_corner_is_noted_and_a_reference_frequency_cures_it() {
+    use fluxcamp::engine::frequency::Normalisation;
+    let truth = truth();
+    let corner = SINC_HALF_POWER * TRUE_RATE_HZ;
+    let mut setup = setup();
+    let near: Vec<f64> = FREQUENCIES_HZ
+        .iter()
+        .copied()
+        .filter(|f| (1.99..=8.0).contains(f) || *f == 0.1)
+        .collect();
+    setup.program = FieldProgram::Frequency {
+        axis: CoilAxis::Y,
+        amplitude_nt: 5000.0,
+        frequencies_hz: near,
+        dwell_s: 60.0,
+    };
+    let samples = simulate(&truth, &setup, 41).unwrap();
+    let options = |normalisation| FrequencyOptions {
+        corner: CornerMethod::Fit,
+        normalisation,
+        ..FrequencyOptions::default()
+    };
+    let referenced = analyse_frequency(&samples, &options(Normalisation::At(0.1))).unwrap();
+    for axis in 0..3 {
+        let error = referenced.f3db_hz[axis] - corner;
+        assert!(error.abs() < 0.01, "axis {axis}: {error} Hz off at 0.1 Hz");
+    }
+    assert!(referenced.notes.is_empty(), "{:?}", referenced.notes);
+    // The plateau of 0.1, 1.99 and 2.51 Hz has fallen 5.5 % on average; either method reads
+    // the corner high, and the note's estimate of by how much (from the corner read, for a
+    // boxcar) is within a tenth of the bias (the twin's response is that boxcar).
+    for method in [CornerMethod::Crossing, CornerMethod::Fit] {
+        let lowest = analyse_frequency(
+            &samples,
+            &FrequencyOptions {
+                corner: method,
+                ..options(Normalisation::Lowest(3))
+            },
+        )
+        .unwrap();
+        let high = lowest.f3db_hz[1] / corner - 1.0;
+        assert!(high > 0.01, "{method:?}: the corner reads {high:e} high");
+        let note = lowest.notes.join(" ");
+        assert!(note.contains("reads about"), "{note}");
+        let said: f64 = note
+            .split("reads about ")
+            .nth(1)
+            .and_then(|t| t.split(" %").next())
+            .and_then(|t| t.parse().ok())
+            .unwrap();
+        assert!(
+            (said / 100.0 - high).abs() < high / 10.0,
+            "{method:?}: note says {said} %, the corner reads {:.2} % high",
+            100.0 * high
+        );
+    }
+    // A reference frequency the sweep does not play is refused with why.
+    let error = analyse_frequency(&samples, &options(Normalisation::At(0.2)))
+        .unwrap_err()
+        .to_string();
+    assert!(error.contains("plays no field at 0.2 Hz"), "{error}");
+}
+
+/// A sweep that stops above −3 dB: `crossing` refuses it and says how to go on, `fit`
+/// extrapolates and says so.
+#[test]
+fn a_sweep_that_stops_above_minus_3_db_is_said_to() {
+    let truth = truth();
+    let mut setup = setup();
+    let low: Vec<f64> = FREQUENCIES_HZ
+        .iter()
+        .copied()
+        .filter(|f| *f <= 3.2)
+        .collect();
+    setup.program = FieldProgram::Frequency {
+        axis: CoilAxis::Y,
+        amplitude_nt: 5000.0,
+        frequencies_hz: low,
+        dwell_s: 60.0,
+    };
+    let samples = simulate(&truth, &setup, 41).unwrap();
+    let error = analyse_frequency(&samples, &FrequencyOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert!(error.contains("corner fit"), "{error}");
+    let fitted = analyse_frequency(
+        &samples,
+        &FrequencyOptions {
+            corner: CornerMethod::Fit,
+            ..FrequencyOptions::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(fitted.notes.len(), 3, "{:?}", fitted.notes);
+    assert!(
+        fitted.notes[0].contains("extrapolated"),
+        "{}",
+        fitted.notes[0]
+    );
+}

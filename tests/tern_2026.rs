@@ -329,6 +329,62 @@ fn the_frequency_runs_and_their_thermal_fit_give_back_the_twin() {
     );
 }
 
+/// The thermal frequency fit gives back the clock's drift with temperature, f_s(T) (the twin's
+/// `true_rate_hz`, 3.84·10⁻⁵ Hz/°C): its constant and slope within 4σ, σ propagated from each
+/// step's stated 1σ of its weighted f_s (`fs_mean_std_hz`) through the straight line's
+/// least squares (a 1-in-16 000 miss for a normal error). Before, the fit gave the mean only.
+#[test]
+fn the_thermal_frequency_fit_gives_back_the_clocks_drift() {
+    let r = results();
+    let truth = truth();
+    let steps: Vec<(f64, f64)> = ["ac_m20", "ac_20", "ac_40"]
+        .iter()
+        .map(|id| {
+            let s = step(&r, "frequency", id);
+            (
+                s["mean_sensor_temperature_c"].as_f64().unwrap(),
+                s["fs_mean_std_hz"].as_f64().unwrap(),
+            )
+        })
+        .collect();
+    let mean_t = steps.iter().map(|(t, _)| t).sum::<f64>() / 3.0;
+    let sxx: f64 = steps.iter().map(|(t, _)| (t - mean_t).powi(2)).sum();
+    let slope_sigma = steps
+        .iter()
+        .map(|(t, s)| ((t - mean_t) * s).powi(2))
+        .sum::<f64>()
+        .sqrt()
+        / sxx;
+    // The constant is the line at 0 °C: the mean's 1σ and the slope's carried from mean_t.
+    let mean_sigma = steps.iter().map(|(_, s)| s * s).sum::<f64>().sqrt() / 3.0;
+    let constant_sigma = mean_sigma.hypot(mean_t * slope_sigma);
+    let th = step(&r, "thermal", "th_ac");
+    let fitted = f64s(&th["sample_rate_hz"]);
+    let true_clock = &truth.clock.true_rate_hz;
+    assert!(
+        (fitted[1] - true_clock[1]).abs() < 4.0 * slope_sigma,
+        "slope {} against {} (1σ {slope_sigma:e})",
+        fitted[1],
+        true_clock[1]
+    );
+    assert!(
+        (fitted[0] - true_clock[0]).abs() < 4.0 * constant_sigma,
+        "f_s(0 °C) {} against {} (1σ {constant_sigma:e})",
+        fitted[0],
+        true_clock[0]
+    );
+    let calibration: toml::Value =
+        toml::from_str(&std::fs::read_to_string(tern_run().join("calibration.toml")).unwrap())
+            .unwrap();
+    let written: Vec<f64> = calibration["sample_rate"]["coefficients_hz"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_float().unwrap())
+        .collect();
+    assert_eq!(written, fitted, "calibration.toml carries f_s(T)");
+}
+
 /// The twin writes its files in counts of the campaign's 0.25 nT; read back under the
 /// campaign's conversion they give the very results of the run on the twin itself.
 #[test]

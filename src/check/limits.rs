@@ -7,7 +7,7 @@
 
 use crate::diagnostic::Diagnostic;
 use crate::engine::CoilAxis;
-use crate::engine::frequency::PLATEAU_FREQUENCIES;
+use crate::engine::frequency::{Normalisation, PLATEAU_FREQUENCIES};
 use crate::engine::limits::{
     FREQUENCY_SETTLE_S, MAX_PROGRAM_DURATION_S, MAX_PROGRAM_STEPS, MIN_CYCLES, MIN_SEGMENT_SAMPLES,
     OFFSET_SETTLE_S, linear_min_samples, segment_limit,
@@ -234,13 +234,46 @@ pub fn check_limits(c: &Campaign, diags: &mut Vec<Diagnostic>) {
                     .count();
                 let mut lowest: Vec<&Spanned<Quantity>> = program.frequencies.iter().collect();
                 lowest.sort_by(|a, b| a.value.value.total_cmp(&b.value.value));
-                lowest.truncate(PLATEAU_FREQUENCIES);
+                let normalisation = settings
+                    .normalise
+                    .as_ref()
+                    .map_or_else(Normalisation::default, |n| n.value);
+                match normalisation {
+                    Normalisation::Lowest(n) => lowest.truncate(n),
+                    Normalisation::At(f_hz) => {
+                        lowest.retain(|f| (f.value.value - f_hz).abs() <= 1e-6 * f_hz);
+                        if lowest.is_empty() {
+                            let n = settings.normalise.as_ref().expect("declared");
+                            diags.push(
+                                Diagnostic::error(
+                                    "camp::frequency::no_reference",
+                                    format!(
+                                        "the response is normalised at {f_hz} Hz, which {} does not play",
+                                        program.name.value
+                                    ),
+                                )
+                                .label(n.span, "normalised here")
+                                .label(file.span, "analysed here")
+                                .help(format!(
+                                    "name one of its frequencies, well below the corner (a boxcar recorder's lies near 0.443 × the rate, {:.1} Hz), or write `normalise lowest {PLATEAU_FREQUENCIES}`",
+                                    0.443 * rate
+                                )),
+                            );
+                            continue;
+                        }
+                    }
+                }
                 let nyquist_hz = rate / 2.0;
-                if let Some(above) = lowest.iter().find(|f| f.value.value >= nyquist_hz) {
+                let normalised_to = crate::engine::frequency::normalisation_text(normalisation);
+                let above_nyquist = lowest.iter().find(|f| f.value.value >= nyquist_hz);
+                if above_nyquist.is_none() {
+                    sweep_against_corner(diags, settings, program, &lowest, rate, samples, file);
+                }
+                if let Some(above) = above_nyquist {
                     let mut d = Diagnostic::error(
                         "camp::frequency::no_plateau",
                         format!(
-                            "{} cannot give a corner frequency: the response is normalised to its {PLATEAU_FREQUENCIES} lowest frequencies, and {} Hz among them lies above Nyquist ({nyquist_hz} Hz)",
+                            "{} cannot give a corner frequency: the response is normalised to {normalised_to}, and {} Hz among them lies above Nyquist ({nyquist_hz} Hz)",
                             program.name.value, above.value.value
                         ),
                     )
@@ -278,5 +311,75 @@ pub fn check_limits(c: &Campaign, diags: &mut Vec<Diagnostic>) {
             }
             _ => {}
         }
+    }
+}
+
+/// What a frequency sweep can say of a boxcar recorder's corner (0.443 × the rate): a plateau
+/// where the response has already fallen by more than the analysis notes
+/// ([`PLATEAU_FALL_NOTED`](crate::engine::frequency::PLATEAU_FALL_NOTED)), and a sweep whose
+/// usable frequencies stop before the corner.
+fn sweep_against_corner(
+    diags: &mut Vec<Diagnostic>,
+    settings: &crate::syntax::FrequencySettings,
+    program: &crate::syntax::Program,
+    plateau: &[&Spanned<Quantity>],
+    rate_hz: f64,
+    samples: usize,
+    file: &Spanned<String>,
+) {
+    let corner_hz = crate::engine::frequency::BOXCAR_CORNER_PER_RATE * rate_hz;
+    let fall = plateau
+        .iter()
+        .map(|f| crate::engine::frequency::boxcar_fall(f.value.value, corner_hz))
+        .sum::<f64>()
+        / plateau.len().max(1) as f64;
+    if fall > crate::engine::frequency::PLATEAU_FALL_NOTED {
+        let mut d = Diagnostic::warning(
+            "camp::frequency::plateau_near_corner",
+            format!(
+                "{} normalises its response where a boxcar recorder's has already fallen by {:.1} %: the corner would read high",
+                program.name.value,
+                100.0 * fall
+            ),
+        );
+        for f in plateau {
+            d = d.label(f.span, "normalised to this");
+        }
+        diags.push(d.label(file.span, "analysed here").help(format!(
+            "play a frequency well below the corner (near 0.443 × the rate, {corner_hz:.1} Hz) and write `normalise at F Hz`, or start the sweep lower"
+        )));
+    }
+    let highest = program
+        .frequencies
+        .iter()
+        .filter(|f| {
+            f.value.value < rate_hz && segment_limit(f.value.value, rate_hz, samples).is_none()
+        })
+        .max_by(|a, b| a.value.value.total_cmp(&b.value.value));
+    if let Some(highest) = highest
+        && highest.value.value < corner_hz
+    {
+        let fit = settings
+            .corner
+            .as_ref()
+            .is_some_and(|c| c.value == crate::syntax::CornerMethod::Fit);
+        diags.push(
+            Diagnostic::warning(
+                "camp::frequency::no_crossing",
+                format!(
+                    "{}'s highest usable frequency below the rate is {} Hz, short of a boxcar recorder's corner near {corner_hz:.1} Hz: {}",
+                    program.name.value,
+                    highest.value.value,
+                    if fit {
+                        "the corner will be extrapolated from the fitted response"
+                    } else {
+                        "the −3 dB crossing cannot be found and the step will fail"
+                    }
+                ),
+            )
+            .label(highest.span, "the highest frequency the corner can use")
+            .label(file.span, "analysed here")
+            .help("play frequencies past the corner, or write `corner fit` to extrapolate it (the run notes it)"),
+        );
     }
 }

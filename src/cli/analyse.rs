@@ -8,7 +8,7 @@ use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::PathBuf;
 
-use crate::engine::frequency::{CornerMethod, FrequencyOptions};
+use crate::engine::frequency::{CornerMethod, FrequencyOptions, Normalisation, RateMean};
 use crate::engine::{AxisMapping, LinearOptions, OffsetOptions, OffsetPair, SensorAxis};
 use crate::interpret::analyse::{self, AnalyseError};
 use crate::report::text::{frequency_block, linear_block, offset_block};
@@ -43,6 +43,31 @@ pub enum CornerArg {
     Fit,
 }
 
+/// How `fluxcamp analyse frequency` combines the axes' sampling frequencies.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum RateMeanArg {
+    /// Inverse-variance weighted by each axis's scatter.
+    Weighted,
+    /// The plain mean of the axes (the Magnetsrode report's rule).
+    Unweighted,
+}
+
+/// `lowest:3` or `at:1`: what the response is normalised to.
+fn parse_normalise(text: &str) -> Result<Normalisation, String> {
+    let bad = || format!("`{text}` is not `lowest:N` (the N lowest frequencies) or `at:F` (F Hz)");
+    match text.split_once(':') {
+        Some(("lowest", n)) => match n.trim().parse::<usize>() {
+            Ok(n) if n >= 1 => Ok(Normalisation::Lowest(n)),
+            _ => Err(bad()),
+        },
+        Some(("at", f)) => match f.trim().trim_end_matches("Hz").trim().parse::<f64>() {
+            Ok(f) if f.is_finite() && f > 0.0 => Ok(Normalisation::At(f)),
+            _ => Err(bad()),
+        },
+        _ => Err(bad()),
+    }
+}
+
 /// Arguments of `fluxcamp analyse frequency`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct FrequencyArgs {
@@ -55,6 +80,12 @@ pub struct FrequencyArgs {
     /// How the corner frequency is found.
     #[arg(long, value_enum, default_value_t = CornerArg::Crossing)]
     pub method: CornerArg,
+    /// How the axes' sampling frequencies combine into one.
+    #[arg(long, value_enum, default_value_t = RateMeanArg::Weighted)]
+    pub rate_mean: RateMeanArg,
+    /// What the response is normalised to: `lowest:N` or `at:F` (Hz).
+    #[arg(long, value_name = "lowest:N|at:F", default_value = "lowest:3", value_parser = parse_normalise)]
+    pub normalise: Normalisation,
     /// Engineering nT per ADC count of the raw columns (the campaign's `conversion`).
     #[arg(long, value_name = "NT_PER_COUNT", default_value_t = 1.0, value_parser = parse_conversion)]
     pub conversion: f64,
@@ -296,6 +327,11 @@ fn run_frequency(args: &FrequencyArgs, out: &mut dyn Write, err: &mut dyn Write)
             CornerArg::Crossing => CornerMethod::Crossing,
             CornerArg::Fit => CornerMethod::Fit,
         },
+        rate_mean: match args.rate_mean {
+            RateMeanArg::Weighted => RateMean::Weighted,
+            RateMeanArg::Unweighted => RateMean::Unweighted,
+        },
+        normalisation: args.normalise,
         ..FrequencyOptions::default()
     };
     let analysis = match with_input(&args.file, err, |input| {

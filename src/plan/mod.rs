@@ -149,6 +149,14 @@ pub fn lower(campaign: &Campaign) -> Result<Plan, Vec<String>> {
                             .settle
                             .as_ref()
                             .map_or(FrequencyOptions::default().settle_s, |q| q.value.value),
+                        rate_mean: s
+                            .rate_mean
+                            .as_ref()
+                            .map_or_else(Default::default, |r| r.value),
+                        normalisation: s
+                            .normalise
+                            .as_ref()
+                            .map_or_else(Default::default, |n| n.value),
                         ..FrequencyOptions::default()
                     },
                     setup: FrequencySetup {

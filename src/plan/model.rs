@@ -433,6 +433,19 @@ impl PlannedStep {
                     settings.insert("nominal_rate_hz", json!(r));
                 }
                 settings.insert("settle_s", json!(options.settle_s));
+                settings.insert(
+                    "rate_mean",
+                    json!(format!("{:?}", options.rate_mean).to_lowercase()),
+                );
+                settings.insert(
+                    "normalisation",
+                    match options.normalisation {
+                        crate::engine::frequency::Normalisation::Lowest(n) => {
+                            json!({ "lowest": n })
+                        }
+                        crate::engine::frequency::Normalisation::At(f) => json!({ "at_hz": f }),
+                    },
+                );
                 "frequency"
             }
             PlannedKind::Thermal { kind, order, .. } => {

@@ -224,6 +224,19 @@ pub fn frequency_block(analysis: &crate::engine::frequency::FrequencyAnalysis) -
         fixed(analysis.fs_mean_hz, 6),
         precise(analysis.fs_mean_std_hz, 6)
     );
+    let _ = writeln!(
+        out,
+        "    {}",
+        match analysis.rate_mean {
+            crate::engine::frequency::RateMean::Weighted =>
+                "(axes weighted by the inverse variance of their means; deviation: the mean's 1σ)",
+            crate::engine::frequency::RateMean::Unweighted =>
+                "(plain mean of the axes; deviation: their standard deviation)",
+        }
+    );
+    for note in &analysis.notes {
+        let _ = writeln!(out, "  Note: {note}.");
+    }
     let method = match analysis.corner {
         crate::engine::frequency::CornerMethod::Crossing => "-3 dB crossing, PCHIP in log f",
         crate::engine::frequency::CornerMethod::Fit => "boxcar response fitted",

@@ -235,6 +235,14 @@ pub struct SampleRate {
     pub mean_hz: f64,
     /// Spread over the inputs \[Hz\].
     pub std_hz: f64,
+    /// `f_s(T)`: coefficients of the sample rate's polynomial in the sensor temperature,
+    /// constant term first \[Hz, Hz/°C, …\]; where the clock's drift with temperature matters
+    /// (time tags over a wide range of temperatures), this rather than the mean.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub coefficients_hz: Vec<f64>,
+    /// 1σ of each coefficient, where the fit has degrees of freedom.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub coefficient_std_hz: Vec<f64>,
 }
 
 /// The temperatures the calibration holds at.
@@ -380,6 +388,12 @@ pub fn instrument_calibration(
                     step: f.id.clone(),
                     mean_hz,
                     std_hz,
+                    coefficients_hz: f.sample_rate_hz.clone().unwrap_or_default(),
+                    coefficient_std_hz: f
+                        .coefficient_std
+                        .get("sample_rate_hz")
+                        .and_then(|rows| rows.first().cloned())
+                        .unwrap_or_default(),
                 }),
                 _ => None,
             },

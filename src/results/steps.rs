@@ -358,6 +358,11 @@ pub struct AmplitudeResult {
     pub excluded: BTreeMap<String, String>,
 }
 
+/// What results written before the rule was recorded used.
+fn unweighted() -> String {
+    "unweighted".into()
+}
+
 /// A `frequency` entry of `results.json`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct FrequencyResult {
@@ -371,16 +376,28 @@ pub struct FrequencyResult {
     pub fs_hz: [f64; 3],
     /// Its standard deviation over the usable segments \[Hz\].
     pub fs_std_hz: [f64; 3],
-    /// Mean over the axes \[Hz\].
+    /// The axes combined by `fs_mean_rule` \[Hz\].
     pub fs_mean_hz: f64,
-    /// Standard deviation of the axis means \[Hz\].
+    /// Its spread: the inverse-variance mean's 1σ (`weighted`), or the standard deviation of
+    /// the axis means (`unweighted`, the report's rule) \[Hz\].
     pub fs_mean_std_hz: f64,
+    /// Beyond the contract: how the axes were combined, `weighted` or `unweighted`.
+    #[serde(default = "unweighted")]
+    pub fs_mean_rule: String,
     /// Corner frequency per axis \[Hz\].
     pub f3db_hz: [f64; 3],
     /// The amplitude table, in file order.
     pub amplitudes: Vec<AmplitudeResult>,
     /// Beyond the contract: how the corner was found (`crossing` or `fit`).
     pub corner_method: String,
+    /// Beyond the contract: what the amplitudes are normalised to, in words ("its 3 lowest
+    /// frequencies", "1 Hz").
+    #[serde(default)]
+    pub normalisation: String,
+    /// Beyond the contract: how far the corner can be trusted, where the sweep limits it (a
+    /// plateau where the response has already fallen, a corner extrapolated past the sweep).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub notes: Vec<String>,
     /// Beyond the contract: the nominal rate the aliases were placed with \[Hz\].
     pub nominal_rate_hz: f64,
     /// Beyond the contract: the statistical part of the uncertainty, predicted from the design
@@ -412,6 +429,7 @@ impl FrequencyResult {
             fs_std_hz: analysis.fs_std_hz,
             fs_mean_hz: analysis.fs_mean_hz,
             fs_mean_std_hz: analysis.fs_mean_std_hz,
+            fs_mean_rule: format!("{:?}", analysis.rate_mean).to_lowercase(),
             f3db_hz: analysis.f3db_hz,
             amplitudes: analysis
                 .segments
@@ -432,6 +450,8 @@ impl FrequencyResult {
                 crate::engine::frequency::CornerMethod::Crossing => "crossing".into(),
                 crate::engine::frequency::CornerMethod::Fit => "fit".into(),
             },
+            normalisation: crate::engine::frequency::normalisation_text(analysis.normalisation),
+            notes: analysis.notes.clone(),
             nominal_rate_hz: analysis.nominal_rate_hz,
             statistical: None,
             parts: Parts::default(),
@@ -481,6 +501,10 @@ pub struct ThermalResult {
     /// Kind frequency: mean sample rate \[Hz\].
     #[serde(skip_serializing_if = "Option::is_none")]
     pub sample_rate_mean_hz: Option<f64>,
+    /// Kind frequency, beyond the contract: `f_s(T)`, the sample rate's polynomial in the
+    /// sensor temperature \[Hz\], its 1σ under `coefficient_std["sample_rate_hz"]` (one row).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sample_rate_hz: Option<Vec<f64>>,
     /// Kind frequency: its standard deviation over the steps \[Hz\].
     #[serde(skip_serializing_if = "Option::is_none")]
     pub sample_rate_std_hz: Option<f64>,
@@ -604,6 +628,7 @@ impl ThermalResult {
             b_off_ent: None,
             f3db_hz: None,
             sample_rate_mean_hz: None,
+            sample_rate_hz: None,
             sample_rate_std_hz: None,
             coefficient_std: BTreeMap::new(),
             coefficient_covariance: BTreeMap::new(),
@@ -677,6 +702,11 @@ impl ThermalResult {
         );
         r.f3db_hz = Some(polys(&fit.f3db_hz));
         r.sample_rate_mean_hz = Some(fit.sample_rate_mean_hz);
+        r.sample_rate_hz = Some(fit.sample_rate_hz.coefficients.clone());
+        if let Some(std) = &fit.sample_rate_hz.coefficient_std {
+            r.coefficient_std
+                .insert("sample_rate_hz".into(), vec![std.clone()]);
+        }
         r.sample_rate_std_hz = fit.sample_rate_std_hz;
         r.coefficient_std
             .insert("f3db_hz".into(), poly_std(&fit.f3db_hz));

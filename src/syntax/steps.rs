@@ -127,6 +127,12 @@ pub struct FrequencySettings {
     /// Time dropped at the start of every frequency, while the switched field settles
     /// (default 2 s).
     pub settle: Option<Spanned<Quantity>>,
+    /// `rate_mean weighted|unweighted`: how the axes' sampling frequencies combine (default
+    /// weighted by inverse variance).
+    pub rate_mean: Option<Spanned<crate::engine::frequency::RateMean>>,
+    /// `normalise lowest 3` or `normalise at 1 Hz`: the plateau the response is normalised to
+    /// (default its 3 lowest frequencies).
+    pub normalise: Option<Spanned<crate::engine::frequency::Normalisation>>,
 }
 
 /// What a thermal fit models against temperature.

@@ -16,6 +16,35 @@ pub enum CornerMethod {
     Fit,
 }
 
+/// How the three axes' sampling frequencies combine into the instrument's.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum RateMean {
+    /// Inverse-variance weighted: each axis by the variance of its mean (its per-segment
+    /// scatter over the segments it used), so an axis that sees the field weakly (cross-talk)
+    /// counts as little as it knows. Its spread is the weighted mean's 1σ, widened by the
+    /// Birge ratio where the axes disagree beyond their scatter.
+    #[default]
+    Weighted,
+    /// The plain mean of the axis values, its spread their standard deviation: the
+    /// Magnetsrode report's rule.
+    Unweighted,
+}
+
+/// What the amplitude response is normalised to before the corner is read.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Normalisation {
+    /// The mean amplitude of the `n` lowest applied frequencies (the report's rule, with 3).
+    Lowest(usize),
+    /// The amplitude at one applied frequency \[Hz\].
+    At(f64),
+}
+
+impl Default for Normalisation {
+    fn default() -> Self {
+        Normalisation::Lowest(super::PLATEAU_FREQUENCIES)
+    }
+}
+
 /// Settings of a frequency analysis.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FrequencyOptions {
@@ -27,6 +56,10 @@ pub struct FrequencyOptions {
     pub corner: CornerMethod,
     /// Largest relative deviation of the true rate from the nominal one searched for.
     pub max_rate_deviation: f64,
+    /// How the axes' sampling frequencies combine.
+    pub rate_mean: RateMean,
+    /// What the response is normalised to.
+    pub normalisation: Normalisation,
 }
 
 impl Default for FrequencyOptions {
@@ -36,6 +69,8 @@ impl Default for FrequencyOptions {
             settle_s: FREQUENCY_SETTLE_S,
             corner: CornerMethod::Crossing,
             max_rate_deviation: 2e-3,
+            rate_mean: RateMean::default(),
+            normalisation: Normalisation::default(),
         }
     }
 }
@@ -137,16 +172,24 @@ pub struct FrequencyAnalysis {
     pub fs_hz: [f64; 3],
     /// Standard deviation of the per-segment sampling frequencies per axis \[Hz\].
     pub fs_std_hz: [f64; 3],
-    /// Mean over the three axes \[Hz\].
+    /// The axes combined by the options' [`RateMean`] \[Hz\].
     pub fs_mean_hz: f64,
-    /// Standard deviation of the three axis means \[Hz\].
+    /// Its spread: the weighted mean's 1σ, or the standard deviation of the three axis
+    /// means under the report's rule \[Hz\].
     pub fs_mean_std_hz: f64,
+    /// The rule that combined them.
+    pub rate_mean: RateMean,
     /// Corner frequency per axis \[Hz\].
     pub f3db_hz: [f64; 3],
     /// The method that found it.
     pub corner: CornerMethod,
     /// Low-frequency plateau per axis \[enT\], the normalisation of the response.
     pub plateau_ent: [f64; 3],
+    /// What the plateau is.
+    pub normalisation: Normalisation,
+    /// What the engineer should know about how far the corner can be trusted: a sweep that
+    /// starts where the response has already fallen, a corner extrapolated past the sweep.
+    pub notes: Vec<String>,
     /// Mean sensor temperature over the file [°C].
     pub mean_sensor_temperature_c: f64,
 }

@@ -19,8 +19,8 @@ mod analysis;
 mod corner;
 mod phasor;
 pub use analysis::{
-    AxisFit, CornerMethod, Exclusion, FrequencyAnalysis, FrequencyOptions, Segment,
-    design_exclusion,
+    AxisFit, CornerMethod, Exclusion, FrequencyAnalysis, FrequencyOptions, Normalisation, RateMean,
+    Segment, design_exclusion,
 };
 
 pub use corner::{boxcar_corner, crossing};
@@ -105,12 +105,27 @@ pub fn analyse_frequency(
 
     let mut fs_hz = [0.0; 3];
     let mut fs_std_hz = [0.0; 3];
+    // Per axis: the variance of its mean from its own scatter, and from the fits' 1σ.
+    let mut scatter_variance = [None; 3];
+    let mut fit_variance = [None; 3];
     for axis in 0..3 {
-        let rates: Vec<f64> = segments
-            .iter()
-            .filter(|s| s.axes[axis].excluded.is_none())
+        let usable = || {
+            segments
+                .iter()
+                .filter(move |s| s.axes[axis].excluded.is_none())
+                .filter(move |s| s.axes[axis].sample_rate_hz.is_some())
+        };
+        let rates: Vec<f64> = usable()
             .filter_map(|s| s.axes[axis].sample_rate_hz)
             .collect();
+        let information: f64 = usable()
+            .filter_map(|s| s.axes[axis].sample_rate_std_hz)
+            .filter(|sd| *sd > 0.0)
+            .map(|sd| 1.0 / (sd * sd))
+            .sum();
+        if information > 0.0 && information.is_finite() {
+            fit_variance[axis] = Some(1.0 / information);
+        }
         if rates.is_empty() {
             return Err(EngineError::InvalidArgument(format!(
                 "no segment gives the sampling frequency on axis {}: every one is excluded",
@@ -120,33 +135,63 @@ pub fn analyse_frequency(
         let (m, sd) = mean_std(&rates);
         fs_hz[axis] = m;
         fs_std_hz[axis] = sd;
+        if rates.len() >= 2 && sd > 0.0 {
+            scatter_variance[axis] = Some(sd * sd / rates.len() as f64);
+        }
     }
-    let (fs_mean_hz, fs_mean_std_hz) = mean_std(&fs_hz);
+    let (fs_mean_hz, fs_mean_std_hz) = match options.rate_mean {
+        RateMean::Unweighted => mean_std(&fs_hz),
+        RateMean::Weighted => {
+            let variances = match (scatter_variance, fit_variance) {
+                ([Some(a), Some(b), Some(c)], _) | (_, [Some(a), Some(b), Some(c)]) => {
+                    Some([a, b, c])
+                }
+                _ => None,
+            };
+            match variances {
+                Some(v) => weighted_mean(&fs_hz, &v),
+                None => mean_std(&fs_hz),
+            }
+        }
+    };
 
-    // The response: amplitudes normalised to the plateau of the three lowest frequencies.
+    // The response: amplitudes normalised to the plateau the options name.
     let mut by_frequency: Vec<&Segment> = segments.iter().collect();
     by_frequency.sort_by(|a, b| a.freq_hz.total_cmp(&b.freq_hz));
+    let plateau: Vec<&Segment> = match options.normalisation {
+        Normalisation::Lowest(n) => by_frequency.iter().take(n.max(1)).copied().collect(),
+        Normalisation::At(f) => {
+            let at: Vec<&Segment> = by_frequency
+                .iter()
+                .filter(|s| (s.freq_hz - f).abs() <= 1e-6 * f.abs())
+                .copied()
+                .collect();
+            if at.is_empty() {
+                return Err(EngineError::InvalidArgument(format!(
+                    "the response is to be normalised at {f} Hz, but the file plays no field at {f} Hz: name one of its frequencies"
+                )));
+            }
+            at
+        }
+    };
     // Above Nyquist a recorder's response has fallen far (a boxcar's to below 64 %): a
     // normalisation there has no plateau, and a corner from it no meaning.
     let nyquist_hz = nominal_rate_hz / 2.0;
-    if let Some(above) = by_frequency
-        .iter()
-        .take(PLATEAU_FREQUENCIES)
-        .find(|s| s.freq_hz >= nyquist_hz)
-    {
+    if let Some(above) = plateau.iter().find(|s| s.freq_hz >= nyquist_hz) {
         return Err(EngineError::InvalidArgument(format!(
-            "the response is normalised to its {PLATEAU_FREQUENCIES} lowest frequencies, but {} Hz lies above Nyquist ({nyquist_hz} Hz), where the response has fallen: play at least {PLATEAU_FREQUENCIES} frequencies well below the corner",
+            "the response is normalised to {}, but {} Hz lies above Nyquist ({nyquist_hz} Hz), where the response has fallen: play frequencies well below the corner",
+            normalisation_text(options.normalisation),
             above.freq_hz
         )));
     }
     let plateau_ent = [0, 1, 2].map(|axis| {
-        let low: Vec<f64> = by_frequency
+        plateau
             .iter()
-            .take(PLATEAU_FREQUENCIES)
             .map(|s| s.axes[axis].amplitude_ent)
-            .collect();
-        low.iter().sum::<f64>() / low.len() as f64
+            .sum::<f64>()
+            / plateau.len() as f64
     });
+    let mut notes = Vec::new();
     let mut f3db_hz = [0.0; 3];
     for axis in 0..3 {
         let points: Vec<(f64, f64)> = by_frequency
@@ -154,17 +199,49 @@ pub fn analyse_frequency(
             .filter(|s| s.axes[axis].excluded.is_none() && s.freq_hz < fs_hz[axis])
             .map(|s| (s.freq_hz, s.axes[axis].amplitude_ent / plateau_ent[axis]))
             .collect();
+        let lowest = points.iter().copied().min_by(|a, b| a.1.total_cmp(&b.1));
+        let never_falls = lowest.is_some_and(|(_, a)| a >= std::f64::consts::FRAC_1_SQRT_2);
         f3db_hz[axis] = match options.corner {
             CornerMethod::Crossing => crossing(&points),
             CornerMethod::Fit => boxcar_corner(&points),
         }
         .ok_or_else(|| {
             EngineError::InvalidArgument(format!(
-                "the response of axis {} never falls to −3 dB below the sampling frequency",
-                ['x', 'y', 'z'][axis]
+                "the response of axis {} never falls to −3 dB below the sampling frequency{}",
+                ['x', 'y', 'z'][axis],
+                match lowest {
+                    Some((f, a)) if never_falls => format!(
+                        " (its lowest is {:.1} dB at {f} Hz): play higher frequencies, or write `corner fit` to extrapolate the corner from the boxcar response",
+                        20.0 * a.log10()
+                    ),
+                    _ => String::new(),
+                }
             ))
         })?;
+        if let (Some((f, a)), true) = (lowest, never_falls) {
+            notes.push(format!(
+                "axis {}: the response never falls to −3 dB within the sweep (its lowest is {:.2} dB at {f} Hz), so f_3dB = {:.3} Hz is extrapolated from the fitted boxcar response beyond the highest frequency used",
+                ['x', 'y', 'z'][axis],
+                20.0 * a.log10(),
+                f3db_hz[axis]
+            ));
+        }
     }
+    // The frequencies the corner was read from, on the axis that sees the field most.
+    let strongest = (0..3)
+        .max_by(|a, b| plateau_ent[*a].total_cmp(&plateau_ent[*b]))
+        .unwrap_or(0);
+    let used_hz: Vec<f64> = by_frequency
+        .iter()
+        .filter(|s| s.axes[strongest].excluded.is_none() && s.freq_hz < fs_hz[strongest])
+        .map(|s| s.freq_hz)
+        .collect();
+    notes.extend(plateau_note(
+        &plateau.iter().map(|s| s.freq_hz).collect::<Vec<_>>(),
+        &used_hz,
+        &f3db_hz,
+        options.corner,
+    ));
     Ok(FrequencyAnalysis {
         nominal_rate_hz,
         segments,
@@ -175,8 +252,112 @@ pub fn analyse_frequency(
         f3db_hz,
         corner: options.corner,
         plateau_ent,
+        normalisation: options.normalisation,
+        notes,
+        rate_mean: options.rate_mean,
         mean_sensor_temperature_c: samples.mean_sensor_temperature_c(),
     })
+}
+
+/// The normalisation in words: "its 3 lowest frequencies", "1 Hz".
+pub fn normalisation_text(normalisation: Normalisation) -> String {
+    match normalisation {
+        Normalisation::Lowest(n) => format!("its {n} lowest frequencies"),
+        Normalisation::At(f) => format!("{f} Hz"),
+    }
+}
+
+/// A boxcar recorder's −3 dB corner per unit of its sample rate: `x` where
+/// `|sin(πx)/(πx)| = 1/√2`.
+pub const BOXCAR_CORNER_PER_RATE: f64 = corner::SINC_HALF_POWER;
+
+/// The relative fall of a boxcar response with corner `corner_hz` at `f_hz`.
+pub fn boxcar_fall(f_hz: f64, corner_hz: f64) -> f64 {
+    let x = std::f64::consts::PI * f_hz * corner::SINC_HALF_POWER / corner_hz;
+    if x.abs() < 1e-12 {
+        0.0
+    } else {
+        1.0 - (x.sin() / x).abs()
+    }
+}
+
+/// Smallest fall of the plateau worth a note: 0.1 % of the amplitude, which moves a boxcar's
+/// corner by about 0.07 %.
+pub const PLATEAU_FALL_NOTED: f64 = 1e-3;
+
+/// A note where the plateau frequencies lie so close to the corner that a boxcar response
+/// with that corner has fallen there by more than [`PLATEAU_FALL_NOTED`]: the normalised
+/// response is then too high and its corner too late. The bias is the one `corner` reads from
+/// a boxcar response sampled at the sweep's frequencies `used_hz` and normalised the same way,
+/// for the boxcar whose biased corner is the one read.
+fn plateau_note(
+    plateau_hz: &[f64],
+    used_hz: &[f64],
+    f3db_hz: &[f64; 3],
+    corner: CornerMethod,
+) -> Option<String> {
+    let read_hz = f3db_hz.iter().sum::<f64>() / 3.0;
+    if !(read_hz.is_finite() && read_hz > 0.0) || plateau_hz.is_empty() {
+        return None;
+    }
+    if plateau_fall(plateau_hz, read_hz) <= PLATEAU_FALL_NOTED {
+        return None;
+    }
+    let bias_at = |corner_hz: f64| -> Option<f64> {
+        let fall = plateau_fall(plateau_hz, corner_hz);
+        let points: Vec<(f64, f64)> = used_hz
+            .iter()
+            .map(|f| (*f, (1.0 - boxcar_fall(*f, corner_hz)) / (1.0 - fall)))
+            .collect();
+        let read = match corner {
+            CornerMethod::Crossing => crossing(&points),
+            CornerMethod::Fit => boxcar_corner(&points),
+        }?;
+        Some(read / corner_hz - 1.0)
+    };
+    // The corner read is itself too high: find the boxcar corner that reads as `read_hz` (a
+    // fixed point, reached in a few steps).
+    let mut corner_hz = read_hz;
+    let mut bias = 0.0;
+    for _ in 0..30 {
+        bias = bias_at(corner_hz)?;
+        corner_hz = read_hz / (1.0 + bias);
+    }
+    let fall = plateau_fall(plateau_hz, corner_hz);
+    if fall <= PLATEAU_FALL_NOTED {
+        return None;
+    }
+    let list: Vec<String> = plateau_hz.iter().map(|f| format!("{f}")).collect();
+    Some(format!(
+        "the response is normalised at {} Hz, where a boxcar response with a {corner_hz:.3} Hz corner has already fallen by {:.2} %: f_3dB reads about {:.2} % high; normalise at a lower frequency (`normalise at F Hz`) or start the sweep lower",
+        list.join(", "),
+        100.0 * fall,
+        100.0 * bias
+    ))
+}
+
+/// The mean fall of a boxcar response with corner `corner_hz` at the plateau frequencies.
+fn plateau_fall(plateau_hz: &[f64], corner_hz: f64) -> f64 {
+    plateau_hz
+        .iter()
+        .map(|f| boxcar_fall(*f, corner_hz))
+        .sum::<f64>()
+        / plateau_hz.len() as f64
+}
+
+/// Inverse-variance weighted mean of `values` and its 1σ, widened by the Birge ratio
+/// `√(χ²/(n − 1))` where the values scatter more than their variances say.
+fn weighted_mean(values: &[f64; 3], variances: &[f64; 3]) -> (f64, f64) {
+    let weights = variances.map(|v| 1.0 / v);
+    let total: f64 = weights.iter().sum();
+    let mean = values.iter().zip(&weights).map(|(x, w)| w * x).sum::<f64>() / total;
+    let chi2: f64 = values
+        .iter()
+        .zip(&weights)
+        .map(|(x, w)| w * (x - mean).powi(2))
+        .sum();
+    let birge = (chi2 / (values.len() as f64 - 1.0)).sqrt().max(1.0);
+    (mean, birge / total.sqrt())
 }
 
 /// How many of the lowest frequencies make the low-frequency plateau the response is

@@ -260,6 +260,9 @@ pub struct ThermalFrequency {
     pub order: usize,
     /// `f_3dB,x(T), f_3dB,y(T), f_3dB,z(T)` \[Hz\].
     pub f3db_hz: [PolynomialFit; 3],
+    /// `f_s(T)`: the sample rate against the sensor temperature, of the same order as the
+    /// corners (the clock follows temperature) \[Hz\].
+    pub sample_rate_hz: PolynomialFit,
     /// Mean sample rate over the used steps \[Hz\].
     pub sample_rate_mean_hz: f64,
     /// Sample standard deviation (N − 1) of the sample rate over the used steps \[Hz\]; `None`
@@ -293,6 +296,7 @@ pub fn thermal_frequency(
     )?;
     let f3db_hz = fit3(&design, &used, |s| s.f3db_hz);
     let rates: Vec<f64> = used.iter().map(|(_, s)| s.sample_rate_hz).collect();
+    let sample_rate_hz = design.fit(&rates);
     let n = rates.len() as f64;
     let sample_rate_mean_hz = rates.iter().sum::<f64>() / n;
     let sample_rate_std_hz = (rates.len() > 1).then(|| {
@@ -321,6 +325,7 @@ pub fn thermal_frequency(
     Ok(ThermalFrequency {
         order,
         f3db_hz,
+        sample_rate_hz,
         sample_rate_mean_hz,
         sample_rate_std_hz,
         sample_rate_mean_step_std_hz,
@@ -368,6 +373,9 @@ mod tests {
             f3db_hz: [5.48, 5.37, 5.45],
             corner: crate::engine::frequency::CornerMethod::Crossing,
             plateau_ent: [1000.0; 3],
+            normalisation: Default::default(),
+            notes: Vec::new(),
+            rate_mean: Default::default(),
             mean_sensor_temperature_c: -18.1,
         };
         let summary = FrequencyStepSummary::from(&analysis);

@@ -200,7 +200,7 @@ impl ThermalDesign {
         })
     }
 
-    fn fit(&self, values: &[f64]) -> PolynomialFit {
+    pub(super) fn fit(&self, values: &[f64]) -> PolynomialFit {
         let n = values.len();
         let p = self.order + 1;
         let y = DVector::from_column_slice(values);

@@ -72,6 +72,12 @@ pub(super) fn frequency_section(
         fixed(r.fs_mean_hz, 4),
         precise(r.fs_mean_std_hz, 6)
     );
+    if r.fs_mean_rule == "weighted" {
+        let _ = writeln!(
+            out,
+            "The mean weights each axis by the inverse variance of its own mean (its scatter over the segments it used), so an axis that sees the field weakly counts as little as it knows; its deviation is the mean's 1σ, widened where the axes disagree beyond their scatter.\n"
+        );
+    }
     let _ = writeln!(
         out,
         "3 dB corner frequency:\n\n| Component | f_3dB [Hz] |\n| --- | ---: |"
@@ -88,6 +94,16 @@ pub(super) fn frequency_section(
             "−3 dB crossing"
         }
     );
+    if !r.normalisation.is_empty() && r.normalisation != "its 3 lowest frequencies" {
+        let _ = writeln!(
+            out,
+            "The amplitudes are normalised to the response at {}.\n",
+            r.normalisation
+        );
+    }
+    for note in &r.notes {
+        let _ = writeln!(out, "Note: {note}.\n");
+    }
     let _ = writeln!(
         out,
         "Applied frequencies and measured amplitudes:\n\n| Applied Frequency [Hz] | Bx [enT] | By [enT] | Bz [enT] | not used for f_s |\n| ---: | ---: | ---: | ---: | --- |"

@@ -201,12 +201,39 @@ pub(super) fn thermal_section(
                 .unwrap_or_default()
         );
     }
+    if let Some(c) = r.sample_rate_hz.as_ref().filter(|c| c.len() > 1) {
+        let std = r
+            .coefficient_std
+            .get("sample_rate_hz")
+            .and_then(|rows| rows.first());
+        let terms: Vec<String> = c
+            .iter()
+            .enumerate()
+            .map(|(k, v)| {
+                let sd = std
+                    .and_then(|s| s.get(k))
+                    .map(|s| format!(" ± {}", scientific(*s, 2)))
+                    .unwrap_or_default();
+                match k {
+                    0 => format!("({}{sd})", fixed(*v, 6)),
+                    1 => format!("({}{sd}) T", scientific(*v, 4)),
+                    _ => format!("({}{sd}) T^{k}", scientific(*v, 4)),
+                }
+            })
+            .collect();
+        let _ = writeln!(
+            out,
+            "Sampling frequency against the sensor temperature: f_s(T) = {} Hz, T in °C.\n",
+            terms.join(" + ")
+        );
+    }
     let tabulated = [
         "sigma",
         "misalignment_deg",
         "b_or_ent",
         "b_off_ent",
         "f3db_hz",
+        "sample_rate_hz",
     ];
     for (quantity, stds) in r
         .coefficient_std

@@ -115,6 +115,8 @@ pub const FREQUENCY: &[&str] = &[
     "field",
     "attenuator",
     "corner",
+    "rate_mean",
+    "normalise",
 ];
 
 /// A `thermal` step.

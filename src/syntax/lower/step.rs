@@ -248,6 +248,22 @@ pub(super) fn lower_step(cur: &mut Cursor<'_, '_>, keyword: &str, span: Span) ->
                         let v = c.expect_quantity(key, Dimension::Time);
                         set_once(&mut s.settle, v, key, kspan, c.diags)
                     }
+                    "rate_mean" => {
+                        use crate::engine::frequency::RateMean;
+                        let v = c.expect_choice(key, &["weighted", "unweighted"]).map(|m| {
+                            let rule = if m.value == "weighted" {
+                                RateMean::Weighted
+                            } else {
+                                RateMean::Unweighted
+                            };
+                            Spanned::new(rule, m.span)
+                        });
+                        set_once(&mut s.rate_mean, v, key, kspan, c.diags)
+                    }
+                    "normalise" => {
+                        let v = lower_normalise(c, key, kspan);
+                        set_once(&mut s.normalise, v, key, kspan, c.diags)
+                    }
                     "azimuth" => {
                         let v = c.expect_quantity(key, Dimension::Angle);
                         set_once(&mut s.azimuth, v, key, kspan, c.diags)
@@ -388,4 +404,49 @@ pub(super) fn split_parameter_file(
         set_once(&mut found, v, "parameter_file", kspan, c.diags);
     });
     (found, rest)
+}
+
+/// `normalise lowest 3` or `normalise at 1 Hz`.
+fn lower_normalise(
+    c: &mut Cursor<'_, '_>,
+    key: &str,
+    kspan: Span,
+) -> Option<Spanned<crate::engine::frequency::Normalisation>> {
+    use crate::engine::frequency::Normalisation;
+    let how = c.expect_choice(key, &["lowest", "at"])?;
+    if how.value == "lowest" {
+        let n = c.expect_integer(key, "normalise lowest 3")?;
+        if n.value < 1 || n.value > 1000 {
+            c.diags.push(
+                Diagnostic::error(
+                    "camp::value::out_of_range",
+                    "a plateau of the lowest frequencies takes at least one",
+                )
+                .label(n.span, "not a count of frequencies")
+                .help("write `normalise lowest 3`, the report's rule"),
+            );
+            return None;
+        }
+        Some(Spanned::new(
+            Normalisation::Lowest(n.value as usize),
+            kspan.to(n.span),
+        ))
+    } else {
+        let f = c.expect_quantity(key, Dimension::Frequency)?;
+        if f.value.value.is_nan() || f.value.value <= 0.0 {
+            c.diags.push(
+                Diagnostic::error(
+                    "camp::value::out_of_range",
+                    "a reference frequency is above 0 Hz",
+                )
+                .label(f.span, "not a frequency the coils play")
+                .help("name one of the program's frequencies, like `normalise at 1 Hz`"),
+            );
+            return None;
+        }
+        Some(Spanned::new(
+            Normalisation::At(f.value.value),
+            kspan.to(f.span),
+        ))
+    }
 }
