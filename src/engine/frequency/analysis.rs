@@ -30,6 +30,10 @@ pub enum RateMean {
     Unweighted,
 }
 
+/// How many of the lowest frequencies make the low-frequency plateau the response is
+/// normalised to, unless a step says otherwise.
+pub const PLATEAU_FREQUENCIES: usize = 3;
+
 /// What the amplitude response is normalised to before the corner is read.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Normalisation {
@@ -41,7 +45,7 @@ pub enum Normalisation {
 
 impl Default for Normalisation {
     fn default() -> Self {
-        Normalisation::Lowest(super::PLATEAU_FREQUENCIES)
+        Normalisation::Lowest(PLATEAU_FREQUENCIES)
     }
 }
 

@@ -19,8 +19,8 @@ mod analysis;
 mod corner;
 mod phasor;
 pub use analysis::{
-    AxisFit, CornerMethod, Exclusion, FrequencyAnalysis, FrequencyOptions, Normalisation, RateMean,
-    Segment, design_exclusion,
+    AxisFit, CornerMethod, Exclusion, FrequencyAnalysis, FrequencyOptions, Normalisation,
+    PLATEAU_FREQUENCIES, RateMean, Segment, design_exclusion,
 };
 
 pub use corner::{boxcar_corner, crossing};
@@ -359,10 +359,6 @@ fn weighted_mean(values: &[f64; 3], variances: &[f64; 3]) -> (f64, f64) {
     let birge = (chi2 / (values.len() as f64 - 1.0)).sqrt().max(1.0);
     (mean, birge / total.sqrt())
 }
-
-/// How many of the lowest frequencies make the low-frequency plateau the response is
-/// normalised to.
-pub const PLATEAU_FREQUENCIES: usize = 3;
 
 /// Mean and sample standard deviation (0 for a single value).
 fn mean_std(values: &[f64]) -> (f64, f64) {
