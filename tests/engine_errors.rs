@@ -151,7 +151,7 @@ const PAIRS: [OffsetPair; 3] = REPORT_PAIRS;
 
 #[test]
 fn an_offset_pair_that_does_not_flip_names_both_positions() {
-    let same = AxisMapping::IDENTITY;
+    let same = AxisMapping::IDENTITY.r_nom().unwrap();
     let mappings = BTreeMap::from([(1, same), (2, same), (3, same), (4, same)]);
     let err = calibrate_offset(
         &offset_samples(&[1, 2, 3, 4]),
@@ -174,7 +174,7 @@ fn an_offset_pair_that_does_not_flip_names_both_positions() {
     );
     assert!(
         err.to_string()
-            .contains("positions 1 (X_m=X_c, Y_m=Y_c, Z_m=Z_c) and 2"),
+            .contains("positions 1 (X_m = X_c) and 2 (X_m = X_c)"),
         "{err}"
     );
 }

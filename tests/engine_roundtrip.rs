@@ -122,13 +122,24 @@ fn linear_fit_recovers_truth_for_every_trend_order_that_covers_the_drift() {
 /// The OFFSET_200 program: 200 s in each of positions 1, 2, 3, 4 at zero field, with a
 /// decaying disturbance after every move of the box.
 fn simulate_offset(phi: &Matrix3<f64>, b_off: Vector3<f64>, b_res_coil: Vector3<f64>) -> Samples {
-    let mappings = [position_1(), position_2(), position_3(), position_4()];
+    let rotations =
+        [position_1(), position_2(), position_3(), position_4()].map(|m| m.r_nom().unwrap());
+    simulate_offset_in(phi, b_off, b_res_coil, &rotations)
+}
+
+/// An offset run through positions 1 to 4 with the nominal rotations `rotations`.
+fn simulate_offset_in(
+    phi: &Matrix3<f64>,
+    b_off: Vector3<f64>,
+    b_res_coil: Vector3<f64>,
+    rotations: &[Matrix3<f64>; 4],
+) -> Samples {
     let mut all = Samples {
         position: Some(Vec::new()),
         ..Samples::default()
     };
-    for (k, mapping) in mappings.iter().enumerate() {
-        let r = mapping.r_nom().unwrap();
+    for (k, r) in rotations.iter().enumerate() {
+        let r = *r;
         let program = [(200.0, Vector3::zeros())];
         // Disturbance: 5 enT decaying with 1.5 s after the move.
         let part = simulate(
@@ -160,12 +171,12 @@ fn report_pairs() -> [OffsetPair; 3] {
     REPORT_PAIRS
 }
 
-fn report_mappings() -> BTreeMap<i64, AxisMapping> {
+fn report_mappings() -> BTreeMap<i64, Matrix3<f64>> {
     BTreeMap::from([
-        (1, position_1()),
-        (2, position_2()),
-        (3, position_3()),
-        (4, position_4()),
+        (1, position_1().r_nom().unwrap()),
+        (2, position_2().r_nom().unwrap()),
+        (3, position_3().r_nom().unwrap()),
+        (4, position_4().r_nom().unwrap()),
     ])
 }
 
@@ -235,6 +246,70 @@ fn misaligned_sensor_leaks_the_residual_field_of_other_axes_into_the_offset() {
         expected
     );
     assert!((fit.offset_ent - b_off).amax() > 0.02, "the leak is real");
+}
+
+/// A sensor tilted 3° about its own X axis on its bracket (the report's four positions, then
+/// `turn 3 deg about X_m`): no position turns an axis exactly onto its opposite, so the pair
+/// formula would leak sin 3° of the residual field into Y and Z (up to 0.1 enT with this
+/// field). The offsets are solved over all four positions instead: within 0.02 enT of the
+/// truth on an ideal-axis sensor (the position means' noise is 1.1·10⁻³ enT), the leak of the
+/// pair formula five times that bound, and the stated 1σ at the position means' noise.
+#[test]
+fn a_tilted_mounting_gives_its_offsets_from_every_position() {
+    use fluxcamp::engine::OffsetMethod;
+    let tilt = nalgebra::Rotation3::from_axis_angle(&Vector3::x_axis(), 3f64.to_radians())
+        .into_inner()
+        .transpose();
+    let rotations =
+        [position_1(), position_2(), position_3(), position_4()].map(|m| tilt * m.r_nom().unwrap());
+    let sigma = Vector3::new(0.998496, 0.999127, 0.999074);
+    let phi = Matrix3::from_diagonal(&sigma);
+    let b_off = Vector3::new(19.58, 13.23, 7.75);
+    // A residual field of the size a facility leaves: the leak grows with it.
+    let b_res_coil = Vector3::new(3.19, -2.26, 1.76) * 2.0;
+    let samples = simulate_offset_in(&phi, b_off, b_res_coil, &rotations);
+    let tilted: BTreeMap<i64, Matrix3<f64>> =
+        (1..=4).map(|id| (id, rotations[id as usize - 1])).collect();
+    let fit = calibrate_offset(
+        &samples,
+        &report_pairs(),
+        &tilted,
+        &OffsetOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(fit.method, OffsetMethod::LeastSquares);
+    assert!(
+        (fit.offset_ent - b_off).amax() < 0.02,
+        "{} vs {b_off}",
+        fit.offset_ent
+    );
+    for axis in 0..3 {
+        assert!(
+            fit.offset_sem_ent[axis] > 1e-4 && fit.offset_sem_ent[axis] < 2e-3,
+            "{}",
+            fit.offset_sem_ent
+        );
+    }
+    // B_res in the sensor coordinates of each axis's normal position, as the pairs give it.
+    let seen_1 = phi.try_inverse().unwrap() * rotations[0] * b_res_coil;
+    let seen_3 = phi.try_inverse().unwrap() * rotations[2] * b_res_coil;
+    let residual = Vector3::new(seen_1.x, seen_1.y, seen_3.z);
+    assert!(
+        (fit.residual_ent - residual).amax() < 0.02,
+        "{} vs {residual}",
+        fit.residual_ent
+    );
+    // The pair formula on the same data, told the untilted positions: off by the leak.
+    let pairs_only = calibrate_offset(
+        &samples,
+        &report_pairs(),
+        &report_mappings(),
+        &OffsetOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(pairs_only.method, OffsetMethod::Pairs);
+    let leak = (pairs_only.offset_ent - b_off).amax();
+    assert!(leak > 0.1, "the pair formula's leak: {leak}");
 }
 
 #[test]

@@ -221,7 +221,7 @@ proptest! {
                 .ok()
                 .and_then(|fit| first_non_finite(&LinearResult::new("l", "f", None, &fit))),
             1 => {
-                let mappings: BTreeMap<i64, AxisMapping> = [
+                let mappings: BTreeMap<i64, nalgebra::Matrix3<f64>> = [
                     "X_m=X_c,Y_m=Y_c,Z_m=Z_c",
                     "X_m=-X_c,Y_m=-Y_c,Z_m=Z_c",
                     "X_m=-Z_c,Y_m=-Y_c,Z_m=-X_c",
@@ -229,7 +229,10 @@ proptest! {
                 ]
                 .iter()
                 .enumerate()
-                .map(|(k, m)| (k as i64 + 1, m.parse().unwrap()))
+                .map(|(k, m)| {
+                    let mapping: AxisMapping = m.parse().unwrap();
+                    (k as i64 + 1, mapping.r_nom().unwrap())
+                })
                 .collect();
                 let pairs = [
                     OffsetPair { normal: 1, turned: 2 },

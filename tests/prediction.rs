@@ -101,12 +101,12 @@ fn fits_over_seeds(
                 ),
                 PlannedKind::Offset {
                     pairs,
-                    mappings,
+                    rotations,
                     options,
                     ..
                 } => Fits::Offset(
                     runs.map(|(_, samples)| {
-                        calibrate_offset(&samples, pairs, mappings, options).unwrap()
+                        calibrate_offset(&samples, pairs, rotations, options).unwrap()
                     })
                     .collect(),
                 ),

@@ -8,8 +8,8 @@ use fluxcamp::data::twin::{
     Effects, FieldProgram, MeasurementSetup, Orientation, TwinTruth, simulate, true_phi,
 };
 use fluxcamp::engine::{
-    AxisMapping, CoilAxis, LinearOptions, OffsetOptions, OffsetPair, calibrate_linear,
-    calibrate_offset, decompose,
+    CoilAxis, LinearOptions, OffsetOptions, OffsetPair, calibrate_linear, calibrate_offset,
+    decompose,
 };
 use nalgebra::{Matrix3, Vector3};
 use std::collections::BTreeMap;
@@ -233,8 +233,9 @@ fn offsets_of_section_2_2_2_are_reproduced() {
     let truth = mascot_truth();
     let file = "14-01-10\\16-25-52.CCR";
     let samples = simulate(&truth, &offset_setup(file, 16.6), 2014).unwrap();
-    let mappings: BTreeMap<i64, AxisMapping> =
-        (1..=4).map(|id| (id, report_position(id))).collect();
+    let mappings: BTreeMap<i64, Matrix3<f64>> = (1..=4)
+        .map(|id| (id, report_position(id).r_nom().unwrap()))
+        .collect();
     let fit = calibrate_offset(&samples, &PAIRS, &mappings, &OffsetOptions::default()).unwrap();
     let printed = truth.measurement(file).unwrap();
     let offset = Vector3::from(printed.offset_ent.unwrap());

@@ -300,12 +300,17 @@ fn run_offset(args: &OffsetArgs, out: &mut dyn Write, err: &mut dyn Write) -> u8
         );
         return 2;
     };
-    let mappings: BTreeMap<i64, AxisMapping> = args.positions.iter().copied().collect();
+    // Every position given was checked to be a rotation when its argument was read.
+    let rotations: BTreeMap<i64, nalgebra::Matrix3<f64>> = args
+        .positions
+        .iter()
+        .filter_map(|(id, m)| Some((*id, m.r_nom().ok()?)))
+        .collect();
     let options = OffsetOptions {
         settle_s: args.settle,
     };
     let fit = match with_input(&args.file, err, |input| {
-        analyse::offset(input, args.conversion, &[x, y, z], &mappings, &options)
+        analyse::offset(input, args.conversion, &[x, y, z], &rotations, &options)
     }) {
         Ok(fit) => fit,
         Err(status) => return status,

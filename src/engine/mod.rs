@@ -22,7 +22,7 @@ pub use frame::{AxisMapping, CoilAxis, MappingError, SensorAxis, SignedAxis};
 pub use linear::{
     LinearCalibration, LinearOptions, LinearStream, ResidualStream, calibrate_linear,
 };
-pub use offset::{OffsetCalibration, OffsetOptions, OffsetPair, calibrate_offset};
+pub use offset::{OffsetCalibration, OffsetMethod, OffsetOptions, OffsetPair, calibrate_offset};
 pub use samples::Samples;
 pub use svd::{MAX_SVD_ITERATIONS, SVD_EPSILON, bounded_svd};
 pub use thermal::{

@@ -227,11 +227,11 @@ pub fn offset<'a>(
     input: impl Into<Input<'a>>,
     conversion_nt_per_count: f64,
     pairs: &[OffsetPair; 3],
-    mappings: &BTreeMap<i64, crate::engine::AxisMapping>,
+    rotations: &BTreeMap<i64, nalgebra::Matrix3<f64>>,
     options: &OffsetOptions,
 ) -> Result<OffsetCalibration, AnalyseError> {
     analyse_file(input, conversion_nt_per_count, |s| {
-        calibrate_offset(s, pairs, mappings, options)
+        calibrate_offset(s, pairs, rotations, options)
     })
 }
 

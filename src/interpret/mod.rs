@@ -507,10 +507,10 @@ fn measure(
             .map_err(|e| e.to_string()),
         PlannedKind::Offset {
             pairs,
-            mappings,
+            rotations,
             options,
             ..
-        } => calibrate_offset(&samples, pairs, mappings, options)
+        } => calibrate_offset(&samples, pairs, rotations, options)
             .map(|r| Outcome::Offset(Box::new(r)))
             .map_err(|e| e.to_string()),
         PlannedKind::Frequency { options, .. } => analyse_frequency(&samples, options)

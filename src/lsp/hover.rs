@@ -97,7 +97,17 @@ fn position(doc: &Document, campaign: &Campaign, name: &str) -> Option<String> {
         .filter_map(|e| doc.text.get(e.span.start..e.span.end))
         .collect();
     let _ = write!(s, "\n\n`{}`", equations.join(", "));
+    let written = p.rotation.is_some() || !p.turns.is_empty();
     match p.mapping().map(|m| m.r_nom()) {
+        _ if written && p.r_nom().is_some() => {
+            let r = p.r_nom().expect("checked");
+            s.push_str("\n\nR_nom, coil (c) to sensor (m) coordinates:\n\n```text\n");
+            for row in 0..3 {
+                let cells: Vec<String> = (0..3).map(|c| format!("{:>9.6}", r[(row, c)])).collect();
+                let _ = writeln!(s, "[{} ]", cells.join(" "));
+            }
+            s.push_str("```");
+        }
         Some(Ok(r)) => {
             s.push_str("\n\nR_nom, coil (c) to sensor (m) coordinates:\n\n```text\n");
             for row in 0..3 {
@@ -172,7 +182,7 @@ fn program(doc: &Document, campaign: &Campaign, name: &str) -> Option<String> {
     let known = |id: i64| {
         campaign
             .position(&id.to_string())
-            .and_then(|p| p.mapping())
+            .and_then(|p| p.r_nom())
             .is_some()
     };
     match crate::plan::setups::field_program(p, known, f64::INFINITY) {

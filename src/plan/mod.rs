@@ -13,7 +13,7 @@ pub mod uncertainty;
 use std::collections::BTreeMap;
 
 use crate::engine::frequency::{CornerMethod, FrequencyOptions};
-use crate::engine::{AxisMapping, LinearOptions, OffsetOptions, OffsetPair};
+use crate::engine::{LinearOptions, OffsetOptions, OffsetPair};
 use crate::syntax::{self, Campaign, Position, StepKind};
 
 mod model;
@@ -29,10 +29,10 @@ pub fn lower(campaign: &Campaign) -> Result<Plan, Vec<String>> {
     let mut problems = Vec::new();
     let header = campaign.header.as_ref();
     let positions = campaign.row_positions();
-    let mappings: BTreeMap<i64, AxisMapping> = campaign
+    let rotations: BTreeMap<i64, nalgebra::Matrix3<f64>> = campaign
         .positions
         .iter()
-        .filter_map(|p| Some((p.name.value.parse::<i64>().ok()?, p.mapping()?)))
+        .filter_map(|p| Some((p.name.value.parse::<i64>().ok()?, p.r_nom()?)))
         .collect();
     let defaults = campaign.linear_defaults.as_ref();
     let mut steps = Vec::new();
@@ -53,8 +53,7 @@ pub fn lower(campaign: &Campaign) -> Result<Plan, Vec<String>> {
                 let Some(r_nom) = position
                     .as_deref()
                     .and_then(|p| campaign.position(p))
-                    .and_then(Position::mapping)
-                    .and_then(|m| m.r_nom().ok())
+                    .and_then(Position::r_nom)
                 else {
                     problems.push(format!(
                         "step {id}: the position of {file} is unknown or not a rotation"
@@ -102,7 +101,7 @@ pub fn lower(campaign: &Campaign) -> Result<Plan, Vec<String>> {
                 PlannedKind::Offset {
                     file,
                     pairs: [x, y, z],
-                    mappings: mappings.clone(),
+                    rotations: rotations.clone(),
                     options: OffsetOptions {
                         settle_s: s
                             .settle
@@ -137,8 +136,7 @@ pub fn lower(campaign: &Campaign) -> Result<Plan, Vec<String>> {
                     None => positions
                         .get(file.as_str())
                         .and_then(|p| campaign.position(p))
-                        .and_then(Position::mapping)
-                        .and_then(|m| m.r_nom().ok()),
+                        .and_then(Position::r_nom),
                 };
                 PlannedKind::Frequency {
                     file,

@@ -4,7 +4,7 @@
 use super::{document, setups};
 use crate::engine::frequency::FrequencyOptions;
 use crate::engine::predict::NoiseModel;
-use crate::engine::{AxisMapping, LinearOptions, OffsetOptions, OffsetPair};
+use crate::engine::{LinearOptions, OffsetOptions, OffsetPair};
 use crate::syntax::{self, Campaign, Earthfield, ThermalKind};
 use nalgebra::Matrix3;
 use serde::Serialize;
@@ -129,8 +129,8 @@ pub enum PlannedKind {
         file: String,
         /// Normal/turned positions of x, y, z.
         pairs: [OffsetPair; 3],
-        /// Axis mappings of every numbered position.
-        mappings: BTreeMap<i64, AxisMapping>,
+        /// The nominal rotation (coil → sensor) of every numbered position.
+        rotations: BTreeMap<i64, nalgebra::Matrix3<f64>>,
         /// Settle time.
         options: OffsetOptions,
     },

@@ -51,7 +51,7 @@ pub fn box_rotation(elevation_deg: f64, azimuth_deg: f64) -> Matrix3<f64> {
 
 fn orientation(campaign: &Campaign, name: &str) -> Option<Orientation> {
     let position = campaign.position(name)?;
-    let r_nom = position.mapping()?.r_nom().ok()?;
+    let r_nom = position.r_nom()?;
     Some(Orientation {
         position: Some(name.to_string()),
         coil_to_sensor: r_nom,

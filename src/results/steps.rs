@@ -294,6 +294,10 @@ pub struct OffsetResult {
     pub pairs: Vec<PairResult>,
     /// Beyond the contract: every visited position.
     pub positions: Vec<PositionResult>,
+    /// Beyond the contract: how B_off was solved: `pairs` (the report's formula) or
+    /// `least_squares` over every visited position (a mounting whose pairs do not flip exactly).
+    #[serde(default = "pairs_method", skip_serializing_if = "is_pairs_method")]
+    pub method: String,
     /// Beyond the contract: the statistical part of the uncertainty, predicted from the design
     /// and the noise model (`noise_model`), as `plan --predict` gives it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -306,6 +310,16 @@ pub struct OffsetResult {
     /// and systematic parts, under the same names.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub total: Option<serde_json::Value>,
+}
+
+/// The offset method of results that do not name one.
+fn pairs_method() -> String {
+    "pairs".into()
+}
+
+/// Whether `method` is the report's pair formula, which results leave unsaid.
+fn is_pairs_method(method: &str) -> bool {
+    method == "pairs"
 }
 
 impl OffsetResult {
@@ -338,6 +352,10 @@ impl OffsetResult {
                     samples: p.samples,
                 })
                 .collect(),
+            method: match fit.method {
+                crate::engine::OffsetMethod::Pairs => "pairs".into(),
+                crate::engine::OffsetMethod::LeastSquares => "least_squares".into(),
+            },
             statistical: None,
             parts: Parts::default(),
             total: None,

@@ -39,6 +39,40 @@ pub struct Campaign {
 }
 
 impl Position {
+    /// The nominal rotation `R_nom` (coil → sensor): the rotation written out or the axis
+    /// mapping's, then every `turn` in order; `None` where neither resolves to a rotation.
+    pub fn r_nom(&self) -> Option<nalgebra::Matrix3<f64>> {
+        let mut r = match &self.rotation {
+            Some(m) => nalgebra::Matrix3::from_row_slice(&m.value),
+            None => self.mapping()?.r_nom().ok()?,
+        };
+        for turn in &self.turns {
+            let angle_rad = turn.angle.value.value.to_radians();
+            let unit = |i: usize| {
+                nalgebra::Unit::new_unchecked(nalgebra::Vector3::from_fn(|k, _| {
+                    if k == i { 1.0 } else { 0.0 }
+                }))
+            };
+            r = match turn.about.value {
+                // The sensor's axes turn about its own axis: R' = Qᵀ R with Q about that axis
+                // in sensor coordinates.
+                TurnAxis::Sensor(a) => {
+                    nalgebra::Rotation3::from_axis_angle(&unit(a.index()), angle_rad)
+                        .into_inner()
+                        .transpose()
+                        * r
+                }
+                // About a coil axis: the sensor's axes (the rows) turn in coil coordinates.
+                TurnAxis::Coil(a) => {
+                    r * nalgebra::Rotation3::from_axis_angle(&unit(a.index()), angle_rad)
+                        .into_inner()
+                        .transpose()
+                }
+            };
+        }
+        Some(r)
+    }
+
     /// The axis mapping the three equations describe, if each sensor axis has one; whether it
     /// is a rotation is for [`AxisMapping::r_nom`](crate::engine::frame::AxisMapping::r_nom) to say.
     pub fn mapping(&self) -> Option<crate::engine::frame::AxisMapping> {
@@ -422,6 +456,24 @@ pub struct Equation {
     pub span: Span,
 }
 
+/// The axis a `turn` is about.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TurnAxis {
+    /// One of the sensor's own axes, as mounted so far.
+    Sensor(SensorAxis),
+    /// One of the coil system's axes.
+    Coil(CoilAxis),
+}
+
+/// `turn 2.5 deg about X_m`: the sensor turned right-handedly by the angle about the axis.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Turn {
+    /// The angle.
+    pub angle: Spanned<Quantity>,
+    /// The axis.
+    pub about: Spanned<TurnAxis>,
+}
+
 /// `position 1 "Standard Alignment" { X_m = X_c, ...; elevation 0 deg azimuth 180 deg }`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Position {
@@ -431,6 +483,13 @@ pub struct Position {
     pub title: Option<Spanned<String>>,
     /// The axis equations as written.
     pub equations: Vec<Equation>,
+    /// `rotation [r11, r12, r13, r21, …, r33]`: the nominal rotation coil → sensor written
+    /// out, row by row (each row a sensor axis in coil coordinates), for a mounting that is
+    /// no axis permutation; instead of the equations.
+    pub rotation: Option<Spanned<[f64; 9]>>,
+    /// `turn 2.5 deg about X_m`: turns applied after the equations or the rotation, in the
+    /// order written: a bracket tilted against the axes it is named by.
+    pub turns: Vec<Turn>,
     /// Elevation of the thermal box.
     pub elevation: Option<Spanned<Quantity>>,
     /// Azimuth of the thermal box.

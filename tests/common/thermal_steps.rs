@@ -149,6 +149,7 @@ pub fn offset_step(temperature_c: f64, offset_ent: Vector3<f64>) -> OffsetCalibr
         pairs: common::REPORT_PAIRS,
         positions: Vec::new(),
         mean_sensor_temperature_c: temperature_c,
+        method: Default::default(),
     }
 }
 

@@ -91,6 +91,10 @@ fn duplicates<'a>(
     }
 }
 
+/// How far a written rotation's `R Rᵀ` may depart from the identity: direction cosines
+/// written to six places.
+pub const ORTHONORMAL_TOLERANCE: f64 = 1e-6;
+
 /// The date a facility file name such as `14-01-10\17-37-32.CCR` was recorded on, and the
 /// time of day in seconds, when the name follows that pattern.
 pub fn file_stamp(name: &str) -> Option<((u16, u8, u8), u32)> {
@@ -267,8 +271,50 @@ impl<'c, 'd> Context<'c, 'd> {
         }
     }
 
+    /// A position whose rotation is written out: not beside axis equations, and orthonormal
+    /// with determinant +1 to 1e-6 (direction cosines to six places).
+    fn written_rotation(&mut self, p: &crate::syntax::Position) {
+        let Some(m) = &p.rotation else { return };
+        if let Some(first) = p.equations.first() {
+            self.diags.push(
+                Diagnostic::error(
+                    "camp::position::rotation_and_mapping",
+                    format!("position `{}` gives both an axis mapping and a rotation", p.name.value),
+                )
+                .label(m.span, "the rotation")
+                .label(first.span, "the axis mapping")
+                .help("keep one: the axis equations for a mounting along the coil axes, `rotation [..]` for any other, or the equations and a `turn` for a bracket tilted against them"),
+            );
+            return;
+        }
+        let r = nalgebra::Matrix3::from_row_slice(&m.value);
+        let departure = (r * r.transpose() - nalgebra::Matrix3::identity()).amax();
+        let determinant = r.determinant();
+        if departure > ORTHONORMAL_TOLERANCE || determinant < 0.0 {
+            let what = if departure > ORTHONORMAL_TOLERANCE {
+                format!(
+                    "is not orthonormal: R Rᵀ departs from the identity by up to {departure:.2e}"
+                )
+            } else {
+                "mirrors the sensor (determinant -1)".to_owned()
+            };
+            self.diags.push(
+                Diagnostic::error(
+                    "camp::position::not_orthonormal",
+                    format!("the rotation of position `{}` {what}", p.name.value),
+                )
+                .label(m.span, "R R^T is not the identity, or det R is not +1")
+                .help("each row is a sensor axis's direction cosines in coil coordinates: unit length, at right angles to the others, right-handed; write them to at least six places"),
+            );
+        }
+    }
+
     fn positions(&mut self) {
         for p in &self.c.positions {
+            if p.rotation.is_some() {
+                self.written_rotation(p);
+                continue;
+            }
             let mut by_sensor: [Option<&crate::syntax::Equation>; 3] = [None, None, None];
             let mut ok = true;
             for e in &p.equations {

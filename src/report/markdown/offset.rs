@@ -23,6 +23,12 @@ pub(super) fn offset_section(out: &mut String, title: &str, used: &UsedFile, r: 
         "The instrument offsets and the residual field of the coil system follow from two orientations of each component, \"normal\" (0°) and \"turned\" (180°): `B_off = (B_normal + B_turned)/2`, `B_res = (B_normal − B_turned)/2`. Pairs: {}.\n",
         pairs.join("; ")
     );
+    if r.method == "least_squares" {
+        let _ = writeln!(
+            out,
+            "The positions' rotations turn no axis exactly onto its opposite (a tilted mounting), so the pair formulas would leak the tilt's share of the residual field into the offsets: `B_off` and `B_res` are solved instead by weighted least squares of `B_p = B_off + R_p B_res` over every visited position, and `B_res` is given in the sensor coordinates of each axis's normal position.\n"
+        );
+    }
     used_file(out, &r.file, used);
     let _ = writeln!(
         out,

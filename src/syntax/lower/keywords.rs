@@ -63,7 +63,7 @@ pub const NOISE: &[&str] = &[
 ];
 
 /// A `position` block, besides its axis equations.
-pub const POSITION: &[&str] = &["elevation", "azimuth", "note"];
+pub const POSITION: &[&str] = &["elevation", "azimuth", "rotation", "turn", "note"];
 
 /// A linearity program.
 pub const PROGRAM_LINEARITY: &[&str] = &["axes", "levels", "dwell", "zero", "note"];

@@ -56,6 +56,8 @@ pub(super) fn lower_position(cur: &mut Cursor<'_, '_>, span: Span) -> Option<Pos
         name,
         title,
         equations: Vec::new(),
+        rotation: None,
+        turns: Vec::new(),
         elevation: None,
         azimuth: None,
         notes: Vec::new(),
@@ -144,9 +146,79 @@ pub(super) fn lower_position(cur: &mut Cursor<'_, '_>, span: Span) -> Option<Pos
                     let v = c.expect_quantity(key, Dimension::Angle);
                     set_once(&mut p.azimuth, v, key, kspan, c.diags)
                 }
+                "rotation" => {
+                    let v = lower_rotation(c, key, kspan);
+                    set_once(&mut p.rotation, v, key, kspan, c.diags)
+                }
+                "turn" => p.turns.extend(lower_turn(c, key)),
                 _ => p.notes.extend(c.expect_text(key)),
             },
         );
     }
     Some(p)
+}
+
+/// `rotation [r11, r12, r13, r21, r22, r23, r31, r32, r33]`: nine plain numbers, row by row.
+fn lower_rotation(c: &mut Cursor<'_, '_>, key: &str, kspan: Span) -> Option<Spanned<[f64; 9]>> {
+    let (items, span) = c.expect_items(key)?;
+    let mut values = Vec::new();
+    for a in &items {
+        match &a.kind {
+            AtomKind::Number(n) if n.value.is_finite() && !n.plus_minus => values.push(n.value),
+            other => {
+                c.diags.push(
+                    Diagnostic::error(
+                        "camp::syntax::unexpected_value",
+                        format!("expected a number of the rotation matrix, found {}", other.describe()),
+                    )
+                    .label(a.span, "not a plain number")
+                    .help("write the nine direction cosines row by row, each row a sensor axis in coil coordinates: `rotation [1, 0, 0, 0, 0.99863, 0.05234, 0, -0.05234, 0.99863]`"),
+                );
+                return None;
+            }
+        }
+    }
+    let Ok(values) = <[f64; 9]>::try_from(values.as_slice()) else {
+        c.diags.push(
+            Diagnostic::error(
+                "camp::position::bad_rotation",
+                format!("a rotation has nine numbers, this one {}", values.len()),
+            )
+            .label(span, "not a 3 × 3 matrix")
+            .help("write the nine direction cosines row by row, each row a sensor axis in coil coordinates"),
+        );
+        return None;
+    };
+    Some(Spanned::new(values, kspan.to(span)))
+}
+
+/// `turn 2.5 deg about X_m` (or about a coil axis).
+fn lower_turn(c: &mut Cursor<'_, '_>, key: &str) -> Option<Turn> {
+    let angle = c.expect_quantity(key, Dimension::Angle)?;
+    c.expect_literal(key, "about")?;
+    let name = c.expect_name(key, "a sensor or coil axis")?;
+    let about = match (sensor_axis(&name.value), coil_axis(&name.value)) {
+        (Some(s), _) => TurnAxis::Sensor(s),
+        (None, Some(k)) => TurnAxis::Coil(k),
+        (None, None) => {
+            let known = ["X_m", "Y_m", "Z_m", "X_c", "Y_c", "Z_c"];
+            let help = match suggest(&name.value, known.iter().copied()) {
+                Some(s) => format!("did you mean `{s}`?"),
+                None => format!("write {}", one_of(&known)),
+            };
+            c.diags.push(
+                Diagnostic::error(
+                    "camp::position::unknown_axis",
+                    format!("`{}` is not a sensor or coil axis", name.value),
+                )
+                .label(name.span, "turned about this")
+                .help(help),
+            );
+            return None;
+        }
+    };
+    Some(Turn {
+        angle,
+        about: Spanned::new(about, name.span),
+    })
 }
