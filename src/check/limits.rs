@@ -19,23 +19,14 @@ use crate::syntax::{Campaign, Program, ProgramKind, Quantity, Spanned, StepKind}
 /// program zeroes between steps, and a closing zero block when it does not.
 pub fn linearity_blocks(program: &Program) -> Option<usize> {
     let levels = program.levels.as_ref()?;
-    let (from, to, step) = (
-        levels.from.value.value,
-        levels.to.value.value,
-        levels.step.value.value,
-    );
-    if !(step > 0.0 && to >= from) {
-        return None;
-    }
     // Saturating: a count beyond any program is refused, never allocated.
-    let count = ((to - from) / step + 1e-9).floor().min(1e12) as usize + 1;
+    let count = levels.count()?;
     let axes = if program.axes.is_empty() {
         3
     } else {
         program.axes.len()
     };
-    let signs = if levels.both_signs { 2 } else { 1 };
-    let steps = axes * count * signs;
+    let steps = axes.saturating_mul(count);
     Some(if program.zero_between.is_some() {
         1 + 2 * steps
     } else {

@@ -242,21 +242,18 @@ pub fn field_program(
                     program.name.value
                 ));
             };
-            let (from, to, step) = (
-                levels.from.value.value,
-                levels.to.value.value,
-                levels.step.value.value,
-            );
-            if !(step > 0.0 && to >= from) {
+            let Some(count) = levels.count() else {
                 return Err(format!("program {} has no levels", program.name.value));
-            }
-            let count = ((to - from) / step + 1e-9).floor().min(1e12) as usize + 1;
+            };
             if count > crate::engine::limits::MAX_PROGRAM_STEPS {
                 return Err(format!(
                     "program {} has {count} levels, more than any program plays",
                     program.name.value
                 ));
             }
+            let Some((levels_nt, both_signs)) = levels.played_nt() else {
+                return Err(format!("program {} has no levels", program.name.value));
+            };
             let axes: Vec<CoilAxis> = if program.axes.is_empty() {
                 CoilAxis::ALL.to_vec()
             } else {
@@ -264,8 +261,8 @@ pub fn field_program(
             };
             FieldProgram::Linearity {
                 axes,
-                levels_nt: (0..count).map(|k| from + step * k as f64).collect(),
-                both_signs: levels.both_signs,
+                levels_nt,
+                both_signs,
                 dwell_s,
                 zero_between: program.zero_between.is_some(),
             }

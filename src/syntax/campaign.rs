@@ -528,16 +528,84 @@ impl ProgramKind {
 /// `levels ±1000 nT to ±11000 nT step 2000 nT`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Levels {
-    /// Smallest magnitude.
-    pub from: Spanned<Quantity>,
-    /// Largest magnitude.
-    pub to: Spanned<Quantity>,
-    /// Increment.
-    pub step: Spanned<Quantity>,
-    /// Written with `±`: each level is applied with both signs.
+    /// A range or a list.
+    pub kind: LevelsKind,
+    /// Written with `±` before the range: each level is applied with both signs.
     pub both_signs: bool,
     /// The whole setting.
     pub span: Span,
+}
+
+/// How a program's levels are written.
+#[derive(Debug, Clone, PartialEq)]
+pub enum LevelsKind {
+    /// `levels ±1000 nT to ±11000 nT step 2000 nT`.
+    Range {
+        /// Smallest magnitude.
+        from: Spanned<Quantity>,
+        /// Largest magnitude.
+        to: Spanned<Quantity>,
+        /// Increment.
+        step: Spanned<Quantity>,
+    },
+    /// `levels [±1000 nT, 2500 nT, -4000 nT, ±8000 nT]`: each as written and in that order,
+    /// a `±` one with both signs (first +, then −).
+    List(Vec<Spanned<(Quantity, bool)>>),
+}
+
+impl Levels {
+    /// The levels played \[nT\] and whether each is played with both signs, in the order
+    /// played; `None` for a range with no levels (a step that is not positive, an end below
+    /// its start) or with more than any program plays
+    /// ([`MAX_PROGRAM_STEPS`](crate::engine::limits::MAX_PROGRAM_STEPS)). A list's `±` levels
+    /// are given twice, + then −, and never "both signs".
+    pub fn played_nt(&self) -> Option<(Vec<f64>, bool)> {
+        match &self.kind {
+            LevelsKind::Range { from, step, .. } => {
+                let (from, step) = (from.value.value, step.value.value);
+                let signs = if self.both_signs { 2 } else { 1 };
+                let count = self.count()? / signs;
+                if count > crate::engine::limits::MAX_PROGRAM_STEPS {
+                    return None;
+                }
+                Some((
+                    (0..count).map(|k| from + step * k as f64).collect(),
+                    self.both_signs,
+                ))
+            }
+            LevelsKind::List(items) => Some((
+                items
+                    .iter()
+                    .flat_map(|l| {
+                        let (q, both) = l.value;
+                        if both {
+                            vec![q.value, -q.value]
+                        } else {
+                            vec![q.value]
+                        }
+                    })
+                    .collect(),
+                false,
+            )),
+        }
+    }
+
+    /// How many levels are played on each axis, counting both signs: without building them.
+    pub fn count(&self) -> Option<usize> {
+        match &self.kind {
+            LevelsKind::Range { from, to, step } => {
+                let (from, to, step) = (from.value.value, to.value.value, step.value.value);
+                if !(step > 0.0 && to >= from) {
+                    return None;
+                }
+                let count = ((to - from) / step + 1e-9).floor().min(1e12) as usize + 1;
+                Some(count.saturating_mul(if self.both_signs { 2 } else { 1 }))
+            }
+            LevelsKind::List(items) => {
+                Some(items.iter().map(|l| if l.value.1 { 2 } else { 1 }).sum())
+            }
+        }
+    }
 }
 
 /// `program NAME.MAG kind { ... }`: one of the facility's field programs.

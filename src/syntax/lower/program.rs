@@ -68,6 +68,63 @@ pub(super) fn lower_program(cur: &mut Cursor<'_, '_>, span: Span) -> Option<Prog
                 c.missing(key, "coil axes", "axes X_c Y_c Z_c");
             }
         }
+        "levels" if matches!(c.peek().map(|a| &a.kind), Some(AtomKind::List(_))) => {
+            let Some((items, list_span)) = c.expect_items(key) else {
+                return;
+            };
+            let mut levels = Vec::new();
+            for a in items {
+                let both = matches!(&a.kind, AtomKind::Quantity(n, ..) if n.plus_minus);
+                match quantity_of(Some(a), key, Dimension::Field, c.diags, a.span) {
+                    QuantityResult::Ok(q) => {
+                        levels.push(Spanned::new((q.value, both), q.span));
+                    }
+                    _ if !matches!(a.kind, AtomKind::Quantity(..) | AtomKind::Number(_)) => {
+                        c.diags.push(
+                            Diagnostic::error(
+                                "camp::syntax::unexpected_value",
+                                format!("expected a field level, found {}", a.kind.describe()),
+                            )
+                            .label(a.span, "not a field")
+                            .help("list the levels with their unit, in the order played, like `[±1000 nT, 2500 nT, -4000 nT]`"),
+                        );
+                    }
+                    _ => {}
+                }
+            }
+            if levels.is_empty() {
+                c.missing(key, "field levels", "levels [±1000 nT, 2500 nT, -4000 nT]");
+                return;
+            }
+            if levels.len() > crate::engine::limits::MAX_PROGRAM_STEPS {
+                c.diags.push(
+                    Diagnostic::error(
+                        "camp::value::out_of_range",
+                        format!(
+                            "these levels make more than {} steps",
+                            crate::engine::limits::MAX_PROGRAM_STEPS
+                        ),
+                    )
+                    .label(list_span, "too many levels")
+                    .help("a facility program has at most a few hundred steps"),
+                );
+                return;
+            }
+            let span = kspan.to(list_span);
+            if p.levels.is_some() {
+                c.diags.push(
+                    Diagnostic::error("camp::syntax::duplicate_setting", "`levels` is set twice")
+                        .label(kspan, "set again here")
+                        .help("remove one of them"),
+                );
+            } else {
+                p.levels = Some(Levels {
+                    kind: LevelsKind::List(levels),
+                    both_signs: false,
+                    span,
+                });
+            }
+        }
         "levels" => {
             let Some(from) = c.expect_quantity(key, Dimension::Field) else {
                 return;
@@ -123,9 +180,7 @@ pub(super) fn lower_program(cur: &mut Cursor<'_, '_>, span: Span) -> Option<Prog
                 );
             } else {
                 p.levels = Some(Levels {
-                    from,
-                    to,
-                    step,
+                    kind: LevelsKind::Range { from, to, step },
                     both_signs: both,
                     span,
                 });
