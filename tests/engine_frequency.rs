@@ -370,3 +370,59 @@ fn a_sweep_that_stops_above_minus_3_db_is_said_to() {
         fitted.notes[0]
     );
 }
+
+/// The amplitude threshold is the step's: raised to 5000 (an amplitude of 250 enT over the
+/// twin's 0.05 enT of noise), the segments far above Nyquist, where the boxcar has fallen
+/// below that, are left out of f_s with the amplitude as the reason, while the plateau keeps
+/// every axis's f_s.
+#[test]
+fn the_amplitude_threshold_is_the_steps() {
+    use fluxcamp::engine::frequency::Exclusion;
+    let truth = truth();
+    let samples = simulate(&truth, &setup(), 7).unwrap();
+    let used = |a: &fluxcamp::engine::frequency::FrequencyAnalysis, axis: usize| -> usize {
+        a.segments
+            .iter()
+            .filter(|s| s.axes[axis].excluded.is_none())
+            .count()
+    };
+    let default = analyse_frequency(&samples, &FrequencyOptions::default()).unwrap();
+    let strict = analyse_frequency(
+        &samples,
+        &FrequencyOptions {
+            min_snr: 5000.0,
+            ..FrequencyOptions::default()
+        },
+    )
+    .unwrap();
+    for axis in 0..3 {
+        assert!(
+            used(&strict, axis) < used(&default, axis) && used(&strict, axis) >= 10,
+            "axis {axis}: {} against {}",
+            used(&strict, axis),
+            used(&default, axis)
+        );
+        assert!((strict.fs_hz[axis] - TRUE_RATE_HZ).abs() < 2e-5);
+    }
+    let too_small = strict
+        .segments
+        .iter()
+        .filter(|s| {
+            matches!(
+                s.axes[0].excluded,
+                Some(Exclusion::AmplitudeTooSmall { snr }) if snr < 5000.0
+            )
+        })
+        .count();
+    assert!(too_small > 0);
+    // A threshold that is no ratio is refused.
+    let error = analyse_frequency(
+        &samples,
+        &FrequencyOptions {
+            min_snr: f64::NAN,
+            ..FrequencyOptions::default()
+        },
+    )
+    .unwrap_err();
+    assert!(error.to_string().contains("threshold"), "{error}");
+}

@@ -272,3 +272,48 @@ fn a_declared_frequency_settle_is_planned_predicted_and_checked() {
     );
     assert!(said.contains("after the 8 s settle"), "{said}");
 }
+
+/// A frequency step's amplitude threshold, rate rule and plateau are declared, planned and
+/// written into its parameter file (`[analysis]`), with today's values where it says none.
+#[test]
+fn a_frequency_steps_threshold_rule_and_plateau_are_written_with_its_parameters() {
+    let dir = tempfile::tempdir().unwrap();
+    let twin = "tern_fgm.twin.toml";
+    std::fs::copy(format!("campaigns/{twin}"), dir.path().join(twin)).unwrap();
+    let campaign = std::fs::read_to_string("campaigns/tern_2026.camp")
+        .unwrap()
+        .replacen(
+            "    corner fit\n}",
+            "    corner fit\n    snr 40; rate_mean unweighted; normalise at 0.5 Hz\n}",
+            1,
+        );
+    assert!(campaign.contains("snr 40"));
+    let file = dir.path().join("tern.camp");
+    std::fs::write(&file, campaign).unwrap();
+    let out = dir.path().join("out");
+    let results = common::run_ok(&file, &out);
+    let parameters = |id: &str| -> toml::Value {
+        toml::from_str(&std::fs::read_to_string(out.join(format!("parameters/{id}.toml"))).unwrap())
+            .unwrap()
+    };
+    let declared = parameters("ac_m20");
+    assert_eq!(declared["analysis"]["min_snr"].as_float(), Some(40.0));
+    assert_eq!(
+        declared["analysis"]["rate_mean"].as_str(),
+        Some("unweighted")
+    );
+    assert_eq!(
+        declared["analysis"]["normalisation"]["at_hz"].as_float(),
+        Some(0.5)
+    );
+    let default = parameters("ac_20");
+    assert_eq!(default["analysis"]["min_snr"].as_float(), Some(20.0));
+    assert_eq!(default["analysis"]["rate_mean"].as_str(), Some("weighted"));
+    assert_eq!(
+        default["analysis"]["normalisation"]["lowest"].as_integer(),
+        Some(3)
+    );
+    let frequency = &results["frequency"][0];
+    assert_eq!(frequency["fs_mean_rule"], "unweighted");
+    assert_eq!(frequency["normalisation"], "0.5 Hz");
+}

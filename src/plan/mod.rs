@@ -155,6 +155,10 @@ pub fn lower(campaign: &Campaign) -> Result<Plan, Vec<String>> {
                             .normalise
                             .as_ref()
                             .map_or_else(Default::default, |n| n.value),
+                        min_snr: s
+                            .snr
+                            .as_ref()
+                            .map_or(FrequencyOptions::default().min_snr, |r| r.value),
                         ..FrequencyOptions::default()
                     },
                     setup: FrequencySetup {

@@ -433,6 +433,7 @@ impl PlannedStep {
                     settings.insert("nominal_rate_hz", json!(r));
                 }
                 settings.insert("settle_s", json!(options.settle_s));
+                settings.insert("min_snr", json!(options.min_snr));
                 settings.insert(
                     "rate_mean",
                     json!(format!("{:?}", options.rate_mean).to_lowercase()),

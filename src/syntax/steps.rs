@@ -133,6 +133,9 @@ pub struct FrequencySettings {
     /// `normalise lowest 3` or `normalise at 1 Hz`: the plateau the response is normalised to
     /// (default its 3 lowest frequencies).
     pub normalise: Option<Spanned<crate::engine::frequency::Normalisation>>,
+    /// `snr 20`: the smallest amplitude over its scatter a segment's frequency is fitted at
+    /// (default 20).
+    pub snr: Option<Spanned<f64>>,
 }
 
 /// What a thermal fit models against temperature.

@@ -64,6 +64,9 @@ pub struct FrequencyOptions {
     pub rate_mean: RateMean,
     /// What the response is normalised to.
     pub normalisation: Normalisation,
+    /// The smallest amplitude over its residual scatter a segment's frequency is fitted at,
+    /// on each axis; below it the axis's fit of that segment is left out of `f_s`.
+    pub min_snr: f64,
 }
 
 impl Default for FrequencyOptions {
@@ -75,6 +78,7 @@ impl Default for FrequencyOptions {
             max_rate_deviation: 2e-3,
             rate_mean: RateMean::default(),
             normalisation: Normalisation::default(),
+            min_snr: crate::engine::limits::MIN_AMPLITUDE_SNR,
         }
     }
 }

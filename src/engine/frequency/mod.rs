@@ -32,6 +32,12 @@ pub fn analyse_frequency(
     options: &FrequencyOptions,
 ) -> Result<FrequencyAnalysis, EngineError> {
     samples.validate()?;
+    if !(options.min_snr.is_finite() && options.min_snr >= 0.0) {
+        return Err(EngineError::InvalidArgument(format!(
+            "the amplitude threshold {} must be a non-negative ratio",
+            options.min_snr
+        )));
+    }
     let freq = samples.freq_hz.as_ref().ok_or_else(|| {
         EngineError::InvalidArgument(
             "the samples carry no applied frequency: a frequency analysis needs the `freq_hz` column"
@@ -79,7 +85,7 @@ pub fn analyse_frequency(
                 .iter()
                 .map(|v| v[axis])
                 .collect();
-            fit_axis(&values, f, rate, relative_uncertainty)
+            fit_axis(&values, f, rate, relative_uncertainty, options.min_snr)
         });
         for fit in &axes {
             if let (Some(fs), Some(sd), None) =

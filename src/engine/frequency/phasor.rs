@@ -3,7 +3,7 @@
 //! equations are ill-conditioned.
 
 use super::{AxisFit, Exclusion};
-use crate::engine::limits::{MIN_AMPLITUDE_SNR, SegmentLimit, segment_limit};
+use crate::engine::limits::{SegmentLimit, segment_limit};
 use nalgebra::{DMatrix, DVector};
 use std::f64::consts::PI;
 
@@ -339,6 +339,7 @@ pub(super) fn fit_axis(
     f_hz: f64,
     rate_hz: f64,
     relative_uncertainty: f64,
+    min_snr: f64,
 ) -> AxisFit {
     let n = values.len();
     let predicted = f_hz / rate_hz;
@@ -383,7 +384,7 @@ pub(super) fn fit_axis(
         sample_rate_std_hz: Some(fs_sigma),
         excluded: None,
     };
-    if snr < MIN_AMPLITUDE_SNR {
+    if snr < min_snr {
         fit.excluded = Some(Exclusion::AmplitudeTooSmall { snr });
     } else if (mu - predicted).abs() > half_width * 1.5 {
         // Wandered off to another peak: not the applied field.

@@ -70,13 +70,14 @@ pub struct FrequencyPrediction {
 /// the field's frequency, which moves the output by `A cos θ δφ`; plus the run's own `Φ` for
 /// the amplitudes themselves. The corner follows from the normalised amplitudes it is found from, by the
 /// derivatives of the same corner finder at the design's response. Segments the analysis
-/// will exclude (the design's limits, or an amplitude under
-/// [`crate::engine::frequency::MIN_AMPLITUDE_SNR`] times the noise) are left out of `f_s` and the
-/// corner, as the analysis leaves them.
+/// will exclude (the design's limits, or an amplitude under `min_snr` times the noise, the
+/// step's threshold, [`crate::engine::frequency::MIN_AMPLITUDE_SNR`] unless it says) are left out
+/// of `f_s` and the corner, as the analysis leaves them.
 pub fn predict_frequency(
     segments: &[FrequencySegmentDesign],
     rate_hz: f64,
     corner: crate::engine::frequency::CornerMethod,
+    min_snr: f64,
     noise: &NoiseModel,
 ) -> Result<FrequencyPrediction, EngineError> {
     if !noise.is_valid() {
@@ -140,8 +141,7 @@ pub fn predict_frequency(
             let amplitude = s.amplitude_ent[axis].abs();
             if !amplitude.is_finite()
                 || amplitude <= 0.0
-                || amplitude * amplitude
-                    < crate::engine::frequency::MIN_AMPLITUDE_SNR.powi(2) * scatter_variance
+                || amplitude * amplitude < min_snr.powi(2) * scatter_variance
             {
                 continue;
             }

@@ -154,6 +154,7 @@ mod tests {
             &design,
             100.0,
             super::super::frequency::CornerMethod::Crossing,
+            super::super::frequency::MIN_AMPLITUDE_SNR,
             &noise,
         )
         .unwrap();

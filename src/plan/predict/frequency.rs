@@ -85,8 +85,14 @@ pub(super) fn predict_frequency_step(
         }
         t = end;
     }
-    let p = crate::engine::predict::predict_frequency(&segments, rate_hz, options.corner, noise)
-        .map_err(|e| e.to_string())?;
+    let p = crate::engine::predict::predict_frequency(
+        &segments,
+        rate_hz,
+        options.corner,
+        options.min_snr,
+        noise,
+    )
+    .map_err(|e| e.to_string())?;
     let amplitudes_std = segments
         .iter()
         .enumerate()

@@ -351,6 +351,20 @@ impl<'a, 'd> Cursor<'a, 'd> {
         }
     }
 
+    /// A plain finite number without a unit (an exponent, a ratio).
+    pub(crate) fn expect_ratio(&mut self, key: &str, example: &str) -> Option<Spanned<f64>> {
+        match self.peek().map(|a| (&a.kind, a.span)) {
+            Some((AtomKind::Number(x), span)) if !x.plus_minus && x.value.is_finite() => {
+                self.pos += 1;
+                Some(Spanned::new(x.value, span))
+            }
+            _ => {
+                self.missing(key, "a number", example);
+                None
+            }
+        }
+    }
+
     pub(crate) fn expect_integer(&mut self, key: &str, example: &str) -> Option<Spanned<i64>> {
         match self.peek().map(|a| (&a.kind, a.span)) {
             Some((AtomKind::Number(n), span))

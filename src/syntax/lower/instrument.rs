@@ -6,7 +6,7 @@ use super::keywords;
 use crate::diagnostic::Diagnostic;
 use crate::syntax::campaign::*;
 use crate::syntax::span::{Span, Spanned};
-use crate::syntax::tree::{AtomKind, Block};
+use crate::syntax::tree::Block;
 use crate::syntax::units::{Dimension, Quantity};
 
 pub(super) fn lower_instrument(cur: &mut Cursor<'_, '_>, span: Span) -> Option<Instrument> {
@@ -147,16 +147,7 @@ pub(super) fn lower_noise(
                 set_once(&mut n.field_correlation, v, key, kspan, c.diags)
             }
             "field_exponent" => {
-                let v = match c.peek().map(|a| (&a.kind, a.span)) {
-                    Some((AtomKind::Number(x), span)) if !x.plus_minus && x.value.is_finite() => {
-                        c.pos += 1;
-                        Some(Spanned::new(x.value, span))
-                    }
-                    _ => {
-                        c.missing(key, "a number", "field_exponent 0.5");
-                        None
-                    }
-                };
+                let v = c.expect_ratio(key, "field_exponent 0.5");
                 set_once(&mut n.field_exponent, v, key, kspan, c.diags)
             }
             "field" => {

@@ -117,6 +117,7 @@ pub const FREQUENCY: &[&str] = &[
     "corner",
     "rate_mean",
     "normalise",
+    "snr",
 ];
 
 /// A `thermal` step.

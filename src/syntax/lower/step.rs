@@ -264,6 +264,23 @@ pub(super) fn lower_step(cur: &mut Cursor<'_, '_>, keyword: &str, span: Span) ->
                         let v = lower_normalise(c, key, kspan);
                         set_once(&mut s.normalise, v, key, kspan, c.diags)
                     }
+                    "snr" => {
+                        let v = c.expect_ratio(key, "snr 20");
+                        if let Some(r) = &v
+                            && !(1.0..=1e6).contains(&r.value)
+                        {
+                            c.diags.push(
+                                Diagnostic::error(
+                                    "camp::value::out_of_range",
+                                    "an amplitude threshold lies between 1 and 10⁶",
+                                )
+                                .label(r.span, "not an amplitude over its scatter")
+                                .help("the analysis fits a segment's frequency where its amplitude is at least this many times its scatter; 20 unless said"),
+                            );
+                            return;
+                        }
+                        set_once(&mut s.snr, v, key, kspan, c.diags)
+                    }
                     "azimuth" => {
                         let v = c.expect_quantity(key, Dimension::Angle);
                         set_once(&mut s.azimuth, v, key, kspan, c.diags)
