@@ -207,10 +207,6 @@ pub fn run_to(command: &AnalyseCommand, out: &mut dyn Write, err: &mut dyn Write
     }
 }
 
-fn file_label(path: &std::path::Path) -> String {
-    super::common::input_name(path)
-}
-
 /// Runs `analysis` on the measurement file at `path`, or on standard input read whole for `-`
 /// (it cannot be read twice); an unreadable standard input is exit status 2, its message
 /// written.
@@ -220,7 +216,7 @@ fn with_input<T>(
     analysis: impl FnOnce(analyse::Input<'_>) -> Result<T, AnalyseError>,
 ) -> Result<T, u8> {
     let bytes;
-    let name = file_label(path);
+    let name = super::common::input_name(path);
     let input = if super::common::is_standard_stream(path) {
         bytes = super::common::read_input(path).map_err(|e| {
             let _ = writeln!(err, "error: cannot read {name}: {e}");
@@ -262,7 +258,7 @@ fn run_linear(args: &LinearArgs, out: &mut dyn Write, err: &mut dyn Write) -> u8
         Ok(fit) => fit,
         Err(status) => return status,
     };
-    let label = file_label(&args.file);
+    let label = super::common::input_name(&args.file);
     let written = match args.format {
         OutputFormat::Text => writeln!(out, "Linear calibration of {label} ({})", args.mapping)
             .and_then(|_| writeln!(out))
@@ -315,7 +311,7 @@ fn run_offset(args: &OffsetArgs, out: &mut dyn Write, err: &mut dyn Write) -> u8
         Ok(fit) => fit,
         Err(status) => return status,
     };
-    let label = file_label(&args.file);
+    let label = super::common::input_name(&args.file);
     let written = match args.format {
         OutputFormat::Text => writeln!(out, "Offset calculation of {label}")
             .and_then(|_| writeln!(out))
@@ -345,7 +341,7 @@ fn run_frequency(args: &FrequencyArgs, out: &mut dyn Write, err: &mut dyn Write)
         Ok(a) => a,
         Err(status) => return status,
     };
-    let label = file_label(&args.file);
+    let label = super::common::input_name(&args.file);
     let written = match args.format {
         OutputFormat::Text => writeln!(out, "Frequency analysis of {label}")
             .and_then(|_| writeln!(out))

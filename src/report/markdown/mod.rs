@@ -36,7 +36,12 @@ fn step_heading(
         .get(step.id.as_str())
         .map_or(("", ""), |(n, t)| (n.as_str(), t.as_str()));
     contents.push((number.split('.').count(), format!("{number} {title}")));
-    let mut heading_text = format!("{} (`{}`)", heading(number, title), step.id);
+    // A section titled by the step's name (a step with no section of its own) names it once.
+    let mut heading_text = if title == step.id {
+        heading(number, title)
+    } else {
+        format!("{} (`{}`)", heading(number, title), step.id)
+    };
     for paragraph in &step.text {
         heading_text.push_str("\n\n");
         heading_text.push_str(paragraph);
