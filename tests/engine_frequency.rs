@@ -60,6 +60,21 @@ fn setup() -> MeasurementSetup {
     }
 }
 
+/// The twin's recording of `setup` playing `frequencies_hz` on Y_c (5000 nT, 60 s each), seed 41.
+fn sweep(
+    truth: &TwinTruth,
+    setup: &mut MeasurementSetup,
+    frequencies_hz: Vec<f64>,
+) -> fluxcamp::engine::samples::Samples {
+    setup.program = FieldProgram::Frequency {
+        axis: CoilAxis::Y,
+        amplitude_nt: 5000.0,
+        frequencies_hz,
+        dwell_s: 60.0,
+    };
+    simulate(truth, setup, 41).unwrap()
+}
+
 #[test]
 fn the_true_rate_amplitudes_and_corner_come_back() {
     let truth = truth();
@@ -195,13 +210,7 @@ fn a_sweep_above_nyquist_only_gives_no_corner() {
     let mut setup = setup();
     // Between Nyquist (5 Hz) and the rate (10 Hz), clear of both.
     let above = vec![6.31, 7.0, 7.9, 8.7];
-    setup.program = FieldProgram::Frequency {
-        axis: CoilAxis::Y,
-        amplitude_nt: 5000.0,
-        frequencies_hz: above,
-        dwell_s: 60.0,
-    };
-    let samples = simulate(&truth, &setup, 41).unwrap();
+    let samples = sweep(&truth, &mut setup, above);
     for corner in [CornerMethod::Crossing, CornerMethod::Fit] {
         let options = FrequencyOptions {
             corner,
@@ -280,13 +289,7 @@ fn a_sweep_starting_near_the_corner_is_noted_and_a_reference_frequency_cures_it(
         .copied()
         .filter(|f| (1.99..=8.0).contains(f) || *f == 0.1)
         .collect();
-    setup.program = FieldProgram::Frequency {
-        axis: CoilAxis::Y,
-        amplitude_nt: 5000.0,
-        frequencies_hz: near,
-        dwell_s: 60.0,
-    };
-    let samples = simulate(&truth, &setup, 41).unwrap();
+    let samples = sweep(&truth, &mut setup, near);
     let options = |normalisation| FrequencyOptions {
         corner: CornerMethod::Fit,
         normalisation,
@@ -344,13 +347,7 @@ fn a_sweep_that_stops_above_minus_3_db_is_said_to() {
         .copied()
         .filter(|f| *f <= 3.2)
         .collect();
-    setup.program = FieldProgram::Frequency {
-        axis: CoilAxis::Y,
-        amplitude_nt: 5000.0,
-        frequencies_hz: low,
-        dwell_s: 60.0,
-    };
-    let samples = simulate(&truth, &setup, 41).unwrap();
+    let samples = sweep(&truth, &mut setup, low);
     let error = analyse_frequency(&samples, &FrequencyOptions::default())
         .unwrap_err()
         .to_string();

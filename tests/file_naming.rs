@@ -5,7 +5,7 @@
 
 mod common;
 
-use fluxcamp::check::{Severity, check_str};
+use fluxcamp::check::check_str;
 
 /// TERN's campaign with its files renamed by `rename` (from the facility's `YY-MM-DD\hh-mm-ss`
 /// form) and `header` added to its `campaign` block, written beside its twin.
@@ -48,15 +48,6 @@ fn tern_text_renamed(
     let file = dir.join("tern.camp");
     std::fs::write(&file, campaign).unwrap();
     file
-}
-
-fn errors(text: &str) -> Vec<String> {
-    check_str(text)
-        .diagnostics
-        .iter()
-        .filter(|d| d.severity == Severity::Error)
-        .map(|d| format!("{}: {}", d.code, d.message))
-        .collect()
 }
 
 /// The files a run writes, by name.
@@ -127,7 +118,7 @@ fn a_campaign_wide_naming_runs_like_the_facility_names() {
     );
     let text = std::fs::read_to_string(&file).unwrap();
     assert!(text.contains("'tern_20260302_091000.csv'"));
-    assert_eq!(errors(&text), Vec::<String>::new());
+    assert_eq!(common::check_errors(&text), Vec::<String>::new());
     let tern_out = dir.path().join("tern_out");
     let tern = common::run_ok(std::path::Path::new("campaigns/tern_2026.camp"), &tern_out);
     let out = dir.path().join("out");
@@ -157,7 +148,7 @@ fn rows_may_give_their_start() {
         text.contains("'run_02091000.dat'  LIN45K.MAG at 09:10:00"),
         "{text}"
     );
-    assert_eq!(errors(&text), Vec::<String>::new());
+    assert_eq!(common::check_errors(&text), Vec::<String>::new());
     let out = dir.path().join("out");
     let renamed = common::run_ok(&file, &out);
     let tern_out = dir.path().join("tern_out");
@@ -184,20 +175,24 @@ fn a_name_without_a_start_is_an_error() {
     );
     // Either way of saying it clears the error.
     let with_at = text.replace("NULL.MAG\n    }", "NULL.MAG at 08:05\n    }");
-    assert!(!errors(&with_at).iter().any(|e| e.contains("no_time")));
+    assert!(
+        !common::check_errors(&with_at)
+            .iter()
+            .any(|e| e.contains("no_time"))
+    );
     let with_names = text.replace("data {", "data names 'run_*.dat' {");
     // `run_*.dat` carries no time of day: the pattern itself is refused.
     assert!(
-        errors(&with_names)
+        common::check_errors(&with_names)
             .iter()
             .any(|e| e.starts_with("camp::data::bad_naming")),
         "{:?}",
-        errors(&with_names)
+        common::check_errors(&with_names)
     );
     let with_names = text
         .replace("data {", "data names 'run_*_hhmm.dat' {")
         .replace("'run_1.dat'", "'run_1_0805.dat'");
-    assert_eq!(errors(&with_names), Vec::<String>::new());
+    assert_eq!(common::check_errors(&with_names), Vec::<String>::new());
 }
 
 /// A two-digit year is read in the century of the day it is listed under: `99-04-12` under
@@ -206,11 +201,11 @@ fn a_name_without_a_start_is_an_error() {
 #[test]
 fn two_digit_years_and_wrong_days() {
     let text = "campaign \"c\" { source twin 't.twin.toml' }\nprogram NULL.MAG zero_field { dwell 10 s }\nday 1999-04-12 {\n    data {\n        '99-04-12\\08-00-00.CCR' NULL.MAG\n    }\n}\n";
-    assert_eq!(errors(text), Vec::<String>::new());
+    assert_eq!(common::check_errors(text), Vec::<String>::new());
     let other = text
         .replace("data {", "data names 'YYYYMMDDhhmm.dat' {")
         .replace("'99-04-12\\08-00-00.CCR'", "'199904130800.dat'");
-    let e = errors(&other);
+    let e = common::check_errors(&other);
     assert!(
         e.iter()
             .any(|e| e.starts_with("camp::data::wrong_day") && e.contains("1999-04-13")),
@@ -222,7 +217,7 @@ fn two_digit_years_and_wrong_days() {
 #[test]
 fn time_order_holds_under_any_naming() {
     let text = "campaign \"c\" { source twin 't.twin.toml'; file_names 'r_hhmmss.dat' }\nprogram NULL.MAG zero_field { dwell 10 s }\nday 2026-03-02 {\n    data {\n        'r_090000.dat' NULL.MAG\n        'r_080000.dat' NULL.MAG\n    }\n}\n";
-    let e = errors(text);
+    let e = common::check_errors(text);
     assert!(
         e.iter().any(|e| e.starts_with("camp::data::out_of_order")),
         "{e:?}"

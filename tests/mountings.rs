@@ -26,15 +26,6 @@ fn tern_tilted(dir: &std::path::Path, turn: &str) -> std::path::PathBuf {
     file
 }
 
-fn errors(text: &str) -> Vec<String> {
-    check_str(text)
-        .diagnostics
-        .iter()
-        .filter(|d| d.severity == Severity::Error)
-        .map(|d| format!("{}: {}", d.code, d.message))
-        .collect()
-}
-
 /// A value of a step of `kind` and its 1σ of a difference of two runs: √2 × (statistical ⊕
 /// reproducibility), each run drawing its own noise.
 fn pairs_of(
@@ -79,7 +70,7 @@ fn a_tilted_bracket_calibrates_like_a_straight_one() {
     let dir = tempfile::tempdir().unwrap();
     let file = tern_tilted(dir.path(), "turn 5 deg about X_m");
     let text = std::fs::read_to_string(&file).unwrap();
-    assert_eq!(errors(&text), Vec::<String>::new());
+    assert_eq!(common::check_errors(&text), Vec::<String>::new());
     let tilted = common::run_ok(&file, &dir.path().join("out"));
     let straight = common::run_ok(
         std::path::Path::new("campaigns/tern_2026.camp"),
@@ -188,7 +179,7 @@ fn a_rotation_that_is_none_is_refused() {
             "unknown_axis",
         ),
     ] {
-        let e = errors(&base.replace("POSE", pose));
+        let e = common::check_errors(&base.replace("POSE", pose));
         assert!(
             e.iter()
                 .any(|e| e.starts_with(&format!("camp::position::{code}"))),

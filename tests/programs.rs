@@ -47,13 +47,7 @@ fn asymmetric_levels_in_any_order_calibrate() {
         "levels [2500 nT, -4000 nT, ±8000 nT, 16000 nT, ±30000 nT, -45000 nT, 45000 nT]",
     );
     let text = std::fs::read_to_string(&file).unwrap();
-    let errors: Vec<String> = check_str(&text)
-        .diagnostics
-        .iter()
-        .filter(|d| d.severity == Severity::Error)
-        .map(|d| d.message.clone())
-        .collect();
-    assert_eq!(errors, Vec::<String>::new());
+    assert_eq!(common::check_errors(&text), Vec::<String>::new());
     let listed = common::run_ok(&file, &dir.path().join("out"));
     let ranged = common::run_ok(
         std::path::Path::new("campaigns/tern_2026.camp"),

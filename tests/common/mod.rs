@@ -191,3 +191,13 @@ pub fn run_ok(file: &std::path::Path, out: &std::path::Path) -> serde_json::Valu
     serde_json::from_slice(&std::fs::read(out.join("results.json")).expect("results.json"))
         .expect("results.json is JSON")
 }
+
+/// The errors `check` gives `text`, as `code: message`.
+pub fn check_errors(text: &str) -> Vec<String> {
+    fluxcamp::check::check_str(text)
+        .diagnostics
+        .iter()
+        .filter(|d| d.severity == fluxcamp::check::Severity::Error)
+        .map(|d| format!("{}: {}", d.code, d.message))
+        .collect()
+}

@@ -110,20 +110,12 @@ pub(super) fn lower_program(cur: &mut Cursor<'_, '_>, span: Span) -> Option<Prog
                 );
                 return;
             }
-            let span = kspan.to(list_span);
-            if p.levels.is_some() {
-                c.diags.push(
-                    Diagnostic::error("camp::syntax::duplicate_setting", "`levels` is set twice")
-                        .label(kspan, "set again here")
-                        .help("remove one of them"),
-                );
-            } else {
-                p.levels = Some(Levels {
-                    kind: LevelsKind::List(levels),
-                    both_signs: false,
-                    span,
-                });
-            }
+            let levels = Levels {
+                kind: LevelsKind::List(levels),
+                both_signs: false,
+                span: kspan.to(list_span),
+            };
+            set_levels(&mut p.levels, levels, kspan, c.diags);
         }
         "levels" => {
             let Some(from) = c.expect_quantity(key, Dimension::Field) else {
@@ -172,19 +164,12 @@ pub(super) fn lower_program(cur: &mut Cursor<'_, '_>, span: Span) -> Option<Prog
                 );
             }
             let span = kspan.to(step.span);
-            if p.levels.is_some() {
-                c.diags.push(
-                    Diagnostic::error("camp::syntax::duplicate_setting", "`levels` is set twice")
-                        .label(kspan, "set again here")
-                        .help("remove one of them"),
-                );
-            } else {
-                p.levels = Some(Levels {
-                    kind: LevelsKind::Range { from, to, step },
-                    both_signs: both,
-                    span,
-                });
-            }
+            let levels = Levels {
+                kind: LevelsKind::Range { from, to, step },
+                both_signs: both,
+                span,
+            };
+            set_levels(&mut p.levels, levels, kspan, c.diags);
         }
         "dwell" => {
             let v = c.expect_quantity(key, Dimension::Time);
@@ -256,4 +241,22 @@ pub(super) fn lower_program(cur: &mut Cursor<'_, '_>, span: Span) -> Option<Prog
         _ => p.notes.extend(c.expect_text(key)),
     });
     Some(p)
+}
+
+/// Sets a program's levels once; a second `levels` is reported.
+fn set_levels(
+    slot: &mut Option<Levels>,
+    levels: Levels,
+    key_span: Span,
+    diags: &mut Vec<Diagnostic>,
+) {
+    if slot.is_some() {
+        diags.push(
+            Diagnostic::error("camp::syntax::duplicate_setting", "`levels` is set twice")
+                .label(key_span, "set again here")
+                .help("remove one of them"),
+        );
+    } else {
+        *slot = Some(levels);
+    }
 }
