@@ -12,21 +12,7 @@ mod units {
     fn plan_json(dir: &std::path::Path, campaign: &str) -> (Option<i32>, String, String) {
         let file = dir.join("campaign.camp");
         std::fs::write(&file, campaign).unwrap();
-        let out = Command::new(env!("CARGO_BIN_EXE_fluxcamp"))
-            .args([
-                "plan",
-                file.to_str().unwrap(),
-                "--predict",
-                "--format",
-                "json",
-            ])
-            .output()
-            .unwrap();
-        (
-            out.status.code(),
-            String::from_utf8(out.stdout).unwrap(),
-            String::from_utf8(out.stderr).unwrap(),
-        )
+        super::common::plan_predict(&file)
     }
 
     /// TERN's campaign with its levels in µT (and μT, the Greek letter) and pT, its set points and

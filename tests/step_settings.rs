@@ -197,23 +197,9 @@ fn predicted_frequency(dir: &Path, settle: Option<&str>) -> (Vec<f64>, serde_jso
     }
     let file = dir.join("tern.camp");
     std::fs::write(&file, campaign).unwrap();
-    let plan = Command::new(env!("CARGO_BIN_EXE_fluxcamp"))
-        .args([
-            "plan",
-            file.to_str().unwrap(),
-            "--predict",
-            "--format",
-            "json",
-        ])
-        .output()
-        .unwrap();
-    assert_eq!(
-        plan.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&plan.stderr)
-    );
-    let plan: serde_json::Value = serde_json::from_slice(&plan.stdout).unwrap();
+    let (status, stdout, stderr) = common::plan_predict(&file);
+    assert_eq!(status, Some(0), "{stderr}");
+    let plan: serde_json::Value = serde_json::from_str(&stdout).unwrap();
     let step = plan["steps"]
         .as_array()
         .unwrap()

@@ -97,10 +97,13 @@ fn position(doc: &Document, campaign: &Campaign, name: &str) -> Option<String> {
         .filter_map(|e| doc.text.get(e.span.start..e.span.end))
         .collect();
     let _ = write!(s, "\n\n`{}`", equations.join(", "));
-    let written = p.rotation.is_some() || !p.turns.is_empty();
+    // A rotation written out or turned: its R_nom in full.
+    let written = (p.rotation.is_some() || !p.turns.is_empty())
+        .then(|| p.r_nom())
+        .flatten();
     match p.mapping().map(|m| m.r_nom()) {
-        _ if written && p.r_nom().is_some() => {
-            let r = p.r_nom().expect("checked");
+        _ if written.is_some() => {
+            let r = written.expect("matched");
             s.push_str("\n\nR_nom, coil (c) to sensor (m) coordinates:\n\n```text\n");
             for row in 0..3 {
                 let cells: Vec<String> = (0..3).map(|c| format!("{:>9.6}", r[(row, c)])).collect();

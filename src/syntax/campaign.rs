@@ -48,11 +48,7 @@ impl Position {
         };
         for turn in &self.turns {
             let angle_rad = turn.angle.value.value.to_radians();
-            let unit = |i: usize| {
-                nalgebra::Unit::new_unchecked(nalgebra::Vector3::from_fn(|k, _| {
-                    if k == i { 1.0 } else { 0.0 }
-                }))
-            };
+            let unit = nalgebra::Vector3::ith_axis;
             r = match turn.about.value {
                 // The sensor's axes turn about its own axis: R' = Qᵀ R with Q about that axis
                 // in sensor coordinates.
@@ -147,15 +143,19 @@ impl Campaign {
 
     /// How the names of `row`'s table carry their date and time: the table's own naming, the
     /// campaign's `file_names`, or the facility's `YY-MM-DD\\hh-mm-ss*`.
-    pub fn naming_of<'a>(&'a self, row: &'a Row) -> std::borrow::Cow<'a, FileNaming> {
-        match row
-            .naming
+    pub fn naming_of<'a>(&'a self, row: &'a Row) -> &'a FileNaming {
+        static FACILITY: std::sync::OnceLock<FileNaming> = std::sync::OnceLock::new();
+        match self.declared_naming_of(row) {
+            Some(n) => &n.value,
+            None => FACILITY.get_or_init(FileNaming::facility),
+        }
+    }
+
+    /// The naming `row`'s table or the campaign declares, where one does.
+    pub fn declared_naming_of<'a>(&'a self, row: &'a Row) -> Option<&'a Spanned<FileNaming>> {
+        row.naming
             .as_ref()
             .or(self.header.as_ref().and_then(|h| h.file_naming.as_ref()))
-        {
-            Some(n) => std::borrow::Cow::Borrowed(&n.value),
-            None => std::borrow::Cow::Owned(FileNaming::facility()),
-        }
     }
 
     /// When the recording of `row` (listed under `day`) started: the row's `at` on that day, or

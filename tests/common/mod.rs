@@ -201,3 +201,18 @@ pub fn check_errors(text: &str) -> Vec<String> {
         .map(|d| format!("{}: {}", d.code, d.message))
         .collect()
 }
+
+/// `fluxcamp plan FILE --predict --format json`: its exit code, standard output and error.
+pub fn plan_predict(file: &std::path::Path) -> (Option<i32>, String, String) {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_fluxcamp"))
+        .arg("plan")
+        .arg(file)
+        .args(["--predict", "--format", "json"])
+        .output()
+        .expect("the binary runs");
+    (
+        out.status.code(),
+        String::from_utf8(out.stdout).expect("UTF-8 output"),
+        String::from_utf8(out.stderr).expect("UTF-8 errors"),
+    )
+}

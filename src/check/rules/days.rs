@@ -232,10 +232,7 @@ impl<'c> Context<'c, '_> {
     /// time order, the overlaps and the temperature profile would leave it out.
     fn no_time(&mut self, r: &Row) {
         let naming = self.c.naming_of(r);
-        let declared =
-            r.naming
-                .as_ref()
-                .or(self.c.header.as_ref().and_then(|h| h.file_naming.as_ref()));
+        let declared = self.c.declared_naming_of(r);
         let mut d = Diagnostic::error(
             "camp::data::no_time",
             format!(

@@ -94,7 +94,8 @@ pub(super) fn frequency_section(
             "−3 dB crossing"
         }
     );
-    if !r.normalisation.is_empty() && r.normalisation != "its 3 lowest frequencies" {
+    let default = crate::engine::frequency::normalisation_text(Default::default());
+    if !r.normalisation.is_empty() && r.normalisation != default {
         let _ = writeln!(
             out,
             "The amplitudes are normalised to the response at {}.\n",
