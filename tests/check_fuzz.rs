@@ -6,8 +6,8 @@
 //! tokens (replaced by keywords and values at the edges of the grammar), and every diagnostic
 //! is rendered for people and as JSON, at the same line and column.
 //!
-//! 10 000 cases under `cargo test --release` (what CI runs), 1 000 in a debug build;
-//! `PROPTEST_CASES` overrides both.
+//! 10 000 cases under `cargo test --release` (what CI runs), 1 000 in a debug build, split
+//! over two tests that run in parallel; `PROPTEST_CASES` overrides both.
 
 use fluxcamp::check::{Severity, check};
 use fluxcamp::diagnostic::render::{Renderer, Style};
@@ -167,68 +167,110 @@ fn cases() -> u32 {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: cases(), failure_persistence: None, ..ProptestConfig::default() })]
+    // The cases are split over two tests of one body, which the test harness runs on two
+    // threads: the same number of mutated files in half the time.
+    #![proptest_config(ProptestConfig { cases: cases() / 2, failure_persistence: None, ..ProptestConfig::default() })]
 
     #[test]
     fn mutated_campaigns_never_panic_and_every_span_is_inside_the_file(
         tern in any::<bool>(),
         mutations in prop::collection::vec(mutation(), 1..6)
     ) {
-        let original = if tern { TERN } else { MASCOT };
-        let bytes = apply(original.to_vec(), &mutations);
-        let checked = check(&bytes);
-        if let (false, Some(campaign)) = (checked.has_errors(), &checked.campaign) {
-            let planned = fluxcamp::plan::lower(campaign);
-            prop_assert!(planned.is_ok(), "checks clean but does not plan: {:?}", planned.err());
-        }
-        let len = bytes.len();
-        for d in &checked.diagnostics {
-            prop_assert!(!d.labels.is_empty(), "{} has no label", d.code);
-            for l in &d.labels {
-                prop_assert!(l.span.start <= l.span.end && l.span.end <= len,
-                    "{}: span {:?} outside a file of {} bytes", d.code, l.span, len);
-            }
-        }
-        if checked.campaign.is_none() || checked.partial {
-            prop_assert!(checked.count(Severity::Error) >= 1, "a file that did not parse has no error");
-        }
-        // Formatting says the same and is a fixed point; only a syntax error refuses it.
-        if let Ok(text) = std::str::from_utf8(&bytes) {
-            match fluxcamp::syntax::format::format(text) {
-                Ok(formatted) => {
-                    // The same diagnostics; two at one place may swap when blank lines
-                    // before them go.
-                    let said = |c: &fluxcamp::check::Checked| -> Vec<(String, String)> {
-                        let mut said: Vec<_> = c.diagnostics.iter().map(|d| (d.code.to_string(), d.message.clone())).collect();
-                        said.sort();
-                        said
-                    };
-                    prop_assert_eq!(said(&check(formatted.as_bytes())), said(&checked));
-                    let again = fluxcamp::syntax::format::format(&formatted);
-                    prop_assert!(again.as_ref().is_ok_and(|a| *a == formatted), "not idempotent");
-                }
-                Err(fluxcamp::syntax::format::FormatError::Syntax(_)) => {
-                    prop_assert!(checked.partial);
-                }
-                Err(e) => prop_assert!(false, "{}", e),
-            }
-        }
-        // Every diagnostic, in both formats, at one location.
-        let text = String::from_utf8_lossy(&bytes).into_owned();
-        let renderer = Renderer::new("mutated.camp", &text);
-        for d in &checked.diagnostics {
-            let out = renderer.human(d, Style::default());
-            prop_assert!(out.contains(d.code));
-            let json = renderer.json(d);
-            let location = format!("[mutated.camp:{}:{}]", json["line"], json["column"]);
+        mutated_campaign_holds(if tern { TERN } else { MASCOT }, &mutations)?;
+    }
+
+    #[test]
+    fn mutated_campaigns_never_panic_and_every_span_is_inside_the_file_second_half(
+        tern in any::<bool>(),
+        mutations in prop::collection::vec(mutation(), 1..6)
+    ) {
+        mutated_campaign_holds(if tern { TERN } else { MASCOT }, &mutations)?;
+    }
+}
+
+/// What holds of every mutated campaign: see the module's documentation.
+fn mutated_campaign_holds(original: &[u8], mutations: &[Mutation]) -> Result<(), TestCaseError> {
+    let bytes = apply(original.to_vec(), mutations);
+    let checked = check(&bytes);
+    if let (false, Some(campaign)) = (checked.has_errors(), &checked.campaign) {
+        let planned = fluxcamp::plan::lower(campaign);
+        prop_assert!(
+            planned.is_ok(),
+            "checks clean but does not plan: {:?}",
+            planned.err()
+        );
+    }
+    let len = bytes.len();
+    for d in &checked.diagnostics {
+        prop_assert!(!d.labels.is_empty(), "{} has no label", d.code);
+        for l in &d.labels {
             prop_assert!(
-                checked.diagnostics.iter().filter(|o| o.primary_span() == d.primary_span()).count() > 1
-                    || out.contains(&location)
-                    || d.labels.len() > 1,
-                "human and JSON disagree on where {}: {location} not in {out}", d.code
+                l.span.start <= l.span.end && l.span.end <= len,
+                "{}: span {:?} outside a file of {} bytes",
+                d.code,
+                l.span,
+                len
             );
         }
     }
+    if checked.campaign.is_none() || checked.partial {
+        prop_assert!(
+            checked.count(Severity::Error) >= 1,
+            "a file that did not parse has no error"
+        );
+    }
+    // Formatting says the same and is a fixed point; only a syntax error refuses it.
+    if let Ok(text) = std::str::from_utf8(&bytes) {
+        match fluxcamp::syntax::format::format(text) {
+            // A file already in its format is its own formatting: nothing to compare.
+            Ok(formatted) if formatted == text => {}
+            Ok(formatted) => {
+                // The same diagnostics; two at one place may swap when blank lines
+                // before them go.
+                let said = |c: &fluxcamp::check::Checked| -> Vec<(String, String)> {
+                    let mut said: Vec<_> = c
+                        .diagnostics
+                        .iter()
+                        .map(|d| (d.code.to_string(), d.message.clone()))
+                        .collect();
+                    said.sort();
+                    said
+                };
+                prop_assert_eq!(said(&check(formatted.as_bytes())), said(&checked));
+                let again = fluxcamp::syntax::format::format(&formatted);
+                prop_assert!(
+                    again.as_ref().is_ok_and(|a| *a == formatted),
+                    "not idempotent"
+                );
+            }
+            Err(fluxcamp::syntax::format::FormatError::Syntax(_)) => {
+                prop_assert!(checked.partial);
+            }
+            Err(e) => prop_assert!(false, "{}", e),
+        }
+    }
+    // Every diagnostic, in both formats, at one location.
+    let text = String::from_utf8_lossy(&bytes).into_owned();
+    let renderer = Renderer::new("mutated.camp", &text);
+    for d in &checked.diagnostics {
+        let out = renderer.human(d, Style::default());
+        prop_assert!(out.contains(d.code));
+        let json = renderer.json(d);
+        let location = format!("[mutated.camp:{}:{}]", json["line"], json["column"]);
+        prop_assert!(
+            checked
+                .diagnostics
+                .iter()
+                .filter(|o| o.primary_span() == d.primary_span())
+                .count()
+                > 1
+                || out.contains(&location)
+                || d.labels.len() > 1,
+            "human and JSON disagree on where {}: {location} not in {out}",
+            d.code
+        );
+    }
+    Ok(())
 }
 
 #[test]
