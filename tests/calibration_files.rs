@@ -361,3 +361,199 @@ fn an_exactly_determined_thermal_fit_keeps_its_uncertainty() {
         "the report says what its 1σ is"
     );
 }
+
+/// TERN declared with two field ranges at its one conversion, every step calibrated once in
+/// each (the same files): `range R0` on TERN's own steps, a copy of every step in `R1`.
+fn tern_in_two_ranges(dir: &Path) -> std::path::PathBuf {
+    let twin = "tern_fgm.twin.toml";
+    std::fs::copy(root().join("campaigns").join(twin), dir.join(twin)).unwrap();
+    let text = std::fs::read_to_string(root().join("campaigns/tern_2026.camp")).unwrap();
+    let steps_at = text.find("\nlinear lin_m20").unwrap() + 1;
+    let (head, steps) = text.split_at(steps_at);
+    let head = head.replace(
+        "    conversion 0.25 nT/count\n",
+        "    conversion 0.25 nT/count\n    range R0 conversion 0.25 nT/count\n    range R1 conversion 0.25 nT/count\n",
+    );
+    // Each measurement step names its range: after its opening brace.
+    let in_range = |steps: &str, range: &str| -> String {
+        let mut out = String::new();
+        for line in steps.lines() {
+            let measurement = ["linear ", "offset ", "frequency "]
+                .iter()
+                .any(|k| line.starts_with(k));
+            match (measurement, line.find('{')) {
+                (true, Some(_)) if line.trim_end().ends_with('{') => {
+                    out.push_str(line);
+                    out.push_str(&format!("\n    range {range}\n"));
+                }
+                (true, Some(at)) => {
+                    out.push_str(&format!(
+                        "{} range {range};{}\n",
+                        &line[..=at],
+                        &line[at + 1..]
+                    ));
+                }
+                _ => {
+                    out.push_str(line);
+                    out.push('\n');
+                }
+            }
+        }
+        out
+    };
+    // The copy: every step renamed, without its section title (one section each).
+    let renamed: String = steps
+        .lines()
+        .map(|line| {
+            let mut line = line.to_owned();
+            for prefix in ["lin_", "off_", "ac_", "th_"] {
+                let mut at = 0;
+                while let Some(found) = line[at..].find(prefix) {
+                    let start = at + found;
+                    // Names only: `b_off_ent` is no step.
+                    let inside = line[..start]
+                        .chars()
+                        .next_back()
+                        .is_some_and(|c| c.is_alphanumeric() || c == '_');
+                    if inside {
+                        at = start + prefix.len();
+                        continue;
+                    }
+                    let end = line[start..]
+                        .find(|c: char| !(c.is_alphanumeric() || c == '_'))
+                        .map_or(line.len(), |e| start + e);
+                    line.insert_str(end, "_r1");
+                    at = end + 3;
+                }
+            }
+            let is_step = ["linear ", "offset ", "frequency ", "thermal "]
+                .iter()
+                .any(|k| line.starts_with(k));
+            if is_step && let (Some(a), Some(b)) = (line.find('"'), line.rfind('"')) {
+                line.replace_range(a..=b, "");
+            }
+            line + "\n"
+        })
+        .collect();
+    let file = dir.join("tern_ranges.camp");
+    std::fs::write(
+        &file,
+        format!(
+            "{head}{}{}",
+            in_range(steps, "R0"),
+            in_range(&renamed, "R1")
+        ),
+    )
+    .unwrap();
+    file
+}
+
+/// A two-range instrument's calibration.toml holds one calibration per range, each from that
+/// range's fits alone: each equal, number for number, to TERN's own single calibration (the
+/// same files, so the same noise), and each naming the range it calibrates. `apply` needs
+/// `--part` to choose, and gives the field TERN's calibration gives.
+#[test]
+fn a_two_range_instrument_has_one_calibration_per_range() {
+    let dir = tempfile::tempdir().unwrap();
+    let campaign = tern_in_two_ranges(dir.path());
+    let text = std::fs::read_to_string(&campaign).unwrap();
+    let checked = fluxcamp::check::check_str(&text);
+    let errors: Vec<_> = checked
+        .diagnostics
+        .iter()
+        .filter(|d| d.severity == fluxcamp::check::Severity::Error)
+        .map(|d| format!("{}: {}", d.code, d.message))
+        .collect();
+    assert_eq!(errors, Vec::<String>::new(), "{text}");
+    let (ranges, single) = (dir.path().join("ranges"), dir.path().join("single"));
+    run(campaign.to_str().unwrap(), &ranges, &[]);
+    run("campaigns/tern_2026.camp", &single, &[]);
+    let read = |p: &Path| -> toml::Value {
+        toml::from_str(&std::fs::read_to_string(p.join("calibration.toml")).unwrap()).unwrap()
+    };
+    let (set, one) = (read(&ranges), read(&single));
+    assert_eq!(set["format"].as_str(), Some("fluxcamp-calibration-set/1"));
+    let parts = set["parts"].as_table().unwrap();
+    assert_eq!(parts.keys().collect::<Vec<_>>(), ["R0", "R1"]);
+    for (name, member) in parts {
+        assert_eq!(member["part"]["range"].as_str(), Some(name.as_str()));
+        for key in ["sensitivity", "misalignment_deg", "offset_ent", "corner_hz"] {
+            for field in ["coefficients", "coefficient_std"] {
+                let (a, b) = (&member[key][field], &one[key][field]);
+                let (a, b) = (a.as_array().unwrap(), b.as_array().unwrap());
+                for (x, y) in a
+                    .iter()
+                    .flat_map(|r| r.as_array().unwrap())
+                    .zip(b.iter().flat_map(|r| r.as_array().unwrap()))
+                {
+                    let (x, y) = (x.as_float().unwrap(), y.as_float().unwrap());
+                    assert!(
+                        (x - y).abs() <= 1e-12 * y.abs().max(1e-300),
+                        "{name} {key}.{field}: {x} against {y}"
+                    );
+                }
+            }
+        }
+    }
+    // R1's fits are its own steps'.
+    assert_eq!(
+        parts["R1"]["sensitivity"]["step"].as_str(),
+        Some("th_lin_r1")
+    );
+    // apply chooses a range, and gives the field TERN's calibration gives.
+    let input = ranges.join("input.csv");
+    let simulated = Command::new(env!("CARGO_BIN_EXE_fluxcamp"))
+        .args(["simulate", campaign.to_str().unwrap(), "--out"])
+        .arg(dir.path().join("data"))
+        .output()
+        .unwrap();
+    assert!(
+        simulated.status.success(),
+        "{}",
+        String::from_utf8_lossy(&simulated.stderr)
+    );
+    std::fs::copy(dir.path().join("data/26-03-03/08-40-00.CCR.csv"), &input).unwrap();
+    let apply = |calibration: &Path, out: &Path, part: Option<&str>| {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_fluxcamp"));
+        c.arg("apply")
+            .arg(calibration)
+            .arg(&input)
+            .arg("--out")
+            .arg(out);
+        if let Some(p) = part {
+            c.args(["--part", p]);
+        }
+        c.output().unwrap()
+    };
+    let unchosen = apply(
+        &ranges.join("calibration.toml"),
+        &dir.path().join("x.csv"),
+        None,
+    );
+    assert_eq!(unchosen.status.code(), Some(2));
+    let said = String::from_utf8_lossy(&unchosen.stderr);
+    assert!(
+        said.contains("choose one with --part") && said.contains("R0, R1"),
+        "{said}"
+    );
+    let (r1, tern) = (dir.path().join("r1.csv"), dir.path().join("tern.csv"));
+    assert!(
+        apply(&ranges.join("calibration.toml"), &r1, Some("R1"))
+            .status
+            .success()
+    );
+    assert!(
+        apply(&single.join("calibration.toml"), &tern, None)
+            .status
+            .success()
+    );
+    let field = |p: &Path| -> Vec<Vec<String>> {
+        std::fs::read_to_string(p)
+            .unwrap()
+            .lines()
+            .filter(|l| !l.starts_with('#'))
+            .map(|l| l.split(',').take(4).map(str::to_owned).collect())
+            .collect()
+    };
+    assert_eq!(field(&r1), field(&tern));
+}

@@ -396,3 +396,175 @@ mod programs {
         }
     }
 }
+
+mod sensors {
+    //! An instrument of two sensors in one file: each step reads its own sensor's columns at
+    //! its own conversion, and the second sensor's mounting on the bracket enters its `R_nom`.
+
+    use super::common;
+    use nalgebra::{Matrix3, Rotation3, Vector3};
+
+    /// The inboard sensor's own parameters, unlike the outboard's: σ ≈ 1.002, other angles.
+    fn inboard_phi() -> Matrix3<f64> {
+        let rotation = *Rotation3::from_euler_angles(-0.0110, 0.0043, 0.0171).matrix();
+        let omega = Matrix3::new(
+            1.0, 0.0, 0.0, 0.003491, 1.000006, 0.0, -0.002618, -0.004363, 1.000013,
+        );
+        let sigma = Matrix3::from_diagonal(&Vector3::new(1.002113, 0.997421, 1.001288));
+        rotation * omega * sigma
+    }
+
+    /// The inboard sensor's nominal rotation coil → sensor on a bracket turned 3° about its
+    /// X axis, in a position whose axes are the coil's: `Qᵀ` for the turn `Q`.
+    fn inboard_r_nom() -> Matrix3<f64> {
+        Rotation3::from_axis_angle(&Vector3::x_axis(), 3f64.to_radians())
+            .into_inner()
+            .transpose()
+    }
+
+    /// Per-axis conversion of the inboard sensor [nT/count].
+    const INBOARD_CONVERSION: [f64; 3] = [0.25, 0.5, 1.0];
+
+    const CAMPAIGN: &str = r#"campaign "two sensors" { source data 'data' }
+instrument {
+    sample_rate 10 Hz
+    channel T_OB sensor
+    channel T29 coil
+    channel T_IB housekeeping column t_ib
+    sensor outboard { }
+    sensor inboard {
+        columns raw_ib_x raw_ib_y raw_ib_z
+        temperature T_IB
+        conversion 0.25 nT/count 0.5 nT/count 1.0 nT/count
+        turn 3 deg about X_m
+    }
+}
+position 1 "Standard Alignment" { X_m = X_c, Y_m = Y_c, Z_m = Z_c }
+program LIN11000XYZ.MAG linearity {
+    axes X_c Y_c Z_c
+    levels ±1000 nT to ±11000 nT step 2000 nT
+    dwell 24 s, zero between
+}
+day 2014-01-10 {
+    position 1
+    data {
+        '14-01-10\17-07-01.CCR'  LIN11000XYZ.MAG
+    }
+}
+defaults linear { offset_trend order 2; settle 1 s }
+linear lin_ob "Calibration of the outboard sensor" { file '14-01-10\17-07-01.CCR'; sensor outboard }
+linear lin_ib "Calibration of the inboard sensor" { file '14-01-10\17-07-01.CCR'; sensor inboard }
+"#;
+
+    /// One file with both sensors' columns, each simulated from its own truth with its own
+    /// noise, the inboard one in counts of its per-axis conversion.
+    fn write_file(dir: &std::path::Path) {
+        let program = common::lin_program(24.0);
+        let duration_s: f64 = program.iter().map(|(d, _)| d).sum();
+        let outboard = common::simulate(
+            &program,
+            &common::mascot_like_phi(),
+            &Matrix3::identity(),
+            |t| common::quadratic_b_or(t, duration_s),
+            11,
+        );
+        let inboard = common::simulate(
+            &program,
+            &inboard_phi(),
+            &inboard_r_nom(),
+            |t| -0.5 * common::quadratic_b_or(t, duration_s),
+            12,
+        );
+        let mut text = String::from(
+            "t,fld_x,fld_y,fld_z,raw_x,raw_y,raw_z,t_sensor,t_coil,raw_ib_x,raw_ib_y,raw_ib_z,t_ib\n",
+        );
+        for i in 0..outboard.len() {
+            let (f, o, b) = (
+                outboard.field_nt[i],
+                outboard.raw_ent[i],
+                inboard.raw_ent[i],
+            );
+            text.push_str(&format!(
+                "{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+                outboard.t_s[i],
+                f.x,
+                f.y,
+                f.z,
+                o.x,
+                o.y,
+                o.z,
+                outboard.t_sensor_c[i],
+                outboard.t_coil_c[i],
+                b.x / INBOARD_CONVERSION[0],
+                b.y / INBOARD_CONVERSION[1],
+                b.z / INBOARD_CONVERSION[2],
+                -20.0
+            ));
+        }
+        let folder = dir.join("data/14-01-10");
+        std::fs::create_dir_all(&folder).unwrap();
+        std::fs::write(folder.join("17-07-01.CCR.csv"), text).unwrap();
+    }
+
+    fn matrix(v: &serde_json::Value) -> Matrix3<f64> {
+        Matrix3::from_fn(|r, c| v[r][c].as_f64().unwrap())
+    }
+
+    /// Both sensors of one file calibrate to their own truth: every element of Φ within 5 of
+    /// its 1σ (the fit's, from the simulated noise of 0.05 enT), and the inboard sensor's
+    /// `R_nom` is its bracket's turn. Read with the outboard sensor's columns, the inboard step
+    /// would be off by hundreds of its 1σ (asserted), so the comparison tells them apart.
+    #[test]
+    fn each_sensor_of_one_file_calibrates_to_its_own_truth() {
+        let dir = tempfile::tempdir().unwrap();
+        write_file(dir.path());
+        let file = dir.path().join("two.camp");
+        std::fs::write(&file, CAMPAIGN).unwrap();
+        assert_eq!(common::check_errors(CAMPAIGN), Vec::<String>::new());
+        let results = common::run_ok(&file, &dir.path().join("out"));
+        assert_eq!(results["failures"], serde_json::json!([]));
+        let step = |id: &str| {
+            results["linear"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .find(|l| l["id"] == id)
+                .unwrap()
+                .clone()
+        };
+        let mut apart = 0.0f64;
+        for (id, truth) in [
+            ("lin_ob", common::mascot_like_phi()),
+            ("lin_ib", inboard_phi()),
+        ] {
+            let s = step(id);
+            let (phi, std) = (matrix(&s["phi"]), matrix(&s["phi_std"]));
+            for k in 0..9 {
+                assert!(std[k] > 0.0 && std[k] < 1e-4, "{id}: Φ 1σ {}", std[k]);
+                assert!(
+                    (phi[k] - truth[k]).abs() < 5.0 * std[k],
+                    "{id}: Φ[{k}] = {} against {} (1σ {:e})",
+                    phi[k],
+                    truth[k],
+                    std[k]
+                );
+                if id == "lin_ib" {
+                    apart = apart.max((common::mascot_like_phi()[k] - truth[k]).abs() / std[k]);
+                }
+            }
+        }
+        assert!(apart > 100.0, "the sensors differ by only {apart:.0}σ");
+        let r_nom = matrix(&step("lin_ib")["r_nom"]);
+        assert!((r_nom - inboard_r_nom()).amax() < 1e-12, "{r_nom}");
+        // The inboard step's temperature is its own channel's.
+        assert_eq!(step("lin_ib")["mean_sensor_temperature_c"], -20.0);
+        // results.json says which sensor each step calibrated and how it was read.
+        assert_eq!(results["parts"]["lin_ib"]["sensor"], "inboard");
+        assert_eq!(results["parts"]["lin_ib"]["columns"]["raw"][2], "raw_ib_z");
+        assert_eq!(
+            results["parts"]["lin_ib"]["conversion_nt_per_count"],
+            serde_json::json!(INBOARD_CONVERSION)
+        );
+        assert_eq!(results["parts"]["lin_ob"]["sensor"], "outboard");
+    }
+}

@@ -446,7 +446,7 @@ fn a_lin_file_of_the_second_campaigns_twin_agrees() {
     // turned 90° about Z (its mapping in tern_2026.camp).
     let file = out.join("26-03-02").join("09-10-00.CCR.csv");
     let options = fluxcamp::data::measurement::ReadOptions {
-        conversion_nt_per_count: 0.25,
+        conversion_nt_per_count: [0.25; 3],
         ..Default::default()
     };
     let samples = read_measurement_file_with(&file, &options).unwrap().samples;

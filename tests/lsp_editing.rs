@@ -172,10 +172,12 @@ fn every_keyword_is_explained_on_hover_from_the_reference() {
     use fluxcamp::lsp::hover::keyword_reference;
     use fluxcamp::syntax::lower::keywords;
     let reference: Vec<(&str, &str, &str)> = keyword_reference().collect();
-    let places: [(&str, &[&str]); 17] = [
+    let places: [(&str, &[&str]); 19] = [
         ("the top level", keywords::TOP),
         ("`campaign`", keywords::CAMPAIGN),
         ("`instrument`", keywords::INSTRUMENT),
+        ("`sensor`", keywords::SENSOR),
+        ("every measurement step", keywords::MEASUREMENT_STEP),
         ("`noise`", keywords::NOISE),
         ("`facility_uncertainty`", keywords::FACILITY_UNCERTAINTY),
         ("`position`", keywords::POSITION),

@@ -31,6 +31,10 @@ pub struct ApplyArgs {
     /// for standard output.
     #[arg(long, value_name = "OUT.csv")]
     pub out: PathBuf,
+    /// The sensor and range to apply, `sensor/range` (`outboard/R2`), where the calibration
+    /// holds one for each.
+    #[arg(long, value_name = "SENSOR/RANGE")]
+    pub part: Option<String>,
 }
 
 /// An output path as messages name it: `-` is standard output.
@@ -91,6 +95,15 @@ pub fn run_to(args: &ApplyArgs, err: &mut dyn Write) -> u8 {
     {
         Ok(CalibrationFile::Linear(c)) => c,
         Ok(CalibrationFile::Instrument(c)) => return apply_combined(args, &c, &text, err),
+        Ok(CalibrationFile::Set(set)) => {
+            return match crate::interpret::apply::choose_part(&set, args.part.as_deref()) {
+                Ok(c) => apply_combined(args, c, &text, err),
+                Err(e) => {
+                    let _ = writeln!(err, "error: {}: {e}", shown(&args.calibration));
+                    2
+                }
+            };
+        }
         Err(e) => {
             let _ = writeln!(err, "error: {}: {e}", shown(&args.calibration));
             return 1;

@@ -7,10 +7,10 @@ pub mod source;
 pub mod twin;
 
 pub use measurement::{
-    Measurement, MeasurementStream, ReadError, ReadOptions, read_measurement,
+    Measurement, MeasurementStream, ReadError, ReadOptions, SensorColumns, read_measurement,
     read_measurement_file, read_measurement_file_with, read_measurement_with, write_measurement,
     write_measurement_with,
 };
 pub use root::DataRoot;
-pub use source::{DataSource, Provenance, SourceError};
+pub use source::{DataSource, Provenance, Reading, SourceError};
 pub use twin::TwinSource;

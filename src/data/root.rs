@@ -3,7 +3,7 @@
 
 use super::fingerprint::HashingReader;
 use super::measurement::{ReadError, ReadOptions, read_measurement_with};
-use super::source::{DataSource, Provenance, SourceError};
+use super::source::{DataSource, Provenance, Reading, SourceError};
 use crate::engine::Samples;
 use std::collections::BTreeSet;
 use std::path::{Component, Path, PathBuf};
@@ -129,6 +129,14 @@ impl DataSource for DataRoot {
     }
 
     fn load_with_fingerprint(&self, name: &str) -> Result<(Samples, Option<String>), SourceError> {
+        self.load_reading(name, &Reading::default())
+    }
+
+    fn load_reading(
+        &self,
+        name: &str,
+        reading: &Reading,
+    ) -> Result<(Samples, Option<String>), SourceError> {
         let path = self.resolve(name)?;
         self.refuse_links(&path)?;
         let file_name = path.display().to_string();
@@ -138,7 +146,10 @@ impl DataSource for DataRoot {
         })?;
         let options = ReadOptions {
             declared_positions: self.declared_positions.as_ref(),
-            conversion_nt_per_count: self.conversion_nt_per_count,
+            conversion_nt_per_count: reading
+                .conversion_nt_per_count
+                .unwrap_or([self.conversion_nt_per_count; 3]),
+            sensor_columns: reading.columns.as_ref(),
         };
         // One pass: the bytes are hashed as the reader takes them, never held whole.
         let mut hashing = HashingReader::new(file);

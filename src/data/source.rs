@@ -1,7 +1,7 @@
 //! Where measurements come from. Analyses read through [`DataSource`] and never learn whether
 //! the samples came from files under a data root or from the digital twin.
 
-use super::measurement::ReadError;
+use super::measurement::{ReadError, SensorColumns};
 use crate::engine::Samples;
 
 /// Why a measurement could not be delivered.
@@ -77,5 +77,66 @@ pub trait DataSource: Sync {
     /// can say exactly which data they came from.
     fn load_with_fingerprint(&self, name: &str) -> Result<(Samples, Option<String>), SourceError> {
         self.load(name).map(|s| (s, None))
+    }
+
+    /// [`Self::load_with_fingerprint`] of one sensor of an instrument with several, or at a
+    /// conversion of its own: what a step declares it reads. A source that holds one sensor
+    /// at one conversion refuses any other reading rather than give the wrong sensor's data.
+    fn load_reading(
+        &self,
+        name: &str,
+        reading: &Reading,
+    ) -> Result<(Samples, Option<String>), SourceError> {
+        if reading.is_plain() {
+            return self.load_with_fingerprint(name);
+        }
+        Err(SourceError::Unavailable(format!(
+            "{} holds one sensor at the campaign's conversion; it cannot give {}",
+            self.describe(),
+            reading.describe()
+        )))
+    }
+}
+
+/// What a step reads of a measurement: which sensor's columns, and at what conversion, where
+/// the instrument declares more than the format's one sensor at one conversion.
+#[derive(Debug, Clone, PartialEq, Default, serde::Serialize)]
+pub struct Reading {
+    /// The sensor, by its place among the instrument's sensors and its name; `None` for an
+    /// instrument that declares none.
+    pub sensor: Option<(usize, String)>,
+    /// Its columns in the file, where they are not `raw_x`, `raw_y`, `raw_z`, `t_sensor`.
+    pub columns: Option<SensorColumns>,
+    /// Engineering nT per count of each raw axis, where the step's sensor or range declares a
+    /// conversion of its own (otherwise the instrument's).
+    pub conversion_nt_per_count: Option<[f64; 3]>,
+}
+
+impl Reading {
+    /// Whether this is the format's one sensor at the instrument's conversion: the first or
+    /// only sensor, in the format's own columns.
+    pub fn is_plain(&self) -> bool {
+        self.sensor.as_ref().is_none_or(|(index, _)| *index == 0)
+            && self.columns.is_none()
+            && self.conversion_nt_per_count.is_none()
+    }
+
+    /// What is read, in words: "sensor `inboard` (columns raw_ib_x, …) at 0.25, 0.25, 0.25
+    /// nT/count".
+    pub fn describe(&self) -> String {
+        let mut parts = Vec::new();
+        if let Some((_, name)) = &self.sensor {
+            parts.push(format!("sensor `{name}`"));
+        }
+        if let Some(c) = &self.columns {
+            parts.push(format!(
+                "columns {}, {}, {}, {}",
+                c.raw[0], c.raw[1], c.raw[2], c.temperature
+            ));
+        }
+        if let Some(c) = &self.conversion_nt_per_count {
+            parts.push(format!("at {}, {}, {} nT/count", c[0], c[1], c[2]));
+        }
+        parts.join(", ")
     }
 }

@@ -157,7 +157,7 @@ pub fn analyse_file<'a, T>(
 ) -> Result<T, AnalyseError> {
     let input = input.into();
     let options = ReadOptions {
-        conversion_nt_per_count,
+        conversion_nt_per_count: [conversion_nt_per_count; 3],
         ..ReadOptions::default()
     };
     let measurement = match input {
@@ -205,7 +205,7 @@ pub fn linear_retaining<'a>(
         error,
     };
     let read_options = ReadOptions {
-        conversion_nt_per_count,
+        conversion_nt_per_count: [conversion_nt_per_count; 3],
         ..ReadOptions::default()
     };
     let mut fit = LinearStream::new(r_nom, options)

@@ -85,10 +85,15 @@ fn read_samples(
     input: impl Read,
     name: &str,
     conversion_nt_per_count: f64,
+    part: Option<&crate::results::PartResult>,
 ) -> Result<(crate::data::measurement::Measurement, String), ApplyError> {
+    // One sensor of several is read from its own columns, at its own conversion.
     let options = ReadOptions {
         declared_positions: None,
-        conversion_nt_per_count,
+        conversion_nt_per_count: part
+            .and_then(|p| p.conversion_nt_per_count)
+            .unwrap_or([conversion_nt_per_count; 3]),
+        sensor_columns: part.and_then(|p| p.columns.as_ref()),
     };
     let mut hashing = HashingReader::new(input);
     let measurement = read_measurement_with(std::io::BufReader::new(&mut hashing), name, &options)?;
@@ -112,8 +117,12 @@ pub fn apply_linear(
             "the file holds no offset trend B^or(t) (written before fluxcamp recorded it); run the campaign again".to_owned(),
         )
     })?;
-    let (measurement, input_sha256) =
-        read_samples(input, name, calibration.provenance.conversion_nt_per_count)?;
+    let (measurement, input_sha256) = read_samples(
+        input,
+        name,
+        calibration.provenance.conversion_nt_per_count,
+        calibration.part.as_ref(),
+    )?;
     let samples = &measurement.samples;
     let phi = nalgebra::Matrix3::from_fn(|r, c| parameters.phi[r][c]);
     let r_nom = nalgebra::Matrix3::from_fn(|r, c| parameters.r_nom[r][c]);
@@ -145,6 +154,8 @@ pub enum CalibrationFile {
     Linear(Box<ParameterFile<LinearResult>>),
     /// `fluxcamp-calibration/1`.
     Instrument(Box<InstrumentCalibration>),
+    /// `fluxcamp-calibration-set/1`: one per sensor and range.
+    Set(Box<instrument::CalibrationSet>),
 }
 
 /// Reads a calibration file of either kind `apply` can use, refusing others.
@@ -156,7 +167,32 @@ pub fn read_calibration(text: &str) -> Result<CalibrationFile, ApplyError> {
             .map(|c| CalibrationFile::Instrument(Box::new(c)))
             .map_err(ApplyError::Calibration);
     }
+    if value.get("format").and_then(|f| f.as_str()) == Some(instrument::SET_FORMAT) {
+        return instrument::set_from_toml(text)
+            .map(|c| CalibrationFile::Set(Box::new(c)))
+            .map_err(ApplyError::Calibration);
+    }
     read_linear_calibration(text).map(|c| CalibrationFile::Linear(Box::new(c)))
+}
+
+/// The calibration of `part` (`outboard/R2`) in `set`, or of its only member where `part` is
+/// not given; otherwise what to choose from.
+pub fn choose_part<'a>(
+    set: &'a instrument::CalibrationSet,
+    part: Option<&str>,
+) -> Result<&'a InstrumentCalibration, String> {
+    let names = || set.parts.keys().cloned().collect::<Vec<_>>().join(", ");
+    match part {
+        Some(p) => set
+            .parts
+            .get(p)
+            .ok_or_else(|| format!("it holds no calibration of `{p}`; it holds {}", names())),
+        None if set.parts.len() == 1 => Ok(set.parts.values().next().expect("one member")),
+        None => Err(format!(
+            "it holds one calibration for each sensor and range ({}): choose one with --part",
+            names()
+        )),
+    }
 }
 
 /// The combined calibration applied to every sample of the measurement file read from
@@ -171,8 +207,12 @@ pub fn apply_instrument(
     input: impl Read,
     name: &str,
 ) -> Result<Calibrated, ApplyError> {
-    let (measurement, input_sha256) =
-        read_samples(input, name, calibration.provenance.conversion_nt_per_count)?;
+    let (measurement, input_sha256) = read_samples(
+        input,
+        name,
+        calibration.provenance.conversion_nt_per_count,
+        calibration.part.as_ref(),
+    )?;
     let samples = &measurement.samples;
     let matrix = |m: &[[f64; 3]; 3]| Matrix3::from_fn(|r, c| m[r][c]);
     let mounting = matrix(&calibration.rotation.r_nom) * matrix(&calibration.rotation.rho);

@@ -27,7 +27,7 @@ use crate::engine::thermal::{
     FrequencyStepSummary, thermal_frequency, thermal_linear, thermal_offset,
 };
 use crate::engine::{LinearCalibration, OffsetCalibration, calibrate_linear, calibrate_offset};
-use crate::plan::{InstrumentPlan, Plan, PlannedKind, PlannedStep};
+use crate::plan::{Plan, PlannedKind, PlannedStep};
 use crate::report::figure::{Figure, render_svg};
 use crate::report::figures::{
     ChannelNames, TemperatureTrace, complete_temperature_profile, frequency_figures,
@@ -210,15 +210,7 @@ pub fn execute(
             // A panic is a defect, but it fails its own step only: the others are written.
             let measured = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
                 let figures = plan.reports_separately(step);
-                measure(
-                    i,
-                    step,
-                    figures,
-                    &plan.instrument,
-                    channels,
-                    source,
-                    row_start,
-                )
+                measure(i, step, figures, channels, source, row_start)
             }))
             .unwrap_or_else(|panic| Measured::failed(i, internal_error(panic.as_ref())));
             progress.step_done(&step.id);
@@ -251,6 +243,21 @@ pub fn execute(
         comparison: vec![],
         comparison_counts: None,
         noise_model: None,
+        parts: plan
+            .steps
+            .iter()
+            .filter(|s| s.part.sensor.is_some() || s.part.range.is_some() || s.part.mode.is_some())
+            .map(|s| {
+                let part = crate::results::PartResult {
+                    sensor: s.part.sensor.clone(),
+                    range: s.part.range.clone(),
+                    mode: s.part.mode.clone(),
+                    columns: s.part.reading.columns.clone(),
+                    conversion_nt_per_count: s.part.reading.conversion_nt_per_count,
+                };
+                (s.id.clone(), part)
+            })
+            .collect(),
     };
     // The figures and traces move out of the steps; the outcomes stay for the thermal fits.
     let mut figures: Vec<Figure> = Vec::new();
@@ -465,14 +472,13 @@ fn measure(
     index: usize,
     step: &PlannedStep,
     figures: bool,
-    instrument: &InstrumentPlan,
     channels: &ChannelNames,
     source: &dyn DataSource,
     row_start: &BTreeMap<String, f64>,
 ) -> Measured {
     let file = step.file().unwrap_or_default();
     let load_started = Instant::now();
-    let loaded = source.load_with_fingerprint(file);
+    let loaded = source.load_reading(file, &step.part.reading);
     let data_s = load_started.elapsed().as_secs_f64();
     let (samples, digest) = match loaded {
         Ok(l) => l,
@@ -492,7 +498,7 @@ fn measure(
     let analysis_started = Instant::now();
     // Data at another rate than declared are another instrument's, or the wrong files: every
     // duration the analysis derives from the declaration would be wrong.
-    let rate_checked = match instrument.sample_rate_hz {
+    let rate_checked = match step.part.sample_rate_hz {
         Some(declared) => samples.check_rate(declared).map_err(|e| e.to_string()),
         None => Ok(()),
     };
@@ -515,7 +521,7 @@ fn measure(
             .map_err(|e| e.to_string()),
         PlannedKind::Frequency { options, .. } => analyse_frequency(&samples, options)
             .and_then(|r| {
-                if let Some(declared) = instrument.sample_rate_hz {
+                if let Some(declared) = step.part.sample_rate_hz {
                     check_rate(declared, r.fs_mean_hz, "the fitted sampling frequency f_s")?;
                 }
                 Ok(Outcome::Frequency(Box::new(r)))

@@ -400,9 +400,25 @@ fn build_outputs(
         .iter()
         .any(|s| matches!(s.kind, crate::plan::PlannedKind::Thermal { .. }));
     let channel = crate::report::figures::ChannelNames::of(plan).sensor;
-    match crate::results::instrument::instrument_calibration(&context, Some(&channel))
-        .and_then(|c| crate::results::instrument::to_toml(&c))
-    {
+    let calibration = if crate::results::instrument::calibrated_parts(&run.results).is_empty() {
+        crate::results::instrument::instrument_calibration(&context, Some(&channel))
+            .and_then(|c| crate::results::instrument::to_toml(&c))
+    } else {
+        // One calibration per sensor and range; a part without its fits is named, the others
+        // are written.
+        let (set, missing) = crate::results::instrument::calibration_set(&context, Some(&channel));
+        for (part, why) in missing {
+            written.warnings.push(format!(
+                "{INSTRUMENT_CALIBRATION} holds no calibration of {part}: {why}"
+            ));
+        }
+        if set.parts.is_empty() {
+            Err("no sensor and range has its thermal linear and offset fits".to_owned())
+        } else {
+            crate::results::instrument::set_to_toml(&set)
+        }
+    };
+    match calibration {
         Ok(text) => {
             write(dir.join(INSTRUMENT_CALIBRATION), text.as_bytes())?;
             written.instrument_calibration = true;

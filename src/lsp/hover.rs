@@ -70,6 +70,11 @@ fn keyword(doc: &Document, atom: &Atom) -> Option<String> {
         Some(&"data") => "a data row".to_owned(),
         Some(&"defaults") => "`linear`".to_owned(),
         Some(_) if keywords::EVERY_STEP.contains(&word.as_str()) => "every step".to_owned(),
+        Some(&("linear" | "offset" | "frequency"))
+            if keywords::MEASUREMENT_STEP.contains(&word.as_str()) =>
+        {
+            "every measurement step".to_owned()
+        }
         Some(block) => format!("`{block}`"),
     };
     let (_, _, text) = keyword_reference().find(|(w, p, _)| w == word && *p == place)?;

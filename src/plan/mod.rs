@@ -5,6 +5,7 @@
 pub mod document;
 pub mod facility;
 pub mod noise;
+pub mod part;
 pub mod predict;
 pub mod setups;
 pub mod timeline;
@@ -38,6 +39,20 @@ pub fn lower(campaign: &Campaign) -> Result<Plan, Vec<String>> {
     let mut steps = Vec::new();
     for step in &campaign.steps {
         let id = step.name.value.clone();
+        // A thermal fit's part is its inputs' (below).
+        let resolved = match &step.kind {
+            StepKind::Thermal(_) => Ok(part::StepPart::default()),
+            _ => part::resolve(campaign, &step.part),
+        };
+        let part = match resolved {
+            Ok(p) => p,
+            Err(why) => {
+                problems.push(format!("step {id}: {why}"));
+                continue;
+            }
+        };
+        // A second sensor sits on the positions' mounting turned by its own.
+        let mounted = |r: nalgebra::Matrix3<f64>| part.mounting * r;
         let kind = match &step.kind {
             StepKind::Linear(own) => {
                 let s = own.merged(defaults);
@@ -70,7 +85,7 @@ pub fn lower(campaign: &Campaign) -> Result<Plan, Vec<String>> {
                 PlannedKind::Linear {
                     file,
                     position: position.unwrap_or_default(),
-                    r_nom,
+                    r_nom: mounted(r_nom),
                     options,
                     facility: FacilitySettings {
                         field_source: s.field_source.as_ref().map(|f| f.value.clone()),
@@ -101,7 +116,7 @@ pub fn lower(campaign: &Campaign) -> Result<Plan, Vec<String>> {
                 PlannedKind::Offset {
                     file,
                     pairs: [x, y, z],
-                    rotations: rotations.clone(),
+                    rotations: rotations.iter().map(|(k, r)| (*k, mounted(*r))).collect(),
                     options: OffsetOptions {
                         settle_s: s
                             .settle
@@ -119,11 +134,7 @@ pub fn lower(campaign: &Campaign) -> Result<Plan, Vec<String>> {
                     Some(syntax::CornerMethod::Fit) => CornerMethod::Fit,
                     _ => CornerMethod::Crossing,
                 };
-                let nominal_rate_hz = campaign
-                    .instrument
-                    .as_ref()
-                    .and_then(|i| i.sample_rate.as_ref())
-                    .map(|q| q.value.value);
+                let nominal_rate_hz = part.sample_rate_hz;
                 let program_axis = campaign
                     .program_of_file(&file)
                     .and_then(|p| p.axis.as_ref().map(|a| a.value));
@@ -137,7 +148,8 @@ pub fn lower(campaign: &Campaign) -> Result<Plan, Vec<String>> {
                         .get(file.as_str())
                         .and_then(|p| campaign.position(p))
                         .and_then(Position::r_nom),
-                };
+                }
+                .map(mounted);
                 PlannedKind::Frequency {
                     file,
                     options: FrequencyOptions {
@@ -180,6 +192,7 @@ pub fn lower(campaign: &Campaign) -> Result<Plan, Vec<String>> {
             parameter_file: step.parameter_file.as_ref().map(|s| s.value.clone()),
             text: step.text.iter().map(|t| t.value.clone()).collect(),
             reported: step.reported.clone(),
+            part,
             kind,
         });
     }
@@ -195,8 +208,23 @@ pub fn lower(campaign: &Campaign) -> Result<Plan, Vec<String>> {
             ));
         }
     }
-    // Thermal fits after every step they use.
+    // Thermal fits after every step they use, each of the sensor and range of its inputs
+    // (which `check` holds to one).
     steps.sort_by_key(|s| matches!(s.kind, PlannedKind::Thermal { .. }));
+    let parts: BTreeMap<String, part::StepPart> = steps
+        .iter()
+        .filter(|s| s.file().is_some())
+        .map(|s| (s.id.clone(), s.part.clone()))
+        .collect();
+    for step in &mut steps {
+        if let Some(first) = step.depends_on().iter().find_map(|i| parts.get(i)) {
+            step.part = part::StepPart {
+                sensor: first.sensor.clone(),
+                range: first.range.clone(),
+                ..part::StepPart::default()
+            };
+        }
+    }
     if !problems.is_empty() {
         return Err(problems);
     }

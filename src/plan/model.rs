@@ -167,6 +167,8 @@ pub struct PlannedStep {
     pub text: Vec<String>,
     /// The values its report section printed, which the run is compared with.
     pub reported: Vec<syntax::reported::Reported>,
+    /// The sensor, range and mode it calibrates, and how its file is read.
+    pub part: super::part::StepPart,
     /// What it computes.
     pub kind: PlannedKind,
 }

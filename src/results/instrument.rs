@@ -290,6 +290,10 @@ pub struct InstrumentCalibration {
     /// The true sample rate, where the campaign measures it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sample_rate: Option<SampleRate>,
+    /// The sensor and range it calibrates, and how their samples are read (columns,
+    /// conversion per axis), for an instrument that declares several.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub part: Option<crate::results::PartResult>,
 }
 
 fn polynomials(
@@ -322,9 +326,22 @@ fn polynomials(
     })
 }
 
-/// The one thermal fit of `kind`, or why there is none to use.
-fn the_fit<'a>(results: &'a Results, kind: &str) -> Result<&'a ThermalResult, String> {
-    let fits: Vec<&ThermalResult> = results.thermal.iter().filter(|t| t.kind == kind).collect();
+/// The one thermal fit of `kind` of the sensor and range `part` (`None` for an instrument that
+/// declares none), or why there is none to use.
+fn the_fit<'a>(
+    results: &'a Results,
+    kind: &str,
+    part: Option<&str>,
+) -> Result<&'a ThermalResult, String> {
+    let fits: Vec<&ThermalResult> = results
+        .thermal
+        .iter()
+        .filter(|t| t.kind == kind && results.part_of(&t.id).as_deref() == part)
+        .collect();
+    let kind = match part {
+        Some(part) => format!("{kind} ({part})"),
+        None => kind.to_owned(),
+    };
     match fits.as_slice() {
         [one] => Ok(one),
         [] => Err(format!("the run has no thermal {kind} fit")),
@@ -346,9 +363,19 @@ pub fn instrument_calibration(
     context: &Context<'_>,
     sensor_channel: Option<&str>,
 ) -> Result<InstrumentCalibration, String> {
+    instrument_calibration_of(context, sensor_channel, None)
+}
+
+/// The combined calibration of one sensor and range of an instrument with several (`part`,
+/// `outboard/R2`), from the thermal fits of that part alone.
+pub fn instrument_calibration_of(
+    context: &Context<'_>,
+    sensor_channel: Option<&str>,
+    part: Option<&str>,
+) -> Result<InstrumentCalibration, String> {
     let results = context.results;
-    let linear = the_fit(results, "linear")?;
-    let offset = the_fit(results, "offset")?;
+    let linear = the_fit(results, "linear", part)?;
+    let offset = the_fit(results, "offset", part)?;
     let sensitivity = polynomials(results, linear, "sigma", linear.sigma.as_ref())?;
     let misalignment_deg = polynomials(
         results,
@@ -380,7 +407,7 @@ pub fn instrument_calibration(
             / n)
             .sqrt()
     });
-    let (corner_hz, sample_rate) = match the_fit(results, "frequency") {
+    let (corner_hz, sample_rate) = match the_fit(results, "frequency", part) {
         Ok(f) => (
             Some(polynomials(results, f, "f3db_hz", f.f3db_hz.as_ref())?),
             match (f.sample_rate_mean_hz, f.sample_rate_std_hz) {
@@ -469,6 +496,7 @@ pub fn instrument_calibration(
         model_error_nt,
         corner_hz,
         sample_rate,
+        part: part.and(results.parts.get(initial).cloned()),
     })
 }
 
@@ -487,10 +515,92 @@ pub fn to_toml(calibration: &InstrumentCalibration) -> Result<String, String> {
     ))
 }
 
+/// The format of a `calibration.toml` that holds one calibration per sensor and range.
+pub const SET_FORMAT: &str = "fluxcamp-calibration-set/1";
+
+/// `calibration.toml` of an instrument with several sensors or ranges: one calibration each,
+/// by `sensor/range`, since every one of them has its own parameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct CalibrationSet {
+    /// [`SET_FORMAT`].
+    pub format: String,
+    /// Each sensor and range's calibration, by `sensor/range` (`outboard/R2`).
+    pub parts: BTreeMap<String, InstrumentCalibration>,
+}
+
+/// The sensors and ranges the run's thermal fits calibrate, in order; empty for an instrument
+/// that declares none.
+pub fn calibrated_parts(results: &Results) -> Vec<String> {
+    let parts: std::collections::BTreeSet<String> = results
+        .thermal
+        .iter()
+        .filter_map(|t| results.part_of(&t.id))
+        .collect();
+    parts.into_iter().collect()
+}
+
+/// The set of calibrations of every sensor and range the run calibrates, with why any part
+/// has none (a part without its fits does not keep the others from being written).
+pub fn calibration_set(
+    context: &Context<'_>,
+    sensor_channel: Option<&str>,
+) -> (CalibrationSet, Vec<(String, String)>) {
+    let mut set = CalibrationSet {
+        format: SET_FORMAT.to_owned(),
+        parts: BTreeMap::new(),
+    };
+    let mut missing = Vec::new();
+    for part in calibrated_parts(context.results) {
+        match instrument_calibration_of(context, sensor_channel, Some(&part)) {
+            Ok(c) => {
+                set.parts.insert(part, c);
+            }
+            Err(why) => missing.push((part, why)),
+        }
+    }
+    (set, missing)
+}
+
+/// The set as TOML, under a comment that says what it is.
+pub fn set_to_toml(set: &CalibrationSet) -> Result<String, String> {
+    let body = toml::to_string(set).map_err(|e| e.to_string())?;
+    let names: Vec<&str> = set.parts.keys().map(String::as_str).collect();
+    let campaign = set
+        .parts
+        .values()
+        .next()
+        .map_or("", |c| c.provenance.campaign.as_str());
+    let simulated = if set.parts.values().any(|c| c.provenance.simulated) {
+        "\n# SIMULATED: computed from the digital twin, not from measurements; it calibrates no instrument."
+    } else {
+        ""
+    };
+    Ok(format!(
+        "# fluxcamp instrument calibration of {campaign}: one for each sensor and range ({}); `apply --part` chooses one.{simulated}\n{body}",
+        names.join(", ")
+    ))
+}
+
+/// Reads a set of calibrations, refusing any other format or a malformed member.
+pub fn set_from_toml(text: &str) -> Result<CalibrationSet, String> {
+    let set: CalibrationSet =
+        toml::from_str(text).map_err(|e| format!("a malformed {SET_FORMAT} file: {e}"))?;
+    for calibration in set.parts.values() {
+        validate(calibration)?;
+    }
+    Ok(set)
+}
+
 /// Reads a combined calibration, refusing any other format or version.
 pub fn from_toml(text: &str) -> Result<InstrumentCalibration, String> {
     let file: InstrumentCalibration =
         toml::from_str(text).map_err(|e| format!("a malformed {FORMAT} file: {e}"))?;
+    validate(&file)?;
+    Ok(file)
+}
+
+/// Refuses a calibration whose polynomials are not one per axis or not finite.
+fn validate(file: &InstrumentCalibration) -> Result<(), String> {
     for p in [&file.sensitivity, &file.misalignment_deg, &file.offset_ent] {
         if p.coefficients.len() != 3 || p.coefficient_std.len() != 3 {
             return Err(format!(
@@ -505,5 +615,5 @@ pub fn from_toml(text: &str) -> Result<InstrumentCalibration, String> {
             ));
         }
     }
-    Ok(file)
+    Ok(())
 }

@@ -16,7 +16,7 @@ pub mod run;
 pub mod schema;
 pub mod steps;
 
-pub use run::{CampaignInfo, Failure, Results};
+pub use run::{CampaignInfo, Failure, PartResult, Results};
 pub use steps::{
     AmplitudeResult, FrequencyResult, LinearResult, Mat3, MisalignmentResult, ModelErrorResult,
     OffsetResult, OffsetTrend, PairResult, PositionResult, Stats3Result, ThermalResult,

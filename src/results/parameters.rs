@@ -120,6 +120,11 @@ pub struct ParameterFile<T> {
     /// method), as `plan --format json` gives them: what repeating the analysis needs.
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub analysis: BTreeMap<String, serde_json::Value>,
+    /// The sensor and range the step calibrated and how its samples were read (columns,
+    /// conversion per axis), for an instrument that declares several: applying the file reads
+    /// the same.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub part: Option<crate::results::PartResult>,
     /// The step's entry of `results.json`, in its order.
     pub parameters: T,
 }
@@ -187,6 +192,7 @@ pub fn parameter_file<T: Serialize + Clone>(
         }
         (None, None) => "no temperature is known for these numbers",
     };
+    let part = context.results.parts.get(&id).cloned();
     Ok(ParameterFile {
         format: format_name(kind),
         step: id,
@@ -201,6 +207,7 @@ pub fn parameter_file<T: Serialize + Clone>(
         },
         units: units(&json),
         analysis,
+        part,
         parameters: entry.clone(),
     })
 }

@@ -76,4 +76,42 @@ pub struct Results {
     /// from (`from`, `model`), where the run has one (a twin, or the instrument block's).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub noise_model: Option<serde_json::Value>,
+    /// Beyond the contract: the sensor, field range and mode each step calibrated, by step,
+    /// for an instrument that declares them (every sensor and range has its own parameters).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub parts: BTreeMap<String, PartResult>,
+}
+
+/// The part of the instrument one step calibrated.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct PartResult {
+    /// The sensor.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sensor: Option<String>,
+    /// The field range.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub range: Option<String>,
+    /// The recording mode.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mode: Option<String>,
+    /// The sensor's columns in the files, where they are not the format's own.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub columns: Option<crate::data::SensorColumns>,
+    /// Engineering nT per count of each raw axis, where the sensor or range declares its own.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub conversion_nt_per_count: Option<[f64; 3]>,
+}
+
+impl PartResult {
+    /// `outboard/R2`: the sensor and range, the group a calibration belongs to.
+    pub fn label(&self) -> Option<String> {
+        crate::plan::part::part_label(self.sensor.as_deref(), self.range.as_deref())
+    }
+}
+
+impl Results {
+    /// The sensor and range `step` calibrated, as [`PartResult::label`] writes them.
+    pub fn part_of(&self, step: &str) -> Option<String> {
+        self.parts.get(step).and_then(PartResult::label)
+    }
 }

@@ -83,6 +83,17 @@ pub fn calibration_schema() -> Value {
     schema
 }
 
+/// The schema of a `calibration.toml` with one calibration per sensor and range.
+pub fn calibration_set_schema() -> Value {
+    let mut schema = root::<super::instrument::CalibrationSet>(
+        "calibration-set.schema.json",
+        "fluxcamp-calibration-set/1: the instrument calibrations of one run, one per sensor and range (calibration.toml)",
+        "For an instrument that declares several sensors or ranges: each member, by          `sensor/range`, is a fluxcamp-calibration/1 calibration of that part, with the columns          and conversion its samples are read with. Read as TOML; this schema holds its parsed          form. See docs/calibration-files.md.",
+    );
+    pin_format(&mut schema, super::instrument::SET_FORMAT);
+    schema
+}
+
 /// Every schema with the path under `docs/` it is published at.
 pub fn published() -> Vec<(String, Value)> {
     let mut out = vec![("results.schema.json".to_owned(), results_schema())];
@@ -94,6 +105,10 @@ pub fn published() -> Vec<(String, Value)> {
     out.push((
         "calibration/calibration.schema.json".into(),
         calibration_schema(),
+    ));
+    out.push((
+        "calibration/calibration-set.schema.json".into(),
+        calibration_set_schema(),
     ));
     out
 }

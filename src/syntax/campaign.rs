@@ -11,6 +11,7 @@ use super::tree::{Date, TimeOfDay};
 use super::units::Quantity;
 use crate::engine::frame::{CoilAxis, SensorAxis, SignedAxis};
 
+pub use super::instrument::*;
 pub use super::steps::*;
 
 /// A whole `.camp` file.
@@ -42,31 +43,11 @@ impl Position {
     /// The nominal rotation `R_nom` (coil → sensor): the rotation written out or the axis
     /// mapping's, then every `turn` in order; `None` where neither resolves to a rotation.
     pub fn r_nom(&self) -> Option<nalgebra::Matrix3<f64>> {
-        let mut r = match &self.rotation {
+        let r = match &self.rotation {
             Some(m) => nalgebra::Matrix3::from_row_slice(&m.value),
             None => self.mapping()?.r_nom().ok()?,
         };
-        for turn in &self.turns {
-            let angle_rad = turn.angle.value.value.to_radians();
-            let unit = nalgebra::Vector3::ith_axis;
-            r = match turn.about.value {
-                // The sensor's axes turn about its own axis: R' = Qᵀ R with Q about that axis
-                // in sensor coordinates.
-                TurnAxis::Sensor(a) => {
-                    nalgebra::Rotation3::from_axis_angle(&unit(a.index()), angle_rad)
-                        .into_inner()
-                        .transpose()
-                        * r
-                }
-                // About a coil axis: the sensor's axes (the rows) turn in coil coordinates.
-                TurnAxis::Coil(a) => {
-                    r * nalgebra::Rotation3::from_axis_angle(&unit(a.index()), angle_rad)
-                        .into_inner()
-                        .transpose()
-                }
-            };
-        }
-        Some(r)
+        Some(apply_turns(r, &self.turns))
     }
 
     /// The axis mapping the three equations describe, if each sensor axis has one; whether it
@@ -349,71 +330,6 @@ pub struct Header {
     pub span: Span,
 }
 
-/// Role of a temperature channel.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum ChannelRole {
-    /// On the sensor (T59).
-    Sensor,
-    /// On the coil system (T29).
-    Coil,
-    /// Any other thermistor (electronics, housekeeping).
-    Housekeeping,
-}
-
-/// `channel T59 sensor`.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Channel {
-    /// The channel name used in readings and thermal fits.
-    pub name: Spanned<String>,
-    /// What it measures.
-    pub role: Spanned<ChannelRole>,
-}
-
-/// Phase settings of the three axes, `phase x 104 y 107 z 109`.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Phases {
-    /// Values for X, Y, Z (any may be left out in a change).
-    pub values: [Option<Spanned<i64>>; 3],
-    /// The whole setting.
-    pub span: Span,
-}
-
-/// The `instrument { ... }` block.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Instrument {
-    /// Default DUT phase settings.
-    pub phase: Option<Phases>,
-    /// Nominal sample rate.
-    pub sample_rate: Option<Spanned<Quantity>>,
-    /// Nominal conversion factor.
-    pub conversion: Option<Spanned<Quantity>>,
-    /// Temperature channels.
-    pub channels: Vec<Channel>,
-    /// `noise { … }`: the raw output's noise, which `plan --predict` takes before the twin's.
-    pub noise: Option<NoiseDeclaration>,
-    /// The whole block.
-    pub span: Span,
-}
-
-/// `noise { white 0.003 enT; pink_corner 14 Hz; field 0.121 enT 0.085 enT 0.147 enT at 11000 nT;
-/// field_exponent 0.5; field_correlation 3 s }`: the instrument's noise as a prediction models
-/// it, each part optional.
-#[derive(Debug, Clone, PartialEq)]
-pub struct NoiseDeclaration {
-    /// The white part, rms per sample.
-    pub white: Option<Spanned<Quantity>>,
-    /// Where the 1/f part's density equals the white part's.
-    pub pink_corner: Option<Spanned<Quantity>>,
-    /// The field-dependent part's rms per sensor axis, at the field of the second value.
-    pub field: Option<Spanned<([Quantity; 3], Quantity)>>,
-    /// How the field-dependent part grows with the field: `rms ∝ |B|^exponent`.
-    pub field_exponent: Option<Spanned<f64>>,
-    /// The field-dependent part's correlation time.
-    pub field_correlation: Option<Spanned<Quantity>>,
-    /// The whole block.
-    pub span: Span,
-}
-
 /// `facility_uncertainty { coil_constant 100 ppm; coil_orthogonality 10 arcsec; alignment
 /// 30 arcsec; thermometer 0.1 °C; timing 1 ppm }`: the 1σ of the facility's own errors, each
 /// the same for every run of the campaign, with where each comes from.
@@ -454,24 +370,6 @@ pub struct Equation {
     pub coil: Spanned<SignedAxis>,
     /// The whole equation.
     pub span: Span,
-}
-
-/// The axis a `turn` is about.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum TurnAxis {
-    /// One of the sensor's own axes, as mounted so far.
-    Sensor(SensorAxis),
-    /// One of the coil system's axes.
-    Coil(CoilAxis),
-}
-
-/// `turn 2.5 deg about X_m`: the sensor turned right-handedly by the angle about the axis.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Turn {
-    /// The angle.
-    pub angle: Spanned<Quantity>,
-    /// The axis.
-    pub about: Spanned<TurnAxis>,
 }
 
 /// `position 1 "Standard Alignment" { X_m = X_c, ...; elevation 0 deg azimuth 180 deg }`.

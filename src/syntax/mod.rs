@@ -8,6 +8,7 @@
 
 pub mod campaign;
 pub mod format;
+pub mod instrument;
 pub mod lower;
 pub mod naming;
 pub mod parse;

@@ -228,8 +228,22 @@ pub struct Step {
     /// `reported { … }`: the values the report section printed, which a run compares with
     /// what it reproduces.
     pub reported: Vec<super::reported::Reported>,
+    /// `sensor outboard; range R2; mode burst`: which part of the instrument a measurement
+    /// step calibrates and in which mode it was recorded.
+    pub part: InstrumentPart,
     /// What it does.
     pub kind: StepKind,
     /// The whole declaration.
     pub span: Span,
+}
+
+/// The sensor, field range and mode a measurement step names, each where it names one.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct InstrumentPart {
+    /// `sensor NAME`.
+    pub sensor: Option<Spanned<String>>,
+    /// `range NAME`.
+    pub range: Option<Spanned<String>>,
+    /// `mode NAME`.
+    pub mode: Option<Spanned<String>>,
 }

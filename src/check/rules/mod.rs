@@ -16,12 +16,14 @@ use std::collections::{HashMap, HashSet};
 
 mod days;
 mod facility;
+mod instrument;
 mod steps;
 
 /// Runs every check on a lowered campaign.
 pub fn check_campaign(c: &Campaign, diags: &mut Vec<Diagnostic>) {
     let mut cx = Context::new(c, diags);
     cx.header();
+    cx.instrument();
     cx.names();
     cx.positions();
     cx.programs();
@@ -287,6 +289,12 @@ impl<'c, 'd> Context<'c, 'd> {
             );
             return;
         }
+        self.written_rotation_of(&format!("position `{}`", p.name.value), m);
+    }
+
+    /// A written rotation (of a position or a sensor, `whose`) that is not one: not
+    /// orthonormal, or a mirror.
+    fn written_rotation_of(&mut self, whose: &str, m: &Spanned<[f64; 9]>) {
         let r = nalgebra::Matrix3::from_row_slice(&m.value);
         let departure = (r * r.transpose() - nalgebra::Matrix3::identity()).amax();
         let determinant = r.determinant();
@@ -301,7 +309,7 @@ impl<'c, 'd> Context<'c, 'd> {
             self.diags.push(
                 Diagnostic::error(
                     "camp::position::not_orthonormal",
-                    format!("the rotation of position `{}` {what}", p.name.value),
+                    format!("the rotation of {whose} {what}"),
                 )
                 .label(m.span, "R R^T is not the identity, or det R is not +1")
                 .help("each row is a sensor axis's direction cosines in coil coordinates: unit length, at right angles to the others, right-handed; write them to at least six places"),

@@ -138,15 +138,52 @@ pub struct ReadOptions<'a> {
     /// The positions the campaign declares; a `position` outside them is an error. `None`
     /// accepts any whole number.
     pub declared_positions: Option<&'a BTreeSet<i64>>,
-    /// Engineering nT per ADC count: the raw columns are counts, the samples engineering nT.
-    pub conversion_nt_per_count: f64,
+    /// Engineering nT per ADC count of each raw axis (x, y, z): the raw columns are counts,
+    /// the samples engineering nT.
+    pub conversion_nt_per_count: [f64; 3],
+    /// The file's names of one sensor's columns, for an instrument with several sensors in
+    /// one file; `None` reads `raw_x`, `raw_y`, `raw_z` and `t_sensor`.
+    pub sensor_columns: Option<&'a SensorColumns>,
+}
+
+/// The columns of one sensor of an instrument whose files hold several: its three raw axes
+/// and its temperature, in place of `raw_x`, `raw_y`, `raw_z` and `t_sensor`.
+#[derive(
+    Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize, schemars::JsonSchema,
+)]
+pub struct SensorColumns {
+    /// The raw x, y and z columns.
+    pub raw: [String; 3],
+    /// The sensor temperature column.
+    pub temperature: String,
+}
+
+impl Default for SensorColumns {
+    fn default() -> Self {
+        SensorColumns {
+            raw: ["raw_x", "raw_y", "raw_z"].map(String::from),
+            temperature: "t_sensor".to_string(),
+        }
+    }
+}
+
+impl ReadOptions<'_> {
+    /// The name in the file of the k-th of [`REQUIRED_COLUMNS`].
+    pub fn column_name(&self, k: usize) -> &str {
+        match (self.sensor_columns, k) {
+            (Some(c), 4..=6) => &c.raw[k - 4],
+            (Some(c), 7) => &c.temperature,
+            _ => REQUIRED_COLUMNS[k],
+        }
+    }
 }
 
 impl Default for ReadOptions<'_> {
     fn default() -> Self {
         ReadOptions {
             declared_positions: None,
-            conversion_nt_per_count: 1.0,
+            conversion_nt_per_count: [1.0; 3],
+            sensor_columns: None,
         }
     }
 }

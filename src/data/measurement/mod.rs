@@ -13,6 +13,7 @@ use std::path::Path;
 pub mod format;
 pub use format::{
     FileLocation, Measurement, OPTIONAL_COLUMNS, REQUIRED_COLUMNS, ReadError, ReadOptions,
+    SensorColumns,
 };
 
 /// Reads the measurement file at `path`.
@@ -178,7 +179,7 @@ t,fld_x,fld_y,fld_z,raw_x,raw_y,raw_z,t_sensor,t_coil,position,freq_hz\n\
         // The raw limit is in engineering nT: 2·10⁸ counts of 0.25 nT are 5·10⁷ enT.
         let counts = format!("{header}{ok}0.1,0,0,0,2e8,0,0,16,18,0\n");
         let options = ReadOptions {
-            conversion_nt_per_count: 0.25,
+            conversion_nt_per_count: [0.25; 3],
             ..ReadOptions::default()
         };
         assert!(read_measurement_with(counts.as_bytes(), "x", &options).is_ok());
@@ -201,6 +202,39 @@ t,fld_x,fld_y,fld_z,raw_x,raw_y,raw_z,t_sensor,t_coil,position,freq_hz\n\
         assert_eq!(m.samples.raw_ent[0], Vector3::new(5.0, 6.0, 1.0));
         assert_eq!(m.ignored_columns, vec!["extra".to_string()]);
         assert!(m.samples.position.is_none());
+    }
+
+    #[test]
+    fn one_sensor_of_several_is_read_from_its_own_columns_at_its_own_conversion() {
+        let text = "t,fld_x,fld_y,fld_z,raw_x,raw_y,raw_z,t_sensor,t_coil,\
+                    raw_ib_x,raw_ib_y,raw_ib_z,t_ib\n0,1,2,3,5,6,7,20,18,40,80,120,-30\n";
+        let inboard = SensorColumns {
+            raw: ["raw_ib_x", "raw_ib_y", "raw_ib_z"].map(String::from),
+            temperature: "t_ib".into(),
+        };
+        let options = ReadOptions {
+            conversion_nt_per_count: [0.25, 0.5, 1.0],
+            sensor_columns: Some(&inboard),
+            ..ReadOptions::default()
+        };
+        let m = read_measurement_with(text.as_bytes(), "x", &options).unwrap();
+        // 40, 80, 120 counts at 0.25, 0.5, 1 nT/count.
+        assert_eq!(m.samples.raw_ent[0], Vector3::new(10.0, 40.0, 120.0));
+        assert_eq!(m.samples.t_sensor_c[0], -30.0);
+        // The other sensor's columns are the unused ones.
+        assert_eq!(m.ignored_columns, ["raw_x", "raw_y", "raw_z", "t_sensor"]);
+        // A file without the sensor's columns names the one missing.
+        let other = "t,fld_x,fld_y,fld_z,raw_x,raw_y,raw_z,t_sensor,t_coil\n0,0,0,0,0,0,0,0,0\n";
+        let err = read_measurement_with(other.as_bytes(), "x", &options).unwrap_err();
+        assert!(
+            err.to_string()
+                .contains("required column `raw_ib_x` is missing"),
+            "{err}"
+        );
+        // An impossible value is located at the sensor's own column.
+        let wild = text.replace(",40,80,", ",1e300,80,");
+        let err = read_measurement_with(wild.as_bytes(), "x", &options).unwrap_err();
+        assert!(err.to_string().contains("column `raw_ib_x`"), "{err}");
     }
 
     #[test]

@@ -58,4 +58,37 @@ impl crate::data::DataSource for TwinSource {
         simulate(&self.truth, setup, self.seed)
             .map_err(|e| crate::data::SourceError::Unavailable(e.to_string()))
     }
+
+    /// The twin simulates one sensor, the instrument's first, recorded at its own conversion:
+    /// a step of another sensor, or at another conversion, fails rather than read the first
+    /// sensor's numbers as its own.
+    fn load_reading(
+        &self,
+        name: &str,
+        reading: &crate::data::Reading,
+    ) -> Result<(Samples, Option<String>), crate::data::SourceError> {
+        let refuse = |why: String| {
+            Err(crate::data::SourceError::Unavailable(format!(
+                "the twin truth \"{}\" {why}",
+                self.truth.name
+            )))
+        };
+        if let Some((index, sensor)) = &reading.sensor
+            && *index > 0
+        {
+            return refuse(format!(
+                "simulates the instrument's first sensor only; sensor `{sensor}` is not in it"
+            ));
+        }
+        let recorded = self.truth.conversion_nt_per_count();
+        if let Some(c) = reading.conversion_nt_per_count
+            && c.iter().any(|c| (c - recorded).abs() > 1e-12 * recorded)
+        {
+            return refuse(format!(
+                "records at {recorded} nT/count, the step reads {}, {}, {} nT/count",
+                c[0], c[1], c[2]
+            ));
+        }
+        self.load(name).map(|s| (s, None))
+    }
 }

@@ -1,11 +1,14 @@
-//! The `instrument` block: rate, conversion, channel names and the declared noise.
+//! The `instrument` block: rate, conversion, channels, sensors, ranges, modes and the
+//! declared noise.
 
 use super::cursor::{Cursor, each_setting, set_once};
 use super::header::lower_phases;
 use super::keywords;
+use super::position::{lower_rotation, lower_turn};
 use crate::diagnostic::Diagnostic;
 use crate::syntax::campaign::*;
 use crate::syntax::span::{Span, Spanned};
+use crate::syntax::tree::AtomKind;
 use crate::syntax::tree::Block;
 use crate::syntax::units::{Dimension, Quantity};
 
@@ -17,6 +20,9 @@ pub(super) fn lower_instrument(cur: &mut Cursor<'_, '_>, span: Span) -> Option<I
         conversion: None,
         channels: Vec::new(),
         noise: None,
+        sensors: Vec::new(),
+        ranges: Vec::new(),
+        modes: Vec::new(),
         span,
     };
     each_setting(
@@ -61,9 +67,54 @@ pub(super) fn lower_instrument(cur: &mut Cursor<'_, '_>, span: Span) -> Option<I
                     "coil" => ChannelRole::Coil,
                     _ => ChannelRole::Housekeeping,
                 };
+                let column = match c.peek().and_then(super::cursor::word_of) {
+                    Some("column") => {
+                        c.bump();
+                        c.expect_name("column", "the channel's column in the files")
+                    }
+                    _ => None,
+                };
                 i.channels.push(Channel {
                     name,
                     role: Spanned::new(r, role.span),
+                    column,
+                });
+            }
+            "sensor" => {
+                if let Some(s) = lower_sensor(c, kspan) {
+                    i.sensors.push(s);
+                }
+            }
+            "range" => {
+                let Some(name) = c.expect_name(key, "a range name") else {
+                    return;
+                };
+                let conversion = match c.peek().and_then(super::cursor::word_of) {
+                    Some("conversion") => {
+                        c.bump();
+                        lower_axis_conversion(c, "conversion", kspan)
+                    }
+                    _ => None,
+                };
+                let end = conversion.as_ref().map_or(name.span, |q| q.span);
+                i.ranges.push(RangeDeclaration {
+                    name,
+                    conversion,
+                    span: kspan.to(end),
+                });
+            }
+            "mode" => {
+                let Some(name) = c.expect_name(key, "a mode name") else {
+                    return;
+                };
+                let Some(sample_rate) = c.expect_quantity(key, Dimension::Frequency) else {
+                    return;
+                };
+                let span = kspan.to(sample_rate.span);
+                i.modes.push(ModeDeclaration {
+                    name,
+                    sample_rate,
+                    span,
                 });
             }
             "noise" => {
@@ -89,6 +140,70 @@ pub(super) fn lower_instrument(cur: &mut Cursor<'_, '_>, span: Span) -> Option<I
         },
     );
     Some(i)
+}
+
+/// `sensor NAME { columns …; temperature …; conversion …; rotation […]; turn … }`.
+fn lower_sensor(c: &mut Cursor<'_, '_>, kspan: Span) -> Option<SensorDeclaration> {
+    let name = c.expect_name("sensor", "a sensor name")?;
+    let block = c.expect_block("sensor")?;
+    let mut s = SensorDeclaration {
+        name,
+        columns: None,
+        temperature: None,
+        conversion: None,
+        rotation: None,
+        turns: Vec::new(),
+        span: kspan.to(block.span),
+    };
+    each_setting(
+        block,
+        c.diags,
+        keywords::SENSOR,
+        "in a `sensor` block",
+        |c, key, kspan| match key {
+            "columns" => {
+                let names: Option<Vec<_>> = (0..3)
+                    .map(|_| c.expect_name(key, "the raw x, y and z columns"))
+                    .collect();
+                let v = names.map(|n| {
+                    let span = kspan.to(n[2].span);
+                    Spanned::new([n[0].clone(), n[1].clone(), n[2].clone()], span)
+                });
+                set_once(&mut s.columns, v, key, kspan, c.diags)
+            }
+            "temperature" => {
+                let v = c.expect_name(key, "a temperature channel");
+                set_once(&mut s.temperature, v, key, kspan, c.diags)
+            }
+            "conversion" => {
+                let v = lower_axis_conversion(c, key, kspan);
+                set_once(&mut s.conversion, v, key, kspan, c.diags)
+            }
+            "rotation" => {
+                let v = lower_rotation(c, key, kspan);
+                set_once(&mut s.rotation, v, key, kspan, c.diags)
+            }
+            "turn" => s.turns.extend(lower_turn(c, key)),
+            _ => {}
+        },
+    );
+    Some(s)
+}
+
+/// `conversion 0.25 nT/count` for all three axes, or three values for x, y and z.
+fn lower_axis_conversion(c: &mut Cursor<'_, '_>, key: &str, kspan: Span) -> Option<AxisConversion> {
+    let x = c.expect_quantity(key, Dimension::Conversion)?;
+    let another = matches!(
+        c.peek().map(|a| &a.kind),
+        Some(AtomKind::Quantity(..) | AtomKind::Number(_))
+    );
+    if !another {
+        let span = kspan.to(x.span);
+        return Some(Spanned::new([x.value; 3], span));
+    }
+    let y = c.expect_quantity(key, Dimension::Conversion)?;
+    let z = c.expect_quantity(key, Dimension::Conversion)?;
+    Some(Spanned::new([x.value, y.value, z.value], kspan.to(z.span)))
 }
 
 /// A value of the noise model that must not be negative, or an error on it.

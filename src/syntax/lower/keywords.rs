@@ -51,7 +51,22 @@ pub const FACILITY_UNCERTAINTY: &[&str] = &[
 ];
 
 /// An `instrument` block.
-pub const INSTRUMENT: &[&str] = &["phase", "sample_rate", "conversion", "channel", "noise"];
+pub const INSTRUMENT: &[&str] = &[
+    "phase",
+    "sample_rate",
+    "conversion",
+    "channel",
+    "noise",
+    "sensor",
+    "range",
+    "mode",
+];
+
+/// An instrument's `sensor` block.
+pub const SENSOR: &[&str] = &["columns", "temperature", "conversion", "rotation", "turn"];
+
+/// What every measurement step (linear, offset, frequency) accepts besides its own settings.
+pub const MEASUREMENT_STEP: &[&str] = &["sensor", "range", "mode"];
 
 /// An instrument's `noise` block.
 pub const NOISE: &[&str] = &[
@@ -127,10 +142,12 @@ pub const THERMAL: &[&str] = &["inputs", "order", "sensor", "coil"];
 pub const EVERY_STEP: &[&str] = &["parameter_file", "text", "reported"];
 
 /// Every list above: every keyword the language reads is in one of them.
-pub const ALL: [&[&str]; 17] = [
+pub const ALL: [&[&str]; 19] = [
     TOP,
     CAMPAIGN,
     INSTRUMENT,
+    SENSOR,
+    MEASUREMENT_STEP,
     NOISE,
     FACILITY_UNCERTAINTY,
     POSITION,
@@ -154,6 +171,7 @@ pub fn of_block(head: &[&str]) -> Vec<&'static str> {
         [] => TOP,
         ["campaign", ..] => CAMPAIGN,
         ["instrument", ..] => INSTRUMENT,
+        ["sensor", ..] => SENSOR,
         ["noise", ..] => NOISE,
         ["facility_uncertainty", ..] => FACILITY_UNCERTAINTY,
         ["position", ..] => POSITION,
@@ -174,8 +192,10 @@ pub fn of_block(head: &[&str]) -> Vec<&'static str> {
         head.first(),
         Some(&("linear" | "offset" | "frequency" | "thermal"))
     );
+    let measurement = matches!(head.first(), Some(&("linear" | "offset" | "frequency")));
     own.iter()
         .chain(if step { EVERY_STEP } else { &[] })
+        .chain(if measurement { MEASUREMENT_STEP } else { &[] })
         .copied()
         .collect()
 }

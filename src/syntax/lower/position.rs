@@ -159,7 +159,11 @@ pub(super) fn lower_position(cur: &mut Cursor<'_, '_>, span: Span) -> Option<Pos
 }
 
 /// `rotation [r11, r12, r13, r21, r22, r23, r31, r32, r33]`: nine plain numbers, row by row.
-fn lower_rotation(c: &mut Cursor<'_, '_>, key: &str, kspan: Span) -> Option<Spanned<[f64; 9]>> {
+pub(super) fn lower_rotation(
+    c: &mut Cursor<'_, '_>,
+    key: &str,
+    kspan: Span,
+) -> Option<Spanned<[f64; 9]>> {
     let (items, span) = c.expect_items(key)?;
     let mut values = Vec::new();
     for a in &items {
@@ -193,7 +197,7 @@ fn lower_rotation(c: &mut Cursor<'_, '_>, key: &str, kspan: Span) -> Option<Span
 }
 
 /// `turn 2.5 deg about X_m` (or about a coil axis).
-fn lower_turn(c: &mut Cursor<'_, '_>, key: &str) -> Option<Turn> {
+pub(super) fn lower_turn(c: &mut Cursor<'_, '_>, key: &str) -> Option<Turn> {
     let angle = c.expect_quantity(key, Dimension::Angle)?;
     c.expect_literal(key, "about")?;
     let name = c.expect_name(key, "a sensor or coil axis")?;

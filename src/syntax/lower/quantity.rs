@@ -155,6 +155,15 @@ pub(super) fn range_problem(
             .label(span, "zero or negative")
             .help("frequencies are greater than 0 Hz"),
         ),
+        // A negative size of a count would turn the sensor's axis round, zero would erase it.
+        Dimension::Conversion if value <= 0.0 => Some(
+            Diagnostic::error(
+                "camp::value::out_of_range",
+                format!("`{key}` must be a positive size of one count"),
+            )
+            .label(span, "zero or negative")
+            .help("a conversion is the engineering nT of one ADC count, like `1.0 nT/count`"),
+        ),
         _ => None,
     }
 }

@@ -152,6 +152,12 @@ pub(super) fn lower_step(cur: &mut Cursor<'_, '_>, keyword: &str, span: Span) ->
     let (parameter_file, rest) = split_parameter_file(block, cur.diags);
     let (text, rest) = split_text(&rest, cur.diags);
     let (reported_blocks, rest) = reported::split_reported(&rest, cur.diags);
+    // A thermal fit takes its sensor and range from its inputs: it names none itself.
+    let (part, rest) = if keyword == "thermal" {
+        (InstrumentPart::default(), rest)
+    } else {
+        split_instrument_part(&rest, cur.diags)
+    };
     let block = &rest;
     let kind = match keyword {
         "linear" => StepKind::Linear(lower_linear_settings(block, cur.diags, true)),
@@ -386,6 +392,7 @@ pub(super) fn lower_step(cur: &mut Cursor<'_, '_>, keyword: &str, span: Span) ->
         parameter_file,
         text,
         reported,
+        part,
         kind,
         span,
     })
@@ -421,6 +428,24 @@ pub(super) fn split_parameter_file(
         set_once(&mut found, v, "parameter_file", kspan, c.diags);
     });
     (found, rest)
+}
+
+/// Takes `sensor NAME`, `range NAME` and `mode NAME`, which every measurement step accepts,
+/// out of its block.
+fn split_instrument_part(block: &Block, diags: &mut Vec<Diagnostic>) -> (InstrumentPart, Block) {
+    let mut part = InstrumentPart::default();
+    let mut rest = block.clone();
+    for (key, slot, what) in [
+        ("sensor", &mut part.sensor, "a sensor of the instrument"),
+        ("range", &mut part.range, "a field range of the instrument"),
+        ("mode", &mut part.mode, "a mode of the instrument"),
+    ] {
+        rest = split_statements(&rest, diags, key, |c, kspan| {
+            let v = c.expect_name(key, what);
+            set_once(slot, v, key, kspan, c.diags);
+        });
+    }
+    (part, rest)
 }
 
 /// `normalise lowest 3` or `normalise at 1 Hz`.

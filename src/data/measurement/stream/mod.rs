@@ -113,7 +113,10 @@ impl<'o, R: Read> MeasurementStream<'o, R> {
             Ok(first)
         };
         let mut required = [0usize; 9];
-        for (slot, column) in required.iter_mut().zip(REQUIRED_COLUMNS) {
+        let names: Vec<&str> = (0..REQUIRED_COLUMNS.len())
+            .map(|k| options.column_name(k))
+            .collect();
+        for (slot, column) in required.iter_mut().zip(names.iter().copied()) {
             *slot = find(column)?.ok_or_else(|| {
                 ReadError::at(
                     name,
@@ -121,7 +124,7 @@ impl<'o, R: Read> MeasurementStream<'o, R> {
                     None,
                     format!(
                         "required column `{column}` is missing; a measurement file has the columns {}",
-                        REQUIRED_COLUMNS.join(", ")
+                        names.join(", ")
                     ),
                 )
             })?;

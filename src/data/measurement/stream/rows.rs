@@ -95,7 +95,7 @@ impl RowParser<'_> {
         samples: &mut Samples,
         fields: &mut Vec<Range<usize>>,
     ) -> Result<(), ReadError> {
-        let conversion = self.options.conversion_nt_per_count;
+        let conversion = &self.options.conversion_nt_per_count;
         let mut values = RowValues::default();
         if quick_row(row, &self.roles, conversion, &mut values).is_none() {
             values = careful_row(
@@ -140,7 +140,11 @@ impl RowParser<'_> {
         }
         samples.t_s.push(t);
         samples.field_nt.push(Vector3::new(fx, fy, fz));
-        samples.raw_ent.push(Vector3::new(rx, ry, rz) * conversion);
+        samples.raw_ent.push(Vector3::new(
+            rx * conversion[0],
+            ry * conversion[1],
+            rz * conversion[2],
+        ));
         samples.t_sensor_c.push(ts);
         samples.t_coil_c.push(tc);
         Ok(())
@@ -165,7 +169,7 @@ pub(super) fn leading_space(bytes: &[u8]) -> usize {
 pub(super) fn quick_row(
     row: &[u8],
     roles: &[Role],
-    conversion: f64,
+    conversion: &[f64; 3],
     out: &mut RowValues,
 ) -> Option<()> {
     let last = roles.len() - 1;
@@ -200,7 +204,7 @@ pub(super) fn quick_row(
                         let (lo, hi) = REQUIRED_BOUNDS[k];
                         // Raw values are judged in engineering nT.
                         let judged = if (4..7).contains(&k) {
-                            value * conversion
+                            value * conversion[k - 4]
                         } else {
                             value
                         };
@@ -240,7 +244,7 @@ pub(super) fn careful_row(
     row: &[u8],
     headers: &[String],
     roles: &[Role],
-    conversion: f64,
+    conversion: &[f64; 3],
     fields: &mut Vec<Range<usize>>,
     (name, line): (&str, u64),
 ) -> Result<RowValues, ReadError> {
@@ -306,7 +310,7 @@ pub(super) fn careful_row(
             Role::Required(k) => {
                 let value = number(index)?;
                 let judged = if (4..7).contains(&k) {
-                    value * conversion
+                    value * conversion[k - 4]
                 } else {
                     value
                 };
@@ -314,7 +318,7 @@ pub(super) fn careful_row(
                     return Err(ReadError::at(
                         name,
                         line,
-                        Some((index + 1, REQUIRED_COLUMNS[k])),
+                        Some((index + 1, headers[index].as_str())),
                         format!("`{}` is {why}", field(index)?),
                     ));
                 }
