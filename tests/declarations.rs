@@ -459,6 +459,11 @@ linear lin_ib "Calibration of the inboard sensor" { file '14-01-10\17-07-01.CCR'
     /// One file with both sensors' columns, each simulated from its own truth with its own
     /// noise, the inboard one in counts of its per-axis conversion.
     fn write_file(dir: &std::path::Path) {
+        write_file_at(dir, 1.0);
+    }
+
+    /// [`write_file`] with its time stamps `time_scale` times the recorder's 0.1 s.
+    fn write_file_at(dir: &std::path::Path, time_scale: f64) {
         let program = common::lin_program(24.0);
         let duration_s: f64 = program.iter().map(|(d, _)| d).sum();
         let outboard = common::simulate(
@@ -486,7 +491,7 @@ linear lin_ib "Calibration of the inboard sensor" { file '14-01-10\17-07-01.CCR'
             );
             text.push_str(&format!(
                 "{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
-                outboard.t_s[i],
+                outboard.t_s[i] * time_scale,
                 f.x,
                 f.y,
                 f.z,
@@ -566,5 +571,68 @@ linear lin_ib "Calibration of the inboard sensor" { file '14-01-10\17-07-01.CCR'
             serde_json::json!(INBOARD_CONVERSION)
         );
         assert_eq!(results["parts"]["lin_ob"]["sensor"], "outboard");
+    }
+
+    /// A step recorded in a mode of another rate is held to that mode's rate: the same file at
+    /// ten times the rate fails under the instrument's 10 Hz and calibrates both sensors under
+    /// `mode burst 100 Hz`.
+    #[test]
+    fn a_step_in_burst_mode_is_held_to_the_mode_s_rate() {
+        let dir = tempfile::tempdir().unwrap();
+        write_file_at(dir.path(), 0.1);
+        let file = dir.path().join("two.camp");
+        let without = CAMPAIGN.replace("settle 1 s", "settle 0.1 s");
+        std::fs::write(&file, &without).unwrap();
+        let out = dir.path().join("plain");
+        let status = std::process::Command::new(env!("CARGO_BIN_EXE_fluxcamp"))
+            .arg("run")
+            .arg(&file)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(!status.status.success());
+        let results: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap())
+                .unwrap();
+        let failures = results["failures"].as_array().unwrap();
+        assert_eq!(failures.len(), 2, "{failures:?}");
+        assert!(
+            failures[0]["error"].as_str().unwrap().contains("10 Hz"),
+            "{failures:?}"
+        );
+        let burst = without
+            .replace(
+                "    sample_rate 10 Hz\n",
+                "    sample_rate 10 Hz\n    mode burst 100 Hz\n",
+            )
+            .replace("sensor outboard }", "sensor outboard; mode burst }")
+            .replace("sensor inboard }", "sensor inboard; mode burst }");
+        assert_eq!(common::check_errors(&burst), Vec::<String>::new());
+        std::fs::write(&file, &burst).unwrap();
+        let results = common::run_ok(&file, &dir.path().join("burst"));
+        assert_eq!(results["failures"], serde_json::json!([]));
+        assert_eq!(results["parts"]["lin_ib"]["mode"], "burst");
+    }
+
+    /// A conversion of zero or less is refused wherever it is written: it would erase the
+    /// axis or turn it round.
+    #[test]
+    fn a_conversion_that_is_not_positive_is_refused() {
+        for (from, to) in [
+            (
+                "sample_rate 10 Hz",
+                "sample_rate 10 Hz; conversion -1 nT/count",
+            ),
+            ("0.5 nT/count", "0 nT/count"),
+            ("0.25 nT/count 0.5", "-0.25 nT/count 0.5"),
+        ] {
+            let text = CAMPAIGN.replace(from, to);
+            let errors = common::check_errors(&text);
+            assert!(
+                errors.len() == 1 && errors[0].contains("must be a positive size of one count"),
+                "{errors:?}"
+            );
+        }
     }
 }

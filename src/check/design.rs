@@ -47,13 +47,14 @@ fn check_excitation(c: &Campaign, diags: &mut Vec<Diagnostic>) {
     let Ok(plan) = crate::plan::lower(c) else {
         return;
     };
-    let Some(rate_hz) = plan.instrument.sample_rate_hz else {
-        return;
-    };
     // (program, trend order) already judged.
     let mut seen: Vec<(String, usize)> = Vec::new();
     for planned in &plan.steps {
         let PlannedKind::Linear { file, options, .. } = &planned.kind else {
+            continue;
+        };
+        // Each step at its mode's rate, or the instrument's.
+        let Some(rate_hz) = planned.part.sample_rate_hz else {
             continue;
         };
         let (Some(recording), Some(row), Some(step)) = (
@@ -139,19 +140,20 @@ fn check_excitation(c: &Campaign, diags: &mut Vec<Diagnostic>) {
 
 /// Checks every program a frequency step analyses, once per program.
 fn check_frequency_programs(c: &Campaign, diags: &mut Vec<Diagnostic>) {
-    let Some(rate) = c
-        .instrument
-        .as_ref()
-        .and_then(|i| i.sample_rate.as_ref())
-        .map(|q| q.value.value)
-        .filter(|r| r.is_finite() && *r > 0.0)
-    else {
+    let Some(instrument) = c.instrument.as_ref() else {
         return;
     };
-    // Each program once for each settle a step analyses it with.
-    let mut seen: Vec<(&str, u64)> = Vec::new();
+    // Each program once for each settle and rate a step analyses it with.
+    let mut seen: Vec<(&str, u64, u64)> = Vec::new();
     for step in &c.steps {
         let (StepKind::Frequency(settings), Some(file)) = (&step.kind, step.kind.file()) else {
+            continue;
+        };
+        // The step's mode's rate, or the instrument's.
+        let Some(rate) = instrument
+            .rate_of(&step.part)
+            .filter(|r| r.is_finite() && *r > 0.0)
+        else {
             continue;
         };
         let Some(program) = c.program_of_file(&file.value) else {
@@ -161,7 +163,11 @@ fn check_frequency_programs(c: &Campaign, diags: &mut Vec<Diagnostic>) {
             .settle
             .as_ref()
             .map_or(FREQUENCY_SETTLE_S, |q| q.value.value);
-        let key = (program.name.value.as_str(), settle_s.to_bits());
+        let key = (
+            program.name.value.as_str(),
+            settle_s.to_bits(),
+            rate.to_bits(),
+        );
         if program.kind.value != ProgramKind::Frequency || seen.contains(&key) {
             continue;
         }

@@ -90,18 +90,18 @@ fn check_programs(c: &Campaign, diags: &mut Vec<Diagnostic>) {
 /// Checks every measurement step against the engine's limits.
 pub fn check_limits(c: &Campaign, diags: &mut Vec<Diagnostic>) {
     check_programs(c, diags);
-    let rate_hz = c
-        .instrument
-        .as_ref()
-        .and_then(|i| i.sample_rate.as_ref())
-        .map(|q| q.value.value)
-        .filter(|r| r.is_finite() && *r > 0.0);
     let defaults = c.linear_defaults.as_ref();
     let program_of_file = |file: &str| c.program_of_file(file);
     for step in &c.steps {
         let Some(file) = step.kind.file() else {
             continue;
         };
+        // The step's mode's rate, or the instrument's.
+        let rate_hz = c
+            .instrument
+            .as_ref()
+            .and_then(|i| i.rate_of(&step.part))
+            .filter(|r| r.is_finite() && *r > 0.0);
         let Some(program) = program_of_file(&file.value) else {
             continue;
         };

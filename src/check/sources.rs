@@ -170,21 +170,20 @@ fn unsettled_steps(
     diags: &mut Vec<Diagnostic>,
 ) {
     let tau_s = truth.coil.step_settling_s;
-    let Some(rate_hz) = c
-        .instrument
-        .as_ref()
-        .and_then(|i| i.sample_rate.as_ref())
-        .map(|q| q.value.value)
-    else {
+    let Some(instrument) = c.instrument.as_ref() else {
         return;
     };
-    if !(tau_s > 0.0 && rate_hz > 0.0) {
-        return;
-    }
     for step in &c.steps {
         let crate::syntax::StepKind::Linear(own) = &step.kind else {
             continue;
         };
+        // The step's mode's rate, or the instrument's.
+        let Some(rate_hz) = instrument.rate_of(&step.part) else {
+            continue;
+        };
+        if !(tau_s > 0.0 && rate_hz > 0.0) {
+            continue;
+        }
         let settings = own.merged(c.linear_defaults.as_ref());
         let Some(file) = &settings.file else { continue };
         let Some(program) = c.program_of_file(&file.value) else {

@@ -102,6 +102,16 @@ impl Instrument {
         }
     }
 
+    /// The nominal sample rate \[Hz\] a step with `part` is recorded at: its mode's, or the
+    /// instrument's `sample_rate`.
+    pub fn rate_of(&self, part: &InstrumentPart) -> Option<f64> {
+        self.resolve(part)
+            .mode
+            .map(|m| &m.sample_rate)
+            .or(self.sample_rate.as_ref())
+            .map(|q| q.value.value)
+    }
+
     /// The channel called `name`.
     pub fn channel(&self, name: &str) -> Option<&Channel> {
         self.channels.iter().find(|c| c.name.value == name)

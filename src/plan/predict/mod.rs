@@ -63,6 +63,8 @@ pub fn predict(
         .steps
         .par_iter()
         .map(|step| {
+            // A step recorded in a mode of its own is predicted at that mode's rate.
+            let rate_hz = step.part.sample_rate_hz.or(rate_hz);
             Some(match &step.kind {
                 PlannedKind::Linear {
                     file,

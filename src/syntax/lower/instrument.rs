@@ -192,17 +192,20 @@ fn lower_sensor(c: &mut Cursor<'_, '_>, kspan: Span) -> Option<SensorDeclaration
 
 /// `conversion 0.25 nT/count` for all three axes, or three values for x, y and z.
 fn lower_axis_conversion(c: &mut Cursor<'_, '_>, key: &str, kspan: Span) -> Option<AxisConversion> {
-    let x = c.expect_quantity(key, Dimension::Conversion)?;
+    let x = c.expect_quantity(key, Dimension::Conversion);
     let another = matches!(
         c.peek().map(|a| &a.kind),
         Some(AtomKind::Quantity(..) | AtomKind::Number(_))
     );
     if !another {
+        let x = x?;
         let span = kspan.to(x.span);
         return Some(Spanned::new([x.value; 3], span));
     }
-    let y = c.expect_quantity(key, Dimension::Conversion)?;
-    let z = c.expect_quantity(key, Dimension::Conversion)?;
+    // All three read before any is judged, so that one bad value is the only error.
+    let y = c.expect_quantity(key, Dimension::Conversion);
+    let z = c.expect_quantity(key, Dimension::Conversion);
+    let (x, y, z) = (x?, y?, z?);
     Some(Spanned::new([x.value, y.value, z.value], kspan.to(z.span)))
 }
 
