@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 
 use crate::data::DataRoot;
 use crate::interpret::simulate::{
-    SimulateError, existing_files, setups_to_simulate, simulate_files,
+    Sensors, SimulateError, existing_files, setups_to_simulate, simulate_sensors,
 };
 use crate::interpret::{read_twin, twin_contradiction};
 
@@ -136,7 +136,8 @@ pub fn run_to(args: &SimulateArgs, err: &mut dyn Write) -> u8 {
         }
     }
     let bar = super::common::Bar(super::common::progress_bar(0));
-    let results = simulate_files(&truth, &planned.setups, args.seed, &root, &bar);
+    let sensors = Sensors::of(&plan);
+    let results = simulate_sensors(&truth, &planned.setups, &sensors, args.seed, &root, &bar);
 
     let mut failed = 0;
     let mut write_failed = false;

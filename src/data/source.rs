@@ -105,11 +105,16 @@ pub struct Reading {
     /// The sensor, by its place among the instrument's sensors and its name; `None` for an
     /// instrument that declares none.
     pub sensor: Option<(usize, String)>,
+    /// The field range, where the instrument declares ranges.
+    pub range: Option<String>,
     /// Its columns in the file, where they are not `raw_x`, `raw_y`, `raw_z`, `t_sensor`.
     pub columns: Option<SensorColumns>,
     /// Engineering nT per count of each raw axis, where the step's sensor or range declares a
     /// conversion of its own (otherwise the instrument's).
     pub conversion_nt_per_count: Option<[f64; 3]>,
+    /// The nominal rate of the mode the file was recorded in \[Hz\], where the step names a
+    /// mode; a source that simulates records at it.
+    pub mode_rate_hz: Option<f64>,
 }
 
 impl Reading {
@@ -117,6 +122,8 @@ impl Reading {
     /// only sensor, in the format's own columns.
     pub fn is_plain(&self) -> bool {
         self.sensor.as_ref().is_none_or(|(index, _)| *index == 0)
+            && self.range.is_none()
+            && self.mode_rate_hz.is_none()
             && self.columns.is_none()
             && self.conversion_nt_per_count.is_none()
     }
@@ -127,6 +134,9 @@ impl Reading {
         let mut parts = Vec::new();
         if let Some((_, name)) = &self.sensor {
             parts.push(format!("sensor `{name}`"));
+        }
+        if let Some(range) = &self.range {
+            parts.push(format!("range `{range}`"));
         }
         if let Some(c) = &self.columns {
             parts.push(format!(

@@ -2,13 +2,14 @@
 //! be rehearsed, or run later from files, without the facility.
 
 use rayon::prelude::*;
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use super::Progress;
+use crate::data::measurement::{SensorOutput, write_measurement_of_sensors};
 use crate::data::twin::{self, MeasurementSetup, TwinTruth, simulate};
-use crate::data::{DataRoot, Measurement, write_measurement_with};
+use crate::data::{DataRoot, Measurement, Reading};
 use crate::plan::Plan;
 use crate::plan::setups::Skipped;
 
@@ -48,6 +49,36 @@ pub fn setups_to_simulate(plan: &Plan, truth: &TwinTruth, only_analysed: bool) -
     }
 }
 
+/// What every file holds of an instrument with several sensors or ranges: the readings of the
+/// steps that read it, and each sensor's mounting, so that the twin writes every sensor's
+/// columns in the range its steps read.
+#[derive(Debug, Clone, Default)]
+pub struct Sensors {
+    /// The readings of each file's steps, by file, in step order.
+    pub readings: BTreeMap<String, Vec<Reading>>,
+    /// Each sensor after the first: its nominal mounting on the positions' frame.
+    pub mountings: BTreeMap<String, nalgebra::Matrix3<f64>>,
+}
+
+impl Sensors {
+    /// The sensors of `plan`'s steps.
+    pub fn of(plan: &Plan) -> Self {
+        let mut readings: BTreeMap<String, Vec<Reading>> = BTreeMap::new();
+        for step in &plan.steps {
+            if let Some(file) = step.file() {
+                let seen = readings.entry(file.to_owned()).or_default();
+                if !seen.contains(&step.part.reading) {
+                    seen.push(step.part.reading.clone());
+                }
+            }
+        }
+        Sensors {
+            readings,
+            mountings: super::source::sensor_mountings(plan),
+        }
+    }
+}
+
 /// Why one file was not written.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum SimulateError {
@@ -79,12 +110,25 @@ pub fn simulate_files(
     root: &DataRoot,
     progress: &dyn Progress,
 ) -> Vec<Result<PathBuf, SimulateError>> {
+    simulate_sensors(truth, setups, &Sensors::default(), seed, root, progress)
+}
+
+/// [`simulate_files`] of an instrument with several sensors or ranges: every file with every
+/// sensor its steps read, each in its steps' range and at its conversion.
+pub fn simulate_sensors(
+    truth: &TwinTruth,
+    setups: &[MeasurementSetup],
+    sensors: &Sensors,
+    seed: u64,
+    root: &DataRoot,
+    progress: &dyn Progress,
+) -> Vec<Result<PathBuf, SimulateError>> {
     remove_partial_files(setups, root);
     progress.started(setups.len());
     let results = setups
         .par_iter()
         .map(|setup| {
-            let result = write_one(truth, setup, seed, root);
+            let result = write_one(truth, setup, sensors, seed, root);
             progress.step_done(&setup.file);
             result
         })
@@ -121,12 +165,64 @@ fn remove_partial_files(setups: &[MeasurementSetup], root: &DataRoot) {
 fn write_one(
     truth: &TwinTruth,
     setup: &MeasurementSetup,
+    sensors: &Sensors,
     seed: u64,
     root: &DataRoot,
 ) -> Result<PathBuf, SimulateError> {
     let twin = |e: String| SimulateError::Twin(format!("{}: {e}", setup.file));
     let path = root.resolve(&setup.file).map_err(|e| twin(e.to_string()))?;
-    let samples = simulate(truth, setup, seed).map_err(|e| twin(e.to_string()))?;
+    let readings = sensors
+        .readings
+        .get(&setup.file)
+        .map_or(&[][..], Vec::as_slice);
+    let is_first = |r: &&Reading| r.sensor.as_ref().is_none_or(|(index, _)| *index == 0);
+    let output = |r: Option<&Reading>| SensorOutput {
+        columns: r.and_then(|r| r.columns.clone()).unwrap_or_default(),
+        conversion_nt_per_count: r
+            .and_then(|r| r.conversion_nt_per_count)
+            .unwrap_or([truth.conversion_nt_per_count(); 3]),
+    };
+    let part_of = |r: Option<&Reading>| {
+        let sensor = r
+            .and_then(|r| r.sensor.as_ref())
+            .map(|(i, n)| (*i, n.as_str()));
+        let part = truth
+            .for_part(sensor, r.and_then(|r| r.range.as_deref()))
+            .ok_or_else(|| {
+                twin(format!(
+                    "the twin truth has no part for {}",
+                    r.map(Reading::describe).unwrap_or_default()
+                ))
+            })?;
+        // Recorded in the mode its steps read it in.
+        Ok(match readings.iter().find_map(|r| r.mode_rate_hz) {
+            Some(rate_hz) => part.in_mode(rate_hz),
+            None => part,
+        })
+    };
+    // The first sensor, in the range its steps read the file in.
+    let first = readings.iter().find(is_first);
+    let samples = simulate(&part_of(first)?, setup, seed).map_err(|e| twin(e.to_string()))?;
+    // Every other sensor a step reads from the file, once each.
+    let mut others: Vec<(SensorOutput, crate::engine::Samples)> = Vec::new();
+    let mut done: Vec<&str> = Vec::new();
+    for reading in readings.iter().filter(|r| !is_first(r)) {
+        let Some((index, name)) = &reading.sensor else {
+            continue;
+        };
+        if done.contains(&name.as_str()) {
+            continue;
+        }
+        done.push(name);
+        let mounting = sensors
+            .mountings
+            .get(name)
+            .ok_or_else(|| twin(format!("the mounting of sensor `{name}` is unknown")))?;
+        let seen = twin::source::sensor_setup(setup, *index, name, mounting);
+        let simulated =
+            simulate(&part_of(Some(reading))?, &seen, seed).map_err(|e| twin(e.to_string()))?;
+        others.push((output(Some(reading)), simulated));
+    }
     let measurement = Measurement {
         metadata: vec![
             ("recorder".into(), "fluxcamp digital twin".into()),
@@ -144,7 +240,9 @@ fn write_one(
     let write = || -> std::io::Result<()> {
         let file = std::fs::File::create(&temporary)?;
         let mut buffered = std::io::BufWriter::new(file);
-        write_measurement_with(&measurement, truth.conversion_nt_per_count(), &mut buffered)?;
+        let others: Vec<(SensorOutput, &crate::engine::Samples)> =
+            others.iter().map(|(o, s)| (o.clone(), s)).collect();
+        write_measurement_of_sensors(&measurement, &output(first), &others, &mut buffered)?;
         buffered.flush()?;
         buffered.get_ref().sync_all()?;
         drop(buffered);

@@ -102,7 +102,10 @@ pub fn open_source(
         &plan.recordings.thermal_events,
     );
     Ok(OpenedSource {
-        source: Box::new(TwinSource::new(truth.clone(), choice.seed, setups)),
+        source: Box::new(
+            TwinSource::new(truth.clone(), choice.seed, setups)
+                .with_sensors(sensor_mountings(plan)),
+        ),
         data_root: None,
         twin: Some(truth),
     })
@@ -132,4 +135,15 @@ pub fn twin_contradiction(truth: &TwinTruth, instrument: &InstrumentPlan) -> Opt
             .collect::<Vec<_>>()
             .join("; ")
     })
+}
+
+/// The mounting of every sensor after the first, by name, as the plan's steps give them.
+pub fn sensor_mountings(plan: &Plan) -> std::collections::BTreeMap<String, nalgebra::Matrix3<f64>> {
+    plan.steps
+        .iter()
+        .filter_map(|s| {
+            let (index, name) = s.part.reading.sensor.as_ref()?;
+            (*index > 0).then(|| (name.clone(), s.part.mounting))
+        })
+        .collect()
 }

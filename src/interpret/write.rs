@@ -406,7 +406,16 @@ fn build_outputs(
     } else {
         // One calibration per sensor and range; a part without its fits is named, the others
         // are written.
-        let (set, missing) = crate::results::instrument::calibration_set(&context, Some(&channel));
+        // Each part's temperature is its sensor's own channel, where it has one.
+        let channel_of = |label: &str| {
+            let own = plan.steps.iter().find_map(|s| {
+                (s.part.label().as_deref() == Some(label))
+                    .then(|| s.part.temperature_channel.clone())
+                    .flatten()
+            });
+            Some(own.unwrap_or_else(|| channel.clone()))
+        };
+        let (set, missing) = crate::results::instrument::calibration_set(&context, &channel_of);
         for (part, why) in missing {
             written.warnings.push(format!(
                 "{INSTRUMENT_CALIBRATION} holds no calibration of {part}: {why}"

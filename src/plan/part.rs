@@ -15,6 +15,9 @@ pub struct StepPart {
     pub range: Option<String>,
     /// The recording mode's name, where the step names one.
     pub mode: Option<String>,
+    /// The channel its sensor's temperature is read from, where the sensor names its own
+    /// (the instrument's `sensor` channel otherwise).
+    pub temperature_channel: Option<String>,
     /// The nominal sample rate the step's data are held to \[Hz\]: its mode's, or the
     /// instrument's.
     pub sample_rate_hz: Option<f64>,
@@ -31,6 +34,7 @@ impl Default for StepPart {
             sensor: None,
             range: None,
             mode: None,
+            temperature_channel: None,
             sample_rate_hz: None,
             reading: Reading::default(),
             mounting: Matrix3::identity(),
@@ -142,13 +146,17 @@ pub fn resolve(campaign: &Campaign, part: &InstrumentPart) -> Result<StepPart, S
         sensor: sensor.map(|(_, s)| s.name.value.clone()),
         range: range.map(|r| r.name.value.clone()),
         mode: mode.map(|m| m.name.value.clone()),
+        temperature_channel: sensor
+            .and_then(|(_, s)| s.temperature.as_ref().map(|t| t.value.clone())),
         sample_rate_hz: mode
             .map(|m| m.sample_rate.value.value)
             .or(instrument_rate_hz),
         reading: Reading {
             sensor: sensor.map(|(index, s)| (index, s.name.value.clone())),
+            range: range.map(|r| r.name.value.clone()),
             columns,
             conversion_nt_per_count: conversion,
+            mode_rate_hz: mode.map(|m| m.sample_rate.value.value),
         },
         mounting: sensor.map_or_else(Matrix3::identity, |(_, s)| s.mounting()),
     })

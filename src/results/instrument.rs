@@ -540,10 +540,11 @@ pub fn calibrated_parts(results: &Results) -> Vec<String> {
 }
 
 /// The set of calibrations of every sensor and range the run calibrates, with why any part
-/// has none (a part without its fits does not keep the others from being written).
+/// has none (a part without its fits does not keep the others from being written);
+/// `sensor_channel` names each part's temperature channel.
 pub fn calibration_set(
     context: &Context<'_>,
-    sensor_channel: Option<&str>,
+    sensor_channel: &dyn Fn(&str) -> Option<String>,
 ) -> (CalibrationSet, Vec<(String, String)>) {
     let mut set = CalibrationSet {
         format: SET_FORMAT.to_owned(),
@@ -551,7 +552,8 @@ pub fn calibration_set(
     };
     let mut missing = Vec::new();
     for part in calibrated_parts(context.results) {
-        match instrument_calibration_of(context, sensor_channel, Some(&part)) {
+        let channel = sensor_channel(&part);
+        match instrument_calibration_of(context, channel.as_deref(), Some(&part)) {
             Ok(c) => {
                 set.parts.insert(part, c);
             }

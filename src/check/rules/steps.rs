@@ -428,9 +428,19 @@ impl<'c> Context<'c, '_> {
             (&t.sensor_channel, ChannelRole::Sensor, "sensor"),
             (&t.coil_channel, ChannelRole::Coil, "coil"),
         ] {
+            // A sensor of several may have its temperature in a channel of its own.
+            let a_sensors_own = role == ChannelRole::Sensor
+                && ch.as_ref().is_some_and(|ch| {
+                    self.c.instrument.as_ref().is_some_and(|i| {
+                        i.sensors
+                            .iter()
+                            .any(|s| s.temperature.as_ref().is_some_and(|t| t.value == ch.value))
+                    })
+                });
             if let Some(ch) = ch
                 && let Some(r) = self.channel_known(ch)
                 && r != role
+                && !a_sensors_own
             {
                 self.diags.push(
                     Diagnostic::error(
@@ -439,7 +449,7 @@ impl<'c> Context<'c, '_> {
                     )
                     .label(ch.span, format!("used as the {what} channel"))
                     .help(format!(
-                        "use a channel declared `channel NAME {what}` in the instrument"
+                        "use a channel declared `channel NAME {what}` in the instrument, or a sensor's own `temperature` channel"
                     )),
                 );
             }

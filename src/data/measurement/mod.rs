@@ -72,17 +72,73 @@ pub fn write_measurement_with(
     conversion_nt_per_count: f64,
     output: impl Write,
 ) -> Result<(), std::io::Error> {
+    write_measurement_of_sensors(
+        measurement,
+        &SensorOutput::plain(conversion_nt_per_count),
+        &[],
+        output,
+    )
+}
+
+/// How one sensor's samples are written: under which column names, at which conversion.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SensorOutput {
+    /// Its raw and temperature columns.
+    pub columns: SensorColumns,
+    /// Engineering nT per count of each raw axis.
+    pub conversion_nt_per_count: [f64; 3],
+}
+
+impl SensorOutput {
+    /// The format's own columns at one conversion.
+    pub fn plain(conversion_nt_per_count: f64) -> Self {
+        SensorOutput {
+            columns: SensorColumns::default(),
+            conversion_nt_per_count: [conversion_nt_per_count; 3],
+        }
+    }
+}
+
+/// A measurement of an instrument with several sensors: `measurement`'s samples as the first
+/// sensor's (written as `first` says), and each other sensor's raw output and temperature
+/// beside them under its own columns (a temperature column another sensor already writes is
+/// written once).
+pub fn write_measurement_of_sensors(
+    measurement: &Measurement,
+    first: &SensorOutput,
+    others: &[(SensorOutput, &crate::engine::Samples)],
+    output: impl Write,
+) -> Result<(), std::io::Error> {
     let mut output = output;
     for (key, value) in &measurement.metadata {
         writeln!(output, "# {key}: {value}")?;
     }
     let samples = &measurement.samples;
-    let mut header: Vec<&str> = REQUIRED_COLUMNS.to_vec();
+    let mut header: Vec<&str> = vec!["t", "fld_x", "fld_y", "fld_z"];
+    header.extend(first.columns.raw.iter().map(String::as_str));
+    header.push(&first.columns.temperature);
+    header.push("t_coil");
     if samples.position.is_some() {
         header.push("position");
     }
     if samples.freq_hz.is_some() {
         header.push("freq_hz");
+    }
+    if let Some((other, _)) = others.iter().find(|(_, o)| o.len() != samples.len()) {
+        return Err(std::io::Error::other(format!(
+            "sensor columns {} hold another number of samples than the file",
+            other.columns.raw.join(", ")
+        )));
+    }
+    // Each other sensor's raw columns, and its temperature where no column before holds it.
+    let mut own_temperature = Vec::with_capacity(others.len());
+    for (other, _) in others {
+        header.extend(other.columns.raw.iter().map(String::as_str));
+        let new = !header.contains(&other.columns.temperature.as_str());
+        if new {
+            header.push(&other.columns.temperature);
+        }
+        own_temperature.push(new);
     }
     let mut csv = csv::Writer::from_writer(output);
     csv.write_record(&header)?;
@@ -91,11 +147,10 @@ pub fn write_measurement_with(
         row.clear();
         row.push(samples.t_s[i].to_string());
         row.extend(samples.field_nt[i].iter().map(f64::to_string));
-        row.extend(
-            samples.raw_ent[i]
-                .iter()
-                .map(|v| (v / conversion_nt_per_count).to_string()),
-        );
+        let counts = |raw: nalgebra::Vector3<f64>, conversion: [f64; 3]| {
+            [0, 1, 2].map(|a| (raw[a] / conversion[a]).to_string())
+        };
+        row.extend(counts(samples.raw_ent[i], first.conversion_nt_per_count));
         row.push(samples.t_sensor_c[i].to_string());
         row.push(samples.t_coil_c[i].to_string());
         if let Some(p) = &samples.position {
@@ -103,6 +158,12 @@ pub fn write_measurement_with(
         }
         if let Some(f) = &samples.freq_hz {
             row.push(f[i].to_string());
+        }
+        for ((other, seen), own) in others.iter().zip(&own_temperature) {
+            row.extend(counts(seen.raw_ent[i], other.conversion_nt_per_count));
+            if *own {
+                row.push(seen.t_sensor_c[i].to_string());
+            }
         }
         csv.write_record(&row)?;
     }

@@ -18,6 +18,65 @@ impl TwinTruth {
         self.recorder.conversion_nt_per_count
     }
 
+    /// The truth of one sensor and range of an instrument with several: the same coil,
+    /// recorder and box with that part's own parameters. `sensor` is the sensor's name and
+    /// place among the instrument's sensors; the first sensor falls back on the range's part
+    /// and on the truth's own parameters, another sensor needs a part of its own. `None`
+    /// where the truth has none for it.
+    pub fn for_part(&self, sensor: Option<(usize, &str)>, range: Option<&str>) -> Option<Self> {
+        let first = sensor.is_none_or(|(index, _)| index == 0);
+        let mut keys = Vec::new();
+        if let (Some((_, s)), Some(r)) = (sensor, range) {
+            keys.push(format!("{s}/{r}"));
+        }
+        if let Some((_, s)) = sensor {
+            keys.push(s.to_owned());
+        }
+        // A range's part alone is the first sensor's.
+        if let (Some(r), true) = (range, first) {
+            keys.push(r.to_owned());
+        }
+        match keys.iter().find_map(|key| self.parts.get(key)) {
+            Some(part) => Some(self.with_part(part)),
+            None if first => {
+                let mut truth = self.clone();
+                truth.parts.clear();
+                Some(truth)
+            }
+            None => None,
+        }
+    }
+
+    /// This truth recording in a mode of nominal rate `rate_hz`: the recorder's rate and the
+    /// clock's, every coefficient, scaled alike (one oscillator divided down).
+    pub fn in_mode(&self, rate_hz: f64) -> Self {
+        let mut truth = self.clone();
+        let scale = rate_hz / self.recorder.nominal_rate_hz;
+        truth.recorder.nominal_rate_hz = rate_hz;
+        for c in &mut truth.clock.true_rate_hz {
+            *c *= scale;
+        }
+        truth.clock.wander_hz *= scale;
+        truth
+    }
+
+    /// This truth with `part`'s own parameters in place of the first sensor's.
+    pub fn with_part(&self, part: &PartTruth) -> Self {
+        let mut truth = self.clone();
+        truth.parts.clear();
+        truth.sensor = part.sensor.clone();
+        if let Some(rotation) = part.rotation {
+            truth.mounting.rotation = rotation;
+            truth.mounting.positions.clear();
+        }
+        if let Some(noise) = &part.noise {
+            truth.noise = noise.clone();
+        }
+        // The printed values of single runs are the first sensor's.
+        truth.measurements.clear();
+        truth
+    }
+
     /// Per-measurement truth for `file`, if the twin has one.
     pub fn measurement(&self, file: &str) -> Option<&MeasurementTruth> {
         self.measurements.iter().find(|m| m.file == file)

@@ -55,6 +55,27 @@ pub struct TwinTruth {
     /// polynomials.
     #[serde(default, rename = "measurement")]
     pub measurements: Vec<MeasurementTruth>,
+    /// The other sensors and ranges of an instrument with several, by `sensor/range`,
+    /// `sensor` or `range` as the campaign names them: each its own parameters, in the same
+    /// coil, recorder and thermal box. `sensor`, `mounting` and `noise` above are the first
+    /// sensor's in its first range.
+    #[serde(default)]
+    pub parts: BTreeMap<String, PartTruth>,
+}
+
+/// One sensor or range of an instrument with several: its own parameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PartTruth {
+    /// Its sensitivity, misalignment, offset, nonlinearity and run scatter.
+    pub sensor: SensorTruth,
+    /// Its true rotation against its nominal mounting (`ρ`), the first sensor's where not
+    /// given.
+    #[serde(default)]
+    pub rotation: Option<[[f64; 3]; 3]>,
+    /// Its noise, the first sensor's where not given.
+    #[serde(default)]
+    pub noise: Option<NoiseTruth>,
 }
 
 /// Sensitivity, misalignment and offset of the sensor as polynomials in its temperature.

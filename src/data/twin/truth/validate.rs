@@ -48,6 +48,13 @@ impl TwinTruth {
     pub fn from_toml(text: &str) -> Result<Self, TruthError> {
         let truth: TwinTruth = toml::from_str(text)?;
         truth.validate()?;
+        // Every part as the twin simulates it: the truth with that part's parameters.
+        for (label, part) in &truth.parts {
+            truth
+                .with_part(part)
+                .validate()
+                .map_err(|e| TruthError::Invalid(format!("in parts.\"{label}\": {e}")))?;
+        }
         Ok(truth)
     }
 

@@ -1,0 +1,270 @@
+//! The third campaign, `campaigns/helix_2026.camp`: a magnetometer of two sensors (the inboard
+//! one in columns of its own, on a bracket tilted 2°, with its own temperature channel), four
+//! field ranges of their own counts and a burst mode, run on its twin
+//! (`helix_mag.twin.toml`, whose `parts` give every sensor and range its own parameters). It
+//! checks, plans, predicts, simulates and runs; its report and calibration.toml are
+//! snapshots; and every sensor in every range gives back its own truth.
+//!
+//! Tolerances, each from the campaign's predicted 1σ (`plan --predict`: the statistical part
+//! with the reproducibility of one run, the twin's facility being ideal), four times:
+//! - σ and ξ of each linear run against the part's polynomials at the run's temperature: the
+//!   run's own deviation (3·10⁻⁶ and 1.1″ rms) is its reproducibility;
+//! - each thermal fit's coefficients against the part's polynomials.
+//!
+//! An offset is held to 0.06 enT instead, the bound of what the normal/turned method measures
+//! besides the offset and its prediction does not hold: the residual field of 2.1 nT the
+//! misaligned axes (0.5° of mounting, 0.1° of ξ) do not cancel, ≈ 0.025 enT, half the drift
+//! between a pair's visits, ≈ 0.01 enT, and the noise of range R3 (0.1 enT white); an offset's
+//! thermal fit likewise, 0.06 enT at its centre and 0.06 / 35 enT per °C over its ±35 °C.
+
+use fluxcamp::data::twin::TwinTruth;
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+mod common;
+
+const CAMPAIGN: &str = "campaigns/helix_2026.camp";
+
+fn fluxcamp(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_fluxcamp"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+/// The outputs of one run on the twin, made once and shared.
+fn helix_run() -> &'static Path {
+    static RUN: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
+    RUN.get_or_init(|| {
+        let out = Path::new(env!("CARGO_TARGET_TMPDIR")).join("helix_2026");
+        common::run_ok(Path::new(CAMPAIGN), &out);
+        out
+    })
+}
+
+fn results() -> Value {
+    serde_json::from_slice(&std::fs::read(helix_run().join("results.json")).unwrap()).unwrap()
+}
+
+fn truth() -> TwinTruth {
+    TwinTruth::from_toml(include_str!("../campaigns/helix_mag.twin.toml")).unwrap()
+}
+
+/// The prediction, by step.
+fn prediction() -> std::collections::BTreeMap<String, Value> {
+    let (status, out, err) = common::plan_predict(Path::new(CAMPAIGN));
+    assert_eq!(status, Some(0), "{err}");
+    let p: Value = serde_json::from_str(&out).unwrap();
+    p["steps"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| (s["id"].as_str().unwrap().to_owned(), s.clone()))
+        .collect()
+}
+
+/// The twin's truth of the sensor and range `step` calibrated, as results.json names them.
+fn part_truth(truth: &TwinTruth, results: &Value, step: &str) -> TwinTruth {
+    let part = &results["parts"][step];
+    let sensor = part["sensor"].as_str().unwrap();
+    let index = usize::from(sensor == "inboard");
+    truth
+        .for_part(Some((index, sensor)), part["range"].as_str())
+        .unwrap()
+}
+
+/// `√(a² + b²)` of the predicted statistical part and reproducibility of `key` in `step`.
+fn predicted(step: &Value, key: &str, axis: usize) -> f64 {
+    let part = |p: &str| step[p][key][axis].as_f64().unwrap_or(0.0);
+    part("predicted").hypot(part("reproducibility"))
+}
+
+#[test]
+fn the_helix_campaign_checks_plans_predicts_simulates_and_runs() {
+    let text = std::fs::read_to_string(CAMPAIGN).unwrap();
+    let checked = fluxcamp::check::check_str(&text);
+    assert!(checked.diagnostics.is_empty(), "{:?}", checked.diagnostics);
+    let results = results();
+    assert_eq!(results["failures"], serde_json::json!([]));
+    assert_eq!(results["linear"].as_array().unwrap().len(), 24);
+    assert_eq!(results["offset"].as_array().unwrap().len(), 24);
+    assert_eq!(results["thermal"].as_array().unwrap().len(), 16);
+    // The burst-mode runs are held to 64 Hz, and their fitted f_s is the twin's clock there.
+    let truth = truth();
+    for f in results["frequency"].as_array().unwrap() {
+        assert_eq!(results["parts"][f["id"].as_str().unwrap()]["mode"], "burst");
+        let t = f["mean_sensor_temperature_c"].as_f64().unwrap();
+        let want = truth.in_mode(64.0).true_rate_at(t);
+        let got = f["fs_mean_hz"].as_f64().unwrap();
+        assert!(
+            (got - want).abs() < 1e-3,
+            "{}: f_s {got} against {want}",
+            f["id"]
+        );
+    }
+    // calibration.toml holds every sensor × range.
+    let calibration: toml::Value =
+        toml::from_str(&std::fs::read_to_string(helix_run().join("calibration.toml")).unwrap())
+            .unwrap();
+    let parts: Vec<&String> = calibration["parts"].as_table().unwrap().keys().collect();
+    let mut expected = Vec::new();
+    for sensor in ["inboard", "outboard"] {
+        for range in ["R0", "R1", "R2", "R3"] {
+            expected.push(format!("{sensor}/{range}"));
+        }
+    }
+    assert_eq!(parts, expected.iter().collect::<Vec<_>>());
+    assert_eq!(
+        calibration["parts"]["inboard/R2"]["validity"]["sensor_channel"].as_str(),
+        Some("T_IB")
+    );
+    assert_eq!(
+        calibration["parts"]["inboard/R2"]["part"]["columns"]["raw"][0].as_str(),
+        Some("raw_ib_x")
+    );
+    let report = std::fs::read_to_string(helix_run().join("report.md")).unwrap();
+    common::assert_tables_are_whole(&report);
+    insta::assert_snapshot!("helix_2026_report_md", report);
+    insta::assert_snapshot!(
+        "helix_2026_calibration_toml",
+        std::fs::read_to_string(helix_run().join("calibration.toml")).unwrap()
+    );
+    // Its files, simulated with both sensors' columns in each range's counts, read back to
+    // the same numbers.
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("data");
+    let simulated = fluxcamp(&["simulate", CAMPAIGN, "--out", data.to_str().unwrap()]);
+    assert!(
+        simulated.status.success(),
+        "{}",
+        String::from_utf8_lossy(&simulated.stderr)
+    );
+    let header = std::fs::read_to_string(data.join("26-06-08/09-05-00.CCR.csv")).unwrap();
+    assert!(
+        header.contains("t,fld_x,fld_y,fld_z,raw_x,raw_y,raw_z,t_sensor,t_coil,raw_ib_x,raw_ib_y,raw_ib_z,t_ib\n"),
+        "{}",
+        &header[..400]
+    );
+    let recorded = dir.path().join("helix.camp");
+    std::fs::write(
+        &recorded,
+        text.replace(
+            "source twin 'helix_mag.twin.toml'",
+            &format!("source data '{}'", data.display()),
+        ),
+    )
+    .unwrap();
+    // Every number but the 1σ parts, which for recorded data come from the residuals rather
+    // than from the twin's noise model.
+    let from_files = common::run_ok(&recorded, &dir.path().join("out"));
+    let measured = |v: &Value| -> Value {
+        let mut v = v.clone();
+        for step in v.as_array_mut().unwrap() {
+            for part in ["statistical", "reproducibility", "total"] {
+                step.as_object_mut().unwrap().remove(part);
+            }
+        }
+        v
+    };
+    for kind in ["linear", "offset", "thermal"] {
+        assert_eq!(
+            measured(&from_files[kind]),
+            measured(&results[kind]),
+            "{kind}"
+        );
+    }
+}
+
+#[test]
+fn every_sensor_and_range_gives_back_its_own_truth() {
+    let results = results();
+    let truth = truth();
+    let prediction = prediction();
+    let mut compared = 0;
+    for step in results["linear"].as_array().unwrap() {
+        let id = step["id"].as_str().unwrap();
+        let part = part_truth(&truth, &results, id);
+        let t = step["mean_sensor_temperature_c"].as_f64().unwrap();
+        let p = &prediction[id];
+        let sigma = part.sigma_at(t);
+        let xi = part.misalignment_at(t);
+        let xi = [xi.xy_deg, xi.xz_deg, xi.yz_deg];
+        for axis in 0..3 {
+            let bound = 4.0 * predicted(p, "sigma_std", axis);
+            let got = step["sigma"][axis].as_f64().unwrap();
+            assert!(
+                (got - sigma[axis]).abs() < bound,
+                "{id} σ_{axis}: {got} against {} (4σ {bound:e})",
+                sigma[axis]
+            );
+            let key = ["xy", "xz", "yz"][axis];
+            let bound = 4.0 * predicted(p, "misalignment_std_deg", axis);
+            let got = step["misalignment_deg"][key].as_f64().unwrap();
+            assert!(
+                (got - xi[axis]).abs() < bound,
+                "{id} ξ_{key}: {got} against {} (4σ {bound:e})",
+                xi[axis]
+            );
+            compared += 2;
+        }
+    }
+    for step in results["offset"].as_array().unwrap() {
+        let id = step["id"].as_str().unwrap();
+        let t = step["mean_sensor_temperature_c"].as_f64().unwrap();
+        let want = part_truth(&truth, &results, id).offset_at(t);
+        for axis in 0..3 {
+            let got = step["offset_ent"][axis].as_f64().unwrap();
+            assert!(
+                (got - want[axis]).abs() < 0.06,
+                "{id} B_off,{axis}: {got} against {}",
+                want[axis]
+            );
+            compared += 1;
+        }
+    }
+    for fit in results["thermal"].as_array().unwrap() {
+        let id = fit["id"].as_str().unwrap();
+        let part = part_truth(&truth, &results, id);
+        let p = &prediction[id];
+        let keys: &[(&str, &[[f64; 2]; 3])] = match fit["kind"].as_str().unwrap() {
+            "linear" => &[
+                ("sigma", &part_poly(&part.sensor.sigma)),
+                (
+                    "misalignment_deg",
+                    &part_poly(&part.sensor.misalignment_deg),
+                ),
+            ],
+            _ => &[("b_off_ent", &part_poly(&part.sensor.offset_ent))],
+        };
+        for (key, want) in keys {
+            for axis in 0..3 {
+                for k in 0..2 {
+                    let std = |part: &str| {
+                        p[part]["coefficient_std"][key][axis][k]
+                            .as_f64()
+                            .unwrap_or(0.0)
+                    };
+                    let mut bound = 4.0 * std("predicted").hypot(std("reproducibility"));
+                    // The offsets' fits inherit the method's bound of each input (above).
+                    if *key == "b_off_ent" {
+                        bound = bound.max(if k == 0 { 0.06 } else { 0.06 / 35.0 });
+                    }
+                    let got = fit[key][axis][k].as_f64().unwrap();
+                    assert!(
+                        (got - want[axis][k]).abs() < bound,
+                        "{id} {key}[{axis}][{k}]: {got} against {} (bound {bound:e})",
+                        want[axis][k]
+                    );
+                    compared += 1;
+                }
+            }
+        }
+    }
+    assert_eq!(compared, 24 * 6 + 24 * 3 + 8 * 12 + 8 * 6);
+}
+
+/// A part's polynomials of order 1, per axis.
+fn part_poly(p: &[Vec<f64>; 3]) -> [[f64; 2]; 3] {
+    [0, 1, 2].map(|a| [p[a][0], p[a].get(1).copied().unwrap_or(0.0)])
+}
