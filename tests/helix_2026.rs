@@ -268,3 +268,40 @@ fn every_sensor_and_range_gives_back_its_own_truth() {
 fn part_poly(p: &[Vec<f64>; 3]) -> [[f64; 2]; 3] {
     [0, 1, 2].map(|a| [p[a][0], p[a].get(1).copied().unwrap_or(0.0)])
 }
+
+/// Each sensor and range is predicted, and its run's statistical 1σ stated, with its own
+/// noise: range R3's white noise of 0.1 enT against R0's 0.01 makes the zero-field offset's
+/// 1σ more than 5 times larger (6.8: the facility's turn disturbance and drift are the same
+/// in both); with the first part's noise for all, the two would be equal.
+#[test]
+fn every_sensor_and_range_is_predicted_with_its_own_noise() {
+    let prediction = prediction();
+    let results = results();
+    let offset = |id: &str| {
+        results["offset"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|o| o["id"] == id)
+            .unwrap()["statistical"]["offset_sem_ent"]
+            .clone()
+    };
+    for sensor in ["ob", "ib"] {
+        let (r0, r3) = (
+            format!("off_{sensor}_r0_p20"),
+            format!("off_{sensor}_r3_p20"),
+        );
+        let sem = |id: &str| -> Vec<f64> {
+            prediction[id]["predicted"]["offset_sem_ent"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|v| v.as_f64().unwrap())
+                .collect()
+        };
+        for (a, b) in sem(&r3).iter().zip(sem(&r0)) {
+            assert!(*a > 5.0 * b, "{r3}: {a} against {r0}: {b}");
+        }
+        assert_eq!(offset(&r3), prediction[&r3]["predicted"]["offset_sem_ent"]);
+    }
+}

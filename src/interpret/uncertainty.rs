@@ -298,11 +298,22 @@ pub(super) fn attach(plan: &Plan, truth: Option<&TwinTruth>, results: &mut Resul
         }
     }
     let budget = plan.facility.as_ref().map(|f| &f.budget);
-    let (declared_sigma, declared_xi) = noise.as_ref().map_or(([0.0; 3], [0.0; 3]), |(n, _)| {
-        (n.run_scatter_sigma, n.run_scatter_misalignment_deg)
-    });
+    // Each step's run scatter: its sensor and range's own noise model's.
+    let declared_of = |id: &str| -> ([f64; 3], [f64; 3]) {
+        match (&noise, plan.steps.iter().find(|s| s.id == id)) {
+            (Some((n, _)), Some(step)) => {
+                let n = crate::plan::noise::step_noise(step, n, truth);
+                (n.run_scatter_sigma, n.run_scatter_misalignment_deg)
+            }
+            (Some((n, _)), None) => (n.run_scatter_sigma, n.run_scatter_misalignment_deg),
+            (None, _) => ([0.0; 3], [0.0; 3]),
+        }
+    };
     // The noise model's run scatter where it declares one, else what the thermal fits show.
-    let declared = declared_sigma.iter().chain(&declared_xi).any(|s| *s > 0.0);
+    let declared = plan.steps.iter().any(|s| {
+        let (sigma, xi) = declared_of(&s.id);
+        sigma.iter().chain(&xi).any(|s| *s > 0.0)
+    });
     let shown = if declared {
         BTreeMap::new()
     } else {
@@ -327,8 +338,8 @@ pub(super) fn attach(plan: &Plan, truth: Option<&TwinTruth>, results: &mut Resul
         let parts = linear_parts(
             &matrix(&r.phi),
             &matrix(&r.r_nom),
-            scatter_of(&r.id, "sigma", declared_sigma),
-            scatter_of(&r.id, "misalignment_deg", declared_xi),
+            scatter_of(&r.id, "sigma", declared_of(&r.id).0),
+            scatter_of(&r.id, "misalignment_deg", declared_of(&r.id).1),
             budget,
         );
         if let Ok(mut parts) = parts {
@@ -390,10 +401,10 @@ pub(super) fn attach(plan: &Plan, truth: Option<&TwinTruth>, results: &mut Resul
         }
         let run_scatter: BTreeMap<&str, [f64; 3]> = match r.kind.as_str() {
             "linear" => BTreeMap::from([
-                ("sigma", scatter_of(&r.id, "sigma", declared_sigma)),
+                ("sigma", scatter_of(&r.id, "sigma", declared_of(&r.id).0)),
                 (
                     "misalignment_deg",
-                    scatter_of(&r.id, "misalignment_deg", declared_xi),
+                    scatter_of(&r.id, "misalignment_deg", declared_of(&r.id).1),
                 ),
             ]),
             "offset" => BTreeMap::from([("b_off_ent", scatter_of(&r.id, "b_off_ent", [0.0; 3]))]),

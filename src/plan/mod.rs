@@ -218,9 +218,15 @@ pub fn lower(campaign: &Campaign) -> Result<Plan, Vec<String>> {
         .collect();
     for step in &mut steps {
         if let Some(first) = step.depends_on().iter().find_map(|i| parts.get(i)) {
+            // What it fits is of that sensor and range (its noise and truth too).
             step.part = part::StepPart {
                 sensor: first.sensor.clone(),
                 range: first.range.clone(),
+                reading: crate::data::Reading {
+                    sensor: first.reading.sensor.clone(),
+                    range: first.reading.range.clone(),
+                    ..Default::default()
+                },
                 ..part::StepPart::default()
             };
         }

@@ -186,3 +186,69 @@ pub fn noise_for(
     }
     Ok((noise, source))
 }
+
+/// The noise model of one sensor and range of an instrument with several: `model` (the run's,
+/// from `base`'s twin truth with the campaign's and `--noise`'s changes) with the sensor's own
+/// parts (its noise and run scatter) taken from `part`'s truth wherever `model` has the twin's
+/// own value; a value the campaign or `--noise` changed stays changed. The facility's parts
+/// (drift, turn disturbance, phase wander) are the instrument's.
+pub fn for_part(model: &NoiseModel, base: &TwinTruth, part: &TwinTruth) -> NoiseModel {
+    let (twin, own) = (base.noise_model(), part.noise_model());
+    let pick = |m: f64, t: f64, o: f64| if m == t { o } else { m };
+    let pick3 = |m: [f64; 3], t: [f64; 3], o: [f64; 3]| [0, 1, 2].map(|a| pick(m[a], t[a], o[a]));
+    NoiseModel {
+        white_ent: pick(model.white_ent, twin.white_ent, own.white_ent),
+        pink_corner_hz: pick(
+            model.pink_corner_hz,
+            twin.pink_corner_hz,
+            own.pink_corner_hz,
+        ),
+        field_ent: pick3(model.field_ent, twin.field_ent, own.field_ent),
+        field_reference_nt: pick(
+            model.field_reference_nt,
+            twin.field_reference_nt,
+            own.field_reference_nt,
+        ),
+        field_exponent: pick(
+            model.field_exponent,
+            twin.field_exponent,
+            own.field_exponent,
+        ),
+        field_correlation_s: pick(
+            model.field_correlation_s,
+            twin.field_correlation_s,
+            own.field_correlation_s,
+        ),
+        run_scatter_sigma: pick3(
+            model.run_scatter_sigma,
+            twin.run_scatter_sigma,
+            own.run_scatter_sigma,
+        ),
+        run_scatter_misalignment_deg: pick3(
+            model.run_scatter_misalignment_deg,
+            twin.run_scatter_misalignment_deg,
+            own.run_scatter_misalignment_deg,
+        ),
+        ..model.clone()
+    }
+}
+
+/// The noise model of `step` under `model`: its sensor and range's own (see [`for_part`])
+/// where `truth` gives that part its own parameters, `model` otherwise.
+pub fn step_noise(
+    step: &crate::plan::PlannedStep,
+    model: &NoiseModel,
+    truth: Option<&TwinTruth>,
+) -> NoiseModel {
+    let sensor = step.part.reading.sensor.as_ref();
+    let part = truth.and_then(|t| {
+        t.for_part(
+            sensor.map(|(i, n)| (*i, n.as_str())),
+            step.part.reading.range.as_deref(),
+        )
+    });
+    match (part, truth) {
+        (Some(part), Some(base)) => for_part(model, base, &part),
+        _ => model.clone(),
+    }
+}

@@ -65,6 +65,16 @@ pub fn predict(
         .map(|step| {
             // A step recorded in a mode of its own is predicted at that mode's rate.
             let rate_hz = step.part.sample_rate_hz.or(rate_hz);
+            // A sensor or range of its own is predicted with its own truth and noise.
+            let part_truth = truth.and_then(|t| {
+                let sensor = step.part.reading.sensor.as_ref();
+                t.for_part(
+                    sensor.map(|(i, n)| (*i, n.as_str())),
+                    step.part.reading.range.as_deref(),
+                )
+            });
+            let noise = crate::plan::noise::step_noise(step, &noise, truth);
+            let truth = part_truth.as_ref().or(truth);
             Some(match &step.kind {
                 PlannedKind::Linear {
                     file,
@@ -144,6 +154,8 @@ pub fn predict(
         .iter()
         .zip(measured)
         .map(|(step, outcome)| {
+            // A thermal fit of a sensor or range of its own, with its noise.
+            let noise = crate::plan::noise::step_noise(step, &noise, truth);
             let outcome = match (outcome, &step.kind) {
                 (Some(o), _) => o,
                 (
