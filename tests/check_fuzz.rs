@@ -1,6 +1,6 @@
-//! Property test: random byte mutations of `campaigns/mascot_2014.camp` and
-//! `campaigns/tern_2026.camp` (deletions, insertions, swaps, truncations). `check` never
-//! panics, every span it reports lies inside the file, an erroneous file has at least one
+//! Property test: random byte mutations of `campaigns/mascot_2014.camp`,
+//! `campaigns/tern_2026.camp` and `campaigns/helix_2026.camp` (deletions, insertions, swaps,
+//! truncations). `check` never panics, every span it reports lies inside the file, an erroneous file has at least one
 //! error, rendering never panics, and a file that checks without errors always has a plan:
 //! what `check` accepts, the planner does not refuse. Mutations are of bytes and of whole
 //! tokens (replaced by keywords and values at the edges of the grammar), and every diagnostic
@@ -16,6 +16,16 @@ use proptest::sample::Index;
 
 const MASCOT: &[u8] = include_bytes!("../campaigns/mascot_2014.camp");
 const TERN: &[u8] = include_bytes!("../campaigns/tern_2026.camp");
+const HELIX: &[u8] = include_bytes!("../campaigns/helix_2026.camp");
+
+/// The campaign a case mutates: MASCOT, TERN or HELIX (two sensors, four ranges, modes).
+fn campaign(which: u8) -> &'static [u8] {
+    match which % 3 {
+        0 => MASCOT,
+        1 => TERN,
+        _ => HELIX,
+    }
+}
 
 /// Bytes that matter to the grammar, inserted more often than random ones.
 const SPECIAL: &[u8] = b"{}[]\"'#;,=/\\-+:. \n\r\t0123456789abcXYZ_";
@@ -77,6 +87,13 @@ const TOKENS: &[&str] = &[
     "off",
     "T59",
     "T29",
+    "sensor",
+    "range",
+    "mode",
+    "columns",
+    "inboard",
+    "R3",
+    "burst",
     "crossing",
     "fit",
     "order 9",
@@ -173,18 +190,18 @@ proptest! {
 
     #[test]
     fn mutated_campaigns_never_panic_and_every_span_is_inside_the_file(
-        tern in any::<bool>(),
+        which in any::<u8>(),
         mutations in prop::collection::vec(mutation(), 1..6)
     ) {
-        mutated_campaign_holds(if tern { TERN } else { MASCOT }, &mutations)?;
+        mutated_campaign_holds(campaign(which), &mutations)?;
     }
 
     #[test]
     fn mutated_campaigns_never_panic_and_every_span_is_inside_the_file_second_half(
-        tern in any::<bool>(),
+        which in any::<u8>(),
         mutations in prop::collection::vec(mutation(), 1..6)
     ) {
-        mutated_campaign_holds(if tern { TERN } else { MASCOT }, &mutations)?;
+        mutated_campaign_holds(campaign(which), &mutations)?;
     }
 }
 

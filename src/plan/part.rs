@@ -75,24 +75,16 @@ pub fn resolve(campaign: &Campaign, part: &InstrumentPart) -> Result<StepPart, S
         };
     };
     let found = instrument.resolve(part);
-    let sensor = match (found.sensor, instrument.sensors.is_empty()) {
-        (Some(s), _) => Some(s),
-        (None, true) if part.sensor.is_none() => None,
-        _ => {
-            return Err(
-                "its sensor is not one the instrument declares, or it names none of several".into(),
-            );
-        }
-    };
-    let range = match (found.range, instrument.ranges.is_empty()) {
-        (Some(r), _) => Some(r),
-        (None, true) if part.range.is_none() => None,
-        _ => {
-            return Err(
-                "its range is not one the instrument declares, or it names none of several".into(),
-            );
-        }
-    };
+    let sensor = declared_or_none(
+        found.sensor,
+        instrument.sensors.is_empty() && part.sensor.is_none(),
+        "sensor",
+    )?;
+    let range = declared_or_none(
+        found.range,
+        instrument.ranges.is_empty() && part.range.is_none(),
+        "range",
+    )?;
     let mode = match (found.mode, &part.mode) {
         (Some(m), _) => Some(m),
         (None, None) => None,
@@ -160,4 +152,16 @@ pub fn resolve(campaign: &Campaign, part: &InstrumentPart) -> Result<StepPart, S
         },
         mounting: sensor.map_or_else(Matrix3::identity, |(_, s)| s.mounting()),
     })
+}
+
+/// The part `found`, or none where the instrument declares none and the step names none
+/// (`unnamed`); otherwise the step names an undeclared one, or none of several.
+fn declared_or_none<T>(found: Option<T>, unnamed: bool, what: &str) -> Result<Option<T>, String> {
+    match found {
+        Some(f) => Ok(Some(f)),
+        None if unnamed => Ok(None),
+        None => Err(format!(
+            "its {what} is not one the instrument declares, or it names none of several"
+        )),
+    }
 }

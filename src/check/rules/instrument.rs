@@ -28,11 +28,37 @@ impl Context<'_, '_> {
             .map(|c| c.name.value.as_str())
             .collect();
         for (index, sensor) in instrument.sensors.iter().enumerate() {
-            if let Some(channel) = &sensor.temperature
-                && instrument.channel(&channel.value).is_none()
-            {
-                self.diags
-                    .push(unknown("temperature channel", channel, channels.clone()));
+            if let Some(channel) = &sensor.temperature {
+                match instrument.channel(&channel.value) {
+                    None => {
+                        self.diags
+                            .push(unknown("temperature channel", channel, channels.clone()))
+                    }
+                    // Read from the files: the format's t_sensor, or a column it names.
+                    Some(c) if c.column.is_none() && c.role.value != ChannelRole::Sensor => {
+                        self.diags.push(
+                            Diagnostic::error(
+                                "camp::instrument::no_columns",
+                                format!(
+                                    "sensor `{}` reads its temperature from channel `{}`, which names no column of the files",
+                                    sensor.name.value, channel.value
+                                ),
+                            )
+                            .label(channel.span, "a channel without a column")
+                            .label(c.name.span, "declared here")
+                            .help(format!(
+                                "say where it is in the files: `channel {} {} column {}`",
+                                c.name.value,
+                                match c.role.value {
+                                    ChannelRole::Coil => "coil",
+                                    _ => "housekeeping",
+                                },
+                                c.name.value.to_lowercase()
+                            )),
+                        );
+                    }
+                    Some(_) => {}
+                }
             }
             if index > 0 && sensor.columns.is_none() {
                 self.diags.push(
