@@ -457,6 +457,34 @@ impl PlannedStep {
                 "thermal"
             }
         };
+        // Which part of the instrument it calibrates, and how its file is read.
+        let part = &self.part;
+        for (key, value) in [
+            ("sensor", &part.sensor),
+            ("range", &part.range),
+            ("mode", &part.mode),
+        ] {
+            if let Some(v) = value {
+                settings.insert(key, json!(v));
+            }
+        }
+        if let Some(c) = &part.reading.columns {
+            settings.insert(
+                "columns",
+                json!(format!(
+                    "{}, {}, {}, {}",
+                    c.raw[0], c.raw[1], c.raw[2], c.temperature
+                )),
+            );
+        }
+        if let Some(c) = part.reading.conversion_nt_per_count {
+            settings.insert("conversion_nt_per_count", json!(c));
+        }
+        if part.mode.is_some()
+            && let Some(rate) = part.sample_rate_hz
+        {
+            settings.insert("sample_rate_hz", json!(rate));
+        }
         StepView {
             id: &self.id,
             kind,

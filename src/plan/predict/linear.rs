@@ -29,7 +29,14 @@ pub fn linear_design(
         }
         t = end;
     }
-    let n = (t * rate_hz).floor() as usize;
+    // A recording beyond what the engine reads has no design: its step fails its limits.
+    let samples = (t * rate_hz).floor();
+    let n = if samples.is_finite() && samples <= crate::engine::limits::MAX_RECORDING_SAMPLES as f64
+    {
+        samples.max(0.0) as usize
+    } else {
+        0
+    };
     let mut design = LinearDesign {
         t_s: Vec::new(),
         field_nt: Vec::new(),
