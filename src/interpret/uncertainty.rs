@@ -299,21 +299,24 @@ pub(super) fn attach(plan: &Plan, truth: Option<&TwinTruth>, results: &mut Resul
     }
     let budget = plan.facility.as_ref().map(|f| &f.budget);
     // Each step's run scatter: its sensor and range's own noise model's.
-    let declared_of = |id: &str| -> ([f64; 3], [f64; 3]) {
-        match (&noise, plan.steps.iter().find(|s| s.id == id)) {
-            (Some((n, _)), Some(step)) => {
-                let n = crate::plan::noise::step_noise(step, n, truth);
-                (n.run_scatter_sigma, n.run_scatter_misalignment_deg)
-            }
-            (Some((n, _)), None) => (n.run_scatter_sigma, n.run_scatter_misalignment_deg),
-            (None, _) => ([0.0; 3], [0.0; 3]),
-        }
-    };
+    // Each step's run scatter, its sensor and range's own noise model's, found once.
+    let scatter: BTreeMap<&str, ([f64; 3], [f64; 3])> = plan
+        .steps
+        .iter()
+        .filter_map(|step| {
+            let (n, _) = noise.as_ref()?;
+            let n = crate::plan::noise::step_noise(step, n, truth);
+            Some((
+                step.id.as_str(),
+                (n.run_scatter_sigma, n.run_scatter_misalignment_deg),
+            ))
+        })
+        .collect();
+    let declared_of = |id: &str| scatter.get(id).copied().unwrap_or(([0.0; 3], [0.0; 3]));
     // The noise model's run scatter where it declares one, else what the thermal fits show.
-    let declared = plan.steps.iter().any(|s| {
-        let (sigma, xi) = declared_of(&s.id);
-        sigma.iter().chain(&xi).any(|s| *s > 0.0)
-    });
+    let declared = scatter
+        .values()
+        .any(|(sigma, xi)| sigma.iter().chain(xi).any(|s| *s > 0.0));
     let shown = if declared {
         BTreeMap::new()
     } else {

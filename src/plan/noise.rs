@@ -233,6 +233,15 @@ pub fn for_part(model: &NoiseModel, base: &TwinTruth, part: &TwinTruth) -> Noise
     }
 }
 
+/// The twin truth of `step`'s sensor and range, where `truth` gives that part its own.
+pub fn step_truth(step: &crate::plan::PlannedStep, truth: Option<&TwinTruth>) -> Option<TwinTruth> {
+    let sensor = step.part.reading.sensor.as_ref();
+    truth?.for_part(
+        sensor.map(|(i, n)| (*i, n.as_str())),
+        step.part.reading.range.as_deref(),
+    )
+}
+
 /// The noise model of `step` under `model`: its sensor and range's own (see [`for_part`])
 /// where `truth` gives that part its own parameters, `model` otherwise.
 pub fn step_noise(
@@ -240,14 +249,7 @@ pub fn step_noise(
     model: &NoiseModel,
     truth: Option<&TwinTruth>,
 ) -> NoiseModel {
-    let sensor = step.part.reading.sensor.as_ref();
-    let part = truth.and_then(|t| {
-        t.for_part(
-            sensor.map(|(i, n)| (*i, n.as_str())),
-            step.part.reading.range.as_deref(),
-        )
-    });
-    match (part, truth) {
+    match (step_truth(step, truth), truth) {
         (Some(part), Some(base)) => for_part(model, base, &part),
         _ => model.clone(),
     }

@@ -66,14 +66,11 @@ pub fn predict(
             // A step recorded in a mode of its own is predicted at that mode's rate.
             let rate_hz = step.part.sample_rate_hz.or(rate_hz);
             // A sensor or range of its own is predicted with its own truth and noise.
-            let part_truth = truth.and_then(|t| {
-                let sensor = step.part.reading.sensor.as_ref();
-                t.for_part(
-                    sensor.map(|(i, n)| (*i, n.as_str())),
-                    step.part.reading.range.as_deref(),
-                )
-            });
-            let noise = crate::plan::noise::step_noise(step, &noise, truth);
+            let part_truth = crate::plan::noise::step_truth(step, truth);
+            let noise = match (&part_truth, truth) {
+                (Some(part), Some(base)) => crate::plan::noise::for_part(&noise, base, part),
+                _ => noise.clone(),
+            };
             let truth = part_truth.as_ref().or(truth);
             Some(match &step.kind {
                 PlannedKind::Linear {
