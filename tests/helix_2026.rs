@@ -142,7 +142,7 @@ fn the_helix_campaign_checks_plans_predicts_simulates_and_runs() {
     );
     let header = std::fs::read_to_string(data.join("26-06-08/09-05-00.CCR.csv")).unwrap();
     assert!(
-        header.contains("t,fld_x,fld_y,fld_z,raw_x,raw_y,raw_z,t_sensor,t_coil,raw_ib_x,raw_ib_y,raw_ib_z,t_ib\n"),
+        header.contains("t,fld_x,fld_y,fld_z,raw_x,raw_y,raw_z,t_sensor,t_coil,raw_ib_x,raw_ib_y,raw_ib_z,t_ib,t_elec\n"),
         "{}",
         &header[..400]
     );
@@ -237,7 +237,20 @@ fn every_sensor_and_range_gives_back_its_own_truth() {
             ],
             _ => &[("b_off_ent", &part_poly(&part.sensor.offset_ent))],
         };
+        // A fit against the electronics temperature: the truth's polynomials in it.
+        let against = fit["temperature_channel"].as_str();
+        let in_channel = |p: [[f64; 2]; 3]| match against {
+            Some("T_ELEC") => p.map(|c| in_electronics(&truth, c)),
+            None => p,
+            Some(other) => panic!("{id}: against {other}"),
+        };
+        // A °C of T_ELEC is 1 / coupling °C of the sensor's.
+        let per_degree = match against {
+            Some(_) => truth.housekeeping["t_elec"].coupling,
+            None => 1.0,
+        };
         for (key, want) in keys {
+            let want = &in_channel(**want);
             for axis in 0..3 {
                 for k in 0..2 {
                     let std = |part: &str| {
@@ -248,7 +261,11 @@ fn every_sensor_and_range_gives_back_its_own_truth() {
                     let mut bound = 4.0 * std("predicted").hypot(std("reproducibility"));
                     // The offsets' fits inherit the method's bound of each input (above).
                     if *key == "b_off_ent" {
-                        bound = bound.max(if k == 0 { 0.06 } else { 0.06 / 35.0 });
+                        bound = bound.max(if k == 0 {
+                            0.06
+                        } else {
+                            0.06 / (35.0 * per_degree)
+                        });
                     }
                     let got = fit[key][axis][k].as_f64().unwrap();
                     assert!(
@@ -267,6 +284,162 @@ fn every_sensor_and_range_gives_back_its_own_truth() {
 /// A part's polynomials of order 1, per axis.
 fn part_poly(p: &[Vec<f64>; 3]) -> [[f64; 2]; 3] {
     [0, 1, 2].map(|a| [p[a][0], p[a].get(1).copied().unwrap_or(0.0)])
+}
+
+/// `a + b T_sensor` as a polynomial in the electronics temperature T_ELEC, which the twin
+/// holds at `ambient + above + coupling (T_sensor − ambient)`.
+fn in_electronics(truth: &TwinTruth, [a, b]: [f64; 2]) -> [f64; 2] {
+    let h = truth.housekeeping["t_elec"];
+    let ambient = truth.thermal.ambient_c;
+    [
+        a + b * ambient - b * (ambient + h.above_ambient_c) / h.coupling,
+        b / h.coupling,
+    ]
+}
+
+/// Outboard range R0 is fitted against the electronics temperature T_ELEC: each input carries
+/// its mean T_ELEC (the twin's thermistor, exact to rounding), the polynomials and the
+/// calibration hold in it, and `apply` reads the file's `t_elec` as every sample's
+/// temperature. With the sensor temperature written in its place, the calibrated field is off
+/// by the sensitivity's change over the 3.65 °C between them (2.7·10⁻⁴ at +20 °C), which a
+/// fit of the calibrated field against the applied one tells from the run's 3·10⁻⁶ scatter.
+#[test]
+fn a_part_fitted_against_the_electronics_temperature_holds_in_it() {
+    let results = results();
+    let truth = truth();
+    for kind in ["linear", "offset"] {
+        for step in results[kind].as_array().unwrap() {
+            let id = step["id"].as_str().unwrap();
+            let t_elec = step["housekeeping_temperature_c"]["T_ELEC"].as_f64();
+            if !id.contains("_ob_r0_") {
+                assert_eq!(t_elec, None, "{id} reads no T_ELEC");
+                continue;
+            }
+            let sensor = step["mean_sensor_temperature_c"].as_f64().unwrap();
+            let want = truth.housekeeping_at("t_elec", sensor).unwrap();
+            assert!(
+                (t_elec.unwrap() - want).abs() < 1e-9,
+                "{id}: {t_elec:?} against {want}"
+            );
+        }
+    }
+    let calibration: toml::Value =
+        toml::from_str(&std::fs::read_to_string(helix_run().join("calibration.toml")).unwrap())
+            .unwrap();
+    let r0 = &calibration["parts"]["outboard/R0"];
+    assert_eq!(
+        r0["validity"]["housekeeping_channel"].as_str(),
+        Some("T_ELEC")
+    );
+    assert_eq!(
+        r0["part"]["columns"]["temperature"].as_str(),
+        Some("t_elec")
+    );
+    let range = r0["validity"]["sensor_temperature_range_c"]
+        .as_array()
+        .unwrap();
+    // T_ELEC over the inputs at −20, +20 and +50 °C: 9.65 … 34.15 °C, widened by 0.5 °C.
+    assert!(
+        (range[0].as_float().unwrap() - 9.15).abs() < 0.01,
+        "{range:?}"
+    );
+    assert!(
+        (range[1].as_float().unwrap() - 34.65).abs() < 0.01,
+        "{range:?}"
+    );
+    assert_eq!(
+        calibration["parts"]["outboard/R1"]["validity"].get("housekeeping_channel"),
+        None
+    );
+
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("data");
+    let simulated = fluxcamp(&["simulate", CAMPAIGN, "--out", data.to_str().unwrap()]);
+    assert!(simulated.status.success());
+    // lin_ob_r0_p20's file: both sensors, and the electronics thermistor.
+    let file = data.join("26-06-09/08-35-00.CCR.csv");
+    let text = std::fs::read_to_string(&file).unwrap();
+    let wrong = dir.path().join("wrong.csv");
+    std::fs::write(&wrong, sensor_temperature_as_electronics(&text)).unwrap();
+    let slope = |input: &Path, name: &str| -> f64 {
+        let out = dir.path().join(name);
+        let applied = fluxcamp(&[
+            "apply",
+            helix_run().join("calibration.toml").to_str().unwrap(),
+            input.to_str().unwrap(),
+            "--part",
+            "outboard/R0",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(
+            applied.status.success(),
+            "{}",
+            String::from_utf8_lossy(&applied.stderr)
+        );
+        let csv = std::fs::read_to_string(&out).unwrap();
+        assert!(csv.contains("\nt,b_x,b_y,b_z,t_elec_c,"), "{}", &csv[..600]);
+        relative_gain_x(&text, &csv)
+    };
+    let right = slope(&file, "right.csv");
+    let with_sensor = slope(&wrong, "wrong_out.csv");
+    eprintln!(
+        "gain error on X: {right:e} with T_ELEC, {with_sensor:e} with the sensor temperature"
+    );
+    assert!(right.abs() < 3e-5, "gain error {right:e} in T_ELEC");
+    assert!(
+        (with_sensor - right).abs() > 1.5e-4,
+        "{with_sensor:e} with the sensor temperature, {right:e} with T_ELEC"
+    );
+}
+
+/// `text` (a measurement file) with each row's `t_elec` replaced by its `t_sensor`.
+fn sensor_temperature_as_electronics(text: &str) -> String {
+    let mut header: Vec<&str> = Vec::new();
+    let mut out = String::new();
+    for line in text.lines() {
+        if line.starts_with('#') {
+            out.push_str(line);
+        } else if header.is_empty() {
+            header = line.split(',').collect();
+            out.push_str(line);
+        } else {
+            let at = |name: &str| header.iter().position(|h| *h == name).unwrap();
+            let mut fields: Vec<&str> = line.split(',').collect();
+            fields[at("t_elec")] = fields[at("t_sensor")];
+            out.push_str(&fields.join(","));
+        }
+        out.push('\n');
+    }
+    out
+}
+
+/// The least-squares slope of `b_x − fld_x` against `fld_x` over the samples of a settled
+/// applied field (the same for the second before): the calibrated gain's relative error on X.
+fn relative_gain_x(measurement: &str, applied: &str) -> f64 {
+    let column = |text: &str, name: &str| -> Vec<f64> {
+        let mut lines = text.lines().filter(|l| !l.starts_with('#'));
+        let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+        let at = header.iter().position(|h| *h == name).unwrap();
+        lines
+            .map(|l| l.split(',').nth(at).unwrap().parse().unwrap())
+            .collect()
+    };
+    let field = column(measurement, "fld_x");
+    let b = column(applied, "b_x");
+    let (mut sxy, mut sxx, mut sy, mut sx, mut n) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    // 16 samples are a second at the normal rate.
+    for (i, (f, b)) in field.iter().zip(&b).enumerate() {
+        if f.abs() > 100.0 && i >= 16 && field[i - 16..i].iter().all(|g| g == f) {
+            let d = b - f;
+            sxy += f * d;
+            sxx += f * f;
+            sy += d;
+            sx += f;
+            n += 1.0;
+        }
+    }
+    (sxy - sx * sy / n) / (sxx - sx * sx / n)
 }
 
 /// Each sensor and range is predicted, and its run's statistical 1σ stated, with its own

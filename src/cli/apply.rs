@@ -172,9 +172,10 @@ fn apply_combined(
             });
         let _ = writeln!(
             err,
-            "warning: {} of {} samples have sensor temperatures outside {lo:.1} … {hi:.1} °C, where the calibration was fitted ({min:.1} … {max:.1} °C here); their polynomials extrapolate, and the CSV flags them (outside_validity = 1)",
+            "warning: {} of {} samples have {}s outside {lo:.1} … {hi:.1} °C, where the calibration was fitted ({min:.1} … {max:.1} °C here); their polynomials extrapolate, and the CSV flags them (outside_validity = 1)",
             calibrated.outside_validity,
-            calibrated.t_s.len()
+            calibrated.t_s.len(),
+            calibration.temperature_words()
         );
     }
     let calibration_sha256 = sha256_hex(text);
@@ -185,9 +186,10 @@ fn apply_combined(
     }
     let _ = writeln!(
         err,
-        "calibrated {} samples of {} with the instrument calibration at their sensor temperatures; wrote {}",
+        "calibrated {} samples of {} with the instrument calibration at their {}s; wrote {}",
         calibrated.t_s.len(),
         name,
+        calibration.temperature_words(),
         shown(&args.out)
     );
     0

@@ -144,12 +144,13 @@ impl DataSource for DataRoot {
             file: file_name.clone(),
             source,
         })?;
+        let columns = reading.columns_read();
         let options = ReadOptions {
             declared_positions: self.declared_positions.as_ref(),
             conversion_nt_per_count: reading
                 .conversion_nt_per_count
                 .unwrap_or([self.conversion_nt_per_count; 3]),
-            sensor_columns: reading.columns.as_ref(),
+            sensor_columns: columns.as_ref(),
         };
         // One pass: the bytes are hashed as the reader takes them, never held whole.
         let mut hashing = HashingReader::new(file);

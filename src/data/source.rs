@@ -115,6 +115,10 @@ pub struct Reading {
     /// The nominal rate of the mode the file was recorded in \[Hz\], where the step names a
     /// mode; a source that simulates records at it.
     pub mode_rate_hz: Option<f64>,
+    /// A housekeeping column (`t_elec`) read in place of the sensor's temperature, for a
+    /// thermal fit against that channel.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub housekeeping: Option<String>,
 }
 
 impl Reading {
@@ -126,6 +130,27 @@ impl Reading {
             && self.mode_rate_hz.is_none()
             && self.columns.is_none()
             && self.conversion_nt_per_count.is_none()
+            && self.housekeeping.is_none()
+    }
+
+    /// The columns read: the sensor's, with the housekeeping column as the temperature
+    /// where one is asked for; `None` for the format's own.
+    pub fn columns_read(&self) -> Option<SensorColumns> {
+        match &self.housekeeping {
+            None => self.columns.clone(),
+            Some(column) => Some(SensorColumns {
+                temperature: column.clone(),
+                ..self.columns.clone().unwrap_or_default()
+            }),
+        }
+    }
+
+    /// The same reading with the temperature taken from housekeeping `column`.
+    pub fn in_housekeeping(&self, column: &str) -> Reading {
+        Reading {
+            housekeeping: Some(column.to_owned()),
+            ..self.clone()
+        }
     }
 
     /// What is read, in words: "sensor `inboard` (columns raw_ib_x, …) at 0.25, 0.25, 0.25
@@ -146,6 +171,9 @@ impl Reading {
         }
         if let Some(c) = &self.conversion_nt_per_count {
             parts.push(format!("at {}, {}, {} nT/count", c[0], c[1], c[2]));
+        }
+        if let Some(column) = &self.housekeeping {
+            parts.push(format!("its temperature from column {column}"));
         }
         parts.join(", ")
     }

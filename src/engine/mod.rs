@@ -28,5 +28,5 @@ pub use svd::{MAX_SVD_ITERATIONS, SVD_EPSILON, bounded_svd};
 pub use thermal::{
     DroppedInput, FrequencyStepSummary, LinearUncertainty, PolynomialFit, ThermalFrequency,
     ThermalLinear, ThermalOffset, fit_polynomial, propagate_linear_uncertainty, thermal_frequency,
-    thermal_linear, thermal_offset,
+    thermal_linear, thermal_linear_at, thermal_offset, thermal_offset_at,
 };

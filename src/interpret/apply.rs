@@ -338,13 +338,14 @@ pub fn instrument_csv(
     let input_sha256 = &calibrated.input_sha256;
     let [lo, hi] = calibration.validity.sensor_temperature_range_c;
     let mut header = format!(
-        "# fluxcamp apply {version}: calibrated field B = R_nom ρ₀ ω(ξ(T)) σ(T) (B^r − B_off(T)) [nT] at each sample's sensor temperature T\n\
+        "# fluxcamp apply {version}: calibrated field B = R_nom ρ₀ ω(ξ(T)) σ(T) (B^r − B_off(T)) [nT] at each sample's {words} T\n\
          # frame: {frame}\n\
          # calibration: {format}, sha256 {calibration_sha256}\n\
          # campaign: {campaign}, sha256 {campaign_sha256}\n\
          # input: {input}, sha256 {input_sha256}; raw counts × {conversion} nT/count\n\
-         # valid for sensor temperatures {lo:.1} … {hi:.1} °C; {outside} of {n} samples lie outside (flag outside_validity = 1)\n",
+         # valid for {words}s {lo:.1} … {hi:.1} °C; {outside} of {n} samples lie outside (flag outside_validity = 1)\n",
         version = env!("CARGO_PKG_VERSION"),
+        words = calibration.temperature_words(),
         frame = calibration.frame,
         format = calibration.format,
         campaign = p.campaign,
@@ -364,7 +365,7 @@ pub fn instrument_csv(
             "b_x",
             "b_y",
             "b_z",
-            "sensor_temperature_c",
+            &calibration.temperature_csv_column(),
             "b_x_std",
             "b_y_std",
             "b_z_std",

@@ -10,6 +10,7 @@
 
 pub mod analyse;
 pub mod apply;
+mod housekeeping;
 pub mod pdf;
 pub mod simulate;
 pub mod source;
@@ -24,9 +25,10 @@ use crate::data::DataSource;
 use crate::engine::frequency::{FrequencyAnalysis, analyse_frequency};
 use crate::engine::samples::check_rate;
 use crate::engine::thermal::{
-    FrequencyStepSummary, thermal_frequency, thermal_linear, thermal_offset,
+    FrequencyStepSummary, thermal_frequency, thermal_linear_at, thermal_offset_at,
 };
 use crate::engine::{LinearCalibration, OffsetCalibration, calibrate_linear, calibrate_offset};
+use crate::plan::part::Housekeeping;
 use crate::plan::{Plan, PlannedKind, PlannedStep};
 use crate::report::figure::{Figure, render_svg};
 use crate::report::figures::{
@@ -132,6 +134,8 @@ struct Measured {
     index: usize,
     outcome: Result<Outcome, String>,
     digest: Option<String>,
+    /// The means of the housekeeping channels its thermal fits are against.
+    housekeeping: housekeeping::Means,
     /// The step's figures (steps with a section of their own) and its temperature trace.
     figures: Vec<Figure>,
     trace: Option<TemperatureTrace>,
@@ -166,6 +170,7 @@ impl Measured {
             index,
             outcome: Err(error),
             digest: None,
+            housekeeping: Default::default(),
             figures: Vec::new(),
             trace: None,
             data_s: 0.0,
@@ -269,10 +274,12 @@ pub fn execute(
         }
     }
     let mut by_id: BTreeMap<&str, &Result<Outcome, String>> = BTreeMap::new();
+    let mut means: BTreeMap<&str, &housekeeping::Means> = BTreeMap::new();
     for Measured {
         index,
         outcome,
         digest,
+        housekeeping: step_means,
         ..
     } in &measured
     {
@@ -285,21 +292,30 @@ pub fn execute(
                 .insert(file.to_string(), d.clone());
         }
         by_id.insert(step.id.as_str(), outcome);
+        means.insert(step.id.as_str(), step_means);
+        let read = housekeeping::read(step_means);
         match outcome {
-            Ok(Outcome::Linear(fit, position)) => results.linear.push(LinearResult::new(
-                &step.id,
-                file,
-                Some(
-                    position
-                        .parse::<i64>()
-                        .map_or_else(|_| serde_json::json!(position), |p| serde_json::json!(p)),
-                ),
-                fit,
-            )),
-            Ok(Outcome::Offset(fit)) => results.offset.push(OffsetResult::new(&step.id, file, fit)),
-            Ok(Outcome::Frequency(fit)) => results
-                .frequency
-                .push(FrequencyResult::new(&step.id, file, fit)),
+            Ok(Outcome::Linear(fit, position)) => results.linear.push(LinearResult {
+                housekeeping_temperature_c: read,
+                ..LinearResult::new(
+                    &step.id,
+                    file,
+                    Some(
+                        position
+                            .parse::<i64>()
+                            .map_or_else(|_| serde_json::json!(position), |p| serde_json::json!(p)),
+                    ),
+                    fit,
+                )
+            }),
+            Ok(Outcome::Offset(fit)) => results.offset.push(OffsetResult {
+                housekeeping_temperature_c: read,
+                ..OffsetResult::new(&step.id, file, fit)
+            }),
+            Ok(Outcome::Frequency(fit)) => results.frequency.push(FrequencyResult {
+                housekeeping_temperature_c: read,
+                ..FrequencyResult::new(&step.id, file, fit)
+            }),
             Err(e) => results.failures.push(Failure {
                 step: step.id.clone(),
                 file: Some(file.to_string()),
@@ -312,12 +328,17 @@ pub fn execute(
             kind,
             inputs,
             order,
+            against,
         } = &step.kind
         else {
             continue;
         };
+        let temperatures = against
+            .as_ref()
+            .map(|h| (h, housekeeping::temperatures(inputs, h, &means)));
         let fitted = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-            fit_thermal(&step.id, *kind, inputs, *order, &by_id)
+            let against = temperatures.as_ref().map(|(h, t)| (*h, t));
+            fit_thermal(&step.id, *kind, inputs, *order, &by_id, against)
         }))
         .unwrap_or_else(|panic| Err(internal_error(panic.as_ref())))
         .and_then(|r| match first_non_finite(&r) {
@@ -419,8 +440,34 @@ fn fit_thermal(
     inputs: &[String],
     order: usize,
     by_id: &BTreeMap<&str, &Result<Outcome, String>>,
+    against: Option<(&Housekeeping, &housekeeping::Temperatures)>,
 ) -> Result<ThermalResult, String> {
     let missing = |input: &String| format!("step {input} has no result");
+    // Against a housekeeping channel: each input at its mean there, or dropped without one.
+    let temperature = |id: &str| -> Result<f64, String> {
+        match against {
+            None => Ok(f64::NAN),
+            Some((_, t)) => t
+                .get(id)
+                .cloned()
+                .unwrap_or_else(|| Err("it has no reading".to_owned())),
+        }
+    };
+    let read = |id: &str, fallback_c: f64| match against {
+        None => fallback_c,
+        Some(_) => temperature(id).unwrap_or(f64::NAN),
+    };
+    fn with_temperature<T>(
+        ins: Vec<(String, Result<T, String>)>,
+        temperature: impl Fn(&str) -> Result<f64, String>,
+    ) -> Vec<(String, Result<T, String>)> {
+        ins.into_iter()
+            .map(|(id, r)| {
+                let r = r.and_then(|v| temperature(&id).map(|_| v));
+                (id, r)
+            })
+            .collect()
+    }
     /// Each input's outcome of one kind, or why it has none.
     fn gather<'a, T>(
         inputs: &[String],
@@ -446,24 +493,44 @@ fn fit_thermal(
                 Outcome::Linear(fit, _) => Some(fit.as_ref()),
                 _ => None,
             });
-            thermal_linear(&ins, order).map(|t| ThermalResult::linear(id, &t))
+            let ins = with_temperature(ins, temperature);
+            thermal_linear_at(&ins, order, |i, c| read(i, c.mean_sensor_temperature_c))
+                .map(|t| ThermalResult::linear(id, &t))
         }
         ThermalKind::Offset => {
             let ins = gather(inputs, by_id, missing, |o| match o {
                 Outcome::Offset(fit) => Some(fit.as_ref()),
                 _ => None,
             });
-            thermal_offset(&ins, order).map(|t| ThermalResult::offset(id, &t))
+            let ins = with_temperature(ins, temperature);
+            thermal_offset_at(&ins, order, |i, c| read(i, c.mean_sensor_temperature_c))
+                .map(|t| ThermalResult::offset(id, &t))
         }
         ThermalKind::Frequency => {
             let ins = gather(inputs, by_id, missing, |o| match o {
                 Outcome::Frequency(fit) => Some(FrequencyStepSummary::from(fit.as_ref())),
                 _ => None,
             });
+            let ins: Vec<_> = with_temperature(ins, temperature)
+                .into_iter()
+                .map(|(i, r)| {
+                    let r = r.map(|s| FrequencyStepSummary {
+                        mean_sensor_temperature_c: read(&i, s.mean_sensor_temperature_c),
+                        ..s
+                    });
+                    (i, r)
+                })
+                .collect();
             thermal_frequency(&ins, order).map(|t| ThermalResult::frequency(id, &t))
         }
     };
-    fitted.map_err(|e| e.to_string())
+    fitted
+        .map(|mut r| {
+            r.temperature_channel = against.map(|(h, _)| h.channel.clone());
+            r.temperature_column = against.map(|(h, _)| h.column.clone());
+            r
+        })
+        .map_err(|e| e.to_string())
 }
 
 /// Reads and analyses the file of one measurement step, and draws its figures (where the
@@ -487,6 +554,7 @@ fn measure(
                 index,
                 outcome: Err(e.to_string()),
                 digest: None,
+                housekeeping: Default::default(),
                 figures: Vec::new(),
                 trace: None,
                 data_s,
@@ -550,10 +618,16 @@ fn measure(
         (Ok(Outcome::Frequency(fit)), _) => frequency_figures(&step.id, &samples, fit, channels),
         _ => Vec::new(),
     };
+    let housekeeping = if outcome.is_ok() {
+        housekeeping::means(source, file, &step.part)
+    } else {
+        Default::default()
+    };
     Measured {
         index,
         outcome,
         digest,
+        housekeeping,
         figures,
         trace,
         data_s,

@@ -223,6 +223,19 @@ fn write_one(
             simulate(&part_of(Some(reading))?, &seen, seed).map_err(|e| twin(e.to_string()))?;
         others.push((output(Some(reading)), simulated));
     }
+    // Each housekeeping thermistor the truth models, from the first sensor's temperature.
+    let housekeeping: Vec<(String, Vec<f64>)> = truth
+        .housekeeping
+        .keys()
+        .map(|column| {
+            let values = samples
+                .t_sensor_c
+                .iter()
+                .map(|t| truth.housekeeping_at(column, *t).unwrap_or(*t))
+                .collect();
+            (column.clone(), values)
+        })
+        .collect();
     let measurement = Measurement {
         metadata: vec![
             ("recorder".into(), "fluxcamp digital twin".into()),
@@ -242,7 +255,13 @@ fn write_one(
         let mut buffered = std::io::BufWriter::new(file);
         let others: Vec<(SensorOutput, &crate::engine::Samples)> =
             others.iter().map(|(o, s)| (o.clone(), s)).collect();
-        write_measurement_of_sensors(&measurement, &output(first), &others, &mut buffered)?;
+        write_measurement_of_sensors(
+            &measurement,
+            &output(first),
+            &others,
+            &housekeeping,
+            &mut buffered,
+        )?;
         buffered.flush()?;
         buffered.get_ref().sync_all()?;
         drop(buffered);

@@ -335,7 +335,9 @@ pub(super) fn attach(plan: &Plan, truth: Option<&TwinTruth>, results: &mut Resul
         total(stat.as_ref(), parts)
     };
     let noise_statistics = NoiseStatisticsScatter::of(results);
-    let mut inputs: BTreeMap<String, (f64, Parts)> = BTreeMap::new();
+    // Each input's sensor temperature, its housekeeping ones and its parts.
+    type Input = (f64, BTreeMap<String, f64>, Parts);
+    let mut inputs: BTreeMap<String, Input> = BTreeMap::new();
     for r in &mut results.linear {
         r.statistical = part(&r.id);
         let parts = linear_parts(
@@ -349,7 +351,14 @@ pub(super) fn attach(plan: &Plan, truth: Option<&TwinTruth>, results: &mut Resul
             parts.values.insert("b_or_mean_nt", r.b_or_mean_nt);
             merge_into(&mut parts.reproducibility, &noise_statistics.linear);
             r.total = with_total(&r.statistical, &parts);
-            inputs.insert(r.id.clone(), (r.mean_sensor_temperature_c, parts.clone()));
+            inputs.insert(
+                r.id.clone(),
+                (
+                    r.mean_sensor_temperature_c,
+                    r.housekeeping_temperature_c.clone(),
+                    parts.clone(),
+                ),
+            );
             r.parts = parts;
         }
     }
@@ -363,7 +372,14 @@ pub(super) fn attach(plan: &Plan, truth: Option<&TwinTruth>, results: &mut Resul
         }
         merge_into(&mut parts.reproducibility, &noise_statistics.offset);
         r.total = with_total(&r.statistical, &parts);
-        inputs.insert(r.id.clone(), (r.mean_sensor_temperature_c, parts.clone()));
+        inputs.insert(
+            r.id.clone(),
+            (
+                r.mean_sensor_temperature_c,
+                r.housekeeping_temperature_c.clone(),
+                parts.clone(),
+            ),
+        );
         r.parts = parts;
     }
     for r in &mut results.frequency {
@@ -371,7 +387,14 @@ pub(super) fn attach(plan: &Plan, truth: Option<&TwinTruth>, results: &mut Resul
         let mut parts = frequency_parts(r.fs_hz, Some(r.f3db_hz), budget);
         merge_into(&mut parts.reproducibility, &noise_statistics.frequency);
         r.total = with_total(&r.statistical, &parts);
-        inputs.insert(r.id.clone(), (r.mean_sensor_temperature_c, parts.clone()));
+        inputs.insert(
+            r.id.clone(),
+            (
+                r.mean_sensor_temperature_c,
+                r.housekeeping_temperature_c.clone(),
+                parts.clone(),
+            ),
+        );
         r.parts = parts;
     }
     for r in &mut results.thermal {
@@ -390,9 +413,14 @@ pub(super) fn attach(plan: &Plan, truth: Option<&TwinTruth>, results: &mut Resul
             .inputs
             .iter()
             .map(|id| {
-                let (t, parts) = inputs.get(id)?;
+                let (sensor_c, housekeeping_c, parts) = inputs.get(id)?;
+                // In the channel the fit is against.
+                let temperature_c = match &r.temperature_channel {
+                    Some(channel) => *housekeeping_c.get(channel)?,
+                    None => *sensor_c,
+                };
                 Some(ThermalInput {
-                    temperature_c: *t,
+                    temperature_c,
                     parts,
                 })
             })
@@ -419,7 +447,7 @@ pub(super) fn attach(plan: &Plan, truth: Option<&TwinTruth>, results: &mut Resul
             if let Some(initial) = r.initial_step.clone() {
                 let (stat, repro) = initial_rotation_parts(
                     statistical.get(&initial),
-                    inputs.get(&initial).map(|(_, p)| p),
+                    inputs.get(&initial).map(|(_, _, p)| p),
                 );
                 merge_into(&mut r.statistical, &stat);
                 merge_into(&mut parts.reproducibility, &repro);

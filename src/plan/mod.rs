@@ -184,6 +184,7 @@ pub fn lower(campaign: &Campaign) -> Result<Plan, Vec<String>> {
                 kind: t.kind.value,
                 inputs: t.inputs.iter().map(|i| i.value.clone()).collect(),
                 order: t.order.as_ref().map_or(1, |o| o.value.max(0) as usize),
+                against: part::Housekeeping::of_thermal(campaign, t),
             },
         };
         steps.push(PlannedStep {
@@ -216,6 +217,25 @@ pub fn lower(campaign: &Campaign) -> Result<Plan, Vec<String>> {
         .filter(|s| s.file().is_some())
         .map(|s| (s.id.clone(), s.part.clone()))
         .collect();
+    // Each input of a fit against a housekeeping channel reads that channel too.
+    let against: Vec<(Vec<String>, part::Housekeeping)> = steps
+        .iter()
+        .filter_map(|s| match &s.kind {
+            PlannedKind::Thermal {
+                inputs,
+                against: Some(h),
+                ..
+            } => Some((inputs.clone(), h.clone())),
+            _ => None,
+        })
+        .collect();
+    for (inputs, h) in &against {
+        for step in steps.iter_mut().filter(|s| inputs.contains(&s.id)) {
+            if !step.part.housekeeping.contains(h) {
+                step.part.housekeeping.push(h.clone());
+            }
+        }
+    }
     for step in &mut steps {
         if let Some(first) = step.depends_on().iter().find_map(|i| parts.get(i)) {
             // What it fits is of that sensor and range (its noise and truth too).

@@ -151,6 +151,8 @@ pub enum PlannedKind {
         inputs: Vec<String>,
         /// Polynomial order.
         order: usize,
+        /// The housekeeping channel it is against, where not the sensor's own temperature.
+        against: Option<super::part::Housekeeping>,
     },
 }
 
@@ -451,9 +453,20 @@ impl PlannedStep {
                 );
                 "frequency"
             }
-            PlannedKind::Thermal { kind, order, .. } => {
+            PlannedKind::Thermal {
+                kind,
+                order,
+                against,
+                ..
+            } => {
                 settings.insert("fit", json!(kind.keyword()));
                 settings.insert("order", json!(order));
+                if let Some(h) = against {
+                    settings.insert(
+                        "against",
+                        json!(format!("{} (column {})", h.channel, h.column)),
+                    );
+                }
                 "thermal"
             }
         };
@@ -479,6 +492,14 @@ impl PlannedStep {
         }
         if let Some(c) = part.reading.conversion_nt_per_count {
             settings.insert("conversion_nt_per_count", json!(c));
+        }
+        if !part.housekeeping.is_empty() {
+            let read: Vec<String> = part
+                .housekeeping
+                .iter()
+                .map(|h| format!("{} (column {})", h.channel, h.column))
+                .collect();
+            settings.insert("housekeeping", json!(read.join(", ")));
         }
         if part.mode.is_some()
             && let Some(rate) = part.sample_rate_hz

@@ -26,6 +26,40 @@ pub struct StepPart {
     /// The rotation from the positions' sensor frame to this sensor's (the identity for the
     /// first sensor): this sensor's `R_nom` in a position is this times the position's.
     pub mounting: Matrix3<f64>,
+    /// The housekeeping channels the thermal fits over this step are against: its results
+    /// carry each one's mean over the file.
+    pub housekeeping: Vec<Housekeeping>,
+}
+
+/// A housekeeping channel a thermal fit is against (the electronics temperature), and the
+/// column of the files that holds it.
+#[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord, serde::Serialize)]
+pub struct Housekeeping {
+    /// The channel's name in the campaign (`T_ELEC`).
+    pub channel: String,
+    /// Its column in the files (`t_elec`).
+    pub column: String,
+}
+
+impl Housekeeping {
+    /// The housekeeping channel thermal step `t` of `campaign` is against, where it names one
+    /// of a column of its own (a sensor's temperature channel is the step's own temperature).
+    pub fn of_thermal(campaign: &Campaign, t: &crate::syntax::ThermalSettings) -> Option<Self> {
+        let name = &t.temperature_channel.as_ref()?.value;
+        let instrument = campaign.instrument.as_ref()?;
+        let channel = instrument.channel(name)?;
+        let a_sensors_own = instrument
+            .sensors
+            .iter()
+            .any(|s| s.temperature.as_ref().is_some_and(|t| &t.value == name));
+        if channel.role.value != ChannelRole::Housekeeping || a_sensors_own {
+            return None;
+        }
+        Some(Housekeeping {
+            channel: name.clone(),
+            column: channel.column.as_ref()?.value.clone(),
+        })
+    }
 }
 
 impl Default for StepPart {
@@ -38,6 +72,7 @@ impl Default for StepPart {
             sample_rate_hz: None,
             reading: Reading::default(),
             mounting: Matrix3::identity(),
+            housekeeping: Vec::new(),
         }
     }
 }
@@ -149,7 +184,9 @@ pub fn resolve(campaign: &Campaign, part: &InstrumentPart) -> Result<StepPart, S
             columns,
             conversion_nt_per_count: conversion,
             mode_rate_hz: mode.map(|m| m.sample_rate.value.value),
+            housekeeping: None,
         },
+        housekeeping: Vec::new(),
         mounting: sensor.map_or_else(Matrix3::identity, |(_, s)| s.mounting()),
     })
 }

@@ -254,6 +254,11 @@ pub struct TemperatureValidity {
     /// The channel the temperatures were read from.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sensor_channel: Option<String>,
+    /// The housekeeping channel the polynomials are in (the electronics'), where not the
+    /// sensor's temperature: the range is of it, and `apply` reads its column
+    /// (`part.columns.temperature`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub housekeeping_channel: Option<String>,
     /// What the range means.
     pub note: String,
 }
@@ -311,7 +316,7 @@ fn polynomials(
         .ok_or_else(|| format!("the thermal fit `{}` gives `{key}` no 1σ", fit.id))?;
     Ok(Polynomials {
         step: fit.id.clone(),
-        fitted_range_c: inputs_range(results, &inputs)
+        fitted_range_c: inputs_range(results, &inputs, fit.temperature_channel.as_deref())
             .ok_or_else(|| format!("the inputs of `{}` have no temperatures", fit.id))?,
         coefficients,
         coefficient_std,
@@ -376,6 +381,17 @@ pub fn instrument_calibration_of(
     let results = context.results;
     let linear = the_fit(results, "linear", part)?;
     let offset = the_fit(results, "offset", part)?;
+    // Every polynomial is evaluated at one temperature per sample: all in one channel.
+    if linear.temperature_channel != offset.temperature_channel {
+        let say = |c: &Option<String>| c.clone().unwrap_or_else(|| "the sensor temperature".into());
+        return Err(format!(
+            "the linear fit `{}` is against {} and the offset fit `{}` against {}: a calibration holds in one temperature",
+            linear.id,
+            say(&linear.temperature_channel),
+            offset.id,
+            say(&offset.temperature_channel)
+        ));
+    }
     let sensitivity = polynomials(results, linear, "sigma", linear.sigma.as_ref())?;
     let misalignment_deg = polynomials(
         results,
@@ -408,6 +424,12 @@ pub fn instrument_calibration_of(
             .sqrt()
     });
     let (corner_hz, sample_rate) = match the_fit(results, "frequency", part) {
+        Ok(f) if f.temperature_channel != linear.temperature_channel => {
+            return Err(format!(
+                "the frequency fit `{}` is in another temperature than the linear fit `{}`: a calibration holds in one",
+                f.id, linear.id
+            ));
+        }
         Ok(f) => (
             Some(polynomials(results, f, "f3db_hz", f.f3db_hz.as_ref())?),
             match (f.sample_rate_mean_hz, f.sample_rate_std_hz) {
@@ -476,8 +498,15 @@ pub fn instrument_calibration_of(
                 overlap[1] + VALIDITY_MARGIN_C,
             ],
             sensor_channel: sensor_channel.map(str::to_owned),
+            housekeeping_channel: linear.temperature_channel.clone(),
             note: format!(
-                "σ, ξ and B_off were all fitted over the inputs' mean sensor temperatures in this range, widened by {VALIDITY_MARGIN_C} °C on either side; outside it the polynomials extrapolate and `apply` warns"
+                "σ, ξ and B_off were all fitted over the inputs' mean {} in this range, widened by {VALIDITY_MARGIN_C} °C on either side; outside it the polynomials extrapolate and `apply` warns",
+                match &linear.temperature_channel {
+                    Some(c) => format!(
+                        "{c} temperatures (a housekeeping channel: `apply` reads it as the temperature)"
+                    ),
+                    None => "sensor temperatures".to_owned(),
+                }
             ),
         },
         units,
@@ -496,8 +525,50 @@ pub fn instrument_calibration_of(
         model_error_nt,
         corner_hz,
         sample_rate,
-        part: part.and(results.parts.get(initial).cloned()),
+        part: housekeeping_part(
+            part.and(results.parts.get(initial).cloned()),
+            linear.temperature_column.as_deref(),
+        ),
     })
+}
+
+/// `part`, with its temperature read from housekeeping `column` where the fits are against
+/// one: `apply` then reads that column as every sample's temperature.
+fn housekeeping_part(
+    part: Option<crate::results::PartResult>,
+    column: Option<&str>,
+) -> Option<crate::results::PartResult> {
+    let Some(column) = column else {
+        return part;
+    };
+    let mut part = part.unwrap_or_default();
+    part.columns
+        .get_or_insert_with(crate::data::SensorColumns::default)
+        .temperature = column.to_owned();
+    Some(part)
+}
+
+impl InstrumentCalibration {
+    /// What its polynomials are in: "sensor temperature", or "T_ELEC temperature" for a
+    /// housekeeping channel.
+    pub fn temperature_words(&self) -> String {
+        match &self.validity.housekeeping_channel {
+            Some(channel) => format!("{channel} temperature"),
+            None => "sensor temperature".to_owned(),
+        }
+    }
+
+    /// The name of the temperature column `apply` writes: `sensor_temperature_c`, or the
+    /// housekeeping column's with `_c` (`t_elec_c`), so it says what it holds.
+    pub fn temperature_csv_column(&self) -> String {
+        match (
+            &self.validity.housekeeping_channel,
+            self.part.as_ref().and_then(|p| p.columns.as_ref()),
+        ) {
+            (Some(_), Some(columns)) => format!("{}_c", columns.temperature),
+            _ => "sensor_temperature_c".to_owned(),
+        }
+    }
 }
 
 /// The file as TOML, under a comment that says what it is.
@@ -509,8 +580,9 @@ pub fn to_toml(calibration: &InstrumentCalibration) -> Result<String, String> {
         ""
     };
     let [lo, hi] = calibration.validity.sensor_temperature_range_c;
+    let temperatures = format!("{}s", calibration.temperature_words());
     Ok(format!(
-        "# fluxcamp instrument calibration of {}, valid for sensor temperatures {lo:.1} … {hi:.1} °C.{simulated}\n{body}",
+        "# fluxcamp instrument calibration of {}, valid for {temperatures} {lo:.1} … {hi:.1} °C.{simulated}\n{body}",
         calibration.provenance.campaign
     ))
 }

@@ -18,6 +18,7 @@ pub mod steps;
 
 pub use run::{CampaignInfo, Failure, PartResult, Results};
 pub use steps::{
-    AmplitudeResult, FrequencyResult, LinearResult, Mat3, MisalignmentResult, ModelErrorResult,
-    OffsetResult, OffsetTrend, PairResult, PositionResult, Stats3Result, ThermalResult,
+    AmplitudeResult, FrequencyResult, LinearResult, Mat3, MeanTemperature, MisalignmentResult,
+    ModelErrorResult, OffsetResult, OffsetTrend, PairResult, PositionResult, Stats3Result,
+    ThermalResult,
 };

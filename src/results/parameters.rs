@@ -212,37 +212,30 @@ pub fn parameter_file<T: Serialize + Clone>(
     })
 }
 
-/// The lowest and highest mean sensor temperature of a thermal fit's inputs (its entry of
-/// `results.json`).
+/// The lowest and highest mean temperature of a thermal fit's inputs (its entry of
+/// `results.json`), in the channel the fit is against.
 pub fn thermal_range(results: &Results, entry: &serde_json::Value) -> Option<[f64; 2]> {
     let inputs: Vec<&str> = entry["inputs"]
         .as_array()?
         .iter()
         .filter_map(|v| v.as_str())
         .collect();
-    inputs_range(results, &inputs)
+    inputs_range(results, &inputs, entry["temperature_channel"].as_str())
 }
 
-/// The lowest and highest mean sensor temperature of the steps `inputs` names.
-pub fn inputs_range(results: &Results, inputs: &[&str]) -> Option<[f64; 2]> {
+/// The lowest and highest mean temperature of the steps `inputs` names, in housekeeping
+/// `channel` (the sensor's where `None`).
+pub fn inputs_range(results: &Results, inputs: &[&str], channel: Option<&str>) -> Option<[f64; 2]> {
+    use super::MeanTemperature;
+    let of = |id: &str, r: &dyn MeanTemperature| (id.to_owned(), r.mean_temperature_c(channel));
     let temperatures = results
         .linear
         .iter()
-        .map(|r| (r.id.as_str(), r.mean_sensor_temperature_c))
-        .chain(
-            results
-                .offset
-                .iter()
-                .map(|r| (r.id.as_str(), r.mean_sensor_temperature_c)),
-        )
-        .chain(
-            results
-                .frequency
-                .iter()
-                .map(|r| (r.id.as_str(), r.mean_sensor_temperature_c)),
-        )
-        .filter(|(id, _)| inputs.contains(id))
-        .map(|(_, t)| t);
+        .map(|r| of(&r.id, r))
+        .chain(results.offset.iter().map(|r| of(&r.id, r)))
+        .chain(results.frequency.iter().map(|r| of(&r.id, r)))
+        .filter(|(id, _)| inputs.contains(&id.as_str()))
+        .filter_map(|(_, t)| t);
     temperatures.fold(None, |range, t| match range {
         None => Some([t, t]),
         Some([lo, hi]) => Some([lo.min(t), hi.max(t)]),

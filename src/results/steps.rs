@@ -74,6 +74,10 @@ pub struct LinearResult {
     pub file: String,
     /// Mean sensor temperature over the file [°C].
     pub mean_sensor_temperature_c: f64,
+    /// Beyond the contract: the mean over the file of each housekeeping channel a thermal fit
+    /// over this step is against [°C], by channel (`T_ELEC`).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub housekeeping_temperature_c: BTreeMap<String, f64>,
     /// Mounting position, where known.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub position: Option<serde_json::Value>,
@@ -203,6 +207,7 @@ impl LinearResult {
             id: id.to_string(),
             file: file.to_string(),
             mean_sensor_temperature_c: fit.mean_sensor_temperature_c,
+            housekeeping_temperature_c: BTreeMap::new(),
             position,
             r_nom: mat3(&d.r_nom),
             phi: mat3(&d.phi),
@@ -282,6 +287,10 @@ pub struct OffsetResult {
     pub file: String,
     /// Mean sensor temperature over the file [°C].
     pub mean_sensor_temperature_c: f64,
+    /// Beyond the contract: the mean over the file of each housekeeping channel a thermal fit
+    /// over this step is against [°C], by channel (`T_ELEC`).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub housekeeping_temperature_c: BTreeMap<String, f64>,
     /// Sensor offsets \[enT\].
     pub offset_ent: [f64; 3],
     /// Scatter of a single-sample offset estimate \[enT\] (the report's standard deviation).
@@ -329,6 +338,7 @@ impl OffsetResult {
             id: id.to_string(),
             file: file.to_string(),
             mean_sensor_temperature_c: fit.mean_sensor_temperature_c,
+            housekeeping_temperature_c: BTreeMap::new(),
             offset_ent: vec3(&fit.offset_ent),
             offset_std_ent: vec3(&fit.offset_std_ent),
             residual_ent: vec3(&fit.residual_ent),
@@ -390,6 +400,10 @@ pub struct FrequencyResult {
     pub file: String,
     /// Mean sensor temperature over the file [°C].
     pub mean_sensor_temperature_c: f64,
+    /// Beyond the contract: the mean over the file of each housekeeping channel a thermal fit
+    /// over this step is against [°C], by channel (`T_ELEC`).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub housekeeping_temperature_c: BTreeMap<String, f64>,
     /// Sampling frequency per axis \[Hz\].
     pub fs_hz: [f64; 3],
     /// Its standard deviation over the usable segments \[Hz\].
@@ -443,6 +457,7 @@ impl FrequencyResult {
             id: id.to_string(),
             file: file.to_string(),
             mean_sensor_temperature_c: analysis.mean_sensor_temperature_c,
+            housekeeping_temperature_c: BTreeMap::new(),
             fs_hz: analysis.fs_hz,
             fs_std_hz: analysis.fs_std_hz,
             fs_mean_hz: analysis.fs_mean_hz,
@@ -489,6 +504,14 @@ pub struct ThermalResult {
     pub inputs: Vec<String>,
     /// Polynomial order.
     pub order: usize,
+    /// Beyond the contract: the housekeeping channel the polynomials are in (`T_ELEC`), where
+    /// not the sensor's own temperature.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub temperature_channel: Option<String>,
+    /// Beyond the contract: the column of the files that holds `temperature_channel`, which
+    /// `apply` reads as the temperature.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub temperature_column: Option<String>,
     /// Kind linear: `σ_i(T)`, ascending coefficients in °C.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub sigma: Option<Vec<Vec<f64>>>,
@@ -636,6 +659,8 @@ impl ThermalResult {
             kind: kind.to_string(),
             inputs,
             order,
+            temperature_channel: None,
+            temperature_column: None,
             sigma: None,
             misalignment_deg: None,
             b_or_ent: None,
@@ -737,3 +762,25 @@ impl ThermalResult {
         r
     }
 }
+
+/// A measurement step's mean temperature over its file, in the channel a thermal fit over it
+/// is against.
+pub trait MeanTemperature {
+    /// In housekeeping `channel`, or the sensor's temperature where `None`; `None` where the
+    /// step did not read that channel.
+    fn mean_temperature_c(&self, channel: Option<&str>) -> Option<f64>;
+}
+
+macro_rules! mean_temperature {
+    ($($result:ty),*) => {$(
+        impl MeanTemperature for $result {
+            fn mean_temperature_c(&self, channel: Option<&str>) -> Option<f64> {
+                match channel {
+                    None => Some(self.mean_sensor_temperature_c),
+                    Some(c) => self.housekeeping_temperature_c.get(c).copied(),
+                }
+            }
+        }
+    )*};
+}
+mean_temperature!(LinearResult, OffsetResult, FrequencyResult);

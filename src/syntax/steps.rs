@@ -175,6 +175,9 @@ pub struct ThermalSettings {
     pub sensor_channel: Option<Spanned<String>>,
     /// Coil-system temperature channel.
     pub coil_channel: Option<Spanned<String>>,
+    /// The channel the fit is against where it is not the sensor's own temperature: a
+    /// housekeeping channel read from a column of the files (the electronics temperature).
+    pub temperature_channel: Option<Spanned<String>>,
 }
 
 /// The kinds of analysis step.

@@ -84,6 +84,7 @@ impl Context<'_, '_> {
             self.step_part(instrument, step);
         }
         self.thermal_parts(instrument);
+        self.thermal_temperatures(instrument);
     }
 
     /// A step that names a sensor, range or mode of an instrument the campaign never declares.
@@ -207,6 +208,86 @@ impl Context<'_, '_> {
                     }
                     Some(_) => {}
                 }
+            }
+        }
+    }
+
+    /// Thermal fits of one sensor and range against different temperatures: its calibration
+    /// evaluates every polynomial at one temperature per sample, so all must be in one channel.
+    fn thermal_temperatures(&mut self, instrument: &Instrument) {
+        // The channel each fit is against: `None` for the sensor's own temperature.
+        fn against<'t>(
+            instrument: &Instrument,
+            t: &'t crate::syntax::ThermalSettings,
+        ) -> Option<&'t Spanned<String>> {
+            t.temperature_channel.as_ref().filter(|ch| {
+                let own = instrument
+                    .sensors
+                    .iter()
+                    .any(|s| s.temperature.as_ref().is_some_and(|t| t.value == ch.value));
+                let sensor_role = instrument
+                    .channel(&ch.value)
+                    .is_some_and(|c| c.role.value == crate::syntax::ChannelRole::Sensor);
+                !own && !sensor_role
+            })
+        }
+        type Part = (Option<String>, Option<String>);
+        let mut seen: std::collections::BTreeMap<
+            Part,
+            (&Spanned<String>, Option<&Spanned<String>>),
+        > = std::collections::BTreeMap::new();
+        for step in &self.c.steps {
+            let StepKind::Thermal(t) = &step.kind else {
+                continue;
+            };
+            let Some(first) = t
+                .inputs
+                .iter()
+                .find_map(|i| self.steps.get(i.value.as_str()))
+            else {
+                continue;
+            };
+            let r = instrument.resolve(&first.part);
+            let part: Part = (
+                r.sensor.map(|(_, s)| s.name.value.clone()),
+                r.range.map(|r| r.name.value.clone()),
+            );
+            let channel = against(instrument, t);
+            match seen.get(&part) {
+                None => {
+                    seen.insert(part, (&step.name, channel));
+                }
+                // A coil channel is refused on its own (`channel_role`).
+                _ if channel.is_some_and(|c| {
+                    instrument
+                        .channel(&c.value)
+                        .is_some_and(|c| c.role.value == crate::syntax::ChannelRole::Coil)
+                }) => {}
+                Some((other, theirs)) if theirs.map(|c| &c.value) != channel.map(|c| &c.value) => {
+                    let say = |c: Option<&Spanned<String>>| {
+                        c.map_or_else(
+                            || "the sensor's own temperature".to_owned(),
+                            |c| format!("`{}`", c.value),
+                        )
+                    };
+                    let at = channel.map_or(step.name.span, |c| c.span);
+                    self.diags.push(
+                        Diagnostic::error(
+                            "camp::thermal::mixed_temperatures",
+                            format!(
+                                "thermal fit `{}` is against {}, but `{}` of the same sensor and range against {}",
+                                step.name.value,
+                                say(channel),
+                                other.value,
+                                say(*theirs)
+                            ),
+                        )
+                        .label(at, say(channel))
+                        .label(theirs.map_or(other.span, |c| c.span), say(*theirs))
+                        .help("a calibration evaluates all its polynomials at one temperature: fit them all against one channel"),
+                    );
+                }
+                Some(_) => {}
             }
         }
     }

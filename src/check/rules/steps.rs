@@ -454,5 +454,43 @@ impl<'c> Context<'c, '_> {
                 );
             }
         }
+        if let Some(ch) = &t.temperature_channel {
+            self.thermal_temperature(ch);
+        }
+    }
+
+    /// The channel a thermal fit is against: one whose values are in the files, so every
+    /// input can be read in it and the calibration applied with it.
+    fn thermal_temperature(&mut self, ch: &Spanned<String>) {
+        let Some(role) = self.channel_known(ch) else {
+            return;
+        };
+        let channel = self
+            .c
+            .instrument
+            .as_ref()
+            .and_then(|i| i.channel(&ch.value));
+        if role == ChannelRole::Coil {
+            self.diags.push(
+                Diagnostic::error(
+                    "camp::thermal::channel_role",
+                    format!("`{}` is the coil system's temperature: a fit is against the instrument's", ch.value),
+                )
+                .label(ch.span, "the coil-system channel")
+                .help("name a `housekeeping` channel with a `column` (the electronics temperature), or leave `temperature` out for the sensor's own"),
+            );
+        } else if role == ChannelRole::Housekeeping && channel.is_some_and(|c| c.column.is_none()) {
+            self.diags.push(
+                Diagnostic::error(
+                    "camp::thermal::no_column",
+                    format!("the fit is against `{}`, which no column of the files holds", ch.value),
+                )
+                .label(ch.span, "a channel without a column")
+                .help(format!(
+                    "say where its values are: `channel {} housekeeping column t_elec` in the instrument",
+                    ch.value
+                )),
+            );
+        }
     }
 }

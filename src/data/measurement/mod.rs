@@ -76,6 +76,7 @@ pub fn write_measurement_with(
         measurement,
         &SensorOutput::plain(conversion_nt_per_count),
         &[],
+        &[],
         output,
     )
 }
@@ -102,11 +103,12 @@ impl SensorOutput {
 /// A measurement of an instrument with several sensors: `measurement`'s samples as the first
 /// sensor's (written as `first` says), and each other sensor's raw output and temperature
 /// beside them under its own columns (a temperature column another sensor already writes is
-/// written once).
+/// written once), then each `housekeeping` column (`t_elec`) with its values.
 pub fn write_measurement_of_sensors(
     measurement: &Measurement,
     first: &SensorOutput,
     others: &[(SensorOutput, &crate::engine::Samples)],
+    housekeeping: &[(String, Vec<f64>)],
     output: impl Write,
 ) -> Result<(), std::io::Error> {
     let mut output = output;
@@ -140,6 +142,14 @@ pub fn write_measurement_of_sensors(
         }
         own_temperature.push(new);
     }
+    for (column, values) in housekeeping {
+        if header.contains(&column.as_str()) || values.len() != samples.len() {
+            return Err(std::io::Error::other(format!(
+                "housekeeping column {column} is another column's name, or holds another number of samples than the file"
+            )));
+        }
+        header.push(column);
+    }
     let mut csv = csv::Writer::from_writer(output);
     csv.write_record(&header)?;
     let mut row: Vec<String> = Vec::with_capacity(header.len());
@@ -165,6 +175,7 @@ pub fn write_measurement_of_sensors(
                 row.push(seen.t_sensor_c[i].to_string());
             }
         }
+        row.extend(housekeeping.iter().map(|(_, values)| values[i].to_string()));
         csv.write_record(&row)?;
     }
     csv.flush()

@@ -116,9 +116,21 @@ impl crate::data::DataSource for TwinSource {
             None => truth,
         };
         let setup = self.setup_of(name, sensor)?;
-        simulate(&truth, &setup, self.seed)
-            .map(|s| (s, None))
-            .map_err(|e| crate::data::SourceError::Unavailable(e.to_string()))
+        let mut samples = simulate(&truth, &setup, self.seed)
+            .map_err(|e| crate::data::SourceError::Unavailable(e.to_string()))?;
+        // A housekeeping column read as the temperature: the same run, in that thermistor.
+        if let Some(column) = &reading.housekeeping {
+            if !self.truth.housekeeping.contains_key(column) {
+                return Err(crate::data::SourceError::Unavailable(format!(
+                    "the twin truth \"{}\" models no housekeeping column `{column}`: give it `[housekeeping.{column}]`",
+                    self.truth.name
+                )));
+            }
+            for t in &mut samples.t_sensor_c {
+                *t = self.truth.housekeeping_at(column, *t).unwrap_or(*t);
+            }
+        }
+        Ok((samples, None))
     }
 }
 

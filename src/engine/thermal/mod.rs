@@ -98,10 +98,20 @@ pub fn thermal_linear(
     inputs: &[(String, Result<&LinearCalibration, String>)],
     order: usize,
 ) -> Result<ThermalLinear, EngineError> {
+    thermal_linear_at(inputs, order, |_, c| c.mean_sensor_temperature_c)
+}
+
+/// [`thermal_linear`] against another temperature than the sensor's: each input's by its id
+/// (the mean of a housekeeping channel over its file, the electronics').
+pub fn thermal_linear_at(
+    inputs: &[(String, Result<&LinearCalibration, String>)],
+    order: usize,
+    temperature_c: impl Fn(&str, &LinearCalibration) -> f64,
+) -> Result<ThermalLinear, EngineError> {
     let (used, dropped, design) = prepare(
         inputs,
         order,
-        |c| c.mean_sensor_temperature_c,
+        |id, c| temperature_c(id, c),
         |c| {
             let d = &c.decomposition;
             let mut v: Vec<f64> = d.sigma.iter().copied().collect();
@@ -121,7 +131,7 @@ pub fn thermal_linear(
             let d = &c.decomposition;
             ThermalLinearStep {
                 id: id.to_string(),
-                temperature_c: c.mean_sensor_temperature_c,
+                temperature_c: temperature_c(id, c),
                 sigma: d.sigma,
                 misalignment_deg: d.misalignment.as_array().into(),
                 b_or_ent: c.b_or_mean_ent,
@@ -186,10 +196,19 @@ pub fn thermal_offset(
     inputs: &[(String, Result<&OffsetCalibration, String>)],
     order: usize,
 ) -> Result<ThermalOffset, EngineError> {
+    thermal_offset_at(inputs, order, |_, c| c.mean_sensor_temperature_c)
+}
+
+/// [`thermal_offset`] against another temperature than the sensor's, each input's by its id.
+pub fn thermal_offset_at(
+    inputs: &[(String, Result<&OffsetCalibration, String>)],
+    order: usize,
+    temperature_c: impl Fn(&str, &OffsetCalibration) -> f64,
+) -> Result<ThermalOffset, EngineError> {
     let (used, dropped, design) = prepare(
         inputs,
         order,
-        |c| c.mean_sensor_temperature_c,
+        |id, c| temperature_c(id, c),
         |c| c.offset_ent.iter().copied().collect(),
     )?;
     let offset_ent = fit3(&design, &used, |c| c.offset_ent.into());
@@ -198,7 +217,7 @@ pub fn thermal_offset(
         .enumerate()
         .map(|(index, (id, c))| ThermalOffsetStep {
             id: id.to_string(),
-            temperature_c: c.mean_sensor_temperature_c,
+            temperature_c: temperature_c(id, c),
             offset_ent: c.offset_ent,
             offset_sem_ent: c.offset_sem_ent,
             residual_field_ent: c.residual_ent,
@@ -216,7 +235,8 @@ pub fn thermal_offset(
 /// What a thermal frequency calibration needs of one frequency step.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FrequencyStepSummary {
-    /// Mean sensor temperature of the step [°C].
+    /// Mean temperature of the step in the channel the fit is against (the sensor's, unless
+    /// the fit names a housekeeping channel) [°C].
     pub mean_sensor_temperature_c: f64,
     /// −3 dB corner frequency of each axis \[Hz\].
     pub f3db_hz: [f64; 3],
@@ -286,7 +306,7 @@ pub fn thermal_frequency(
     let (used, dropped, design) = prepare(
         inputs,
         order,
-        |s| s.mean_sensor_temperature_c,
+        |_, s| s.mean_sensor_temperature_c,
         |s| {
             let mut v = s.f3db_hz.to_vec();
             v.push(s.sample_rate_hz);

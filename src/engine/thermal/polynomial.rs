@@ -280,7 +280,7 @@ pub(super) type Prepared<'a, T> = (Vec<(&'a str, &'a T)>, Vec<DroppedInput>, The
 pub(super) fn prepare<T>(
     inputs: &[(String, Result<T, String>)],
     order: usize,
-    temperature_c: impl Fn(&T) -> f64,
+    temperature_c: impl Fn(&str, &T) -> f64,
     values: impl Fn(&T) -> Vec<f64>,
 ) -> Result<Prepared<'_, T>, EngineError> {
     check_order(order)?;
@@ -296,16 +296,16 @@ pub(super) fn prepare<T>(
         }
     }
     for (id, input) in &used {
-        if !temperature_c(input).is_finite() {
+        if !temperature_c(id, input).is_finite() {
             return Err(EngineError::NonFinite(format!(
-                "the mean sensor temperature of step {id}"
+                "the mean temperature of step {id}"
             )));
         }
         if values(input).iter().any(|v| !v.is_finite()) {
             return Err(EngineError::NonFinite(format!("the result of step {id}")));
         }
     }
-    let temperatures: Vec<f64> = used.iter().map(|(_, x)| temperature_c(x)).collect();
+    let temperatures: Vec<f64> = used.iter().map(|(id, x)| temperature_c(id, x)).collect();
     let design = ThermalDesign::new(&temperatures, order, &dropped)?;
     Ok((used, dropped, design))
 }

@@ -57,6 +57,20 @@ pub fn predict(
             .zip(setups.as_deref())
             .and_then(|(t, s)| run_temperature_c(t, s, file))
     };
+    // A fit against a housekeeping channel sees each input at the twin's temperature there.
+    let in_channel = |against: Option<&crate::plan::part::Housekeeping>, sensor_c: f64| {
+        match against {
+        None => Ok(sensor_c),
+        Some(h) => truth
+            .and_then(|t| t.housekeeping_at(&h.column, sensor_c))
+            .ok_or_else(|| {
+                format!(
+                    "the fit is against {} (column {}), which the twin truth does not model: give it `[housekeeping.{}]`",
+                    h.channel, h.column, h.column
+                )
+            }),
+    }
+    };
     // The measurement steps are independent of each other: predicted side by side, each
     // the same whatever the number of threads.
     let measured: Vec<Option<Result<(Predicted, Parts), String>>> = plan
@@ -161,8 +175,12 @@ pub fn predict(
                         kind,
                         inputs,
                         order,
+                        against,
                     },
-                ) => predict_thermal(*kind, inputs, *order, &done, &noise).and_then(|p| {
+                ) => predict_thermal(*kind, inputs, *order, &done, &noise, &|sensor_c| {
+                    in_channel(against.as_ref(), sensor_c)
+                })
+                .and_then(|p| {
                     let parts = thermal_prediction_parts(
                         *kind,
                         inputs,

@@ -8,12 +8,14 @@ use std::collections::BTreeMap;
 /// `inputs`, from the inputs' predictions in `done`: each input scatters by its statistical 1σ,
 /// the drift's share correlated between runs. One run's own departure of `σ` and `ξ` (the run
 /// scatter) is the reproducibility part ([`crate::plan::uncertainty::thermal_parts`]).
+/// `in_channel` turns an input's sensor temperature into the channel the fit is against.
 pub(super) fn predict_thermal(
     kind: crate::syntax::ThermalKind,
     inputs: &[String],
     order: usize,
     done: &BTreeMap<String, Predicted>,
     noise: &NoiseModel,
+    in_channel: &dyn Fn(f64) -> Result<f64, String>,
 ) -> Result<ThermalPredicted, String> {
     use crate::syntax::ThermalKind;
     // Per input: its temperature and, per quantity, its 1σ per axis and its drift loading
@@ -29,7 +31,7 @@ pub(super) fn predict_thermal(
             .ok_or_else(|| format!("input {id} has no prediction"))?;
         match (kind, predicted) {
             (ThermalKind::Linear, Predicted::Linear(p)) => {
-                temperatures_c.push(p.sensor_temperature_c.ok_or(no_twin)?);
+                temperatures_c.push(in_channel(p.sensor_temperature_c.ok_or(no_twin)?)?);
                 stds.entry("sigma").or_default().push((p.sigma_std, None));
                 stds.entry("misalignment_deg")
                     .or_default()
@@ -39,13 +41,13 @@ pub(super) fn predict_thermal(
                     .push((p.b_or_mean_std_ent, Some(&p.b_or_drift)));
             }
             (ThermalKind::Offset, Predicted::Offset(p)) => {
-                temperatures_c.push(p.sensor_temperature_c.ok_or(no_twin)?);
+                temperatures_c.push(in_channel(p.sensor_temperature_c.ok_or(no_twin)?)?);
                 stds.entry("b_off_ent")
                     .or_default()
                     .push((p.offset_sem_ent, Some(&p.offset_drift)));
             }
             (ThermalKind::Frequency, Predicted::Frequency(p)) => {
-                temperatures_c.push(p.sensor_temperature_c.ok_or(no_twin)?);
+                temperatures_c.push(in_channel(p.sensor_temperature_c.ok_or(no_twin)?)?);
                 let std = p.f3db_std_hz.ok_or_else(|| {
                     format!("input {id}'s corner is not predicted: its design's response never crosses −3 dB")
                 })?;

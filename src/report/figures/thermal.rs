@@ -66,7 +66,7 @@ pub(super) fn polynomial_curve(coefficients: &[f64], (lo, hi): (f64, f64)) -> Ve
 /// Three stacked panels, one per component: the steps' values against temperature and, if
 /// given, the fitted polynomial.
 pub(super) fn fit_panels(
-    sensor_channel: &str,
+    temperature_axis: &str,
     names: [&str; 3],
     unit: &str,
     data: &[(f64, [f64; 3])],
@@ -96,7 +96,7 @@ pub(super) fn fit_panels(
                 ));
             }
             Panel::new(
-                Axis::linear(format!("sensor temperature {sensor_channel} [°C]")),
+                Axis::linear(format!("{temperature_axis} [°C]")),
                 Axis::linear(format!("{} [{unit}]", names[axis])),
                 series,
             )
@@ -147,6 +147,14 @@ pub fn thermal_figures(
 ) -> Vec<Figure> {
     let id = thermal.id.as_str();
     let channels = ChannelNames::of(plan);
+    // The fit's temperature: the sensor's, or the housekeeping channel it is against.
+    let channel = thermal.temperature_channel.as_deref();
+    let temperature_axis = match channel {
+        Some(c) => format!("housekeeping temperature {c}"),
+        None => format!("sensor temperature {}", channels.sensor),
+    };
+    let t_c =
+        |r: &dyn crate::results::MeanTemperature| r.mean_temperature_c(channel).unwrap_or(f64::NAN);
     let mut figures = vec![thermal_profile(id, plan, &thermal.inputs, traces)];
     let figure = |what: &str, caption: &str, panels: Vec<Panel>| Figure {
         name: format!("{id}-{what}"),
@@ -180,16 +188,13 @@ pub fn thermal_figures(
                 .collect();
             let at =
                 |f: &dyn Fn(&crate::results::LinearResult) -> [f64; 3]| -> Vec<(f64, [f64; 3])> {
-                    steps
-                        .iter()
-                        .map(|r| (r.mean_sensor_temperature_c, f(r)))
-                        .collect()
+                    steps.iter().map(|r| (t_c(*r), f(r))).collect()
                 };
             figures.push(figure(
                 "sensitivities",
                 "Temperature dependence of Sensitivities",
                 fit_panels(
-                    &channels.sensor,
+                    &temperature_axis,
                     ["σ_x", "σ_y", "σ_z"],
                     "1",
                     &at(&|r| r.sigma),
@@ -200,7 +205,7 @@ pub fn thermal_figures(
                 "misalignment",
                 "Temperature dependence of Misalignment Angles",
                 fit_panels(
-                    &channels.sensor,
+                    &temperature_axis,
                     ["ξ_xy", "ξ_xz", "ξ_yz"],
                     "deg",
                     &at(&|r| {
@@ -217,7 +222,7 @@ pub fn thermal_figures(
                 "b-or",
                 "Temperature dependence of Offset and Residual Field",
                 fit_panels(
-                    &channels.sensor,
+                    &temperature_axis,
                     ["B^or_x", "B^or_y", "B^or_z"],
                     "enT",
                     &at(&|r| r.b_or_mean_nt),
@@ -227,7 +232,7 @@ pub fn thermal_figures(
             let errors: Vec<Panel> = (0..3)
                 .map(|axis| {
                     Panel::new(
-                        Axis::linear(format!("sensor temperature {} [°C]", channels.sensor)),
+                        Axis::linear(format!("{temperature_axis} [°C]")),
                         Axis::linear(format!("model error {} [nT]", AXES[axis].to_uppercase())),
                         vec![
                             Series::new(
@@ -236,9 +241,7 @@ pub fn thermal_figures(
                                 axis,
                                 steps
                                     .iter()
-                                    .map(|r| {
-                                        (r.mean_sensor_temperature_c, r.model_error_nt.max[axis])
-                                    })
+                                    .map(|r| (t_c(*r), r.model_error_nt.max[axis]))
                                     .collect(),
                             ),
                             Series::new(
@@ -247,9 +250,7 @@ pub fn thermal_figures(
                                 axis,
                                 steps
                                     .iter()
-                                    .map(|r| {
-                                        (r.mean_sensor_temperature_c, r.model_error_nt.min[axis])
-                                    })
+                                    .map(|r| (t_c(*r), r.model_error_nt.min[axis]))
                                     .collect(),
                             ),
                         ],
@@ -265,7 +266,7 @@ pub fn thermal_figures(
                 "rotation",
                 "Sensor Rotation during Test",
                 fit_panels(
-                    &channels.sensor,
+                    &temperature_axis,
                     ["rotation @ X λ_x", "rotation @ Y μ_y", "rotation @ Z ν_z"],
                     "deg",
                     &at(&|r| r.rotation_angles_deg),
@@ -279,15 +280,13 @@ pub fn thermal_figures(
                 .iter()
                 .filter_map(|i| results.offset.iter().find(|r| &r.id == i))
                 .collect();
-            let data: Vec<(f64, [f64; 3])> = steps
-                .iter()
-                .map(|r| (r.mean_sensor_temperature_c, r.offset_ent))
-                .collect();
+            let data: Vec<(f64, [f64; 3])> =
+                steps.iter().map(|r| (t_c(*r), r.offset_ent)).collect();
             figures.push(figure(
                 "b-off",
                 "Temperature dependence of Sensor Offsets",
                 fit_panels(
-                    &channels.sensor,
+                    &temperature_axis,
                     ["B_off,x", "B_off,y", "B_off,z"],
                     "enT",
                     &data,
@@ -328,15 +327,12 @@ pub fn thermal_figures(
             figures.push(coil_temperature(
                 "Coil System Temperature during Thermal AC Measurements",
             ));
-            let data: Vec<(f64, [f64; 3])> = steps
-                .iter()
-                .map(|r| (r.mean_sensor_temperature_c, r.f3db_hz))
-                .collect();
+            let data: Vec<(f64, [f64; 3])> = steps.iter().map(|r| (t_c(*r), r.f3db_hz)).collect();
             figures.push(figure(
                 "f3db",
                 "Temperature dependence of 3dB Corner Frequency",
                 fit_panels(
-                    &channels.sensor,
+                    &temperature_axis,
                     ["f_3dB,x", "f_3dB,y", "f_3dB,z"],
                     "Hz",
                     &data,
@@ -349,22 +345,15 @@ pub fn thermal_figures(
                         format!("f_s from B{}", AXES[axis].to_uppercase()),
                         Style::Points,
                         axis,
-                        steps
-                            .iter()
-                            .map(|r| (r.mean_sensor_temperature_c, r.fs_hz[axis]))
-                            .collect(),
+                        steps.iter().map(|r| (t_c(*r), r.fs_hz[axis])).collect(),
                     )
                 })
                 .chain(thermal.sample_rate_mean_hz.map(|mean| {
-                    let range =
-                        steps
-                            .iter()
-                            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), r| {
-                                (
-                                    lo.min(r.mean_sensor_temperature_c),
-                                    hi.max(r.mean_sensor_temperature_c),
-                                )
-                            });
+                    let range = steps
+                        .iter()
+                        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), r| {
+                            (lo.min(t_c(*r)), hi.max(t_c(*r)))
+                        });
                     Series::new(
                         format!("mean {mean:.6} Hz"),
                         Style::Line,
@@ -376,7 +365,7 @@ pub fn thermal_figures(
             figures.push(one_panel(
                 format!("{id}-sample-rate"),
                 "Instrument Sampling Frequency versus Sensor Temperature",
-                Axis::linear(format!("sensor temperature {} [°C]", channels.sensor)),
+                Axis::linear(format!("{temperature_axis} [°C]")),
                 Axis::linear("sampling frequency f_s [Hz]"),
                 rates,
             ));

@@ -58,12 +58,24 @@ fn summary(doc: &mut String, results: &Results) {
     }
     let _ = writeln!(
         doc,
-        "## Summary of results\n\nThe instrument's temperature calibration: each quantity as `c₀ + c₁·T + …` in the mean sensor temperature `T` [°C], every coefficient with its 1σ.\n\n| fit | quantity | x | y | z | fitted over |\n| --- | --- | --- | --- | --- | --- |"
+        "## Summary of results\n\nThe instrument's temperature calibration: each quantity as `c₀ + c₁·T + …` in the mean sensor temperature `T` [°C]{}, every coefficient with its 1σ.\n\n| fit | quantity | x | y | z | fitted over |\n| --- | --- | --- | --- | --- | --- |",
+        if results
+            .thermal
+            .iter()
+            .any(|t| t.temperature_channel.is_some())
+        {
+            " (or the housekeeping channel that \"fitted over\" names)"
+        } else {
+            ""
+        }
     );
     for fit in &results.thermal {
         let entry = serde_json::to_value(fit).unwrap_or_default();
         let range = crate::results::parameters::thermal_range(results, &entry)
-            .map(|[lo, hi]| format!("{lo:.1} … {hi:.1} °C"))
+            .map(|[lo, hi]| match &fit.temperature_channel {
+                Some(channel) => format!("{lo:.1} … {hi:.1} °C of {channel}"),
+                None => format!("{lo:.1} … {hi:.1} °C"),
+            })
             .unwrap_or_else(|| "–".to_owned());
         // (key of the 1σ, label, polynomials per axis, decimals of c₀)
         type Row<'a> = (&'a str, &'a str, Option<&'a Vec<Vec<f64>>>, usize);

@@ -6,7 +6,7 @@ use std::fmt::Write;
 use super::super::format::{dms, fixed, scientific};
 use super::common::{Context, FigureList, matrix, source_and_correction};
 use crate::plan::PlannedKind;
-use crate::results::ThermalResult;
+use crate::results::{MeanTemperature, ThermalResult};
 
 /// A table of polynomials, one row per component, each followed by the 1σ of its
 /// coefficients where the fit gives them (the report prints none).
@@ -103,6 +103,12 @@ pub(super) fn thermal_section(
         "Sensor temperature channel: {} · Coil system temperature channel: {}\n",
         context.sensor_channel, context.coil_channel
     );
+    if let Some(channel) = &r.temperature_channel {
+        let _ = writeln!(
+            out,
+            "The fit is against the housekeeping temperature {channel}: each input at its mean {channel} over its file, and the calibration holds in {channel}.\n"
+        );
+    }
     figures.place(out, &r.id, "temperature-profile");
     if r.kind == "frequency" {
         figures.place(out, &r.id, "coil-temperature");
@@ -113,7 +119,11 @@ pub(super) fn thermal_section(
     let has_std = r.coefficient_std.values().flatten().any(|s| !s.is_empty());
     let _ = writeln!(
         out,
-        "**Calibration Parameter** — polynomials in the sensor temperature T [°C] of order {}; {}:\n",
+        "**Calibration Parameter** — polynomials in the {} [°C] of order {}; {}:\n",
+        match &r.temperature_channel {
+            Some(channel) => format!("housekeeping temperature T = {channel}"),
+            None => "sensor temperature T".to_owned(),
+        },
         r.order,
         if has_std {
             "the 1σ rows, from the steps' scatter about the fit, are not in the printed report"
@@ -223,7 +233,8 @@ pub(super) fn thermal_section(
             .collect();
         let _ = writeln!(
             out,
-            "Sampling frequency against the sensor temperature: f_s(T) = {} Hz, T in °C.\n",
+            "Sampling frequency against the {}: f_s(T) = {} Hz, T in °C.\n",
+            temperature_words(r),
             terms.join(" + ")
         );
     }
@@ -273,6 +284,7 @@ pub(super) fn inputs_table(out: &mut String, r: &ThermalResult, context: &Contex
         "| Calibration parameter file | Step | T [°C] | {} [{unit}] | {} [{unit}] | {} [{unit}] |\n| --- | --- | ---: | ---: | ---: | ---: |",
         columns[0], columns[1], columns[2]
     );
+    let channel = r.temperature_channel.as_deref();
     for id in &r.inputs {
         let parameter = context
             .plan
@@ -287,19 +299,19 @@ pub(super) fn inputs_table(out: &mut String, r: &ThermalResult, context: &Contex
                 .linear
                 .iter()
                 .find(|x| &x.id == id)
-                .map(|x| (x.mean_sensor_temperature_c, x.sigma, 6)),
+                .and_then(|x| Some((x.mean_temperature_c(channel)?, x.sigma, 6))),
             "offset" => context
                 .results
                 .offset
                 .iter()
                 .find(|x| &x.id == id)
-                .map(|x| (x.mean_sensor_temperature_c, x.offset_ent, 2)),
+                .and_then(|x| Some((x.mean_temperature_c(channel)?, x.offset_ent, 2))),
             _ => context
                 .results
                 .frequency
                 .iter()
                 .find(|x| &x.id == id)
-                .map(|x| (x.mean_sensor_temperature_c, x.f3db_hz, 3)),
+                .and_then(|x| Some((x.mean_temperature_c(channel)?, x.f3db_hz, 3))),
         };
         if let Some((t, v, decimals)) = found {
             let _ = writeln!(
@@ -314,4 +326,12 @@ pub(super) fn inputs_table(out: &mut String, r: &ThermalResult, context: &Contex
         }
     }
     let _ = writeln!(out);
+}
+
+/// What a fit's polynomials are in: the sensor temperature, or its housekeeping channel.
+fn temperature_words(r: &ThermalResult) -> String {
+    match &r.temperature_channel {
+        Some(channel) => format!("housekeeping temperature {channel}"),
+        None => "sensor temperature".to_owned(),
+    }
 }

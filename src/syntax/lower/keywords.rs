@@ -136,7 +136,7 @@ pub const FREQUENCY: &[&str] = &[
 ];
 
 /// A `thermal` step.
-pub const THERMAL: &[&str] = &["inputs", "order", "sensor", "coil"];
+pub const THERMAL: &[&str] = &["inputs", "order", "sensor", "coil", "temperature"];
 
 /// Every analysis step, besides its own.
 pub const EVERY_STEP: &[&str] = &["parameter_file", "text", "reported"];

@@ -336,6 +336,7 @@ pub(super) fn lower_step(cur: &mut Cursor<'_, '_>, keyword: &str, span: Span) ->
                 order: None,
                 sensor_channel: None,
                 coil_channel: None,
+                temperature_channel: None,
             };
             each_setting(
                 block,
@@ -366,6 +367,10 @@ pub(super) fn lower_step(cur: &mut Cursor<'_, '_>, keyword: &str, span: Span) ->
                     "sensor" => {
                         let v = c.expect_name(key, "a channel");
                         set_once(&mut s.sensor_channel, v, key, kspan, c.diags)
+                    }
+                    "temperature" => {
+                        let v = c.expect_name(key, "a channel");
+                        set_once(&mut s.temperature_channel, v, key, kspan, c.diags)
                     }
                     _ => {
                         let v = c.expect_name(key, "a channel");

@@ -8,9 +8,9 @@ mod validate;
 
 pub use derived::{FacilityDraw, orthonormalise};
 pub use model::{
-    ClockTruth, CoilTruth, DriftComponent, Effects, MeasurementTruth, MountingTruth, NoiseTruth,
-    Poly3, PositionMounting, RecorderSetting, RecorderTruth, ResponseTruth, RunDeviation,
-    SensorTruth, ThermalTruth, TwinTruth, polynomial,
+    ClockTruth, CoilTruth, DriftComponent, Effects, HousekeepingTruth, MeasurementTruth,
+    MountingTruth, NoiseTruth, Poly3, PositionMounting, RecorderSetting, RecorderTruth,
+    ResponseTruth, RunDeviation, SensorTruth, ThermalTruth, TwinTruth, polynomial,
 };
 pub use validate::{Disagreement, TruthError};
 

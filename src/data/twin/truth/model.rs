@@ -61,6 +61,34 @@ pub struct TwinTruth {
     /// sensor's in its first range.
     #[serde(default)]
     pub parts: BTreeMap<String, PartTruth>,
+    /// The housekeeping temperatures the files hold beside the sensor's, by column
+    /// (`t_elec`): each follows the thermal box as [`HousekeepingTruth`] says.
+    #[serde(default)]
+    pub housekeeping: BTreeMap<String, HousekeepingTruth>,
+}
+
+/// A housekeeping thermistor (the electronics'): outside the thermal box, it sits above the
+/// hall by its own heat and follows a fraction of the box's departure from the hall, with no
+/// lag of its own, `T = ambient + above_ambient_c + coupling (T_sensor − ambient)`. Every
+/// parameter of the sensor, a polynomial in its own temperature, is so one of the same order
+/// in this channel: a fit against it has a known truth.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HousekeepingTruth {
+    /// Its temperature above the hall with the box at the hall's \[°C\].
+    pub above_ambient_c: f64,
+    /// The fraction of the box's departure from the hall it follows (0 to 1].
+    pub coupling: f64,
+}
+
+impl TwinTruth {
+    /// The temperature of the housekeeping `column` where the sensor is at `sensor_c` \[°C\],
+    /// or `None` where the truth does not model that column.
+    pub fn housekeeping_at(&self, column: &str, sensor_c: f64) -> Option<f64> {
+        let h = self.housekeeping.get(column)?;
+        let ambient_c = self.thermal.ambient_c;
+        Some(ambient_c + h.above_ambient_c + h.coupling * (sensor_c - ambient_c))
+    }
 }
 
 /// One sensor or range of an instrument with several: its own parameters.

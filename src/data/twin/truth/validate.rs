@@ -93,6 +93,13 @@ impl TwinTruth {
                 return invalid(format!("{name} must be positive"));
             }
         }
+        for (column, h) in &self.housekeeping {
+            if !(h.coupling > 0.0 && h.coupling <= 1.0) {
+                return invalid(format!(
+                    "housekeeping.{column}.coupling must be above 0 and at most 1 (the fraction of the box's departure it follows)"
+                ));
+            }
+        }
         for c in &self.coil.drift_components {
             if !(c.period_min.is_finite() && c.period_min > 0.0 && c.weight.is_finite()) {
                 return invalid(
