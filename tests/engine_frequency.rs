@@ -83,7 +83,7 @@ fn the_true_rate_amplitudes_and_corner_come_back() {
     let analysis = analyse_frequency(&samples, &FrequencyOptions::default()).unwrap();
     // f_s: every usable segment pins it to ~10⁻⁶ Hz or better; the bound is 2·10⁻⁵ Hz.
     for axis in 0..3 {
-        let error = (analysis.fs_hz[axis] - TRUE_RATE_HZ).abs();
+        let error = (analysis.fs_hz[axis].unwrap() - TRUE_RATE_HZ).abs();
         assert!(error < 2e-5, "axis {axis}: f_s off by {error:e} Hz");
     }
     // Amplitudes below 8 Hz against the twin's own: |Φ⁻¹ R e_Y|·5000 nT·sinc(f/f_s).
@@ -104,11 +104,11 @@ fn the_true_rate_amplitudes_and_corner_come_back() {
     // The corner: the boxcar's −3 dB point is 0.442 946 f_s = 4.4290 Hz.
     let corner = SINC_HALF_POWER * TRUE_RATE_HZ;
     for axis in 0..3 {
-        let error = (analysis.f3db_hz[axis] - corner).abs();
+        let error = (analysis.f3db_hz[axis].unwrap() - corner).abs();
         assert!(
             error < 0.08,
             "axis {axis}: crossing at {} Hz",
-            analysis.f3db_hz[axis]
+            analysis.f3db_hz[axis].unwrap()
         );
     }
     let fitted = analyse_frequency(
@@ -120,11 +120,11 @@ fn the_true_rate_amplitudes_and_corner_come_back() {
     )
     .unwrap();
     for axis in 0..3 {
-        let error = (fitted.f3db_hz[axis] - corner).abs();
+        let error = (fitted.f3db_hz[axis].unwrap() - corner).abs();
         assert!(
             error < 0.01,
             "axis {axis}: fitted corner at {} Hz",
-            fitted.f3db_hz[axis]
+            fitted.f3db_hz[axis].unwrap()
         );
     }
     // Excluded segments say why: 10 Hz is a multiple of f_s, 5.01 Hz sits next to Nyquist.
@@ -297,7 +297,7 @@ fn a_sweep_starting_near_the_corner_is_noted_and_a_reference_frequency_cures_it(
     };
     let referenced = analyse_frequency(&samples, &options(Normalisation::At(0.1))).unwrap();
     for axis in 0..3 {
-        let error = referenced.f3db_hz[axis] - corner;
+        let error = referenced.f3db_hz[axis].unwrap() - corner;
         assert!(error.abs() < 0.01, "axis {axis}: {error} Hz off at 0.1 Hz");
     }
     assert!(referenced.notes.is_empty(), "{:?}", referenced.notes);
@@ -313,7 +313,7 @@ fn a_sweep_starting_near_the_corner_is_noted_and_a_reference_frequency_cures_it(
             },
         )
         .unwrap();
-        let high = lowest.f3db_hz[1] / corner - 1.0;
+        let high = lowest.f3db_hz[1].unwrap() / corner - 1.0;
         assert!(high > 0.01, "{method:?}: the corner reads {high:e} high");
         let note = lowest.notes.join(" ");
         assert!(note.contains("reads about"), "{note}");
@@ -399,7 +399,7 @@ fn the_amplitude_threshold_is_the_steps() {
             used(&strict, axis),
             used(&default, axis)
         );
-        assert!((strict.fs_hz[axis] - TRUE_RATE_HZ).abs() < 2e-5);
+        assert!((strict.fs_hz[axis].unwrap() - TRUE_RATE_HZ).abs() < 2e-5);
     }
     let too_small = strict
         .segments
@@ -422,4 +422,53 @@ fn the_amplitude_threshold_is_the_steps() {
     )
     .unwrap_err();
     assert!(error.to_string().contains("threshold"), "{error}");
+}
+
+/// A field along one coil axis on a sensor aligned with the coils (no misalignment, no turn):
+/// only that sensor axis sees it. The analysis gives that axis's f_s and corner, none for the
+/// two that see nothing (before, the whole step failed: "no segment gives the sampling
+/// frequency on axis x"), takes the step's f_s from the axis that sees the field under either
+/// rule, and says which axes it used. Bounds as for three axes above.
+#[test]
+fn a_field_that_one_axis_sees_gives_that_axis_and_says_so() {
+    use fluxcamp::engine::frequency::RateMean;
+    let mut truth = truth();
+    truth.sensor.misalignment_deg = [vec![90.0], vec![90.0], vec![90.0]];
+    truth.sensor.run_scatter_misalignment_deg = [0.0; 3];
+    truth.mounting.rotation = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    let mut setup = setup();
+    setup.orientation.coil_to_sensor = nalgebra::Matrix3::identity();
+    let samples = simulate(&truth, &setup, 41).unwrap();
+    for rate_mean in [RateMean::Weighted, RateMean::Unweighted] {
+        let options = FrequencyOptions {
+            rate_mean,
+            ..FrequencyOptions::default()
+        };
+        let analysis = analyse_frequency(&samples, &options).unwrap();
+        assert_eq!((analysis.fs_hz[0], analysis.fs_hz[2]), (None, None));
+        assert_eq!((analysis.f3db_hz[0], analysis.f3db_hz[2]), (None, None));
+        let fs = analysis.fs_hz[1].unwrap();
+        assert!((fs - TRUE_RATE_HZ).abs() < 2e-5, "f_s {fs}");
+        assert_eq!(analysis.fs_mean_hz, fs);
+        let error = analysis.fs_mean_hz - TRUE_RATE_HZ;
+        assert!(
+            analysis.fs_mean_std_hz > 0.0 && error.abs() < 4.0 * analysis.fs_mean_std_hz,
+            "{rate_mean:?}: f_s off by {error:e} Hz, stated 1σ {:e}",
+            analysis.fs_mean_std_hz
+        );
+        let corner = SINC_HALF_POWER * TRUE_RATE_HZ;
+        let f3db = analysis.f3db_hz[1].unwrap();
+        assert!(
+            (f3db - corner).abs() < 0.08,
+            "f_3dB {f3db} against {corner}"
+        );
+        assert!(
+            analysis
+                .notes
+                .iter()
+                .any(|n| n.contains("only axis y sees the field") && n.contains("axes x, z give")),
+            "{:?}",
+            analysis.notes
+        );
+    }
 }

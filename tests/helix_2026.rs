@@ -478,3 +478,75 @@ fn every_sensor_and_range_is_predicted_with_its_own_noise() {
         assert_eq!(offset(&r3), prediction[&r3]["predicted"]["offset_sem_ent"]);
     }
 }
+
+/// The outboard sensor aligned with the coils in range R2 (no misalignment, no mounting
+/// error): the burst run's field along X_c reaches its X axis only. The campaign still runs
+/// with exit 0; that step gives X's f_s and corner and none for Y and Z (before, the step
+/// failed: "no segment gives the sampling frequency on axis y"), and the report says which
+/// axes saw the field.
+#[test]
+fn a_frequency_run_that_one_axis_sees_runs_and_says_which() {
+    let dir = tempfile::tempdir().unwrap();
+    let twin = include_str!("../campaigns/helix_mag.twin.toml")
+        .replace(
+            "rotation = [[0.999956061, -0.007813414, -0.005179521], [0.007799815, 0.999966095, -0.002640477], [0.005199977, 0.002599962, 0.999983100]]",
+            "rotation = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]",
+        )
+        .replace(
+            "misalignment_deg = [[89.946, 1.2e-04], [90.043, -7.0e-05], [89.972, 4.0e-05]]",
+            "misalignment_deg = [[90.0], [90.0], [90.0]]",
+        );
+    assert!(twin.contains("[[90.0], [90.0], [90.0]]") && twin.contains("[[1.0, 0.0, 0.0]"));
+    std::fs::write(dir.path().join("helix_mag.twin.toml"), twin).unwrap();
+    let campaign = dir.path().join("helix.camp");
+    std::fs::copy(CAMPAIGN, &campaign).unwrap();
+    let results = common::run_ok(&campaign, &dir.path().join("out"));
+    let step = results["frequency"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|f| f["id"] == "ac_ob_burst")
+        .unwrap();
+    for key in ["fs_hz", "f3db_hz", "fs_std_hz"] {
+        assert!(step[key][0].is_number(), "{key}: {}", step[key]);
+        assert!(
+            step[key][1].is_null() && step[key][2].is_null(),
+            "{key}: {}",
+            step[key]
+        );
+    }
+    assert_eq!(step["fs_mean_hz"], step["fs_hz"][0]);
+    // Predicted as run: a statistical 1σ for X, none for the axes that see nothing.
+    for key in ["fs_error_std_hz", "f3db_std_hz"] {
+        let predicted = &step["statistical"][key];
+        assert!(
+            predicted[0].as_f64().is_some_and(|s| s > 0.0),
+            "{key}: {predicted}"
+        );
+        assert!(
+            predicted[1].is_null() && predicted[2].is_null(),
+            "{key}: {predicted}"
+        );
+    }
+    let notes = step["notes"].to_string();
+    assert!(notes.contains("only axis x sees the field"), "{notes}");
+    let report = std::fs::read_to_string(dir.path().join("out/report.md")).unwrap();
+    assert!(
+        report.contains("| Y | – (sees no field) |"),
+        "the report says so"
+    );
+    // The inboard sensor, tilted on its bracket, still sees the field on every axis.
+    let inboard = results["frequency"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|f| f["id"] == "ac_ib_burst")
+        .unwrap();
+    assert!(
+        inboard["f3db_hz"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|v| v.is_number())
+    );
+}

@@ -44,6 +44,11 @@ struct Compared {
     observed: Option<[f64; 3]>,
 }
 
+/// Every axis's value, where every axis saw the field (the twin's frequency runs do).
+fn all(v: [Option<f64>; 3]) -> [f64; 3] {
+    v.map(|x| x.expect("every axis sees the field"))
+}
+
 /// The sample standard deviation over the seeds of each axis of `values`.
 fn scatter(values: &[[f64; 3]]) -> [f64; 3] {
     [0, 1, 2].map(|a| {
@@ -187,15 +192,21 @@ fn monte_carlo(campaign: &str, twin: &str) -> Vec<Compared> {
                 // The spread of the segments is itself a statistic: its rms over the seeds is
                 // what the prediction of it says.
                 let spread = [0, 1, 2].map(|a| {
-                    (runs.iter().map(|f| f.fs_std_hz[a].powi(2)).sum::<f64>() / runs.len() as f64)
+                    (runs
+                        .iter()
+                        .map(|f| all(f.fs_std_hz)[a].powi(2))
+                        .sum::<f64>()
+                        / runs.len() as f64)
                         .sqrt()
                 });
                 row(
                     "f_s",
-                    p.fs_error_std_hz,
-                    Some(scatter(&runs.iter().map(|f| f.fs_hz).collect::<Vec<_>>())),
+                    all(p.fs_error_std_hz),
+                    Some(scatter(
+                        &runs.iter().map(|f| all(f.fs_hz)).collect::<Vec<_>>(),
+                    )),
                 );
-                row("f_s spread", p.fs_std_hz, Some(spread));
+                row("f_s spread", all(p.fs_std_hz), Some(spread));
                 // Each segment's amplitude and response over all the seeds, pooled over the
                 // segments the prediction gives (the others follow the rate the rest give).
                 let mut amplitude = Pool::default();
@@ -230,9 +241,9 @@ fn monte_carlo(campaign: &str, twin: &str) -> Vec<Compared> {
                 row("response", response.predicted(), Some(response.observed()));
                 row(
                     "f3dB",
-                    p.f3db_std_hz.expect("the design's response crosses −3 dB"),
+                    all(p.f3db_std_hz.expect("the design's response crosses −3 dB")),
                     Some(scatter(
-                        &all_runs.iter().map(|f| f.f3db_hz).collect::<Vec<_>>(),
+                        &all_runs.iter().map(|f| all(f.f3db_hz)).collect::<Vec<_>>(),
                     )),
                 );
             }
@@ -329,7 +340,7 @@ fn thermal_coefficients(
             let runs: Vec<(String, Result<FrequencyStepSummary, String>)> = inputs
                 .iter()
                 .map(|id| match &fits[id] {
-                    Fits::Frequency(r) => (id.clone(), Ok(FrequencyStepSummary::from(&r[seed]))),
+                    Fits::Frequency(r) => (id.clone(), FrequencyStepSummary::of(&r[seed])),
                     _ => unreachable!("a thermal frequency fit takes frequency steps"),
                 })
                 .collect();
@@ -581,7 +592,7 @@ fn monte_carlo_total(campaign: &str, twin: &str) -> Vec<Compared> {
                 row("B_off", "offset_sem_ent", scatter(&values));
             }
             Some(Fits::Frequency(runs)) => {
-                let values: Vec<[f64; 3]> = runs.iter().map(|f| f.fs_hz).collect();
+                let values: Vec<[f64; 3]> = runs.iter().map(|f| all(f.fs_hz)).collect();
                 row("f_s", "fs_error_std_hz", scatter(&values));
             }
             _ => {}

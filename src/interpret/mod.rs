@@ -508,9 +508,13 @@ fn fit_thermal(
         }
         ThermalKind::Frequency => {
             let ins = gather(inputs, by_id, missing, |o| match o {
-                Outcome::Frequency(fit) => Some(FrequencyStepSummary::from(fit.as_ref())),
+                Outcome::Frequency(fit) => Some(FrequencyStepSummary::of(fit.as_ref())),
                 _ => None,
             });
+            let ins = ins
+                .into_iter()
+                .map(|(i, r)| (i, r.and_then(|s| s)))
+                .collect();
             let ins: Vec<_> = with_temperature(ins, temperature)
                 .into_iter()
                 .map(|(i, r)| {

@@ -135,7 +135,10 @@ impl NoiseStatisticsScatter {
             &results
                 .frequency
                 .iter()
-                .map(|r| r.fs_std_hz)
+                .filter_map(|r| match r.fs_std_hz {
+                    [Some(x), Some(y), Some(z)] => Some([x, y, z]),
+                    _ => None,
+                })
                 .collect::<Vec<_>>(),
         )
         .and_then(|fs| {

@@ -65,7 +65,12 @@ pub fn std_key(quantity: &str) -> String {
 /// arrays element by element; a key or element one value lacks counts as 0).
 pub fn root_sum_square(values: &[&Value]) -> Value {
     fn squares(values: &[&Value]) -> Value {
-        if values.iter().all(|v| v.is_number()) {
+        // A quantity an axis does not have (`null`: a frequency axis that sees no field) has
+        // no 1σ; beside numbers it adds nothing.
+        if values.iter().all(|v| v.is_null()) && !values.is_empty() {
+            return Value::Null;
+        }
+        if values.iter().all(|v| v.is_number() || v.is_null()) {
             return json!(
                 values
                     .iter()
@@ -298,20 +303,23 @@ pub fn offset_parts(budget: Option<&FacilityBudget>) -> Parts {
 /// A frequency step's parts, for its sample rate `fs_hz` and corner `f3db_hz` (each per axis,
 /// the corner where there is one): the time base scales both.
 pub fn frequency_parts(
-    fs_hz: [f64; 3],
-    f3db_hz: Option<[f64; 3]>,
+    fs_hz: [Option<f64>; 3],
+    f3db_hz: Option<[Option<f64>; 3]>,
     budget: Option<&FacilityBudget>,
 ) -> Parts {
     let mut parts = Parts::default();
-    if let Some(f) = f3db_hz {
-        parts.values.insert("f3db_hz", f);
+    // The values a thermal fit takes: only where every axis has its corner.
+    if let Some([Some(x), Some(y), Some(z)]) = f3db_hz {
+        parts.values.insert("f3db_hz", [x, y, z]);
     }
     if let Some(budget) = budget {
         for (name, c) in budget.components() {
             if let Component::Timing(tau) = c {
-                let mut change = json!({ "fs_hz": fs_hz.map(|f| timing_shift(f, tau)) });
+                // An axis that sees no field has no value to move: `null`.
+                let shift = |v: [Option<f64>; 3]| v.map(|f| f.map(|f| timing_shift(f, tau)));
+                let mut change = json!({ "fs_hz": shift(fs_hz) });
                 if let Some(f) = f3db_hz {
-                    change["f3db_hz"] = json!(f.map(|f| timing_shift(f, tau)));
+                    change["f3db_hz"] = json!(shift(f));
                 }
                 parts.systematic_components.insert(name, change);
             }

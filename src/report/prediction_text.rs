@@ -110,6 +110,11 @@ pub fn write_prediction(
         }
     )?;
     let e = |v: &[f64; 3]| v.map(|x| format!("{x:.1e}")).join(" ");
+    // An axis that will not see the field has no value: "–".
+    let seen = |v: &[Option<f64>; 3]| {
+        v.map(|x| x.map_or_else(|| "–".to_owned(), |x| format!("{x:.1e}")))
+            .join(" ")
+    };
     let mut skipped: Vec<(&str, &str)> = Vec::new();
     for step in &prediction.steps {
         match (&step.predicted, &step.not_predicted) {
@@ -152,10 +157,10 @@ pub fn write_prediction(
                     out,
                     "  {:<22} f_s {} Hz, segments spread by {} Hz{}  amplitudes to {} enT  ({} segments, {} of {} amplitudes, at {:.6} Hz)",
                     step.id,
-                    e(&p.fs_error_std_hz),
-                    e(&p.fs_std_hz),
+                    seen(&p.fs_error_std_hz),
+                    seen(&p.fs_std_hz),
                     p.f3db_std_hz
-                        .map(|f| format!("  f_3dB {} Hz", e(&f)))
+                        .map(|f| format!("  f_3dB {} Hz", seen(&f)))
                         .unwrap_or_default(),
                     e(&largest),
                     p.segments_used.map(|n| n.to_string()).join("/"),

@@ -213,8 +213,8 @@ pub fn frequency_block(analysis: &crate::engine::frequency::FrequencyAnalysis) -
             out,
             "    {:<26}{:>12}{:>26}",
             name,
-            fixed(analysis.fs_hz[i], 6),
-            precise(analysis.fs_std_hz[i], 6)
+            analysis.fs_hz[i].map_or_else(|| "–".to_owned(), |f| fixed(f, 6)),
+            analysis.fs_std_hz[i].map_or_else(|| "–".to_owned(), |f| precise(f, 6))
         );
     }
     let _ = writeln!(
@@ -244,7 +244,8 @@ pub fn frequency_block(analysis: &crate::engine::frequency::FrequencyAnalysis) -
     let _ = writeln!(out, "  3 dB Corner Frequency ({method}):");
     let _ = writeln!(out, "    {:<10}{:>12}", "Component", "f_3dB [Hz]");
     for (i, name) in ["X", "Y", "Z"].iter().enumerate() {
-        let _ = writeln!(out, "    {:<10}{:>12}", name, fixed(analysis.f3db_hz[i], 2));
+        let corner = analysis.f3db_hz[i].map_or_else(|| "–".to_owned(), |f| fixed(f, 2));
+        let _ = writeln!(out, "    {:<10}{:>12}", name, corner);
     }
     let _ = writeln!(out, "  Applied Frequencies and Measured Amplitudes:");
     let _ = writeln!(

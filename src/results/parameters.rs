@@ -244,7 +244,15 @@ pub fn inputs_range(results: &Results, inputs: &[&str], channel: Option<&str>) -
 
 /// The file as TOML, under a comment that says what it is.
 pub fn to_toml<T: Serialize>(file: &ParameterFile<T>) -> Result<String, String> {
-    let body = toml::to_string(file).map_err(|e| e.to_string())?;
+    // TOML has no null: a value an axis does not have (a frequency axis that sees no field,
+    // `null` in results.json) is written as TOML's not-a-number, `nan`.
+    let body = match toml::to_string(file) {
+        Ok(body) => body,
+        Err(_) => {
+            let json = serde_json::to_value(file).map_err(|e| e.to_string())?;
+            toml::to_string(&toml_of(&json)).map_err(|e| e.to_string())?
+        }
+    };
     let simulated = if file.provenance.simulated {
         "\n# SIMULATED: computed from the digital twin, not from measurements; it calibrates no instrument."
     } else {
@@ -258,4 +266,25 @@ pub fn to_toml<T: Serialize>(file: &ParameterFile<T>) -> Result<String, String> 
             .map(|s| format!(" (report section {s})"))
             .unwrap_or_default(),
     ))
+}
+
+/// `json` as TOML: an absent value in a list is `nan`, elsewhere it is left out.
+fn toml_of(json: &serde_json::Value) -> toml::Value {
+    use serde_json::Value;
+    match json {
+        Value::Null => toml::Value::Float(f64::NAN),
+        Value::Bool(b) => toml::Value::Boolean(*b),
+        Value::Number(n) => match n.as_i64() {
+            Some(i) => toml::Value::Integer(i),
+            None => toml::Value::Float(n.as_f64().unwrap_or(f64::NAN)),
+        },
+        Value::String(s) => toml::Value::String(s.clone()),
+        Value::Array(items) => toml::Value::Array(items.iter().map(toml_of).collect()),
+        Value::Object(map) => toml::Value::Table(
+            map.iter()
+                .filter(|(_, v)| !v.is_null())
+                .map(|(k, v)| (k.clone(), toml_of(v)))
+                .collect(),
+        ),
+    }
 }

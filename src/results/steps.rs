@@ -404,10 +404,10 @@ pub struct FrequencyResult {
     /// over this step is against [°C], by channel (`T_ELEC`).
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub housekeeping_temperature_c: BTreeMap<String, f64>,
-    /// Sampling frequency per axis \[Hz\].
-    pub fs_hz: [f64; 3],
+    /// Sampling frequency per axis \[Hz\]; `null` for an axis that does not see the field.
+    pub fs_hz: [Option<f64>; 3],
     /// Its standard deviation over the usable segments \[Hz\].
-    pub fs_std_hz: [f64; 3],
+    pub fs_std_hz: [Option<f64>; 3],
     /// The axes combined by `fs_mean_rule` \[Hz\].
     pub fs_mean_hz: f64,
     /// Its spread: the inverse-variance mean's 1σ (`weighted`), or the standard deviation of
@@ -416,8 +416,8 @@ pub struct FrequencyResult {
     /// Beyond the contract: how the axes were combined, `weighted` or `unweighted`.
     #[serde(default = "unweighted")]
     pub fs_mean_rule: String,
-    /// Corner frequency per axis \[Hz\].
-    pub f3db_hz: [f64; 3],
+    /// Corner frequency per axis \[Hz\]; `null` for an axis that does not see the field.
+    pub f3db_hz: [Option<f64>; 3],
     /// The amplitude table, in file order.
     pub amplitudes: Vec<AmplitudeResult>,
     /// Beyond the contract: how the corner was found (`crossing` or `fit`).

@@ -176,10 +176,11 @@ pub struct FrequencyAnalysis {
     pub nominal_rate_hz: f64,
     /// Segments in file order.
     pub segments: Vec<Segment>,
-    /// Mean sampling frequency per axis over usable segments \[Hz\].
-    pub fs_hz: [f64; 3],
+    /// Mean sampling frequency per axis over usable segments \[Hz\]; `None` for an axis that
+    /// does not see the field (no segment above the amplitude threshold).
+    pub fs_hz: [Option<f64>; 3],
     /// Standard deviation of the per-segment sampling frequencies per axis \[Hz\].
-    pub fs_std_hz: [f64; 3],
+    pub fs_std_hz: [Option<f64>; 3],
     /// The axes combined by the options' [`RateMean`] \[Hz\].
     pub fs_mean_hz: f64,
     /// Its spread: the weighted mean's 1σ, or the standard deviation of the three axis
@@ -187,8 +188,8 @@ pub struct FrequencyAnalysis {
     pub fs_mean_std_hz: f64,
     /// The rule that combined them.
     pub rate_mean: RateMean,
-    /// Corner frequency per axis \[Hz\].
-    pub f3db_hz: [f64; 3],
+    /// Corner frequency per axis \[Hz\], of the axes that see the field.
+    pub f3db_hz: [Option<f64>; 3],
     /// The method that found it.
     pub corner: CornerMethod,
     /// Low-frequency plateau per axis \[enT\], the normalisation of the response.

@@ -109,8 +109,8 @@ pub fn analyse_frequency(
     }
     segments.sort_by_key(|s| s.range.start);
 
-    let mut fs_hz = [0.0; 3];
-    let mut fs_std_hz = [0.0; 3];
+    let mut fs_hz = [None; 3];
+    let mut fs_std_hz = [None; 3];
     // Per axis: the variance of its mean from its own scatter, and from the fits' 1σ.
     let mut scatter_variance = [None; 3];
     let mut fit_variance = [None; 3];
@@ -132,31 +132,40 @@ pub fn analyse_frequency(
         if information > 0.0 && information.is_finite() {
             fit_variance[axis] = Some(1.0 / information);
         }
+        // An axis no segment gives a rate on does not see the field (a field along one coil
+        // axis, a sensor aligned to it): it has no f_s and no response of its own.
         if rates.is_empty() {
-            return Err(EngineError::InvalidArgument(format!(
-                "no segment gives the sampling frequency on axis {}: every one is excluded",
-                ['x', 'y', 'z'][axis]
-            )));
+            continue;
         }
         let (m, sd) = mean_std(&rates);
-        fs_hz[axis] = m;
-        fs_std_hz[axis] = sd;
+        fs_hz[axis] = Some(m);
+        fs_std_hz[axis] = Some(sd);
         if rates.len() >= 2 && sd > 0.0 {
             scatter_variance[axis] = Some(sd * sd / rates.len() as f64);
         }
     }
+    let seeing: Vec<usize> = (0..3).filter(|a| fs_hz[*a].is_some()).collect();
+    if seeing.is_empty() {
+        return Err(EngineError::InvalidArgument(
+            "no axis sees the field: no segment gives the sampling frequency on any axis (every one is below the amplitude threshold or excluded)".into(),
+        ));
+    }
+    let rates: Vec<f64> = seeing.iter().filter_map(|a| fs_hz[*a]).collect();
     let (fs_mean_hz, fs_mean_std_hz) = match options.rate_mean {
-        RateMean::Unweighted => mean_std(&fs_hz),
+        // One axis alone has no spread between axes: its mean's own 1σ stands in.
+        RateMean::Unweighted if seeing.len() == 1 => {
+            let a = seeing[0];
+            let variance = scatter_variance[a].or(fit_variance[a]).unwrap_or(0.0);
+            (rates[0], variance.sqrt())
+        }
+        RateMean::Unweighted => mean_std(&rates),
         RateMean::Weighted => {
-            let variances = match (scatter_variance, fit_variance) {
-                ([Some(a), Some(b), Some(c)], _) | (_, [Some(a), Some(b), Some(c)]) => {
-                    Some([a, b, c])
-                }
-                _ => None,
+            let of = |v: [Option<f64>; 3]| -> Option<Vec<f64>> {
+                seeing.iter().map(|a| v[*a]).collect()
             };
-            match variances {
-                Some(v) => weighted_mean(&fs_hz, &v),
-                None => mean_std(&fs_hz),
+            match of(scatter_variance).or_else(|| of(fit_variance)) {
+                Some(v) => weighted_mean(&rates, &v),
+                None => mean_std(&rates),
             }
         }
     };
@@ -198,16 +207,41 @@ pub fn analyse_frequency(
             / plateau.len() as f64
     });
     let mut notes = Vec::new();
-    let mut f3db_hz = [0.0; 3];
-    for axis in 0..3 {
+    if seeing.len() < 3 {
+        let names = |axes: &[usize]| -> String {
+            axes.iter()
+                .map(|a| ['x', 'y', 'z'][*a].to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        let blind: Vec<usize> = (0..3).filter(|a| !seeing.contains(a)).collect();
+        let (these, give) = if blind.len() == 1 {
+            ("axis", "gives")
+        } else {
+            ("axes", "give")
+        };
+        let (seen, see) = if seeing.len() == 1 {
+            ("axis", "sees")
+        } else {
+            ("axes", "see")
+        };
+        notes.push(format!(
+            "only {seen} {} {see} the field: {these} {} {give} no sampling frequency and no response (every segment below the amplitude threshold), so f_s is of the axes that see it",
+            names(&seeing),
+            names(&blind)
+        ));
+    }
+    let mut f3db_hz = [None; 3];
+    for &axis in &seeing {
+        let fs_axis_hz = fs_hz[axis].unwrap_or(fs_mean_hz);
         let points: Vec<(f64, f64)> = by_frequency
             .iter()
-            .filter(|s| s.axes[axis].excluded.is_none() && s.freq_hz < fs_hz[axis])
+            .filter(|s| s.axes[axis].excluded.is_none() && s.freq_hz < fs_axis_hz)
             .map(|s| (s.freq_hz, s.axes[axis].amplitude_ent / plateau_ent[axis]))
             .collect();
         let lowest = points.iter().copied().min_by(|a, b| a.1.total_cmp(&b.1));
         let never_falls = lowest.is_some_and(|(_, a)| a >= std::f64::consts::FRAC_1_SQRT_2);
-        f3db_hz[axis] = match options.corner {
+        let corner_hz = match options.corner {
             CornerMethod::Crossing => crossing(&points),
             CornerMethod::Fit => boxcar_corner(&points),
         }
@@ -224,28 +258,34 @@ pub fn analyse_frequency(
                 }
             ))
         })?;
+        f3db_hz[axis] = Some(corner_hz);
         if let (Some((f, a)), true) = (lowest, never_falls) {
             notes.push(format!(
                 "axis {}: the response never falls to −3 dB within the sweep (its lowest is {:.2} dB at {f} Hz), so f_3dB = {:.3} Hz is extrapolated from the fitted boxcar response beyond the highest frequency used",
                 ['x', 'y', 'z'][axis],
                 20.0 * a.log10(),
-                f3db_hz[axis]
+                corner_hz
             ));
         }
     }
     // The frequencies the corner was read from, on the axis that sees the field most.
-    let strongest = (0..3)
+    let strongest = seeing
+        .iter()
+        .copied()
         .max_by(|a, b| plateau_ent[*a].total_cmp(&plateau_ent[*b]))
         .unwrap_or(0);
     let used_hz: Vec<f64> = by_frequency
         .iter()
-        .filter(|s| s.axes[strongest].excluded.is_none() && s.freq_hz < fs_hz[strongest])
+        .filter(|s| {
+            s.axes[strongest].excluded.is_none()
+                && s.freq_hz < fs_hz[strongest].unwrap_or(fs_mean_hz)
+        })
         .map(|s| s.freq_hz)
         .collect();
     notes.extend(plateau_note(
         &plateau.iter().map(|s| s.freq_hz).collect::<Vec<_>>(),
         &used_hz,
-        &f3db_hz,
+        &f3db_hz.iter().flatten().copied().collect::<Vec<_>>(),
         options.corner,
     ));
     Ok(FrequencyAnalysis {
@@ -299,10 +339,10 @@ pub const PLATEAU_FALL_NOTED: f64 = 1e-3;
 fn plateau_note(
     plateau_hz: &[f64],
     used_hz: &[f64],
-    f3db_hz: &[f64; 3],
+    f3db_hz: &[f64],
     corner: CornerMethod,
 ) -> Option<String> {
-    let read_hz = f3db_hz.iter().sum::<f64>() / 3.0;
+    let read_hz = f3db_hz.iter().sum::<f64>() / f3db_hz.len().max(1) as f64;
     if !(read_hz.is_finite() && read_hz > 0.0) || plateau_hz.is_empty() {
         return None;
     }
@@ -353,8 +393,8 @@ fn plateau_fall(plateau_hz: &[f64], corner_hz: f64) -> f64 {
 
 /// Inverse-variance weighted mean of `values` and its 1σ, widened by the Birge ratio
 /// `√(χ²/(n − 1))` where the values scatter more than their variances say.
-fn weighted_mean(values: &[f64; 3], variances: &[f64; 3]) -> (f64, f64) {
-    let weights = variances.map(|v| 1.0 / v);
+fn weighted_mean(values: &[f64], variances: &[f64]) -> (f64, f64) {
+    let weights: Vec<f64> = variances.iter().map(|v| 1.0 / v).collect();
     let total: f64 = weights.iter().sum();
     let mean = values.iter().zip(&weights).map(|(x, w)| w * x).sum::<f64>() / total;
     let chi2: f64 = values
@@ -362,7 +402,11 @@ fn weighted_mean(values: &[f64; 3], variances: &[f64; 3]) -> (f64, f64) {
         .zip(&weights)
         .map(|(x, w)| w * (x - mean).powi(2))
         .sum();
-    let birge = (chi2 / (values.len() as f64 - 1.0)).sqrt().max(1.0);
+    let birge = if values.len() > 1 {
+        (chi2 / (values.len() as f64 - 1.0)).sqrt().max(1.0)
+    } else {
+        1.0
+    };
     (mean, birge / total.sqrt())
 }
 

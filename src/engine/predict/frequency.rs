@@ -35,11 +35,12 @@ pub struct FrequencySegmentDesign {
 /// The predicted statistical 1σ of a frequency analysis's sampling frequency.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FrequencyPrediction {
-    /// 1σ of each axis's `f_s` (the mean over its segments) \[Hz\].
-    pub fs_error_std_hz: [f64; 3],
+    /// 1σ of each axis's `f_s` (the mean over its segments) \[Hz\]; `None` for an axis no
+    /// segment will give it on (one that does not see the field).
+    pub fs_error_std_hz: [Option<f64>; 3],
     /// The expected spread of the segments' `f_s` about their mean, which `results.json`
     /// calls `fs_std_hz` \[Hz\].
-    pub fs_std_hz: [f64; 3],
+    pub fs_std_hz: [Option<f64>; 3],
     /// Segments each axis will use.
     pub segments_used: [usize; 3],
     /// 1σ of each segment's amplitude per axis, in the order of the design's segments
@@ -52,10 +53,11 @@ pub struct FrequencyPrediction {
     pub amplitude_noise_std_ent: Vec<Option<[f64; 3]>>,
     /// 1σ of each segment's amplitude normalised to the plateau (the response), per axis.
     pub response_std: Vec<Option<[f64; 3]>>,
-    /// The corner the design's amplitudes give \[Hz\], where they cross −3 dB.
-    pub f3db_expected_hz: Option<[f64; 3]>,
+    /// The corner the design's amplitudes give \[Hz\], where they cross −3 dB, on each axis
+    /// that sees the field.
+    pub f3db_expected_hz: Option<[Option<f64>; 3]>,
     /// 1σ of the corner per axis \[Hz\], where it is found.
-    pub f3db_std_hz: Option<[f64; 3]>,
+    pub f3db_std_hz: Option<[Option<f64>; 3]>,
 }
 
 /// Predicts the 1σ of what a frequency program recorded at `rate_hz` (the instrument's
@@ -92,8 +94,8 @@ pub fn predict_frequency(
     }
     let step_s = 1.0 / rate_hz;
     let nyquist_hz = 0.5 * rate_hz;
-    let mut fs_error_std_hz = [0.0; 3];
-    let mut fs_std_hz = [0.0; 3];
+    let mut fs_error_std_hz = [None; 3];
+    let mut fs_std_hz = [None; 3];
     let mut segments_used = [0; 3];
     // Per segment and axis; `None` where the analysis fits no frequency to the segment
     // (its amplitude then follows the rate the other segments give, at a fixed frequency) or
@@ -150,11 +152,9 @@ pub fn predict_frequency(
         }
         let n_used = used.len();
         segments_used[axis] = n_used;
+        // An axis that does not see the field: the analysis gives it nothing.
         if n_used == 0 {
-            return Err(EngineError::InvalidArgument(format!(
-                "no segment will give the sampling frequency on axis {}",
-                ['x', 'y', 'z'][axis]
-            )));
+            continue;
         }
         // Per segment its weights: δf_s = −(f_s / μ) δμ, δμ = the slope of the phase error / 2π.
         // The mean over the segments is one weighted sum over all their samples; each segment's
@@ -191,14 +191,19 @@ pub fn predict_frequency(
         let mean = DMatrix::from_column_slice(mean_weights.len(), 1, &mean_weights);
         let variance_of_mean =
             white_of_mean + wander.map_or(0.0, |p| noise_gram(&mean, &times, p, None)[(0, 0)]);
-        fs_error_std_hz[axis] = variance_of_mean.max(0.0).sqrt();
-        fs_std_hz[axis] = if n_used > 1 {
+        fs_error_std_hz[axis] = Some(variance_of_mean.max(0.0).sqrt());
+        fs_std_hz[axis] = Some(if n_used > 1 {
             ((sum_of_variances - nf * variance_of_mean) / (nf - 1.0))
                 .max(0.0)
                 .sqrt()
         } else {
             0.0
-        };
+        });
+    }
+    if segments_used.iter().all(|n| *n == 0) {
+        return Err(EngineError::InvalidArgument(
+            "no segment will give the sampling frequency on any axis: no axis sees the field above the amplitude threshold".into(),
+        ));
     }
     let amplitude_std_ent = segments
         .iter()
@@ -327,7 +332,11 @@ pub(super) fn predict_response(
     used_by_axis: &[Vec<usize>; 3],
     rate_hz: f64,
     corner: crate::engine::frequency::CornerMethod,
-) -> Option<(Vec<Option<[f64; 3]>>, Option<[f64; 3]>, Option<[f64; 3]>)> {
+) -> Option<(
+    Vec<Option<[f64; 3]>>,
+    Option<[Option<f64>; 3]>,
+    Option<[Option<f64>; 3]>,
+)> {
     use crate::engine::frequency::{CornerMethod, boxcar_corner, crossing};
     let mut by_frequency: Vec<usize> = (0..segments.len()).collect();
     by_frequency.sort_by(|a, b| segments[*a].freq_hz.total_cmp(&segments[*b].freq_hz));
@@ -337,10 +346,17 @@ pub(super) fn predict_response(
     }
     let third = 1.0 / plateau_set.len() as f64;
     let mut response_std = vec![Some([0.0; 3]); segments.len()];
-    let mut f3db = [0.0; 3];
-    let mut f3db_std = Some([0.0; 3]);
+    let mut f3db = [None; 3];
+    let mut f3db_std = Some([None; 3]);
     let mut corner_found = true;
     for axis in 0..3 {
+        // An axis that does not see the field has no response: no value, no 1σ.
+        if used_by_axis[axis].is_empty() {
+            for std in response_std.iter_mut().flatten() {
+                std[axis] = f64::NAN;
+            }
+            continue;
+        }
         let amplitude = |k: usize| segments[k].amplitude_ent[axis].abs();
         let plateau = plateau_set.iter().map(|k| amplitude(*k)).sum::<f64>() * third;
         if !(plateau.is_finite() && plateau > 0.0) {
@@ -420,10 +436,10 @@ pub(super) fn predict_response(
                 .map(|(k, slope)| slope * response_slope(*k, j))
                 .sum()
         };
-        f3db[axis] = expected;
+        f3db[axis] = Some(expected);
         f3db_std = match (f3db_std, response_variance(&derivative)) {
             (Some(mut std), Some(v)) => {
-                std[axis] = v.sqrt();
+                std[axis] = Some(v.sqrt());
                 Some(std)
             }
             _ => None,

@@ -247,18 +247,31 @@ pub struct FrequencyStepSummary {
     pub sample_rate_std_hz: Option<f64>,
 }
 
-impl From<&FrequencyAnalysis> for FrequencyStepSummary {
-    /// The rate is the mean over the three axes (`fs_mean_hz`), its scatter the mean of the
-    /// per-axis standard deviations of the per-segment rates (`fs_std_hz`), left out where it
-    /// is not a number (it is secondary: the step's corner frequencies still count).
-    fn from(analysis: &FrequencyAnalysis) -> Self {
-        FrequencyStepSummary {
+impl FrequencyStepSummary {
+    /// The summary of `analysis`, or why it cannot enter a fit of every axis's corner (an axis
+    /// that did not see the field has none). The rate is the axes' combined one
+    /// (`fs_mean_hz`), its scatter the mean of the per-axis standard deviations of the
+    /// per-segment rates (`fs_std_hz`), left out where it is not a number (it is secondary:
+    /// the step's corner frequencies still count).
+    pub fn of(analysis: &FrequencyAnalysis) -> Result<Self, String> {
+        let [Some(x), Some(y), Some(z)] = analysis.f3db_hz else {
+            let seen: Vec<&str> = (0..3)
+                .filter(|a| analysis.f3db_hz[*a].is_some())
+                .map(|a| ["x", "y", "z"][a])
+                .collect();
+            return Err(format!(
+                "it sees the field on axis {} only, and a thermal fit of the corners takes all three: turn the box so that every axis sees the field",
+                seen.join(", ")
+            ));
+        };
+        let stds: Vec<f64> = analysis.fs_std_hz.iter().flatten().copied().collect();
+        Ok(FrequencyStepSummary {
             mean_sensor_temperature_c: analysis.mean_sensor_temperature_c,
-            f3db_hz: analysis.f3db_hz,
+            f3db_hz: [x, y, z],
             sample_rate_hz: analysis.fs_mean_hz,
-            sample_rate_std_hz: Some(analysis.fs_std_hz.iter().sum::<f64>() / 3.0)
+            sample_rate_std_hz: Some(stds.iter().sum::<f64>() / stds.len() as f64)
                 .filter(|s| s.is_finite()),
-        }
+        })
     }
 }
 
@@ -386,11 +399,11 @@ mod tests {
         let analysis = FrequencyAnalysis {
             nominal_rate_hz: 10.0,
             segments: Vec::new(),
-            fs_hz: [9.9990, 9.9992, 9.9994],
-            fs_std_hz: [0.001, 0.002, 0.003],
+            fs_hz: [Some(9.9990), Some(9.9992), Some(9.9994)],
+            fs_std_hz: [Some(0.001), Some(0.002), Some(0.003)],
             fs_mean_hz: 9.9992,
             fs_mean_std_hz: 0.0002,
-            f3db_hz: [5.48, 5.37, 5.45],
+            f3db_hz: [Some(5.48), Some(5.37), Some(5.45)],
             corner: crate::engine::frequency::CornerMethod::Crossing,
             plateau_ent: [1000.0; 3],
             normalisation: Default::default(),
@@ -398,16 +411,26 @@ mod tests {
             rate_mean: Default::default(),
             mean_sensor_temperature_c: -18.1,
         };
-        let summary = FrequencyStepSummary::from(&analysis);
+        let summary = FrequencyStepSummary::of(&analysis).unwrap();
         assert_eq!(summary.mean_sensor_temperature_c, -18.1);
-        assert_eq!(summary.f3db_hz, analysis.f3db_hz);
+        assert_eq!(summary.f3db_hz, [5.48, 5.37, 5.45]);
         assert_eq!(summary.sample_rate_hz, 9.9992);
         assert!((summary.sample_rate_std_hz.unwrap() - 0.002).abs() < 1e-15);
         let nan = FrequencyAnalysis {
-            fs_std_hz: [f64::NAN; 3],
+            fs_std_hz: [Some(f64::NAN); 3],
+            ..analysis.clone()
+        };
+        assert_eq!(
+            FrequencyStepSummary::of(&nan).unwrap().sample_rate_std_hz,
+            None
+        );
+        // An axis that did not see the field has no corner to fit.
+        let blind = FrequencyAnalysis {
+            f3db_hz: [Some(5.48), None, None],
             ..analysis
         };
-        assert_eq!(FrequencyStepSummary::from(&nan).sample_rate_std_hz, None);
+        let why = FrequencyStepSummary::of(&blind).unwrap_err();
+        assert!(why.contains("axis x only"), "{why}");
     }
 
     #[test]

@@ -150,7 +150,11 @@ pub fn predict(
                     &noise,
                 )
                 .map(|p| {
-                    let parts = frequency_parts([p.rate_hz; 3], p.f3db_expected_hz, budget);
+                    let parts = frequency_parts(
+                        p.fs_error_std_hz.map(|s| s.map(|_| p.rate_hz)),
+                        p.f3db_expected_hz,
+                        budget,
+                    );
                     (Predicted::Frequency(p), parts)
                 }),
                 PlannedKind::Thermal { .. } => return None,

@@ -78,11 +78,11 @@ pub struct OffsetPredicted {
 /// The predicted statistical 1σ of a frequency step's sampling frequency.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct FrequencyPredicted {
-    /// 1σ of each axis's `f_s` \[Hz\].
-    pub fs_error_std_hz: [f64; 3],
+    /// 1σ of each axis's `f_s` \[Hz\]; `null` for an axis that will not see the field.
+    pub fs_error_std_hz: [Option<f64>; 3],
     /// The expected spread of the segments' `f_s` about their mean, as `results.json`'s
     /// `fs_std_hz` \[Hz\].
-    pub fs_std_hz: [f64; 3],
+    pub fs_std_hz: [Option<f64>; 3],
     /// Segments each axis will use.
     pub segments_used: [usize; 3],
     /// The sample rate the design is taken at \[Hz\]: the twin's true rate, or the declared.
@@ -92,10 +92,10 @@ pub struct FrequencyPredicted {
     pub amplitudes_std: Vec<AmplitudeStd>,
     /// The corner the design's response gives \[Hz\], where it crosses −3 dB below `f_s`.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub f3db_expected_hz: Option<[f64; 3]>,
+    pub f3db_expected_hz: Option<[Option<f64>; 3]>,
     /// 1σ of the corner per axis \[Hz\].
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub f3db_std_hz: Option<[f64; 3]>,
+    pub f3db_std_hz: Option<[Option<f64>; 3]>,
     /// The run's mean sensor temperature \[°C\], where a twin gives it.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub sensor_temperature_c: Option<f64>,

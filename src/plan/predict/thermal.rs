@@ -51,6 +51,12 @@ pub(super) fn predict_thermal(
                 let std = p.f3db_std_hz.ok_or_else(|| {
                     format!("input {id}'s corner is not predicted: its design's response never crosses −3 dB")
                 })?;
+                let [Some(x), Some(y), Some(z)] = std else {
+                    return Err(format!(
+                        "input {id} will not see the field on every axis, and a thermal fit of the corners takes all three"
+                    ));
+                };
+                let std = [x, y, z];
                 stds.entry("f3db_hz").or_default().push((std, None));
             }
             _ => return Err(format!("input {id} is not of the fit's kind")),

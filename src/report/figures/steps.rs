@@ -221,6 +221,10 @@ pub fn frequency_figures(
     let nyquist_hz = 0.5 * fit.fs_mean_hz;
     let mut aliased: Vec<(f64, f64)> = Vec::new();
     for (axis, name) in AXES.iter().enumerate() {
+        // An axis that does not see the field has no response to draw.
+        let Some(corner_hz) = fit.f3db_hz[axis] else {
+            continue;
+        };
         let plateau = fit.plateau_ent[axis];
         let mut points = Vec::new();
         for s in &fit.segments {
@@ -234,11 +238,7 @@ pub fn frequency_figures(
             }
         }
         response.push(Series::new(
-            format!(
-                "B{} (f_3dB {:.2} Hz)",
-                name.to_uppercase(),
-                fit.f3db_hz[axis]
-            ),
+            format!("B{} (f_3dB {:.2} Hz)", name.to_uppercase(), corner_hz),
             Style::Line,
             axis,
             points,

@@ -327,7 +327,14 @@ pub fn thermal_figures(
             figures.push(coil_temperature(
                 "Coil System Temperature during Thermal AC Measurements",
             ));
-            let data: Vec<(f64, [f64; 3])> = steps.iter().map(|r| (t_c(*r), r.f3db_hz)).collect();
+            // A thermal fit's inputs have every axis's corner (an input without one is dropped).
+            let data: Vec<(f64, [f64; 3])> = steps
+                .iter()
+                .filter_map(|r| match r.f3db_hz {
+                    [Some(x), Some(y), Some(z)] => Some((t_c(*r), [x, y, z])),
+                    _ => None,
+                })
+                .collect();
             figures.push(figure(
                 "f3db",
                 "Temperature dependence of 3dB Corner Frequency",
@@ -345,7 +352,10 @@ pub fn thermal_figures(
                         format!("f_s from B{}", AXES[axis].to_uppercase()),
                         Style::Points,
                         axis,
-                        steps.iter().map(|r| (t_c(*r), r.fs_hz[axis])).collect(),
+                        steps
+                            .iter()
+                            .filter_map(|r| Some((t_c(*r), r.fs_hz[axis]?)))
+                            .collect(),
                     )
                 })
                 .chain(thermal.sample_rate_mean_hz.map(|mean| {

@@ -8,6 +8,9 @@ use super::common::{UsedFile, used_file};
 use crate::plan::FrequencySetup;
 use crate::results::FrequencyResult;
 
+/// The cell of an axis that does not see the field: it has no value of its own.
+const NOT_SEEN: &str = "– (sees no field)";
+
 /// How the field was applied and which sensor axes saw it, in words.
 fn field_sentence(setup: Option<&FrequencySetup>) -> String {
     let Some(setup) = setup else {
@@ -62,8 +65,8 @@ pub(super) fn frequency_section(
         let _ = writeln!(
             out,
             "| {c} | {} | {} |",
-            fixed(r.fs_hz[i], 4),
-            precise(r.fs_std_hz[i], 6)
+            r.fs_hz[i].map_or_else(|| NOT_SEEN.to_owned(), |f| fixed(f, 4)),
+            r.fs_std_hz[i].map_or_else(|| "–".to_owned(), |f| precise(f, 6))
         );
     }
     let _ = writeln!(
@@ -83,7 +86,8 @@ pub(super) fn frequency_section(
         "3 dB corner frequency:\n\n| Component | f_3dB [Hz] |\n| --- | ---: |"
     );
     for (i, c) in ["X", "Y", "Z"].iter().enumerate() {
-        let _ = writeln!(out, "| {c} | {} |", fixed(r.f3db_hz[i], 2));
+        let corner = r.f3db_hz[i].map_or_else(|| NOT_SEEN.to_owned(), |f| fixed(f, 2));
+        let _ = writeln!(out, "| {c} | {corner} |");
     }
     let _ = writeln!(
         out,

@@ -311,7 +311,10 @@ pub(super) fn inputs_table(out: &mut String, r: &ThermalResult, context: &Contex
                 .frequency
                 .iter()
                 .find(|x| &x.id == id)
-                .and_then(|x| Some((x.mean_temperature_c(channel)?, x.f3db_hz, 3))),
+                .and_then(|x| {
+                    let [a, b, c] = x.f3db_hz;
+                    Some((x.mean_temperature_c(channel)?, [a?, b?, c?], 3))
+                }),
         };
         if let Some((t, v, decimals)) = found {
             let _ = writeln!(

@@ -261,12 +261,20 @@ pub(super) fn uncertainty_chapter(
                 out,
                 "| `{}` | {} | {} | {} | {} | {} |",
                 r.id,
-                three(&r.fs_std_hz),
+                r.fs_std_hz
+                    .iter()
+                    .map(|v| v.map_or_else(
+                        || "–".to_owned(),
+                        |v| crate::report::format::scientific(v, 1)
+                    ))
+                    .collect::<Vec<_>>()
+                    .join(" "),
                 of("fs_std_hz"),
                 of("fs_error_std_hz"),
                 r.f3db_hz
                     .iter()
-                    .map(|v| crate::report::format::fixed(*v, 3))
+                    .map(|v| v
+                        .map_or_else(|| "–".to_owned(), |v| crate::report::format::fixed(v, 3)))
                     .collect::<Vec<_>>()
                     .join(" "),
                 of("f3db_std_hz"),
