@@ -41,8 +41,108 @@ enum Wanted {
     Keywords(Vec<&'static str>),
     /// The words a setting takes after its keyword (`corner crossing|fit`).
     Choices(&'static [&'static str]),
+    /// A part or channel the instrument declares, after the keyword that names one.
+    Declared(Declared),
     /// Nothing the language can know: a number, a name being declared, free text.
     Nothing,
+}
+
+/// What of the instrument a setting names.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Declared {
+    /// `sensor` of a measurement step.
+    Sensor,
+    /// `range` of a measurement step.
+    Range,
+    /// `mode` of a measurement step.
+    Mode,
+    /// `sensor` of a thermal fit: a sensor channel, or a sensor's own temperature channel.
+    SensorChannel,
+    /// `coil` of a thermal fit.
+    CoilChannel,
+    /// `temperature` of a thermal fit or a sensor: a channel the files hold a column of, or
+    /// the sensor channel.
+    TemperatureChannel,
+}
+
+/// The part or channel a setting names, by the block it is in and the keyword before it.
+fn declared_after(head: Option<&str>, keyword: Option<&str>) -> Option<Declared> {
+    Some(match (head?, keyword?) {
+        ("linear" | "offset" | "frequency", "sensor") => Declared::Sensor,
+        ("linear" | "offset" | "frequency", "range") => Declared::Range,
+        ("linear" | "offset" | "frequency", "mode") => Declared::Mode,
+        ("thermal", "sensor") => Declared::SensorChannel,
+        ("thermal", "coil") => Declared::CoilChannel,
+        ("thermal" | "sensor", "temperature") => Declared::TemperatureChannel,
+        _ => return None,
+    })
+}
+
+/// The names the campaign's instrument declares of `what`, with what each is.
+fn declared(doc: &Document, what: Declared) -> Vec<CompletionItem> {
+    use crate::syntax::ChannelRole;
+    let Some(instrument) = doc.campaign.as_ref().and_then(|c| c.instrument.as_ref()) else {
+        return Vec::new();
+    };
+    let part = CompletionItemKind::ENUM_MEMBER;
+    let channel = CompletionItemKind::VARIABLE;
+    match what {
+        Declared::Sensor => instrument
+            .sensors
+            .iter()
+            .map(|s| item(&s.name.value, part, "sensor"))
+            .collect(),
+        Declared::Range => instrument
+            .ranges
+            .iter()
+            .map(|r| item(&r.name.value, part, "field range"))
+            .collect(),
+        Declared::Mode => instrument
+            .modes
+            .iter()
+            .map(|m| {
+                let detail = format!("mode, {} Hz", m.sample_rate.value.value);
+                item(&m.name.value, part, &detail)
+            })
+            .collect(),
+        Declared::SensorChannel | Declared::CoilChannel | Declared::TemperatureChannel => {
+            let own = |name: &str| {
+                instrument
+                    .sensors
+                    .iter()
+                    .any(|s| s.temperature.as_ref().is_some_and(|t| t.value == name))
+            };
+            instrument
+                .channels
+                .iter()
+                .filter(|c| {
+                    let role = c.role.value;
+                    match what {
+                        Declared::SensorChannel => {
+                            role == ChannelRole::Sensor || own(&c.name.value)
+                        }
+                        Declared::CoilChannel => role == ChannelRole::Coil,
+                        _ => {
+                            role == ChannelRole::Sensor
+                                || (role != ChannelRole::Coil && c.column.is_some())
+                        }
+                    }
+                })
+                .map(|c| {
+                    let role = match c.role.value {
+                        ChannelRole::Sensor => "sensor",
+                        ChannelRole::Coil => "coil",
+                        ChannelRole::Housekeeping => "housekeeping",
+                    };
+                    let detail = match &c.column {
+                        Some(column) => format!("{role} channel, column {}", column.value),
+                        None => format!("{role} channel"),
+                    };
+                    item(&c.name.value, channel, &detail)
+                })
+                .collect()
+        }
+    }
 }
 
 /// The words that follow a keyword (the words before the cursor on its line, the last last),
@@ -89,6 +189,7 @@ pub fn complete(doc: &Document, offset: usize) -> Vec<CompletionItem> {
             .iter()
             .map(|w| item(w, CompletionItemKind::ENUM_MEMBER, "value"))
             .collect(),
+        Wanted::Declared(what) => declared(doc, what),
         Wanted::Nothing => Vec::new(),
     }
 }
@@ -222,6 +323,9 @@ fn wanted(text: &str, offset: usize) -> Wanted {
         let w = w.trim_start_matches(['+', '-', '±']);
         !w.is_empty() && w.chars().all(|c| c.is_ascii_digit() || c == '.')
     };
+    if let Some(what) = declared_after(head.first().copied(), last) {
+        return Wanted::Declared(what);
+    }
     match last {
         Some("position" | "visit") => return Wanted::Names(Kind::Position),
         Some("file") => return Wanted::Names(Kind::File),
@@ -340,8 +444,73 @@ mod tests {
             at_end("day 2014-01-10 {\n    at 07:42 "),
             Wanted::Keywords(keywords::DAY.to_vec())
         );
+        // The parts and channels the instrument declares, after the keyword that names one.
+        assert_eq!(
+            at_end("linear a {\n    file 'x.CCR'; sensor "),
+            Wanted::Declared(Declared::Sensor)
+        );
+        assert_eq!(
+            at_end("offset a {\n    range "),
+            Wanted::Declared(Declared::Range)
+        );
+        assert_eq!(
+            at_end("frequency a {\n    mode "),
+            Wanted::Declared(Declared::Mode)
+        );
+        assert_eq!(
+            at_end("thermal linear t {\n    temperature "),
+            Wanted::Declared(Declared::TemperatureChannel)
+        );
+        assert_eq!(
+            at_end("thermal linear t {\n    coil "),
+            Wanted::Declared(Declared::CoilChannel)
+        );
+        // The campaign's `sensor` is free text.
+        assert_eq!(at_end("campaign \"x\" {\n    sensor "), Wanted::Nothing);
         // A name being declared, or free text after a keyword: nothing to offer.
         assert_eq!(at_end("linear "), Wanted::Nothing);
         assert_eq!(at_end("campaign \"x\" {\n    author "), Wanted::Nothing);
+    }
+
+    #[test]
+    fn the_instruments_parts_and_channels_are_offered_where_a_step_names_one() {
+        let text = std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/campaigns/helix_2026.camp"
+        ))
+        .unwrap();
+        let doc = Document::new(text.clone(), None);
+        let offered = |after: &str| -> Vec<(String, String)> {
+            let at = text.find(after).unwrap() + after.len();
+            complete(&doc, at)
+                .into_iter()
+                .map(|i| (i.label, i.detail.unwrap_or_default()))
+                .collect()
+        };
+        let labels =
+            |after: &str| -> Vec<String> { offered(after).into_iter().map(|(l, _)| l).collect() };
+        assert_eq!(
+            labels("linear lin_ob_r0_m20 { file '26-06-08\\09-05-00.CCR'; sensor "),
+            ["outboard", "inboard"]
+        );
+        assert_eq!(
+            labels("linear lin_ob_r0_m20 { file '26-06-08\\09-05-00.CCR'; sensor outboard; range "),
+            ["R0", "R1", "R2", "R3"]
+        );
+        assert_eq!(
+            offered(
+                "frequency ac_ob_burst \"Frequency response of the outboard sensor in burst mode\" {\n    file '26-06-09\\09-50-00.CCR'\n    sensor outboard\n    range R2\n    mode "
+            ),
+            [
+                ("normal".to_owned(), "mode, 16 Hz".to_owned()),
+                ("burst".to_owned(), "mode, 64 Hz".to_owned())
+            ]
+        );
+        // A fit is against the sensor's channel or one with a column, never the coil's.
+        assert_eq!(
+            labels("    coil T_COIL\n    temperature "),
+            ["T_OB", "T_IB", "T_ELEC"]
+        );
+        assert_eq!(labels("    order 1\n    sensor "), ["T_OB", "T_IB"]);
     }
 }
