@@ -103,6 +103,31 @@ fn the_helix_campaign_checks_plans_predicts_simulates_and_runs() {
             f["id"]
         );
     }
+    // The inboard sensor sits 1.5 °C warmer (the twin's `sensor_temperature_offset_c`), and
+    // its steps read its own channel: each file's inboard mean is the outboard's plus 1.5 °C,
+    // to the thermometer noise of the two means (10⁻⁶ °C here).
+    let linear = |id: &str| {
+        results["linear"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|l| l["id"] == id)
+            .unwrap()["mean_sensor_temperature_c"]
+            .as_f64()
+            .unwrap()
+    };
+    for range in ["r0", "r3"] {
+        for set_point in ["m20", "p50"] {
+            let (ob, ib) = (
+                linear(&format!("lin_ob_{range}_{set_point}")),
+                linear(&format!("lin_ib_{range}_{set_point}")),
+            );
+            assert!(
+                (ib - ob - 1.5).abs() < 1e-3,
+                "{range} {set_point}: {ib} against {ob}"
+            );
+        }
+    }
     // calibration.toml holds every sensor × range.
     let calibration: toml::Value =
         toml::from_str(&std::fs::read_to_string(helix_run().join("calibration.toml")).unwrap())

@@ -71,7 +71,11 @@ pub fn simulate(
             duration_s,
         });
     }
-    let (t_start_c, t_end_c) = setup.sensor_temperature_c;
+    // A sensor after the first sits at its own temperature, the first's plus its offset.
+    let (t_start_c, t_end_c) = (
+        setup.sensor_temperature_c.0 + truth.temperature_offset_c,
+        setup.sensor_temperature_c.1 + truth.temperature_offset_c,
+    );
     let (coil_start_c, coil_end_c) = setup
         .coil_temperature_c
         .unwrap_or((truth.coil.temperature_c, truth.coil.temperature_c));

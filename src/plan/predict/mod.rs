@@ -52,11 +52,6 @@ pub fn predict(
         )
     });
     let budget = plan.facility.as_ref().map(|f| &f.budget);
-    let twin_temperature = |file: &str| {
-        truth
-            .zip(setups.as_deref())
-            .and_then(|(t, s)| run_temperature_c(t, s, file))
-    };
     // A fit against a housekeeping channel sees each input at the twin's temperature there.
     let in_channel = |against: Option<&crate::plan::part::Housekeeping>, sensor_c: f64| {
         match against {
@@ -127,7 +122,10 @@ pub fn predict(
                     options,
                     ..
                 } => predict_offset_step(plan, file, pairs, options, rate_hz, &noise).map(|p| {
-                    let sensor_temperature_c = twin_temperature(file);
+                    // The part's own truth: a sensor after the first at its own temperature.
+                    let sensor_temperature_c = truth
+                        .zip(setups.as_deref())
+                        .and_then(|(t, s)| run_temperature_c(t, s, file));
                     let mut parts = offset_parts(budget);
                     if let (Some(t), Some(truth)) = (sensor_temperature_c, truth) {
                         let offset = truth.offset_at(t);

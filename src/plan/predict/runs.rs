@@ -3,7 +3,8 @@
 use crate::data::twin::{self, TwinTruth};
 use crate::plan::Plan;
 
-/// The mean sensor temperature of the run of `file` as the twin plays it \[°C\].
+/// The mean sensor temperature of the run of `file` as the twin plays it \[°C\], for the
+/// sensor `truth` is of (a sensor after the first at its own offset).
 pub(super) fn run_temperature_c(
     truth: &TwinTruth,
     setups: &[twin::MeasurementSetup],
@@ -13,10 +14,10 @@ pub(super) fn run_temperature_c(
         .measurement(file)
         .and_then(|m| m.mean_sensor_temperature_c)
         .or_else(|| {
-            setups
-                .iter()
-                .find(|s| s.file == file)
-                .map(|s| 0.5 * (s.sensor_temperature_c.0 + s.sensor_temperature_c.1))
+            setups.iter().find(|s| s.file == file).map(|s| {
+                0.5 * (s.sensor_temperature_c.0 + s.sensor_temperature_c.1)
+                    + truth.temperature_offset_c
+            })
         })
 }
 

@@ -36,15 +36,22 @@ impl TwinTruth {
         if let (Some(r), true) = (range, first) {
             keys.push(r.to_owned());
         }
-        match keys.iter().find_map(|key| self.parts.get(key)) {
-            Some(part) => Some(self.with_part(part)),
+        let offset_c = sensor
+            .filter(|_| !first)
+            .and_then(|(_, s)| self.sensor_temperature_offsets_c.get(s))
+            .copied()
+            .unwrap_or(0.0);
+        let mut truth = match keys.iter().find_map(|key| self.parts.get(key)) {
+            Some(part) => self.with_part(part),
             None if first => {
                 let mut truth = self.clone();
                 truth.parts.clear();
-                Some(truth)
+                truth
             }
-            None => None,
-        }
+            None => return None,
+        };
+        truth.temperature_offset_c = offset_c;
+        Some(truth)
     }
 
     /// This truth recording in a mode of nominal rate `rate_hz`: the recorder's rate and the

@@ -73,4 +73,53 @@ mod tests {
         assert!((r.transpose() * r - Matrix3::identity()).amax() < 1e-14);
         assert!((r - printed).amax() < 2e-6);
     }
+
+    /// HELIX's truth: parts keyed `sensor/range`, the inboard sensor 1.5 °C warmer.
+    fn helix() -> TwinTruth {
+        TwinTruth::from_toml(include_str!("../../../../campaigns/helix_mag.twin.toml")).unwrap()
+    }
+
+    #[test]
+    fn a_part_is_found_by_sensor_and_range_then_by_either_and_never_for_an_unknown_sensor() {
+        let mut truth = helix();
+        let r1 = truth.parts["outboard/R1"].clone();
+        // A part keyed by its range alone is the first sensor's in that range.
+        truth.parts.remove("outboard/R1");
+        truth.parts.insert("R1".into(), r1.clone());
+        let by_range = truth.for_part(Some((0, "outboard")), Some("R1")).unwrap();
+        assert_eq!(by_range.sensor, r1.sensor);
+        let unnamed = truth.for_part(None, Some("R1")).unwrap();
+        assert_eq!(unnamed.sensor, r1.sensor);
+        // ... but not another sensor's: the inboard one in a range it has no part for fails,
+        // rather than take the outboard's parameters as its own.
+        truth.parts.remove("inboard/R1");
+        assert!(truth.for_part(Some((1, "inboard")), Some("R1")).is_none());
+        // The first sensor with no part of its own in a range is the file's `[sensor]`.
+        let first = truth.for_part(Some((0, "outboard")), Some("R9")).unwrap();
+        assert_eq!(first.sensor, truth.sensor);
+        assert!(first.parts.is_empty());
+        // A sensor after the first carries its temperature offset; the first none.
+        let inboard = truth.for_part(Some((1, "inboard")), Some("R2")).unwrap();
+        assert_eq!(inboard.temperature_offset_c, 1.5);
+        assert_eq!(first.temperature_offset_c, 0.0);
+    }
+
+    #[test]
+    fn a_mode_divides_one_oscillator_down() {
+        let mut truth = helix();
+        truth.clock.wander_hz = 2.0e-6;
+        let burst = truth.in_mode(64.0);
+        // Four times the rate: every clock coefficient and the wander scale alike.
+        assert_eq!(burst.recorder.nominal_rate_hz, 64.0);
+        for (fast, slow) in burst
+            .clock
+            .true_rate_hz
+            .iter()
+            .zip(&truth.clock.true_rate_hz)
+        {
+            assert!((fast / slow - 4.0).abs() < 1e-15, "{fast} against {slow}");
+        }
+        assert!((burst.clock.wander_hz - 8.0e-6).abs() < 1e-18);
+        assert!((burst.true_rate_at(20.0) / truth.true_rate_at(20.0) - 4.0).abs() < 1e-15);
+    }
 }

@@ -65,6 +65,15 @@ pub struct TwinTruth {
     /// (`t_elec`): each follows the thermal box as [`HousekeepingTruth`] says.
     #[serde(default)]
     pub housekeeping: BTreeMap<String, HousekeepingTruth>,
+    /// Each sensor after the first, by name: how much warmer it sits than the first \[°C\]
+    /// (a sensor nearer the spacecraft, or in its own part of the box). Its temperature
+    /// channel reads it, and its parameters are polynomials in it.
+    #[serde(default, rename = "sensor_temperature_offset_c")]
+    pub sensor_temperature_offsets_c: BTreeMap<String, f64>,
+    /// The offset of the sensor this truth is for (set by [`TwinTruth::for_part`]; 0 for the
+    /// first): its temperature is the setup's plus this \[°C\].
+    #[serde(skip)]
+    pub temperature_offset_c: f64,
 }
 
 /// A housekeeping thermistor (the electronics'): outside the thermal box, it sits above the
