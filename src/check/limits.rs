@@ -9,8 +9,8 @@ use crate::diagnostic::Diagnostic;
 use crate::engine::CoilAxis;
 use crate::engine::frequency::{Normalisation, PLATEAU_FREQUENCIES};
 use crate::engine::limits::{
-    FREQUENCY_SETTLE_S, MAX_PROGRAM_DURATION_S, MAX_PROGRAM_STEPS, MIN_CYCLES, MIN_SEGMENT_SAMPLES,
-    OFFSET_SETTLE_S, linear_min_samples, segment_limit,
+    FREQUENCY_SETTLE_S, MAX_PROGRAM_DURATION_S, MAX_PROGRAM_STEPS, MAX_RECORDING_SAMPLES,
+    MIN_CYCLES, MIN_SEGMENT_SAMPLES, OFFSET_SETTLE_S, linear_min_samples, segment_limit,
 };
 use crate::syntax::{Campaign, Program, ProgramKind, Quantity, Spanned, StepKind};
 
@@ -105,6 +105,27 @@ pub fn check_limits(c: &Campaign, diags: &mut Vec<Diagnostic>) {
         let Some(program) = program_of_file(&file.value) else {
             continue;
         };
+        // A program within its own limits may still record more samples than any file holds
+        // at a high rate: the twin would refuse it and the analyses could not hold it.
+        if let (Some(rate), Some((_, duration_s))) = (rate_hz, program_length(program))
+            && duration_s * rate > MAX_RECORDING_SAMPLES as f64
+        {
+            diags.push(
+                Diagnostic::error(
+                    "camp::step::too_many_samples",
+                    format!(
+                        "`{}` would read at least {:.1e} samples ({} lasts {:.0} s at {rate} Hz); a recording holds at most {MAX_RECORDING_SAMPLES}",
+                        step.name.value,
+                        duration_s * rate,
+                        program.name.value,
+                        duration_s
+                    ),
+                )
+                .label(file.span, "recorded with that program")
+                .help("check the sample rate of the instrument or of the step's mode, and the program's dwell and steps"),
+            );
+            continue;
+        }
         match (&step.kind, program.kind.value) {
             (StepKind::Linear(own), ProgramKind::Linearity) => {
                 let missing: Vec<CoilAxis> = CoilAxis::ALL
