@@ -474,10 +474,11 @@ fn the_minimal_example_runs_as_it_is() {
     assert_eq!(value["linear"].as_array().unwrap().len(), 1);
     assert!(dir.path().join("parameters/lin.toml").exists());
     // Its unnumbered analysis is numbered into the chapter of the day that recorded it, after
-    // the data table; without a thermal analysis the profile is the first combined section.
+    // the data table (unnumbered in plain words); without a thermal analysis the profile is
+    // the first combined section.
     let report = std::fs::read_to_string(dir.path().join("report.md")).unwrap();
-    assert!(report.contains("\n### 2.1 Data\n"));
-    assert!(report.contains("\n### 2.2 Calibration on 3 Linear Axes (`lin`)\n"));
+    assert!(report.contains("\n### Data\n\n| Measurement file | Field program | Remark |"));
+    assert!(report.contains("\n### 2.1 Calibration on 3 Linear Axes (`lin`)\n"));
     assert!(report.contains("\n### 3.1 Complete Temperature Profile\n"));
     assert!(dir.path().join("figures/lin-model-quality.svg").exists());
 }

@@ -444,22 +444,26 @@ fn fit_thermal(
 ) -> Result<ThermalResult, String> {
     let missing = |input: &String| format!("step {input} has no result");
     // Against a housekeeping channel: each input at its mean there, or dropped without one.
-    let temperature = |id: &str| -> Result<f64, String> {
+    // `None`: the fit is against the sensor's own temperature.
+    let temperature = |id: &str| -> Result<Option<f64>, String> {
         match against {
-            None => Ok(f64::NAN),
+            None => Ok(None),
             Some((_, t)) => t
                 .get(id)
                 .cloned()
-                .unwrap_or_else(|| Err("it has no reading".to_owned())),
+                .unwrap_or_else(|| Err("it has no reading".to_owned()))
+                .map(Some),
         }
     };
-    let read = |id: &str, fallback_c: f64| match against {
-        None => fallback_c,
-        Some(_) => temperature(id).unwrap_or(f64::NAN),
+    // An input without its reading was dropped above; NaN would fail the fit, never pass.
+    let read = |id: &str, sensor_c: f64| match temperature(id) {
+        Ok(Some(t)) => t,
+        Ok(None) => sensor_c,
+        Err(_) => f64::NAN,
     };
     fn with_temperature<T>(
         ins: Vec<(String, Result<T, String>)>,
-        temperature: impl Fn(&str) -> Result<f64, String>,
+        temperature: impl Fn(&str) -> Result<Option<f64>, String>,
     ) -> Vec<(String, Result<T, String>)> {
         ins.into_iter()
             .map(|(id, r)| {

@@ -155,6 +155,7 @@ fn choices_after(head: Option<&str>, before: &[String]) -> Option<&'static [&'st
         (None, ["program", _]) => &["linearity", "offset", "zero_field", "frequency"],
         (None, ["defaults"]) => &["linear"],
         (Some("campaign"), ["source"]) => &["twin", "data"],
+        (Some("campaign"), ["wording"]) => &["plain", "magnetsrode"],
         (Some("campaign"), ["tempctrl"]) => &["heating", "cooling"],
         (Some("instrument"), ["channel", _]) => &["sensor", "coil", "housekeeping"],
         (Some("program"), ["axes", ..]) | (Some("program"), ["axis"]) => COIL_AXES,

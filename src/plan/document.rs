@@ -113,6 +113,52 @@ pub struct Document {
     pub positions: Vec<PositionDoc>,
     /// The days, in order.
     pub days: Vec<DayDoc>,
+    /// The words the report is written in.
+    pub wording: crate::syntax::Wording,
+}
+
+/// The words of a report in one wording: each set once, so the report speaks one language.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Words {
+    /// The data table's columns.
+    pub data_columns: &'static str,
+    /// The unit of raw output.
+    pub raw_unit: &'static str,
+    /// The sensor's frame, in `B_? = R_nom B_c`.
+    pub sensor_frame: &'static str,
+    /// The sensor's coordinates, in words.
+    pub sensor_coordinates: &'static str,
+    /// Whether each day's data table is numbered N.1.
+    pub data_numbered: bool,
+}
+
+impl Default for Words {
+    /// The plain words.
+    fn default() -> Self {
+        crate::syntax::Wording::Plain.words()
+    }
+}
+
+impl crate::syntax::Wording {
+    /// Its words.
+    pub fn words(self) -> Words {
+        match self {
+            crate::syntax::Wording::Magnetsrode => Words {
+                data_columns: "| CCD File | Configuration File | Remark |",
+                raw_unit: "eng nT",
+                sensor_frame: "B_DUT",
+                sensor_coordinates: "actual DUT coordinates",
+                data_numbered: true,
+            },
+            crate::syntax::Wording::Plain => Words {
+                data_columns: "| Measurement file | Field program | Remark |",
+                raw_unit: "enT",
+                sensor_frame: "B_m",
+                sensor_coordinates: "sensor coordinates",
+                data_numbered: false,
+            },
+        }
+    }
 }
 
 impl Document {
@@ -150,6 +196,9 @@ impl Document {
                     .collect()
             }),
             notes: header.map_or_else(Vec::new, |h| h.notes.iter().map(text).collect()),
+            wording: header
+                .and_then(|h| h.wording.as_ref())
+                .map_or_else(Default::default, |w| w.value),
             positions: campaign
                 .positions
                 .iter()
@@ -228,9 +277,10 @@ fn day(d: &crate::syntax::Day) -> DayDoc {
 /// The headings the report numbers itself, as (number, title), for a campaign of `days` days
 /// with or without thermal fits: each day's data table, then in the combined chapter the
 /// thermal analysis and the complete temperature profile, and the two closing chapters.
-pub fn automatic_headings(days: usize, thermal: bool) -> Vec<(String, &'static str)> {
+pub fn automatic_headings(days: usize, thermal: bool, words: Words) -> Vec<(String, &'static str)> {
     let combined = days + 2;
     let mut out: Vec<(String, &'static str)> = (0..days)
+        .filter(|_| words.data_numbered)
         .map(|k| (format!("{}.1", k + 2), "Data"))
         .collect();
     if thermal {
@@ -255,12 +305,16 @@ mod tests {
     #[test]
     fn automatic_headings_follow_the_days_and_the_thermal_fits() {
         let numbers = |days, thermal| -> Vec<String> {
-            automatic_headings(days, thermal)
+            automatic_headings(days, thermal, crate::syntax::Wording::Magnetsrode.words())
                 .into_iter()
                 .map(|(n, _)| n)
                 .collect()
         };
         assert_eq!(numbers(2, true), ["2.1", "3.1", "4.1", "4.2", "5", "6"]);
         assert_eq!(numbers(1, false), ["2.1", "3.1", "4", "5"]);
+        // In plain words the data tables are unnumbered: N.1 is the campaign's.
+        let plain = automatic_headings(2, true, crate::syntax::Wording::Plain.words());
+        let plain: Vec<&str> = plain.iter().map(|(n, _)| n.as_str()).collect();
+        assert_eq!(plain, ["4.1", "4.2", "5", "6"]);
     }
 }

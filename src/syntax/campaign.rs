@@ -326,8 +326,22 @@ pub struct Header {
     /// Whether `file_names` was written but could not be read (its error says why; the rows
     /// it would name are not reported again).
     pub file_naming_unreadable: bool,
+    /// `wording magnetsrode`: the report's words, where not the plain default.
+    pub wording: Option<Spanned<Wording>>,
     /// The whole block.
     pub span: Span,
+}
+
+/// The words a report is written in.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum Wording {
+    /// Plain words: measurement file and field program, enT, sensor coordinates, and each
+    /// day's data table unnumbered, so every section number is the campaign's.
+    #[default]
+    Plain,
+    /// The Magnetsrode reports' own: CCD file and configuration file, eng nT, DUT and CoC, and
+    /// each day's data table numbered N.1.
+    Magnetsrode,
 }
 
 /// `facility_uncertainty { coil_constant 100 ppm; coil_orthogonality 10 arcsec; alignment

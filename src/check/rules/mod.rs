@@ -536,7 +536,14 @@ impl<'c, 'd> Context<'c, 'd> {
             .steps
             .iter()
             .any(|s| matches!(s.kind, StepKind::Thermal(_)));
-        let automatic = automatic_headings(self.c.days.len(), thermal);
+        let words = self
+            .c
+            .header
+            .as_ref()
+            .and_then(|h| h.wording.as_ref())
+            .map_or_else(Default::default, |w| w.value)
+            .words();
+        let automatic = automatic_headings(self.c.days.len(), thermal, words);
         let day_sections = self.c.days.iter().flat_map(|d| &d.events).filter_map(|e| {
             let EventKind::Section(section) = &e.kind else {
                 return None;

@@ -78,6 +78,9 @@ const NOMENCLATURE: &[(&str, &str)] = &[
     ("CoC, DUT", "Centre of the coil system; device under test"),
 ];
 
+/// The nomenclature entries of the Magnetsrode reports' own words.
+const MAGNETSRODE_WORDS: &[&str] = &["CCR", ".MAG", "CoC, DUT"];
+
 /// The nomenclature of `plan`'s report: the common symbols, with the campaign's conversion
 /// after `B^r_0°` and its temperature channels after `f_3dB`, where the report has them.
 pub(super) fn nomenclature(plan: &Plan) -> Vec<(String, String)> {
@@ -100,8 +103,13 @@ pub(super) fn nomenclature(plan: &Plan) -> Vec<(String, String)> {
         (None, Some(c)) => Some((c.clone(), "Coil system temperature channel [°C]")),
         (None, None) => None,
     };
+    // The facility's own words, only where the report speaks them.
+    let magnetsrode = plan.report.wording == crate::syntax::Wording::Magnetsrode;
     let mut out = Vec::new();
     for (item, meaning) in NOMENCLATURE {
+        if !magnetsrode && MAGNETSRODE_WORDS.contains(item) {
+            continue;
+        }
         out.push((item.to_string(), meaning.to_string()));
         if item.starts_with("`B^r_0°`") {
             out.push(("enT".to_string(), conversion.clone()));

@@ -21,6 +21,8 @@ pub(super) fn matrix(out: &mut String, title: &str, m: &Mat3) {
 /// file, the data-table row of its file, and the facility's settings.
 #[derive(Default)]
 pub(super) struct UsedFile<'a> {
+    /// The report's words.
+    pub(super) words: crate::plan::document::Words,
     pub(super) parameter: Option<&'a str>,
     pub(super) program: Option<&'a str>,
     pub(super) remark: Option<&'a str>,
@@ -60,7 +62,8 @@ pub(super) fn code(text: &str) -> String {
 pub(super) fn used_file(out: &mut String, file: &str, used: &UsedFile) {
     let _ = writeln!(
         out,
-        "Used files:\n\n| CCD File | Configuration File | Remark |\n| --- | --- | --- |\n| {} | {} | {} |\n",
+        "Used files:\n\n{}\n| --- | --- | --- |\n| {} | {} | {} |\n",
+        used.words.data_columns,
         code(file),
         cell(used.program.unwrap_or("–")),
         cell(used.remark.unwrap_or(""))

@@ -14,7 +14,10 @@ pub(super) fn linear_section(out: &mut String, title: &str, used: &UsedFile, r: 
     let _ = writeln!(out, "**Facility Parameter**\n");
     matrix(
         out,
-        "Nominal sensor setup `B_DUT = R_nom B_c`, `R_nom` =",
+        &format!(
+            "Nominal sensor setup `{} = R_nom B_c`, `R_nom` =",
+            used.words.sensor_frame
+        ),
         &r.r_nom,
     );
     matrix(out, "Calculated sensor rotation `ρ` =", &r.rho);
@@ -80,7 +83,7 @@ pub(super) fn linear_section(out: &mut String, title: &str, used: &UsedFile, r: 
     );
     xyz_table(
         out,
-        "eng nT",
+        used.words.raw_unit,
         &[
             ("Minimum", r.raw_std_ent.min),
             ("Mean", r.raw_std_ent.mean),

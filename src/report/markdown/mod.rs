@@ -222,6 +222,7 @@ pub fn render_markdown(plan: &Plan, results: &Results, figures: &[(&str, &str)])
         .filter(|s| s.file().is_some() && plan.reports_separately(s))
         .collect();
     let thermal: Vec<&PlannedStep> = plan.steps.iter().filter(|s| s.file().is_none()).collect();
+    let words = document.wording.words();
     let numbers = section_numbers(document, &own, &thermal);
     // An automatic heading whose number the campaign gives one of its own sections keeps its
     // title but loses its number, so that no number is printed twice (`check` warns of it).
@@ -265,6 +266,7 @@ pub fn render_markdown(plan: &Plan, results: &Results, figures: &[(&str, &str)])
                 .find(|r| r.file == f)
         });
         let used = UsedFile {
+            words,
             parameter: step.parameter_file.as_deref(),
             program: row.map(|r| r.program.as_str()),
             remark: row.and_then(|r| r.remark.as_deref()),
@@ -320,11 +322,14 @@ pub fn render_markdown(plan: &Plan, results: &Results, figures: &[(&str, &str)])
             let _ = writeln!(out, "- {at}{line}");
         }
         let _ = writeln!(out);
-        automatic(out, &mut contents, &format!("{number}.1"), "Data");
-        let _ = writeln!(
-            out,
-            "| CCD File | Configuration File | Remark |\n| --- | --- | --- |"
-        );
+        if words.data_numbered {
+            automatic(out, &mut contents, &format!("{number}.1"), "Data");
+        } else {
+            // Unnumbered: every number of the chapter is the campaign's.
+            contents.push((2, "Data".to_string()));
+            let _ = writeln!(out, "### Data\n");
+        }
+        let _ = writeln!(out, "{}\n| --- | --- | --- |", words.data_columns);
         for row in &day.rows {
             let remark = row
                 .remark

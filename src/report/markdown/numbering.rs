@@ -16,7 +16,8 @@ pub(super) fn section_key(section: Option<&str>) -> Vec<u32> {
 
 /// The number and title of every step with a section of its own. A numbered section keeps
 /// its number. An unnumbered measurement step (`"Calibration"`) is numbered next in the
-/// chapter of the day whose data table lists its file, after the data table (N.1), that day's
+/// chapter of the day whose data table lists its file, after the data table (N.1, where the
+/// wording numbers it), that day's
 /// sections and the numbered steps of that chapter; an unnumbered thermal step next under the
 /// combined chapter's thermal analysis (N.1.k), titled by its section or, without one, its id.
 pub(super) fn section_numbers<'a>(
@@ -70,12 +71,12 @@ pub(super) fn section_numbers<'a>(
                     .map_or(combined, |k| k as u32 + 2),
             ]
         };
-        // A day's first section is its data table; the combined chapter's first two are the
-        // thermal analysis and the profile.
+        // A day's first section is its data table where the wording numbers it; the combined
+        // chapter's first two are the thermal analysis and the profile.
         let first_free = match parent.as_slice() {
             [_, _] => 0,
             [c] if *c == combined => 2,
-            _ => 1,
+            _ => u32::from(document.wording.words().data_numbered),
         };
         let prefix: Vec<String> = parent.iter().map(u32::to_string).collect();
         let last = taken.entry(parent).or_insert(first_free);
@@ -125,10 +126,17 @@ mod tests {
         let thermal: Vec<&PlannedStep> = plan.steps.iter().filter(|s| s.file().is_none()).collect();
         let numbers = section_numbers(&plan.report, &own, &thermal);
         let number = |id: &str| numbers[id].0.as_str();
-        // Day 2014-01-10 is chapter 2, whose 2.1 is the data table; the combined chapter is 3.
-        assert_eq!(number("lin"), "2.2");
-        assert_eq!(number("lin2"), "2.3");
+        // Day 2014-01-10 is chapter 2, whose data table is unnumbered in plain words; the
+        // combined chapter is 3.
+        assert_eq!(number("lin"), "2.1");
+        assert_eq!(number("lin2"), "2.2");
         assert_eq!(number("th"), "3.1.1");
         assert_eq!(numbers["th"].1, "Temperature Fit");
+        // In the Magnetsrode reports' words 2.1 is the data table's.
+        let mut magnetsrode = plan.report.clone();
+        magnetsrode.wording = crate::syntax::Wording::Magnetsrode;
+        let numbers = section_numbers(&magnetsrode, &own, &thermal);
+        assert_eq!(numbers["lin"].0, "2.2");
+        assert_eq!(numbers["lin2"].0, "2.3");
     }
 }

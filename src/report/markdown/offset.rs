@@ -56,7 +56,8 @@ pub(super) fn offset_section(out: &mut String, title: &str, used: &UsedFile, r: 
     }
     let _ = writeln!(
         out,
-        "\nRemark: the residual field is given in actual DUT coordinates, not in coil coordinates. Mean sensor temperature: {}°C\n",
+        "\nRemark: the residual field is given in {}, not in coil coordinates. Mean sensor temperature: {}°C\n",
+        used.words.sensor_coordinates,
         fixed(r.mean_sensor_temperature_c, 1)
     );
 }

@@ -66,7 +66,10 @@ pub(super) fn thermal_section(
         if let Some(l) = context.results.linear.iter().find(|l| &l.id == first) {
             matrix(
                 out,
-                "Nominal sensor setup `B_DUT = R_nom B_c`, `R_nom` =",
+                &format!(
+                    "Nominal sensor setup `{} = R_nom B_c`, `R_nom` =",
+                    context.plan.report.wording.words().sensor_frame
+                ),
                 &l.r_nom,
             );
         }

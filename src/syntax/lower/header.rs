@@ -29,6 +29,7 @@ pub(super) fn lower_header(cur: &mut Cursor<'_, '_>, span: Span) -> Option<Heade
         source: Source::default(),
         file_naming: None,
         file_naming_unreadable: false,
+        wording: None,
         span,
     };
     each_setting(
@@ -184,6 +185,16 @@ pub(super) fn lower_header(cur: &mut Cursor<'_, '_>, span: Span) -> Option<Heade
                 let v = expect_naming(c, key);
                 h.file_naming_unreadable |= v.is_none();
                 set_once(&mut h.file_naming, v, key, kspan, c.diags)
+            }
+            "wording" => {
+                let v = c.expect_choice(key, &["plain", "magnetsrode"]).map(|w| {
+                    let wording = match w.value {
+                        "magnetsrode" => crate::syntax::Wording::Magnetsrode,
+                        _ => crate::syntax::Wording::Plain,
+                    };
+                    Spanned::new(wording, w.span)
+                });
+                set_once(&mut h.wording, v, key, kspan, c.diags)
             }
             "source" => {
                 let Some(kind) = c.expect_choice(key, &["twin", "data"]) else {

@@ -37,6 +37,7 @@ pub const CAMPAIGN: &[&str] = &[
     "note",
     "source",
     "file_names",
+    "wording",
 ];
 
 /// A `facility_uncertainty` block.
