@@ -12,7 +12,8 @@ use std::collections::BTreeMap;
 
 use super::parameters::{Context, FileProvenance, inputs_range};
 use super::run::Results;
-use super::steps::{LinearResult, Mat3, OneSigmaFrom, ThermalResult};
+use super::steps::{LinearResult, Mat3};
+use super::thermal::{OneSigmaFrom, ThermalResult};
 
 /// How far beyond its fits' inputs the calibration is declared valid \[°C\]: the inputs'
 /// temperatures are the means of runs whose samples scatter about them, so that a run at an

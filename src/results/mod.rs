@@ -15,10 +15,11 @@ pub mod quantities;
 pub mod run;
 pub mod schema;
 pub mod steps;
+pub mod thermal;
 
 pub use run::{CampaignInfo, Failure, PartResult, Results};
 pub use steps::{
     AmplitudeResult, FrequencyResult, LinearResult, Mat3, MeanTemperature, MisalignmentResult,
     ModelErrorResult, OffsetResult, OffsetTrend, PairResult, PositionResult, Stats3Result,
-    ThermalResult,
 };
+pub use thermal::ThermalResult;

@@ -6,7 +6,8 @@ use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
 use super::comparison::{ComparisonCounts, ComparisonEntry};
-use super::steps::{FrequencyResult, LinearResult, OffsetResult, ThermalResult};
+use super::steps::{FrequencyResult, LinearResult, OffsetResult};
+use super::thermal::ThermalResult;
 use crate::data::source::Provenance;
 
 /// The format of `results.json` this fluxcamp writes.

@@ -11,7 +11,8 @@ use super::instrument::{FORMAT as CALIBRATION_FORMAT, InstrumentCalibration};
 use super::parameters::{ParameterFile, format_name};
 use super::quantities::KINDS;
 use super::run::{RESULTS_FORMAT, Results};
-use super::steps::{FrequencyResult, LinearResult, OffsetResult, ThermalResult};
+use super::steps::{FrequencyResult, LinearResult, OffsetResult};
+use super::thermal::ThermalResult;
 
 /// Where the schemas say they are published.
 const ID_BASE: &str = "https://fluxcamp.invalid/schemas";
