@@ -106,12 +106,6 @@ fn declared(doc: &Document, what: Declared) -> Vec<CompletionItem> {
             })
             .collect(),
         Declared::SensorChannel | Declared::CoilChannel | Declared::TemperatureChannel => {
-            let own = |name: &str| {
-                instrument
-                    .sensors
-                    .iter()
-                    .any(|s| s.temperature.as_ref().is_some_and(|t| t.value == name))
-            };
             instrument
                 .channels
                 .iter()
@@ -119,7 +113,7 @@ fn declared(doc: &Document, what: Declared) -> Vec<CompletionItem> {
                     let role = c.role.value;
                     match what {
                         Declared::SensorChannel => {
-                            role == ChannelRole::Sensor || own(&c.name.value)
+                            instrument.reads_sensor_temperature(&c.name.value)
                         }
                         Declared::CoilChannel => role == ChannelRole::Coil,
                         _ => {

@@ -48,11 +48,9 @@ impl Housekeeping {
         let name = &t.temperature_channel.as_ref()?.value;
         let instrument = campaign.instrument.as_ref()?;
         let channel = instrument.channel(name)?;
-        let a_sensors_own = instrument
-            .sensors
-            .iter()
-            .any(|s| s.temperature.as_ref().is_some_and(|t| &t.value == name));
-        if channel.role.value != ChannelRole::Housekeeping || a_sensors_own {
+        if channel.role.value != ChannelRole::Housekeeping
+            || instrument.reads_sensor_temperature(name)
+        {
             return None;
         }
         Some(Housekeeping {

@@ -116,6 +116,17 @@ impl Instrument {
     pub fn channel(&self, name: &str) -> Option<&Channel> {
         self.channels.iter().find(|c| c.name.value == name)
     }
+
+    /// Whether channel `name` reads a sensor's temperature: the `sensor` channel, or a
+    /// sensor's own `temperature` channel (a fit against it is against the sensor's own).
+    pub fn reads_sensor_temperature(&self, name: &str) -> bool {
+        self.channel(name)
+            .is_some_and(|c| c.role.value == ChannelRole::Sensor)
+            || self
+                .sensors
+                .iter()
+                .any(|s| s.temperature.as_ref().is_some_and(|t| t.value == name))
+    }
 }
 
 /// The parts of the instrument one step calibrates, as [`Instrument::resolve`] finds them.

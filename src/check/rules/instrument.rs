@@ -220,16 +220,9 @@ impl Context<'_, '_> {
             instrument: &Instrument,
             t: &'t crate::syntax::ThermalSettings,
         ) -> Option<&'t Spanned<String>> {
-            t.temperature_channel.as_ref().filter(|ch| {
-                let own = instrument
-                    .sensors
-                    .iter()
-                    .any(|s| s.temperature.as_ref().is_some_and(|t| t.value == ch.value));
-                let sensor_role = instrument
-                    .channel(&ch.value)
-                    .is_some_and(|c| c.role.value == crate::syntax::ChannelRole::Sensor);
-                !own && !sensor_role
-            })
+            t.temperature_channel
+                .as_ref()
+                .filter(|ch| !instrument.reads_sensor_temperature(&ch.value))
         }
         type Part = (Option<String>, Option<String>);
         let mut seen: std::collections::BTreeMap<

@@ -431,11 +431,10 @@ impl<'c> Context<'c, '_> {
             // A sensor of several may have its temperature in a channel of its own.
             let a_sensors_own = role == ChannelRole::Sensor
                 && ch.as_ref().is_some_and(|ch| {
-                    self.c.instrument.as_ref().is_some_and(|i| {
-                        i.sensors
-                            .iter()
-                            .any(|s| s.temperature.as_ref().is_some_and(|t| t.value == ch.value))
-                    })
+                    self.c
+                        .instrument
+                        .as_ref()
+                        .is_some_and(|i| i.reads_sensor_temperature(&ch.value))
                 });
             if let Some(ch) = ch
                 && let Some(r) = self.channel_known(ch)
