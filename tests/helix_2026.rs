@@ -575,3 +575,37 @@ fn a_frequency_run_that_one_axis_sees_runs_and_says_which() {
             .all(|v| v.is_number())
     );
 }
+
+/// The twin mounts the inboard sensor on its bracket: a thermal fit of the inboard sensor
+/// (whose part carries no file) once gave the twin the identity for its mounting, so the
+/// twin's inboard sensor sat untilted while the campaign said 2°, and its offsets, solved with
+/// the tilted rotations, were off by the tilt's share of the residual field (0.012 enT).
+#[test]
+fn the_twin_mounts_the_inboard_sensor_on_its_bracket() {
+    let text = std::fs::read_to_string(CAMPAIGN).unwrap();
+    let campaign = fluxcamp::check::check_str(&text).campaign.unwrap();
+    let plan = fluxcamp::plan::lower(&campaign).unwrap();
+    let mountings = fluxcamp::interpret::source::sensor_mountings(&plan);
+    let bracket =
+        nalgebra::Rotation3::from_axis_angle(&nalgebra::Vector3::y_axis(), 2f64.to_radians());
+    let inboard = mountings["inboard"];
+    let turn = (inboard * bracket.matrix().transpose()).trace();
+    let inverse_turn = (inboard * bracket.matrix()).trace();
+    // One of the two senses of a 2° turn about Y_m, not the identity.
+    assert!(
+        (turn - 3.0).abs() < 1e-12 || (inverse_turn - 3.0).abs() < 1e-12,
+        "{inboard}"
+    );
+    // And its fitted Φ (the raw output to the field in the bracket's nominal frame) holds no
+    // 2° of it: the inboard part's error against its bracket is 0.4°.
+    let results = results();
+    for step in results["linear"].as_array().unwrap() {
+        let id = step["id"].as_str().unwrap();
+        if !id.contains("_ib_") {
+            continue;
+        }
+        let phi = &step["phi"];
+        let xz = phi[0][2].as_f64().unwrap();
+        assert!(xz.abs() < 0.01, "{id}: Φ_xz {xz}");
+    }
+}

@@ -137,10 +137,12 @@ pub fn twin_contradiction(truth: &TwinTruth, instrument: &InstrumentPlan) -> Opt
     })
 }
 
-/// The mounting of every sensor after the first, by name, as the plan's steps give them.
+/// The mounting of every sensor after the first, by name, as the plan's measurement steps give
+/// them (a thermal fit's part names its sensor but reads no file).
 pub fn sensor_mountings(plan: &Plan) -> std::collections::BTreeMap<String, nalgebra::Matrix3<f64>> {
     plan.steps
         .iter()
+        .filter(|s| s.file().is_some())
         .filter_map(|s| {
             let (index, name) = s.part.reading.sensor.as_ref()?;
             (*index > 0).then(|| (name.clone(), s.part.mounting))

@@ -247,6 +247,7 @@ pub fn lower(campaign: &Campaign) -> Result<Plan, Vec<String>> {
                     range: first.reading.range.clone(),
                     ..Default::default()
                 },
+                mounting: first.mounting,
                 ..part::StepPart::default()
             };
         }
