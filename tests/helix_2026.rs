@@ -11,11 +11,10 @@
 //!   run's own deviation (3·10⁻⁶ and 1.1″ rms) is its reproducibility;
 //! - each thermal fit's coefficients against the part's polynomials.
 //!
-//! An offset is held to 0.06 enT instead, the bound of what the normal/turned method measures
-//! besides the offset and its prediction does not hold: the residual field of 2.1 nT the
-//! misaligned axes (0.5° of mounting, 0.1° of ξ) do not cancel, ≈ 0.025 enT, half the drift
-//! between a pair's visits, ≈ 0.01 enT, and the noise of range R3 (0.1 enT white); an offset's
-//! thermal fit likewise, 0.06 enT at its centre and 0.06 / 35 enT per °C over its ±35 °C.
+//! - each offset, and each offset's thermal fit, likewise with the residual field the
+//!   sensor's own axes leak into it (the prediction's systematic `residual_field_leak`, from
+//!   the twin's axes and residual field: ≈ 0.004 enT, the same in every run), which is an
+//!   error of the normal/turned method itself, not noise.
 
 use fluxcamp::data::twin::TwinTruth;
 use serde_json::Value;
@@ -238,11 +237,14 @@ fn every_sensor_and_range_gives_back_its_own_truth() {
         let id = step["id"].as_str().unwrap();
         let t = step["mean_sensor_temperature_c"].as_f64().unwrap();
         let want = part_truth(&truth, &results, id).offset_at(t);
+        let p = &prediction[id];
         for axis in 0..3 {
             let got = step["offset_ent"][axis].as_f64().unwrap();
+            // The statistical part and the leak, whose quadrature the prediction's total is.
+            let bound = 4.0 * p["total"]["offset_sem_ent"][axis].as_f64().unwrap();
             assert!(
-                (got - want[axis]).abs() < 0.06,
-                "{id} B_off,{axis}: {got} against {}",
+                (got - want[axis]).abs() < bound,
+                "{id} B_off,{axis}: {got} against {} (4σ {bound:e})",
                 want[axis]
             );
             compared += 1;
@@ -269,11 +271,6 @@ fn every_sensor_and_range_gives_back_its_own_truth() {
             None => p,
             Some(other) => panic!("{id}: against {other}"),
         };
-        // A °C of T_ELEC is 1 / coupling °C of the sensor's.
-        let per_degree = match against {
-            Some(_) => truth.housekeeping["t_elec"].coupling,
-            None => 1.0,
-        };
         for (key, want) in keys {
             let want = &in_channel(**want);
             for axis in 0..3 {
@@ -283,15 +280,11 @@ fn every_sensor_and_range_gives_back_its_own_truth() {
                             .as_f64()
                             .unwrap_or(0.0)
                     };
-                    let mut bound = 4.0 * std("predicted").hypot(std("reproducibility"));
-                    // The offsets' fits inherit the method's bound of each input (above).
-                    if *key == "b_off_ent" {
-                        bound = bound.max(if k == 0 {
-                            0.06
-                        } else {
-                            0.06 / (35.0 * per_degree)
-                        });
-                    }
+                    // An offset's fit takes its inputs' leak with it (the same in each).
+                    let leak = p["systematic_components"]["residual_field_leak"][key][axis][k]
+                        .as_f64()
+                        .unwrap_or(0.0);
+                    let bound = 4.0 * std("predicted").hypot(std("reproducibility")).hypot(leak);
                     let got = fit[key][axis][k].as_f64().unwrap();
                     assert!(
                         (got - want[axis][k]).abs() < bound,

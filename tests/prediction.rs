@@ -500,6 +500,11 @@ fn total_matrix(
     serde_json::from_value(step.total.as_ref()?.get(key)?.clone()).ok()
 }
 
+/// A total 1σ without the part `leak` that every seed shares.
+fn less_leak(total: f64, leak: f64) -> f64 {
+    (total * total - leak * leak).max(0.0).sqrt()
+}
+
 /// Every step over [`TOTAL_SEEDS`] seeds with the twin drawing the facility's errors: the
 /// scatter of the results themselves (each seed is a campaign of its own: its facility draw,
 /// its runs' departures, its noise) against the predicted total.
@@ -511,7 +516,22 @@ fn monte_carlo_total(campaign: &str, twin: &str) -> Vec<Compared> {
     let prediction = predict(&plan, Some(&truth), truth.noise_model(), "twin".into());
     let fits = fits_over_seeds(&plan, &truth, |_| TOTAL_SEEDS);
     let mut compared = Vec::new();
-    for (step, predicted) in plan.steps.iter().zip(&prediction.steps) {
+    for (step, predicted_step) in plan.steps.iter().zip(&prediction.steps) {
+        let predicted = predicted_step;
+        // The residual field an offset keeps is the same in every seed (the twin draws
+        // neither its axes nor its residual field): the seeds scatter by the total without it.
+        let leak = |path: &[&str], a: usize| -> f64 {
+            let mut v = predicted_step
+                .parts
+                .systematic_components
+                .get(fluxcamp::plan::uncertainty::RESIDUAL_FIELD_LEAK);
+            for key in path {
+                v = v.and_then(|v| v.get(*key));
+            }
+            v.and_then(|v| v.get(a))
+                .and_then(|v| v.as_f64())
+                .unwrap_or(0.0)
+        };
         // A run whose printed Φ or offsets the twin imposes does not depart as others do.
         if step
             .file()
@@ -521,7 +541,10 @@ fn monte_carlo_total(campaign: &str, twin: &str) -> Vec<Compared> {
             continue;
         }
         let mut row = |quantity, key: &str, observed: [f64; 3]| {
-            let predicted = total_of(predicted, key).expect("a total");
+            let mut predicted = total_of(predicted_step, key).expect("a total");
+            if key == "offset_sem_ent" {
+                predicted = [0, 1, 2].map(|a| less_leak(predicted[a], leak(&["offset_ent"], a)));
+            }
             compared.push(Compared {
                 step: step.id.clone(),
                 quantity,
@@ -616,7 +639,15 @@ fn monte_carlo_total(campaign: &str, twin: &str) -> Vec<Compared> {
                 };
                 for k in 0..=*order {
                     let values: Vec<[f64; 3]> = per_seed.iter().map(|c| c[name][k]).collect();
-                    let predicted = [0, 1, 2].map(|a| axes[a][k].as_f64().unwrap_or(f64::NAN));
+                    let predicted = [0, 1, 2].map(|a| {
+                        let leak = predicted_step
+                            .parts
+                            .systematic_components
+                            .get(fluxcamp::plan::uncertainty::RESIDUAL_FIELD_LEAK)
+                            .and_then(|c| c[quantity][a][k].as_f64())
+                            .unwrap_or(0.0);
+                        less_leak(axes[a][k].as_f64().unwrap_or(f64::NAN), leak)
+                    });
                     compared.push(Compared {
                         step: format!("{} T^{k}", step.id),
                         quantity: name,

@@ -11,6 +11,7 @@
 pub mod analyse;
 pub mod apply;
 mod housekeeping;
+mod leak;
 pub mod pdf;
 pub mod simulate;
 pub mod source;

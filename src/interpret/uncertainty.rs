@@ -367,7 +367,8 @@ pub(super) fn attach(plan: &Plan, truth: Option<&TwinTruth>, results: &mut Resul
     }
     for r in &mut results.offset {
         r.statistical = part(&r.id);
-        let mut parts = offset_parts(budget);
+        let leak = super::leak::offset_leak(plan, &results.linear, r);
+        let mut parts = offset_parts(budget, leak);
         parts.values.insert("offset_ent", r.offset_ent);
         let scatter = scatter_of(&r.id, "b_off_ent", [0.0; 3]);
         if scatter.iter().any(|s| *s > 0.0) {

@@ -29,12 +29,14 @@ pub struct Parts {
     /// One run's own departure, where the noise model has one for the step's quantities.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub reproducibility: Option<Value>,
-    /// The facility's errors together, where the campaign declares them.
+    /// The facility's errors together, where the campaign declares them, and an offset's
+    /// residual-field leak.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub systematic: Option<Value>,
-    /// Per facility error, the change of each quantity at its +1σ (signed), under the
-    /// quantity's own name (`sigma`, `phi`, `fs_hz`, a thermal fit's polynomial): what a
-    /// combination of steps needs, since each error is the same in every run.
+    /// Per facility error (and an offset's `residual_field_leak`), the change of each
+    /// quantity at its +1σ (signed), under the quantity's own name (`sigma`, `phi`, `fs_hz`,
+    /// a thermal fit's polynomial): what a combination of steps needs, since each error is
+    /// the same in every run.
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub systematic_components: BTreeMap<String, Value>,
     /// The values the parts were taken at, per quantity and axis (`sigma`, `misalignment_deg`,
@@ -290,15 +292,28 @@ pub fn linear_parts(
 }
 
 /// An offset step's parts: the facility's field errors do not enter offsets measured at zero
-/// field, so only the thermometer's part of its temperature.
-pub fn offset_parts(budget: Option<&FacilityBudget>) -> Parts {
+/// field, so only the thermometer's part of its temperature, and the residual field the
+/// sensor's own axes leak into the offsets (`leak_ent`, where known: see
+/// [`crate::engine::offset::residual_field_leak`]).
+pub fn offset_parts(budget: Option<&FacilityBudget>, leak_ent: Option<[f64; 3]>) -> Parts {
     let mut parts = Parts::default();
     if let Some(budget) = budget {
         thermometer_component(budget, &mut parts.systematic_components);
-        parts.systematic = systematic_of(&parts.systematic_components);
     }
+    if let Some(leak) = leak_ent {
+        parts
+            .systematic_components
+            .insert(RESIDUAL_FIELD_LEAK.into(), json!({ "offset_ent": leak }));
+    }
+    parts.systematic = systematic_of(&parts.systematic_components);
     parts
 }
+
+/// The systematic component of an offset that is the residual field seen through the sensor's
+/// own axes rather than its nominal ones: the pair formula and the least squares both take it
+/// for offset. An error of one instrument in one facility, not noise: a thermal fit takes its
+/// inputs' together, as it takes a facility error's.
+pub const RESIDUAL_FIELD_LEAK: &str = "residual_field_leak";
 
 /// A frequency step's parts, for its sample rate `fs_hz` and corner `f3db_hz` (each per axis,
 /// the corner where there is one): the time base scales both.
@@ -383,18 +398,31 @@ pub fn thermal_parts(
     if !reproducibility.is_empty() {
         parts.reproducibility = Some(json!({ "coefficient_std": reproducibility }));
     }
-    let Some(budget) = budget else {
-        return Ok(parts);
-    };
-    for (component, c) in budget.components() {
+    // Every facility error, then every error the inputs carry that the facility does not
+    // declare (an offset's residual-field leak): each the same in every input.
+    let mut components: Vec<(String, Option<f64>)> = budget
+        .map(FacilityBudget::components)
+        .unwrap_or_default()
+        .into_iter()
+        .map(|(name, c)| match c {
+            Component::Thermometer(delta_c) => (name, Some(delta_c)),
+            _ => (name, None),
+        })
+        .collect();
+    for input in inputs {
+        for name in input.parts.systematic_components.keys() {
+            if !components.iter().any(|(n, _)| n == name) {
+                components.push((name.clone(), None));
+            }
+        }
+    }
+    for (component, thermometer_c) in components {
         let mut change = Map::new();
         for (name, coefficients) in polynomials {
             let per_axis: Result<Vec<Vec<f64>>, EngineError> = (0..3)
-                .map(|a| match c {
-                    Component::Thermometer(delta_c) => {
-                        Ok(thermometer_shift(&coefficients[a], delta_c))
-                    }
-                    _ => {
+                .map(|a| match thermometer_c {
+                    Some(delta_c) => Ok(thermometer_shift(&coefficients[a], delta_c)),
+                    None => {
                         let quantity = input_quantity(name);
                         let shifts: Vec<f64> = inputs
                             .iter()

@@ -119,26 +119,38 @@ pub fn predict(
                 PlannedKind::Offset {
                     file,
                     pairs,
+                    rotations,
                     options,
-                    ..
-                } => predict_offset_step(plan, file, pairs, options, rate_hz, &noise).map(|p| {
+                } => {
                     // The part's own truth: a sensor after the first at its own temperature.
                     let sensor_temperature_c = truth
                         .zip(setups.as_deref())
                         .and_then(|(t, s)| run_temperature_c(t, s, file));
-                    let mut parts = offset_parts(budget);
-                    if let (Some(t), Some(truth)) = (sensor_temperature_c, truth) {
-                        let offset = truth.offset_at(t);
-                        parts
-                            .values
-                            .insert("offset_ent", [offset.x, offset.y, offset.z]);
-                    }
-                    let p = OffsetPredicted {
-                        sensor_temperature_c,
-                        ..p
-                    };
-                    (Predicted::Offset(p), parts)
-                }),
+                    predict_offset_step(
+                        plan,
+                        file,
+                        pairs,
+                        rotations,
+                        options,
+                        rate_hz,
+                        &noise,
+                        truth.zip(sensor_temperature_c),
+                    )
+                    .map(|(p, leak)| {
+                        let mut parts = offset_parts(budget, leak);
+                        if let (Some(t), Some(truth)) = (sensor_temperature_c, truth) {
+                            let offset = truth.offset_at(t);
+                            parts
+                                .values
+                                .insert("offset_ent", [offset.x, offset.y, offset.z]);
+                        }
+                        let p = OffsetPredicted {
+                            sensor_temperature_c,
+                            ..p
+                        };
+                        (Predicted::Offset(p), parts)
+                    })
+                }
                 PlannedKind::Frequency { file, options, .. } => predict_frequency_step(
                     plan,
                     file,

@@ -2,10 +2,11 @@
 
 use super::OffsetPredicted;
 use super::runs::recording;
-use crate::data::twin;
+use crate::data::twin::{self, TwinTruth};
 use crate::engine::predict::NoiseModel;
 use crate::plan::Plan;
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
+use std::collections::{BTreeMap, BTreeSet};
 
 /// The settled samples of an offset `program` recorded at `rate_hz` from `start_s`: stretches
 /// of one position, each less its first `settle_s`, as [`crate::engine::calibrate_offset`]
@@ -59,25 +60,65 @@ pub fn offset_design(
     design
 }
 
+/// An offset step's predicted statistical 1σ, and where `truth` (the step's part's, at the
+/// run's temperature) is known, the residual-field leak its sensor's axes give the offsets.
+#[allow(clippy::too_many_arguments)]
 pub(super) fn predict_offset_step(
     plan: &Plan,
     file: &str,
     pairs: &[crate::engine::OffsetPair; 3],
+    rotations: &BTreeMap<i64, Matrix3<f64>>,
     options: &crate::engine::OffsetOptions,
     rate_hz: Option<f64>,
     noise: &NoiseModel,
-) -> Result<OffsetPredicted, String> {
+    truth: Option<(&TwinTruth, f64)>,
+) -> Result<(OffsetPredicted, Option<[f64; 3]>), String> {
     let rate_hz = rate_hz.ok_or("the campaign declares no sample_rate in its instrument block")?;
     let recording = recording(plan, file)?;
     let design = offset_design(recording, rate_hz, options.settle_s);
     let p =
         crate::engine::predict::predict_offset(&design, pairs, noise).map_err(|e| e.to_string())?;
     let v = |x: &Vector3<f64>| [x.x, x.y, x.z];
-    Ok(OffsetPredicted {
-        offset_sem_ent: v(&p.offset_sem_ent),
-        residual_std_ent: v(&p.residual_std_ent),
-        offset_drift: p.offset_drift,
-        samples_used: p.samples_used,
-        sensor_temperature_c: None,
-    })
+    let leak = truth.and_then(|(truth, t_c)| {
+        let visited: BTreeSet<i64> = design.position.iter().copied().collect();
+        predicted_leak(recording, rotations, pairs, &visited, truth, t_c)
+    });
+    Ok((
+        OffsetPredicted {
+            offset_sem_ent: v(&p.offset_sem_ent),
+            residual_std_ent: v(&p.residual_std_ent),
+            offset_drift: p.offset_drift,
+            samples_used: p.samples_used,
+            sensor_temperature_c: None,
+        },
+        leak,
+    ))
+}
+
+/// The residual-field leak of the twin's sensor at `t_c`: its axes in each visited position
+/// (`Φ` of the position's mounting truth) against the nominal `rotations` the offsets assume,
+/// with the coil's residual field. `None` where a position's `Φ` is singular.
+fn predicted_leak(
+    recording: &twin::Recording,
+    rotations: &BTreeMap<i64, Matrix3<f64>>,
+    pairs: &[crate::engine::OffsetPair; 3],
+    visited: &BTreeSet<i64>,
+    truth: &TwinTruth,
+    t_c: f64,
+) -> Option<[f64; 3]> {
+    let mut seen = BTreeMap::new();
+    for (id, r) in rotations {
+        let name = recording
+            .positions
+            .get(id)
+            .and_then(|o| o.position.as_deref());
+        let phi = truth.phi_at(t_c, name).ok()?;
+        seen.insert(*id, phi.try_inverse()? * r);
+    }
+    let visited: Vec<i64> = visited.iter().copied().collect();
+    let residual = Vector3::from(truth.coil.residual_nt);
+    let leak =
+        crate::engine::offset::residual_field_leak(pairs, rotations, &seen, &visited, &residual)
+            .ok()?;
+    Some([leak.x, leak.y, leak.z])
 }

@@ -19,14 +19,11 @@ use super::EngineError;
 use super::frame::SensorAxis;
 use super::samples::{Moments, Samples, mean, runs, settled};
 
-/// The normal and the turned position of one sensor axis.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct OffsetPair {
-    /// Position in which the axis sees `+B_res`.
-    pub normal: i64,
-    /// Position in which the same axis sees `−B_res`.
-    pub turned: i64,
-}
+mod leak;
+mod model;
+pub use leak::{residual_field_leak, residual_in_coil};
+use model::{EXACT_FLIP, least_squares_design};
+pub use model::{OffsetMethod, OffsetPair, offset_method};
 
 /// Settings of an offset calculation.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -83,20 +80,6 @@ pub struct OffsetCalibration {
     pub method: OffsetMethod,
 }
 
-/// How an offset calculation solved for `B_off` and `B_res`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum OffsetMethod {
-    /// `B_off = (B_normal + B_turned)/2` per axis (the report's).
-    #[default]
-    Pairs,
-    /// Weighted least squares of `B_p = B_off + R_p B_res^c` over every visited position.
-    LeastSquares,
-}
-
-/// How far from exactly opposite the rows of a pair's rotations may be and still be a pair
-/// the report's formula takes: rounding, not a tilt.
-const EXACT_FLIP: f64 = 1e-9;
-
 /// Smallest cosine between an axis's direction in the normal position and its opposite in the
 /// turned one for the two to be a pair at all (within 25°).
 const NEAR_FLIP_COSINE: f64 = 0.9;
@@ -135,7 +118,6 @@ pub fn calibrate_offset(
             options.settle_s
         )));
     }
-    let mut exact = true;
     for (axis, pair) in SensorAxis::ALL.iter().zip(pairs) {
         let (Some(normal), Some(turned)) =
             (rotations.get(&pair.normal), rotations.get(&pair.turned))
@@ -152,7 +134,6 @@ pub fn calibrate_offset(
                 turned_mapping: row_text(turned, *axis),
             });
         }
-        exact &= (n + t).amax() <= EXACT_FLIP;
     }
     samples.validate()?;
     if samples.len() < 2 {
@@ -188,11 +169,7 @@ pub fn calibrate_offset(
     let mut offset_std_ent = Vector3::zeros();
     let mut offset_sem_ent = Vector3::zeros();
     let mut residual_ent = Vector3::zeros();
-    let method = if exact {
-        OffsetMethod::Pairs
-    } else {
-        OffsetMethod::LeastSquares
-    };
+    let method = offset_method(pairs, rotations);
     for (axis, pair) in SensorAxis::ALL.iter().zip(pairs) {
         let (mean_n, std_n, n_n) = stats(pair.normal, *axis)?;
         let (mean_t, std_t, n_t) = stats(pair.turned, *axis)?;
@@ -246,25 +223,17 @@ fn least_squares(
         .filter(|(_, m)| m.count() >= 2)
         .map(|(id, m)| (*id, m))
         .collect();
-    let mut rows = Vec::new();
+    let ids: Vec<i64> = visited.iter().map(|(id, _)| *id).collect();
+    let mut rows = least_squares_design(&ids, rotations)?;
     let mut values = Vec::new();
-    for (id, m) in &visited {
-        let r = rotations.get(id).ok_or_else(|| {
-            EngineError::InvalidArgument(format!(
-                "position {id} is visited but its rotation is unknown: a tilted mounting's offsets are solved over every visited position, each with its rotation"
-            ))
-        })?;
+    for (k, (_, m)) in visited.iter().enumerate() {
         let (mean, std) = (m.mean(), m.std());
         for axis in 0..3 {
             // A position's mean of an axis with no scatter (a quantised constant) is weighted
             // as if its scatter were one count in a million.
             let sem = (std[axis] / (m.count() as f64).sqrt()).max(1e-6);
-            let mut row = [0.0; 6];
-            row[axis] = 1.0;
-            for k in 0..3 {
-                row[3 + k] = r[(axis, k)];
-            }
-            rows.push(row.map(|v| v / sem));
+            let row = &mut rows[3 * k + axis];
+            *row = row.map(|v| v / sem);
             values.push(mean[axis] / sem);
         }
     }
@@ -293,4 +262,139 @@ fn least_squares(
             .map_or(f64::NAN, |r| (r * residual_coil)[i])
     });
     Ok((offset, sem, residual))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Nominal (identity), turned 180° about Z (x and y flip), tipped 180° about Y (x and z).
+    fn rotations() -> BTreeMap<i64, Matrix3<f64>> {
+        BTreeMap::from([
+            (1, Matrix3::identity()),
+            (2, Matrix3::from_diagonal(&Vector3::new(-1.0, -1.0, 1.0))),
+            (3, Matrix3::from_diagonal(&Vector3::new(-1.0, 1.0, -1.0))),
+        ])
+    }
+
+    fn pairs() -> [OffsetPair; 3] {
+        [
+            OffsetPair {
+                normal: 1,
+                turned: 2,
+            },
+            OffsetPair {
+                normal: 1,
+                turned: 2,
+            },
+            OffsetPair {
+                normal: 1,
+                turned: 3,
+            },
+        ]
+    }
+
+    /// Noiseless means of a sensor of intrinsic matrix `m` (`raw = B_off + m⁻¹ R_p b`) in
+    /// each of `rotations`, as samples an offset calculation reads.
+    fn samples(
+        m: &Matrix3<f64>,
+        offset: Vector3<f64>,
+        b: Vector3<f64>,
+        rotations: &BTreeMap<i64, Matrix3<f64>>,
+    ) -> Samples {
+        let mut s = Samples {
+            position: Some(Vec::new()),
+            ..Samples::default()
+        };
+        let inverse = m.try_inverse().unwrap();
+        for (k, (id, r)) in rotations.iter().enumerate() {
+            for j in 0..40 {
+                s.t_s.push((k * 40 + j) as f64);
+                // A small alternating scatter keeps every axis's standard deviation finite.
+                let wiggle = if j % 2 == 0 { 1e-6 } else { -1e-6 };
+                s.raw_ent
+                    .push(offset + inverse * (r * b) + Vector3::repeat(wiggle));
+                s.field_nt.push(Vector3::zeros());
+                s.t_sensor_c.push(20.0);
+                s.t_coil_c.push(20.0);
+                s.position.as_mut().unwrap().push(*id);
+            }
+        }
+        s
+    }
+
+    #[test]
+    fn the_leak_is_the_error_the_pair_formula_makes_with_tilted_axes() {
+        // A sensor whose axes are turned 0.5° about Y and 0.3° about Z against its bracket,
+        // with sensitivities off 1: the pair formula takes part of the residual field for offset.
+        let tilt =
+            nalgebra::Rotation3::from_euler_angles(0.0, 0.5f64.to_radians(), 0.3f64.to_radians());
+        let m = tilt.matrix() * Matrix3::from_diagonal(&Vector3::new(0.99, 1.01, 1.002));
+        let (offset, b) = (Vector3::new(-4.2, 2.9, 7.5), Vector3::new(1.2, -1.6, 0.7));
+        let rotations = rotations();
+        let options = OffsetOptions { settle_s: 0.0 };
+        let fit = calibrate_offset(
+            &samples(&m, offset, b, &rotations),
+            &pairs(),
+            &rotations,
+            &options,
+        )
+        .unwrap();
+        assert_eq!(fit.method, OffsetMethod::Pairs);
+        let error = fit.offset_ent - offset;
+        assert!(error.amax() > 1e-3, "the tilt leaks: {error}");
+        let inverse = m.try_inverse().unwrap();
+        let seen: BTreeMap<i64, Matrix3<f64>> =
+            rotations.iter().map(|(id, r)| (*id, inverse * r)).collect();
+        let leak = residual_field_leak(&pairs(), &rotations, &seen, &[1, 2, 3], &b).unwrap();
+        // The means are noiseless: the leak is the error, to rounding.
+        assert!(
+            (leak - error).amax() < 1e-9,
+            "leak {leak} against error {error}"
+        );
+        // The residual field back in coil coordinates from the positions' means, to the first
+        // order of the tilt (the means hold the sensor's view of it).
+        let means: Vec<(i64, Vector3<f64>)> = fit
+            .positions
+            .iter()
+            .map(|p| (p.position, p.mean_ent))
+            .collect();
+        let back = residual_in_coil(&rotations, &means).unwrap();
+        assert!((back - b).amax() < 0.03, "{back} against {b}");
+    }
+
+    #[test]
+    fn an_ideal_sensor_leaks_nothing_and_a_tilted_mounting_solves_by_least_squares() {
+        let rotations = rotations();
+        let seen = rotations.clone();
+        let b = Vector3::new(1.2, -1.6, 0.7);
+        let leak = residual_field_leak(&pairs(), &rotations, &seen, &[1, 2, 3], &b).unwrap();
+        assert_eq!(leak, Vector3::zeros());
+        // A bracket tilted 2° about Y: no pair flips exactly, and the least squares's error
+        // from a tilted sensor is its leak.
+        let bracket = *nalgebra::Rotation3::from_euler_angles(0.0, 2f64.to_radians(), 0.0).matrix();
+        let tilted: BTreeMap<i64, Matrix3<f64>> =
+            rotations.iter().map(|(id, r)| (*id, bracket * r)).collect();
+        assert_eq!(offset_method(&pairs(), &tilted), OffsetMethod::LeastSquares);
+        let m = *nalgebra::Rotation3::from_euler_angles(0.004, 0.0, 0.006).matrix();
+        let offset = Vector3::new(-1.2, 0.9, 9.0);
+        let options = OffsetOptions { settle_s: 0.0 };
+        let fit = calibrate_offset(
+            &samples(&m, offset, b, &tilted),
+            &pairs(),
+            &tilted,
+            &options,
+        )
+        .unwrap();
+        let inverse = m.try_inverse().unwrap();
+        let seen: BTreeMap<i64, Matrix3<f64>> =
+            tilted.iter().map(|(id, r)| (*id, inverse * r)).collect();
+        let leak = residual_field_leak(&pairs(), &tilted, &seen, &[1, 2, 3], &b).unwrap();
+        let error = fit.offset_ent - offset;
+        assert!(error.amax() > 1e-3, "the tilt leaks: {error}");
+        assert!(
+            (leak - error).amax() < 1e-6,
+            "leak {leak} against error {error}"
+        );
+    }
 }
