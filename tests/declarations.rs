@@ -332,6 +332,118 @@ mod programs {
         assert_eq!(listed["thermal"], ranged["thermal"]);
     }
 
+    /// TERN's campaign with its linearity program's axes and levels written as `fields`.
+    fn tern_with_fields(dir: &std::path::Path, fields: &str) -> std::path::PathBuf {
+        let twin = "tern_fgm.twin.toml";
+        std::fs::copy(format!("campaigns/{twin}"), dir.join(twin)).unwrap();
+        let stepped = "axes X_c Y_c Z_c\n    levels ±5000 nT to ±45000 nT step 10000 nT";
+        let text = std::fs::read_to_string("campaigns/tern_2026.camp").unwrap();
+        assert!(text.contains(stepped));
+        let file = dir.join("tern.camp");
+        std::fs::write(&file, text.replace(stepped, fields)).unwrap();
+        file
+    }
+
+    /// Each `σ` and `ξ` of `listed`'s linear runs within 5 of its 1σ of a difference from
+    /// `ranged`'s (√2 × statistical ⊕ reproducibility).
+    fn assert_linear_agree(listed: &serde_json::Value, ranged: &serde_json::Value) {
+        let (a, b) = (
+            listed["linear"].as_array().unwrap(),
+            ranged["linear"].as_array().unwrap(),
+        );
+        assert_eq!(a.len(), b.len());
+        for (x, y) in a.iter().zip(b) {
+            for (key, std) in [
+                ("sigma", "sigma_std"),
+                ("misalignment_deg", "misalignment_std_deg"),
+            ] {
+                for axis in 0..3 {
+                    let value = |v: &serde_json::Value| match &v[key] {
+                        serde_json::Value::Object(m) => {
+                            m.values().nth(axis).and_then(|v| v.as_f64()).unwrap()
+                        }
+                        other => other[axis].as_f64().unwrap(),
+                    };
+                    let stat = x["statistical"][std][axis].as_f64().unwrap();
+                    let repro = y["reproducibility"][std][axis].as_f64().unwrap();
+                    let bound = 5.0 * std::f64::consts::SQRT_2 * stat.hypot(repro);
+                    let (s, t) = (value(x), value(y));
+                    assert!(
+                        (s - t).abs() < bound,
+                        "{} {key}[{axis}]: {s} against {t} (bound {bound:e})",
+                        y["id"]
+                    );
+                }
+            }
+        }
+    }
+
+    /// The range's thirty steps written out as field vectors play the very same program:
+    /// every linear result is the same to the last bit.
+    #[test]
+    fn the_range_written_as_vectors_is_the_range() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut vectors = Vec::new();
+        for axis in 0..3 {
+            for level in [5000, 15000, 25000, 35000, 45000] {
+                for sign in [1, -1] {
+                    let mut field = [0; 3];
+                    field[axis] = sign * level;
+                    vectors.push(format!(
+                        "vector {} nT, {} nT, {} nT",
+                        field[0], field[1], field[2]
+                    ));
+                }
+            }
+        }
+        let file = tern_with_fields(dir.path(), &vectors.join("\n    "));
+        let text = std::fs::read_to_string(&file).unwrap();
+        assert_eq!(common::check_errors(&text), Vec::<String>::new());
+        let written = common::run_ok(&file, &dir.path().join("out"));
+        let ranged = common::run_ok(
+            std::path::Path::new("campaigns/tern_2026.camp"),
+            &dir.path().join("tern"),
+        );
+        assert_eq!(written["linear"], ranged["linear"]);
+        assert_eq!(written["thermal"], ranged["thermal"]);
+    }
+
+    /// A field of 45 000 nT turned in the three coil planes (36 directions, most of them on
+    /// two axes at once) calibrates on the twin: each σ and ξ agrees with TERN's stepped runs
+    /// within 5 of their 1σ of a difference, and the prediction designs it. A field turned in
+    /// one plane only is refused by `check`, naming the axis it never reaches.
+    #[test]
+    fn a_field_turned_in_three_planes_calibrates() {
+        let dir = tempfile::tempdir().unwrap();
+        let file = tern_with_fields(
+            dir.path(),
+            "rotate 45000 nT in X_c Y_c step 30 deg\n    rotate 45000 nT in Y_c Z_c step 30 deg\n    rotate 45000 nT in Z_c X_c step 30 deg",
+        );
+        let text = std::fs::read_to_string(&file).unwrap();
+        assert_eq!(common::check_errors(&text), Vec::<String>::new());
+        let (status, _, err) = common::plan_predict(&file);
+        assert_eq!(status, Some(0), "{err}");
+        let turned = common::run_ok(&file, &dir.path().join("out"));
+        assert_eq!(turned["failures"], serde_json::json!([]));
+        let ranged = common::run_ok(
+            std::path::Path::new("campaigns/tern_2026.camp"),
+            &dir.path().join("tern"),
+        );
+        assert_linear_agree(&turned, &ranged);
+        // One plane leaves Z_c without field.
+        let flat = text.replace(
+            "\n    rotate 45000 nT in Y_c Z_c step 30 deg\n    rotate 45000 nT in Z_c X_c step 30 deg",
+            "",
+        );
+        let errors = common::check_errors(&flat);
+        assert!(
+            errors
+                .iter()
+                .any(|e| e.contains("Z_c never carries a field")),
+            "{errors:?}"
+        );
+    }
+
     /// Asymmetric levels in any order (one sign only for some, both for others): the run
     /// calibrates, each σ within 5 of its 1σ of a difference from TERN's (√2 × statistical ⊕
     /// reproducibility; fewer and smaller levels than TERN's widen the statistical part, which the

@@ -18,15 +18,19 @@ use crate::syntax::{Campaign, Program, ProgramKind, Quantity, Spanned, StepKind}
 /// every axis (with both signs where written with `±`), each followed by a zero block when the
 /// program zeroes between steps, and a closing zero block when it does not.
 pub fn linearity_blocks(program: &Program) -> Option<usize> {
-    let levels = program.levels.as_ref()?;
-    // Saturating: a count beyond any program is refused, never allocated.
-    let count = levels.count()?;
-    let axes = if program.axes.is_empty() {
-        3
+    let steps = if program.vectors.is_empty() {
+        let levels = program.levels.as_ref()?;
+        // Saturating: a count beyond any program is refused, never allocated.
+        let count = levels.count()?;
+        let axes = if program.axes.is_empty() {
+            3
+        } else {
+            program.axes.len()
+        };
+        axes.saturating_mul(count)
     } else {
-        program.axes.len()
+        program.vectors.len()
     };
-    let steps = axes.saturating_mul(count);
     Some(if program.zero_between.is_some() {
         1 + 2 * steps
     } else {
@@ -87,6 +91,94 @@ fn check_programs(c: &Campaign, diags: &mut Vec<Diagnostic>) {
     }
 }
 
+/// A linear step on a program of field vectors that do not span the three coil axes
+/// (`camp::step::axis_not_excited`): `Φ` has a column no field determines.
+fn check_vectors_excite(
+    step: &crate::syntax::Step,
+    file_span: crate::syntax::Span,
+    program: &Program,
+    diags: &mut Vec<Diagnostic>,
+) {
+    let vectors: Vec<nalgebra::Vector3<f64>> = program
+        .vectors
+        .iter()
+        .map(|v| nalgebra::Vector3::from(v.value))
+        .collect();
+    let scatter: nalgebra::Matrix3<f64> = vectors.iter().map(|v| v * v.transpose()).sum();
+    let eigen = scatter.symmetric_eigenvalues();
+    let (smallest, largest) = (eigen.min(), eigen.max());
+    if largest > 0.0 && smallest > 1e-6 * largest {
+        return;
+    }
+    let unexcited: Vec<String> = CoilAxis::ALL
+        .into_iter()
+        .filter(|a| vectors.iter().all(|v| v[a.index()] == 0.0))
+        .map(|a| a.to_string())
+        .collect();
+    let what = if unexcited.is_empty() {
+        "its field vectors lie in one plane".to_owned()
+    } else {
+        format!("{} never carries a field", unexcited.join(" and "))
+    };
+    let (first, last) = (
+        &program.vectors[0],
+        &program.vectors[program.vectors.len() - 1],
+    );
+    diags.push(
+        Diagnostic::error(
+            "camp::step::axis_not_excited",
+            format!(
+                "`{}` cannot determine Φ: {what} in {}",
+                step.name.value, program.name.value
+            ),
+        )
+        .label(file_span, "recorded with that program")
+        .label(first.span.to(last.span), "the fields it plays")
+        .help("a linear calibration needs fields along all three coil axes: turn the field in a second plane, like `rotate 2000 nT in Y_c Z_c step 30 deg`"),
+    );
+}
+
+/// A linear step whose program, at its rate, leaves fewer settled samples than its offset
+/// trend needs (`camp::step::too_few_samples`).
+fn check_linear_samples(
+    step: &crate::syntax::Step,
+    own: &crate::syntax::LinearSettings,
+    defaults: Option<&crate::syntax::LinearSettings>,
+    program: &Program,
+    rate_hz: Option<f64>,
+    diags: &mut Vec<Diagnostic>,
+) {
+    let Some(file) = step.kind.file() else {
+        return;
+    };
+    let settings = own.merged(defaults);
+    if let (Some(rate), Some(blocks), Some(dwell), Some(order)) = (
+        rate_hz,
+        linearity_blocks(program),
+        program.dwell.as_ref(),
+        settings.trend_order.as_ref(),
+    ) {
+        let settle_s = settings.settle.as_ref().map_or(0.0, |s| s.value.value);
+        let settled_s = round6(dwell.value.value - settle_s);
+        let needed = linear_min_samples(order.value.max(0) as usize);
+        let available = blocks * whole_samples(settled_s, rate);
+        if settled_s > 0.0 && available < needed {
+            diags.push(
+                    Diagnostic::error(
+                        "camp::step::too_few_samples",
+                        format!(
+                            "`{}` would fit {available} samples, but an offset trend of order {} needs at least {needed}",
+                            step.name.value, order.value
+                        ),
+                    )
+                    .label(file.span, format!("{blocks} blocks of {settled_s} s at {rate} Hz"))
+                    .label(dwell.span, "the program's dwell")
+                    .help("dwell longer, settle for less, or lower the trend order"),
+                );
+        }
+    }
+}
+
 /// Checks every measurement step against the engine's limits.
 pub fn check_limits(c: &Campaign, diags: &mut Vec<Diagnostic>) {
     check_programs(c, diags);
@@ -127,6 +219,10 @@ pub fn check_limits(c: &Campaign, diags: &mut Vec<Diagnostic>) {
             continue;
         }
         match (&step.kind, program.kind.value) {
+            (StepKind::Linear(own), ProgramKind::Linearity) if !program.vectors.is_empty() => {
+                check_vectors_excite(step, file.span, program, diags);
+                check_linear_samples(step, own, defaults, program, rate_hz, diags);
+            }
             (StepKind::Linear(own), ProgramKind::Linearity) => {
                 let missing: Vec<CoilAxis> = CoilAxis::ALL
                     .into_iter()
@@ -153,32 +249,7 @@ pub fn check_limits(c: &Campaign, diags: &mut Vec<Diagnostic>) {
                         "a linear calibration needs field steps on all three coil axes, like `axes X_c Y_c Z_c`",
                     ));
                 }
-                let settings = own.merged(defaults);
-                if let (Some(rate), Some(blocks), Some(dwell), Some(order)) = (
-                    rate_hz,
-                    linearity_blocks(program),
-                    program.dwell.as_ref(),
-                    settings.trend_order.as_ref(),
-                ) {
-                    let settle_s = settings.settle.as_ref().map_or(0.0, |s| s.value.value);
-                    let settled_s = round6(dwell.value.value - settle_s);
-                    let needed = linear_min_samples(order.value.max(0) as usize);
-                    let available = blocks * whole_samples(settled_s, rate);
-                    if settled_s > 0.0 && available < needed {
-                        diags.push(
-                            Diagnostic::error(
-                                "camp::step::too_few_samples",
-                                format!(
-                                    "`{}` would fit {available} samples, but an offset trend of order {} needs at least {needed}",
-                                    step.name.value, order.value
-                                ),
-                            )
-                            .label(file.span, format!("{blocks} blocks of {settled_s} s at {rate} Hz"))
-                            .label(dwell.span, "the program's dwell")
-                            .help("dwell longer, settle for less, or lower the trend order"),
-                        );
-                    }
-                }
+                check_linear_samples(step, own, defaults, program, rate_hz, diags);
             }
             (StepKind::Offset(settings), ProgramKind::Offset) => {
                 // The `position` column of a measurement file is a number: an offset analysis

@@ -157,8 +157,18 @@ fn program(doc: &Document, campaign: &Campaign, name: &str) -> Option<String> {
                 let axes: Vec<&str> = p.axes.iter().map(|a| source(a.span)).collect();
                 let _ = write!(s, " on {}", axes.join(", "));
             }
-            if p.zero_between.is_some() {
-                s.push_str(", zero field between levels");
+            if !p.vectors.is_empty() {
+                let _ = write!(s, "\n\n{} field vectors", p.vectors.len());
+                let mut settings: Vec<Span> = p.vectors.iter().map(|v| v.span).collect();
+                settings.dedup();
+                for span in settings {
+                    let _ = write!(s, "\n- `{}`", source(span));
+                }
+            }
+            match (p.zero_between.is_some(), p.vectors.is_empty()) {
+                (true, true) => s.push_str(", zero field between levels"),
+                (true, false) => s.push_str("\n\nzero field between the vectors"),
+                _ => {}
             }
         }
         ProgramKind::Offset => {

@@ -235,6 +235,20 @@ pub fn field_program(
 ) -> Result<FieldProgram, String> {
     let dwell = program.dwell.as_ref().map(|d| d.value.value);
     Ok(match program.kind.value {
+        ProgramKind::Linearity if !program.vectors.is_empty() => {
+            let Some(dwell_s) = dwell else {
+                return Err(format!("program {} needs a dwell", program.name.value));
+            };
+            FieldProgram::Vectors {
+                fields_nt: program
+                    .vectors
+                    .iter()
+                    .map(|v| nalgebra::Vector3::from(v.value))
+                    .collect(),
+                dwell_s,
+                zero_between: program.zero_between.is_some(),
+            }
+        }
         ProgramKind::Linearity => {
             let (Some(levels), Some(dwell_s)) = (&program.levels, dwell) else {
                 return Err(format!(

@@ -536,6 +536,10 @@ pub struct Program {
     pub dwell: Option<Spanned<Quantity>>,
     /// Zero field between steps (linearity).
     pub zero_between: Option<Span>,
+    /// Field vectors in coil coordinates \[nT\], in the order played (linearity, instead of
+    /// axes and levels): each `vector` as written, each `rotate` as the directions it turns
+    /// through, each with the span of its setting.
+    pub vectors: Vec<Spanned<[f64; 3]>>,
     /// Positions visited (offset).
     pub visits: Vec<Spanned<String>>,
     /// Field axis (frequency).

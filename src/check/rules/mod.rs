@@ -456,8 +456,27 @@ impl<'c, 'd> Context<'c, 'd> {
             };
             match p.kind.value {
                 ProgramKind::Linearity => {
-                    if !quiet && p.levels.is_none() {
-                        self.diags.push(missing("levels").help("give the field levels, like `levels ±1000 nT to ±11000 nT step 2000 nT`"));
+                    if !quiet && p.levels.is_none() && p.vectors.is_empty() {
+                        self.diags.push(missing("levels").help("give the field levels, like `levels ±1000 nT to ±11000 nT step 2000 nT`, or its field vectors, like `rotate 2000 nT in X_c Y_c step 30 deg`"));
+                    }
+                    if let (Some(first), false) =
+                        (p.vectors.first(), p.levels.is_none() && p.axes.is_empty())
+                    {
+                        let mut d = Diagnostic::error(
+                            "camp::program::mixed_fields",
+                            format!(
+                                "`{}` plays field vectors and steps axes through levels; a program does one",
+                                p.name.value
+                            ),
+                        )
+                        .label(first.span, "field vectors");
+                        if let Some(levels) = &p.levels {
+                            d = d.label(levels.span, "levels");
+                        }
+                        if let (Some(a), Some(b)) = (p.axes.first(), p.axes.last()) {
+                            d = d.label(a.span.to(b.span), "axes");
+                        }
+                        self.diags.push(d.help("write the levels as vectors (`vector 2000 nT, 0 nT, 0 nT`), or declare a second program"));
                     }
                     if !quiet && p.dwell.is_none() {
                         self.diags.push(

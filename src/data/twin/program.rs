@@ -23,6 +23,16 @@ pub enum FieldProgram {
         /// Whether a zero-field step follows every step.
         zero_between: bool,
     },
+    /// Field vectors in turn, each held for `dwell_s`, optionally with zero field between
+    /// them; the program starts and ends at zero field. A turning field is one of these.
+    Vectors {
+        /// The fields in the order played, coil coordinates \[nT\].
+        fields_nt: Vec<Vector3<f64>>,
+        /// Duration of each field \[s\].
+        dwell_s: f64,
+        /// Whether a zero-field step follows every field.
+        zero_between: bool,
+    },
     /// Zero field in each listed position in turn (the box is turned between them).
     Offset {
         /// Position ids in the order visited.
@@ -90,6 +100,23 @@ impl FieldProgram {
                                 out.push(dc(*dwell_s, Vector3::zeros()));
                             }
                         }
+                    }
+                }
+                if !zero_between {
+                    out.push(dc(*dwell_s, Vector3::zeros()));
+                }
+                out
+            }
+            FieldProgram::Vectors {
+                fields_nt,
+                dwell_s,
+                zero_between,
+            } => {
+                let mut out = vec![dc(*dwell_s, Vector3::zeros())];
+                for field in fields_nt {
+                    out.push(dc(*dwell_s, *field));
+                    if *zero_between {
+                        out.push(dc(*dwell_s, Vector3::zeros()));
                     }
                 }
                 if !zero_between {

@@ -82,7 +82,9 @@ pub const NOISE: &[&str] = &[
 pub const POSITION: &[&str] = &["elevation", "azimuth", "rotation", "turn", "note"];
 
 /// A linearity program.
-pub const PROGRAM_LINEARITY: &[&str] = &["axes", "levels", "dwell", "zero", "note"];
+pub const PROGRAM_LINEARITY: &[&str] = &[
+    "axes", "levels", "vector", "rotate", "dwell", "zero", "note",
+];
 
 /// An offset program.
 pub const PROGRAM_OFFSET: &[&str] = &["visit", "dwell", "note"];

@@ -1,4 +1,5 @@
-//! Field programs (`.MAG`): linearity, offset, zero-field and frequency programs.
+//! Field programs (`.MAG`): linearity (levels on axes, or field vectors), offset, zero-field
+//! and frequency programs.
 
 use super::cursor::{
     Cursor, QuantityResult, each_setting, name_of, quantity_of, set_once, word_of,
@@ -33,6 +34,7 @@ pub(super) fn lower_program(cur: &mut Cursor<'_, '_>, span: Span) -> Option<Prog
         levels: None,
         dwell: None,
         zero_between: None,
+        vectors: Vec::new(),
         visits: Vec::new(),
         axis: None,
         peak_to_peak: None,
@@ -171,6 +173,22 @@ pub(super) fn lower_program(cur: &mut Cursor<'_, '_>, span: Span) -> Option<Prog
             };
             set_levels(&mut p.levels, levels, kspan, c.diags);
         }
+        "vector" => {
+            let mut field_nt = [0.0; 3];
+            for component in &mut field_nt {
+                let Some(q) = c.expect_quantity(key, Dimension::Field) else {
+                    return;
+                };
+                *component = q.value.value;
+            }
+            let span = kspan.to(c.atoms[c.pos - 1].span);
+            push_vectors(&mut p.vectors, &[field_nt], span, c.diags);
+        }
+        "rotate" => {
+            if let Some((vectors, span)) = rotate(c, kspan) {
+                push_vectors(&mut p.vectors, &vectors, span, c.diags);
+            }
+        }
         "dwell" => {
             let v = c.expect_quantity(key, Dimension::Time);
             set_once(&mut p.dwell, v, key, kspan, c.diags)
@@ -259,4 +277,105 @@ fn set_levels(
     } else {
         *slot = Some(levels);
     }
+}
+
+/// `rotate 2000 nT in X_c Y_c step 30 deg`: a field of one magnitude turned in the plane of
+/// two coil axes, from the first towards the second, one direction per step through a full
+/// turn (0°, 30°, …, 330°), each held like a level. Its directions as vectors \[nT\].
+fn rotate(c: &mut Cursor<'_, '_>, key_span: Span) -> Option<(Vec<[f64; 3]>, Span)> {
+    let key = "rotate";
+    let magnitude = c.expect_quantity(key, Dimension::Field)?;
+    c.expect_literal(key, "in")?;
+    let mut axes = Vec::new();
+    for _ in 0..2 {
+        let n = c.expect_name(key, "a coil axis, like `X_c`")?;
+        match coil_axis(&n.value) {
+            Some(a) => axes.push(Spanned::new(a, n.span)),
+            None => {
+                bad_axis(c.diags, &n.value, n.span, false);
+                return None;
+            }
+        }
+    }
+    c.expect_literal(key, "step")?;
+    let step = c.expect_quantity(key, Dimension::Angle)?;
+    let span = key_span.to(step.span);
+    if axes[0].value == axes[1].value {
+        c.diags.push(
+            Diagnostic::error(
+                "camp::value::out_of_range",
+                "a field turns in the plane of two different coil axes",
+            )
+            .label(axes[0].span.to(axes[1].span), "the same axis twice")
+            .help("name the plane by two axes, like `rotate 2000 nT in X_c Y_c step 30 deg`"),
+        );
+        return None;
+    }
+    let step_deg = step.value.value;
+    if !(step_deg > 0.0 && step_deg <= 180.0) {
+        c.diags.push(
+            Diagnostic::error(
+                "camp::value::out_of_range",
+                "the step of a turning field must be more than 0° and at most 180°",
+            )
+            .label(step.span, "no turn in steps of this")
+            .help("turn in steps that divide the circle, like `step 30 deg`"),
+        );
+        return None;
+    }
+    if magnitude.value.value <= 0.0 {
+        c.diags.push(
+            Diagnostic::error(
+                "camp::value::out_of_range",
+                "a turning field's magnitude must be positive",
+            )
+            .label(magnitude.span, "zero or negative")
+            .help("give the field's magnitude, like `rotate 2000 nT in X_c Y_c step 30 deg`"),
+        );
+        return None;
+    }
+    // Every direction below a full turn, to a microdegree (12 of 30°, not 13).
+    let count = ((360.0 - 1e-6) / step_deg).floor() as usize + 1;
+    let (first, second) = (axes[0].value.index(), axes[1].value.index());
+    let vectors = (0..count)
+        .map(|k| {
+            let angle = (k as f64 * step_deg).to_radians();
+            let mut field = [0.0; 3];
+            field[first] = magnitude.value.value * angle.cos();
+            field[second] = magnitude.value.value * angle.sin();
+            // cos 90° is 6e-17, not 0: a component the turn does not reach is exactly zero.
+            field.map(|v| {
+                if v.abs() < 1e-9 * magnitude.value.value {
+                    0.0
+                } else {
+                    v
+                }
+            })
+        })
+        .collect();
+    Some((vectors, span))
+}
+
+/// Adds a program's field vectors, refusing more than any program plays.
+fn push_vectors(
+    slot: &mut Vec<Spanned<[f64; 3]>>,
+    vectors: &[[f64; 3]],
+    span: Span,
+    diags: &mut Vec<Diagnostic>,
+) {
+    if slot.len() + vectors.len() > crate::engine::limits::MAX_PROGRAM_STEPS {
+        diags.push(
+            Diagnostic::error(
+                "camp::value::out_of_range",
+                format!(
+                    "these field vectors make more than {} steps",
+                    crate::engine::limits::MAX_PROGRAM_STEPS
+                ),
+            )
+            .label(span, "too many vectors")
+            .help("a facility program has at most a few hundred steps"),
+        );
+        return;
+    }
+    slot.extend(vectors.iter().map(|v| Spanned::new(*v, span)));
 }
