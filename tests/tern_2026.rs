@@ -13,11 +13,10 @@
 //!   and the nonlinearity's leakage through the settle time add ≈ 10⁻⁷. Bound 1·10⁻⁶ (each
 //!   run against its own σ: the polynomial plus the run's deviation).
 //!   Misalignment angles and the mounting error likewise: 0.01″ from the noise, bound 1″.
-//! - An offset: what the normal/turned method measures is the offset plus the residual field
-//!   the misaligned axes do not cancel, ≤ 2.5 nT · (0.5° + 0.1°) ≈ 0.03 enT, plus half the
-//!   drift between the two visits of a pair, ≤ 0.5 nT · 2π · 2 min / 180 min / 2 ≈ 0.02 enT;
-//!   the noise adds 0.007 (its 1/f part, shared by a pair's two means, over a 50 s visit). Bound 0.05 enT, for each run and for the fitted polynomial at each
-//!   input's temperature.
+//! - An offset: four times the run's total 1σ, its statistical part (the 1/f noise shared by
+//!   a pair's means, the turn disturbances, the drift between a pair's visits: 0.008 enT) and
+//!   the residual field its axes keep (`residual_field_leak`, ≤ 0.0064 enT), for each run and
+//!   for the fitted polynomial at each input's temperature.
 //! - f_s of one axis: the scatter of the segments' estimates over √(segments used), three
 //!   times. The corner f_3dB of the boxcar is 0.442 946 f_s: the fitted polynomial has the
 //!   true clock's coefficients times that, the slope within four standard deviations of a
@@ -234,16 +233,19 @@ fn the_offset_runs_and_their_thermal_fit_give_back_the_twin() {
         let offset = f64s(&s["offset_ent"]);
         let want = truth.offset_at(t);
         for axis in 0..3 {
+            // The run's total: the statistical part and the residual field its axes keep.
+            let bound = 4.0 * s["total"]["offset_sem_ent"][axis].as_f64().unwrap();
             assert!(
-                (offset[axis] - want[axis]).abs() < 0.05,
-                "{id} B_off,{axis}: {} against {}",
+                (offset[axis] - want[axis]).abs() < bound,
+                "{id} B_off,{axis}: {} against {} (4σ {bound:e})",
                 offset[axis],
                 want[axis]
             );
+            // A least-squares fit is no further from the truth at an input than the input.
             let at_t = polynomial(&fitted[axis], t);
             assert!(
-                (at_t - want[axis]).abs() < 0.05,
-                "th_off at {t} °C, axis {axis}: {at_t} against {}",
+                (at_t - want[axis]).abs() < bound,
+                "th_off at {t} °C, axis {axis}: {at_t} against {} (4σ {bound:e})",
                 want[axis]
             );
         }
