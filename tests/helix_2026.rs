@@ -341,6 +341,41 @@ fn a_part_fitted_against_the_electronics_temperature_holds_in_it() {
             );
         }
     }
+    // Its fits are in T_ELEC's thermometer (0.3 °C), not the facility's (0.1 °C, T_OB's):
+    // the intercept moves by −slope × 0.3 °C, the slope not at all; the run and the
+    // prediction alike.
+    let prediction = prediction();
+    for fit in results["thermal"].as_array().unwrap() {
+        let id = fit["id"].as_str().unwrap();
+        // The run's at its own slope, the prediction's at the expected one (within 1 %).
+        let components = [
+            (&fit["systematic_components"], 1e-9),
+            (&prediction[id]["systematic_components"], 1e-2),
+        ];
+        if fit["temperature_channel"].as_str() != Some("T_ELEC") {
+            assert!(components[0].0.get("thermometer").is_some(), "{id}");
+            continue;
+        }
+        let key = if fit["kind"] == "linear" {
+            "sigma"
+        } else {
+            "b_off_ent"
+        };
+        for (c, relative) in components {
+            assert!(c.get("thermometer").is_none(), "{id}: {c}");
+            let moved = &c["thermometer T_ELEC"][key];
+            for axis in 0..3 {
+                let slope = fit[key][axis][1].as_f64().unwrap();
+                let change = moved[axis][0].as_f64().unwrap();
+                assert!(
+                    (change + 0.3 * slope).abs() <= relative * 0.3 * slope.abs() + 1e-15,
+                    "{id} {key}[{axis}]: {change} against {}",
+                    -0.3 * slope
+                );
+                assert_eq!(moved[axis][1].as_f64(), Some(0.0), "{id}");
+            }
+        }
+    }
     let calibration: toml::Value =
         toml::from_str(&std::fs::read_to_string(helix_run().join("calibration.toml")).unwrap())
             .unwrap();

@@ -445,9 +445,22 @@ pub(super) fn attach(plan: &Plan, truth: Option<&TwinTruth>, results: &mut Resul
             "offset" => BTreeMap::from([("b_off_ent", scatter_of(&r.id, "b_off_ent", [0.0; 3]))]),
             _ => BTreeMap::new(),
         };
-        if let Ok(mut parts) =
-            thermal_parts(&polynomials, r.order, &of_inputs, &run_scatter, budget)
-        {
+        let against = plan
+            .steps
+            .iter()
+            .find(|s| s.id == r.id)
+            .and_then(|s| match &s.kind {
+                crate::plan::PlannedKind::Thermal { against, .. } => against.as_ref(),
+                _ => None,
+            });
+        if let Ok(mut parts) = thermal_parts(
+            &polynomials,
+            r.order,
+            &of_inputs,
+            &run_scatter,
+            budget,
+            against,
+        ) {
             if let Some(initial) = r.initial_step.clone() {
                 let (stat, repro) = initial_rotation_parts(
                     statistical.get(&initial),

@@ -33,12 +33,15 @@ pub struct StepPart {
 
 /// A housekeeping channel a thermal fit is against (the electronics temperature), and the
 /// column of the files that holds it.
-#[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Housekeeping {
     /// The channel's name in the campaign (`T_ELEC`).
     pub channel: String,
     /// Its column in the files (`t_elec`).
     pub column: String,
+    /// The 1σ of its readings \[°C\], where the channel declares one: a thermal fit against
+    /// it takes this in place of the facility's thermometer.
+    pub thermometer_c: Option<f64>,
 }
 
 impl Housekeeping {
@@ -56,6 +59,7 @@ impl Housekeeping {
         Some(Housekeeping {
             channel: name.clone(),
             column: channel.column.as_ref()?.value.clone(),
+            thermometer_c: channel.thermometer.as_ref().map(|q| q.value.value),
         })
     }
 }

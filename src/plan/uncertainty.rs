@@ -375,6 +375,7 @@ pub fn thermal_parts(
     inputs: &[ThermalInput<'_>],
     run_scatter: &BTreeMap<&str, [f64; 3]>,
     budget: Option<&FacilityBudget>,
+    against: Option<&crate::plan::part::Housekeeping>,
 ) -> Result<Parts, EngineError> {
     let temperatures: Vec<f64> = inputs.iter().map(|i| i.temperature_c).collect();
     let mut parts = Parts::default();
@@ -404,11 +405,18 @@ pub fn thermal_parts(
         .map(FacilityBudget::components)
         .unwrap_or_default()
         .into_iter()
-        .map(|(name, c)| match c {
-            Component::Thermometer(delta_c) => (name, Some(delta_c)),
-            _ => (name, None),
+        .filter_map(|(name, c)| match c {
+            // A fit against a housekeeping channel is in that channel's thermometer.
+            Component::Thermometer(_) if against.is_some() => None,
+            Component::Thermometer(delta_c) => Some((name, Some(delta_c))),
+            _ => Some((name, None)),
         })
         .collect();
+    if let Some((channel, delta_c)) = against.and_then(|h| Some((&h.channel, h.thermometer_c?)))
+        && delta_c > 0.0
+    {
+        components.push((format!("thermometer {channel}"), Some(delta_c)));
+    }
     for input in inputs {
         for name in input.parts.systematic_components.keys() {
             if !components.iter().any(|(n, _)| n == name) {
@@ -521,8 +529,15 @@ mod tests {
             "sigma".to_owned(),
             vec![vec![1.0, 2e-5], vec![1.0, 0.0], vec![1.0, 0.0]],
         )]);
-        let parts =
-            thermal_parts(&polynomials, 1, &inputs, &BTreeMap::new(), Some(&budget)).unwrap();
+        let parts = thermal_parts(
+            &polynomials,
+            1,
+            &inputs,
+            &BTreeMap::new(),
+            Some(&budget),
+            None,
+        )
+        .unwrap();
         let coil = &parts.systematic_components["coil_constant.x"]["sigma"][0];
         // σ_x is 10⁻⁴ low at every temperature: the intercept by 10⁻⁴, the slope by 10⁻⁴ of itself.
         assert!((coil[0].as_f64().unwrap() + 1e-4).abs() < 1e-8, "{coil}");

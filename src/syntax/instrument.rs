@@ -27,6 +27,9 @@ pub struct Channel {
     /// `column t_elec`: the file's column of a housekeeping channel, or of a sensor's own
     /// temperature where the instrument has several (the format's `t_sensor` otherwise).
     pub column: Option<Spanned<String>>,
+    /// `thermometer 0.5 °C`: the 1σ of what a housekeeping channel reads, which a thermal fit
+    /// against it takes in place of the facility's thermometer (that certifies the sensor's).
+    pub thermometer: Option<Spanned<Quantity>>,
 }
 
 /// Phase settings of the three axes, `phase x 104 y 107 z 109`.

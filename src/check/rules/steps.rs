@@ -490,6 +490,32 @@ impl<'c> Context<'c, '_> {
                     ch.value
                 )),
             );
+        } else if let Some(c) = channel.filter(|c| {
+            role == ChannelRole::Housekeeping && c.thermometer.is_none() && c.column.is_some()
+        }) && self.c.facility_uncertainty.is_some()
+            && !self
+                .c
+                .instrument
+                .as_ref()
+                .is_some_and(|i| i.reads_sensor_temperature(&ch.value))
+        {
+            // The facility's thermometer is the sensor's; the electronics' thermistor is not it.
+            self.diags.push(
+                Diagnostic::warning(
+                    "camp::thermal::no_thermometer",
+                    format!(
+                        "the fit is against `{}`, whose readings declare no 1σ: its polynomials take no thermometer part",
+                        ch.value
+                    ),
+                )
+                .label(ch.span, "fitted against this channel")
+                .label(c.name.span, "declared without a thermometer 1σ")
+                .help(format!(
+                    "the facility's thermometer certifies the sensor's temperature, not this channel's: declare its own, like `channel {} housekeeping column {} thermometer 0.5 °C`",
+                    ch.value,
+                    c.column.as_ref().map_or("t_elec", |col| col.value.as_str())
+                )),
+            );
         }
     }
 }

@@ -203,6 +203,7 @@ pub fn predict(
                         &done_parts,
                         &noise,
                         budget,
+                        against.as_ref(),
                     )?;
                     Ok((Predicted::Thermal(p), parts))
                 }),
@@ -240,7 +241,9 @@ pub fn predict(
 
 /// A thermal fit's reproducibility and systematic parts from its inputs' parts: the run
 /// scatter of `σ` and `ξ` through the fit, and each facility error's changes of all the inputs
-/// together, with the thermometer's move of the polynomials the inputs' expected values give.
+/// together, with the thermometer's move of the polynomials the inputs' expected values give
+/// (the channel's, for a fit `against` a housekeeping channel).
+#[allow(clippy::too_many_arguments)]
 fn thermal_prediction_parts(
     kind: crate::syntax::ThermalKind,
     inputs: &[String],
@@ -249,6 +252,7 @@ fn thermal_prediction_parts(
     done_parts: &BTreeMap<String, Parts>,
     noise: &NoiseModel,
     budget: Option<&crate::engine::facility::FacilityBudget>,
+    against: Option<&crate::plan::part::Housekeeping>,
 ) -> Result<Parts, String> {
     use crate::syntax::ThermalKind;
     let parts: Vec<&Parts> = inputs
@@ -308,8 +312,15 @@ fn thermal_prediction_parts(
             .entry((*name).to_owned())
             .or_insert_with(|| vec![vec![0.0; order + 1]; 3]);
     }
-    thermal_parts(&polynomials, order, &thermal_inputs, &run_scatter, budget)
-        .map_err(|e| e.to_string())
+    thermal_parts(
+        &polynomials,
+        order,
+        &thermal_inputs,
+        &run_scatter,
+        budget,
+        against,
+    )
+    .map_err(|e| e.to_string())
 }
 
 #[cfg(test)]

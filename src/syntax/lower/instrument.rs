@@ -74,10 +74,20 @@ pub(super) fn lower_instrument(cur: &mut Cursor<'_, '_>, span: Span) -> Option<I
                     }
                     _ => None,
                 };
+                let thermometer = match c.peek().and_then(super::cursor::word_of) {
+                    Some("thermometer") => {
+                        c.bump();
+                        // A 1σ, a difference of temperatures: 0.5 K is 0.5 °C.
+                        let v = c.expect_difference("thermometer", Dimension::Temperature);
+                        non_negative(v, "thermometer", c.diags)
+                    }
+                    _ => None,
+                };
                 i.channels.push(Channel {
                     name,
                     role: Spanned::new(r, role.span),
                     column,
+                    thermometer,
                 });
             }
             "sensor" => {
