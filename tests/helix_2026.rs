@@ -1,7 +1,8 @@
 //! The third campaign, `campaigns/helix_2026.camp`: a magnetometer of two sensors (the inboard
 //! one in columns of its own, on a bracket tilted 2°, with its own temperature channel), four
-//! field ranges of their own counts and a burst mode, run on its twin
-//! (`helix_mag.twin.toml`, whose `parts` give every sensor and range its own parameters). It
+//! field ranges of their own counts (R3 calibrated in a rotating field) and a burst mode, run
+//! on its twin (`helix_mag.twin.toml`, whose `parts` give every sensor and range its own
+//! parameters). It
 //! checks, plans, predicts, simulates and runs; its report and calibration.toml are
 //! snapshots; and every sensor in every range gives back its own truth.
 //!
