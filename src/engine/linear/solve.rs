@@ -51,29 +51,63 @@ pub(super) fn fit_time_scale(
     Ok(TimeScale::new(0.5 * (t_first + t_last), half_span_s))
 }
 
+/// One offset trend of a fit: the time scale of its run and the mean of `τ^k` over every
+/// sample of the run's file.
+pub(super) struct Trend {
+    pub(super) time: TimeScale,
+    pub(super) mean_tau_powers: [f64; MAX_TREND_ORDER + 1],
+    /// Samples of the run's file, which weigh its `B^or` in the mean over the runs.
+    pub(super) samples: usize,
+}
+
 /// What a pass over the samples gathers for the fit.
 pub(super) struct Gathered {
-    /// Triangular factor of the augmented design `[B^r, τ⁰ … τⁿ | B^c]` in the fit's time
-    /// scale, `n_cols × n_cols`.
+    /// Triangular factor of the augmented design `[B^r, τ⁰ … τⁿ (per trend) | B^c]`, each
+    /// trend in its run's time scale, `n_cols × n_cols`.
     pub(super) r: DMatrix<f64>,
-    pub(super) time: TimeScale,
+    /// The trends, one per run (a single file has one).
+    pub(super) trends: Vec<Trend>,
     pub(super) n_used: usize,
     pub(super) blocks_used: usize,
     pub(super) raw_std_ent: Stats3,
     pub(super) dwell_s: Option<f64>,
-    /// Mean of `τ^k` over every sample of the file.
-    pub(super) mean_tau_powers: [f64; MAX_TREND_ORDER + 1],
     pub(super) mean_sensor_temperature_c: f64,
+}
+
+/// One run's offset trend as solved: `B^or(τ) = Σ_k b_k τ^k` in its time scale, and its mean
+/// over the run's file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunTrend {
+    /// `b_k` \[enT\], ascending.
+    pub b_or_scaled_coefficients: Vec<Vector3<f64>>,
+    /// Centre of the run's fitted span \[s, in its file's time\].
+    pub time_centre_s: f64,
+    /// Half of that span \[s\].
+    pub time_half_span_s: f64,
+    /// `B^or` averaged over every sample of the run's file \[enT\].
+    pub b_or_mean_ent: Vector3<f64>,
 }
 
 /// A solved calibration whose residual extremes are still to be found by a pass over the
 /// used samples.
 pub(super) struct Fitted {
     calibration: LinearCalibration,
+    /// The residual extremes of the first trend's run; a fit over several runs gathers each
+    /// run's with [`Fitted::extremes_of`] and merges them.
     pub(super) extremes: ResidualExtremes,
+    /// Every run's trend, in the order of [`Gathered::trends`].
+    pub(super) trends: Vec<RunTrend>,
+    trend_d: Vec<Vec<Vector3<f64>>>,
+    times: Vec<TimeScale>,
 }
 
 impl Fitted {
+    /// An empty pass of the residuals of run `index` (its trend and time scale).
+    pub(super) fn extremes_of(&self, index: usize) -> ResidualExtremes {
+        let phi = self.calibration.decomposition.phi;
+        ResidualExtremes::new(&phi, &self.trend_d[index], self.times[index])
+    }
+
     /// The calibration, once every used sample has been through [`ResidualExtremes::push`].
     pub(crate) fn complete(mut self) -> Result<LinearCalibration, EngineError> {
         if self.extremes.count != self.calibration.samples_used {
@@ -95,10 +129,10 @@ pub(super) fn solve(
     options: &LinearOptions,
 ) -> Result<Fitted, EngineError> {
     let Gathered {
-        r, time, n_used, ..
+        r, n_used, trends, ..
     } = gathered;
     let n_poly = options.trend_order + 1;
-    let n_params = 3 + n_poly;
+    let n_params = 3 + trends.len() * n_poly;
     let r11 = r.view((0, 0), (n_params, n_params)).into_owned();
     let r12 = r.view((0, n_params), (n_params, 3)).into_owned();
 
@@ -121,11 +155,32 @@ pub(super) fn solve(
     let phi_inv = phi
         .try_inverse()
         .ok_or_else(|| EngineError::SingularTransfer("the fitted Φ cannot be inverted".into()))?;
-    let trend_d: Vec<Vector3<f64>> = (0..n_poly)
-        .map(|k| Vector3::from_fn(|axis, _| solution[(3 + k, axis)]))
+    // Each trend's coefficients: the columns after Φ's, n_poly a trend.
+    let trend_d: Vec<Vec<Vector3<f64>>> = (0..trends.len())
+        .map(|g| {
+            (0..n_poly)
+                .map(|k| Vector3::from_fn(|axis, _| solution[(3 + g * n_poly + k, axis)]))
+                .collect()
+        })
         .collect();
-    let b_or_scaled_coefficients: Vec<Vector3<f64>> =
-        trend_d.iter().map(|d| -(phi_inv * d)).collect();
+    let run_trends: Vec<RunTrend> = trends
+        .iter()
+        .zip(&trend_d)
+        .map(|(trend, d)| {
+            let b: Vec<Vector3<f64>> = d.iter().map(|d| -(phi_inv * d)).collect();
+            let b_or_mean_ent = b
+                .iter()
+                .zip(&trend.mean_tau_powers)
+                .map(|(b, m)| b * *m)
+                .sum();
+            RunTrend {
+                b_or_scaled_coefficients: b,
+                time_centre_s: trend.time.centre_s,
+                time_half_span_s: trend.time.half_span_s,
+                b_or_mean_ent,
+            }
+        })
+        .collect();
 
     let decomposition = decompose(&phi, r_nom)?;
 
@@ -147,20 +202,27 @@ pub(super) fn solve(
         Matrix3::from_fn(|a, b| variance * normal_inv[(a, b)])
     });
 
-    let b_or_mean_ent = b_or_scaled_coefficients
-        .iter()
-        .zip(&gathered.mean_tau_powers)
-        .map(|(b, m)| b * *m)
-        .sum();
-    let extremes = ResidualExtremes::new(&phi, &trend_d, time);
+    // Over several runs, the mean of their B^or weighted by their files' samples.
+    let b_or_mean_ent = match run_trends.as_slice() {
+        [one] => one.b_or_mean_ent,
+        all => {
+            let total: usize = trends.iter().map(|t| t.samples).sum();
+            all.iter()
+                .zip(&trends)
+                .map(|(r, t)| r.b_or_mean_ent * (t.samples as f64 / total.max(1) as f64))
+                .sum()
+        }
+    };
+    let first = &run_trends[0];
+    let extremes = ResidualExtremes::new(&phi, &trend_d[0], trends[0].time);
     let dwell_s = gathered.dwell_s;
     Ok(Fitted {
         calibration: LinearCalibration {
             decomposition,
             trend_order: options.trend_order,
-            b_or_scaled_coefficients,
-            time_centre_s: time.centre_s,
-            time_half_span_s: time.half_span_s,
+            b_or_scaled_coefficients: first.b_or_scaled_coefficients.clone(),
+            time_centre_s: first.time_centre_s,
+            time_half_span_s: first.time_half_span_s,
             b_or_mean_ent,
             raw_std_ent: gathered.raw_std_ent,
             model_error_nt: ModelError {
@@ -177,6 +239,9 @@ pub(super) fn solve(
             condition_number,
         },
         extremes,
+        times: trends.iter().map(|t| t.time).collect(),
+        trends: run_trends,
+        trend_d,
     })
 }
 
@@ -206,6 +271,15 @@ impl ResidualExtremes {
             min: [f64::INFINITY; 3],
             count: 0,
         }
+    }
+
+    /// Takes in another run's extremes.
+    pub(super) fn merge(&mut self, other: &ResidualExtremes) {
+        for a in 0..3 {
+            self.max[a] = self.max[a].max(other.max[a]);
+            self.min[a] = self.min[a].min(other.min[a]);
+        }
+        self.count += other.count;
     }
 
     /// One used sample: coil field `bc` = `R_nom B^FLD`, time and raw output.

@@ -18,7 +18,7 @@ use super::blocks::median;
 use super::factor::{FactorStack, binomial, block_factor};
 use super::model::{LinearCalibration, LinearOptions, TimeScale};
 use super::solve::{
-    Excitation, Fitted, Gathered, StatsAccumulator, check_options, fit_time_scale, solve,
+    Excitation, Fitted, Gathered, StatsAccumulator, Trend, check_options, fit_time_scale, solve,
 };
 use crate::engine::EngineError;
 use crate::engine::limits::linear_min_samples;
@@ -454,12 +454,15 @@ impl LinearStream {
 
         let gathered = Gathered {
             r,
-            time,
+            trends: vec![Trend {
+                time,
+                mean_tau_powers,
+                samples: self.n_all,
+            }],
             n_used: self.n_used,
             blocks_used: self.blocks_used,
             raw_std_ent: self.raw_std.stats(),
             dwell_s: median(&mut self.field_durations_s),
-            mean_tau_powers,
             mean_sensor_temperature_c: self.sensor_temperature_sum / n,
         };
         let mut fitted = solve(gathered, &self.r_nom, &self.options)?;
