@@ -445,7 +445,7 @@ mod programs {
     }
 
     /// Asymmetric levels in any order (one sign only for some, both for others): the run
-    /// calibrates, each σ within 5 of its 1σ of a difference from TERN's (√2 × statistical ⊕
+    /// calibrates, each σ and ξ within 5 of its 1σ of a difference from TERN's (√2 × statistical ⊕
     /// reproducibility; fewer and smaller levels than TERN's widen the statistical part, which the
     /// bound of TERN's own 1σ does not include, so it is the stricter test).
     #[test]
@@ -463,27 +463,8 @@ mod programs {
             &dir.path().join("tern"),
         );
         assert_eq!(listed["failures"], serde_json::json!([]));
-        let (a, b) = (
-            listed["linear"].as_array().unwrap(),
-            ranged["linear"].as_array().unwrap(),
-        );
-        assert_eq!(a.len(), 4);
-        for (x, y) in a.iter().zip(b) {
-            for axis in 0..3 {
-                let stat = x["statistical"]["sigma_std"][axis].as_f64().unwrap();
-                let repro = y["reproducibility"]["sigma_std"][axis].as_f64().unwrap();
-                let bound = 5.0 * std::f64::consts::SQRT_2 * stat.hypot(repro);
-                let (s, t) = (
-                    x["sigma"][axis].as_f64().unwrap(),
-                    y["sigma"][axis].as_f64().unwrap(),
-                );
-                assert!(
-                    (s - t).abs() < bound,
-                    "{} σ[{axis}]: {s} against {t} (bound {bound:e})",
-                    y["id"]
-                );
-            }
-        }
+        assert_eq!(listed["linear"].as_array().unwrap().len(), 4);
+        assert_linear_agree(&listed, &ranged);
     }
 
     /// A list of levels that holds no field, or more than a program plays, is refused.
