@@ -104,6 +104,21 @@ fn the_tern_report_and_results_are_stable() {
         let svg = std::fs::read_to_string(entry.unwrap().path()).unwrap();
         assert!(!svg.contains("T59") && !svg.contains("T29"));
     }
+    // An offset's table gives its 1σ beside the white standard error, ten times smaller here:
+    // the report reads as the results' total, with the residual-field leak it holds named.
+    let off = step(&results(), "offset", "off_m20").clone();
+    let total = off["total"]["offset_sem_ent"][0].as_f64().unwrap();
+    let white = off["offset_sem_ent"][0].as_f64().unwrap();
+    assert!(total > 5.0 * white, "{total} against {white}");
+    let row = format!(
+        "| X | {:.2} | {:.3} | {:.4} | {:.4} |",
+        off["offset_ent"][0].as_f64().unwrap(),
+        off["offset_std_ent"][0].as_f64().unwrap(),
+        white,
+        total
+    );
+    assert!(report.contains(&row), "{row}");
+    assert!(report.contains("The 1σ holds the residual field the sensor's own axes keep"));
     insta::assert_snapshot!("tern_2026_report_md", report);
     let results = std::fs::read_to_string(tern_run().join("results.json")).unwrap();
     insta::assert_snapshot!("tern_2026_results_json", results);
