@@ -179,6 +179,27 @@ fn offset_json_follows_the_contract() {
     assert_valid(&contract_entry_schema("offset"), &value);
     assert_eq!(value["offset_ent"], serde_json::json!([19.0, 19.0, 7.5]));
     assert_eq!(value["residual_ent"], serde_json::json!([2.0, 2.0, 1.5]));
+    // The text says what its standard error leaves out: one file gives no offset's 1σ.
+    let args: Vec<&str> = [
+        "analyse",
+        "offset",
+        file.to_str().unwrap(),
+        "--pair",
+        "x=1/2",
+        "--pair",
+        "y=1/2",
+        "--pair",
+        "z=3/4",
+    ]
+    .to_vec();
+    let text = fluxcamp(&args);
+    assert_eq!(text.status.code(), Some(0), "{}", stderr(&text));
+    let text = String::from_utf8_lossy(&text.stdout);
+    assert!(text.contains("Std. error, white [enT]"), "{text}");
+    assert!(
+        text.contains("the standard error takes the samples' scatter as white"),
+        "{text}"
+    );
 }
 
 #[test]

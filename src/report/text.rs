@@ -161,13 +161,13 @@ pub fn offset_block(fit: &OffsetCalibration) -> String {
     let _ = writeln!(out, "  Sensor Offsets:");
     let _ = writeln!(
         out,
-        "    {:<10}{:>12}{:>26}{:>22}",
-        "Component", "Offset [enT]", "Standard deviation [enT]", "Std. error [enT]"
+        "    {:<10}{:>12}{:>26}{:>25}",
+        "Component", "Offset [enT]", "Standard deviation [enT]", "Std. error, white [enT]"
     );
     for (i, name) in ["X", "Y", "Z"].iter().enumerate() {
         let _ = writeln!(
             out,
-            "    {:<10}{:>12}{:>26}{:>22}",
+            "    {:<10}{:>12}{:>26}{:>25}",
             name,
             fixed(fit.offset_ent[i], 2),
             fixed(fit.offset_std_ent[i], 3),
@@ -182,6 +182,10 @@ pub fn offset_block(fit: &OffsetCalibration) -> String {
     let _ = writeln!(
         out,
         "  Remark: Residual field is given in actual DUT coordinates, not in coil-coordinates!"
+    );
+    let _ = writeln!(
+        out,
+        "  Remark: the standard error takes the samples' scatter as white; the 1/f noise, the turns' disturbances, the drift and the residual field the sensor's own axes keep are not in it (a campaign's run gives the offset's 1σ with them)."
     );
     let pairs: Vec<String> = ["x", "y", "z"]
         .iter()
