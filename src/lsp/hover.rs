@@ -382,3 +382,26 @@ fn code_at(text: &str, offset: usize) -> Option<(String, Span)> {
         Span::new(line_start + start, line_start + end),
     ))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_program_of_field_vectors_is_described_by_its_settings() {
+        let text = "campaign \"v\" { source twin 't.twin.toml' }\nprogram ROT.MAG linearity {\n    rotate 2000 nT in X_c Y_c step 30 deg\n    vector 1000 nT, -500 nT, 0 nT\n    dwell 20 s, zero between\n}\nday 2014-01-10 {\n    data {\n        '14-01-10\\17-37-32.CCR'  ROT.MAG\n    }\n}\n";
+        let doc = crate::lsp::document::Document::new(text.to_owned(), None);
+        let at = text.rfind("ROT.MAG").unwrap() + 2;
+        let (shown, _) = hover(&doc, at).expect("a hover");
+        assert!(shown.contains("13 field vectors"), "{shown}");
+        assert!(
+            shown.contains("- `rotate 2000 nT in X_c Y_c step 30 deg`"),
+            "{shown}"
+        );
+        assert!(
+            shown.contains("- `vector 1000 nT, -500 nT, 0 nT`"),
+            "{shown}"
+        );
+        assert!(shown.contains("zero field between the vectors"), "{shown}");
+    }
+}
