@@ -160,7 +160,7 @@ fn offset_json_follows_the_contract() {
         }
     }
     let file = write_file(dir.path(), "off.csv", samples);
-    let out = fluxcamp(&[
+    let args = [
         "analyse",
         "offset",
         file.to_str().unwrap(),
@@ -170,9 +170,8 @@ fn offset_json_follows_the_contract() {
         "y=1/2",
         "--pair",
         "z=3/4",
-        "--format",
-        "json",
-    ]);
+    ];
+    let out = fluxcamp(&[&args[..], &["--format", "json"]].concat());
     assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
     let value: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_valid(&entry_schema("offset"), &value);
@@ -180,18 +179,6 @@ fn offset_json_follows_the_contract() {
     assert_eq!(value["offset_ent"], serde_json::json!([19.0, 19.0, 7.5]));
     assert_eq!(value["residual_ent"], serde_json::json!([2.0, 2.0, 1.5]));
     // The text says what its standard error leaves out: one file gives no offset's 1σ.
-    let args: Vec<&str> = [
-        "analyse",
-        "offset",
-        file.to_str().unwrap(),
-        "--pair",
-        "x=1/2",
-        "--pair",
-        "y=1/2",
-        "--pair",
-        "z=3/4",
-    ]
-    .to_vec();
     let text = fluxcamp(&args);
     assert_eq!(text.status.code(), Some(0), "{}", stderr(&text));
     let text = String::from_utf8_lossy(&text.stdout);

@@ -302,16 +302,20 @@ mod programs {
     use super::common;
     use fluxcamp::check::{Severity, check_str};
 
-    /// TERN's campaign with its linearity program's levels written as `levels`.
-    fn tern_with_levels(dir: &std::path::Path, levels: &str) -> std::path::PathBuf {
+    /// TERN's campaign in `dir`, with `from` in its text written as `to`.
+    fn tern_with(dir: &std::path::Path, from: &str, to: &str) -> std::path::PathBuf {
         let twin = "tern_fgm.twin.toml";
         std::fs::copy(format!("campaigns/{twin}"), dir.join(twin)).unwrap();
-        let range = "levels ±5000 nT to ±45000 nT step 10000 nT";
         let text = std::fs::read_to_string("campaigns/tern_2026.camp").unwrap();
-        assert!(text.contains(range));
+        assert!(text.contains(from));
         let file = dir.join("tern.camp");
-        std::fs::write(&file, text.replace(range, levels)).unwrap();
+        std::fs::write(&file, text.replace(from, to)).unwrap();
         file
+    }
+
+    /// TERN's campaign with its linearity program's levels written as `levels`.
+    fn tern_with_levels(dir: &std::path::Path, levels: &str) -> std::path::PathBuf {
+        tern_with(dir, "levels ±5000 nT to ±45000 nT step 10000 nT", levels)
     }
 
     /// The range written out as its list plays the very same program: every linear result is the
@@ -334,14 +338,8 @@ mod programs {
 
     /// TERN's campaign with its linearity program's axes and levels written as `fields`.
     fn tern_with_fields(dir: &std::path::Path, fields: &str) -> std::path::PathBuf {
-        let twin = "tern_fgm.twin.toml";
-        std::fs::copy(format!("campaigns/{twin}"), dir.join(twin)).unwrap();
         let stepped = "axes X_c Y_c Z_c\n    levels ±5000 nT to ±45000 nT step 10000 nT";
-        let text = std::fs::read_to_string("campaigns/tern_2026.camp").unwrap();
-        assert!(text.contains(stepped));
-        let file = dir.join("tern.camp");
-        std::fs::write(&file, text.replace(stepped, fields)).unwrap();
-        file
+        tern_with(dir, stepped, fields)
     }
 
     /// Each `σ` and `ξ` of `listed`'s linear runs within 5 of its 1σ of a difference from

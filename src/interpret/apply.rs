@@ -214,7 +214,7 @@ pub fn apply_instrument(
         calibration.part.as_ref(),
     )?;
     let samples = &measurement.samples;
-    let matrix = |m: &[[f64; 3]; 3]| Matrix3::from_fn(|r, c| m[r][c]);
+    let matrix = crate::results::matrix3;
     let mounting = matrix(&calibration.rotation.r_nom) * matrix(&calibration.rotation.rho);
     let [lo, hi] = calibration.validity.sensor_temperature_range_c;
     // The rotation's 1σ as a small turn about each axis (the angles λ, μ, ν are those between

@@ -7,11 +7,7 @@ use nalgebra::{Matrix3, Vector3};
 use std::collections::BTreeMap;
 
 use crate::plan::{Plan, PlannedKind, PlannedStep};
-use crate::results::{LinearResult, OffsetResult};
-
-fn matrix(m: &crate::results::Mat3) -> Matrix3<f64> {
-    Matrix3::from_fn(|r, c| m[r][c])
-}
+use crate::results::{LinearResult, OffsetResult, matrix3};
 
 /// The leak \[enT\] of `offset` (see [`crate::engine::offset::residual_field_leak`]); `None`
 /// where the campaign calibrates the step's sensor and range in no linear step, or a position's
@@ -46,7 +42,7 @@ pub(super) fn offset_leak(
             Some((
                 position.parse().ok(),
                 r.mean_sensor_temperature_c,
-                matrix(&r.phi),
+                matrix3(&r.phi),
             ))
         })
         .collect();

@@ -15,11 +15,7 @@ use crate::plan::uncertainty::{
     Parts, ThermalInput, frequency_parts, linear_parts, offset_parts, thermal_parts, total,
     uncertainty_keys,
 };
-use crate::results::{Mat3, Results};
-
-fn matrix(m: &Mat3) -> nalgebra::Matrix3<f64> {
-    nalgebra::Matrix3::from_fn(|r, c| m[r][c])
-}
+use crate::results::{Results, matrix3 as matrix};
 
 /// The thermal polynomials whose inputs' statistical 1σ the data-driven parts read, and the
 /// key of that 1σ in an input's statistical part.

@@ -20,6 +20,6 @@ pub mod thermal;
 pub use run::{CampaignInfo, Failure, PartResult, Results};
 pub use steps::{
     AmplitudeResult, FrequencyResult, LinearResult, Mat3, MeanTemperature, MisalignmentResult,
-    ModelErrorResult, OffsetResult, OffsetTrend, PairResult, PositionResult, Stats3Result,
+    ModelErrorResult, OffsetResult, OffsetTrend, PairResult, PositionResult, Stats3Result, matrix3,
 };
 pub use thermal::ThermalResult;

@@ -18,6 +18,11 @@ pub(super) fn mat3(m: &Matrix3<f64>) -> Mat3 {
     [0, 1, 2].map(|r| [0, 1, 2].map(|c| m[(r, c)]))
 }
 
+/// A results matrix back as nalgebra's, for the computations that take a result's `Φ`.
+pub fn matrix3(m: &Mat3) -> Matrix3<f64> {
+    Matrix3::from_fn(|r, c| m[r][c])
+}
+
 fn vec3(v: &Vector3<f64>) -> [f64; 3] {
     [v.x, v.y, v.z]
 }
