@@ -50,36 +50,58 @@ fn check_excitation(c: &Campaign, diags: &mut Vec<Diagnostic>) {
     // (program, trend order) already judged.
     let mut seen: Vec<(String, usize)> = Vec::new();
     for planned in &plan.steps {
-        let PlannedKind::Linear { file, options, .. } = &planned.kind else {
+        let PlannedKind::Linear { files, options, .. } = &planned.kind else {
             continue;
         };
         // Each step at its mode's rate, or the instrument's.
         let Some(rate_hz) = planned.part.sample_rate_hz else {
             continue;
         };
-        let (Some(recording), Some(row), Some(step)) = (
-            plan.recordings.recordings.iter().find(|r| &r.file == file),
-            c.days
-                .iter()
-                .flat_map(|d| &d.rows)
-                .find(|r| &r.file.value == file),
-            c.steps.iter().find(|s| s.name.value == planned.id),
-        ) else {
+        let Some(step) = c.steps.iter().find(|s| s.name.value == planned.id) else {
             continue;
         };
-        let key = (row.program.value.clone(), options.trend_order);
+        // Every run's recording and data row.
+        let runs: Option<Vec<_>> = files
+            .iter()
+            .map(|file| {
+                Some((
+                    plan.recordings
+                        .recordings
+                        .iter()
+                        .find(|r| &r.file == file)?,
+                    c.days
+                        .iter()
+                        .flat_map(|d| &d.rows)
+                        .find(|r| &r.file.value == file)?,
+                ))
+            })
+            .collect();
+        let Some(runs) = runs else {
+            continue;
+        };
+        let Some(&(_, row)) = runs.first() else {
+            continue;
+        };
+        let programs: Vec<&str> = runs.iter().map(|(_, r)| r.program.value.as_str()).collect();
+        let key = (programs.join(" "), options.trend_order);
         if seen.contains(&key) {
             continue;
         }
         seen.push(key);
-        let design = crate::plan::predict::linear_design(
-            &recording.program,
-            rate_hz,
-            options.settle_s,
-            options.step_tolerance_nt,
-            recording.start_s,
-        );
-        let Some(inflation) = crate::engine::predict::field_inflation(&design, options.trend_order)
+        let designs: Vec<_> = runs
+            .iter()
+            .map(|(recording, _)| {
+                crate::plan::predict::linear_design(
+                    &recording.program,
+                    rate_hz,
+                    options.settle_s,
+                    options.step_tolerance_nt,
+                    recording.start_s,
+                )
+            })
+            .collect();
+        let Some(inflation) =
+            crate::engine::predict::field_inflation_runs(&designs, options.trend_order)
         else {
             continue;
         };
@@ -94,10 +116,11 @@ fn check_excitation(c: &Campaign, diags: &mut Vec<Diagnostic>) {
         let mut d = Diagnostic::warning(
             "camp::design::weak_excitation",
             format!(
-                "`{}`'s program {} barely excites {} apart from the offset's trend: the fit can \
+                "`{}`'s {} {} barely excites {} apart from the offset's trend: the fit can \
                  hardly tell the response to {} from the offset's drift",
                 planned.id,
-                row.program.value,
+                if programs.len() == 1 { "program" } else { "programs" },
+                programs.join(", "),
                 match named.split_last() {
                     Some((last, [])) => last.to_string(),
                     Some((last, rest)) => format!("{} and {last}", rest.join(", ")),

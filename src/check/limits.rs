@@ -142,15 +142,13 @@ fn check_vectors_excite(
 /// trend needs (`camp::step::too_few_samples`).
 fn check_linear_samples(
     step: &crate::syntax::Step,
+    file: &Spanned<String>,
     own: &crate::syntax::LinearSettings,
     defaults: Option<&crate::syntax::LinearSettings>,
     program: &Program,
     rate_hz: Option<f64>,
     diags: &mut Vec<Diagnostic>,
 ) {
-    let Some(file) = step.kind.file() else {
-        return;
-    };
     let settings = own.merged(defaults);
     if let (Some(rate), Some(blocks), Some(dwell), Some(order)) = (
         rate_hz,
@@ -179,6 +177,99 @@ fn check_linear_samples(
     }
 }
 
+/// A program within its own limits may still record more samples than any file holds at a
+/// high rate: the twin would refuse it and the analyses could not hold it
+/// (`camp::step::too_many_samples`). False when the recording is too long.
+fn recording_fits(
+    step: &crate::syntax::Step,
+    file: &Spanned<String>,
+    program: &Program,
+    rate_hz: Option<f64>,
+    diags: &mut Vec<Diagnostic>,
+) -> bool {
+    if let (Some(rate), Some((_, duration_s))) = (rate_hz, program_length(program))
+        && duration_s * rate > MAX_RECORDING_SAMPLES as f64
+    {
+        diags.push(
+                Diagnostic::error(
+                    "camp::step::too_many_samples",
+                    format!(
+                        "`{}` would read at least {:.1e} samples ({} lasts {:.0} s at {rate} Hz); a recording holds at most {MAX_RECORDING_SAMPLES}",
+                        step.name.value,
+                        duration_s * rate,
+                        program.name.value,
+                        duration_s
+                    ),
+                )
+                .label(file.span, "recorded with that program")
+                .help("check the sample rate of the instrument or of the step's mode, and the program's dwell and steps"),
+            );
+        return false;
+    }
+    true
+}
+
+/// The runs of a linear step over several files that together leave a coil axis without
+/// field, or whose fields lie in one plane (`camp::step::axis_not_excited`): each run may
+/// drive one axis only, but `Φ` needs all three from the runs together.
+fn check_runs_excite(
+    step: &crate::syntax::Step,
+    runs: &[(&Spanned<String>, &Program)],
+    diags: &mut Vec<Diagnostic>,
+) {
+    let mut directions: Vec<nalgebra::Vector3<f64>> = Vec::new();
+    for (_, program) in runs {
+        if program.vectors.is_empty() {
+            let axes: Vec<CoilAxis> = if program.axes.is_empty() {
+                CoilAxis::ALL.to_vec()
+            } else {
+                program.axes.iter().map(|a| a.value).collect()
+            };
+            directions.extend(axes.iter().map(|a| nalgebra::Vector3::ith(a.index(), 1.0)));
+        } else {
+            directions.extend(
+                program
+                    .vectors
+                    .iter()
+                    .map(|v| nalgebra::Vector3::from(v.value)),
+            );
+        }
+    }
+    let scatter: nalgebra::Matrix3<f64> = directions.iter().map(|v| v * v.transpose()).sum();
+    let eigen = scatter.symmetric_eigenvalues();
+    let (smallest, largest) = (eigen.min(), eigen.max());
+    if largest > 0.0 && smallest > 1e-6 * largest {
+        return;
+    }
+    let unexcited: Vec<String> = CoilAxis::ALL
+        .into_iter()
+        .filter(|a| directions.iter().all(|v| v[a.index()] == 0.0))
+        .map(|a| a.to_string())
+        .collect();
+    let what = if unexcited.is_empty() {
+        "their fields lie in one plane".to_owned()
+    } else {
+        format!(
+            "{} never carries a field in any of them",
+            unexcited.join(" and ")
+        )
+    };
+    let mut d = Diagnostic::error(
+        "camp::step::axis_not_excited",
+        format!(
+            "`{}` cannot determine Φ from its {} runs: {what}",
+            step.name.value,
+            runs.len()
+        ),
+    );
+    for (file, program) in runs {
+        d = d.label(file.span, format!("recorded with {}", program.name.value));
+    }
+    diags.push(d.help(
+        "the runs of one calibration together need fields along all three coil axes: add the run that drives the missing axis",
+    ));
+}
+
 /// Checks every measurement step against the engine's limits.
 pub fn check_limits(c: &Campaign, diags: &mut Vec<Diagnostic>) {
     check_programs(c, diags);
@@ -194,34 +285,43 @@ pub fn check_limits(c: &Campaign, diags: &mut Vec<Diagnostic>) {
             .as_ref()
             .and_then(|i| i.rate_of(&step.part))
             .filter(|r| r.is_finite() && *r > 0.0);
+        if let StepKind::Linear(own) = &step.kind
+            && own.files.len() > 1
+        {
+            let runs: Vec<(&Spanned<String>, &Program)> = own
+                .files
+                .iter()
+                .filter_map(|f| Some((f, program_of_file(&f.value)?)))
+                .collect();
+            let mut fits = true;
+            for (file, program) in &runs {
+                if !recording_fits(step, file, program, rate_hz, diags) {
+                    fits = false;
+                    continue;
+                }
+                if program.kind.value == ProgramKind::Linearity {
+                    check_linear_samples(step, file, own, defaults, program, rate_hz, diags);
+                }
+            }
+            let linearity: Vec<(&Spanned<String>, &Program)> = runs
+                .into_iter()
+                .filter(|(_, p)| p.kind.value == ProgramKind::Linearity)
+                .collect();
+            if fits && linearity.len() == own.files.len() {
+                check_runs_excite(step, &linearity, diags);
+            }
+            continue;
+        }
         let Some(program) = program_of_file(&file.value) else {
             continue;
         };
-        // A program within its own limits may still record more samples than any file holds
-        // at a high rate: the twin would refuse it and the analyses could not hold it.
-        if let (Some(rate), Some((_, duration_s))) = (rate_hz, program_length(program))
-            && duration_s * rate > MAX_RECORDING_SAMPLES as f64
-        {
-            diags.push(
-                Diagnostic::error(
-                    "camp::step::too_many_samples",
-                    format!(
-                        "`{}` would read at least {:.1e} samples ({} lasts {:.0} s at {rate} Hz); a recording holds at most {MAX_RECORDING_SAMPLES}",
-                        step.name.value,
-                        duration_s * rate,
-                        program.name.value,
-                        duration_s
-                    ),
-                )
-                .label(file.span, "recorded with that program")
-                .help("check the sample rate of the instrument or of the step's mode, and the program's dwell and steps"),
-            );
+        if !recording_fits(step, file, program, rate_hz, diags) {
             continue;
         }
         match (&step.kind, program.kind.value) {
             (StepKind::Linear(own), ProgramKind::Linearity) if !program.vectors.is_empty() => {
                 check_vectors_excite(step, file.span, program, diags);
-                check_linear_samples(step, own, defaults, program, rate_hz, diags);
+                check_linear_samples(step, file, own, defaults, program, rate_hz, diags);
             }
             (StepKind::Linear(own), ProgramKind::Linearity) => {
                 let missing: Vec<CoilAxis> = CoilAxis::ALL
@@ -249,7 +349,7 @@ pub fn check_limits(c: &Campaign, diags: &mut Vec<Diagnostic>) {
                         "a linear calibration needs field steps on all three coil axes, like `axes X_c Y_c Z_c`",
                     ));
                 }
-                check_linear_samples(step, own, defaults, program, rate_hz, diags);
+                check_linear_samples(step, file, own, defaults, program, rate_hz, diags);
             }
             (StepKind::Offset(settings), ProgramKind::Offset) => {
                 // The `position` column of a measurement file is a number: an offset analysis

@@ -120,7 +120,7 @@ fn missing_files(c: &Campaign, root: &Path, data: &Spanned<String>, diags: &mut 
         let analysing: Vec<&str> = c
             .steps
             .iter()
-            .filter(|s| s.kind.file().is_some_and(|f| f.value == row.file.value))
+            .filter(|s| s.kind.files().iter().any(|f| f.value == row.file.value))
             .map(|s| s.name.value.as_str())
             .collect();
         let message = format!(

@@ -213,12 +213,21 @@ pub fn run_to(args: &PlanArgs, out: &mut dyn Write, err: &mut dyn Write) -> u8 {
                     }
                 )?;
                 let mut details: Vec<String> = Vec::new();
-                if let Some(file) = step.file() {
-                    details.push(format!("file '{file}'"));
+                match step.files().as_slice() {
+                    [] => {}
+                    [file] => details.push(format!("file '{file}'")),
+                    runs => details.push(format!(
+                        "files {}",
+                        runs.iter()
+                            .map(|f| format!("'{f}'"))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    )),
                 }
                 details.extend(
                     view.settings
                         .iter()
+                        .filter(|(k, _)| **k != "files")
                         .map(|(k, v)| format!("{k} {}", crate::plan::setting_text(v))),
                 );
                 writeln!(out, "{stem}  {}", details.join(", "))?;

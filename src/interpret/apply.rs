@@ -10,9 +10,9 @@ use nalgebra::{Matrix3, Vector3};
 use crate::data::fingerprint::HashingReader;
 use crate::data::measurement::{ReadOptions, read_measurement_with};
 use crate::engine::Misalignment;
-use crate::results::LinearResult;
 use crate::results::instrument::{self, InstrumentCalibration};
 use crate::results::parameters::ParameterFile;
+use crate::results::{LinearResult, LinearRun};
 
 /// The calibrated samples of one file.
 #[derive(Debug, Clone, PartialEq)]
@@ -112,11 +112,14 @@ pub fn apply_linear(
     name: &str,
 ) -> Result<Calibrated, ApplyError> {
     let parameters = &calibration.parameters;
-    let trend = parameters.b_or_trend.as_ref().ok_or_else(|| {
-        ApplyError::Calibration(
-            "the file holds no offset trend B^or(t) (written before fluxcamp recorded it); run the campaign again".to_owned(),
-        )
-    })?;
+    let trend = match parameters.runs.as_slice() {
+        [] => parameters.b_or_trend.as_ref().ok_or_else(|| {
+            ApplyError::Calibration(
+                "the file holds no offset trend B^or(t) (written before fluxcamp recorded it); run the campaign again".to_owned(),
+            )
+        })?,
+        runs => &run_of(runs, name)?.b_or_trend,
+    };
     let (measurement, input_sha256) = read_samples(
         input,
         name,
@@ -146,6 +149,39 @@ pub fn apply_linear(
         out.applied_nt.push([applied.x, applied.y, applied.z]);
     }
     Ok(out)
+}
+
+/// Whether the file named `name` (a path as given, with `/` or `\\`) is the run recorded as
+/// `run`: its path ends with the run's, perhaps with an extension added (`09-10-00.CCR.csv`).
+fn is_run(name: &str, run: &str) -> bool {
+    let (name, run) = (name.replace('\\', "/"), run.replace('\\', "/"));
+    name.match_indices(run.as_str()).any(|(at, _)| {
+        let rest = &name[at + run.len()..];
+        (at == 0 || name[..at].ends_with('/'))
+            && (rest.is_empty() || (rest.starts_with('.') && !rest.contains('/')))
+    })
+}
+
+/// The run of a calibration over several files that the file `name` is: each run has its
+/// own offset trend, and another run's would shift every sample by the difference.
+fn run_of<'a>(runs: &'a [LinearRun], name: &str) -> Result<&'a LinearRun, ApplyError> {
+    let matching: Vec<&LinearRun> = runs.iter().filter(|r| is_run(name, &r.file)).collect();
+    match matching.as_slice() {
+        [one] => Ok(one),
+        _ => Err(ApplyError::Calibration(format!(
+            "the calibration was fitted to {} runs, each with an offset trend B^or(t) of its own, and '{name}' is {} of them ({}): give the file under its run's name",
+            runs.len(),
+            if matching.is_empty() {
+                "none"
+            } else {
+                "more than one"
+            },
+            runs.iter()
+                .map(|r| format!("'{}'", r.file))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ))),
+    }
 }
 
 /// What a file is, from its `format`: a step's linear file or the combined calibration.
@@ -455,4 +491,68 @@ pub fn to_csv(
         writer.flush()?;
     }
     Ok(bytes)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::results::OffsetTrend;
+
+    fn run(file: &str, b0: f64) -> LinearRun {
+        LinearRun {
+            file: file.to_owned(),
+            b_or_mean_nt: [b0; 3],
+            b_or_trend: OffsetTrend {
+                time_centre_s: 0.0,
+                time_half_span_s: 1.0,
+                coefficients_ent: vec![[b0; 3]],
+            },
+            mean_sensor_temperature_c: 20.0,
+            file_sha256: None,
+        }
+    }
+
+    /// A file is its run by the run's path, under any folder, with `/` or `\`, with an
+    /// extension added; another day's file of the same time is another run.
+    #[test]
+    fn a_file_is_the_run_its_path_ends_with() {
+        let run = "26-03-02\\09-14-00.CCR";
+        for name in [
+            "26-03-02\\09-14-00.CCR",
+            "data/26-03-02/09-14-00.CCR.csv",
+            "/abs/data/26-03-02/09-14-00.CCR",
+        ] {
+            assert!(is_run(name, run), "{name}");
+        }
+        for name in [
+            "26-03-03/09-14-00.CCR.csv",
+            "x26-03-02/09-14-00.CCR",
+            "26-03-02/09-14-00.CCR/inner.csv",
+            "<stdin>",
+        ] {
+            assert!(!is_run(name, run), "{name}");
+        }
+    }
+
+    /// The trend of the run the file is; a file that is no run, or more than one, is refused
+    /// with every run named, since another run's trend would shift every sample.
+    #[test]
+    fn each_run_applies_its_own_trend() {
+        let runs = [
+            run("26-03-02\\09-10-00.CCR", 1.0),
+            run("26-03-02\\09-14-00.CCR", 2.0),
+        ];
+        let picked = run_of(&runs, "data/26-03-02/09-14-00.CCR.csv").unwrap();
+        assert_eq!(picked.b_or_trend.at(0.0), [2.0; 3]);
+        let refused = run_of(&runs, "data/26-03-02/12-10-00.CCR.csv")
+            .unwrap_err()
+            .to_string();
+        assert!(refused.contains("is none of them"), "{refused}");
+        assert!(
+            refused.contains("'26-03-02\\09-10-00.CCR', '26-03-02\\09-14-00.CCR'"),
+            "{refused}"
+        );
+        let twice = [run("a.CCR", 1.0), run("a.CCR", 2.0)];
+        assert!(run_of(&twice, "a.CCR").is_err());
+    }
 }

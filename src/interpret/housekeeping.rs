@@ -10,21 +10,33 @@ use std::collections::BTreeMap;
 /// channel, or why it could not be read.
 pub(super) type Means = BTreeMap<String, Result<f64, String>>;
 
-/// The means of `part`'s housekeeping channels over `file`.
-pub(super) fn means(source: &dyn DataSource, file: &str, part: &StepPart) -> Means {
+/// The means of `part`'s housekeeping channels over `files`, every sample of every file
+/// alike (a calibration over several runs takes its temperature so).
+pub(super) fn means(source: &dyn DataSource, files: &[&str], part: &StepPart) -> Means {
     part.housekeeping
         .iter()
         .map(|h| {
-            let mean = source
-                .load_reading(file, &part.reading.in_housekeeping(&h.column))
-                .map_err(|e| e.to_string())
-                .and_then(|(samples, _)| {
-                    let n = samples.t_sensor_c.len();
-                    if n == 0 {
-                        return Err("the file has no samples".to_owned());
+            let reading = part.reading.in_housekeeping(&h.column);
+            let mut sum = 0.0;
+            let mut n = 0usize;
+            let mut failed = None;
+            for file in files {
+                match source.load_reading(file, &reading) {
+                    Ok((samples, _)) => {
+                        sum += samples.t_sensor_c.iter().sum::<f64>();
+                        n += samples.t_sensor_c.len();
                     }
-                    Ok(samples.t_sensor_c.iter().sum::<f64>() / n as f64)
-                });
+                    Err(e) => {
+                        failed = Some(e.to_string());
+                        break;
+                    }
+                }
+            }
+            let mean = match failed {
+                Some(why) => Err(why),
+                None if n == 0 => Err("the file has no samples".to_owned()),
+                None => Ok(sum / n as f64),
+            };
             (h.channel.clone(), mean)
         })
         .collect()

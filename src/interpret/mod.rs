@@ -12,6 +12,7 @@ pub mod analyse;
 pub mod apply;
 mod housekeeping;
 mod leak;
+mod measure;
 pub mod pdf;
 pub mod simulate;
 pub mod source;
@@ -23,18 +24,14 @@ use std::collections::BTreeMap;
 use std::time::Instant;
 
 use crate::data::DataSource;
-use crate::engine::frequency::{FrequencyAnalysis, analyse_frequency};
-use crate::engine::samples::check_rate;
 use crate::engine::thermal::{
     FrequencyStepSummary, thermal_frequency, thermal_linear_at, thermal_offset_at,
 };
-use crate::engine::{LinearCalibration, OffsetCalibration, calibrate_linear, calibrate_offset};
 use crate::plan::part::Housekeeping;
-use crate::plan::{Plan, PlannedKind, PlannedStep};
+use crate::plan::{Plan, PlannedKind};
 use crate::report::figure::{Figure, render_svg};
 use crate::report::figures::{
-    ChannelNames, TemperatureTrace, complete_temperature_profile, frequency_figures,
-    linear_figures, offset_figures, thermal_figures,
+    ChannelNames, TemperatureTrace, complete_temperature_profile, thermal_figures,
 };
 use crate::results::finite::first_non_finite;
 use crate::results::{
@@ -43,6 +40,7 @@ use crate::results::{
 use crate::syntax::ThermalKind;
 
 use crate::data::twin::TwinTruth;
+use measure::{Measured, Outcome, measure};
 pub use source::{SourceChoice, SourceProblem, open_source, read_twin, twin_contradiction};
 
 /// Time spent per phase of a run \[s\]; data and analysis are summed over the steps, which run
@@ -126,58 +124,6 @@ impl Run {
     pub fn computed(&self) -> usize {
         let r = &self.results;
         r.linear.len() + r.offset.len() + r.frequency.len() + r.thermal.len()
-    }
-}
-
-/// One measurement step computed: its outcome, the fingerprint of its file, and the time
-/// spent reading and analysing it \[s\].
-struct Measured {
-    index: usize,
-    outcome: Result<Outcome, String>,
-    digest: Option<String>,
-    /// The means of the housekeeping channels its thermal fits are against.
-    housekeeping: housekeeping::Means,
-    /// The step's figures (steps with a section of their own) and its temperature trace.
-    figures: Vec<Figure>,
-    trace: Option<TemperatureTrace>,
-    data_s: f64,
-    analysis_s: f64,
-    figures_s: f64,
-}
-
-/// The result of one measurement step.
-enum Outcome {
-    Linear(Box<LinearCalibration>, String),
-    Offset(Box<OffsetCalibration>),
-    Frequency(Box<FrequencyAnalysis>),
-}
-
-impl Outcome {
-    /// Where the entry this outcome gives in `results.json` holds a number that is not
-    /// finite, if anywhere.
-    fn non_finite(&self, id: &str, file: &str) -> Option<String> {
-        match self {
-            Outcome::Linear(fit, _) => first_non_finite(&LinearResult::new(id, file, None, fit)),
-            Outcome::Offset(fit) => first_non_finite(&OffsetResult::new(id, file, fit)),
-            Outcome::Frequency(fit) => first_non_finite(&FrequencyResult::new(id, file, fit)),
-        }
-    }
-}
-
-impl Measured {
-    /// A step that failed before it had samples.
-    fn failed(index: usize, error: String) -> Self {
-        Measured {
-            index,
-            outcome: Err(error),
-            digest: None,
-            housekeeping: Default::default(),
-            figures: Vec::new(),
-            trace: None,
-            data_s: 0.0,
-            analysis_s: 0.0,
-            figures_s: 0.0,
-        }
     }
 }
 
@@ -270,8 +216,16 @@ pub fn execute(
     let mut traces: BTreeMap<String, TemperatureTrace> = BTreeMap::new();
     for m in &mut measured {
         figures.append(&mut m.figures);
-        if let Some(t) = m.trace.take() {
-            traces.insert(plan.steps[m.index].id.clone(), t);
+        // A calibration over several runs: the first run under the step's id (the fits that
+        // take it read that), every run in the campaign's temperature profile.
+        let id = &plan.steps[m.index].id;
+        for (k, t) in std::mem::take(&mut m.traces).into_iter().enumerate() {
+            let key = if k == 0 {
+                id.clone()
+            } else {
+                format!("{id} run {}", k + 1)
+            };
+            traces.insert(key, t);
         }
     }
     let mut by_id: BTreeMap<&str, &Result<Outcome, String>> = BTreeMap::new();
@@ -279,25 +233,23 @@ pub fn execute(
     for Measured {
         index,
         outcome,
-        digest,
+        digests,
         housekeeping: step_means,
         ..
     } in &measured
     {
         let step = &plan.steps[*index];
         let file = step.file().unwrap_or_default();
-        if let Some(d) = digest {
-            results
-                .campaign
-                .data_sha256
-                .insert(file.to_string(), d.clone());
+        for (file, d) in digests {
+            results.campaign.data_sha256.insert(file.clone(), d.clone());
         }
         by_id.insert(step.id.as_str(), outcome);
         means.insert(step.id.as_str(), step_means);
         let read = housekeeping::read(step_means);
         match outcome {
-            Ok(Outcome::Linear(fit, position)) => results.linear.push(LinearResult {
+            Ok(Outcome::Linear(fit, position, runs)) => results.linear.push(LinearResult {
                 housekeeping_temperature_c: read,
+                runs: runs.clone(),
                 ..LinearResult::new(
                     &step.id,
                     file,
@@ -495,7 +447,7 @@ fn fit_thermal(
     let fitted = match kind {
         ThermalKind::Linear => {
             let ins = gather(inputs, by_id, missing, |o| match o {
-                Outcome::Linear(fit, _) => Some(fit.as_ref()),
+                Outcome::Linear(fit, ..) => Some(fit.as_ref()),
                 _ => None,
             });
             let ins = with_temperature(ins, temperature);
@@ -540,107 +492,4 @@ fn fit_thermal(
             r
         })
         .map_err(|e| e.to_string())
-}
-
-/// Reads and analyses the file of one measurement step, and draws its figures (where the
-/// report shows them: `figures`) while its samples are in memory.
-fn measure(
-    index: usize,
-    step: &PlannedStep,
-    figures: bool,
-    channels: &ChannelNames,
-    source: &dyn DataSource,
-    row_start: &BTreeMap<String, f64>,
-) -> Measured {
-    let file = step.file().unwrap_or_default();
-    let load_started = Instant::now();
-    let loaded = source.load_reading(file, &step.part.reading);
-    let data_s = load_started.elapsed().as_secs_f64();
-    let (samples, digest) = match loaded {
-        Ok(l) => l,
-        Err(e) => {
-            return Measured {
-                index,
-                outcome: Err(e.to_string()),
-                digest: None,
-                housekeeping: Default::default(),
-                figures: Vec::new(),
-                trace: None,
-                data_s,
-                analysis_s: 0.0,
-                figures_s: 0.0,
-            };
-        }
-    };
-    let analysis_started = Instant::now();
-    // Data at another rate than declared are another instrument's, or the wrong files: every
-    // duration the analysis derives from the declaration would be wrong.
-    let rate_checked = match step.part.sample_rate_hz {
-        Some(declared) => samples.check_rate(declared).map_err(|e| e.to_string()),
-        None => Ok(()),
-    };
-    let outcome = rate_checked.and_then(|()| match &step.kind {
-        PlannedKind::Linear {
-            position,
-            r_nom,
-            options,
-            ..
-        } => calibrate_linear(&samples, r_nom, options)
-            .map(|r| Outcome::Linear(Box::new(r), position.clone()))
-            .map_err(|e| e.to_string()),
-        PlannedKind::Offset {
-            pairs,
-            rotations,
-            options,
-            ..
-        } => calibrate_offset(&samples, pairs, rotations, options)
-            .map(|r| Outcome::Offset(Box::new(r)))
-            .map_err(|e| e.to_string()),
-        PlannedKind::Frequency { options, .. } => analyse_frequency(&samples, options)
-            .and_then(|r| {
-                if let Some(declared) = step.part.sample_rate_hz {
-                    check_rate(declared, r.fs_mean_hz, "the fitted sampling frequency f_s")?;
-                }
-                Ok(Outcome::Frequency(Box::new(r)))
-            })
-            .map_err(|e| e.to_string()),
-        PlannedKind::Thermal { .. } => Err("a thermal step reads no file".to_string()),
-    });
-    // A number that is not finite is never written: the step fails instead, and draws nothing.
-    let outcome = outcome.and_then(|o| match o.non_finite(&step.id, file) {
-        Some(path) => Err(format!(
-            "the analysis gave a number that is not finite ({path}); nothing of this step is written"
-        )),
-        None => Ok(o),
-    });
-    let analysis_s = analysis_started.elapsed().as_secs_f64();
-    let figures_started = Instant::now();
-    let trace = row_start
-        .get(file)
-        .map(|start_s| TemperatureTrace::new(*start_s, &samples));
-    let figures = match (&outcome, &step.kind) {
-        _ if !figures => Vec::new(),
-        (Ok(Outcome::Linear(fit, _)), PlannedKind::Linear { options, .. }) => {
-            linear_figures(&step.id, &samples, fit, options, channels)
-        }
-        (Ok(Outcome::Offset(_)), _) => offset_figures(&step.id, &samples, channels),
-        (Ok(Outcome::Frequency(fit)), _) => frequency_figures(&step.id, &samples, fit, channels),
-        _ => Vec::new(),
-    };
-    let housekeeping = if outcome.is_ok() {
-        housekeeping::means(source, file, &step.part)
-    } else {
-        Default::default()
-    };
-    Measured {
-        index,
-        outcome,
-        digest,
-        housekeeping,
-        figures,
-        trace,
-        data_s,
-        analysis_s,
-        figures_s: figures_started.elapsed().as_secs_f64(),
-    }
 }

@@ -29,7 +29,7 @@ pub struct ToSimulate {
 /// rows an analysis step reads.
 pub fn setups_to_simulate(plan: &Plan, truth: &TwinTruth, only_analysed: bool) -> ToSimulate {
     let planned = &plan.recordings;
-    let analysed: BTreeSet<&str> = plan.steps.iter().filter_map(|s| s.file()).collect();
+    let analysed: BTreeSet<&str> = plan.steps.iter().flat_map(|s| s.files()).collect();
     let keep = |file: &str| !only_analysed || analysed.contains(file);
     let recordings: Vec<_> = planned
         .recordings
@@ -65,7 +65,7 @@ impl Sensors {
     pub fn of(plan: &Plan) -> Self {
         let mut readings: BTreeMap<String, Vec<Reading>> = BTreeMap::new();
         for step in &plan.steps {
-            if let Some(file) = step.file() {
+            for file in step.files() {
                 let seen = readings.entry(file.to_owned()).or_default();
                 if !seen.contains(&step.part.reading) {
                     seen.push(step.part.reading.clone());

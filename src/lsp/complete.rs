@@ -225,12 +225,16 @@ fn names(doc: &Document, kind: Kind) -> Vec<CompletionItem> {
 }
 
 /// The words of the statement line that opens each block around `offset`, outermost first, and
-/// the words of the cursor's own line before it; quotes and comments are skipped as the grammar
-/// skips them, so an unbalanced quote on an earlier line does not confuse it.
-pub(super) fn context(text: &str, offset: usize) -> (Vec<Vec<String>>, bool, Vec<String>) {
+/// the setting whose `[…]` list the cursor is in (`inputs`, `files`), and the words of the
+/// cursor's own line before it; quotes and comments are skipped as the grammar skips them, so
+/// an unbalanced quote on an earlier line does not confuse it.
+pub(super) fn context(
+    text: &str,
+    offset: usize,
+) -> (Vec<Vec<String>>, Option<String>, Vec<String>) {
     let before = text.get(..offset).unwrap_or(text);
     let mut blocks: Vec<Vec<String>> = Vec::new();
-    let mut in_inputs_list = false;
+    let mut in_list: Option<String> = None;
     let mut line: Vec<String> = Vec::new();
     let mut word = String::new();
     let mut chars = before.chars().peekable();
@@ -276,15 +280,18 @@ pub(super) fn context(text: &str, offset: usize) -> (Vec<Vec<String>>, bool, Vec
             }
             '[' => {
                 flush(&mut word, &mut line);
-                in_inputs_list = line.last().is_some_and(|w| w == "inputs");
+                in_list = line
+                    .last()
+                    .filter(|w| matches!(w.as_str(), "inputs" | "files"))
+                    .cloned();
             }
             ']' => {
                 flush(&mut word, &mut line);
-                in_inputs_list = false;
+                in_list = None;
             }
             '\n' | '\r' | ';' => {
                 flush(&mut word, &mut line);
-                if !in_inputs_list {
+                if in_list.is_none() {
                     line.clear();
                 }
             }
@@ -293,11 +300,11 @@ pub(super) fn context(text: &str, offset: usize) -> (Vec<Vec<String>>, bool, Vec
         }
     }
     // The word being typed is what completion replaces; the words before it decide.
-    (blocks, in_inputs_list, line)
+    (blocks, in_list, line)
 }
 
 fn wanted(text: &str, offset: usize) -> Wanted {
-    let (blocks, in_inputs_list, line) = context(text, offset);
+    let (blocks, in_list, line) = context(text, offset);
     let typing = text
         .get(..offset)
         .and_then(|t| t.chars().last())
@@ -306,8 +313,10 @@ fn wanted(text: &str, offset: usize) -> Wanted {
     if typing {
         before.pop();
     }
-    if in_inputs_list {
-        return Wanted::Names(Kind::Step);
+    match in_list.as_deref() {
+        Some("inputs") => return Wanted::Names(Kind::Step),
+        Some(_) => return Wanted::Names(Kind::File),
+        None => {}
     }
     let head: Vec<&str> = blocks
         .last()
@@ -323,7 +332,7 @@ fn wanted(text: &str, offset: usize) -> Wanted {
     }
     match last {
         Some("position" | "visit") => return Wanted::Names(Kind::Position),
-        Some("file") => return Wanted::Names(Kind::File),
+        Some("file" | "files") => return Wanted::Names(Kind::File),
         Some("inputs") => return Wanted::Names(Kind::Step),
         Some(w) if is_number(w) => return Wanted::Units,
         _ => {}

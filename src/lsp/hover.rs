@@ -254,7 +254,7 @@ fn step(doc: &Document, campaign: &Campaign, name: &str) -> Option<String> {
             }
         }
         None => {
-            if let Some(file) = step.kind.file() {
+            for file in step.kind.files() {
                 let _ = write!(s, "\n\nfile `'{}'`", file.value);
             }
             s.push_str("\n\n(no plan until the campaign checks without errors)");
@@ -302,7 +302,7 @@ fn file(campaign: &Campaign, o: &Occurrence) -> Option<String> {
     let steps: Vec<&str> = campaign
         .steps
         .iter()
-        .filter(|s| s.kind.file().is_some_and(|f| f.value == o.name))
+        .filter(|s| s.kind.files().iter().any(|f| f.value == o.name))
         .map(|s| s.name.value.as_str())
         .collect();
     if steps.is_empty() {

@@ -102,7 +102,7 @@ impl Index {
         }
         for step in &campaign.steps {
             add(Kind::Step, &step.name, true);
-            if let Some(f) = step.kind.file() {
+            for f in step.kind.files() {
                 add(Kind::File, f, false);
             }
             match &step.kind {

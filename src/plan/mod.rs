@@ -56,7 +56,9 @@ pub fn lower(campaign: &Campaign) -> Result<Plan, Vec<String>> {
         let kind = match &step.kind {
             StepKind::Linear(own) => {
                 let s = own.merged(defaults);
-                let Some(file) = s.file.as_ref().map(|f| f.value.clone()) else {
+                let files: Vec<String> =
+                    step.kind.files().iter().map(|f| f.value.clone()).collect();
+                let Some(file) = files.first().cloned() else {
                     problems.push(format!("step {id}: no file"));
                     continue;
                 };
@@ -83,7 +85,7 @@ pub fn lower(campaign: &Campaign) -> Result<Plan, Vec<String>> {
                     options.settle_s = settle.value.value;
                 }
                 PlannedKind::Linear {
-                    file,
+                    files,
                     position: position.unwrap_or_default(),
                     r_nom: mounted(r_nom),
                     options,

@@ -110,10 +110,10 @@ impl FrequencySetup {
 /// What one step computes, with its inputs resolved.
 #[derive(Debug, Clone, PartialEq)]
 pub enum PlannedKind {
-    /// A linear calibration of one file.
+    /// A linear calibration of one file, or of several runs in one position.
     Linear {
-        /// The file, as the campaign writes it.
-        file: String,
+        /// The files, as the campaign writes them: one, or each run of the calibration.
+        files: Vec<String>,
         /// The position the sensor was in.
         position: String,
         /// `R_nom` of that position.
@@ -179,10 +179,18 @@ impl PlannedStep {
     /// The measurement file the step reads, if any.
     pub fn file(&self) -> Option<&str> {
         match &self.kind {
-            PlannedKind::Linear { file, .. }
-            | PlannedKind::Offset { file, .. }
-            | PlannedKind::Frequency { file, .. } => Some(file),
+            PlannedKind::Linear { files, .. } => files.first().map(String::as_str),
+            PlannedKind::Offset { file, .. } | PlannedKind::Frequency { file, .. } => Some(file),
             PlannedKind::Thermal { .. } => None,
+        }
+    }
+
+    /// Every measurement file the step reads, in order: one, or each run of a linear
+    /// calibration over several.
+    pub fn files(&self) -> Vec<&str> {
+        match &self.kind {
+            PlannedKind::Linear { files, .. } => files.iter().map(String::as_str).collect(),
+            _ => self.file().into_iter().collect(),
         }
     }
 
@@ -382,13 +390,16 @@ impl PlannedStep {
         let position = |p: &str| p.parse::<i64>().map_or_else(|_| json!(p), |n| json!(n));
         let kind = match &self.kind {
             PlannedKind::Linear {
+                files,
                 position: at,
                 r_nom,
                 options,
                 facility,
-                ..
             } => {
                 settings.insert("position", position(at));
+                if files.len() > 1 {
+                    settings.insert("files", json!(files));
+                }
                 if let Some(source) = &facility.field_source {
                     settings.insert("field_source", json!(source));
                 }

@@ -19,7 +19,8 @@ pub mod thermal;
 
 pub use run::{CampaignInfo, Failure, PartResult, Results};
 pub use steps::{
-    AmplitudeResult, FrequencyResult, LinearResult, Mat3, MeanTemperature, MisalignmentResult,
-    ModelErrorResult, OffsetResult, OffsetTrend, PairResult, PositionResult, Stats3Result, matrix3,
+    AmplitudeResult, FrequencyResult, LinearResult, LinearRun, Mat3, MeanTemperature,
+    MisalignmentResult, ModelErrorResult, OffsetResult, OffsetTrend, PairResult, PositionResult,
+    Stats3Result, matrix3,
 };
 pub use thermal::ThermalResult;

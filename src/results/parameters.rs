@@ -49,7 +49,9 @@ pub struct FileProvenance {
     /// `true` when the numbers come from the digital twin, not from measurements: such a file
     /// calibrates no instrument.
     pub simulated: bool,
-    /// The measurement file of the step, as the campaign names it (none for thermal fits).
+    /// The measurement file of the step, as the campaign names it (none for thermal fits; the
+    /// first run of a linear calibration over several, whose runs and their fingerprints the
+    /// parameters list).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub file: Option<String>,
     /// sha256 of that file as read (recorded data only).

@@ -128,9 +128,15 @@ pub struct LinearResult {
     /// Beyond the contract: condition number of the column-scaled design.
     pub condition_number: f64,
     /// Beyond the contract: the fitted `B^or(t)` itself, so that the file calibrates samples
-    /// at any time of the run (`fluxcamp apply`).
+    /// at any time of the run (`fluxcamp apply`); the first run's where the step has several.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub b_or_trend: Option<OffsetTrend>,
+    /// Beyond the contract: each run of a calibration over several files, with the offset
+    /// trend fitted to it; `file`, `b_or_trend` and `b_or_mean_nt` above are then the first
+    /// run's file and trend and the mean over every run, weighted by its samples. Empty for a
+    /// calibration of one file.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub runs: Vec<LinearRun>,
     /// Beyond the contract: 1σ of `σ_x, σ_y, σ_z`, propagated from the covariance of `Φ`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sigma_std: Option<[f64; 3]>,
@@ -168,6 +174,23 @@ pub struct LinearResult {
     /// and systematic parts, under the same names.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub total: Option<serde_json::Value>,
+}
+
+/// One run of a linear calibration over several files: its file and its own offset trend.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct LinearRun {
+    /// Measurement file as written in the campaign.
+    pub file: String,
+    /// Mean `B^or` over the run's file \[enT\].
+    pub b_or_mean_nt: [f64; 3],
+    /// The run's fitted `B^or(t)`, in its file's time.
+    pub b_or_trend: OffsetTrend,
+    /// Mean sensor temperature over the run's file \[°C\].
+    pub mean_sensor_temperature_c: f64,
+    /// sha256 of the run's file as read (recorded data only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(pattern(r"^[0-9a-f]{64}$"))]
+    pub file_sha256: Option<String>,
 }
 
 /// `B^or(t) = Σ_k b_k τ^k` with `τ = (t − time_centre_s) / time_half_span_s`, `t` the file's
@@ -252,6 +275,7 @@ impl LinearResult {
                 time_half_span_s: fit.time_half_span_s,
                 coefficients_ent: fit.b_or_scaled_coefficients.iter().map(vec3).collect(),
             }),
+            runs: Vec::new(),
             statistical: None,
             parts: Parts::default(),
             total: None,

@@ -32,6 +32,9 @@ impl Earthfield {
 pub struct LinearSettings {
     /// The measurement file.
     pub file: Option<Spanned<String>>,
+    /// `files ['a.CCR', 'b.CCR', 'c.CCR']`: the runs of one calibration in one position (three
+    /// single-axis runs, say), in place of `file`; one `Φ`, each run its own offset trend.
+    pub files: Vec<Spanned<String>>,
     /// The position the sensor was in.
     pub position: Option<Spanned<String>>,
     /// Order of the offset trend polynomial fitted and subtracted.
@@ -62,6 +65,7 @@ impl LinearSettings {
         }
         LinearSettings {
             file: self.file.clone().or_else(|| d.file.clone()),
+            files: self.files.clone(),
             position: self.position.clone().or_else(|| d.position.clone()),
             trend_order: self.trend_order.clone().or_else(|| d.trend_order.clone()),
             settle: self.settle.clone().or_else(|| d.settle.clone()),
@@ -204,13 +208,23 @@ impl StepKind {
         }
     }
 
-    /// The measurement file the step analyses (thermal steps have none).
+    /// The measurement file the step analyses, the first of a linear step's `files` (thermal
+    /// steps have none).
     pub fn file(&self) -> Option<&Spanned<String>> {
         match self {
-            StepKind::Linear(s) => s.file.as_ref(),
+            StepKind::Linear(s) => s.file.as_ref().or(s.files.first()),
             StepKind::Offset(s) => s.file.as_ref(),
             StepKind::Frequency(s) => s.file.as_ref(),
             StepKind::Thermal(_) => None,
+        }
+    }
+
+    /// Every measurement file the step analyses, in the order written: one, or a linear
+    /// step's `files`.
+    pub fn files(&self) -> Vec<&Spanned<String>> {
+        match self {
+            StepKind::Linear(s) if !s.files.is_empty() => s.files.iter().collect(),
+            _ => self.file().into_iter().collect(),
         }
     }
 }

@@ -259,15 +259,16 @@ impl<'c> Context<'c, '_> {
             return;
         }
         let backslashed = r.file.value.replace('/', "\\");
-        let Some(step) = self
-            .c
-            .steps
-            .iter()
-            .find(|s| s.kind.file().is_some_and(|f| f.value == backslashed))
-        else {
+        let Some((step, file)) = self.c.steps.iter().find_map(|s| {
+            let file = s
+                .kind
+                .files()
+                .into_iter()
+                .find(|f| f.value == backslashed)?;
+            Some((s, file))
+        }) else {
             return;
         };
-        let file = step.kind.file().expect("found by its file");
         self.diags.push(
             Diagnostic::error(
                 "camp::data::file_name_separator",
@@ -291,14 +292,14 @@ impl<'c> Context<'c, '_> {
             .c
             .steps
             .iter()
-            .filter_map(|s| s.kind.file())
+            .flat_map(|s| s.kind.files())
             .map(|f| f.value.replace('\\', "/"))
             .collect();
         let used: HashSet<&str> = self
             .c
             .steps
             .iter()
-            .filter_map(|s| s.kind.file())
+            .flat_map(|s| s.kind.files())
             .map(|f| f.value.as_str())
             .chain(slashed.iter().map(String::as_str))
             .collect();

@@ -18,16 +18,16 @@ impl<'c> Context<'c, '_> {
                 StepKind::Thermal(_) => None,
             };
             let quiet = self.reported_within(s.span);
-            let mut recorded_position: Option<&Spanned<String>> = None;
-            let mut program: Option<&crate::syntax::Program> = None;
-            let listed = s
-                .kind
-                .file()
-                .is_some_and(|f| self.rows.contains_key(f.value.as_str()));
+            // Each file's recorded position and program, in the order the step lists them.
+            let mut recorded: Vec<(Option<&Spanned<String>>, Option<&crate::syntax::Program>)> =
+                Vec::new();
+            let files = s.kind.files();
+            let listed = files
+                .iter()
+                .any(|f| self.rows.contains_key(f.value.as_str()));
             if let Some(kind) = expected {
-                match s.kind.file() {
-                    None if quiet => {}
-                    None => self.diags.push(
+                if files.is_empty() && !quiet {
+                    self.diags.push(
                         Diagnostic::error(
                             "camp::step::missing_file",
                             format!(
@@ -40,87 +40,16 @@ impl<'c> Context<'c, '_> {
                         .help(
                             "add the measurement it analyses, like `file '14-01-10\\17-37-32.CCR'`",
                         ),
-                    ),
-                    Some(f) => match self.rows.get(f.value.as_str()).copied() {
-                        // The row could not be read: its own error says why.
-                        None if self
-                            .c
-                            .days
-                            .iter()
-                            .any(|d| d.unreadable_rows.contains(&f.value)) => {}
-                        // The row writes it with `/`: reported on the row.
-                        None if f.value.contains('\\')
-                            && self.rows.contains_key(f.value.replace('\\', "/").as_str()) => {}
-                        None => {
-                            // A misspelt facility name keeps its day (`14-01-10\`): look among
-                            // that day's files only, so a large campaign stays fast.
-                            let day = f.value.get(..9).unwrap_or(&f.value);
-                            let mut known: Vec<&str> = self
-                                .rows
-                                .keys()
-                                .copied()
-                                .filter(|k| k.starts_with(day))
-                                .collect();
-                            known.sort_unstable();
-                            // A file name written with `/` where the table has the
-                            // facility's `\`.
-                            let backslashed = f.value.replace('/', "\\");
-                            let (help, fix) = if backslashed != f.value
-                                && self.rows.contains_key(backslashed.as_str())
-                            {
-                                (
-                                    format!(
-                                        "write it with `\\` as the data table does: '{backslashed}'"
-                                    ),
-                                    Some(backslashed.clone()),
-                                )
-                            } else {
-                                match suggest(&f.value, known.iter().copied()) {
-                                    Some(h) => (format!("did you mean '{h}'?"), Some(h.to_owned())),
-                                    None => ("add the row to the data table of the day it was recorded on".to_owned(), None),
-                                }
-                            };
-                            self.diags.push(
-                                Diagnostic::error(
-                                    "camp::step::file_not_listed",
-                                    format!("'{}' is in no day's data table", f.value),
-                                )
-                                .label(f.span, "not listed in any `data` block")
-                                .help(help)
-                                .maybe_fix(f.span, fix.map(|f| format!("'{f}'"))),
-                            );
-                        }
-                        Some((row, pos)) => {
-                            if let Some(reason) = &row.no_data {
-                                self.diags.push(
-                                    Diagnostic::error(
-                                        "camp::step::no_data",
-                                        format!("'{}' holds no magnetometer data to analyse", f.value),
-                                    )
-                                    .label(f.span, "analysed here")
-                                    .label(reason.span, "marked `no_data` here")
-                                    .help("analyse another measurement, or remove `no_data` from the row if the data exist"),
-                                );
-                            }
-                            recorded_position = pos;
-                            program = self.program_of(row);
-                            if let Some(p) = program
-                                && p.kind.value != kind
-                            {
-                                self.diags.push(
-                                        Diagnostic::error(
-                                            "camp::step::wrong_program",
-                                            format!("{} analysis needs {} measurement, but this file was recorded with {}", with_article(s.kind.keyword()), with_article(kind.keyword()), p.name.value),
-                                        )
-                                        .label(f.span, format!("{} measurement", with_article(p.kind.value.keyword())))
-                                        .label(row.program.span, format!("recorded with {}", row.program.value))
-                                        .help(format!("analyse a file recorded with a {} program", kind.keyword())),
-                                    );
-                            }
-                        }
-                    },
+                    );
                 }
+                for f in &files {
+                    let found = self.step_file(s, f, kind);
+                    recorded.push(found);
+                }
+                self.runs_agree(s, &files, &recorded);
             }
+            let recorded_position = recorded.iter().find_map(|(position, _)| *position);
+            let program = recorded.first().and_then(|(_, program)| *program);
             if let (Some(pf), Some(f)) = (&s.parameter_file, s.kind.file())
                 && let (Some(((y, m, d), t)), Some(b)) =
                     (parameter_stamp(&pf.value), self.c.stamp_of_file(&f.value))
@@ -142,8 +71,12 @@ impl<'c> Context<'c, '_> {
                 StepKind::Linear(own) => {
                     let l = own.merged(defaults);
                     match (&own.position, recorded_position) {
-                        (Some(p), rec) if self.position_known(p) => {
-                            if let Some(rec) = rec.filter(|rec| rec.value != p.value) {
+                        (Some(p), _) if self.position_known(p) => {
+                            for rec in recorded
+                                .iter()
+                                .filter_map(|(rec, _)| *rec)
+                                .filter(|rec| rec.value != p.value)
+                            {
                                 {
                                     self.diags.push(
                                             Diagnostic::error("camp::step::position_mismatch", format!("the file was recorded in position `{}`, not `{}`", rec.value, p.value))
@@ -171,9 +104,15 @@ impl<'c> Context<'c, '_> {
                         ),
                         _ => {}
                     }
-                    if let (Some(settle), Some(dwell)) =
-                        (&l.settle, program.and_then(|p| p.dwell.as_ref()))
-                    {
+                    // Each program the runs were recorded with, once.
+                    let mut programs: Vec<&crate::syntax::Program> = Vec::new();
+                    for p in recorded.iter().filter_map(|(_, p)| *p) {
+                        if !programs.iter().any(|q| std::ptr::eq(*q, p)) {
+                            programs.push(p);
+                        }
+                    }
+                    for dwell in programs.iter().filter_map(|p| p.dwell.as_ref()) {
+                        let Some(settle) = &l.settle else { break };
                         let from_defaults = own.settle.is_none();
                         if settle.value.value >= dwell.value.value
                             && !(from_defaults && default_settle_reported)
@@ -231,6 +170,154 @@ impl<'c> Context<'c, '_> {
                 }
                 StepKind::Thermal(t) => self.thermal_step(s, t, quiet),
             }
+        }
+    }
+
+    /// Checks one file a measurement step analyses against the data tables: listed, holding
+    /// data, recorded with a program of the step's kind. Gives its recorded position and
+    /// program where the table has them.
+    fn step_file(
+        &mut self,
+        s: &'c crate::syntax::Step,
+        f: &'c Spanned<String>,
+        kind: ProgramKind,
+    ) -> (
+        Option<&'c Spanned<String>>,
+        Option<&'c crate::syntax::Program>,
+    ) {
+        match self.rows.get(f.value.as_str()).copied() {
+            // The row could not be read: its own error says why.
+            None if self
+                .c
+                .days
+                .iter()
+                .any(|d| d.unreadable_rows.contains(&f.value)) =>
+            {
+                (None, None)
+            }
+            // The row writes it with `/`: reported on the row.
+            None if f.value.contains('\\')
+                && self.rows.contains_key(f.value.replace('\\', "/").as_str()) =>
+            {
+                (None, None)
+            }
+            None => {
+                // A misspelt facility name keeps its day (`14-01-10\`): look among
+                // that day's files only, so a large campaign stays fast.
+                let day = f.value.get(..9).unwrap_or(&f.value);
+                let mut known: Vec<&str> = self
+                    .rows
+                    .keys()
+                    .copied()
+                    .filter(|k| k.starts_with(day))
+                    .collect();
+                known.sort_unstable();
+                // A file name written with `/` where the table has the
+                // facility's `\`.
+                let backslashed = f.value.replace('/', "\\");
+                let (help, fix) =
+                    if backslashed != f.value && self.rows.contains_key(backslashed.as_str()) {
+                        (
+                            format!("write it with `\\` as the data table does: '{backslashed}'"),
+                            Some(backslashed.clone()),
+                        )
+                    } else {
+                        match suggest(&f.value, known.iter().copied()) {
+                            Some(h) => (format!("did you mean '{h}'?"), Some(h.to_owned())),
+                            None => (
+                                "add the row to the data table of the day it was recorded on"
+                                    .to_owned(),
+                                None,
+                            ),
+                        }
+                    };
+                self.diags.push(
+                    Diagnostic::error(
+                        "camp::step::file_not_listed",
+                        format!("'{}' is in no day's data table", f.value),
+                    )
+                    .label(f.span, "not listed in any `data` block")
+                    .help(help)
+                    .maybe_fix(f.span, fix.map(|f| format!("'{f}'"))),
+                );
+                (None, None)
+            }
+            Some((row, pos)) => {
+                if let Some(reason) = &row.no_data {
+                    self.diags.push(
+                                    Diagnostic::error(
+                                        "camp::step::no_data",
+                                        format!("'{}' holds no magnetometer data to analyse", f.value),
+                                    )
+                                    .label(f.span, "analysed here")
+                                    .label(reason.span, "marked `no_data` here")
+                                    .help("analyse another measurement, or remove `no_data` from the row if the data exist"),
+                                );
+                }
+                let program = self.program_of(row);
+                if let Some(p) = program
+                    && p.kind.value != kind
+                {
+                    self.diags.push(
+                                        Diagnostic::error(
+                                            "camp::step::wrong_program",
+                                            format!("{} analysis needs {} measurement, but this file was recorded with {}", with_article(s.kind.keyword()), with_article(kind.keyword()), p.name.value),
+                                        )
+                                        .label(f.span, format!("{} measurement", with_article(p.kind.value.keyword())))
+                                        .label(row.program.span, format!("recorded with {}", row.program.value))
+                                        .help(format!("analyse a file recorded with a {} program", kind.keyword())),
+                                    );
+                }
+                (pos, program)
+            }
+        }
+    }
+
+    /// The runs of a linear step over several files: each file once, all in one position.
+    fn runs_agree(
+        &mut self,
+        s: &crate::syntax::Step,
+        files: &[&Spanned<String>],
+        recorded: &[(Option<&Spanned<String>>, Option<&crate::syntax::Program>)],
+    ) {
+        for (i, f) in files.iter().enumerate() {
+            if let Some(first) = files[..i].iter().find(|g| g.value == f.value) {
+                self.diags.push(
+                    Diagnostic::error(
+                        "camp::step::repeated_run",
+                        format!("`{}` lists '{}' twice", s.name.value, f.value),
+                    )
+                    .label(f.span, "listed again here")
+                    .label(first.span, "first listed here")
+                    .help("each run enters the calibration once: remove the repeat"),
+                );
+            }
+        }
+        let positions: Vec<(&Spanned<String>, &Spanned<String>)> = files
+            .iter()
+            .zip(recorded)
+            .filter_map(|(f, (position, _))| Some((*f, (*position)?)))
+            .collect();
+        if let Some(((first_file, first), (file, other))) = positions.first().and_then(|a| {
+            positions
+                .iter()
+                .find(|(_, p)| p.value != a.1.value)
+                .map(|b| (*a, *b))
+        }) {
+            self.diags.push(
+                Diagnostic::error(
+                    "camp::step::runs_positions_differ",
+                    format!(
+                        "the runs of `{}` were recorded in positions `{}` and `{}`: one calibration takes one position",
+                        s.name.value, first.value, other.value
+                    ),
+                )
+                .label(first_file.span, format!("recorded in position `{}`", first.value))
+                .label(file.span, format!("recorded in position `{}`", other.value))
+                .label(first.span, "this position")
+                .label(other.span, "and this one")
+                .help("calibrate each position in a step of its own, or correct the day's `position`"),
+            );
         }
     }
 

@@ -51,20 +51,34 @@ pub struct LinearPrediction {
 /// independently of the rest; the 1σ of `Φ`'s column for that axis grows as its square root.
 /// `None` where the columns do not determine the fit at all.
 pub fn field_inflation(design: &LinearDesign, trend_order: usize) -> Option<[f64; 3]> {
-    let n = design.t_s.len();
-    let p = 3 + trend_order + 1;
-    if n <= p {
+    field_inflation_runs(std::slice::from_ref(design), trend_order)
+}
+
+/// [`field_inflation`] of one `Φ` fitted to several runs, each with a trend of its own: a run
+/// that drives one axis only is judged with the others beside it.
+pub fn field_inflation_runs(designs: &[LinearDesign], trend_order: usize) -> Option<[f64; 3]> {
+    let n_poly = trend_order + 1;
+    let n: usize = designs.iter().map(|d| d.t_s.len()).sum();
+    let p = 3 + designs.len() * n_poly;
+    if designs.is_empty() || n <= p {
         return None;
     }
-    let (t0, t1) = (design.t_s[0], design.t_s[n - 1]);
-    let half_span = (0.5 * (t1 - t0)).max(f64::MIN_POSITIVE);
-    let x = DMatrix::from_fn(n, p, |i, j| {
-        if j < 3 {
-            design.field_nt[i][j]
-        } else {
-            ((design.t_s[i] - t0) / half_span - 1.0).powi((j - 3) as i32)
+    let mut x = DMatrix::zeros(n, p);
+    let mut first_row = 0;
+    for (r, design) in designs.iter().enumerate() {
+        let (&t0, &t1) = design.t_s.first().zip(design.t_s.last())?;
+        let half_span = (0.5 * (t1 - t0)).max(f64::MIN_POSITIVE);
+        for (i, (t, b)) in design.t_s.iter().zip(&design.field_nt).enumerate() {
+            for j in 0..3 {
+                x[(first_row + i, j)] = b[j];
+            }
+            for k in 0..n_poly {
+                x[(first_row + i, 3 + r * n_poly + k)] =
+                    ((t - t0) / half_span - 1.0).powi(k as i32);
+            }
         }
-    });
+        first_row += design.t_s.len();
+    }
     let norms: Vec<f64> = (0..p).map(|j| x.column(j).norm()).collect();
     if norms.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
         return None;
@@ -91,13 +105,28 @@ pub fn predict_linear(
     trend_order: usize,
     noise: &NoiseModel,
 ) -> Result<LinearPrediction, EngineError> {
-    let n = design.t_s.len();
+    predict_linear_runs(std::slice::from_ref(design), phi, r_nom, trend_order, noise)
+}
+
+/// Predicts the statistical 1σ of one `Φ` fitted to several runs in one position, each with
+/// an offset trend of `trend_order` of its own, as [`crate::engine::calibrate_linear_runs`]
+/// fits them: the runs' white and 1/f noise independent, the coil's drift one field through
+/// all of them. The mean `B^or` is that over every run, weighted by the samples each uses.
+pub fn predict_linear_runs(
+    designs: &[LinearDesign],
+    phi: &Matrix3<f64>,
+    r_nom: &Matrix3<f64>,
+    trend_order: usize,
+    noise: &NoiseModel,
+) -> Result<LinearPrediction, EngineError> {
     let n_poly = trend_order + 1;
-    if n < 3 + n_poly + 1 {
+    let n_trend = designs.len() * n_poly;
+    let n: usize = designs.iter().map(|d| d.t_s.len()).sum();
+    if designs.is_empty() || n < 3 + n_trend + 1 {
         return Err(EngineError::TooFewSamples {
             analysis: "predicted linear calibration",
             got: n,
-            needed: 3 + n_poly + 1,
+            needed: 3 + n_trend + 1,
         });
     }
     if !noise.is_valid() {
@@ -108,45 +137,62 @@ pub fn predict_linear(
     let phi_inverse = phi
         .try_inverse()
         .ok_or_else(|| EngineError::SingularTransfer("the expected Φ of the prediction".into()))?;
-    let (t_first, t_last) = (design.t_s[0], design.t_s[n - 1]);
-    let half_span_s = 0.5 * (t_last - t_first);
-    if half_span_s <= 0.0 {
-        return Err(EngineError::TooFewSamples {
-            analysis: "predicted offset trend (the used samples span no time)",
-            got: n,
-            needed: 3 + n_poly + 1,
-        });
-    }
-    let centre_s = 0.5 * (t_first + t_last);
-    let raw: Vec<Vector3<f64>> = design
-        .field_nt
-        .iter()
-        .map(|b| phi_inverse * (r_nom * b))
-        .collect();
-    let x = DMatrix::from_fn(n, 3 + n_poly, |i, j| {
-        if j < 3 {
-            raw[i][j]
-        } else {
-            ((design.t_s[i] - centre_s) / half_span_s).powi((j - 3) as i32)
+    // Each run's rows: its first row, its used samples, and its scaled time.
+    let mut x = DMatrix::zeros(n, 3 + n_trend);
+    let mut first_row = 0;
+    let mut run_rows: Vec<(usize, usize)> = Vec::with_capacity(designs.len());
+    for (r, design) in designs.iter().enumerate() {
+        let n_run = design.t_s.len();
+        if n_run == 0 || 0.5 * (design.t_s[n_run - 1] - design.t_s[0]) <= 0.0 {
+            return Err(EngineError::TooFewSamples {
+                analysis: "predicted offset trend (the used samples span no time)",
+                got: n_run,
+                needed: n_poly + 1,
+            });
         }
-    });
+        let (t_first, t_last) = (design.t_s[0], design.t_s[n_run - 1]);
+        let half_span_s = 0.5 * (t_last - t_first);
+        let centre_s = 0.5 * (t_first + t_last);
+        for (i, (t, b)) in design.t_s.iter().zip(&design.field_nt).enumerate() {
+            let raw = phi_inverse * (r_nom * b);
+            let row = first_row + i;
+            for j in 0..3 {
+                x[(row, j)] = raw[j];
+            }
+            for k in 0..n_poly {
+                x[(row, 3 + r * n_poly + k)] = ((t - centre_s) / half_span_s).powi(k as i32);
+            }
+        }
+        run_rows.push((first_row, n_run));
+        first_row += n_run;
+    }
+    // The gram of a process independent between runs: the sum of each run's own.
+    let per_run = |process: &dyn Fn() -> Process, growth: Option<&[f64]>| {
+        let mut sum: Option<DMatrix<f64>> = None;
+        for (design, (first, rows)) in designs.iter().zip(&run_rows) {
+            let block = x.rows(*first, *rows).into_owned();
+            let scale = growth.map(|g| &g[*first..*first + *rows]);
+            let gram = noise_gram(&block, &design.t_s, process(), scale);
+            sum = Some(match sum {
+                Some(s) => s + gram,
+                None => gram,
+            });
+        }
+        sum.expect("at least one run")
+    };
 
     // The parts every raw axis shares: white and 1/f.
-    let mut common = noise_gram(
-        &x,
-        &design.t_s,
-        Process::White {
-            variance: noise.white_ent * noise.white_ent,
+    let white_variance = noise.white_ent * noise.white_ent;
+    let mut common = per_run(
+        &|| Process::White {
+            variance: white_variance,
         },
         None,
     );
-    for (corner_hz, variance) in
-        pink_lorentzians(noise.white_ent, noise.pink_corner_hz, design.step_s)
-    {
-        common += noise_gram(
-            &x,
-            &design.t_s,
-            Process::FirstOrder {
+    let step_s = designs[0].step_s;
+    for (corner_hz, variance) in pink_lorentzians(noise.white_ent, noise.pink_corner_hz, step_s) {
+        common += per_run(
+            &|| Process::FirstOrder {
                 corner_hz,
                 variance,
             },
@@ -154,20 +200,24 @@ pub fn predict_linear(
         );
     }
     // The field-dependent part, per raw axis.
-    let growth: Vec<f64> = design
-        .field_nt
+    let growth: Vec<f64> = designs
         .iter()
+        .flat_map(|d| &d.field_nt)
         .map(|b| noise.field_growth(b.norm()))
         .collect();
     let per_axis: Vec<DMatrix<f64>> = (0..3)
-        .map(|axis| &common + noise_gram(&x, &design.t_s, noise.field_process(axis), Some(&growth)))
+        .map(|axis| &common + per_run(&|| noise.field_process(axis), Some(&growth)))
         .collect();
-    // The drift is a coil field: every output axis sees one coil axis's worth of it.
-    let absolute: Vec<f64> = design.t_s.iter().map(|t| design.start_s + t).collect();
+    // The drift is a coil field: every output axis sees one coil axis's worth of it, through
+    // every run on the campaign's clock.
+    let absolute: Vec<f64> = designs
+        .iter()
+        .flat_map(|d| d.t_s.iter().map(|t| d.start_s + t))
+        .collect();
     let drift = noise
         .drift
         .iter()
-        .fold(DMatrix::zeros(3 + n_poly, 3 + n_poly), |sum, term| {
+        .fold(DMatrix::zeros(3 + n_trend, 3 + n_trend), |sum, term| {
             sum + noise_gram(
                 &x,
                 &absolute,
@@ -184,8 +234,22 @@ pub fn predict_linear(
     };
     let mut phi_row_covariance = [Matrix3::zeros(); 3];
     let mut trend_variance = Vector3::<f64>::zeros();
-    let mean_tau_powers: Vec<f64> = (0..n_poly)
-        .map(|k| x.column(3 + k).sum() / n as f64)
+    // The mean B^or's weights on the trend coefficients: each run's mean of its τ powers, the
+    // run weighted by its share of the samples (1 for a single run).
+    let mean_tau_powers: Vec<f64> = run_rows
+        .iter()
+        .enumerate()
+        .flat_map(|(r, &(first, rows))| {
+            let x = &x;
+            let share = if designs.len() == 1 {
+                1.0
+            } else {
+                rows as f64 / n as f64
+            };
+            (0..n_poly).map(move |k| {
+                share * (x.view((first, 3 + r * n_poly + k), (rows, 1)).sum() / rows as f64)
+            })
+        })
         .collect();
     for row in 0..3 {
         // Row `row` of the fit sees the raw noise through that row of Φ.
@@ -195,9 +259,9 @@ pub fn predict_linear(
         }
         let covariance = least_squares_covariance(&x, &gram).ok_or_else(singular)?;
         phi_row_covariance[row] = covariance.fixed_view::<3, 3>(0, 0).into_owned();
-        let trend = covariance.view((3, 3), (n_poly, n_poly));
-        trend_variance[row] = (0..n_poly)
-            .flat_map(|a| (0..n_poly).map(move |b| (a, b)))
+        let trend = covariance.view((3, 3), (n_trend, n_trend));
+        trend_variance[row] = (0..n_trend)
+            .flat_map(|a| (0..n_trend).map(move |b| (a, b)))
             .map(|(a, b)| mean_tau_powers[a] * trend[(a, b)] * mean_tau_powers[b])
             .sum::<f64>();
     }
@@ -218,7 +282,7 @@ pub fn predict_linear(
             .solve(&x.transpose());
         let h: Vec<f64> = (0..n)
             .map(|k| {
-                (0..n_poly)
+                (0..n_trend)
                     .map(|j| mean_tau_powers[j] * solve[(3 + j, k)])
                     .sum()
             })

@@ -15,7 +15,8 @@ mod offset;
 mod thermal;
 pub use frequency::{FrequencyPrediction, FrequencySegmentDesign, predict_frequency};
 pub use linear::{
-    LinearDesign, LinearPrediction, MIN_PREDICTED_ROTATION_DEG, field_inflation, predict_linear,
+    LinearDesign, LinearPrediction, MIN_PREDICTED_ROTATION_DEG, field_inflation,
+    field_inflation_runs, predict_linear, predict_linear_runs,
 };
 
 pub use noise::{

@@ -3,7 +3,7 @@
 use super::runs::{recording, run_temperature_c};
 use super::{DerivedStd, LinearPredicted};
 use crate::data::twin::{self, FieldProgram, TwinTruth};
-use crate::engine::predict::{LinearDesign, NoiseModel, predict_linear};
+use crate::engine::predict::{LinearDesign, NoiseModel, predict_linear_runs};
 use crate::plan::Plan;
 use nalgebra::{Matrix3, Vector3};
 
@@ -60,10 +60,13 @@ pub fn linear_design(
     design
 }
 
+/// The predicted 1σ of a linear step over `files` (one, or each run of one calibration), and
+/// the `Φ` it was predicted for: the twin's at the runs' mean temperature, weighted by the
+/// samples each uses, or `R_nom` without a twin.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn predict_linear_step(
     plan: &Plan,
-    file: &str,
+    files: &[String],
     position: &str,
     r_nom: &Matrix3<f64>,
     options: &crate::engine::LinearOptions,
@@ -72,19 +75,41 @@ pub(super) fn predict_linear_step(
     noise: &NoiseModel,
 ) -> Result<(LinearPredicted, Matrix3<f64>), String> {
     let rate_hz = rate_hz.ok_or("the campaign declares no sample_rate in its instrument block")?;
-    let recording = recording(plan, file)?;
-    let design = linear_design(
-        &recording.program,
-        rate_hz,
-        options.settle_s,
-        options.step_tolerance_nt,
-        recording.start_s,
-    );
+    let designs = files
+        .iter()
+        .map(|file| {
+            let recording = recording(plan, file)?;
+            Ok(linear_design(
+                &recording.program,
+                rate_hz,
+                options.settle_s,
+                options.step_tolerance_nt,
+                recording.start_s,
+            ))
+        })
+        .collect::<Result<Vec<LinearDesign>, String>>()?;
     let (phi, temperature_c) = match twin {
         Some((truth, setups)) => {
-            let t_c = run_temperature_c(truth, setups, file).ok_or_else(|| {
-                format!("the twin has no temperature for '{file}', at which to take its Φ")
-            })?;
+            let temperatures_c = files
+                .iter()
+                .map(|file| {
+                    run_temperature_c(truth, setups, file).ok_or_else(|| {
+                        format!("the twin has no temperature for '{file}', at which to take its Φ")
+                    })
+                })
+                .collect::<Result<Vec<f64>, String>>()?;
+            let t_c = match temperatures_c.as_slice() {
+                [one] => *one,
+                several => {
+                    let samples: Vec<f64> = designs.iter().map(|d| d.t_s.len() as f64).collect();
+                    several
+                        .iter()
+                        .zip(&samples)
+                        .map(|(t, n)| t * n)
+                        .sum::<f64>()
+                        / samples.iter().sum::<f64>().max(1.0)
+                }
+            };
             let phi = truth
                 .phi_at(t_c, Some(position))
                 .map_err(|e| format!("the twin's Φ: {e}"))?;
@@ -92,7 +117,7 @@ pub(super) fn predict_linear_step(
         }
         None => (*r_nom, None),
     };
-    let p = predict_linear(&design, &phi, r_nom, options.trend_order, noise)
+    let p = predict_linear_runs(&designs, &phi, r_nom, options.trend_order, noise)
         .map_err(|e| e.to_string())?;
     let v = |x: &Vector3<f64>| [x.x, x.y, x.z];
     let m = |x: &Matrix3<f64>| [0, 1, 2].map(|r| [0, 1, 2].map(|c| x[(r, c)]));

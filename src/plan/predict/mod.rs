@@ -83,14 +83,14 @@ pub fn predict(
             let truth = part_truth.as_ref().or(truth);
             Some(match &step.kind {
                 PlannedKind::Linear {
-                    file,
+                    files,
                     position,
                     r_nom,
                     options,
                     ..
                 } => predict_linear_step(
                     plan,
-                    file,
+                    files,
                     position,
                     r_nom,
                     options,

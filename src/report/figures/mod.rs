@@ -9,5 +9,5 @@ mod common;
 mod steps;
 mod thermal;
 pub use common::ChannelNames;
-pub use steps::{frequency_figures, linear_figures, offset_figures};
+pub use steps::{frequency_figures, linear_figures, linear_runs_figures, offset_figures};
 pub use thermal::{TemperatureTrace, complete_temperature_profile, thermal_figures};

@@ -59,6 +59,54 @@ pub fn linear_figures(
     channels: &ChannelNames,
 ) -> Vec<Figure> {
     let residuals = fit.residuals_nt(samples, options);
+    linear_figures_of(step, samples, &residuals, channels)
+}
+
+/// The figures of a linear calibration over several runs, each `(samples, fit)` holding the
+/// shared `Φ` with that run's own offset trend: the runs are shown one after the other, each
+/// starting where the one before ended, on the time of the first.
+pub fn linear_runs_figures(
+    step: &str,
+    runs: &[(&Samples, LinearCalibration)],
+    options: &LinearOptions,
+    channels: &ChannelNames,
+) -> Vec<Figure> {
+    let mut joined = Samples::default();
+    let mut residuals: Vec<(usize, nalgebra::Vector3<f64>)> = Vec::new();
+    let mut shift_s = 0.0;
+    for (samples, fit) in runs {
+        let first = joined.len();
+        residuals.extend(
+            fit.residuals_nt(samples, options)
+                .into_iter()
+                .map(|(i, e)| (first + i, e)),
+        );
+        let step_s = samples
+            .t_s
+            .get(1)
+            .zip(samples.t_s.first())
+            .map_or(0.0, |(b, a)| b - a);
+        let start_s = samples.t_s.first().copied().unwrap_or(0.0);
+        joined
+            .t_s
+            .extend(samples.t_s.iter().map(|t| shift_s + t - start_s));
+        joined.field_nt.extend_from_slice(&samples.field_nt);
+        joined.raw_ent.extend_from_slice(&samples.raw_ent);
+        joined.t_sensor_c.extend_from_slice(&samples.t_sensor_c);
+        joined.t_coil_c.extend_from_slice(&samples.t_coil_c);
+        shift_s = joined.t_s.last().copied().unwrap_or(shift_s) + step_s;
+    }
+    linear_figures_of(step, &joined, &residuals, channels)
+}
+
+/// The figures of a linear calibration from its samples and its residuals at the samples the
+/// fit used, as (sample index, residual \[nT\]).
+fn linear_figures_of(
+    step: &str,
+    samples: &Samples,
+    residuals: &[(usize, nalgebra::Vector3<f64>)],
+    channels: &ChannelNames,
+) -> Vec<Figure> {
     let residual_series: Vec<Series> = (0..3)
         .map(|axis| {
             let points: Vec<(f64, f64)> = residuals

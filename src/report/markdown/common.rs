@@ -24,8 +24,9 @@ pub(super) struct UsedFile<'a> {
     /// The report's words.
     pub(super) words: crate::plan::document::Words,
     pub(super) parameter: Option<&'a str>,
-    pub(super) program: Option<&'a str>,
-    pub(super) remark: Option<&'a str>,
+    /// Each file the step reads: its name, and its data row's program and remark where the
+    /// day's table lists it.
+    pub(super) rows: Vec<(&'a str, Option<&'a str>, Option<&'a str>)>,
     pub(super) facility: Option<&'a FacilitySettings>,
 }
 
@@ -59,15 +60,23 @@ pub(super) fn code(text: &str) -> String {
     }
 }
 
-pub(super) fn used_file(out: &mut String, file: &str, used: &UsedFile) {
+/// The table of the files a step used (one row each) and the parameter file it reproduces.
+pub(super) fn used_file(out: &mut String, used: &UsedFile) {
     let _ = writeln!(
         out,
-        "Used files:\n\n{}\n| --- | --- | --- |\n| {} | {} | {} |\n",
-        used.words.data_columns,
-        code(file),
-        cell(used.program.unwrap_or("–")),
-        cell(used.remark.unwrap_or(""))
+        "Used files:\n\n{}\n| --- | --- | --- |",
+        used.words.data_columns
     );
+    for (file, program, remark) in &used.rows {
+        let _ = writeln!(
+            out,
+            "| {} | {} | {} |",
+            code(file),
+            cell(program.unwrap_or("–")),
+            cell(remark.unwrap_or(""))
+        );
+    }
+    let _ = writeln!(out);
     if let Some(p) = used.parameter {
         let _ = writeln!(
             out,

@@ -55,7 +55,7 @@ pub(super) fn frequency_section(
         "The AC measurement gives the instrument's actual sampling frequency f_s and its frequency response (amplitude against frequency). {}\n",
         field_sentence(setup)
     );
-    used_file(out, &r.file, used);
+    used_file(out, used);
     let _ = writeln!(
         out,
         "**Calibration Parameter**\n\nSampling frequency (nominal {} Hz):\n\n| Component | f_s [Hz] | Standard deviation [Hz] |\n| --- | ---: | ---: |",

@@ -10,7 +10,7 @@ use crate::results::LinearResult;
 
 pub(super) fn linear_section(out: &mut String, title: &str, used: &UsedFile, r: &LinearResult) {
     let _ = writeln!(out, "{title}\n");
-    used_file(out, &r.file, used);
+    used_file(out, used);
     let _ = writeln!(out, "**Facility Parameter**\n");
     matrix(
         out,
@@ -77,6 +77,26 @@ pub(super) fn linear_section(out: &mut String, title: &str, used: &UsedFile, r: 
         fixed(r.b_or_mean_nt[1], 3),
         fixed(r.b_or_mean_nt[2], 3)
     );
+    if !r.runs.is_empty() {
+        let _ = writeln!(
+            out,
+            "One `Φ` was fitted to the {} runs together, each with an offset trend of its own; `B^or` above is their mean, each run weighted by its samples.\n\n| Run | File | `B^or` X [nT] | Y [nT] | Z [nT] | Mean sensor temperature [°C] |\n| ---: | --- | ---: | ---: | ---: | ---: |",
+            r.runs.len()
+        );
+        for (k, run) in r.runs.iter().enumerate() {
+            let _ = writeln!(
+                out,
+                "| {} | {} | {} | {} | {} | {} |",
+                k + 1,
+                super::common::code(&run.file),
+                fixed(run.b_or_mean_nt[0], 3),
+                fixed(run.b_or_mean_nt[1], 3),
+                fixed(run.b_or_mean_nt[2], 3),
+                fixed(run.mean_sensor_temperature_c, 1)
+            );
+        }
+        let _ = writeln!(out);
+    }
     let _ = writeln!(
         out,
         "**Raw Data Quality** — standard deviation of the used raw data blocks:\n"

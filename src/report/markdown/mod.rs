@@ -258,18 +258,26 @@ pub fn render_markdown(plan: &Plan, results: &Results, figures: &[(&str, &str)])
                                figures: &mut FigureList,
                                step: &PlannedStep| {
         let title = step_heading(&numbers, step, contents);
-        let row = step.file().and_then(|f| {
-            document
-                .days
-                .iter()
-                .flat_map(|d| &d.rows)
-                .find(|r| r.file == f)
-        });
+        let rows = step
+            .files()
+            .into_iter()
+            .map(|f| {
+                let row = document
+                    .days
+                    .iter()
+                    .flat_map(|d| &d.rows)
+                    .find(|r| r.file == f);
+                (
+                    f,
+                    row.map(|r| r.program.as_str()),
+                    row.and_then(|r| r.remark.as_deref()),
+                )
+            })
+            .collect();
         let used = UsedFile {
             words,
             parameter: step.parameter_file.as_deref(),
-            program: row.map(|r| r.program.as_str()),
-            remark: row.and_then(|r| r.remark.as_deref()),
+            rows,
             facility: match &step.kind {
                 PlannedKind::Linear { facility, .. } => Some(facility),
                 _ => None,

@@ -29,7 +29,7 @@ pub(super) fn offset_section(out: &mut String, title: &str, used: &UsedFile, r: 
             "The positions' rotations turn no axis exactly onto its opposite (a tilted mounting), so the pair formulas would leak the tilt's share of the residual field into the offsets: `B_off` and `B_res` are solved instead by weighted least squares of `B_p = B_off + R_p B_res` over every visited position, and `B_res` is given in the sensor coordinates of each axis's normal position.\n"
         );
     }
-    used_file(out, &r.file, used);
+    used_file(out, used);
     let _ = writeln!(
         out,
         "**Calibration Parameter**\n\nSensor offsets (the standard deviation as the report defines it, ½√(s_n² + s_t²); the standard error of the offset with the samples' scatter taken as white; and the offset's 1σ, its statistical, reproducibility and systematic parts together):\n"

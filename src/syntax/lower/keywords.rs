@@ -110,9 +110,10 @@ pub const DAY: &[&str] = &[
 /// A row of a `data` table, after its file name and program.
 pub const DATA_ROW: &[&str] = &["position", "assumed", "no_data", "at"];
 
-/// A `linear` step; `defaults linear` takes all but the first two.
+/// A `linear` step; `defaults linear` takes all but the first three.
 pub const LINEAR: &[&str] = &[
     "file",
+    "files",
     "position",
     "offset_trend",
     "settle",

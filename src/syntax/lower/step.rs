@@ -23,7 +23,7 @@ pub(super) fn lower_linear_settings(
     let keys: &[&str] = if with_file {
         keywords::LINEAR
     } else {
-        &keywords::LINEAR[2..]
+        &keywords::LINEAR[3..]
     };
     each_setting(
         block,
@@ -34,6 +34,47 @@ pub(super) fn lower_linear_settings(
             "file" => {
                 let v = c.expect_path(key);
                 set_once(&mut s.file, v, key, kspan, c.diags)
+            }
+            "files" => {
+                let Some((items, list_span)) = c.expect_items(key) else {
+                    return;
+                };
+                if !s.files.is_empty() {
+                    c.diags.push(
+                        Diagnostic::error(
+                            "camp::syntax::duplicate_setting",
+                            "`files` is set twice",
+                        )
+                        .label(kspan, "set again here")
+                        .label(s.files[0].span, "first set here")
+                        .help("list every run in one `files [...]`"),
+                    );
+                    return;
+                }
+                if items.is_empty() {
+                    c.diags.push(
+                        Diagnostic::error(
+                            "camp::syntax::expected_value",
+                            "`files` needs at least one file name",
+                        )
+                        .label(list_span, "an empty list")
+                        .help("list the runs of the calibration, like `files ['x.CCR', 'y.CCR', 'z.CCR']`"),
+                    );
+                    return;
+                }
+                for a in items {
+                    match &a.kind {
+                        AtomKind::Path(t) => s.files.push(Spanned::new(t.clone(), a.span)),
+                        _ => c.diags.push(
+                            Diagnostic::error(
+                                "camp::syntax::unexpected_value",
+                                format!("expected a file name in single quotes, found {}", a.kind.describe()),
+                            )
+                            .label(a.span, "not a file name")
+                            .help("list the runs' files in single quotes, like `files ['x.CCR', 'y.CCR', 'z.CCR']`"),
+                        ),
+                    }
+                }
             }
             "position" => {
                 let v = c.expect_name(key, "a position");
@@ -129,6 +170,18 @@ pub(super) fn lower_linear_settings(
             _ => {}
         },
     );
+    if let (Some(file), Some(first)) = (&s.file, s.files.first()) {
+        diags.push(
+            Diagnostic::error(
+                "camp::syntax::duplicate_setting",
+                "`file` and `files` both name the step's measurements",
+            )
+            .label(file.span, "one file here")
+            .label(first.span, "a list of runs here")
+            .help("write one file as `file '…'`, several runs of one calibration as `files ['…', '…']`"),
+        );
+        s.files.clear();
+    }
     s
 }
 
