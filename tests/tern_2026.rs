@@ -506,3 +506,52 @@ fn an_unexplained_deviation_from_a_printed_value_is_reported() {
         "{unexplained}"
     );
 }
+
+/// In plain words no number is the report's: a thermal fit numbered 4.1, where the Magnetsrode
+/// reports put their "Thermal-Analysis", checks without a warning and keeps its number; the
+/// fits are sections of the combined chapter, the profile follows the last of them and the
+/// closing chapters the combined one, and no heading's number is printed twice.
+#[test]
+fn the_plain_report_reserves_no_number() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::copy(
+        "campaigns/tern_fgm.twin.toml",
+        dir.path().join("tern_fgm.twin.toml"),
+    )
+    .unwrap();
+    let text = std::fs::read_to_string("campaigns/tern_2026.camp").unwrap();
+    let from = "thermal linear th_lin \"Temperature Calibration on Linear Axes\"";
+    assert!(text.contains(from));
+    let text = text.replace(
+        from,
+        "thermal linear th_lin \"4.1 Temperature Calibration on Linear Axes\"",
+    );
+    let checked = fluxcamp::check::check_str(&text);
+    let codes: Vec<&str> = checked.diagnostics.iter().map(|d| d.code).collect();
+    assert!(!codes.contains(&"camp::section::reserved"), "{codes:?}");
+    let file = dir.path().join("tern.camp");
+    std::fs::write(&file, text).unwrap();
+    common::run_ok(&file, &dir.path().join("out"));
+    let report = std::fs::read_to_string(dir.path().join("out/report.md")).unwrap();
+    for heading in [
+        "\n### 4.1 Temperature Calibration on Linear Axes (`th_lin`)\n",
+        "\n### 4.2 Temperature Calibration of the Sensor Offset (`th_off`)\n",
+        "\n### 4.3 Temperature Calibration of the AC Transfer Function (`th_ac`)\n",
+        "\n### 4.4 Complete Temperature Profile\n",
+        "\n## 5 Mathematical Description of the Calibration\n",
+        "\n## 6 Nomenclature\n",
+    ] {
+        assert!(report.contains(heading), "{heading}");
+    }
+    assert!(!report.contains("Thermal-Analysis"));
+    let mut numbers: Vec<&str> = report
+        .lines()
+        .filter(|l| l.starts_with("## ") || l.starts_with("### ") || l.starts_with("#### "))
+        .filter_map(|l| l.split_whitespace().nth(1))
+        .filter(|n| n.chars().next().is_some_and(|c| c.is_ascii_digit()))
+        .collect();
+    let all = numbers.len();
+    numbers.sort_unstable();
+    numbers.dedup();
+    assert_eq!(numbers.len(), all, "a heading number printed twice");
+}

@@ -4,9 +4,10 @@
 //! the campaign.
 //!
 //! The report's automatic headings (each day's "N.1 Data", the thermal analysis, the profile,
-//! the mathematics, the nomenclature) are numbered here, by [`automatic_headings`], so that
-//! `check` can warn of a campaign section that takes one of their numbers, and the report
-//! can leave the automatic heading unnumbered rather than print a number twice.
+//! the mathematics, the nomenclature) are numbered here, by [`Layout`]: in the Magnetsrode
+//! reports' words they keep the printed report's numbers, and `check` warns of a campaign
+//! section that takes one of them; in plain words they take the numbers after the
+//! campaign's, so that none is reserved.
 
 use crate::syntax::{Campaign, EventKind, section_number};
 
@@ -274,28 +275,99 @@ fn day(d: &crate::syntax::Day) -> DayDoc {
     }
 }
 
-/// The headings the report numbers itself, as (number, title), for a campaign of `days` days
-/// with or without thermal fits: each day's data table, then in the combined chapter the
-/// thermal analysis and the complete temperature profile, and the two closing chapters.
-pub fn automatic_headings(days: usize, thermal: bool, words: Words) -> Vec<(String, &'static str)> {
-    let combined = days + 2;
-    let mut out: Vec<(String, &'static str)> = (0..days)
-        .filter(|_| words.data_numbered)
-        .map(|k| (format!("{}.1", k + 2), "Data"))
-        .collect();
-    if thermal {
-        out.push((format!("{combined}.1"), "Thermal-Analysis"));
+/// The numbers of the headings the report writes itself: each day's data table where the
+/// wording numbers it, the thermal analysis above the thermal fits (Magnetsrode words), the
+/// complete temperature profile, and the closing chapters.
+///
+/// In the Magnetsrode reports' words they are the printed report's, fixed by the number of
+/// days. In plain words none is reserved: the thermal fits are sections of the combined
+/// chapter themselves, the profile is numbered after every section the chapter holds, and
+/// the closing chapters after every chapter the campaign numbers, so that any number a
+/// campaign writes is its own.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Layout {
+    /// The combined chapter's number.
+    pub combined: u32,
+    /// Whether each day's data table is numbered N.1.
+    pub data_numbered: bool,
+    /// The thermal analysis heading above the thermal fits, where the wording has one.
+    pub thermal_analysis: Option<String>,
+    /// The complete temperature profile.
+    pub profile: String,
+    /// The mathematical description of the calibration.
+    pub mathematics: String,
+    /// The nomenclature.
+    pub nomenclature: String,
+    /// The first chapter number after the nomenclature (the comparison, the parts of the
+    /// uncertainty).
+    pub next_chapter: u32,
+}
+
+impl Layout {
+    /// The layout of a campaign of `days` days, with or without thermal fits, in `words`,
+    /// whose sections take `numbers` (`"4.1"`, `"5"`, as the campaign writes them and as the
+    /// report numbers its unnumbered steps).
+    pub fn new<'a>(
+        days: usize,
+        thermal: bool,
+        words: Words,
+        numbers: impl IntoIterator<Item = &'a str>,
+    ) -> Self {
+        let combined = days as u32 + 2;
+        if words.data_numbered {
+            return Layout {
+                combined,
+                data_numbered: true,
+                thermal_analysis: thermal.then(|| format!("{combined}.1")),
+                profile: format!("{combined}.{}", if thermal { 2 } else { 1 }),
+                mathematics: (combined + 1).to_string(),
+                nomenclature: (combined + 2).to_string(),
+                next_chapter: combined + 3,
+            };
+        }
+        let mut last_in_combined = 0;
+        let mut last_chapter = combined;
+        for number in numbers {
+            let parts: Vec<u32> = number.split('.').filter_map(|p| p.parse().ok()).collect();
+            match parts.as_slice() {
+                [] => {}
+                [chapter] => last_chapter = last_chapter.max(*chapter),
+                [chapter, section, ..] => {
+                    last_chapter = last_chapter.max(*chapter);
+                    if *chapter == combined {
+                        last_in_combined = last_in_combined.max(*section);
+                    }
+                }
+            }
+        }
+        Layout {
+            combined,
+            data_numbered: false,
+            thermal_analysis: None,
+            profile: format!("{combined}.{}", last_in_combined + 1),
+            mathematics: (last_chapter + 1).to_string(),
+            nomenclature: (last_chapter + 2).to_string(),
+            next_chapter: last_chapter + 3,
+        }
     }
-    out.push((
-        format!("{combined}.{}", if thermal { 2 } else { 1 }),
-        "Complete Temperature Profile",
-    ));
-    out.push((
-        (combined + 1).to_string(),
-        "Mathematical Description of the Calibration",
-    ));
-    out.push(((combined + 2).to_string(), "Nomenclature"));
-    out
+
+    /// Every heading it numbers, as (number, title), for a campaign of `days` days.
+    pub fn headings(&self, days: usize) -> Vec<(String, &'static str)> {
+        let mut out: Vec<(String, &'static str)> = (0..days)
+            .filter(|_| self.data_numbered)
+            .map(|k| (format!("{}.1", k + 2), "Data"))
+            .collect();
+        if let Some(number) = &self.thermal_analysis {
+            out.push((number.clone(), "Thermal-Analysis"));
+        }
+        out.push((self.profile.clone(), "Complete Temperature Profile"));
+        out.push((
+            self.mathematics.clone(),
+            "Mathematical Description of the Calibration",
+        ));
+        out.push((self.nomenclature.clone(), "Nomenclature"));
+        out
+    }
 }
 
 #[cfg(test)]
@@ -303,18 +375,51 @@ mod tests {
     use super::*;
 
     #[test]
-    fn automatic_headings_follow_the_days_and_the_thermal_fits() {
+    fn magnetsrode_headings_follow_the_days_and_the_thermal_fits() {
         let numbers = |days, thermal| -> Vec<String> {
-            automatic_headings(days, thermal, crate::syntax::Wording::Magnetsrode.words())
+            Layout::new(
+                days,
+                thermal,
+                crate::syntax::Wording::Magnetsrode.words(),
+                [],
+            )
+            .headings(days)
+            .into_iter()
+            .map(|(n, _)| n)
+            .collect()
+        };
+        assert_eq!(numbers(2, true), ["2.1", "3.1", "4.1", "4.2", "5", "6"]);
+        assert_eq!(numbers(1, false), ["2.1", "3.1", "4", "5"]);
+        // The printed report's numbers, whatever the campaign numbers.
+        let fixed = Layout::new(
+            2,
+            true,
+            crate::syntax::Wording::Magnetsrode.words(),
+            ["4.3", "7"],
+        );
+        assert_eq!(fixed.profile, "4.2");
+        assert_eq!(fixed.mathematics, "5");
+    }
+
+    /// In plain words every number the campaign writes is its own: the data tables are
+    /// unnumbered, the profile follows the combined chapter's sections and the closing
+    /// chapters every chapter the campaign numbers.
+    #[test]
+    fn plain_headings_take_the_numbers_after_the_campaigns() {
+        let plain = crate::syntax::Wording::Plain.words();
+        let headings = |numbers: &[&str]| -> Vec<String> {
+            Layout::new(2, true, plain, numbers.iter().copied())
+                .headings(2)
                 .into_iter()
                 .map(|(n, _)| n)
                 .collect()
         };
-        assert_eq!(numbers(2, true), ["2.1", "3.1", "4.1", "4.2", "5", "6"]);
-        assert_eq!(numbers(1, false), ["2.1", "3.1", "4", "5"]);
-        // In plain words the data tables are unnumbered: N.1 is the campaign's.
-        let plain = automatic_headings(2, true, crate::syntax::Wording::Plain.words());
-        let plain: Vec<&str> = plain.iter().map(|(n, _)| n.as_str()).collect();
-        assert_eq!(plain, ["4.1", "4.2", "5", "6"]);
+        assert_eq!(headings(&[]), ["4.1", "5", "6"]);
+        assert_eq!(headings(&["2.1", "4.1", "4.3", "3.2"]), ["4.4", "5", "6"]);
+        // A campaign's own chapter 5 moves the closing chapters on.
+        assert_eq!(headings(&["4.1", "5", "5.2"]), ["4.2", "6", "7"]);
+        let layout = Layout::new(2, true, plain, ["4.1", "5"]);
+        assert_eq!(layout.next_chapter, 8);
+        assert!(layout.thermal_analysis.is_none());
     }
 }

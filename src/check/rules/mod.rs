@@ -7,7 +7,7 @@ use crate::diagnostic::Diagnostic;
 use crate::diagnostic::suggest::suggest;
 use crate::engine::frame::{AxisMapping, MappingError, SensorAxis};
 use crate::engine::limits::{MAX_THERMAL_ORDER, thermal_min_inputs};
-use crate::plan::document::automatic_headings;
+use crate::plan::document::Layout;
 use crate::syntax::{
     Campaign, ChannelRole, Day, EventKind, PhaseChange, ProgramKind, Row, Span, Spanned, StepKind,
     ThermalKind,
@@ -562,15 +562,29 @@ impl<'c, 'd> Context<'c, 'd> {
             .and_then(|h| h.wording.as_ref())
             .map_or_else(Default::default, |w| w.value)
             .words();
-        let automatic = automatic_headings(self.c.days.len(), thermal, words);
-        let day_sections = self.c.days.iter().flat_map(|d| &d.events).filter_map(|e| {
-            let EventKind::Section(section) = &e.kind else {
-                return None;
-            };
-            let (number, title) = crate::syntax::section_number(&section.heading.value)?;
-            (!title.is_empty()).then_some((number, section.heading.span))
-        });
-        for (number, span) in titled_steps.iter().copied().chain(day_sections) {
+        let day_sections: Vec<(&str, Span)> = self
+            .c
+            .days
+            .iter()
+            .flat_map(|d| &d.events)
+            .filter_map(|e| {
+                let EventKind::Section(section) = &e.kind else {
+                    return None;
+                };
+                let (number, title) = crate::syntax::section_number(&section.heading.value)?;
+                (!title.is_empty()).then_some((number, section.heading.span))
+            })
+            .collect();
+        let numbered = || titled_steps.iter().chain(&day_sections).copied();
+        // In plain words the layout takes the numbers after the campaign's: none collides.
+        let automatic = Layout::new(
+            self.c.days.len(),
+            thermal,
+            words,
+            numbered().map(|(n, _)| n),
+        )
+        .headings(self.c.days.len());
+        for (number, span) in numbered() {
             if let Some((_, title)) = automatic.iter().find(|(n, _)| n == number) {
                 self.diags.push(
                     Diagnostic::warning(

@@ -237,6 +237,12 @@ pub fn render_markdown(plan: &Plan, results: &Results, figures: &[(&str, &str)])
                 .map(|s| s.number.as_str()),
         )
         .collect();
+    let layout = crate::plan::document::Layout::new(
+        document.days.len(),
+        !thermal.is_empty(),
+        words,
+        taken.iter().copied(),
+    );
     let automatic =
         |out: &mut String, contents: &mut Vec<(usize, String)>, number: &str, title: &str| {
             if taken.contains(number) {
@@ -330,7 +336,7 @@ pub fn render_markdown(plan: &Plan, results: &Results, figures: &[(&str, &str)])
             let _ = writeln!(out, "- {at}{line}");
         }
         let _ = writeln!(out);
-        if words.data_numbered {
+        if layout.data_numbered {
             automatic(out, &mut contents, &format!("{number}.1"), "Data");
         } else {
             // Unnumbered: every number of the chapter is the campaign's.
@@ -379,7 +385,7 @@ pub fn render_markdown(plan: &Plan, results: &Results, figures: &[(&str, &str)])
     }
 
     // Combined measurements: the thermal analyses and the complete temperature profile.
-    let combined = document.combined_chapter();
+    let combined = layout.combined;
     let day_chapters = 2..combined;
     let elsewhere: Vec<_> = own
         .iter()
@@ -400,20 +406,27 @@ pub fn render_markdown(plan: &Plan, results: &Results, figures: &[(&str, &str)])
         &combined.to_string(),
         &format!("Combined Measurements{period}"),
     );
-    for step in elsewhere {
-        measurement_section(out, &mut contents, &mut figures, step);
+    // The measurement steps of no day's chapter, then the thermal fits (under the thermal
+    // analysis where the wording has one); in plain words all of them in the order of their
+    // numbers.
+    let mut combined_steps: Vec<(&PlannedStep, bool)> = elsewhere
+        .into_iter()
+        .map(|s| (*s, false))
+        .chain(thermal.iter().map(|s| (*s, true)))
+        .collect();
+    if layout.thermal_analysis.is_none() {
+        combined_steps.sort_by_key(|(s, _)| number_of(s));
     }
-    // The profile follows the thermal analysis, or stands first without one.
-    let profile_number = format!("{combined}.{}", if thermal.is_empty() { 1 } else { 2 });
-    if !thermal.is_empty() {
-        automatic(
-            out,
-            &mut contents,
-            &format!("{combined}.1"),
-            "Thermal-Analysis",
-        );
-    }
-    for step in thermal {
+    let profile_number = layout.profile.clone();
+    let mut thermal_analysis = layout.thermal_analysis.as_deref();
+    for (step, is_thermal) in combined_steps {
+        if !is_thermal {
+            measurement_section(out, &mut contents, &mut figures, step);
+            continue;
+        }
+        if let Some(number) = thermal_analysis.take() {
+            automatic(out, &mut contents, number, "Thermal-Analysis");
+        }
         let title = step_heading(&numbers, step, &mut contents);
         match results.thermal.iter().find(|r| r.id == step.id) {
             Some(r) => thermal::thermal_section(
@@ -462,23 +475,18 @@ pub fn render_markdown(plan: &Plan, results: &Results, figures: &[(&str, &str)])
     automatic(
         out,
         &mut contents,
-        &(combined + 1).to_string(),
+        &layout.mathematics,
         "Mathematical Description of the Calibration",
     );
     let _ = writeln!(out, "{MATHEMATICS}");
-    automatic(
-        out,
-        &mut contents,
-        &(combined + 2).to_string(),
-        "Nomenclature",
-    );
+    automatic(out, &mut contents, &layout.nomenclature, "Nomenclature");
     let _ = writeln!(out, "| Item | Meaning |\n| --- | --- |");
     for (item, meaning) in closing::nomenclature(plan) {
         let _ = writeln!(out, "| {item} | {meaning} |");
     }
     let _ = writeln!(out);
     // After the report's own chapters, so that their numbers stay the printed ones.
-    let comparison_number = (combined + 3).to_string();
+    let comparison_number = layout.next_chapter.to_string();
     if !results.comparison.is_empty() {
         automatic(
             out,
@@ -489,7 +497,7 @@ pub fn render_markdown(plan: &Plan, results: &Results, figures: &[(&str, &str)])
         comparison::comparison_chapter(out, results);
     }
     if uncertainty::has_chapter(results, plan.facility.as_ref()) {
-        let number = (combined + 3 + u32::from(!results.comparison.is_empty())).to_string();
+        let number = (layout.next_chapter + u32::from(!results.comparison.is_empty())).to_string();
         automatic(out, &mut contents, &number, "The Parts of the Uncertainty");
         uncertainty::uncertainty_chapter(out, results, plan.facility.as_ref());
     }

@@ -18,8 +18,9 @@ pub(super) fn section_key(section: Option<&str>) -> Vec<u32> {
 /// its number. An unnumbered measurement step (`"Calibration"`) is numbered next in the
 /// chapter of the day whose data table lists its file, after the data table (N.1, where the
 /// wording numbers it), that day's
-/// sections and the numbered steps of that chapter; an unnumbered thermal step next under the
-/// combined chapter's thermal analysis (N.1.k), titled by its section or, without one, its id.
+/// sections and the numbered steps of that chapter; an unnumbered thermal step next in the
+/// combined chapter (N.k; under its thermal analysis, N.1.k, in the Magnetsrode reports'
+/// words), titled by its section or, without one, its id.
 pub(super) fn section_numbers<'a>(
     document: &Document,
     steps: &[&'a PlannedStep],
@@ -57,8 +58,13 @@ pub(super) fn section_numbers<'a>(
         .filter(|(s, _)| !out.contains_key(s.id.as_str()))
         .collect::<Vec<_>>()
     {
-        let parent = if is_thermal {
+        // The thermal fits sit under the thermal analysis in the Magnetsrode reports' words,
+        // in the combined chapter itself in plain words.
+        let numbered_data = document.wording.words().data_numbered;
+        let parent = if is_thermal && numbered_data {
             vec![combined, 1]
+        } else if is_thermal {
+            vec![combined]
         } else {
             vec![
                 step.file()
@@ -71,12 +77,13 @@ pub(super) fn section_numbers<'a>(
                     .map_or(combined, |k| k as u32 + 2),
             ]
         };
-        // A day's first section is its data table where the wording numbers it; the combined
-        // chapter's first two are the thermal analysis and the profile.
+        // In the Magnetsrode reports' words a day's first section is its data table and the
+        // combined chapter's first two are the thermal analysis and the profile; in plain
+        // words every number is free.
         let first_free = match parent.as_slice() {
             [_, _] => 0,
-            [c] if *c == combined => 2,
-            _ => u32::from(document.wording.words().data_numbered),
+            [c] if *c == combined && numbered_data => 2,
+            _ => u32::from(numbered_data),
         };
         let prefix: Vec<String> = parent.iter().map(u32::to_string).collect();
         let last = taken.entry(parent).or_insert(first_free);
@@ -130,7 +137,7 @@ mod tests {
         // combined chapter is 3.
         assert_eq!(number("lin"), "2.1");
         assert_eq!(number("lin2"), "2.2");
-        assert_eq!(number("th"), "3.1.1");
+        assert_eq!(number("th"), "3.1");
         assert_eq!(numbers["th"].1, "Temperature Fit");
         // In the Magnetsrode reports' words 2.1 is the data table's.
         let mut magnetsrode = plan.report.clone();
@@ -138,5 +145,6 @@ mod tests {
         let numbers = section_numbers(&magnetsrode, &own, &thermal);
         assert_eq!(numbers["lin"].0, "2.2");
         assert_eq!(numbers["lin2"].0, "2.3");
+        assert_eq!(numbers["th"].0, "3.1.1");
     }
 }
