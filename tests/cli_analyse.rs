@@ -91,8 +91,29 @@ fn linear_text_prints_the_report_block() {
         "Fields applied for 22.0 s (dwell 24.0 s less the settle time)",
         "A polynomial offset trend of order 2",
         "xi_xy = +89°41'1\"",
+        // Plain words unless asked for the Magnetsrode reports'.
+        "Nominal Sensor Setup B_m = R_nom B_c",
+        "Standard Deviation of used Raw Data Blocks [enT]:",
     ] {
         assert!(text.contains(expected), "missing `{expected}` in\n{text}");
+    }
+    let out = fluxcamp(&[
+        "analyse",
+        "linear",
+        file.to_str().unwrap(),
+        "--wording",
+        "magnetsrode",
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let magnetsrode = stdout(&out);
+    for expected in [
+        "Nominal Sensor Setup B_DUT = R_nom B_c",
+        "Standard Deviation of used Raw Data Blocks [eng nT]:",
+    ] {
+        assert!(
+            magnetsrode.contains(expected),
+            "missing `{expected}` in\n{magnetsrode}"
+        );
     }
 }
 
@@ -186,6 +207,16 @@ fn offset_json_follows_the_contract() {
     assert!(
         text.contains("the standard error takes the samples' scatter as white"),
         "{text}"
+    );
+    assert!(
+        text.contains("Residual field is given in sensor coordinates"),
+        "{text}"
+    );
+    let magnetsrode = fluxcamp(&[&args[..], &["--wording", "magnetsrode"]].concat());
+    let magnetsrode = String::from_utf8_lossy(&magnetsrode.stdout);
+    assert!(
+        magnetsrode.contains("Residual field is given in actual DUT coordinates"),
+        "{magnetsrode}"
     );
 }
 

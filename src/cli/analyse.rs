@@ -23,6 +23,26 @@ pub enum OutputFormat {
     Json,
 }
 
+/// The words of the text block: plain, or the Magnetsrode reports' (as a campaign's
+/// `wording`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum WordingArg {
+    /// Sensor coordinates B_m and enT.
+    Plain,
+    /// The Magnetsrode reports': B_DUT, eng nT, DUT coordinates.
+    Magnetsrode,
+}
+
+impl WordingArg {
+    fn words(self) -> crate::plan::document::Words {
+        match self {
+            WordingArg::Plain => crate::syntax::Wording::Plain,
+            WordingArg::Magnetsrode => crate::syntax::Wording::Magnetsrode,
+        }
+        .words()
+    }
+}
+
 /// Which analysis to run on one file.
 #[derive(Debug, Clone, clap::Subcommand)]
 pub enum AnalyseCommand {
@@ -132,6 +152,9 @@ pub struct LinearArgs {
     /// Output format.
     #[arg(long, value_enum, default_value_t = OutputFormat::Text)]
     pub format: OutputFormat,
+    /// The words of the text output.
+    #[arg(long, value_enum, default_value_t = WordingArg::Plain)]
+    pub wording: WordingArg,
 }
 
 /// Arguments of `fluxcamp analyse offset`.
@@ -156,6 +179,9 @@ pub struct OffsetArgs {
     /// Output format.
     #[arg(long, value_enum, default_value_t = OutputFormat::Text)]
     pub format: OutputFormat,
+    /// The words of the text output.
+    #[arg(long, value_enum, default_value_t = WordingArg::Plain)]
+    pub wording: WordingArg,
 }
 
 fn parse_mapping(text: &str) -> Result<AxisMapping, String> {
@@ -262,7 +288,7 @@ fn run_linear(args: &LinearArgs, out: &mut dyn Write, err: &mut dyn Write) -> u8
     let written = match args.format {
         OutputFormat::Text => writeln!(out, "Linear calibration of {label} ({})", args.mapping)
             .and_then(|_| writeln!(out))
-            .and_then(|_| write!(out, "{}", linear_block(&fit))),
+            .and_then(|_| write!(out, "{}", linear_block(&fit, args.wording.words()))),
         OutputFormat::Json => {
             let entry = LinearResult::new(&label, &label, None, &fit);
             write_json(out, &entry)
@@ -315,7 +341,7 @@ fn run_offset(args: &OffsetArgs, out: &mut dyn Write, err: &mut dyn Write) -> u8
     let written = match args.format {
         OutputFormat::Text => writeln!(out, "Offset calculation of {label}")
             .and_then(|_| writeln!(out))
-            .and_then(|_| write!(out, "{}", offset_block(&fit))),
+            .and_then(|_| write!(out, "{}", offset_block(&fit, args.wording.words()))),
         OutputFormat::Json => write_json(out, &OffsetResult::new(&label, &label, &fit)),
     };
     written_status(written, err)

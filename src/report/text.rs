@@ -6,6 +6,7 @@ use crate::engine::linear::LinearCalibration;
 use crate::engine::offset::OffsetCalibration;
 
 use super::format::{dms, fixed, matrix_rows, precise, scientific, vector};
+use crate::plan::document::Words;
 
 fn matrix(out: &mut String, title: &str, m: &nalgebra::Matrix3<f64>) {
     let _ = writeln!(out, "{title}");
@@ -28,14 +29,17 @@ fn table3(out: &mut String, header: &str, rows: &[(&str, [f64; 3])], decimals: u
 }
 
 /// The block of a linear calibration: facility parameters, rotation, offset treatment, raw
-/// data quality, calibration parameters and model quality, as in section 2.2.1.
-pub fn linear_block(fit: &LinearCalibration) -> String {
+/// data quality, calibration parameters and model quality, as in section 2.2.1, in `words`.
+pub fn linear_block(fit: &LinearCalibration, words: Words) -> String {
     let d = &fit.decomposition;
     let mut out = String::new();
     let _ = writeln!(out, "Facility Parameter:");
     matrix(
         &mut out,
-        "  Nominal Sensor Setup B_DUT = R_nom B_c, R_nom =",
+        &format!(
+            "  Nominal Sensor Setup {} = R_nom B_c, R_nom =",
+            words.sensor_frame
+        ),
         &d.r_nom,
     );
     matrix(&mut out, "  Calculated Sensor Rotation rho =", &d.rho);
@@ -81,7 +85,8 @@ pub fn linear_block(fit: &LinearCalibration) -> String {
     let _ = writeln!(out, "Raw Data Quality:");
     let _ = writeln!(
         out,
-        "  Standard Deviation of used Raw Data Blocks [eng nT]:"
+        "  Standard Deviation of used Raw Data Blocks [{}]:",
+        words.raw_unit
     );
     let s = &fit.raw_std_ent;
     table3(
@@ -155,7 +160,7 @@ pub fn linear_block(fit: &LinearCalibration) -> String {
 
 /// The block of an offset calculation: offsets with their standard deviation and the coil
 /// system's residual field, as in section 2.2.2.
-pub fn offset_block(fit: &OffsetCalibration) -> String {
+pub fn offset_block(fit: &OffsetCalibration, words: Words) -> String {
     let mut out = String::new();
     let _ = writeln!(out, "Calibration Parameter:");
     let _ = writeln!(out, "  Sensor Offsets:");
@@ -181,7 +186,8 @@ pub fn offset_block(fit: &OffsetCalibration) -> String {
     }
     let _ = writeln!(
         out,
-        "  Remark: Residual field is given in actual DUT coordinates, not in coil-coordinates!"
+        "  Remark: Residual field is given in {}, not in coil-coordinates!",
+        words.sensor_coordinates
     );
     let _ = writeln!(
         out,
