@@ -24,6 +24,28 @@ fn path(p: &Path) -> &str {
     p.to_str().expect("utf-8")
 }
 
+/// Every measurement file under `root` without the lines by which the twin names itself
+/// (`# recorder:`, `# twin:`, `# seed:`).
+fn as_recorded(root: &Path) {
+    for entry in std::fs::read_dir(root).expect("the data root") {
+        let path = entry.expect("an entry").path();
+        if path.is_dir() {
+            as_recorded(&path);
+            continue;
+        }
+        let text = std::fs::read_to_string(&path).expect("readable");
+        let kept: Vec<&str> = text
+            .split_inclusive('\n')
+            .filter(|l| {
+                !["# recorder:", "# twin:", "# seed:"]
+                    .iter()
+                    .any(|k| l.starts_with(k))
+            })
+            .collect();
+        std::fs::write(&path, kept.concat()).expect("writable");
+    }
+}
+
 /// `(t, [x, y, z])` rows of a CSV after its `#` lines, for the named columns.
 fn rows(file: &Path, columns: [&str; 4]) -> Vec<(f64, [f64; 3])> {
     let text = std::fs::read_to_string(file).expect("readable");
@@ -58,6 +80,9 @@ fn a_step_s_calibration_applied_to_its_own_data_gives_the_applied_field_back() {
         "--only-analysed",
     ]);
     assert_eq!(status, 0, "{err}");
+    // The files as a recorder writes them: without the twin's header, which would mark every
+    // output simulated (tests/simulate_cli.rs).
+    as_recorded(&data);
     let (status, err) = fluxcamp(&[
         "run",
         "campaigns/tern_2026.camp",

@@ -155,3 +155,108 @@ fn a_twin_that_contradicts_the_campaign_writes_nothing() {
         assert!(!out.exists(), "{command} wrote nothing");
     }
 }
+
+/// Files the twin wrote stay simulated when a run reads them as a data root: the results, every
+/// calibration file, the report and its banner say so, with the twin and its seed, and the
+/// calibrated output of `apply` too; a file without the twin's header among them is counted as
+/// recorded.
+#[test]
+fn files_the_twin_wrote_read_as_simulated() {
+    let dir = tempfile::tempdir().unwrap();
+    let (data, out) = (dir.path().join("data"), dir.path().join("out"));
+    let simulated = Command::new(env!("CARGO_BIN_EXE_fluxcamp"))
+        .args([
+            "simulate",
+            "campaigns/tern_2026.camp",
+            "--only-analysed",
+            "--seed",
+            "77",
+            "--out",
+        ])
+        .arg(&data)
+        .output()
+        .unwrap();
+    assert!(
+        simulated.status.success(),
+        "{}",
+        String::from_utf8_lossy(&simulated.stderr)
+    );
+    // One file as a recorder would write it, without the twin's header.
+    let recorded = data.join("26-03-02/09-10-00.CCR.csv");
+    let text = std::fs::read_to_string(&recorded).unwrap();
+    assert!(text.starts_with("# recorder: fluxcamp digital twin\n"));
+    let kept: String = text
+        .split_inclusive('\n')
+        .filter(|l| {
+            !["# recorder:", "# twin:", "# seed:"]
+                .iter()
+                .any(|k| l.starts_with(k))
+        })
+        .collect();
+    std::fs::write(&recorded, kept).unwrap();
+    let run = Command::new(env!("CARGO_BIN_EXE_fluxcamp"))
+        .args(["run", "campaigns/tern_2026.camp", "--data"])
+        .arg(&data)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(
+        run.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let results: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("results.json")).unwrap()).unwrap();
+    let provenance = &results["campaign"]["data"];
+    assert_eq!(provenance["kind"], "simulated_files", "{provenance}");
+    assert_eq!(
+        provenance["twins"],
+        serde_json::json!([{
+            "name": "TERN fluxgate magnetometer S2/EQM in a three-axis coil facility",
+            "seed": 77
+        }])
+    );
+    let analysed = results["campaign"]["data_sha256"]
+        .as_object()
+        .unwrap()
+        .len();
+    assert_eq!(provenance["recorded_files"], 1);
+    assert_eq!(provenance["simulated_files"], analysed - 1);
+    for entry in std::fs::read_dir(out.join("parameters")).unwrap() {
+        let path = entry.unwrap().path();
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert!(text.contains("\nsimulated = true\n"), "{}", path.display());
+        assert!(
+            text.contains("kind = \"simulated_files\""),
+            "{}",
+            path.display()
+        );
+    }
+    let calibration = std::fs::read_to_string(out.join("calibration.toml")).unwrap();
+    assert!(calibration.contains("\nsimulated = true\n"));
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(
+        report.contains("> **Simulated data.** The measurement files"),
+        "{report:.2000}"
+    );
+    assert!(report.contains("seed 77"));
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(html.contains("class=\"simulated\""));
+    let applied = Command::new(env!("CARGO_BIN_EXE_fluxcamp"))
+        .arg("apply")
+        .arg(out.join("parameters/lin_0.toml"))
+        .arg(data.join("26-03-02/12-10-00.CCR.csv"))
+        .arg("--out")
+        .arg(dir.path().join("lin_0.csv"))
+        .output()
+        .unwrap();
+    assert!(
+        applied.status.success(),
+        "{}",
+        String::from_utf8_lossy(&applied.stderr)
+    );
+    let calibrated = std::fs::read_to_string(dir.path().join("lin_0.csv")).unwrap();
+    assert!(calibrated.contains("# SIMULATED"), "{calibrated:.400}");
+}

@@ -212,7 +212,14 @@ pub fn run_to(args: &RunArgs, err: &mut dyn Write) -> u8 {
              ({} figures), report {}, write {}, total {}",
             ms(timings.check_s),
             ms(timings.plan_s),
-            if run.simulated { "simulate" } else { "read" },
+            if matches!(
+                run.results.campaign.data,
+                Some(crate::data::Provenance::Twin { .. })
+            ) {
+                "simulate"
+            } else {
+                "read"
+            },
             ms(timings.data_s),
             ms(timings.analysis_s),
             ms(timings.measurement_wall_s),

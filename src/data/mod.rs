@@ -12,5 +12,5 @@ pub use measurement::{
     write_measurement_with,
 };
 pub use root::DataRoot;
-pub use source::{DataSource, Provenance, Reading, SourceError};
+pub use source::{DataSource, Provenance, Reading, SourceError, TwinSeed};
 pub use twin::TwinSource;

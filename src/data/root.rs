@@ -3,18 +3,51 @@
 
 use super::fingerprint::HashingReader;
 use super::measurement::{ReadError, ReadOptions, read_measurement_with};
-use super::source::{DataSource, Provenance, Reading, SourceError};
+use super::source::{DataSource, Provenance, Reading, SourceError, TwinSeed};
 use crate::engine::Samples;
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Component, Path, PathBuf};
+use std::sync::{Arc, Mutex};
+
+/// What each file read says of who wrote it: the twin and seed its header names, or `None`
+/// for a file without the twin's header.
+type Writers = BTreeMap<String, Option<TwinSeed>>;
 
 /// Measurement files under one directory, named as the measurement format prescribes:
-/// `<root>/<name with every '\' replaced by '/'>.csv`.
-#[derive(Debug, Clone, PartialEq)]
+/// `<root>/<name with every '\' replaced by '/'>.csv`. It remembers which files the digital
+/// twin wrote, from their headers, so that a run on them says its data were simulated.
+#[derive(Debug, Clone)]
 pub struct DataRoot {
     root: PathBuf,
     declared_positions: Option<BTreeSet<i64>>,
     conversion_nt_per_count: f64,
+    writers: Arc<Mutex<Writers>>,
+}
+
+impl PartialEq for DataRoot {
+    /// The same folder read the same way (whatever has been read from it so far).
+    fn eq(&self, other: &Self) -> bool {
+        self.root == other.root
+            && self.declared_positions == other.declared_positions
+            && self.conversion_nt_per_count == other.conversion_nt_per_count
+    }
+}
+
+/// The twin and seed a file's `# key: value` header names, where it says the twin wrote it.
+fn twin_writer(metadata: &[(String, String)]) -> Option<TwinSeed> {
+    let value = |key: &str| {
+        metadata
+            .iter()
+            .find(|(k, _)| k == key)
+            .map(|(_, v)| v.trim())
+    };
+    if value("recorder") != Some(crate::data::twin::RECORDER) {
+        return None;
+    }
+    Some(TwinSeed {
+        name: value("twin").unwrap_or("unnamed").to_owned(),
+        seed: value("seed").and_then(|s| s.parse().ok()).unwrap_or(0),
+    })
 }
 
 impl DataRoot {
@@ -24,6 +57,7 @@ impl DataRoot {
             root: root.into(),
             declared_positions: None,
             conversion_nt_per_count: 1.0,
+            writers: Arc::default(),
         }
     }
 
@@ -119,8 +153,18 @@ impl DataSource for DataRoot {
     }
 
     fn provenance(&self) -> Provenance {
-        Provenance::Recorded {
-            data_root: self.root.display().to_string(),
+        let data_root = self.root.display().to_string();
+        let writers = self.writers.lock().unwrap_or_else(|e| e.into_inner());
+        let twins: BTreeSet<&TwinSeed> = writers.values().flatten().collect();
+        if twins.is_empty() {
+            return Provenance::Recorded { data_root };
+        }
+        let simulated_files = writers.values().filter(|w| w.is_some()).count();
+        Provenance::SimulatedFiles {
+            data_root,
+            twins: twins.into_iter().cloned().collect(),
+            simulated_files,
+            recorded_files: writers.len() - simulated_files,
         }
     }
 
@@ -154,7 +198,12 @@ impl DataSource for DataRoot {
         };
         // One pass: the bytes are hashed as the reader takes them, never held whole.
         let mut hashing = HashingReader::new(file);
-        let samples = read_measurement_with(&mut hashing, &file_name, &options)?.samples;
+        let measurement = read_measurement_with(&mut hashing, &file_name, &options)?;
+        self.writers
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .insert(name.to_owned(), twin_writer(&measurement.metadata));
+        let samples = measurement.samples;
         // Whatever the reader left unread (nothing, for a file it accepts) is hashed too.
         let digest = hashing.finish().map_err(|source| ReadError::Io {
             file: file_name.clone(),

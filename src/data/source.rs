@@ -54,6 +54,77 @@ pub enum Provenance {
         /// The data root, as given.
         data_root: String,
     },
+    /// Read from a data root whose files the digital twin wrote, as their headers say
+    /// (`# recorder: fluxcamp digital twin`, `# twin:`, `# seed:`): simulated, although read
+    /// from files.
+    SimulatedFiles {
+        /// The data root, as given.
+        data_root: String,
+        /// Each twin and seed the files name, once, in order.
+        twins: Vec<TwinSeed>,
+        /// How many of the files read the twin wrote.
+        simulated_files: usize,
+        /// How many of the files read have no twin's header: recorded, beside simulated ones.
+        recorded_files: usize,
+    },
+}
+
+/// A twin and the seed of its random streams, as a file it wrote names them.
+#[derive(
+    Debug,
+    Clone,
+    PartialEq,
+    Eq,
+    PartialOrd,
+    Ord,
+    serde::Serialize,
+    serde::Deserialize,
+    schemars::JsonSchema,
+)]
+pub struct TwinSeed {
+    /// The twin truth's name.
+    pub name: String,
+    /// The seed.
+    pub seed: u64,
+}
+
+impl Provenance {
+    /// Whether any of the data were simulated: a calibration from them calibrates no
+    /// instrument.
+    pub fn is_simulated(&self) -> bool {
+        !matches!(self, Provenance::Recorded { .. })
+    }
+
+    /// What simulated the data, in words for banners and headers (`digital twin "T", seed
+    /// 2014`), or `None` for recorded data.
+    pub fn simulated_by(&self) -> Option<String> {
+        match self {
+            Provenance::Recorded { .. } => None,
+            Provenance::Twin { name, seed } => {
+                Some(format!("digital twin \"{name}\", seed {seed}"))
+            }
+            Provenance::SimulatedFiles {
+                data_root,
+                twins,
+                simulated_files,
+                recorded_files,
+            } => {
+                let twins: Vec<String> = twins
+                    .iter()
+                    .map(|t| format!("digital twin \"{}\", seed {}", t.name, t.seed))
+                    .collect();
+                let recorded = if *recorded_files > 0 {
+                    format!(" beside {recorded_files} recorded")
+                } else {
+                    String::new()
+                };
+                Some(format!(
+                    "{} ({simulated_files} files in data root {data_root} written by it{recorded})",
+                    twins.join(" and ")
+                ))
+            }
+        }
+    }
 }
 
 /// A source of measurements, by the file name the campaign uses.

@@ -108,7 +108,8 @@ pub struct Run {
     pub report_html: String,
     /// Where the time went.
     pub timings: Timings,
-    /// Whether the data were simulated rather than read.
+    /// Whether the data were simulated rather than measured: by the twin as the run went, or
+    /// read from files the twin wrote.
     pub simulated: bool,
 }
 
@@ -357,9 +358,20 @@ pub fn execute(
             Some((format!("figures/{}.svg", f.figure.name), svg))
         })
         .collect();
+    // Simulated by the source, or read from files the twin wrote.
+    let results_simulated = source.simulates()
+        || results
+            .campaign
+            .data
+            .as_ref()
+            .is_some_and(crate::data::Provenance::is_simulated);
     let banner = match &results.campaign.data {
         Some(crate::data::source::Provenance::Twin { seed, .. }) => Some(format!(
             "SIMULATED DATA: digital twin, seed {seed}; this report calibrates no instrument"
+        )),
+        Some(p @ crate::data::source::Provenance::SimulatedFiles { .. }) => Some(format!(
+            "SIMULATED DATA: files written by the {}; this report calibrates no instrument",
+            p.simulated_by().unwrap_or_default()
         )),
         _ => None,
     };
@@ -381,7 +393,7 @@ pub fn execute(
         report_md,
         report_html,
         timings,
-        simulated: source.simulates(),
+        simulated: results_simulated,
     }
 }
 

@@ -238,7 +238,7 @@ fn write_one(
         .collect();
     let measurement = Measurement {
         metadata: vec![
-            ("recorder".into(), "fluxcamp digital twin".into()),
+            ("recorder".into(), crate::data::twin::RECORDER.into()),
             ("twin".into(), truth.name.clone()),
             ("seed".into(), seed.to_string()),
             ("file".into(), setup.file.clone()),

@@ -17,6 +17,10 @@ pub mod program;
 pub mod response;
 pub mod source;
 pub use measure::{TwinError, simulate};
+
+/// What the twin writes as the `recorder` of every measurement file: a data root whose files
+/// say it holds simulated data, whoever reads it.
+pub const RECORDER: &str = "fluxcamp digital twin";
 pub use program::{FieldProgram, MeasurementSetup, Orientation, Recording, Segment};
 pub use response::{boxcar_gain, measured_amplitude_ent, run_deviation, true_phi};
 pub use source::TwinSource;

@@ -529,11 +529,21 @@ pub fn render_markdown(plan: &Plan, results: &Results, figures: &[(&str, &str)])
         "\n_Reproduced by fluxcamp from {} (campaign sha256 `{}`)._\n",
         results.campaign.data_source, results.campaign.source_sha256
     );
-    if let Some(crate::data::source::Provenance::Twin { name, seed }) = &results.campaign.data {
-        let _ = writeln!(
-            doc,
-            "> **Simulated data.** Every number in this report was computed from the digital twin \"{name}\" (seed {seed}), not from measurements. It shows what the campaign's method gives; it calibrates no instrument.\n"
-        );
+    match &results.campaign.data {
+        Some(crate::data::source::Provenance::Twin { name, seed }) => {
+            let _ = writeln!(
+                doc,
+                "> **Simulated data.** Every number in this report was computed from the digital twin \"{name}\" (seed {seed}), not from measurements. It shows what the campaign's method gives; it calibrates no instrument.\n"
+            );
+        }
+        Some(p @ crate::data::source::Provenance::SimulatedFiles { .. }) => {
+            let _ = writeln!(
+                doc,
+                "> **Simulated data.** The measurement files this report was computed from were written by the {}, as their headers say, not recorded. It shows what the campaign's method gives; it calibrates no instrument.\n",
+                p.simulated_by().unwrap_or_default()
+            );
+        }
+        _ => {}
     }
     summary(&mut doc, results);
     if let Some(line) = comparison::summary_line(results, &comparison_number) {
