@@ -2,6 +2,8 @@
 //! the applied field back, `B^c = R_nom B^FLD`, with exactly the model quality the step
 //! reports; the output says what it is; what cannot calibrate is refused.
 
+mod common;
+
 use fluxcamp::engine::facility::Component;
 use fluxcamp::results::LinearResult;
 use fluxcamp::results::parameters::ParameterFile;
@@ -24,8 +26,7 @@ fn path(p: &Path) -> &str {
     p.to_str().expect("utf-8")
 }
 
-/// Every measurement file under `root` without the lines by which the twin names itself
-/// (`# recorder:`, `# twin:`, `# seed:`).
+/// Every measurement file under `root` as a recorder writes it, without the twin's header.
 fn as_recorded(root: &Path) {
     for entry in std::fs::read_dir(root).expect("the data root") {
         let path = entry.expect("an entry").path();
@@ -34,15 +35,7 @@ fn as_recorded(root: &Path) {
             continue;
         }
         let text = std::fs::read_to_string(&path).expect("readable");
-        let kept: Vec<&str> = text
-            .split_inclusive('\n')
-            .filter(|l| {
-                !["# recorder:", "# twin:", "# seed:"]
-                    .iter()
-                    .any(|k| l.starts_with(k))
-            })
-            .collect();
-        std::fs::write(&path, kept.concat()).expect("writable");
+        std::fs::write(&path, common::without_twin_header(&text)).expect("writable");
     }
 }
 

@@ -1,6 +1,8 @@
 //! `fluxcamp simulate` on the MASCOT campaign: deterministic bytes for any thread count,
 //! files that read back to exactly the samples the twin made, and exit codes scripts rely on.
 
+mod common;
+
 use fluxcamp::check::check;
 use fluxcamp::data::twin::{TwinTruth, simulate};
 use fluxcamp::data::{DataRoot, DataSource};
@@ -185,15 +187,7 @@ fn files_the_twin_wrote_read_as_simulated() {
     let recorded = data.join("26-03-02/09-10-00.CCR.csv");
     let text = std::fs::read_to_string(&recorded).unwrap();
     assert!(text.starts_with("# recorder: fluxcamp digital twin\n"));
-    let kept: String = text
-        .split_inclusive('\n')
-        .filter(|l| {
-            !["# recorder:", "# twin:", "# seed:"]
-                .iter()
-                .any(|k| l.starts_with(k))
-        })
-        .collect();
-    std::fs::write(&recorded, kept).unwrap();
+    std::fs::write(&recorded, common::without_twin_header(&text)).unwrap();
     let run = Command::new(env!("CARGO_BIN_EXE_fluxcamp"))
         .args(["run", "campaigns/tern_2026.camp", "--data"])
         .arg(&data)

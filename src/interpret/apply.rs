@@ -12,7 +12,8 @@ use crate::data::measurement::{ReadOptions, read_measurement_with};
 use crate::engine::Misalignment;
 use crate::results::instrument::{self, InstrumentCalibration};
 use crate::results::parameters::ParameterFile;
-use crate::results::{LinearResult, LinearRun};
+use crate::results::parameters::TestVector;
+use crate::results::{LinearResult, LinearRun, OffsetTrend};
 
 /// The calibrated samples of one file.
 #[derive(Debug, Clone, PartialEq)]
@@ -142,13 +143,139 @@ pub fn apply_linear(
         input_sha256,
     };
     for i in 0..samples.len() {
-        let b_or = nalgebra::Vector3::from(trend.at(samples.t_s[i]));
-        let b = phi * (samples.raw_ent[i] - b_or);
+        let b = linear_field(&phi, trend, samples.t_s[i], &samples.raw_ent[i]);
         out.field_nt.push([b.x, b.y, b.z]);
         let applied = r_nom * samples.field_nt[i];
         out.applied_nt.push([applied.x, applied.y, applied.z]);
     }
     Ok(out)
+}
+
+/// A linear step's model at one sample: `B^c = Φ (B^r − B^or(t))` \[nT\], `raw_ent` \[enT\].
+fn linear_field(
+    phi: &Matrix3<f64>,
+    trend: &OffsetTrend,
+    t_s: f64,
+    raw_ent: &Vector3<f64>,
+) -> Vector3<f64> {
+    let b_or = Vector3::from(trend.at(t_s));
+    phi * (raw_ent - b_or)
+}
+
+/// The conversion of each raw axis, nT per count, a file's samples are read with: its part's
+/// own, or the campaign's.
+fn conversions(part: Option<&crate::results::PartResult>, campaign_nt_per_count: f64) -> [f64; 3] {
+    part.and_then(|p| p.conversion_nt_per_count)
+        .unwrap_or([campaign_nt_per_count; 3])
+}
+
+/// Raw samples of a test vector, in counts: along each axis and along all three, at the scale
+/// `scale_ent` (in enT), in counts of `conversion`.
+fn test_raw(scale_ent: f64, conversion: [f64; 3]) -> Vec<[f64; 3]> {
+    let s = scale_ent;
+    [
+        [0.0, 0.0, 0.0],
+        [s, 0.0, 0.0],
+        [0.0, -s, 0.0],
+        [0.0, 0.0, s],
+        [0.37 * s, -0.61 * s, 0.83 * s],
+    ]
+    .into_iter()
+    .map(|v| [0, 1, 2].map(|a| v[a] / conversion[a]))
+    .collect()
+}
+
+/// The known answers of a linear step's file: five raw samples at the start, the centre and
+/// the end of its fitted span, and the field the file's model gives each, as `apply` computes
+/// it (the first run's trend, for a calibration over several runs).
+pub fn linear_test_vectors(file: &ParameterFile<LinearResult>) -> Vec<TestVector> {
+    let parameters = &file.parameters;
+    let Some(trend) = parameters.b_or_trend.as_ref() else {
+        return Vec::new();
+    };
+    let phi = Matrix3::from_fn(|r, c| parameters.phi[r][c]);
+    let conversion = conversions(file.part.as_ref(), file.provenance.conversion_nt_per_count);
+    let scale_ent = TEST_FIELD_NT;
+    let times = [-1.0, 0.0, 1.0].map(|tau| trend.time_centre_s + tau * trend.time_half_span_s);
+    test_raw(scale_ent, conversion)
+        .into_iter()
+        .zip(times.into_iter().cycle())
+        .map(|(raw, t_s)| {
+            let raw_ent = Vector3::from_fn(|a, _| raw[a] * conversion[a]);
+            let b = linear_field(&phi, trend, t_s, &raw_ent);
+            TestVector {
+                t_s: Some(t_s),
+                temperature_c: None,
+                raw,
+                b_nt: [b.x, b.y, b.z],
+            }
+        })
+        .collect()
+}
+
+/// The field of a test vector's raw samples \[enT\]: a field of the kind a calibration
+/// measures, large enough that every term of the model shows in the answer.
+const TEST_FIELD_NT: f64 = 10_000.0;
+
+/// The known answers of a combined calibration: five raw samples at the low end, the middle
+/// and the high end of its temperature validity, and the field its model gives each, as
+/// `apply` computes it.
+pub fn instrument_test_vectors(
+    calibration: &InstrumentCalibration,
+) -> Result<Vec<TestVector>, ApplyError> {
+    let [lo, hi] = calibration.validity.sensor_temperature_range_c;
+    let conversion = conversions(
+        calibration.part.as_ref(),
+        calibration.provenance.conversion_nt_per_count,
+    );
+    let mounting = crate::results::matrix3(&calibration.rotation.r_nom)
+        * crate::results::matrix3(&calibration.rotation.rho);
+    let temperatures = [lo, 0.5 * (lo + hi), hi];
+    test_raw(TEST_FIELD_NT, conversion)
+        .into_iter()
+        .zip(temperatures.into_iter().cycle())
+        .map(|(raw, t_c)| {
+            let raw_ent = Vector3::from_fn(|a, _| raw[a] * conversion[a]);
+            let b = instrument_field(calibration, &mounting, t_c, [[0.0; 3]; 3], &raw_ent)?;
+            Ok(TestVector {
+                t_s: None,
+                temperature_c: Some(t_c),
+                raw,
+                b_nt: [b.x, b.y, b.z],
+            })
+        })
+        .collect()
+}
+
+/// The combined calibration's model at one sample of sensor temperature `t_c`:
+/// `B = mounting ω(ξ(T)) σ(T) (B^r − B_off(T))` \[nT\], `raw_ent` \[enT\], each of σ, ξ and
+/// B_off moved by its row of `change` (for the 1σ of the result; zeros for the value).
+fn instrument_field(
+    calibration: &InstrumentCalibration,
+    mounting: &Matrix3<f64>,
+    t_c: f64,
+    change: [[f64; 3]; 3],
+    raw_ent: &Vector3<f64>,
+) -> Result<Vector3<f64>, ApplyError> {
+    let [dsigma, dxi, doff] = change;
+    let (sigma, xi, offset) = (
+        &calibration.sensitivity,
+        &calibration.misalignment_deg,
+        &calibration.offset_ent,
+    );
+    let s = Vector3::from_fn(|a, _| sigma.value(a, t_c) + dsigma[a]);
+    let m = Misalignment {
+        xy_deg: xi.value(0, t_c) + dxi[0],
+        xz_deg: xi.value(1, t_c) + dxi[1],
+        yz_deg: xi.value(2, t_c) + dxi[2],
+    };
+    let b_off = Vector3::from_fn(|a, _| offset.value(a, t_c) + doff[a]);
+    let omega = m.omega().map_err(|e| {
+        ApplyError::Calibration(format!(
+            "the angles at {t_c:.1} °C give no orthogonalisation: {e}"
+        ))
+    })?;
+    Ok(mounting * omega * Matrix3::from_diagonal(&s) * (raw_ent - b_off))
 }
 
 /// Whether the file named `name` (a path as given, with `/` or `\\`) is the run recorded as
@@ -285,19 +412,7 @@ pub fn apply_instrument(
                       dxi: [f64; 3],
                       doff: [f64; 3],
                       raw: &Vector3<f64>| {
-        let s = Vector3::from_fn(|a, _| sigma.value(a, t_c) + dsigma[a]);
-        let m = Misalignment {
-            xy_deg: xi.value(0, t_c) + dxi[0],
-            xz_deg: xi.value(1, t_c) + dxi[1],
-            yz_deg: xi.value(2, t_c) + dxi[2],
-        };
-        let b_off = Vector3::from_fn(|a, _| offset.value(a, t_c) + doff[a]);
-        let omega = m.omega().map_err(|e| {
-            ApplyError::Calibration(format!(
-                "the angles at {t_c:.1} °C give no orthogonalisation: {e}"
-            ))
-        })?;
-        Ok::<_, ApplyError>(mounting * omega * Matrix3::from_diagonal(&s) * (raw - b_off))
+        instrument_field(calibration, mounting, t_c, [dsigma, dxi, doff], raw)
     };
     let field_at =
         |t_c: f64, dsigma: [f64; 3], dxi: [f64; 3], doff: [f64; 3], raw: &Vector3<f64>| {

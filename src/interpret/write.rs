@@ -402,6 +402,7 @@ fn build_outputs(
     let channel = crate::report::figures::ChannelNames::of(plan).sensor;
     let calibration = if crate::results::instrument::calibrated_parts(&run.results).is_empty() {
         crate::results::instrument::instrument_calibration(&context, Some(&channel))
+            .and_then(with_test_vectors)
             .and_then(|c| crate::results::instrument::to_toml(&c))
     } else {
         // One calibration per sensor and range; a part without its fits is named, the others
@@ -415,7 +416,21 @@ fn build_outputs(
             });
             Some(own.unwrap_or_else(|| channel.clone()))
         };
-        let (set, missing) = crate::results::instrument::calibration_set(&context, &channel_of);
+        let (mut set, missing) = crate::results::instrument::calibration_set(&context, &channel_of);
+        let mut missing = missing;
+        set.parts.retain(
+            |part, calibration| match crate::interpret::apply::instrument_test_vectors(calibration)
+            {
+                Ok(vectors) => {
+                    calibration.test_vectors = vectors;
+                    true
+                }
+                Err(e) => {
+                    missing.push((part.clone(), e.to_string()));
+                    false
+                }
+            },
+        );
         for (part, why) in missing {
             written.warnings.push(format!(
                 "{INSTRUMENT_CALIBRATION} holds no calibration of {part}: {why}"
@@ -491,6 +506,16 @@ fn sync_files(dir: &Path) -> std::io::Result<()> {
     Ok(())
 }
 
+/// `calibration` with its known answers, or why its model gives none (its angles give no
+/// orthogonalisation at the edge of its validity: it is not written then).
+fn with_test_vectors(
+    mut calibration: crate::results::instrument::InstrumentCalibration,
+) -> Result<crate::results::instrument::InstrumentCalibration, String> {
+    calibration.test_vectors = crate::interpret::apply::instrument_test_vectors(&calibration)
+        .map_err(|e| e.to_string())?;
+    Ok(calibration)
+}
+
 /// Every step's calibration file as its step id and TOML text, in the order of `results.json`.
 fn parameter_files(
     run: &Run,
@@ -504,6 +529,9 @@ fn parameter_files(
         entry: &T,
         plan: &Plan,
         context: &crate::results::parameters::Context<'_>,
+        test_vectors: impl Fn(
+            &crate::results::parameters::ParameterFile<T>,
+        ) -> Vec<crate::results::parameters::TestVector>,
     ) -> (String, Result<String, String>) {
         let step = plan.steps.iter().find(|s| s.id == id);
         let analysis = step.map_or_else(Default::default, |s| {
@@ -521,26 +549,32 @@ fn parameter_files(
             analysis,
             context,
         );
+        let file = file.map(|mut f| {
+            f.test_vectors = test_vectors(&f);
+            f
+        });
         (id.to_owned(), file.and_then(|f| to_toml(&f)))
     }
+    // Only a linear step's file calibrates samples; the others hold no model to prove.
     let r = &run.results;
+    let linear = crate::interpret::apply::linear_test_vectors;
     r.linear
         .iter()
-        .map(|x| one("linear", &x.id, x, plan, context))
+        .map(|x| one("linear", &x.id, x, plan, context, linear))
         .chain(
             r.offset
                 .iter()
-                .map(|x| one("offset", &x.id, x, plan, context)),
+                .map(|x| one("offset", &x.id, x, plan, context, |_| Vec::new())),
         )
         .chain(
             r.frequency
                 .iter()
-                .map(|x| one("frequency", &x.id, x, plan, context)),
+                .map(|x| one("frequency", &x.id, x, plan, context, |_| Vec::new())),
         )
         .chain(
             r.thermal
                 .iter()
-                .map(|x| one("thermal", &x.id, x, plan, context)),
+                .map(|x| one("thermal", &x.id, x, plan, context, |_| Vec::new())),
         )
         .collect()
 }

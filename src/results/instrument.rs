@@ -300,6 +300,10 @@ pub struct InstrumentCalibration {
     /// conversion per axis), for an instrument that declares several.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub part: Option<crate::results::PartResult>,
+    /// Known answers of the model: raw samples at sensor temperatures across the validity and
+    /// the field the model gives them, for a loader to prove itself with.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub test_vectors: Vec<crate::results::parameters::TestVector>,
 }
 
 fn polynomials(
@@ -530,6 +534,7 @@ pub fn instrument_calibration_of(
             part.and(results.parts.get(initial).cloned()),
             linear.temperature_column.as_deref(),
         ),
+        test_vectors: Vec::new(),
     })
 }
 

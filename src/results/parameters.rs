@@ -129,6 +129,30 @@ pub struct ParameterFile<T> {
     pub part: Option<crate::results::PartResult>,
     /// The step's entry of `results.json`, in its order.
     pub parameters: T,
+    /// Known answers of the file's model (a linear step's file: raw samples and the field it
+    /// gives them), for a loader to prove itself with; empty for a file that calibrates no
+    /// samples.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub test_vectors: Vec<TestVector>,
+}
+
+/// A known answer of a calibration file: a raw sample as a measurement file's raw columns
+/// hold it, and the field the file's model gives it, so that a loader in any language can
+/// prove it applies the model with the right conversion, signs and order.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct TestVector {
+    /// The time of the sample in its measurement file \[s\]: a step's `B^or(t)` depends on it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub t_s: Option<f64>,
+    /// The temperature of the sample \[°C\] that `calibration.toml`'s polynomials take: the
+    /// sensor's, or the housekeeping channel's where its validity names one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub temperature_c: Option<f64>,
+    /// Raw x, y, z as the raw columns hold them: counts of the file's conversion (its `part`'s
+    /// per axis, where it has one, else `provenance.conversion_nt_per_count`).
+    pub raw: [f64; 3],
+    /// The calibrated field x, y, z \[nT\], in the file's output frame.
+    pub b_nt: [f64; 3],
 }
 
 /// The model of a step of `kind`, in words and symbols.
@@ -211,6 +235,7 @@ pub fn parameter_file<T: Serialize + Clone>(
         analysis,
         part,
         parameters: entry.clone(),
+        test_vectors: Vec::new(),
     })
 }
 

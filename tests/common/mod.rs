@@ -216,3 +216,15 @@ pub fn plan_predict(file: &std::path::Path) -> (Option<i32>, String, String) {
         String::from_utf8(out.stderr).expect("UTF-8 errors"),
     )
 }
+
+/// `text` of a measurement file without the lines by which the twin names itself
+/// (`# recorder:`, `# twin:`, `# seed:`): the file as a recorder writes it.
+pub fn without_twin_header(text: &str) -> String {
+    text.split_inclusive('\n')
+        .filter(|l| {
+            !["# recorder:", "# twin:", "# seed:"]
+                .iter()
+                .any(|k| l.starts_with(k))
+        })
+        .collect()
+}
