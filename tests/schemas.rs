@@ -85,3 +85,65 @@ fn the_calibration_schema_refuses_a_polynomial_of_another_shape() {
         "fluxcamp-calibration/1"
     );
 }
+
+/// A calibration file's schema is closed: a key its format does not define, at the top, in its
+/// provenance or among its parameters, is refused (a misspelt `conversion_nt_per_cont` would
+/// otherwise pass while the loader takes the default); a map such as `units` stays open.
+#[test]
+fn a_calibration_file_with_a_key_of_no_format_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_fluxcamp"))
+        .args(["run", "campaigns/tern_2026.camp", "--out"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let read = |name: &str| -> Value {
+        let text = std::fs::read_to_string(dir.path().join(name)).unwrap();
+        serde_json::to_value(toml::from_str::<toml::Value>(&text).unwrap()).unwrap()
+    };
+    let schema_of = |path: &str| -> Value {
+        serde_json::from_str(&std::fs::read_to_string(root().join(path)).unwrap()).unwrap()
+    };
+    for (file, schema) in [
+        (
+            "parameters/lin_m20.toml",
+            "docs/calibration/linear.schema.json",
+        ),
+        (
+            "calibration.toml",
+            "docs/calibration/calibration.schema.json",
+        ),
+    ] {
+        let validator = jsonschema::validator_for(&schema_of(schema)).unwrap();
+        let good = read(file);
+        assert!(validator.is_valid(&good), "{file}");
+        for pointer in ["", "/provenance", "/validity"] {
+            let mut bad = good.clone();
+            bad.pointer_mut(pointer)
+                .unwrap()
+                .as_object_mut()
+                .unwrap()
+                .insert("conversion_nt_per_cont".into(), json!(0.25));
+            assert!(
+                !validator.is_valid(&bad),
+                "{file}: an unknown key at `{pointer}`"
+            );
+        }
+        let mut unit = good.clone();
+        unit["units"]
+            .as_object_mut()
+            .unwrap()
+            .insert("anything".into(), json!("nT"));
+        assert!(validator.is_valid(&unit), "{file}: units is a map");
+    }
+    let validator =
+        jsonschema::validator_for(&schema_of("docs/calibration/linear.schema.json")).unwrap();
+    let mut bad = read("parameters/lin_m20.toml");
+    bad["parameters"]["sigmaa"] = json!([1.0, 1.0, 1.0]);
+    assert!(!validator.is_valid(&bad), "an unknown parameter");
+}

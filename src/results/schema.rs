@@ -1,6 +1,8 @@
 //! The JSON Schemas of the results contract, generated from the types that write it, so a
 //! schema cannot say what the code does not: `results.json`, each kind of step's calibration
-//! file and `calibration.toml` (its TOML read into JSON). `docs/results.schema.json` and
+//! file and `calibration.toml` (its TOML read into JSON). The calibration files' schemas are
+//! closed: a key their format does not define is refused; `results.json` may grow within its
+//! version, as its contract says. `docs/results.schema.json` and
 //! `docs/calibration/` hold them as generated, and a test holds those files to these
 //! functions.
 
@@ -26,6 +28,23 @@ fn root<T: JsonSchema>(id: &str, title: &str, description: &str) -> Value {
         map.insert("description".into(), json!(description));
     }
     schema
+}
+
+/// Closes every object the schema describes by its properties (`additionalProperties:
+/// false`): a calibration file with a key its format does not define is refused, so that a
+/// misspelt or foreign key in a file a mission loads cannot pass unseen. Maps (objects
+/// without `properties`) stay open to their keys.
+fn close_objects(schema: &mut Value) {
+    match schema {
+        Value::Object(map) => {
+            if map.contains_key("properties") && !map.contains_key("additionalProperties") {
+                map.insert("additionalProperties".into(), Value::Bool(false));
+            }
+            map.values_mut().for_each(close_objects);
+        }
+        Value::Array(items) => items.iter_mut().for_each(close_objects),
+        _ => {}
+    }
 }
 
 /// Pins the root's `format` to the one version this fluxcamp writes.
@@ -68,6 +87,7 @@ pub fn parameter_file_schema(kind: &str) -> Option<Value> {
         _ => return None,
     };
     pin_format(&mut schema, &format_name(kind));
+    close_objects(&mut schema);
     Some(schema)
 }
 
@@ -81,6 +101,7 @@ pub fn calibration_schema() -> Value {
          holds its parsed form. See docs/calibration-files.md.",
     );
     pin_format(&mut schema, CALIBRATION_FORMAT);
+    close_objects(&mut schema);
     schema
 }
 
@@ -92,6 +113,7 @@ pub fn calibration_set_schema() -> Value {
         "For an instrument that declares several sensors or ranges: each member, by          `sensor/range`, is a fluxcamp-calibration/1 calibration of that part, with the columns          and conversion its samples are read with. Read as TOML; this schema holds its parsed          form. See docs/calibration-files.md.",
     );
     pin_format(&mut schema, super::instrument::SET_FORMAT);
+    close_objects(&mut schema);
     schema
 }
 
