@@ -6,7 +6,7 @@
 use fluxcamp::results::parameters::ParameterFile;
 use fluxcamp::results::{FrequencyResult, LinearResult, OffsetResult, ThermalResult};
 use serde_json::{Value, json};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 
 const KINDS: [&str; 4] = ["linear", "offset", "frequency", "thermal"];
@@ -556,4 +556,97 @@ fn a_two_range_instrument_has_one_calibration_per_range() {
             .collect()
     };
     assert_eq!(field(&r1), field(&tern));
+}
+
+/// Every calibration file says when it was written and, where the campaign declares its
+/// calibration, which issue it is: the identifier, the version and the validity in time, the
+/// same in the step files and in calibration.toml. The time is `SOURCE_DATE_EPOCH`'s where
+/// the environment sets it, else the clock's during the run.
+#[test]
+fn every_file_says_when_it_was_written_and_which_calibration_it_issues() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::copy(
+        root().join("campaigns/tern_fgm.twin.toml"),
+        dir.path().join("tern_fgm.twin.toml"),
+    )
+    .unwrap();
+    let text = std::fs::read_to_string(root().join("campaigns/tern_2026.camp")).unwrap();
+    let from = "    document \"TERN-MAG-CAL-0002\" issue 1 revision 0 date 2026-03-04\n";
+    assert!(text.contains(from));
+    let campaign = dir.path().join("tern.camp");
+    std::fs::write(
+        &campaign,
+        text.replace(
+            from,
+            &format!("{from}    calibration \"TERN-MAG-CAL\" version 3 valid_from 2026-03-04\n"),
+        ),
+    )
+    .unwrap();
+    let run = |out: &Path, epoch: Option<&str>| {
+        let mut command = std::process::Command::new(env!("CARGO_BIN_EXE_fluxcamp"));
+        command.arg("run").arg(&campaign).arg("--out").arg(out);
+        match epoch {
+            Some(e) => command.env("SOURCE_DATE_EPOCH", e),
+            None => command.env_remove("SOURCE_DATE_EPOCH"),
+        };
+        let output = command.output().unwrap();
+        assert!(
+            output.status.success(),
+            "{}",
+            String::from_utf8_lossy(&output.stderr)
+        );
+    };
+    let releases = |out: &Path| -> Vec<(String, toml::Value)> {
+        let mut files: Vec<PathBuf> = std::fs::read_dir(out.join("parameters"))
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .collect();
+        files.push(out.join("calibration.toml"));
+        files
+            .into_iter()
+            .map(|f| {
+                let value: toml::Value =
+                    toml::from_str(&std::fs::read_to_string(&f).unwrap()).unwrap();
+                (f.display().to_string(), value["release"].clone())
+            })
+            .collect()
+    };
+    let fixed = dir.path().join("fixed");
+    run(&fixed, Some("1798180800"));
+    let all = releases(&fixed);
+    assert_eq!(all.len(), 15);
+    for (file, release) in &all {
+        assert_eq!(
+            release["generated_utc"].as_str(),
+            Some("2026-12-25T06:40:00Z"),
+            "{file}"
+        );
+        assert_eq!(
+            release["calibration"].as_str(),
+            Some("TERN-MAG-CAL"),
+            "{file}"
+        );
+        assert_eq!(release["version"].as_integer(), Some(3), "{file}");
+        assert_eq!(release["valid_from"].as_str(), Some("2026-03-04"), "{file}");
+        assert!(release.get("valid_to").is_none(), "{file}: open");
+    }
+    // The clock's time, between the moments before and after the run.
+    let stamp = |s: u64| fluxcamp::results::parameters::utc_timestamp(s as i64);
+    let now = || {
+        std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .unwrap()
+            .as_secs()
+    };
+    let clock = dir.path().join("clock");
+    let before = stamp(now());
+    run(&clock, None);
+    let after = stamp(now());
+    for (file, release) in releases(&clock) {
+        let at = release["generated_utc"].as_str().unwrap().to_owned();
+        assert!(
+            before <= at && at <= after,
+            "{file}: {at} outside {before} … {after}"
+        );
+    }
 }

@@ -222,10 +222,13 @@ fn sync_dir(dir: &Path) -> std::io::Result<()> {
 pub const INSTRUMENT_CALIBRATION: &str = "calibration.toml";
 
 /// What a run writes besides its fixed outputs.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
 pub struct WriteOptions {
     /// Print the report to `report.pdf` with a headless Chromium, where one is installed.
     pub pdf: bool,
+    /// When the calibration files are written, UTC, as RFC 3339: the command line gives its
+    /// clock (or `SOURCE_DATE_EPOCH`); without it the files say no time.
+    pub generated_utc: Option<String>,
 }
 
 /// [`write_outputs_with`] the default options: no PDF.
@@ -368,6 +371,10 @@ fn build_outputs(
             .map(|(s, e)| (s.as_str(), e.as_str())),
         simulated: run.simulated,
         conversion_nt_per_count: plan.instrument.conversion_nt_per_count,
+        release: crate::results::parameters::Release::new(
+            options.generated_utc.clone(),
+            plan.report.calibration.as_ref(),
+        ),
     };
     for (id, text) in parameter_files(run, plan, &context) {
         let step = plan.steps.iter().find(|s| s.id == id);

@@ -24,6 +24,20 @@ pub struct DocumentId {
     pub date: Option<String>,
 }
 
+/// The calibration a campaign's files issue, as it declares it (`calibration "ID" version N
+/// valid_from … valid_to …`), dates as written.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CalibrationDoc {
+    /// Its identifier.
+    pub id: String,
+    /// Its version (1 where not given).
+    pub version: u32,
+    /// The first day of data it calibrates.
+    pub valid_from: Option<String>,
+    /// The last day; open without one.
+    pub valid_to: Option<String>,
+}
+
 /// A mounting position as the introduction lists it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PositionDoc {
@@ -116,6 +130,8 @@ pub struct Document {
     pub days: Vec<DayDoc>,
     /// The words the report is written in.
     pub wording: crate::syntax::Wording,
+    /// The calibration the files issue, where the campaign declares one.
+    pub calibration: Option<CalibrationDoc>,
 }
 
 /// The words of a report in one wording: each set once, so the report speaks one language.
@@ -200,6 +216,17 @@ impl Document {
             wording: header
                 .and_then(|h| h.wording.as_ref())
                 .map_or_else(Default::default, |w| w.value),
+            calibration: header
+                .and_then(|h| h.calibration.as_ref())
+                .map(|c| CalibrationDoc {
+                    id: c.id.value.clone(),
+                    version: c
+                        .version
+                        .as_ref()
+                        .map_or(1, |v| v.value.clamp(1, u32::MAX as i64) as u32),
+                    valid_from: c.valid_from.as_ref().map(|d| d.value.to_string()),
+                    valid_to: c.valid_to.as_ref().map(|d| d.value.to_string()),
+                }),
             positions: campaign
                 .positions
                 .iter()

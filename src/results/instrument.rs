@@ -274,6 +274,12 @@ pub struct InstrumentCalibration {
     /// The axes the calibrated field is given in.
     pub frame: String,
     /// Where it came from.
+    /// When it was written, and the calibration and version it issues.
+    #[serde(
+        default,
+        skip_serializing_if = "crate::results::parameters::Release::is_empty"
+    )]
+    pub release: crate::results::parameters::Release,
     pub provenance: FileProvenance,
     /// Where it holds.
     pub validity: TemperatureValidity,
@@ -496,6 +502,7 @@ pub fn instrument_calibration_of(
         frame: format!(
             "the nominal sensor axes of position {position}, where step `{initial}` measured ρ₀ (B = R_nom B^FLD for a sensor mounted so)"
         ),
+        release: context.release.clone(),
         provenance: FileProvenance::of_run(context, data, None),
         validity: TemperatureValidity {
             sensor_temperature_range_c: [

@@ -112,6 +112,10 @@ pub struct ParameterFile<T> {
     pub reproduces: Option<String>,
     /// The model the numbers belong to, with the order and sign of every term.
     pub model: String,
+    /// When it was written, and the calibration and version it issues with its validity in
+    /// time, where the campaign declares one.
+    #[serde(default, skip_serializing_if = "Release::is_empty")]
+    pub release: Release,
     /// Where it came from.
     pub provenance: FileProvenance,
     /// Where it holds.
@@ -134,6 +138,74 @@ pub struct ParameterFile<T> {
     /// samples.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub test_vectors: Vec<TestVector>,
+}
+
+/// When a calibration file was written and which issue of which calibration it is: ground
+/// software loads, of the files of one calibration valid at a sample's time, the one of the
+/// highest version.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct Release {
+    /// When the file was written, UTC, as RFC 3339 (`2026-12-25T06:40:00Z`): the clock's, or
+    /// `SOURCE_DATE_EPOCH`'s where the environment sets it (for reproducible outputs).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(pattern(r"^\d{4}-\d{2}-\d{2}T\d{2}:\d{2}:\d{2}Z$"))]
+    pub generated_utc: Option<String>,
+    /// The calibration's identifier, as the campaign declares it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub calibration: Option<String>,
+    /// Its version: every new issue of the calibration a higher one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(range(min = 1))]
+    pub version: Option<u32>,
+    /// The first day of data it calibrates (`YYYY-MM-DD`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub valid_from: Option<String>,
+    /// The last day of data it calibrates; open without one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub valid_to: Option<String>,
+}
+
+impl Release {
+    /// Whether it says nothing (a file written without a clock or a declared calibration).
+    pub fn is_empty(&self) -> bool {
+        *self == Release::default()
+    }
+
+    /// The release of a run's files: written at `generated_utc`, issuing `calibration`.
+    pub fn new(
+        generated_utc: Option<String>,
+        calibration: Option<&crate::plan::document::CalibrationDoc>,
+    ) -> Self {
+        Release {
+            generated_utc,
+            calibration: calibration.map(|c| c.id.clone()),
+            version: calibration.map(|c| c.version),
+            valid_from: calibration.and_then(|c| c.valid_from.clone()),
+            valid_to: calibration.and_then(|c| c.valid_to.clone()),
+        }
+    }
+}
+
+/// `seconds` since 1970-01-01T00:00:00Z as RFC 3339 UTC (`2026-12-25T06:40:00Z`), for
+/// [`Release::generated_utc`].
+pub fn utc_timestamp(seconds: i64) -> String {
+    let (days, rest) = (seconds.div_euclid(86_400), seconds.rem_euclid(86_400));
+    // The civil date of a day count (H. Hinnant's days_from_civil, inverted).
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let day = doy - (153 * mp + 2) / 5 + 1;
+    let month = if mp < 10 { mp + 3 } else { mp - 9 };
+    let year = yoe + era * 400 + i64::from(month <= 2);
+    format!(
+        "{year:04}-{month:02}-{day:02}T{:02}:{:02}:{:02}Z",
+        rest / 3600,
+        rest % 3600 / 60,
+        rest % 60
+    )
 }
 
 /// A known answer of a calibration file: a raw sample as a measurement file's raw columns
@@ -184,6 +256,8 @@ pub struct Context<'a> {
     pub simulated: bool,
     /// The campaign's conversion, nT per count.
     pub conversion_nt_per_count: f64,
+    /// When the files are written, and the calibration they issue.
+    pub release: Release,
 }
 
 /// The calibration file of one step: `kind`, its `id`, its `section` and facility file, the
@@ -225,6 +299,7 @@ pub fn parameter_file<T: Serialize + Clone>(
         section: section.map(str::to_owned),
         reproduces: reproduces.map(str::to_owned),
         model: model(kind).to_owned(),
+        release: context.release.clone(),
         provenance: FileProvenance::of_run(context, data, file),
         validity: Validity {
             sensor_temperature_c: temperature,
@@ -313,5 +388,25 @@ fn toml_of(json: &serde_json::Value) -> toml::Value {
                 .map(|(k, v)| (k.clone(), toml_of(v)))
                 .collect(),
         ),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::utc_timestamp;
+
+    /// Against Python's datetime: the epoch, a leap day's last second, the day after a
+    /// century's leap day, a second before the epoch, and a day of this era.
+    #[test]
+    fn seconds_since_1970_read_as_utc_dates() {
+        for (seconds, utc) in [
+            (0, "1970-01-01T00:00:00Z"),
+            (1_709_251_199, "2024-02-29T23:59:59Z"),
+            (951_868_800, "2000-03-01T00:00:00Z"),
+            (-1, "1969-12-31T23:59:59Z"),
+            (1_798_180_800, "2026-12-25T06:40:00Z"),
+        ] {
+            assert_eq!(utc_timestamp(seconds), utc, "{seconds}");
+        }
     }
 }

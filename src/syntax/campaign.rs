@@ -231,6 +231,21 @@ pub struct Document {
     pub date: Option<Spanned<Date>>,
 }
 
+/// `calibration "TERN-MAG-CAL" version 3 valid_from 2026-03-04 valid_to 2027-03-04`: the
+/// calibration the run's files issue, for ground software that loads the highest version
+/// valid at a sample's time.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CalibrationRelease {
+    /// The calibration's identifier.
+    pub id: Spanned<String>,
+    /// Its version: every new issue of the calibration a higher one.
+    pub version: Option<Spanned<i64>>,
+    /// The first day of data it calibrates.
+    pub valid_from: Option<Spanned<Date>>,
+    /// The last day of data it calibrates; open without one.
+    pub valid_to: Option<Spanned<Date>>,
+}
+
 /// `person "Name" role "what they did"`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Person {
@@ -328,6 +343,8 @@ pub struct Header {
     pub file_naming_unreadable: bool,
     /// `wording magnetsrode`: the report's words, where not the plain default.
     pub wording: Option<Spanned<Wording>>,
+    /// `calibration "ID" version N …`: the calibration the files issue.
+    pub calibration: Option<CalibrationRelease>,
     /// The whole block.
     pub span: Span,
 }

@@ -173,9 +173,14 @@ pub fn assert_tables_are_whole(report: &str) {
     }
 }
 
+/// The time [`run_ok`]'s runs say they wrote their calibration files at (`SOURCE_DATE_EPOCH`):
+/// 2026-12-25T06:40:00Z, so that their files are the same bytes in every run.
+pub const GENERATED_SECONDS: i64 = 1_798_180_800;
+
 /// `fluxcamp run FILE --out OUT`, which must exit 0; its results.json.
 pub fn run_ok(file: &std::path::Path, out: &std::path::Path) -> serde_json::Value {
     let run = std::process::Command::new(env!("CARGO_BIN_EXE_fluxcamp"))
+        .env("SOURCE_DATE_EPOCH", GENERATED_SECONDS.to_string())
         .arg("run")
         .arg(file)
         .arg("--out")

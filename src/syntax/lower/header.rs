@@ -30,6 +30,7 @@ pub(super) fn lower_header(cur: &mut Cursor<'_, '_>, span: Span) -> Option<Heade
         file_naming: None,
         file_naming_unreadable: false,
         wording: None,
+        calibration: None,
         span,
     };
     each_setting(
@@ -74,6 +75,70 @@ pub(super) fn lower_header(cur: &mut Cursor<'_, '_>, span: Span) -> Option<Heade
                         let v = c.expect_date(key);
                         set_once(&mut doc.date, v, key, kspan, c.diags)
                     }
+                }
+            }
+            "calibration" => {
+                if let Some(id) = c.expect_text(key) {
+                    h.calibration = Some(CalibrationRelease {
+                        id,
+                        version: None,
+                        valid_from: None,
+                        valid_to: None,
+                    });
+                }
+            }
+            "version" | "valid_from" | "valid_to" => {
+                let Some(release) = h.calibration.as_mut() else {
+                    c.diags.push(
+                        Diagnostic::error(
+                            "camp::syntax::out_of_place",
+                            format!("`{key}` belongs to a `calibration`"),
+                        )
+                        .label(kspan, "no `calibration` before it")
+                        .help(format!("write `calibration \"ID\" {key} ...` on one line")),
+                    );
+                    c.abandon();
+                    return;
+                };
+                match key {
+                    "version" => {
+                        let v = c.expect_integer(key, "version 1");
+                        if let Some(v) = &v
+                            && v.value < 1
+                        {
+                            c.diags.push(
+                                Diagnostic::error(
+                                    "camp::value::out_of_range",
+                                    "a calibration's version is 1 or higher",
+                                )
+                                .label(v.span, "not a version")
+                                .help("number the calibration's issues 1, 2, 3, …, each new one higher"),
+                            );
+                            return;
+                        }
+                        set_once(&mut release.version, v, key, kspan, c.diags)
+                    }
+                    "valid_from" => {
+                        let v = c.expect_date(key);
+                        set_once(&mut release.valid_from, v, key, kspan, c.diags)
+                    }
+                    _ => {
+                        let v = c.expect_date(key);
+                        set_once(&mut release.valid_to, v, key, kspan, c.diags)
+                    }
+                }
+                if let (Some(from), Some(to)) = (&release.valid_from, &release.valid_to)
+                    && to.value < from.value
+                {
+                    c.diags.push(
+                        Diagnostic::error(
+                            "camp::value::out_of_range",
+                            "the calibration's validity ends before it starts",
+                        )
+                        .label(to.span, "valid_to")
+                        .label(from.span, "valid_from")
+                        .help("write the earlier date as valid_from"),
+                    );
                 }
             }
             "author" => h.authors.extend(c.expect_text(key)),

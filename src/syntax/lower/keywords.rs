@@ -38,6 +38,10 @@ pub const CAMPAIGN: &[&str] = &[
     "source",
     "file_names",
     "wording",
+    "calibration",
+    "version",
+    "valid_from",
+    "valid_to",
 ];
 
 /// A `facility_uncertainty` block.
