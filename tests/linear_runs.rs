@@ -112,20 +112,12 @@ fn three_single_axis_runs_form_one_calibration() {
     // The same runs as files: every run read and fingerprinted, and every number but the
     // 1σ parts (which for recorded data come from the residuals) the twin's.
     let data = dir.path().join("data");
-    let simulated = std::process::Command::new(env!("CARGO_BIN_EXE_fluxcamp"))
-        .args([
-            "simulate",
-            file.to_str().unwrap(),
-            "--out",
-            data.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
-    assert!(
-        simulated.status.success(),
-        "{}",
-        String::from_utf8_lossy(&simulated.stderr)
-    );
+    common::fluxcamp_ok([
+        "simulate",
+        file.to_str().unwrap(),
+        "--out",
+        data.to_str().unwrap(),
+    ]);
     let recorded = dir.path().join("recorded.camp");
     std::fs::write(
         &recorded,

@@ -166,23 +166,15 @@ fn a_twin_that_contradicts_the_campaign_writes_nothing() {
 fn files_the_twin_wrote_read_as_simulated() {
     let dir = tempfile::tempdir().unwrap();
     let (data, out) = (dir.path().join("data"), dir.path().join("out"));
-    let simulated = Command::new(env!("CARGO_BIN_EXE_fluxcamp"))
-        .args([
-            "simulate",
-            "campaigns/tern_2026.camp",
-            "--only-analysed",
-            "--seed",
-            "77",
-            "--out",
-        ])
-        .arg(&data)
-        .output()
-        .unwrap();
-    assert!(
-        simulated.status.success(),
-        "{}",
-        String::from_utf8_lossy(&simulated.stderr)
-    );
+    common::fluxcamp_ok([
+        "simulate",
+        "campaigns/tern_2026.camp",
+        "--only-analysed",
+        "--seed",
+        "77",
+        "--out",
+        data.to_str().unwrap(),
+    ]);
     // One file as a recorder would write it, without the twin's header.
     let recorded = data.join("26-03-02/09-10-00.CCR.csv");
     let text = std::fs::read_to_string(&recorded).unwrap();
@@ -238,19 +230,13 @@ fn files_the_twin_wrote_read_as_simulated() {
     assert!(report.contains("seed 77"));
     let html = std::fs::read_to_string(out.join("report.html")).unwrap();
     assert!(html.contains("class=\"simulated\""));
-    let applied = Command::new(env!("CARGO_BIN_EXE_fluxcamp"))
-        .arg("apply")
-        .arg(out.join("parameters/lin_0.toml"))
-        .arg(data.join("26-03-02/12-10-00.CCR.csv"))
-        .arg("--out")
-        .arg(dir.path().join("lin_0.csv"))
-        .output()
-        .unwrap();
-    assert!(
-        applied.status.success(),
-        "{}",
-        String::from_utf8_lossy(&applied.stderr)
-    );
+    common::fluxcamp_ok([
+        std::ffi::OsStr::new("apply"),
+        out.join("parameters/lin_0.toml").as_os_str(),
+        data.join("26-03-02/12-10-00.CCR.csv").as_os_str(),
+        std::ffi::OsStr::new("--out"),
+        dir.path().join("lin_0.csv").as_os_str(),
+    ]);
     let calibrated = std::fs::read_to_string(dir.path().join("lin_0.csv")).unwrap();
     assert!(calibrated.contains("# SIMULATED"), "{calibrated:.400}");
 }

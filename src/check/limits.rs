@@ -91,6 +91,24 @@ fn check_programs(c: &Campaign, diags: &mut Vec<Diagnostic>) {
     }
 }
 
+/// `None` where `fields` span the three coil axes (a linear fit can determine `Φ` from them);
+/// otherwise the coil axes no field has a component on, none where they lie in one plane.
+fn unexcited_axes(fields: &[nalgebra::Vector3<f64>]) -> Option<Vec<String>> {
+    let scatter: nalgebra::Matrix3<f64> = fields.iter().map(|v| v * v.transpose()).sum();
+    let eigen = scatter.symmetric_eigenvalues();
+    let (smallest, largest) = (eigen.min(), eigen.max());
+    if largest > 0.0 && smallest > 1e-6 * largest {
+        return None;
+    }
+    Some(
+        CoilAxis::ALL
+            .into_iter()
+            .filter(|a| fields.iter().all(|v| v[a.index()] == 0.0))
+            .map(|a| a.to_string())
+            .collect(),
+    )
+}
+
 /// A linear step on a program of field vectors that do not span the three coil axes
 /// (`camp::step::axis_not_excited`): `Φ` has a column no field determines.
 fn check_vectors_excite(
@@ -104,17 +122,9 @@ fn check_vectors_excite(
         .iter()
         .map(|v| nalgebra::Vector3::from(v.value))
         .collect();
-    let scatter: nalgebra::Matrix3<f64> = vectors.iter().map(|v| v * v.transpose()).sum();
-    let eigen = scatter.symmetric_eigenvalues();
-    let (smallest, largest) = (eigen.min(), eigen.max());
-    if largest > 0.0 && smallest > 1e-6 * largest {
+    let Some(unexcited) = unexcited_axes(&vectors) else {
         return;
-    }
-    let unexcited: Vec<String> = CoilAxis::ALL
-        .into_iter()
-        .filter(|a| vectors.iter().all(|v| v[a.index()] == 0.0))
-        .map(|a| a.to_string())
-        .collect();
+    };
     let what = if unexcited.is_empty() {
         "its field vectors lie in one plane".to_owned()
     } else {
@@ -235,17 +245,9 @@ fn check_runs_excite(
             );
         }
     }
-    let scatter: nalgebra::Matrix3<f64> = directions.iter().map(|v| v * v.transpose()).sum();
-    let eigen = scatter.symmetric_eigenvalues();
-    let (smallest, largest) = (eigen.min(), eigen.max());
-    if largest > 0.0 && smallest > 1e-6 * largest {
+    let Some(unexcited) = unexcited_axes(&directions) else {
         return;
-    }
-    let unexcited: Vec<String> = CoilAxis::ALL
-        .into_iter()
-        .filter(|a| directions.iter().all(|v| v[a.index()] == 0.0))
-        .map(|a| a.to_string())
-        .collect();
+    };
     let what = if unexcited.is_empty() {
         "their fields lie in one plane".to_owned()
     } else {

@@ -233,3 +233,21 @@ pub fn without_twin_header(text: &str) -> String {
         })
         .collect()
 }
+
+/// `fluxcamp ARGS…`, which must exit 0 (its standard error says why not); its output.
+pub fn fluxcamp_ok<I, S>(args: I) -> std::process::Output
+where
+    I: IntoIterator<Item = S>,
+    S: AsRef<std::ffi::OsStr>,
+{
+    let output = std::process::Command::new(env!("CARGO_BIN_EXE_fluxcamp"))
+        .args(args)
+        .output()
+        .expect("the binary runs");
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    output
+}
