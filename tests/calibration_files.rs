@@ -650,3 +650,55 @@ fn every_file_says_when_it_was_written_and_which_calibration_it_issues() {
         );
     }
 }
+
+/// Every unit a calibration file states is a symbol of one vocabulary (`1`, `nT`, `enT`,
+/// `deg`, `Hz`, `s`, `°C`, a coefficient `c_k` of a temperature polynomial its quantity's unit
+/// per °C^k), in the step files and calibration.toml of all three campaigns: a loader reads
+/// them without parsing words.
+#[test]
+fn every_unit_is_a_symbol_a_loader_reads() {
+    let machine_readable = |unit: &str| {
+        let (base, per) = unit
+            .split_once('/')
+            .map_or((unit, None), |(b, p)| (b, Some(p)));
+        ["1", "nT", "enT", "deg", "Hz", "s", "°C"].contains(&base)
+            && per.is_none_or(|p| {
+                p == "°C"
+                    || p.strip_prefix("°C^")
+                        .is_some_and(|k| k.parse::<u32>().is_ok_and(|k| k >= 2))
+            })
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let mut seen = 0;
+    for campaign in ["mascot_2014", "tern_2026", "helix_2026"] {
+        let out = dir.path().join(campaign);
+        run(&format!("campaigns/{campaign}.camp"), &out, &[]);
+        let mut files: Vec<PathBuf> = std::fs::read_dir(out.join("parameters"))
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .collect();
+        files.push(out.join("calibration.toml"));
+        for file in files {
+            let value: toml::Value =
+                toml::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
+            let tables: Vec<&toml::Value> = match value.get("parts") {
+                Some(parts) => parts.as_table().unwrap().values().collect(),
+                None => vec![&value],
+            };
+            for table in tables {
+                let units = table["units"].as_table().unwrap();
+                assert!(!units.is_empty(), "{}", file.display());
+                for (key, unit) in units {
+                    let unit = unit.as_str().unwrap();
+                    assert!(
+                        machine_readable(unit),
+                        "{}: {key} = {unit:?}",
+                        file.display()
+                    );
+                    seen += 1;
+                }
+            }
+        }
+    }
+    assert!(seen > 1000, "{seen} units");
+}

@@ -483,19 +483,38 @@ pub fn instrument_calibration_of(
         .position
         .as_ref()
         .map_or_else(|| "(unknown)".to_owned(), |p| p.to_string());
-    let units = [
-        ("sensitivity", "1 (nT per enT), per °C^k"),
-        ("misalignment_deg", "deg, per °C^k"),
-        ("offset_ent", "enT, per °C^k"),
-        ("corner_hz", "Hz, per °C^k"),
-        ("sample_rate", "Hz"),
-        ("rotation", "1; angles deg"),
+    // Every unit a symbol of one vocabulary (`1`, `nT`, `enT`, `deg`, `Hz`, `°C`, each
+    // coefficient `c_k` of a polynomial in its quantity's unit per °C^k), as the step files give
+    // theirs, so a loader reads them without parsing words.
+    let mut units: BTreeMap<String, String> = [
+        ("sample_rate.mean_hz", "Hz"),
+        ("sample_rate.std_hz", "Hz"),
+        ("rotation.r_nom", "1"),
+        ("rotation.rho", "1"),
+        ("rotation.rotation_angles_deg", "deg"),
+        ("rotation.rotation_angles_std_deg", "deg"),
         ("model_error_nt", "nT"),
         ("validity.sensor_temperature_range_c", "°C"),
     ]
     .into_iter()
     .map(|(k, v)| (k.to_owned(), v.to_owned()))
     .collect();
+    let polynomial_units = [
+        ("sensitivity", Some(&sensitivity), "1"),
+        ("misalignment_deg", Some(&misalignment_deg), "deg"),
+        ("offset_ent", Some(&offset_ent), "enT"),
+        ("corner_hz", corner_hz.as_ref(), "Hz"),
+    ];
+    for (table, polynomials, unit) in polynomial_units {
+        let Some(p) = polynomials else { continue };
+        units.extend(polynomial_unit_entries(table, p, unit));
+    }
+    for k in 0..sample_rate.as_ref().map_or(0, |r| r.coefficients_hz.len()) {
+        units.insert(
+            format!("sample_rate.coefficients_hz[{k}]"),
+            crate::results::quantities::per_degree("Hz", k),
+        );
+    }
     Ok(InstrumentCalibration {
         format: FORMAT.to_owned(),
         model: MODEL.to_owned(),
@@ -543,6 +562,23 @@ pub fn instrument_calibration_of(
         ),
         test_vectors: Vec::new(),
     })
+}
+
+/// The units of a polynomial table's numbers, by key: each coefficient `c_k` in `unit` per
+/// °C^k (`coefficients[1]` = `enT/°C`), the residual scatter and the fitted range.
+fn polynomial_unit_entries(table: &str, p: &Polynomials, unit: &str) -> Vec<(String, String)> {
+    let terms = p.coefficients.iter().map(Vec::len).max().unwrap_or(0);
+    let mut out: Vec<(String, String)> = (0..terms)
+        .map(|k| {
+            (
+                format!("{table}.coefficients[{k}]"),
+                crate::results::quantities::per_degree(unit, k),
+            )
+        })
+        .collect();
+    out.push((format!("{table}.residual_std"), unit.to_owned()));
+    out.push((format!("{table}.fitted_range_c"), "°C".to_owned()));
+    out
 }
 
 /// `part`, with its temperature read from housekeeping `column` where the fits are against

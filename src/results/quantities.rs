@@ -123,11 +123,17 @@ pub fn unit(quantity: &str) -> Option<String> {
         .next()
         .and_then(|last| last.strip_prefix('c'))
         .and_then(|k| k.parse::<u32>().ok());
-    Some(match power {
-        None | Some(0) => base.to_owned(),
-        Some(1) => format!("{base}/°C"),
-        Some(k) => format!("{base}/°C^{k}"),
-    })
+    Some(per_degree(base, power.unwrap_or(0) as usize))
+}
+
+/// The unit of a polynomial's coefficient `c_k` in the temperature: `unit` per °C^k
+/// (`enT`, `enT/°C`, `enT/°C^2`).
+pub fn per_degree(unit: &str, k: usize) -> String {
+    match k {
+        0 => unit.to_owned(),
+        1 => format!("{unit}/°C"),
+        k => format!("{unit}/°C^{k}"),
+    }
 }
 
 /// The unit of a parameter, from its key (`_nt`, `_ent`, `_deg`, `_c`, `_hz`, `_s`) or its
