@@ -654,9 +654,10 @@ fn every_file_says_when_it_was_written_and_which_calibration_it_issues() {
 /// Every unit a calibration file states is a symbol of one vocabulary (`1`, `nT`, `enT`,
 /// `deg`, `Hz`, `s`, `°C`, a coefficient `c_k` of a temperature polynomial its quantity's unit
 /// per °C^k), in the step files and calibration.toml of all three campaigns: a loader reads
-/// them without parsing words.
+/// them without parsing words. Every file that calibrates samples names its frames as
+/// identifiers of its sensor: the campaign's (`M1`, `S2`), or the part's (`outboard`).
 #[test]
-fn every_unit_is_a_symbol_a_loader_reads() {
+fn every_unit_and_frame_is_an_identifier_a_loader_reads() {
     let machine_readable = |unit: &str| {
         let (base, per) = unit
             .split_once('/')
@@ -685,7 +686,31 @@ fn every_unit_is_a_symbol_a_loader_reads() {
                 Some(parts) => parts.as_table().unwrap().values().collect(),
                 None => vec![&value],
             };
+            let calibrates = value["format"].as_str() == Some("fluxcamp-linear/1")
+                || file.ends_with("calibration.toml");
             for table in tables {
+                if calibrates {
+                    let frames = &table["frames"];
+                    let sensor = match campaign {
+                        "mascot_2014" => "M1",
+                        "tern_2026" => "S2",
+                        _ => table["part"]["sensor"].as_str().unwrap(),
+                    };
+                    assert_eq!(
+                        frames["input"].as_str(),
+                        Some(format!("{sensor}:raw").as_str()),
+                        "{}",
+                        file.display()
+                    );
+                    assert_eq!(
+                        frames["output"].as_str(),
+                        Some(format!("{sensor}:nominal").as_str()),
+                        "{}",
+                        file.display()
+                    );
+                } else {
+                    assert!(table.get("frames").is_none(), "{}", file.display());
+                }
                 let units = table["units"].as_table().unwrap();
                 assert!(!units.is_empty(), "{}", file.display());
                 for (key, unit) in units {

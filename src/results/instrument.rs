@@ -274,6 +274,8 @@ pub struct InstrumentCalibration {
     /// The axes the calibrated field is given in.
     pub frame: String,
     /// Where it came from.
+    /// The frames its model maps between, as identifiers (`S2:raw` → `S2:nominal`).
+    pub frames: crate::results::parameters::Frames,
     /// When it was written, and the calibration and version it issues.
     #[serde(
         default,
@@ -522,6 +524,11 @@ pub fn instrument_calibration_of(
             "the nominal sensor axes of position {position}, where step `{initial}` measured ρ₀ (B = R_nom B^FLD for a sensor mounted so)"
         ),
         release: context.release.clone(),
+        frames: crate::results::parameters::Frames::of(
+            part.and(results.parts.get(initial))
+                .and_then(|p| p.sensor.as_deref())
+                .or(context.parts.map(|p| p.0)),
+        ),
         provenance: FileProvenance::of_run(context, data, None),
         validity: TemperatureValidity {
             sensor_temperature_range_c: [

@@ -116,6 +116,9 @@ pub struct ParameterFile<T> {
     /// time, where the campaign declares one.
     #[serde(default, skip_serializing_if = "Release::is_empty")]
     pub release: Release,
+    /// The frames its model maps between, for a file that calibrates samples.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub frames: Option<Frames>,
     /// Where it came from.
     pub provenance: FileProvenance,
     /// Where it holds.
@@ -138,6 +141,35 @@ pub struct ParameterFile<T> {
     /// samples.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub test_vectors: Vec<TestVector>,
+}
+
+/// The frames a calibration's model maps between, as identifiers a loader maps onto its own
+/// (a SPICE frame, a mission's sensor frame): `<sensor>:raw`, the sensor's raw output axes,
+/// and `<sensor>:nominal`, its nominal mechanical axes, in which `B = R_nom B^FLD` is given
+/// (the same axes in every position: `R_nom` carries the turn).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct Frames {
+    /// The frame of the raw samples the model takes.
+    #[schemars(pattern(r"^[^:]+:raw$"))]
+    pub input: String,
+    /// The frame of the field it gives.
+    #[schemars(pattern(r"^[^:]+:nominal$"))]
+    pub output: String,
+}
+
+impl Frames {
+    /// The frames of sensor `sensor` (the part's, the campaign's, or `sensor`).
+    pub fn of(sensor: Option<&str>) -> Self {
+        let sensor = sensor
+            .map(str::trim)
+            .filter(|s| !s.is_empty())
+            .unwrap_or("sensor")
+            .replace(':', "_");
+        Frames {
+            input: format!("{sensor}:raw"),
+            output: format!("{sensor}:nominal"),
+        }
+    }
 }
 
 /// When a calibration file was written and which issue of which calibration it is: ground
@@ -300,6 +332,14 @@ pub fn parameter_file<T: Serialize + Clone>(
         reproduces: reproduces.map(str::to_owned),
         model: model(kind).to_owned(),
         release: context.release.clone(),
+        // Of the step files only a linear step's calibrates samples.
+        frames: (kind == "linear").then(|| {
+            Frames::of(
+                part.as_ref()
+                    .and_then(|p| p.sensor.as_deref())
+                    .or(context.parts.map(|p| p.0)),
+            )
+        }),
         provenance: FileProvenance::of_run(context, data, file),
         validity: Validity {
             sensor_temperature_c: temperature,
