@@ -154,7 +154,7 @@ pub fn run_to(args: &RunArgs, err: &mut dyn Write) -> u8 {
     let phase = Instant::now();
     let options = WriteOptions {
         pdf: args.pdf,
-        generated_utc: Some(generated_utc()),
+        generated_utc: Some(crate::interpret::write::generated_utc_now()),
     };
     let written = match write_outputs_with(&run, &plan, &out_dir, &options) {
         Ok(w) => w,
@@ -305,18 +305,4 @@ pub fn run_to(args: &RunArgs, err: &mut dyn Write) -> u8 {
         }
     }
     status
-}
-
-/// Now, UTC, for the calibration files: `SOURCE_DATE_EPOCH` (seconds since 1970) where the
-/// environment sets it, so that a run can be repeated byte for byte, else the clock.
-fn generated_utc() -> String {
-    let seconds = std::env::var("SOURCE_DATE_EPOCH")
-        .ok()
-        .and_then(|s| s.trim().parse::<i64>().ok())
-        .unwrap_or_else(|| {
-            std::time::SystemTime::now()
-                .duration_since(std::time::UNIX_EPOCH)
-                .map_or(0, |d| d.as_secs() as i64)
-        });
-    crate::results::parameters::utc_timestamp(seconds)
 }

@@ -132,12 +132,6 @@ pub trait DataSource: Sync {
     /// A short description for reports and logs ("data root data/mascot_2014").
     fn describe(&self) -> String;
 
-    /// Whether the samples are simulated rather than read from files (timings call the data
-    /// phase "simulate" or "read" accordingly).
-    fn simulates(&self) -> bool {
-        false
-    }
-
     /// Where the measurements come from.
     fn provenance(&self) -> Provenance;
 

@@ -91,9 +91,7 @@ fn read_samples(
     // One sensor of several is read from its own columns, at its own conversion.
     let options = ReadOptions {
         declared_positions: None,
-        conversion_nt_per_count: part
-            .and_then(|p| p.conversion_nt_per_count)
-            .unwrap_or([conversion_nt_per_count; 3]),
+        conversion_nt_per_count: conversions(part, conversion_nt_per_count),
         sensor_columns: part.and_then(|p| p.columns.as_ref()),
     };
     let mut hashing = HashingReader::new(input);

@@ -358,13 +358,12 @@ pub fn execute(
             Some((format!("figures/{}.svg", f.figure.name), svg))
         })
         .collect();
-    // Simulated by the source, or read from files the twin wrote.
-    let results_simulated = source.simulates()
-        || results
-            .campaign
-            .data
-            .as_ref()
-            .is_some_and(crate::data::Provenance::is_simulated);
+    // Simulated by the source (twin), or read from files the twin wrote.
+    let results_simulated = results
+        .campaign
+        .data
+        .as_ref()
+        .is_some_and(crate::data::Provenance::is_simulated);
     let banner = match &results.campaign.data {
         Some(crate::data::source::Provenance::Twin { seed, .. }) => Some(format!(
             "SIMULATED DATA: digital twin, seed {seed}; this report calibrates no instrument"

@@ -231,6 +231,21 @@ pub struct WriteOptions {
     pub generated_utc: Option<String>,
 }
 
+/// Now, UTC as RFC 3339, for [`WriteOptions::generated_utc`]: `SOURCE_DATE_EPOCH` (seconds
+/// since 1970) where the environment sets it, so that a run can be repeated byte for byte,
+/// else the clock.
+pub fn generated_utc_now() -> String {
+    let seconds = std::env::var("SOURCE_DATE_EPOCH")
+        .ok()
+        .and_then(|s| s.trim().parse::<i64>().ok())
+        .unwrap_or_else(|| {
+            std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map_or(0, |d| d.as_secs() as i64)
+        });
+    crate::results::parameters::utc_timestamp(seconds)
+}
+
 /// [`write_outputs_with`] the default options: no PDF.
 pub fn write_outputs(run: &Run, plan: &Plan, out_dir: &Path) -> Result<Written, WriteError> {
     write_outputs_with(run, plan, out_dir, &WriteOptions::default())

@@ -71,10 +71,6 @@ impl crate::data::DataSource for TwinSource {
         format!("digital twin \"{}\", seed {}", self.truth.name, self.seed)
     }
 
-    fn simulates(&self) -> bool {
-        true
-    }
-
     fn provenance(&self) -> crate::data::source::Provenance {
         crate::data::source::Provenance::Twin {
             name: self.truth.name.clone(),
