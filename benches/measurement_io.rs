@@ -80,6 +80,7 @@ fn bench(c: &mut Criterion) {
         only_analysed: true,
         // Every iteration writes the same files again.
         force: true,
+        format: fluxcamp::data::measurement::MeasurementFormat::Csv,
     };
     let mut group = c.benchmark_group("simulate_command");
     group.sample_size(10);

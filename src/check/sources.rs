@@ -111,7 +111,7 @@ fn missing_files(c: &Campaign, root: &Path, data: &Spanned<String>, diags: &mut 
         if row.no_data.is_some() {
             continue;
         }
-        let Ok(path) = data_root.resolve(&row.file.value) else {
+        let Ok(path) = data_root.measurement_path(&row.file.value) else {
             continue;
         };
         if path.is_file() {

@@ -9,13 +9,14 @@ use std::io::Write;
 use std::path::PathBuf;
 
 use crate::data::fingerprint::sha256_hex;
+use crate::data::measurement::MeasurementFormat;
 use crate::interpret::apply::{
-    CalibrationFile, apply_instrument, apply_linear, instrument_csv, read_calibration, to_csv,
+    CalibrationFile, apply_instrument, apply_linear, instrument_cdf, instrument_csv, linear_cdf,
+    read_calibration, to_csv,
 };
 use crate::interpret::write::write_atomically;
 
-/// A file's sensor temperature further than this from the calibration's is warned of \[°C\].
-pub const TEMPERATURE_WARNING_C: f64 = 2.0;
+pub use crate::interpret::apply::TEMPERATURE_WARNING_C;
 
 /// Arguments of `fluxcamp apply`.
 #[derive(Debug, Clone, clap::Args)]
@@ -35,6 +36,51 @@ pub struct ApplyArgs {
     /// holds one for each.
     #[arg(long, value_name = "SENSOR/RANGE")]
     pub part: Option<String>,
+    /// The output's format: CSV, or an ISTP-compliant CDF (docs/calibration-files.md); by
+    /// default CDF for an `--out` ending in `.cdf`, else CSV.
+    #[arg(long, value_enum, value_name = "FORMAT")]
+    pub format: Option<crate::data::measurement::MeasurementFormat>,
+    /// When the measurement file started (UTC, `2014-01-10T17:37:32Z`), for a CDF's Epoch, in
+    /// place of the file's `# start_utc:` metadata.
+    #[arg(long, value_name = "UTC")]
+    pub start: Option<String>,
+    /// A CDF global attribute to set or replace, `KEY=VALUE` (`PI_name=A. Person`); repeat
+    /// for more.
+    #[arg(long = "attribute", value_name = "KEY=VALUE", value_parser = key_value)]
+    pub attributes: Vec<(String, String)>,
+}
+
+/// `KEY=VALUE` as a pair.
+fn key_value(text: &str) -> Result<(String, String), String> {
+    match text.split_once('=') {
+        Some((key, value)) if !key.trim().is_empty() => {
+            Ok((key.trim().to_owned(), value.trim().to_owned()))
+        }
+        _ => Err(format!("`{text}` is not KEY=VALUE")),
+    }
+}
+
+impl ApplyArgs {
+    /// The format the output is written in.
+    fn output_format(&self) -> crate::data::measurement::MeasurementFormat {
+        use crate::data::measurement::MeasurementFormat;
+        self.format
+            .unwrap_or_else(|| match self.out.extension().and_then(|e| e.to_str()) {
+                Some(e) if e.eq_ignore_ascii_case("cdf") => MeasurementFormat::Cdf,
+                _ => MeasurementFormat::Csv,
+            })
+    }
+
+    /// What a CDF needs beyond the calibration and the samples.
+    fn cdf_options(&self) -> crate::interpret::apply::CdfOptions {
+        crate::interpret::apply::CdfOptions {
+            start_utc: self.start.clone(),
+            attributes: self.attributes.clone(),
+            generated_utc: crate::interpret::write::generated_utc_now(),
+            calibration: super::common::shown_name(&self.calibration.display().to_string()),
+            input: super::common::input_name(&self.file),
+        }
+    }
 }
 
 /// An output path as messages name it: `-` is standard output.
@@ -129,7 +175,17 @@ pub fn run_to(args: &ApplyArgs, err: &mut dyn Write) -> u8 {
     }
     let calibration_sha256 = sha256_hex(&text);
     if let Err(status) = write_samples(args, calibration.provenance.simulated, err, || {
-        to_csv(&calibrated, &calibration, &calibration_sha256, &name)
+        match args.output_format() {
+            MeasurementFormat::Csv => to_csv(&calibrated, &calibration, &calibration_sha256, &name)
+                .map_err(|e| e.to_string()),
+            MeasurementFormat::Cdf => linear_cdf(
+                &calibrated,
+                &calibration,
+                &calibration_sha256,
+                &args.cdf_options(),
+            )
+            .map_err(|e| e.to_string()),
+        }
     }) {
         return status;
     }
@@ -180,7 +236,19 @@ fn apply_combined(
     }
     let calibration_sha256 = sha256_hex(text);
     if let Err(status) = write_samples(args, calibration.provenance.simulated, err, || {
-        instrument_csv(&calibrated, calibration, &calibration_sha256, &name)
+        match args.output_format() {
+            MeasurementFormat::Csv => {
+                instrument_csv(&calibrated, calibration, &calibration_sha256, &name)
+                    .map_err(|e| e.to_string())
+            }
+            MeasurementFormat::Cdf => instrument_cdf(
+                &calibrated,
+                calibration,
+                &calibration_sha256,
+                &args.cdf_options(),
+            )
+            .map_err(|e| e.to_string()),
+        }
     }) {
         return status;
     }
@@ -195,13 +263,13 @@ fn apply_combined(
     0
 }
 
-/// Warns of a simulated calibration, then writes the CSV `csv` makes to `--out`; the error is
+/// Warns of a simulated calibration, then writes the bytes `samples` makes (CSV or CDF) to `--out`; the error is
 /// the exit status, its message written.
 fn write_samples(
     args: &ApplyArgs,
     simulated: bool,
     err: &mut dyn Write,
-    csv: impl FnOnce() -> Result<Vec<u8>, csv::Error>,
+    samples: impl FnOnce() -> Result<Vec<u8>, String>,
 ) -> Result<(), u8> {
     let shown = shown_path;
     if simulated {
@@ -210,7 +278,7 @@ fn write_samples(
             "warning: the calibration was computed from the digital twin; it calibrates no instrument"
         );
     }
-    let bytes = csv().map_err(|e| {
+    let bytes = samples().map_err(|e| {
         let _ = writeln!(err, "error: cannot write the samples: {e}");
         2u8
     })?;

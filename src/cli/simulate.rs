@@ -39,6 +39,9 @@ pub struct SimulateArgs {
     /// Write over existing files, and into the campaign's own data root.
     #[arg(long)]
     pub force: bool,
+    /// The files' format: the CSV of docs/measurement-format.md, or CDF with the same columns.
+    #[arg(long, value_enum, default_value = "csv")]
+    pub format: crate::data::measurement::MeasurementFormat,
 }
 
 /// Runs `fluxcamp simulate`, reporting to `err`; returns the exit status.
@@ -137,7 +140,14 @@ pub fn run_to(args: &SimulateArgs, err: &mut dyn Write) -> u8 {
     }
     let bar = super::common::Bar(super::common::progress_bar(0));
     let sensors = Sensors::of(&plan);
-    let results = simulate_sensors(&truth, &planned.setups, &sensors, args.seed, &root, &bar);
+    let results = simulate_sensors(
+        &truth,
+        &planned.setups,
+        &sensors,
+        args.seed,
+        (&root, args.format),
+        &bar,
+    );
 
     let mut failed = 0;
     let mut write_failed = false;

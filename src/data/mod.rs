@@ -1,9 +1,11 @@
 //! Measurement files and data sources.
 
+pub mod cdf;
 pub mod fingerprint;
 pub mod measurement;
 pub mod root;
 pub mod source;
+pub mod time;
 pub mod twin;
 
 pub use measurement::{

@@ -99,9 +99,32 @@ impl DataRoot {
         Ok(())
     }
 
-    /// The path of the file the campaign calls `name`, checked to stay inside the root
+    /// The path of the CSV file the campaign calls `name`, checked to stay inside the root
     /// before anything is opened.
     pub fn resolve(&self, name: &str) -> Result<PathBuf, SourceError> {
+        self.resolve_as(name, "csv")
+    }
+
+    /// The path of the file the campaign calls `name` as it is on disk: the CSV file, or the
+    /// CDF file (`….CCR.cdf`) where there is no CSV; the CSV path where neither is. Both
+    /// present is an error, since either could be the recording.
+    pub fn measurement_path(&self, name: &str) -> Result<PathBuf, SourceError> {
+        let csv = self.resolve_as(name, "csv")?;
+        let cdf = self.resolve_as(name, "cdf")?;
+        match (csv.exists(), cdf.exists()) {
+            (true, true) => Err(SourceError::Unavailable(format!(
+                "both {} and {} hold `{name}`: keep the one that is the recording",
+                csv.display(),
+                cdf.display()
+            ))),
+            (false, true) => Ok(cdf),
+            _ => Ok(csv),
+        }
+    }
+
+    /// The path of the file the campaign calls `name` with the file-name `extension`
+    /// (`csv`, `cdf`), checked to stay inside the root before anything is opened.
+    pub fn resolve_as(&self, name: &str, extension: &str) -> Result<PathBuf, SourceError> {
         let outside = |reason| SourceError::OutsideRoot {
             name: name.to_string(),
             reason,
@@ -141,7 +164,8 @@ impl DataRoot {
             .file_name()
             .map(|f| f.to_os_string())
             .unwrap_or_default();
-        file_name.push(".csv");
+        file_name.push(".");
+        file_name.push(extension);
         path.set_file_name(file_name);
         Ok(path)
     }
@@ -181,7 +205,7 @@ impl DataSource for DataRoot {
         name: &str,
         reading: &Reading,
     ) -> Result<(Samples, Option<String>), SourceError> {
-        let path = self.resolve(name)?;
+        let path = self.measurement_path(name)?;
         self.refuse_links(&path)?;
         let file_name = path.display().to_string();
         let file = std::fs::File::open(&path).map_err(|source| ReadError::Io {

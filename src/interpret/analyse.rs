@@ -131,6 +131,19 @@ fn stream_file(
         }
         Input::Bytes { bytes, .. } => (Box::new(bytes), PassDigest::default()),
     };
+    let mut reader = std::io::BufReader::new(reader);
+    let head = std::io::BufRead::fill_buf(&mut reader).map_err(io)?;
+    if crate::data::cdf::is_cdf(head) {
+        // A CDF file is read whole (its records point anywhere in it), then taken as one
+        // chunk.
+        let measurement = read_measurement_with(reader, &file, options)?;
+        digest.push(&measurement.samples);
+        take(&measurement.samples).map_err(|error| AnalyseError::Engine {
+            file: file.clone(),
+            error,
+        })?;
+        return Ok(digest);
+    }
     let mut stream = MeasurementStream::open(reader, &file, options)?;
     let mut chunk = stream.empty_samples();
     loop {

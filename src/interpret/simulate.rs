@@ -7,7 +7,8 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use super::Progress;
-use crate::data::measurement::{SensorOutput, write_measurement_of_sensors};
+use crate::data::measurement::cdf::write_table_cdf;
+use crate::data::measurement::{MeasurementFormat, SensorOutput, measurement_table, write_table};
 use crate::data::twin::{self, MeasurementSetup, TwinTruth, simulate};
 use crate::data::{DataRoot, Measurement, Reading};
 use crate::plan::Plan;
@@ -58,6 +59,9 @@ pub struct Sensors {
     pub readings: BTreeMap<String, Vec<Reading>>,
     /// Each sensor after the first: its nominal mounting on the positions' frame.
     pub mountings: BTreeMap<String, nalgebra::Matrix3<f64>>,
+    /// When each file started (RFC 3339 UTC), from its data-table row, written into its
+    /// metadata as `start_utc` for tools that place samples in time (CDF's Epoch).
+    pub starts_utc: BTreeMap<String, String>,
 }
 
 impl Sensors {
@@ -72,9 +76,15 @@ impl Sensors {
                 }
             }
         }
+        let recordings = &plan.recordings;
         Sensors {
             readings,
             mountings: super::source::sensor_mountings(plan),
+            starts_utc: recordings
+                .row_start_s
+                .keys()
+                .filter_map(|file| Some((file.clone(), recordings.start_utc(file)?)))
+                .collect(),
         }
     }
 }
@@ -92,10 +102,12 @@ pub enum SimulateError {
 
 /// The files of `setups` under `root` that exist already: recordings a simulation would
 /// replace.
+/// A recording in either format counts: writing the other beside it would leave two.
 pub fn existing_files(setups: &[MeasurementSetup], root: &DataRoot) -> Vec<PathBuf> {
     setups
         .iter()
-        .filter_map(|s| root.resolve(&s.file).ok())
+        .flat_map(|s| MeasurementFormat::ALL.map(|f| root.resolve_as(&s.file, f.extension())))
+        .filter_map(Result::ok)
         .filter(|p| p.exists())
         .collect()
 }
@@ -110,17 +122,25 @@ pub fn simulate_files(
     root: &DataRoot,
     progress: &dyn Progress,
 ) -> Vec<Result<PathBuf, SimulateError>> {
-    simulate_sensors(truth, setups, &Sensors::default(), seed, root, progress)
+    let format = MeasurementFormat::Csv;
+    simulate_sensors(
+        truth,
+        setups,
+        &Sensors::default(),
+        seed,
+        (root, format),
+        progress,
+    )
 }
 
 /// [`simulate_files`] of an instrument with several sensors or ranges: every file with every
-/// sensor its steps read, each in its steps' range and at its conversion.
+/// sensor its steps read, each in its steps' range and at its conversion, in `format`.
 pub fn simulate_sensors(
     truth: &TwinTruth,
     setups: &[MeasurementSetup],
     sensors: &Sensors,
     seed: u64,
-    root: &DataRoot,
+    (root, format): (&DataRoot, MeasurementFormat),
     progress: &dyn Progress,
 ) -> Vec<Result<PathBuf, SimulateError>> {
     remove_partial_files(setups, root);
@@ -128,7 +148,7 @@ pub fn simulate_sensors(
     let results = setups
         .par_iter()
         .map(|setup| {
-            let result = write_one(truth, setup, sensors, seed, root);
+            let result = write_one(truth, setup, sensors, seed, (root, format));
             progress.step_done(&setup.file);
             result
         })
@@ -137,7 +157,8 @@ pub fn simulate_sensors(
     results
 }
 
-/// Removes the `.csv.partial` files a killed simulation left in the folders it writes to.
+/// Removes the `.csv.partial` and `.cdf.partial` files a killed simulation left in the
+/// folders it writes to.
 fn remove_partial_files(setups: &[MeasurementSetup], root: &DataRoot) {
     let folders: BTreeSet<PathBuf> = setups
         .iter()
@@ -149,11 +170,9 @@ fn remove_partial_files(setups: &[MeasurementSetup], root: &DataRoot) {
             continue;
         };
         for entry in entries.flatten() {
-            if entry
-                .file_name()
-                .to_string_lossy()
-                .ends_with(".csv.partial")
-            {
+            let name = entry.file_name();
+            let name = name.to_string_lossy();
+            if name.ends_with(".csv.partial") || name.ends_with(".cdf.partial") {
                 let _ = std::fs::remove_file(entry.path());
             }
         }
@@ -167,10 +186,12 @@ fn write_one(
     setup: &MeasurementSetup,
     sensors: &Sensors,
     seed: u64,
-    root: &DataRoot,
+    (root, format): (&DataRoot, MeasurementFormat),
 ) -> Result<PathBuf, SimulateError> {
     let twin = |e: String| SimulateError::Twin(format!("{}: {e}", setup.file));
-    let path = root.resolve(&setup.file).map_err(|e| twin(e.to_string()))?;
+    let path = root
+        .resolve_as(&setup.file, format.extension())
+        .map_err(|e| twin(e.to_string()))?;
     let readings = sensors
         .readings
         .get(&setup.file)
@@ -236,36 +257,48 @@ fn write_one(
             (column.clone(), values)
         })
         .collect();
+    let mut metadata = vec![
+        ("recorder".into(), crate::data::twin::RECORDER.into()),
+        ("twin".into(), truth.name.clone()),
+        ("seed".into(), seed.to_string()),
+        ("file".into(), setup.file.clone()),
+    ];
+    if let Some(start) = sensors.starts_utc.get(&setup.file) {
+        metadata.push(("start_utc".into(), start.clone()));
+    }
     let measurement = Measurement {
-        metadata: vec![
-            ("recorder".into(), crate::data::twin::RECORDER.into()),
-            ("twin".into(), truth.name.clone()),
-            ("seed".into(), seed.to_string()),
-            ("file".into(), setup.file.clone()),
-        ],
+        metadata,
         samples,
         ignored_columns: vec![],
     };
     let dir = path.parent().unwrap_or(Path::new("."));
     std::fs::create_dir_all(dir)
         .map_err(|e| SimulateError::Write(format!("cannot create {}: {e}", dir.display())))?;
-    let temporary = path.with_extension("csv.partial");
+    let temporary = path.with_extension(format!("{}.partial", format.extension()));
     let write = || -> std::io::Result<()> {
         let file = std::fs::File::create(&temporary)?;
         let mut buffered = std::io::BufWriter::new(file);
         let others: Vec<(SensorOutput, &crate::engine::Samples)> =
             others.iter().map(|(o, s)| (o.clone(), s)).collect();
-        write_measurement_of_sensors(
-            &measurement,
-            &output(first),
-            &others,
-            &housekeeping,
-            &mut buffered,
-        )?;
+        let table = measurement_table(&measurement, &output(first), &others, &housekeeping)?;
+        match format {
+            MeasurementFormat::Csv => write_table(&table, &mut buffered)?,
+            MeasurementFormat::Cdf => write_table_cdf(&table, &mut buffered)?,
+        }
         buffered.flush()?;
         buffered.get_ref().sync_all()?;
         drop(buffered);
-        std::fs::rename(&temporary, &path)
+        std::fs::rename(&temporary, &path)?;
+        // Written over with --force in the other format: one recording per name.
+        for other in MeasurementFormat::ALL.iter().filter(|f| **f != format) {
+            if let Ok(stale) = root.resolve_as(&setup.file, other.extension()) {
+                match std::fs::remove_file(stale) {
+                    Err(e) if e.kind() != std::io::ErrorKind::NotFound => return Err(e),
+                    _ => {}
+                }
+            }
+        }
+        Ok(())
     };
     write().map_err(|e| {
         let _ = std::fs::remove_file(&temporary);

@@ -35,6 +35,21 @@ pub struct Recordings {
     /// Start of every row whose file name carries a time of day, seconds since the first day
     /// began, by file (rows skipped above included).
     pub row_start_s: BTreeMap<String, f64>,
+    /// The first day of the campaign [days since 1970-01-01]: the origin of every time above,
+    /// which the data table's times of day are read in UTC against.
+    pub first_day_since_1970: Option<i64>,
+}
+
+impl Recordings {
+    /// When the file `name` started, as RFC 3339 UTC, where its row says.
+    pub fn start_utc(&self, name: &str) -> Option<String> {
+        let start_s = self.row_start_s.get(name)?;
+        let day = self.first_day_since_1970?;
+        let seconds = day
+            .checked_mul(86_400)?
+            .checked_add(start_s.round() as i64)?;
+        Some(crate::data::time::utc_timestamp(seconds))
+    }
 }
 
 /// Rotation from coil to sensor coordinates for a box at `elevation_deg` and `azimuth_deg`, in
@@ -121,6 +136,7 @@ pub fn recordings(campaign: &Campaign) -> Recordings {
         return out;
     };
     let epoch = first_day.date.value.days_since_1970();
+    out.first_day_since_1970 = Some(epoch);
     let day_start = |date: &Date| (date.days_since_1970() - epoch) as f64 * 86_400.0;
     thermal_events(campaign, epoch, &mut out);
 

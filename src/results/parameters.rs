@@ -218,27 +218,7 @@ impl Release {
     }
 }
 
-/// `seconds` since 1970-01-01T00:00:00Z as RFC 3339 UTC (`2026-12-25T06:40:00Z`), for
-/// [`Release::generated_utc`].
-pub fn utc_timestamp(seconds: i64) -> String {
-    let (days, rest) = (seconds.div_euclid(86_400), seconds.rem_euclid(86_400));
-    // The civil date of a day count (H. Hinnant's days_from_civil, inverted).
-    let z = days + 719_468;
-    let era = z.div_euclid(146_097);
-    let doe = z.rem_euclid(146_097);
-    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
-    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
-    let mp = (5 * doy + 2) / 153;
-    let day = doy - (153 * mp + 2) / 5 + 1;
-    let month = if mp < 10 { mp + 3 } else { mp - 9 };
-    let year = yoe + era * 400 + i64::from(month <= 2);
-    format!(
-        "{year:04}-{month:02}-{day:02}T{:02}:{:02}:{:02}Z",
-        rest / 3600,
-        rest % 3600 / 60,
-        rest % 60
-    )
-}
+pub use crate::data::time::utc_timestamp;
 
 /// A known answer of a calibration file: a raw sample as a measurement file's raw columns
 /// hold it, and the field the file's model gives it, so that a loader in any language can

@@ -65,6 +65,15 @@ pub enum ReadError {
         /// What is wrong and what to do.
         message: String,
     },
+    /// A CDF measurement file that cannot be read or breaks a rule of the format; the message
+    /// names the record and variable.
+    #[error("{file}: {message}")]
+    Cdf {
+        /// File name as given.
+        file: String,
+        /// What is wrong and what to do.
+        message: String,
+    },
 }
 
 impl ReadError {
@@ -88,7 +97,7 @@ impl ReadError {
     pub fn location(&self) -> Option<&FileLocation> {
         match self {
             ReadError::Format { location, .. } => Some(location),
-            ReadError::Io { .. } => None,
+            ReadError::Io { .. } | ReadError::Cdf { .. } => None,
         }
     }
 }

@@ -2,7 +2,13 @@
 //! measurement, columns matched by name, leading `#` comment lines with optional
 //! `# key: value` metadata.
 
+pub mod cdf;
 mod stream;
+mod table;
+
+pub use table::{
+    Column, SensorOutput, Table, measurement_table, write_measurement_of_sensors, write_table,
+};
 
 pub use stream::MeasurementStream;
 
@@ -15,6 +21,29 @@ pub use format::{
     FileLocation, Measurement, OPTIONAL_COLUMNS, REQUIRED_COLUMNS, ReadError, ReadOptions,
     SensorColumns,
 };
+
+/// The two forms a measurement file takes on disk: the CSV of the format's specification, or
+/// CDF with the same columns.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum MeasurementFormat {
+    /// Comma-separated text (`….CCR.csv`).
+    Csv,
+    /// NASA's Common Data Format, one zVariable per column (`….CCR.cdf`).
+    Cdf,
+}
+
+impl MeasurementFormat {
+    /// Both formats.
+    pub const ALL: [MeasurementFormat; 2] = [MeasurementFormat::Csv, MeasurementFormat::Cdf];
+
+    /// The file-name extension.
+    pub fn extension(self) -> &'static str {
+        match self {
+            MeasurementFormat::Csv => "csv",
+            MeasurementFormat::Cdf => "cdf",
+        }
+    }
+}
 
 /// Reads the measurement file at `path`.
 pub fn read_measurement_file(path: &Path) -> Result<Measurement, ReadError> {
@@ -46,6 +75,29 @@ pub fn read_measurement_with(
     name: &str,
     options: &ReadOptions,
 ) -> Result<Measurement, ReadError> {
+    // A CDF measurement file is known by its magic number; it is read whole, as its records
+    // point anywhere in it.
+    let mut input = input;
+    let mut head = [0u8; 8];
+    let mut filled = 0;
+    let io = |source| ReadError::Io {
+        file: name.to_string(),
+        source,
+    };
+    while filled < head.len() {
+        match input.read(&mut head[filled..]) {
+            Ok(0) => break,
+            Ok(n) => filled += n,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+            Err(e) => return Err(io(e)),
+        }
+    }
+    let mut input = (&head[..filled]).chain(input);
+    if crate::data::cdf::is_cdf(&head[..filled]) {
+        let mut bytes = Vec::new();
+        input.read_to_end(&mut bytes).map_err(io)?;
+        return cdf::read_cdf_measurement(&bytes, name, options);
+    }
     let mut stream = MeasurementStream::open(input, name, options)?;
     let mut samples = stream.empty_samples();
     while stream.read_chunk(&mut samples)? > 0 {}
@@ -79,106 +131,6 @@ pub fn write_measurement_with(
         &[],
         output,
     )
-}
-
-/// How one sensor's samples are written: under which column names, at which conversion.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SensorOutput {
-    /// Its raw and temperature columns.
-    pub columns: SensorColumns,
-    /// Engineering nT per count of each raw axis.
-    pub conversion_nt_per_count: [f64; 3],
-}
-
-impl SensorOutput {
-    /// The format's own columns at one conversion.
-    pub fn plain(conversion_nt_per_count: f64) -> Self {
-        SensorOutput {
-            columns: SensorColumns::default(),
-            conversion_nt_per_count: [conversion_nt_per_count; 3],
-        }
-    }
-}
-
-/// A measurement of an instrument with several sensors: `measurement`'s samples as the first
-/// sensor's (written as `first` says), and each other sensor's raw output and temperature
-/// beside them under its own columns (a temperature column another sensor already writes is
-/// written once), then each `housekeeping` column (`t_elec`) with its values.
-pub fn write_measurement_of_sensors(
-    measurement: &Measurement,
-    first: &SensorOutput,
-    others: &[(SensorOutput, &crate::engine::Samples)],
-    housekeeping: &[(String, Vec<f64>)],
-    output: impl Write,
-) -> Result<(), std::io::Error> {
-    let mut output = output;
-    for (key, value) in &measurement.metadata {
-        writeln!(output, "# {key}: {value}")?;
-    }
-    let samples = &measurement.samples;
-    let mut header: Vec<&str> = vec!["t", "fld_x", "fld_y", "fld_z"];
-    header.extend(first.columns.raw.iter().map(String::as_str));
-    header.push(&first.columns.temperature);
-    header.push("t_coil");
-    if samples.position.is_some() {
-        header.push("position");
-    }
-    if samples.freq_hz.is_some() {
-        header.push("freq_hz");
-    }
-    if let Some((other, _)) = others.iter().find(|(_, o)| o.len() != samples.len()) {
-        return Err(std::io::Error::other(format!(
-            "sensor columns {} hold another number of samples than the file",
-            other.columns.raw.join(", ")
-        )));
-    }
-    // Each other sensor's raw columns, and its temperature where no column before holds it.
-    let mut own_temperature = Vec::with_capacity(others.len());
-    for (other, _) in others {
-        header.extend(other.columns.raw.iter().map(String::as_str));
-        let new = !header.contains(&other.columns.temperature.as_str());
-        if new {
-            header.push(&other.columns.temperature);
-        }
-        own_temperature.push(new);
-    }
-    for (column, values) in housekeeping {
-        if header.contains(&column.as_str()) || values.len() != samples.len() {
-            return Err(std::io::Error::other(format!(
-                "housekeeping column {column} is another column's name, or holds another number of samples than the file"
-            )));
-        }
-        header.push(column);
-    }
-    let mut csv = csv::Writer::from_writer(output);
-    csv.write_record(&header)?;
-    let mut row: Vec<String> = Vec::with_capacity(header.len());
-    for i in 0..samples.len() {
-        row.clear();
-        row.push(samples.t_s[i].to_string());
-        row.extend(samples.field_nt[i].iter().map(f64::to_string));
-        let counts = |raw: nalgebra::Vector3<f64>, conversion: [f64; 3]| {
-            [0, 1, 2].map(|a| (raw[a] / conversion[a]).to_string())
-        };
-        row.extend(counts(samples.raw_ent[i], first.conversion_nt_per_count));
-        row.push(samples.t_sensor_c[i].to_string());
-        row.push(samples.t_coil_c[i].to_string());
-        if let Some(p) = &samples.position {
-            row.push(p[i].to_string());
-        }
-        if let Some(f) = &samples.freq_hz {
-            row.push(f[i].to_string());
-        }
-        for ((other, seen), own) in others.iter().zip(&own_temperature) {
-            row.extend(counts(seen.raw_ent[i], other.conversion_nt_per_count));
-            if *own {
-                row.push(seen.t_sensor_c[i].to_string());
-            }
-        }
-        row.extend(housekeeping.iter().map(|(_, values)| values[i].to_string()));
-        csv.write_record(&row)?;
-    }
-    csv.flush()
 }
 
 #[cfg(test)]

@@ -5,6 +5,11 @@
 
 use std::io::Read;
 
+mod calibrated;
+mod cdf;
+pub use calibrated::{ApplyError, Calibrated, TEMPERATURE_WARNING_C};
+pub use cdf::{CdfOptions, instrument_cdf, linear_cdf};
+
 use nalgebra::{Matrix3, Vector3};
 
 use crate::data::fingerprint::HashingReader;
@@ -15,48 +20,13 @@ use crate::results::parameters::ParameterFile;
 use crate::results::parameters::TestVector;
 use crate::results::{LinearResult, LinearRun, OffsetTrend};
 
-/// The calibrated samples of one file.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Calibrated {
-    /// `t` \[s\], as in the file.
-    pub t_s: Vec<f64>,
-    /// `B^c` \[nT\] per sample.
-    pub field_nt: Vec<[f64; 3]>,
-    /// `R_nom B^FLD` \[nT\] per sample: the applied field in the same axes, where the file
-    /// records it (a ground measurement), for comparison.
-    pub applied_nt: Vec<[f64; 3]>,
-    /// The mean sensor temperature of the file \[°C\].
-    pub mean_sensor_temperature_c: f64,
-    /// The sensor temperature of every sample \[°C\] (the combined calibration's input).
-    pub sensor_temperature_c: Vec<f64>,
-    /// The predicted 1σ of every sample's field \[nT\] (the combined calibration), all parts.
-    pub field_std_nt: Option<Vec<[f64; 3]>>,
-    /// The facility's part of [`Self::field_std_nt`] \[nT\]: one draw for every sample (and
-    /// every calibration of the same facility), so it does not average down over samples.
-    pub field_std_facility_nt: Option<Vec<[f64; 3]>>,
-    /// Samples whose sensor temperature lies outside the calibration's validity range.
-    pub outside_validity: usize,
-    /// The sha256 of the measurement file's bytes, hashed as they were read.
-    pub input_sha256: String,
-}
-
-/// Why a calibration could not be applied.
-#[derive(Debug, thiserror::Error)]
-pub enum ApplyError {
-    /// The calibration file is not one `apply` knows.
-    #[error("{0}")]
-    Calibration(String),
-    /// The measurement file cannot be read.
-    #[error(transparent)]
-    Read(#[from] crate::data::measurement::ReadError),
-    /// The file cannot be opened.
-    #[error("cannot read {path}: {source}")]
-    Io {
-        /// The file.
-        path: String,
-        /// Why.
-        source: std::io::Error,
-    },
+/// The `start_utc` metadata of `measurement`.
+fn start_of(measurement: &crate::data::measurement::Measurement) -> Option<String> {
+    measurement
+        .metadata
+        .iter()
+        .find(|(k, _)| k == "start_utc")
+        .map(|(_, v)| v.clone())
 }
 
 /// Reads a step's linear calibration file, refusing any other format or version.
@@ -139,6 +109,7 @@ pub fn apply_linear(
         field_std_facility_nt: None,
         outside_validity: 0,
         input_sha256,
+        start_utc: start_of(&measurement),
     };
     for i in 0..samples.len() {
         let b = linear_field(&phi, trend, samples.t_s[i], &samples.raw_ent[i]);
@@ -427,6 +398,7 @@ pub fn apply_instrument(
         field_std_facility_nt: Some(Vec::with_capacity(samples.len())),
         outside_validity: 0,
         input_sha256,
+        start_utc: start_of(&measurement),
     };
     for i in 0..samples.len() {
         let t_c = samples.t_sensor_c[i];
