@@ -256,10 +256,14 @@ pub fn run_to(args: &RunArgs, err: &mut dyn Write) -> u8 {
         written.results.display(),
         written.figures,
         written.parameter_files,
-        if written.instrument_calibration {
-            format!(", and {}", crate::interpret::write::INSTRUMENT_CALIBRATION)
-        } else {
-            String::new()
+        match (written.instrument_calibration, written.frames_kernel) {
+            (true, true) => format!(
+                ", {} and {}",
+                crate::interpret::write::INSTRUMENT_CALIBRATION,
+                crate::interpret::write::FRAMES_KERNEL
+            ),
+            (true, false) => format!(", and {}", crate::interpret::write::INSTRUMENT_CALIBRATION),
+            _ => String::new(),
         }
     );
     if let Some(pages) = written.pdf_pages {

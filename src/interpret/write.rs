@@ -110,6 +110,8 @@ pub struct Written {
     pub parameter_files: usize,
     /// Whether the combined instrument calibration, `calibration.toml`, was written.
     pub instrument_calibration: bool,
+    /// Whether the SPICE frames kernel of the campaign's sensor frames was written.
+    pub frames_kernel: bool,
     /// The pages of `report.pdf`, where it was printed.
     pub pdf_pages: Option<usize>,
     /// Problems that did not stop the writing (a figure not drawn, an old one not removed).
@@ -221,6 +223,8 @@ fn sync_dir(dir: &Path) -> std::io::Result<()> {
 /// The combined instrument calibration's file name in the output folder.
 pub const INSTRUMENT_CALIBRATION: &str = "calibration.toml";
 
+pub use crate::results::spice::FRAMES_KERNEL;
+
 /// What a run writes besides its fixed outputs.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
 pub struct WriteOptions {
@@ -244,6 +248,24 @@ pub fn generated_utc_now() -> String {
                 .map_or(0, |d| d.as_secs() as i64)
         });
     crate::results::parameters::utc_timestamp(seconds)
+}
+
+/// The SPICE frames kernel of `frames` from the calibration file `text` as written, so that
+/// the kernel's matrices are the file's.
+fn frames_kernel(
+    frames: &[crate::plan::SpiceFramePlan],
+    text: &str,
+    generated_utc: Option<&str>,
+) -> Result<String, String> {
+    use crate::interpret::apply::{CalibrationFile, read_calibration};
+    let file = read_calibration(text).map_err(|e| e.to_string())?;
+    let parts: Vec<(&str, &crate::results::instrument::InstrumentCalibration)> = match &file {
+        CalibrationFile::Instrument(c) => vec![("", c.as_ref())],
+        CalibrationFile::Set(set) => set.parts.iter().map(|(p, c)| (p.as_str(), c)).collect(),
+        CalibrationFile::Linear(_) => return Err("calibration.toml is a step's file".to_owned()),
+    };
+    let sources = crate::results::spice::frame_sources(frames, &parts)?;
+    crate::results::spice::frames_kernel(&sources, generated_utc)
 }
 
 /// [`write_outputs_with`] the default options: no PDF.
@@ -285,6 +307,17 @@ pub fn write_outputs_with(
         }
     };
     written.warnings.splice(0..0, warnings);
+    // A calibration issued again under the version it had is a new issue nobody can tell
+    // from the old: said before the old one goes.
+    if let (Ok(old), Ok(new)) = (
+        std::fs::read_to_string(out_dir.join(INSTRUMENT_CALIBRATION)),
+        std::fs::read_to_string(staging.join(INSTRUMENT_CALIBRATION)),
+    ) && let Some(why) = crate::results::parameters::reissue_problem(&old, &new)
+    {
+        written.warnings.push(format!(
+            "{INSTRUMENT_CALIBRATION} replaces the earlier one here: {why}"
+        ));
+    }
     // The new outputs take the old ones' place, and the old ones go.
     let parked = sibling(out_dir, "old");
     let had_old = out_dir.exists();
@@ -468,6 +501,18 @@ fn build_outputs(
         Ok(text) => {
             write(dir.join(INSTRUMENT_CALIBRATION), text.as_bytes())?;
             written.instrument_calibration = true;
+            let frames = &plan.instrument.spice_frames;
+            if !frames.is_empty() {
+                match frames_kernel(frames, &text, options.generated_utc.as_deref()) {
+                    Ok(kernel) => {
+                        write(dir.join(FRAMES_KERNEL), kernel.as_bytes())?;
+                        written.frames_kernel = true;
+                    }
+                    Err(why) => written
+                        .warnings
+                        .push(format!("{FRAMES_KERNEL} not written: {why}")),
+                }
+            }
         }
         Err(why) if has_thermal => written
             .warnings

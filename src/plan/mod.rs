@@ -20,8 +20,8 @@ use crate::syntax::{self, Campaign, Position, StepKind};
 mod model;
 pub use model::{
     DeclaredNoise, FILE_NAME_MAX_BYTES, FacilitySettings, FrequencySetup, InstrumentPlan,
-    LONGEST_STEP_FILE_SUFFIX, Plan, PlannedKind, PlannedStep, StepView, parameter_output_name,
-    setting_text, unsafe_file_name,
+    LONGEST_STEP_FILE_SUFFIX, Plan, PlannedKind, PlannedStep, SpiceFramePlan, StepView,
+    parameter_output_name, setting_text, unsafe_file_name,
 };
 
 /// Lowers a campaign that checks without errors into its plan; the messages say what could

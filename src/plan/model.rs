@@ -39,6 +39,37 @@ pub struct InstrumentPlan {
     /// The noise the campaign declares (`noise { … }`), which a prediction takes before the
     /// twin truth's.
     pub noise: DeclaredNoise,
+    /// The SPICE frames the campaign names for its sensors, for the frames kernel a run
+    /// writes.
+    pub spice_frames: Vec<SpiceFramePlan>,
+}
+
+/// A sensor's SPICE frame as the campaign names it: the frame of the calibration's
+/// orthogonalised sensor axes, given relative to the frame of its nominal mounting.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpiceFramePlan {
+    /// The sensor it belongs to; `None` for the instrument's one sensor.
+    pub sensor: Option<String>,
+    /// The frame's name.
+    pub name: String,
+    /// Its NAIF id.
+    pub id: i64,
+    /// The NAIF id of the body it is on.
+    pub center: i64,
+    /// The frame of the nominal mounting, which the mission's kernels define.
+    pub relative: String,
+}
+
+impl SpiceFramePlan {
+    fn of(sensor: Option<&str>, frame: &syntax::SpiceFrame) -> Self {
+        SpiceFramePlan {
+            sensor: sensor.map(str::to_owned),
+            name: frame.name.value.clone(),
+            id: frame.id.value,
+            center: frame.center_id(),
+            relative: frame.relative.value.clone(),
+        }
+    }
 }
 
 impl InstrumentPlan {
@@ -75,6 +106,18 @@ impl InstrumentPlan {
                     }),
                     field_exponent: n.field_exponent.as_ref().map(|e| e.value),
                     field_correlation_s: n.field_correlation.as_ref().map(|q| q.value.value),
+                })
+                .unwrap_or_default(),
+            spice_frames: instrument
+                .map(|i| {
+                    i.spice_frame
+                        .iter()
+                        .map(|f| SpiceFramePlan::of(None, &f.value))
+                        .chain(i.sensors.iter().filter_map(|s| {
+                            let f = s.spice_frame.as_ref()?;
+                            Some(SpiceFramePlan::of(Some(&s.name.value), &f.value))
+                        }))
+                        .collect()
                 })
                 .unwrap_or_default(),
         }

@@ -246,6 +246,20 @@ pub struct SampleRate {
     pub coefficient_std_hz: Vec<f64>,
 }
 
+/// The instrument's timing delay: how far each axis' output lags the field it measures, from
+/// the phase of the frequency steps a thermal fit is over, so that ground software can put
+/// each sample at the time its field was.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct TimingDelay {
+    /// The frequency steps it comes from.
+    pub steps: Vec<String>,
+    /// Per axis \[s\]: the inverse-variance mean over the steps; `null` for an axis none gives.
+    pub delay_s: [Option<f64>; 3],
+    /// Its 1σ \[s\], statistical, widened by the scatter between the steps where that is
+    /// larger.
+    pub delay_std_s: [Option<f64>; 3],
+}
+
 /// The temperatures the calibration holds at.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct TemperatureValidity {
@@ -304,6 +318,9 @@ pub struct InstrumentCalibration {
     /// The true sample rate, where the campaign measures it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sample_rate: Option<SampleRate>,
+    /// The timing delay per axis, where the campaign's frequency steps give one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub timing_delay: Option<TimingDelay>,
     /// The sensor and range it calibrates, and how their samples are read (columns,
     /// conversion per axis), for an instrument that declares several.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -462,6 +479,9 @@ pub fn instrument_calibration_of(
         ),
         Err(_) => (None, None),
     };
+    let timing_delay = the_fit(results, "frequency", part)
+        .ok()
+        .and_then(|f| timing_delay(results, &f.inputs));
     let overlap = [&sensitivity, &misalignment_deg, &offset_ent]
         .iter()
         .fold([f64::NEG_INFINITY, f64::INFINITY], |[lo, hi], p| {
@@ -491,6 +511,8 @@ pub fn instrument_calibration_of(
     let mut units: BTreeMap<String, String> = [
         ("sample_rate.mean_hz", "Hz"),
         ("sample_rate.std_hz", "Hz"),
+        ("timing_delay.delay_s", "s"),
+        ("timing_delay.delay_std_s", "s"),
         ("rotation.r_nom", "1"),
         ("rotation.rho", "1"),
         ("rotation.rotation_angles_deg", "deg"),
@@ -563,11 +585,34 @@ pub fn instrument_calibration_of(
         model_error_nt,
         corner_hz,
         sample_rate,
+        timing_delay,
         part: housekeeping_part(
             part.and(results.parts.get(initial).cloned()),
             linear.temperature_column.as_deref(),
         ),
         test_vectors: Vec::new(),
+    })
+}
+
+/// The timing delay of the frequency steps `inputs`, combined per axis; `None` where no step
+/// gives one on any axis.
+fn timing_delay(results: &Results, inputs: &[String]) -> Option<TimingDelay> {
+    let steps: Vec<&crate::results::FrequencyResult> = results
+        .frequency
+        .iter()
+        .filter(|f| inputs.contains(&f.id))
+        .collect();
+    let per_axis = [0, 1, 2].map(|a| {
+        let delays: Vec<(f64, f64)> = steps
+            .iter()
+            .filter_map(|f| Some((f.delay_s[a]?, f.delay_std_s[a]?)))
+            .collect();
+        crate::engine::frequency::combined_delay(&delays)
+    });
+    per_axis.iter().any(Option::is_some).then(|| TimingDelay {
+        steps: steps.iter().map(|f| f.id.clone()).collect(),
+        delay_s: per_axis.map(|d| d.map(|(v, _)| v)),
+        delay_std_s: per_axis.map(|d| d.map(|(_, s)| s)),
     })
 }
 

@@ -14,6 +14,7 @@ pub mod parameters;
 pub mod quantities;
 pub mod run;
 pub mod schema;
+pub mod spice;
 pub mod steps;
 pub mod thermal;
 

@@ -220,6 +220,53 @@ impl Release {
 
 pub use crate::data::time::utc_timestamp;
 
+/// Why the calibration file `new` may not replace `old` (both TOML texts of calibration files)
+/// as the next issue of the same calibration, if it may not: every new issue of a calibration
+/// needs a higher version, since ground software loads the highest valid one. A file that
+/// issues no declared calibration, another calibration, or the same numbers again is none of
+/// this rule's business.
+pub fn reissue_problem(old: &str, new: &str) -> Option<String> {
+    let (mut old, mut new): (toml::Value, toml::Value) =
+        (toml::from_str(old).ok()?, toml::from_str(new).ok()?);
+    let release = |v: &toml::Value| -> Option<(String, i64)> {
+        let r = v.get("release")?;
+        let id = r.get("calibration")?.as_str()?.to_owned();
+        Some((
+            id,
+            r.get("version")
+                .and_then(toml::Value::as_integer)
+                .unwrap_or(1),
+        ))
+    };
+    let ((old_id, old_version), (new_id, new_version)) = (release(&old)?, release(&new)?);
+    if old_id != new_id {
+        return None;
+    }
+    if new_version < old_version {
+        return Some(format!(
+            "it issues {new_id} version {new_version}, lower than the version {old_version} it replaces: ground software would keep loading version {old_version}; give the campaign `calibration \"{new_id}\" version {}`",
+            old_version + 1
+        ));
+    }
+    // What changes from one writing to the next without changing the calibration.
+    for v in [&mut old, &mut new] {
+        for (table, key) in [
+            ("release", "generated_utc"),
+            ("provenance", "fluxcamp_version"),
+        ] {
+            if let Some(t) = v.get_mut(table).and_then(toml::Value::as_table_mut) {
+                t.remove(key);
+            }
+        }
+    }
+    (new_version == old_version && old != new).then(|| {
+        format!(
+            "it issues {new_id} version {new_version} with other numbers than the version {old_version} it replaces: two different files under one version cannot be told apart; give the campaign `calibration \"{new_id}\" version {}`",
+            old_version + 1
+        )
+    })
+}
+
 /// A known answer of a calibration file: a raw sample as a measurement file's raw columns
 /// hold it, and the field the file's model gives it, so that a loader in any language can
 /// prove it applies the model with the right conversion, signs and order.
@@ -413,7 +460,34 @@ fn toml_of(json: &serde_json::Value) -> toml::Value {
 
 #[cfg(test)]
 mod tests {
-    use super::utc_timestamp;
+    use super::{reissue_problem, utc_timestamp};
+
+    #[test]
+    fn a_reissue_needs_a_higher_version_unless_it_is_the_same_file() {
+        let file = |version: u32, sigma: f64, at: &str| {
+            format!(
+                "format = \"fluxcamp-calibration/1\"\n[release]\ngenerated_utc = \"{at}\"\ncalibration = \"C\"\nversion = {version}\n[sensitivity]\nvalue = {sigma}\n"
+            )
+        };
+        let old = file(2, 1.0, "2026-01-01T00:00:00Z");
+        // Written again later: the same issue.
+        assert_eq!(
+            reissue_problem(&old, &file(2, 1.0, "2026-02-01T00:00:00Z")),
+            None
+        );
+        assert_eq!(
+            reissue_problem(&old, &file(3, 1.1, "2026-02-01T00:00:00Z")),
+            None
+        );
+        let same = reissue_problem(&old, &file(2, 1.1, "2026-02-01T00:00:00Z")).unwrap();
+        assert!(same.contains("version 3"), "{same}");
+        let lower = reissue_problem(&old, &file(1, 1.0, "2026-02-01T00:00:00Z")).unwrap();
+        assert!(lower.contains("lower than the version 2"), "{lower}");
+        // Another calibration, or none declared: not this rule's business.
+        let other = old.replace("\"C\"", "\"D\"");
+        assert_eq!(reissue_problem(&other, &file(1, 9.0, "x")), None);
+        assert_eq!(reissue_problem("format = 1", &file(1, 9.0, "x")), None);
+    }
 
     /// Against Python's datetime: the epoch, a leap day's last second, the day after a
     /// century's leap day, a second before the epoch, and a day of this era.

@@ -461,6 +461,15 @@ pub struct FrequencyResult {
     pub notes: Vec<String>,
     /// Beyond the contract: the nominal rate the aliases were placed with \[Hz\].
     pub nominal_rate_hz: f64,
+    /// Beyond the contract: the timing delay per axis \[s\], how far the output lags the
+    /// applied field, from its phase at the frequencies up to an eighth of the nominal rate;
+    /// `null` for an axis that gives none.
+    #[serde(default)]
+    pub delay_s: [Option<f64>; 3],
+    /// Beyond the contract: its 1σ \[s\], statistical (the phase fits' own, widened by the
+    /// scatter between the segments where that is larger).
+    #[serde(default)]
+    pub delay_std_s: [Option<f64>; 3],
     /// Beyond the contract: the statistical part of the uncertainty, predicted from the design
     /// and the noise model (`noise_model`), as `plan --predict` gives it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -515,6 +524,8 @@ impl FrequencyResult {
             normalisation: crate::engine::frequency::normalisation_text(analysis.normalisation),
             notes: analysis.notes.clone(),
             nominal_rate_hz: analysis.nominal_rate_hz,
+            delay_s: analysis.delay_s.map(|d| d.map(|(v, _)| v)),
+            delay_std_s: analysis.delay_s.map(|d| d.map(|(_, s)| s)),
             statistical: None,
             parts: Parts::default(),
             total: None,

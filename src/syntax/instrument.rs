@@ -61,8 +61,36 @@ pub struct Instrument {
     pub ranges: Vec<RangeDeclaration>,
     /// `mode burst 128 Hz`: the recording modes and their sample rates.
     pub modes: Vec<ModeDeclaration>,
+    /// `spice_frame "NAME" id N relative "REF"`: the SPICE frame of an instrument's one sensor.
+    pub spice_frame: Option<Spanned<SpiceFrame>>,
     /// The whole block.
     pub span: Span,
+}
+
+/// `spice_frame "HELIX_MAG_OB" id -999101 relative "HELIX_MAG_OB_MOUNT" center -999`: the
+/// name and NAIF id a mission gives the sensor's frame, and the frame its mounting is given
+/// in, for the frames kernel a run writes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpiceFrame {
+    /// The frame's name.
+    pub name: Spanned<String>,
+    /// Its NAIF id (negative, as the ids of instrument frames are).
+    pub id: Spanned<i64>,
+    /// The frame the calibration's nominal mounting is, which the mission's kernels define.
+    pub relative: Spanned<String>,
+    /// The NAIF id of the body it is on: the spacecraft (by NAIF's convention, the id
+    /// divided by 1000, where not given).
+    pub center: Option<Spanned<i64>>,
+}
+
+impl SpiceFrame {
+    /// The NAIF id of the frame's centre: as given, or by NAIF's convention for instrument
+    /// ids (`-999101` is on spacecraft `-999`).
+    pub fn center_id(&self) -> i64 {
+        self.center
+            .as_ref()
+            .map_or(self.id.value / 1000, |c| c.value)
+    }
 }
 
 impl Instrument {
@@ -167,6 +195,8 @@ pub struct SensorDeclaration {
     pub rotation: Option<Spanned<[f64; 9]>>,
     /// Turns after the rotation: a sensor tilted on its bracket.
     pub turns: Vec<Turn>,
+    /// `spice_frame "NAME" id N relative "REF"`: the SPICE frame of this sensor.
+    pub spice_frame: Option<Spanned<SpiceFrame>>,
     /// The whole declaration.
     pub span: Span,
 }

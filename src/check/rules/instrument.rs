@@ -85,6 +85,7 @@ impl Context<'_, '_> {
         }
         self.thermal_parts(instrument);
         self.thermal_temperatures(instrument);
+        self.spice_frames(instrument);
     }
 
     /// A step that names a sensor, range or mode of an instrument the campaign never declares.

@@ -17,6 +17,7 @@ use std::collections::{HashMap, HashSet};
 mod days;
 mod facility;
 mod instrument;
+pub mod spice;
 mod steps;
 
 /// Runs every check on a lowered campaign.

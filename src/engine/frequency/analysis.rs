@@ -156,6 +156,9 @@ pub struct AxisFit {
     pub sample_rate_std_hz: Option<f64>,
     /// Why the frequency of this fit is not used, if it is not.
     pub excluded: Option<Exclusion>,
+    /// How far the output lags the applied field \[s\] (its phase against the field at this
+    /// frequency), and its 1σ, where the fit is used.
+    pub delay_s: Option<(f64, f64)>,
 }
 
 /// One segment of constant applied frequency.
@@ -201,4 +204,8 @@ pub struct FrequencyAnalysis {
     pub notes: Vec<String>,
     /// Mean sensor temperature over the file [°C].
     pub mean_sensor_temperature_c: f64,
+    /// The timing delay per axis \[s\] and its 1σ: the output's lag behind the applied field,
+    /// combined over the segments at or below [`super::DELAY_MAX_FRACTION_OF_RATE`] of the
+    /// nominal rate; `None` for an axis no such segment gives.
+    pub delay_s: [Option<(f64, f64)>; 3],
 }

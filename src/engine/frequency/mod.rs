@@ -17,6 +17,7 @@ pub use super::limits::{MIN_AMPLITUDE_SNR, MIN_CYCLES, MIN_NYQUIST_BEATS, MIN_SE
 
 mod analysis;
 mod corner;
+mod delay;
 mod phasor;
 pub use analysis::{
     AxisFit, CornerMethod, Exclusion, FrequencyAnalysis, FrequencyOptions, Normalisation,
@@ -24,6 +25,7 @@ pub use analysis::{
 };
 
 pub use corner::{boxcar_corner, crossing};
+pub use delay::{DELAY_MAX_FRACTION_OF_RATE, combined_delay};
 use phasor::fit_axis;
 
 /// Analyses the AC segments of one measurement.
@@ -87,6 +89,34 @@ pub fn analyse_frequency(
                 .collect();
             fit_axis(&values, f, rate, relative_uncertainty, options.min_snr)
         });
+        // The output's lag behind the applied field: against the coil component that carries
+        // it, at each axis' own fitted frequency.
+        let field: Vec<f64> = {
+            let spread = |a: usize| {
+                let v = samples.field_nt[used.clone()].iter().map(|x| x[a]);
+                let (lo, hi) = v.fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), x| {
+                    (l.min(x), h.max(x))
+                });
+                hi - lo
+            };
+            let carrying = (0..3)
+                .max_by(|a, b| spread(*a).total_cmp(&spread(*b)))
+                .unwrap_or(0);
+            samples.field_nt[used.clone()]
+                .iter()
+                .map(|x| x[carrying])
+                .collect()
+        };
+        let mut axes = axes;
+        for (axis, fit) in axes.iter_mut().enumerate() {
+            if let (Some(mu), None) = (fit.cycles_per_sample, &fit.excluded) {
+                let values: Vec<f64> = samples.raw_ent[used.clone()]
+                    .iter()
+                    .map(|v| v[axis])
+                    .collect();
+                fit.delay_s = delay::segment_delay(&values, &field, mu, f);
+            }
+        }
         for fit in &axes {
             if let (Some(fs), Some(sd), None) =
                 (fit.sample_rate_hz, fit.sample_rate_std_hz, &fit.excluded)
@@ -288,7 +318,16 @@ pub fn analyse_frequency(
         &f3db_hz.iter().flatten().copied().collect::<Vec<_>>(),
         options.corner,
     ));
+    let delay_s = [0, 1, 2].map(|axis| {
+        let low: Vec<(f64, f64)> = segments
+            .iter()
+            .filter(|s| s.freq_hz <= DELAY_MAX_FRACTION_OF_RATE * nominal_rate_hz)
+            .filter_map(|s| s.axes[axis].delay_s)
+            .collect();
+        delay::combined_delay(&low)
+    });
     Ok(FrequencyAnalysis {
+        delay_s,
         nominal_rate_hz,
         segments,
         fs_hz,

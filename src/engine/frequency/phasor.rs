@@ -350,6 +350,7 @@ pub(super) fn fit_axis(
         sample_rate_hz: None,
         sample_rate_std_hz: None,
         excluded: Some(reason),
+        delay_s: None,
     };
     match segment_limit(f_hz, rate_hz, n) {
         Some(SegmentLimit::TooFewSamples(n)) => {
@@ -359,6 +360,7 @@ pub(super) fn fit_axis(
                 sample_rate_hz: None,
                 sample_rate_std_hz: None,
                 excluded: Some(Exclusion::TooFewSamples(n)),
+                delay_s: None,
             };
         }
         Some(limit) => return excluded(limit.into(), predicted),
@@ -383,6 +385,7 @@ pub(super) fn fit_axis(
         sample_rate_hz: Some(fs),
         sample_rate_std_hz: Some(fs_sigma),
         excluded: None,
+        delay_s: None,
     };
     if snr < min_snr {
         fit.excluded = Some(Exclusion::AmplitudeTooSmall { snr });

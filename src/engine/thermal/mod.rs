@@ -410,6 +410,7 @@ mod tests {
             notes: Vec::new(),
             rate_mean: Default::default(),
             mean_sensor_temperature_c: -18.1,
+            delay_s: [None; 3],
         };
         let summary = FrequencyStepSummary::of(&analysis).unwrap();
         assert_eq!(summary.mean_sensor_temperature_c, -18.1);

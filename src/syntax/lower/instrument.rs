@@ -23,6 +23,7 @@ pub(super) fn lower_instrument(cur: &mut Cursor<'_, '_>, span: Span) -> Option<I
         sensors: Vec::new(),
         ranges: Vec::new(),
         modes: Vec::new(),
+        spice_frame: None,
         span,
     };
     each_setting(
@@ -127,6 +128,10 @@ pub(super) fn lower_instrument(cur: &mut Cursor<'_, '_>, span: Span) -> Option<I
                     span,
                 });
             }
+            "spice_frame" => {
+                let v = lower_spice_frame(c, kspan);
+                set_once(&mut i.spice_frame, v, key, kspan, c.diags)
+            }
             "noise" => {
                 let Some(block) = c.expect_block(key) else {
                     return;
@@ -163,6 +168,7 @@ fn lower_sensor(c: &mut Cursor<'_, '_>, kspan: Span) -> Option<SensorDeclaration
         conversion: None,
         rotation: None,
         turns: Vec::new(),
+        spice_frame: None,
         span: kspan.to(block.span),
     };
     each_setting(
@@ -194,10 +200,39 @@ fn lower_sensor(c: &mut Cursor<'_, '_>, kspan: Span) -> Option<SensorDeclaration
                 set_once(&mut s.rotation, v, key, kspan, c.diags)
             }
             "turn" => s.turns.extend(lower_turn(c, key)),
+            "spice_frame" => {
+                let v = lower_spice_frame(c, kspan);
+                set_once(&mut s.spice_frame, v, key, kspan, c.diags)
+            }
             _ => {}
         },
     );
     Some(s)
+}
+
+/// `spice_frame "NAME" id N relative "REF" [center C]`.
+fn lower_spice_frame(c: &mut Cursor<'_, '_>, kspan: Span) -> Option<Spanned<SpiceFrame>> {
+    let example = "spice_frame \"HELIX_MAG_OB\" id -999101 relative \"HELIX_MAG_OB_MOUNT\"";
+    let name = c.expect_text("spice_frame")?;
+    c.expect_literal("spice_frame", "id")?;
+    let id = c.expect_integer("id", example)?;
+    c.expect_literal("spice_frame", "relative")?;
+    let relative = c.expect_text("relative")?;
+    let center = match c.peek().and_then(super::cursor::word_of) {
+        Some("center") => {
+            c.bump();
+            Some(c.expect_integer("center", "center -999")?)
+        }
+        _ => None,
+    };
+    let end = center.as_ref().map_or(relative.span, |c| c.span);
+    let frame = SpiceFrame {
+        name,
+        id,
+        relative,
+        center,
+    };
+    Some(Spanned::new(frame, kspan.to(end)))
 }
 
 /// `conversion 0.25 nT/count` for all three axes, or three values for x, y and z.

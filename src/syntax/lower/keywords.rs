@@ -65,10 +65,18 @@ pub const INSTRUMENT: &[&str] = &[
     "sensor",
     "range",
     "mode",
+    "spice_frame",
 ];
 
 /// An instrument's `sensor` block.
-pub const SENSOR: &[&str] = &["columns", "temperature", "conversion", "rotation", "turn"];
+pub const SENSOR: &[&str] = &[
+    "columns",
+    "temperature",
+    "conversion",
+    "rotation",
+    "turn",
+    "spice_frame",
+];
 
 /// What every measurement step (linear, offset, frequency) accepts besides its own settings.
 pub const MEASUREMENT_STEP: &[&str] = &["sensor", "range", "mode"];
