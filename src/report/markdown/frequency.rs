@@ -98,6 +98,24 @@ pub(super) fn frequency_section(
             "−3 dB crossing"
         }
     );
+    if r.delay_s.iter().any(Option::is_some) {
+        let _ = writeln!(
+            out,
+            "Timing delay, the output's lag behind the applied field from its phase at the frequencies up to an eighth of the nominal rate (1σ statistical):\n\n| Component | τ [ms] | 1σ [ms] |\n| --- | ---: | ---: |"
+        );
+        for (i, c) in ["X", "Y", "Z"].iter().enumerate() {
+            let ms = |v: Option<f64>, decimals| {
+                v.map_or_else(|| NOT_SEEN.to_owned(), |v| precise(v * 1e3, decimals))
+            };
+            let _ = writeln!(
+                out,
+                "| {c} | {} | {} |",
+                ms(r.delay_s[i], 4),
+                ms(r.delay_std_s[i], 5)
+            );
+        }
+        let _ = writeln!(out);
+    }
     let default = crate::engine::frequency::normalisation_text(Default::default());
     if !r.normalisation.is_empty() && r.normalisation != default {
         let _ = writeln!(
