@@ -124,7 +124,7 @@ fn missing_files(c: &Campaign, root: &Path, data: &Spanned<String>, diags: &mut 
             .map(|s| s.name.value.as_str())
             .collect();
         let message = format!(
-            "'{}' is not in the data root: there is no {}",
+            "'{}' is not in the data root: there is no {} (nor the same name as .cdf)",
             row.file.value,
             shown(&path)
         );

@@ -242,6 +242,22 @@ mod tests {
     use super::*;
 
     #[test]
+    fn a_recording_is_its_csv_or_its_cdf_and_never_both() {
+        let dir = tempfile::tempdir().unwrap();
+        let root = DataRoot::new(dir.path());
+        let name = "14-01-10\\17-37-32.CCR";
+        let day = dir.path().join("14-01-10");
+        std::fs::create_dir_all(&day).unwrap();
+        // Neither: the CSV's path, for the message that it is missing.
+        assert!(root.measurement_path(name).unwrap().ends_with("17-37-32.CCR.csv"));
+        std::fs::write(day.join("17-37-32.CCR.cdf"), b"").unwrap();
+        assert!(root.measurement_path(name).unwrap().ends_with("17-37-32.CCR.cdf"));
+        std::fs::write(day.join("17-37-32.CCR.csv"), b"").unwrap();
+        let both = root.measurement_path(name).unwrap_err().to_string();
+        assert!(both.contains("keep the one that is the recording"), "{both}");
+    }
+
+    #[test]
     fn report_names_map_onto_the_contract_path() {
         let root = DataRoot::new("data");
         assert_eq!(
