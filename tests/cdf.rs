@@ -17,18 +17,7 @@ fn path(p: &Path) -> String {
 }
 
 fn cdf_check(args: &[&str]) -> String {
-    let out = Command::new("python3")
-        .arg("tests/cdf_check.py")
-        .args(args)
-        .output()
-        .expect("python3 runs (the check needs python3 with numpy and cdflib)");
-    assert!(
-        out.status.success(),
-        "cdf_check.py {args:?}:\n{}{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout).expect("UTF-8")
+    common::python_ok("tests/cdf_check.py", args, "numpy and cdflib")
 }
 
 /// TERN simulated (its analysed files) as CSV and as CDF with one seed, and run on each.

@@ -6,6 +6,8 @@
 //! floating-point difference of two implementations of one formula, not a tolerance of the
 //! model). It needs python3 with numpy; without them the test fails, it does not skip.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -22,18 +24,7 @@ fn fluxcamp(args: &[&str]) {
 }
 
 fn loader(args: &[&str]) -> String {
-    let out = Command::new("python3")
-        .arg("scripts/calibration_loader.py")
-        .args(args)
-        .output()
-        .expect("python3 runs (the loader needs python3 with numpy)");
-    assert!(
-        out.status.success(),
-        "calibration_loader.py {args:?}:\n{}{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout).expect("UTF-8")
+    common::python_ok("scripts/calibration_loader.py", args, "numpy")
 }
 
 /// `t,b_x,b_y,b_z` of a CSV after its `#` lines.

@@ -8,25 +8,16 @@
 mod common;
 
 use std::path::Path;
-use std::process::Command;
 
 fn spice_check(out: &Path, frames: &[&str]) -> String {
     let path = |p: &Path| p.to_str().expect("UTF-8").to_owned();
-    let kernel = path(&out.join("frames.tf"));
-    let calibration = path(&out.join("calibration.toml"));
-    let run = Command::new("python3")
-        .arg("tests/spice_check.py")
-        .args([kernel.as_str(), calibration.as_str()])
-        .args(frames)
-        .output()
-        .expect("python3 runs (the check needs python3 with numpy and spiceypy)");
-    assert!(
-        run.status.success(),
-        "spice_check.py:\n{}{}",
-        String::from_utf8_lossy(&run.stdout),
-        String::from_utf8_lossy(&run.stderr)
+    let (kernel, calibration) = (
+        path(&out.join("frames.tf")),
+        path(&out.join("calibration.toml")),
     );
-    String::from_utf8(run.stdout).expect("UTF-8")
+    let mut args = vec![kernel.as_str(), calibration.as_str()];
+    args.extend_from_slice(frames);
+    common::python_ok("tests/spice_check.py", &args, "numpy and spiceypy")
 }
 
 #[test]

@@ -249,12 +249,23 @@ mod tests {
         let day = dir.path().join("14-01-10");
         std::fs::create_dir_all(&day).unwrap();
         // Neither: the CSV's path, for the message that it is missing.
-        assert!(root.measurement_path(name).unwrap().ends_with("17-37-32.CCR.csv"));
+        assert!(
+            root.measurement_path(name)
+                .unwrap()
+                .ends_with("17-37-32.CCR.csv")
+        );
         std::fs::write(day.join("17-37-32.CCR.cdf"), b"").unwrap();
-        assert!(root.measurement_path(name).unwrap().ends_with("17-37-32.CCR.cdf"));
+        assert!(
+            root.measurement_path(name)
+                .unwrap()
+                .ends_with("17-37-32.CCR.cdf")
+        );
         std::fs::write(day.join("17-37-32.CCR.csv"), b"").unwrap();
         let both = root.measurement_path(name).unwrap_err().to_string();
-        assert!(both.contains("keep the one that is the recording"), "{both}");
+        assert!(
+            both.contains("keep the one that is the recording"),
+            "{both}"
+        );
     }
 
     #[test]

@@ -251,3 +251,20 @@ where
     );
     output
 }
+
+/// `python3 SCRIPT ARGS…`, which must exit 0 (its output and errors say why not; `needs` names
+/// the packages it imports, for the message when python3 is missing); its standard output.
+pub fn python_ok(script: &str, args: &[&str], needs: &str) -> String {
+    let out = std::process::Command::new("python3")
+        .arg(script)
+        .args(args)
+        .output()
+        .unwrap_or_else(|e| panic!("python3 runs ({script} needs python3 with {needs}): {e}"));
+    assert!(
+        out.status.success(),
+        "{script} {args:?}:\n{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).expect("UTF-8")
+}

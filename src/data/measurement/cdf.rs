@@ -4,11 +4,12 @@
 //! finite and possible, `t` strictly increasing, positions whole and declared.
 
 use super::format::Measurement;
-use super::format::{OPTIONAL_COLUMNS, REQUIRED_COLUMNS, ReadError, ReadOptions, impossible};
+use super::format::{
+    OPTIONAL_COLUMNS, REQUIRED_COLUMNS, ReadError, ReadOptions, impossible, push_sample,
+};
 use super::table::{Column, Table};
 use crate::data::cdf::{self, Cdf, Data, DataType, Values, Variable};
 use crate::engine::Samples;
-use nalgebra::Vector3;
 
 /// The unit of each column the format knows, for the CDF's `UNITS` attribute.
 fn unit(column: &str) -> Option<&'static str> {
@@ -180,7 +181,7 @@ pub fn read_cdf_measurement(
         for (slot, (values, column_name)) in v.iter_mut().zip(required.iter().zip(&names)) {
             *slot = check(k, column_name, values[k])?;
         }
-        let [t, fx, fy, fz, rx, ry, rz, ts, tc] = v;
+        let t = v[0];
         if t <= previous_t {
             return Err(refuse(
                 name,
@@ -216,15 +217,7 @@ pub fn read_cdf_measurement(
         if let (Some(values), Some(out)) = (&freq_hz, samples.freq_hz.as_mut()) {
             out.push(check(k, "freq_hz", values[k])?);
         }
-        samples.t_s.push(t);
-        samples.field_nt.push(Vector3::new(fx, fy, fz));
-        samples.raw_ent.push(Vector3::new(
-            rx * conversion[0],
-            ry * conversion[1],
-            rz * conversion[2],
-        ));
-        samples.t_sensor_c.push(ts);
-        samples.t_coil_c.push(tc);
+        push_sample(&mut samples, v, conversion);
     }
     let used: Vec<&str> = names.iter().copied().chain(OPTIONAL_COLUMNS).collect();
     Ok(Measurement {

@@ -196,3 +196,19 @@ impl Default for ReadOptions<'_> {
         }
     }
 }
+
+/// Appends one sample of the required columns' values (in the order of [`REQUIRED_COLUMNS`],
+/// raw ones in counts) to `samples`, the raw ones as counts × `conversion` enT.
+#[inline]
+pub(crate) fn push_sample(samples: &mut Samples, values: [f64; 9], conversion: [f64; 3]) {
+    let [t, fx, fy, fz, rx, ry, rz, ts, tc] = values;
+    samples.t_s.push(t);
+    samples.field_nt.push(nalgebra::Vector3::new(fx, fy, fz));
+    samples.raw_ent.push(nalgebra::Vector3::new(
+        rx * conversion[0],
+        ry * conversion[1],
+        rz * conversion[2],
+    ));
+    samples.t_sensor_c.push(ts);
+    samples.t_coil_c.push(tc);
+}

@@ -3,11 +3,10 @@
 
 use super::lines::SlabLines;
 use crate::data::measurement::format::{
-    REQUIRED_BOUNDS, REQUIRED_COLUMNS, ReadError, ReadOptions, impossible,
+    REQUIRED_BOUNDS, REQUIRED_COLUMNS, ReadError, ReadOptions, impossible, push_sample,
 };
 use crate::engine::Samples;
 use crate::engine::limits::MAX_FREQUENCY_HZ;
-use nalgebra::Vector3;
 use std::ops::Range;
 
 /// What the reader does with one column of the file.
@@ -107,7 +106,7 @@ impl RowParser<'_> {
                 (&self.name, line),
             )?;
         }
-        let [t, fx, fy, fz, rx, ry, rz, ts, tc] = values.required;
+        let t = values.required[0];
         if t <= *previous_t {
             return Err(ReadError::at(
                 &self.name,
@@ -138,15 +137,7 @@ impl RowParser<'_> {
         if let Some(column) = samples.freq_hz.as_mut() {
             column.push(values.freq_hz);
         }
-        samples.t_s.push(t);
-        samples.field_nt.push(Vector3::new(fx, fy, fz));
-        samples.raw_ent.push(Vector3::new(
-            rx * conversion[0],
-            ry * conversion[1],
-            rz * conversion[2],
-        ));
-        samples.t_sensor_c.push(ts);
-        samples.t_coil_c.push(tc);
+        push_sample(samples, values.required, *conversion);
         Ok(())
     }
 }
