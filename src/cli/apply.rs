@@ -11,8 +11,8 @@ use std::path::PathBuf;
 use crate::data::fingerprint::sha256_hex;
 use crate::data::measurement::MeasurementFormat;
 use crate::interpret::apply::{
-    CalibrationFile, apply_instrument, apply_linear, instrument_cdf, instrument_csv, linear_cdf,
-    read_calibration, to_csv,
+    CalibrationFile, SamplesFormat, apply_instrument, apply_linear, instrument_output,
+    linear_output, read_calibration,
 };
 use crate::interpret::write::write_atomically;
 
@@ -61,24 +61,23 @@ fn key_value(text: &str) -> Result<(String, String), String> {
 }
 
 impl ApplyArgs {
-    /// The format the output is written in.
-    fn output_format(&self) -> crate::data::measurement::MeasurementFormat {
-        use crate::data::measurement::MeasurementFormat;
-        self.format
-            .unwrap_or_else(|| match self.out.extension().and_then(|e| e.to_str()) {
-                Some(e) if e.eq_ignore_ascii_case("cdf") => MeasurementFormat::Cdf,
-                _ => MeasurementFormat::Csv,
-            })
-    }
-
-    /// What a CDF needs beyond the calibration and the samples.
-    fn cdf_options(&self) -> crate::interpret::apply::CdfOptions {
-        crate::interpret::apply::CdfOptions {
-            start_utc: self.start.clone(),
-            attributes: self.attributes.clone(),
-            generated_utc: crate::interpret::write::generated_utc_now(),
-            calibration: super::common::shown_name(&self.calibration.display().to_string()),
-            input: super::common::input_name(&self.file),
+    /// The form the output is written in: `--format`, else by the extension of `--out`.
+    fn samples_format(&self) -> SamplesFormat {
+        let format =
+            self.format
+                .unwrap_or_else(|| match self.out.extension().and_then(|e| e.to_str()) {
+                    Some(e) if e.eq_ignore_ascii_case("cdf") => MeasurementFormat::Cdf,
+                    _ => MeasurementFormat::Csv,
+                });
+        match format {
+            MeasurementFormat::Csv => SamplesFormat::Csv,
+            MeasurementFormat::Cdf => SamplesFormat::Cdf(crate::interpret::apply::CdfOptions {
+                start_utc: self.start.clone(),
+                attributes: self.attributes.clone(),
+                generated_utc: crate::interpret::write::generated_utc_now(),
+                calibration: super::common::shown_name(&self.calibration.display().to_string()),
+                input: super::common::input_name(&self.file),
+            }),
         }
     }
 }
@@ -175,17 +174,13 @@ pub fn run_to(args: &ApplyArgs, err: &mut dyn Write) -> u8 {
     }
     let calibration_sha256 = sha256_hex(&text);
     if let Err(status) = write_samples(args, calibration.provenance.simulated, err, || {
-        match args.output_format() {
-            MeasurementFormat::Csv => to_csv(&calibrated, &calibration, &calibration_sha256, &name)
-                .map_err(|e| e.to_string()),
-            MeasurementFormat::Cdf => linear_cdf(
-                &calibrated,
-                &calibration,
-                &calibration_sha256,
-                &args.cdf_options(),
-            )
-            .map_err(|e| e.to_string()),
-        }
+        linear_output(
+            &calibrated,
+            &calibration,
+            &calibration_sha256,
+            &name,
+            &args.samples_format(),
+        )
     }) {
         return status;
     }
@@ -236,19 +231,13 @@ fn apply_combined(
     }
     let calibration_sha256 = sha256_hex(text);
     if let Err(status) = write_samples(args, calibration.provenance.simulated, err, || {
-        match args.output_format() {
-            MeasurementFormat::Csv => {
-                instrument_csv(&calibrated, calibration, &calibration_sha256, &name)
-                    .map_err(|e| e.to_string())
-            }
-            MeasurementFormat::Cdf => instrument_cdf(
-                &calibrated,
-                calibration,
-                &calibration_sha256,
-                &args.cdf_options(),
-            )
-            .map_err(|e| e.to_string()),
-        }
+        instrument_output(
+            &calibrated,
+            calibration,
+            &calibration_sha256,
+            &name,
+            &args.samples_format(),
+        )
     }) {
         return status;
     }

@@ -453,7 +453,8 @@ pub fn instrument_calibration_of(
             / n)
             .sqrt()
     });
-    let (corner_hz, sample_rate) = match the_fit(results, "frequency", part) {
+    let frequency_fit = the_fit(results, "frequency", part);
+    let (corner_hz, sample_rate) = match frequency_fit {
         Ok(f) if f.temperature_channel != linear.temperature_channel => {
             return Err(format!(
                 "the frequency fit `{}` is in another temperature than the linear fit `{}`: a calibration holds in one",
@@ -479,7 +480,7 @@ pub fn instrument_calibration_of(
         ),
         Err(_) => (None, None),
     };
-    let timing_delay = the_fit(results, "frequency", part)
+    let timing_delay = frequency_fit
         .ok()
         .and_then(|f| timing_delay(results, &f.inputs));
     let overlap = [&sensitivity, &misalignment_deg, &offset_ent]

@@ -51,14 +51,10 @@ pub fn frame_sources<'a>(
         .collect()
 }
 
-/// Whether `name` can stand in a kernel as written: SPICE's characters only, so that nothing
-/// of the campaign can end a string or a data block.
+/// Whether `name` can stand in a kernel as written: SPICE's characters only (the rule `check`
+/// holds campaigns to), so that nothing of the campaign can end a string or a data block.
 fn plain(name: &str) -> bool {
-    !name.is_empty()
-        && name.len() <= 32
-        && name
-            .chars()
-            .all(|c| c.is_ascii_uppercase() || c.is_ascii_digit() || c == '_')
+    crate::syntax::bad_frame_name(name).is_none()
 }
 
 /// A comment line's text with nothing SPICE reads as a control word or data.

@@ -83,6 +83,25 @@ pub struct SpiceFrame {
     pub center: Option<Spanned<i64>>,
 }
 
+/// The longest frame name SPICE keeps.
+pub const MAX_FRAME_NAME: usize = 32;
+
+/// Why `name` is not a frame name SPICE reads as written, if it is not.
+pub fn bad_frame_name(name: &str) -> Option<String> {
+    if name.is_empty() || name.len() > MAX_FRAME_NAME {
+        return Some(format!(
+            "it has {} characters (1 to {MAX_FRAME_NAME})",
+            name.chars().count()
+        ));
+    }
+    if !name.starts_with(|c: char| c.is_ascii_uppercase()) {
+        return Some("it does not begin with a capital letter".into());
+    }
+    name.chars()
+        .find(|c| !(c.is_ascii_uppercase() || c.is_ascii_digit() || *c == '_'))
+        .map(|c| format!("`{c}` is not a capital letter, a digit or `_`"))
+}
+
 impl SpiceFrame {
     /// The NAIF id of the frame's centre: as given, or by NAIF's convention for instrument
     /// ids (`-999101` is on spacecraft `-999`).

@@ -3,10 +3,7 @@
 //! several.
 
 use super::*;
-use crate::syntax::{Instrument, SpiceFrame};
-
-/// The longest frame name SPICE keeps.
-pub const MAX_FRAME_NAME: usize = 32;
+use crate::syntax::{Instrument, MAX_FRAME_NAME, SpiceFrame, bad_frame_name};
 
 impl Context<'_, '_> {
     pub(super) fn spice_frames(&mut self, instrument: &Instrument) {
@@ -99,22 +96,6 @@ impl Context<'_, '_> {
             }
         }
     }
-}
-
-/// Why `name` is not a frame name SPICE reads as written, if it is not.
-pub fn bad_frame_name(name: &str) -> Option<String> {
-    if name.is_empty() || name.len() > MAX_FRAME_NAME {
-        return Some(format!(
-            "it has {} characters (1 to {MAX_FRAME_NAME})",
-            name.chars().count()
-        ));
-    }
-    if !name.starts_with(|c: char| c.is_ascii_uppercase()) {
-        return Some("it does not begin with a capital letter".into());
-    }
-    name.chars()
-        .find(|c| !(c.is_ascii_uppercase() || c.is_ascii_digit() || *c == '_'))
-        .map(|c| format!("`{c}` is not a capital letter, a digit or `_`"))
 }
 
 /// `name` as a frame name: capitals, `_` for anything else, cut at the length SPICE keeps.

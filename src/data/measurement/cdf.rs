@@ -143,17 +143,14 @@ pub fn read_cdf_measurement(
     }
     let conversion = options.conversion_nt_per_count;
     let check = |k: usize, column_name: &str, value: f64| -> Result<f64, ReadError> {
-        let judged = match column_name {
-            c if names[4..7].contains(&c) => {
-                value * conversion[names[4..7].iter().position(|n| *n == c).unwrap_or(0)]
-            }
+        // The format's own column names decide the bounds, whatever the file calls them; raw
+        // values are judged in enT.
+        let index = names.iter().position(|n| *n == column_name);
+        let format_name = index.map_or(column_name, |i| REQUIRED_COLUMNS[i]);
+        let judged = match index {
+            Some(i @ 4..=6) => value * conversion[i - 4],
             _ => value,
         };
-        // The format's own column names decide the bounds, whatever the file calls them.
-        let format_name = names
-            .iter()
-            .position(|n| *n == column_name)
-            .map_or(column_name, |i| REQUIRED_COLUMNS[i]);
         if !value.is_finite() {
             return Err(refuse(
                 name,

@@ -6,7 +6,7 @@
 
 use super::calibrated::{ApplyError, Calibrated, TEMPERATURE_WARNING_C};
 use crate::data::cdf::{self, Cdf, DataType, Values, Variable, tt2000};
-use crate::data::time::{days_from_civil, parse_utc};
+use crate::data::time::parse_utc;
 use crate::engine::limits::{MAX_FIELD_NT, MAX_TIME_S};
 use crate::results::LinearResult;
 use crate::results::instrument::InstrumentCalibration;
@@ -114,8 +114,9 @@ pub fn instrument_cdf(
     )
 }
 
-/// Each sample's Epoch (TT2000): the file's start plus its `t`.
-fn epochs(calibrated: &Calibrated, options: &CdfOptions) -> Result<Vec<i64>, ApplyError> {
+/// The file's start (seconds since 1970, UTC) and each sample's Epoch (TT2000): the start
+/// plus its `t`.
+fn epochs(calibrated: &Calibrated, options: &CdfOptions) -> Result<(i64, Vec<i64>), ApplyError> {
     let start = options
         .start_utc
         .as_deref()
@@ -126,32 +127,29 @@ fn epochs(calibrated: &Calibrated, options: &CdfOptions) -> Result<Vec<i64>, App
             )
         })?;
     let (seconds, nanos) = parse_utc(start).map_err(ApplyError::Time)?;
-    let start = tt2000::from_unix(seconds, nanos).ok_or_else(|| {
+    let start_tt2000 = tt2000::from_unix(seconds, nanos).ok_or_else(|| {
         ApplyError::Time(format!(
             "the file's start {start} is before 1972, where TT2000 has no leap-second table"
         ))
     })?;
-    calibrated
+    let epochs = calibrated
         .t_s
         .iter()
         .map(|t| {
             let offset_ns = (t * 1e9).round();
             (offset_ns.abs() < 9.0e18)
-                .then(|| start.checked_add(offset_ns as i64))
+                .then(|| start_tt2000.checked_add(offset_ns as i64))
                 .flatten()
                 .ok_or_else(|| ApplyError::Time(format!("t = {t} s is beyond TT2000's range")))
         })
-        .collect()
+        .collect::<Result<_, _>>()?;
+    Ok((seconds, epochs))
 }
 
 /// Days since 1970 of an ISO date (`2014-01-16`).
 fn day_of(date: &str) -> Option<i64> {
-    let mut parts = date.trim().splitn(3, '-').map(|p| p.parse::<i64>().ok());
-    let (Some(Some(y)), Some(Some(m)), Some(Some(d))) = (parts.next(), parts.next(), parts.next())
-    else {
-        return None;
-    };
-    Some(days_from_civil(y, m, d))
+    let (seconds, _) = parse_utc(&format!("{}T00:00:00Z", date.trim())).ok()?;
+    Some(seconds.div_euclid(86_400))
 }
 
 /// The calibration's validity in time as a TT2000 interval: from the first day's start to the
@@ -187,6 +185,7 @@ fn double_variable(
     dims: Vec<usize>,
     values: Vec<f64>,
     describe: [&str; 3],
+    (valid_min, valid_max): (f64, f64),
     attributes: Vec<(String, Values)>,
 ) -> Variable {
     let [catdesc, units, var_type] = describe;
@@ -206,18 +205,8 @@ fn double_variable(
     } else {
         all.push(text("LABLAXIS", name));
     }
-    let bound = if units == "s" {
-        MAX_TIME_S
-    } else {
-        MAX_FIELD_NT
-    };
-    let low = if units == "nT" && name.contains("std") {
-        0.0
-    } else {
-        -bound
-    };
-    all.push(real("VALIDMIN", vec![low; n]));
-    all.push(real("VALIDMAX", vec![bound; n]));
+    all.push(real("VALIDMIN", vec![valid_min; n]));
+    all.push(real("VALIDMAX", vec![valid_max; n]));
     all.extend(attributes);
     Variable {
         name: name.to_owned(),
@@ -256,7 +245,7 @@ fn product(
     temperature_name: &str,
     out_of_range: &dyn Fn(f64) -> bool,
 ) -> Result<Vec<u8>, ApplyError> {
-    let epoch = epochs(calibrated, options)?;
+    let (start_unix_s, epoch) = epochs(calibrated, options)?;
     let p = source.provenance;
     let version = source.release.version.unwrap_or(1);
     let instrument = match (&p.sensor, &p.electronics) {
@@ -264,9 +253,9 @@ fn product(
         (Some(s), None) => s.clone(),
         _ => p.campaign.clone(),
     };
-    let first_day = epoch.first().map_or_else(String::new, |e| {
-        // The civil day of the first sample: TT2000 differs from UTC by about a minute.
-        let unix = e.div_euclid(1_000_000_000) + 946_727_935;
+    // The civil day (UTC) of the first sample.
+    let first_day = calibrated.t_s.first().map_or_else(String::new, |t| {
+        let unix = start_unix_s.saturating_add(t.floor() as i64);
         crate::data::time::utc_timestamp(unix)[..10].replace('-', "")
     });
     let simulated = match p.data.simulated_by() {
@@ -448,6 +437,7 @@ fn product(
                 "s",
                 "support_data",
             ],
+            (-MAX_TIME_S, MAX_TIME_S),
             vec![],
         ),
     ];
@@ -468,6 +458,7 @@ fn product(
             "nT",
             "data",
         ],
+        (-MAX_FIELD_NT, MAX_FIELD_NT),
         field_attributes,
     ));
     if let Some(std) = &calibrated.field_std_nt {
@@ -476,6 +467,7 @@ fn product(
             vec![3],
             flat(std),
             ["1 sigma of b, every part: statistical, reproducibility, the facility's systematic and the model error", "nT", "support_data"],
+            (0.0, MAX_FIELD_NT),
             vec![],
         ));
     }
@@ -485,10 +477,11 @@ fn product(
             vec![3],
             flat(std),
             ["The facility's systematic part of b_std: one draw for every sample, it does not average down", "nT", "support_data"],
+            (0.0, MAX_FIELD_NT),
             vec![],
         ));
     }
-    let mut temperature = double_variable(
+    variables.push(double_variable(
         temperature_name,
         vec![],
         calibrated.sensor_temperature_c.clone(),
@@ -497,16 +490,9 @@ fn product(
             "degC",
             "support_data",
         ],
+        (-273.15, crate::engine::limits::MAX_TEMPERATURE_C),
         vec![],
-    );
-    for (key, v) in &mut temperature.attributes {
-        match key.as_str() {
-            "VALIDMIN" => *v = Values::real8(vec![-273.15]),
-            "VALIDMAX" => *v = Values::real8(vec![crate::engine::limits::MAX_TEMPERATURE_C]),
-            _ => {}
-        }
-    }
-    variables.push(temperature);
+    ));
     let uint = |name: &str, v: i64| (name.to_owned(), Values::integers(DataType::Uint1, vec![v]));
     variables.push(Variable {
         name: "quality".into(),

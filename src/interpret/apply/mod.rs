@@ -20,6 +20,53 @@ use crate::results::parameters::ParameterFile;
 use crate::results::parameters::TestVector;
 use crate::results::{LinearResult, LinearRun, OffsetTrend};
 
+/// The form calibrated samples are written in.
+#[derive(Debug, Clone)]
+pub enum SamplesFormat {
+    /// CSV with a `#` header of provenance.
+    Csv,
+    /// ISTP-compliant CDF, with what it needs beyond the calibration.
+    Cdf(CdfOptions),
+}
+
+/// The samples a linear step's `calibration` calibrated, in `format`; `input` names the
+/// measurement file, `calibration_sha256` fingerprints the calibration file.
+pub fn linear_output(
+    calibrated: &Calibrated,
+    calibration: &ParameterFile<LinearResult>,
+    calibration_sha256: &str,
+    input: &str,
+    format: &SamplesFormat,
+) -> Result<Vec<u8>, String> {
+    match format {
+        SamplesFormat::Csv => {
+            to_csv(calibrated, calibration, calibration_sha256, input).map_err(|e| e.to_string())
+        }
+        SamplesFormat::Cdf(options) => {
+            linear_cdf(calibrated, calibration, calibration_sha256, options)
+                .map_err(|e| e.to_string())
+        }
+    }
+}
+
+/// [`linear_output`] of the combined instrument calibration.
+pub fn instrument_output(
+    calibrated: &Calibrated,
+    calibration: &InstrumentCalibration,
+    calibration_sha256: &str,
+    input: &str,
+    format: &SamplesFormat,
+) -> Result<Vec<u8>, String> {
+    match format {
+        SamplesFormat::Csv => instrument_csv(calibrated, calibration, calibration_sha256, input)
+            .map_err(|e| e.to_string()),
+        SamplesFormat::Cdf(options) => {
+            instrument_cdf(calibrated, calibration, calibration_sha256, options)
+                .map_err(|e| e.to_string())
+        }
+    }
+}
+
 /// The `start_utc` metadata of `measurement`.
 fn start_of(measurement: &crate::data::measurement::Measurement) -> Option<String> {
     measurement
