@@ -11,10 +11,9 @@ use std::path::PathBuf;
 use crate::data::fingerprint::sha256_hex;
 use crate::data::measurement::MeasurementFormat;
 use crate::interpret::apply::{
-    CalibrationFile, SamplesFormat, apply_instrument, apply_linear, instrument_output,
-    linear_output, read_calibration,
+    Applied, ApplyError, CalibrationFile, SamplesFormat, SamplesTarget, read_calibration,
+    write_instrument, write_linear,
 };
-use crate::interpret::write::write_atomically;
 
 pub use crate::interpret::apply::TEMPERATURE_WARNING_C;
 
@@ -61,6 +60,15 @@ fn key_value(text: &str) -> Result<(String, String), String> {
 }
 
 impl ApplyArgs {
+    /// Where the samples go: `--out`, or standard output for `-`.
+    fn target(&self) -> SamplesTarget {
+        if super::common::is_standard_stream(&self.out) {
+            SamplesTarget::Stdout
+        } else {
+            SamplesTarget::File(self.out.clone())
+        }
+    }
+
     /// The form the output is written in: `--format`, else by the extension of `--out`.
     fn samples_format(&self) -> SamplesFormat {
         let format =
@@ -159,12 +167,21 @@ pub fn run_to(args: &ApplyArgs, err: &mut dyn Write) -> u8 {
         Err(status) => return status,
     };
     let name = super::common::input_name(&args.file);
-    let calibrated = match applied(apply_linear(&calibration, input, &name), args, err) {
-        Ok(c) => c,
+    let calibration_sha256 = sha256_hex(&text);
+    let written = write_linear(
+        &calibration,
+        &calibration_sha256,
+        input,
+        &name,
+        &args.samples_format(),
+        &args.target(),
+    );
+    let applied = match outcome(written, args, err) {
+        Ok(applied) => applied,
         Err(status) => return status,
     };
     if let Some(t) = calibration.validity.sensor_temperature_c {
-        let here = calibrated.mean_sensor_temperature_c;
+        let here = applied.mean_sensor_temperature_c;
         if (here - t).abs() > TEMPERATURE_WARNING_C {
             let _ = writeln!(
                 err,
@@ -172,22 +189,11 @@ pub fn run_to(args: &ApplyArgs, err: &mut dyn Write) -> u8 {
             );
         }
     }
-    let calibration_sha256 = sha256_hex(&text);
-    if let Err(status) = write_samples(args, calibration.provenance.simulated, err, || {
-        linear_output(
-            &calibrated,
-            &calibration,
-            &calibration_sha256,
-            &name,
-            &args.samples_format(),
-        )
-    }) {
-        return status;
-    }
+    warn_simulated(calibration.provenance.simulated, err);
     let _ = writeln!(
         err,
         "calibrated {} samples of {} with step `{}`; wrote {}",
-        calibrated.t_s.len(),
+        applied.samples,
         name,
         calibration.step,
         shown(&args.out)
@@ -209,42 +215,35 @@ fn apply_combined(
         Err(status) => return status,
     };
     let name = super::common::input_name(&args.file);
-    let calibrated = match applied(apply_instrument(calibration, input, &name), args, err) {
-        Ok(c) => c,
+    let calibration_sha256 = sha256_hex(text);
+    let written = write_instrument(
+        calibration,
+        &calibration_sha256,
+        input,
+        &name,
+        &args.samples_format(),
+        &args.target(),
+    );
+    let applied = match outcome(written, args, err) {
+        Ok(applied) => applied,
         Err(status) => return status,
     };
-    if calibrated.outside_validity > 0 {
+    if applied.outside_validity > 0 {
         let [lo, hi] = calibration.validity.sensor_temperature_range_c;
-        let (min, max) = calibrated
-            .sensor_temperature_c
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), t| {
-                (a.min(*t), b.max(*t))
-            });
+        let [min, max] = applied.sensor_temperature_range_c;
         let _ = writeln!(
             err,
-            "warning: {} of {} samples have {}s outside {lo:.1} … {hi:.1} °C, where the calibration was fitted ({min:.1} … {max:.1} °C here); their polynomials extrapolate, and the CSV flags them (outside_validity = 1)",
-            calibrated.outside_validity,
-            calibrated.t_s.len(),
+            "warning: {} of {} samples have {}s outside {lo:.1} … {hi:.1} °C, where the calibration was fitted ({min:.1} … {max:.1} °C here); their polynomials extrapolate, and the output flags them (outside_validity = 1)",
+            applied.outside_validity,
+            applied.samples,
             calibration.temperature_words()
         );
     }
-    let calibration_sha256 = sha256_hex(text);
-    if let Err(status) = write_samples(args, calibration.provenance.simulated, err, || {
-        instrument_output(
-            &calibrated,
-            calibration,
-            &calibration_sha256,
-            &name,
-            &args.samples_format(),
-        )
-    }) {
-        return status;
-    }
+    warn_simulated(calibration.provenance.simulated, err);
     let _ = writeln!(
         err,
         "calibrated {} samples of {} with the instrument calibration at their {}s; wrote {}",
-        calibrated.t_s.len(),
+        applied.samples,
         name,
         calibration.temperature_words(),
         shown(&args.out)
@@ -252,49 +251,25 @@ fn apply_combined(
     0
 }
 
-/// Warns of a simulated calibration, then writes the bytes `samples` makes (CSV or CDF) to `--out`; the error is
-/// the exit status, its message written.
-fn write_samples(
-    args: &ApplyArgs,
-    simulated: bool,
-    err: &mut dyn Write,
-    samples: impl FnOnce() -> Result<Vec<u8>, String>,
-) -> Result<(), u8> {
-    let shown = shown_path;
+/// Warns that a calibration computed from the twin calibrates no instrument.
+fn warn_simulated(simulated: bool, err: &mut dyn Write) {
     if simulated {
         let _ = writeln!(
             err,
             "warning: the calibration was computed from the digital twin; it calibrates no instrument"
         );
     }
-    let bytes = samples().map_err(|e| {
-        let _ = writeln!(err, "error: cannot write the samples: {e}");
-        2u8
-    })?;
-    if super::common::is_standard_stream(&args.out) {
-        let mut stdout = std::io::stdout().lock();
-        return std::io::Write::write_all(&mut stdout, &bytes)
-            .and_then(|()| std::io::Write::flush(&mut stdout))
-            .map_err(|e| {
-                let _ = writeln!(err, "error: cannot write to standard output: {e}");
-                2u8
-            });
-    }
-    write_atomically(&args.out, &bytes).map_err(|e| {
-        let _ = writeln!(err, "error: cannot write {}: {e}", shown(&args.out));
-        2u8
-    })
 }
 
-/// The calibrated samples, or the exit status with its message written: 1 when the
-/// calibration cannot calibrate the file, 2 when the file cannot be read.
-fn applied(
-    result: Result<crate::interpret::apply::Calibrated, crate::interpret::apply::ApplyError>,
+/// What was written, or the exit status with its message written: 1 when the calibration
+/// cannot calibrate the file, 2 when the file cannot be read or the output written.
+fn outcome(
+    result: Result<Applied, ApplyError>,
     args: &ApplyArgs,
     err: &mut dyn Write,
-) -> Result<crate::interpret::apply::Calibrated, u8> {
+) -> Result<Applied, u8> {
     result.map_err(|e| match e {
-        crate::interpret::apply::ApplyError::Calibration(e) => {
+        ApplyError::Calibration(e) => {
             let shown = super::common::shown_name(&args.calibration.display().to_string());
             let _ = writeln!(err, "error: {shown}: {e}");
             1

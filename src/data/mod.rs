@@ -1,6 +1,7 @@
 //! Measurement files and data sources.
 
 pub mod cdf;
+pub mod decimal;
 pub mod fingerprint;
 pub mod measurement;
 pub mod root;

@@ -38,6 +38,21 @@ impl Samples {
         self.t_s.is_empty()
     }
 
+    /// Appends every sample of `other`, each optional column where both have it.
+    pub fn append(&mut self, other: &Samples) {
+        self.t_s.extend_from_slice(&other.t_s);
+        self.field_nt.extend_from_slice(&other.field_nt);
+        self.raw_ent.extend_from_slice(&other.raw_ent);
+        self.t_sensor_c.extend_from_slice(&other.t_sensor_c);
+        self.t_coil_c.extend_from_slice(&other.t_coil_c);
+        if let (Some(to), Some(from)) = (self.position.as_mut(), other.position.as_ref()) {
+            to.extend_from_slice(from);
+        }
+        if let (Some(to), Some(from)) = (self.freq_hz.as_mut(), other.freq_hz.as_ref()) {
+            to.extend_from_slice(from);
+        }
+    }
+
     /// Removes every sample and keeps the room, and which optional columns there are: a chunk
     /// of a streamed file is read into the same samples again and again.
     pub fn clear(&mut self) {

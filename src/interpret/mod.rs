@@ -10,6 +10,7 @@
 
 pub mod analyse;
 pub mod apply;
+mod atomic;
 mod housekeeping;
 mod leak;
 mod measure;

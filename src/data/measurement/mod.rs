@@ -3,6 +3,7 @@
 //! `# key: value` metadata.
 
 pub mod cdf;
+mod reader;
 mod stream;
 mod table;
 
@@ -10,6 +11,7 @@ pub use table::{
     Column, SensorOutput, Table, measurement_table, write_measurement_of_sensors, write_table,
 };
 
+pub use reader::SampleReader;
 pub use stream::MeasurementStream;
 
 use std::fs::File;
@@ -75,35 +77,12 @@ pub fn read_measurement_with(
     name: &str,
     options: &ReadOptions,
 ) -> Result<Measurement, ReadError> {
-    // A CDF measurement file is known by its magic number; it is read whole, as its records
-    // point anywhere in it.
-    let mut input = input;
-    let mut head = [0u8; 8];
-    let mut filled = 0;
-    let io = |source| ReadError::Io {
-        file: name.to_string(),
-        source,
-    };
-    while filled < head.len() {
-        match input.read(&mut head[filled..]) {
-            Ok(0) => break,
-            Ok(n) => filled += n,
-            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
-            Err(e) => return Err(io(e)),
-        }
-    }
-    let mut input = (&head[..filled]).chain(input);
-    if crate::data::cdf::is_cdf(&head[..filled]) {
-        let mut bytes = Vec::new();
-        input.read_to_end(&mut bytes).map_err(io)?;
-        return cdf::read_cdf_measurement(&bytes, name, options);
-    }
-    let mut stream = MeasurementStream::open(input, name, options)?;
-    let mut samples = stream.empty_samples();
-    while stream.read_chunk(&mut samples)? > 0 {}
+    let mut reader = SampleReader::open(input, name, options)?;
+    let mut samples = reader.empty_samples();
+    while reader.read_chunk(&mut samples)? > 0 {}
     Ok(Measurement {
-        metadata: stream.metadata().to_vec(),
-        ignored_columns: stream.ignored_columns(),
+        metadata: reader.metadata().to_vec(),
+        ignored_columns: reader.ignored_columns(),
         samples,
     })
 }

@@ -27,6 +27,43 @@ pub struct Calibrated {
     pub start_utc: Option<String>,
 }
 
+/// What the whole file was, known once its last sample is calibrated.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Applied {
+    /// Samples calibrated.
+    pub samples: usize,
+    /// The mean sensor temperature \[°C\].
+    pub mean_sensor_temperature_c: f64,
+    /// The lowest and highest sensor temperature \[°C\].
+    pub sensor_temperature_range_c: [f64; 2],
+    /// Samples whose sensor temperature lies outside the calibration's validity range.
+    pub outside_validity: usize,
+    /// The sha256 of the measurement file's bytes, hashed as they were read.
+    pub input_sha256: String,
+    /// When the file started (its `start_utc` metadata, RFC 3339), where it says.
+    pub start_utc: Option<String>,
+}
+
+impl Calibrated {
+    /// What the file was, as a streamed `apply` reports it.
+    pub fn applied(&self) -> Applied {
+        let (min, max) = self
+            .sensor_temperature_c
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), t| {
+                (a.min(*t), b.max(*t))
+            });
+        Applied {
+            samples: self.t_s.len(),
+            mean_sensor_temperature_c: self.mean_sensor_temperature_c,
+            sensor_temperature_range_c: [min, max],
+            outside_validity: self.outside_validity,
+            input_sha256: self.input_sha256.clone(),
+            start_utc: self.start_utc.clone(),
+        }
+    }
+}
+
 /// A file's sensor temperature further than this from a linear step's is warned of, and
 /// flagged in a CDF's quality \[°C\].
 pub const TEMPERATURE_WARNING_C: f64 = 2.0;
@@ -43,6 +80,14 @@ pub enum ApplyError {
     /// The samples cannot be placed in time (a CDF's Epoch needs the file's start).
     #[error("{0}")]
     Time(String),
+    /// The output cannot be written.
+    #[error("cannot write {what}: {source}")]
+    Write {
+        /// The output, or what was being written.
+        what: String,
+        /// Why.
+        source: std::io::Error,
+    },
     /// The file cannot be opened.
     #[error("cannot read {path}: {source}")]
     Io {

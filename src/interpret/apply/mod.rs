@@ -7,73 +7,184 @@ use std::io::Read;
 
 mod calibrated;
 mod cdf;
-pub use calibrated::{ApplyError, Calibrated, TEMPERATURE_WARNING_C};
+mod model;
+mod output;
+mod samples_csv;
+mod stream;
+pub use calibrated::{Applied, ApplyError, Calibrated, TEMPERATURE_WARNING_C};
 pub use cdf::{CdfOptions, instrument_cdf, linear_cdf};
+pub use model::CalibratedSample;
+pub use output::SamplesTarget;
 
 use nalgebra::{Matrix3, Vector3};
 
-use crate::data::fingerprint::HashingReader;
-use crate::data::measurement::{ReadOptions, read_measurement_with};
-use crate::engine::Misalignment;
+use crate::data::measurement::ReadOptions;
 use crate::results::instrument::{self, InstrumentCalibration};
 use crate::results::parameters::ParameterFile;
 use crate::results::parameters::TestVector;
-use crate::results::{LinearResult, LinearRun, OffsetTrend};
+use crate::results::{LinearResult, LinearRun};
+use model::{InstrumentModel, Model, instrument_field, linear_field};
+use output::{write_streamed, write_whole};
+use samples_csv::{Columns, CsvRows, instrument_header, linear_header};
+use stream::{Collect, calibrate_stream, collected};
 
 /// The form calibrated samples are written in.
 #[derive(Debug, Clone)]
 pub enum SamplesFormat {
-    /// CSV with a `#` header of provenance.
+    /// CSV with a `#` header of provenance, streamed.
     Csv,
-    /// ISTP-compliant CDF, with what it needs beyond the calibration.
+    /// ISTP-compliant CDF, with what it needs beyond the calibration; built whole.
     Cdf(CdfOptions),
 }
 
-/// The samples a linear step's `calibration` calibrated, in `format`; `input` names the
-/// measurement file, `calibration_sha256` fingerprints the calibration file.
-pub fn linear_output(
-    calibrated: &Calibrated,
+/// How a file's samples are read for `calibration`'s part (one sensor of several from its own
+/// columns, at its own conversion) or at the campaign's conversion.
+fn read_options(
+    conversion_nt_per_count: f64,
+    part: Option<&crate::results::PartResult>,
+) -> ReadOptions<'_> {
+    ReadOptions {
+        declared_positions: None,
+        conversion_nt_per_count: conversions(part, conversion_nt_per_count),
+        sensor_columns: part.and_then(|p| p.columns.as_ref()),
+    }
+}
+
+/// The model of a linear step's file for the measurement file `name`: its `Φ` and the offset
+/// trend of the run the file is.
+fn linear_model<'c>(
+    calibration: &'c ParameterFile<LinearResult>,
+    name: &str,
+) -> Result<Model<'c>, ApplyError> {
+    let parameters = &calibration.parameters;
+    let trend = match parameters.runs.as_slice() {
+        [] => parameters.b_or_trend.as_ref().ok_or_else(|| {
+            ApplyError::Calibration(
+                "the file holds no offset trend B^or(t) (written before fluxcamp recorded it); run the campaign again".to_owned(),
+            )
+        })?,
+        runs => &run_of(runs, name)?.b_or_trend,
+    };
+    Ok(Model::Linear {
+        phi: Matrix3::from_fn(|r, c| parameters.phi[r][c]),
+        r_nom: Matrix3::from_fn(|r, c| parameters.r_nom[r][c]),
+        trend,
+    })
+}
+
+/// `calibration` applied to every sample of the measurement file read from `input` (named
+/// `name` in messages; read as counts × the calibration's conversion), kept in memory.
+pub fn apply_linear(
+    calibration: &ParameterFile<LinearResult>,
+    input: impl Read,
+    name: &str,
+) -> Result<Calibrated, ApplyError> {
+    let model = linear_model(calibration, name)?;
+    let options = read_options(
+        calibration.provenance.conversion_nt_per_count,
+        calibration.part.as_ref(),
+    );
+    let mut kept = Collect::default();
+    let applied = calibrate_stream(&model, input, name, &options, &mut kept)?;
+    Ok(collected(&kept.samples, applied, false))
+}
+
+/// The combined calibration applied to every sample of the measurement file read from
+/// `input` (named `name` in messages), kept in memory:
+/// `B = R_nom ρ₀ ω(ξ(T)) σ(T) (B^r − B_off(T))` at each sample's sensor temperature `T`, with
+/// its predicted 1σ from the uncertainty of σ, ξ, B_off (the fits' and one run's scatter
+/// about them), of ρ₀'s angles, the linear model's error, and the facility's errors: each
+/// moves σ, ξ, B_off and ρ₀ together by the file's signed components, so its part of the
+/// field is taken as one change, not as four independent ones.
+pub fn apply_instrument(
+    calibration: &InstrumentCalibration,
+    input: impl Read,
+    name: &str,
+) -> Result<Calibrated, ApplyError> {
+    let model = Model::Instrument(Box::new(InstrumentModel::new(calibration)));
+    let options = read_options(
+        calibration.provenance.conversion_nt_per_count,
+        calibration.part.as_ref(),
+    );
+    let mut kept = Collect::default();
+    let applied = calibrate_stream(&model, input, name, &options, &mut kept)?;
+    Ok(collected(&kept.samples, applied, true))
+}
+
+/// A linear step's `calibration` (its bytes' sha256 `calibration_sha256`) applied to the
+/// measurement file read from `input` (named `name`), written to `target` in `format`: a CSV
+/// streamed in the memory of one chunk whatever the file's length, a CDF built whole.
+pub fn write_linear(
     calibration: &ParameterFile<LinearResult>,
     calibration_sha256: &str,
-    input: &str,
+    input: impl Read,
+    name: &str,
     format: &SamplesFormat,
-) -> Result<Vec<u8>, String> {
+    target: &SamplesTarget,
+) -> Result<Applied, ApplyError> {
     match format {
         SamplesFormat::Csv => {
-            to_csv(calibrated, calibration, calibration_sha256, input).map_err(|e| e.to_string())
+            let model = linear_model(calibration, name)?;
+            let options = read_options(
+                calibration.provenance.conversion_nt_per_count,
+                calibration.part.as_ref(),
+            );
+            write_streamed(
+                target,
+                |body| {
+                    let mut rows = CsvRows {
+                        body,
+                        columns: Columns::Linear,
+                    };
+                    calibrate_stream(&model, input, name, &options, &mut rows)
+                },
+                |applied| linear_header(calibration, calibration_sha256, name, applied),
+            )
         }
         SamplesFormat::Cdf(options) => {
-            linear_cdf(calibrated, calibration, calibration_sha256, options)
-                .map_err(|e| e.to_string())
+            let calibrated = apply_linear(calibration, input, name)?;
+            let bytes = linear_cdf(&calibrated, calibration, calibration_sha256, options)?;
+            write_whole(target, &bytes)?;
+            Ok(calibrated.applied())
         }
     }
 }
 
-/// [`linear_output`] of the combined instrument calibration.
-pub fn instrument_output(
-    calibrated: &Calibrated,
+/// [`write_linear`] of the combined instrument calibration.
+pub fn write_instrument(
     calibration: &InstrumentCalibration,
     calibration_sha256: &str,
-    input: &str,
+    input: impl Read,
+    name: &str,
     format: &SamplesFormat,
-) -> Result<Vec<u8>, String> {
+    target: &SamplesTarget,
+) -> Result<Applied, ApplyError> {
     match format {
-        SamplesFormat::Csv => instrument_csv(calibrated, calibration, calibration_sha256, input)
-            .map_err(|e| e.to_string()),
+        SamplesFormat::Csv => {
+            let model = Model::Instrument(Box::new(InstrumentModel::new(calibration)));
+            let options = read_options(
+                calibration.provenance.conversion_nt_per_count,
+                calibration.part.as_ref(),
+            );
+            let columns = Columns::Instrument {
+                validity_c: calibration.validity.sensor_temperature_range_c,
+            };
+            write_streamed(
+                target,
+                |body| {
+                    let mut rows = CsvRows { body, columns };
+                    calibrate_stream(&model, input, name, &options, &mut rows)
+                },
+                |applied| instrument_header(calibration, calibration_sha256, name, applied),
+            )
+        }
         SamplesFormat::Cdf(options) => {
-            instrument_cdf(calibrated, calibration, calibration_sha256, options)
-                .map_err(|e| e.to_string())
+            let calibrated = apply_instrument(calibration, input, name)?;
+            let bytes = instrument_cdf(&calibrated, calibration, calibration_sha256, options)?;
+            write_whole(target, &bytes)?;
+            Ok(calibrated.applied())
         }
     }
-}
-
-/// The `start_utc` metadata of `measurement`.
-fn start_of(measurement: &crate::data::measurement::Measurement) -> Option<String> {
-    measurement
-        .metadata
-        .iter()
-        .find(|(k, _)| k == "start_utc")
-        .map(|(_, v)| v.clone())
 }
 
 /// Reads a step's linear calibration file, refusing any other format or version.
@@ -95,87 +206,6 @@ pub fn read_linear_calibration(text: &str) -> Result<ParameterFile<LinearResult>
     }
     toml::from_str(text)
         .map_err(|e| ApplyError::Calibration(format!("a malformed fluxcamp-linear/1 file: {e}")))
-}
-
-/// The measurement file read from `input` (named `name` in messages) as counts ×
-/// `conversion_nt_per_count`, with the sha256 of its bytes, read once.
-fn read_samples(
-    input: impl Read,
-    name: &str,
-    conversion_nt_per_count: f64,
-    part: Option<&crate::results::PartResult>,
-) -> Result<(crate::data::measurement::Measurement, String), ApplyError> {
-    // One sensor of several is read from its own columns, at its own conversion.
-    let options = ReadOptions {
-        declared_positions: None,
-        conversion_nt_per_count: conversions(part, conversion_nt_per_count),
-        sensor_columns: part.and_then(|p| p.columns.as_ref()),
-    };
-    let mut hashing = HashingReader::new(input);
-    let measurement = read_measurement_with(std::io::BufReader::new(&mut hashing), name, &options)?;
-    let sha256 = hashing.finish().map_err(|source| ApplyError::Io {
-        path: name.to_owned(),
-        source,
-    })?;
-    Ok((measurement, sha256))
-}
-
-/// `calibration` applied to every sample of the measurement file read from `input` (named
-/// `name` in messages; read as counts × the calibration's conversion).
-pub fn apply_linear(
-    calibration: &ParameterFile<LinearResult>,
-    input: impl Read,
-    name: &str,
-) -> Result<Calibrated, ApplyError> {
-    let parameters = &calibration.parameters;
-    let trend = match parameters.runs.as_slice() {
-        [] => parameters.b_or_trend.as_ref().ok_or_else(|| {
-            ApplyError::Calibration(
-                "the file holds no offset trend B^or(t) (written before fluxcamp recorded it); run the campaign again".to_owned(),
-            )
-        })?,
-        runs => &run_of(runs, name)?.b_or_trend,
-    };
-    let (measurement, input_sha256) = read_samples(
-        input,
-        name,
-        calibration.provenance.conversion_nt_per_count,
-        calibration.part.as_ref(),
-    )?;
-    let samples = &measurement.samples;
-    let phi = nalgebra::Matrix3::from_fn(|r, c| parameters.phi[r][c]);
-    let r_nom = nalgebra::Matrix3::from_fn(|r, c| parameters.r_nom[r][c]);
-    let mut out = Calibrated {
-        t_s: samples.t_s.clone(),
-        field_nt: Vec::with_capacity(samples.len()),
-        applied_nt: Vec::with_capacity(samples.len()),
-        mean_sensor_temperature_c: samples.t_sensor_c.iter().sum::<f64>()
-            / samples.len().max(1) as f64,
-        sensor_temperature_c: samples.t_sensor_c.clone(),
-        field_std_nt: None,
-        field_std_facility_nt: None,
-        outside_validity: 0,
-        input_sha256,
-        start_utc: start_of(&measurement),
-    };
-    for i in 0..samples.len() {
-        let b = linear_field(&phi, trend, samples.t_s[i], &samples.raw_ent[i]);
-        out.field_nt.push([b.x, b.y, b.z]);
-        let applied = r_nom * samples.field_nt[i];
-        out.applied_nt.push([applied.x, applied.y, applied.z]);
-    }
-    Ok(out)
-}
-
-/// A linear step's model at one sample: `B^c = Φ (B^r − B^or(t))` \[nT\], `raw_ent` \[enT\].
-fn linear_field(
-    phi: &Matrix3<f64>,
-    trend: &OffsetTrend,
-    t_s: f64,
-    raw_ent: &Vector3<f64>,
-) -> Vector3<f64> {
-    let b_or = Vector3::from(trend.at(t_s));
-    phi * (raw_ent - b_or)
 }
 
 /// The conversion of each raw axis, nT per count, a file's samples are read with: its part's
@@ -244,15 +274,13 @@ pub fn instrument_test_vectors(
         calibration.part.as_ref(),
         calibration.provenance.conversion_nt_per_count,
     );
-    let mounting = crate::results::matrix3(&calibration.rotation.r_nom)
-        * crate::results::matrix3(&calibration.rotation.rho);
     let temperatures = [lo, 0.5 * (lo + hi), hi];
     test_raw(TEST_FIELD_NT, conversion)
         .into_iter()
         .zip(temperatures.into_iter().cycle())
         .map(|(raw, t_c)| {
             let raw_ent = Vector3::from_fn(|a, _| raw[a] * conversion[a]);
-            let b = instrument_field(calibration, &mounting, t_c, [[0.0; 3]; 3], &raw_ent)?;
+            let b = instrument_field(calibration, t_c, &raw_ent)?;
             Ok(TestVector {
                 t_s: None,
                 temperature_c: Some(t_c),
@@ -261,37 +289,6 @@ pub fn instrument_test_vectors(
             })
         })
         .collect()
-}
-
-/// The combined calibration's model at one sample of sensor temperature `t_c`:
-/// `B = mounting ω(ξ(T)) σ(T) (B^r − B_off(T))` \[nT\], `raw_ent` \[enT\], each of σ, ξ and
-/// B_off moved by its row of `change` (for the 1σ of the result; zeros for the value).
-fn instrument_field(
-    calibration: &InstrumentCalibration,
-    mounting: &Matrix3<f64>,
-    t_c: f64,
-    change: [[f64; 3]; 3],
-    raw_ent: &Vector3<f64>,
-) -> Result<Vector3<f64>, ApplyError> {
-    let [dsigma, dxi, doff] = change;
-    let (sigma, xi, offset) = (
-        &calibration.sensitivity,
-        &calibration.misalignment_deg,
-        &calibration.offset_ent,
-    );
-    let s = Vector3::from_fn(|a, _| sigma.value(a, t_c) + dsigma[a]);
-    let m = Misalignment {
-        xy_deg: xi.value(0, t_c) + dxi[0],
-        xz_deg: xi.value(1, t_c) + dxi[1],
-        yz_deg: xi.value(2, t_c) + dxi[2],
-    };
-    let b_off = Vector3::from_fn(|a, _| offset.value(a, t_c) + doff[a]);
-    let omega = m.omega().map_err(|e| {
-        ApplyError::Calibration(format!(
-            "the angles at {t_c:.1} °C give no orthogonalisation: {e}"
-        ))
-    })?;
-    Ok(mounting * omega * Matrix3::from_diagonal(&s) * (raw_ent - b_off))
 }
 
 /// Whether the file named `name` (a path as given, with `/` or `\\`) is the run recorded as
@@ -372,257 +369,6 @@ pub fn choose_part<'a>(
             names()
         )),
     }
-}
-
-/// The combined calibration applied to every sample of the measurement file read from
-/// `input` (named `name` in messages):
-/// `B = R_nom ρ₀ ω(ξ(T)) σ(T) (B^r − B_off(T))` at each sample's sensor temperature `T`, with
-/// its predicted 1σ from the uncertainty of σ, ξ, B_off (the fits' and one run's scatter
-/// about them), of ρ₀'s angles, the linear model's error, and the facility's errors: each
-/// moves σ, ξ, B_off and ρ₀ together by the file's signed components, so its part of the
-/// field is taken as one change, not as four independent ones.
-pub fn apply_instrument(
-    calibration: &InstrumentCalibration,
-    input: impl Read,
-    name: &str,
-) -> Result<Calibrated, ApplyError> {
-    let (measurement, input_sha256) = read_samples(
-        input,
-        name,
-        calibration.provenance.conversion_nt_per_count,
-        calibration.part.as_ref(),
-    )?;
-    let samples = &measurement.samples;
-    let matrix = crate::results::matrix3;
-    let mounting = matrix(&calibration.rotation.r_nom) * matrix(&calibration.rotation.rho);
-    let [lo, hi] = calibration.validity.sensor_temperature_range_c;
-    // The rotation's 1σ as a small turn about each axis (the angles λ, μ, ν are those between
-    // each coil axis and its sensor axis).
-    let rotation_std_rad = calibration
-        .rotation
-        .rotation_angles_std_deg
-        .map_or([0.0; 3], |s| s.map(f64::to_radians));
-    let (sigma, xi, offset) = (
-        &calibration.sensitivity,
-        &calibration.misalignment_deg,
-        &calibration.offset_ent,
-    );
-    let rho = matrix(&calibration.rotation.rho);
-    let r_nom = matrix(&calibration.rotation.r_nom);
-    let facility_errors: std::collections::BTreeSet<&String> = sigma
-        .systematic_names()
-        .chain(xi.systematic_names())
-        .chain(offset.systematic_names())
-        .chain(calibration.rotation.systematic_components.keys())
-        .collect();
-    let rotation_change = |name: &str| {
-        calibration
-            .rotation
-            .systematic_components
-            .get(name)
-            .map_or(Matrix3::zeros(), matrix)
-    };
-    let field_with = |mounting: &Matrix3<f64>,
-                      t_c: f64,
-                      dsigma: [f64; 3],
-                      dxi: [f64; 3],
-                      doff: [f64; 3],
-                      raw: &Vector3<f64>| {
-        instrument_field(calibration, mounting, t_c, [dsigma, dxi, doff], raw)
-    };
-    let field_at =
-        |t_c: f64, dsigma: [f64; 3], dxi: [f64; 3], doff: [f64; 3], raw: &Vector3<f64>| {
-            field_with(&mounting, t_c, dsigma, dxi, doff, raw)
-        };
-    let mut out = Calibrated {
-        t_s: samples.t_s.clone(),
-        field_nt: Vec::with_capacity(samples.len()),
-        applied_nt: Vec::with_capacity(samples.len()),
-        mean_sensor_temperature_c: samples.t_sensor_c.iter().sum::<f64>()
-            / samples.len().max(1) as f64,
-        sensor_temperature_c: samples.t_sensor_c.clone(),
-        field_std_nt: Some(Vec::with_capacity(samples.len())),
-        field_std_facility_nt: Some(Vec::with_capacity(samples.len())),
-        outside_validity: 0,
-        input_sha256,
-        start_utc: start_of(&measurement),
-    };
-    for i in 0..samples.len() {
-        let t_c = samples.t_sensor_c[i];
-        if !(lo..=hi).contains(&t_c) {
-            out.outside_validity += 1;
-        }
-        let raw = samples.raw_ent[i];
-        let b = field_at(t_c, [0.0; 3], [0.0; 3], [0.0; 3], &raw)?;
-        // The field moves linearly with each parameter over its 1σ: one step of 1σ each.
-        let mut variance = Vector3::zeros();
-        for a in 0..3 {
-            let mut d = [0.0; 3];
-            d[a] = sigma.std_without_systematic(a, t_c);
-            variance += (field_at(t_c, d, [0.0; 3], [0.0; 3], &raw)? - b).map(|x| x * x);
-            d[a] = xi.std_without_systematic(a, t_c);
-            variance += (field_at(t_c, [0.0; 3], d, [0.0; 3], &raw)? - b).map(|x| x * x);
-            d[a] = offset.std_without_systematic(a, t_c);
-            variance += (field_at(t_c, [0.0; 3], [0.0; 3], d, &raw)? - b).map(|x| x * x);
-            // A turn by δ about axis a moves the other two components by δ times the field.
-            let turn = Vector3::from_fn(|k, _| if k == a { rotation_std_rad[a] } else { 0.0 });
-            variance += turn.cross(&b).map(|x| x * x);
-        }
-        let mut facility = Vector3::zeros();
-        for name in &facility_errors {
-            let change = |p: &crate::results::instrument::Polynomials| {
-                [0, 1, 2].map(|a| p.systematic_change(name, a, t_c))
-            };
-            let moved = r_nom * (rho + rotation_change(name));
-            let shifted = field_with(&moved, t_c, change(sigma), change(xi), change(offset), &raw)?;
-            facility += (shifted - b).map(|x| x * x);
-        }
-        variance += facility;
-        variance += Vector3::from(calibration.model_error_nt).map(|x| x * x);
-        if let Some(std) = out.field_std_facility_nt.as_mut() {
-            std.push([facility.x.sqrt(), facility.y.sqrt(), facility.z.sqrt()]);
-        }
-        out.field_nt.push([b.x, b.y, b.z]);
-        if let Some(std) = out.field_std_nt.as_mut() {
-            std.push([variance.x.sqrt(), variance.y.sqrt(), variance.z.sqrt()]);
-        }
-        let applied = r_nom * samples.field_nt[i];
-        out.applied_nt.push([applied.x, applied.y, applied.z]);
-    }
-    Ok(out)
-}
-
-/// The samples the combined calibration calibrated, as CSV: a header of `#` lines that says
-/// what the numbers are and where they came from, then `t,b_x,b_y,b_z` and, beside them, the
-/// sample's sensor temperature, the predicted 1σ of each component and whether the temperature
-/// lies outside the calibration's validity.
-pub fn instrument_csv(
-    calibrated: &Calibrated,
-    calibration: &InstrumentCalibration,
-    calibration_sha256: &str,
-    input: &str,
-) -> Result<Vec<u8>, csv::Error> {
-    let p = &calibration.provenance;
-    let input_sha256 = &calibrated.input_sha256;
-    let [lo, hi] = calibration.validity.sensor_temperature_range_c;
-    let mut header = format!(
-        "# fluxcamp apply {version}: calibrated field B = R_nom ρ₀ ω(ξ(T)) σ(T) (B^r − B_off(T)) [nT] at each sample's {words} T\n\
-         # frame: {frame}\n\
-         # calibration: {format}, sha256 {calibration_sha256}\n\
-         # campaign: {campaign}, sha256 {campaign_sha256}\n\
-         # input: {input}, sha256 {input_sha256}; raw counts × {conversion} nT/count\n\
-         # valid for {words}s {lo:.1} … {hi:.1} °C; {outside} of {n} samples lie outside (flag outside_validity = 1)\n",
-        version = env!("CARGO_PKG_VERSION"),
-        words = calibration.temperature_words(),
-        frame = calibration.frame,
-        format = calibration.format,
-        campaign = p.campaign,
-        campaign_sha256 = p.campaign_sha256,
-        conversion = p.conversion_nt_per_count,
-        outside = calibrated.outside_validity,
-        n = calibrated.t_s.len(),
-    );
-    if p.simulated {
-        header.push_str("# SIMULATED: the calibration was computed from the digital twin\n");
-    }
-    let mut bytes = header.into_bytes();
-    {
-        let mut writer = csv::Writer::from_writer(&mut bytes);
-        writer.write_record([
-            "t",
-            "b_x",
-            "b_y",
-            "b_z",
-            &calibration.temperature_csv_column(),
-            "b_x_std",
-            "b_y_std",
-            "b_z_std",
-            "b_x_std_facility",
-            "b_y_std_facility",
-            "b_z_std_facility",
-            "outside_validity",
-        ])?;
-        let stds = calibrated.field_std_nt.as_deref().unwrap_or_default();
-        let facility = calibrated
-            .field_std_facility_nt
-            .as_deref()
-            .unwrap_or_default();
-        for (i, (t, b)) in calibrated.t_s.iter().zip(&calibrated.field_nt).enumerate() {
-            let temperature = calibrated.sensor_temperature_c[i];
-            let std = stds.get(i).copied().unwrap_or([f64::NAN; 3]);
-            let shared = facility.get(i).copied().unwrap_or([f64::NAN; 3]);
-            writer.write_record([
-                t.to_string(),
-                b[0].to_string(),
-                b[1].to_string(),
-                b[2].to_string(),
-                temperature.to_string(),
-                std[0].to_string(),
-                std[1].to_string(),
-                std[2].to_string(),
-                shared[0].to_string(),
-                shared[1].to_string(),
-                shared[2].to_string(),
-                u8::from(!(lo..=hi).contains(&temperature)).to_string(),
-            ])?;
-        }
-        writer.flush()?;
-    }
-    Ok(bytes)
-}
-
-/// The calibrated samples as CSV: a header of `#` lines that says what the numbers are and
-/// where they came from, then `t,b_x,b_y,b_z`.
-pub fn to_csv(
-    calibrated: &Calibrated,
-    calibration: &ParameterFile<LinearResult>,
-    calibration_sha256: &str,
-    input: &str,
-) -> Result<Vec<u8>, csv::Error> {
-    let p = &calibration.provenance;
-    let input_sha256 = &calibrated.input_sha256;
-    let mut header = format!(
-        "# fluxcamp apply {version}: calibrated field B^c = Φ (B^r − B^or(t)) [nT]\n\
-         # frame: the nominal sensor axes of position {position} (B^c = R_nom B^FLD), as step `{step}` fitted it\n\
-         # calibration: {format} of step `{step}`, sha256 {calibration_sha256}\n\
-         # campaign: {campaign}, sha256 {campaign_sha256}\n\
-         # input: {input}, sha256 {input_sha256}; raw counts × {conversion} nT/count\n",
-        version = env!("CARGO_PKG_VERSION"),
-        position = calibration
-            .parameters
-            .position
-            .as_ref()
-            .map_or_else(|| "(unknown)".to_owned(), |p| p.to_string()),
-        step = calibration.step,
-        format = calibration.format,
-        campaign = p.campaign,
-        campaign_sha256 = p.campaign_sha256,
-        conversion = p.conversion_nt_per_count,
-    );
-    if p.simulated {
-        header.push_str("# SIMULATED: the calibration was computed from the digital twin\n");
-    }
-    if let Some(t) = calibration.validity.sensor_temperature_c {
-        header.push_str(&format!(
-            "# valid at a sensor temperature of {t:.1} °C; this file's mean is {:.1} °C\n",
-            calibrated.mean_sensor_temperature_c
-        ));
-    }
-    let mut bytes = header.into_bytes();
-    {
-        let mut writer = csv::Writer::from_writer(&mut bytes);
-        writer.write_record(["t", "b_x", "b_y", "b_z"])?;
-        for (t, b) in calibrated.t_s.iter().zip(&calibrated.field_nt) {
-            writer.write_record([
-                t.to_string(),
-                b[0].to_string(),
-                b[1].to_string(),
-                b[2].to_string(),
-            ])?;
-        }
-        writer.flush()?;
-    }
-    Ok(bytes)
 }
 
 #[cfg(test)]

@@ -312,7 +312,7 @@ impl<'o, R: Read> MeasurementStream<'o, R> {
         }
         let mut appended = 0;
         for part in parts.iter() {
-            append(samples, &part.samples);
+            samples.append(&part.samples);
             appended += part.samples.len();
             self.line += part.lines;
         }
@@ -359,20 +359,5 @@ impl<'o, R: Read> MeasurementStream<'o, R> {
             ));
         }
         Ok(())
-    }
-}
-
-/// Appends every column of `part` to `samples`.
-fn append(samples: &mut Samples, part: &Samples) {
-    samples.t_s.extend_from_slice(&part.t_s);
-    samples.field_nt.extend_from_slice(&part.field_nt);
-    samples.raw_ent.extend_from_slice(&part.raw_ent);
-    samples.t_sensor_c.extend_from_slice(&part.t_sensor_c);
-    samples.t_coil_c.extend_from_slice(&part.t_coil_c);
-    if let (Some(to), Some(from)) = (samples.position.as_mut(), part.position.as_ref()) {
-        to.extend_from_slice(from);
-    }
-    if let (Some(to), Some(from)) = (samples.freq_hz.as_mut(), part.freq_hz.as_ref()) {
-        to.extend_from_slice(from);
     }
 }
