@@ -101,12 +101,15 @@ fn shown_path(p: &std::path::Path) -> String {
 
 /// The measurement file, or standard input for `-`, opened for one reading; the error is the
 /// exit status (2), its message written.
-fn open_measurement(args: &ApplyArgs, err: &mut dyn Write) -> Result<Box<dyn std::io::Read>, u8> {
+fn open_measurement(
+    args: &ApplyArgs,
+    err: &mut dyn Write,
+) -> Result<Box<dyn std::io::Read + Send>, u8> {
     if super::common::is_standard_stream(&args.file) {
-        return Ok(Box::new(std::io::stdin().lock()));
+        return Ok(Box::new(std::io::stdin()));
     }
     std::fs::File::open(&args.file)
-        .map(|f| Box::new(f) as Box<dyn std::io::Read>)
+        .map(|f| Box::new(f) as Box<dyn std::io::Read + Send>)
         .map_err(|e| {
             let _ = writeln!(
                 err,

@@ -3,9 +3,10 @@
 //! file written a row at a time into one buffer has the bytes `f64::to_string` would give.
 //!
 //! `Display` finds the digits with Grisu and Dragon4 and allocates nothing here either, but
-//! formatting is most of the cost of writing calibrated samples; Ryū finds the same shortest,
-//! closest digits about three times faster, and this module only places the decimal point.
-//! The conformance test holds the two equal on every bit pattern class.
+//! formatting is most of the cost of writing calibrated samples; zmij (Schubfach) finds the
+//! same shortest digits several times faster, and this module places the decimal point and
+//! breaks exact ties as `Display` does. The conformance tests hold the two equal on random
+//! bit patterns, halfway numbers and the formats' edges.
 
 /// Appends `x` to `out` as `x.to_string()` writes it.
 #[inline]
@@ -15,16 +16,21 @@ pub fn push_shortest(out: &mut Vec<u8>, x: f64) {
         let _ = write!(out, "{x}");
         return;
     }
-    let mut buffer = ryu::Buffer::new();
+    let mut buffer = zmij::Buffer::new();
     let text = buffer.format_finite(x).as_bytes();
-    // Most numbers Ryū writes as `d.ddd` with the digits Display writes: taken as they are,
+    // Most numbers zmij writes as `d.ddd` with the digits Display writes: taken as they are,
     // unless the number may lie halfway between two candidates (its binary exponent is one
     // below the last digit's decimal one).
-    if !text.contains(&b'e') && !text.ends_with(b".0") {
-        let fraction_digits = text
-            .iter()
-            .rposition(|&b| b == b'.')
-            .map_or(0, |dot| text.len() - dot - 1);
+    let (mut dot, mut has_exponent) = (None, false);
+    for (i, &b) in text.iter().enumerate() {
+        match b {
+            b'.' => dot = Some(i),
+            b'e' => has_exponent = true,
+            _ => {}
+        }
+    }
+    if !has_exponent && !text.ends_with(b".0") {
+        let fraction_digits = dot.map_or(0, |dot| text.len() - dot - 1);
         if odd_part_exponent(x) != -(fraction_digits as i32) - 1 {
             out.extend_from_slice(text);
             return;
@@ -34,7 +40,7 @@ pub fn push_shortest(out: &mut Vec<u8>, x: f64) {
         Some((b'-', rest)) => (true, rest),
         _ => (false, text),
     };
-    // Ryū writes `d.ddd`, `0.000ddd` or `d.ddde±x`: the digits and the power of ten.
+    // Otherwise `d.ddd`, `0.000ddd`, `ddd.0` or `d.ddde±x`: the digits and the power of ten.
     let (mantissa, exponent) = match memchr::memchr(b'e', text) {
         Some(at) => (&text[..at], parse_exponent(&text[at + 1..])),
         None => (text, 0),
@@ -59,8 +65,8 @@ pub fn push_shortest(out: &mut Vec<u8>, x: f64) {
         .count();
     let mut digits = &digits[leading..count - trailing];
     point -= leading as i32;
-    // Where the number lies exactly halfway between two shortest candidates, Ryū takes the
-    // even one and `Display` the one further from zero.
+    // Where the number lies exactly halfway between two shortest candidates, `Display` takes
+    // the one further from zero (zmij may take the other).
     let mut rounded_up = [0u8; 20];
     if !digits.is_empty() {
         let value = digits
@@ -141,10 +147,11 @@ fn is_halfway_above(x: f64, digits: u64, exponent: i32) -> bool {
     }
 }
 
-/// The exponent Ryū wrote after `e`: an optional `-` and up to three digits.
+/// The exponent written after `e`: an optional sign and up to three digits.
 fn parse_exponent(text: &[u8]) -> i32 {
     let (negative, digits) = match text.split_first() {
         Some((b'-', rest)) => (true, rest),
+        Some((b'+', rest)) => (false, rest),
         _ => (false, text),
     };
     let magnitude = digits
@@ -164,7 +171,7 @@ mod tests {
         String::from_utf8(out).unwrap()
     }
 
-    /// The edges of the formats: zeros, powers of ten around where Ryū switches to an
+    /// The edges of the formats: zeros, powers of ten around where zmij switches to an
     /// exponent, the smallest and largest numbers, non-finite values.
     #[test]
     fn edges_are_written_as_display_writes_them() {

@@ -76,7 +76,7 @@ fn linear_model<'c>(
 /// `name` in messages; read as counts × the calibration's conversion), kept in memory.
 pub fn apply_linear(
     calibration: &ParameterFile<LinearResult>,
-    input: impl Read,
+    input: impl Read + Send,
     name: &str,
 ) -> Result<Calibrated, ApplyError> {
     let model = linear_model(calibration, name)?;
@@ -98,7 +98,7 @@ pub fn apply_linear(
 /// field is taken as one change, not as four independent ones.
 pub fn apply_instrument(
     calibration: &InstrumentCalibration,
-    input: impl Read,
+    input: impl Read + Send,
     name: &str,
 ) -> Result<Calibrated, ApplyError> {
     let model = Model::Instrument(Box::new(InstrumentModel::new(calibration)));
@@ -117,7 +117,7 @@ pub fn apply_instrument(
 pub fn write_linear(
     calibration: &ParameterFile<LinearResult>,
     calibration_sha256: &str,
-    input: impl Read,
+    input: impl Read + Send,
     name: &str,
     format: &SamplesFormat,
     target: &SamplesTarget,
@@ -154,7 +154,7 @@ pub fn write_linear(
 pub fn write_instrument(
     calibration: &InstrumentCalibration,
     calibration_sha256: &str,
-    input: impl Read,
+    input: impl Read + Send,
     name: &str,
     format: &SamplesFormat,
     target: &SamplesTarget,

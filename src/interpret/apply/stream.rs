@@ -10,6 +10,7 @@ use super::calibrated::{Applied, ApplyError};
 use super::model::{CalibratedSample, Model, TemperatureTerms};
 use crate::data::fingerprint::HashingReader;
 use crate::data::measurement::{ReadOptions, SampleReader};
+use crate::engine::Samples;
 
 /// Samples read before a chunk is calibrated: large enough that its parts keep both cores
 /// busy, small enough that the chunk stays a few megabytes.
@@ -43,7 +44,7 @@ struct Part<P> {
 /// it is read.
 pub(super) fn calibrate_stream<S: PartSink>(
     model: &Model,
-    input: impl Read,
+    input: impl Read + Send,
     name: &str,
     options: &ReadOptions,
     sink: &mut S,
@@ -56,18 +57,15 @@ pub(super) fn calibrate_stream<S: PartSink>(
         .find(|(k, _)| k == "start_utc")
         .map(|(_, v)| v.clone());
     let mut samples = reader.empty_samples();
+    let mut next = reader.empty_samples();
     let mut parts: Vec<Part<S::Part>> = Vec::new();
     let mut totals = Totals::new(model.validity_c());
     let write_error = |source| ApplyError::Write {
         what: "the calibrated samples".to_owned(),
         source,
     };
-    loop {
-        samples.clear();
-        while samples.len() < CHUNK_SAMPLES && reader.read_chunk(&mut samples)? > 0 {}
-        if samples.is_empty() {
-            break;
-        }
+    fill(&mut reader, &mut samples)?;
+    while !samples.is_empty() {
         let n_parts = samples.len().div_ceil(PART_SAMPLES);
         if parts.len() < n_parts {
             parts.resize_with(n_parts, || Part {
@@ -83,23 +81,34 @@ pub(super) fn calibrate_stream<S: PartSink>(
         }
         let shared: &S = sink;
         let samples_ref = &samples;
-        parts[..n_parts].par_iter_mut().for_each(|part| {
-            part.result = model.calibrate(
-                samples_ref,
-                part.range.clone(),
-                &mut part.cache,
-                &mut part.calibrated,
-            );
-            if part.result.is_ok() {
-                shared.process(&part.calibrated, &mut part.processed);
-            }
-        });
+        let calibrating = &mut parts[..n_parts];
+        // The next chunk is read while this one is calibrated: the reading's sequential
+        // part (the bytes read and hashed, lines found) fills the gaps between the parts.
+        let (read, ()) = rayon::join(
+            || fill(&mut reader, &mut next),
+            || {
+                calibrating.par_iter_mut().for_each(|part| {
+                    part.result = model.calibrate(
+                        samples_ref,
+                        part.range.clone(),
+                        &mut part.cache,
+                        &mut part.calibrated,
+                    );
+                    if part.result.is_ok() {
+                        shared.process(&part.calibrated, &mut part.processed);
+                    }
+                })
+            },
+        );
+        // In file order: this chunk's problems come before the next one's.
         for part in &mut parts[..n_parts] {
             std::mem::replace(&mut part.result, Ok(()))?;
             totals.add(&part.calibrated);
             sink.take(&part.calibrated, &mut part.processed)
                 .map_err(write_error)?;
         }
+        read?;
+        std::mem::swap(&mut samples, &mut next);
     }
     drop(reader);
     let input_sha256 = hashing.finish().map_err(|source| ApplyError::Io {
@@ -107,6 +116,13 @@ pub(super) fn calibrate_stream<S: PartSink>(
         source,
     })?;
     Ok(totals.applied(input_sha256, start_utc))
+}
+
+/// Reads the next chunk of samples into `samples` (emptied first); none at the end.
+fn fill<R: Read>(reader: &mut SampleReader<R>, samples: &mut Samples) -> Result<(), ApplyError> {
+    samples.clear();
+    while samples.len() < CHUNK_SAMPLES && reader.read_chunk(samples)? > 0 {}
+    Ok(())
 }
 
 /// What is summed over the file, in file order.
