@@ -208,7 +208,7 @@ fn main() {
         input_bytes,
     );
     report(
-        "fluxcamp apply step file → CDF (built whole)",
+        "fluxcamp apply step file → CDF",
         apply(&step, &input, &cdf),
         input_bytes,
     );

@@ -204,24 +204,26 @@ fn a_file_that_fails_after_its_first_chunks_leaves_nothing() {
     let line = text[..at].matches('\n').count() + 2;
     let input = dir.path().join("bad.csv");
     std::fs::write(&input, &text).unwrap();
-    let out = dir.path().join("out.csv");
-    let applied = fluxcamp(&[
-        "apply",
-        s(&run.join("calibration.toml")),
-        s(&input),
-        "--out",
-        s(&out),
-    ]);
-    assert_eq!(applied.status.code(), Some(2));
-    let stderr = String::from_utf8_lossy(&applied.stderr);
-    assert!(
-        stderr.contains(&format!(":{line}:2")),
-        "the line is named: {stderr}"
-    );
-    let mut left: Vec<String> = std::fs::read_dir(dir.path())
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    left.sort();
-    assert_eq!(left, ["bad.csv", "run"], "no output and no scratch file");
+    for out in ["out.csv", "out.cdf"] {
+        let out = dir.path().join(out);
+        let applied = fluxcamp(&[
+            "apply",
+            s(&run.join("calibration.toml")),
+            s(&input),
+            "--out",
+            s(&out),
+        ]);
+        assert_eq!(applied.status.code(), Some(2));
+        let stderr = String::from_utf8_lossy(&applied.stderr);
+        assert!(
+            stderr.contains(&format!(":{line}:2")),
+            "the line is named: {stderr}"
+        );
+        let mut left: Vec<String> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        left.sort();
+        assert_eq!(left, ["bad.csv", "run"], "no output and no scratch file");
+    }
 }

@@ -105,6 +105,44 @@ mod tests {
         assert_eq!(v[6].to_bits(), (-0.0f64).to_bits());
     }
 
+    /// Values stored in files, encoded as the writer encodes them, give the bytes the same
+    /// values in memory give; a file of the wrong length is refused.
+    #[test]
+    fn stored_values_write_the_bytes_of_values_in_memory() {
+        let cdf = example();
+        let mut in_memory = Vec::new();
+        write_cdf(&cdf, &mut in_memory).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let mut stored = cdf.clone();
+        for (k, variable) in stored.variables.iter_mut().enumerate() {
+            if !variable.record_varying {
+                continue;
+            }
+            let mut encoded = Vec::new();
+            match &variable.values.data {
+                Data::Float(v) => v.iter().for_each(|x| encoded.extend(x.to_le_bytes())),
+                Data::Integer(v) if variable.values.data_type == DataType::Uint1 => {
+                    v.iter().for_each(|x| encoded.push(*x as u8))
+                }
+                Data::Integer(v) => v.iter().for_each(|x| encoded.extend(x.to_le_bytes())),
+                _ => unreachable!("the example's varying variables are numbers"),
+            }
+            let path = dir.path().join(format!("{k}.bin"));
+            std::fs::write(&path, &encoded).unwrap();
+            let values = variable.values.data.len();
+            variable.values.data = Data::Stored { values, path };
+        }
+        let mut from_files = Vec::new();
+        write_cdf(&stored, &mut from_files).unwrap();
+        assert_eq!(from_files, in_memory);
+        let Data::Stored { path, .. } = &stored.variables[0].values.data else {
+            panic!("Epoch is stored")
+        };
+        std::fs::write(path, [0u8; 3]).unwrap();
+        let err = write_cdf(&stored, &mut Vec::new()).unwrap_err().to_string();
+        assert!(err.contains("not the 24"), "{err}");
+    }
+
     #[test]
     fn a_variable_without_records_reads_back_empty() {
         let mut cdf = example();

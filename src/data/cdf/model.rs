@@ -102,6 +102,14 @@ pub enum Data {
     Integer(Vec<i64>),
     /// Character values, each of the entry's or variable's number of elements.
     Text(Vec<String>),
+    /// Values already encoded (IBMPC, the writer's encoding) in a file, copied into the CDF
+    /// as it is written: a variable of any length without holding it in memory.
+    Stored {
+        /// How many values the file holds.
+        values: usize,
+        /// The file.
+        path: std::path::PathBuf,
+    },
 }
 
 impl Data {
@@ -111,6 +119,7 @@ impl Data {
             Data::Float(v) => v.len(),
             Data::Integer(v) => v.len(),
             Data::Text(v) => v.len(),
+            Data::Stored { values, .. } => *values,
         }
     }
 
@@ -124,7 +133,7 @@ impl Data {
         match self {
             Data::Float(v) => Some(v.clone()),
             Data::Integer(v) => Some(v.iter().map(|x| *x as f64).collect()),
-            Data::Text(_) => None,
+            Data::Text(_) | Data::Stored { .. } => None,
         }
     }
 

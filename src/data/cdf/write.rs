@@ -17,23 +17,61 @@ pub(super) const LEAP_SECONDS_LAST_UPDATED: i32 = 20_170_101;
 /// Name fields of attributes and variables are this long.
 const NAME_BYTES: usize = 256;
 
-/// Writes `cdf` to `out` as one uncompressed single-file CDF, row-major.
-pub fn write_cdf(cdf: &Cdf, out: &mut impl Write) -> std::io::Result<()> {
-    out.write_all(&to_bytes(cdf)?)
+/// Writes `cdf` to `out` as one uncompressed single-file CDF, row-major; stored values
+/// ([`Data::Stored`]) are copied from their files.
+pub fn write_cdf(cdf: &Cdf, out: &mut (impl Write + ?Sized)) -> std::io::Result<()> {
+    let file = to_file(cdf)?;
+    let mut from = 0;
+    for hole in &file.holes {
+        out.write_all(&file.bytes[from..hole.at])?;
+        let mut stored = std::fs::File::open(&hole.path)?;
+        let copied = std::io::copy(&mut stored, out)?;
+        if copied != hole.bytes as u64 {
+            return Err(invalid(format!(
+                "{} holds {copied} bytes of values, not the {} its variable declares",
+                hole.path.display(),
+                hole.bytes
+            )));
+        }
+        from = hole.at;
+    }
+    out.write_all(&file.bytes[from..])
 }
 
 fn invalid(message: String) -> Error {
     Error::new(ErrorKind::InvalidInput, message)
 }
 
-/// A growing file with offsets to patch.
+/// A growing file with offsets to patch: its records in memory, stored values as holes to
+/// fill from their files as it is written.
 struct File {
     bytes: Vec<u8>,
+    holes: Vec<Hole>,
+}
+
+/// Stored values, `bytes` long, that come at index `at` of [`File::bytes`].
+struct Hole {
+    at: usize,
+    bytes: usize,
+    path: std::path::PathBuf,
 }
 
 impl File {
     fn at(&self) -> i64 {
-        self.bytes.len() as i64
+        (self.bytes.len() + self.holes.iter().map(|h| h.bytes).sum::<usize>()) as i64
+    }
+    /// The index in [`Self::bytes`] of the file offset `at`, which lies in no hole.
+    fn index(&self, at: i64) -> usize {
+        let at = at as usize;
+        let mut before = 0;
+        for hole in &self.holes {
+            if hole.at + before < at {
+                before += hole.bytes;
+            } else {
+                break;
+            }
+        }
+        at - before
     }
     fn i32(&mut self, v: i32) {
         self.bytes.extend_from_slice(&v.to_be_bytes());
@@ -42,7 +80,7 @@ impl File {
         self.bytes.extend_from_slice(&v.to_be_bytes());
     }
     fn patch_i64(&mut self, at: i64, v: i64) {
-        let at = at as usize;
+        let at = self.index(at);
         self.bytes[at..at + 8].copy_from_slice(&v.to_be_bytes());
     }
     fn name(&mut self, name: &str) -> std::io::Result<()> {
@@ -114,6 +152,11 @@ fn encode(values: &Values, num_elems: usize, out: &mut Vec<u8>) -> std::io::Resu
                 out.resize(out.len() + num_elems - s.len(), 0);
             }
         }
+        (Data::Stored { .. }, _) => {
+            return Err(invalid(
+                "stored values are a variable's records, not an attribute's".into(),
+            ));
+        }
         (_, t) => {
             return Err(invalid(format!("values of the wrong kind for a CDF {t:?}")));
         }
@@ -173,9 +216,10 @@ fn chain(file: &mut File, records: &[i64], next_at: i64) {
     }
 }
 
-fn to_bytes(cdf: &Cdf) -> std::io::Result<Vec<u8>> {
+fn to_file(cdf: &Cdf) -> std::io::Result<File> {
     let mut file = File {
         bytes: MAGIC.to_vec(),
+        holes: Vec::new(),
     };
     // CDF descriptor record.
     let cdr = file.begin(1);
@@ -294,7 +338,7 @@ fn to_bytes(cdf: &Cdf) -> std::io::Result<Vec<u8>> {
     chain(&mut file, &vdrs, 12);
     let end = file.at();
     file.patch_i64(eof, end);
-    Ok(file.bytes)
+    Ok(file)
 }
 
 /// The names of the variable-scoped attributes, in order of first use.
@@ -377,7 +421,17 @@ fn variable_records(file: &mut File, variable: &Variable, number: i32) -> std::i
         file.i64(0);
         file.end(vxr);
         let vvr = file.begin(7);
-        encode(values, num_elems, &mut file.bytes)?;
+        match &values.data {
+            Data::Stored { values: n, path } => {
+                let bytes = n * values.data_type.size() * num_elems;
+                file.holes.push(Hole {
+                    at: file.bytes.len(),
+                    bytes,
+                    path: path.clone(),
+                });
+            }
+            _ => encode(values, num_elems, &mut file.bytes)?,
+        }
         file.end(vvr);
         file.patch_i64(vvr_field, vvr);
         file.patch_i64(vxr_head, vxr);

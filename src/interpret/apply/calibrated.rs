@@ -44,26 +44,6 @@ pub struct Applied {
     pub start_utc: Option<String>,
 }
 
-impl Calibrated {
-    /// What the file was, as a streamed `apply` reports it.
-    pub fn applied(&self) -> Applied {
-        let (min, max) = self
-            .sensor_temperature_c
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), t| {
-                (a.min(*t), b.max(*t))
-            });
-        Applied {
-            samples: self.t_s.len(),
-            mean_sensor_temperature_c: self.mean_sensor_temperature_c,
-            sensor_temperature_range_c: [min, max],
-            outside_validity: self.outside_validity,
-            input_sha256: self.input_sha256.clone(),
-            start_utc: self.start_utc.clone(),
-        }
-    }
-}
-
 /// A file's sensor temperature further than this from a linear step's is warned of, and
 /// flagged in a CDF's quality \[°C\].
 pub const TEMPERATURE_WARNING_C: f64 = 2.0;

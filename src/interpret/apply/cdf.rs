@@ -4,7 +4,7 @@
 //! `DELTA_PLUS_VAR`/`DELTA_MINUS_VAR`, and a quality flag for samples outside the
 //! calibration's validity in temperature or in time.
 
-use super::calibrated::{ApplyError, Calibrated, TEMPERATURE_WARNING_C};
+use super::calibrated::{ApplyError, TEMPERATURE_WARNING_C};
 use crate::data::cdf::{self, Cdf, DataType, Values, Variable, tt2000};
 use crate::data::time::parse_utc;
 use crate::engine::limits::{MAX_FIELD_NT, MAX_TIME_S};
@@ -40,7 +40,7 @@ const FILL_F64: f64 = -1.0e31;
 pub const UNDECLARED: &str = "not declared";
 
 /// A calibration's part of the CDF: what it is and where it came from.
-struct Source<'a> {
+pub(super) struct Source<'a> {
     provenance: &'a FileProvenance,
     release: &'a Release,
     model: String,
@@ -48,19 +48,17 @@ struct Source<'a> {
     calibration_sha256: &'a str,
 }
 
-/// The samples of a linear step's calibration as CDF.
-pub fn linear_cdf(
-    calibrated: &Calibrated,
-    calibration: &ParameterFile<LinearResult>,
-    calibration_sha256: &str,
-    options: &CdfOptions,
-) -> Result<Vec<u8>, ApplyError> {
+/// What a linear step's file says of the samples it calibrated.
+pub(super) fn linear_source<'a>(
+    calibration: &'a ParameterFile<LinearResult>,
+    calibration_sha256: &'a str,
+) -> Source<'a> {
     let position = calibration
         .parameters
         .position
         .as_ref()
         .map_or_else(|| "(unknown)".to_owned(), |p| p.to_string());
-    let source = Source {
+    Source {
         provenance: &calibration.provenance,
         release: &calibration.release,
         model: format!(
@@ -72,27 +70,24 @@ pub fn linear_cdf(
             |f| f.output.clone(),
         ),
         calibration_sha256,
-    };
-    let temperature = calibration.validity.sensor_temperature_c;
-    let out_of_range =
-        |t_c: f64| temperature.is_some_and(|c| (t_c - c).abs() > TEMPERATURE_WARNING_C);
-    product(
-        calibrated,
-        &source,
-        options,
-        "sensor_temperature_c",
-        &out_of_range,
-    )
+    }
 }
 
-/// The samples of the combined instrument calibration as CDF, with each sample's 1σ.
-pub fn instrument_cdf(
-    calibrated: &Calibrated,
-    calibration: &InstrumentCalibration,
-    calibration_sha256: &str,
-    options: &CdfOptions,
-) -> Result<Vec<u8>, ApplyError> {
-    let source = Source {
+/// Whether a sample at `t_c` lies outside where a linear step's file holds (more than
+/// [`TEMPERATURE_WARNING_C`] from its temperature).
+pub(super) fn linear_out_of_range(
+    calibration: &ParameterFile<LinearResult>,
+) -> impl Fn(f64) -> bool + Sync {
+    let temperature = calibration.validity.sensor_temperature_c;
+    move |t_c: f64| temperature.is_some_and(|c| (t_c - c).abs() > TEMPERATURE_WARNING_C)
+}
+
+/// What the combined instrument calibration says of the samples it calibrated.
+pub(super) fn instrument_source<'a>(
+    calibration: &'a InstrumentCalibration,
+    calibration_sha256: &'a str,
+) -> Source<'a> {
+    Source {
         provenance: &calibration.provenance,
         release: &calibration.release,
         model: format!(
@@ -102,25 +97,27 @@ pub fn instrument_cdf(
         ),
         frame: calibration.frames.output.clone(),
         calibration_sha256,
-    };
-    let [lo, hi] = calibration.validity.sensor_temperature_range_c;
-    let out_of_range = |t_c: f64| !(lo..=hi).contains(&t_c);
-    product(
-        calibrated,
-        &source,
-        options,
-        &calibration.temperature_csv_column(),
-        &out_of_range,
-    )
+    }
 }
 
-/// The file's start (seconds since 1970, UTC) and each sample's Epoch (TT2000): the start
-/// plus its `t`.
-fn epochs(calibrated: &Calibrated, options: &CdfOptions) -> Result<(i64, Vec<i64>), ApplyError> {
+/// Whether a sample at `t_c` lies outside the combined calibration's validity.
+pub(super) fn instrument_out_of_range(
+    calibration: &InstrumentCalibration,
+) -> impl Fn(f64) -> bool + Sync {
+    let [lo, hi] = calibration.validity.sensor_temperature_range_c;
+    move |t_c: f64| !(lo..=hi).contains(&t_c)
+}
+
+/// The start of a file, given (`--start`) or in its metadata: seconds since 1970 (UTC) and
+/// TT2000.
+pub(super) fn start_of(
+    options: &CdfOptions,
+    metadata_start_utc: Option<&str>,
+) -> Result<(i64, i64), ApplyError> {
     let start = options
         .start_utc
         .as_deref()
-        .or(calibrated.start_utc.as_deref())
+        .or(metadata_start_utc)
         .ok_or_else(|| {
             ApplyError::Time(
                 "a CDF places every sample in time (Epoch, TT2000), and the measurement file names no start (`# start_utc: …`): give it with --start 2014-01-10T17:37:32Z".to_owned(),
@@ -132,21 +129,18 @@ fn epochs(calibrated: &Calibrated, options: &CdfOptions) -> Result<(i64, Vec<i64
             "the file's start {start} is before 1972, where TT2000 has no leap-second table"
         ))
     })?;
-    let epochs = calibrated
-        .t_s
-        .iter()
-        .map(|t| {
-            let offset_ns = (t * 1e9).round();
-            (offset_ns.abs() < 9.0e18)
-                .then(|| start_tt2000.checked_add(offset_ns as i64))
-                .flatten()
-                .ok_or_else(|| ApplyError::Time(format!("t = {t} s is beyond TT2000's range")))
-        })
-        .collect::<Result<_, _>>()?;
-    Ok((seconds, epochs))
+    Ok((seconds, start_tt2000))
 }
 
-/// Days since 1970 of an ISO date (`2014-01-16`).
+/// The Epoch (TT2000) of a sample at `t` \[s\] after a start of `start_tt2000`.
+pub(super) fn epoch_of(start_tt2000: i64, t: f64) -> Result<i64, ApplyError> {
+    let offset_ns = (t * 1e9).round();
+    (offset_ns.abs() < 9.0e18)
+        .then(|| start_tt2000.checked_add(offset_ns as i64))
+        .flatten()
+        .ok_or_else(|| ApplyError::Time(format!("t = {t} s is beyond TT2000's range")))
+}
+
 fn day_of(date: &str) -> Option<i64> {
     let (seconds, _) = parse_utc(&format!("{}T00:00:00Z", date.trim())).ok()?;
     Some(seconds.div_euclid(86_400))
@@ -154,7 +148,8 @@ fn day_of(date: &str) -> Option<i64> {
 
 /// The calibration's validity in time as a TT2000 interval: from the first day's start to the
 /// last day's end (open where it does not say).
-fn valid_epochs(release: &Release) -> (i64, i64) {
+/// The Epochs (TT2000) a release is valid from and to, both included.
+pub(super) fn valid_epochs(release: &Release) -> (i64, i64) {
     let at = |day: i64| tt2000::from_unix(day * 86_400, 0);
     let from = release
         .valid_from
@@ -183,7 +178,7 @@ fn real(name: &str, values: Vec<f64>) -> (String, Values) {
 fn double_variable(
     name: &str,
     dims: Vec<usize>,
-    values: Vec<f64>,
+    values: Values,
     describe: [&str; 3],
     (valid_min, valid_max): (f64, f64),
     attributes: Vec<(String, Values)>,
@@ -212,7 +207,7 @@ fn double_variable(
         name: name.to_owned(),
         dims,
         record_varying: true,
-        values: Values::real8(values),
+        values,
         pad: Some(Values::real8(vec![FILL_F64])),
         attributes: all,
     }
@@ -237,15 +232,32 @@ fn short(value: &str) -> String {
     out.trim_matches('_').to_owned()
 }
 
-/// The whole CDF of `calibrated` from `source`.
-fn product(
-    calibrated: &Calibrated,
+/// The record-varying variables of a CDF: each sample's values, in the order of the file.
+pub(super) struct SampleColumns {
+    /// TT2000.
+    pub(super) epoch: Values,
+    /// `t` \[s\].
+    pub(super) t: Values,
+    /// The field, three values a record \[nT\].
+    pub(super) b: Values,
+    /// Its 1σ, all parts and the facility's (the combined calibration).
+    pub(super) b_std: Option<(Values, Values)>,
+    /// The temperature the calibration was evaluated at \[°C\].
+    pub(super) temperature: Values,
+    /// The quality bits.
+    pub(super) quality: Values,
+}
+
+/// The whole CDF of the samples `columns` from `source`: the file started at
+/// `start_unix_s`, its first sample at `first_t_s`, its bytes' sha256 `input_sha256`.
+pub(super) fn product(
+    columns: SampleColumns,
+    (start_unix_s, first_t_s): (i64, Option<f64>),
+    input_sha256: &str,
     source: &Source,
     options: &CdfOptions,
     temperature_name: &str,
-    out_of_range: &dyn Fn(f64) -> bool,
-) -> Result<Vec<u8>, ApplyError> {
-    let (start_unix_s, epoch) = epochs(calibrated, options)?;
+) -> Cdf {
     let p = source.provenance;
     let version = source.release.version.unwrap_or(1);
     let instrument = match (&p.sensor, &p.electronics) {
@@ -254,7 +266,7 @@ fn product(
         _ => p.campaign.clone(),
     };
     // The civil day (UTC) of the first sample.
-    let first_day = calibrated.t_s.first().map_or_else(String::new, |t| {
+    let first_day = first_t_s.map_or_else(String::new, |t| {
         let unix = start_unix_s.saturating_add(t.floor() as i64);
         crate::data::time::utc_timestamp(unix)[..10].replace('-', "")
     });
@@ -308,10 +320,7 @@ fn product(
                     "{} sha256 {}",
                     options.calibration, source.calibration_sha256
                 )),
-                Values::text(format!(
-                    "{} sha256 {}",
-                    options.input, calibrated.input_sha256
-                )),
+                Values::text(format!("{} sha256 {}", options.input, input_sha256)),
                 Values::text(format!("{} sha256 {}", p.campaign, p.campaign_sha256)),
             ],
         ),
@@ -378,16 +387,6 @@ fn product(
         }
     }
 
-    let (valid_from, valid_to) = valid_epochs(source.release);
-    let quality: Vec<i64> = epoch
-        .iter()
-        .zip(&calibrated.sensor_temperature_c)
-        .map(|(e, t)| {
-            i64::from(out_of_range(*t)) * QUALITY_TEMPERATURE
-                + i64::from(!(valid_from..=valid_to).contains(e)) * QUALITY_TIME
-        })
-        .collect();
-    let flat = |v: &[[f64; 3]]| v.iter().flatten().copied().collect::<Vec<f64>>();
     let epoch_bound = |text: &str| {
         parse_utc(text)
             .ok()
@@ -401,7 +400,7 @@ fn product(
             name: "Epoch".into(),
             dims: vec![],
             record_varying: true,
-            values: Values::integers(DataType::Tt2000, epoch),
+            values: columns.epoch,
             pad: Some(Values::integers(DataType::Tt2000, vec![tt2000::FILL])),
             attributes: vec![
                 text(
@@ -431,7 +430,7 @@ fn product(
         double_variable(
             "t",
             vec![],
-            calibrated.t_s.clone(),
+            columns.t,
             [
                 "Time of the sample since the measurement file's start, as the recorder stamped it",
                 "s",
@@ -445,14 +444,14 @@ fn product(
         text("COORDINATE_SYSTEM", source.frame.clone()),
         text("SI_conversion", "1.0E-9>T"),
     ];
-    if calibrated.field_std_nt.is_some() {
+    if columns.b_std.is_some() {
         field_attributes.push(text("DELTA_PLUS_VAR", "b_std"));
         field_attributes.push(text("DELTA_MINUS_VAR", "b_std"));
     }
     variables.push(double_variable(
         "b",
         vec![3],
-        flat(&calibrated.field_nt),
+        columns.b,
         [
             &format!("Calibrated magnetic field in {}", source.frame),
             "nT",
@@ -461,21 +460,19 @@ fn product(
         (-MAX_FIELD_NT, MAX_FIELD_NT),
         field_attributes,
     ));
-    if let Some(std) = &calibrated.field_std_nt {
+    if let Some((std, facility)) = columns.b_std {
         variables.push(double_variable(
             "b_std",
             vec![3],
-            flat(std),
+            std,
             ["1 sigma of b, every part: statistical, reproducibility, the facility's systematic and the model error", "nT", "support_data"],
             (0.0, MAX_FIELD_NT),
             vec![],
         ));
-    }
-    if let Some(std) = &calibrated.field_std_facility_nt {
         variables.push(double_variable(
             "b_std_facility",
             vec![3],
-            flat(std),
+            facility,
             ["The facility's systematic part of b_std: one draw for every sample, it does not average down", "nT", "support_data"],
             (0.0, MAX_FIELD_NT),
             vec![],
@@ -484,7 +481,7 @@ fn product(
     variables.push(double_variable(
         temperature_name,
         vec![],
-        calibrated.sensor_temperature_c.clone(),
+        columns.temperature,
         [
             "The temperature the calibration was evaluated at",
             "degC",
@@ -498,7 +495,7 @@ fn product(
         name: "quality".into(),
         dims: vec![],
         record_varying: true,
-        values: Values::integers(DataType::Uint1, quality),
+        values: columns.quality,
         pad: Some(Values::integers(DataType::Uint1, vec![255])),
         attributes: vec![
             text("CATDESC", "Quality: bit 0 the temperature lies outside where the calibration holds, bit 1 the time lies outside its validity (valid_from to valid_to)"),
@@ -530,8 +527,5 @@ fn product(
             text("FORMAT", "A3"),
         ],
     });
-    let mut bytes = Vec::new();
-    cdf::write_cdf(&Cdf { globals, variables }, &mut bytes)
-        .map_err(|e| ApplyError::Time(format!("cannot write the CDF: {e}")))?;
-    Ok(bytes)
+    Cdf { globals, variables }
 }

@@ -7,12 +7,13 @@ use std::io::Read;
 
 mod calibrated;
 mod cdf;
+mod cdf_stream;
 mod model;
 mod output;
 mod samples_csv;
 mod stream;
 pub use calibrated::{Applied, ApplyError, Calibrated, TEMPERATURE_WARNING_C};
-pub use cdf::{CdfOptions, instrument_cdf, linear_cdf};
+pub use cdf::CdfOptions;
 pub use model::CalibratedSample;
 pub use output::SamplesTarget;
 
@@ -23,8 +24,9 @@ use crate::results::instrument::{self, InstrumentCalibration};
 use crate::results::parameters::ParameterFile;
 use crate::results::parameters::TestVector;
 use crate::results::{LinearResult, LinearRun};
+use cdf_stream::CdfColumns;
 use model::{InstrumentModel, Model, instrument_field, linear_field};
-use output::{write_streamed, write_whole};
+use output::{write_assembled, write_streamed};
 use samples_csv::{Columns, CsvRows, instrument_header, linear_header};
 use stream::{Collect, calibrate_stream, collected};
 
@@ -33,8 +35,29 @@ use stream::{Collect, calibrate_stream, collected};
 pub enum SamplesFormat {
     /// CSV with a `#` header of provenance, streamed.
     Csv,
-    /// ISTP-compliant CDF, with what it needs beyond the calibration; built whole.
+    /// ISTP-compliant CDF, with what it needs beyond the calibration, streamed.
     Cdf(CdfOptions),
+}
+
+/// The CDF of the samples `columns` streamed, written to `target`.
+fn write_cdf<F: Fn(f64) -> bool + Sync>(
+    columns: CdfColumns<'_, F>,
+    applied: &Applied,
+    source: &cdf::Source,
+    options: &CdfOptions,
+    temperature_name: &str,
+    target: &SamplesTarget,
+) -> Result<(), ApplyError> {
+    let streamed = columns.finish()?;
+    let file = cdf::product(
+        streamed.columns,
+        streamed.start,
+        &applied.input_sha256,
+        source,
+        options,
+        temperature_name,
+    );
+    write_assembled(target, |out| crate::data::cdf::write_cdf(&file, out))
 }
 
 /// How a file's samples are read for `calibration`'s part (one sensor of several from its own
@@ -112,8 +135,8 @@ pub fn apply_instrument(
 }
 
 /// A linear step's `calibration` (its bytes' sha256 `calibration_sha256`) applied to the
-/// measurement file read from `input` (named `name`), written to `target` in `format`: a CSV
-/// streamed in the memory of one chunk whatever the file's length, a CDF built whole.
+/// measurement file read from `input` (named `name`), written to `target` in `format`, in the
+/// memory of one chunk whatever the file's length.
 pub fn write_linear(
     calibration: &ParameterFile<LinearResult>,
     calibration_sha256: &str,
@@ -142,10 +165,25 @@ pub fn write_linear(
             )
         }
         SamplesFormat::Cdf(options) => {
-            let calibrated = apply_linear(calibration, input, name)?;
-            let bytes = linear_cdf(&calibrated, calibration, calibration_sha256, options)?;
-            write_whole(target, &bytes)?;
-            Ok(calibrated.applied())
+            let model = linear_model(calibration, name)?;
+            let read = read_options(
+                calibration.provenance.conversion_nt_per_count,
+                calibration.part.as_ref(),
+            );
+            let out_of_range = cdf::linear_out_of_range(calibration);
+            let mut columns =
+                CdfColumns::new(target, options, &calibration.release, out_of_range, false)?;
+            let applied = calibrate_stream(&model, input, name, &read, &mut columns)?;
+            let source = cdf::linear_source(calibration, calibration_sha256);
+            write_cdf(
+                columns,
+                &applied,
+                &source,
+                options,
+                "sensor_temperature_c",
+                target,
+            )?;
+            Ok(applied)
         }
     }
 }
@@ -179,10 +217,19 @@ pub fn write_instrument(
             )
         }
         SamplesFormat::Cdf(options) => {
-            let calibrated = apply_instrument(calibration, input, name)?;
-            let bytes = instrument_cdf(&calibrated, calibration, calibration_sha256, options)?;
-            write_whole(target, &bytes)?;
-            Ok(calibrated.applied())
+            let model = Model::Instrument(Box::new(InstrumentModel::new(calibration)));
+            let read = read_options(
+                calibration.provenance.conversion_nt_per_count,
+                calibration.part.as_ref(),
+            );
+            let out_of_range = cdf::instrument_out_of_range(calibration);
+            let mut columns =
+                CdfColumns::new(target, options, &calibration.release, out_of_range, true)?;
+            let applied = calibrate_stream(&model, input, name, &read, &mut columns)?;
+            let source = cdf::instrument_source(calibration, calibration_sha256);
+            let temperature = calibration.temperature_csv_column();
+            write_cdf(columns, &applied, &source, options, &temperature, target)?;
+            Ok(applied)
         }
     }
 }

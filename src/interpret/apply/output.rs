@@ -30,9 +30,24 @@ impl SamplesTarget {
 }
 
 /// A file removed when dropped, unless kept.
-struct Scratch {
-    path: PathBuf,
+pub(super) struct Scratch {
+    pub(super) path: PathBuf,
     keep: bool,
+}
+
+impl Scratch {
+    /// A new scratch file beside `target` (see [`scratch_path`]), open for writing.
+    pub(super) fn create(
+        target: &SamplesTarget,
+        suffix: &str,
+    ) -> Result<(Scratch, File), ApplyError> {
+        let path = scratch_path(target, suffix);
+        let file = File::create(&path).map_err(|source| ApplyError::Write {
+            what: target.shown(),
+            source,
+        })?;
+        Ok((Scratch { path, keep: false }, file))
+    }
 }
 
 impl Drop for Scratch {
@@ -118,8 +133,12 @@ pub(super) fn write_streamed(
     Ok(applied)
 }
 
-/// Writes `bytes` made whole to `target`: atomically to a file, or to standard output.
-pub(super) fn write_whole(target: &SamplesTarget, bytes: &[u8]) -> Result<(), ApplyError> {
+/// Writes to `target` what `write` writes: to a scratch file renamed to the target once whole,
+/// or to standard output.
+pub(super) fn write_assembled(
+    target: &SamplesTarget,
+    write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+) -> Result<(), ApplyError> {
     let failed = |source| ApplyError::Write {
         what: target.shown(),
         source,
@@ -127,13 +146,23 @@ pub(super) fn write_whole(target: &SamplesTarget, bytes: &[u8]) -> Result<(), Ap
     match target {
         SamplesTarget::Stdout => {
             let mut stdout = std::io::stdout().lock();
-            stdout
-                .write_all(bytes)
+            write(&mut stdout)
                 .and_then(|()| stdout.flush())
                 .map_err(failed)
         }
         SamplesTarget::File(path) => {
-            crate::interpret::atomic::write_atomically(path, bytes).map_err(failed)
+            if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+                std::fs::create_dir_all(dir).map_err(failed)?;
+            }
+            let (mut whole, file) = Scratch::create(target, "whole")?;
+            let mut out = BufWriter::with_capacity(BODY_BUFFER_BYTES, file);
+            write(&mut out)
+                .and_then(|()| out.into_inner().map_err(|e| e.into_error()))
+                .and_then(|file| file.sync_all())
+                .and_then(|()| std::fs::rename(&whole.path, path))
+                .map_err(failed)?;
+            whole.keep = true;
+            Ok(())
         }
     }
 }

@@ -3,6 +3,7 @@
 //! then one row per sample, each number in its shortest form that reads back to the same bits.
 
 use super::calibrated::Applied;
+use super::calibrated::ApplyError;
 use super::model::CalibratedSample;
 use super::stream::PartSink;
 use crate::data::decimal::push_shortest;
@@ -165,7 +166,12 @@ impl<W: std::io::Write + Sync> PartSink for CsvRows<W> {
         }
     }
 
-    fn take(&mut self, _: &[CalibratedSample], part: &mut Vec<u8>) -> std::io::Result<()> {
-        self.body.write_all(part)
+    fn take(&mut self, _: &[CalibratedSample], part: &mut Vec<u8>) -> Result<(), ApplyError> {
+        self.body
+            .write_all(part)
+            .map_err(|source| ApplyError::Write {
+                what: "the calibrated samples".to_owned(),
+                source,
+            })
     }
 }

@@ -27,7 +27,15 @@ pub(super) trait PartSink: Sync {
     /// Works on one part's samples, in parallel with the other parts.
     fn process(&self, samples: &[CalibratedSample], part: &mut Self::Part);
     /// Takes one processed part, in file order.
-    fn take(&mut self, samples: &[CalibratedSample], part: &mut Self::Part) -> std::io::Result<()>;
+    fn take(
+        &mut self,
+        samples: &[CalibratedSample],
+        part: &mut Self::Part,
+    ) -> Result<(), ApplyError>;
+    /// Learns the file's metadata before any sample comes.
+    fn begin(&mut self, _metadata: &[(String, String)]) -> Result<(), ApplyError> {
+        Ok(())
+    }
 }
 
 /// One part of a chunk: its samples' range, its own temperature cache, its results.
@@ -60,10 +68,7 @@ pub(super) fn calibrate_stream<S: PartSink>(
     let mut next = reader.empty_samples();
     let mut parts: Vec<Part<S::Part>> = Vec::new();
     let mut totals = Totals::new(model.validity_c());
-    let write_error = |source| ApplyError::Write {
-        what: "the calibrated samples".to_owned(),
-        source,
-    };
+    sink.begin(reader.metadata())?;
     fill(&mut reader, &mut samples)?;
     while !samples.is_empty() {
         let n_parts = samples.len().div_ceil(PART_SAMPLES);
@@ -104,8 +109,7 @@ pub(super) fn calibrate_stream<S: PartSink>(
         for part in &mut parts[..n_parts] {
             std::mem::replace(&mut part.result, Ok(()))?;
             totals.add(&part.calibrated);
-            sink.take(&part.calibrated, &mut part.processed)
-                .map_err(write_error)?;
+            sink.take(&part.calibrated, &mut part.processed)?;
         }
         read?;
         std::mem::swap(&mut samples, &mut next);
@@ -186,7 +190,7 @@ impl PartSink for Collect {
 
     fn process(&self, _: &[CalibratedSample], (): &mut ()) {}
 
-    fn take(&mut self, samples: &[CalibratedSample], (): &mut ()) -> std::io::Result<()> {
+    fn take(&mut self, samples: &[CalibratedSample], (): &mut ()) -> Result<(), ApplyError> {
         self.samples.extend_from_slice(samples);
         Ok(())
     }
