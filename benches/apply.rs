@@ -3,8 +3,8 @@
 //! The bench runs MASCOT on the twin for its calibration files, then writes one long
 //! measurement file from the twin's 30-minute LIN file: its rows repeated with time running
 //! on, and a sensor temperature that changes once a second (a 1 Hz housekeeping channel at
-//! the 10 Hz field rate) along a triangle from −40 to 60 °C, so the combined calibration meets
-//! a new temperature every ten samples. It then times whole processes under `/usr/bin/time`
+//! the 10 Hz field rate) along a triangle from −40 to 60 °C, every value another (all its
+//! digits), so the combined calibration meets a new temperature every ten samples. It then times whole processes under `/usr/bin/time`
 //! (median of `FLUXCAMP_BENCH_REPEATS`, default 3, and the highest peak memory):
 //!
 //! - `apply` of a step's file, and of `calibration.toml`, to CSV; and of the step's file to CDF;
@@ -58,7 +58,7 @@ fn long_file(lin: &Path, path: &Path, bytes: u64, samples_per_temperature: u64) 
         if j.is_multiple_of(samples_per_temperature) {
             let phase = (j as f64 / period).fract();
             let triangle = 1.0 - (2.0 * phase - 1.0).abs();
-            temperature_c = ((-40.0 + 100.0 * triangle) * 100.0_f64).round() / 100.0;
+            temperature_c = -40.0 + 100.0 * triangle;
         }
         row.clear();
         push_shortest(&mut row, j as f64 / 10.0);

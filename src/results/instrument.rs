@@ -116,6 +116,13 @@ fn components_of<T: serde::de::DeserializeOwned>(
         .collect()
 }
 
+/// `Σ c_k T^k` of ascending `coefficients` at `temperature_c` (Horner's scheme), 0 for none.
+pub fn polynomial_at(coefficients: Option<&[f64]>, temperature_c: f64) -> f64 {
+    coefficients.map_or(0.0, |c| {
+        c.iter().rev().fold(0.0, |acc, c| acc * temperature_c + c)
+    })
+}
+
 fn scatter() -> String {
     OneSigmaFrom::Scatter.name().to_owned()
 }
@@ -124,13 +131,17 @@ impl Polynomials {
     /// The signed change on `axis` at `temperature_c` that the facility error `component`
     /// makes, 0 where the file gives none.
     pub fn systematic_change(&self, component: &str, axis: usize, temperature_c: f64) -> f64 {
+        polynomial_at(self.systematic_coefficients(component, axis), temperature_c)
+    }
+
+    /// The coefficients (ascending) of [`Self::systematic_change`], where the file gives them:
+    /// looked up once by a caller that evaluates them at many temperatures.
+    pub fn systematic_coefficients(&self, component: &str, axis: usize) -> Option<&[f64]> {
         self.parts
             .as_ref()
             .and_then(|p| p.systematic_components.get(component))
             .and_then(|change| change.get(axis))
-            .map_or(0.0, |c| {
-                c.iter().rev().fold(0.0, |acc, c| acc * temperature_c + c)
-            })
+            .map(Vec::as_slice)
     }
 
     /// The facility errors the file gives a change for.

@@ -12,7 +12,7 @@ use nalgebra::{Matrix3, Vector3};
 use super::calibrated::ApplyError;
 use crate::engine::{Misalignment, Samples};
 use crate::results::OffsetTrend;
-use crate::results::instrument::{InstrumentCalibration, Polynomials};
+use crate::results::instrument::{InstrumentCalibration, Polynomials, polynomial_at};
 
 /// One calibrated sample, every column `apply` can write.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -51,12 +51,17 @@ pub(super) struct InstrumentModel<'c> {
     r_nom: Matrix3<f64>,
     /// The rotation's 1σ as a small turn about each axis \[rad\].
     rotation_std_rad: [f64; 3],
-    /// Each facility error with the mounting it moves ρ₀ to.
-    facility: Vec<(&'c str, Matrix3<f64>)>,
+    /// Each facility error: the mounting it moves ρ₀ to, and its changes of σ, ξ and B_off
+    /// on each axis (their coefficients).
+    facility: Vec<(Matrix3<f64>, FacilityChanges<'c>)>,
     model_error_nt: Vector3<f64>,
     /// The temperatures the calibration holds over \[°C\].
     pub(super) validity_c: [f64; 2],
 }
+
+/// A facility error's changes of σ, ξ and B_off on each axis: polynomial coefficients
+/// (ascending), where the file gives them.
+type FacilityChanges<'c> = [[Option<&'c [f64]>; 3]; 3];
 
 /// The field of a sample at one set of the model's terms: `matrix (B^r − offset)`.
 #[derive(Debug, Clone, Copy)]
@@ -102,7 +107,13 @@ impl<'c> InstrumentModel<'c> {
                     .systematic_components
                     .get(name)
                     .map_or(Matrix3::zeros(), matrix);
-                (name.as_str(), r_nom * (rho + change))
+                let of = |p: &'c Polynomials| [0, 1, 2].map(|a| p.systematic_coefficients(name, a));
+                let changes = [
+                    of(&calibration.sensitivity),
+                    of(&calibration.misalignment_deg),
+                    of(&calibration.offset_ent),
+                ];
+                (r_nom * (rho + change), changes)
             })
             .collect();
         InstrumentModel {
@@ -136,23 +147,25 @@ impl<'c> InstrumentModel<'c> {
     fn build_terms(&self, t_c: f64) -> Result<TemperatureTerms, ApplyError> {
         let c = self.calibration;
         let (sigma, xi, offset) = (&c.sensitivity, &c.misalignment_deg, &c.offset_ent);
-        let value = term(c, &self.mounting, t_c, [[0.0; 3]; 3])?;
+        let at = AtTemperature::new(c, t_c)?;
+        let mounting = &self.mounting;
+        let value = at.term(mounting, [[0.0; 3]; 3])?;
         let mut changes = [value; 9];
         for a in 0..3 {
             let mut d = [0.0; 3];
             d[a] = sigma.std_without_systematic(a, t_c);
-            changes[3 * a] = term(c, &self.mounting, t_c, [d, [0.0; 3], [0.0; 3]])?;
+            changes[3 * a] = at.term(mounting, [d, [0.0; 3], [0.0; 3]])?;
             d[a] = xi.std_without_systematic(a, t_c);
-            changes[3 * a + 1] = term(c, &self.mounting, t_c, [[0.0; 3], d, [0.0; 3]])?;
+            changes[3 * a + 1] = at.term(mounting, [[0.0; 3], d, [0.0; 3]])?;
             d[a] = offset.std_without_systematic(a, t_c);
-            changes[3 * a + 2] = term(c, &self.mounting, t_c, [[0.0; 3], [0.0; 3], d])?;
+            changes[3 * a + 2] = at.term(mounting, [[0.0; 3], [0.0; 3], d])?;
         }
         let facility = self
             .facility
             .iter()
-            .map(|(name, moved)| {
-                let change = |p: &Polynomials| [0, 1, 2].map(|a| p.systematic_change(name, a, t_c));
-                term(c, moved, t_c, [change(sigma), change(xi), change(offset)])
+            .map(|(moved, [dsigma, dxi, doff])| {
+                let change = |p: &[Option<&[f64]>; 3]| p.map(|c| polynomial_at(c, t_c));
+                at.term(moved, [change(dsigma), change(dxi), change(doff)])
             })
             .collect::<Result<_, _>>()?;
         Ok(TemperatureTerms {
@@ -213,35 +226,61 @@ impl<'c> InstrumentModel<'c> {
     }
 }
 
-/// The combined model's term at `t_c`, each of σ, ξ and B_off moved by its row of `change`
-/// (zeros for the value): `mounting ω(ξ) σ` and `B_off`.
-fn term(
-    calibration: &InstrumentCalibration,
-    mounting: &Matrix3<f64>,
+/// The polynomials' values at one temperature, and the orthogonalisation of the angles
+/// there: what every term at that temperature starts from.
+struct AtTemperature {
     t_c: f64,
-    change: [[f64; 3]; 3],
-) -> Result<Term, ApplyError> {
-    let [dsigma, dxi, doff] = change;
-    let (sigma, xi, offset) = (
-        &calibration.sensitivity,
-        &calibration.misalignment_deg,
-        &calibration.offset_ent,
-    );
-    let s = Vector3::from_fn(|a, _| sigma.value(a, t_c) + dsigma[a]);
-    let m = Misalignment {
-        xy_deg: xi.value(0, t_c) + dxi[0],
-        xz_deg: xi.value(1, t_c) + dxi[1],
-        yz_deg: xi.value(2, t_c) + dxi[2],
-    };
-    let offset_ent = Vector3::from_fn(|a, _| offset.value(a, t_c) + doff[a]);
-    let omega = m.omega().map_err(|e| {
+    sigma: [f64; 3],
+    xi_deg: [f64; 3],
+    offset_ent: [f64; 3],
+    /// ω of the angles unchanged (each `+ 0.0`, as a term without a change of ξ has them).
+    omega: Matrix3<f64>,
+}
+
+impl AtTemperature {
+    fn new(calibration: &InstrumentCalibration, t_c: f64) -> Result<Self, ApplyError> {
+        let at = |p: &Polynomials| [0, 1, 2].map(|a| p.value(a, t_c));
+        let xi_deg = at(&calibration.misalignment_deg);
+        Ok(AtTemperature {
+            t_c,
+            sigma: at(&calibration.sensitivity),
+            xi_deg,
+            offset_ent: at(&calibration.offset_ent),
+            omega: omega_of(xi_deg, [0.0; 3], t_c)?,
+        })
+    }
+
+    /// The term with σ, ξ and B_off each moved by its row of `change` (zeros for the value):
+    /// `mounting ω(ξ) σ` and `B_off`.
+    fn term(&self, mounting: &Matrix3<f64>, change: [[f64; 3]; 3]) -> Result<Term, ApplyError> {
+        let [dsigma, dxi, doff] = change;
+        let s = Vector3::from_fn(|a, _| self.sigma[a] + dsigma[a]);
+        let offset_ent = Vector3::from_fn(|a, _| self.offset_ent[a] + doff[a]);
+        // The same angles give the same ω: only a change of ξ needs its own.
+        let omega = if dxi.iter().all(|d| d.to_bits() == 0) {
+            self.omega
+        } else {
+            omega_of(self.xi_deg, dxi, self.t_c)?
+        };
+        Ok(Term {
+            matrix: mounting * omega * Matrix3::from_diagonal(&s),
+            offset_ent,
+        })
+    }
+}
+
+/// ω of the angles `xi_deg` moved by `dxi` at `t_c` (named in the error).
+fn omega_of(xi_deg: [f64; 3], dxi: [f64; 3], t_c: f64) -> Result<Matrix3<f64>, ApplyError> {
+    Misalignment {
+        xy_deg: xi_deg[0] + dxi[0],
+        xz_deg: xi_deg[1] + dxi[1],
+        yz_deg: xi_deg[2] + dxi[2],
+    }
+    .omega()
+    .map_err(|e| {
         ApplyError::Calibration(format!(
             "the angles at {t_c:.1} °C give no orthogonalisation: {e}"
         ))
-    })?;
-    Ok(Term {
-        matrix: mounting * omega * Matrix3::from_diagonal(&s),
-        offset_ent,
     })
 }
 
@@ -254,7 +293,8 @@ pub(super) fn instrument_field(
 ) -> Result<Vector3<f64>, ApplyError> {
     let matrix = crate::results::matrix3;
     let mounting = matrix(&calibration.rotation.r_nom) * matrix(&calibration.rotation.rho);
-    Ok(term(calibration, &mounting, t_c, [[0.0; 3]; 3])?.field(raw_ent))
+    let at = AtTemperature::new(calibration, t_c)?;
+    Ok(at.term(&mounting, [[0.0; 3]; 3])?.field(raw_ent))
 }
 
 /// A linear step's model at one sample: `B^c = Φ (B^r − B^or(t))` \[nT\], `raw_ent` \[enT\].
