@@ -21,15 +21,11 @@ pub fn push_shortest(out: &mut Vec<u8>, x: f64) {
     // Most numbers zmij writes as `d.ddd` with the digits Display writes: taken as they are,
     // unless the number may lie halfway between two candidates (its binary exponent is one
     // below the last digit's decimal one).
-    let (mut dot, mut has_exponent) = (None, false);
-    for (i, &b) in text.iter().enumerate() {
-        match b {
-            b'.' => dot = Some(i),
-            b'e' => has_exponent = true,
-            _ => {}
-        }
-    }
-    if !has_exponent && !text.ends_with(b".0") {
+    // An exponent, where there is one, is among the last five bytes (`e-324`); the point
+    // comes after a few digits.
+    let tail = &text[text.len().saturating_sub(5)..];
+    if !tail.contains(&b'e') && !text.ends_with(b".0") {
+        let dot = text.iter().position(|&b| b == b'.');
         let fraction_digits = dot.map_or(0, |dot| text.len() - dot - 1);
         if odd_part_exponent(x) != -(fraction_digits as i32) - 1 {
             out.extend_from_slice(text);

@@ -11,6 +11,7 @@ pub mod diff;
 pub mod finite;
 pub mod instrument;
 pub mod parameters;
+pub mod polynomials;
 pub mod quantities;
 pub mod run;
 pub mod schema;

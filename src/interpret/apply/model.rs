@@ -12,7 +12,8 @@ use nalgebra::{Matrix3, Vector3};
 use super::calibrated::ApplyError;
 use crate::engine::{Misalignment, Samples};
 use crate::results::OffsetTrend;
-use crate::results::instrument::{InstrumentCalibration, Polynomials, polynomial_at};
+use crate::results::instrument::{InstrumentCalibration, Polynomials};
+use crate::results::polynomials::polynomial_at;
 
 /// One calibrated sample, every column `apply` can write.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
