@@ -21,8 +21,8 @@ use nalgebra::{Matrix3, Vector3};
 
 use crate::data::measurement::ReadOptions;
 use crate::results::instrument::{self, InstrumentCalibration};
-use crate::results::parameters::ParameterFile;
 use crate::results::parameters::TestVector;
+use crate::results::parameters::{ParameterFile, Release};
 use crate::results::{LinearResult, LinearRun};
 use cdf_stream::CdfColumns;
 use model::{InstrumentModel, Model, instrument_field, linear_field};
@@ -37,27 +37,6 @@ pub enum SamplesFormat {
     Csv,
     /// ISTP-compliant CDF, with what it needs beyond the calibration, streamed.
     Cdf(CdfOptions),
-}
-
-/// The CDF of the samples `columns` streamed, written to `target`.
-fn write_cdf<F: Fn(f64) -> bool + Sync>(
-    columns: CdfColumns<'_, F>,
-    applied: &Applied,
-    source: &cdf::Source,
-    options: &CdfOptions,
-    temperature_name: &str,
-    target: &SamplesTarget,
-) -> Result<(), ApplyError> {
-    let streamed = columns.finish()?;
-    let file = cdf::product(
-        streamed.columns,
-        streamed.start,
-        &applied.input_sha256,
-        source,
-        options,
-        temperature_name,
-    );
-    write_assembled(target, |out| crate::data::cdf::write_cdf(&file, out))
 }
 
 /// How a file's samples are read for `calibration`'s part (one sensor of several from its own
@@ -102,14 +81,7 @@ pub fn apply_linear(
     input: impl Read + Send,
     name: &str,
 ) -> Result<Calibrated, ApplyError> {
-    let model = linear_model(calibration, name)?;
-    let options = read_options(
-        calibration.provenance.conversion_nt_per_count,
-        calibration.part.as_ref(),
-    );
-    let mut kept = Collect::default();
-    let applied = calibrate_stream(&model, input, name, &options, &mut kept)?;
-    Ok(collected(&kept.samples, applied, false))
+    linear_writing(calibration, "", name)?.in_memory(input, name)
 }
 
 /// The combined calibration applied to every sample of the measurement file read from
@@ -124,14 +96,7 @@ pub fn apply_instrument(
     input: impl Read + Send,
     name: &str,
 ) -> Result<Calibrated, ApplyError> {
-    let model = Model::Instrument(Box::new(InstrumentModel::new(calibration)));
-    let options = read_options(
-        calibration.provenance.conversion_nt_per_count,
-        calibration.part.as_ref(),
-    );
-    let mut kept = Collect::default();
-    let applied = calibrate_stream(&model, input, name, &options, &mut kept)?;
-    Ok(collected(&kept.samples, applied, true))
+    instrument_writing(calibration, "", name).in_memory(input, name)
 }
 
 /// A linear step's `calibration` (its bytes' sha256 `calibration_sha256`) applied to the
@@ -145,47 +110,7 @@ pub fn write_linear(
     format: &SamplesFormat,
     target: &SamplesTarget,
 ) -> Result<Applied, ApplyError> {
-    match format {
-        SamplesFormat::Csv => {
-            let model = linear_model(calibration, name)?;
-            let options = read_options(
-                calibration.provenance.conversion_nt_per_count,
-                calibration.part.as_ref(),
-            );
-            write_streamed(
-                target,
-                |body| {
-                    let mut rows = CsvRows {
-                        body,
-                        columns: Columns::Linear,
-                    };
-                    calibrate_stream(&model, input, name, &options, &mut rows)
-                },
-                |applied| linear_header(calibration, calibration_sha256, name, applied),
-            )
-        }
-        SamplesFormat::Cdf(options) => {
-            let model = linear_model(calibration, name)?;
-            let read = read_options(
-                calibration.provenance.conversion_nt_per_count,
-                calibration.part.as_ref(),
-            );
-            let out_of_range = cdf::linear_out_of_range(calibration);
-            let mut columns =
-                CdfColumns::new(target, options, &calibration.release, out_of_range, false)?;
-            let applied = calibrate_stream(&model, input, name, &read, &mut columns)?;
-            let source = cdf::linear_source(calibration, calibration_sha256);
-            write_cdf(
-                columns,
-                &applied,
-                &source,
-                options,
-                "sensor_temperature_c",
-                target,
-            )?;
-            Ok(applied)
-        }
-    }
+    linear_writing(calibration, calibration_sha256, name)?.write(input, name, format, target)
 }
 
 /// [`write_linear`] of the combined instrument calibration.
@@ -197,39 +122,123 @@ pub fn write_instrument(
     format: &SamplesFormat,
     target: &SamplesTarget,
 ) -> Result<Applied, ApplyError> {
-    match format {
-        SamplesFormat::Csv => {
-            let model = Model::Instrument(Box::new(InstrumentModel::new(calibration)));
-            let options = read_options(
-                calibration.provenance.conversion_nt_per_count,
-                calibration.part.as_ref(),
-            );
-            let columns = Columns::Instrument {
-                validity_c: calibration.validity.sensor_temperature_range_c,
-            };
-            write_streamed(
+    instrument_writing(calibration, calibration_sha256, name).write(input, name, format, target)
+}
+
+/// The `#` lines and column names of a CSV output, made once the file's totals are known.
+type Header<'a> = Box<dyn Fn(&Applied) -> Vec<u8> + 'a>;
+
+/// What applying one calibration file needs, whichever kind it is: its model, how the file is
+/// read, and what its CSV and CDF outputs say of it.
+struct Writing<'a> {
+    model: Model<'a>,
+    read: ReadOptions<'a>,
+    columns: Columns,
+    header: Header<'a>,
+    source: cdf::Source<'a>,
+    release: &'a Release,
+    out_of_range: Box<dyn Fn(f64) -> bool + Sync + 'a>,
+    temperature_name: String,
+}
+
+/// [`Writing`] of a linear step's file for the measurement file `name`.
+fn linear_writing<'a>(
+    calibration: &'a ParameterFile<LinearResult>,
+    calibration_sha256: &'a str,
+    name: &'a str,
+) -> Result<Writing<'a>, ApplyError> {
+    Ok(Writing {
+        model: linear_model(calibration, name)?,
+        read: read_options(
+            calibration.provenance.conversion_nt_per_count,
+            calibration.part.as_ref(),
+        ),
+        columns: Columns::Linear,
+        header: Box::new(move |applied| {
+            linear_header(calibration, calibration_sha256, name, applied)
+        }),
+        source: cdf::linear_source(calibration, calibration_sha256),
+        release: &calibration.release,
+        out_of_range: Box::new(cdf::linear_out_of_range(calibration)),
+        temperature_name: "sensor_temperature_c".to_owned(),
+    })
+}
+
+/// [`Writing`] of the combined instrument calibration.
+fn instrument_writing<'a>(
+    calibration: &'a InstrumentCalibration,
+    calibration_sha256: &'a str,
+    name: &'a str,
+) -> Writing<'a> {
+    Writing {
+        model: Model::Instrument(Box::new(InstrumentModel::new(calibration))),
+        read: read_options(
+            calibration.provenance.conversion_nt_per_count,
+            calibration.part.as_ref(),
+        ),
+        columns: Columns::Instrument {
+            validity_c: calibration.validity.sensor_temperature_range_c,
+        },
+        header: Box::new(move |applied| {
+            instrument_header(calibration, calibration_sha256, name, applied)
+        }),
+        source: cdf::instrument_source(calibration, calibration_sha256),
+        release: &calibration.release,
+        out_of_range: Box::new(cdf::instrument_out_of_range(calibration)),
+        temperature_name: calibration.temperature_csv_column(),
+    }
+}
+
+impl Writing<'_> {
+    /// Whether the output carries each sample's 1σ.
+    fn with_std(&self) -> bool {
+        matches!(self.columns, Columns::Instrument { .. })
+    }
+
+    /// Every calibrated sample of `input`, kept in memory.
+    fn in_memory(&self, input: impl Read + Send, name: &str) -> Result<Calibrated, ApplyError> {
+        let mut kept = Collect::default();
+        let applied = calibrate_stream(&self.model, input, name, &self.read, &mut kept)?;
+        Ok(collected(&kept.samples, applied, self.with_std()))
+    }
+
+    /// The calibrated samples of `input` streamed to `target` in `format`.
+    fn write(
+        &self,
+        input: impl Read + Send,
+        name: &str,
+        format: &SamplesFormat,
+        target: &SamplesTarget,
+    ) -> Result<Applied, ApplyError> {
+        match format {
+            SamplesFormat::Csv => write_streamed(
                 target,
                 |body| {
-                    let mut rows = CsvRows { body, columns };
-                    calibrate_stream(&model, input, name, &options, &mut rows)
+                    let mut rows = CsvRows {
+                        body,
+                        columns: self.columns,
+                    };
+                    calibrate_stream(&self.model, input, name, &self.read, &mut rows)
                 },
-                |applied| instrument_header(calibration, calibration_sha256, name, applied),
-            )
-        }
-        SamplesFormat::Cdf(options) => {
-            let model = Model::Instrument(Box::new(InstrumentModel::new(calibration)));
-            let read = read_options(
-                calibration.provenance.conversion_nt_per_count,
-                calibration.part.as_ref(),
-            );
-            let out_of_range = cdf::instrument_out_of_range(calibration);
-            let mut columns =
-                CdfColumns::new(target, options, &calibration.release, out_of_range, true)?;
-            let applied = calibrate_stream(&model, input, name, &read, &mut columns)?;
-            let source = cdf::instrument_source(calibration, calibration_sha256);
-            let temperature = calibration.temperature_csv_column();
-            write_cdf(columns, &applied, &source, options, &temperature, target)?;
-            Ok(applied)
+                |applied| (self.header)(applied),
+            ),
+            SamplesFormat::Cdf(options) => {
+                let out_of_range = &*self.out_of_range;
+                let mut columns =
+                    CdfColumns::new(target, options, self.release, out_of_range, self.with_std())?;
+                let applied = calibrate_stream(&self.model, input, name, &self.read, &mut columns)?;
+                let streamed = columns.finish()?;
+                let file = cdf::product(
+                    streamed.columns,
+                    streamed.start,
+                    &applied.input_sha256,
+                    &self.source,
+                    options,
+                    &self.temperature_name,
+                );
+                write_assembled(target, |out| crate::data::cdf::write_cdf(&file, out))?;
+                Ok(applied)
+            }
         }
     }
 }
