@@ -2,9 +2,13 @@
 //! file with the digital twin, analyse all 36 steps and write every output, in process through
 //! `fluxcamp::cli::run::run_to` on rayon's default pool (one worker per core).
 //!
-//! `cargo bench --bench run` does one warm-up and then 7 timed runs, and prints:
-//! - the minimum, median and maximum wall time [s] (target ≤ 1.5 s on 2 cores),
-//! - the `timings:` line of the median run,
+//! `cargo bench --bench run` does one warm-up and then 7 timed runs predicting afresh
+//! (`--no-cache`) and 7 with the prediction in a cache (a temporary FLUXCAMP_CACHE_DIR the
+//! warm-up filled), and prints:
+//! - the minimum, median and maximum wall time [s] of each (targets ≤ 1.5 s afresh and
+//!   ≤ 0.2 s from the cache on 2 cores), and of 7 runs of the binary as its own process from
+//!   the cache (start and exit included),
+//! - the `timings:` line of each median run,
 //! - the peak resident memory of the bench process, `VmHWM` from `/proc/self/status`,
 //!   (target ≤ 300 MB; "unavailable" off Linux),
 //! - the peak resident memory of the `fluxcamp` binary doing the same run as its own process,
@@ -21,14 +25,16 @@ use std::time::Instant;
 
 const TIMED_RUNS: usize = 7;
 const TARGET_WALL_S: f64 = 1.5;
+const TARGET_CACHED_WALL_S: f64 = 0.2;
 const TARGET_PEAK_MB: f64 = 300.0;
 
 fn campaign() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("campaigns/mascot_2014.camp")
 }
 
-/// One in-process run into `out`: its wall time [s] and everything it reported.
-fn run_once(out: &Path) -> (f64, String) {
+/// One in-process run into `out`, with the prediction's cache or without: its wall time [s]
+/// and everything it reported.
+fn run_once(out: &Path, cached: bool) -> (f64, String) {
     let args = RunArgs {
         campaign: campaign(),
         data: None,
@@ -39,6 +45,7 @@ fn run_once(out: &Path) -> (f64, String) {
         timings: true,
         pdf: false,
         format: fluxcamp::cli::run::RunFormat::Text,
+        no_cache: !cached,
     };
     let mut report = Vec::new();
     let started = Instant::now();
@@ -91,7 +98,7 @@ fn main() {
     let benchmarking = std::env::args().skip(1).any(|a| a == "--bench");
     let dir = tempfile::tempdir().expect("temporary directory");
     if !benchmarking {
-        let (wall_s, _) = run_once(&dir.path().join("smoke"));
+        let (wall_s, _) = run_once(&dir.path().join("smoke"), false);
         println!("run/mascot_2014: one run (smoke test, no --bench) in {wall_s:.3} s: ok");
         return;
     }
@@ -100,21 +107,53 @@ fn main() {
     println!(
         "run/mascot_2014: the whole campaign in process, {workers} workers, 1 warm-up + {TIMED_RUNS} timed runs"
     );
-    run_once(&dir.path().join("warm-up"));
-    let mut runs: Vec<(f64, String)> = (0..TIMED_RUNS)
-        .map(|i| run_once(&dir.path().join(format!("run-{i}"))))
-        .collect();
-    runs.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let (min, max) = (runs[0].0, runs[runs.len() - 1].0);
-    let (median, median_report) = &runs[runs.len() / 2];
-    println!(
-        "  wall: min {min:.3} s, median {median:.3} s, max {max:.3} s (target ≤ {TARGET_WALL_S} s on 2 cores: median {})",
-        verdict(*median <= TARGET_WALL_S)
-    );
-    match median_report.lines().find(|l| l.starts_with("timings:")) {
-        Some(line) => println!("  median run {line}"),
-        None => println!("  median run printed no timings: line"),
+    // SAFETY: no other thread runs yet (rayon's pool starts with the first run).
+    unsafe { std::env::set_var("FLUXCAMP_CACHE_DIR", dir.path().join("cache")) };
+    run_once(&dir.path().join("warm-up"), true);
+    for (cached, target) in [(false, TARGET_WALL_S), (true, TARGET_CACHED_WALL_S)] {
+        let mut runs: Vec<(f64, String)> = (0..TIMED_RUNS)
+            .map(|i| run_once(&dir.path().join(format!("run-{cached}-{i}")), cached))
+            .collect();
+        runs.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let (min, max) = (runs[0].0, runs[runs.len() - 1].0);
+        let (median, median_report) = &runs[runs.len() / 2];
+        let what = if cached {
+            "prediction from the cache"
+        } else {
+            "predicted afresh"
+        };
+        println!(
+            "  wall, {what}: min {min:.3} s, median {median:.3} s, max {max:.3} s (target ≤ {target} s on 2 cores: median {})",
+            verdict(*median <= target)
+        );
+        match median_report.lines().find(|l| l.starts_with("timings:")) {
+            Some(line) => println!("    median run {line}"),
+            None => println!("    median run printed no timings: line"),
+        }
     }
+    let mut process: Vec<f64> = (0..TIMED_RUNS)
+        .map(|i| {
+            let started = Instant::now();
+            let status = Command::new(env!("CARGO_BIN_EXE_fluxcamp"))
+                .arg("run")
+                .arg(campaign())
+                .arg("--out")
+                .arg(dir.path().join(format!("process-{i}")))
+                .stderr(std::process::Stdio::null())
+                .status()
+                .expect("start fluxcamp");
+            assert!(status.success(), "fluxcamp run exited {status}");
+            started.elapsed().as_secs_f64()
+        })
+        .collect();
+    process.sort_by(f64::total_cmp);
+    println!(
+        "  wall of `fluxcamp run` as its own process, prediction from the cache: min {:.3} s, median {:.3} s, max {:.3} s (target ≤ {TARGET_CACHED_WALL_S} s: median {})",
+        process[0],
+        process[TIMED_RUNS / 2],
+        process[TIMED_RUNS - 1],
+        verdict(process[TIMED_RUNS / 2] <= TARGET_CACHED_WALL_S)
+    );
     match peak_rss_kb() {
         Some(kb) => println!(
             "  peak resident memory of the bench process (VmHWM): {:.1} MB ({kb} kB) (target ≤ {TARGET_PEAK_MB} MB: {})",

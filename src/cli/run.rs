@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use crate::interpret::write::{WriteOptions, check_output_folder, replaceable, write_outputs_with};
-use crate::interpret::{SourceChoice, SourceProblem, execute, open_source};
+use crate::interpret::{ExecuteOptions, SourceChoice, SourceProblem, execute_with, open_source};
 
 /// Arguments of `fluxcamp run`.
 #[derive(Debug, Clone, clap::Args)]
@@ -46,6 +46,11 @@ pub struct RunArgs {
     /// provenance, the files written), for scripts.
     #[arg(long, value_enum, default_value_t = RunFormat::Text)]
     pub format: RunFormat,
+    /// Predict every step's statistical part afresh, neither reading nor writing the cache
+    /// (FLUXCAMP_CACHE_DIR, else `$XDG_CACHE_HOME/fluxcamp`, else `~/.cache/fluxcamp`);
+    /// the results are the same bytes either way.
+    #[arg(long)]
+    pub no_cache: bool,
 }
 
 /// What `fluxcamp run` prints besides its messages on stderr.
@@ -135,18 +140,21 @@ pub fn run_to(args: &RunArgs, err: &mut dyn Write) -> u8 {
     let bar = super::common::Bar(super::common::progress_bar(0));
     let source = opened.source.as_ref();
     let twin = opened.twin.as_ref();
+    let options = ExecuteOptions {
+        prediction_cache: (!args.no_cache).then(super::common::cache_dir).flatten(),
+    };
     let mut run = match args.jobs {
         Some(jobs) => match rayon::ThreadPoolBuilder::new()
             .num_threads(jobs.max(1))
             .build()
         {
-            Ok(pool) => pool.install(|| execute(&plan, bytes, source, twin, &bar)),
+            Ok(pool) => pool.install(|| execute_with(&plan, bytes, source, twin, &bar, &options)),
             Err(e) => {
                 let _ = writeln!(err, "error: cannot start {jobs} workers: {e}");
                 return 2;
             }
         },
-        None => execute(&plan, bytes, source, twin, &bar),
+        None => execute_with(&plan, bytes, source, twin, &bar, &options),
     };
     run.timings.check_s = check_s;
     run.timings.plan_s = plan_s;
@@ -211,7 +219,7 @@ pub fn run_to(args: &RunArgs, err: &mut dyn Write) -> u8 {
         let _ = writeln!(
             err,
             "timings: parse and check {}, plan {}, {} {} and analysis {} (summed over steps; \
-             {} wall on {workers} workers), thermal fits {}, figures: data {} and render {} \
+             {} wall on {workers} workers, the prediction {} beside them), thermal fits {}, figures: data {} and render {} \
              ({} figures), report {}, write {}, total {}",
             ms(timings.check_s),
             ms(timings.plan_s),
@@ -226,6 +234,11 @@ pub fn run_to(args: &RunArgs, err: &mut dyn Write) -> u8 {
             ms(timings.data_s),
             ms(timings.analysis_s),
             ms(timings.measurement_wall_s),
+            if timings.prediction_cached {
+                format!("read from the cache in {}", ms(timings.prediction_s))
+            } else {
+                ms(timings.prediction_s)
+            },
             ms(timings.thermal_s),
             ms(timings.figures_s),
             ms(timings.render_s),

@@ -15,6 +15,7 @@ mod housekeeping;
 mod leak;
 mod measure;
 pub mod pdf;
+pub mod prediction;
 pub mod simulate;
 pub mod source;
 mod uncertainty;
@@ -56,10 +57,15 @@ pub struct Timings {
     pub data_s: f64,
     /// Analysing them, summed over steps.
     pub analysis_s: f64,
-    /// Wall time of the parallel measurement steps.
+    /// Wall time of the parallel measurement steps (and the prediction beside them).
     pub measurement_wall_s: f64,
-    /// The thermal fits.
+    /// The thermal fits and every result's uncertainty parts.
     pub thermal_s: f64,
+    /// Predicting every step's statistical part (beside the measurement steps, on the same
+    /// workers), or reading it from the cache.
+    pub prediction_s: f64,
+    /// Whether the prediction was read from the cache.
+    pub prediction_cached: bool,
     /// Filling the figures' data.
     pub figures_s: f64,
     /// Drawing the figures as SVG.
@@ -139,6 +145,13 @@ fn internal_error(panic: &(dyn std::any::Any + Send)) -> String {
     format!("internal error ({what}); this is a defect of fluxcamp, please report it with the data")
 }
 
+/// How a plan is executed, beyond its source.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct ExecuteOptions {
+    /// Where predictions are cached ([`prediction`]); `None` predicts every time.
+    pub prediction_cache: Option<std::path::PathBuf>,
+}
+
 /// Executes `plan` (lowered from the campaign whose file held `campaign_bytes`) against
 /// `source`: every measurement step, the thermal fits, the figures and the report. `twin` is
 /// the truth the source simulates from, where it does: its noise model gives every result its
@@ -150,27 +163,62 @@ pub fn execute(
     twin: Option<&TwinTruth>,
     progress: &dyn Progress,
 ) -> Run {
+    execute_with(
+        plan,
+        campaign_bytes,
+        source,
+        twin,
+        progress,
+        &ExecuteOptions::default(),
+    )
+}
+
+/// [`execute`] with `options`: the same results, bytes for bytes, whatever they are.
+pub fn execute_with(
+    plan: &Plan,
+    campaign_bytes: &[u8],
+    source: &dyn DataSource,
+    twin: Option<&TwinTruth>,
+    progress: &dyn Progress,
+    options: &ExecuteOptions,
+) -> Run {
     let mut timings = Timings::default();
     let row_start = &plan.recordings.row_start_s;
     let channels = &ChannelNames::of(plan);
     let wall = Instant::now();
     progress.started(plan.steps.iter().filter(|s| s.file().is_some()).count());
-    let mut measured: Vec<Measured> = plan
-        .steps
-        .par_iter()
-        .enumerate()
-        .filter(|(_, s)| s.file().is_some())
-        .map(|(i, step)| {
-            // A panic is a defect, but it fails its own step only: the others are written.
-            let measured = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                let figures = plan.reports_separately(step);
-                measure(i, step, figures, channels, source, row_start)
-            }))
-            .unwrap_or_else(|panic| Measured::failed(i, internal_error(panic.as_ref())));
-            progress.step_done(&step.id);
-            measured
-        })
-        .collect();
+    // The prediction needs the plan and the twin only: it runs beside the measurements.
+    let (prediction, mut measured) = rayon::join(
+        || {
+            let started = Instant::now();
+            let cache = options.prediction_cache.as_deref();
+            (
+                prediction::predicted_parts(plan, twin, cache),
+                started.elapsed().as_secs_f64(),
+            )
+        },
+        || -> Vec<Measured> {
+            plan.steps
+                .par_iter()
+                .enumerate()
+                .filter(|(_, s)| s.file().is_some())
+                .map(|(i, step)| {
+                    // A panic is a defect, but it fails its own step only: the others are
+                    // written.
+                    let measured = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                        let figures = plan.reports_separately(step);
+                        measure(i, step, figures, channels, source, row_start)
+                    }))
+                    .unwrap_or_else(|panic| Measured::failed(i, internal_error(panic.as_ref())));
+                    progress.step_done(&step.id);
+                    measured
+                })
+                .collect()
+        },
+    );
+    let (prediction, prediction_s) = prediction;
+    timings.prediction_s = prediction_s;
+    timings.prediction_cached = prediction.cached;
     progress.finished();
     timings.measurement_wall_s = wall.elapsed().as_secs_f64();
     timings.data_s = measured.iter().map(|m| m.data_s).sum();
@@ -311,7 +359,7 @@ pub fn execute(
             }),
         }
     }
-    uncertainty::attach(plan, twin, &mut results);
+    uncertainty::attach(plan, twin, prediction.parts.as_ref(), &mut results);
     timings.thermal_s = thermal_started.elapsed().as_secs_f64();
     match serde_json::to_value(&results) {
         Ok(json) => {

@@ -247,29 +247,21 @@ fn thermal_from_inputs(
     })
 }
 
-/// Gives every result of `results` its parts and total.
-pub(super) fn attach(plan: &Plan, truth: Option<&TwinTruth>, results: &mut Results) {
+/// Gives every result of `results` its parts and total; `predicted` is the statistical part
+/// the noise model predicts ([`super::prediction::predicted_parts`]), where it predicts one.
+pub(super) fn attach(
+    plan: &Plan,
+    truth: Option<&TwinTruth>,
+    predicted: Option<&super::prediction::PredictedParts>,
+    results: &mut Results,
+) {
     let noise = crate::plan::noise::default_noise(plan, truth);
-    let statistical: BTreeMap<String, serde_json::Value> = match &noise {
-        Some((model, from)) => {
-            let prediction =
-                crate::plan::predict::predict(plan, truth, model.clone(), from.clone());
-            results.noise_model = Some(serde_json::json!({
-                "from": prediction.noise_source,
-                "model": prediction.noise,
-            }));
-            prediction
-                .steps
-                .iter()
-                .filter_map(|s| {
-                    Some((
-                        s.id.clone(),
-                        serde_json::to_value(s.predicted.as_ref()?).ok()?,
-                    ))
-                })
-                .collect()
+    let statistical: BTreeMap<String, serde_json::Value> = match (&noise, predicted) {
+        (Some(_), Some(predicted)) => {
+            results.noise_model = Some(predicted.noise_model.clone());
+            predicted.steps.clone()
         }
-        None => BTreeMap::new(),
+        _ => BTreeMap::new(),
     };
     let mut statistical = statistical;
     if noise.is_none() {
