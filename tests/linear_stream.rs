@@ -507,10 +507,97 @@ fn analyse_linear_streams_a_file_of_several_chunks_to_the_in_memory_numbers() {
     assert_eq!(read, samples, "the file holds the samples exactly");
     let options = LinearOptions::default();
     let reference = calibrate_linear(&samples, &r_nom, &options).unwrap();
-    // Once, keeping the used samples; and twice, reading the file again for the residuals.
+    // Keeping the used samples in memory; and keeping none there, all in the scratch file.
     let streamed = fluxcamp::interpret::analyse::linear(&path, 1.0, &r_nom, &options).unwrap();
     assert_agree(&streamed, &reference, &samples);
     let twice =
         fluxcamp::interpret::analyse::linear_retaining(&path, 1.0, &r_nom, &options, 0).unwrap();
     assert_agree(&twice, &reference, &samples);
+}
+
+/// A [`UsedSampleSpill`] in memory that fails its `fail_append`-th append (counting from 1) or
+/// its replay, as a full disk would.
+struct MemorySpill {
+    kept: Vec<(f64, Vector3<f64>, Vector3<f64>)>,
+    appends: usize,
+    fail_append: Option<usize>,
+    fail_replay: bool,
+}
+
+impl MemorySpill {
+    fn boxed(fail_append: Option<usize>, fail_replay: bool) -> Box<dyn UsedSampleSpill> {
+        Box::new(MemorySpill {
+            kept: Vec::new(),
+            appends: 0,
+            fail_append,
+            fail_replay,
+        })
+    }
+}
+
+impl UsedSampleSpill for MemorySpill {
+    fn append(&mut self, run: UsedSamples<'_>) -> Result<(), String> {
+        self.appends += 1;
+        if Some(self.appends) == self.fail_append {
+            return Err("no space left on device".into());
+        }
+        for ((t, r), f) in run.t_s.iter().zip(run.raw_ent).zip(run.field_nt) {
+            self.kept.push((*t, *r, *f));
+        }
+        Ok(())
+    }
+
+    fn replay(&mut self, each: &mut dyn FnMut(UsedSamples<'_>)) -> Result<(), String> {
+        // Half of it handed back, then the failure: what was handed back must not count.
+        for (k, run) in self.kept.chunks(97).enumerate() {
+            if self.fail_replay && k * 97 >= self.kept.len() / 2 {
+                return Err("input/output error".into());
+            }
+            let t: Vec<f64> = run.iter().map(|s| s.0).collect();
+            let r: Vec<Vector3<f64>> = run.iter().map(|s| s.1).collect();
+            let f: Vec<Vector3<f64>> = run.iter().map(|s| s.2).collect();
+            each(UsedSamples {
+                t_s: &t,
+                raw_ent: &r,
+                field_nt: &f,
+            });
+        }
+        Ok(())
+    }
+}
+
+/// The used samples past a budget of 300 go to the spill and come back for the residuals: the
+/// fit needs no second pass and its numbers are those of a fit that kept every sample in
+/// memory, bit for bit. A spill that fails to keep or to give back falls back to the second
+/// pass, with the same bits again.
+#[test]
+fn used_samples_past_the_budget_come_back_from_the_spill_bit_for_bit() {
+    let (samples, r_nom) = mascot_like_lin(1, 3);
+    let options = LinearOptions::default();
+    let chunks = ragged_chunks(samples.len(), 11);
+    let bits = |c: &LinearCalibration| format!("{c:?}");
+    let in_memory = bits(&streamed_once(&samples, &chunks, &r_nom, &options).unwrap());
+    for (fail_append, fail_replay, needs_second_pass) in [
+        (None, false, false),
+        (Some(1), false, true),
+        (Some(5), false, true),
+        (None, true, true),
+    ] {
+        let mut first = LinearStream::new(&r_nom, &options)
+            .unwrap()
+            .retaining(300)
+            .spilling(MemorySpill::boxed(fail_append, fail_replay));
+        for c in &chunks {
+            first.push(&slice(&samples, c.clone())).unwrap();
+        }
+        let mut second = first.finish().unwrap();
+        let case = format!("append fails at {fail_append:?}, replay fails {fail_replay}");
+        assert_eq!(second.needs_samples(), needs_second_pass, "{case}");
+        if second.needs_samples() {
+            for c in &chunks {
+                second.push(&slice(&samples, c.clone())).unwrap();
+            }
+        }
+        assert_eq!(bits(&second.finish().unwrap()), in_memory, "{case}");
+    }
 }

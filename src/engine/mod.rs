@@ -21,7 +21,7 @@ pub use error::EngineError;
 pub use frame::{AxisMapping, CoilAxis, MappingError, SensorAxis, SignedAxis};
 pub use linear::{
     LinearCalibration, LinearOptions, LinearStream, ResidualStream, RunTrend, RunsCalibration,
-    calibrate_linear, calibrate_linear_runs,
+    UsedSampleSpill, UsedSamples, calibrate_linear, calibrate_linear_runs,
 };
 pub use offset::{OffsetCalibration, OffsetMethod, OffsetOptions, OffsetPair, calibrate_offset};
 pub use samples::Samples;

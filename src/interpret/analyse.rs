@@ -185,8 +185,10 @@ pub fn analyse_file<'a, T>(
 
 /// The linear calibration of the measurement `input`, taken in a position with `r_nom`: the same
 /// numbers as [`crate::engine::calibrate_linear`] on the whole file (to 1e-12 relative),
-/// streamed: the fit, then its residuals from the samples the fit kept or, for a file longer
-/// than that budget, from a second reading, refused if the file changed in between.
+/// streamed: the file is read once, the fit gathered as it goes, and its residuals found from
+/// the used samples it kept (in memory up to a budget, past it as their bits in a scratch file
+/// the system removes); only where no scratch file can be written is the file read a second
+/// time, refused if it changed in between.
 pub fn linear<'a>(
     input: impl Into<Input<'a>>,
     conversion_nt_per_count: f64,
@@ -202,8 +204,8 @@ pub fn linear<'a>(
     )
 }
 
-/// [`linear`], keeping up to `retain_samples` used samples for the residuals instead of the
-/// default budget (0: the file is always read twice).
+/// [`linear`], keeping up to `retain_samples` used samples in memory for the residuals instead
+/// of the default budget, the rest in the scratch file (0: all of them there).
 pub fn linear_retaining<'a>(
     input: impl Into<Input<'a>>,
     conversion_nt_per_count: f64,
@@ -224,6 +226,10 @@ pub fn linear_retaining<'a>(
     let mut fit = LinearStream::new(r_nom, options)
         .map_err(engine)?
         .retaining(retain_samples);
+    // Past the budget, the used samples go to a scratch file; without one, a second reading.
+    if let Ok(spill) = super::spill::FileSpill::new() {
+        fit = fit.spilling(Box::new(spill));
+    }
     let first = stream_file(input, &read_options, |chunk| fit.push(chunk))?;
     let mut residuals = fit.finish().map_err(engine)?;
     if residuals.needs_samples() {

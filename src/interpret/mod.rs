@@ -18,6 +18,7 @@ pub mod pdf;
 pub mod prediction;
 pub mod simulate;
 pub mod source;
+mod spill;
 mod uncertainty;
 pub mod write;
 

@@ -6,7 +6,10 @@ use nalgebra::Matrix3;
 mod factor;
 mod stream;
 
-pub use stream::{DEFAULT_PIECE_SAMPLES, DEFAULT_RETAINED_SAMPLES, LinearStream, ResidualStream};
+pub use stream::{
+    DEFAULT_PIECE_SAMPLES, DEFAULT_RETAINED_SAMPLES, LinearStream, ResidualStream, UsedSampleSpill,
+    UsedSamples,
+};
 
 use crate::engine::EngineError;
 use crate::engine::samples::{Samples, mean};

@@ -247,6 +247,7 @@ pub(super) fn solve(
 
 /// The largest and smallest residual `B^c − Φ B^r − Σ d_k τ^k` per axis, over the samples
 /// pushed.
+#[derive(Clone)]
 pub(super) struct ResidualExtremes {
     /// Trend coefficients padded to the highest order, so the loop has constant bounds.
     trend: [[f64; 3]; MAX_TREND_ORDER + 1],

@@ -33,9 +33,43 @@ const FOLD_BLOCKS: usize = 64;
 /// read in bounded memory too. A block of the report's programs is a few hundred samples.
 pub const DEFAULT_PIECE_SAMPLES: usize = 1 << 17;
 
-/// Used samples kept for the residual pass by default: 2¹⁹ (28 MiB), so a file of up to
-/// about half a million samples is read once; a longer one is read a second time.
+/// Used samples kept in memory for the residual pass by default: 2¹⁹ (28 MiB), so a file of
+/// up to about half a million samples is read once; past it, the used samples go to the
+/// fit's [`UsedSampleSpill`] where it has one, else the file is read a second time.
 pub const DEFAULT_RETAINED_SAMPLES: usize = 1 << 19;
+
+/// Where a streamed linear fit keeps its used samples past the in-memory budget, so that the
+/// residual pass reads them back rather than parsing the file again (a scratch file, say: the
+/// engine does no I/O, the caller gives one). A failure to keep or read them is no error of
+/// the fit: it falls back to a second reading of the file.
+pub trait UsedSampleSpill: Send {
+    /// Appends used samples, in order.
+    fn append(&mut self, samples: UsedSamples<'_>) -> Result<(), String>;
+
+    /// Every appended sample again, in order, a run at a time; the bits as appended.
+    fn replay(&mut self, each: &mut dyn FnMut(UsedSamples<'_>)) -> Result<(), String>;
+}
+
+/// A run of used samples of a linear fit, the three slices of one length.
+#[derive(Debug, Clone, Copy)]
+pub struct UsedSamples<'a> {
+    /// Time of each \[s\].
+    pub t_s: &'a [f64],
+    /// Raw output of each \[enT\].
+    pub raw_ent: &'a [Vector3<f64>],
+    /// Applied field of each, coil coordinates \[nT\].
+    pub field_nt: &'a [Vector3<f64>],
+}
+
+/// Where the used samples of the fit are for its residual pass.
+enum Kept {
+    /// In memory, while within the budget.
+    Memory(Retained),
+    /// In the spill, past the budget.
+    Spilled(Box<dyn UsedSampleSpill>),
+    /// Nowhere: the residual pass needs the samples again.
+    Dropped,
+}
 
 /// The used samples of the fit, kept while there are no more than a budget of them, so the
 /// residual pass needs no second reading.
@@ -232,9 +266,11 @@ pub struct LinearStream {
     piece_samples: usize,
     /// The raw statistics of the open block's pieces factored so far.
     block_raw: BlockRaw,
-    /// Every used sample so far, while within `retain_samples`; `None` once past it.
-    retained: Option<Retained>,
+    /// Every used sample so far: in memory while within `retain_samples`, then in the spill.
+    kept: Kept,
     retain_samples: usize,
+    /// Where the used samples go past `retain_samples`, until they do.
+    spill: Option<Box<dyn UsedSampleSpill>>,
 }
 
 impl LinearStream {
@@ -243,11 +279,18 @@ impl LinearStream {
         Self::with_piece_samples(r_nom, options, DEFAULT_PIECE_SAMPLES)
     }
 
-    /// Keeps up to `samples` used samples (instead of [`DEFAULT_RETAINED_SAMPLES`]) so that
-    /// the residual pass needs no second reading; 0 always reads twice.
+    /// Keeps up to `samples` used samples in memory (instead of [`DEFAULT_RETAINED_SAMPLES`])
+    /// so that the residual pass needs no second reading; past them, the spill takes them
+    /// ([`Self::spilling`]) or the residual pass needs the samples again.
     pub fn retaining(mut self, samples: usize) -> Self {
         self.retain_samples = samples;
-        self.retained = (samples > 0).then(Retained::default);
+        self
+    }
+
+    /// Keeps the used samples past the in-memory budget in `spill`, so the residual pass
+    /// needs no second reading whatever the length of the file.
+    pub fn spilling(mut self, spill: Box<dyn UsedSampleSpill>) -> Self {
+        self.spill = Some(spill);
         self
     }
 
@@ -289,8 +332,9 @@ impl LinearStream {
             stack: FactorStack::new(n_cols, Some(FOLD_BLOCKS * n_cols)),
             piece_samples,
             block_raw: BlockRaw::EMPTY,
-            retained: Some(Retained::default()),
+            kept: Kept::Memory(Retained::default()),
             retain_samples: DEFAULT_RETAINED_SAMPLES,
+            spill: None,
         })
     }
 
@@ -382,18 +426,52 @@ impl LinearStream {
         self.stack.push(&factor.z);
         self.block_raw
             .merge(len, &factor.raw_mean_ent, &factor.raw_std_ent);
-        if let Some(kept) = self.retained.as_mut() {
-            if kept.t_s.len() + len <= self.retain_samples {
-                kept.t_s.extend_from_slice(&self.settled.t_s);
-                kept.raw_ent.extend_from_slice(&self.settled.raw_ent);
-                kept.field_nt.extend_from_slice(&self.settled.field_nt);
-            } else {
-                self.retained = None;
-            }
-        }
+        self.keep_settled();
         self.last_used_t = self.settled.t_s[len - 1];
         self.n_used += len;
         self.settled.clear();
+    }
+
+    /// Keeps the settled samples just factored for the residual pass: in memory while within
+    /// the budget, then (with those in memory before them) in the spill, else nowhere.
+    fn keep_settled(&mut self) {
+        let settled = &self.settled;
+        let append = |spill: &mut Box<dyn UsedSampleSpill>, samples: &Retained| {
+            spill.append(UsedSamples {
+                t_s: &samples.t_s,
+                raw_ent: &samples.raw_ent,
+                field_nt: &samples.field_nt,
+            })
+        };
+        let append_settled = |spill: &mut Box<dyn UsedSampleSpill>| {
+            spill.append(UsedSamples {
+                t_s: &settled.t_s,
+                raw_ent: &settled.raw_ent,
+                field_nt: &settled.field_nt,
+            })
+        };
+        self.kept = match std::mem::replace(&mut self.kept, Kept::Dropped) {
+            Kept::Memory(mut kept) if kept.t_s.len() + settled.len() <= self.retain_samples => {
+                kept.t_s.extend_from_slice(&settled.t_s);
+                kept.raw_ent.extend_from_slice(&settled.raw_ent);
+                kept.field_nt.extend_from_slice(&settled.field_nt);
+                Kept::Memory(kept)
+            }
+            Kept::Memory(kept) => match self.spill.take() {
+                Some(mut spill) => {
+                    match append(&mut spill, &kept).and_then(|()| append_settled(&mut spill)) {
+                        Ok(()) => Kept::Spilled(spill),
+                        Err(_) => Kept::Dropped,
+                    }
+                }
+                None => Kept::Dropped,
+            },
+            Kept::Spilled(mut spill) => match append_settled(&mut spill) {
+                Ok(()) => Kept::Spilled(spill),
+                Err(_) => Kept::Dropped,
+            },
+            Kept::Dropped => Kept::Dropped,
+        };
     }
 
     /// Solves the fit; the second pass over the same samples finds the residual extremes.
@@ -466,14 +544,29 @@ impl LinearStream {
             mean_sensor_temperature_c: self.sensor_temperature_sum / n,
         };
         let mut fitted = solve(gathered, &self.r_nom, &self.options)?;
-        let complete = match self.retained.take() {
-            Some(kept) => {
+        let r_nom = self.r_nom;
+        let complete = match std::mem::replace(&mut self.kept, Kept::Dropped) {
+            Kept::Memory(kept) => {
                 for ((t, raw), field) in kept.t_s.iter().zip(&kept.raw_ent).zip(&kept.field_nt) {
-                    fitted.extremes.push(&(self.r_nom * field), *t, raw);
+                    fitted.extremes.push(&(r_nom * field), *t, raw);
                 }
                 true
             }
-            None => false,
+            Kept::Spilled(mut spill) => {
+                // Found on a copy, so that a spill failing part way leaves the extremes to
+                // the second reading untouched.
+                let mut extremes = fitted.extremes.clone();
+                let replayed = spill.replay(&mut |run| {
+                    for ((t, raw), field) in run.t_s.iter().zip(run.raw_ent).zip(run.field_nt) {
+                        extremes.push(&(r_nom * field), *t, raw);
+                    }
+                });
+                if replayed.is_ok() {
+                    fitted.extremes = extremes;
+                }
+                replayed.is_ok()
+            }
+            Kept::Dropped => false,
         };
         Ok(ResidualStream {
             fitted,
