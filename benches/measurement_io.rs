@@ -8,7 +8,7 @@
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use fluxcamp::data::twin::{FieldProgram, MeasurementSetup, Orientation, TwinTruth, simulate};
-use fluxcamp::data::{Measurement, read_measurement, write_measurement};
+use fluxcamp::data::{Measurement, read_measurement_sized, write_measurement};
 use fluxcamp::engine::CoilAxis;
 use nalgebra::Matrix3;
 use std::collections::BTreeMap;
@@ -51,7 +51,13 @@ fn bench(c: &mut Criterion) {
     let mut group = c.benchmark_group("measurement_io");
     group.throughput(Throughput::Bytes(bytes.len() as u64));
     group.bench_function(format!("read_{rows}_rows"), |b| {
-        b.iter(|| read_measurement(black_box(bytes.as_slice()), "bench.csv").unwrap())
+        // As a file is read: its size known, so the samples are given their room at once.
+        let options = fluxcamp::data::ReadOptions::default();
+        let size = Some(bytes.len() as u64);
+        b.iter(|| {
+            read_measurement_sized(black_box(bytes.as_slice()), "bench.csv", &options, size)
+                .unwrap()
+        })
     });
     group.bench_function(format!("write_{rows}_rows"), |b| {
         b.iter(|| {

@@ -11,8 +11,8 @@ pub mod twin;
 
 pub use measurement::{
     Measurement, MeasurementStream, ReadError, ReadOptions, SensorColumns, read_measurement,
-    read_measurement_file, read_measurement_file_with, read_measurement_with, write_measurement,
-    write_measurement_with,
+    read_measurement_file, read_measurement_file_with, read_measurement_sized,
+    read_measurement_with, write_measurement, write_measurement_with,
 };
 pub use root::DataRoot;
 pub use source::{DataSource, Provenance, Reading, SourceError, TwinSeed};

@@ -2,7 +2,7 @@
 //! pass, with names that cannot leave the folder.
 
 use super::fingerprint::HashingReader;
-use super::measurement::{ReadError, ReadOptions, read_measurement_with};
+use super::measurement::{ReadError, ReadOptions, read_measurement_sized};
 use super::source::{DataSource, Provenance, Reading, SourceError, TwinSeed};
 use crate::engine::Samples;
 use std::collections::{BTreeMap, BTreeSet};
@@ -221,8 +221,9 @@ impl DataSource for DataRoot {
             sensor_columns: columns.as_ref(),
         };
         // One pass: the bytes are hashed as the reader takes them, never held whole.
+        let size_bytes = file.metadata().ok().map(|m| m.len());
         let mut hashing = HashingReader::new(file);
-        let measurement = read_measurement_with(&mut hashing, &file_name, &options)?;
+        let measurement = read_measurement_sized(&mut hashing, &file_name, &options, size_bytes)?;
         self.writers
             .lock()
             .unwrap_or_else(|e| e.into_inner())

@@ -53,6 +53,22 @@ impl Samples {
         }
     }
 
+    /// Room for `additional` more samples in every column, so a reader that knows about how
+    /// many are coming fills them without growing them step by step.
+    pub fn reserve(&mut self, additional: usize) {
+        self.t_s.reserve(additional);
+        self.field_nt.reserve(additional);
+        self.raw_ent.reserve(additional);
+        self.t_sensor_c.reserve(additional);
+        self.t_coil_c.reserve(additional);
+        if let Some(p) = self.position.as_mut() {
+            p.reserve(additional);
+        }
+        if let Some(f) = self.freq_hz.as_mut() {
+            f.reserve(additional);
+        }
+    }
+
     /// Removes every sample and keeps the room, and which optional columns there are: a chunk
     /// of a streamed file is read into the same samples again and again.
     pub fn clear(&mut self) {

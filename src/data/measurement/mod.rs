@@ -62,7 +62,8 @@ pub fn read_measurement_file_with(
         file: name.clone(),
         source,
     })?;
-    read_measurement_with(file, &name, options)
+    let size_bytes = file.metadata().ok().map(|m| m.len());
+    read_measurement_sized(file, &name, options, size_bytes)
 }
 
 /// Reads one measurement from `input`, a stream in the measurement-file format; `name` is
@@ -77,8 +78,35 @@ pub fn read_measurement_with(
     name: &str,
     options: &ReadOptions,
 ) -> Result<Measurement, ReadError> {
+    read_measurement_sized(input, name, options, None)
+}
+
+/// The most samples [`read_measurement_sized`] makes room for ahead (2²², 300 MB of columns):
+/// past them the columns grow as they fill.
+const RESERVED_SAMPLES_MAX: usize = 1 << 22;
+
+/// [`read_measurement_with`] of an input of about `size_bytes` bytes, where that is known: the
+/// samples are given room for the whole file once its first rows say how long a row is, rather
+/// than grown (and copied) as they come. The same samples either way.
+pub fn read_measurement_sized(
+    input: impl Read,
+    name: &str,
+    options: &ReadOptions,
+    size_bytes: Option<u64>,
+) -> Result<Measurement, ReadError> {
     let mut reader = SampleReader::open(input, name, options)?;
     let mut samples = reader.empty_samples();
+    let first = reader.read_chunk(&mut samples)?;
+    if let (Some(total), Some(read)) = (size_bytes, reader.bytes_read())
+        && first > 0
+        && read > 0
+    {
+        // The rest at the first rows' length, 1/64 more for rows a little shorter; never more
+        // than RESERVED_SAMPLES_MAX at once, whatever size the file claims.
+        let rest = total.saturating_sub(read) as f64 * first as f64 / read as f64;
+        let expected = (rest * (1.0 + 1.0 / 64.0)) as usize + 64;
+        samples.reserve(expected.min(RESERVED_SAMPLES_MAX));
+    }
     while reader.read_chunk(&mut samples)? > 0 {}
     Ok(Measurement {
         metadata: reader.metadata().to_vec(),
@@ -131,6 +159,39 @@ t,fld_x,fld_y,fld_z,raw_x,raw_y,raw_z,t_sensor,t_coil,position,freq_hz\n\
         let err = read(text).unwrap_err();
         let loc = err.location().expect("a format error").clone();
         (loc.line, loc.column.map(|c| c.0), err.to_string())
+    }
+
+    /// A size given (right, too small, too large, or none) changes the room the samples are
+    /// given, never the samples: a file of many slabs, rows of changing length.
+    #[test]
+    fn the_size_of_the_input_changes_no_sample() {
+        let mut text = String::from(
+            "# recorder: test\nt,fld_x,fld_y,fld_z,raw_x,raw_y,raw_z,t_sensor,t_coil\n",
+        );
+        for i in 0..60_000 {
+            let raw = if i < 5_000 {
+                "1".to_owned()
+            } else {
+                format!("{}", 1.0 / (i as f64 + 0.3))
+            };
+            text.push_str(&format!("{},0,0,0,{raw},2,3,20,18\n", i as f64 * 0.1));
+        }
+        let plain = read(&text).unwrap();
+        assert_eq!(plain.samples.len(), 60_000);
+        let len = text.len() as u64;
+        for size in [
+            Some(len),
+            Some(0),
+            Some(len / 100),
+            Some(len * 50),
+            Some(u64::MAX),
+            None,
+        ] {
+            let sized =
+                read_measurement_sized(text.as_bytes(), "test.csv", &ReadOptions::default(), size)
+                    .unwrap();
+            assert_eq!(sized, plain, "size {size:?}");
+        }
     }
 
     #[test]

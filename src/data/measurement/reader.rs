@@ -81,6 +81,14 @@ impl<'o, R: Read> SampleReader<'o, R> {
         }
     }
 
+    /// Bytes of the input read so far, for a CSV file (a CDF file is read whole at once).
+    pub fn bytes_read(&self) -> Option<u64> {
+        match &self.form {
+            Form::Csv(stream) => Some(stream.bytes_read()),
+            Form::Cdf(_) => None,
+        }
+    }
+
     /// Appends the next samples to `samples` (made by [`Self::empty_samples`]) and returns
     /// how many; 0 at the end of the file.
     pub fn read_chunk(&mut self, samples: &mut Samples) -> Result<usize, ReadError> {

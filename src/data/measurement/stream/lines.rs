@@ -47,6 +47,8 @@ pub(super) struct Lines<R> {
     start: usize,
     end: usize,
     eof: bool,
+    /// Bytes of the stream before the buffer's first.
+    discarded: u64,
 }
 
 /// Bytes read at a time.
@@ -60,12 +62,19 @@ impl<R: Read> Lines<R> {
             start: 0,
             end: 0,
             eof: false,
+            discarded: 0,
         }
+    }
+
+    /// Bytes of the stream handed out so far (lines and slabs consumed).
+    pub(crate) fn position(&self) -> u64 {
+        self.discarded + self.start as u64
     }
 
     /// Reads more bytes after what is buffered, moving the unread rest to the front first.
     fn fill(&mut self) -> std::io::Result<()> {
         if self.start > 0 {
+            self.discarded += self.start as u64;
             self.buffer.copy_within(self.start..self.end, 0);
             self.end -= self.start;
             self.start = 0;

@@ -192,6 +192,11 @@ impl<'o, R: Read> MeasurementStream<'o, R> {
         self.rows_read
     }
 
+    /// Bytes of the input read so far: comments, header and the rows handed out.
+    pub fn bytes_read(&self) -> u64 {
+        self.lines.position()
+    }
+
     /// The input, positioned after what the reader took from it.
     pub fn into_inner(self) -> R {
         self.lines.reader
