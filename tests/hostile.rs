@@ -2,11 +2,13 @@
 //! outside the output folder, samples that killed, hung or poisoned a run, and what a rerun or
 //! a second command must not overwrite.
 
+mod common;
+
 use fluxcamp::engine::frequency::{FrequencyOptions, analyse_frequency};
 use fluxcamp::engine::{OffsetOptions, OffsetPair, Samples, calibrate_offset};
 use nalgebra::Vector3;
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Output};
 use std::time::{Duration, Instant};
 
@@ -48,24 +50,6 @@ fn poison(path: &Path, column: &str, value: &str, first: usize, every: usize) {
         out.push('\n');
     }
     std::fs::write(path, out).unwrap();
-}
-
-/// Every output file under `dir`, as (path, text).
-fn outputs(dir: &Path) -> Vec<(PathBuf, String)> {
-    let mut found = Vec::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        for entry in std::fs::read_dir(&d).unwrap() {
-            let path = entry.unwrap().path();
-            if path.is_dir() {
-                stack.push(path);
-            } else {
-                let text = std::fs::read_to_string(&path).unwrap();
-                found.push((path, text));
-            }
-        }
-    }
-    found
 }
 
 /// Bad samples in the MASCOT data fail their steps, fast, and nothing non-finite, null or
@@ -144,9 +128,10 @@ fn bad_samples_fail_their_steps_and_no_output_holds_a_non_finite_value() {
     assert_eq!(failed.len(), bad.len(), "{failed:?}");
     // The other steps are there: 19 linear steps less the two poisoned.
     assert_eq!(results["linear"].as_array().unwrap().len(), 17);
-    for (path, text) in outputs(&out) {
+    for (path, bytes) in common::read_tree(&out) {
+        let text = String::from_utf8(bytes).unwrap();
         let lower = text.to_ascii_lowercase();
-        let machine = path.extension().is_some_and(|e| e == "json" || e == "toml");
+        let machine = path.ends_with(".json") || path.ends_with(".toml");
         for word in ["nan", "inf", "null", "= \"\"", ", \"\"", "[\"\""] {
             // The report's prose names programs like NULL.MAG: only the numbers' files are
             // searched for empty values.
@@ -163,7 +148,7 @@ fn bad_samples_fail_their_steps_and_no_output_holds_a_non_finite_value() {
             let at = lower.find(word).unwrap_or(0);
             let context = &text[text.floor_char_boundary(at.saturating_sub(120))
                 ..text.ceil_char_boundary((at + 60).min(text.len()))];
-            assert!(!found, "{} holds `{word}`: …{context}…", path.display());
+            assert!(!found, "{path} holds `{word}`: …{context}…");
         }
     }
 }

@@ -3,6 +3,8 @@
 //! an entry damaged on disk is passed over, a changed twin misses, and `--no-cache` neither
 //! reads nor writes it. On TERN (two sensors' worth of steps, not MASCOT) and on MASCOT.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -34,25 +36,6 @@ fn from_cache(output: &Output) -> bool {
     String::from_utf8_lossy(&output.stderr).contains("prediction read from the cache")
 }
 
-/// Every file under `dir`, by path relative to it, with its bytes.
-fn tree(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
-    let mut files = Vec::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(folder) = stack.pop() {
-        for entry in std::fs::read_dir(&folder).unwrap() {
-            let path = entry.unwrap().path();
-            if path.is_dir() {
-                stack.push(path);
-            } else {
-                let bytes = std::fs::read(&path).unwrap();
-                files.push((path.strip_prefix(dir).unwrap().to_path_buf(), bytes));
-            }
-        }
-    }
-    files.sort();
-    files
-}
-
 /// The cache's entries.
 fn entries(cache: &Path) -> Vec<PathBuf> {
     let mut found: Vec<PathBuf> = std::fs::read_dir(cache.join("predictions"))
@@ -63,13 +46,10 @@ fn entries(cache: &Path) -> Vec<PathBuf> {
 }
 
 fn assert_same_outputs(a: &Path, b: &Path) {
-    let (a, b) = (tree(a), tree(b));
-    assert_eq!(
-        a.iter().map(|(p, _)| p).collect::<Vec<_>>(),
-        b.iter().map(|(p, _)| p).collect::<Vec<_>>()
-    );
+    let (a, b) = (common::read_tree(a), common::read_tree(b));
+    assert_eq!(a.keys().collect::<Vec<_>>(), b.keys().collect::<Vec<_>>());
     for ((path, x), (_, y)) in a.iter().zip(&b) {
-        assert!(x == y, "{} differs", path.display());
+        assert!(x == y, "{path} differs");
     }
 }
 

@@ -7,7 +7,6 @@ use fluxcamp::check::check;
 use fluxcamp::data::twin::{TwinTruth, simulate};
 use fluxcamp::data::{DataRoot, DataSource};
 use fluxcamp::interpret::simulate::setups_to_simulate;
-use std::collections::BTreeMap;
 use std::path::Path;
 use std::process::Command;
 
@@ -27,23 +26,6 @@ fn simulate_into(out: &Path, threads: &str, seed: &str) -> std::process::Output 
         .expect("the binary runs")
 }
 
-fn read_tree(root: &Path) -> BTreeMap<String, Vec<u8>> {
-    let mut files = BTreeMap::new();
-    let mut stack = vec![root.to_path_buf()];
-    while let Some(dir) = stack.pop() {
-        for entry in std::fs::read_dir(&dir).unwrap() {
-            let path = entry.unwrap().path();
-            if path.is_dir() {
-                stack.push(path);
-            } else {
-                let name = path.strip_prefix(root).unwrap().display().to_string();
-                files.insert(name, std::fs::read(&path).unwrap());
-            }
-        }
-    }
-    files
-}
-
 #[test]
 fn the_same_seed_gives_the_same_bytes_on_any_thread_count() {
     let dir = tempfile::tempdir().unwrap();
@@ -57,14 +39,14 @@ fn the_same_seed_gives_the_same_bytes_on_any_thread_count() {
         String::from_utf8_lossy(&out.stderr)
     );
     assert_eq!(simulate_into(&two, "2", "7").status.code(), Some(0));
-    let (a, b) = (read_tree(&one), read_tree(&two));
+    let (a, b) = (common::read_tree(&one), common::read_tree(&two));
     // Every file an analysis of the campaign reads, and nothing half-written.
     assert_eq!(a.len(), 33);
     assert!(a.keys().all(|k| k.ends_with(".CCR.csv")), "{:?}", a.keys());
     assert!(a == b, "the bytes differ between 1 and 2 threads");
     let other = dir.path().join("other");
     assert_eq!(simulate_into(&other, "2", "8").status.code(), Some(0));
-    assert_ne!(read_tree(&other), a);
+    assert_ne!(common::read_tree(&other), a);
 }
 
 #[test]

@@ -268,3 +268,22 @@ pub fn python_ok(script: &str, args: &[&str], needs: &str) -> String {
     );
     String::from_utf8(out.stdout).expect("UTF-8")
 }
+
+/// Every file under `root`, by its path relative to `root` (`/` between folders), with its
+/// bytes: two output folders compared whole.
+pub fn read_tree(root: &std::path::Path) -> std::collections::BTreeMap<String, Vec<u8>> {
+    let mut files = std::collections::BTreeMap::new();
+    let mut stack = vec![root.to_path_buf()];
+    while let Some(dir) = stack.pop() {
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                stack.push(path);
+            } else {
+                let name = path.strip_prefix(root).unwrap().display().to_string();
+                files.insert(name, std::fs::read(&path).unwrap());
+            }
+        }
+    }
+    files
+}
