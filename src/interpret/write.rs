@@ -338,13 +338,62 @@ fn build_outputs(
     dir: &Path,
     options: &WriteOptions,
 ) -> Result<Written, WriteError> {
-    let write = |path: PathBuf, bytes: &[u8]| {
-        write_file(&path, bytes).map_err(|source| WriteError { path, source })
-    };
     std::fs::create_dir_all(dir).map_err(|source| WriteError {
         path: dir.to_path_buf(),
         source,
     })?;
+    // The report's files and the calibration files are independent: written side by side,
+    // the warnings in the order one after the other would give them.
+    let (report, calibration) = rayon::join(
+        || write_report_files(run, dir, options),
+        || write_calibration_files(run, plan, dir, options),
+    );
+    let (report, calibration) = (report?, calibration?);
+    let mut warnings = report.warnings;
+    warnings.extend(calibration.warnings);
+    let written = Written {
+        figures: report.figures,
+        pdf_pages: report.pdf_pages,
+        warnings,
+        ..calibration
+    };
+    write_file(
+        &dir.join(OUTPUT_MARKER),
+        b"The outputs of one fluxcamp run; the next run into this folder replaces it whole.\n",
+    )
+    .map_err(|source| WriteError {
+        path: dir.join(OUTPUT_MARKER),
+        source,
+    })?;
+    sync_files(dir).map_err(|source| WriteError {
+        path: dir.to_path_buf(),
+        source,
+    })?;
+    for sub in ["figures", "parameters"] {
+        let sub = dir.join(sub);
+        if sub.is_dir() {
+            sync_dir(&sub).map_err(|source| WriteError { path: sub, source })?;
+        }
+    }
+    sync_dir(dir).map_err(|source| WriteError {
+        path: dir.to_path_buf(),
+        source,
+    })?;
+    Ok(written)
+}
+
+/// Writes `bytes` to the new file `path`, the error naming it.
+fn write_named(path: PathBuf, bytes: &[u8]) -> Result<(), WriteError> {
+    write_file(&path, bytes).map_err(|source| WriteError { path, source })
+}
+
+/// Writes `results.json`, the figures, the report and its PDF into `dir`.
+fn write_report_files(
+    run: &Run,
+    dir: &Path,
+    options: &WriteOptions,
+) -> Result<Written, WriteError> {
+    let write = write_named;
     let mut written = Written::default();
     let json = serde_json::to_string_pretty(&run.results).map_err(|e| WriteError {
         path: dir.join("results.json"),
@@ -394,6 +443,18 @@ fn build_outputs(
             }
         }
     }
+    Ok(written)
+}
+
+/// Writes the parameter files, `calibration.toml` and the SPICE frames kernel into `dir`.
+fn write_calibration_files(
+    run: &Run,
+    plan: &Plan,
+    dir: &Path,
+    options: &WriteOptions,
+) -> Result<Written, WriteError> {
+    let write = write_named;
+    let mut written = Written::default();
     let context = crate::results::parameters::Context {
         results: &run.results,
         parts: plan
@@ -503,24 +564,6 @@ fn build_outputs(
             .push(format!("{INSTRUMENT_CALIBRATION} not written: {why}")),
         Err(_) => {}
     }
-    write(
-        dir.join(OUTPUT_MARKER),
-        b"The outputs of one fluxcamp run; the next run into this folder replaces it whole.\n",
-    )?;
-    sync_files(dir).map_err(|source| WriteError {
-        path: dir.to_path_buf(),
-        source,
-    })?;
-    for sub in ["figures", "parameters"] {
-        let sub = dir.join(sub);
-        if sub.is_dir() {
-            sync_dir(&sub).map_err(|source| WriteError { path: sub, source })?;
-        }
-    }
-    sync_dir(dir).map_err(|source| WriteError {
-        path: dir.to_path_buf(),
-        source,
-    })?;
     Ok(written)
 }
 
