@@ -5,7 +5,7 @@ use crate::check::{SourceContext, check_with_sources};
 use crate::diagnostic::{Severity, render};
 use crate::syntax::Campaign;
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// A path as it may be printed: control characters escaped, so that a file name cannot move
 /// the terminal's cursor or hide what follows it.
@@ -156,15 +156,4 @@ pub fn load_checked_campaign(
             Err(1)
         }
     }
-}
-
-/// Where fluxcamp keeps what it may compute again (predictions): FLUXCAMP_CACHE_DIR, else
-/// `$XDG_CACHE_HOME/fluxcamp`, else `$HOME/.cache/fluxcamp`; `None` where none is set. An
-/// empty variable counts as unset, so `FLUXCAMP_CACHE_DIR=` falls through to the others.
-pub fn cache_dir() -> Option<PathBuf> {
-    let set = |name: &str| std::env::var_os(name).filter(|v| !v.is_empty());
-    set("FLUXCAMP_CACHE_DIR")
-        .map(PathBuf::from)
-        .or_else(|| set("XDG_CACHE_HOME").map(|d| PathBuf::from(d).join("fluxcamp")))
-        .or_else(|| set("HOME").map(|d| PathBuf::from(d).join(".cache").join("fluxcamp")))
 }

@@ -141,7 +141,9 @@ pub fn run_to(args: &RunArgs, err: &mut dyn Write) -> u8 {
     let source = opened.source.as_ref();
     let twin = opened.twin.as_ref();
     let options = ExecuteOptions {
-        prediction_cache: (!args.no_cache).then(super::common::cache_dir).flatten(),
+        prediction_cache: (!args.no_cache)
+            .then(crate::interpret::prediction::default_cache_dir)
+            .flatten(),
     };
     let mut run = match args.jobs {
         Some(jobs) => match rayon::ThreadPoolBuilder::new()

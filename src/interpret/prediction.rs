@@ -10,7 +10,7 @@
 
 use std::collections::BTreeMap;
 use std::io::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use crate::data::twin::TwinTruth;
 use crate::plan::Plan;
@@ -57,6 +57,17 @@ fn parts_sha256(parts: &PredictedParts) -> Option<String> {
     Some(crate::data::fingerprint::sha256_hex(&bytes))
 }
 
+/// Where fluxcamp caches predictions unless told otherwise: FLUXCAMP_CACHE_DIR, else
+/// `$XDG_CACHE_HOME/fluxcamp`, else `$HOME/.cache/fluxcamp`; `None` where none is set. An
+/// empty variable counts as unset, so `FLUXCAMP_CACHE_DIR=` falls through to the others.
+pub fn default_cache_dir() -> Option<PathBuf> {
+    let set = |name: &str| std::env::var_os(name).filter(|v| !v.is_empty());
+    set("FLUXCAMP_CACHE_DIR")
+        .map(PathBuf::from)
+        .or_else(|| set("XDG_CACHE_HOME").map(|d| PathBuf::from(d).join("fluxcamp")))
+        .or_else(|| set("HOME").map(|d| PathBuf::from(d).join(".cache").join("fluxcamp")))
+}
+
 /// The predicted parts of `plan` under its default noise model (the twin's, where `truth` is
 /// given, changed by the instrument block), read from the cache under `cache_dir` where an
 /// entry for exactly these inputs is there, else computed (and stored there).
@@ -71,15 +82,14 @@ pub fn predicted_parts(
             cached: false,
         };
     };
-    let key = cache_dir.map(|_| {
-        crate::data::fingerprint::sha256_hex(
+    // The entry for exactly these inputs, where there is a cache: its path and key.
+    let entry = cache_dir.map(|dir| {
+        let key = crate::data::fingerprint::sha256_hex(
             format!("{BUILD_SOURCES}\n{plan:?}\n{truth:?}\n{noise:?}\n{source}").as_bytes(),
-        )
+        );
+        (dir.join("predictions").join(format!("{key}.json")), key)
     });
-    let path = cache_dir
-        .zip(key.as_deref())
-        .map(|(dir, key)| dir.join("predictions").join(format!("{key}.json")));
-    if let Some((path, key)) = path.as_deref().zip(key.as_deref())
+    if let Some((path, key)) = &entry
         && let Some(parts) = read_entry(path, key)
     {
         return RunPrediction {
@@ -104,8 +114,8 @@ pub fn predicted_parts(
             })
             .collect(),
     };
-    if let Some((path, key)) = path.as_deref().zip(key) {
-        write_entry(path, key, &parts);
+    if let Some((path, key)) = entry {
+        write_entry(&path, key, &parts);
     }
     RunPrediction {
         parts: Some(parts),

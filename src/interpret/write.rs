@@ -357,14 +357,10 @@ fn build_outputs(
         warnings,
         ..calibration
     };
-    write_file(
-        &dir.join(OUTPUT_MARKER),
+    write_named(
+        dir.join(OUTPUT_MARKER),
         b"The outputs of one fluxcamp run; the next run into this folder replaces it whole.\n",
-    )
-    .map_err(|source| WriteError {
-        path: dir.join(OUTPUT_MARKER),
-        source,
-    })?;
+    )?;
     sync_files(dir).map_err(|source| WriteError {
         path: dir.to_path_buf(),
         source,
@@ -393,18 +389,17 @@ fn write_report_files(
     dir: &Path,
     options: &WriteOptions,
 ) -> Result<Written, WriteError> {
-    let write = write_named;
     let mut written = Written::default();
     let json = serde_json::to_string_pretty(&run.results).map_err(|e| WriteError {
         path: dir.join("results.json"),
         source: std::io::Error::other(e),
     })? + "\n";
-    write(dir.join("results.json"), json.as_bytes())?;
+    write_named(dir.join("results.json"), json.as_bytes())?;
     let figures_dir = dir.join("figures");
     for f in &run.figures {
         match &f.svg {
             Ok(svg) => {
-                write(
+                write_named(
                     figures_dir.join(format!("{}.svg", f.figure.name)),
                     svg.as_bytes(),
                 )?;
@@ -415,8 +410,8 @@ fn write_report_files(
                 .push(format!("figure {} could not be drawn: {e}", f.figure.name)),
         }
     }
-    write(dir.join("report.md"), run.report_md.as_bytes())?;
-    write(dir.join("report.html"), run.report_html.as_bytes())?;
+    write_named(dir.join("report.md"), run.report_md.as_bytes())?;
+    write_named(dir.join("report.html"), run.report_html.as_bytes())?;
     if options.pdf {
         // Printed from the staged page, so that the PDF is of this run's report and is put in
         // place with it, or not at all.
@@ -453,7 +448,6 @@ fn write_calibration_files(
     dir: &Path,
     options: &WriteOptions,
 ) -> Result<Written, WriteError> {
-    let write = write_named;
     let mut written = Written::default();
     let context = crate::results::parameters::Context {
         results: &run.results,
@@ -490,7 +484,7 @@ fn write_calibration_files(
             path: path.clone(),
             source: std::io::Error::other(e),
         })?;
-        write(path, text.as_bytes())?;
+        write_named(path, text.as_bytes())?;
         written.parameter_files += 1;
     }
     // The combined calibration needs the thermal fits: a campaign without them has none to
@@ -544,13 +538,13 @@ fn write_calibration_files(
     };
     match calibration {
         Ok(text) => {
-            write(dir.join(INSTRUMENT_CALIBRATION), text.as_bytes())?;
+            write_named(dir.join(INSTRUMENT_CALIBRATION), text.as_bytes())?;
             written.instrument_calibration = true;
             let frames = &plan.instrument.spice_frames;
             if !frames.is_empty() {
                 match frames_kernel(frames, &text, options.generated_utc.as_deref()) {
                     Ok(kernel) => {
-                        write(dir.join(FRAMES_KERNEL), kernel.as_bytes())?;
+                        write_named(dir.join(FRAMES_KERNEL), kernel.as_bytes())?;
                         written.frames_kernel = true;
                     }
                     Err(why) => written

@@ -18,7 +18,8 @@ use super::blocks::median;
 use super::factor::{FactorStack, binomial, block_factor};
 use super::model::{LinearCalibration, LinearOptions, TimeScale};
 use super::solve::{
-    Excitation, Fitted, Gathered, StatsAccumulator, Trend, check_options, fit_time_scale, solve,
+    Excitation, Fitted, Gathered, ResidualExtremes, StatsAccumulator, Trend, check_options,
+    fit_time_scale, solve,
 };
 use crate::engine::EngineError;
 use crate::engine::limits::linear_min_samples;
@@ -78,6 +79,26 @@ struct Retained {
     t_s: Vec<f64>,
     raw_ent: Vec<Vector3<f64>>,
     field_nt: Vec<Vector3<f64>>,
+}
+
+impl Retained {
+    /// The samples kept, as a run.
+    fn used(&self) -> UsedSamples<'_> {
+        UsedSamples {
+            t_s: &self.t_s,
+            raw_ent: &self.raw_ent,
+            field_nt: &self.field_nt,
+        }
+    }
+}
+
+/// The samples of `samples` a linear fit uses, as a run.
+fn used_of(samples: &Samples) -> UsedSamples<'_> {
+    UsedSamples {
+        t_s: &samples.t_s,
+        raw_ent: &samples.raw_ent,
+        field_nt: &samples.field_nt,
+    }
 }
 
 /// Count, mean and sum of squared deviations of the raw output over the pieces of one block,
@@ -436,20 +457,6 @@ impl LinearStream {
     /// the budget, then (with those in memory before them) in the spill, else nowhere.
     fn keep_settled(&mut self) {
         let settled = &self.settled;
-        let append = |spill: &mut Box<dyn UsedSampleSpill>, samples: &Retained| {
-            spill.append(UsedSamples {
-                t_s: &samples.t_s,
-                raw_ent: &samples.raw_ent,
-                field_nt: &samples.field_nt,
-            })
-        };
-        let append_settled = |spill: &mut Box<dyn UsedSampleSpill>| {
-            spill.append(UsedSamples {
-                t_s: &settled.t_s,
-                raw_ent: &settled.raw_ent,
-                field_nt: &settled.field_nt,
-            })
-        };
         self.kept = match std::mem::replace(&mut self.kept, Kept::Dropped) {
             Kept::Memory(mut kept) if kept.t_s.len() + settled.len() <= self.retain_samples => {
                 kept.t_s.extend_from_slice(&settled.t_s);
@@ -459,14 +466,17 @@ impl LinearStream {
             }
             Kept::Memory(kept) => match self.spill.take() {
                 Some(mut spill) => {
-                    match append(&mut spill, &kept).and_then(|()| append_settled(&mut spill)) {
+                    let appended = spill
+                        .append(kept.used())
+                        .and_then(|()| spill.append(used_of(settled)));
+                    match appended {
                         Ok(()) => Kept::Spilled(spill),
                         Err(_) => Kept::Dropped,
                     }
                 }
                 None => Kept::Dropped,
             },
-            Kept::Spilled(mut spill) => match append_settled(&mut spill) {
+            Kept::Spilled(mut spill) => match spill.append(used_of(settled)) {
                 Ok(()) => Kept::Spilled(spill),
                 Err(_) => Kept::Dropped,
             },
@@ -545,22 +555,21 @@ impl LinearStream {
         };
         let mut fitted = solve(gathered, &self.r_nom, &self.options)?;
         let r_nom = self.r_nom;
+        let push = |extremes: &mut ResidualExtremes, run: UsedSamples<'_>| {
+            for ((t, raw), field) in run.t_s.iter().zip(run.raw_ent).zip(run.field_nt) {
+                extremes.push(&(r_nom * field), *t, raw);
+            }
+        };
         let complete = match std::mem::replace(&mut self.kept, Kept::Dropped) {
             Kept::Memory(kept) => {
-                for ((t, raw), field) in kept.t_s.iter().zip(&kept.raw_ent).zip(&kept.field_nt) {
-                    fitted.extremes.push(&(r_nom * field), *t, raw);
-                }
+                push(&mut fitted.extremes, kept.used());
                 true
             }
             Kept::Spilled(mut spill) => {
                 // Found on a copy, so that a spill failing part way leaves the extremes to
                 // the second reading untouched.
                 let mut extremes = fitted.extremes.clone();
-                let replayed = spill.replay(&mut |run| {
-                    for ((t, raw), field) in run.t_s.iter().zip(run.raw_ent).zip(run.field_nt) {
-                        extremes.push(&(r_nom * field), *t, raw);
-                    }
-                });
+                let replayed = spill.replay(&mut |run| push(&mut extremes, run));
                 if replayed.is_ok() {
                     fitted.extremes = extremes;
                 }
